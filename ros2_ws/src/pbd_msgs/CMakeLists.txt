@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.8)
+project(pbd_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(builtin_interfaces REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(geometry_msgs REQUIRED)
+
+set(msg_files
+  "msg/Attribute.msg"
+  "msg/SceneObject.msg"
+  "msg/Scene.msg"
+  "msg/Placement.msg"
+  "msg/Instance.msg"
+  "msg/Demonstration.msg"
+  "msg/DecisionNode.msg"
+  "msg/LearningStep.msg"
+  "msg/FeatureSubset.msg"
+  "msg/TaskModel.msg"
+  "msg/ExecutedPlacement.msg"
+  "msg/ExecutionReport.msg"
+  "msg/Judgment.msg"
+  "msg/FeatureQuestion.msg"
+  "msg/NodeStatus.msg"
+)
+set(srv_files
+  "srv/ResetScene.srv"
+  "srv/PlaceBlock.srv"
+  "srv/FinishDemonstration.srv"
+  "srv/Judge.srv"
+  "srv/AnswerFeatureQuestion.srv"
+)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  ${msg_files}
+  ${srv_files}
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

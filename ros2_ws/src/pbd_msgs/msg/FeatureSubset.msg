@@ -1,0 +1,2 @@
+# A set of feature names (used for alternatives that are just as consistent).
+string[] features

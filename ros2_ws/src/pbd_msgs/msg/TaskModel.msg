@@ -1,0 +1,15 @@
+# The promising feature subset and the task model built on it (latched on ~/model).
+std_msgs/Header header
+uint32 revision              # increases with every published model
+string strategy              # "paper", "exact", "jmi", ...
+string[] subset              # the promising feature subset
+float64[] scores             # one per subset entry: the score it was selected with
+float64 train_accuracy       # on all demonstrations so far, 0..1
+bool has_test_accuracy       # false for the first demonstration
+float64 test_accuracy        # previous model on the newest demonstration, 0..1
+uint32 demonstrations        # demonstrations seen (each counted once)
+bool converged               # train and test accuracy both 1.0
+DecisionNode[] tree          # the classifier over `subset`; empty when no model yet
+LearningStep[] steps         # what the last update did
+FeatureSubset[] alternatives # other subsets of the same size consistent with every demonstration
+string last_demonstration_id

@@ -1,0 +1,29 @@
+# Parameters of the teaching graph (all nodes run in the /pbd namespace).
+# Launch arguments override the values they name; see launch/teach.launch.yaml.
+/pbd/world:
+  ros__parameters:
+    task: task1
+    gui: false
+
+/pbd/learner:
+  ros__parameters:
+    strategy: paper
+    database: ~/.ros/pbd/learner.sqlite3
+    fresh_start: false
+
+/pbd/executor:
+  ros__parameters:
+    seed: 1000
+    use_arm: true
+    threshold: 0.5
+    step_timeout: 120.0
+
+/pbd/instructor:
+  ros__parameters:
+    task: task1
+    instructor: random
+    seed: 1
+    max_demonstrations: 24
+    use_arm: false
+    follow_proposals: false
+    step_timeout: 120.0

@@ -1,0 +1,66 @@
+# The teaching graph: world, observer, learner, executor and the scripted instructor.
+#   ros2 launch pbd_sim teach.launch.yaml strategy:=exact      (full ROS 2 install)
+#   ./pbd launch pbd_sim teach.launch.yaml strategy:=exact     (this repository)
+# The launch ends when the instructor does: exit code 0 when the robot learned the task.
+launch:
+- arg: {name: task, default: task1, description: "hidden matching rule (task1..task5)"}
+- arg: {name: strategy, default: paper, description: "learning strategy: paper, jmi, exact"}
+- arg: {name: instructor, default: random, description: "random or deliberate demonstrations"}
+- arg: {name: seed, default: "1", description: "seed of the instructor's scenes"}
+- arg: {name: max_demonstrations, default: "24", description: "the instructor gives up after this many"}
+- arg: {name: follow_proposals, default: "false", description: "demonstrate the scenes the robot proposes"}
+- arg: {name: gui, default: "false", description: "open the pybullet GUI window"}
+- arg: {name: database, default: /tmp/pbd_learner.sqlite3, description: "the learner's demonstration store"}
+- arg: {name: fresh_start, default: "true", description: "forget stored demonstrations on start"}
+
+- node:
+    pkg: pbd_sim
+    exec: world
+    name: world
+    namespace: pbd
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: task, value: $(var task)}
+    - {name: gui, value: $(var gui)}
+
+- node:
+    pkg: pbd_sim
+    exec: observer
+    name: observer
+    namespace: pbd
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+
+- node:
+    pkg: pbd_learner
+    exec: learner
+    name: learner
+    namespace: pbd
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: strategy, value: $(var strategy)}
+    - {name: database, value: $(var database)}
+    - {name: fresh_start, value: $(var fresh_start)}
+
+- node:
+    pkg: pbd_sim
+    exec: executor
+    name: executor
+    namespace: pbd
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+
+- node:
+    pkg: pbd_sim
+    exec: instructor
+    name: instructor
+    namespace: pbd
+    output: screen
+    on_exit: shutdown
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: task, value: $(var task)}
+    - {name: instructor, value: $(var instructor)}
+    - {name: seed, value: $(var seed)}
+    - {name: max_demonstrations, value: $(var max_demonstrations)}
+    - {name: follow_proposals, value: $(var follow_proposals)}

@@ -1,0 +1,23 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>pbd_sim</name>
+  <version>0.1.0</version>
+  <description>The matching-task domain, a pybullet tabletop world with a Panda arm, and the world, observer, executor and instructor nodes.</description>
+  <maintainer email="pbd@example.org">PbD maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>pbd_msgs</exec_depend>
+  <exec_depend>pbd_learner</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <!-- pybullet has no rosdep key on every platform; it is installed with pip. -->
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,188 @@
+"""The executor node: the robot carries out each new task model, and takes the verdict.
+
+On every new ``model`` it refreshes the world with a new scene (the paper's step 3),
+decides a place for every block from the model's decision tree (the rule of
+:mod:`pbd_sim.execution`: the most confident positive place; none -> the block stays),
+has the arm carry each block through the world's ``place_block`` service, and publishes
+an ``ExecutionReport`` (latched). It serves ``judge`` (``/pbd/judge``): the instructor's
+verdict for an execution id, accepted once per execution and republished on
+``judgments``; an unknown or already judged id is refused with the reason.
+
+Parameters
+----------
+seed : int, default 1000       refreshed scene k is sampled from seed + k
+use_arm : bool, default True   pick and place with the Panda (False: move blocks directly)
+threshold : float, default 0.5 a place is positive when its score is above this
+step_timeout : float, default 120.0  bound (s) on each wait for the world
+"""
+from __future__ import annotations
+
+import queue
+import sys
+import threading
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.node import Node
+from std_msgs.msg import Header
+
+from pbd_learner.id3 import DecisionTree
+from pbd_learner.nodes import graph
+from pbd_learner.nodes.protocol import ProtocolError, call
+from pbd_msgs.msg import ExecutedPlacement, ExecutionReport, Judgment, NodeStatus, Placement, TaskModel
+from pbd_msgs.srv import Judge, PlaceBlock, ResetScene
+
+from ..execution import plan_execution
+from ..matching_task import ATTRIBUTES, FEATURE_NAMES
+from .scene_msgs import scene_from_msg
+
+
+def tree_score(model: TaskModel):
+    """``score(block, place)`` of a TaskModel: the positive fraction of the reached node."""
+    tree = DecisionTree.from_nodes(model.tree, FEATURE_NAMES)
+
+    def score(block, place) -> float:
+        row = [block.attributes[a] for a in ATTRIBUTES] + [place.attributes[a] for a in ATTRIBUTES]
+        return float(tree.predict_proba_values([row])[0])
+    return score
+
+
+class ExecutorNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__("executor", **kwargs)
+        ro = dict(read_only=True)
+        self.declare_parameter("seed", 1000, ParameterDescriptor(
+            description="refreshed scene k is sampled from seed + k", **ro))
+        self.declare_parameter("use_arm", True, ParameterDescriptor(
+            description="pick and place with the arm", **ro))
+        self.declare_parameter("threshold", 0.5, ParameterDescriptor(
+            description="a place is positive when its score is above this", **ro))
+        self.declare_parameter("step_timeout", 120.0, ParameterDescriptor(
+            description="bound in seconds on each wait for the world", **ro))
+        group = ReentrantCallbackGroup()
+        self.reset = self.create_client(ResetScene, graph.WORLD_RESET, callback_group=group)
+        self.place = self.create_client(PlaceBlock, graph.WORLD_PLACE, callback_group=group)
+        self.report_pub = self.create_publisher(ExecutionReport, graph.EXECUTIONS, graph.latched())
+        self.judgment_pub = self.create_publisher(Judgment, graph.JUDGMENTS, graph.latched(50))
+        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS, graph.latched(20))
+        self.create_service(Judge, graph.JUDGE, self._judge, callback_group=group)
+        self.create_subscription(TaskModel, graph.MODEL, self._on_model, graph.latched(),
+                                 callback_group=group)
+        self.lock = threading.Lock()
+        self.executions: dict[str, Judgment | None] = {}   # execution id -> verdict
+        self.executed: set[tuple] = set()
+        self.count = 0
+        self.todo: queue.Queue = queue.Queue()
+        self.worker = threading.Thread(target=self._work, daemon=True)
+        self.worker.start()
+
+    # --------------------------------------------------------------- execution
+    def _on_model(self, model: TaskModel) -> None:
+        # A restarted learner republishes the same model: execute each model once.
+        key = (model.strategy, model.last_demonstration_id, tuple(model.subset))
+        if not model.tree or key in self.executed:
+            return
+        self.executed.add(key)
+        self.todo.put(model)
+
+    def _work(self) -> None:
+        while rclpy.ok():
+            model = self.todo.get()
+            if model is None:
+                return
+            try:
+                self._execute(model)
+            except (ProtocolError, ValueError) as err:
+                self.get_logger().error(f"execution of model {model.revision} failed: {err}")
+                self.status_pub.publish(NodeStatus(
+                    header=Header(stamp=self.get_clock().now().to_msg()),
+                    node=self.get_fully_qualified_name(), level=NodeStatus.ERROR,
+                    subject=str(model.revision), message=str(err)))
+
+    def _execute(self, model: TaskModel) -> None:
+        timeout = self.get_parameter("step_timeout").value
+        self.count += 1
+        execution_id = f"exec-{self.count}"
+        seed = self.get_parameter("seed").value + self.count
+        reset = call(self.reset, ResetScene.Request(seed=seed), "refresh the scene", timeout)
+        if not reset.success:
+            raise ProtocolError(f"refresh refused: {reset.message}")
+        scene = scene_from_msg(reset.scene)
+        plan = plan_execution(scene, tree_score(model), self.get_parameter("threshold").value)
+        placements = []
+        for d in plan:
+            done = ExecutedPlacement(block_id=d.block_id, place_id=d.place_id or "",
+                                     confidence=float(d.score if d.score is not None else
+                                                      max(s for _, s in d.scores)),
+                                     decision=("no_place" if d.place_id is None else
+                                               "unique" if len(d.positives) == 1 else
+                                               "most_confident"))
+            if d.place_id is not None:
+                answer = call(self.place, PlaceBlock.Request(
+                    block_id=d.block_id, place_id=d.place_id,
+                    placed_by=Placement.PLACED_BY_ROBOT,
+                    use_arm=self.get_parameter("use_arm").value), f"place {d.block_id}", timeout)
+                done.moved, done.error = answer.success, "" if answer.success else answer.message
+            placements.append(done)
+        moved = sum(p.moved for p in placements)
+        failed = [p.error for p in placements if p.error]
+        report = ExecutionReport(
+            header=Header(stamp=self.get_clock().now().to_msg()), execution_id=execution_id,
+            scene_id=scene.scene_id, model_revision=model.revision, placements=placements,
+            success=moved == len(placements),
+            message=(f"{moved}/{len(placements)} blocks placed"
+                     + (f"; failures: {'; '.join(failed)}" if failed else "")
+                     + "".join(f"; {d.reason}" for d in plan if d.place_id is None)))
+        with self.lock:
+            self.executions[execution_id] = None
+        self.report_pub.publish(report)
+        self.get_logger().info(f"{execution_id} (model {model.revision}, scene {scene.scene_id}): "
+                               f"{report.message}")
+
+    # ---------------------------------------------------------------- judgment
+    def _judge(self, request, response):
+        with self.lock:
+            if request.execution_id not in self.executions:
+                known = ", ".join(self.executions) or "none yet"
+                response.accepted = False
+                response.message = (f"unknown execution id {request.execution_id!r} "
+                                    f"(known: {known})")
+                return response
+            if self.executions[request.execution_id] is not None:
+                response.accepted = False
+                response.message = f"execution {request.execution_id} was already judged"
+                return response
+            verdict = Judgment(header=Header(stamp=self.get_clock().now().to_msg()),
+                               execution_id=request.execution_id, correct=request.correct,
+                               comment=request.comment)
+            self.executions[request.execution_id] = verdict
+        self.judgment_pub.publish(verdict)
+        response.accepted = True
+        response.message = (f"execution {request.execution_id} judged "
+                            f"{'correct' if request.correct else 'wrong'}")
+        self.get_logger().info(response.message + (f": {request.comment}" if request.comment else ""))
+        return response
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = ExecutorNode()
+    executor = MultiThreadedExecutor(num_threads=2)
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.todo.put(None)
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,214 @@
+"""The scripted instructor: teaches a matching task until the robot gets it right.
+
+One round of the paper's loop (Section II.C): load a scene, put every block on its
+matching place under the hidden rule, press finish, wait for the learner's model and the
+robot's execution of it, judge the execution block by block and give the verdict through
+the judgment service. After a wrong execution it demonstrates again, until a correct one
+or ``max_demonstrations``. It prints one line per demonstration and a summary, and exits
+0 when the robot learned the task (so ``on_exit: shutdown`` ends the launch with it).
+A person can take its place with ``pbd judge`` and the teaching console.
+
+Parameters
+----------
+task : str, default "task1"          the hidden rule (see pbd_sim.matching_task.TASKS)
+instructor : str, default "random"   "random" or "deliberate" scenes (Section III)
+seed : int, default 1                seeds the instructor's scenes
+max_demonstrations : int, default 24
+use_arm : bool, default False        demonstrate with the arm instead of by hand
+follow_proposals : bool, default False  demonstrate the scene the robot proposes, when it has one
+step_timeout : float, default 120.0  bound (s) on each wait for another node
+"""
+from __future__ import annotations
+
+import dataclasses
+import sys
+import threading
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.node import Node
+
+from pbd_learner.nodes import graph
+from pbd_learner.nodes.protocol import Latest, ProtocolError, call
+from pbd_msgs.msg import ExecutionReport, Placement, Scene as SceneMsg, TaskModel
+from pbd_msgs.srv import FinishDemonstration, Judge, PlaceBlock, ResetScene
+
+from ..matching_task import TASKS, DeliberateInstructor, RandomInstructor, demonstrate, judge
+from .scene_msgs import scene_from_msg, scene_to_msg
+
+INSTRUCTORS = {"random": RandomInstructor, "deliberate": DeliberateInstructor}
+
+
+class InstructorNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__("instructor", **kwargs)
+        ro = dict(read_only=True)
+        self.declare_parameter("task", "task1", ParameterDescriptor(
+            description="hidden rule: " + ", ".join(TASKS), **ro))
+        self.declare_parameter("instructor", "random", ParameterDescriptor(
+            description="random or deliberate scenes", **ro))
+        self.declare_parameter("seed", 1, ParameterDescriptor(description="seed of the scenes", **ro))
+        self.declare_parameter("max_demonstrations", 24, ParameterDescriptor(
+            description="give up after this many demonstrations", **ro))
+        self.declare_parameter("use_arm", False, ParameterDescriptor(
+            description="demonstrate with the arm", **ro))
+        self.declare_parameter("follow_proposals", False, ParameterDescriptor(
+            description="demonstrate the scene the robot proposes", **ro))
+        self.declare_parameter("step_timeout", 120.0, ParameterDescriptor(
+            description="bound in seconds on each wait for another node", **ro))
+        p = {name: self.get_parameter(name).value for name in
+             ("task", "instructor", "seed", "max_demonstrations", "use_arm",
+              "follow_proposals", "step_timeout")}
+        if p["task"] not in TASKS:
+            raise ValueError(f"unknown task {p['task']!r}; choose one of {', '.join(TASKS)}")
+        if p["instructor"] not in INSTRUCTORS:
+            raise ValueError(f"unknown instructor {p['instructor']!r}; choose random or deliberate")
+        self.p = p
+        self.rule = TASKS[p["task"]]
+        self.scenes = INSTRUCTORS[p["instructor"]](self.rule, np.random.default_rng(p["seed"]))
+
+        group = ReentrantCallbackGroup()
+        self.reset = self.create_client(ResetScene, graph.WORLD_RESET, callback_group=group)
+        self.place = self.create_client(PlaceBlock, graph.WORLD_PLACE, callback_group=group)
+        self.finish = self.create_client(FinishDemonstration, graph.OBSERVER_FINISH,
+                                         callback_group=group)
+        self.judge = self.create_client(Judge, graph.JUDGE, callback_group=group)
+        self.model, self.execution, self.proposal = Latest(), Latest(), Latest()
+        self.known_scenes: dict[str, object] = {}
+        self._scene_cond = threading.Condition()
+        self.create_subscription(TaskModel, graph.MODEL, self.model.set, graph.latched(),
+                                 callback_group=group)
+        self.create_subscription(ExecutionReport, graph.EXECUTIONS, self.execution.set,
+                                 graph.latched(), callback_group=group)
+        self.create_subscription(SceneMsg, graph.PROPOSAL, self.proposal.set, graph.latched(),
+                                 callback_group=group)
+        self.create_subscription(SceneMsg, graph.SCENE, self._on_scene, graph.latched(),
+                                 callback_group=group)
+        self.exit_code: int | None = None
+
+    def _on_scene(self, msg: SceneMsg) -> None:
+        with self._scene_cond:
+            self.known_scenes[msg.scene_id] = scene_from_msg(msg)
+            self._scene_cond.notify_all()
+
+    def _scene(self, scene_id: str):
+        with self._scene_cond:
+            if not self._scene_cond.wait_for(lambda: scene_id in self.known_scenes,
+                                             self.p["step_timeout"]):
+                raise ProtocolError(f"scene {scene_id} was never published")
+            return self.known_scenes[scene_id]
+
+    # ---------------------------------------------------------------- teaching
+    def next_scene(self, n: int):
+        proposal = self.proposal.value
+        if self.p["follow_proposals"] and proposal is not None and proposal.scene_id not in self.known_scenes:
+            return scene_from_msg(proposal), "proposed"
+        # Scene ids name task, instructor, seed and count, so demonstration ids stay unique
+        # across teaching sessions that share a learner database.
+        scene = self.scenes.next_scene()
+        scene_id = f"{self.rule.name}-{self.p['instructor']}-s{self.p['seed']}-{n:03d}"
+        return dataclasses.replace(scene, scene_id=scene_id), self.p["instructor"]
+
+    def demonstrate(self, n: int) -> str:
+        """Demonstrate one scene; return the demonstration id."""
+        timeout = self.p["step_timeout"]
+        scene, source = self.next_scene(n)
+        answer = call(self.reset, ResetScene.Request(use_given_scene=True, scene=scene_to_msg(scene)),
+                      "reset the scene", timeout)
+        if not answer.success:
+            raise ProtocolError(f"reset refused: {answer.message}")
+        for block_id, place_id in demonstrate(scene, self.rule).items():
+            done = call(self.place, PlaceBlock.Request(
+                block_id=block_id, place_id=place_id, placed_by=Placement.PLACED_BY_INSTRUCTOR,
+                use_arm=self.p["use_arm"]), f"place {block_id}", timeout)
+            if not done.success:
+                raise ProtocolError(f"placing {block_id} on {place_id} failed: {done.message}")
+        # The observer may still be reading the last placement events: a refusal for
+        # unplaced blocks is retried a bounded number of times.
+        for _ in range(50):
+            finished = call(self.finish, FinishDemonstration.Request(instructor=source),
+                            "finish the demonstration", timeout)
+            if finished.success or "not placed" not in finished.message:
+                break
+            threading.Event().wait(0.1)
+        if not finished.success:
+            raise ProtocolError(f"finish refused: {finished.message}")
+        return finished.demonstration_id
+
+    def teach(self) -> int:
+        timeout = self.p["step_timeout"]
+        log = self.get_logger()
+        log.info(f"teaching {self.rule.name} ({self.p['instructor']} instructor, seed "
+                 f"{self.p['seed']}); true features: {', '.join(self.rule.relevant_features)}")
+        model = None
+        for n in range(1, self.p["max_demonstrations"] + 1):
+            demo_id = self.demonstrate(n)
+            model = self.model.wait_for(lambda m: m.last_demonstration_id == demo_id,
+                                        f"model after {demo_id}", timeout)
+            report = self.execution.wait_for(lambda r: r.model_revision == model.revision,
+                                             f"execution of model {model.revision}", timeout)
+            scene = self._scene(report.scene_id)
+            final = {pl.block_id: (pl.place_id if pl.moved else None) for pl in report.placements}
+            verdicts = judge(scene, self.rule, final)
+            wrong = [reason for _, ok, reason in verdicts if not ok]
+            correct = not wrong
+            comment = "all blocks on matching places" if correct else "; ".join(wrong)
+            answer = call(self.judge, Judge.Request(execution_id=report.execution_id,
+                                                    correct=correct, comment=comment),
+                          "judge the execution", timeout)
+            test = f"{model.test_accuracy:.2f}" if model.has_test_accuracy else "-"
+            print(f"demonstration {n}: subset [{', '.join(model.subset)}] "
+                  f"train {model.train_accuracy:.2f} test {test} "
+                  f"verdict {'correct' if correct else 'wrong'} "
+                  f"({len(verdicts) - len(wrong)}/{len(verdicts)} blocks right)"
+                  + ("" if answer.accepted else f" [judgment refused: {answer.message}]"),
+                  flush=True)
+            if correct:
+                exact = set(model.subset) == set(self.rule.relevant_features)
+                print(f"summary: learned {self.rule.name} after {n} demonstrations with "
+                      f"strategy {model.strategy}; subset [{', '.join(model.subset)}] "
+                      f"{'is' if exact else 'is not'} the true feature set "
+                      f"[{', '.join(self.rule.relevant_features)}]", flush=True)
+                return 0
+        print(f"summary: {self.rule.name} not learned within {self.p['max_demonstrations']} "
+              f"demonstrations; last subset [{', '.join(model.subset) if model else ''}]",
+              flush=True)
+        return 1
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = InstructorNode()
+    except ValueError as err:
+        print(f"instructor: {err}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = MultiThreadedExecutor(num_threads=2)
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    code = 1
+    try:
+        code = node.teach()
+    except ProtocolError as err:
+        node.get_logger().error(str(err))
+        code = 3
+    except KeyboardInterrupt:
+        code = 130
+    finally:
+        # Shut the context down first: that wakes the spinning thread, which can then be
+        # joined before the node goes (destroying it under a live spin aborts the process).
+        rclpy.try_shutdown()
+        spinner.join()
+        executor.shutdown()
+        node.destroy_node()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,111 @@
+"""The observer node: watches the instructor and publishes finished demonstrations.
+
+It follows the latched ``scene`` and every ``placements`` event. When the instructor
+calls ``~/finish`` (the paper's finish button) it turns the scene and the instructor's
+placements into one ``Demonstration``: for every block one positive instance (the place
+it was put on) and one negative per other place, each with all 30 feature values. The
+demonstrations are latched as a history, so a learner that restarts is re-sent them.
+Robot placements are not demonstrations and are ignored.
+"""
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from rclpy.node import Node
+from std_msgs.msg import Header
+
+from pbd_learner.nodes import graph
+from pbd_msgs.msg import Demonstration, Instance, Placement, Scene as SceneMsg
+from pbd_msgs.srv import FinishDemonstration
+
+from ..matching_task import FEATURE_NAMES, instances
+from .scene_msgs import scene_from_msg
+
+
+class ObserverNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__("observer", **kwargs)
+        self.scene = None
+        self.assignment: dict[str, str] = {}
+        self.finished: set[str] = set()
+        # Placements can overtake their scene (two topics are not ordered with each
+        # other); they wait here until the scene arrives.
+        self.pending: dict[str, list[Placement]] = {}
+        self.demo_pub = self.create_publisher(Demonstration, graph.DEMONSTRATIONS,
+                                              graph.latched(graph.DEMONSTRATION_HISTORY))
+        self.create_subscription(SceneMsg, graph.SCENE, self._on_scene, graph.latched())
+        self.create_subscription(Placement, graph.PLACEMENTS, self._on_placement, graph.events())
+        self.create_service(FinishDemonstration, "~/finish", self._finish)
+
+    def _on_scene(self, msg: SceneMsg) -> None:
+        try:
+            scene = scene_from_msg(msg)
+        except ValueError as err:
+            self.get_logger().error(f"ignoring malformed scene {msg.scene_id!r}: {err}")
+            return
+        if self.scene is None or scene.scene_id != self.scene.scene_id:
+            self.scene, self.assignment = scene, {}
+            for placement in self.pending.pop(scene.scene_id, []):
+                self._on_placement(placement)
+
+    def _on_placement(self, msg: Placement) -> None:
+        if msg.placed_by != Placement.PLACED_BY_INSTRUCTOR:
+            return
+        if self.scene is None or msg.scene_id != self.scene.scene_id:
+            self.pending.setdefault(msg.scene_id, []).append(msg)
+            return
+        if msg.success:
+            self.assignment[msg.block_id] = msg.place_id
+        else:
+            # A failed move leaves the block wherever the physics put it: not a placement.
+            self.assignment.pop(msg.block_id, None)
+
+    def _finish(self, request, response):
+        if self.scene is None:
+            response.success, response.message = False, "no scene to demonstrate in yet"
+            return response
+        scene_id = self.scene.scene_id
+        if scene_id in self.finished:
+            response.success = False
+            response.message = f"scene {scene_id} was already demonstrated; reset the scene first"
+            return response
+        missing = [b.id for b in self.scene.blocks if b.id not in self.assignment]
+        if len(missing) == len(self.scene.blocks):
+            response.success, response.message = False, "no block has been placed yet"
+            return response
+        if missing:
+            response.success = False
+            response.message = f"place every block before finishing; not placed: {', '.join(missing)}"
+            return response
+        msg = Demonstration(
+            header=Header(stamp=self.get_clock().now().to_msg()),
+            demonstration_id=f"demo-{scene_id}", scene_id=scene_id,
+            instructor=request.instructor or "human", feature_names=list(FEATURE_NAMES),
+            instances=[Instance(block_id=b, place_id=q, values=values, label=label)
+                       for b, q, values, label in instances(self.scene, self.assignment)])
+        self.demo_pub.publish(msg)
+        self.finished.add(scene_id)
+        response.success, response.demonstration_id = True, msg.demonstration_id
+        response.message = (f"demonstration {msg.demonstration_id}: {len(msg.instances)} "
+                            f"instances from {len(self.assignment)} placements")
+        self.get_logger().info(response.message)
+        return response
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = ObserverNode()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

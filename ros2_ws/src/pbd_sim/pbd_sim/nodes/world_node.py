@@ -1,0 +1,121 @@
+"""The world node: owns the pybullet tabletop and carries out placements.
+
+Services ``~/reset_scene`` (sample a scene from a seed, or load a given one) and
+``~/place_block`` (move a block onto a place, by hand or with the arm). Publishes the
+scene on ``scene`` (latched) and every placement attempt on ``placements``.
+
+Parameters
+----------
+task : str, default "task1"
+    The matching rule scenes are sampled for (every block gets exactly one matching
+    place). The learner never sees it.
+gui : bool, default False
+    Open the pybullet GUI window instead of running headless.
+"""
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from std_msgs.msg import Header
+
+from pbd_learner.nodes import graph
+from pbd_msgs.msg import Placement, Scene as SceneMsg
+from pbd_msgs.srv import PlaceBlock, ResetScene
+
+from ..matching_task import TASKS, scene_from_seed
+from ..world import TabletopWorld
+from .scene_msgs import _pose, scene_from_msg, scene_to_msg
+
+
+class WorldNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__("world", **kwargs)
+        self.declare_parameter("task", "task1", ParameterDescriptor(
+            description="matching rule scenes are sampled for: " + ", ".join(TASKS),
+            read_only=True))
+        self.declare_parameter("gui", False, ParameterDescriptor(
+            description="open the pybullet GUI", read_only=True))
+        task = self.get_parameter("task").value
+        if task not in TASKS:
+            self.get_logger().error(f"unknown task {task!r}; using 'task1' "
+                                    f"(choose one of {', '.join(TASKS)})")
+            task = "task1"
+        self.rule = TASKS[task]
+        self.world = TabletopWorld(gui=self.get_parameter("gui").value)
+        self._last_placement = Placement()
+        self.world.add_listener(self._on_placement)
+        self.scene_pub = self.create_publisher(SceneMsg, graph.SCENE, graph.latched())
+        self.placement_pub = self.create_publisher(Placement, graph.PLACEMENTS, graph.events())
+        self.create_service(ResetScene, "~/reset_scene", self._reset)
+        self.create_service(PlaceBlock, "~/place_block", self._place)
+        self.get_logger().info(f"tabletop ready (scenes for {self.rule.name})")
+
+    def _scene_msg(self) -> SceneMsg:
+        scene = self.world.scene
+        poses = {b.id: self.world.block_pose(b.id) for b in scene.blocks}
+        poses.update({q.id: (self.world.place_center(q.id),) for q in scene.places})
+        msg = scene_to_msg(scene, poses)
+        msg.header = Header(stamp=self.get_clock().now().to_msg(), frame_id="world")
+        return msg
+
+    def _reset(self, request, response):
+        try:
+            if request.use_given_scene:
+                scene = scene_from_msg(request.scene)
+            else:
+                scene = scene_from_seed(self.rule, int(request.seed),
+                                        scene_id=f"scene-seed{request.seed}")
+            self.world.load_scene(scene)
+        except (ValueError, KeyError) as err:
+            response.success, response.message = False, f"scene refused: {err}"
+            self.get_logger().error(response.message)
+            return response
+        response.scene = self._scene_msg()
+        self.scene_pub.publish(response.scene)
+        response.success, response.message = True, f"scene {scene.scene_id} loaded"
+        return response
+
+    def _place(self, request, response):
+        if self.world.scene is None:
+            response.success, response.message = False, "no scene loaded; call reset_scene first"
+            return response
+        try:
+            result = self.world.place_block(request.block_id, request.place_id,
+                                            request.placed_by or "instructor", request.use_arm)
+        except (KeyError, ValueError) as err:
+            response.success, response.message = False, str(err).strip("'\"")
+            return response
+        response.success, response.message = result.success, result.message
+        response.placement = self._last_placement
+        return response
+
+    def _on_placement(self, result) -> None:
+        msg = Placement(header=Header(stamp=self.get_clock().now().to_msg(), frame_id="world"),
+                        scene_id=self.world.scene.scene_id, block_id=result.block_id,
+                        place_id=result.place_id, placed_by=result.placed_by,
+                        success=result.success, message=result.message,
+                        final_pose=_pose(*result.final_pose))
+        self._last_placement = msg
+        self.placement_pub.publish(msg)
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = WorldNode()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.world.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
