@@ -26,4 +26,5 @@
     max_demonstrations: 24
     use_arm: false
     follow_proposals: false
+    stop_when: converged
     step_timeout: 120.0

@@ -11,6 +11,7 @@ NAMESPACE = "pbd"
 
 # Topics (relative to the namespace)
 SCENE = "scene"                        # pbd_msgs/Scene, latched
+SCENE_IMAGE = "scene_image"            # sensor_msgs/Image rgb8 top view, latched (world)
 PLACEMENTS = "placements"              # pbd_msgs/Placement, events
 DEMONSTRATIONS = "demonstrations"      # pbd_msgs/Demonstration, latched history
 MODEL = "model"                        # pbd_msgs/TaskModel, latched

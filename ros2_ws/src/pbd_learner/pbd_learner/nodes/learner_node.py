@@ -64,6 +64,10 @@ class LearnerNode(Node):
             self.set_parameters([Parameter("strategy", value=strategy)])
         self.revision = 0
         self.learner = self._rebuild(strategy)
+        if self.learner.last is not None:
+            self._report(NodeStatus.OK, self._last_id,
+                         f"restored {len(self.store)} demonstrations: subset "
+                         f"{list(self.learner.last.subset)}")
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.create_subscription(Demonstration, graph.DEMONSTRATIONS, self._on_demonstration,
@@ -126,9 +130,13 @@ class LearnerNode(Node):
         return SetParametersResult(successful=True)
 
     def _report(self, level: int, subject: str, message: str) -> None:
-        log = {NodeStatus.OK: self.get_logger().info, NodeStatus.WARN: self.get_logger().warning,
-               NodeStatus.ERROR: self.get_logger().error}[level]
-        log(message)
+        # One call site per severity: rclpy refuses a call site whose severity changes.
+        if level == NodeStatus.ERROR:
+            self.get_logger().error(message)
+        elif level == NodeStatus.WARN:
+            self.get_logger().warning(message)
+        else:
+            self.get_logger().info(message)
         self.status_pub.publish(NodeStatus(
             header=Header(stamp=self.get_clock().now().to_msg()), node=self.get_fully_qualified_name(),
             level=level, subject=subject, message=message))

@@ -16,6 +16,9 @@ seed : int, default 1                seeds the instructor's scenes
 max_demonstrations : int, default 24
 use_arm : bool, default False        demonstrate with the arm instead of by hand
 follow_proposals : bool, default False  demonstrate the scene the robot proposes, when it has one
+stop_when : str, default "converged" "correct": stop at the first correct execution (Section
+                                     II.C); "converged": also wait for training and testing
+                                     accuracy both at 100% (Fig. 2)
 step_timeout : float, default 120.0  bound (s) on each wait for another node
 """
 from __future__ import annotations
@@ -60,9 +63,14 @@ class InstructorNode(Node):
             description="demonstrate the scene the robot proposes", **ro))
         self.declare_parameter("step_timeout", 120.0, ParameterDescriptor(
             description="bound in seconds on each wait for another node", **ro))
+        self.declare_parameter("stop_when", "converged", ParameterDescriptor(
+            description="'correct' (first correct execution) or 'converged' (and both "
+                        "accuracies at 100%)", **ro))
         p = {name: self.get_parameter(name).value for name in
              ("task", "instructor", "seed", "max_demonstrations", "use_arm",
-              "follow_proposals", "step_timeout")}
+              "follow_proposals", "step_timeout", "stop_when")}
+        if p["stop_when"] not in ("correct", "converged"):
+            raise ValueError(f"stop_when must be 'correct' or 'converged', not {p['stop_when']!r}")
         if p["task"] not in TASKS:
             raise ValueError(f"unknown task {p['task']!r}; choose one of {', '.join(TASKS)}")
         if p["instructor"] not in INSTRUCTORS:
@@ -167,7 +175,7 @@ class InstructorNode(Node):
                   f"({len(verdicts) - len(wrong)}/{len(verdicts)} blocks right)"
                   + ("" if answer.accepted else f" [judgment refused: {answer.message}]"),
                   flush=True)
-            if correct:
+            if correct and (model.converged or self.p["stop_when"] == "correct"):
                 exact = set(model.subset) == set(self.rule.relevant_features)
                 print(f"summary: learned {self.rule.name} after {n} demonstrations with "
                       f"strategy {model.strategy}; subset [{', '.join(model.subset)}] "

@@ -23,12 +23,17 @@ from ..matching_task import FEATURE_NAMES, instances
 from .scene_msgs import scene_from_msg
 
 
+def _stamp(header) -> int:
+    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+
+
 class ObserverNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("observer", **kwargs)
         self.scene = None
-        self.assignment: dict[str, str] = {}
+        self.scene_stamp = -1
+        self.placements: dict[str, Placement] = {}   # block id -> its last placement
         self.finished: set[str] = set()
         # Placements can overtake their scene (two topics are not ordered with each
         # other); they wait here until the scene arrives.
@@ -45,10 +50,17 @@ class ObserverNode(Node):
         except ValueError as err:
             self.get_logger().error(f"ignoring malformed scene {msg.scene_id!r}: {err}")
             return
-        if self.scene is None or scene.scene_id != self.scene.scene_id:
-            self.scene, self.assignment = scene, {}
-            for placement in self.pending.pop(scene.scene_id, []):
-                self._on_placement(placement)
+        # Every scene message is a (re)load: all blocks are back home. Placements stamped
+        # after it were made in it, even if they overtook it on the way here.
+        loaded = _stamp(msg.header)
+        keep = [p for p in self.pending.pop(scene.scene_id, [])
+                + (list(self.placements.values())
+                   if self.scene is not None and scene.scene_id == self.scene.scene_id else [])
+                if _stamp(p.header) > loaded]
+        self.scene, self.scene_stamp, self.placements = scene, loaded, {}
+        self.pending.clear()
+        for placement in sorted(keep, key=lambda p: _stamp(p.header)):
+            self._on_placement(placement)
 
     def _on_placement(self, msg: Placement) -> None:
         if msg.placed_by != Placement.PLACED_BY_INSTRUCTOR:
@@ -56,11 +68,18 @@ class ObserverNode(Node):
         if self.scene is None or msg.scene_id != self.scene.scene_id:
             self.pending.setdefault(msg.scene_id, []).append(msg)
             return
+        if _stamp(msg.header) <= self.scene_stamp:
+            return  # made before the scene was last reloaded
         if msg.success:
-            self.assignment[msg.block_id] = msg.place_id
+            self.placements[msg.block_id] = msg
         else:
             # A failed move leaves the block wherever the physics put it: not a placement.
-            self.assignment.pop(msg.block_id, None)
+            self.placements.pop(msg.block_id, None)
+
+    @property
+    def assignment(self) -> dict[str, str]:
+        """Block id -> the place the instructor put it on, in the current scene."""
+        return {b: p.place_id for b, p in self.placements.items()}
 
     def _finish(self, request, response):
         if self.scene is None:

@@ -1,0 +1,108 @@
+"""Starting the teaching graph's nodes as real processes, and talking to them."""
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+INSTALL = REPO / "ros2_ws" / "install"
+PARAMS = REPO / "ros2_ws" / "src" / "pbd_sim" / "config" / "pbd.yaml"
+
+
+def node_command(pkg: str, exe: str, **params) -> list[str]:
+    """The command ``ros2 run PKG EXE`` runs, in namespace /pbd with the graph's YAML."""
+    cmd = [str(INSTALL / pkg / "lib" / pkg / exe), "--ros-args", "-r", "__ns:=/pbd",
+           "--params-file", str(PARAMS)]
+    for name, value in params.items():
+        text = str(value).lower() if isinstance(value, bool) else str(value)
+        cmd += ["-p", f"{name}:={text}"]
+    return cmd
+
+
+def wait_until(condition, timeout: float = 60.0, what: str = "condition"):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"{what} did not happen within {timeout} s")
+
+
+class GraphClient:
+    """A test-side rclpy node that keeps the newest message of the graph's topics."""
+
+    def __init__(self, ros_node, spin_until):
+        from pbd_learner.nodes import graph
+        from pbd_msgs.msg import Demonstration, ExecutionReport, NodeStatus, TaskModel
+
+        self.node, self.spin_until = ros_node, spin_until
+        self.models: list = []
+        self.statuses: list = []
+        self.executions: list = []
+        self.demo_pub = ros_node.create_publisher(
+            Demonstration, "/pbd/" + graph.DEMONSTRATIONS, graph.latched(graph.DEMONSTRATION_HISTORY))
+        # Deep reader queues: the test must see every sample, not just the newest.
+        ros_node.create_subscription(TaskModel, "/pbd/" + graph.MODEL, self.models.append,
+                                     graph.latched(100))
+        ros_node.create_subscription(NodeStatus, "/pbd/" + graph.STATUS, self.statuses.append,
+                                     graph.latched(100))
+        ros_node.create_subscription(ExecutionReport, "/pbd/" + graph.EXECUTIONS,
+                                     self.executions.append, graph.latched(100))
+
+    def wait_model(self, test, timeout: float = 60.0, what: str = "model"):
+        ok = self.spin_until(lambda: any(test(m) for m in self.models), timeout)
+        assert ok, f"no {what} within {timeout} s; models seen: " \
+                   f"{[(m.revision, m.demonstrations, list(m.subset)) for m in self.models]}"
+        return [m for m in self.models if test(m)][-1]
+
+    def wait_status(self, test, timeout: float = 30.0):
+        ok = self.spin_until(lambda: any(test(s) for s in self.statuses), timeout)
+        assert ok, f"no such status; seen: {[(s.level, s.message) for s in self.statuses]}"
+        return [s for s in self.statuses if test(s)][-1]
+
+    def call(self, srv_type, name: str, request, timeout: float = 60.0):
+        client = self.node.create_client(srv_type, name)
+        try:
+            assert self.spin_until(client.service_is_ready, timeout), f"{name} not available"
+            future = client.call_async(request)
+            assert self.spin_until(future.done, timeout), f"{name} did not answer"
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+
+@pytest.fixture(scope="module")
+def graph_client(ros_node):
+    from rclpy.executors import SingleThreadedExecutor  # noqa: F401  (rclpy loaded by ros_node)
+
+    def spin_until(condition, timeout: float = 30.0) -> bool:
+        end = time.monotonic() + timeout
+        while not condition():
+            if time.monotonic() >= end:
+                return False
+            ros_node.executor_for_tests.spin_once(timeout_sec=0.05)
+        return True
+    return GraphClient(ros_node, spin_until)
+
+
+def demonstration_msg(demo_id: str, record: dict):
+    """A Demonstration message from a ``{"features", "instances", "labels"}`` record."""
+    from pbd_msgs.msg import Demonstration, Instance
+
+    return Demonstration(demonstration_id=demo_id, instructor="test",
+                         feature_names=list(record["features"]),
+                         instances=[Instance(values=[str(v) for v in row], label=int(label))
+                                    for row, label in zip(record["instances"], record["labels"])])
+
+
+def task_records(n: int, seed: int = 7):
+    """``n`` demonstrations of task1 by the random instructor."""
+    import numpy as np
+    from pbd_sim.matching_task import PAPER_TASK, RandomInstructor, demonstration_record
+
+    instructor = RandomInstructor(PAPER_TASK, np.random.default_rng(seed))
+    return [demonstration_record(instructor.next_scene(), PAPER_TASK) for _ in range(n)]

@@ -1,0 +1,124 @@
+"""The whole teaching graph, every node its own process over DDS, on real pybullet.
+
+A person's round (reset, place, finish, judge by hand) and then the scripted instructor
+teaching the paper's first task to convergence while ``pbd record`` writes a bag, which
+is read back with rosbags.
+"""
+from __future__ import annotations
+
+import signal
+from pathlib import Path
+
+import pytest
+
+from conftest import REPO, node_command
+
+PBD = REPO / "pbd"
+
+
+@pytest.fixture(scope="module")
+def graph_nodes(module_spawn, tmp_path_factory):
+    db = tmp_path_factory.mktemp("graph") / "demos.sqlite3"
+    nodes = {
+        "world": module_spawn(node_command("pbd_sim", "world")),
+        "observer": module_spawn(node_command("pbd_sim", "observer")),
+        "learner": module_spawn(node_command("pbd_learner", "learner", database=db,
+                                             fresh_start=True)),
+        "executor": module_spawn(node_command("pbd_sim", "executor", seed=500)),
+    }
+    nodes["world"].wait_for_output("tabletop ready")
+    nodes["learner"].wait_for_output("stored demonstrations")
+    return nodes
+
+
+def test_a_person_demonstrates_and_judges_by_hand(graph_nodes, graph_client):
+    from pbd_msgs.srv import FinishDemonstration, Judge, PlaceBlock, ResetScene
+    from pbd_sim.matching_task import PAPER_TASK, demonstrate
+    from pbd_sim.nodes.scene_msgs import scene_from_msg
+
+    call = graph_client.call
+    reset = call(ResetScene, "/pbd/world/reset_scene", ResetScene.Request(seed=42))
+    assert reset.success, reset.message
+    scene = scene_from_msg(reset.scene)
+
+    refused = call(FinishDemonstration, "/pbd/observer/finish",
+                   FinishDemonstration.Request(instructor="human"))
+    assert not refused.success and "no block has been placed" in refused.message
+
+    bad = call(PlaceBlock, "/pbd/world/place_block",
+               PlaceBlock.Request(block_id=scene.blocks[0].id, place_id="no-such-place",
+                                  placed_by="instructor"))
+    assert not bad.success and "no place 'no-such-place'" in bad.message
+
+    for block_id, place_id in demonstrate(scene, PAPER_TASK).items():
+        done = call(PlaceBlock, "/pbd/world/place_block",
+                    PlaceBlock.Request(block_id=block_id, place_id=place_id,
+                                       placed_by="instructor"))
+        assert done.success, done.message
+        assert done.placement.block_id == block_id and done.placement.place_id == place_id
+
+    finished = None
+    for _ in range(50):   # the observer may not have read the last placement event yet
+        finished = call(FinishDemonstration, "/pbd/observer/finish",
+                        FinishDemonstration.Request(instructor="human"))
+        if finished.success:
+            break
+        graph_client.spin_until(lambda: False, 0.1)
+    assert finished.success, finished.message
+
+    model = graph_client.wait_model(lambda m: m.last_demonstration_id == finished.demonstration_id)
+    assert model.demonstrations == 1 and model.train_accuracy == 1.0 and model.tree
+    ok = graph_client.spin_until(
+        lambda: any(r.model_revision == model.revision for r in graph_client.executions), 120)
+    assert ok, "the executor did not execute the model"
+    report = [r for r in graph_client.executions if r.model_revision == model.revision][-1]
+    assert len(report.placements) == len(scene.blocks)
+    assert all(p.decision in ("unique", "most_confident", "no_place") for p in report.placements)
+
+    unknown = call(Judge, "/pbd/judge", Judge.Request(execution_id="exec-999", correct=True))
+    assert not unknown.accepted
+    assert "unknown execution id 'exec-999'" in unknown.message and report.execution_id in unknown.message
+    accepted = call(Judge, "/pbd/judge", Judge.Request(execution_id=report.execution_id,
+                                                       correct=False, comment="by hand"))
+    assert accepted.accepted, accepted.message
+    again = call(Judge, "/pbd/judge", Judge.Request(execution_id=report.execution_id, correct=True))
+    assert not again.accepted and "already judged" in again.message
+
+
+def test_scripted_instructor_teaches_to_convergence_while_recorded(
+        graph_nodes, graph_client, spawn, tmp_path):
+    from rosbags.highlevel import AnyReader
+
+    bag = tmp_path / "session"
+    recorder = spawn([str(PBD), "record", str(bag)])
+    recorder.wait_for_output("writing")
+    instructor = spawn(node_command("pbd_sim", "instructor", instructor="deliberate", seed=3,
+                                    max_demonstrations=12))
+    code = instructor.wait(600)
+    out = instructor.output()
+    assert code == 0, out
+    assert "summary: learned task1" in out
+    lines = [line for line in out.splitlines() if line.startswith("demonstration ")]
+    assert lines and "verdict correct" in lines[-1]
+
+    final = graph_client.wait_model(lambda m: m.converged)
+    assert final.train_accuracy == 1.0 and final.test_accuracy == 1.0
+
+    recorder.send_signal(signal.SIGINT)
+    assert recorder.wait(60) == 0, recorder.output()
+    assert (bag / "metadata.yaml").exists()
+
+    counts: dict[str, int] = {}
+    with AnyReader([Path(bag)]) as reader:
+        for connection, _, raw in reader.messages():
+            msg = reader.deserialize(raw, connection.msgtype)   # every message decodes
+            counts[connection.topic] = counts.get(connection.topic, 0) + 1
+            if connection.topic == "/pbd/model":
+                assert len(msg.subset) == len(msg.scores)
+    for topic in ("/pbd/scene", "/pbd/placements", "/pbd/demonstrations", "/pbd/model",
+                  "/pbd/executions", "/pbd/judgments"):
+        assert counts.get(topic, 0) > 0, f"{topic} missing from the bag: {counts}"
+    n = len(lines)
+    # Every demonstration of the instructor (plus the by-hand one) is in the bag once.
+    assert counts["/pbd/demonstrations"] == n + 1
+    assert counts["/pbd/placements"] >= 5 * n
