@@ -91,4 +91,17 @@ if [ "$(cat "$build_stamp" 2>/dev/null)" != "$src_hash" ]; then
   }
   echo "$src_hash" > "$build_stamp"
 fi
+# 5. Chromium for the teaching console's browser test (tests/console), from Debian's
+#    packages (never a browser downloaded by a test tool). Skipped when present; installed
+#    when we are root with apt-get; otherwise one warning line (nothing else needs it).
+if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    say "installing chromium and chromium-driver with apt-get (log: $log_dir/apt.log)"
+    { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium chromium-driver; } \
+        >"$log_dir/apt.log" 2>&1 \
+      || fail "apt-get could not install chromium chromium-driver: $(grep -m1 -E '^E:' "$log_dir/apt.log" | cut -c1-160); see $log_dir/apt.log"
+  else
+    echo "bootstrap: warning: no /usr/bin/chromium or /usr/bin/chromedriver; the console's browser test needs: sudo apt-get install chromium chromium-driver" >&2
+  fi
+fi
 say "ready"

@@ -41,8 +41,12 @@ def test_a_person_demonstrates_and_judges_by_hand(graph_nodes, graph_client):
     assert reset.success, reset.message
     scene = scene_from_msg(reset.scene)
 
-    refused = call(FinishDemonstration, "/pbd/observer/finish",
-                   FinishDemonstration.Request(instructor="human"))
+    for _ in range(50):   # the observer hears of the new scene on a topic, maybe later
+        refused = call(FinishDemonstration, "/pbd/observer/finish",
+                       FinishDemonstration.Request(instructor="human"))
+        if "no scene" not in refused.message:
+            break
+        graph_client.spin_until(lambda: False, 0.1)
     assert not refused.success and "no block has been placed" in refused.message
 
     bad = call(PlaceBlock, "/pbd/world/place_block",

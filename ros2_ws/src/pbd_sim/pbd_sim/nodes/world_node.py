@@ -2,7 +2,9 @@
 
 Services ``~/reset_scene`` (sample a scene from a seed, or load a given one) and
 ``~/place_block`` (move a block onto a place, by hand or with the arm). Publishes the
-scene on ``scene`` (latched) and every placement attempt on ``placements``.
+scene on ``scene`` (latched) and every placement attempt on ``placements``, and a
+top-view picture of the table on ``scene_image`` (latched ``sensor_msgs/Image``, rgb8)
+after every reset and every placement, stamped like the scene or placement it shows.
 
 Parameters
 ----------
@@ -11,6 +13,8 @@ task : str, default "task1"
     place). The learner never sees it.
 gui : bool, default False
     Open the pybullet GUI window instead of running headless.
+image_width, image_height : int, default 640, 400
+    Size of the ``scene_image`` pictures (0 for either: publish none).
 """
 from __future__ import annotations
 
@@ -19,6 +23,7 @@ import sys
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
+from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
 from pbd_learner.nodes import graph
@@ -39,6 +44,10 @@ class WorldNode(Node):
             read_only=True))
         self.declare_parameter("gui", False, ParameterDescriptor(
             description="open the pybullet GUI", read_only=True))
+        self.declare_parameter("image_width", 640, ParameterDescriptor(
+            description="width of the scene_image pictures (0: none)", read_only=True))
+        self.declare_parameter("image_height", 400, ParameterDescriptor(
+            description="height of the scene_image pictures (0: none)", read_only=True))
         task = self.get_parameter("task").value
         if task not in TASKS:
             self.get_logger().error(f"unknown task {task!r}; using 'task1' "
@@ -50,6 +59,7 @@ class WorldNode(Node):
         self.world.add_listener(self._on_placement)
         self.scene_pub = self.create_publisher(SceneMsg, graph.SCENE, graph.latched())
         self.placement_pub = self.create_publisher(Placement, graph.PLACEMENTS, graph.events())
+        self.image_pub = self.create_publisher(Image, graph.SCENE_IMAGE, graph.latched())
         self.create_service(ResetScene, "~/reset_scene", self._reset)
         self.create_service(PlaceBlock, "~/place_block", self._place)
         self.get_logger().info(f"tabletop ready (scenes for {self.rule.name})")
@@ -76,6 +86,7 @@ class WorldNode(Node):
             return response
         response.scene = self._scene_msg()
         self.scene_pub.publish(response.scene)
+        self._publish_image(response.scene.header)
         response.success, response.message = True, f"scene {scene.scene_id} loaded"
         return response
 
@@ -101,6 +112,16 @@ class WorldNode(Node):
                         final_pose=_pose(*result.final_pose))
         self._last_placement = msg
         self.placement_pub.publish(msg)
+        self._publish_image(msg.header)
+
+    def _publish_image(self, header: Header) -> None:
+        """The table seen from the top camera, stamped like what it shows (scene or placement)."""
+        w, h = self.get_parameter("image_width").value, self.get_parameter("image_height").value
+        if w <= 0 or h <= 0:
+            return
+        rgb = self.world.render("top", w, h)
+        self.image_pub.publish(Image(header=header, height=h, width=w, encoding="rgb8",
+                                     is_bigendian=0, step=3 * w, data=rgb.tobytes()))
 
 
 def main(args=None) -> int:

@@ -1,0 +1,1 @@
+"""Subcommands of the ``pbd`` tool that belong to the learner package."""

@@ -1,0 +1,67 @@
+"""Show the current promising feature subset and its accuracies (from /pbd/model).
+
+Reads the latched TaskModel (transient_local, so the latest model arrives at once)
+and prints the subset, train and test accuracy, the number of demonstrations, whether
+the learner converged, its strategy, and the alternative subsets if any.
+"""
+from __future__ import annotations
+
+import sys
+
+MODEL_TOPIC = "/pbd/model"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--topic", default=MODEL_TOPIC, help=f"default {MODEL_TOPIC}")
+    parser.add_argument("--wait", type=float, default=10.0, metavar="SECONDS",
+                        help="how long to wait for a model (default 10)")
+
+
+def format_subset(model) -> str:
+    """The human-readable summary of a pbd_msgs/msg/TaskModel that ``pbd subset`` prints."""
+    names, scores = list(model.subset), list(model.scores)
+    if len(scores) == len(names):  # scores are optional: shown only when one per feature
+        names = [f"{name} ({score:.3f})" for name, score in zip(names, scores)]
+    subset = ", ".join(names) if names else "(empty)"
+    test = (f"{model.test_accuracy:.3f} (previous model on the newest demonstration)"
+            if model.has_test_accuracy else "n/a (first demonstration)")
+    lines = [
+        f"revision:        {model.revision}",
+        f"strategy:        {model.strategy or '(unnamed)'}",
+        f"subset:          {subset}",
+        f"train accuracy:  {model.train_accuracy:.3f}",
+        f"test accuracy:   {test}",
+        f"demonstrations:  {model.demonstrations}",
+        f"converged:       {'yes' if model.converged else 'no'}",
+    ]
+    if model.alternatives:
+        lines.append("alternatives:")
+        lines += [f"  - {', '.join(alt.features) or '(empty)'}" for alt in model.alternatives]
+    else:
+        lines.append("alternatives:    none")
+    return "\n".join(lines) + "\n"
+
+
+def main(args) -> int:
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from pbd_msgs.msg import TaskModel
+
+    from pbd_learner.graph_tools.cli_node import cli_node
+    from pbd_learner.graph_tools.discovery import wait_until
+
+    latest = []
+    with cli_node("subset") as node:
+        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        node.create_subscription(TaskModel, args.topic, latest.append, qos)
+        if not wait_until(node, lambda: latest, args.wait):
+            print(f"pbd subset: no model on {args.topic} within {args.wait} s "
+                  f"(is the learner running, and has it seen a demonstration?)",
+                  file=sys.stderr)
+            return 1
+        # Several queued samples may have arrived together; the last one is current.
+        rclpy.spin_once(node, timeout_sec=0.0)
+    sys.stdout.write(format_subset(latest[-1]))
+    return 0

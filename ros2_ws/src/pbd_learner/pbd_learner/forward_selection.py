@@ -1,0 +1,180 @@
+"""Sequential Forward Selection with CMIM (Eq. 3, Algorithm 1 of the paper).
+
+Conditional Mutual Information Maximin (Fleuret 2004; Wang et al.) scores a candidate
+X_i against the already selected set S by its *worst* conditional relevance:
+
+    score(X_i) = I(X_i; Y)                          if S is empty   (Algorithm 1, first step)
+    score(X_i) = min_{j in S} I(X_i; Y | X_j)       otherwise       (Eq. 3)
+
+and adds ``argmax_i score(X_i)``. Taking the minimum over single features avoids the
+joint distribution of X_S, but it also means a feature that is informative only *together
+with* another one (an XOR pair, or the paper's complementary object/place colours) scores
+zero as long as any unrelated feature is in S: CMIM cannot see such pairs.
+
+Tie-breaking: among candidates whose score is within ``TIE_TOLERANCE`` bits of the best,
+the one that comes first in column order wins. Scores are exact functions of counts, so
+the choice is deterministic for given data and column order.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Sequence
+
+import numpy as np
+
+from .id3 import training_accuracy
+from .information import conditional_mutual_information_columns, mutual_information_columns
+from .strategy import Step
+
+if TYPE_CHECKING:
+    from .dataset import Dataset
+
+__all__ = ["TIE_TOLERANCE", "TIE_NOTE", "CMIMSelection", "cmim_scores", "cmim_select",
+           "argmax_first", "ForwardSelection", "forward_select"]
+
+#: Scores closer than this (bits) are treated as equal; the lower column index wins.
+TIE_TOLERANCE = 1e-10
+
+#: Appears in a step's reason when the addition was decided by the tie-breaking rule.
+TIE_NOTE = "tie broken by column order"
+
+
+def argmax_first(scores: np.ndarray, tolerance: float = TIE_TOLERANCE) -> int:
+    """Index of the first entry within ``tolerance`` of the maximum (NaN/-inf never win)."""
+    scores = np.asarray(scores, dtype=float)
+    finite = np.isfinite(scores)
+    if not finite.any():
+        raise ValueError("no candidate to choose from")
+    best = scores[finite].max()
+    return int(np.flatnonzero(finite & (scores >= best - tolerance))[0])
+
+
+def cmim_scores(X: np.ndarray, y: np.ndarray, selected: Sequence[int]) -> np.ndarray:
+    """CMIM score of every column; selected columns get ``-inf``.
+
+    Parameters
+    ----------
+    X : ndarray (n, d) of non-negative integer codes
+    y : ndarray (n,) of class codes
+    selected : column indices already in S
+    """
+    X = np.asarray(X, dtype=np.int64)
+    if not selected:
+        scores = mutual_information_columns(X, y)
+    else:
+        scores = np.full(X.shape[1], np.inf)
+        for j in selected:
+            np.minimum(scores, conditional_mutual_information_columns(X, y, X[:, j]),
+                       out=scores)
+    scores[list(selected)] = -np.inf
+    return scores
+
+
+@dataclass(frozen=True)
+class CMIMSelection:
+    """Columns in the order CMIM added them, each with the score it won with."""
+
+    indices: tuple[int, ...]
+    scores: tuple[float, ...]
+
+
+def cmim_select(X: np.ndarray, y: np.ndarray, n_select: int,
+                initial: Sequence[int] = (), candidates: Sequence[int] | None = None
+                ) -> CMIMSelection:
+    """Greedily add ``n_select`` columns to ``initial`` by CMIM.
+
+    The running minimum over S is updated with one vectorised conditional-MI pass per
+    added feature, so selecting k of d features costs k passes over the data.
+
+    Parameters
+    ----------
+    X, y : integer codes, as in :func:`cmim_scores`
+    n_select : how many columns to add (fewer if the candidates run out)
+    initial : columns already selected (not returned)
+    candidates : columns allowed to be added; default all
+    """
+    X = np.asarray(X, dtype=np.int64)
+    d = X.shape[1]
+    allowed = np.zeros(d, dtype=bool)
+    allowed[list(range(d)) if candidates is None else list(candidates)] = True
+    selected = list(initial)
+    allowed[selected] = False
+    if selected:
+        running = cmim_scores(X, y, selected)
+    else:
+        running = mutual_information_columns(X, y)
+    chosen: list[int] = []
+    scores: list[float] = []
+    while len(chosen) < n_select and allowed.any():
+        masked = np.where(allowed, running, -np.inf)
+        j = argmax_first(masked)
+        chosen.append(j)
+        scores.append(float(running[j]))
+        allowed[j] = False
+        if not selected:   # S was empty: from now on the score is a minimum of CMIs
+            running = np.full(d, np.inf)
+        selected.append(j)
+        if allowed.any():
+            np.minimum(running, conditional_mutual_information_columns(X, y, X[:, j]),
+                       out=running)
+    return CMIMSelection(tuple(chosen), tuple(scores))
+
+
+@dataclass(frozen=True)
+class ForwardSelection:
+    """Result of growing a subset until its model fits the training data."""
+
+    subset: tuple[str, ...]
+    scores: tuple[float, ...]        # parallel to subset; kept entries keep their old score
+    train_accuracy: float            # of the ID3 tree on ``subset`` (not grown here)
+    steps: tuple[Step, ...]
+
+
+def forward_select(data: "Dataset", subset: Sequence[str] = (),
+                   scores: Sequence[float] = ()) -> ForwardSelection:
+    """SFS of Fig. 2: add CMIM's best feature, repeat until ID3's training accuracy is 100%.
+
+    Starts from ``subset`` (the previous promising subset, possibly empty) and stops early
+    when no candidate is left. Every addition is recorded as a :class:`Step` with its
+    criterion ("mi" for the first feature, "cmim" after), score and the runner-up. The
+    accuracy after each addition is :func:`~pbd_learner.id3.training_accuracy` (equal to
+    the refit tree's), so no tree is grown here: the caller fits the one it keeps.
+    """
+    subset, scores = list(subset), list(scores) or [float("nan")] * len(subset)
+    cols = data.index(subset)
+    accuracy = training_accuracy(data, subset)
+    steps: list[Step] = []
+    running: np.ndarray | None = None   # CMIM scores, updated with each added feature
+    while accuracy < 1.0 and len(cols) < data.n_features:
+        criterion = "cmim" if cols else "mi"
+        if running is None or len(cols) == 1:   # from scratch, or MI -> first minimum
+            running = cmim_scores(data.X, data.y, cols)
+        else:                                     # fold in the feature added last
+            np.minimum(running, conditional_mutual_information_columns(
+                data.X, data.y, data.X[:, cols[-1]]), out=running)
+            running[cols] = -np.inf
+        s = running
+        j = argmax_first(s)
+        rest = s.copy()
+        rest[j] = -np.inf
+        runner = ""
+        if np.isfinite(rest).any():
+            r = argmax_first(rest)
+            runner = f"; runner-up {data.feature_names[r]} {rest[r]:.3f}"
+            tied = int(np.sum(rest >= s[j] - TIE_TOLERANCE))
+            if tied:
+                runner += f"; {TIE_NOTE} (tied with {tied} other{'s' if tied > 1 else ''})"
+        cols.append(j)
+        subset.append(data.feature_names[j])
+        scores.append(float(s[j]))
+        accuracy = training_accuracy(data, subset)
+        label = "I(X;Y)" if criterion == "mi" else "min_j I(X;Y|X_j)"
+        steps.append(Step("sfs", "add", subset[-1], criterion, float(s[j]),
+                          f"highest {label} = {s[j]:.3f} bits among "
+                          f"{int(np.isfinite(s).sum())} candidates{runner}; "
+                          f"training accuracy now {accuracy:.3f}"))
+    if accuracy < 1.0:
+        steps.append(Step("sfs", "info", "", "train_accuracy", accuracy,
+                          "no candidate feature left: some instances agree on every feature "
+                          "but have different labels"))
+    return ForwardSelection(tuple(subset), tuple(scores), accuracy, tuple(steps))

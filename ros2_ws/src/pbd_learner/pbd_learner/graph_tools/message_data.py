@@ -1,0 +1,204 @@
+"""ROS 2 messages <-> plain Python data, and the YAML that ``ros2 topic echo`` prints.
+
+Generic over every generated message class: a message's fields are listed by
+``get_fields_and_field_types()`` (name -> IDL type text, in declaration order) and
+described by ``SLOT_TYPES`` (rosidl_parser.definition types, in the same order).
+
+Plain data is built from ``dict``/``list``/``bool``/``int``/``float``/``str``/``bytes``:
+a message becomes an ``OrderedDict`` of its fields, a sequence or array a ``list``.
+``set_message_fields`` is the inverse, and checks what it is given: an unknown field, a
+value of the wrong kind or out of range is a ``MessageDataError`` naming the field path,
+and the message is left as it was.
+"""
+from __future__ import annotations
+
+import copy
+import importlib
+import sys
+from collections import OrderedDict
+from typing import Any, Mapping
+
+import yaml
+from rosidl_parser.definition import (
+    AbstractNestedType,
+    AbstractGenericString,
+    Array,
+    BasicType,
+    BoundedSequence,
+    NamespacedType,
+)
+
+
+class MessageDataError(ValueError):
+    """Plain data that does not fit a message's fields."""
+
+
+def is_message(value: object) -> bool:
+    """True for an instance of a generated ROS message class."""
+    return hasattr(type(value), "get_fields_and_field_types") and hasattr(value, "SLOT_TYPES")
+
+
+def field_slots(msg_or_cls: Any) -> list[tuple[str, Any]]:
+    """``(field name, rosidl type)`` pairs of a message, in declaration order."""
+    names = list(msg_or_cls.get_fields_and_field_types())
+    return list(zip(names, msg_or_cls.SLOT_TYPES))
+
+
+def message_to_ordereddict(msg: Any) -> OrderedDict:
+    """A message as an ``OrderedDict`` of plain data, fields in declaration order."""
+    return OrderedDict((name, _to_plain(getattr(msg, name))) for name, _ in field_slots(msg))
+
+
+def _to_plain(value: Any) -> Any:
+    if is_message(value):
+        return message_to_ordereddict(value)
+    if isinstance(value, (bytes, str, bool, int, float)):
+        return value
+    # Sequences and arrays: list, array.array (sequences of numbers), numpy arrays
+    # (fixed-size arrays of numbers); numpy scalars become Python numbers via tolist().
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    if isinstance(value, (list, tuple)):
+        return [_to_plain(v) for v in value]
+    return value
+
+
+class _EchoDumper(yaml.SafeDumper):
+    """YAML dumper that writes OrderedDicts as plain mappings, keys in field order."""
+
+
+_EchoDumper.add_representer(
+    OrderedDict, lambda dumper, data: dumper.represent_mapping(
+        "tag:yaml.org,2002:map", data.items()))
+
+
+def message_to_yaml(msg: Any, flow_style: bool = False) -> str:
+    """The message as block YAML, as ``ros2 topic echo`` prints it (without ``---``)."""
+    return yaml.dump(message_to_ordereddict(msg), Dumper=_EchoDumper, allow_unicode=True,
+                     width=sys.maxsize, default_flow_style=flow_style, sort_keys=False)
+
+
+def set_message_fields(msg: Any, values: Mapping[str, Any]) -> Any:
+    """Set the fields of ``msg`` from plain data (a mapping, nested for nested messages).
+
+    Top-level fields not named keep their values; a nested mapping builds a fresh nested
+    message (its unnamed fields at their defaults), as rosidl_runtime_py does. All or
+    nothing: the values are applied to a copy first, so an error changes nothing.
+    Returns ``msg``.
+    """
+    trial = copy.deepcopy(msg)
+    _set_fields(trial, values, path="")
+    for name in values:  # every value already fitted once: this cannot fail
+        setattr(msg, name, getattr(trial, name))
+    return msg
+
+
+def _set_fields(msg: Any, values: Mapping[str, Any], path: str) -> None:
+    if not isinstance(values, Mapping):
+        raise MessageDataError(
+            f"{path or 'message'}: expected a mapping of field values for "
+            f"{type(msg).__name__}, got {type(values).__name__}")
+    slots = dict(field_slots(msg))
+    for name, value in values.items():
+        where = f"{path}.{name}" if path else str(name)
+        if name not in slots:
+            raise MessageDataError(
+                f"{where}: {type(msg).__name__} has no field {name!r} "
+                f"(fields: {', '.join(slots)})")
+        converted = _from_plain(slots[name], value, getattr(msg, name), where)
+        try:
+            setattr(msg, name, converted)
+        except (AssertionError, TypeError, ValueError) as err:
+            raise MessageDataError(f"{where}: {value!r} does not fit: {err}") from None
+
+
+def _from_plain(slot: Any, value: Any, current: Any, where: str) -> Any:
+    if isinstance(slot, NamespacedType):
+        if is_message(value):
+            return value
+        nested = type(current)()
+        _set_fields(nested, value, where)
+        return nested
+    if isinstance(slot, AbstractNestedType):
+        # bytes is accepted for byte/uint8 arrays; other text and mappings are not lists.
+        if isinstance(value, (str, Mapping)) or not hasattr(value, "__iter__"):
+            raise MessageDataError(f"{where}: expected a list, got {value!r}")
+        items = list(value)
+        if isinstance(slot, Array) and len(items) != slot.size:
+            raise MessageDataError(f"{where}: expected {slot.size} items, got {len(items)}")
+        if isinstance(slot, BoundedSequence) and len(items) > slot.maximum_size:
+            raise MessageDataError(
+                f"{where}: at most {slot.maximum_size} items, got {len(items)}")
+        element_cls = _element_class(slot)
+        out = []
+        for k, item in enumerate(items):
+            item_where = f"{where}[{k}]"
+            if isinstance(slot.value_type, NamespacedType):
+                if is_message(item):
+                    out.append(item)
+                else:
+                    element = element_cls()
+                    _set_fields(element, item, item_where)
+                    out.append(element)
+            else:
+                out.append(_scalar(slot.value_type, item, item_where))
+        return out
+    return _scalar(slot, value, where)
+
+
+def _element_class(slot: Any) -> type | None:
+    """The message class of a sequence's elements, imported from its namespaced name."""
+    if not isinstance(slot.value_type, NamespacedType):
+        return None
+    module = importlib.import_module(".".join(slot.value_type.namespaces))
+    return getattr(module, slot.value_type.name)
+
+
+_INT_RANGES = {
+    "int8": (-2**7, 2**7 - 1), "uint8": (0, 2**8 - 1),
+    "int16": (-2**15, 2**15 - 1), "uint16": (0, 2**16 - 1),
+    "int32": (-2**31, 2**31 - 1), "uint32": (0, 2**32 - 1),
+    "int64": (-2**63, 2**63 - 1), "uint64": (0, 2**64 - 1),
+    "char": (0, 2**8 - 1),
+    "short": (-2**15, 2**15 - 1), "unsigned short": (0, 2**16 - 1),
+    "long": (-2**31, 2**31 - 1), "unsigned long": (0, 2**32 - 1),
+    "long long": (-2**63, 2**63 - 1), "unsigned long long": (0, 2**64 - 1),
+}
+
+
+def _scalar(slot: Any, value: Any, where: str) -> Any:
+    if isinstance(slot, AbstractGenericString):
+        if not isinstance(value, str):
+            raise MessageDataError(f"{where}: expected a string, got {value!r}")
+        return value
+    if not isinstance(slot, BasicType):
+        raise MessageDataError(f"{where}: unsupported field type {slot!r}")
+    kind = slot.typename
+    if kind == "boolean":
+        if not isinstance(value, bool):
+            raise MessageDataError(f"{where}: expected true or false, got {value!r}")
+        return value
+    if kind in ("byte", "octet"):
+        if isinstance(value, int) and not isinstance(value, bool) and 0 <= value < 256:
+            return bytes([value])
+        if isinstance(value, bytes) and len(value) == 1:
+            return value
+        raise MessageDataError(f"{where}: expected one byte (0..255), got {value!r}")
+    if kind in _INT_RANGES:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise MessageDataError(f"{where}: expected an integer, got {value!r}")
+        lo, hi = _INT_RANGES[kind]
+        if not lo <= value <= hi:
+            raise MessageDataError(f"{where}: {value} is outside {kind}'s range {lo}..{hi}")
+        return value
+    if kind in ("float", "double", "long double"):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise MessageDataError(f"{where}: expected a number, got {value!r}")
+        return float(value)
+    raise MessageDataError(f"{where}: unsupported basic type {kind!r}")
+
+
+__all__ = [
+    "MessageDataError", "is_message", "field_slots", "message_to_ordereddict",
+    "message_to_yaml", "set_message_fields",
+]

@@ -1,0 +1,356 @@
+"""ID3 decision trees (Quinlan 1986) on categorical features: the paper's task model.
+
+Growing a node with instances S and unused features A:
+
+* all labels equal -> leaf with that label;
+* no feature in A takes two different values on S -> leaf with the majority label
+  (instances that agree on every feature but disagree on the label cannot be separated);
+* otherwise split multiway on ``argmax_{a in A} IG(Y | a) = H(Y) - H(Y | a)`` over the
+  features that vary on S, one child per value present, and recurse with A minus a.
+
+The split is taken even when the best gain is zero: ID3 uses the gain only to rank
+features, and zero-gain splits are what let a tree represent an XOR pair. Gain ties go to
+the feature listed first in the subset.
+
+Consequence used by the selectors (:func:`training_accuracy`): growth stops only at a pure
+node or at one whose instances agree on the whole subset, so every training instance is
+misclassified exactly when it is in the minority of its group of instances sharing the
+subset's values. ID3's training accuracy is therefore ``sum_g max(n0_g, n1_g) / n`` over
+those groups -- the best any classifier on the subset can do -- and it is 100% exactly when
+no two instances agree on the subset but disagree on the label. It can be computed without
+growing the tree.
+
+Prediction follows the branch of the instance's value at each inner node. A value with no
+branch at a node -- unseen in training, or never reaching that node -- stops there and
+gets the node's majority label (ties -> 0); :meth:`DecisionTree.predict_proba` gives that
+node's positive fraction.
+
+Trees flatten to ``pbd_msgs/DecisionNode`` dictionaries (:meth:`DecisionTree.to_nodes`,
+breadth-first, node 0 the root, children after their parent) and rebuild from them (:meth:`DecisionTree.from_nodes`), so a
+node in another process can evaluate the model from the message alone.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Hashable, Sequence
+
+import numpy as np
+
+from .information import joint_codes
+
+if TYPE_CHECKING:
+    from .dataset import Dataset
+
+__all__ = ["DecisionTree", "Node", "majority", "training_accuracy"]
+
+# Cells of one level's count table; more open nodes are counted in chunks.
+_MAX_COUNT_CELLS = 1 << 22
+
+
+def majority(n_positive: int, n: int) -> int:
+    """Majority label of ``n`` instances with ``n_positive`` positives; ties (and n=0) -> 0."""
+    return 1 if 2 * n_positive > n else 0
+
+
+def training_accuracy(data: "Dataset", subset: Sequence[str]) -> float:
+    """``DecisionTree.fit(data, subset).accuracy(data.X, data.y)`` without growing the tree.
+
+    Equal to ``sum_g max(n0_g, n1_g) / n`` over the groups of instances that share their
+    values on ``subset`` (see the module docstring for why).
+    """
+    n = data.n_instances
+    if n == 0:
+        return 1.0
+    cols = data.index(subset)
+    group = joint_codes(data.X[:, j] for j in cols) if cols else np.zeros(n, dtype=np.int64)
+    counts = np.bincount(group * 2 + data.y, minlength=2 * (int(group.max()) + 1))
+    return float(counts.reshape(-1, 2).max(axis=1).sum() / n)
+
+
+@dataclass
+class Node:
+    """One tree node. ``column`` is -1 for a leaf."""
+
+    label: int
+    positive_fraction: float
+    samples: int
+    feature: str = ""
+    column: int = -1
+    # parallel lists: branch k is taken for code codes[k] / text value values[k]
+    codes: list[int] = field(default_factory=list)
+    values: list[str] = field(default_factory=list)
+    children: list[int] = field(default_factory=list)
+
+    @property
+    def is_leaf(self) -> bool:
+        return not self.children
+
+
+class DecisionTree:
+    """An ID3 tree over a named feature subset.
+
+    Construct with :meth:`fit` (from a :class:`~pbd_learner.dataset.Dataset`) or
+    :meth:`from_nodes` (from ``DecisionNode`` dictionaries).
+    """
+
+    def __init__(self, nodes: list[Node], subset: tuple[str, ...],
+                 feature_names: tuple[str, ...]):
+        self.nodes = nodes
+        self.subset = subset                 # features the tree may test, in subset order
+        self.feature_names = feature_names   # columns of the rows/codes it is applied to
+        self._tables: tuple[np.ndarray, np.ndarray] | None = None
+
+    # ------------------------------------------------------------------ fitting
+    @classmethod
+    def fit(cls, data: "Dataset", subset: Sequence[str]) -> "DecisionTree":
+        """Grow an ID3 tree on every instance of ``data`` using only ``subset``.
+
+        The tree is grown level by level: the (value, label) counts of every open node
+        and every feature come from one ``bincount`` per level. A feature already tested
+        on a node's path is constant there, so excluding non-varying features is the
+        same as ID3's "unused features". Nodes are numbered breadth-first (root 0).
+        """
+        subset = tuple(subset)
+        columns = data.index(subset)
+        X = data.X[:, columns]          # local copy: column p is subset[p]
+        y = data.y
+        n, s = X.shape
+        k = int(X.max()) + 1 if X.size else 1
+        # c log2 c for every count a node can have, looked up instead of recomputed
+        c = np.arange(n + 1, dtype=float)
+        clogc = np.zeros_like(c)
+        clogc[1:] = c[1:] * np.log2(c[1:])
+        text = [[str(v) for v in data.values(j)] for j in columns]
+        nodes: list[Node] = []
+
+        def new_node(pos: int, count: int) -> int:
+            nodes.append(Node(label=majority(pos, count),
+                              positive_fraction=pos / count if count else 0.0, samples=count))
+            return len(nodes) - 1
+
+        pos = int(y.sum())
+        new_node(pos, n)
+        open_ids = [0] if s and 0 < pos < n else []
+        rows = np.arange(n)
+        node_of_row = np.zeros(n, dtype=np.int64)
+        chunk = max(1, _MAX_COUNT_CELLS // max(1, s * k * 2))
+        while open_ids:
+            next_open: list[int] = []
+            moved_rows, moved_to = [], []
+            for start in range(0, len(open_ids), chunk):   # bounded memory per bincount
+                ids = open_ids[start:start + chunk]
+                m = len(ids)
+                local = np.full(len(nodes), -1, dtype=np.int64)
+                local[ids] = np.arange(m)
+                li = local[node_of_row[rows]]           # node of each row, in this chunk
+                r, li = rows[li >= 0], li[li >= 0]
+                Xr = X[r]
+                flat = (((li[:, None] * s + np.arange(s)) * k + Xr) * 2 + y[r][:, None]).ravel()
+                counts = np.bincount(flat, minlength=m * s * k * 2).reshape(m, s, k, 2)
+                per_value = counts.sum(axis=3)                      # (m, s, k)
+                varies = (per_value > 0).sum(axis=2) > 1            # (m, s)
+                # Maximising IG(Y|a) = H(Y) - H(Y|a) is minimising
+                #   n H(Y|a) = sum_v c_v log2 c_v - sum_{v,y} c_{v,y} log2 c_{v,y}
+                cond = clogc[per_value].sum(axis=2) - clogc[counts].sum(axis=(2, 3))
+                cond = np.where(varies, cond, np.inf)
+                # first feature (subset order) within 1e-9 of the best: the tie rule
+                best = np.argmax(cond <= cond.min(axis=1, keepdims=True) + 1e-9, axis=1)
+                child_of = np.full((m, k), -1, dtype=np.int64)
+                for i, nid in enumerate(ids):
+                    if not varies[i].any():
+                        continue             # instances agree on the subset: stays a leaf
+                    b = int(best[i])
+                    node = nodes[nid]
+                    node.column, node.feature = columns[b], subset[b]
+                    for code in np.flatnonzero(per_value[i, b]).tolist():
+                        pos_v, n_v = int(counts[i, b, code, 1]), int(per_value[i, b, code])
+                        child = new_node(pos_v, n_v)
+                        node.codes.append(code)
+                        node.values.append(text[b][code])
+                        node.children.append(child)
+                        child_of[i, code] = child
+                        if 0 < pos_v < n_v:
+                            next_open.append(child)
+                to = child_of[li, Xr[np.arange(r.size), best[li]]]
+                moved_rows.append(r[to >= 0])
+                moved_to.append(to[to >= 0])
+            rows = np.concatenate(moved_rows)
+            node_of_row[rows] = np.concatenate(moved_to)
+            is_open = np.zeros(len(nodes), dtype=bool)
+            is_open[next_open] = True
+            rows = rows[is_open[node_of_row[rows]]]
+            open_ids = next_open
+        return cls(nodes, subset, tuple(data.feature_names))
+
+    # ------------------------------------------------------------------ prediction
+    def _compiled(self) -> tuple[np.ndarray, np.ndarray]:
+        """(child table [node, code] -> child or -1, tested column per node or -1)."""
+        if self._tables is None:
+            width = max((c for n in self.nodes for c in n.codes), default=-1) + 1
+            table = np.full((len(self.nodes), max(width, 1)), -1, dtype=np.int64)
+            for i, n in enumerate(self.nodes):
+                for c, child in zip(n.codes, n.children):
+                    if c >= 0:          # from_nodes marks values without a code as -2
+                        table[i, c] = child
+            column = np.array([-1 if n.is_leaf else n.column for n in self.nodes],
+                              dtype=np.int64)
+            self._tables = (table, column)
+        return self._tables
+
+    def _reached(self, codes: np.ndarray) -> np.ndarray:
+        """Index of the node where each row stops (all rows descend one level per pass)."""
+        codes = np.asarray(codes, dtype=np.int64)
+        if codes.ndim != 2 or codes.shape[1] != len(self.feature_names):
+            raise ValueError(f"expected codes of shape (n, {len(self.feature_names)}), "
+                             f"got {codes.shape}")
+        table, column = self._compiled()
+        at = np.zeros(codes.shape[0], dtype=np.int64)
+        active = np.arange(codes.shape[0])
+        while active.size:
+            col = column[at[active]]
+            active = active[col >= 0]                 # rows standing at an inner node
+            if not active.size:
+                break
+            node = at[active]
+            value = codes[active, column[node]]
+            ok = (value >= 0) & (value < table.shape[1])
+            child = np.full(active.size, -1, dtype=np.int64)
+            child[ok] = table[node[ok], value[ok]]
+            moved = child >= 0                        # no branch: stop at this node
+            at[active[moved]] = child[moved]
+            active = active[moved]
+        return at
+
+    def predict(self, codes: np.ndarray) -> np.ndarray:
+        """Labels (0/1) for rows of integer codes coded like the training ``Dataset``
+        (``Dataset.X`` or ``Dataset.encode(rows)``; -1 marks an unseen value)."""
+        labels = np.array([n.label for n in self.nodes], dtype=np.int64)
+        return labels[self._reached(codes)]
+
+    def predict_proba(self, codes: np.ndarray) -> np.ndarray:
+        """Positive fraction of the training instances at the node where each row stops."""
+        frac = np.array([n.positive_fraction for n in self.nodes], dtype=float)
+        return frac[self._reached(codes)]
+
+    def accuracy(self, codes: np.ndarray, y: np.ndarray) -> float:
+        """Share of rows whose predicted label equals ``y`` (1.0 for no rows)."""
+        y = np.asarray(y)
+        if y.size == 0:
+            return 1.0
+        return float(np.mean(self.predict(codes) == y))
+
+    def predict_values(self, rows: Sequence[Sequence[Hashable]]) -> np.ndarray:
+        """Labels for raw rows ordered like ``feature_names``; values compare as text.
+
+        Works for every tree, including one rebuilt by :meth:`from_nodes`.
+        """
+        return np.array([self.nodes[self._reached_value(row)].label for row in rows],
+                        dtype=np.int64)
+
+    def predict_proba_values(self, rows: Sequence[Sequence[Hashable]]) -> np.ndarray:
+        """Positive fraction of the node where each raw row stops (see :meth:`predict_values`)."""
+        return np.array([self.nodes[self._reached_value(row)].positive_fraction for row in rows],
+                        dtype=float)
+
+    def _reached_value(self, row: Sequence[Hashable]) -> int:
+        if len(row) != len(self.feature_names):
+            raise ValueError(f"row has {len(row)} values, expected {len(self.feature_names)}")
+        i = 0
+        while not self.nodes[i].is_leaf:
+            node = self.nodes[i]
+            value = str(row[node.column])
+            if value not in node.values:
+                break
+            i = node.children[node.values.index(value)]
+        return i
+
+    # ------------------------------------------------------------------ messages
+    def to_nodes(self) -> list[dict[str, Any]]:
+        """Breadth-first list of ``pbd_msgs/DecisionNode`` fields; element 0 is the root."""
+        return [{"feature": n.feature, "branch_values": list(n.values),
+                 "children": list(n.children), "label": int(n.label),
+                 "positive_fraction": float(n.positive_fraction), "samples": int(n.samples)}
+                for n in self.nodes]
+
+    @classmethod
+    def from_nodes(cls, nodes: Sequence[dict[str, Any]], feature_names: Sequence[str],
+                   data: "Dataset | None" = None) -> "DecisionTree":
+        """Rebuild a tree from ``DecisionNode`` dictionaries (or objects with those fields).
+
+        ``feature_names`` are the columns of the rows it will be applied to. Pass the
+        ``data`` whose code books :meth:`predict` should use; without it only
+        :meth:`predict_values` is available for branch lookups (``predict`` then treats
+        every value as unseen).
+        """
+        feature_names = tuple(feature_names)
+        lookup = {name: j for j, name in enumerate(feature_names)}
+        books: dict[int, dict[str, int]] = {}
+        built: list[Node] = []
+        used: list[str] = []
+        for k, raw in enumerate(nodes):
+            get = raw.get if isinstance(raw, dict) else (lambda key, r=raw: getattr(r, key))
+            feature = str(get("feature"))
+            values = [str(v) for v in get("branch_values")]
+            children = [int(c) for c in get("children")]
+            if len(values) != len(children):
+                raise ValueError(f"node {k}: {len(values)} branch values but "
+                                 f"{len(children)} children")
+            if any(not k < c < len(nodes) for c in children):
+                raise ValueError(f"node {k}: child index out of range or not after its parent")
+            node = Node(label=int(get("label")), positive_fraction=float(get("positive_fraction")),
+                        samples=int(get("samples")), feature=feature)
+            if children:
+                if feature not in lookup:
+                    raise ValueError(f"node {k} tests unknown feature {feature!r}")
+                node.column = lookup[feature]
+                if feature not in used:
+                    used.append(feature)
+                if data is not None:
+                    if node.column not in books:
+                        books[node.column] = {str(v): c for c, v in
+                                              enumerate(data.values(node.column))}
+                    node.codes = [books[node.column].get(v, -2) for v in values]
+                else:
+                    node.codes = [-2] * len(values)
+                node.values, node.children = values, children
+            built.append(node)
+        if not built:
+            raise ValueError("a tree needs at least one node")
+        return cls(built, tuple(used), feature_names)
+
+    # ------------------------------------------------------------------ display
+    def to_text(self) -> str:
+        """Indented, human-readable form, e.g. ``object.color = red -> 1 (4/4)``."""
+        lines: list[str] = []
+
+        def show(i: int, depth: int) -> None:
+            node = self.nodes[i]
+            pad = "  " * depth
+            if node.is_leaf:
+                lines.append(f"{pad}-> {node.label}  ({_frac(node)})")
+                return
+            for value, child in zip(node.values, node.children):
+                sub = self.nodes[child]
+                if sub.is_leaf:
+                    lines.append(f"{pad}{node.feature} = {value} -> {sub.label}  ({_frac(sub)})")
+                else:
+                    lines.append(f"{pad}{node.feature} = {value}:")
+                    show(child, depth + 1)
+            lines.append(f"{pad}{node.feature} = (other) -> {node.label}")
+
+        show(0, 0)
+        return "\n".join(lines)
+
+    @property
+    def depth(self) -> int:
+        def d(i: int) -> int:
+            n = self.nodes[i]
+            return 0 if n.is_leaf else 1 + max(d(c) for c in n.children)
+        return d(0)
+
+    def __repr__(self) -> str:
+        return f"DecisionTree(subset={list(self.subset)}, nodes={len(self.nodes)})"
+
+
+def _frac(node: Node) -> str:
+    return f"{round(node.positive_fraction * node.samples)}/{node.samples} positive"

@@ -1,0 +1,135 @@
+"""The incremental learning loop of Fig. 2: one update per demonstration.
+
+For demonstration n the loop
+
+1. checks the demonstration against the earlier ones (same feature names, rows of the
+   right length, labels 0/1) -- a rejected demonstration changes nothing;
+2. for n > 1, measures the *testing accuracy*: the previous model's accuracy on the new
+   demonstration alone, before learning from it (values never seen before fall back to
+   the reached node's majority label);
+3. adds it to the data and asks the strategy for the refined subset and model;
+4. reports ``converged`` when the testing and training accuracies are both 100%.
+
+What happens in step 3 is the strategy's business (:mod:`pbd_learner.strategy`); the paper's
+method is ``paper`` (:mod:`pbd_learner.strategies.paper`). Nothing here is random, so
+replaying the same demonstrations (:meth:`IncrementalLearner.replay`) rebuilds the
+identical model -- which is how the learner node restores itself from its stored
+demonstrations.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Hashable, Iterable, Mapping, Sequence
+
+from .dataset import Dataset, DatasetError
+from .id3 import DecisionTree
+from .strategy import Refinement, Step, Strategy, make_strategy
+
+__all__ = ["Update", "IncrementalLearner"]
+
+
+@dataclass(frozen=True)
+class Update:
+    """The learner's state after one demonstration (mirrors ``pbd_msgs/TaskModel``)."""
+
+    demonstration: int                  # 1-based count of demonstrations learnt
+    subset: tuple[str, ...]
+    scores: tuple[float, ...]
+    train_accuracy: float
+    test_accuracy: float | None         # None for the first demonstration
+    converged: bool
+    steps: tuple[Step, ...]
+    alternatives: tuple[tuple[str, ...], ...]
+    model: DecisionTree
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON line ``./pbd learn`` prints for this demonstration."""
+        return {"demonstration": self.demonstration, "subset": list(self.subset),
+                "train_accuracy": self.train_accuracy, "test_accuracy": self.test_accuracy,
+                "converged": self.converged, "steps": [s.to_dict() for s in self.steps]}
+
+
+class IncrementalLearner:
+    """Feeds demonstrations one by one to a refinement strategy.
+
+    Parameters
+    ----------
+    strategy : str or Strategy
+        A registered strategy name (``"paper"``, ...) or an instance.
+    **params
+        Passed to the strategy's constructor when ``strategy`` is a name.
+    """
+
+    def __init__(self, strategy: str | Strategy = "paper", **params: Any):
+        if isinstance(strategy, Strategy):
+            if params:
+                raise TypeError("strategy parameters need a strategy name, not an instance")
+            self.strategy = strategy
+        else:
+            self.strategy = make_strategy(strategy, **params)
+        self.data: Dataset | None = None
+        self.refinement: Refinement | None = None
+        self.updates: list[Update] = []
+        self.demonstrations: list[tuple[tuple[str, ...], list[list[Hashable]], list[int]]] = []
+
+    @property
+    def strategy_name(self) -> str:
+        return self.strategy.name
+
+    @property
+    def model(self) -> DecisionTree | None:
+        return self.refinement.model if self.refinement else None
+
+    @property
+    def last(self) -> Update | None:
+        return self.updates[-1] if self.updates else None
+
+    def add_demonstration(self, feature_names: Sequence[str],
+                          rows: Sequence[Sequence[Hashable]],
+                          labels: Sequence[int]) -> Update:
+        """Learn from one demonstration; raise :class:`DatasetError` (changing nothing) if invalid."""
+        data = self.data if self.data is not None else Dataset.empty(feature_names)
+        y = data.validate(feature_names, rows, labels)
+        test_accuracy = None
+        if self.refinement is not None:
+            test_accuracy = self.refinement.model.accuracy(data.encode(rows), y)
+        saved = (data.X, data.y, data.demo)
+        data.append(feature_names, rows, labels)
+        try:
+            refinement = self.strategy.refine(data, self.refinement, test_accuracy)
+        except Exception:
+            data.X, data.y, data.demo = saved   # leave the learner as it was
+            raise
+        # Code books only grow, so extra codes from a failed call are harmless.
+        self.data, self.refinement = data, refinement
+        self.demonstrations.append((tuple(feature_names), [list(r) for r in rows],
+                                    [int(v) for v in y]))
+        update = Update(
+            demonstration=len(self.demonstrations), subset=tuple(refinement.subset),
+            scores=tuple(refinement.scores), train_accuracy=float(refinement.train_accuracy),
+            test_accuracy=None if test_accuracy is None else float(test_accuracy),
+            converged=(test_accuracy == 1.0 and refinement.train_accuracy == 1.0),
+            steps=tuple(refinement.steps), alternatives=tuple(refinement.alternatives),
+            model=refinement.model)
+        self.updates.append(update)
+        return update
+
+    def add_record(self, record: Mapping[str, Any]) -> Update:
+        """``add_demonstration`` from a ``{"features", "instances", "labels"}`` mapping."""
+        try:
+            return self.add_demonstration(record["features"], record["instances"],
+                                          record["labels"])
+        except KeyError as err:
+            raise DatasetError(f"missing key {err.args[0]!r}") from None
+
+    @classmethod
+    def replay(cls, demonstrations: Iterable[Mapping[str, Any] | tuple],
+               strategy: str | Strategy = "paper", **params: Any) -> "IncrementalLearner":
+        """A learner fed ``demonstrations`` in order: records or (names, rows, labels)."""
+        learner = cls(strategy, **params)
+        for demo in demonstrations:
+            if isinstance(demo, Mapping):
+                learner.add_record(demo)
+            else:
+                learner.add_demonstration(*demo)
+        return learner

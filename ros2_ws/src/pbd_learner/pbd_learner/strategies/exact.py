@@ -1,0 +1,112 @@
+"""``exact``: the smallest feature subset consistent with every demonstration.
+
+After each demonstration the strategy computes *all* minimum consistent subsets (the
+MIN-FEATURES bias; :mod:`pbd_learner.min_features`), reports the first in lexicographic
+column order as the subset, and every other one as ``Refinement.alternatives``: while
+there are alternatives, the demonstrations do not determine the feature set yet. The
+model is the ID3 tree on the reported subset (100% training accuracy by construction).
+
+Each feature's score is the share of the minimum subsets that contain it (1.0: every
+explanation of the demonstrations needs it).
+
+Known answers of the instructor ("does feature F matter?") constrain the search: pass
+``required``/``excluded`` feature names to the constructor, or call :meth:`tell` between
+demonstrations. A required feature is in the subset even if a smaller one exists without
+it; an excluded one is never used.
+
+The search is incremental: its state (difference sets, or the MILP's constraint pool, and
+the last answer) is kept between calls and reset when the data is not an extension of
+the last data seen.
+"""
+from __future__ import annotations
+
+from typing import Iterable
+
+from ..dataset import Dataset
+from ..id3 import DecisionTree, training_accuracy
+from ..min_features import IncrementalMinFeatures, NoConsistentSubset
+from ..strategy import Refinement, Step, Strategy, register
+
+
+@register
+class ExactStrategy(Strategy):
+    """Minimum consistent subset with its ambiguity (``--strategy exact``).
+
+    Parameters
+    ----------
+    method : {"auto", "focus", "milp"}
+        Formulation (see :mod:`pbd_learner.min_features`); "auto" uses the exhaustive
+        FOCUS search up to 64 features and the lazy MILP above.
+    max_alternatives : int
+        Cap on the minimum subsets enumerated per update; a Step says when it was hit.
+    required, excluded : iterables of feature names
+        Instructor's answers: features known to matter / known to be irrelevant.
+    """
+
+    name = "exact"
+
+    def __init__(self, method: str = "auto", max_alternatives: int = 100,
+                 required: Iterable[str] = (), excluded: Iterable[str] = ()):
+        if int(max_alternatives) < 1:
+            raise ValueError("max_alternatives must be at least 1")
+        self.method = method
+        self.max_alternatives = int(max_alternatives)
+        self.required: set[str] = set(required)
+        self.excluded: set[str] = set(excluded)
+        if self.required & self.excluded:
+            raise ValueError(f"features both required and excluded: "
+                             f"{sorted(self.required & self.excluded)}")
+        self._search: IncrementalMinFeatures | None = None
+        self._names: tuple[str, ...] = ()
+        self._rows = 0
+
+    def tell(self, feature: str, matters: bool) -> None:
+        """Record the instructor's answer to "does ``feature`` matter?"."""
+        (self.required if matters else self.excluded).add(feature)
+        (self.excluded if matters else self.required).discard(feature)
+
+    def refine(self, data: Dataset, previous: Refinement | None,
+               test_accuracy: float | None) -> Refinement:
+        if (self._search is None or self._names != data.feature_names
+                or data.n_instances < self._rows):
+            self._search = IncrementalMinFeatures(data.n_features, self.method,
+                                                  self.max_alternatives)
+            self._names = data.feature_names
+        self._rows = data.n_instances
+        required = data.index(sorted(self.required))
+        excluded = data.index(sorted(self.excluded))
+        names = data.feature_names
+        try:
+            result = self._search.update(data.X, data.y, required=required,
+                                         excluded=excluded)
+        except NoConsistentSubset as err:
+            # Contradictory demonstrations: nothing is consistent, keep every allowed
+            # feature so the model is as faithful as it can be, and say why.
+            self._search = None
+            subset = tuple(f for f in names if f not in self.excluded)
+            return Refinement(subset=subset, scores=tuple(float("nan") for _ in subset),
+                              model=DecisionTree.fit(data, subset),
+                              train_accuracy=training_accuracy(data, subset),
+                              steps=(Step("exact", "info", "", "consistency", float("nan"),
+                                          f"no consistent subset: {err}"),))
+        subsets = [tuple(names[j] for j in s) for s in result.subsets]
+        subset = subsets[0]
+        share = {f: sum(f in s for s in subsets) / len(subsets) for f in subset}
+        steps = []
+        for f in subset:
+            known = " (instructor: matters)" if f in self.required else ""
+            steps.append(Step("exact", "select", f, "min_features", share[f],
+                              f"in {share[f]:.0%} of the {len(subsets)} smallest consistent "
+                              f"subsets of size {result.size}{known}"))
+        n_alt = len(subsets) - 1
+        more = "" if result.complete else f" (enumeration capped at {self.max_alternatives}: " \
+                                          "there may be more)"
+        steps.append(Step("exact", "info", "", "alternatives", float(n_alt),
+                          ("unique: no other subset of this size fits every demonstration"
+                           if result.unique else
+                           f"{n_alt} other subsets of size {result.size} fit every "
+                           f"demonstration equally{more}") + f"; method {result.method}"))
+        model = DecisionTree.fit(data, subset)
+        return Refinement(subset=subset, scores=tuple(share[f] for f in subset), model=model,
+                          train_accuracy=training_accuracy(data, subset), steps=tuple(steps),
+                          alternatives=tuple(subsets[1:]))

@@ -1,0 +1,64 @@
+# The teaching graph with a person as the instructor: world, observer, learner, executor
+# and the teaching console (a web page on localhost), no scripted instructor.
+#   ros2 launch pbd_sim console.launch.yaml port:=8080          (full ROS 2 install)
+#   ./pbd launch pbd_sim console.launch.yaml port:=8080         (this repository)
+#   ./pbd teach                                                 (the same, and opens the page)
+# Runs until Ctrl-C.
+launch:
+- arg: {name: task, default: task1, description: "matching rule the world samples scenes for (task1..task5)"}
+- arg: {name: strategy, default: paper, description: "learning strategy: paper, jmi, exact"}
+- arg: {name: port, default: "8080", description: "HTTP port of the console on 127.0.0.1 (0: a free one)"}
+- arg: {name: seed, default: "1", description: "seed of the console's scenes"}
+- arg: {name: use_arm, default: "true", description: "the robot executes with the arm (false: moves blocks directly)"}
+- arg: {name: gui, default: "false", description: "open the pybullet GUI window"}
+- arg: {name: database, default: /tmp/pbd_console.sqlite3, description: "the learner's demonstration store"}
+- arg: {name: fresh_start, default: "true", description: "forget stored demonstrations on start"}
+
+- node:
+    pkg: pbd_sim
+    exec: world
+    name: world
+    namespace: pbd
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: task, value: $(var task)}
+    - {name: gui, value: $(var gui)}
+
+- node:
+    pkg: pbd_sim
+    exec: observer
+    name: observer
+    namespace: pbd
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+
+- node:
+    pkg: pbd_learner
+    exec: learner
+    name: learner
+    namespace: pbd
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: strategy, value: $(var strategy)}
+    - {name: database, value: $(var database)}
+    - {name: fresh_start, value: $(var fresh_start)}
+
+- node:
+    pkg: pbd_sim
+    exec: executor
+    name: executor
+    namespace: pbd
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: use_arm, value: $(var use_arm)}
+
+- node:
+    pkg: pbd_sim
+    exec: console
+    name: console
+    namespace: pbd
+    output: screen
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: port, value: $(var port)}
+    - {name: seed, value: $(var seed)}

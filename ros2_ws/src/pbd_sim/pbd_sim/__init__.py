@@ -1,0 +1,8 @@
+"""pbd_sim: the matching-task domain, a pybullet tabletop world with a Panda arm, and nodes.
+
+Plain-Python modules (no rclpy): ``matching_task`` (Table I, rules, instructors, judging;
+numpy only), ``layout`` (table geometry), ``execution`` (the robot's decision rule and
+execution), and the pybullet side: ``bodies``, ``arm``, ``world``, ``demonstration``,
+``render``. Importing this package imports neither pybullet nor rclpy; ROS 2 nodes live
+under ``pbd_sim.nodes``. See docs/simulator.md.
+"""

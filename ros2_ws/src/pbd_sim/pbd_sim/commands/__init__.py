@@ -1,0 +1,1 @@
+"""Subcommands of the ``pbd`` tool provided by pbd_sim (entry-point group ``pbd.commands``)."""

@@ -1,0 +1,191 @@
+// The teaching console page: renders the server's snapshot (pushed by server-sent
+// events on /events) and sends the instructor's actions to the JSON API. The page keeps
+// only the block this tab has selected; everything else comes from the server, so every
+// open tab shows the same state.
+"use strict";
+
+const MAIN_ATTRIBUTES = ["background_color", "bounding_color", "outside_shape", "inside_shape", "size"];
+let state = null;
+let selected = null;   // block id chosen in this tab, waiting for a place
+
+const $ = (id) => document.getElementById(id);
+
+function el(tag, attrs = {}, ...children) {
+  const node = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) {
+    if (k === "class") node.className = v;
+    else if (k === "text") node.textContent = v;
+    else if (k.startsWith("on")) node.addEventListener(k.slice(2), v);
+    else node.setAttribute(k, v);
+  }
+  for (const c of children) node.append(c);
+  return node;
+}
+
+function say(text, kind) {
+  const m = $("message");
+  m.textContent = text;
+  m.className = kind;
+}
+
+async function post(action, body) {
+  let reply;
+  try {
+    const r = await fetch("/api/" + action, {method: "POST", headers: {"Content-Type": "application/json"},
+                                              body: JSON.stringify(body || {})});
+    reply = await r.json();
+  } catch (err) {
+    say("the console does not answer: " + err, "error");
+    return false;
+  }
+  if (reply.ok) say(reply.message, "info"); else say(reply.error, "error");
+  return reply.ok;
+}
+
+function pct(x) { return x === null || x === undefined ? "-" : (100 * x).toFixed(0) + " %"; }
+function num(x) { return x === null || x === undefined ? "-" : x.toFixed(3); }
+
+function attrText(obj) {
+  const main = el("div", {class: "main-attrs"});
+  for (const a of MAIN_ATTRIBUTES) {
+    const v = obj.attributes[a];
+    const s = el("span", {"data-attr": a, title: a});
+    if (a.endsWith("color")) s.append(el("span", {class: "swatch " + v}), " ");
+    s.append(a.replace("_", " ") + ": " + v);
+    main.append(s);
+  }
+  const noise = Object.keys(obj.attributes).filter((a) => !MAIN_ATTRIBUTES.includes(a))
+    .map((a) => a + "=" + obj.attributes[a]).join(" ");
+  return [main, el("div", {class: "noise", text: noise})];
+}
+
+function chooseBlock(id) {
+  if (!state || !state.can.move) { say("no demonstration in progress: press New scene", "error"); return; }
+  selected = selected === id ? null : id;
+  render();
+}
+
+async function choosePlace(id) {
+  if (!selected) { say("choose a block first, then the place it belongs on", "error"); return; }
+  const block = selected;
+  selected = null;
+  render();
+  await post("move", {block: block, place: id});
+}
+
+function renderScene(s) {
+  const scene = s.scene;
+  $("scene-id").textContent = scene ? scene.scene_id + (scene.is_demonstration ? " (your demonstration)" : " (robot's execution)") : "";
+  if (s.image) $("scene-img").src = "/image/" + s.image + ".png";
+  const spots = $("hotspots"), blocks = $("blocks"), places = $("places");
+  spots.replaceChildren(); blocks.replaceChildren(); places.replaceChildren();
+  if (!scene) return;
+  if (selected && !(scene.is_demonstration && scene.blocks.some((b) => b.id === selected))) selected = null;
+  const [w, h] = s.image_size || [0, 0];
+  for (const b of scene.blocks) {
+    const card = el("div", {class: "card block" + (b.id === selected ? " selected" : "") + (b.on ? " placed" : ""),
+                            "data-id": b.id, "data-attributes": JSON.stringify(b.attributes),
+                            draggable: scene.is_demonstration && !b.on ? "true" : "false",
+                            onclick: () => chooseBlock(b.id),
+                            ondragstart: (e) => { e.dataTransfer.setData("text/plain", b.id); }},
+                    el("div", {class: "title", text: b.id}), ...attrText(b),
+                    el("div", {class: "where", text: b.on ? "on " + b.on : ""}));
+    blocks.append(card);
+    if (b.pixel && w && scene.is_demonstration && !b.on) {
+      spots.append(el("button", {class: "spot block" + (b.id === selected ? " selected" : ""), type: "button",
+                                 "data-id": b.id, title: b.id,
+                                 style: `left:${100 * b.pixel[0] / w}%;top:${100 * b.pixel[1] / h}%`,
+                                 onclick: () => chooseBlock(b.id)}));
+    }
+  }
+  for (const q of scene.places) {
+    const drop = {ondragover: (e) => e.preventDefault(),
+                  ondrop: (e) => { e.preventDefault(); selected = e.dataTransfer.getData("text/plain"); choosePlace(q.id); }};
+    places.append(el("div", {class: "card place", "data-id": q.id, "data-attributes": JSON.stringify(q.attributes),
+                             onclick: () => choosePlace(q.id), ...drop},
+                     el("div", {class: "title", text: q.id}), ...attrText(q),
+                     el("div", {class: "where", text: q.holds.length ? "holds " + q.holds.join(", ") : ""})));
+    if (q.pixel && w && scene.is_demonstration) {
+      spots.append(el("button", {class: "spot place", type: "button", "data-id": q.id, title: q.id,
+                                 style: `left:${100 * q.pixel[0] / w}%;top:${100 * q.pixel[1] / h}%`,
+                                 onclick: () => choosePlace(q.id), ...drop}));
+    }
+  }
+  $("moves").replaceChildren(...s.moves.map((m) => el("li", {"data-block": m.block, "data-place": m.place,
+                                                             text: m.block + " \u2192 " + m.place})));
+  $("selection").textContent = selected ? "selected " + selected + ": now choose a place" : "";
+}
+
+function renderModel(s) {
+  const m = s.model;
+  $("demos").textContent = m ? String(m.demonstrations) : "0";
+  $("train").textContent = m ? pct(m.train_accuracy) : "-";
+  $("test").textContent = m ? pct(m.test_accuracy) : "-";
+  $("strategy").textContent = m ? m.strategy + " (model " + m.revision + ")" : "-";
+  $("subset").tBodies[0].replaceChildren(...(m ? m.subset : []).map((f) =>
+    el("tr", {"data-feature": f.feature}, el("td", {text: f.feature}), el("td", {text: num(f.score)}))));
+  $("tree").textContent = m && m.tree ? m.tree : "(no model yet)";
+  const alts = m ? m.alternatives : [];
+  $("alternatives").replaceChildren(...(alts.length ? alts.map((a) => el("li", {text: a.join(", ") || "(empty)"}))
+                                                     : [el("li", {text: "(none reported)"})]));
+  const p = s.proposal;
+  $("proposal").replaceChildren(p
+    ? el("div", {}, el("div", {text: p.scene_id + (p.used ? " (demonstrated)" : " (next scene)")}),
+         el("div", {class: "noise", text: "blocks: " + p.blocks.map((b) => b.id + " " + MAIN_ATTRIBUTES.map((a) => b.attributes[a]).join("/")).join("; ")}))
+    : "(no proposal)");
+}
+
+function execView(e, current) {
+  const rows = e.placements.map((p) => el("tr", {"data-block": p.block_id, "data-place": p.place_id || ""},
+    el("td", {text: p.block_id}), el("td", {text: "\u2192 " + (p.place_id || "(stays)")}),
+    el("td", {text: "confidence " + num(p.confidence)}), el("td", {text: p.decision + (p.error ? " (" + p.error + ")" : "")})));
+  const verdict = e.verdict
+    ? el("div", {class: "verdict " + (e.verdict.correct ? "correct" : "wrong"), text: "judged " + (e.verdict.correct ? "correct" : "wrong") + (e.verdict.comment ? ": " + e.verdict.comment : "")})
+    : el("div", {class: "judge"},
+         el("button", {id: "judge-correct", type: "button", onclick: () => post("judge", {execution_id: e.execution_id, correct: true, comment: "judged on the console"})}, "Correct"), " ",
+         el("button", {id: "judge-wrong", type: "button", onclick: () => post("judge", {execution_id: e.execution_id, correct: false, comment: "judged on the console"})}, "Wrong"));
+  const pic = (key, caption) => el("figure", {}, key ? el("img", {src: "/image/" + key + ".png", alt: caption}) : el("div", {text: "(no picture)"}),
+                                   el("figcaption", {text: caption}));
+  return el("div", {id: current ? "current-execution" : "", "data-execution": e.execution_id,
+                    "data-scene": JSON.stringify(e.scene)},
+    el("div", {}, el("b", {class: "exec-id", text: e.execution_id}), " in scene " + e.scene_id + " with model " + e.model_revision + ": " + e.message),
+    el("div", {class: "exec-pictures"}, pic(e.before, "before"), pic(e.after, "after")),
+    el("table", {class: "placements"}, ...rows), verdict);
+}
+
+function renderExecutions(s) {
+  const ex = s.executions;
+  if (!ex.length) { $("execution").replaceChildren("(no execution yet)"); $("history").replaceChildren(); return; }
+  const shown = ex.find((e) => e.execution_id === s.pending_execution) || ex[0];
+  $("execution").replaceChildren(execView(shown, true));
+  $("history").replaceChildren(...ex.filter((e) => e !== shown).map((e) =>
+    el("li", {"data-execution": e.execution_id}, e.execution_id + " (model " + e.model_revision + "): ",
+       el("span", {class: "verdict " + (e.verdict ? (e.verdict.correct ? "correct" : "wrong") : ""),
+                   text: e.verdict ? (e.verdict.correct ? "correct" : "wrong") : "not judged"}))));
+}
+
+function render() {
+  const s = state;
+  if (!s) return;
+  document.body.dataset.version = String(s.version);
+  document.body.dataset.phase = s.phase;
+  $("phase").textContent = s.phase_text;
+  renderScene(s);
+  renderModel(s);
+  renderExecutions(s);
+  // Buttons stay enabled: a press at the wrong moment gets the server's explanation.
+}
+
+function connect() {
+  const events = new EventSource("/events");
+  events.addEventListener("state", (e) => { state = JSON.parse(e.data); render(); });
+  events.onopen = () => { $("connection").textContent = "live"; $("connection").className = "badge live"; };
+  events.onerror = () => { $("connection").textContent = "reconnecting..."; $("connection").className = "badge lost"; };
+}
+
+document.addEventListener("DOMContentLoaded", () => {
+  $("undo").addEventListener("click", () => post("undo"));
+  $("finish").addEventListener("click", () => post("finish"));
+  $("new-scene").addEventListener("click", () => post("new_scene"));
+  connect();
+});

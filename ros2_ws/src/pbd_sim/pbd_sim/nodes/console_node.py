@@ -1,0 +1,231 @@
+"""The console node: the teaching console (a web page on localhost) as a node of the graph.
+
+Serves :mod:`pbd_sim.console` on ``http://127.0.0.1:<port>/``: the world's picture and
+every block and place with its Table I attributes; the instructor demonstrates by
+choosing a block, then a place (``world/place_block``, placed by "instructor", by hand),
+undoes a move (the scene is reloaded and the other moves replayed) and presses Finish
+(``observer/finish``, instructor "human"). The page shows the learner's ``model`` live
+(subset and scores, accuracies, decision tree, alternatives), the robot's ``proposal``,
+and each execution (``executions``, before/after pictures from ``scene_image``) with
+Correct / Wrong buttons that call ``judge``, as ``pbd judge`` does. After a verdict the
+next scene is loaded: the robot's proposal when it has an unused one, else seed k.
+
+Parameters
+----------
+port : int, default 8080     0: pick a free port (the URL is printed and logged)
+seed : int, default 1        the console's k-th scene is sampled from seed + k
+step_timeout : float, default 120.0  bound (s) on each service call
+"""
+from __future__ import annotations
+
+import sys
+import threading
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import Image
+
+from pbd_learner.id3 import DecisionTree
+from pbd_learner.nodes import graph
+from pbd_learner.nodes.protocol import ProtocolError, call
+from pbd_msgs.msg import ExecutionReport, Judgment, Placement, Scene as SceneMsg, TaskModel
+from pbd_msgs.srv import FinishDemonstration, Judge, PlaceBlock, ResetScene
+
+from ..console.images import ImageStore, png_bytes, top_view_pixels
+from ..console.server import ConsoleServer
+from ..console.session import GraphError, TeachingSession, finite_or_none
+from ..matching_task import FEATURE_NAMES
+from .scene_msgs import scene_from_msg, scene_to_msg
+
+
+def _stamp(header) -> int:
+    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+
+
+def model_view(msg: TaskModel) -> dict:
+    """What the page shows of a TaskModel (JSON-able)."""
+    scores = list(msg.scores)
+    try:
+        tree = DecisionTree.from_nodes(msg.tree, FEATURE_NAMES).to_text() if msg.tree else ""
+    except ValueError as err:
+        tree = f"(tree not readable: {err})"
+    return {
+        "revision": int(msg.revision), "strategy": msg.strategy,
+        "subset": [{"feature": f, "score": finite_or_none(scores[i]) if i < len(scores) else None}
+                   for i, f in enumerate(msg.subset)],
+        "train_accuracy": finite_or_none(msg.train_accuracy),
+        "test_accuracy": finite_or_none(msg.test_accuracy) if msg.has_test_accuracy else None,
+        "demonstrations": int(msg.demonstrations), "converged": bool(msg.converged),
+        "has_tree": bool(msg.tree), "tree": tree,
+        "alternatives": [list(a.features) for a in msg.alternatives],
+        "steps": [{"phase": s.phase, "action": s.action, "feature": s.feature,
+                   "criterion": s.criterion, "score": finite_or_none(s.score), "reason": s.reason}
+                  for s in msg.steps],
+        "last_demonstration_id": msg.last_demonstration_id,
+    }
+
+
+def execution_view(msg: ExecutionReport) -> dict:
+    return {"execution_id": msg.execution_id, "scene_id": msg.scene_id,
+            "model_revision": int(msg.model_revision), "success": bool(msg.success),
+            "message": msg.message,
+            "placements": [{"block_id": p.block_id, "place_id": p.place_id or None,
+                            "decision": p.decision, "confidence": finite_or_none(p.confidence),
+                            "moved": bool(p.moved), "error": p.error} for p in msg.placements]}
+
+
+class RosGraph:
+    """The session's ``graph``: the world, observer and executor services (blocking calls)."""
+
+    def __init__(self, node: Node, group, timeout: float):
+        self.timeout = timeout
+        self._reset = node.create_client(ResetScene, graph.WORLD_RESET, callback_group=group)
+        self._place = node.create_client(PlaceBlock, graph.WORLD_PLACE, callback_group=group)
+        self._finish = node.create_client(FinishDemonstration, graph.OBSERVER_FINISH,
+                                          callback_group=group)
+        self._judge = node.create_client(Judge, graph.JUDGE, callback_group=group)
+
+    def _call(self, client, request, what):
+        try:
+            return call(client, request, what, self.timeout)
+        except ProtocolError as err:
+            raise GraphError(str(err)) from None
+
+    def reset(self, seed=None, scene=None):
+        request = (ResetScene.Request(use_given_scene=True, scene=scene_to_msg(scene))
+                   if scene is not None else ResetScene.Request(seed=int(seed)))
+        answer = self._call(self._reset, request, "load the scene")
+        if not answer.success:
+            raise GraphError(f"the world refused the scene: {answer.message}")
+        return scene_from_msg(answer.scene)
+
+    def place(self, block_id, place_id):
+        answer = self._call(self._place, PlaceBlock.Request(
+            block_id=block_id, place_id=place_id, placed_by=Placement.PLACED_BY_INSTRUCTOR,
+            use_arm=False), f"place {block_id}")
+        return answer.success, answer.message
+
+    def finish(self):
+        # The observer may still be reading the last placement events (they travel on a
+        # topic, the service answer does not wait for them): retry a bounded number of times.
+        for _ in range(50):
+            answer = self._call(self._finish, FinishDemonstration.Request(instructor="human"),
+                                "finish the demonstration")
+            if answer.success or "not placed" not in answer.message:
+                break
+            threading.Event().wait(0.1)
+        return answer.success, answer.message, answer.demonstration_id
+
+    def judge(self, execution_id, correct, comment):
+        answer = self._call(self._judge, Judge.Request(execution_id=execution_id, correct=correct,
+                                                       comment=comment), "judge the execution")
+        return answer.accepted, answer.message
+
+
+class ConsoleNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__("console", **kwargs)
+        ro = dict(read_only=True)
+        self.declare_parameter("port", 8080, ParameterDescriptor(
+            description="HTTP port on 127.0.0.1 (0: a free one)", **ro))
+        self.declare_parameter("seed", 1, ParameterDescriptor(
+            description="the console's k-th scene is sampled from seed + k", **ro))
+        self.declare_parameter("step_timeout", 120.0, ParameterDescriptor(
+            description="bound in seconds on each service call", **ro))
+        group = ReentrantCallbackGroup()
+        timeout = float(self.get_parameter("step_timeout").value)
+        self.images = ImageStore()
+        self.session = TeachingSession(RosGraph(self, group, timeout),
+                                       seed=self.get_parameter("seed").value,
+                                       wait_timeout=max(300.0, 3 * timeout))
+        port = int(self.get_parameter("port").value)
+        try:
+            self.server = ConsoleServer(self.session, self.images, port=port)
+        except OSError as err:
+            raise OSError(f"127.0.0.1:{port}: {err.strerror or err} (choose another with "
+                          f"-p port:=N, or 0 for a free one)") from None
+        subs = [(SceneMsg, graph.SCENE, self._on_scene, graph.latched()),
+                (Placement, graph.PLACEMENTS, self._on_placement, graph.events()),
+                (Image, graph.SCENE_IMAGE, self._on_image, graph.latched()),
+                (TaskModel, graph.MODEL, self._on_model, graph.latched()),
+                (ExecutionReport, graph.EXECUTIONS, self._on_execution, graph.latched()),
+                (Judgment, graph.JUDGMENTS, self._on_judgment, graph.latched(50)),
+                (SceneMsg, graph.PROPOSAL, self._on_proposal, graph.latched())]
+        for msg_type, topic, callback, qos in subs:
+            self.create_subscription(msg_type, topic, callback, qos, callback_group=group)
+        self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
+        self.thread.start()
+        self.get_logger().info(f"teaching console at {self.server.url}")
+        print(f"teaching console: {self.server.url}", flush=True)
+
+    def _on_scene(self, msg: SceneMsg) -> None:
+        try:
+            scene = scene_from_msg(msg)
+        except ValueError as err:
+            self.get_logger().error(f"ignoring malformed scene {msg.scene_id!r}: {err}")
+            return
+        poses = {o.id: (o.pose.position.x, o.pose.position.y, o.pose.position.z)
+                 for o in list(msg.blocks) + list(msg.places)}
+        self.session.on_scene(scene, _stamp(msg.header), poses, top_view_pixels)
+
+    def _on_placement(self, msg: Placement) -> None:
+        p = msg.final_pose.position
+        self.session.on_placement(msg.scene_id, msg.block_id, msg.placed_by, msg.success,
+                                  _stamp(msg.header), (p.x, p.y, p.z), top_view_pixels)
+
+    def _on_image(self, msg: Image) -> None:
+        if msg.encoding != "rgb8" or len(msg.data) != msg.height * msg.step:
+            self.get_logger().error(f"ignoring a scene image with encoding {msg.encoding!r} "
+                                    f"and {len(msg.data)} bytes (rgb8 expected)")
+            return
+        rows = np.frombuffer(bytes(msg.data), dtype=np.uint8).reshape(msg.height, msg.step)
+        rgb = rows[:, :3 * msg.width].reshape(msg.height, msg.width, 3)
+        key = str(_stamp(msg.header))
+        self.images.add(key, png_bytes(rgb), msg.width, msg.height)
+        self.session.on_image(key, msg.width, msg.height)
+
+    def _on_model(self, msg: TaskModel) -> None:
+        self.session.on_model(model_view(msg))
+
+    def _on_execution(self, msg: ExecutionReport) -> None:
+        self.session.on_execution(execution_view(msg))
+
+    def _on_judgment(self, msg: Judgment) -> None:
+        self.session.on_judgment(msg.execution_id, msg.correct, msg.comment)
+
+    def _on_proposal(self, msg: SceneMsg) -> None:
+        try:
+            self.session.on_proposal(scene_from_msg(msg))
+        except ValueError as err:
+            self.get_logger().error(f"ignoring malformed proposal {msg.scene_id!r}: {err}")
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = ConsoleNode()
+    except OSError as err:   # the port is taken
+        print(f"console: cannot serve the page: {err}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = MultiThreadedExecutor(num_threads=4)
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.server.stop()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

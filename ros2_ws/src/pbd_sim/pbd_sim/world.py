@@ -1,0 +1,279 @@
+"""The tabletop world: a pybullet scene of blocks, places and a Panda arm.
+
+``TabletopWorld`` builds a :class:`~pbd_sim.matching_task.Scene` on the table (see
+:mod:`pbd_sim.layout` for where things go and :mod:`pbd_sim.bodies` for how every
+attribute of Table I looks) and moves blocks onto places, either by hand (the instructor's
+mouse in the paper: the block is lifted out of the world and dropped into a free slot) or
+with the arm (pick, carry, drop into the slot; see :mod:`pbd_sim.arm`).
+
+Where a block is, is read from the physics, never from bookkeeping: a block is *on* a
+place when its center lies inside the place's outline (rectangle or ellipse), it rests on
+the plate (bottom within [-5, +10] mm of the plate's top) and it stands upright (tilted
+less than 20 degrees). Every placement attempt is checked that way afterwards; a move that
+fails (unreachable, missed or dropped block, block outside the place, place full) comes
+back as ``PlacementResult(success=False, message=<reason>)`` and is passed to listeners
+like a successful one, so an observer sees every placement as it happens.
+
+Physics: fixed time step 1/240 s, gravity -9.81 m/s^2; all loops are bounded by step
+counts (no wall-clock timeouts). Headless ``p.DIRECT`` by default, ``gui=True`` for a window.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import pybullet as p
+from pybullet_utils.bullet_client import BulletClient
+
+from . import bodies
+from .arm import PandaArm
+from .layout import BLOCK_EDGE, PLACE_HALF_EXTENTS, PLACE_THICKNESS, Layout, inside_footprint
+from .matching_task import Scene
+
+TIME_STEP = 1.0 / 240.0
+HOVER_Z = 0.15           # m, tool height for carrying (block bottoms clear every top by 7 cm)
+DROP_GAP = 0.003         # m, a block is released this far above the plate
+SETTLE_STEPS = 60        # physics steps after a block is let go
+MAX_TILT_DEG = 20.0
+PLACERS = ("instructor", "robot")
+
+Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
+
+
+@dataclass(frozen=True)
+class PlacementResult:
+    """Outcome of one attempt to put ``block_id`` on ``place_id``.
+
+    ``final_pose`` is the block's (position, quaternion) after the attempt; ``slot`` the drop
+    slot used (None if none was reached); ``steps`` the physics steps the attempt took.
+    """
+
+    success: bool
+    message: str
+    final_pose: Pose
+    block_id: str = ""
+    place_id: str = ""
+    placed_by: str = "instructor"
+    slot: int | None = None
+    steps: int = 0
+
+
+class TabletopWorld:
+    """A pybullet world holding one scene at a time. Use as a context manager or call close()."""
+
+    def __init__(self, gui: bool = False, layout: Layout | None = None):
+        self.layout = layout or Layout()
+        self.bc = BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
+        self.bc.setTimeStep(TIME_STEP)
+        self.bc.setGravity(0, 0, -9.81)
+        if gui:
+            self.bc.configureDebugVisualizer(self.bc.COV_ENABLE_GUI, 0)
+            self.bc.resetDebugVisualizerCamera(1.0, -90, -60, [0.45, -0.04, 0.0])
+        bodies.create_table(self.bc)
+        self.arm = PandaArm(self.bc)
+        self.scene: Scene | None = None
+        self._blocks: dict[str, int] = {}
+        self._places: dict[str, int] = {}
+        self._slot_of: dict[str, tuple[str, int]] = {}   # block id -> (place id, slot)
+        self._listeners: list[Callable[[PlacementResult], None]] = []
+
+    # ---------------------------------------------------------------- lifecycle
+    def close(self) -> None:
+        if self.bc is not None:
+            self.bc.disconnect()
+            self.bc = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def load_scene(self, scene: Scene) -> None:
+        """Remove the previous scene, build ``scene`` (blocks at their homes), arm to HOME."""
+        if len(scene.blocks) > len(self.layout.block_homes):
+            raise ValueError(f"the layout has {len(self.layout.block_homes)} block homes, the "
+                             f"scene {scene.scene_id!r} has {len(scene.blocks)} blocks")
+        if len(scene.places) > len(self.layout.place_centers):
+            raise ValueError(f"the layout has {len(self.layout.place_centers)} places, the "
+                             f"scene {scene.scene_id!r} has {len(scene.places)}")
+        self.arm.reset()
+        for body in list(self._blocks.values()) + list(self._places.values()):
+            self.bc.removeBody(body)
+        self._blocks, self._places, self._slot_of = {}, {}, {}
+        for q, xy in zip(scene.places, self.layout.place_centers):
+            self._places[q.id] = bodies.create_place(self.bc, q, xy)
+        for b, xy in zip(scene.blocks, self.layout.block_homes):
+            body = bodies.create_block(self.bc, b, xy)
+            self.arm.ignore_collisions_with(body)
+            self._blocks[b.id] = body
+        self.scene = scene
+
+    def reset_scene(self) -> None:
+        """Rebuild the current scene: every block back home (the paper's "refreshed" world)."""
+        self.load_scene(self._require_scene())
+
+    # ---------------------------------------------------------------- listeners
+    def add_listener(self, callback: Callable[[PlacementResult], None]) -> None:
+        """Call ``callback(result)`` after every placement attempt, successful or not."""
+        self._listeners.append(callback)
+
+    def remove_listener(self, callback) -> None:
+        self._listeners.remove(callback)
+
+    # ---------------------------------------------------------------- queries
+    def _require_scene(self) -> Scene:
+        if self.scene is None:
+            raise RuntimeError("no scene loaded; call load_scene(scene) first")
+        return self.scene
+
+    def _block_body(self, block_id: str) -> int:
+        self._require_scene()
+        try:
+            return self._blocks[block_id]
+        except KeyError:
+            raise KeyError(f"scene {self.scene.scene_id!r} has no block {block_id!r}; blocks: "
+                           f"{sorted(self._blocks)}") from None
+
+    def block_pose(self, block_id: str) -> Pose:
+        pos, orn = self.bc.getBasePositionAndOrientation(self._block_body(block_id))
+        return tuple(pos), tuple(orn)
+
+    def final_poses(self) -> dict[str, Pose]:
+        return {b: self.block_pose(b) for b in self._blocks}
+
+    def place_center(self, place_id: str) -> tuple[float, float]:
+        index = [q.id for q in self._require_scene().places].index(place_id)
+        return self.layout.place_centers[index]
+
+    def location_of(self, block_id: str) -> str | None:
+        """The place the block rests on (module docstring), or None."""
+        scene = self._require_scene()
+        (x, y, z), orn = self.block_pose(block_id)
+        block = scene.block(block_id)
+        up = np.array(self.bc.getMatrixFromQuaternion(orn)).reshape(3, 3)[2, 2]
+        if up < np.cos(np.radians(MAX_TILT_DEG)):
+            return None
+        bottom = z - BLOCK_EDGE[block.attributes["size"]] / 2
+        if not -0.005 <= bottom - PLACE_THICKNESS <= 0.010:
+            return None
+        for q, (cx, cy) in zip(scene.places, self.layout.place_centers):
+            half = PLACE_HALF_EXTENTS[q.attributes["size"]]
+            if inside_footprint(x - cx, y - cy, q.attributes["outside_shape"], half):
+                return q.id
+        return None
+
+    def final_places(self) -> dict[str, str | None]:
+        """Block id -> the place it rests on (or None), for every block, in scene order."""
+        return {b.id: self.location_of(b.id) for b in self._require_scene().blocks}
+
+    def render(self, view: str = "top", width: int = 800, height: int = 600) -> np.ndarray:
+        from .render import render
+        return render(self.bc, view, width, height)
+
+    # ---------------------------------------------------------------- acting
+    def _free_slot(self, place_id: str, block_id: str) -> int | None:
+        taken = {s for b, (pid, s) in self._slot_of.items() if pid == place_id and b != block_id}
+        for s in range(self.layout.n_slots):
+            if s not in taken:
+                return s
+        return None
+
+    def _settle(self, n: int = SETTLE_STEPS) -> int:
+        for _ in range(n):
+            self.bc.stepSimulation()
+        return n
+
+    def place_block(self, block_id: str, place_id: str, placed_by: str = "instructor",
+                    use_arm: bool = False) -> PlacementResult:
+        """Put a block into the first free drop slot of a place and check where it ended.
+
+        Unknown ids or ``placed_by`` raise; everything that can go wrong in the world is
+        returned as a failed :class:`PlacementResult` with the reason.
+        """
+        body = self._block_body(block_id)
+        scene = self.scene
+        if place_id not in self._places:
+            raise KeyError(f"scene {scene.scene_id!r} has no place {place_id!r}; places: "
+                           f"{sorted(self._places)}")
+        if placed_by not in PLACERS:
+            raise ValueError(f"placed_by must be one of {PLACERS}, not {placed_by!r}")
+        slot = self._free_slot(place_id, block_id)
+        if slot is None:
+            return self._report(False, f"place {place_id} is full ({self.layout.n_slots} "
+                                       f"slots)", block_id, place_id, placed_by, None, 0)
+        index = [q.id for q in scene.places].index(place_id)
+        sx, sy = self.layout.slots(index)[slot]
+        h = BLOCK_EDGE[scene.block(block_id).attributes["size"]]
+        self._slot_of.pop(block_id, None)  # it leaves wherever it was
+        if use_arm:
+            ok, message, steps = self._carry(body, h, (sx, sy))
+        else:
+            self.bc.resetBasePositionAndOrientation(
+                body, [sx, sy, PLACE_THICKNESS + h / 2 + DROP_GAP], [0, 0, 0, 1])
+            self.bc.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
+            ok, message, steps = True, "", self._settle()
+        if ok:
+            where = self.location_of(block_id)
+            if where == place_id:
+                self._slot_of[block_id] = (place_id, slot)
+                message = f"{block_id} placed on {place_id} (slot {slot}) by {placed_by}"
+            else:
+                (x, y, z), _ = self.block_pose(block_id)
+                ok = False
+                message = (f"{block_id} came to rest at ({x:.3f}, {y:.3f}, {z:.3f}) m, "
+                           + (f"on {where}" if where else "on no place")
+                           + f", not on {place_id}")
+        return self._report(ok, message, block_id, place_id, placed_by, slot if ok else None,
+                            steps)
+
+    def _report(self, ok, message, block_id, place_id, placed_by, slot, steps):
+        result = PlacementResult(ok, message, self.block_pose(block_id), block_id, place_id,
+                                 placed_by, slot, steps)
+        for callback in list(self._listeners):
+            callback(result)
+        return result
+
+    def _carry(self, body: int, h: float, slot_xy) -> tuple[bool, str, int]:
+        """Pick ``body`` (height h) with the arm and drop it at ``slot_xy``: (ok, reason, steps)."""
+        arm, steps = self.arm, 0
+        (bx, by, bz), _ = self.bc.getBasePositionAndOrientation(body)
+        top = bz + h / 2
+        pick = [bx, by, top]
+        drop = [slot_xy[0], slot_xy[1], PLACE_THICKNESS + h + DROP_GAP]
+
+        def go(goal, what):
+            nonlocal steps
+            r = arm.move_to(goal)
+            steps += r.steps
+            return None if r.success else f"{what}: {r.message}"
+
+        for goal, what in (([bx, by, HOVER_Z], "approach"), (pick, "descend to block")):
+            err = go(goal, what)
+            if err:
+                return False, err, steps
+        g = arm.grasp(body, top)
+        if not g.success:
+            go([bx, by, HOVER_Z], "retreat")
+            return False, f"grasp: {g.message}", steps
+        err = go([bx, by, HOVER_Z], "lift")
+        if err is None:
+            err = go([drop[0], drop[1], HOVER_Z], "carry")
+            if err is None:
+                err = go(drop, "lower into slot")
+        if err is None:
+            held = np.array(self.bc.getBasePositionAndOrientation(body)[0])
+            if np.linalg.norm(held + [0, 0, h / 2] - arm.tool_position()) > 0.01:
+                err = "dropped: the block came off the suction pad while carrying"
+        if err is not None:
+            # Put the block back where it was picked rather than dropping it mid-air.
+            back = go([bx, by, HOVER_Z], "return") or go(pick, "return")
+            arm.release()
+            steps += self._settle()
+            go([bx, by, HOVER_Z], "retreat")
+            return False, err + (f"; {back}" if back else "; block put back"), steps
+        arm.release()
+        steps += self._settle()
+        go([drop[0], drop[1], HOVER_Z], "retreat")
+        return True, "", steps

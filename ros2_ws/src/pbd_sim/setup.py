@@ -1,0 +1,39 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'pbd_sim'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    package_data={'pbd_sim': ['console/static/*']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='PbD maintainers',
+    maintainer_email='pbd@example.org',
+    description='Matching-task domain, pybullet world and simulation nodes for programming by demonstration.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'world = pbd_sim.nodes.world_node:main',
+            'observer = pbd_sim.nodes.observer_node:main',
+            'executor = pbd_sim.nodes.executor_node:main',
+            'instructor = pbd_sim.nodes.instructor_node:main',
+            'console = pbd_sim.nodes.console_node:main',
+        ],
+        'pbd.commands': [
+            'render = pbd_sim.commands.render',
+            'teach = pbd_sim.commands.teach',
+            'experiment = pbd_sim.commands.experiment',
+            'compare = pbd_sim.commands.compare',
+        ],
+    },
+)

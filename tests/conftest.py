@@ -1,0 +1,199 @@
+"""Fixtures shared by every test folder (keep this small and general).
+
+ROS isolation: each pytest session takes a DDS domain of its own, so that test runs
+happening at once on this machine never see each other's nodes. The domain is claimed
+with an exclusive lock file (/tmp/pbd-ros-domain-<id>.lock) held for the whole
+session, and discovery is kept on this host (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
+Both are set in os.environ before any test imports rclpy, so the test process and
+every child process it starts use them. A set PBD_TEST_ROS_DOMAIN_ID is used instead of
+claiming one (so a pytest run started by a test shares its parent's domain).
+"""
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+# Domains 1..101 are valid with every RMW on Linux (0 is everyone's default: not used).
+_DOMAINS = range(1, 102)
+_domain_lock = None
+
+
+def _claim_ros_domain() -> int:
+    """Lock and return a free ROS_DOMAIN_ID, starting from a pid-dependent one."""
+    global _domain_lock
+    start = os.getpid() % len(_DOMAINS)
+    for k in range(len(_DOMAINS)):
+        domain = _DOMAINS[(start + k) % len(_DOMAINS)]
+        handle = open(Path(tempfile.gettempdir()) / f"pbd-ros-domain-{domain}.lock", "w")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        _domain_lock = handle  # held (open) until the session's process ends
+        return domain
+    raise RuntimeError("every ROS domain 1..101 is locked by another test session")
+
+
+def pytest_configure(config):
+    if "PBD_TEST_ROS_DOMAIN_ID" not in os.environ:
+        os.environ["PBD_TEST_ROS_DOMAIN_ID"] = str(_claim_ros_domain())
+    os.environ["ROS_DOMAIN_ID"] = os.environ["PBD_TEST_ROS_DOMAIN_ID"]
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ.pop("ROS_STATIC_PEERS", None)
+
+
+class Child:
+    """A child process whose stdout and stderr go to one file, read back at will.
+
+    A file, not a pipe, so that a chatty child can never block on a full pipe while
+    the test is waiting for something else.
+    """
+
+    def __init__(self, cmd, log_path: Path, env=None, cwd=None):
+        self.cmd = [str(c) for c in cmd]
+        self.log_path = log_path
+        self._log = open(log_path, "wb")
+        self.popen = subprocess.Popen(self.cmd, stdin=subprocess.DEVNULL, stdout=self._log,
+                                      stderr=subprocess.STDOUT, env=env, cwd=cwd)
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    def output(self) -> str:
+        return self.log_path.read_text(encoding="utf-8", errors="replace")
+
+    def wait_for_output(self, text: str, timeout: float = 30.0) -> str:
+        """Wait until ``text`` appears in the output; fail with the output so far."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            out = self.output()
+            if text in out:
+                return out
+            if self.popen.poll() is not None:
+                out = self.output()
+                if text in out:
+                    return out
+                raise AssertionError(f"{self.cmd} exited ({self.popen.returncode}) before "
+                                     f"printing {text!r}; output:\n{out}")
+            time.sleep(0.05)
+        raise AssertionError(f"{self.cmd} did not print {text!r} in {timeout} s; "
+                             f"output:\n{self.output()}")
+
+    def wait(self, timeout: float = 60.0) -> int:
+        """The exit code; fail (and kill it) if it does not exit within ``timeout``."""
+        try:
+            return self.popen.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.stop()
+            raise AssertionError(f"{self.cmd} still running after {timeout} s; "
+                                 f"output:\n{self.output()}") from None
+
+    def send_signal(self, signum: int) -> None:
+        if self.popen.poll() is None:
+            self.popen.send_signal(signum)
+
+    def stop(self, grace: float = 10.0) -> int:
+        """SIGINT, then SIGKILL after ``grace`` seconds; returns the exit code."""
+        if self.popen.poll() is None:
+            self.popen.send_signal(signal.SIGINT)
+            try:
+                self.popen.wait(grace)
+            except subprocess.TimeoutExpired:
+                self.popen.kill()
+                self.popen.wait()
+        self._log.close()
+        return self.popen.returncode
+
+
+@contextlib.contextmanager
+def _spawner(directory: Path):
+    children: list[Child] = []
+
+    def start(cmd, env=None, cwd=None) -> Child:
+        log = directory / f"child-{len(children)}-{Path(str(cmd[0])).name}.log"
+        child = Child(cmd, log, env=env, cwd=cwd)
+        children.append(child)
+        return child
+
+    start.python = lambda script, *args, **kw: start([sys.executable, script, *args], **kw)
+    try:
+        yield start
+    finally:
+        for child in reversed(children):
+            child.stop()
+
+
+@pytest.fixture
+def spawn(tmp_path):
+    """Start child processes with this session's environment; all stopped at teardown.
+
+    ``spawn(cmd, env=None, cwd=None)`` returns a :class:`Child`; ``cmd`` is a list.
+    ``spawn.python(script, *args)`` runs a Python script with this interpreter.
+    """
+    with _spawner(tmp_path) as start:
+        yield start
+
+
+@pytest.fixture(scope="module")
+def module_spawn(tmp_path_factory):
+    """:func:`spawn` for children that serve every test of a module."""
+    with _spawner(tmp_path_factory.mktemp("children")) as start:
+        yield start
+
+
+@pytest.fixture(scope="session")
+def pbd_exe() -> str:
+    """The installed ``pbd`` console script (what ``ros2 run pbd_learner pbd`` runs).
+
+    Tests run it rather than ./pbd so that they use the build they were started with
+    (./pbd would first rebuild the workspace if its sources changed).
+    """
+    from ament_index_python.packages import get_package_prefix
+    exe = Path(get_package_prefix("pbd_learner")) / "lib" / "pbd_learner" / "pbd"
+    assert exe.is_file(), f"{exe} missing: run scripts/bootstrap.sh and source scripts/env.sh"
+    return str(exe)
+
+
+@pytest.fixture(scope="module")
+def ros_node():
+    """An rclpy node in a context of its own for the tests of one module."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node(f"pytest_{os.getpid()}", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    node.executor_for_tests = executor
+    try:
+        yield node
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        context.try_shutdown()
+
+
+@pytest.fixture
+def spin_until(ros_node):
+    """``spin_until(condition, timeout=30)``: spin ``ros_node`` until ``condition()`` is
+    true (returns True) or ``timeout`` seconds pass (returns False)."""
+    def spin(condition, timeout: float = 30.0) -> bool:
+        end = time.monotonic() + timeout
+        while not condition():
+            if time.monotonic() >= end:
+                return False
+            ros_node.executor_for_tests.spin_once(timeout_sec=0.05)
+        return True
+    return spin

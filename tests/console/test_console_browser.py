@@ -1,0 +1,137 @@
+"""End to end: a person teaches the paper's first task through the console in Chromium.
+
+The real graph runs as processes (``pbd launch pbd_sim console.launch.yaml``: world,
+observer, learner, executor, console) in this session's ROS domain; headless Chromium
+from Debian (/usr/bin/chromium, driven by Selenium through /usr/bin/chromedriver) opens
+two tabs of the page. Tab A teaches task1 by clicking block then place cards (once on
+the world's picture, once by dragging cards), with the right place computed from the rule and the attributes the page shows; the test asserts
+on what the page shows: moves in both tabs, refused bad input, the subset and the
+number of demonstrations after Finish, the execution with its pictures, and the verdict.
+It judges each execution with the rule (as the scripted instructor does) and repeats
+until the robot is right.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from console_browser import (CHROMEDRIVER, CHROMIUM, PBD, ConsolePage, console_url,  # noqa: E402
+                             launch_command, start_browser)
+
+MAX_DEMONSTRATIONS = 12
+
+
+
+@pytest.fixture(scope="module")
+def url(module_spawn, tmp_path_factory):
+    assert CHROMIUM.exists() and CHROMEDRIVER.exists(), \
+        "needs Debian's chromium and chromium-driver (scripts/bootstrap.sh installs them)"
+    assert PBD.exists(), "build the workspace first (scripts/bootstrap.sh)"
+    db = tmp_path_factory.mktemp("console") / "learner.sqlite3"
+    graph = module_spawn(launch_command(db))
+    return console_url(graph.wait_for_output("teaching console: http", timeout=120))
+
+
+@pytest.fixture(scope="module")
+def tabs(url):
+    driver = start_browser()
+    try:
+        driver.get(url)
+        a = ConsolePage(driver, driver.current_window_handle)
+        driver.switch_to.new_window("tab")
+        driver.get(url)
+        b = ConsolePage(driver, driver.current_window_handle)
+        for tab in (a, b):
+            tab.wait(lambda: tab.text("#connection") == "live", "the live event stream")
+        yield a, b
+    finally:
+        driver.quit()
+
+
+def test_teach_task1_by_clicking_until_the_robot_is_right(tabs):
+    from pbd_sim.matching_task import PAPER_TASK, demonstrate, judge
+
+    a, b = tabs
+    # Bad input before any scene: nothing to finish, no such execution.
+    a.click("#finish")
+    a.wait(lambda: "no demonstration in progress" in a.message(), "refusal of Finish")
+    a.post_from_page("judge", {"execution_id": "exec-42", "correct": True})
+    a.wait(lambda: "unknown execution 'exec-42'" in a.message(), "refusal of the judgment")
+
+    a.click("#new-scene")
+    a.wait(lambda: a.phase() == "demonstrating" and a.css("#blocks .card"), "the first scene")
+    verdicts = []
+    for n in range(1, MAX_DEMONSTRATIONS + 1):
+        a.wait(lambda: a.phase() == "demonstrating", f"scene {n} ready for demonstrating")
+        scene = a.shown_scene()
+        assert len(scene.blocks) == 5 and len(scene.places) == 4
+        # every Table I attribute (with the ten redundant ones) is on every card
+        assert all(len(o.attributes) == 15 for o in scene.blocks + scene.places)
+        b.wait(lambda: b.scene_id() == scene.scene_id, "the same scene in the second tab")
+        target = demonstrate(scene, PAPER_TASK)
+        first, *rest = list(target.items())
+
+        if n == 1:
+            # Finish with no move, a place that does not exist: refused, nothing changes.
+            a.click("#finish")
+            a.wait(lambda: "no block has been placed yet" in a.message(), "refusal of Finish")
+            a.post_from_page("move", {"block": first[0], "place": "p9"})
+            a.wait(lambda: "there is no place 'p9'" in a.message(), "refusal of the place")
+            assert a.moves() == []
+            # A move in tab A appears in tab B; a move made in B appears in A.
+            a.move(*first)
+            b.wait(lambda: b.moves() == [first], "tab A's move in tab B")
+            a.focus()
+            a.click(f'#blocks .card[data-id="{first[0]}"]')   # a block already placed
+            a.click(f'#places .card[data-id="{rest[0][1]}"]')
+            a.wait(lambda: f"{first[0]} is already on {first[1]}" in a.message(),
+                   "refusal of a placed block")
+            b.move(*rest[0])
+            a.wait(lambda: a.moves() == [first, rest[0]], "tab B's move in tab A")
+            # Undo the last move (made in B) from A, and B follows.
+            a.click("#undo")
+            a.wait(lambda: a.moves() == [first], "the undone move gone")
+            b.wait(lambda: b.moves() == [first], "the undone move gone in tab B")
+            for block, place in rest:
+                a.move(block, place)
+        else:
+            # the second demonstration on the picture, the third by dragging cards
+            how = {2: a.move_on_picture, 3: a.move_by_drag}.get(n, a.move)
+            for block, place in target.items():
+                how(block, place)
+        assert sorted(a.moves()) == sorted(target.items())
+
+        a.click("#finish")
+        # The model panel updates: the learner counted this demonstration.
+        a.wait(lambda: a.demonstrations() == n and a.subset(), f"model after demonstration {n}")
+        subset = a.subset()
+        b.wait(lambda: b.demonstrations() == n and b.subset() == subset, "the model in tab B")
+        assert a.text("#train") == "100 %"
+        assert a.text("#tree") not in ("", "(no model yet)")
+        # The robot executes in a refreshed scene; the page shows it.
+        a.wait(lambda: a.phase() == "judging", f"execution after demonstration {n}")
+        shown = a.wait(lambda: (lambda e: e if e and e["scene"] and len(e["pictures"]) == 2
+                                else None)(a.execution()), "execution panel with pictures")
+        assert set(shown["placements"]) == {blk.id for blk in shown["scene"].blocks}
+        final = dict(shown["placements"])
+        right = all(ok for _, ok, _ in judge(shown["scene"], PAPER_TASK, final))
+        a.click("#judge-correct" if right else "#judge-wrong")
+        verdict = "correct" if right else "wrong"
+        a.wait(lambda: f"judged {verdict}" in a.message(), "the judgment accepted")
+        b.wait(lambda: b.attribute("#current-execution", "data-execution") == shown["id"]
+               and f"judged {verdict}" in b.text("#current-execution .verdict"),
+               "the verdict in tab B")
+        verdicts.append(verdict)
+        if right:
+            assert "has learned the task" in a.message()
+            break
+    assert verdicts[-1] == "correct", f"not learned in {MAX_DEMONSTRATIONS}: {verdicts}"
+    print(f"learned after {len(verdicts)} demonstrations (verdicts {verdicts}); "
+          f"subset {subset}")
+    # A judged execution cannot be judged again.
+    a.post_from_page("judge", {"execution_id": shown["id"], "correct": True})
+    a.wait(lambda: f"execution {shown['id']} was already judged" in a.message(),
+           "refusal of a second judgment")

@@ -1,0 +1,88 @@
+"""pbd judge against a real Judge server; pbd subset against a real latched model."""
+import subprocess
+from pathlib import Path
+
+import yaml
+from pbd_msgs.msg import FeatureSubset, TaskModel
+
+from pbd_learner.commands.subset import format_subset
+
+HERE = Path(__file__).parent
+
+
+def run(cmd, timeout=60):
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+
+
+def test_judge_accepted_then_refused(spawn, pbd_exe):
+    server = spawn.python(HERE / "judge_server.py", "exec-1")
+    server.wait_for_output("ready")
+    first = run([pbd_exe, "judge", "exec-1", "--wrong", "--comment", "blue on red",
+                 "--wait", "30"])
+    assert first.returncode == 0, first.stderr
+    assert yaml.safe_load(first.stdout) == {"accepted": True,
+                                            "message": "execution exec-1 judged wrong"}
+    server.wait_for_output("judged exec-1 wrong blue on red")
+    again = run([pbd_exe, "judge", "exec-1", "--correct", "--wait", "30"])
+    assert again.returncode == 1, again.stderr
+    assert yaml.safe_load(again.stdout)["accepted"] is False
+    unknown = run([pbd_exe, "judge", "exec-9", "--correct", "--wait", "30"])
+    assert unknown.returncode == 1
+    assert "unknown or already judged" in yaml.safe_load(unknown.stdout)["message"]
+
+
+def test_judge_without_service_exits_2(pbd_exe):
+    out = run([pbd_exe, "judge", "exec-1", "--correct", "--wait", "1"])
+    assert out.returncode == 2 and out.stdout == ""
+    assert "no /pbd/judge service" in out.stderr
+
+
+def test_judge_needs_a_verdict(pbd_exe):
+    out = run([pbd_exe, "judge", "exec-1"])
+    assert out.returncode == 2 and "--correct" in out.stderr  # argparse usage error
+
+
+def _model():
+    return TaskModel(revision=3, strategy="paper", subset=["object.color", "place.color"],
+                     scores=[0.9183, 0.5], train_accuracy=1.0, has_test_accuracy=True,
+                     test_accuracy=0.75, demonstrations=3, converged=False,
+                     alternatives=[FeatureSubset(features=["object.shape", "place.shape"])])
+
+
+def test_format_subset_lists_what_the_learner_holds():
+    expected = (
+        "revision:        3\n"
+        "strategy:        paper\n"
+        "subset:          object.color (0.918), place.color (0.500)\n"
+        "train accuracy:  1.000\n"
+        "test accuracy:   0.750 (previous model on the newest demonstration)\n"
+        "demonstrations:  3\n"
+        "converged:       no\n"
+        "alternatives:\n"
+        "  - object.shape, place.shape\n")
+    assert format_subset(_model()) == expected
+
+
+def test_format_subset_of_a_first_model():
+    text = format_subset(TaskModel(revision=1, subset=["a"], demonstrations=1))
+    assert "subset:          a\n" in text  # no scores: names only
+    assert "test accuracy:   n/a (first demonstration)" in text
+    assert "alternatives:    none" in text
+
+
+def test_subset_reads_the_latched_model(spawn, pbd_exe):
+    fields = ("{revision: 3, strategy: paper, subset: [object.color, place.color], "
+              "scores: [0.9183, 0.5], train_accuracy: 1.0, has_test_accuracy: true, "
+              "test_accuracy: 0.75, demonstrations: 3, "
+              "alternatives: [{features: [object.shape, place.shape]}]}")
+    pub = spawn.python(HERE / "latched_publisher.py", "/pbd/model", "pbd_msgs/msg/TaskModel",
+                       fields)
+    pub.wait_for_output("ready")
+    out = run([pbd_exe, "subset", "--wait", "30"])
+    assert out.returncode == 0, out.stderr
+    assert out.stdout == format_subset(_model())
+
+
+def test_subset_without_model_exits_1(pbd_exe):
+    out = run([pbd_exe, "subset", "--wait", "1"])
+    assert out.returncode == 1 and "no model on /pbd/model" in out.stderr
