@@ -4,7 +4,7 @@
 SHELL := /bin/bash
 RUN := source scripts/env.sh &&
 
-.PHONY: help bootstrap build demo test test-fast bench experiments pictures clean
+.PHONY: help bootstrap build demo test bench experiments pictures console-pictures teach clean
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
@@ -15,7 +15,7 @@ bootstrap: ## Create .venv, install ROS 2 Jazzy + dependencies, fix up CMake, co
 build: bootstrap ## Rebuild ros2_ws when its sources changed (same as bootstrap)
 
 demo: bootstrap ## Run the whole node graph teaching the paper's first task, headless
-	@$(RUN) pbd launch pbd_sim teach.launch.yaml
+	@./pbd launch pbd_sim teach.launch.yaml log_level:=warn $(ARGS)
 
 test: bootstrap ## Run every test (unit, simulator, DDS integration)
 	@$(RUN) python -m pytest tests -q
@@ -24,10 +24,16 @@ bench: bootstrap ## Run the benchmarks (speed, as ratios against a baseline run)
 	@$(RUN) for b in benchmarks/bench_*.py; do echo "== $$b"; python $$b || exit 1; done
 
 experiments: bootstrap ## Reproduce the paper's experiments and the strategy comparison into results/
-	@$(RUN) pbd experiment all --out results/paper && pbd compare --out results/beyond
+	@./pbd experiment all --out results/paper && ./pbd compare --out results/beyond
 
-pictures: bootstrap ## Render the README pictures into docs/images/
-	@$(RUN) pbd render --seed 1 --out docs/images
+pictures: bootstrap ## Render the README pictures of the scene into docs/images/
+	@./pbd render --seed 1 --out docs/images
+
+console-pictures: bootstrap ## Screenshots of the teaching console from a real run (needs chromium)
+	@$(RUN) python tests/console/make_screenshots.py
+
+teach: bootstrap ## Teach by hand in the browser console (prints its URL)
+	@./pbd teach $(ARGS)
 
 clean: ## Remove the build (keeps .venv)
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

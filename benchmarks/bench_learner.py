@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import os
 import platform
 import statistics
 import sys
@@ -80,6 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, help="also write a Markdown report here")
     args = parser.parse_args(argv)
 
+    load = os.getloadavg()[0]   # the machine may be shared: say how busy it was
     loop = bench_loop_update(args.seeds, args.repeats)
     cm = bench_cmim(2000, 200, 10, seed=0)
     lines = ["# Learning-core benchmarks", "",
@@ -88,10 +90,12 @@ def main(argv: list[str] | None = None) -> int:
              "    PYTHONPATH=ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim \\",
              "        python benchmarks/bench_learner.py --out results/paper/benchmarks.md", "",
              f"Machine: {platform.processor() or platform.machine()}, Python "
-             f"{platform.python_version()}, numpy {np.__version__}.", "",
+             f"{platform.python_version()}, numpy {np.__version__}, {os.cpu_count()} cores, "
+             f"1-minute load average {load:.2f} at the start.", "",
              "## One loop update after 24 demonstrations (30 features, strategy `paper`)", "",
              "Time of the 25th `add_demonstration` (best of "
-             f"{args.repeats} repeats per seed), over {args.seeds} seeds. Target: well under 10 ms.",
+             f"{args.repeats} repeats per seed), over {args.seeds} seeds. "
+             "Target: well under 10 ms.",
              "", "| instructor | seeds | median (ms) | worst seed (ms) |", "|---|---|---|---|"]
     for r in loop:
         lines.append(f"| {r['instructor']} | {r['seeds']} | {r['median_ms']:.2f} | "

@@ -7,6 +7,7 @@ from pbd_learner.active import (apply_feature_answer, choose_feature_question,
                                 choose_query, expected_survivors, partition_entropy,
                                 predicted_assignment)
 from pbd_learner.dataset import Dataset
+from pbd_learner.id3 import DecisionTree
 from pbd_learner.strategy import make_strategy
 
 
@@ -69,3 +70,65 @@ def test_exact_strategy_uses_feature_answers():
     ref = strategy.refine(data, None, None)
     assert ref.subset == ("x1", "x2") and ref.alternatives == ()
     assert ref.train_accuracy == 1.0
+
+
+def test_survival_criterion_prefers_the_query_that_eliminates_most():
+    from pbd_learner.active import choose_query_by_survival
+    # three candidates (also the three possible truths). Query 0: whatever the truth,
+    # only it survives. Query 1: nobody is ever eliminated. Query 2: one candidate
+    # (abstaining) always survives besides the truth.
+    eye = np.eye(3, dtype=bool)
+    q0 = eye
+    q1 = np.ones((3, 3), dtype=bool)
+    q2 = eye.copy()
+    q2[:, 2] = True
+    choice = choose_query_by_survival(np.stack([q1, q2, q0]))
+    assert choice.index == 2 and choice.expected_survivors == 1.0
+    # mean survivors: q1 = 3, q2 = (2 + 2 + 1) / 3
+    assert choose_query_by_survival(np.stack([q1, q2])).index == 1
+    assert np.isclose(choose_query_by_survival(np.stack([q2])).expected_survivors, 5 / 3)
+    # equal scores: the first
+    assert choose_query_by_survival(np.stack([q0, q0])).index == 0
+    with pytest.raises(ValueError):
+        choose_query_by_survival(np.ones((2, 3, 4), dtype=bool))
+
+
+def test_scene_proposal_on_the_matching_task_returns_a_pool_index():
+    from pbd_sim import matching_task as mt
+    from pbd_sim.experiments.beyond import forced_labels, propose_scene
+    rule = mt.PAPER_TASK
+    rng = np.random.default_rng(4)
+    data = Dataset.empty(mt.FEATURE_NAMES)
+    rec = mt.demonstration_record(mt.sample_scene(rule, rng), rule)
+    data.append(rec["features"], rec["instances"], rec["labels"])
+    ref = make_strategy("exact").refine(data, None, None)
+    assert ref.alternatives   # ambiguous after one demonstration
+    # forced labels reproduce the demonstrated labels on the demonstrated rows
+    assert (forced_labels(data, ref.subset, data.X) == data.y).all()
+    pool = [mt.sample_scene(rule, rng) for _ in range(6)]
+    cands = [ref.subset, *ref.alternatives]
+    idx, score = propose_scene(data, cands, pool)
+
+    def mean_survivors(scene):
+        """Reference: append the scene labelled as each candidate's tree predicts, and
+        count the candidates still consistent (literal pairwise definition)."""
+        rows = [r[2] for r in mt.instances(scene, {b.id: scene.places[0].id
+                                                   for b in scene.blocks})]
+        codes = data.encode(rows)
+        total = 0
+        for h in cands:
+            proba = DecisionTree.fit(data, h).predict_proba(codes).reshape(-1, 4)
+            labels = np.zeros_like(proba, dtype=int)
+            labels[np.arange(len(proba)), proba.argmax(axis=1)] = 1
+            X = np.vstack([data.X, codes])
+            y = np.concatenate([data.y, labels.reshape(-1)])
+            for g in cands:
+                cols = data.index(g)
+                P = {tuple(r) for r in X[y == 1][:, cols]}
+                N = {tuple(r) for r in X[y == 0][:, cols]}
+                total += not (P & N)
+        return total / len(cands)
+
+    ref_scores = [mean_survivors(s) for s in pool]
+    assert np.isclose(score, ref_scores[idx])
+    assert idx == int(np.argmin(ref_scores))

@@ -89,6 +89,55 @@ def test_a_person_demonstrates_and_judges_by_hand(graph_nodes, graph_client):
     assert not again.accepted and "already judged" in again.message
 
 
+def test_a_person_teaches_with_the_command_line(graph_nodes, graph_client):
+    """pbd scene / place / finish / judge / subset: the instructor's part from a shell."""
+    import subprocess
+
+    from pbd_sim.matching_task import PAPER_TASK, demonstrate, scene_from_seed
+
+    def pbd(*args):
+        return subprocess.run([str(PBD), *args], capture_output=True, text=True, timeout=120)
+
+    shown = pbd("scene", "--seed", "77")
+    assert shown.returncode == 0, shown.stderr
+    # The world samples the same scene as the library does from that seed.
+    scene = scene_from_seed(PAPER_TASK, 77)
+    for block in scene.blocks:
+        assert f"{block.id} " in shown.stdout
+        assert f"background_color={block.attributes['background_color']}" in shown.stdout
+
+    early = pbd("finish")
+    assert early.returncode == 1 and "no block has been placed" in early.stdout
+
+    bad = pbd("place", scene.blocks[0].id, "p9")
+    assert bad.returncode == 1 and "no place 'p9'" in bad.stdout
+    for block_id, place_id in demonstrate(scene, PAPER_TASK).items():
+        placed = pbd("place", block_id, place_id)
+        assert placed.returncode == 0 and placed.stdout.startswith("placed: "), placed.stdout
+    for _ in range(50):
+        sent = pbd("finish")
+        if sent.returncode == 0:
+            break
+    assert sent.returncode == 0, sent.stdout
+    demo_id = sent.stdout.split()[2].rstrip(":")
+
+    model = graph_client.wait_model(lambda m: m.last_demonstration_id == demo_id)
+    assert graph_client.spin_until(
+        lambda: any(r.model_revision == model.revision for r in graph_client.executions), 120)
+    report = [r for r in graph_client.executions if r.model_revision == model.revision][-1]
+
+    summary = pbd("subset")
+    assert summary.returncode == 0, summary.stderr
+    for feature in model.subset:
+        assert feature in summary.stdout
+    assert f"demonstrations:  {model.demonstrations}" in summary.stdout
+
+    verdict = pbd("judge", report.execution_id, "--wrong", "--comment", "from the shell")
+    assert verdict.returncode == 0 and "accepted: true" in verdict.stdout
+    unknown = pbd("judge", "exec-does-not-exist", "--correct")
+    assert unknown.returncode == 1 and "unknown execution id" in unknown.stdout
+
+
 def test_scripted_instructor_teaches_to_convergence_while_recorded(
         graph_nodes, graph_client, spawn, tmp_path):
     from rosbags.highlevel import AnyReader
@@ -122,7 +171,8 @@ def test_scripted_instructor_teaches_to_convergence_while_recorded(
     for topic in ("/pbd/scene", "/pbd/placements", "/pbd/demonstrations", "/pbd/model",
                   "/pbd/executions", "/pbd/judgments"):
         assert counts.get(topic, 0) > 0, f"{topic} missing from the bag: {counts}"
+    assert "/pbd/scene_image" not in counts      # pictures are left out by default
     n = len(lines)
-    # Every demonstration of the instructor (plus the by-hand one) is in the bag once.
-    assert counts["/pbd/demonstrations"] == n + 1
+    # Every demonstration of the instructor (plus the two by-hand ones) is in the bag once.
+    assert counts["/pbd/demonstrations"] == n + 2
     assert counts["/pbd/placements"] >= 5 * n

@@ -95,7 +95,8 @@ def test_blanket_relation_against_reference_on_random_data():
             continue
         for q in order[i + 1:]:
             if not blanket[q] and su_y[q] > 0:
-                if su_y[p] >= su_y[q] and ref_su(X[:, names.index(p)], X[:, names.index(q)]) > su_y[q]:
+                su_pq = ref_su(X[:, names.index(p)], X[:, names.index(q)])
+                if su_y[p] >= su_y[q] and su_pq > su_y[q]:
                     blanket[q] = p
     assert dict(zip(red.features, red.blanket)) == blanket
     assert blanket["x4"] == "x0" and "x0" in red.predominant   # the noisy copy is redundant

@@ -25,7 +25,8 @@ def ref_mi(x, y):
 def ref_cmi(x, y, z_rows):
     """Eq. 2 term by term: sum_z p(z) I(X; Y | Z = z), each I from scikit-learn."""
     z_keys = [repr(tuple(r)) if isinstance(r, (list, tuple)) else repr(r) for r in z_rows]
-    x, y, z_keys = np.asarray([repr(v) for v in x]), np.asarray([repr(v) for v in y]), np.asarray(z_keys)
+    x, y = np.asarray([repr(v) for v in x]), np.asarray([repr(v) for v in y])
+    z_keys = np.asarray(z_keys)
     total = 0.0
     for key in set(z_keys.tolist()):
         m = z_keys == key

@@ -31,6 +31,9 @@ setup(
         ],
         'pbd.commands': [
             'render = pbd_sim.commands.render',
+            'scene = pbd_sim.commands.scene',
+            'place = pbd_sim.commands.place',
+            'finish = pbd_sim.commands.finish',
             'teach = pbd_sim.commands.teach',
             'experiment = pbd_sim.commands.experiment',
             'compare = pbd_sim.commands.compare',

@@ -17,6 +17,11 @@ Scoring a query whose predicted outcomes split ``H`` (uniform prior) into groups
 most even split maximises it. Ties (within 1e-12) go to the lower expected number of
 survivors, then to the first query in the given order, so choices are deterministic.
 
+When candidates can abstain (a hypothesis that has not seen the values a query shows
+predicts nothing definite), grouping by predicted outcome over-counts differences;
+:func:`choose_query_by_survival` instead simulates each candidate's answer and counts the
+candidates that would survive it (the version-space view).
+
 Feature questions partition ``H`` into the subsets that contain ``F`` and those that do
 not. "F matters" keeps the first group (and the learner must use ``F`` from now on); "F
 does not matter" keeps the second (and the learner must never use ``F``).
@@ -30,6 +35,7 @@ from typing import Hashable, Iterable, Sequence
 import numpy as np
 
 __all__ = ["QueryChoice", "partition_entropy", "expected_survivors", "choose_query",
+           "choose_query_by_survival",
            "feature_question_outcomes", "choose_feature_question", "apply_feature_answer",
            "predicted_assignment"]
 
@@ -86,6 +92,30 @@ def choose_query(outcomes: Sequence[Sequence[Hashable]]) -> QueryChoice:
             best, best_key = q, key
     o = outcomes[best]
     return QueryChoice(best, best_key[0], -best_key[1], len(set(o)), len(o))
+
+
+def choose_query_by_survival(survives: np.ndarray) -> QueryChoice:
+    """The query with the fewest expected surviving candidates, by simulating answers.
+
+    ``survives[q, h, g]`` is True when candidate ``g`` would still fit the data if query
+    ``q`` were answered as candidate ``h`` predicts (``h`` taken as the truth, uniform
+    prior). The score is the version-space criterion
+
+        E_q = mean_h  #{g : survives[q, h, g]},
+
+    minimised; ties (1e-12) go to the first query. Unlike grouping by predicted answers,
+    this sees that a candidate which cannot predict a query (its features take values
+    not seen yet) survives any answer. ``entropy`` of the result is that of the
+    partition of the candidates by their survival pattern under the chosen query.
+    """
+    survives = np.asarray(survives, dtype=bool)
+    if survives.ndim != 3 or survives.shape[1] != survives.shape[2] or survives.shape[0] == 0:
+        raise ValueError(f"survives must have shape (queries, H, H), got {survives.shape}")
+    score = survives.sum(axis=2).mean(axis=1)
+    best = int(np.flatnonzero(score <= score.min() + _TIE)[0])
+    patterns = [tuple(col) for col in survives[best].T]
+    return QueryChoice(best, partition_entropy(patterns), float(score[best]),
+                       len(set(patterns)), survives.shape[1])
 
 
 def feature_question_outcomes(subsets: Sequence[Iterable[Hashable]],

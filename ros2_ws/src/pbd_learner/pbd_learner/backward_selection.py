@@ -15,7 +15,8 @@ Irrelevant features (SU_{i,y} = 0) and blanketed ones are the *removal candidate
 
 Because demonstrations are few, a redundancy score alone is not trusted: candidates are
 tried weakest first (ascending SU_{i,y}), and one is removed only if the ID3 model refit
-without it still has 100% training accuracy (computed by :func:`~pbd_learner.id3.training_accuracy`). The result is the smallest subset reached
+without it still has 100% training accuracy (computed by
+:func:`~pbd_learner.id3.training_accuracy`). The result is the smallest subset reached
 that way, i.e. the model with the highest training accuracy and the fewest features.
 """
 from __future__ import annotations

@@ -26,8 +26,9 @@ gets the node's majority label (ties -> 0); :meth:`DecisionTree.predict_proba` g
 node's positive fraction.
 
 Trees flatten to ``pbd_msgs/DecisionNode`` dictionaries (:meth:`DecisionTree.to_nodes`,
-breadth-first, node 0 the root, children after their parent) and rebuild from them (:meth:`DecisionTree.from_nodes`), so a
-node in another process can evaluate the model from the message alone.
+breadth-first, node 0 the root, children after their parent) and rebuild from them
+(:meth:`DecisionTree.from_nodes`), so a node in another process can evaluate the model
+from the message alone.
 """
 from __future__ import annotations
 

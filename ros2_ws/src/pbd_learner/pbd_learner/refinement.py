@@ -87,7 +87,10 @@ class IncrementalLearner:
     def add_demonstration(self, feature_names: Sequence[str],
                           rows: Sequence[Sequence[Hashable]],
                           labels: Sequence[int]) -> Update:
-        """Learn from one demonstration; raise :class:`DatasetError` (changing nothing) if invalid."""
+        """Learn from one demonstration.
+
+        Raises :class:`~pbd_learner.dataset.DatasetError`, changing nothing, if invalid.
+        """
         data = self.data if self.data is not None else Dataset.empty(feature_names)
         y = data.validate(feature_names, rows, labels)
         test_accuracy = None

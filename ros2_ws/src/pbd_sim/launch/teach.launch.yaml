@@ -12,12 +12,14 @@ launch:
 - arg: {name: gui, default: "false", description: "open the pybullet GUI window"}
 - arg: {name: database, default: /tmp/pbd_learner.sqlite3, description: "the learner's demonstration store"}
 - arg: {name: fresh_start, default: "true", description: "forget stored demonstrations on start"}
+- arg: {name: log_level, default: info, description: "log level of the world, observer, learner and executor"}
 
 - node:
     pkg: pbd_sim
     exec: world
     name: world
     namespace: pbd
+    args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: task, value: $(var task)}
@@ -28,6 +30,7 @@ launch:
     exec: observer
     name: observer
     namespace: pbd
+    args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
 
@@ -36,6 +39,7 @@ launch:
     exec: learner
     name: learner
     namespace: pbd
+    args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: strategy, value: $(var strategy)}
@@ -47,6 +51,7 @@ launch:
     exec: executor
     name: executor
     namespace: pbd
+    args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
 

@@ -1,6 +1,7 @@
 """Record topics into a rosbag2 folder with MCAP storage (like ros2 bag record).
 
-With no TOPICS, every topic under /pbd/ is recorded. Topics are picked up as soon as a
+With no TOPICS, every topic under /pbd/ is recorded except the world's pictures
+(sensor_msgs/Image; name /pbd/scene_image to record them). Topics are picked up as soon as a
 publisher appears, with a QoS matching it (latched topics are stored with their
 transient_local QoS and their backlog is recorded). Messages are stored as received
 (serialized CDR). Recording stops on Ctrl-C (SIGINT), SIGTERM, or after --duration
@@ -14,7 +15,7 @@ import sys
 def add_arguments(parser) -> None:
     parser.add_argument("output", metavar="OUTPUT_DIR", help="bag folder to create (must not exist)")
     parser.add_argument("topics", nargs="*", metavar="TOPIC",
-                        help="topics to record (default: all /pbd/ topics)")
+                        help="topics to record (default: all /pbd/ topics but pictures)")
     parser.add_argument("--duration", type=float, default=None, metavar="SECONDS",
                         help="stop after this many seconds (default: until Ctrl-C)")
     parser.add_argument("--qos-depth", type=int, default=100, metavar="N",

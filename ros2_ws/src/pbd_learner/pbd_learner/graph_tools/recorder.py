@@ -27,6 +27,9 @@ from pbd_learner.graph_tools.message_definition import ros2msg_definition, type_
 from pbd_learner.graph_tools.qos import matching_qos
 
 DEFAULT_PREFIX = "/pbd/"
+# Left out of the default selection: the world's pictures are ~0.8 MB each and a teaching
+# session would be mostly images. Naming the topic records it.
+DEFAULT_EXCLUDED_TYPES = ("sensor_msgs/msg/Image",)
 
 
 def to_rosbags_qos(profile):
@@ -54,7 +57,8 @@ def to_rosbags_qos(profile):
 class BagRecorder:
     """Subscribes to the chosen topics of ``node``'s graph and writes them to a bag.
 
-    ``topics`` None records every topic under ``/pbd/``; otherwise exactly those
+    ``topics`` None records every topic under ``/pbd/`` except those of
+    ``DEFAULT_EXCLUDED_TYPES`` (pictures); otherwise exactly those
     topics, each as soon as it has a publisher. Use as a context manager, call
     :meth:`poll_graph` now and then while spinning ``node``; leaving the context closes
     the bag (metadata.yaml written) even after an exception.
@@ -110,6 +114,11 @@ class BagRecorder:
                 self.connections[topic] = None
                 continue
             type_string = types[0]
+            if self.topics is None and type_string in DEFAULT_EXCLUDED_TYPES:
+                self.log(f"skipping {topic} [{type_string}]: left out by default; "
+                         f"name it to record it")
+                self.connections[topic] = None
+                continue
             profiles = [p.qos_profile for p in publishers]
             try:
                 msg_class = get_interface_class(type_string)

@@ -10,10 +10,10 @@ exactly the rule's true feature set:
 ``exact+active``
     the ``exact`` strategy, whose robot proposes every scene after the first: from a pool
     of ``pool`` scenes sampled with :func:`~pbd_sim.matching_task.sample_scene`, the one
-    whose predicted demonstrations (the instructor's block-to-place assignment, as
-    predicted by the ID3 model of each candidate minimum subset) split the candidates
-    most evenly (:func:`pbd_learner.active.choose_query`). The scripted instructor
-    follows the proposal. The first scene is the random instructor's.
+    that leaves the fewest candidate minimum subsets alive in expectation, each
+    candidate's predicted demonstration (its ID3 model's block-to-place assignment) taken
+    in turn as the answer (:func:`propose_scene`). The scripted instructor follows the
+    proposal. The first scene is the random instructor's.
 ``exact+active+ask``
     as above, and after each demonstration, while the minimum subset is ambiguous, the
     robot asks up to ``questions`` times "does feature F matter?" for the feature that
@@ -43,8 +43,7 @@ from typing import Sequence
 
 import numpy as np
 
-from pbd_learner.active import (choose_feature_question, choose_query,
-                                predicted_assignment)
+from pbd_learner.active import choose_feature_question, choose_query_by_survival
 from pbd_learner.dataset import Dataset
 from pbd_learner.id3 import DecisionTree
 from pbd_learner.refinement import IncrementalLearner
@@ -125,33 +124,53 @@ def forced_labels(data: Dataset, subset: Sequence[str], codes: np.ndarray) -> np
     return np.array([seen.get(tuple(r), -1) for r in codes[:, cols]], dtype=np.int64)
 
 
+def _project_groups(codes: np.ndarray) -> np.ndarray:
+    """One-hot (groups x rows) matrix of rows sharing the same projection (codes >= -1)."""
+    key = (codes + 1) @ (3 ** np.arange(codes.shape[1], dtype=np.int64))  # base-3 row id
+    _, gid = np.unique(key, return_inverse=True)
+    return (np.arange(int(gid.max()) + 1)[:, None] == gid[None, :]).astype(np.int64)
+
+
 def propose_scene(data: Dataset, candidates: Sequence[Sequence[str]],
                   pool: Sequence[mt.Scene]) -> tuple[int, float]:
-    """Index of the pool scene that splits the candidate subsets most evenly, and its entropy.
+    """Index of the pool scene with the fewest expected surviving candidates, and that score.
 
-    A candidate's prediction of a scene is the instructor's move it implies, block by
-    block: the place whose instance the demonstrations force to label 1 if there is
-    exactly one; otherwise the block's outcome is "unknown" (one symbol, so candidates
-    that cannot predict a scene do not look different from each other).
+    Each candidate ``h`` predicts the instructor's move on a scene with its ID3 model
+    (every block to its most probable place), giving labels ``L_h``. Candidate ``g``
+    survives that answer unless a row's label is forced by the demonstrations under ``g``
+    (:func:`forced_labels`) and differs, or two new rows agree on ``g`` but not in
+    ``L_h``. :func:`pbd_learner.active.choose_query_by_survival` picks the scene.
     """
     if len(candidates) < 2:
         return 0, 0.0
     n_places = len(pool[0].places)
+    n_blocks = len(pool[0].blocks)
+    per_scene = n_blocks * n_places
     rows = []
     for scene in pool:
         assignment = {b.id: scene.places[0].id for b in scene.blocks}  # labels unused
         rows.extend(r[2] for r in mt.instances(scene, assignment))
     codes = data.encode(rows)
-    per_scene = len(pool[0].blocks) * n_places
-    outcomes = [[None] * len(candidates) for _ in pool]
+    H = len(candidates)
+    # labels each candidate predicts for every pool row: (H, rows)
+    labels = np.zeros((H, len(rows)), dtype=np.int64)
     for h, subset in enumerate(candidates):
-        forced = forced_labels(data, subset, codes)
-        for q in range(len(pool)):
-            table = forced[q * per_scene:(q + 1) * per_scene].reshape(-1, n_places)
-            outcomes[q][h] = tuple(int(np.flatnonzero(t == 1)[0]) if (t == 1).sum() == 1
-                                   else -1 for t in table)
-    choice = choose_query(outcomes)
-    return choice.index, choice.entropy
+        proba = DecisionTree.fit(data, subset).predict_proba(codes).reshape(-1, n_places)
+        labels[h] = np.eye(n_places, dtype=np.int64)[proba.argmax(axis=1)].reshape(-1)
+    forced = np.stack([forced_labels(data, g, codes) for g in candidates])
+    survives = np.zeros((len(pool), H, H), dtype=bool)
+    for q in range(len(pool)):
+        sl = slice(q * per_scene, (q + 1) * per_scene)
+        L = labels[:, sl]
+        for g, subset in enumerate(candidates):
+            f = forced[g, sl]
+            clash = ((f != -1) & (f != L)).any(axis=1)
+            groups = _project_groups(codes[sl][:, data.index(subset)])
+            pos = L @ groups.T
+            mixed = ((pos > 0) & (pos < groups.sum(axis=1))).any(axis=1)
+            survives[q, :, g] = ~(clash | mixed)
+    choice = choose_query_by_survival(survives)
+    return choice.index, choice.expected_survivors
 
 
 def run_active(task: str, seed: int, n_demos: int, *, pool: int = 32, questions: int = 0

@@ -57,8 +57,8 @@ def _fig4_md(result: dict, command: str) -> str:
               f"{_short(result['true_features'])}.", "",
               "Means are over subsets of the size and seeds; the 10-90% range is over "
               "seeds of the per-seed mean.", "",
-              "| size | subsets | train mean [p10-p90] | test mean [p10-p90] | best test (mean over seeds) "
-              "| subsets with train 100% | with test 100% |",
+              "| size | subsets | train mean [p10-p90] | test mean [p10-p90] "
+              "| best test (mean over seeds) | subsets with train 100% | with test 100% |",
               "|---|---|---|---|---|---|---|"]
     for b in result["by_size"]:
         lines.append(

@@ -1,0 +1,54 @@
+"""Load a new scene into the world (the first step of demonstrating by hand).
+
+Samples the scene from --seed (or loads --file, a JSON scene as written by
+``Scene.to_dict``, for example the robot's proposal) and prints its blocks and places.
+Then put blocks on places with ``pbd place`` and press ``pbd finish``.
+Exit status: 0 loaded, 1 refused, 2 no world node.
+"""
+from __future__ import annotations
+
+import sys
+
+from pbd_learner.graph_tools.service_call import add_wait_arguments
+
+
+def add_arguments(parser) -> None:
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--seed", type=int, help="sample the scene from this seed")
+    source.add_argument("--file", help="load this JSON scene")
+    add_wait_arguments(parser, timeout=30.0)
+
+
+def main(args) -> int:
+    import json
+
+    from pbd_msgs.srv import ResetScene
+
+    from pbd_sim.matching_task import Scene
+    from pbd_sim.nodes.scene_msgs import scene_from_msg, scene_to_msg
+
+    from ._demonstrating import run_call, scene_text
+
+    request = ResetScene.Request()
+    if args.file is not None:
+        try:
+            with open(args.file, encoding="utf-8") as f:
+                request.scene = scene_to_msg(Scene.from_dict(json.load(f)))
+        except (OSError, ValueError, KeyError, TypeError) as err:
+            print(f"pbd scene: cannot read a scene from {args.file}: {err}", file=sys.stderr)
+            return 2
+        request.use_given_scene = True
+    else:
+        if args.seed < 0:
+            print("pbd scene: --seed must be >= 0", file=sys.stderr)
+            return 2
+        request.seed = args.seed
+    response = run_call("scene", ResetScene, "/pbd/world/reset_scene", request, args,
+                        "is the world node running?")
+    if response is None:
+        return 2
+    if not response.success:
+        print(f"refused: {response.message}")
+        return 1
+    print(scene_text(scene_from_msg(response.scene)))
+    return 0
