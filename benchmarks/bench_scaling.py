@@ -30,6 +30,8 @@ LEARNERS = (
     ("jmi", "jmi", {}),
     ("exact (auto)", "exact", {}),
     ("exact (milp)", "exact", {"method": "milp"}),
+    # the subset only: enumeration stops at the first minimum subset (no uniqueness proof)
+    ("exact (best only)", "exact", {"max_alternatives": 1}),
 )
 
 

@@ -58,9 +58,19 @@ def test_format_subset_lists_what_the_learner_holds():
         "test accuracy:   0.750 (previous model on the newest demonstration)\n"
         "demonstrations:  3\n"
         "converged:       no\n"
-        "alternatives:\n"
+        "alternatives:    1 other subset of the same size fits every demonstration\n"
         "  - object.shape, place.shape\n")
     assert format_subset(_model()) == expected
+
+
+def test_format_subset_shortens_a_long_list_of_alternatives():
+    model = _model()
+    model.alternatives = [FeatureSubset(features=[f"object.f{k}", "place.color"]) for k in range(12)]
+    text = format_subset(model, max_alternatives=10)
+    assert "12 other subsets of the same size fit every demonstration" in text
+    assert text.count("  - object.f") == 10 and "object.f9," in text and "object.f10," not in text
+    assert "... and 2 more (--alternatives 0 lists all)" in text
+    assert format_subset(model).count("  - object.f") == 12
 
 
 def test_format_subset_of_a_first_model():

@@ -60,6 +60,11 @@ def main(argv: list[str] | None = None) -> int:
         return int(args._command.main(args) or 0)
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:
+        # The reader went away (`pbd echo ... | head`): stop quietly, as cat does.
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

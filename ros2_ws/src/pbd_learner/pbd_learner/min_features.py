@@ -322,7 +322,8 @@ class LazyHittingSetMILP:
         return new
 
     def _solve(self, fixed_one: np.ndarray, fixed_zero: np.ndarray,
-               cuts: list[tuple[int, ...]], size: int | None) -> tuple[int, ...] | None:
+               cuts: list[tuple[int, ...]], size: int | None,
+               min_size: int = 0) -> tuple[int, ...] | None:
         from scipy.optimize import Bounds, LinearConstraint, milp
         from scipy.sparse import csr_matrix, vstack
 
@@ -341,10 +342,13 @@ class LazyHittingSetMILP:
             blocks.append(csr_matrix(row))
             lo.append([-np.inf])
             hi.append([len(cut) - 1])
-        if size is not None:
+        if size is not None or min_size > 0:
+            # sum_j x_j = size, or >= a known lower bound: the LP relaxation of dense
+            # difference sets is weak (about 2 where the optimum is 4), so the bound
+            # spares HiGHS proving it and lets the first feasible subset be optimal.
             blocks.append(csr_matrix(np.ones((1, d))))
-            lo.append([size])
-            hi.append([size])
+            lo.append([size if size is not None else min_size])
+            hi.append([size if size is not None else np.inf])
         constraints = ([LinearConstraint(vstack(blocks).tocsr(), np.concatenate(lo),
                                          np.concatenate(hi))] if blocks else [])
         # Pure cardinality: ties between minimum subsets are left to the solver (which is
@@ -358,10 +362,10 @@ class LazyHittingSetMILP:
             raise RuntimeError(f"HiGHS failed: {res.message}")
         return tuple(int(j) for j in np.flatnonzero(res.x > 0.5))
 
-    def _solve_consistent(self, X, y, fixed_one, fixed_zero, cuts, size):
+    def _solve_consistent(self, X, y, fixed_one, fixed_zero, cuts, size, min_size=0):
         """Solve, add the constraints the solution violates, repeat until consistent."""
         while True:
-            sol = self._solve(fixed_one, fixed_zero, cuts, size)
+            sol = self._solve(fixed_one, fixed_zero, cuts, size, min_size)
             if sol is None:
                 return None
             pairs = colliding_pairs(X, y, sol, limit=self.batch)
@@ -376,12 +380,13 @@ class LazyHittingSetMILP:
 
     def solve(self, X: np.ndarray, y: np.ndarray, *, required: Iterable[int] = (),
               excluded: Iterable[int] = (), max_solutions: int = 1000,
-              start: Sequence[Sequence[int]] = ()) -> MinFeaturesResult:
+              start: Sequence[Sequence[int]] = (), min_size: int = 0) -> MinFeaturesResult:
         """All minimum consistent subsets of ``(X, y)`` (see :class:`MinFeaturesResult`).
 
         ``start`` may list subsets already known to be consistent *and* of minimum size
         (all of one size, fitting ``required``/``excluded``); the search then only
-        enumerates the others.
+        enumerates the others. ``min_size`` is a known lower bound on the minimum size
+        (valid, e.g., from the same data with fewer rows: it never decreases).
         """
         X, y = _check_xy(X, y)
         if X.shape[1] != self.d:
@@ -397,7 +402,7 @@ class LazyHittingSetMILP:
             # and are excluded by cuts; only the others are searched.
             found = [tuple(sorted(int(j) for j in s)) for s in start]
         else:
-            first = self._solve_consistent(X, y, fixed_one, fixed_zero, [], None)
+            first = self._solve_consistent(X, y, fixed_one, fixed_zero, [], None, min_size)
             if first is None:
                 raise NoConsistentSubset("no allowed subset is consistent")
             found = [first]
@@ -506,7 +511,8 @@ class IncrementalMinFeatures:
                                         max_solutions=self.max_solutions)
         else:
             result = self._milp.solve(X, y, required=known[0], excluded=known[1],
-                                      max_solutions=self.max_solutions, start=alive)
+                                      max_solutions=self.max_solutions, start=alive,
+                                      min_size=last.size if last is not None else 0)
         self._last = result
         return result
 

@@ -15,10 +15,15 @@ def add_arguments(parser) -> None:
     parser.add_argument("--topic", default=MODEL_TOPIC, help=f"default {MODEL_TOPIC}")
     parser.add_argument("--wait", type=float, default=10.0, metavar="SECONDS",
                         help="how long to wait for a model (default 10)")
+    parser.add_argument("--alternatives", type=int, default=10, metavar="N",
+                        help="list at most N alternative subsets (default 10; 0 for all)")
 
 
-def format_subset(model) -> str:
-    """The human-readable summary of a pbd_msgs/msg/TaskModel that ``pbd subset`` prints."""
+def format_subset(model, max_alternatives: int = 0) -> str:
+    """The human-readable summary of a pbd_msgs/msg/TaskModel that ``pbd subset`` prints.
+
+    At most ``max_alternatives`` alternatives are listed (0: all), then how many more.
+    """
     names, scores = list(model.subset), list(model.scores)
     if len(scores) == len(names):  # scores are optional: shown only when one per feature
         names = [f"{name} ({score:.3f})" for name, score in zip(names, scores)]
@@ -35,8 +40,13 @@ def format_subset(model) -> str:
         f"converged:       {'yes' if model.converged else 'no'}",
     ]
     if model.alternatives:
-        lines.append("alternatives:")
-        lines += [f"  - {', '.join(alt.features) or '(empty)'}" for alt in model.alternatives]
+        shown = model.alternatives[:max_alternatives] if max_alternatives else model.alternatives
+        n = len(model.alternatives)
+        lines.append(f"alternatives:    {n} other subset{'s' if n > 1 else ''} of the same "
+                     f"size fit{'' if n > 1 else 's'} every demonstration")
+        lines += [f"  - {', '.join(alt.features) or '(empty)'}" for alt in shown]
+        if len(shown) < len(model.alternatives):
+            lines.append(f"  ... and {len(model.alternatives) - len(shown)} more (--alternatives 0 lists all)")
     else:
         lines.append("alternatives:    none")
     return "\n".join(lines) + "\n"
@@ -63,5 +73,5 @@ def main(args) -> int:
             return 1
         # Several queued samples may have arrived together; the last one is current.
         rclpy.spin_once(node, timeout_sec=0.0)
-    sys.stdout.write(format_subset(latest[-1]))
+    sys.stdout.write(format_subset(latest[-1], args.alternatives))
     return 0
