@@ -8,8 +8,9 @@ The paper's matching task (task1) with the random instructor; to reach d feature
 block and every place also gets (d - 30) / 2 extra random binary attributes, i.e. extra
 ``object.xK`` / ``place.xK`` noise features of the same kind as f1..f10. Each learner gets
 the same 24 demonstrations and every ``add_demonstration`` call is timed (testing
-accuracy, refinement and the ID3 fit included). Ratios are against the 30-feature run of
-the same strategy in the same process.
+accuracy, refinement and the ID3 fit included), each learner in a child process stopped
+after ``--budget`` seconds. Ratios are against the 30-feature run of the same strategy
+in the same invocation. Single seed: this measures cost, not accuracy.
 """
 from __future__ import annotations
 
@@ -57,22 +58,45 @@ def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK):
     return demos
 
 
-def time_learner(strategy: str, params: dict, demos, budget: float = float("inf")
-                 ) -> tuple[list[float], bool]:
-    """Seconds of each update, and whether the last subset is the true set.
-
-    Stops early (fewer times returned) once the updates so far took ``budget`` seconds.
-    """
+def _child(strategy, params, demos, queue):
     learner = IncrementalLearner(strategy, **params)
-    times = []
+    truth = set(mt.PAPER_TASK.relevant_features)
     for names, rows, labels in demos:
         t0 = time.perf_counter()
         update = learner.add_demonstration(names, rows, labels)
-        times.append(time.perf_counter() - t0)
-        if sum(times) > budget:
+        queue.put((time.perf_counter() - t0, set(update.subset) == truth))
+    queue.put(None)
+
+
+def time_learner(strategy: str, params: dict, demos, budget: float = float("inf")
+                 ) -> tuple[list[float], bool]:
+    """Seconds of each update, and whether the last finished subset is the true set.
+
+    Runs in a child process that is stopped once ``budget`` seconds of wall time have
+    passed, so one very slow update cannot stall the benchmark: fewer times than
+    demonstrations are then returned.
+    """
+    import multiprocessing as mp
+    import queue as queue_module
+    ctx = mp.get_context("fork")
+    q = ctx.Queue()
+    child = ctx.Process(target=_child, args=(strategy, params, demos, q), daemon=True)
+    deadline = time.monotonic() + budget
+    child.start()
+    times, ok = [], False
+    while True:
+        try:
+            item = q.get(timeout=max(0.01, deadline - time.monotonic()))
+        except queue_module.Empty:
             break
-    truth = set(mt.PAPER_TASK.relevant_features)
-    return times, set(update.subset) == truth
+        if item is None:
+            break
+        times.append(item[0])
+        ok = item[1]
+    if child.is_alive():
+        child.terminate()
+    child.join()
+    return times, ok
 
 
 def main(argv=None) -> int:
@@ -81,9 +105,9 @@ def main(argv=None) -> int:
     parser.add_argument("--demos", type=int, default=24)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--learners", default=",".join(lbl for lbl, _, _ in LEARNERS))
-    parser.add_argument("--budget", type=float, default=300.0,
-                        help="seconds per strategy and size; later updates are skipped "
-                             "(the table says how many ran)")
+    parser.add_argument("--budget", type=float, default=120.0,
+                        help="wall seconds per strategy and size; the run is stopped then "
+                             "(the table says how many updates finished)")
     parser.add_argument("--out", default=None, help="write the Markdown table here")
     args = parser.parse_args(argv)
     sizes = [int(v) for v in args.features.split(",")]
@@ -93,7 +117,15 @@ def main(argv=None) -> int:
     for d in sizes:
         demos = noisy_demonstrations(d, args.demos, args.seed)
         for label, strategy, params in learners:
+            if label == "exact (milp)" and d > 64:
+                continue   # "auto" already is the MILP above 64 features
             times, ok = time_learner(strategy, params, demos, args.budget)
+            if not times:
+                rows.append((label, d, 0, float("nan"), float("nan"), float("nan"),
+                             float("nan"), float("nan"), False))
+                print(f"{label:14s} d={d:5d} no update finished within {args.budget:g} s",
+                      flush=True)
+                continue
             ms = [1000 * t for t in times]
             mean = statistics.fmean(ms)
             base.setdefault(label, mean)

@@ -177,6 +177,7 @@ def ros_node():
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     node.executor_for_tests = executor
+    node.spin_until = spinner(node)
     try:
         yield node
     finally:
@@ -185,15 +186,20 @@ def ros_node():
         context.try_shutdown()
 
 
-@pytest.fixture
-def spin_until(ros_node):
-    """``spin_until(condition, timeout=30)``: spin ``ros_node`` until ``condition()`` is
-    true (returns True) or ``timeout`` seconds pass (returns False)."""
+def spinner(node):
+    """``spin(condition, timeout=30)``: spin ``node`` (a :func:`ros_node`) until
+    ``condition()`` is true (returns True) or ``timeout`` seconds pass (returns False)."""
     def spin(condition, timeout: float = 30.0) -> bool:
         end = time.monotonic() + timeout
         while not condition():
             if time.monotonic() >= end:
                 return False
-            ros_node.executor_for_tests.spin_once(timeout_sec=0.05)
+            node.executor_for_tests.spin_once(timeout_sec=0.05)
         return True
     return spin
+
+
+@pytest.fixture
+def spin_until(ros_node):
+    """:func:`spinner` of the module's ``ros_node``."""
+    return spinner(ros_node)

@@ -95,7 +95,7 @@ def test_survival_criterion_prefers_the_query_that_eliminates_most():
 
 def test_scene_proposal_on_the_matching_task_returns_a_pool_index():
     from pbd_sim import matching_task as mt
-    from pbd_sim.experiments.beyond import forced_labels, propose_scene
+    from pbd_sim.active_teaching import forced_labels, propose_scene
     rule = mt.PAPER_TASK
     rng = np.random.default_rng(4)
     data = Dataset.empty(mt.FEATURE_NAMES)

@@ -153,3 +153,23 @@ def test_bad_input_is_rejected():
         minimum_consistent_subsets(np.zeros((2, 2)), np.array([0, 1]), method="greedy")
     with pytest.raises(ValueError):
         minimum_consistent_subsets(np.eye(2), np.array([0, 1]), required=[0], excluded=[0])
+
+
+def test_large_families_skip_the_minimality_reduction_with_the_same_answer():
+    """More than 4096 distinct difference sets: the search runs on all of them."""
+    rng = np.random.default_rng(8)
+    X = rng.integers(0, 2, (300, 20))
+    y = (X[:, 3] ^ X[:, 11]) | (X[:, 7] & X[:, 15])
+    masks = pack(difference_sets(X, y))
+    assert masks.size > 4096
+    got = focus_hitting_sets(masks, 20)
+    pos, neg = X[y == 1], X[y == 0]
+
+    def consistent(S):
+        cols = list(S)
+        return not ({tuple(r) for r in pos[:, cols]} & {tuple(r) for r in neg[:, cols]})
+
+    for k in range(got.size):
+        assert not any(consistent(S) for S in itertools.combinations(range(20), k))
+    ref = tuple(S for S in itertools.combinations(range(20), got.size) if consistent(S))
+    assert got.subsets == ref == ((3, 7, 11, 15),)

@@ -11,7 +11,6 @@ place card (``data-attributes``) and the execution's scene and placements.
 """
 from __future__ import annotations
 
-import json
 import re
 import tempfile
 import time
@@ -26,7 +25,7 @@ CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
                   "--disable-component-update", "--disable-sync")
 
 
-def launch_command(database: Path, *, seed: int = 1, strategy: str = "paper") -> list[str]:
+def launch_command(database: Path, *, seed: int = 1, strategy: str = "exact") -> list[str]:
     """``pbd launch`` of the console graph on a free port, the robot moving blocks by hand."""
     return [str(PBD), "launch", "pbd_sim", "console.launch.yaml", "port:=0", "use_arm:=false",
             f"seed:={seed}", f"strategy:={strategy}", f"database:={database}", "fresh_start:=true"]

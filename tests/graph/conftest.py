@@ -1,7 +1,6 @@
 """Starting the teaching graph's nodes as real processes, and talking to them."""
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
@@ -77,16 +76,7 @@ class GraphClient:
 
 @pytest.fixture(scope="module")
 def graph_client(ros_node):
-    from rclpy.executors import SingleThreadedExecutor  # noqa: F401  (rclpy loaded by ros_node)
-
-    def spin_until(condition, timeout: float = 30.0) -> bool:
-        end = time.monotonic() + timeout
-        while not condition():
-            if time.monotonic() >= end:
-                return False
-            ros_node.executor_for_tests.spin_once(timeout_sec=0.05)
-        return True
-    return GraphClient(ros_node, spin_until)
+    return GraphClient(ros_node, ros_node.spin_until)
 
 
 def demonstration_msg(demo_id: str, record: dict):

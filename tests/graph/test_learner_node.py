@@ -20,7 +20,7 @@ def learner(module_spawn, tmp_path_factory):
 
 
 def test_bad_demonstrations_are_reported_and_change_nothing(learner, graph_client, records):
-    from pbd_msgs.msg import Demonstration, Instance, NodeStatus
+    from pbd_msgs.msg import Demonstration, NodeStatus
 
     good = demonstration_msg("good-1", records[0])
     graph_client.demo_pub.publish(good)

@@ -31,9 +31,18 @@ def test_one_json_line_per_demonstration():
     assert code == 0 and err == ""
     assert [o["demonstration"] for o in out] == [1, 2]
     assert list(out[0]) == ["demonstration", "subset", "train_accuracy", "test_accuracy",
-                            "converged", "steps"]
+                            "converged", "steps", "alternatives"]
+    assert out[0]["alternatives"] == []      # the paper's strategy reports none
     assert out[0]["test_accuracy"] is None and out[1]["test_accuracy"] == 1.0
     assert set(out[1]["subset"]) == {"a", "b"} and out[1]["converged"] is True
+
+
+def test_exact_strategy_reports_its_ambiguity_as_alternatives():
+    # Either feature alone separates the two instances: both are smallest consistent subsets.
+    demo = {"features": ["a", "b"], "instances": [["0", "0"], ["1", "1"]], "labels": [0, 1]}
+    code, out, err = run([line(demo)], "exact")
+    assert code == 0, err
+    assert out[0]["subset"] == ["a"] and out[0]["alternatives"] == [["b"]]
 
 
 @pytest.mark.parametrize("bad, reason", [

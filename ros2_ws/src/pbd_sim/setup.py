@@ -27,6 +27,7 @@ setup(
             'observer = pbd_sim.nodes.observer_node:main',
             'executor = pbd_sim.nodes.executor_node:main',
             'instructor = pbd_sim.nodes.instructor_node:main',
+            'proposer = pbd_sim.nodes.proposer_node:main',
             'console = pbd_sim.nodes.console_node:main',
         ],
         'pbd.commands': [

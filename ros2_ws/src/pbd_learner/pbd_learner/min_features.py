@@ -53,6 +53,9 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+# Families larger than this are not reduced to their inclusion-minimal members.
+_MINIMAL_MAX = 4096
+
 #: Largest feature count handled by the word-packed ``focus`` search under ``method="auto"``.
 FOCUS_MAX_FEATURES = 64
 
@@ -236,7 +239,11 @@ def focus_hitting_sets(masks: np.ndarray, d: int, *, required: Iterable[int] = (
     if req & exc:
         raise ValueError("a feature cannot be both required and excluded")
     allowed = ((1 << d) - 1) & ~exc
-    masks = minimal_sets(masks) if len(masks) else np.zeros(0, dtype=np.uint64)
+    masks = np.unique(np.asarray(masks, dtype=np.uint64))
+    # Dropping supersets only shrinks the arrays the search filters; it is quadratic,
+    # so for large families the sets are just ordered by size (same answer).
+    masks = (minimal_sets(masks) if masks.size <= _MINIMAL_MAX
+             else masks[np.lexsort((masks, _popcount(masks)))])
     # sets the required features already hit impose nothing
     unhit = masks[(masks & np.uint64(req)) == 0] if req else masks
     if unhit.size and np.any((unhit & np.uint64(allowed)) == 0):
@@ -498,8 +505,10 @@ class IncrementalMinFeatures:
         alive: tuple[tuple[int, ...], ...] = ()
         if last is not None:
             alive = tuple(s for s in last.subsets if is_consistent(X, y, s))
-            if alive and last.complete:
-                self._last = MinFeaturesResult(last.size, alive, True, self.method)
+            if alive and (last.complete or len(alive) >= self.max_solutions):
+                # complete: the survivors are the answer; capped and still full: the
+                # cap allows nothing more to be found
+                self._last = MinFeaturesResult(last.size, alive, last.complete, self.method)
                 return self._last
         # Survivors of a truncated list still have the minimum size (it never
         # decreases); the search only has to find the others.

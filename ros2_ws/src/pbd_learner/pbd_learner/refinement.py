@@ -46,7 +46,8 @@ class Update:
         """The JSON line ``./pbd learn`` prints for this demonstration."""
         return {"demonstration": self.demonstration, "subset": list(self.subset),
                 "train_accuracy": self.train_accuracy, "test_accuracy": self.test_accuracy,
-                "converged": self.converged, "steps": [s.to_dict() for s in self.steps]}
+                "converged": self.converged, "steps": [s.to_dict() for s in self.steps],
+                "alternatives": [list(a) for a in self.alternatives]}
 
 
 class IncrementalLearner:

@@ -18,6 +18,12 @@
     threshold: 0.5
     step_timeout: 120.0
 
+/pbd/proposer:
+  ros__parameters:
+    task: task1
+    pool: 32
+    seed: 2000
+
 /pbd/instructor:
   ros__parameters:
     task: task1

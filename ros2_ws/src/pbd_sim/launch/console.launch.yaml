@@ -45,6 +45,15 @@ launch:
 
 - node:
     pkg: pbd_sim
+    exec: proposer
+    name: proposer
+    namespace: pbd
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: task, value: $(var task)}
+
+- node:
+    pkg: pbd_sim
     exec: executor
     name: executor
     namespace: pbd

@@ -48,6 +48,16 @@ launch:
 
 - node:
     pkg: pbd_sim
+    exec: proposer
+    name: proposer
+    namespace: pbd
+    args: --ros-args --log-level $(var log_level)
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: task, value: $(var task)}
+
+- node:
+    pkg: pbd_sim
     exec: executor
     name: executor
     namespace: pbd

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -34,6 +33,7 @@ from ..refinement import IncrementalLearner
 from ..strategy import available_strategies, make_strategy
 from . import graph
 from .conversions import demonstration_arrays, update_to_msg
+from .spin import spin_node
 
 
 class LearnerNode(Node):
@@ -142,18 +142,11 @@ class LearnerNode(Node):
             level=level, subject=subject, message=message))
 
 
+    def close(self) -> None:
+        self.store.close()
+
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = LearnerNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.store.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(LearnerNode, args)
 
 
 if __name__ == "__main__":

@@ -25,6 +25,8 @@ class PaperStrategy(Strategy):
     """CMIM-SFS / SU-SBS refinement of Fig. 2 (``--strategy paper``)."""
 
     name = "paper"
+    # The forward criterion; subclasses swap it and keep the rest of the loop.
+    forward = staticmethod(forward_select)
 
     def __init__(self, sbs_after_sfs: bool = True):
         self.sbs_after_sfs = bool(sbs_after_sfs)
@@ -49,7 +51,7 @@ class PaperStrategy(Strategy):
         accuracy = training_accuracy(data, subset)
         run_sbs = passed or self.sbs_after_sfs
         if accuracy < 1.0:
-            fwd = forward_select(data, subset, scores)
+            fwd = self.forward(data, subset, scores)
             subset, scores, accuracy = fwd.subset, fwd.scores, fwd.train_accuracy
             steps.extend(fwd.steps)
         elif previous is None:

@@ -22,15 +22,14 @@ import sys
 import threading
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 
 from pbd_learner.id3 import DecisionTree
 from pbd_learner.nodes import graph
+from pbd_learner.nodes.spin import spin_node
 from pbd_learner.nodes.protocol import ProtocolError, call
 from pbd_msgs.msg import ExecutionReport, Judgment, Placement, Scene as SceneMsg, TaskModel
 from pbd_msgs.srv import FinishDemonstration, Judge, PlaceBlock, ResetScene
@@ -205,26 +204,12 @@ class ConsoleNode(Node):
             self.get_logger().error(f"ignoring malformed proposal {msg.scene_id!r}: {err}")
 
 
+    def close(self) -> None:
+        self.server.stop()
+
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = ConsoleNode()
-    except OSError as err:   # the port is taken
-        print(f"console: cannot serve the page: {err}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = MultiThreadedExecutor(num_threads=4)
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.server.stop()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    # OSError: the port is taken.
+    return spin_node(ConsoleNode, args, threads=4, refused=(OSError,))
 
 
 if __name__ == "__main__":

@@ -24,13 +24,13 @@ import threading
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Header
 
 from pbd_learner.id3 import DecisionTree
 from pbd_learner.nodes import graph
 from pbd_learner.nodes.protocol import ProtocolError, call
+from pbd_learner.nodes.spin import spin_node
 from pbd_msgs.msg import ExecutedPlacement, ExecutionReport, Judgment, NodeStatus, Placement, TaskModel
 from pbd_msgs.srv import Judge, PlaceBlock, ResetScene
 
@@ -167,21 +167,11 @@ class ExecutorNode(Node):
         return response
 
 
+    def close(self) -> None:
+        self.todo.put(None)   # ends the worker thread
+
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = ExecutorNode()
-    executor = MultiThreadedExecutor(num_threads=2)
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.todo.put(None)
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(ExecutorNode, args, threads=2)
 
 
 if __name__ == "__main__":

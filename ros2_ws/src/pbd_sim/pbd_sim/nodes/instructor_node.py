@@ -15,7 +15,8 @@ instructor : str, default "random"   "random" or "deliberate" scenes (Section II
 seed : int, default 1                seeds the instructor's scenes
 max_demonstrations : int, default 24
 use_arm : bool, default False        demonstrate with the arm instead of by hand
-follow_proposals : bool, default False  demonstrate the scene the robot proposes, when it has one
+follow_proposals : bool, default False  after the first, demonstrate the scenes the robot
+                                     proposes (needs the proposer node)
 stop_when : str, default "converged" "correct": stop at the first correct execution (Section
                                      II.C); "converged": also wait for training and testing
                                      accuracy both at 100% (Fig. 2)
@@ -40,6 +41,7 @@ from pbd_msgs.msg import ExecutionReport, Placement, Scene as SceneMsg, TaskMode
 from pbd_msgs.srv import FinishDemonstration, Judge, PlaceBlock, ResetScene
 
 from ..matching_task import TASKS, DeliberateInstructor, RandomInstructor, demonstrate, judge
+from .proposer_node import proposal_id
 from .scene_msgs import scene_from_msg, scene_to_msg
 
 INSTRUCTORS = {"random": RandomInstructor, "deliberate": DeliberateInstructor}
@@ -111,20 +113,30 @@ class InstructorNode(Node):
             return self.known_scenes[scene_id]
 
     # ---------------------------------------------------------------- teaching
-    def next_scene(self, n: int):
-        proposal = self.proposal.value
-        if self.p["follow_proposals"] and proposal is not None and proposal.scene_id not in self.known_scenes:
-            return scene_from_msg(proposal), "proposed"
-        # Scene ids name task, instructor, seed and count, so demonstration ids stay unique
-        # across teaching sessions that share a learner database.
-        scene = self.scenes.next_scene()
-        scene_id = f"{self.rule.name}-{self.p['instructor']}-s{self.p['seed']}-{n:03d}"
-        return dataclasses.replace(scene, scene_id=scene_id), self.p["instructor"]
+    def next_scene(self, n: int, last_model):
+        """The scene to demonstrate next and who chose it.
 
-    def demonstrate(self, n: int) -> str:
+        Following proposals, every scene after the first is the one the robot proposed
+        after the last model (the proposer names it after the model's demonstration count).
+        Scene ids name task, source, seed and count, so demonstration ids stay unique
+        across teaching sessions that share a learner database.
+        """
+        if self.p["follow_proposals"] and last_model is not None:
+            wanted = proposal_id(last_model.demonstrations)
+            msg = self.proposal.wait_for(lambda s: s.scene_id == wanted,
+                                         f"the robot's proposal {wanted}",
+                                         self.p["step_timeout"])
+            scene, source = scene_from_msg(msg), "proposed"
+        else:
+            scene, source = self.scenes.next_scene(), self.p["instructor"]
+        scene_id = f"{self.rule.name}-{source}-s{self.p['seed']}-{n:03d}"
+        return dataclasses.replace(scene, scene_id=scene_id), source
+
+    def demonstrate(self, n: int, last_model) -> str:
         """Demonstrate one scene; return the demonstration id."""
         timeout = self.p["step_timeout"]
-        scene, source = self.next_scene(n)
+        scene, source = self.next_scene(n, last_model)
+        self.source = source
         answer = call(self.reset, ResetScene.Request(use_given_scene=True, scene=scene_to_msg(scene)),
                       "reset the scene", timeout)
         if not answer.success:
@@ -154,7 +166,7 @@ class InstructorNode(Node):
                  f"{self.p['seed']}); true features: {', '.join(self.rule.relevant_features)}")
         model = None
         for n in range(1, self.p["max_demonstrations"] + 1):
-            demo_id = self.demonstrate(n)
+            demo_id = self.demonstrate(n, model)
             model = self.model.wait_for(lambda m: m.last_demonstration_id == demo_id,
                                         f"model after {demo_id}", timeout)
             report = self.execution.wait_for(lambda r: r.model_revision == model.revision,
@@ -169,7 +181,8 @@ class InstructorNode(Node):
                                                     correct=correct, comment=comment),
                           "judge the execution", timeout)
             test = f"{model.test_accuracy:.2f}" if model.has_test_accuracy else "-"
-            print(f"demonstration {n}: subset [{', '.join(model.subset)}] "
+            shown = " (proposed scene)" if self.source == "proposed" else ""
+            print(f"demonstration {n}{shown}: subset [{', '.join(model.subset)}] "
                   f"train {model.train_accuracy:.2f} test {test} "
                   f"verdict {'correct' if correct else 'wrong'} "
                   f"({len(verdicts) - len(wrong)}/{len(verdicts)} blocks right)"

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
 from rclpy.node import Node
 from std_msgs.msg import Header
 
 from pbd_learner.nodes import graph
+from pbd_learner.nodes.spin import spin_node
 from pbd_msgs.msg import Demonstration, Instance, Placement, Scene as SceneMsg
 from pbd_msgs.srv import FinishDemonstration
 
@@ -114,16 +114,7 @@ class ObserverNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = ObserverNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(ObserverNode, args)
 
 
 if __name__ == "__main__":

@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
 from pbd_learner.nodes import graph
+from pbd_learner.nodes.spin import spin_node
 from pbd_msgs.msg import Placement, Scene as SceneMsg
 from pbd_msgs.srv import PlaceBlock, ResetScene
 
@@ -124,18 +124,11 @@ class WorldNode(Node):
                                      is_bigendian=0, step=3 * w, data=rgb.tobytes()))
 
 
+    def close(self) -> None:
+        self.world.close()
+
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = WorldNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.world.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(WorldNode, args)
 
 
 if __name__ == "__main__":

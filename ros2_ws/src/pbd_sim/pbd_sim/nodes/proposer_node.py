@@ -1,0 +1,110 @@
+"""The proposer node: the robot asks for the demonstration it needs (active teaching).
+
+After every new model it samples a pool of scenes the world can produce, and proposes the
+one whose demonstration is expected to leave the fewest of the still-consistent subsets
+(the model's subset and its ``alternatives``) alive -- the split that tells the candidates
+apart best (:func:`pbd_sim.active_teaching.propose_scene`). The proposal is latched on
+``proposal`` with the scene id ``proposal-<n>`` (n: the model's demonstration count, three
+digits), so the scripted instructor knows which proposal answers which model; it follows it with ``follow_proposals:=true``, a person sees it with
+``pbd echo /pbd/proposal --once`` or in the teaching console. With a single candidate the
+proposal is simply the pool's first scene.
+
+Parameters
+----------
+task : str, default "task1"   the scene generator's rule (as the world's ``task``): pool
+                              scenes are scenes the world would make; the learner's
+                              candidates alone decide which one is proposed
+pool : int, default 32        scenes considered per proposal
+seed : int, default 2000      seeds the pools
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from std_msgs.msg import Header
+
+from pbd_learner.dataset import Dataset, DatasetError
+from pbd_learner.nodes import graph
+from pbd_learner.nodes.conversions import demonstration_arrays
+from pbd_learner.nodes.spin import spin_node
+from pbd_msgs.msg import Demonstration, NodeStatus, Scene as SceneMsg, TaskModel
+
+from ..active_teaching import propose_scene
+from ..matching_task import TASKS, sample_scene
+from .scene_msgs import scene_to_msg
+
+
+def proposal_id(demonstrations: int) -> str:
+    """The scene id of the proposal made after the model of ``demonstrations`` demonstrations."""
+    return f"proposal-{demonstrations:03d}"
+
+
+class ProposerNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__("proposer", **kwargs)
+        ro = dict(read_only=True)
+        self.declare_parameter("task", "task1", ParameterDescriptor(
+            description="rule of the scene generator: " + ", ".join(TASKS), **ro))
+        self.declare_parameter("pool", 32, ParameterDescriptor(
+            description="scenes considered per proposal", **ro))
+        self.declare_parameter("seed", 2000, ParameterDescriptor(
+            description="seeds the pools of candidate scenes", **ro))
+        task = self.get_parameter("task").value
+        if task not in TASKS:
+            raise ValueError(f"unknown task {task!r}; choose one of {', '.join(TASKS)}")
+        self.rule = TASKS[task]
+        self.pool = max(1, int(self.get_parameter("pool").value))
+        self.rng = np.random.default_rng(self.get_parameter("seed").value)
+        self.data: Dataset | None = None
+        self.seen: set[str] = set()
+        self.proposed_for: set[str] = set()
+        self.proposal_pub = self.create_publisher(SceneMsg, graph.PROPOSAL, graph.latched())
+        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS, graph.latched(20))
+        self.create_subscription(Demonstration, graph.DEMONSTRATIONS, self._on_demonstration,
+                                 graph.latched(graph.DEMONSTRATION_HISTORY))
+        self.create_subscription(TaskModel, graph.MODEL, self._on_model, graph.latched())
+
+    def _on_demonstration(self, msg: Demonstration) -> None:
+        # The same demonstrations the learner learns from, to score candidates on.
+        if not msg.demonstration_id or msg.demonstration_id in self.seen:
+            return
+        names, rows, labels = demonstration_arrays(msg)
+        data = self.data if self.data is not None else Dataset.empty(names)
+        try:
+            data.append(names, rows, labels)
+        except DatasetError:
+            return   # the learner rejects it too (and reports it)
+        self.data = data
+        self.seen.add(msg.demonstration_id)
+
+    def _on_model(self, model: TaskModel) -> None:
+        demo_id = model.last_demonstration_id
+        if not model.tree or demo_id in self.proposed_for or demo_id not in self.seen:
+            return
+        self.proposed_for.add(demo_id)
+        candidates = [tuple(model.subset)] + [tuple(a.features) for a in model.alternatives]
+        scene_id = proposal_id(model.demonstrations)
+        pool = [sample_scene(self.rule, self.rng, scene_id=scene_id) for _ in range(self.pool)]
+        index, survivors = propose_scene(self.data, candidates, pool)
+        msg = scene_to_msg(pool[index])
+        msg.header = Header(stamp=self.get_clock().now().to_msg())
+        self.proposal_pub.publish(msg)
+        text = (f"proposal after {demo_id}: scene {index} of {len(pool)}, expected "
+                f"{survivors:.2f} of {len(candidates)} candidate subsets left"
+                if len(candidates) > 1 else
+                f"proposal after {demo_id}: any scene (one candidate subset)")
+        self.get_logger().info(text)
+        self.status_pub.publish(NodeStatus(header=msg.header, node=self.get_fully_qualified_name(),
+                                           level=NodeStatus.OK, subject=demo_id, message=text))
+
+
+def main(args=None) -> int:
+    return spin_node(ProposerNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
