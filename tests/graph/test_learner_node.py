@@ -69,3 +69,26 @@ def test_unknown_strategy_is_refused_with_reason(learner, graph_client):
                                 GetParameters.Request(names=["strategy"]))
     assert current.values[0].string_value == "paper"
     assert learner.popen.poll() is None
+
+
+def test_pbd_param_gets_sets_and_reports_a_refusal(learner):
+    import subprocess
+
+    from conftest import REPO
+
+    def pbd(*args):
+        return subprocess.run([str(REPO / "pbd"), "param", *args], capture_output=True,
+                              text=True, timeout=120)
+
+    listed = pbd("list", "/pbd/learner")
+    assert listed.returncode == 0
+    assert {"strategy", "database", "fresh_start", "ask_features"} <= set(listed.stdout.split())
+    assert pbd("get", "/pbd/learner", "strategy").stdout.strip() == "'paper'"
+    refused = pbd("set", "/pbd/learner", "strategy", "nonsense")
+    assert refused.returncode == 1 and "unknown strategy 'nonsense'" in refused.stdout
+    read_only = pbd("set", "/pbd/learner", "database", "/tmp/elsewhere.sqlite3")
+    assert read_only.returncode == 1 and "read-only" in read_only.stdout
+    done = pbd("set", "/pbd/learner", "ask_features", "true")
+    assert done.returncode == 0, done.stdout
+    assert pbd("get", "/pbd/learner", "ask_features").stdout.strip() == "True"
+    assert pbd("get", "/pbd/no_such_node", "x", "--wait", "1").returncode == 2

@@ -133,3 +133,19 @@ def test_paper_strategy_without_sbs_after_sfs_keeps_the_forward_subset():
     without = IncrementalLearner("paper", sbs_after_sfs=False).add_demonstration(*demo)
     assert not any(s.phase == "sbs" for s in without.steps)
     assert set(with_sbs.subset) <= set(without.subset)
+
+
+def test_feature_answers_relearn_with_the_same_demonstration_count():
+    # Either a or b alone explains the data: exact reports a, with b as the alternative.
+    learner = IncrementalLearner("exact")
+    first = learner.add_demonstration(["a", "b", "c"], [["0", "0", "0"], ["1", "1", "0"]], [0, 1])
+    assert first.subset == ("a",) and first.alternatives == (("b",),)
+    told = learner.tell("a", False)                 # "a does not matter"
+    assert told.subset == ("b",) and told.alternatives == ()
+    assert told.demonstration == first.demonstration == 1 and told.test_accuracy is None
+    with pytest.raises(ValueError, match="unknown feature 'z'"):
+        learner.tell("z", True)
+    with pytest.raises(ValueError, match="does not take feature answers"):
+        IncrementalLearner("paper").tell("a", True)
+    with pytest.raises(ValueError, match="no demonstration yet"):
+        IncrementalLearner("exact").tell("a", True)

@@ -31,6 +31,8 @@ setup(
             'topics = pbd_learner.commands.topics',
             'echo = pbd_learner.commands.echo',
             'judge = pbd_learner.commands.judge',
+            'answer = pbd_learner.commands.answer',
+            'param = pbd_learner.commands.param',
             'subset = pbd_learner.commands.subset',
             'record = pbd_learner.commands.record',
             'bag-info = pbd_learner.commands.bag_info',

@@ -1,8 +1,8 @@
 """Durable storage of accepted demonstrations (SQLite, standard library only).
 
-The learner node writes every demonstration it accepts before it learns from it, so a
-restarted learner replays the same demonstrations in the same order and rebuilds the
-same model. Demonstration ids are unique: storing an id twice is a no-op, which is what
+The learner node writes every demonstration it accepts (and every answer of the
+instructor to a feature question), so a restarted learner replays the same
+demonstrations and answers in the same order and rebuilds the same model. Demonstration ids are unique: storing an id twice is a no-op, which is what
 makes a demonstration delivered twice count once.
 """
 from __future__ import annotations
@@ -20,6 +20,12 @@ CREATE TABLE IF NOT EXISTS demonstrations (
     feature_names TEXT NOT NULL,   -- JSON list of str
     rows TEXT NOT NULL,            -- JSON list of lists of str
     labels TEXT NOT NULL           -- JSON list of 0/1
+);
+CREATE TABLE IF NOT EXISTS answers (
+    seq INTEGER PRIMARY KEY AUTOINCREMENT,
+    after_demonstrations INTEGER NOT NULL,  -- how many demonstrations were stored then
+    feature TEXT NOT NULL,
+    matters INTEGER NOT NULL                -- 1: the feature matters, 0: it does not
 )
 """
 
@@ -48,7 +54,7 @@ class DemonstrationStore:
         self._db = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False)
         self._db.execute("PRAGMA journal_mode=WAL" if self.path != ":memory:" else "PRAGMA journal_mode=MEMORY")
         self._db.execute("PRAGMA synchronous=FULL")
-        self._db.execute(_SCHEMA)
+        self._db.executescript(_SCHEMA)
 
     def __contains__(self, demonstration_id: str) -> bool:
         cur = self._db.execute("SELECT 1 FROM demonstrations WHERE demonstration_id = ?",
@@ -77,9 +83,21 @@ class DemonstrationStore:
                                       tuple(tuple(r) for r in json.loads(rows)),
                                       tuple(json.loads(labels)))
 
+    def add_answer(self, feature: str, matters: bool) -> None:
+        """Store the instructor's answer about ``feature``, after the demonstrations so far."""
+        self._db.execute("INSERT INTO answers (after_demonstrations, feature, matters) "
+                         "VALUES (?, ?, ?)", (len(self), feature, int(bool(matters))))
+
+    def answers(self) -> list[tuple[int, str, bool]]:
+        """(demonstrations stored before it, feature, matters) of every answer, in order."""
+        cur = self._db.execute(
+            "SELECT after_demonstrations, feature, matters FROM answers ORDER BY seq")
+        return [(n, f, bool(m)) for n, f, m in cur.fetchall()]
+
     def clear(self) -> None:
-        """Forget every demonstration (a new teaching session)."""
+        """Forget every demonstration and answer (a new teaching session)."""
         self._db.execute("DELETE FROM demonstrations")
+        self._db.execute("DELETE FROM answers")
 
     def close(self) -> None:
         self._db.close()

@@ -118,6 +118,33 @@ class IncrementalLearner:
         self.updates.append(update)
         return update
 
+    def tell(self, feature: str, matters: bool) -> Update:
+        """The instructor's answer to "does ``feature`` matter?"; relearn and return the update.
+
+        Only strategies with a ``tell(feature, matters)`` method take answers (``exact``).
+        The new update keeps the demonstration count and the testing accuracy of the last
+        one; ValueError (nothing changed) for a strategy without answers, an unknown
+        feature or no demonstration yet.
+        """
+        if not hasattr(self.strategy, "tell"):
+            raise ValueError(f"strategy {self.strategy_name!r} does not take feature answers")
+        if self.data is None or self.last is None:
+            raise ValueError("no demonstration yet: nothing to relearn")
+        if feature not in self.data.feature_names:
+            raise ValueError(f"unknown feature {feature!r}")
+        self.strategy.tell(feature, bool(matters))
+        refinement = self.strategy.refine(self.data, self.refinement, self.last.test_accuracy)
+        self.refinement = refinement
+        test = self.last.test_accuracy
+        update = Update(
+            demonstration=self.last.demonstration, subset=tuple(refinement.subset),
+            scores=tuple(refinement.scores), train_accuracy=float(refinement.train_accuracy),
+            test_accuracy=test, converged=(test == 1.0 and refinement.train_accuracy == 1.0),
+            steps=tuple(refinement.steps), alternatives=tuple(refinement.alternatives),
+            model=refinement.model)
+        self.updates.append(update)
+        return update
+
     def add_record(self, record: Mapping[str, Any]) -> Update:
         """``add_demonstration`` from a ``{"features", "instances", "labels"}`` mapping."""
         try:

@@ -10,6 +10,7 @@
     strategy: paper
     database: ~/.ros/pbd/learner.sqlite3
     fresh_start: false
+    ask_features: false
 
 /pbd/executor:
   ros__parameters:

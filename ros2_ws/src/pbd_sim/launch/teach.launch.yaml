@@ -5,6 +5,7 @@
 launch:
 - arg: {name: task, default: task1, description: "hidden matching rule (task1..task5)"}
 - arg: {name: strategy, default: paper, description: "learning strategy: paper, jmi, exact"}
+- arg: {name: ask_features, default: "false", description: "the robot asks whether a feature matters (strategy exact)"}
 - arg: {name: instructor, default: random, description: "random or deliberate demonstrations"}
 - arg: {name: seed, default: "1", description: "seed of the instructor's scenes"}
 - arg: {name: max_demonstrations, default: "24", description: "the instructor gives up after this many"}
@@ -43,6 +44,7 @@ launch:
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: strategy, value: $(var strategy)}
+    - {name: ask_features, value: $(var ask_features)}
     - {name: database, value: $(var database)}
     - {name: fresh_start, value: $(var fresh_start)}
 

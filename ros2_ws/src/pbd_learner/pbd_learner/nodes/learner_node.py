@@ -15,6 +15,12 @@ database : str, default "~/.ros/pbd/learner.sqlite3"
     Where accepted demonstrations are kept; ":memory:" keeps nothing across restarts.
 fresh_start : bool, default False
     Forget the stored demonstrations when the node starts (a new teaching session).
+ask_features : bool, default False
+    While the demonstrations leave several subsets possible (strategies that report
+    ``alternatives`` and take answers: ``exact``), ask the instructor on
+    ``feature_question`` whether the feature that splits them most evenly matters; the
+    answer, given through ``answer_feature_question`` (``pbd answer``), is used at once
+    and stored with the demonstrations. An empty question means none is open.
 """
 from __future__ import annotations
 
@@ -25,8 +31,10 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Header
 
-from pbd_msgs.msg import Demonstration, NodeStatus, TaskModel
+from pbd_msgs.msg import Demonstration, FeatureQuestion, NodeStatus, TaskModel
+from pbd_msgs.srv import AnswerFeatureQuestion
 
+from ..active import choose_feature_question
 from ..dataset import DatasetError
 from ..demonstration_store import DemonstrationStore
 from ..refinement import IncrementalLearner
@@ -47,8 +55,13 @@ class LearnerNode(Node):
             read_only=True))
         self.declare_parameter("fresh_start", False, ParameterDescriptor(
             description="forget the stored demonstrations on start", read_only=True))
+        self.declare_parameter("ask_features", False, ParameterDescriptor(
+            description="ask whether a feature matters while several subsets fit"))
 
         self.model_pub = self.create_publisher(TaskModel, graph.MODEL, graph.latched())
+        self.question_pub = self.create_publisher(FeatureQuestion, graph.FEATURE_QUESTION,
+                                                  graph.latched())
+        self.question: FeatureQuestion | None = None
         self.status_pub = self.create_publisher(NodeStatus, graph.STATUS, graph.latched(20))
 
         self.store = DemonstrationStore(self.get_parameter("database").value)
@@ -69,19 +82,29 @@ class LearnerNode(Node):
                          f"restored {len(self.store)} demonstrations: subset "
                          f"{list(self.learner.last.subset)}")
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        # After a change is in effect (strategy, ask_features): ask (or withdraw) anew.
+        self.add_post_set_parameters_callback(lambda params: self._ask())
 
         self.create_subscription(Demonstration, graph.DEMONSTRATIONS, self._on_demonstration,
                                  graph.latched(graph.DEMONSTRATION_HISTORY))
+        self.create_service(AnswerFeatureQuestion, graph.ANSWER_FEATURE_QUESTION, self._on_answer)
+        self._ask()
         self.get_logger().info(
             f"strategy '{strategy}', {len(self.store)} stored demonstrations "
             f"({self.store.path})")
 
     # ----------------------------------------------------------------- learning
     def _rebuild(self, strategy: str) -> IncrementalLearner:
-        """A learner fed every stored demonstration; publishes its model if any."""
+        """A learner fed every stored demonstration and answer, in their order; publishes
+        its model if any. Answers are skipped by strategies that take none."""
         stored = list(self.store)
-        learner = IncrementalLearner.replay(
-            [(d.feature_names, d.rows, d.labels) for d in stored], strategy)
+        answers = self.store.answers()
+        learner = IncrementalLearner(strategy)
+        for n, d in enumerate(stored, start=1):
+            learner.add_demonstration(d.feature_names, d.rows, d.labels)
+            for _, feature, matters in (a for a in answers if a[0] == n):
+                if hasattr(learner.strategy, "tell"):
+                    learner.tell(feature, matters)
         self._last_id = stored[-1].demonstration_id if stored else ""
         if learner.last is not None:
             self._publish(learner)
@@ -104,6 +127,7 @@ class LearnerNode(Node):
         self.store.add(demo_id, names, rows, labels)
         self._last_id = demo_id
         self._publish(self.learner)
+        self._ask()
         test = "-" if update.test_accuracy is None else f"{update.test_accuracy:.2f}"
         self._report(NodeStatus.OK, demo_id,
                      f"demonstration {update.demonstration}: subset {list(update.subset)}, "
@@ -116,6 +140,55 @@ class LearnerNode(Node):
         msg.header = Header(stamp=self.get_clock().now().to_msg())
         self.model_pub.publish(msg)
 
+    # ---------------------------------------------------------- feature questions
+    def _ask(self) -> None:
+        """Publish the question that splits the candidate subsets best, or "none open"."""
+        update = self.learner.last
+        feature = None
+        if (self.get_parameter("ask_features").value and update is not None
+                and update.alternatives and hasattr(self.learner.strategy, "tell")):
+            asked = {f for _, f, _ in self.store.answers()}
+            feature = choose_feature_question([update.subset, *update.alternatives],
+                                              self.learner.data.feature_names, asked)
+        if feature is None:
+            question = FeatureQuestion(reason="no open question")
+        else:
+            n = len(update.alternatives) + 1
+            question = FeatureQuestion(
+                question_id=f"question-{len(self.store.answers()) + 1:03d}", feature=feature,
+                reason=f"{n} subsets fit every demonstration; the answer about {feature} "
+                       f"tells them apart best")
+            self.get_logger().info(f"asking {question.question_id}: does {feature} matter?")
+        if self.question is not None and self.question.question_id == question.question_id \
+                and self.question.feature == question.feature:
+            return
+        question.header = Header(stamp=self.get_clock().now().to_msg())
+        self.question = question
+        self.question_pub.publish(question)
+
+    def _on_answer(self, request, response):
+        open_q = self.question
+        if open_q is None or not open_q.question_id or request.question_id != open_q.question_id:
+            response.accepted = False
+            response.message = (f"no open question {request.question_id or '(empty id)'}"
+                                + (f" (open: {open_q.question_id})" if open_q and open_q.question_id
+                                   else " (none is open)"))
+            return response
+        try:
+            update = self.learner.tell(open_q.feature, request.matters)
+        except ValueError as err:
+            response.accepted, response.message = False, str(err)
+            return response
+        self.store.add_answer(open_q.feature, request.matters)
+        self._publish(self.learner)
+        response.accepted = True
+        response.message = (f"{open_q.feature} {'matters' if request.matters else 'does not matter'}"
+                            f": subset {list(update.subset)}, {len(update.alternatives)} "
+                            f"alternatives left")
+        self._report(NodeStatus.OK, open_q.question_id, response.message)
+        self._ask()
+        return response
+
     # --------------------------------------------------------------- parameters
     def _on_set_parameters(self, params) -> SetParametersResult:
         for p in params:
@@ -127,6 +200,7 @@ class LearnerNode(Node):
                     return SetParametersResult(successful=False, reason=str(err))
                 self.learner = self._rebuild(p.value)
                 self._report(NodeStatus.OK, "", f"strategy set to '{p.value}'")
+                self.question = None   # asked again once the change is in effect
         return SetParametersResult(successful=True)
 
     def _report(self, level: int, subject: str, message: str) -> None:
