@@ -1,5 +1,5 @@
-# The teaching graph with a person as the instructor: world, observer, learner, executor
-# and the teaching console (a web page on localhost), no scripted instructor.
+# The teaching graph with a person as the instructor: world, observer, learner, proposer,
+# executor and the teaching console (a web page on localhost), no scripted instructor.
 #   ros2 launch pbd_sim console.launch.yaml port:=8080          (full ROS 2 install)
 #   ./pbd launch pbd_sim console.launch.yaml port:=8080         (this repository)
 #   ./pbd teach                                                 (the same, and opens the page)

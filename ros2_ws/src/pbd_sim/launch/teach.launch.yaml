@@ -1,4 +1,4 @@
-# The teaching graph: world, observer, learner, executor and the scripted instructor.
+# The teaching graph: world, observer, learner, proposer, executor and the scripted instructor.
 #   ros2 launch pbd_sim teach.launch.yaml strategy:=exact      (full ROS 2 install)
 #   ./pbd launch pbd_sim teach.launch.yaml strategy:=exact     (this repository)
 # The launch ends when the instructor does: exit code 0 when the robot learned the task.

@@ -183,7 +183,7 @@ class LearnerNode(Node):
         self._publish(self.learner)
         response.accepted = True
         response.message = (f"{open_q.feature} {'matters' if request.matters else 'does not matter'}"
-                            f": subset {list(update.subset)}, {len(update.alternatives)} "
+                            f": subset [{', '.join(update.subset)}], {len(update.alternatives)} "
                             f"alternatives left")
         self._report(NodeStatus.OK, open_q.question_id, response.message)
         self._ask()

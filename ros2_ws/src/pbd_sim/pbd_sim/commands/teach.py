@@ -1,6 +1,6 @@
 """Teach the robot by hand: start the graph with the teaching console and open its page.
 
-Runs pbd_sim's console.launch.yaml (world, observer, learner, executor, console; no
+Runs pbd_sim's console.launch.yaml (world, observer, learner, proposer, executor, console; no
 scripted instructor) with the ``pbd launch`` runner, prints the console's URL once it
 answers and opens it in a web browser when a display is available. Ctrl-C stops it.
 
