@@ -19,6 +19,7 @@ from sample_messages import sample_message  # noqa: E402
 
 from pbd_learner.graph_tools.interfaces import get_interface_class, list_package_interfaces  # noqa: E402
 from pbd_learner.graph_tools.message_data import message_to_ordereddict  # noqa: E402
+from peer_process import serve  # noqa: E402
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -38,21 +39,15 @@ def main() -> int:
         srv = get_interface_class(type_string)
         expected = message_to_ordereddict(sample_message(srv.Request, seed=11))
 
-        def serve(request, response, srv=srv, expected=expected):
+        def answer(request, response, srv=srv, expected=expected):
             if message_to_ordereddict(request) == expected:
                 return sample_message(srv.Response, seed=13)
             print(f"unexpected {srv.__name__} request: {message_to_ordereddict(request)}",
                   flush=True)
             return response
 
-        keep.append(node.create_service(srv, f"/test_srvs/{srv.__name__}", serve))
-    print("ready", flush=True)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    rclpy.try_shutdown()
-    return 0
+        keep.append(node.create_service(srv, f"/test_srvs/{srv.__name__}", answer))
+    return serve(node)
 
 
 if __name__ == "__main__":

@@ -11,6 +11,8 @@ import sys
 import rclpy
 from pbd_msgs.srv import Judge
 
+from peer_process import serve
+
 
 def main() -> int:
     pending = set(sys.argv[1:])
@@ -30,13 +32,7 @@ def main() -> int:
         return response
 
     node.create_service(Judge, "/pbd/judge", judge)
-    print("ready", flush=True)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    rclpy.try_shutdown()
-    return 0
+    return serve(node)
 
 
 if __name__ == "__main__":

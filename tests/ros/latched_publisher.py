@@ -18,6 +18,8 @@ from rclpy.utilities import remove_ros_args
 from pbd_learner.graph_tools.interfaces import get_interface_class
 from pbd_learner.graph_tools.message_data import set_message_fields
 
+from peer_process import serve
+
 
 def main() -> int:
     parser = argparse.ArgumentParser()
@@ -39,13 +41,7 @@ def main() -> int:
     pub.publish(msg)
     if args.volatile:
         node.create_timer(args.period, lambda: pub.publish(msg))
-    print(f"ready {node.get_fully_qualified_name()}", flush=True)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    rclpy.try_shutdown()
-    return 0
+    return serve(node, f"ready {node.get_fully_qualified_name()}")
 
 
 if __name__ == "__main__":

@@ -26,17 +26,13 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     from pbd_msgs.srv import AnswerFeatureQuestion
 
-    from pbd_learner.graph_tools.cli_node import cli_node
     from pbd_learner.graph_tools.message_data import message_to_yaml
-    from pbd_learner.graph_tools.service_call import ServiceUnavailable, call_service
+    from pbd_learner.graph_tools.service_call import call_once
 
     request = AnswerFeatureQuestion.Request(question_id=args.question_id, matters=args.matters)
-    with cli_node("answer") as node:
-        try:
-            response = call_service(node, AnswerFeatureQuestion, SERVICE, request, wait=args.wait,
-                                    timeout=args.timeout, hint="is the learner node running?")
-        except ServiceUnavailable as err:
-            print(f"pbd answer: {err}", file=sys.stderr)
-            return 2
+    response = call_once("answer", AnswerFeatureQuestion, SERVICE, request, args,
+                         hint="is the learner node running?")
+    if response is None:
+        return 2
     sys.stdout.write(message_to_yaml(response))
     return 0 if response.accepted else 1

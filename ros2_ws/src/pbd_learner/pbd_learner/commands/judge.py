@@ -29,18 +29,14 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     from pbd_msgs.srv import Judge
 
-    from pbd_learner.graph_tools.cli_node import cli_node
     from pbd_learner.graph_tools.message_data import message_to_yaml
-    from pbd_learner.graph_tools.service_call import ServiceUnavailable, call_service
+    from pbd_learner.graph_tools.service_call import call_once
 
     request = Judge.Request(execution_id=args.execution_id, correct=args.correct,
                             comment=args.comment)
-    with cli_node("judge") as node:
-        try:
-            response = call_service(node, Judge, args.service, request, wait=args.wait,
-                                    timeout=args.timeout, hint="is the executor node running?")
-        except ServiceUnavailable as err:
-            print(f"pbd judge: {err}", file=sys.stderr)
-            return EXIT_NO_SERVICE
+    response = call_once("judge", Judge, args.service, request, args,
+                         hint="is the executor node running?")
+    if response is None:
+        return EXIT_NO_SERVICE
     sys.stdout.write(message_to_yaml(response))
     return EXIT_ACCEPTED if response.accepted else EXIT_REFUSED

@@ -55,8 +55,7 @@ def main(args) -> int:
     from rcl_interfaces.msg import Parameter
     from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 
-    from pbd_learner.graph_tools.cli_node import cli_node
-    from pbd_learner.graph_tools.service_call import ServiceUnavailable, call_service
+    from pbd_learner.graph_tools.service_call import call_once
 
     if args.verb in ("get", "set") and not args.name:
         print(f"pbd param {args.verb}: a parameter name is needed", file=sys.stderr)
@@ -65,31 +64,26 @@ def main(args) -> int:
         print("pbd param set: a value is needed", file=sys.stderr)
         return 2
     node_name = args.node if args.node.startswith("/") else "/" + args.node
-    with cli_node("param") as node:
-        try:
-            if args.verb == "list":
-                answer = call_service(node, ListParameters, f"{node_name}/list_parameters",
-                                      ListParameters.Request(), wait=args.wait,
-                                      timeout=args.timeout)
-                for name in sorted(answer.result.names):
-                    print(name)
-                return 0
-            if args.verb == "get":
-                answer = call_service(node, GetParameters, f"{node_name}/get_parameters",
-                                      GetParameters.Request(names=[args.name]), wait=args.wait,
-                                      timeout=args.timeout)
-                if not answer.values or answer.values[0].type == 0:
-                    print(f"parameter {args.name} is not set on {node_name}")
-                    return 1
-                print(value_text(answer.values[0]))
-                return 0
-            request = SetParameters.Request(parameters=[
-                Parameter(name=args.name, value=parameter_value(args.value))])
-            answer = call_service(node, SetParameters, f"{node_name}/set_parameters", request,
-                                  wait=args.wait, timeout=args.timeout)
-        except ServiceUnavailable as err:
-            print(f"pbd param: {err} (is {node_name} running?)", file=sys.stderr)
-            return 2
+    srv_type, request = {
+        "list": (ListParameters, ListParameters.Request()),
+        "get": (GetParameters, GetParameters.Request(names=[args.name or ""])),
+        "set": (SetParameters, SetParameters.Request(parameters=[
+            Parameter(name=args.name or "", value=parameter_value(args.value or ""))])),
+    }[args.verb]
+    answer = call_once("param", srv_type, f"{node_name}/{args.verb}_parameters", request, args,
+                       hint=f"is {node_name} running?")
+    if answer is None:
+        return 2
+    if args.verb == "list":
+        for name in sorted(answer.result.names):
+            print(name)
+        return 0
+    if args.verb == "get":
+        if not answer.values or answer.values[0].type == 0:
+            print(f"parameter {args.name} is not set on {node_name}")
+            return 1
+        print(value_text(answer.values[0]))
+        return 0
     result = answer.results[0]
     if result.successful:
         print("set parameter successful")

@@ -34,3 +34,23 @@ def add_wait_arguments(parser, wait: float = 5.0, timeout: float = 10.0) -> None
                         help=f"how long to wait for the service to appear (default {wait:g})")
     parser.add_argument("--timeout", type=float, default=timeout, metavar="SECONDS",
                         help=f"how long to wait for the response (default {timeout:g})")
+
+
+def call_once(prog: str, srv_type, name: str, request, args, hint: str = ""):
+    """One call from a short-lived hidden node, for a ``pbd PROG`` command.
+
+    Uses ``args.wait``/``args.timeout`` (see :func:`add_wait_arguments`). Returns the
+    response, or None after printing ``pbd PROG: <why>`` to stderr when the service is
+    missing or silent (commands then exit 2).
+    """
+    import sys
+
+    from pbd_learner.graph_tools.cli_node import cli_node
+
+    with cli_node(prog) as node:
+        try:
+            return call_service(node, srv_type, name, request, wait=args.wait,
+                                timeout=args.timeout, hint=hint)
+        except ServiceUnavailable as err:
+            print(f"pbd {prog}: {err}", file=sys.stderr)
+            return None

@@ -98,13 +98,15 @@ class LearnerNode(Node):
         """A learner fed every stored demonstration and answer, in their order; publishes
         its model if any. Answers are skipped by strategies that take none."""
         stored = list(self.store)
-        answers = self.store.answers()
+        answers_after: dict[int, list[tuple[str, bool]]] = {}
+        for n, feature, matters in self.store.answers():
+            answers_after.setdefault(n, []).append((feature, matters))
         learner = IncrementalLearner(strategy)
+        takes_answers = hasattr(learner.strategy, "tell")
         for n, d in enumerate(stored, start=1):
             learner.add_demonstration(d.feature_names, d.rows, d.labels)
-            for _, feature, matters in (a for a in answers if a[0] == n):
-                if hasattr(learner.strategy, "tell"):
-                    learner.tell(feature, matters)
+            for feature, matters in answers_after.get(n, []) if takes_answers else []:
+                learner.tell(feature, matters)
         self._last_id = stored[-1].demonstration_id if stored else ""
         if learner.last is not None:
             self._publish(learner)
@@ -144,18 +146,19 @@ class LearnerNode(Node):
     def _ask(self) -> None:
         """Publish the question that splits the candidate subsets best, or "none open"."""
         update = self.learner.last
+        answers = self.store.answers()
         feature = None
         if (self.get_parameter("ask_features").value and update is not None
                 and update.alternatives and hasattr(self.learner.strategy, "tell")):
-            asked = {f for _, f, _ in self.store.answers()}
             feature = choose_feature_question([update.subset, *update.alternatives],
-                                              self.learner.data.feature_names, asked)
+                                              self.learner.data.feature_names,
+                                              {f for _, f, _ in answers})
         if feature is None:
             question = FeatureQuestion(reason="no open question")
         else:
             n = len(update.alternatives) + 1
             question = FeatureQuestion(
-                question_id=f"question-{len(self.store.answers()) + 1:03d}", feature=feature,
+                question_id=f"question-{len(answers) + 1:03d}", feature=feature,
                 reason=f"{n} subsets fit every demonstration; the answer about {feature} "
                        f"tells them apart best")
             self.get_logger().info(f"asking {question.question_id}: does {feature} matter?")

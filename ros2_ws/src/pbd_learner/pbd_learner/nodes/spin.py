@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import sys
+import threading
 from typing import Callable
 
 import rclpy
@@ -9,14 +10,17 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, Si
 
 
 def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads: int = 1,
-              refused: tuple[type[Exception], ...] = (ValueError,)) -> int:
-    """Run a node until Ctrl-C or shutdown; the process exit code.
+              refused: tuple[type[Exception], ...] = (ValueError,),
+              work: Callable[["rclpy.node.Node"], int] | None = None) -> int:
+    """Run a node until Ctrl-C or shutdown (or until ``work`` returns); the exit code.
 
     ``make_node`` raising one of ``refused`` (a configuration the node cannot work with,
     such as an unknown task or a port in use) ends with its message and exit code 2.
     ``threads > 1`` spins a multi-threaded executor, for nodes that block in a callback
-    group of their own. A node's ``close()`` method, if it has one, is called on the way
-    out (files, servers, the physics client).
+    group of their own. With ``work``, the executor spins in a thread of its own while
+    ``work(node)`` runs in this one, and its result is the exit code (a node that follows
+    a protocol and then ends, such as the scripted instructor). A node's ``close()``
+    method, if it has one, is called on the way out (files, servers, the physics client).
     """
     rclpy.init(args=args)
     try:
@@ -27,15 +31,26 @@ def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads:
         return 2
     executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(threads)
     executor.add_node(node)
+    spinner = None
+    code = 0
     try:
-        executor.spin()
+        if work is None:
+            executor.spin()
+        else:
+            spinner = threading.Thread(target=executor.spin, daemon=True)
+            spinner.start()
+            code = work(node)
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        code = 130 if work is not None else 0
     finally:
         close = getattr(node, "close", None)
         if close is not None:
             close()
+        # Shut the context down before destroying the node: that wakes a spinning thread,
+        # which is joined first (destroying a node under a live spin aborts the process).
+        rclpy.try_shutdown()
+        if spinner is not None:
+            spinner.join()
         executor.shutdown()
         node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return code

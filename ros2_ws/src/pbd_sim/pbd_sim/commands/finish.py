@@ -17,11 +17,11 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     from pbd_msgs.srv import FinishDemonstration
 
-    from ._demonstrating import run_call
+    from pbd_learner.graph_tools.service_call import call_once
 
-    response = run_call("finish", FinishDemonstration, "/pbd/observer/finish",
-                        FinishDemonstration.Request(instructor=args.instructor), args,
-                        "is the observer node running?")
+    response = call_once("finish", FinishDemonstration, "/pbd/observer/finish",
+                         FinishDemonstration.Request(instructor=args.instructor), args,
+                         "is the observer node running?")
     if response is None:
         return 2
     print(("sent: " if response.success else "refused: ") + response.message)

@@ -19,12 +19,12 @@ def main(args) -> int:
     from pbd_msgs.msg import Placement
     from pbd_msgs.srv import PlaceBlock
 
-    from ._demonstrating import run_call
+    from pbd_learner.graph_tools.service_call import call_once
 
     request = PlaceBlock.Request(block_id=args.block_id, place_id=args.place_id,
                                  placed_by=Placement.PLACED_BY_INSTRUCTOR, use_arm=args.arm)
-    response = run_call("place", PlaceBlock, "/pbd/world/place_block", request, args,
-                        "is the world node running?")
+    response = call_once("place", PlaceBlock, "/pbd/world/place_block", request, args,
+                         "is the world node running?")
     if response is None:
         return 2
     print(("placed: " if response.success else "refused: ") + response.message)

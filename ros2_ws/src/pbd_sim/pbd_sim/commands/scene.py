@@ -19,6 +19,21 @@ def add_arguments(parser) -> None:
     add_wait_arguments(parser, timeout=30.0)
 
 
+def scene_text(scene) -> str:
+    """A pbd_sim Scene as a table: one line per object, its Table I attributes."""
+    from pbd_sim.matching_task import ATTRIBUTES
+
+    shown = [a for a in ATTRIBUTES if not a.startswith("f")]
+    lines = [f"scene {scene.scene_id}"]
+    for label, objects in (("blocks", scene.blocks), ("places", scene.places)):
+        lines.append(f"  {label}:")
+        for o in objects:
+            main = "  ".join(f"{a}={o.attributes[a]}" for a in shown)
+            noise = "".join(o.attributes[a] for a in ATTRIBUTES if a.startswith("f"))
+            lines.append(f"    {o.id:4s} {main}  f1..f10={noise}")
+    return "\n".join(lines)
+
+
 def main(args) -> int:
     import json
 
@@ -27,7 +42,7 @@ def main(args) -> int:
     from pbd_sim.matching_task import Scene
     from pbd_sim.nodes.scene_msgs import scene_from_msg, scene_to_msg
 
-    from ._demonstrating import run_call, scene_text
+    from pbd_learner.graph_tools.service_call import call_once
 
     request = ResetScene.Request()
     if args.file is not None:
@@ -43,8 +58,8 @@ def main(args) -> int:
             print("pbd scene: --seed must be >= 0", file=sys.stderr)
             return 2
         request.seed = args.seed
-    response = run_call("scene", ResetScene, "/pbd/world/reset_scene", request, args,
-                        "is the world node running?")
+    response = call_once("scene", ResetScene, "/pbd/world/reset_scene", request, args,
+                         "is the world node running?")
     if response is None:
         return 2
     if not response.success:

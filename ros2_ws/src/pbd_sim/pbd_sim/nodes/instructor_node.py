@@ -27,16 +27,16 @@ from __future__ import annotations
 import dataclasses
 import sys
 import threading
+import time
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
 from pbd_learner.nodes import graph
 from pbd_learner.nodes.protocol import Latest, ProtocolError, call
+from pbd_learner.nodes.spin import spin_node
 from pbd_msgs.msg import ExecutionReport, Placement, Scene as SceneMsg, TaskModel
 from pbd_msgs.srv import FinishDemonstration, Judge, PlaceBlock, ResetScene
 
@@ -154,7 +154,7 @@ class InstructorNode(Node):
                             "finish the demonstration", timeout)
             if finished.success or "not placed" not in finished.message:
                 break
-            threading.Event().wait(0.1)
+            time.sleep(0.1)
         if not finished.success:
             raise ProtocolError(f"finish refused: {finished.message}")
         return finished.demonstration_id
@@ -201,34 +201,17 @@ class InstructorNode(Node):
         return 1
 
 
-def main(args=None) -> int:
-    rclpy.init(args=args)
+def teach(node: InstructorNode) -> int:
+    """The instructor's whole session; a stuck graph ends it with exit code 3."""
     try:
-        node = InstructorNode()
-    except ValueError as err:
-        print(f"instructor: {err}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = MultiThreadedExecutor(num_threads=2)
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
-    code = 1
-    try:
-        code = node.teach()
+        return node.teach()
     except ProtocolError as err:
         node.get_logger().error(str(err))
-        code = 3
-    except KeyboardInterrupt:
-        code = 130
-    finally:
-        # Shut the context down first: that wakes the spinning thread, which can then be
-        # joined before the node goes (destroying it under a live spin aborts the process).
-        rclpy.try_shutdown()
-        spinner.join()
-        executor.shutdown()
-        node.destroy_node()
-    return code
+        return 3
+
+
+def main(args=None) -> int:
+    return spin_node(InstructorNode, args, threads=2, work=teach)
 
 
 if __name__ == "__main__":

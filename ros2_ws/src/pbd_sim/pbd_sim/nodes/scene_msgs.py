@@ -11,7 +11,7 @@ _KIND = {"block": SceneObjectMsg.KIND_BLOCK, "place": SceneObjectMsg.KIND_PLACE}
 _KIND_NAME = {v: k for k, v in _KIND.items()}
 
 
-def _pose(position, orientation=(0.0, 0.0, 0.0, 1.0)) -> Pose:
+def pose_msg(position, orientation=(0.0, 0.0, 0.0, 1.0)) -> Pose:
     x, y, z = (tuple(position) + (0.0,))[:3]
     qx, qy, qz, qw = orientation
     return Pose(position=Point(x=float(x), y=float(y), z=float(z)),
@@ -26,7 +26,7 @@ def scene_to_msg(scene: Scene, poses: dict | None = None) -> SceneMsg:
         pose = poses.get(o.id)
         return SceneObjectMsg(
             id=o.id, kind=_KIND[o.kind],
-            pose=_pose(*pose) if pose is not None else Pose(),
+            pose=pose_msg(*pose) if pose is not None else Pose(),
             attributes=[Attribute(name=k, value=v) for k, v in o.attributes.items()])
 
     return SceneMsg(scene_id=scene.scene_id, seed=int(scene.seed),

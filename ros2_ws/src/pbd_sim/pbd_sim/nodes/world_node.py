@@ -5,6 +5,8 @@ Services ``~/reset_scene`` (sample a scene from a seed, or load a given one) and
 scene on ``scene`` (latched) and every placement attempt on ``placements``, and a
 top-view picture of the table on ``scene_image`` (latched ``sensor_msgs/Image``, rgb8)
 after every reset and every placement, stamped like the scene or placement it shows.
+Pictures are rendered only while someone subscribes (a render costs about as much as a
+placement by hand); a new subscriber is sent the current picture when it connects.
 
 Parameters
 ----------
@@ -21,6 +23,7 @@ from __future__ import annotations
 import sys
 
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
@@ -32,7 +35,7 @@ from pbd_msgs.srv import PlaceBlock, ResetScene
 
 from ..matching_task import TASKS, scene_from_seed
 from ..world import TabletopWorld
-from .scene_msgs import _pose, scene_from_msg, scene_to_msg
+from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
 
 
 class WorldNode(Node):
@@ -59,7 +62,10 @@ class WorldNode(Node):
         self.world.add_listener(self._on_placement)
         self.scene_pub = self.create_publisher(SceneMsg, graph.SCENE, graph.latched())
         self.placement_pub = self.create_publisher(Placement, graph.PLACEMENTS, graph.events())
-        self.image_pub = self.create_publisher(Image, graph.SCENE_IMAGE, graph.latched())
+        self._shown_header: Header | None = None   # what the current picture shows
+        self.image_pub = self.create_publisher(
+            Image, graph.SCENE_IMAGE, graph.latched(),
+            event_callbacks=PublisherEventCallbacks(matched=self._on_image_matched))
         self.create_service(ResetScene, "~/reset_scene", self._reset)
         self.create_service(PlaceBlock, "~/place_block", self._place)
         self.get_logger().info(f"tabletop ready (scenes for {self.rule.name})")
@@ -109,23 +115,28 @@ class WorldNode(Node):
                         scene_id=self.world.scene.scene_id, block_id=result.block_id,
                         place_id=result.place_id, placed_by=result.placed_by,
                         success=result.success, message=result.message,
-                        final_pose=_pose(*result.final_pose))
+                        final_pose=pose_msg(*result.final_pose))
         self._last_placement = msg
         self.placement_pub.publish(msg)
         self._publish_image(msg.header)
 
+    def _on_image_matched(self, status) -> None:
+        if status.current_count_change > 0 and self._shown_header is not None:
+            self._publish_image(self._shown_header)
+
     def _publish_image(self, header: Header) -> None:
         """The table seen from the top camera, stamped like what it shows (scene or placement)."""
+        self._shown_header = header
         w, h = self.get_parameter("image_width").value, self.get_parameter("image_height").value
-        if w <= 0 or h <= 0:
+        if w <= 0 or h <= 0 or self.image_pub.get_subscription_count() == 0:
             return
         rgb = self.world.render("top", w, h)
         self.image_pub.publish(Image(header=header, height=h, width=w, encoding="rgb8",
                                      is_bigendian=0, step=3 * w, data=rgb.tobytes()))
 
-
     def close(self) -> None:
         self.world.close()
+
 
 def main(args=None) -> int:
     return spin_node(WorldNode, args)
