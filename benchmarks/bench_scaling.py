@@ -10,7 +10,10 @@ block and every place also gets (d - 30) / 2 extra random binary attributes, i.e
 the same 24 demonstrations and every ``add_demonstration`` call is timed (testing
 accuracy, refinement and the ID3 fit included), each learner in a child process stopped
 after ``--budget`` seconds. Ratios are against the 30-feature run of the same strategy
-in the same invocation. Single seed: this measures cost, not accuracy.
+in the same invocation, and for ``exact (focus)`` (the default formulation) against the
+MILP formulation on the same demonstrations ("focus vs milp": the MILP's mean over the
+updates it finished in its budget divided by focus's mean over the same updates). Single
+seed per row: this measures cost, not accuracy; ``--seed`` picks another.
 """
 from __future__ import annotations
 
@@ -25,11 +28,11 @@ import numpy as np
 from pbd_learner.refinement import IncrementalLearner
 from pbd_sim import matching_task as mt
 
-# (label, strategy name, parameters)
+# (label, strategy name, parameters); "exact (milp)" is the baseline of "exact (focus)"
 LEARNERS = (
     ("paper", "paper", {}),
     ("jmi", "jmi", {}),
-    ("exact (auto)", "exact", {}),
+    ("exact (focus)", "exact", {}),
     ("exact (milp)", "exact", {"method": "milp"}),
     # the subset only: enumeration stops at the first minimum subset (no uniqueness proof)
     ("exact (best only)", "exact", {"max_alternatives": 1}),
@@ -103,51 +106,61 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--features", default="30,100,300,1000")
     parser.add_argument("--demos", type=int, default=24)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seeds", default="0",
+                        help="comma-separated seeds; the times of all are pooled")
     parser.add_argument("--learners", default=",".join(lbl for lbl, _, _ in LEARNERS))
     parser.add_argument("--budget", type=float, default=120.0,
-                        help="wall seconds per strategy and size; the run is stopped then "
-                             "(the table says how many updates finished)")
+                        help="wall seconds per strategy, size and seed; the run is stopped "
+                             "then (the table says how many updates finished)")
     parser.add_argument("--out", default=None, help="write the Markdown table here")
     args = parser.parse_args(argv)
     sizes = [int(v) for v in args.features.split(",")]
+    seeds = [int(v) for v in args.seeds.split(",")]
     wanted = args.learners.split(",")
     learners = [entry for entry in LEARNERS if entry[0] in wanted]
-    rows, base = [], {}
+    rows, base, per_seed = [], {}, {}
     for d in sizes:
-        demos = noisy_demonstrations(d, args.demos, args.seed)
+        demo_sets = [noisy_demonstrations(d, args.demos, seed) for seed in seeds]
         for label, strategy, params in learners:
-            if label == "exact (milp)" and d > 64:
-                continue   # "auto" already is the MILP above 64 features
-            times, ok = time_learner(strategy, params, demos, args.budget)
-            if not times:
+            runs = [time_learner(strategy, params, demos, args.budget) for demos in demo_sets]
+            per_seed[label, d] = [[1000 * t for t in times] for times, _ in runs]
+            ms = [t for times in per_seed[label, d] for t in times]
+            ok = all(done for times, done in runs if len(times) == args.demos)
+            if not ms:
                 rows.append((label, d, 0, float("nan"), float("nan"), float("nan"),
-                             float("nan"), float("nan"), False))
+                             float("nan"), float("nan"), False, ""))
                 print(f"{label:14s} d={d:5d} no update finished within {args.budget:g} s",
                       flush=True)
                 continue
-            ms = [1000 * t for t in times]
             mean = statistics.fmean(ms)
             base.setdefault(label, mean)
-            last10 = statistics.median(ms[-10:])
+            last10 = statistics.median([t for times in per_seed[label, d] for t in times[-10:]])
             row = (label, d, len(ms), statistics.median(ms), mean, max(ms), last10,
-                   mean / base[label], ok)
+                   mean / base[label], ok, "")
             rows.append(row)
-            print(f"{label:14s} d={d:5d} updates {len(ms):2d} median {row[3]:9.1f} ms  "
+            print(f"{label:14s} d={d:5d} updates {len(ms):3d} median {row[3]:9.1f} ms  "
                   f"mean {row[4]:9.1f} ms  max {row[5]:9.1f} ms  last-10 median {last10:8.1f} ms"
                   f"  x{row[7]:7.1f} vs 30  true set at the end: {ok}", flush=True)
+    # focus against the MILP on the updates the MILP finished (same demonstrations)
+    for i, r in enumerate(rows):
+        if r[0] == "exact (focus)" and ("exact (milp)", r[1]) in per_seed:
+            milp, focus = per_seed["exact (milp)", r[1]], per_seed["exact (focus)", r[1]]
+            pairs = [(m, f) for ms_m, ms_f in zip(milp, focus) for m, f in zip(ms_m, ms_f)]
+            if pairs:
+                ratio = sum(m for m, _ in pairs) / sum(f for _, f in pairs)
+                rows[i] = r[:9] + (f"x{ratio:.0f} faster ({len(pairs)} updates)",)
     table = ["| strategy | features | updates run | median ms/update | mean ms/update "
              "| max ms/update | median of the last 10 | mean vs 30 features "
-             "| true set at the end |", "|---|---|---|---|---|---|---|---|---|"]
+             "| true set at the end | focus vs milp |", "|---|---|---|---|---|---|---|---|---|---|"]
     table += [f"| {r[0]} | {r[1]} | {r[2]} | {r[3]:.1f} | {r[4]:.1f} | {r[5]:.1f} | "
-              f"{r[6]:.1f} | x{r[7]:.1f} | {'yes' if r[8] else 'no'} |" for r in rows]
+              f"{r[6]:.1f} | x{r[7]:.1f} | {'yes' if r[8] else 'no'} | {r[9]} |" for r in rows]
     text = "\n".join(table) + "\n"
     if args.out:
         cmd = ("PYTHONPATH=ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim python "
                "benchmarks/bench_scaling.py " + " ".join(sys.argv[1:] if argv is None else argv))
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(
-            f"# Scaling: time per update, {args.demos} demonstrations (seed {args.seed})\n\n"
+            f"# Scaling: time per update, {args.demos} demonstrations (seeds {args.seeds})\n\n"
             f"Command (from /work/main, venv active):\n\n    {cmd}\n\n{text}")
     print(text)
     return 0

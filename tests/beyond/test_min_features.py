@@ -7,7 +7,7 @@ import pytest
 from pbd_learner.min_features import (IncrementalMinFeatures, LazyHittingSetMILP,
                                       NoConsistentSubset, difference_sets,
                                       focus_hitting_sets, is_consistent,
-                                      minimum_consistent_subsets, pack)
+                                      minimum_consistent_subsets)
 
 
 def consistent_ref(X, y, S):
@@ -104,7 +104,7 @@ def test_enumeration_cap_is_flagged():
     X = np.stack([x] * 5 + [rng.integers(0, 2, 20)], axis=1)
     full = minimum_consistent_subsets(X, x)
     assert full.subsets == ((0,), (1,), (2,), (3,), (4,)) and full.complete
-    capped = focus_hitting_sets(pack(difference_sets(X, x)), 6, max_solutions=2)
+    capped = focus_hitting_sets(difference_sets(X, x), max_solutions=2)
     assert len(capped.subsets) == 2 and not capped.complete
     capped = LazyHittingSetMILP(6).solve(X, x, max_solutions=2)
     assert len(capped.subsets) == 2 and not capped.complete
@@ -129,13 +129,14 @@ def test_incremental_updates_equal_one_shot(method):
     assert inc.update(X[:8], y[:8]).subsets == minimum_ref(X[:8], y[:8])
 
 
-def test_milp_beyond_64_features_finds_the_planted_pair():
-    """d = 80 (above the FOCUS word size): a hidden XOR pair among noise columns."""
+@pytest.mark.parametrize("method", ["focus", "milp"])
+def test_80_features_planted_pair(method):
+    """d = 80 (more than a machine word): a hidden XOR pair among noise columns."""
     rng = np.random.default_rng(7)
     X = rng.integers(0, 2, (120, 80))
     y = X[:, 17] ^ X[:, 62]
-    got = minimum_consistent_subsets(X, y)          # auto -> milp
-    assert got.method == "milp"
+    got = minimum_consistent_subsets(X, y, method=method)
+    assert got.method == method
     # reference: no single column is consistent, and among all pairs only (17, 62)
     assert not any(consistent_ref(X, y, (j,)) for j in range(80))
     pos, neg = X[y == 1], X[y == 0]
@@ -160,9 +161,9 @@ def test_large_families_skip_the_minimality_reduction_with_the_same_answer():
     rng = np.random.default_rng(8)
     X = rng.integers(0, 2, (300, 20))
     y = (X[:, 3] ^ X[:, 11]) | (X[:, 7] & X[:, 15])
-    masks = pack(difference_sets(X, y))
-    assert masks.size > 4096
-    got = focus_hitting_sets(masks, 20)
+    sets = difference_sets(X, y)
+    assert len(sets) > 4096
+    got = focus_hitting_sets(sets)
     pos, neg = X[y == 1], X[y == 0]
 
     def consistent(S):
@@ -173,3 +174,87 @@ def test_large_families_skip_the_minimality_reduction_with_the_same_answer():
         assert not any(consistent(S) for S in itertools.combinations(range(20), k))
     ref = tuple(S for S in itertools.combinations(range(20), got.size) if consistent(S))
     assert got.subsets == ref == ((3, 7, 11, 15),)
+
+
+def relational_problems(n_problems, seed=0):
+    """Problems shaped like the matching task: every instance is a (block, place) pair of
+    one scene, described by the block's features then the place's; the label says
+    whether the block goes on the place. Returns (X, y, groups)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(n_problems):
+        d_obj, d_place = int(rng.integers(3, 7)), int(rng.integers(3, 7))
+        k = int(rng.integers(1, 3))            # rule pairs: block col i == place col i
+        rows, labels = [], []
+        for _scene in range(int(rng.integers(1, 4))):
+            blocks = rng.integers(0, 2, (int(rng.integers(2, 5)), d_obj))
+            places = rng.integers(0, 2, (int(rng.integers(2, 4)), d_place))
+            for b in blocks:
+                for q in places:
+                    rows.append(np.concatenate([b, q]))
+                    labels.append(int(np.array_equal(b[:k], q[:k])))
+        yield (np.array(rows), np.array(labels),
+               [0] * d_obj + [1] * d_place)
+
+
+def test_grouped_search_matches_brute_force_on_relational_problems(monkeypatch):
+    """The group bound and the per-group split against itertools; the split must run."""
+    from pbd_learner import min_features
+
+    splits = []
+    real_split = min_features._FocusSearch.split
+
+    def counting_split(self, *args):
+        done = real_split(self, *args)
+        splits.append(done)
+        return done
+
+    monkeypatch.setattr(min_features._FocusSearch, "split", counting_split)
+    checked = 0
+    for X, y, groups in relational_problems(120, seed=4):
+        ref = minimum_ref(X, y)
+        if not ref:
+            with pytest.raises(NoConsistentSubset):
+                minimum_consistent_subsets(X, y, groups=groups)
+            continue
+        grouped = minimum_consistent_subsets(X, y, groups=groups)
+        assert grouped.subsets == ref
+        assert minimum_consistent_subsets(X, y).subsets == ref        # one group
+        checked += 1
+    assert checked > 60
+    assert sum(splits) > 30          # tight nodes were solved group by group
+
+
+def test_random_groupings_do_not_change_the_answer():
+    rng = np.random.default_rng(9)
+    for X, y in random_problems(80, seed=5):
+        ref = minimum_ref(X, y)
+        if not ref:
+            continue
+        groups = rng.integers(0, 3, X.shape[1])
+        got = minimum_consistent_subsets(X, y, groups=groups)
+        assert got.subsets == ref
+
+
+def test_lazy_pool_gives_the_same_answers(monkeypatch):
+    """With no room for difference sets the search learns them from its checks alone."""
+    from pbd_learner import min_features
+
+    monkeypatch.setattr(min_features, "POOL_MAX_BYTES", 0)
+    smaller = 0
+    for X, y, groups in relational_problems(40, seed=6):
+        ref = minimum_ref(X, y)
+        if not ref:
+            continue
+        inc = IncrementalMinFeatures(X.shape[1], groups=groups)
+        assert inc.update(X, y).subsets == ref
+        smaller += len(inc._pool) < len(difference_sets(X, y))
+    assert smaller > 10     # the pool held only the sets the checks found
+
+
+def test_capped_grouped_enumeration_is_flagged_and_valid():
+    X, y, groups = next(p for p in relational_problems(50, seed=7)
+                        if len(minimum_ref(p[0], p[1])) > 3)
+    full = minimum_ref(X, y)
+    capped = minimum_consistent_subsets(X, y, groups=groups, max_solutions=2)
+    assert len(capped.subsets) == 2 and not capped.complete
+    assert set(capped.subsets) <= set(full)

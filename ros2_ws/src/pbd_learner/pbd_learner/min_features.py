@@ -19,13 +19,19 @@ arrive, so the minimum size never decreases and a subset that was inconsistent s
 
 Two exact formulations find *all* minimum subsets (the ambiguity the learner reports):
 
-``focus``
-    Depth-first branching by increasing size ``k``: take the smallest difference set not
-    yet hit and branch on each of its features, excluding the features of earlier
-    siblings, so every hitting set of size ``k`` is produced exactly once. A packing of
-    pairwise disjoint unhit sets is a lower bound that prunes a branch. Difference sets
-    are machine words (one bit per feature), so it is used when ``d <= 64``; it is what
-    runs on the paper's 30-feature benchmark.
+``focus`` (the default, at every size)
+    Depth-first branching by increasing size ``k``: take a difference set not yet hit
+    and branch on each of its features, excluding the features of earlier siblings, so
+    every hitting set of size ``k`` is produced exactly once. Sets are bit-packed rows,
+    so any ``d`` works. What makes it scale is a partition of the features into groups
+    (:func:`focus_hitting_sets`): on the matching task, the block's attributes and the
+    place's. Two instances of the same block differ only in place features, two of the
+    same place only in block features, so each group needs its own features; that gives
+    a lower bound (4 at once on the paper's rules), and a node whose bound equals its
+    budget splits into one small search per group, joined by a matrix product over the
+    sets that span groups. Every reported subset is checked against the data, so the
+    pool of sets may be partial (pairs of further rows enter lazily once the pool holds
+    :data:`POOL_MAX_BYTES`).
 ``milp``
     Integer program ``min sum_j x_j  s.t.  sum_{j in D} x_j >= 1`` for each difference set
     ``D``, ``x in {0,1}^d``, solved exactly by HiGHS through :func:`scipy.optimize.milp`.
@@ -36,8 +42,9 @@ Two exact formulations find *all* minimum subsets (the ambiguity the learner rep
     Further minimum solutions are enumerated with *no-good* cuts
     ``sum_{j in S} x_j <= |S| - 1`` under ``sum_j x_j = k`` until the program becomes
     infeasible or a cap is reached. The constraint pool is kept between updates (a
-    difference set stays valid forever), so it scales with the number of *needed*
-    constraints, not with pairs. Used when ``d > 64``.
+    difference set stays valid forever). An independent formulation for checking focus
+    and a baseline for the scaling benchmark: its LP relaxation is weak on dense random
+    difference sets (about 2 where the optimum is 4), so it is slow above ~100 features.
 
 Known answers from the instructor enter both as fixed variables: ``required`` features
 (known to matter) are in every reported subset, ``excluded`` ones (known irrelevant) in
@@ -53,11 +60,9 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-# Families larger than this are not reduced to their inclusion-minimal members.
-_MINIMAL_MAX = 4096
-
-#: Largest feature count handled by the word-packed ``focus`` search under ``method="auto"``.
-FOCUS_MAX_FEATURES = 64
+#: Largest pool of difference sets kept in memory (bytes of packed rows); beyond it the
+#: pairs of further rows enter only when a candidate subset misses them (lazy).
+POOL_MAX_BYTES = 1 << 24
 
 
 class NoConsistentSubset(ValueError):
@@ -150,6 +155,25 @@ def is_consistent(X: np.ndarray, y: np.ndarray, subset: Sequence[int]) -> bool:
     return not colliding_pairs(X, y, subset, limit=1)
 
 
+def missed_sets(X: np.ndarray, y: np.ndarray, subset: Sequence[int],
+                excluded: np.ndarray | None = None, limit: int = 32) -> np.ndarray:
+    """Difference sets (boolean rows) that ``subset`` does not hit: one per colliding
+    projection value (see :func:`colliding_pairs`), at most ``limit``; empty when the
+    subset is consistent. Raises :class:`NoConsistentSubset` when such a set has no
+    feature outside the boolean mask ``excluded``: nothing allowed can ever hit it.
+    """
+    pairs = colliding_pairs(X, y, subset, limit=limit)
+    if not pairs:
+        return np.zeros((0, X.shape[1]), dtype=bool)
+    p, n = np.asarray(pairs).T
+    diffs = X[p] != X[n]
+    allowed = diffs if excluded is None else diffs & ~excluded
+    if not allowed.any(axis=1).all():
+        raise NoConsistentSubset("a positive and a negative instance agree on every "
+                                 "allowed feature")
+    return diffs
+
+
 def difference_sets(X: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Distinct difference sets ``D(p, n)`` of all positive-negative pairs.
 
@@ -165,133 +189,282 @@ def difference_sets(X: np.ndarray, y: np.ndarray) -> np.ndarray:
     return np.unique(diff, axis=0)
 
 
-def minimal_sets(masks: np.ndarray, chunk: int = 1024) -> np.ndarray:
-    """Inclusion-minimal members of a family of word-packed sets (``uint64`` array).
-
-    A superset is hit whenever its subset is, so dropping it keeps every hitting set.
-    Returned sorted by size, then value (the branching order of :func:`focus_hitting_sets`).
-    """
-    masks = np.unique(np.asarray(masks, dtype=np.uint64))
-    keep = np.ones(masks.size, dtype=bool)
-    for start in range(0, masks.size, chunk):
-        block = masks[start:start + chunk]
-        # s is a proper subset of m  <=>  s & m == s and s != m
-        sub = ((masks[None, :] & block[:, None]) == masks[None, :]) & \
-              (masks[None, :] != block[:, None])
-        keep[start:start + chunk] = ~sub.any(axis=1)
-    kept = masks[keep]
-    return kept[np.lexsort((kept, _popcount(kept)))]
-
-
-def _popcount(a: np.ndarray) -> np.ndarray:
-    return np.bitwise_count(np.asarray(a, dtype=np.uint64)).astype(np.int64)
-
-
-def pack(rows: np.ndarray) -> np.ndarray:
-    """Boolean ``(m, d)`` rows, ``d <= 64``, as ``uint64`` words (bit j = feature j)."""
-    rows = np.asarray(rows, dtype=bool)
-    if rows.shape[1] > 64:
-        raise ValueError(f"cannot pack {rows.shape[1]} features into a 64-bit word")
-    weights = np.left_shift(np.uint64(1), np.arange(rows.shape[1], dtype=np.uint64))
-    return (rows.astype(np.uint64) * weights).sum(axis=1, dtype=np.uint64)
-
-
-def _bits(word: int) -> list[int]:
-    out = []
-    while word:
-        low = word & -word
-        out.append(low.bit_length() - 1)
-        word ^= low
-    return out
-
-
-def _as_mask(features: Iterable[int]) -> int:
-    m = 0
-    for j in features:
-        m |= 1 << int(j)
-    return m
-
-
 # ------------------------------------------------------------------------------- focus
 
-def focus_hitting_sets(masks: np.ndarray, d: int, *, required: Iterable[int] = (),
-                       excluded: Iterable[int] = (), min_size: int = 0,
-                       max_solutions: int = 1000) -> MinFeaturesResult:
-    """All minimum hitting sets of word-packed sets by FOCUS-style branching.
+class DifferenceSetPool:
+    """Distinct difference sets, one bit-packed row (one bit per feature) each.
+
+    Rows are ``uint8`` words in little bit order (feature ``j`` is bit ``j % 8`` of byte
+    ``j // 8``). Each set also knows its *group*: the features may be partitioned into
+    groups (e.g. the attributes of the block and those of the place), and a set whose
+    features all lie in one group ``g`` can only be hit by a feature of ``g``; that gives
+    the search its lower bound (see :func:`focus_hitting_sets`). ``group[i]`` is that
+    group, or -1 for a set spanning several.
 
     Parameters
     ----------
-    masks : array of uint64
-        The difference sets (bit j = feature j), any order, duplicates allowed.
     d : int
-        Number of features (``<= 64``).
+        Number of features.
+    groups : sequence of int, optional
+        Group id of each feature (any partition is valid; it only changes the bound's
+        strength). Default: one group.
+    """
+
+    def __init__(self, d: int, groups: Sequence[int] | None = None):
+        self.d = int(d)
+        self.nbytes = (self.d + 7) // 8
+        g = np.zeros(self.d, dtype=np.int64) if groups is None else np.asarray(groups)
+        if g.shape != (self.d,):
+            raise ValueError(f"groups must give one group per feature: {g.shape} vs ({self.d},)")
+        _, g = np.unique(g, return_inverse=True)
+        self.inside = [self.pack(g == k)[0] for k in range(int(g.max()) + 1 if d else 0)]
+        self._outside = [~m for m in self.inside]
+        self.rows = np.zeros((0, self.nbytes), dtype=np.uint8)
+        self.group = np.zeros(0, dtype=np.int64)
+
+    def __len__(self) -> int:
+        return self.rows.shape[0]
+
+    def pack(self, sets: np.ndarray) -> np.ndarray:
+        """Boolean ``(m, d)`` rows (or one ``(d,)`` row) as packed ``(m, nbytes)`` rows."""
+        sets = np.atleast_2d(np.asarray(sets, dtype=bool))
+        if sets.shape[1] != self.d:
+            raise ValueError(f"sets have {sets.shape[1]} features, the pool {self.d}")
+        return np.packbits(sets, axis=1, bitorder="little")
+
+    def add(self, sets: np.ndarray, *, dedupe: bool = True) -> np.ndarray:
+        """Append boolean ``(m, d)`` sets; returns the indices of the rows added.
+
+        With ``dedupe`` the whole pool is re-sorted into distinct rows (indices change:
+        only between searches). Without it the rows are appended as given (the search's
+        own additions, new by construction).
+        """
+        new = self.pack(sets) if np.asarray(sets).size else np.zeros((0, self.nbytes), np.uint8)
+        start = len(self)
+        rows = np.concatenate([self.rows, new])
+        if dedupe:
+            rows = np.unique(rows, axis=0)
+            start = 0
+        self.rows = rows
+        fresh = rows[start:]
+        group = np.full(len(fresh), -1, dtype=np.int64)
+        for k, outside in enumerate(self._outside):
+            group[~(fresh & outside).any(axis=1)] = k
+        self.group = np.concatenate([self.group[:start], group])
+        return np.arange(start, len(self))
+
+    def contains(self, idx: np.ndarray, j: int) -> np.ndarray:
+        """For the sets ``idx``: does each contain feature ``j``?"""
+        return ((self.rows[idx, j >> 3] >> (j & 7)) & 1).astype(bool)
+
+
+def _unpack(word: np.ndarray, d: int) -> np.ndarray:
+    return np.flatnonzero(np.unpackbits(word, bitorder="little")[:d])
+
+
+class _FocusSearch:
+    """Depth-first enumeration of the hitting sets of one size (see focus_hitting_sets)."""
+
+    def __init__(self, pool: DifferenceSetPool, allowed: np.ndarray, check, cap: int):
+        self.pool, self.allowed, self.check, self.cap = pool, allowed, check, cap
+        self.found: list[tuple[int, ...]] = []
+
+    def bound(self, idx: np.ndarray, allowed: np.ndarray):
+        """(lower bound on the features still needed, [(group, its bound, AND of its
+        unhit sets)], the unhit sets restricted to ``allowed``).
+
+        A group's unhit sets need 0 features (none unhit), 1 (some allowed feature of the
+        group lies in all of them: their AND) or at least 2. Groups share no feature, so
+        the bounds add up; sets spanning groups need at least 1 when nothing else does.
+        """
+        rows = self.pool.rows[idx] & allowed
+        groups = self.pool.group[idx]
+        total, parts = 0, []
+        for g in np.unique(groups[groups >= 0]):
+            inter = np.bitwise_and.reduce(rows[groups == g], axis=0)
+            lb = 1 if inter.any() else 2
+            total += lb
+            parts.append((int(g), lb, inter))
+        return max(total, 1 if idx.size else 0), parts, rows
+
+    def node(self, chosen: list[int], idx: np.ndarray, allowed: np.ndarray,
+             budget: int) -> None:
+        if idx.size == 0:
+            self.leaf(chosen, budget)
+            if self.missed is None:
+                return
+            # sets the pool lacked: the search goes on against them (lazy constraints)
+            idx = self.missed
+        if budget == 0:
+            return
+        lb, parts, rows = self.bound(idx, allowed)
+        if lb > budget or not rows.any(axis=1).all():
+            return
+        if lb == budget > 1 and self.split(chosen, idx, allowed, parts):
+            return
+        if budget == 1:
+            candidates = np.bitwise_and.reduce(rows, axis=0)
+        else:
+            candidates = next((inter for _, g_lb, inter in parts
+                               # the other groups take lb - g_lb features at least: this
+                               # one gets one at most, in every unhit set of the group
+                               if g_lb == 1 and budget - (lb - 1) == 1), None)
+            if candidates is None:   # the smallest unhit set: fewest branches
+                candidates = rows[int(np.argmin(np.bitwise_count(rows).sum(axis=1)))]
+        allowed = allowed.copy()
+        seen = len(self.pool)
+        for j in _unpack(candidates, self.pool.d):
+            if len(self.pool) > seen:   # a leaf below added sets: this node needs them too
+                more = np.arange(seen, len(self.pool))
+                for c in chosen:
+                    more = more[~self.pool.contains(more, c)]
+                idx, seen = np.concatenate([idx, more]), len(self.pool)
+            rest = idx[~self.pool.contains(idx, int(j))]
+            self.node(chosen + [int(j)], rest, allowed, budget - 1)
+            if len(self.found) >= self.cap:
+                return
+            # later siblings may not use j: each hitting set is reached by one path only
+            allowed[j >> 3] &= np.uint8(~(1 << (j & 7)) & 0xFF)
+
+    def leaf(self, chosen: list[int], budget: int) -> None:
+        """``chosen`` hits every set of the pool: report it if the check agrees, else
+        keep the sets it misses in ``self.missed`` (added to the pool)."""
+        missed = self.check(chosen) if self.check is not None else None
+        if missed is None or len(missed) == 0:
+            if budget:
+                raise ValueError("a consistent subset smaller than the lower bound "
+                                 "exists: min_size was not a valid bound")
+            self.found.append(tuple(sorted(chosen)))
+            self.missed = None
+        else:
+            self.missed = self.pool.add(missed, dedupe=False)
+
+    def split(self, chosen: list[int], idx: np.ndarray, allowed: np.ndarray,
+              parts) -> bool:
+        """Solve a *tight* node (bound == budget) group by group; False if it cannot.
+
+        Tight means every group takes exactly its bound: 1 feature from its AND, or 2
+        that hit its own unhit sets (a search inside the group alone, the same for every
+        choice in the other groups). The product of the groups' options is filtered by
+        the sets spanning groups, with one matrix product per pair of groups.
+        """
+        mixed = idx[self.pool.group[idx] < 0]
+        if len(parts) < 2 and not mixed.size:
+            return False                     # nothing to split: plain branching
+        d = self.pool.d
+        options = []
+        for g, g_lb, inter in parts:
+            if g_lb == 1:
+                opts = _unpack(inter, d)[:, None]
+            else:
+                inside = self.pool.inside[g] & allowed
+                sub = _FocusSearch(self.pool, inside, None, _SPLIT_OPTIONS_MAX)
+                sub.node([], idx[self.pool.group[idx] == g], inside, g_lb)
+                if len(sub.found) >= _SPLIT_OPTIONS_MAX:
+                    return False             # too many to join: branch instead
+                opts = np.array(sorted(sub.found), dtype=np.int64).reshape(-1, g_lb)
+            if not len(opts):
+                return True                  # a group cannot be completed: no solution
+            options.append(opts)
+        bits = np.unpackbits(self.pool.rows[mixed], axis=1, bitorder="little")[:, :d]
+        # misses[k][s, i]: option i of group k misses spanning set s
+        misses = [(bits[:, o].sum(axis=2) == 0).astype(np.float32) for o in options]
+        # partial combinations of the first groups, and the spanning sets each misses
+        combos = np.zeros((1, 0), dtype=np.int64)
+        missing = np.ones((len(mixed), 1), dtype=np.float32)
+        for opts, miss in zip(options[:-1], misses[:-1]):
+            if len(combos) * len(opts) > _SPLIT_OPTIONS_MAX:
+                return False
+            i, j = np.divmod(np.arange(len(combos) * len(opts)), len(opts))
+            combos = np.concatenate([combos[i], opts[j]], axis=1)
+            missing = missing[:, i] * miss[:, j]
+        # with the last group: keep the pairs missing no spanning set (a zero in the
+        # product of the miss indicators), a block of combinations at a time so that an
+        # enumeration stopped at the cap stops early
+        for start in range(0, len(combos), 256):
+            both = missing[:, start:start + 256].T @ misses[-1]
+            for i, j in np.argwhere(both == 0):
+                self.leaf(chosen + combos[start + i].tolist() + options[-1][j].tolist(), 0)
+                if len(self.found) >= self.cap:
+                    return True
+        return True
+
+
+#: Most options per group a tight node joins (else it branches as usual).
+_SPLIT_OPTIONS_MAX = 5000
+
+
+def focus_hitting_sets(pool: DifferenceSetPool | np.ndarray, *, required: Iterable[int] = (),
+                       excluded: Iterable[int] = (), min_size: int = 0,
+                       max_solutions: int = 1000, check=None) -> MinFeaturesResult:
+    """All minimum hitting sets of a family of difference sets, by FOCUS-style search.
+
+    By increasing size ``k`` from a lower bound: take a set not yet hit and branch on each
+    of its allowed features, excluding the features of earlier siblings so that every
+    hitting set of size ``k`` is produced once. Two facts prune and narrow the branches
+    (``g`` ranges over the feature groups of the pool, ``U_g`` the unhit sets inside
+    ``g``, ``r`` the features left to choose):
+
+    * ``LB = sum_g LB_g``, ``LB_g = 0`` if ``U_g`` is empty, 1 if some allowed feature of
+      ``g`` is in every set of ``U_g`` (``AND U_g != 0``), else 2: a branch with
+      ``LB > r`` is cut;
+    * if a group can get only one more feature (``r - (LB - LB_g) = 1``), that feature is
+      in ``AND U_g``: the node branches on that intersection, usually a handful of
+      features, instead of a set of hundreds. At ``r = 1`` it branches on the AND of all
+      unhit sets.
+
+    On the matching task the groups are the block's and the place's attributes: sets
+    from two instances of the same block contain only place features and vice versa, so
+    the bound is 4 at once and each side is completed by intersections.
+
+    Parameters
+    ----------
+    pool : DifferenceSetPool or boolean array (m, d)
+        The difference sets (a boolean array is one group, no lazy constraints).
     required, excluded : iterables of int
         Features forced into, or kept out of, every solution.
     min_size : int
-        A known lower bound on the answer (e.g. the previous update's size); sizes below
-        it are not searched.
+        A known lower bound on the answer (e.g. the previous update's size).
     max_solutions : int
         Stop enumerating after this many subsets (``complete`` is then False).
+    check : callable, optional
+        ``check(subset) -> boolean (m', d)`` difference sets the subset does not hit
+        (empty when it is consistent). Given, every subset is checked against it before
+        it is reported, so the pool may hold only some of the sets (lazy constraints):
+        the missing ones are added when a subset misses them.
     """
-    if d > 64:
-        raise ValueError("focus_hitting_sets packs features into 64-bit words; use milp")
-    req, exc = _as_mask(required), _as_mask(excluded)
-    if req & exc:
+    if not isinstance(pool, DifferenceSetPool):
+        sets = np.asarray(pool, dtype=bool)
+        pool = DifferenceSetPool(sets.shape[1])
+        pool.add(sets)
+    d = pool.d
+    req, exc = sorted({int(j) for j in required}), sorted({int(j) for j in excluded})
+    if set(req) & set(exc):
         raise ValueError("a feature cannot be both required and excluded")
-    allowed = ((1 << d) - 1) & ~exc
-    masks = np.unique(np.asarray(masks, dtype=np.uint64))
-    # Dropping supersets only shrinks the arrays the search filters; it is quadratic,
-    # so for large families the sets are just ordered by size (same answer).
-    masks = (minimal_sets(masks) if masks.size <= _MINIMAL_MAX
-             else masks[np.lexsort((masks, _popcount(masks)))])
-    # sets the required features already hit impose nothing
-    unhit = masks[(masks & np.uint64(req)) == 0] if req else masks
-    if unhit.size and np.any((unhit & np.uint64(allowed)) == 0):
+    allowed_bool = np.ones(d, dtype=bool)
+    allowed_bool[exc] = False
+    allowed_bool[req] = False        # already chosen
+    allowed = pool.pack(allowed_bool)[0]
+    idx = np.arange(len(pool))
+    for j in req:
+        idx = idx[~pool.contains(idx, j)]
+    if idx.size and not (pool.rows[idx] & allowed).any(axis=1).all():
         raise NoConsistentSubset("a positive and a negative instance agree on every "
                                  "allowed feature")
-    n_req = bin(req).count("1")
-    # the lower bound of a disjoint packing also gives the first size worth trying
-    k = max(min_size, n_req + _packing_bound(unhit, allowed))
-    while True:
-        found: list[int] = []
-        _focus(req, unhit, allowed, k - n_req, found, max_solutions)
-        if found:
-            subsets = sorted(tuple(_bits(s)) for s in found)
-            return MinFeaturesResult(k, tuple(subsets), len(found) < max_solutions, "focus")
+    search = _FocusSearch(pool, allowed, check, max_solutions)
+    k = max(min_size - len(req), search.bound(idx, allowed)[0])
+    while k <= int(allowed_bool.sum()):
+        search.node(list(req), idx, allowed, k)
+        if search.found:
+            subsets = tuple(sorted(search.found))
+            return MinFeaturesResult(k + len(req), subsets, len(subsets) < max_solutions,
+                                     "focus")
+        # sets added by checks below stay in the pool and count from now on
+        idx = np.arange(len(pool))
+        for j in req:
+            idx = idx[~pool.contains(idx, j)]
         k += 1
-        if k > n_req + bin(allowed).count("1"):  # pragma: no cover - guarded above
-            raise NoConsistentSubset("no allowed subset is consistent")
-
-
-def _packing_bound(unhit: np.ndarray, allowed: int, scan: int = 48) -> int:
-    """Size of a greedy packing of pairwise disjoint sets: any hitting set is larger."""
-    used, count = 0, 0
-    for m in unhit[:scan]:  # sorted by size: small sets pack best
-        m = int(m) & allowed
-        if not m & used:
-            used |= m
-            count += 1
-    return count
-
-
-def _focus(chosen: int, unhit: np.ndarray, allowed: int, budget: int,
-           found: list[int], cap: int) -> None:
-    if unhit.size == 0:
-        found.append(chosen)
-        return
-    if budget == 0 or _packing_bound(unhit, allowed) > budget:
-        return
-    first = int(unhit[0]) & allowed  # smallest unhit set: fewest branches
-    for j in _bits(first):
-        bit = 1 << j
-        rest = unhit[(unhit & np.uint64(bit)) == 0]
-        # later siblings may not use j: each hitting set is reached by one path only
-        allowed &= ~bit
-        if rest.size and np.any((rest & np.uint64(allowed)) == 0):
-            continue  # some remaining set can no longer be hit
-        _focus(chosen | bit, rest, allowed, budget - 1, found, cap)
-        if len(found) >= cap:
-            return
+    raise NoConsistentSubset("no allowed subset is consistent")
 
 
 # -------------------------------------------------------------------------------- milp
@@ -375,14 +548,9 @@ class LazyHittingSetMILP:
             sol = self._solve(fixed_one, fixed_zero, cuts, size, min_size)
             if sol is None:
                 return None
-            pairs = colliding_pairs(X, y, sol, limit=self.batch)
-            if not pairs:
+            diffs = missed_sets(X, y, sol, fixed_zero, self.batch)
+            if not len(diffs):
                 return sol
-            p, n = np.asarray(pairs).T
-            diffs = X[p] != X[n]
-            if np.any(~(diffs & ~fixed_zero).any(axis=1)):
-                raise NoConsistentSubset("a positive and a negative instance agree on "
-                                         "every allowed feature")
             self.add_constraints(diffs)
 
     def solve(self, X: np.ndarray, y: np.ndarray, *, required: Iterable[int] = (),
@@ -427,26 +595,22 @@ class LazyHittingSetMILP:
 
 def minimum_consistent_subsets(X: np.ndarray, y: np.ndarray, *, method: str = "auto",
                                required: Iterable[int] = (), excluded: Iterable[int] = (),
+                               groups: Sequence[int] | None = None,
                                max_solutions: int = 1000) -> MinFeaturesResult:
     """Every smallest subset of columns of ``X`` consistent with labels ``y``.
 
-    ``method`` is ``"focus"``, ``"milp"`` or ``"auto"`` (focus when the number of
-    features is at most :data:`FOCUS_MAX_FEATURES`, else milp). Raises
+    ``method`` is ``"focus"`` (the default under ``"auto"``) or ``"milp"``; ``groups``
+    partitions the features for focus's bound (see :func:`focus_hitting_sets`). Raises
     :class:`NoConsistentSubset` for contradictory data.
     """
     X, y = _check_xy(X, y)
-    method = _resolve(method, X.shape[1])
-    if method == "focus":
-        masks = pack(difference_sets(X, y))
-        return focus_hitting_sets(masks, X.shape[1], required=required, excluded=excluded,
-                                  max_solutions=max_solutions)
-    return LazyHittingSetMILP(X.shape[1]).solve(X, y, required=required, excluded=excluded,
-                                                max_solutions=max_solutions)
+    search = IncrementalMinFeatures(X.shape[1], method, max_solutions, groups=groups)
+    return search.update(X, y, required=required, excluded=excluded)
 
 
-def _resolve(method: str, d: int) -> str:
+def _resolve(method: str) -> str:
     if method == "auto":
-        return "focus" if d <= FOCUS_MAX_FEATURES else "milp"
+        return "focus"
     if method not in ("focus", "milp"):
         raise ValueError(f"method must be 'auto', 'focus' or 'milp', not {method!r}")
     return method
@@ -469,18 +633,22 @@ class IncrementalMinFeatures:
         See :func:`minimum_consistent_subsets`.
     max_solutions : int
         Enumeration cap.
+    groups : sequence of int, optional
+        Feature groups for focus's bound (e.g. block and place attributes).
     """
 
-    def __init__(self, d: int, method: str = "auto", max_solutions: int = 1000):
+    def __init__(self, d: int, method: str = "auto", max_solutions: int = 1000,
+                 groups: Sequence[int] | None = None):
         self.d = int(d)
-        self.method = _resolve(method, self.d)
+        self.method = _resolve(method)
         self.max_solutions = int(max_solutions)
+        self.groups = groups
         self.reset()
 
     def reset(self) -> None:
         self._n = 0           # rows seen
-        self._masked = 0      # rows whose pairs are in _masks
-        self._masks = np.zeros(0, dtype=np.uint64)
+        self._pooled = 0      # rows whose pairs were offered to the pool
+        self._pool = DifferenceSetPool(self.d, self.groups) if self.method == "focus" else None
         self._milp = LazyHittingSetMILP(self.d) if self.method == "milp" else None
         self._last: MinFeaturesResult | None = None
         self._known: tuple[frozenset[int], frozenset[int]] = (frozenset(), frozenset())
@@ -495,6 +663,8 @@ class IncrementalMinFeatures:
         if X.shape[1] != self.d:
             raise ValueError(f"X has {X.shape[1]} features, expected {self.d}")
         known = (frozenset(int(j) for j in required), frozenset(int(j) for j in excluded))
+        if known[0] & known[1]:
+            raise ValueError("a feature cannot be both required and excluded")
         if X.shape[0] < self._n:
             self.reset()
         if known != self._known:  # answers change the problem: no reuse of the last one
@@ -512,34 +682,38 @@ class IncrementalMinFeatures:
                 return self._last
         # Survivors of a truncated list still have the minimum size (it never
         # decreases); the search only has to find the others.
+        min_size = last.size if last is not None else 0
         if self.method == "focus":
-            self._grow_masks(X, y)   # only when a search runs: most updates need none
-            result = focus_hitting_sets(self._masks, self.d, required=known[0],
-                                        excluded=known[1],
-                                        min_size=last.size if last is not None else 0,
-                                        max_solutions=self.max_solutions)
+            self._grow_pool(X, y)   # only when a search runs: most updates need none
+            excluded_mask = np.zeros(self.d, dtype=bool)
+            excluded_mask[list(known[1])] = True
+            result = focus_hitting_sets(
+                self._pool, required=known[0], excluded=known[1], min_size=min_size,
+                max_solutions=self.max_solutions,
+                check=lambda subset: missed_sets(X, y, subset, excluded_mask))
         else:
             result = self._milp.solve(X, y, required=known[0], excluded=known[1],
                                       max_solutions=self.max_solutions, start=alive,
-                                      min_size=last.size if last is not None else 0)
+                                      min_size=min_size)
         self._last = result
         return result
 
-    def _grow_masks(self, X: np.ndarray, y: np.ndarray) -> None:
-        """Add the difference sets of the pairs involving rows not covered yet."""
-        old, n = self._masked, X.shape[0]
+    def _grow_pool(self, X: np.ndarray, y: np.ndarray) -> None:
+        """Add the difference sets of the pairs involving rows not offered yet, while the
+        pool stays under :data:`POOL_MAX_BYTES` (the search's checks add the rest)."""
+        old, n = self._pooled, X.shape[0]
         if n == old:
             return
-        self._masked = n
+        self._pooled = n
         new_pos = np.flatnonzero(y[old:] == 1) + old
         new_neg = np.flatnonzero(y[old:] == 0) + old
         old_pos = np.flatnonzero(y[:old] == 1)
         all_neg = np.flatnonzero(y == 0)
-        parts = [self._masks]
+        n_pairs = len(new_pos) * len(all_neg) + len(old_pos) * len(new_neg)
+        if (len(self._pool) + n_pairs) * self._pool.nbytes > POOL_MAX_BYTES:
+            return
         # new positives against every negative, old positives against new negatives
-        for P, N in ((new_pos, all_neg), (old_pos, new_neg)):
-            if len(P) and len(N):
-                parts.append(pack((X[P][:, None, :] != X[N][None, :, :]).reshape(-1, self.d)))
-        # only deduplicated here; the quadratic minimality reduction runs in the search,
-        # which most updates never reach
-        self._masks = np.unique(np.concatenate(parts))
+        parts = [(X[P][:, None, :] != X[N][None, :, :]).reshape(-1, self.d)
+                 for P, N in ((new_pos, all_neg), (old_pos, new_neg)) if len(P) and len(N)]
+        if parts:
+            self._pool.add(np.concatenate(parts))

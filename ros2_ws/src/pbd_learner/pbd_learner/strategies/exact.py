@@ -14,7 +14,7 @@ Known answers of the instructor ("does feature F matter?") constrain the search:
 demonstrations. A required feature is in the subset even if a smaller one exists without
 it; an excluded one is never used.
 
-The search is incremental: its state (difference sets, or the MILP's constraint pool, and
+The search is incremental: its state (the pool of difference sets, or the MILP's constraints, and
 the last answer) is kept between calls and reset when the data is not an extension of
 the last data seen.
 """
@@ -28,6 +28,18 @@ from ..min_features import IncrementalMinFeatures, NoConsistentSubset
 from ..strategy import Refinement, Step, Strategy, register
 
 
+def feature_groups(names) -> list[str]:
+    """The entity each feature describes: the part of its name before the first ``.``
+    (``object.size`` -> ``object``, ``place.size`` -> ``place``; no dot: one group).
+
+    A difference set between two instances of the same block holds only place features
+    (and vice versa), so grouping by entity gives the search its strong lower bound
+    (:func:`pbd_learner.min_features.focus_hitting_sets`). Any grouping gives the same
+    answer; this one makes it fast.
+    """
+    return [n.split(".", 1)[0] if "." in n else "" for n in names]
+
+
 @register
 class ExactStrategy(Strategy):
     """Minimum consistent subset with its ambiguity (``--strategy exact``).
@@ -35,8 +47,8 @@ class ExactStrategy(Strategy):
     Parameters
     ----------
     method : {"auto", "focus", "milp"}
-        Formulation (see :mod:`pbd_learner.min_features`); "auto" uses the exhaustive
-        FOCUS search up to 64 features and the lazy MILP above.
+        Formulation (see :mod:`pbd_learner.min_features`); "auto" is the grouped FOCUS
+        search (features grouped by :func:`feature_groups`), "milp" the lazy MILP.
     max_alternatives : int
         Cap on the minimum subsets enumerated per update; a Step says when it was hit.
     required, excluded : iterables of feature names
@@ -70,7 +82,8 @@ class ExactStrategy(Strategy):
         if (self._search is None or self._names != data.feature_names
                 or data.n_instances < self._rows):
             self._search = IncrementalMinFeatures(data.n_features, self.method,
-                                                  self.max_alternatives)
+                                                  self.max_alternatives,
+                                                  groups=feature_groups(data.feature_names))
             self._names = data.feature_names
         self._rows = data.n_instances
         required = data.index(sorted(self.required))

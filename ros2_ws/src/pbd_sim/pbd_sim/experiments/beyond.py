@@ -7,6 +7,11 @@ exactly the rule's true feature set:
 ``paper``, ``jmi``, ``exact``
     the strategy of that name, fed by the random instructor (the same scenes for all
     three: one generator per (task, seed)).
+``exact-shuffled``
+    ``exact`` on the same demonstrations with the feature columns in a random order (one
+    permutation per (task, seed)): a control for the tie-break. ``exact`` reports the
+    first minimum subset in column order, and the true features all come before the
+    noise f1..f10 in ``FEATURE_NAMES``; shuffled, the tie-break is blind to that.
 ``exact+active``
     the ``exact`` strategy, whose robot proposes every scene after the first: from a pool
     of ``pool`` scenes sampled with :func:`~pbd_sim.matching_task.sample_scene`, the one
@@ -51,7 +56,8 @@ from pbd_learner.strategy import make_strategy
 from .. import matching_task as mt
 from ..active_teaching import propose_scene
 
-LEARNERS = ("paper", "jmi", "exact", "exact+active", "exact+active+ask")
+LEARNERS = ("paper", "jmi", "exact", "exact-shuffled", "exact+active", "exact+active+ask")
+PASSIVE = {"paper": "paper", "jmi": "jmi", "exact": "exact", "exact-shuffled": "exact"}
 CHECKPOINTS = (1, 2, 3, 4, 8, 12, 24)
 
 
@@ -72,11 +78,21 @@ class Run:
     @property
     def demos_to_exact(self) -> int | None:
         """First n from which the subset is the true set up to the horizon (None: never)."""
-        n = len(self.exact)
-        for i in range(n, 0, -1):
-            if not self.exact[i - 1]:
-                return i + 1 if i < n else None
-        return 1
+        return _settled(self.exact)
+
+    @property
+    def demos_to_reported(self) -> int | None:
+        """As demos_to_exact, for the reported subset alone (tie-break included)."""
+        return _settled(self.reported)
+
+
+def _settled(flags: Sequence[bool]) -> int | None:
+    """First n from which every flag up to the end is True (None: the last is False)."""
+    n = len(flags)
+    for i in range(n, 0, -1):
+        if not flags[i - 1]:
+            return i + 1 if i < n else None
+    return 1
 
 
 def _rngs(task_index: int, seed: int):
@@ -84,18 +100,24 @@ def _rngs(task_index: int, seed: int):
             np.random.default_rng([seed, task_index, 1]))
 
 
-def run_passive(strategy: str, task: str, seed: int, n_demos: int) -> Run:
-    """One strategy on the random instructor's scenes."""
+def run_passive(learner_name: str, task: str, seed: int, n_demos: int) -> Run:
+    """One passive learner (see :data:`PASSIVE`) on the random instructor's scenes."""
+    strategy = PASSIVE[learner_name]
     rule = mt.TASKS[task]
     truth = set(rule.relevant_features)
-    rng, _ = _rngs(list(mt.TASKS).index(task), seed)
+    task_index = list(mt.TASKS).index(task)
+    rng, _ = _rngs(task_index, seed)
+    order = (np.random.default_rng([seed, task_index, 2]).permutation(len(mt.FEATURE_NAMES))
+             if learner_name.endswith("-shuffled") else np.arange(len(mt.FEATURE_NAMES)))
     instructor = mt.RandomInstructor(rule, rng)
     learner = IncrementalLearner(strategy)
-    run = Run(strategy, task, seed, [])
+    run = Run(learner_name, task, seed, [])
     t0 = time.perf_counter()
     for _ in range(n_demos):
         rec = mt.demonstration_record(instructor.next_scene(), rule)
-        update = learner.add_demonstration(rec["features"], rec["instances"], rec["labels"])
+        update = learner.add_demonstration([rec["features"][j] for j in order],
+                                           [[row[j] for j in order] for row in rec["instances"]],
+                                           rec["labels"])
         hit = set(update.subset) == truth
         run.reported.append(hit)
         if strategy == "exact":
@@ -151,7 +173,7 @@ def run_active(task: str, seed: int, n_demos: int, *, pool: int = 32, questions:
 
 def _one(job):
     learner, task, seed, n_demos, n_active, pool, questions = job
-    if learner in ("paper", "jmi", "exact"):
+    if learner in PASSIVE:
         return run_passive(learner, task, seed, n_demos)
     return run_active(task, seed, n_active, pool=pool,
                       questions=questions if learner.endswith("+ask") else 0)
@@ -203,6 +225,13 @@ def summarize(runs: Sequence[Run]) -> dict:
                      histogram={int(k): int(v) for k, v in
                                 zip(*np.unique(reached, return_counts=True))})
         if rs[0].unique:
+            settled = np.array([r.demos_to_reported for r in rs
+                                if r.demos_to_reported is not None])
+            if settled.size:
+                q1, med, q3 = np.percentile(settled, [25, 50, 75])
+                s["reported"] = {"median": float(med), "q1": float(q1), "q3": float(q3),
+                                 "max": int(settled.max()),
+                                 "not_reached": int(len(rs) - settled.size)}
             first_unique = [next((i + 1 for i, u in enumerate(r.unique) if u), None) for r in rs]
             fu = np.array([v for v in first_unique if v is not None])
             s["unique_median"] = float(np.median(fu)) if fu.size else None
@@ -228,6 +257,19 @@ def markdown_table(summary: dict, seeds: int, tasks: Sequence[str]) -> str:
         spread = (f"{s['median']:g} [{s['q1']:g}–{s['q3']:g}]" if "median" in s else "—")
         lines.append(f"| {learner} | {s['runs']} | " + " | ".join(cells)
                      + f" | {spread} | {s.get('max', '—')} | {s['not_reached']} |")
+    exact = {k: s for k, s in summary.items() if "reported" in s}
+    if exact:
+        lines.append("\nThe reported subset alone (tie-break included, certainty not required):\n")
+        lines.append("| learner | " + " | ".join(f"after {n}" for n in cps)
+                     + " | demos to the true subset: median [IQR] | max | not reached |")
+        lines.append("|---" * (len(cps) + 4) + "|")
+        for learner, s in exact.items():
+            cells = [f"{100 * s['reported_rate_after'][n]:.1f}%"
+                     if n in s["reported_rate_after"] else "—" for n in cps]
+            r = s["reported"]
+            lines.append(f"| {learner} | " + " | ".join(cells)
+                         + f" | {r['median']:g} [{r['q1']:g}–{r['q3']:g}] | {r['max']} "
+                         f"| {r['not_reached']} |")
     note = (f"\n{seeds} seeds x {len(tasks)} tasks ({', '.join(tasks)}), random instructor, "
             "30 features. 'Demos to exact': first demonstration after which the subset is the "
             "true set at every later one (within the horizon); runs that never settle are "
@@ -276,7 +318,8 @@ def write_outputs(runs: Sequence[Run], out_dir: Path, *, seeds: int,
          "runs": [{"learner": r.learner, "task": r.task, "seed": r.seed,
                    "exact": r.exact, "reported": r.reported, "unique": r.unique,
                    "questions": r.questions,
-                   "demos_to_exact": r.demos_to_exact} for r in runs]}, indent=1))
+                   "demos_to_exact": r.demos_to_exact,
+                   "demos_to_reported": r.demos_to_reported} for r in runs]}, indent=1))
     (out_dir / "beyond.md").write_text(markdown_table(summary, seeds, tasks))
     plot(summary, out_dir / "beyond.png")
     return summary
