@@ -52,3 +52,37 @@ def test_exact_learns_the_true_set_of_every_task():
                                                rec["labels"])
         assert set(update.subset) == set(rule.relevant_features), name
         assert update.alternatives == ()
+
+
+def test_feature_groups_follow_the_entity_prefix():
+    from pbd_learner.strategies.exact import feature_groups
+    assert feature_groups(["object.size", "place.size", "object.f1", "count"]) == \
+        ["object", "place", "object", ""]
+
+
+def test_many_noise_features_same_answers_as_the_milp():
+    """120 features (extra per-block and per-place noise): the grouped search and the
+    independent MILP formulation list the same minimum subsets after every demonstration."""
+    rule = mt.TASKS["task2"]
+    rng = np.random.default_rng(12)
+    extra = 45                                   # per side: 30 + 2 * 45 = 120 features
+    names = (list(mt.FEATURE_NAMES) + [f"object.x{i}" for i in range(extra)]
+             + [f"place.x{i}" for i in range(extra)])
+    focus = IncrementalLearner("exact", max_alternatives=400)
+    milp = IncrementalLearner("exact", method="milp", max_alternatives=400)
+    compared = 0
+    for _ in range(4):
+        scene = mt.sample_scene(rule, rng)
+        rec = mt.demonstration_record(scene, rule)
+        block_noise = rng.integers(0, 2, (len(scene.blocks), extra)).astype(str)
+        place_noise = rng.integers(0, 2, (len(scene.places), extra)).astype(str)
+        n_places = len(scene.places)
+        rows = [list(r) + block_noise[i // n_places].tolist() + place_noise[i % n_places].tolist()
+                for i, r in enumerate(rec["instances"])]
+        a = focus.add_demonstration(names, rows, rec["labels"])
+        b = milp.add_demonstration(names, rows, rec["labels"])
+        if len(a.alternatives) < 399:              # complete lists: compare them whole
+            assert {a.subset, *a.alternatives} == {b.subset, *b.alternatives}
+            compared += 1
+    assert compared >= 2
+    assert set(a.subset) == set(rule.relevant_features) and a.alternatives == ()

@@ -217,6 +217,8 @@ def summarize(runs: Sequence[Run]) -> dict:
         s = {"runs": len(rs), "horizon": horizon, "rate_after": rates,
              "reported_rate_after": reported,
              "curve": [float(np.mean([r.exact[i] for r in rs])) for i in range(horizon)],
+             "reported_curve": [float(np.mean([r.reported[i] for r in rs]))
+                                for i in range(horizon)],
              "not_reached": int(len(rs) - reached.size),
              "seconds_per_run": float(np.mean([r.seconds for r in rs]))}
         if reached.size:
@@ -284,7 +286,11 @@ def plot(summary: dict, path: Path) -> None:
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
     for learner, s in summary.items():
         xs = np.arange(1, s["horizon"] + 1)
-        a.plot(xs, 100 * np.array(s["curve"]), marker=".", label=learner)
+        line, = a.plot(xs, 100 * np.array(s["curve"]), marker=".",
+                       label=learner + (" (certain)" if "reported" in s else ""))
+        if "reported" in s:   # exact learners: also the reported subset alone, dashed
+            a.plot(xs, 100 * np.array(s["reported_curve"]), ls="--", color=line.get_color(),
+                   label=learner + " (reported)")
     a.set_xlabel("demonstrations")
     a.set_ylabel("runs with exactly the true feature set (%)")
     a.set_ylim(-2, 102)
