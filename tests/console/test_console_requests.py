@@ -177,6 +177,28 @@ def test_finish_then_execution_then_judgment_then_a_new_scene(console):
             "execution exec-1 was already judged wrong")
 
 
+def test_a_model_with_an_open_question_is_waited_on_until_the_answer(console):
+    """The robot asks before it acts: the page says which question to answer, and waits
+    for the execution of the model that follows the answer."""
+    graph, session, url = console
+    post(url, "new_scene")
+    session.on_scene(graph.scene, stamp=10)
+    for block, place in demonstrate(graph.scene, PAPER_TASK).items():
+        post(url, "move", {"block": block, "place": place})
+    post(url, "finish")
+    session.on_model({"revision": 4, "last_demonstration_id": "demo-scene-seed3", "has_tree": True,
+                      "open_question_id": "question-001"})
+    shown = state(url)
+    assert shown["phase"] == "waiting"
+    assert "./pbd answer question-001 --yes (or --no)" in shown["notice"]
+    session.on_model({"revision": 5, "last_demonstration_id": "demo-scene-seed3", "has_tree": True,
+                      "open_question_id": ""})
+    session.on_execution({"execution_id": "exec-1", "scene_id": "scene-seed1001",
+                          "model_revision": 5, "success": True, "message": "5/5 blocks placed",
+                          "placements": []})
+    assert state(url)["phase"] == "judging"
+
+
 def test_the_page_and_its_files_are_served_and_nothing_else(console):
     _, _, url = console
     with urllib.request.urlopen(url, timeout=10) as reply:

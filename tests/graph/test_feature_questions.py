@@ -1,5 +1,9 @@
 """The robot asks whether a feature matters, a person answers with ``pbd answer``.
 
+The model carries the open question (``open_question_id``) and the executor acts only on
+a model with none: after the answer, after ``ask_features`` is turned off (the question
+is withdrawn), or once ``max_questions`` were asked after the demonstration.
+
 A module of its own: its test publisher's latched demonstration history must hold only
 these demonstrations.
 """
@@ -60,3 +64,76 @@ def test_questions_are_asked_answered_used_and_replayed(spawn, graph_client, tmp
     restored = graph_client.models[-1]
     assert list(restored.subset) == list(after.subset)
     assert [a.features for a in restored.alternatives] == [a.features for a in after.alternatives]
+
+
+def _asking_graph(spawn, graph_client, tmp_path, **learner_params):
+    """World, executor and a fresh ``exact`` learner that asks, taught this module's
+    demonstration q-demo-1 (again: the learner keeps one copy); the list of questions
+    seen. Models and executions seen before are forgotten (earlier tests' nodes)."""
+    from pbd_learner.nodes import graph
+    from pbd_msgs.msg import FeatureQuestion
+
+    del graph_client.models[:], graph_client.executions[:]
+    questions: list = []
+    graph_client.node.create_subscription(FeatureQuestion, "/pbd/" + graph.FEATURE_QUESTION,
+                                          questions.append, graph.latched(10))
+    world = spawn(node_command("pbd_sim", "world"))
+    executor = spawn(node_command("pbd_sim", "executor"))
+    learner = spawn(node_command("pbd_learner", "learner", database=tmp_path / "demos.sqlite3",
+                                 fresh_start=True, strategy="exact", ask_features=True,
+                                 **learner_params))
+    world.wait_for_output("tabletop ready")
+    learner.wait_for_output("stored demonstrations")
+    graph_client.demo_pub.publish(demonstration_msg("q-demo-1", task_records(1, seed=3)[0]))
+    return executor, questions
+
+
+def _execution_of(graph_client, model, timeout: float = 180.0):
+    ok = graph_client.spin_until(
+        lambda: any(r.model_revision == model.revision for r in graph_client.executions), timeout)
+    assert ok, f"model {model.revision} was not executed; reports: " \
+               f"{[(r.execution_id, r.model_revision) for r in graph_client.executions]}"
+    return [r for r in graph_client.executions if r.model_revision == model.revision][-1]
+
+
+def test_the_robot_acts_after_ask_features_is_turned_off(spawn, graph_client, tmp_path):
+    executor, _ = _asking_graph(spawn, graph_client, tmp_path)
+    asking = graph_client.wait_model(lambda m: m.last_demonstration_id == "q-demo-1")
+    assert asking.open_question_id == "question-001" and asking.tree
+    # The model that waits for an answer is not executed (the robot asks before it acts).
+    executor.wait_for_output(f"model {asking.revision} waits for the answer to question-001")
+    assert "exec-" not in executor.output()
+
+    turned_off = _pbd("param", "set", "/pbd/learner", "ask_features", "false")
+    assert turned_off.returncode == 0, turned_off.stdout + turned_off.stderr
+    # The question is withdrawn: the same model again, as a new revision with none open.
+    acting = graph_client.wait_model(lambda m: m.revision > asking.revision)
+    assert acting.open_question_id == "" and acting.last_demonstration_id == "q-demo-1"
+    assert list(acting.subset) == list(asking.subset)
+    assert [a.features for a in acting.alternatives] == [a.features for a in asking.alternatives]
+    report = _execution_of(graph_client, acting)
+    assert report.execution_id == "exec-1"
+    withdrawn = _pbd("answer", "question-001", "--yes")
+    assert withdrawn.returncode == 1 and "none is open" in withdrawn.stdout, withdrawn.stdout
+
+
+def test_max_questions_bounds_the_questions_per_demonstration(spawn, graph_client, tmp_path):
+    from pbd_sim.matching_task import PAPER_TASK
+
+    executor, questions = _asking_graph(spawn, graph_client, tmp_path, max_questions=1)
+    asking = graph_client.wait_model(lambda m: m.last_demonstration_id == "q-demo-1")
+    assert asking.open_question_id == "question-001"
+    assert graph_client.spin_until(lambda: any(q.question_id == "question-001" for q in questions), 30)
+    feature = [q for q in questions if q.question_id == "question-001"][-1].feature
+    executor.wait_for_output(f"model {asking.revision} waits for the answer to question-001")
+
+    answered = _pbd("answer", "question-001",
+                    "--yes" if feature in PAPER_TASK.relevant_features else "--no")
+    assert answered.returncode == 0 and "accepted: true" in answered.stdout, answered.stdout
+    # Subsets are still ambiguous, but the one question allowed was asked: none is open.
+    after = graph_client.wait_model(lambda m: m.revision > asking.revision)
+    assert after.alternatives and after.open_question_id == ""
+    assert after.last_demonstration_id == "q-demo-1"
+    report = _execution_of(graph_client, after)
+    assert report.execution_id == "exec-1"        # the model that waited was never executed
+    assert graph_client.spin_until(lambda: questions[-1].question_id == "", 30)

@@ -80,6 +80,14 @@ def test_format_subset_of_a_first_model():
     assert "alternatives:    none" in text
 
 
+def test_format_subset_names_the_open_question():
+    model = _model()
+    assert "open question" not in format_subset(model)
+    model.open_question_id = "question-002"
+    assert format_subset(model).endswith(
+        "open question:   question-002 (the robot acts after the answer: pbd answer)\n")
+
+
 def test_subset_reads_the_latched_model(spawn, pbd_exe):
     fields = ("{revision: 3, strategy: paper, subset: [object.color, place.color], "
               "scores: [0.9183, 0.5], train_accuracy: 1.0, has_test_accuracy: true, "

@@ -13,3 +13,6 @@ DecisionNode[] tree          # the classifier over `subset`; empty when no model
 LearningStep[] steps         # what the last update did
 FeatureSubset[] alternatives # other subsets of the same size consistent with every demonstration
 string last_demonstration_id
+# The id of the FeatureQuestion the learner waits on with this model ("": none open);
+# the executor acts only on a model with no open question.
+string open_question_id

@@ -11,6 +11,7 @@
     database: ~/.ros/pbd/learner.sqlite3
     fresh_start: false
     ask_features: false
+    max_questions: 2
 
 /pbd/executor:
   ros__parameters:
@@ -33,5 +34,6 @@
     max_demonstrations: 24
     use_arm: false
     follow_proposals: false
+    answer_questions: false
     stop_when: converged
     step_timeout: 120.0

@@ -7,7 +7,8 @@
 launch:
 - arg: {name: task, default: task1, description: "matching rule the world samples scenes for (task1..task5)"}
 - arg: {name: strategy, default: paper, description: "learning strategy: paper, jmi, exact"}
-- arg: {name: ask_features, default: "false", description: "the robot asks whether a feature matters (strategy exact)"}
+- arg: {name: ask_features, default: "false", description: "the robot asks whether a feature matters (strategy exact) and acts after the answer (pbd answer)"}
+- arg: {name: max_questions, default: "2", description: "the robot asks at most this many questions after each demonstration"}
 - arg: {name: port, default: "8080", description: "HTTP port of the console on 127.0.0.1 (0: a free one)"}
 - arg: {name: seed, default: "1", description: "seed of the console's scenes"}
 - arg: {name: use_arm, default: "true", description: "the robot executes with the arm (false: moves blocks directly)"}
@@ -42,6 +43,7 @@ launch:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: strategy, value: $(var strategy)}
     - {name: ask_features, value: $(var ask_features)}
+    - {name: max_questions, value: $(var max_questions)}
     - {name: database, value: $(var database)}
     - {name: fresh_start, value: $(var fresh_start)}
 

@@ -1,11 +1,15 @@
 # The teaching graph: world, observer, learner, proposer, executor and the scripted instructor.
 #   ros2 launch pbd_sim teach.launch.yaml strategy:=exact      (full ROS 2 install)
 #   ./pbd launch pbd_sim teach.launch.yaml strategy:=exact     (this repository)
+#   ./pbd launch pbd_sim teach.launch.yaml strategy:=exact ask_features:=true answer_questions:=true
+#     (the robot asks whether features matter, the instructor answers before it judges)
 # The launch ends when the instructor does: exit code 0 when the robot learned the task.
 launch:
 - arg: {name: task, default: task1, description: "hidden matching rule (task1..task5)"}
 - arg: {name: strategy, default: paper, description: "learning strategy: paper, jmi, exact"}
 - arg: {name: ask_features, default: "false", description: "the robot asks whether a feature matters (strategy exact)"}
+- arg: {name: max_questions, default: "2", description: "the robot asks at most this many questions after each demonstration"}
+- arg: {name: answer_questions, default: "false", description: "the instructor answers the robot's feature questions truthfully"}
 - arg: {name: instructor, default: random, description: "random or deliberate demonstrations"}
 - arg: {name: seed, default: "1", description: "seed of the instructor's scenes"}
 - arg: {name: max_demonstrations, default: "24", description: "the instructor gives up after this many"}
@@ -45,6 +49,7 @@ launch:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: strategy, value: $(var strategy)}
     - {name: ask_features, value: $(var ask_features)}
+    - {name: max_questions, value: $(var max_questions)}
     - {name: database, value: $(var database)}
     - {name: fresh_start, value: $(var fresh_start)}
 
@@ -81,3 +86,4 @@ launch:
     - {name: seed, value: $(var seed)}
     - {name: max_demonstrations, value: $(var max_demonstrations)}
     - {name: follow_proposals, value: $(var follow_proposals)}
+    - {name: answer_questions, value: $(var answer_questions)}

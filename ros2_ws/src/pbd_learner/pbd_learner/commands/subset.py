@@ -2,7 +2,8 @@
 
 Reads the latched TaskModel (transient_local, so the latest model arrives at once)
 and prints the subset, train and test accuracy, the number of demonstrations, whether
-the learner converged, its strategy, and the alternative subsets if any.
+the learner converged, its strategy, the alternative subsets if any, and the feature
+question the learner waits on before the robot acts, if one is open.
 """
 from __future__ import annotations
 
@@ -49,6 +50,9 @@ def format_subset(model, max_alternatives: int = 0) -> str:
             lines.append(f"  ... and {len(model.alternatives) - len(shown)} more (--alternatives 0 lists all)")
     else:
         lines.append("alternatives:    none")
+    if model.open_question_id:
+        lines.append(f"open question:   {model.open_question_id} (the robot acts after the "
+                     f"answer: pbd answer)")
     return "\n".join(lines) + "\n"
 
 

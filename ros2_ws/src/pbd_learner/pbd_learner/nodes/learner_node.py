@@ -19,14 +19,29 @@ ask_features : bool, default False
     While the demonstrations leave several subsets possible (strategies that report
     ``alternatives`` and take answers: ``exact``), ask the instructor on
     ``feature_question`` whether the feature that splits them most evenly matters; the
-    answer, given through ``answer_feature_question`` (``pbd answer``), is used at once
-    and stored with the demonstrations. An empty question means none is open.
+    answer, given through ``answer_feature_question`` (``pbd answer``, or the scripted
+    instructor with ``answer_questions:=true``), is used at once and stored with the
+    demonstrations. An empty question means none is open. Turning it off withdraws an
+    open question (the model is republished with none open, so the executor acts).
+max_questions : int, default 2
+    At most this many questions after each demonstration (as in the experiments'
+    ``exact+active+ask`` learner), so a session cannot ask forever; 0 asks none.
+
+Feature questions and the model
+-------------------------------
+The question is decided *before* the model is published, and the model carries its id
+(``TaskModel.open_question_id``; empty: none open), so a reader of ``model`` alone knows
+whether the learner still waits for an answer: the robot asks before it acts, and the
+executor executes only a model with no open question. An accepted answer publishes a
+new model revision for the same demonstration (same ``last_demonstration_id``) that
+carries the next question or none. The question is published on ``feature_question``
+before the model that names it.
 """
 from __future__ import annotations
 
 import sys
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Header
@@ -57,6 +72,9 @@ class LearnerNode(Node):
             description="forget the stored demonstrations on start", read_only=True))
         self.declare_parameter("ask_features", False, ParameterDescriptor(
             description="ask whether a feature matters while several subsets fit"))
+        self.declare_parameter("max_questions", 2, ParameterDescriptor(
+            description="at most this many feature questions after each demonstration",
+            integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)]))
 
         self.model_pub = self.create_publisher(TaskModel, graph.MODEL, graph.latched())
         self.question_pub = self.create_publisher(FeatureQuestion, graph.FEATURE_QUESTION,
@@ -82,13 +100,14 @@ class LearnerNode(Node):
                          f"restored {len(self.store)} demonstrations: subset "
                          f"{list(self.learner.last.subset)}")
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        # After a change is in effect (strategy, ask_features): ask (or withdraw) anew.
-        self.add_post_set_parameters_callback(lambda params: self._ask())
+        # After a change is in effect (ask_features, max_questions): ask (or withdraw) anew.
+        self.add_post_set_parameters_callback(lambda params: self._reconsider_question())
 
         self.create_subscription(Demonstration, graph.DEMONSTRATIONS, self._on_demonstration,
                                  graph.latched(graph.DEMONSTRATION_HISTORY))
         self.create_service(AnswerFeatureQuestion, graph.ANSWER_FEATURE_QUESTION, self._on_answer)
-        self._ask()
+        if self.question is None:   # no model yet: say that no question is open
+            self._offer(self._question(self.learner))
         self.get_logger().info(
             f"strategy '{strategy}', {len(self.store)} stored demonstrations "
             f"({self.store.path})")
@@ -129,45 +148,69 @@ class LearnerNode(Node):
         self.store.add(demo_id, names, rows, labels)
         self._last_id = demo_id
         self._publish(self.learner)
-        self._ask()
         test = "-" if update.test_accuracy is None else f"{update.test_accuracy:.2f}"
         self._report(NodeStatus.OK, demo_id,
                      f"demonstration {update.demonstration}: subset {list(update.subset)}, "
                      f"train {update.train_accuracy:.2f}, test {test}")
 
     def _publish(self, learner: IncrementalLearner) -> None:
+        """Publish the model of ``learner`` carrying its open question (decided first, and
+        published on ``feature_question`` before the model that names it)."""
+        question = self._question(learner)
+        self._offer(question)
         self.revision += 1
         msg = update_to_msg(learner.last, strategy=learner.strategy_name,
                             revision=self.revision, last_demonstration_id=self._last_id)
+        msg.open_question_id = question.question_id
         msg.header = Header(stamp=self.get_clock().now().to_msg())
         self.model_pub.publish(msg)
 
     # ---------------------------------------------------------- feature questions
-    def _ask(self) -> None:
-        """Publish the question that splits the candidate subsets best, or "none open"."""
-        update = self.learner.last
+    def _question(self, learner: IncrementalLearner) -> FeatureQuestion:
+        """The question that splits the candidate subsets of ``learner`` best, or one with
+        an empty id (none open): asking is off, the strategy takes no answers, one subset
+        fits, no feature splits them, or ``max_questions`` were answered since the last
+        demonstration."""
+        update = learner.last
         answers = self.store.answers()
+        since_demonstration = sum(n == len(self.store) for n, _, _ in answers)
         feature = None
         if (self.get_parameter("ask_features").value and update is not None
-                and update.alternatives and hasattr(self.learner.strategy, "tell")):
+                and update.alternatives and hasattr(learner.strategy, "tell")
+                and since_demonstration < self.get_parameter("max_questions").value):
             feature = choose_feature_question([update.subset, *update.alternatives],
-                                              self.learner.data.feature_names,
+                                              learner.data.feature_names,
                                               {f for _, f, _ in answers})
         if feature is None:
-            question = FeatureQuestion(reason="no open question")
-        else:
-            n = len(update.alternatives) + 1
-            question = FeatureQuestion(
-                question_id=f"question-{len(answers) + 1:03d}", feature=feature,
-                reason=f"{n} subsets fit every demonstration; the answer about {feature} "
-                       f"tells them apart best")
-            self.get_logger().info(f"asking {question.question_id}: does {feature} matter?")
-        if self.question is not None and self.question.question_id == question.question_id \
-                and self.question.feature == question.feature:
+            return FeatureQuestion(reason="no open question")
+        n = len(update.alternatives) + 1
+        return FeatureQuestion(
+            question_id=f"question-{len(answers) + 1:03d}", feature=feature,
+            reason=f"{n} subsets fit every demonstration; the answer about {feature} "
+                   f"tells them apart best")
+
+    def _same_question(self, question: FeatureQuestion) -> bool:
+        return (self.question is not None and self.question.question_id == question.question_id
+                and self.question.feature == question.feature)
+
+    def _offer(self, question: FeatureQuestion) -> None:
+        """Make ``question`` the open one (publish it) unless it already is."""
+        if self._same_question(question):
             return
+        if question.question_id:
+            self.get_logger().info(f"asking {question.question_id}: does {question.feature} matter?")
         question.header = Header(stamp=self.get_clock().now().to_msg())
         self.question = question
         self.question_pub.publish(question)
+
+    def _reconsider_question(self) -> None:
+        """After a parameter change: a question opened or withdrawn is a new model
+        revision (the model says whether a question is open), so the executor acts on a
+        withdrawn question at once."""
+        if self.learner.last is None:
+            self._offer(self._question(self.learner))
+        elif not self._same_question(self._question(self.learner)):
+            self._publish(self.learner)
 
     def _on_answer(self, request, response):
         open_q = self.question
@@ -183,13 +226,12 @@ class LearnerNode(Node):
             response.accepted, response.message = False, str(err)
             return response
         self.store.add_answer(open_q.feature, request.matters)
-        self._publish(self.learner)
+        self._publish(self.learner)   # the next revision, with the next question or none
         response.accepted = True
         response.message = (f"{open_q.feature} {'matters' if request.matters else 'does not matter'}"
                             f": subset [{', '.join(update.subset)}], {len(update.alternatives)} "
                             f"alternatives left")
         self._report(NodeStatus.OK, open_q.question_id, response.message)
-        self._ask()
         return response
 
     # --------------------------------------------------------------- parameters
@@ -201,9 +243,8 @@ class LearnerNode(Node):
                 except (ValueError, TypeError) as err:
                     self._report(NodeStatus.ERROR, "", f"strategy refused: {err}")
                     return SetParametersResult(successful=False, reason=str(err))
-                self.learner = self._rebuild(p.value)
+                self.learner = self._rebuild(p.value)   # publishes its model and question
                 self._report(NodeStatus.OK, "", f"strategy set to '{p.value}'")
-                self.question = None   # asked again once the change is in effect
         return SetParametersResult(successful=True)
 
     def _report(self, level: int, subject: str, message: str) -> None:

@@ -373,6 +373,10 @@ class TeachingSession:
             self.awaiting = None
         elif any(e["model_revision"] == model["revision"] for e in self.executions.values()):
             self.awaiting = None
+        elif model.get("open_question_id"):   # the robot asks before it acts
+            qid = model["open_question_id"]
+            self.notice = (f"the robot asks {qid} before it acts: answer with "
+                           f"./pbd answer {qid} --yes (or --no)")
 
     def on_proposal(self, scene: Scene) -> None:
         with self._state:

@@ -65,6 +65,7 @@ def model_view(msg: TaskModel) -> dict:
                    "criterion": s.criterion, "score": finite_or_none(s.score), "reason": s.reason}
                   for s in msg.steps],
         "last_demonstration_id": msg.last_demonstration_id,
+        "open_question_id": msg.open_question_id,
     }
 
 

@@ -8,6 +8,17 @@ an ``ExecutionReport`` (latched). It serves ``judge`` (``/pbd/judge``): the inst
 verdict for an execution id, accepted once per execution and republished on
 ``judgments``; an unknown or already judged id is refused with the reason.
 
+With the learner's ``ask_features`` the robot asks before it acts: a model whose
+``open_question_id`` is set is not executed (the log says "model 3 waits for the answer
+to question-001"); the model the learner publishes after the answer is. A person answers
+with ``pbd answer question-001 --yes`` (or ``--no``), the scripted instructor with
+``answer_questions:=true``; turning ``ask_features`` off withdraws the question and the
+learner republishes the model with none open, which is then executed. So each
+demonstration gives one execution, of the final model for it, and no two executions
+ever share the world. Each model is executed once: a model with the same strategy, last
+demonstration, subset and alternatives as one executed before (a restarted learner
+republishing it) is skipped.
+
 Parameters
 ----------
 seed : int, default 1000       refreshed scene k is sampled from seed + k
@@ -81,8 +92,13 @@ class ExecutorNode(Node):
 
     # --------------------------------------------------------------- execution
     def _on_model(self, model: TaskModel) -> None:
+        if model.open_question_id:   # the robot asks before it acts
+            self.get_logger().info(f"model {model.revision} waits for the answer to "
+                                   f"{model.open_question_id}")
+            return
         # A restarted learner republishes the same model: execute each model once.
-        key = (model.strategy, model.last_demonstration_id, tuple(model.subset))
+        key = (model.strategy, model.last_demonstration_id, tuple(model.subset),
+               tuple(tuple(a.features) for a in model.alternatives))
         if not model.tree or key in self.executed:
             return
         self.executed.add(key)

@@ -8,6 +8,16 @@ or ``max_demonstrations``. It prints one line per demonstration and a summary, a
 0 when the robot learned the task (so ``on_exit: shutdown`` ends the launch with it).
 A person can take its place with ``pbd judge`` and the teaching console.
 
+Feature questions (the learner's ``ask_features``): the model for a demonstration may
+carry an open question (``TaskModel.open_question_id``), and the executor acts only on a
+model with none. With ``answer_questions`` the instructor then reads the question with
+that id on ``feature_question``, answers it truthfully (does the feature belong to the
+rule's relevant features?) through ``answer_feature_question``, prints one line
+(``question-001: does place.f3 matter? no``) and waits for the next model revision for
+the same demonstration, until one has no open question; that model's execution is the
+one it judges. Without it, the instructor waits (up to ``step_timeout`` per question)
+for someone else to answer (``pbd answer``) or for ``ask_features`` to be turned off.
+
 Parameters
 ----------
 task : str, default "task1"          the hidden rule (see pbd_sim.matching_task.TASKS)
@@ -17,6 +27,7 @@ max_demonstrations : int, default 24
 use_arm : bool, default False        demonstrate with the arm instead of by hand
 follow_proposals : bool, default False  after the first, demonstrate the scenes the robot
                                      proposes (needs the proposer node)
+answer_questions : bool, default False  answer the robot's feature questions truthfully
 stop_when : str, default "converged" "correct": stop at the first correct execution (Section
                                      II.C); "converged": also wait for training and testing
                                      accuracy both at 100% (Fig. 2)
@@ -37,8 +48,8 @@ from rclpy.node import Node
 from pbd_learner.nodes import graph
 from pbd_learner.nodes.protocol import Latest, ProtocolError, call
 from pbd_learner.nodes.spin import spin_node
-from pbd_msgs.msg import ExecutionReport, Placement, Scene as SceneMsg, TaskModel
-from pbd_msgs.srv import FinishDemonstration, Judge, PlaceBlock, ResetScene
+from pbd_msgs.msg import ExecutionReport, FeatureQuestion, Placement, Scene as SceneMsg, TaskModel
+from pbd_msgs.srv import AnswerFeatureQuestion, FinishDemonstration, Judge, PlaceBlock, ResetScene
 
 from ..matching_task import TASKS, DeliberateInstructor, RandomInstructor, demonstrate, judge
 from .proposer_node import proposal_id
@@ -63,6 +74,8 @@ class InstructorNode(Node):
             description="demonstrate with the arm", **ro))
         self.declare_parameter("follow_proposals", False, ParameterDescriptor(
             description="demonstrate the scene the robot proposes", **ro))
+        self.declare_parameter("answer_questions", False, ParameterDescriptor(
+            description="answer the robot's feature questions truthfully", **ro))
         self.declare_parameter("step_timeout", 120.0, ParameterDescriptor(
             description="bound in seconds on each wait for another node", **ro))
         self.declare_parameter("stop_when", "converged", ParameterDescriptor(
@@ -70,7 +83,7 @@ class InstructorNode(Node):
                         "accuracies at 100%)", **ro))
         p = {name: self.get_parameter(name).value for name in
              ("task", "instructor", "seed", "max_demonstrations", "use_arm",
-              "follow_proposals", "step_timeout", "stop_when")}
+              "follow_proposals", "answer_questions", "step_timeout", "stop_when")}
         if p["stop_when"] not in ("correct", "converged"):
             raise ValueError(f"stop_when must be 'correct' or 'converged', not {p['stop_when']!r}")
         if p["task"] not in TASKS:
@@ -87,7 +100,11 @@ class InstructorNode(Node):
         self.finish = self.create_client(FinishDemonstration, graph.OBSERVER_FINISH,
                                          callback_group=group)
         self.judge = self.create_client(Judge, graph.JUDGE, callback_group=group)
+        self.answer = self.create_client(AnswerFeatureQuestion, graph.ANSWER_FEATURE_QUESTION,
+                                         callback_group=group)
         self.model, self.execution, self.proposal = Latest(), Latest(), Latest()
+        self.question = Latest()
+        self.answered = 0
         self.known_scenes: dict[str, object] = {}
         self._scene_cond = threading.Condition()
         self.create_subscription(TaskModel, graph.MODEL, self.model.set, graph.latched(),
@@ -96,6 +113,8 @@ class InstructorNode(Node):
                                  graph.latched(), callback_group=group)
         self.create_subscription(SceneMsg, graph.PROPOSAL, self.proposal.set, graph.latched(),
                                  callback_group=group)
+        self.create_subscription(FeatureQuestion, graph.FEATURE_QUESTION, self.question.set,
+                                 graph.latched(), callback_group=group)
         self.create_subscription(SceneMsg, graph.SCENE, self._on_scene, graph.latched(),
                                  callback_group=group)
         self.exit_code: int | None = None
@@ -159,6 +178,41 @@ class InstructorNode(Node):
             raise ProtocolError(f"finish refused: {finished.message}")
         return finished.demonstration_id
 
+    def final_model(self, demo_id: str):
+        """The model for ``demo_id`` with no open question: the one the robot executes.
+
+        While the newest model for the demonstration carries an open question, answer it
+        (``answer_questions``) or leave it to someone else, and wait for the next
+        revision for the same demonstration (one without that question id).
+        """
+        timeout = self.p["step_timeout"]
+        model = self.model.wait_for(lambda m: m.last_demonstration_id == demo_id,
+                                    f"model after {demo_id}", timeout)
+        while model.open_question_id:
+            asked = model.open_question_id
+            if self.p["answer_questions"]:
+                self.answer_question(asked)
+            else:
+                self.get_logger().info(f"model {model.revision} waits for the answer to {asked} "
+                                       f"(pbd answer {asked} --yes/--no)")
+            model = self.model.wait_for(
+                lambda m: m.last_demonstration_id == demo_id and m.open_question_id != asked,
+                f"model after the answer to {asked}", timeout)
+        return model
+
+    def answer_question(self, question_id: str) -> None:
+        """Answer the open question ``question_id`` truthfully and print the exchange."""
+        timeout = self.p["step_timeout"]
+        question = self.question.wait_for(lambda q: q.question_id == question_id,
+                                          f"question {question_id}", timeout)
+        matters = question.feature in self.rule.relevant_features
+        reply = call(self.answer, AnswerFeatureQuestion.Request(question_id=question_id,
+                                                                matters=matters),
+                     f"answer {question_id}", timeout)
+        self.answered += reply.accepted
+        print(f"{question_id}: does {question.feature} matter? {'yes' if matters else 'no'}"
+              + ("" if reply.accepted else f" [answer refused: {reply.message}]"), flush=True)
+
     def teach(self) -> int:
         timeout = self.p["step_timeout"]
         log = self.get_logger()
@@ -167,8 +221,7 @@ class InstructorNode(Node):
         model = None
         for n in range(1, self.p["max_demonstrations"] + 1):
             demo_id = self.demonstrate(n, model)
-            model = self.model.wait_for(lambda m: m.last_demonstration_id == demo_id,
-                                        f"model after {demo_id}", timeout)
+            model = self.final_model(demo_id)
             report = self.execution.wait_for(lambda r: r.model_revision == model.revision,
                                              f"execution of model {model.revision}", timeout)
             scene = self._scene(report.scene_id)
@@ -190,7 +243,8 @@ class InstructorNode(Node):
                   flush=True)
             if correct and (model.converged or self.p["stop_when"] == "correct"):
                 exact = set(model.subset) == set(self.rule.relevant_features)
-                print(f"summary: learned {self.rule.name} after {n} demonstrations with "
+                asked = f" and {self.answered} answers" if self.answered else ""
+                print(f"summary: learned {self.rule.name} after {n} demonstrations{asked} with "
                       f"strategy {model.strategy}; subset [{', '.join(model.subset)}] "
                       f"{'is' if exact else 'is not'} the true feature set "
                       f"[{', '.join(self.rule.relevant_features)}]", flush=True)

@@ -7,7 +7,10 @@ apart best (:func:`pbd_sim.active_teaching.propose_scene`). The proposal is latc
 ``proposal`` with the scene id ``proposal-<n>`` (n: the model's demonstration count, three
 digits), so the scripted instructor knows which proposal answers which model; it follows it with ``follow_proposals:=true``, a person sees it with
 ``pbd echo /pbd/proposal --once`` or in the teaching console. With a single candidate the
-proposal is simply the pool's first scene.
+proposal is simply the pool's first scene. A model with an open feature question
+(``open_question_id``) is not the last for its demonstration: the proposal waits for
+the model after the answer, whose candidates the answer has narrowed (one proposal per
+demonstration, as in the experiments).
 
 Parameters
 ----------
@@ -83,7 +86,8 @@ class ProposerNode(Node):
 
     def _on_model(self, model: TaskModel) -> None:
         demo_id = model.last_demonstration_id
-        if not model.tree or demo_id in self.proposed_for or demo_id not in self.seen:
+        if (not model.tree or model.open_question_id or demo_id in self.proposed_for
+                or demo_id not in self.seen):
             return
         self.proposed_for.add(demo_id)
         candidates = [tuple(model.subset)] + [tuple(a.features) for a in model.alternatives]

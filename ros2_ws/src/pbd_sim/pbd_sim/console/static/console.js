@@ -121,7 +121,9 @@ function renderModel(s) {
   $("demos").textContent = m ? String(m.demonstrations) : "0";
   $("train").textContent = m ? pct(m.train_accuracy) : "-";
   $("test").textContent = m ? pct(m.test_accuracy) : "-";
-  $("strategy").textContent = m ? m.strategy + " (model " + m.revision + ")" : "-";
+  $("strategy").textContent = m ? m.strategy + " (model " + m.revision + ")" +
+    (m.open_question_id ? "; waits for the answer to " + m.open_question_id +
+                          " (./pbd answer " + m.open_question_id + " --yes or --no)" : "") : "-";
   $("subset").tBodies[0].replaceChildren(...(m ? m.subset : []).map((f) =>
     el("tr", {"data-feature": f.feature}, el("td", {text: f.feature}), el("td", {text: num(f.score)}))));
   $("tree").textContent = m && m.tree ? m.tree : "(no model yet)";
