@@ -46,19 +46,24 @@ def random_problems(n_problems, seed=0):
         yield X, y
 
 
+def matches_brute_force(X, y, **kwargs) -> bool:
+    """Assert the search lists exactly the brute force's subsets (or refuses when there
+    are none); True when some subset is consistent."""
+    ref = minimum_ref(X, y)
+    if not ref:
+        with pytest.raises(NoConsistentSubset):
+            minimum_consistent_subsets(X, y, **kwargs)
+        return False
+    got = minimum_consistent_subsets(X, y, **kwargs)
+    assert got.subsets == ref
+    assert got.size == len(ref[0]) and got.complete
+    return True
+
+
 @pytest.mark.parametrize("method", ["focus", "milp"])
 def test_all_minimum_subsets_match_brute_force(method):
-    checked = 0
-    for X, y in random_problems(150, seed=1):
-        ref = minimum_ref(X, y)
-        if not ref:
-            with pytest.raises(NoConsistentSubset):
-                minimum_consistent_subsets(X, y, method=method)
-            continue
-        got = minimum_consistent_subsets(X, y, method=method)
-        assert got.subsets == ref
-        assert got.size == len(ref[0]) and got.complete
-        checked += 1
+    checked = sum(matches_brute_force(X, y, method=method)
+                  for X, y in random_problems(150, seed=1))
     assert checked > 80   # most random problems are consistent
 
 
@@ -211,15 +216,8 @@ def test_grouped_search_matches_brute_force_on_relational_problems(monkeypatch):
     monkeypatch.setattr(min_features._FocusSearch, "split", counting_split)
     checked = 0
     for X, y, groups in relational_problems(120, seed=4):
-        ref = minimum_ref(X, y)
-        if not ref:
-            with pytest.raises(NoConsistentSubset):
-                minimum_consistent_subsets(X, y, groups=groups)
-            continue
-        grouped = minimum_consistent_subsets(X, y, groups=groups)
-        assert grouped.subsets == ref
-        assert minimum_consistent_subsets(X, y).subsets == ref        # one group
-        checked += 1
+        if matches_brute_force(X, y, groups=groups):
+            checked += matches_brute_force(X, y)                      # one group
     assert checked > 60
     assert sum(splits) > 30          # tight nodes were solved group by group
 

@@ -265,9 +265,10 @@ def _unpack(word: np.ndarray, d: int) -> np.ndarray:
 class _FocusSearch:
     """Depth-first enumeration of the hitting sets of one size (see focus_hitting_sets)."""
 
-    def __init__(self, pool: DifferenceSetPool, allowed: np.ndarray, check, cap: int):
-        self.pool, self.allowed, self.check, self.cap = pool, allowed, check, cap
+    def __init__(self, pool: DifferenceSetPool, check, cap: int):
+        self.pool, self.check, self.cap = pool, check, cap
         self.found: list[tuple[int, ...]] = []
+        self.missed: np.ndarray | None = None   # pool indices of the last leaf's misses
 
     def bound(self, idx: np.ndarray, allowed: np.ndarray):
         """(lower bound on the features still needed, [(group, its bound, AND of its
@@ -358,7 +359,7 @@ class _FocusSearch:
                 opts = _unpack(inter, d)[:, None]
             else:
                 inside = self.pool.inside[g] & allowed
-                sub = _FocusSearch(self.pool, inside, None, _SPLIT_OPTIONS_MAX)
+                sub = _FocusSearch(self.pool, None, _SPLIT_OPTIONS_MAX)
                 sub.node([], idx[self.pool.group[idx] == g], inside, g_lb)
                 if len(sub.found) >= _SPLIT_OPTIONS_MAX:
                     return False             # too many to join: branch instead
@@ -451,7 +452,7 @@ def focus_hitting_sets(pool: DifferenceSetPool | np.ndarray, *, required: Iterab
     if idx.size and not (pool.rows[idx] & allowed).any(axis=1).all():
         raise NoConsistentSubset("a positive and a negative instance agree on every "
                                  "allowed feature")
-    search = _FocusSearch(pool, allowed, check, max_solutions)
+    search = _FocusSearch(pool, check, max_solutions)
     k = max(min_size - len(req), search.bound(idx, allowed)[0])
     while k <= int(allowed_bool.sum()):
         search.node(list(req), idx, allowed, k)
