@@ -305,6 +305,11 @@ class _FocusSearch:
             return
         if budget == 1:
             candidates = np.bitwise_and.reduce(rows, axis=0)
+            if self.check is None:   # nothing to check: each candidate is a solution
+                room = self.cap - len(self.found)
+                self.found += [tuple(sorted(chosen + [int(j)]))
+                               for j in _unpack(candidates, self.pool.d)[:room]]
+                return
         else:
             candidates = next((inter for _, g_lb, inter in parts
                                # the other groups take lb - g_lb features at least: this
@@ -366,6 +371,8 @@ class _FocusSearch:
                 opts = np.array(sorted(sub.found), dtype=np.int64).reshape(-1, g_lb)
             if not len(opts):
                 return True                  # a group cannot be completed: no solution
+            if len(opts) * max(1, len(mixed)) > _SPLIT_CELLS_MAX:
+                return False
             options.append(opts)
         bits = np.unpackbits(self.pool.rows[mixed], axis=1, bitorder="little")[:, :d]
         # misses[k][s, i]: option i of group k misses spanning set s
@@ -374,7 +381,7 @@ class _FocusSearch:
         combos = np.zeros((1, 0), dtype=np.int64)
         missing = np.ones((len(mixed), 1), dtype=np.float32)
         for opts, miss in zip(options[:-1], misses[:-1]):
-            if len(combos) * len(opts) > _SPLIT_OPTIONS_MAX:
+            if len(combos) * len(opts) * max(1, len(mixed)) > _SPLIT_CELLS_MAX:
                 return False
             i, j = np.divmod(np.arange(len(combos) * len(opts)), len(opts))
             combos = np.concatenate([combos[i], opts[j]], axis=1)
@@ -384,15 +391,18 @@ class _FocusSearch:
         # enumeration stopped at the cap stops early
         for start in range(0, len(combos), 256):
             both = missing[:, start:start + 256].T @ misses[-1]
-            for i, j in np.argwhere(both == 0):
-                self.leaf(chosen + combos[start + i].tolist() + options[-1][j].tolist(), 0)
-                if len(self.found) >= self.cap:
-                    return True
+            for i, row in enumerate(both):
+                for j in np.flatnonzero(row == 0):
+                    self.leaf(chosen + combos[start + i].tolist() + options[-1][j].tolist(), 0)
+                    if len(self.found) >= self.cap:
+                        return True
         return True
 
 
-#: Most options per group a tight node joins (else it branches as usual).
-_SPLIT_OPTIONS_MAX = 5000
+#: Most options per group a tight node joins, and most (option x spanning set) cells of
+#: its miss matrices (else it branches as usual).
+_SPLIT_OPTIONS_MAX = 50000
+_SPLIT_CELLS_MAX = 20_000_000
 
 
 def focus_hitting_sets(pool: DifferenceSetPool | np.ndarray, *, required: Iterable[int] = (),
