@@ -128,12 +128,7 @@ def colliding_pairs(X: np.ndarray, y: np.ndarray, subset: Sequence[int],
     set, i.e. the tightest hitting-set constraint. At most ``limit`` pairs.
     """
     X, y = _check_xy(X, y)
-    cols = list(subset)
-    if len(cols) == 0:
-        keys = np.zeros(len(y), dtype=np.int64)
-    else:
-        _, keys = np.unique(X[:, cols], axis=0, return_inverse=True)
-        keys = keys.reshape(-1)
+    keys = _projection_keys(X[:, list(subset)])
     # a projection value collides when it carries both labels
     n_groups = int(keys.max()) + 1 if keys.size else 0
     has_pos = np.bincount(keys[y == 1], minlength=n_groups) > 0
@@ -148,6 +143,20 @@ def colliding_pairs(X: np.ndarray, y: np.ndarray, subset: Sequence[int],
         dist = np.count_nonzero(X[neg] != X[p], axis=1)
         pairs.append((int(p), int(neg[int(np.argmin(dist))])))
     return pairs
+
+
+def _projection_keys(P: np.ndarray) -> np.ndarray:
+    """Group ids ``0..g-1`` of the distinct rows of ``P`` (equal rows, equal ids)."""
+    if P.shape[1] == 0:
+        return np.zeros(P.shape[0], dtype=np.int64)
+    if P.size and P.min() >= 0:
+        # non-negative codes: one mixed-radix integer per row, then a 1-D unique,
+        # much faster than a row-wise one (this runs for every candidate subset)
+        radix = P.max(axis=0).astype(np.int64) + 1
+        if float(np.prod(radix.astype(float))) < 2.0 ** 62:
+            code = np.ravel_multi_index(P.T.astype(np.int64), radix)
+            return np.unique(code, return_inverse=True)[1].reshape(-1)
+    return np.unique(P, axis=0, return_inverse=True)[1].reshape(-1)
 
 
 def is_consistent(X: np.ndarray, y: np.ndarray, subset: Sequence[int]) -> bool:
