@@ -19,6 +19,8 @@ def cli_node(purpose: str, *, own_signals: bool = False):
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
+    from ..nodes.spin import shutdown_context
+
     options = SignalHandlerOptions.NO if own_signals else SignalHandlerOptions.ALL
     rclpy.init(signal_handler_options=options)
     node = None
@@ -29,4 +31,4 @@ def cli_node(purpose: str, *, own_signals: bool = False):
     finally:
         if node is not None:
             node.destroy_node()
-        rclpy.try_shutdown()
+        shutdown_context()

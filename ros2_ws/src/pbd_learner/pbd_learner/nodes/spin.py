@@ -7,6 +7,21 @@ from typing import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation
+
+
+def shutdown_context() -> None:
+    """Shut the default context down if it is still up.
+
+    rclpy's own SIGINT handler shuts the context down too; when the signal lands between
+    try_shutdown's "still up?" check and its shutdown, rcl reports "already called",
+    which only means the work is done.
+    """
+    try:
+        rclpy.try_shutdown()
+    except rclpy_implementation.RCLError as err:
+        if "already called" not in str(err):
+            raise
 
 
 def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads: int = 1,
@@ -27,7 +42,7 @@ def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads:
         node = make_node()
     except refused as err:
         print(f"{getattr(make_node, '__name__', 'node')}: {err}", file=sys.stderr)
-        rclpy.try_shutdown()
+        shutdown_context()
         return 2
     executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(threads)
     executor.add_node(node)
@@ -48,7 +63,7 @@ def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads:
             close()
         # Shut the context down before destroying the node: that wakes a spinning thread,
         # which is joined first (destroying a node under a live spin aborts the process).
-        rclpy.try_shutdown()
+        shutdown_context()
         if spinner is not None:
             spinner.join()
         executor.shutdown()
