@@ -170,7 +170,8 @@ def test_scripted_instructor_teaches_to_convergence_while_recorded(
                 assert len(msg.subset) == len(msg.scores)
     for topic in ("/pbd/scene", "/pbd/placements", "/pbd/demonstrations", "/pbd/model",
                   "/pbd/executions", "/pbd/judgments"):
-        assert counts.get(topic, 0) > 0, f"{topic} missing from the bag: {counts}"
+        assert counts.get(topic, 0) > 0, \
+            f"{topic} missing from the bag: {counts}\n{recorder.output()}"
     assert "/pbd/scene_image" not in counts      # pictures are left out by default
     n = len(lines)
     # Every demonstration of the instructor (plus the two by-hand ones) is in the bag once.
