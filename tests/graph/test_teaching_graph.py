@@ -145,6 +145,14 @@ def test_scripted_instructor_teaches_to_convergence_while_recorded(
     bag = tmp_path / "session"
     recorder = spawn([str(PBD), "record", str(bag)])
     recorder.wait_for_output("writing")
+    # Like waiting for ros2 bag's "Subscribed to topic": the recorder's new participant
+    # discovers the running nodes' publishers over some time, and placements published
+    # before it subscribes are not latched (seen in CI: a demonstration's first
+    # placements missing). Every topic checked below has its publisher up already.
+    topics = ("/pbd/scene", "/pbd/placements", "/pbd/demonstrations", "/pbd/model",
+              "/pbd/executions", "/pbd/judgments")
+    for topic in topics:
+        recorder.wait_for_output(f"recording {topic} [", timeout=60)
     instructor = spawn(node_command("pbd_sim", "instructor", instructor="deliberate", seed=3,
                                     max_demonstrations=12))
     code = instructor.wait(600)
@@ -168,8 +176,7 @@ def test_scripted_instructor_teaches_to_convergence_while_recorded(
             counts[connection.topic] = counts.get(connection.topic, 0) + 1
             if connection.topic == "/pbd/model":
                 assert len(msg.subset) == len(msg.scores)
-    for topic in ("/pbd/scene", "/pbd/placements", "/pbd/demonstrations", "/pbd/model",
-                  "/pbd/executions", "/pbd/judgments"):
+    for topic in topics:
         assert counts.get(topic, 0) > 0, \
             f"{topic} missing from the bag: {counts}\n{recorder.output()}"
     assert "/pbd/scene_image" not in counts      # pictures are left out by default
