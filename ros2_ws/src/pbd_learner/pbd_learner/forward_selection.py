@@ -173,8 +173,14 @@ def forward_select(data: "Dataset", subset: Sequence[str] = (),
                           f"highest {label} = {s[j]:.3f} bits among "
                           f"{int(np.isfinite(s).sum())} candidates{runner}; "
                           f"training accuracy now {accuracy:.3f}"))
+    return finish_selection("sfs", subset, scores, accuracy, steps)
+
+
+def finish_selection(stage: str, subset, scores, accuracy: float, steps) -> ForwardSelection:
+    """The result of a forward selection; says why when it ends short of 100% training
+    accuracy (no feature is left to tell some instances apart)."""
     if accuracy < 1.0:
-        steps.append(Step("sfs", "info", "", "train_accuracy", accuracy,
-                          "no candidate feature left: some instances agree on every feature "
-                          "but have different labels"))
+        steps = [*steps, Step(stage, "info", "", "train_accuracy", accuracy,
+                              "no candidate feature left: some instances agree on every "
+                              "feature but have different labels")]
     return ForwardSelection(tuple(subset), tuple(scores), accuracy, tuple(steps))

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from .forward_selection import TIE_TOLERANCE, ForwardSelection, argmax_first
+from .forward_selection import TIE_TOLERANCE, ForwardSelection, argmax_first, finish_selection
 from .id3 import training_accuracy
 from .information import (conditional_mutual_information_columns, joint_codes,
                           mutual_information_columns)
@@ -127,8 +127,4 @@ def interaction_forward_select(data: "Dataset", subset: Sequence[str] = (),
         for c in add:
             steps.append(Step("jmi", "add", data.feature_names[c], criterion, score,
                               f"{how}; training accuracy now {accuracy:.3f}"))
-    if accuracy < 1.0:
-        steps.append(Step("jmi", "info", "", "train_accuracy", accuracy,
-                          "no candidate feature left: some instances agree on every feature "
-                          "but have different labels"))
-    return ForwardSelection(tuple(subset), tuple(scores), accuracy, tuple(steps))
+    return finish_selection("jmi", subset, scores, accuracy, steps)

@@ -227,7 +227,6 @@ class DifferenceSetPool:
             raise ValueError(f"groups must give one group per feature: {g.shape} vs ({self.d},)")
         _, g = np.unique(g, return_inverse=True)
         self.inside = [self.pack(g == k)[0] for k in range(int(g.max()) + 1 if d else 0)]
-        self._outside = [~m for m in self.inside]
         self.rows = np.zeros((0, self.nbytes), dtype=np.uint8)
         self.group = np.zeros(0, dtype=np.int64)
 
@@ -257,14 +256,20 @@ class DifferenceSetPool:
         self.rows = rows
         fresh = rows[start:]
         group = np.full(len(fresh), -1, dtype=np.int64)
-        for k, outside in enumerate(self._outside):
-            group[~(fresh & outside).any(axis=1)] = k
+        for k, inside in enumerate(self.inside):
+            group[~(fresh & ~inside).any(axis=1)] = k
         self.group = np.concatenate([self.group[:start], group])
         return np.arange(start, len(self))
 
     def contains(self, idx: np.ndarray, j: int) -> np.ndarray:
         """For the sets ``idx``: does each contain feature ``j``?"""
         return ((self.rows[idx, j >> 3] >> (j & 7)) & 1).astype(bool)
+
+    def unhit(self, idx: np.ndarray, features) -> np.ndarray:
+        """The sets of ``idx`` that contain none of ``features``."""
+        for j in features:
+            idx = idx[~self.contains(idx, j)]
+        return idx
 
 
 def _unpack(word: np.ndarray, d: int) -> np.ndarray:
@@ -330,9 +335,7 @@ class _FocusSearch:
         seen = len(self.pool)
         for j in _unpack(candidates, self.pool.d):
             if len(self.pool) > seen:   # a leaf below added sets: this node needs them too
-                more = np.arange(seen, len(self.pool))
-                for c in chosen:
-                    more = more[~self.pool.contains(more, c)]
+                more = self.pool.unhit(np.arange(seen, len(self.pool)), chosen)
                 idx, seen = np.concatenate([idx, more]), len(self.pool)
             rest = idx[~self.pool.contains(idx, int(j))]
             self.node(chosen + [int(j)], rest, allowed, budget - 1)
@@ -465,9 +468,7 @@ def focus_hitting_sets(pool: DifferenceSetPool | np.ndarray, *, required: Iterab
     allowed_bool[exc] = False
     allowed_bool[req] = False        # already chosen
     allowed = pool.pack(allowed_bool)[0]
-    idx = np.arange(len(pool))
-    for j in req:
-        idx = idx[~pool.contains(idx, j)]
+    idx = pool.unhit(np.arange(len(pool)), req)
     if idx.size and not (pool.rows[idx] & allowed).any(axis=1).all():
         raise NoConsistentSubset("a positive and a negative instance agree on every "
                                  "allowed feature")
@@ -480,9 +481,7 @@ def focus_hitting_sets(pool: DifferenceSetPool | np.ndarray, *, required: Iterab
             return MinFeaturesResult(k + len(req), subsets, len(subsets) < max_solutions,
                                      "focus")
         # sets added by checks below stay in the pool and count from now on
-        idx = np.arange(len(pool))
-        for j in req:
-            idx = idx[~pool.contains(idx, j)]
+        idx = pool.unhit(np.arange(len(pool)), req)
         k += 1
     raise NoConsistentSubset("no allowed subset is consistent")
 

@@ -504,6 +504,14 @@ def demonstrate(scene: Scene, rule: MatchingRule) -> dict[str, str]:
     return out
 
 
+def _check_block_ids(scene: Scene, block_ids) -> None:
+    """ValueError naming the ids that are not blocks of ``scene``."""
+    known = {b.id for b in scene.blocks}
+    unknown = [k for k in block_ids if k not in known]
+    if unknown:
+        raise ValueError(f"scene {scene.scene_id!r} has no blocks {unknown}")
+
+
 def instances(scene: Scene, assignment: Mapping[str, str]
               ) -> list[tuple[str, str, list[str], int]]:
     """One instance per (block, place) pair, blocks then places in scene order.
@@ -513,10 +521,7 @@ def instances(scene: Scene, assignment: Mapping[str, str]
     ``n_places - 1`` negatives. Every block must be assigned to a place of the scene.
     """
     place_ids = {q.id for q in scene.places}
-    block_ids = {b.id for b in scene.blocks}
-    unknown = [k for k in assignment if k not in block_ids]
-    if unknown:
-        raise ValueError(f"scene {scene.scene_id!r} has no blocks {unknown}")
+    _check_block_ids(scene, assignment)
     out = []
     for b in scene.blocks:
         target = assignment.get(b.id)
@@ -558,10 +563,7 @@ def judge(scene: Scene, rule: MatchingRule, final_places: Mapping[str, str | Non
     missing from ``final_places`` or mapped to None counts as not placed (incorrect).
     Unknown block or place ids are an error (the execution belongs to another scene).
     """
-    block_ids = {b.id for b in scene.blocks}
-    unknown = [k for k in final_places if k not in block_ids]
-    if unknown:
-        raise ValueError(f"scene {scene.scene_id!r} has no blocks {unknown}")
+    _check_block_ids(scene, final_places)
     out = []
     for b in scene.blocks:
         pid = final_places.get(b.id)

@@ -38,7 +38,7 @@ from ..console.images import ImageStore, png_bytes, top_view_pixels
 from ..console.server import ConsoleServer
 from ..console.session import GraphError, TeachingSession, finite_or_none
 from ..matching_task import FEATURE_NAMES
-from .scene_msgs import scene_from_msg, scene_to_msg
+from .scene_msgs import received_scene, scene_from_msg, scene_to_msg
 
 
 def _stamp(header) -> int:
@@ -164,10 +164,8 @@ class ConsoleNode(Node):
         print(f"teaching console: {self.server.url}", flush=True)
 
     def _on_scene(self, msg: SceneMsg) -> None:
-        try:
-            scene = scene_from_msg(msg)
-        except ValueError as err:
-            self.get_logger().error(f"ignoring malformed scene {msg.scene_id!r}: {err}")
+        scene = received_scene(msg, self.get_logger())
+        if scene is None:
             return
         poses = {o.id: (o.pose.position.x, o.pose.position.y, o.pose.position.z)
                  for o in list(msg.blocks) + list(msg.places)}
@@ -199,10 +197,9 @@ class ConsoleNode(Node):
         self.session.on_judgment(msg.execution_id, msg.correct, msg.comment)
 
     def _on_proposal(self, msg: SceneMsg) -> None:
-        try:
-            self.session.on_proposal(scene_from_msg(msg))
-        except ValueError as err:
-            self.get_logger().error(f"ignoring malformed proposal {msg.scene_id!r}: {err}")
+        scene = received_scene(msg, self.get_logger(), "proposal")
+        if scene is not None:
+            self.session.on_proposal(scene)
 
 
     def close(self) -> None:

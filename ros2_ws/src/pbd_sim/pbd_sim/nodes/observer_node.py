@@ -20,7 +20,7 @@ from pbd_msgs.msg import Demonstration, Instance, Placement, Scene as SceneMsg
 from pbd_msgs.srv import FinishDemonstration
 
 from ..matching_task import FEATURE_NAMES, instances
-from .scene_msgs import scene_from_msg
+from .scene_msgs import received_scene
 
 
 def _stamp(header) -> int:
@@ -45,10 +45,8 @@ class ObserverNode(Node):
         self.create_service(FinishDemonstration, "~/finish", self._finish)
 
     def _on_scene(self, msg: SceneMsg) -> None:
-        try:
-            scene = scene_from_msg(msg)
-        except ValueError as err:
-            self.get_logger().error(f"ignoring malformed scene {msg.scene_id!r}: {err}")
+        scene = received_scene(msg, self.get_logger())
+        if scene is None:
             return
         # Every scene message is a (re)load: all blocks are back home. Placements stamped
         # after it were made in it, even if they overtook it on the way here.

@@ -33,6 +33,16 @@ def scene_to_msg(scene: Scene, poses: dict | None = None) -> SceneMsg:
                     blocks=[obj(b) for b in scene.blocks], places=[obj(q) for q in scene.places])
 
 
+def received_scene(msg: SceneMsg, logger, what: str = "scene") -> Scene | None:
+    """The Scene of an incoming message, or None after logging why a malformed one is
+    ignored (a node's subscription callback must not raise on bad input)."""
+    try:
+        return scene_from_msg(msg)
+    except ValueError as err:
+        logger.error(f"ignoring malformed {what} {msg.scene_id!r}: {err}")
+        return None
+
+
 def scene_from_msg(msg: SceneMsg) -> Scene:
     """The library Scene of a message; ValueError says what is wrong with a bad one."""
     def obj(m: SceneObjectMsg, expected: str) -> SceneObject:
