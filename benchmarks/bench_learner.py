@@ -29,10 +29,11 @@ import numpy as np
 
 def bench_loop_update(seeds: int, repeats: int) -> list[dict]:
     from pbd_sim import matching_task as mt
+    from pbd_sim.instructors import DeliberateInstructor, RandomInstructor
     from pbd_learner.refinement import IncrementalLearner
 
     rows = []
-    for instructor in (mt.RandomInstructor, mt.DeliberateInstructor):
+    for instructor in (RandomInstructor, DeliberateInstructor):
         times = []
         for seed in range(seeds):
             rng = np.random.default_rng(seed)

@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from pbd_sim import matching_task as mt
+from pbd_sim.instructors import RandomInstructor
 from pbd_sim.execution import execute, plan_execution
 from pbd_sim.world import TabletopWorld
 
@@ -35,7 +36,7 @@ def main(argv=None) -> int:
 
     load_before = os.getloadavg()[0]
     rule = mt.PAPER_TASK
-    inst = mt.RandomInstructor(rule, np.random.default_rng(args.seed))
+    inst = RandomInstructor(rule, np.random.default_rng(args.seed))
     scenes = [inst.next_scene() for _ in range(args.scenes)]
     score = lambda b, q: float(rule.matches(b, q))  # noqa: E731  a correct model
     base, pick, full, hand, steps = [], [], [], [], []

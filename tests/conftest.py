@@ -22,6 +22,11 @@ from pathlib import Path
 
 import pytest
 
+# The test peers (small ROS programs the tests start, and what they share) live in
+# tests/peers; tests import their helpers (sample_messages) from there too.
+PEERS = Path(__file__).resolve().parent / "peers"
+sys.path.insert(0, str(PEERS))
+
 # Domains 1..101 are valid with every RMW on Linux (0 is everyone's default: not used).
 _DOMAINS = range(1, 102)
 _domain_lock = None
@@ -154,13 +159,13 @@ def module_spawn(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def pbd_exe() -> str:
-    """The installed ``pbd`` console script (what ``ros2 run pbd_learner pbd`` runs).
+    """The installed ``pbd`` console script (what ``ros2 run pbd_tools pbd`` runs).
 
     Tests run it rather than ./pbd so that they use the build they were started with
     (./pbd would first rebuild the workspace if its sources changed).
     """
     from ament_index_python.packages import get_package_prefix
-    exe = Path(get_package_prefix("pbd_learner")) / "lib" / "pbd_learner" / "pbd"
+    exe = Path(get_package_prefix("pbd_tools")) / "lib" / "pbd_tools" / "pbd"
     assert exe.is_file(), f"{exe} missing: run scripts/bootstrap.sh and source scripts/env.sh"
     return str(exe)
 

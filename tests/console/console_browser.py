@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-PBD = REPO / "ros2_ws" / "install" / "pbd_learner" / "lib" / "pbd_learner" / "pbd"
+PBD = REPO / "ros2_ws" / "install" / "pbd_tools" / "lib" / "pbd_tools" / "pbd"
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")
 CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",

@@ -35,7 +35,8 @@ class GraphClient:
     """A test-side rclpy node that keeps the newest message of the graph's topics."""
 
     def __init__(self, ros_node, spin_until):
-        from pbd_learner.nodes import graph
+        from pbd_tools import graph
+        from pbd_tools.qos import profile
         from pbd_msgs.msg import Demonstration, ExecutionReport, NodeStatus, TaskModel
 
         self.node, self.spin_until = ros_node, spin_until
@@ -43,14 +44,14 @@ class GraphClient:
         self.statuses: list = []
         self.executions: list = []
         self.demo_pub = ros_node.create_publisher(
-            Demonstration, "/pbd/" + graph.DEMONSTRATIONS, graph.latched(graph.DEMONSTRATION_HISTORY))
+            Demonstration, graph.DEMONSTRATIONS.path, profile(graph.DEMONSTRATIONS))
         # Deep reader queues: the test must see every sample, not just the newest.
-        ros_node.create_subscription(TaskModel, "/pbd/" + graph.MODEL, self.models.append,
-                                     graph.latched(100))
-        ros_node.create_subscription(NodeStatus, "/pbd/" + graph.STATUS, self.statuses.append,
-                                     graph.latched(100))
-        ros_node.create_subscription(ExecutionReport, "/pbd/" + graph.EXECUTIONS,
-                                     self.executions.append, graph.latched(100))
+        ros_node.create_subscription(TaskModel, graph.MODEL.path, self.models.append,
+                                     profile(graph.MODEL, 100))
+        ros_node.create_subscription(NodeStatus, graph.STATUS.path, self.statuses.append,
+                                     profile(graph.STATUS, 100))
+        ros_node.create_subscription(ExecutionReport, graph.EXECUTIONS.path,
+                                     self.executions.append, profile(graph.EXECUTIONS, 100))
 
     def wait_model(self, test, timeout: float = 60.0, what: str = "model"):
         ok = self.spin_until(lambda: any(test(m) for m in self.models), timeout)
@@ -92,7 +93,8 @@ def demonstration_msg(demo_id: str, record: dict):
 def task_records(n: int, seed: int = 7):
     """``n`` demonstrations of task1 by the random instructor."""
     import numpy as np
-    from pbd_sim.matching_task import PAPER_TASK, RandomInstructor, demonstration_record
+    from pbd_sim.instructors import RandomInstructor
+    from pbd_sim.matching_task import PAPER_TASK, demonstration_record
 
     instructor = RandomInstructor(PAPER_TASK, np.random.default_rng(seed))
     return [demonstration_record(instructor.next_scene(), PAPER_TASK) for _ in range(n)]

@@ -3,13 +3,14 @@
 <package format="3">
   <name>pbd_learner</name>
   <version>0.1.0</version>
-  <description>Incremental feature set refinement for programming by demonstration: a plain-Python learning library, the learner node and the pbd command-line tool.</description>
+  <description>Incremental feature set refinement for programming by demonstration: a plain-Python learning library, the learner node and its commands of the pbd tool.</description>
   <maintainer email="pbd@example.org">PbD maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>pbd_msgs</exec_depend>
+  <exec_depend>pbd_tools</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

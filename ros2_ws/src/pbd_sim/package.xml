@@ -13,6 +13,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>pbd_msgs</exec_depend>
   <exec_depend>pbd_learner</exec_depend>
+  <exec_depend>pbd_tools</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <!-- pybullet has no rosdep key on every platform; it is installed with pip. -->
 

@@ -11,7 +11,7 @@ setup(
     package_data={'pbd_sim': ['console/static/*']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name, ['package.xml', 'README.md']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.yaml')),
     ],
@@ -30,6 +30,7 @@ setup(
             'proposer = pbd_sim.nodes.proposer_node:main',
             'console = pbd_sim.nodes.console_node:main',
         ],
+        # Commands this package adds to the pbd tool (pbd_tools).
         'pbd.commands': [
             'render = pbd_sim.commands.render',
             'scene = pbd_sim.commands.scene',
@@ -38,6 +39,7 @@ setup(
             'teach = pbd_sim.commands.teach',
             'experiment = pbd_sim.commands.experiment',
             'compare = pbd_sim.commands.compare',
+            'judge = pbd_sim.commands.judge',
         ],
     },
 )

@@ -29,7 +29,7 @@ import numpy as np
 from .dataset import Dataset
 from .id3 import training_accuracy
 from .information import symmetrical_uncertainty_columns
-from .strategy import Step
+from .steps import Step
 
 __all__ = ["Redundancy", "redundancy_analysis", "BackwardSelection", "backward_select"]
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from .id3 import training_accuracy
 from .information import conditional_mutual_information_columns, mutual_information_columns
-from .strategy import Step
+from .steps import Step
 
 if TYPE_CHECKING:
     from .dataset import Dataset

@@ -34,7 +34,8 @@ __all__ = [
     "conditional_entropy",
     "mutual_information", "conditional_mutual_information", "information_gain",
     "symmetrical_uncertainty", "entropy_columns", "mutual_information_columns",
-    "conditional_mutual_information_columns", "symmetrical_uncertainty_columns",
+    "conditional_mutual_information_columns", "conditional_mutual_information_table",
+    "symmetrical_uncertainty_columns",
 ]
 
 # Above this many cells a per-column contingency table is counted by sorting instead of
@@ -335,3 +336,37 @@ def symmetrical_uncertainty_columns(X: np.ndarray, y: np.ndarray) -> np.ndarray:
     denom = hx + hy
     su = np.divide(2.0 * mi, denom, out=np.zeros_like(mi), where=denom > 0)
     return np.minimum(su, 1.0)
+
+
+def conditional_mutual_information_table(X: np.ndarray, y: np.ndarray,
+                                         cols: Sequence[int] | None = None) -> np.ndarray:
+    """``out[i, j] = I(X_cols[i]; Y | X_j)`` for every column j, and ``out[i, d] = I(X_cols[i]; Y)``.
+
+    The last column conditions on a constant, i.e. is the plain mutual information. With
+    counts ``c(x, z, y)`` over n instances,
+    ``I(X;Y|Z) = sum p(x,z,y) log2( p(x,z,y) p(z) / (p(x,z) p(z,y)) )``; every (i, j)
+    table comes from one flat ``bincount`` (``len(cols) * (d + 1) * k^2 * |Y|`` cells for
+    codes ``0..k-1``), so this suits few-valued columns, such as a deliberate
+    instructor's scoring of every noise feature against every other feature.
+    """
+    X = np.asarray(X, dtype=np.int64)
+    y = _densify(np.asarray(y, dtype=np.int64))
+    n, d = X.shape
+    cols = np.arange(d) if cols is None else np.asarray(cols, dtype=np.int64)
+    if n == 0:
+        return np.zeros((len(cols), d + 1))
+    if X.min() < 0:
+        raise ValueError("codes must be non-negative (unseen values have no place in counts)")
+    k, ny = int(X.max()) + 1, int(y.max()) + 1
+    Z = np.concatenate([X, np.zeros((n, 1), dtype=np.int64)], axis=1)
+    width = k * k * ny
+    code = (X[:, cols][:, :, None] * k + Z[:, None, :]) * ny + y[:, None, None]
+    offset = (np.arange(len(cols))[:, None] * (d + 1) + np.arange(d + 1)[None, :]) * width
+    counts = np.bincount((code + offset).ravel(), minlength=len(cols) * (d + 1) * width)
+    p = counts.reshape(len(cols), d + 1, k, k, ny) / n     # p[i, j, x, z, y]
+    p_xz = p.sum(axis=4, keepdims=True)
+    p_zy = p.sum(axis=2, keepdims=True)
+    p_z = p.sum(axis=(2, 4), keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        terms = np.where(p > 0, p * np.log2(p * p_z / (p_xz * p_zy)), 0.0)
+    return np.maximum(terms.sum(axis=(2, 3, 4)), 0.0)

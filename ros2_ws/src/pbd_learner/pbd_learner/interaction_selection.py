@@ -37,7 +37,7 @@ from .forward_selection import TIE_TOLERANCE, ForwardSelection, argmax_first, fi
 from .id3 import training_accuracy
 from .information import (conditional_mutual_information_columns, joint_codes,
                           mutual_information_columns)
-from .strategy import Step
+from .steps import Step
 
 if TYPE_CHECKING:
     from .dataset import Dataset

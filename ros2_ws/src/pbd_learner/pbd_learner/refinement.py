@@ -10,7 +10,7 @@ For demonstration n the loop
 3. adds it to the data and asks the strategy for the refined subset and model;
 4. reports ``converged`` when the testing and training accuracies are both 100%.
 
-What happens in step 3 is the strategy's business (:mod:`pbd_learner.strategy`); the paper's
+What happens in step 3 is the strategy's business (:mod:`pbd_learner.strategies`); the paper's
 method is ``paper`` (:mod:`pbd_learner.strategies.paper`). Nothing here is random, so
 replaying the same demonstrations (:meth:`IncrementalLearner.replay`) rebuilds the
 identical model -- which is how the learner node restores itself from its stored
@@ -23,7 +23,8 @@ from typing import Any, Hashable, Iterable, Mapping, Sequence
 
 from .dataset import Dataset, DatasetError
 from .id3 import DecisionTree
-from .strategy import Refinement, Step, Strategy, make_strategy
+from .steps import Step
+from .strategies import Refinement, Strategy, make_strategy
 
 __all__ = ["Update", "IncrementalLearner"]
 
@@ -108,38 +109,36 @@ class IncrementalLearner:
         self.data, self.refinement = data, refinement
         self.demonstrations.append((tuple(feature_names), [list(r) for r in rows],
                                     [int(v) for v in y]))
-        update = Update(
-            demonstration=len(self.demonstrations), subset=tuple(refinement.subset),
-            scores=tuple(refinement.scores), train_accuracy=float(refinement.train_accuracy),
-            test_accuracy=None if test_accuracy is None else float(test_accuracy),
-            converged=(test_accuracy == 1.0 and refinement.train_accuracy == 1.0),
-            steps=tuple(refinement.steps), alternatives=tuple(refinement.alternatives),
-            model=refinement.model)
-        self.updates.append(update)
-        return update
+        return self._record(refinement, len(self.demonstrations),
+                            None if test_accuracy is None else float(test_accuracy))
 
     def tell(self, feature: str, matters: bool) -> Update:
         """The instructor's answer to "does ``feature`` matter?"; relearn and return the update.
 
-        Only strategies with a ``tell(feature, matters)`` method take answers (``exact``).
-        The new update keeps the demonstration count and the testing accuracy of the last
-        one; ValueError (nothing changed) for a strategy without answers, an unknown
-        feature or no demonstration yet.
+        Only strategies with ``takes_feature_answers`` take answers (``exact``). The new
+        update keeps the demonstration count and the testing accuracy of the last one;
+        ValueError (nothing changed) for a strategy without answers, an unknown feature
+        or no demonstration yet.
         """
-        if not hasattr(self.strategy, "tell"):
+        if not self.strategy.takes_feature_answers:
             raise ValueError(f"strategy {self.strategy_name!r} does not take feature answers")
         if self.data is None or self.last is None:
             raise ValueError("no demonstration yet: nothing to relearn")
         if feature not in self.data.feature_names:
             raise ValueError(f"unknown feature {feature!r}")
         self.strategy.tell(feature, bool(matters))
-        refinement = self.strategy.refine(self.data, self.refinement, self.last.test_accuracy)
-        self.refinement = refinement
-        test = self.last.test_accuracy
+        self.refinement = self.strategy.refine(self.data, self.refinement,
+                                               self.last.test_accuracy)
+        return self._record(self.refinement, self.last.demonstration, self.last.test_accuracy)
+
+    def _record(self, refinement: Refinement, demonstration: int,
+                test_accuracy: float | None) -> Update:
+        """The one place an :class:`Update` is built, from the strategy's refinement."""
         update = Update(
-            demonstration=self.last.demonstration, subset=tuple(refinement.subset),
+            demonstration=demonstration, subset=tuple(refinement.subset),
             scores=tuple(refinement.scores), train_accuracy=float(refinement.train_accuracy),
-            test_accuracy=test, converged=(test == 1.0 and refinement.train_accuracy == 1.0),
+            test_accuracy=test_accuracy,
+            converged=(test_accuracy == 1.0 and refinement.train_accuracy == 1.0),
             steps=tuple(refinement.steps), alternatives=tuple(refinement.alternatives),
             model=refinement.model)
         self.updates.append(update)

@@ -5,16 +5,22 @@
 #   ./pbd teach                                                 (the same, and opens the page)
 # Runs until Ctrl-C.
 launch:
-- arg: {name: task, default: task1, description: "matching rule the world samples scenes for (task1..task5)"}
-- arg: {name: strategy, default: paper, description: "learning strategy: paper, jmi, exact"}
-- arg: {name: ask_features, default: "false", description: "the robot asks whether a feature matters (strategy exact) and acts after the answer (pbd answer)"}
+- arg: {name: task, default: task1, description: "matching rule the world samples scenes for",
+         choice: [{value: task1}, {value: task2}, {value: task3}, {value: task4}, {value: task5}]}
+- arg: {name: strategy, default: paper, description: "learning strategy",
+         choice: [{value: paper}, {value: jmi}, {value: exact}]}
+- arg: {name: ask_features, default: "false", description: "the robot asks whether a feature matters (strategy exact) and acts after the answer (pbd answer)",
+         choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: max_questions, default: "2", description: "the robot asks at most this many questions after each demonstration"}
 - arg: {name: port, default: "8080", description: "HTTP port of the console on 127.0.0.1 (0: a free one)"}
 - arg: {name: seed, default: "1", description: "seed of the console's scenes"}
-- arg: {name: use_arm, default: "true", description: "the robot executes with the arm (false: moves blocks directly)"}
-- arg: {name: gui, default: "false", description: "open the pybullet GUI window"}
+- arg: {name: use_arm, default: "true", description: "the robot executes with the arm (false: moves blocks directly)",
+         choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: gui, default: "false", description: "open the pybullet GUI window",
+         choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: database, default: /tmp/pbd_console.sqlite3, description: "the learner's demonstration store"}
-- arg: {name: fresh_start, default: "true", description: "forget stored demonstrations on start"}
+- arg: {name: fresh_start, default: "true", description: "forget stored demonstrations on start",
+         choice: [{value: "true"}, {value: "false"}]}
 
 - node:
     pkg: pbd_sim

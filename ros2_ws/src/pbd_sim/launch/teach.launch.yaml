@@ -5,19 +5,28 @@
 #     (the robot asks whether features matter, the instructor answers before it judges)
 # The launch ends when the instructor does: exit code 0 when the robot learned the task.
 launch:
-- arg: {name: task, default: task1, description: "hidden matching rule (task1..task5)"}
-- arg: {name: strategy, default: paper, description: "learning strategy: paper, jmi, exact"}
-- arg: {name: ask_features, default: "false", description: "the robot asks whether a feature matters (strategy exact)"}
+- arg: {name: task, default: task1, description: "hidden matching rule",
+         choice: [{value: task1}, {value: task2}, {value: task3}, {value: task4}, {value: task5}]}
+- arg: {name: strategy, default: paper, description: "learning strategy",
+         choice: [{value: paper}, {value: jmi}, {value: exact}]}
+- arg: {name: ask_features, default: "false", description: "the robot asks whether a feature matters (strategy exact)",
+         choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: max_questions, default: "2", description: "the robot asks at most this many questions after each demonstration"}
-- arg: {name: answer_questions, default: "false", description: "the instructor answers the robot's feature questions truthfully"}
-- arg: {name: instructor, default: random, description: "random or deliberate demonstrations"}
+- arg: {name: answer_questions, default: "false", description: "the instructor answers the robot's feature questions truthfully",
+         choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: instructor, default: random, description: "which scenes the instructor shows",
+         choice: [{value: random}, {value: deliberate}]}
 - arg: {name: seed, default: "1", description: "seed of the instructor's scenes"}
 - arg: {name: max_demonstrations, default: "24", description: "the instructor gives up after this many"}
-- arg: {name: follow_proposals, default: "false", description: "demonstrate the scenes the robot proposes"}
-- arg: {name: gui, default: "false", description: "open the pybullet GUI window"}
+- arg: {name: follow_proposals, default: "false", description: "demonstrate the scenes the robot proposes",
+         choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: gui, default: "false", description: "open the pybullet GUI window",
+         choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: database, default: /tmp/pbd_learner.sqlite3, description: "the learner's demonstration store"}
-- arg: {name: fresh_start, default: "true", description: "forget stored demonstrations on start"}
-- arg: {name: log_level, default: info, description: "log level of the world, observer, learner and executor"}
+- arg: {name: fresh_start, default: "true", description: "forget stored demonstrations on start",
+         choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: log_level, default: info, description: "log level of the world, observer, learner and executor",
+         choice: [{value: debug}, {value: info}, {value: warn}, {value: error}, {value: fatal}]}
 
 - node:
     pkg: pbd_sim

@@ -1,4 +1,4 @@
-"""The matching task of the seed paper: blocks, places, rules, instructors and judging.
+"""The matching task of the seed paper: blocks, places, rules, sampling and judging.
 
 Every object (block or place) carries the 15 attributes of Table I; an instance of the
 learning problem is one (block, place) pair described by 30 features, the block's
@@ -280,11 +280,13 @@ PAPER_TASK = TASKS["task1"]
 
 # --------------------------------------------------------------------------- sampling
 
-def _all_types(rule: MatchingRule) -> list[tuple[int, ...]]:
+def rule_types(rule: MatchingRule) -> list[tuple[int, ...]]:
+    """Every type a block or place can have under ``rule``: ``{0,1}^k`` in order."""
     return list(itertools.product((0, 1), repeat=len(rule.pairs)))
 
 
-def _check_sizes(rule: MatchingRule, n_blocks: int, n_places: int) -> None:
+def check_sizes(rule: MatchingRule, n_blocks: int, n_places: int) -> None:
+    """ValueError unless every block can have exactly one matching place (see above)."""
     if n_blocks < 1:
         raise ValueError(f"n_blocks must be at least 1, got {n_blocks}")
     if not 1 <= n_places <= rule.n_types:
@@ -303,7 +305,9 @@ def _make_object(kind: str, oid: str, relevant: Sequence[str], typ: Sequence[int
     return SceneObject(oid, kind, {a: values[a][idx[a]] for a in ATTRIBUTES})
 
 
-def _build_scene(rule, scene_id, seed, block_types, place_types, block_noise, place_noise):
+def build_scene(rule, scene_id, seed, block_types, place_types, block_noise, place_noise):
+    """A scene whose i-th block has type ``block_types[i]`` on the rule's attributes and
+    ``block_noise[i]`` (value indices) elsewhere; the same for places."""
     blocks = tuple(_make_object("block", f"b{i}", rule.object_attributes, t, block_noise[i])
                    for i, t in enumerate(block_types))
     places = tuple(_make_object("place", f"p{j}", rule.place_attributes, t, place_noise[j])
@@ -311,7 +315,8 @@ def _build_scene(rule, scene_id, seed, block_types, place_types, block_noise, pl
     return Scene(scene_id, int(seed), blocks, places)
 
 
-def _draw_seed(rng: np.random.Generator) -> int:
+def draw_seed(rng: np.random.Generator) -> int:
+    """A scene seed drawn from ``rng``."""
     return int(rng.integers(0, 2 ** 63 - 1))
 
 
@@ -325,16 +330,16 @@ def scene_from_seed(rule: MatchingRule, seed: int, *, n_blocks: int = 5, n_place
     rule is uniform and independent. When ``n_places == 2**k`` this is the same as drawing
     every block attribute uniformly.
     """
-    _check_sizes(rule, n_blocks, n_places)
+    check_sizes(rule, n_blocks, n_places)
     g = np.random.default_rng(seed)
-    types = _all_types(rule)
+    types = rule_types(rule)
     place_types = [types[i] for i in g.permutation(len(types))[:n_places]]
     block_types = [place_types[i] for i in g.integers(0, n_places, size=n_blocks)]
     block_noise = [dict(zip(ATTRIBUTES, g.integers(0, 2, size=len(ATTRIBUTES)).tolist()))
                    for _ in range(n_blocks)]
     place_noise = [dict(zip(ATTRIBUTES, g.integers(0, 2, size=len(ATTRIBUTES)).tolist()))
                    for _ in range(n_places)]
-    return _build_scene(rule, scene_id or f"scene-{seed:016x}", seed, block_types,
+    return build_scene(rule, scene_id or f"scene-{seed:016x}", seed, block_types,
                         place_types, block_noise, place_noise)
 
 
@@ -345,144 +350,9 @@ def sample_scene(rule: MatchingRule, rng: np.random.Generator, *, n_blocks: int 
     Draws one integer seed from ``rng`` and builds the scene with :func:`scene_from_seed`,
     so the same generator state always gives the same scene.
     """
-    _check_sizes(rule, n_blocks, n_places)  # fail before consuming the generator
-    return scene_from_seed(rule, _draw_seed(rng), n_blocks=n_blocks, n_places=n_places,
+    check_sizes(rule, n_blocks, n_places)  # fail before consuming the generator
+    return scene_from_seed(rule, draw_seed(rng), n_blocks=n_blocks, n_places=n_places,
                            scene_id=scene_id)
-
-
-class RandomInstructor:
-    """Shows scenes generated at random by the simulator (the paper's "random generation")."""
-
-    def __init__(self, rule: MatchingRule, rng: np.random.Generator, *, n_blocks: int = 5,
-                 n_places: int = 4):
-        _check_sizes(rule, n_blocks, n_places)
-        self.rule, self.rng = rule, rng
-        self.n_blocks, self.n_places = n_blocks, n_places
-        self.count = 0
-
-    def next_scene(self) -> Scene:
-        scene = sample_scene(self.rule, self.rng, n_blocks=self.n_blocks,
-                             n_places=self.n_places, scene_id=f"random-{self.count:03d}")
-        self.count += 1
-        return scene
-
-
-def _conditional_mi_table(X: np.ndarray, y: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """``out[i, j] = I(X[:, cols[i]]; y | Z_j)`` in bits, Z_j = column j of X or a constant.
-
-    For binary X, Z and y: with counts ``c(x, z, y)`` over n instances,
-    ``I(X;Y|Z) = sum p(x,z,y) log2( p(x,z,y) p(z) / (p(x,z) p(z,y)) )``.
-    The last column (j = d) conditions on a constant, i.e. gives the plain ``I(X;Y)``.
-    """
-    n, d = X.shape
-    Z = np.concatenate([X, np.zeros((n, 1), dtype=X.dtype)], axis=1)
-    code = 4 * X[:, cols][:, :, None] + 2 * Z[:, None, :] + y[:, None, None]
-    c = (code[..., None] == np.arange(8)).sum(axis=0).reshape(len(cols), d + 1, 2, 2, 2)
-    p = c / n                                           # p[x, z, y]
-    p_xz = p.sum(axis=4, keepdims=True)
-    p_zy = p.sum(axis=2, keepdims=True)
-    p_z = p.sum(axis=(2, 4), keepdims=True)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        terms = np.where(p > 0, p * np.log2(p * p_z / (p_xz * p_zy)), 0.0)
-    return terms.sum(axis=(2, 3, 4))
-
-
-class DeliberateInstructor:
-    """A careful instructor (Section III): full coverage of the goal state, uninformative noise.
-
-    Each scene is built in two steps.
-
-    1. *Coverage.* Place types are all distinct (all 4 for the paper's domain); block types
-       are chosen greedily, each slot taking the type least used so far in this scene, then
-       least used over all earlier scenes (ties at random). With 5 blocks and 4 types every
-       scene contains every block type, so it covers all 16 (block type, place type)
-       goal-state instances, and the fifth block rotates through the types so that, over
-       the demonstrations, each place type receives equally many positives.
-    2. *Noise.* ``n_candidates`` assignments of all attributes outside the rule are drawn,
-       each balanced within the scene (every noise attribute splits the blocks 3/2 and the
-       places 2/2). For each candidate the instances of all scenes so far plus this one are
-       scored by how much any noise feature ``N`` tells about the label, alone or given
-       any other feature ``Z`` (what a greedy mutual-information learner looks at):
-
-           s(N) = max( I(N; Y), max_Z I(N; Y | Z) ),
-           score = ( max_N s(N), mean_N s(N) )   (compared lexicographically),
-
-       and the candidate with the lowest score is shown.
-    """
-
-    def __init__(self, rule: MatchingRule, rng: np.random.Generator, *, n_blocks: int = 5,
-                 n_places: int = 4, n_candidates: int = 32):
-        _check_sizes(rule, n_blocks, n_places)
-        if n_candidates < 1:
-            raise ValueError(f"n_candidates must be at least 1, got {n_candidates}")
-        self.rule, self.rng = rule, rng
-        self.n_blocks, self.n_places, self.n_candidates = n_blocks, n_places, n_candidates
-        self.count = 0
-        self._block_uses = {t: 0 for t in _all_types(rule)}
-        self._place_uses = {t: 0 for t in _all_types(rule)}
-        self._X = np.zeros((0, len(FEATURE_NAMES)), dtype=np.int64)
-        self._y = np.zeros(0, dtype=np.int64)
-        relevant = set(rule.relevant_features)
-        self._noise_cols = np.array([j for j, f in enumerate(FEATURE_NAMES)
-                                     if f not in relevant])
-
-    @staticmethod
-    def _least_used(g, uses_total, uses_here, allowed):
-        key = [(uses_here.get(t, 0), uses_total[t], g.random()) for t in allowed]
-        return allowed[min(range(len(allowed)), key=key.__getitem__)]
-
-    def _balanced(self, g, n_objects, attributes):
-        """Per attribute, a shuffled column with ``n // 2`` of one value (which one at random)."""
-        cols = {}
-        for a in attributes:
-            col = np.array([0] * (n_objects // 2) + [1] * (n_objects - n_objects // 2))
-            if g.random() < 0.5:
-                col = 1 - col
-            cols[a] = g.permutation(col)
-        return [{a: int(cols[a][i]) for a in attributes} for i in range(n_objects)]
-
-    def next_scene(self) -> Scene:
-        seed = _draw_seed(self.rng)
-        g = np.random.default_rng(seed)
-        rule = self.rule
-        # 1. coverage
-        place_types: list = []
-        for _ in range(self.n_places):
-            free = [t for t in _all_types(rule) if t not in place_types]
-            place_types.append(self._least_used(g, self._place_uses, {}, free))
-        place_types = [place_types[i] for i in g.permutation(self.n_places)]
-        block_types: list = []
-        here: dict = {}
-        for _ in range(self.n_blocks):
-            t = self._least_used(g, self._block_uses, here, place_types)
-            here[t] = here.get(t, 0) + 1
-            block_types.append(t)
-        block_types = [block_types[i] for i in g.permutation(self.n_blocks)]
-        # 2. noise
-        block_noise_attrs = [a for a in ATTRIBUTES if a not in rule.object_attributes]
-        place_noise_attrs = [a for a in ATTRIBUTES if a not in rule.place_attributes]
-        best = None
-        for _ in range(self.n_candidates):
-            scene = _build_scene(rule, f"deliberate-{self.count:03d}", seed, block_types,
-                                 place_types,
-                                 self._balanced(g, self.n_blocks, block_noise_attrs),
-                                 self._balanced(g, self.n_places, place_noise_attrs))
-            X, y = _coded_instances(scene, demonstrate(scene, rule))
-            X_all = np.concatenate([self._X, X])
-            y_all = np.concatenate([self._y, y])
-            s = _conditional_mi_table(X_all, y_all, self._noise_cols).max(axis=1)
-            score = (float(s.max()), float(s.mean()))
-            if best is None or score < best[0]:
-                best = (score, scene, X, y)
-        _, scene, X, y = best
-        self._X = np.concatenate([self._X, X])
-        self._y = np.concatenate([self._y, y])
-        for t in block_types:
-            self._block_uses[t] += 1
-        for t in place_types:
-            self._place_uses[t] += 1
-        self.count += 1
-        return scene
 
 
 # --------------------------------------------------------------------------- demonstration
@@ -535,7 +405,7 @@ def instances(scene: Scene, assignment: Mapping[str, str]
     return out
 
 
-def _coded_instances(scene: Scene, assignment: Mapping[str, str]):
+def coded_instances(scene: Scene, assignment: Mapping[str, str]):
     """Instances as 0/1 value indices (n, 30) and labels (n,), for the instructor's scoring."""
     rows = instances(scene, assignment)
     tables = [BLOCK_VALUES[a] for a in ATTRIBUTES] + [PLACE_VALUES[a] for a in ATTRIBUTES]

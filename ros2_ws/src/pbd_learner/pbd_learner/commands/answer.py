@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import sys
 
-from pbd_learner.graph_tools.service_call import add_wait_arguments
-
-SERVICE = "/pbd/answer_feature_question"
+from pbd_msgs.srv import AnswerFeatureQuestion
+from pbd_tools import graph
+from pbd_tools.api import add_wait_arguments, call_once
+from pbd_tools.message_data import message_to_yaml
 
 
 def add_arguments(parser) -> None:
@@ -24,14 +25,9 @@ def add_arguments(parser) -> None:
 
 
 def main(args) -> int:
-    from pbd_msgs.srv import AnswerFeatureQuestion
-
-    from pbd_learner.graph_tools.message_data import message_to_yaml
-    from pbd_learner.graph_tools.service_call import call_once
-
     request = AnswerFeatureQuestion.Request(question_id=args.question_id, matters=args.matters)
-    response = call_once("answer", AnswerFeatureQuestion, SERVICE, request, args,
-                         hint="is the learner node running?")
+    response = call_once("answer", AnswerFeatureQuestion, graph.ANSWER_FEATURE_QUESTION.path,
+                         request, args, hint="is the learner node running?")
     if response is None:
         return 2
     sys.stdout.write(message_to_yaml(response))

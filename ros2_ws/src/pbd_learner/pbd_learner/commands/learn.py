@@ -22,6 +22,10 @@ import os
 import sys
 from typing import IO, Any
 
+from ..dataset import DatasetError
+from ..refinement import IncrementalLearner
+from ..strategies import available_strategies
+
 EXIT_BAD_INPUT = 2
 
 
@@ -29,7 +33,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("demos", metavar="DEMOS.jsonl",
                         help="demonstrations, one JSON object per line ('-' for stdin)")
     parser.add_argument("--strategy", default="paper",
-                        help="refinement strategy (default: paper)")
+                        help="refinement strategy: " + ", ".join(available_strategies())
+                             + " (default: paper)")
     parser.add_argument("--model", action="store_true",
                         help="also print the final decision tree (as text) to stderr")
 
@@ -67,9 +72,6 @@ def parse_record(text: str) -> dict[str, Any]:
 
 def run(stream: IO[str], name: str, strategy: str, out: IO[str], err: IO[str],
         show_model: bool = False) -> int:
-    from ..dataset import DatasetError
-    from ..refinement import IncrementalLearner
-
     try:
         learner = IncrementalLearner(strategy)
     except ValueError as e:

@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import sys
 
-MODEL_TOPIC = "/pbd/model"
+from pbd_msgs.msg import TaskModel
+from pbd_tools import graph
+from pbd_tools.api import latest_message
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--topic", default=MODEL_TOPIC, help=f"default {MODEL_TOPIC}")
+    parser.add_argument("--topic", default=graph.MODEL.path, help=f"default {graph.MODEL.path}")
     parser.add_argument("--wait", type=float, default=10.0, metavar="SECONDS",
                         help="how long to wait for a model (default 10)")
     parser.add_argument("--alternatives", type=int, default=10, metavar="N",
@@ -57,25 +59,10 @@ def format_subset(model, max_alternatives: int = 0) -> str:
 
 
 def main(args) -> int:
-    import rclpy
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-    from pbd_msgs.msg import TaskModel
-
-    from pbd_learner.graph_tools.cli_node import cli_node
-    from pbd_learner.graph_tools.discovery import wait_until
-
-    latest = []
-    with cli_node("subset") as node:
-        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        node.create_subscription(TaskModel, args.topic, latest.append, qos)
-        if not wait_until(node, lambda: latest, args.wait):
-            print(f"pbd subset: no model on {args.topic} within {args.wait} s "
-                  f"(is the learner running, and has it seen a demonstration?)",
-                  file=sys.stderr)
-            return 1
-        # Several queued samples may have arrived together; the last one is current.
-        rclpy.spin_once(node, timeout_sec=0.0)
-    sys.stdout.write(format_subset(latest[-1], args.alternatives))
+    model = latest_message("subset", TaskModel, args.topic, args.wait)
+    if model is None:
+        print(f"pbd subset: no model on {args.topic} within {args.wait} s "
+              f"(is the learner running, and has it seen a demonstration?)", file=sys.stderr)
+        return 1
+    sys.stdout.write(format_subset(model, args.alternatives))
     return 0

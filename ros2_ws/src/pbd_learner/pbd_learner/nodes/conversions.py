@@ -8,7 +8,7 @@ from pbd_msgs.msg import (DecisionNode, Demonstration, FeatureSubset, LearningSt
 
 from ..id3 import DecisionTree
 from ..refinement import Update
-from ..strategy import Step
+from ..steps import Step
 
 
 def demonstration_arrays(msg: Demonstration) -> tuple[list[str], list[list[str]], list[int]]:

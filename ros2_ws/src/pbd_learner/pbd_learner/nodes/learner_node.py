@@ -1,10 +1,12 @@
 """The learner node: incremental feature set refinement on every demonstration.
 
-Subscribes ``demonstrations`` (latched history, so a restarted learner is re-sent what it
-missed), stores each accepted demonstration in SQLite before publishing, and publishes
-the promising subset and its decision tree on ``model`` (latched). On start it replays
-the stored demonstrations and republishes the same model. Rejected input (a malformed
-demonstration, an unknown strategy) is logged, reported on ``status`` and changes nothing.
+A thin adapter over :class:`pbd_learner.session.LearningSession`. Subscribes
+``demonstrations`` (latched history, so a restarted learner is re-sent what it missed),
+stores each accepted demonstration in SQLite before publishing, and publishes the
+promising subset and its decision tree on ``model`` (latched). On start it replays the
+stored demonstrations and republishes the same model. Rejected input (a malformed
+demonstration, an answer to a question that is not open) is logged, reported on
+``status`` and changes nothing.
 
 Parameters
 ----------
@@ -18,14 +20,14 @@ fresh_start : bool, default False
 ask_features : bool, default False
     While the demonstrations leave several subsets possible (strategies that report
     ``alternatives`` and take answers: ``exact``), ask the instructor on
-    ``feature_question`` whether the feature that splits them most evenly matters; the
-    answer, given through ``answer_feature_question`` (``pbd answer``, or the scripted
-    instructor with ``answer_questions:=true``), is used at once and stored with the
-    demonstrations. An empty question means none is open. Turning it off withdraws an
-    open question (the model is republished with none open, so the executor acts).
+    ``feature_question`` whether the feature that splits them most evenly matters
+    (:mod:`pbd_learner.questions`); the answer, given through
+    ``answer_feature_question`` (``pbd answer``, or the scripted instructor with
+    ``answer_questions:=true``), is used at once and stored with the demonstrations. An
+    empty question means none is open. Turning it off withdraws an open question (the
+    model is republished with none open, so the executor acts).
 max_questions : int, default 2
-    At most this many questions after each demonstration (as in the experiments'
-    ``exact+active+ask`` learner), so a session cannot ask forever; 0 asks none.
+    At most this many questions after each demonstration (0 asks none).
 
 Feature questions and the model
 -------------------------------
@@ -41,211 +43,152 @@ from __future__ import annotations
 
 import sys
 
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from std_msgs.msg import Header
 
 from pbd_msgs.msg import Demonstration, FeatureQuestion, NodeStatus, TaskModel
 from pbd_msgs.srv import AnswerFeatureQuestion
+from pbd_tools import graph
+from pbd_tools.parameters import Param, declare_parameters
+from pbd_tools.qos import profile
+from pbd_tools.spin import spin_node
 
-from ..active import choose_feature_question
 from ..dataset import DatasetError
 from ..demonstration_store import DemonstrationStore
-from ..refinement import IncrementalLearner
-from ..strategy import available_strategies, make_strategy
-from . import graph
+from ..questions import QuestionPolicy
+from ..session import LearningSession, QuestionError
+from ..strategies import available_strategies
 from .conversions import demonstration_arrays, update_to_msg
-from .spin import spin_node
+
+PARAMETERS = (
+    Param("strategy", "paper", "refinement strategy", choices=available_strategies),
+    Param("database", "~/.ros/pbd/learner.sqlite3",
+          "SQLite file of accepted demonstrations (':memory:' for none)", read_only=True),
+    Param("fresh_start", False, "forget the stored demonstrations on start", read_only=True),
+    Param("ask_features", False, "ask whether a feature matters while several subsets fit"),
+    Param("max_questions", 2, "at most this many feature questions after each demonstration",
+          minimum=0, maximum=1000),
+)
 
 
 class LearnerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("learner", **kwargs)
-        self.declare_parameter("strategy", "paper", ParameterDescriptor(
-            description="refinement strategy: " + ", ".join(available_strategies())))
-        self.declare_parameter("database", "~/.ros/pbd/learner.sqlite3", ParameterDescriptor(
-            description="SQLite file of accepted demonstrations (':memory:' for none)",
-            read_only=True))
-        self.declare_parameter("fresh_start", False, ParameterDescriptor(
-            description="forget the stored demonstrations on start", read_only=True))
-        self.declare_parameter("ask_features", False, ParameterDescriptor(
-            description="ask whether a feature matters while several subsets fit"))
-        self.declare_parameter("max_questions", 2, ParameterDescriptor(
-            description="at most this many feature questions after each demonstration",
-            integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)]))
-
-        self.model_pub = self.create_publisher(TaskModel, graph.MODEL, graph.latched())
-        self.question_pub = self.create_publisher(FeatureQuestion, graph.FEATURE_QUESTION,
-                                                  graph.latched())
-        self.question: FeatureQuestion | None = None
-        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS, graph.latched(20))
-
-        self.store = DemonstrationStore(self.get_parameter("database").value)
-        if self.get_parameter("fresh_start").value:
-            self.store.clear()
-        strategy = self.get_parameter("strategy").value
-        try:
-            make_strategy(strategy)
-        except ValueError as err:
-            # A wrong parameter must not stop the node: fall back and say so.
-            self._report(NodeStatus.ERROR, "", f"{err}; using 'paper'")
-            strategy = "paper"
-            self.set_parameters([Parameter("strategy", value=strategy)])
+        self.model_pub = self.create_publisher(TaskModel, graph.MODEL.name, profile(graph.MODEL))
+        self.question_pub = self.create_publisher(FeatureQuestion, graph.FEATURE_QUESTION.name,
+                                                  profile(graph.FEATURE_QUESTION))
+        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name, profile(graph.STATUS))
+        p = declare_parameters(self, PARAMETERS, on_change=self._on_parameters,
+                               report=lambda text: self._report(NodeStatus.ERROR, "", text))
+        self.published_question: FeatureQuestion | None = None
         self.revision = 0
-        self.learner = self._rebuild(strategy)
-        if self.learner.last is not None:
-            self._report(NodeStatus.OK, self._last_id,
-                         f"restored {len(self.store)} demonstrations: subset "
-                         f"{list(self.learner.last.subset)}")
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        # After a change is in effect (ask_features, max_questions): ask (or withdraw) anew.
-        self.add_post_set_parameters_callback(lambda params: self._reconsider_question())
 
-        self.create_subscription(Demonstration, graph.DEMONSTRATIONS, self._on_demonstration,
-                                 graph.latched(graph.DEMONSTRATION_HISTORY))
-        self.create_service(AnswerFeatureQuestion, graph.ANSWER_FEATURE_QUESTION, self._on_answer)
-        if self.question is None:   # no model yet: say that no question is open
-            self._offer(self._question(self.learner))
+        self.store = DemonstrationStore(p["database"])
+        if p["fresh_start"]:
+            self.store.clear()
+        self.session = LearningSession(self.store, p["strategy"], self._policy())
+        if self.session.update is not None:
+            self._publish()
+            self._report(NodeStatus.OK, self.session.last_demonstration_id,
+                         f"restored {len(self.store)} demonstrations: subset "
+                         f"{list(self.session.update.subset)}")
+        else:   # no model yet: say that no question is open
+            self._offer_question()
+
+        self.create_subscription(Demonstration, graph.DEMONSTRATIONS.name, self._on_demonstration,
+                                 profile(graph.DEMONSTRATIONS))
+        self.create_service(AnswerFeatureQuestion, graph.ANSWER_FEATURE_QUESTION.name,
+                            self._on_answer)
         self.get_logger().info(
-            f"strategy '{strategy}', {len(self.store)} stored demonstrations "
+            f"strategy '{p['strategy']}', {len(self.store)} stored demonstrations "
             f"({self.store.path})")
 
-    # ----------------------------------------------------------------- learning
-    def _rebuild(self, strategy: str) -> IncrementalLearner:
-        """A learner fed every stored demonstration and answer, in their order; publishes
-        its model if any. Answers are skipped by strategies that take none."""
-        stored = list(self.store)
-        answers_after: dict[int, list[tuple[str, bool]]] = {}
-        for n, feature, matters in self.store.answers():
-            answers_after.setdefault(n, []).append((feature, matters))
-        learner = IncrementalLearner(strategy)
-        takes_answers = hasattr(learner.strategy, "tell")
-        for n, d in enumerate(stored, start=1):
-            learner.add_demonstration(d.feature_names, d.rows, d.labels)
-            for feature, matters in answers_after.get(n, []) if takes_answers else []:
-                learner.tell(feature, matters)
-        self._last_id = stored[-1].demonstration_id if stored else ""
-        if learner.last is not None:
-            self._publish(learner)
-        return learner
+    def _policy(self) -> QuestionPolicy:
+        return QuestionPolicy(ask_features=self.get_parameter("ask_features").value,
+                              max_questions=self.get_parameter("max_questions").value)
 
+    # ----------------------------------------------------------------- learning
     def _on_demonstration(self, msg: Demonstration) -> None:
         demo_id = msg.demonstration_id
-        if not demo_id:
-            self._report(NodeStatus.ERROR, "", "demonstration without an id ignored")
-            return
-        if demo_id in self.store:
-            self.get_logger().debug(f"demonstration {demo_id} already learnt")
-            return
         names, rows, labels = demonstration_arrays(msg)
         try:
-            update = self.learner.add_demonstration(names, rows, labels)
+            update = self.session.add_demonstration(demo_id, names, rows, labels)
         except DatasetError as err:
-            self._report(NodeStatus.ERROR, demo_id, f"demonstration {demo_id} rejected: {err}")
+            self._report(NodeStatus.ERROR, demo_id,
+                         f"demonstration {demo_id or '(no id)'} rejected: {err}")
             return
-        self.store.add(demo_id, names, rows, labels)
-        self._last_id = demo_id
-        self._publish(self.learner)
+        if update is None:
+            self.get_logger().debug(f"demonstration {demo_id} already learnt")
+            return
+        self._publish()
         test = "-" if update.test_accuracy is None else f"{update.test_accuracy:.2f}"
         self._report(NodeStatus.OK, demo_id,
                      f"demonstration {update.demonstration}: subset {list(update.subset)}, "
                      f"train {update.train_accuracy:.2f}, test {test}")
 
-    def _publish(self, learner: IncrementalLearner) -> None:
-        """Publish the model of ``learner`` carrying its open question (decided first, and
-        published on ``feature_question`` before the model that names it)."""
-        question = self._question(learner)
-        self._offer(question)
+    def _publish(self) -> None:
+        """Publish the session's model carrying its open question (published first on
+        ``feature_question``)."""
+        question_id = self._offer_question()
         self.revision += 1
-        msg = update_to_msg(learner.last, strategy=learner.strategy_name,
-                            revision=self.revision, last_demonstration_id=self._last_id)
-        msg.open_question_id = question.question_id
+        msg = update_to_msg(self.session.update, strategy=self.session.strategy,
+                            revision=self.revision,
+                            last_demonstration_id=self.session.last_demonstration_id)
+        msg.open_question_id = question_id
         msg.header = Header(stamp=self.get_clock().now().to_msg())
         self.model_pub.publish(msg)
 
     # ---------------------------------------------------------- feature questions
-    def _question(self, learner: IncrementalLearner) -> FeatureQuestion:
-        """The question that splits the candidate subsets of ``learner`` best, or one with
-        an empty id (none open): asking is off, the strategy takes no answers, one subset
-        fits, no feature splits them, or ``max_questions`` were answered since the last
-        demonstration."""
-        update = learner.last
-        answers = self.store.answers()
-        since_demonstration = sum(n == len(self.store) for n, _, _ in answers)
-        feature = None
-        if (self.get_parameter("ask_features").value and update is not None
-                and update.alternatives and hasattr(learner.strategy, "tell")
-                and since_demonstration < self.get_parameter("max_questions").value):
-            feature = choose_feature_question([update.subset, *update.alternatives],
-                                              learner.data.feature_names,
-                                              {f for _, f, _ in answers})
-        if feature is None:
-            return FeatureQuestion(reason="no open question")
-        n = len(update.alternatives) + 1
-        return FeatureQuestion(
-            question_id=f"question-{len(answers) + 1:03d}", feature=feature,
-            reason=f"{n} subsets fit every demonstration; the answer about {feature} "
-                   f"tells them apart best")
-
-    def _same_question(self, question: FeatureQuestion) -> bool:
-        return (self.question is not None and self.question.question_id == question.question_id
-                and self.question.feature == question.feature)
-
-    def _offer(self, question: FeatureQuestion) -> None:
-        """Make ``question`` the open one (publish it) unless it already is."""
-        if self._same_question(question):
-            return
-        if question.question_id:
-            self.get_logger().info(f"asking {question.question_id}: does {question.feature} matter?")
-        question.header = Header(stamp=self.get_clock().now().to_msg())
-        self.question = question
-        self.question_pub.publish(question)
-
-    def _reconsider_question(self) -> None:
-        """After a parameter change: a question opened or withdrawn is a new model
-        revision (the model says whether a question is open), so the executor acts on a
-        withdrawn question at once."""
-        if self.learner.last is None:
-            self._offer(self._question(self.learner))
-        elif not self._same_question(self._question(self.learner)):
-            self._publish(self.learner)
+    def _offer_question(self) -> str:
+        """Publish the session's open question unless it already is the published one;
+        return its id ("" for none)."""
+        q = self.session.question
+        msg = (FeatureQuestion(question_id=q.question_id, feature=q.feature, reason=q.reason)
+               if q is not None else FeatureQuestion(reason="no open question"))
+        shown = self.published_question
+        if shown is None or (shown.question_id, shown.feature) != (msg.question_id, msg.feature):
+            if q is not None:
+                self.get_logger().info(f"asking {q.question_id}: does {q.feature} matter?")
+            msg.header = Header(stamp=self.get_clock().now().to_msg())
+            self.published_question = msg
+            self.question_pub.publish(msg)
+        return msg.question_id
 
     def _on_answer(self, request, response):
-        open_q = self.question
-        if open_q is None or not open_q.question_id or request.question_id != open_q.question_id:
-            response.accepted = False
-            response.message = (f"no open question {request.question_id or '(empty id)'}"
-                                + (f" (open: {open_q.question_id})" if open_q and open_q.question_id
-                                   else " (none is open)"))
-            return response
+        asked = self.session.question
         try:
-            update = self.learner.tell(open_q.feature, request.matters)
-        except ValueError as err:
+            update = self.session.answer(request.question_id, request.matters)
+        except (QuestionError, ValueError) as err:
             response.accepted, response.message = False, str(err)
             return response
-        self.store.add_answer(open_q.feature, request.matters)
-        self._publish(self.learner)   # the next revision, with the next question or none
+        feature = asked.feature
+        self._publish()   # the next revision, with the next question or none
         response.accepted = True
-        response.message = (f"{open_q.feature} {'matters' if request.matters else 'does not matter'}"
+        response.message = (f"{feature} {'matters' if request.matters else 'does not matter'}"
                             f": subset [{', '.join(update.subset)}], {len(update.alternatives)} "
                             f"alternatives left")
-        self._report(NodeStatus.OK, open_q.question_id, response.message)
+        self._report(NodeStatus.OK, request.question_id, response.message)
         return response
 
     # --------------------------------------------------------------- parameters
-    def _on_set_parameters(self, params) -> SetParametersResult:
-        for p in params:
-            if p.name == "strategy":
-                try:
-                    make_strategy(p.value)
-                except (ValueError, TypeError) as err:
-                    self._report(NodeStatus.ERROR, "", f"strategy refused: {err}")
-                    return SetParametersResult(successful=False, reason=str(err))
-                self.learner = self._rebuild(p.value)   # publishes its model and question
-                self._report(NodeStatus.OK, "", f"strategy set to '{p.value}'")
-        return SetParametersResult(successful=True)
+    def _on_parameters(self, changed) -> None:
+        """Act on committed changes (the values were checked in on-set)."""
+        names = {p.name for p in changed}
+        if "strategy" in names:
+            strategy = self.get_parameter("strategy").value
+            self.session.rebuild(strategy)
+            if self.session.update is not None:
+                self._publish()
+            self._report(NodeStatus.OK, "", f"strategy set to '{strategy}'")
+        if names & {"ask_features", "max_questions"}:
+            # A question opened or withdrawn is a new model revision (the model says
+            # whether a question is open), so the executor acts on a withdrawn one at once.
+            if self.session.set_policy(self._policy()):
+                if self.session.update is not None:
+                    self._publish()
+                else:
+                    self._offer_question()
 
     def _report(self, level: int, subject: str, message: str) -> None:
         # One call site per severity: rclpy refuses a call site whose severity changes.
@@ -256,12 +199,13 @@ class LearnerNode(Node):
         else:
             self.get_logger().info(message)
         self.status_pub.publish(NodeStatus(
-            header=Header(stamp=self.get_clock().now().to_msg()), node=self.get_fully_qualified_name(),
-            level=level, subject=subject, message=message))
-
+            header=Header(stamp=self.get_clock().now().to_msg()),
+            node=self.get_fully_qualified_name(), level=level, subject=subject,
+            message=message))
 
     def close(self) -> None:
         self.store.close()
+
 
 def main(args=None) -> int:
     return spin_node(LearnerNode, args)

@@ -24,31 +24,32 @@ from typing import Iterable
 
 from ..dataset import Dataset
 from ..id3 import DecisionTree, training_accuracy
-from ..min_features import IncrementalMinFeatures, NoConsistentSubset
-from ..strategy import Refinement, Step, Strategy, register
+from ..focus import FocusSolver
+from ..milp import MilpSolver
+from ..min_features import IncrementalMinFeatures, Known, NoConsistentSubset
+from ..steps import Step
+from ._base import Refinement, Strategy
 
 
 def feature_groups(names) -> list[str]:
     """The entity each feature describes: the part of its name before the first ``.``
     (``object.size`` -> ``object``, ``place.size`` -> ``place``; no dot: one group).
 
-    A difference set between two instances of the same block holds only place features
-    (and vice versa), so grouping by entity gives the search its strong lower bound
-    (:func:`pbd_learner.min_features.focus_hitting_sets`). Any grouping gives the same
-    answer; this one makes it fast.
+    The grouping that makes the focus search fast (why: :mod:`pbd_learner.focus`).
     """
     return [n.split(".", 1)[0] if "." in n else "" for n in names]
 
 
-@register
 class ExactStrategy(Strategy):
     """Minimum consistent subset with its ambiguity (``--strategy exact``).
 
     Parameters
     ----------
     method : {"auto", "focus", "milp"}
-        Formulation (see :mod:`pbd_learner.min_features`); "auto" is the grouped FOCUS
-        search (features grouped by :func:`feature_groups`), "milp" the lazy MILP.
+        The solver: "auto" and "focus" the grouped FOCUS search
+        (:class:`~pbd_learner.focus.FocusSolver`, features grouped by
+        :func:`feature_groups`), "milp" the lazy integer program
+        (:class:`~pbd_learner.milp.MilpSolver`).
     max_alternatives : int
         Cap on the minimum subsets enumerated per update; a Step says when it was hit.
     required, excluded : iterables of feature names
@@ -56,47 +57,41 @@ class ExactStrategy(Strategy):
     """
 
     name = "exact"
+    takes_feature_answers = True
 
     def __init__(self, method: str = "auto", max_alternatives: int = 100,
                  required: Iterable[str] = (), excluded: Iterable[str] = ()):
+        if method not in ("auto", "focus", "milp"):
+            raise ValueError(f"method must be 'auto', 'focus' or 'milp', not {method!r}")
         if int(max_alternatives) < 1:
             raise ValueError("max_alternatives must be at least 1")
         self.method = method
         self.max_alternatives = int(max_alternatives)
-        self.required: set[str] = set(required)
-        self.excluded: set[str] = set(excluded)
-        if self.required & self.excluded:
-            raise ValueError(f"features both required and excluded: "
-                             f"{sorted(self.required & self.excluded)}")
+        self.known = Known(frozenset(required), frozenset(excluded))
         self._search: IncrementalMinFeatures | None = None
         self._names: tuple[str, ...] = ()
-        self._rows = 0
 
     def tell(self, feature: str, matters: bool) -> None:
         """Record the instructor's answer to "does ``feature`` matter?"."""
-        (self.required if matters else self.excluded).add(feature)
-        (self.excluded if matters else self.required).discard(feature)
+        self.known = self.known.told(feature, matters)
 
     def refine(self, data: Dataset, previous: Refinement | None,
                test_accuracy: float | None) -> Refinement:
-        if (self._search is None or self._names != data.feature_names
-                or data.n_instances < self._rows):
-            self._search = IncrementalMinFeatures(data.n_features, self.method,
-                                                  self.max_alternatives,
-                                                  groups=feature_groups(data.feature_names))
+        if self._search is None or self._names != data.feature_names:
+            solver = (MilpSolver() if self.method == "milp"
+                      else FocusSolver(feature_groups(data.feature_names)))
+            self._search = IncrementalMinFeatures(solver, self.max_alternatives)
             self._names = data.feature_names
-        self._rows = data.n_instances
-        required = data.index(sorted(self.required))
-        excluded = data.index(sorted(self.excluded))
         names = data.feature_names
         try:
-            result = self._search.update(data.X, data.y, required=required,
-                                         excluded=excluded)
+            result = self._search.update(
+                data.X, data.y, required=data.index(sorted(self.known.required)),
+                excluded=data.index(sorted(self.known.excluded)))
         except NoConsistentSubset as err:
             # Contradictory demonstrations: nothing is consistent, keep every allowed
             # feature so the model is as faithful as it can be, and say why.
             self._search = None
-            subset = tuple(f for f in names if f not in self.excluded)
+            subset = tuple(f for f in names if f not in self.known.excluded)
             return Refinement(subset=subset, scores=tuple(float("nan") for _ in subset),
                               model=DecisionTree.fit(data, subset),
                               train_accuracy=training_accuracy(data, subset),
@@ -107,7 +102,7 @@ class ExactStrategy(Strategy):
         share = {f: sum(f in s for s in subsets) / len(subsets) for f in subset}
         steps = []
         for f in subset:
-            known = " (instructor: matters)" if f in self.required else ""
+            known = " (instructor: matters)" if f in self.known.required else ""
             steps.append(Step("exact", "select", f, "min_features", share[f],
                               f"in {share[f]:.0%} of the {len(subsets)} smallest consistent "
                               f"subsets of size {result.size}{known}"))

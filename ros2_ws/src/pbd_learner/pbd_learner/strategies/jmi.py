@@ -10,11 +10,9 @@ first one) and pruned by the paper's SU/Markov-blanket SBS while training accura
 from __future__ import annotations
 
 from ..interaction_selection import interaction_forward_select
-from ..strategy import register
 from .paper import PaperStrategy
 
 
-@register
 class JMIStrategy(PaperStrategy):
     """Pair-aware SFS / SU-SBS refinement (``--strategy jmi``)."""
 

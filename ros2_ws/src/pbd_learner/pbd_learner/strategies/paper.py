@@ -17,10 +17,10 @@ from ..backward_selection import backward_select
 from ..dataset import Dataset
 from ..forward_selection import forward_select
 from ..id3 import DecisionTree, training_accuracy
-from ..strategy import Refinement, Step, Strategy, register
+from ..steps import Step
+from ._base import Refinement, Strategy
 
 
-@register
 class PaperStrategy(Strategy):
     """CMIM-SFS / SU-SBS refinement of Fig. 2 (``--strategy paper``)."""
 

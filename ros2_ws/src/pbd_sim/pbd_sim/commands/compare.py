@@ -14,6 +14,10 @@ import argparse
 import shlex
 import sys
 import time
+from pathlib import Path
+
+from .. import matching_task as mt
+from ..experiments import beyond
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,11 +38,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    from pbd_sim import matching_task as mt
-    from pbd_sim.experiments import beyond
-
     learners = tuple(s for item in (args.learners or [",".join(beyond.LEARNERS)])
                      for s in item.split(",") if s)
     unknown = [s for s in learners if s not in beyond.LEARNERS]

@@ -13,6 +13,12 @@ import argparse
 import shlex
 import sys
 import time
+from pathlib import Path
+
+from pbd_learner.strategies import available_strategies
+
+from ..experiments.paper import EXPERIMENTS, ExperimentConfig
+from ..experiments.report import write_result
 
 CHOICES = ("fig4", "fig5", "table2", "all")
 
@@ -30,12 +36,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    from pbd_learner.strategy import available_strategies
-    from pbd_sim.experiments.paper import EXPERIMENTS, ExperimentConfig
-    from pbd_sim.experiments.report import write_result
-
     strategies = tuple(s for item in (args.strategies or ["paper"]) for s in item.split(",") if s)
     unknown = [s for s in strategies if s not in available_strategies()]
     if unknown:

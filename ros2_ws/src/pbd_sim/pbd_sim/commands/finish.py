@@ -6,7 +6,9 @@ Exit status: 0 sent, 1 refused (e.g. blocks not placed yet), 2 no observer node.
 """
 from __future__ import annotations
 
-from pbd_learner.graph_tools.service_call import add_wait_arguments
+from pbd_msgs.srv import FinishDemonstration
+from pbd_tools import graph
+from pbd_tools.api import add_wait_arguments, call_once
 
 
 def add_arguments(parser) -> None:
@@ -15,11 +17,7 @@ def add_arguments(parser) -> None:
 
 
 def main(args) -> int:
-    from pbd_msgs.srv import FinishDemonstration
-
-    from pbd_learner.graph_tools.service_call import call_once
-
-    response = call_once("finish", FinishDemonstration, "/pbd/observer/finish",
+    response = call_once("finish", FinishDemonstration, graph.OBSERVER_FINISH.path,
                          FinishDemonstration.Request(instructor=args.instructor), args,
                          "is the observer node running?")
     if response is None:

@@ -5,7 +5,10 @@ Exit status: 0 placed, 1 refused or failed (the reason is printed), 2 no world n
 """
 from __future__ import annotations
 
-from pbd_learner.graph_tools.service_call import add_wait_arguments
+from pbd_msgs.msg import Placement
+from pbd_msgs.srv import PlaceBlock
+from pbd_tools import graph
+from pbd_tools.api import add_wait_arguments, call_once
 
 
 def add_arguments(parser) -> None:
@@ -16,14 +19,9 @@ def add_arguments(parser) -> None:
 
 
 def main(args) -> int:
-    from pbd_msgs.msg import Placement
-    from pbd_msgs.srv import PlaceBlock
-
-    from pbd_learner.graph_tools.service_call import call_once
-
     request = PlaceBlock.Request(block_id=args.block_id, place_id=args.place_id,
                                  placed_by=Placement.PLACED_BY_INSTRUCTOR, use_arm=args.arm)
-    response = call_once("place", PlaceBlock, "/pbd/world/place_block", request, args,
+    response = call_once("place", PlaceBlock, graph.WORLD_PLACE.path, request, args,
                          "is the world node running?")
     if response is None:
         return 2

@@ -10,6 +10,15 @@ Example (the README pictures):  ./pbd render --seed 1 --out docs/images
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+import numpy as np
+
+from .. import matching_task as mt
+from ..demonstration import perform_demonstration
+from ..instructors import DeliberateInstructor, RandomInstructor
+from ..render import write_png
+from ..world import TabletopWorld
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -25,15 +34,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args) -> int:
-    from pathlib import Path
-
-    import numpy as np
-
-    from pbd_sim import matching_task as mt
-    from pbd_sim.demonstration import perform_demonstration
-    from pbd_sim.render import write_png
-    from pbd_sim.world import TabletopWorld
-
     if args.task not in mt.TASKS:
         print(f"pbd render: unknown task {args.task!r}; choose one of {sorted(mt.TASKS)}")
         return 2
@@ -41,7 +41,7 @@ def main(args) -> int:
         print("pbd render: --width and --height must be at least 16 pixels")
         return 2
     rule = mt.TASKS[args.task]
-    cls = mt.DeliberateInstructor if args.instructor == "deliberate" else mt.RandomInstructor
+    cls = DeliberateInstructor if args.instructor == "deliberate" else RandomInstructor
     scene = cls(rule, np.random.default_rng(args.seed)).next_scene()
     out = Path(args.out)
     print(f"scene {scene.scene_id} (seed {scene.seed}), rule {rule.name}: {rule.pairs}")

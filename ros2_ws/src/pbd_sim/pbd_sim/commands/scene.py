@@ -7,9 +7,15 @@ Exit status: 0 loaded, 1 refused, 2 no world node.
 """
 from __future__ import annotations
 
+import json
 import sys
 
-from pbd_learner.graph_tools.service_call import add_wait_arguments
+from pbd_msgs.srv import ResetScene
+from pbd_tools import graph
+from pbd_tools.api import add_wait_arguments, call_once
+
+from ..matching_task import ATTRIBUTES, Scene
+from ..nodes.scene_msgs import scene_from_msg, scene_to_msg
 
 
 def add_arguments(parser) -> None:
@@ -21,8 +27,6 @@ def add_arguments(parser) -> None:
 
 def scene_text(scene) -> str:
     """A pbd_sim Scene as a table: one line per object, its Table I attributes."""
-    from pbd_sim.matching_task import ATTRIBUTES
-
     shown = [a for a in ATTRIBUTES if not a.startswith("f")]
     lines = [f"scene {scene.scene_id}"]
     for label, objects in (("blocks", scene.blocks), ("places", scene.places)):
@@ -35,15 +39,6 @@ def scene_text(scene) -> str:
 
 
 def main(args) -> int:
-    import json
-
-    from pbd_msgs.srv import ResetScene
-
-    from pbd_sim.matching_task import Scene
-    from pbd_sim.nodes.scene_msgs import scene_from_msg, scene_to_msg
-
-    from pbd_learner.graph_tools.service_call import call_once
-
     request = ResetScene.Request()
     if args.file is not None:
         try:
@@ -58,7 +53,7 @@ def main(args) -> int:
             print("pbd scene: --seed must be >= 0", file=sys.stderr)
             return 2
         request.seed = args.seed
-    response = call_once("scene", ResetScene, "/pbd/world/reset_scene", request, args,
+    response = call_once("scene", ResetScene, graph.WORLD_RESET.path, request, args,
                          "is the world node running?")
     if response is None:
         return 2

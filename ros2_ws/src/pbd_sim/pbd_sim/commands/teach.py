@@ -9,7 +9,18 @@ answers and opens it in a web browser when a display is available. Ctrl-C stops 
 """
 from __future__ import annotations
 
+import os
 import sys
+import threading
+import time
+import urllib.error
+import urllib.request
+import webbrowser
+
+from pbd_tools.api import UsageError, find_launch_file
+from pbd_tools.launch_file import LaunchFileError, parse_launch_file
+from pbd_tools.process_group import ProcessGroup
+from pbd_tools.stop_signal import StopSignal
 
 
 def add_arguments(parser) -> None:
@@ -29,10 +40,6 @@ def add_arguments(parser) -> None:
 
 def wait_for_page(url: str, timeout: float, stop) -> bool:
     """True once ``url`` answers HTTP, False after ``timeout`` seconds or when ``stop`` is set."""
-    import time
-    import urllib.error
-    import urllib.request
-
     end = time.monotonic() + timeout
     while time.monotonic() < end and not stop.is_set():
         try:
@@ -44,15 +51,6 @@ def wait_for_page(url: str, timeout: float, stop) -> bool:
 
 
 def main(args) -> int:
-    import os
-    import threading
-    import webbrowser
-
-    from pbd_learner.commands.launch import find_launch_file
-    from pbd_learner.graph_tools.launch_file import LaunchFileError, parse_launch_file
-    from pbd_learner.graph_tools.process_group import ProcessGroup
-    from pbd_learner.graph_tools.stop_signal import StopSignal
-
     if not 0 < args.port < 65536:
         print(f"pbd teach: --port must be 1..65535, not {args.port}", file=sys.stderr)
         return 2
@@ -62,7 +60,7 @@ def main(args) -> int:
     try:
         description = parse_launch_file(find_launch_file("pbd_sim", "console.launch.yaml"),
                                         arguments)
-    except (ValueError, LaunchFileError) as err:   # UsageError is a ValueError
+    except (UsageError, LaunchFileError) as err:
         print(f"pbd teach: {err}", file=sys.stderr)
         return 2
     url = f"http://127.0.0.1:{args.port}/"

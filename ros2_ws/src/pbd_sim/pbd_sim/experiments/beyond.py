@@ -51,9 +51,10 @@ import numpy as np
 from pbd_learner.active import choose_feature_question
 from pbd_learner.dataset import Dataset
 from pbd_learner.refinement import IncrementalLearner
-from pbd_learner.strategy import make_strategy
+from pbd_learner.strategies import make_strategy
 
 from .. import matching_task as mt
+from ..instructors import RandomInstructor
 from ..active_teaching import propose_scene
 
 LEARNERS = ("paper", "jmi", "exact", "exact-shuffled", "exact+active", "exact+active+ask")
@@ -109,7 +110,7 @@ def run_passive(learner_name: str, task: str, seed: int, n_demos: int) -> Run:
     rng, _ = _rngs(task_index, seed)
     order = (np.random.default_rng([seed, task_index, 2]).permutation(len(mt.FEATURE_NAMES))
              if learner_name.endswith("-shuffled") else np.arange(len(mt.FEATURE_NAMES)))
-    instructor = mt.RandomInstructor(rule, rng)
+    instructor = RandomInstructor(rule, rng)
     learner = IncrementalLearner(strategy)
     run = Run(learner_name, task, seed, [])
     t0 = time.perf_counter()
@@ -140,7 +141,7 @@ def run_active(task: str, seed: int, n_demos: int, *, pool: int = 32, questions:
     rng, pool_rng = _rngs(list(mt.TASKS).index(task), seed)
     strategy = make_strategy("exact")
     data = Dataset.empty(mt.FEATURE_NAMES)
-    scene = mt.RandomInstructor(rule, rng).next_scene()
+    scene = RandomInstructor(rule, rng).next_scene()
     run = Run("exact+active" + ("+ask" if questions else ""), task, seed, [])
     asked: set[str] = set()
     t0 = time.perf_counter()

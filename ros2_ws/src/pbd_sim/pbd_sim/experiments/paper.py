@@ -40,6 +40,7 @@ from pbd_learner.id3 import DecisionTree, training_accuracy
 from pbd_learner.refinement import IncrementalLearner
 
 from .. import matching_task as mt
+from ..instructors import DeliberateInstructor, RandomInstructor
 
 __all__ = ["ExperimentConfig", "FIG4_FEATURES", "fig4", "fig5", "table2", "learning_trace"]
 
@@ -131,7 +132,7 @@ def _summary(u, truth: frozenset) -> dict:
 def _fig4_seed(args: tuple[ExperimentConfig, int]) -> dict:
     config, seed = args
     rng = config.rng("fig4", seed)
-    teacher = mt.RandomInstructor(mt.PAPER_TASK, rng)
+    teacher = RandomInstructor(mt.PAPER_TASK, rng)
     records = [mt.demonstration_record(teacher.next_scene(), mt.PAPER_TASK)
                for _ in range(config.fig4_train_demos + config.fig4_test_demos)]
     cols = [list(mt.FEATURE_NAMES).index(f) for f in FIG4_FEATURES]
@@ -193,7 +194,7 @@ def _fig5_seed(args: tuple[ExperimentConfig, int]) -> dict:
     out: dict[str, dict[str, list]] = {}
     for t, (name, rule) in enumerate(sorted(mt.TASKS.items())):
         rng = config.rng("fig5", seed, t)
-        teacher = mt.RandomInstructor(rule, rng)
+        teacher = RandomInstructor(rule, rng)
         records = [mt.demonstration_record(teacher.next_scene(), rule)
                    for _ in range(config.fig5_demos)]
         for kind in config.column_orders:
@@ -244,8 +245,8 @@ def _table2_seed(args: tuple[ExperimentConfig, int]) -> dict:
     rule = mt.PAPER_TASK
     out: dict[str, list] = {}
     for i, (label, cls, cap) in enumerate((
-            ("random", mt.RandomInstructor, config.table2_max_demos),
-            ("deliberate", mt.DeliberateInstructor, config.table2_max_deliberate))):
+            ("random", RandomInstructor, config.table2_max_demos),
+            ("deliberate", DeliberateInstructor, config.table2_max_deliberate))):
         rng = config.rng("table2", seed, i)
         teacher = cls(rule, rng)
         records: list[dict] = []

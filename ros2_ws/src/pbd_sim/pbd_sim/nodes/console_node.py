@@ -22,23 +22,33 @@ import sys
 import threading
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 
 from pbd_learner.id3 import DecisionTree
-from pbd_learner.nodes import graph
-from pbd_learner.nodes.spin import spin_node
-from pbd_learner.nodes.protocol import ProtocolError, call
 from pbd_msgs.msg import ExecutionReport, Judgment, Placement, Scene as SceneMsg, TaskModel
 from pbd_msgs.srv import FinishDemonstration, Judge, PlaceBlock, ResetScene
+from pbd_tools import graph
+from pbd_tools.parameters import Param, declare_parameters
+from pbd_tools.protocol import ProtocolError, call
+from pbd_tools.qos import profile
+from pbd_tools.spin import spin_node
 
 from ..console.images import ImageStore, png_bytes, top_view_pixels
 from ..console.server import ConsoleServer
 from ..console.session import GraphError, TeachingSession, finite_or_none
 from ..matching_task import FEATURE_NAMES
 from .scene_msgs import received_scene, scene_from_msg, scene_to_msg
+
+PARAMETERS = (
+    Param("port", 8080, "HTTP port on 127.0.0.1 (0: a free one)", read_only=True,
+          minimum=0, maximum=65535),
+    Param("seed", 1, "the console's k-th scene is sampled from seed + k", read_only=True,
+          minimum=0),
+    Param("step_timeout", 120.0, "bound in seconds on each service call", read_only=True,
+          check=lambda t: None if t > 0 else "step_timeout must be positive"),
+)
 
 
 def _stamp(header) -> int:
@@ -83,11 +93,11 @@ class RosGraph:
 
     def __init__(self, node: Node, group, timeout: float):
         self.timeout = timeout
-        self._reset = node.create_client(ResetScene, graph.WORLD_RESET, callback_group=group)
-        self._place = node.create_client(PlaceBlock, graph.WORLD_PLACE, callback_group=group)
-        self._finish = node.create_client(FinishDemonstration, graph.OBSERVER_FINISH,
+        self._reset = node.create_client(ResetScene, graph.WORLD_RESET.name, callback_group=group)
+        self._place = node.create_client(PlaceBlock, graph.WORLD_PLACE.name, callback_group=group)
+        self._finish = node.create_client(FinishDemonstration, graph.OBSERVER_FINISH.name,
                                           callback_group=group)
-        self._judge = node.create_client(Judge, graph.JUDGE, callback_group=group)
+        self._judge = node.create_client(Judge, graph.JUDGE.name, callback_group=group)
 
     def _call(self, client, request, what):
         try:
@@ -130,34 +140,28 @@ class ConsoleNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("console", **kwargs)
-        ro = dict(read_only=True)
-        self.declare_parameter("port", 8080, ParameterDescriptor(
-            description="HTTP port on 127.0.0.1 (0: a free one)", **ro))
-        self.declare_parameter("seed", 1, ParameterDescriptor(
-            description="the console's k-th scene is sampled from seed + k", **ro))
-        self.declare_parameter("step_timeout", 120.0, ParameterDescriptor(
-            description="bound in seconds on each service call", **ro))
+        p = declare_parameters(self, PARAMETERS)
         group = ReentrantCallbackGroup()
-        timeout = float(self.get_parameter("step_timeout").value)
+        timeout = float(p["step_timeout"])
         self.images = ImageStore()
-        self.session = TeachingSession(RosGraph(self, group, timeout),
-                                       seed=self.get_parameter("seed").value,
+        self.session = TeachingSession(RosGraph(self, group, timeout), seed=p["seed"],
                                        wait_timeout=max(300.0, 3 * timeout))
-        port = int(self.get_parameter("port").value)
+        port = p["port"]
         try:
             self.server = ConsoleServer(self.session, self.images, port=port)
         except OSError as err:
             raise OSError(f"127.0.0.1:{port}: {err.strerror or err} (choose another with "
                           f"-p port:=N, or 0 for a free one)") from None
-        subs = [(SceneMsg, graph.SCENE, self._on_scene, graph.latched()),
-                (Placement, graph.PLACEMENTS, self._on_placement, graph.events()),
-                (Image, graph.SCENE_IMAGE, self._on_image, graph.latched()),
-                (TaskModel, graph.MODEL, self._on_model, graph.latched()),
-                (ExecutionReport, graph.EXECUTIONS, self._on_execution, graph.latched()),
-                (Judgment, graph.JUDGMENTS, self._on_judgment, graph.latched(50)),
-                (SceneMsg, graph.PROPOSAL, self._on_proposal, graph.latched())]
-        for msg_type, topic, callback, qos in subs:
-            self.create_subscription(msg_type, topic, callback, qos, callback_group=group)
+        subs = [(SceneMsg, graph.SCENE, self._on_scene),
+                (Placement, graph.PLACEMENTS, self._on_placement),
+                (Image, graph.SCENE_IMAGE, self._on_image),
+                (TaskModel, graph.MODEL, self._on_model),
+                (ExecutionReport, graph.EXECUTIONS, self._on_execution),
+                (Judgment, graph.JUDGMENTS, self._on_judgment),
+                (SceneMsg, graph.PROPOSAL, self._on_proposal)]
+        for msg_type, topic, callback in subs:
+            self.create_subscription(msg_type, topic.name, callback, profile(topic),
+                                     callback_group=group)
         self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
         self.thread.start()
         self.get_logger().info(f"teaching console at {self.server.url}")

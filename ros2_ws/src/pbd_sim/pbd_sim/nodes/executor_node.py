@@ -33,21 +33,32 @@ import sys
 import threading
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import Header
 
 from pbd_learner.id3 import DecisionTree
-from pbd_learner.nodes import graph
-from pbd_learner.nodes.protocol import ProtocolError, call
-from pbd_learner.nodes.spin import spin_node
 from pbd_msgs.msg import ExecutedPlacement, ExecutionReport, Judgment, NodeStatus, Placement, TaskModel
 from pbd_msgs.srv import Judge, PlaceBlock, ResetScene
+from pbd_tools import graph
+from pbd_tools.parameters import Param, declare_parameters
+from pbd_tools.protocol import ProtocolError, call
+from pbd_tools.qos import profile
+from pbd_tools.spin import spin_node
 
 from ..execution import plan_execution
 from ..matching_task import ATTRIBUTES, FEATURE_NAMES
 from .scene_msgs import scene_from_msg
+
+PARAMETERS = (
+    Param("seed", 1000, "refreshed scene k is sampled from seed + k", read_only=True,
+          minimum=0),
+    Param("use_arm", True, "pick and place with the arm", read_only=True),
+    Param("threshold", 0.5, "a place is positive when its score is above this", read_only=True,
+          minimum=0.0, check=lambda t: None if t < 1.0 else "threshold must be below 1"),
+    Param("step_timeout", 120.0, "bound in seconds on each wait for the world", read_only=True,
+          check=lambda t: None if t > 0 else "step_timeout must be positive"),
+)
 
 
 def tree_score(model: TaskModel):
@@ -64,23 +75,17 @@ class ExecutorNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("executor", **kwargs)
-        ro = dict(read_only=True)
-        self.declare_parameter("seed", 1000, ParameterDescriptor(
-            description="refreshed scene k is sampled from seed + k", **ro))
-        self.declare_parameter("use_arm", True, ParameterDescriptor(
-            description="pick and place with the arm", **ro))
-        self.declare_parameter("threshold", 0.5, ParameterDescriptor(
-            description="a place is positive when its score is above this", **ro))
-        self.declare_parameter("step_timeout", 120.0, ParameterDescriptor(
-            description="bound in seconds on each wait for the world", **ro))
+        self.p = declare_parameters(self, PARAMETERS)
         group = ReentrantCallbackGroup()
-        self.reset = self.create_client(ResetScene, graph.WORLD_RESET, callback_group=group)
-        self.place = self.create_client(PlaceBlock, graph.WORLD_PLACE, callback_group=group)
-        self.report_pub = self.create_publisher(ExecutionReport, graph.EXECUTIONS, graph.latched())
-        self.judgment_pub = self.create_publisher(Judgment, graph.JUDGMENTS, graph.latched(50))
-        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS, graph.latched(20))
-        self.create_service(Judge, graph.JUDGE, self._judge, callback_group=group)
-        self.create_subscription(TaskModel, graph.MODEL, self._on_model, graph.latched(),
+        self.reset = self.create_client(ResetScene, graph.WORLD_RESET.name, callback_group=group)
+        self.place = self.create_client(PlaceBlock, graph.WORLD_PLACE.name, callback_group=group)
+        self.report_pub = self.create_publisher(ExecutionReport, graph.EXECUTIONS.name,
+                                                profile(graph.EXECUTIONS))
+        self.judgment_pub = self.create_publisher(Judgment, graph.JUDGMENTS.name,
+                                                  profile(graph.JUDGMENTS))
+        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name, profile(graph.STATUS))
+        self.create_service(Judge, graph.JUDGE.name, self._judge, callback_group=group)
+        self.create_subscription(TaskModel, graph.MODEL.name, self._on_model, profile(graph.MODEL),
                                  callback_group=group)
         self.lock = threading.Lock()
         self.executions: dict[str, Judgment | None] = {}   # execution id -> verdict
@@ -119,15 +124,15 @@ class ExecutorNode(Node):
                     subject=str(model.revision), message=str(err)))
 
     def _execute(self, model: TaskModel) -> None:
-        timeout = self.get_parameter("step_timeout").value
+        timeout = self.p["step_timeout"]
         self.count += 1
         execution_id = f"exec-{self.count}"
-        seed = self.get_parameter("seed").value + self.count
+        seed = self.p["seed"] + self.count
         reset = call(self.reset, ResetScene.Request(seed=seed), "refresh the scene", timeout)
         if not reset.success:
             raise ProtocolError(f"refresh refused: {reset.message}")
         scene = scene_from_msg(reset.scene)
-        plan = plan_execution(scene, tree_score(model), self.get_parameter("threshold").value)
+        plan = plan_execution(scene, tree_score(model), self.p["threshold"])
         placements = []
         for d in plan:
             done = ExecutedPlacement(block_id=d.block_id, place_id=d.place_id or "",
@@ -140,7 +145,7 @@ class ExecutorNode(Node):
                 answer = call(self.place, PlaceBlock.Request(
                     block_id=d.block_id, place_id=d.place_id,
                     placed_by=Placement.PLACED_BY_ROBOT,
-                    use_arm=self.get_parameter("use_arm").value), f"place {d.block_id}", timeout)
+                    use_arm=self.p["use_arm"]), f"place {d.block_id}", timeout)
                 done.moved, done.error = answer.success, "" if answer.success else answer.message
             placements.append(done)
         moved = sum(p.moved for p in placements)

@@ -41,82 +41,72 @@ import threading
 import time
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 
-from pbd_learner.nodes import graph
-from pbd_learner.nodes.protocol import Latest, ProtocolError, call
-from pbd_learner.nodes.spin import spin_node
 from pbd_msgs.msg import ExecutionReport, FeatureQuestion, Placement, Scene as SceneMsg, TaskModel
 from pbd_msgs.srv import AnswerFeatureQuestion, FinishDemonstration, Judge, PlaceBlock, ResetScene
+from pbd_tools import graph
+from pbd_tools.parameters import Param, declare_parameters
+from pbd_tools.protocol import Latest, ProtocolError, call
+from pbd_tools.qos import profile
+from pbd_tools.spin import spin_node
 
-from ..matching_task import TASKS, DeliberateInstructor, RandomInstructor, demonstrate, judge
+from ..instructors import DeliberateInstructor, RandomInstructor
+from ..matching_task import TASKS, demonstrate, judge
 from .proposer_node import proposal_id
 from .scene_msgs import scene_from_msg, scene_to_msg
 
 INSTRUCTORS = {"random": RandomInstructor, "deliberate": DeliberateInstructor}
+
+PARAMETERS = (
+    Param("task", "task1", "the hidden rule", read_only=True, choices=tuple(TASKS)),
+    Param("instructor", "random", "random or deliberate scenes", read_only=True,
+          choices=tuple(INSTRUCTORS)),
+    Param("seed", 1, "seed of the scenes", read_only=True, minimum=0),
+    Param("max_demonstrations", 24, "give up after this many demonstrations", read_only=True,
+          minimum=1),
+    Param("use_arm", False, "demonstrate with the arm", read_only=True),
+    Param("follow_proposals", False, "demonstrate the scene the robot proposes", read_only=True),
+    Param("answer_questions", False, "answer the robot's feature questions truthfully",
+          read_only=True),
+    Param("step_timeout", 120.0, "bound in seconds on each wait for another node",
+          read_only=True, check=lambda t: None if t > 0 else "step_timeout must be positive"),
+    Param("stop_when", "converged", "'correct' (first correct execution) or 'converged' (and "
+          "both accuracies at 100%)", read_only=True, choices=("correct", "converged")),
+)
 
 
 class InstructorNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("instructor", **kwargs)
-        ro = dict(read_only=True)
-        self.declare_parameter("task", "task1", ParameterDescriptor(
-            description="hidden rule: " + ", ".join(TASKS), **ro))
-        self.declare_parameter("instructor", "random", ParameterDescriptor(
-            description="random or deliberate scenes", **ro))
-        self.declare_parameter("seed", 1, ParameterDescriptor(description="seed of the scenes", **ro))
-        self.declare_parameter("max_demonstrations", 24, ParameterDescriptor(
-            description="give up after this many demonstrations", **ro))
-        self.declare_parameter("use_arm", False, ParameterDescriptor(
-            description="demonstrate with the arm", **ro))
-        self.declare_parameter("follow_proposals", False, ParameterDescriptor(
-            description="demonstrate the scene the robot proposes", **ro))
-        self.declare_parameter("answer_questions", False, ParameterDescriptor(
-            description="answer the robot's feature questions truthfully", **ro))
-        self.declare_parameter("step_timeout", 120.0, ParameterDescriptor(
-            description="bound in seconds on each wait for another node", **ro))
-        self.declare_parameter("stop_when", "converged", ParameterDescriptor(
-            description="'correct' (first correct execution) or 'converged' (and both "
-                        "accuracies at 100%)", **ro))
-        p = {name: self.get_parameter(name).value for name in
-             ("task", "instructor", "seed", "max_demonstrations", "use_arm",
-              "follow_proposals", "answer_questions", "step_timeout", "stop_when")}
-        if p["stop_when"] not in ("correct", "converged"):
-            raise ValueError(f"stop_when must be 'correct' or 'converged', not {p['stop_when']!r}")
-        if p["task"] not in TASKS:
-            raise ValueError(f"unknown task {p['task']!r}; choose one of {', '.join(TASKS)}")
-        if p["instructor"] not in INSTRUCTORS:
-            raise ValueError(f"unknown instructor {p['instructor']!r}; choose random or deliberate")
-        self.p = p
+        self.p = declare_parameters(self, PARAMETERS)
+        p = self.p
         self.rule = TASKS[p["task"]]
         self.scenes = INSTRUCTORS[p["instructor"]](self.rule, np.random.default_rng(p["seed"]))
 
         group = ReentrantCallbackGroup()
-        self.reset = self.create_client(ResetScene, graph.WORLD_RESET, callback_group=group)
-        self.place = self.create_client(PlaceBlock, graph.WORLD_PLACE, callback_group=group)
-        self.finish = self.create_client(FinishDemonstration, graph.OBSERVER_FINISH,
+        self.reset = self.create_client(ResetScene, graph.WORLD_RESET.name, callback_group=group)
+        self.place = self.create_client(PlaceBlock, graph.WORLD_PLACE.name, callback_group=group)
+        self.finish = self.create_client(FinishDemonstration, graph.OBSERVER_FINISH.name,
                                          callback_group=group)
-        self.judge = self.create_client(Judge, graph.JUDGE, callback_group=group)
-        self.answer = self.create_client(AnswerFeatureQuestion, graph.ANSWER_FEATURE_QUESTION,
+        self.judge = self.create_client(Judge, graph.JUDGE.name, callback_group=group)
+        self.answer = self.create_client(AnswerFeatureQuestion, graph.ANSWER_FEATURE_QUESTION.name,
                                          callback_group=group)
         self.model, self.execution, self.proposal = Latest(), Latest(), Latest()
         self.question = Latest()
         self.answered = 0
         self.known_scenes: dict[str, object] = {}
         self._scene_cond = threading.Condition()
-        self.create_subscription(TaskModel, graph.MODEL, self.model.set, graph.latched(),
-                                 callback_group=group)
-        self.create_subscription(ExecutionReport, graph.EXECUTIONS, self.execution.set,
-                                 graph.latched(), callback_group=group)
-        self.create_subscription(SceneMsg, graph.PROPOSAL, self.proposal.set, graph.latched(),
-                                 callback_group=group)
-        self.create_subscription(FeatureQuestion, graph.FEATURE_QUESTION, self.question.set,
-                                 graph.latched(), callback_group=group)
-        self.create_subscription(SceneMsg, graph.SCENE, self._on_scene, graph.latched(),
-                                 callback_group=group)
+        for msg_type, topic, callback in (
+                (TaskModel, graph.MODEL, self.model.set),
+                (ExecutionReport, graph.EXECUTIONS, self.execution.set),
+                (SceneMsg, graph.PROPOSAL, self.proposal.set),
+                (FeatureQuestion, graph.FEATURE_QUESTION, self.question.set),
+                (SceneMsg, graph.SCENE, self._on_scene)):
+            self.create_subscription(msg_type, topic.name, callback, profile(topic),
+                                     callback_group=group)
         self.exit_code: int | None = None
 
     def _on_scene(self, msg: SceneMsg) -> None:

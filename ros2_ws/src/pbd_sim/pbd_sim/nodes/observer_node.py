@@ -14,10 +14,11 @@ import sys
 from rclpy.node import Node
 from std_msgs.msg import Header
 
-from pbd_learner.nodes import graph
-from pbd_learner.nodes.spin import spin_node
 from pbd_msgs.msg import Demonstration, Instance, Placement, Scene as SceneMsg
 from pbd_msgs.srv import FinishDemonstration
+from pbd_tools import graph
+from pbd_tools.qos import profile
+from pbd_tools.spin import spin_node
 
 from ..matching_task import FEATURE_NAMES, instances
 from .scene_msgs import received_scene
@@ -38,11 +39,12 @@ class ObserverNode(Node):
         # Placements can overtake their scene (two topics are not ordered with each
         # other); they wait here until the scene arrives.
         self.pending: dict[str, list[Placement]] = {}
-        self.demo_pub = self.create_publisher(Demonstration, graph.DEMONSTRATIONS,
-                                              graph.latched(graph.DEMONSTRATION_HISTORY))
-        self.create_subscription(SceneMsg, graph.SCENE, self._on_scene, graph.latched())
-        self.create_subscription(Placement, graph.PLACEMENTS, self._on_placement, graph.events())
-        self.create_service(FinishDemonstration, "~/finish", self._finish)
+        self.demo_pub = self.create_publisher(Demonstration, graph.DEMONSTRATIONS.name,
+                                              profile(graph.DEMONSTRATIONS))
+        self.create_subscription(SceneMsg, graph.SCENE.name, self._on_scene, profile(graph.SCENE))
+        self.create_subscription(Placement, graph.PLACEMENTS.name, self._on_placement,
+                                 profile(graph.PLACEMENTS))
+        self.create_service(FinishDemonstration, graph.OBSERVER_FINISH.private_name, self._finish)
 
     def _on_scene(self, msg: SceneMsg) -> None:
         scene = received_scene(msg, self.get_logger())

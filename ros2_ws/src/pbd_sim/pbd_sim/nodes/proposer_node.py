@@ -25,19 +25,26 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from std_msgs.msg import Header
 
 from pbd_learner.dataset import Dataset, DatasetError
-from pbd_learner.nodes import graph
 from pbd_learner.nodes.conversions import demonstration_arrays
-from pbd_learner.nodes.spin import spin_node
 from pbd_msgs.msg import Demonstration, NodeStatus, Scene as SceneMsg, TaskModel
+from pbd_tools import graph
+from pbd_tools.parameters import Param, declare_parameters
+from pbd_tools.qos import profile
+from pbd_tools.spin import spin_node
 
 from ..active_teaching import propose_scene
 from ..matching_task import TASKS, sample_scene
 from .scene_msgs import scene_to_msg
+
+PARAMETERS = (
+    Param("task", "task1", "rule of the scene generator", read_only=True, choices=tuple(TASKS)),
+    Param("pool", 32, "scenes considered per proposal", read_only=True, minimum=1),
+    Param("seed", 2000, "seeds the pools of candidate scenes", read_only=True, minimum=0),
+)
 
 
 def proposal_id(demonstrations: int) -> str:
@@ -49,27 +56,19 @@ class ProposerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("proposer", **kwargs)
-        ro = dict(read_only=True)
-        self.declare_parameter("task", "task1", ParameterDescriptor(
-            description="rule of the scene generator: " + ", ".join(TASKS), **ro))
-        self.declare_parameter("pool", 32, ParameterDescriptor(
-            description="scenes considered per proposal", **ro))
-        self.declare_parameter("seed", 2000, ParameterDescriptor(
-            description="seeds the pools of candidate scenes", **ro))
-        task = self.get_parameter("task").value
-        if task not in TASKS:
-            raise ValueError(f"unknown task {task!r}; choose one of {', '.join(TASKS)}")
-        self.rule = TASKS[task]
-        self.pool = max(1, int(self.get_parameter("pool").value))
-        self.rng = np.random.default_rng(self.get_parameter("seed").value)
+        p = declare_parameters(self, PARAMETERS)
+        self.rule = TASKS[p["task"]]
+        self.pool = p["pool"]
+        self.rng = np.random.default_rng(p["seed"])
         self.data: Dataset | None = None
         self.seen: set[str] = set()
         self.proposed_for: set[str] = set()
-        self.proposal_pub = self.create_publisher(SceneMsg, graph.PROPOSAL, graph.latched())
-        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS, graph.latched(20))
-        self.create_subscription(Demonstration, graph.DEMONSTRATIONS, self._on_demonstration,
-                                 graph.latched(graph.DEMONSTRATION_HISTORY))
-        self.create_subscription(TaskModel, graph.MODEL, self._on_model, graph.latched())
+        self.proposal_pub = self.create_publisher(SceneMsg, graph.PROPOSAL.name,
+                                                  profile(graph.PROPOSAL))
+        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name, profile(graph.STATUS))
+        self.create_subscription(Demonstration, graph.DEMONSTRATIONS.name, self._on_demonstration,
+                                 profile(graph.DEMONSTRATIONS))
+        self.create_subscription(TaskModel, graph.MODEL.name, self._on_model, profile(graph.MODEL))
 
     def _on_demonstration(self, msg: Demonstration) -> None:
         # The same demonstrations the learner learns from, to score candidates on.

@@ -22,52 +22,51 @@ from __future__ import annotations
 
 import sys
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
-from pbd_learner.nodes import graph
-from pbd_learner.nodes.spin import spin_node
 from pbd_msgs.msg import Placement, Scene as SceneMsg
 from pbd_msgs.srv import PlaceBlock, ResetScene
+from pbd_tools import graph
+from pbd_tools.parameters import Param, declare_parameters
+from pbd_tools.qos import profile
+from pbd_tools.spin import spin_node
 
 from ..matching_task import TASKS, scene_from_seed
 from ..world import TabletopWorld
 from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
+
+PARAMETERS = (
+    Param("task", "task1", "matching rule scenes are sampled for", read_only=True,
+          choices=tuple(TASKS)),
+    Param("gui", False, "open the pybullet GUI", read_only=True),
+    Param("image_width", 640, "width of the scene_image pictures (0: none)", read_only=True,
+          minimum=0),
+    Param("image_height", 400, "height of the scene_image pictures (0: none)", read_only=True,
+          minimum=0),
+)
 
 
 class WorldNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("world", **kwargs)
-        self.declare_parameter("task", "task1", ParameterDescriptor(
-            description="matching rule scenes are sampled for: " + ", ".join(TASKS),
-            read_only=True))
-        self.declare_parameter("gui", False, ParameterDescriptor(
-            description="open the pybullet GUI", read_only=True))
-        self.declare_parameter("image_width", 640, ParameterDescriptor(
-            description="width of the scene_image pictures (0: none)", read_only=True))
-        self.declare_parameter("image_height", 400, ParameterDescriptor(
-            description="height of the scene_image pictures (0: none)", read_only=True))
-        task = self.get_parameter("task").value
-        if task not in TASKS:
-            self.get_logger().error(f"unknown task {task!r}; using 'task1' "
-                                    f"(choose one of {', '.join(TASKS)})")
-            task = "task1"
-        self.rule = TASKS[task]
-        self.world = TabletopWorld(gui=self.get_parameter("gui").value)
+        self.p = declare_parameters(self, PARAMETERS)
+        self.rule = TASKS[self.p["task"]]
+        self.world = TabletopWorld(gui=self.p["gui"])
         self._last_placement = Placement()
         self.world.add_listener(self._on_placement)
-        self.scene_pub = self.create_publisher(SceneMsg, graph.SCENE, graph.latched())
-        self.placement_pub = self.create_publisher(Placement, graph.PLACEMENTS, graph.events())
+        self.scene_pub = self.create_publisher(SceneMsg, graph.SCENE.name, profile(graph.SCENE))
+        self.placement_pub = self.create_publisher(Placement, graph.PLACEMENTS.name,
+                                                   profile(graph.PLACEMENTS))
         self._shown_header: Header | None = None   # what the current picture shows
         self.image_pub = self.create_publisher(
-            Image, graph.SCENE_IMAGE, graph.latched(),
+            Image, graph.SCENE_IMAGE.name, profile(graph.SCENE_IMAGE),
             event_callbacks=PublisherEventCallbacks(matched=self._on_image_matched))
-        self.create_service(ResetScene, "~/reset_scene", self._reset)
-        self.create_service(PlaceBlock, "~/place_block", self._place)
+        self.create_service(ResetScene, graph.WORLD_RESET.private_name, self._reset)
+        self.create_service(PlaceBlock, graph.WORLD_PLACE.private_name, self._place)
         self.get_logger().info(f"tabletop ready (scenes for {self.rule.name})")
 
     def _scene_msg(self) -> SceneMsg:
@@ -127,7 +126,7 @@ class WorldNode(Node):
     def _publish_image(self, header: Header) -> None:
         """The table seen from the top camera, stamped like what it shows (scene or placement)."""
         self._shown_header = header
-        w, h = self.get_parameter("image_width").value, self.get_parameter("image_height").value
+        w, h = self.p["image_width"], self.p["image_height"]
         if w <= 0 or h <= 0 or self.image_pub.get_subscription_count() == 0:
             return
         rgb = self.world.render("top", w, h)

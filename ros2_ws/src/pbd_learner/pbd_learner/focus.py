@@ -1,0 +1,371 @@
+"""FOCUS: all minimum hitting sets of the difference sets, by branching with a group bound.
+
+The search behind :class:`FocusSolver` (see :mod:`pbd_learner.min_features` for the
+problem). By increasing size ``k``: take a difference set not yet hit and branch on each
+of its features, excluding the features of earlier siblings, so every hitting set of
+size ``k`` is produced exactly once. Sets are bit-packed rows, so any number of features
+works.
+
+Why grouping the features makes it fast
+---------------------------------------
+This is the one place the argument is written down; the code, the README and the results
+link here. Partition the features into groups; on the matching task, the block's
+attributes (``object.*``) and the place's (``place.*``), read from the feature names by
+:func:`pbd_learner.strategies.exact.feature_groups`. Two instances of the same block
+differ only in place features, and two instances of the same place only in block
+features, so each group must contribute features of its own to any consistent subset.
+Per group, the unhit sets inside it need 0 features (none), 1 (some allowed feature of
+the group is in all of them) or at least 2; groups share no feature, so these bounds add
+up: 4 at once on the paper's rules (two pairs of attributes). A node whose bound equals
+its budget (*tight*) is solved group by group, each group's options found by a small
+search of its own, and the options are joined by a matrix product over the sets that
+span groups. Any grouping gives the same answer; a good one makes it fast.
+
+Every reported subset is checked against the data, so the pool of sets may be partial:
+once it holds :data:`POOL_MAX_BYTES`, the pairs of further rows enter only when a
+candidate subset misses them (lazy constraints).
+"""
+from __future__ import annotations
+
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .min_features import Known, MinFeaturesResult, NoConsistentSubset, Solver, missed_sets
+
+#: Largest pool of difference sets kept in memory (bytes of packed rows); beyond it the
+#: pairs of further rows enter only when a candidate subset misses them (lazy).
+POOL_MAX_BYTES = 1 << 24
+
+
+class DifferenceSetPool:
+    """Distinct difference sets, one bit-packed row (one bit per feature) each.
+
+    Rows are ``uint8`` words in little bit order (feature ``j`` is bit ``j % 8`` of byte
+    ``j // 8``). Each set also knows its *group*: the features may be partitioned into
+    groups (e.g. the attributes of the block and those of the place), and a set whose
+    features all lie in one group ``g`` can only be hit by a feature of ``g``; that gives
+    the search its lower bound (see :func:`focus_hitting_sets`). ``group[i]`` is that
+    group, or -1 for a set spanning several.
+
+    Parameters
+    ----------
+    d : int
+        Number of features.
+    groups : sequence of int, optional
+        Group id of each feature (any partition is valid; it only changes the bound's
+        strength). Default: one group.
+    """
+
+    def __init__(self, d: int, groups: Sequence[int] | None = None):
+        self.d = int(d)
+        self.nbytes = (self.d + 7) // 8
+        g = np.zeros(self.d, dtype=np.int64) if groups is None else np.asarray(groups)
+        if g.shape != (self.d,):
+            raise ValueError(f"groups must give one group per feature: {g.shape} vs ({self.d},)")
+        _, g = np.unique(g, return_inverse=True)
+        self.inside = [self.pack(g == k)[0] for k in range(int(g.max()) + 1 if d else 0)]
+        self.rows = np.zeros((0, self.nbytes), dtype=np.uint8)
+        self.group = np.zeros(0, dtype=np.int64)
+
+    def __len__(self) -> int:
+        return self.rows.shape[0]
+
+    def pack(self, sets: np.ndarray) -> np.ndarray:
+        """Boolean ``(m, d)`` rows (or one ``(d,)`` row) as packed ``(m, nbytes)`` rows."""
+        sets = np.atleast_2d(np.asarray(sets, dtype=bool))
+        if sets.shape[1] != self.d:
+            raise ValueError(f"sets have {sets.shape[1]} features, the pool {self.d}")
+        return np.packbits(sets, axis=1, bitorder="little")
+
+    def add(self, sets: np.ndarray, *, dedupe: bool = True) -> np.ndarray:
+        """Append boolean ``(m, d)`` sets; returns the indices of the rows added.
+
+        With ``dedupe`` the whole pool is re-sorted into distinct rows (indices change:
+        only between searches). Without it the rows are appended as given (the search's
+        own additions, new by construction).
+        """
+        new = self.pack(sets) if np.asarray(sets).size else np.zeros((0, self.nbytes), np.uint8)
+        start = len(self)
+        rows = np.concatenate([self.rows, new])
+        if dedupe:
+            rows = np.unique(rows, axis=0)
+            start = 0
+        self.rows = rows
+        fresh = rows[start:]
+        group = np.full(len(fresh), -1, dtype=np.int64)
+        for k, inside in enumerate(self.inside):
+            group[~(fresh & ~inside).any(axis=1)] = k
+        self.group = np.concatenate([self.group[:start], group])
+        return np.arange(start, len(self))
+
+    def contains(self, idx: np.ndarray, j: int) -> np.ndarray:
+        """For the sets ``idx``: does each contain feature ``j``?"""
+        return ((self.rows[idx, j >> 3] >> (j & 7)) & 1).astype(bool)
+
+    def unhit(self, idx: np.ndarray, features) -> np.ndarray:
+        """The sets of ``idx`` that contain none of ``features``."""
+        for j in features:
+            idx = idx[~self.contains(idx, j)]
+        return idx
+
+
+def _unpack(word: np.ndarray, d: int) -> np.ndarray:
+    return np.flatnonzero(np.unpackbits(word, bitorder="little")[:d])
+
+
+class _FocusSearch:
+    """Depth-first enumeration of the hitting sets of one size (see focus_hitting_sets)."""
+
+    def __init__(self, pool: DifferenceSetPool, check, cap: int):
+        self.pool, self.check, self.cap = pool, check, cap
+        self.found: list[tuple[int, ...]] = []
+        self.missed: np.ndarray | None = None   # pool indices of the last leaf's misses
+
+    def bound(self, idx: np.ndarray, allowed: np.ndarray):
+        """(lower bound on the features still needed, [(group, its bound, AND of its
+        unhit sets)], the unhit sets restricted to ``allowed``).
+
+        A group's unhit sets need 0 features (none unhit), 1 (some allowed feature of the
+        group lies in all of them: their AND) or at least 2. Groups share no feature, so
+        the bounds add up; sets spanning groups need at least 1 when nothing else does.
+        """
+        rows = self.pool.rows[idx] & allowed
+        groups = self.pool.group[idx]
+        total, parts = 0, []
+        for g in np.unique(groups[groups >= 0]):
+            inter = np.bitwise_and.reduce(rows[groups == g], axis=0)
+            lb = 1 if inter.any() else 2
+            total += lb
+            parts.append((int(g), lb, inter))
+        return max(total, 1 if idx.size else 0), parts, rows
+
+    def node(self, chosen: list[int], idx: np.ndarray, allowed: np.ndarray,
+             budget: int) -> None:
+        if idx.size == 0:
+            self.leaf(chosen, budget)
+            if self.missed is None:
+                return
+            # sets the pool lacked: the search goes on against them (lazy constraints)
+            idx = self.missed
+        if budget == 0:
+            return
+        lb, parts, rows = self.bound(idx, allowed)
+        if lb > budget or not rows.any(axis=1).all():
+            return
+        if lb == budget > 1 and self.split(chosen, idx, allowed, parts):
+            return
+        if budget == 1:
+            candidates = np.bitwise_and.reduce(rows, axis=0)
+            if self.check is None:   # nothing to check: each candidate is a solution
+                room = self.cap - len(self.found)
+                self.found += [tuple(sorted(chosen + [int(j)]))
+                               for j in _unpack(candidates, self.pool.d)[:room]]
+                return
+        else:
+            candidates = next((inter for _, g_lb, inter in parts
+                               # the other groups take lb - g_lb features at least: this
+                               # one gets one at most, in every unhit set of the group
+                               if g_lb == 1 and budget - (lb - 1) == 1), None)
+            if candidates is None:   # the smallest unhit set: fewest branches
+                candidates = rows[int(np.argmin(np.bitwise_count(rows).sum(axis=1)))]
+        allowed = allowed.copy()
+        seen = len(self.pool)
+        for j in _unpack(candidates, self.pool.d):
+            if len(self.pool) > seen:   # a leaf below added sets: this node needs them too
+                more = self.pool.unhit(np.arange(seen, len(self.pool)), chosen)
+                idx, seen = np.concatenate([idx, more]), len(self.pool)
+            rest = idx[~self.pool.contains(idx, int(j))]
+            self.node(chosen + [int(j)], rest, allowed, budget - 1)
+            if len(self.found) >= self.cap:
+                return
+            # later siblings may not use j: each hitting set is reached by one path only
+            allowed[j >> 3] &= np.uint8(~(1 << (j & 7)) & 0xFF)
+
+    def leaf(self, chosen: list[int], budget: int) -> None:
+        """``chosen`` hits every set of the pool: report it if the check agrees, else
+        keep the sets it misses in ``self.missed`` (added to the pool)."""
+        missed = self.check(chosen) if self.check is not None else None
+        if missed is None or len(missed) == 0:
+            if budget:
+                raise ValueError("a consistent subset smaller than the lower bound "
+                                 "exists: min_size was not a valid bound")
+            self.found.append(tuple(sorted(chosen)))
+            self.missed = None
+        else:
+            self.missed = self.pool.add(missed, dedupe=False)
+
+    def split(self, chosen: list[int], idx: np.ndarray, allowed: np.ndarray,
+              parts) -> bool:
+        """Solve a *tight* node (bound == budget) group by group; False if it cannot.
+
+        Tight means every group takes exactly its bound: 1 feature from its AND, or 2
+        that hit its own unhit sets (a search inside the group alone, the same for every
+        choice in the other groups). The product of the groups' options is filtered by
+        the sets spanning groups, with one matrix product per pair of groups.
+        """
+        mixed = idx[self.pool.group[idx] < 0]
+        if len(parts) < 2 and not mixed.size:
+            return False                     # nothing to split: plain branching
+        d = self.pool.d
+        options = []
+        for g, g_lb, inter in parts:
+            if g_lb == 1:
+                opts = _unpack(inter, d)[:, None]
+            else:
+                inside = self.pool.inside[g] & allowed
+                sub = _FocusSearch(self.pool, None, _SPLIT_OPTIONS_MAX)
+                sub.node([], idx[self.pool.group[idx] == g], inside, g_lb)
+                if len(sub.found) >= _SPLIT_OPTIONS_MAX:
+                    return False             # too many to join: branch instead
+                opts = np.array(sorted(sub.found), dtype=np.int64).reshape(-1, g_lb)
+            if not len(opts):
+                return True                  # a group cannot be completed: no solution
+            if len(opts) * max(1, len(mixed)) > _SPLIT_CELLS_MAX:
+                return False
+            options.append(opts)
+        bits = np.unpackbits(self.pool.rows[mixed], axis=1, bitorder="little")[:, :d]
+        # misses[k][s, i]: option i of group k misses spanning set s
+        misses = [(bits[:, o].sum(axis=2) == 0).astype(np.float32) for o in options]
+        # partial combinations of the first groups, and the spanning sets each misses
+        combos = np.zeros((1, 0), dtype=np.int64)
+        missing = np.ones((len(mixed), 1), dtype=np.float32)
+        for opts, miss in zip(options[:-1], misses[:-1]):
+            if len(combos) * len(opts) * max(1, len(mixed)) > _SPLIT_CELLS_MAX:
+                return False
+            i, j = np.divmod(np.arange(len(combos) * len(opts)), len(opts))
+            combos = np.concatenate([combos[i], opts[j]], axis=1)
+            missing = missing[:, i] * miss[:, j]
+        # with the last group: keep the pairs missing no spanning set (a zero in the
+        # product of the miss indicators), a block of combinations at a time so that an
+        # enumeration stopped at the cap stops early
+        for start in range(0, len(combos), 256):
+            both = missing[:, start:start + 256].T @ misses[-1]
+            for i, row in enumerate(both):
+                for j in np.flatnonzero(row == 0):
+                    self.leaf(chosen + combos[start + i].tolist() + options[-1][j].tolist(), 0)
+                    if len(self.found) >= self.cap:
+                        return True
+        return True
+
+
+#: Most options per group a tight node joins, and most (option x spanning set) cells of
+#: its miss matrices (else it branches as usual).
+_SPLIT_OPTIONS_MAX = 50000
+_SPLIT_CELLS_MAX = 20_000_000
+
+
+def focus_hitting_sets(pool: DifferenceSetPool | np.ndarray, *, required: Iterable[int] = (),
+                       excluded: Iterable[int] = (), min_size: int = 0,
+                       max_solutions: int = 1000, check=None) -> MinFeaturesResult:
+    """All minimum hitting sets of a family of difference sets, by FOCUS-style search.
+
+    By increasing size ``k`` from a lower bound: take a set not yet hit and branch on each
+    of its allowed features, excluding the features of earlier siblings so that every
+    hitting set of size ``k`` is produced once. Two facts prune and narrow the branches
+    (``g`` ranges over the feature groups of the pool, ``U_g`` the unhit sets inside
+    ``g``, ``r`` the features left to choose):
+
+    * ``LB = sum_g LB_g``, ``LB_g = 0`` if ``U_g`` is empty, 1 if some allowed feature of
+      ``g`` is in every set of ``U_g`` (``AND U_g != 0``), else 2: a branch with
+      ``LB > r`` is cut;
+    * if a group can get only one more feature (``r - (LB - LB_g) = 1``), that feature is
+      in ``AND U_g``: the node branches on that intersection, usually a handful of
+      features, instead of a set of hundreds. At ``r = 1`` it branches on the AND of all
+      unhit sets.
+
+    Why a grouping makes this fast is in the module docstring.
+
+    Parameters
+    ----------
+    pool : DifferenceSetPool or boolean array (m, d)
+        The difference sets (a boolean array is one group, no lazy constraints).
+    required, excluded : iterables of int
+        Features forced into, or kept out of, every solution.
+    min_size : int
+        A known lower bound on the answer (e.g. the previous update's size).
+    max_solutions : int
+        Stop enumerating after this many subsets (``complete`` is then False).
+    check : callable, optional
+        ``check(subset) -> boolean (m', d)`` difference sets the subset does not hit
+        (empty when it is consistent). Given, every subset is checked against it before
+        it is reported, so the pool may hold only some of the sets (lazy constraints):
+        the missing ones are added when a subset misses them.
+    """
+    if not isinstance(pool, DifferenceSetPool):
+        sets = np.asarray(pool, dtype=bool)
+        pool = DifferenceSetPool(sets.shape[1])
+        pool.add(sets)
+    return _search(pool, Known(frozenset(int(j) for j in required), frozenset(int(j) for j in excluded)), min_size,
+                   max_solutions, check)
+
+
+def _search(pool: DifferenceSetPool, known: Known, min_size: int, max_solutions: int,
+            check) -> MinFeaturesResult:
+    """:func:`focus_hitting_sets` on a pool, with checked arguments."""
+    d = pool.d
+    req, exc = sorted(known.required), sorted(known.excluded)
+    allowed_bool = np.ones(d, dtype=bool)
+    allowed_bool[exc] = False
+    allowed_bool[req] = False        # already chosen
+    allowed = pool.pack(allowed_bool)[0]
+    idx = pool.unhit(np.arange(len(pool)), req)
+    if idx.size and not (pool.rows[idx] & allowed).any(axis=1).all():
+        raise NoConsistentSubset("a positive and a negative instance agree on every "
+                                 "allowed feature")
+    search = _FocusSearch(pool, check, max_solutions)
+    k = max(min_size - len(req), search.bound(idx, allowed)[0])
+    while k <= int(allowed_bool.sum()):
+        search.node(list(req), idx, allowed, k)
+        if search.found:
+            subsets = tuple(sorted(search.found))
+            return MinFeaturesResult(k + len(req), subsets, len(subsets) < max_solutions,
+                                     "focus")
+        # sets added by checks below stay in the pool and count from now on
+        idx = pool.unhit(np.arange(len(pool)), req)
+        k += 1
+    raise NoConsistentSubset("no allowed subset is consistent")
+
+
+class FocusSolver(Solver):
+    """The FOCUS search (:func:`focus_hitting_sets`) over a pool of difference sets that
+    grows with the rows, features grouped by ``groups`` (one id per feature; None: one
+    group)."""
+
+    name = "focus"
+
+    def __init__(self, groups: Sequence[int] | None = None):
+        self.groups = None if groups is None else list(groups)
+        self.reset()
+
+    def reset(self) -> None:
+        self._pool: DifferenceSetPool | None = None
+        self._pooled = 0      # rows whose pairs were offered to the pool
+
+    def search(self, X, y, known, *, min_size, max_solutions, start=()):
+        if self._pool is None:
+            self._pool = DifferenceSetPool(X.shape[1], self.groups)
+        self._grow_pool(X, y)
+        excluded_mask = known.excluded_mask(X.shape[1])
+        return _search(self._pool, known, min_size, max_solutions,
+                       lambda subset: missed_sets(X, y, subset, excluded_mask))
+
+    def _grow_pool(self, X: np.ndarray, y: np.ndarray) -> None:
+        """Add the difference sets of the pairs involving rows not offered yet, while the
+        pool stays under :data:`POOL_MAX_BYTES` (the search's checks add the rest)."""
+        old, n = self._pooled, X.shape[0]
+        if n == old:
+            return
+        self._pooled = n
+        new_pos = np.flatnonzero(y[old:] == 1) + old
+        new_neg = np.flatnonzero(y[old:] == 0) + old
+        old_pos = np.flatnonzero(y[:old] == 1)
+        all_neg = np.flatnonzero(y == 0)
+        n_pairs = len(new_pos) * len(all_neg) + len(old_pos) * len(new_neg)
+        if (len(self._pool) + n_pairs) * self._pool.nbytes > POOL_MAX_BYTES:
+            return
+        # new positives against every negative, old positives against new negatives
+        parts = [(X[P][:, None, :] != X[N][None, :, :]).reshape(-1, X.shape[1])
+                 for P, N in ((new_pos, all_neg), (old_pos, new_neg)) if len(P) and len(N)]
+        if parts:
+            self._pool.add(np.concatenate(parts))

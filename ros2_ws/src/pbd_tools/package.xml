@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>pbd_tools</name>
+  <version>0.1.0</version>
+  <description>The pbd command line (an extensible core, like ros2cli) and the ROS 2 graph tools of the teaching graph: the names of its topics and services, launch, record, echo, discovery, and the shared main of its nodes.</description>
+  <maintainer email="pbd@example.org">PbD maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rosidl_parser</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- rosbags (bag files without rosbag2) has no rosdep key; it is installed with pip. -->
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,159 @@
+"""Helpers that the ``pbd`` commands share (the only module commands import from each other's
+package; a command never imports another command).
+
+- :func:`cli_node`: the short-lived hidden node of one command-line invocation;
+- :func:`call_service`, :func:`call_once`, :func:`add_wait_arguments`: one service call
+  with bounded waits and clear errors;
+- :func:`latest_message`: the newest sample of a latched topic;
+- :func:`add_discovery_arguments`, :func:`is_hidden`: reading the graph as ``ros2 node
+  list`` does;
+- :func:`find_launch_file`: a launch file in a package's share folder, as ``ros2 launch``
+  finds it.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from pathlib import Path
+
+import rclpy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+from ..discovery import DEFAULT_QUIET, DEFAULT_SPIN_TIME, wait_until
+from ..launch_file import find_package_share
+from ..spin import shutdown_context
+
+
+class UsageError(ValueError):
+    """A command line that cannot be acted on (the message says why)."""
+
+
+class ServiceUnavailable(RuntimeError):
+    """The service did not appear, or did not answer, in time."""
+
+
+# ------------------------------------------------------------------------- the node
+
+@contextlib.contextmanager
+def cli_node(purpose: str, *, own_signals: bool = False):
+    """Yield a node named ``_pbd_<purpose>_<pid>`` in rclpy's default context.
+
+    The leading underscore makes it a hidden node, which ``pbd nodes`` (like
+    ``ros2 node list``) leaves out. With ``own_signals`` rclpy installs no signal
+    handlers, for commands that handle SIGINT/SIGTERM themselves (see
+    :mod:`pbd_tools.stop_signal`). One command is one process with one node, so the
+    default context (and with it ``rclpy.spin_once``'s global executor) is the right
+    one; it is shut down on exit, whatever happened.
+    """
+    options = SignalHandlerOptions.NO if own_signals else SignalHandlerOptions.ALL
+    rclpy.init(signal_handler_options=options)
+    node = None
+    try:
+        node = rclpy.create_node(f"_pbd_{purpose}_{os.getpid()}",
+                                 start_parameter_services=False, enable_rosout=False)
+        yield node
+    finally:
+        if node is not None:
+            node.destroy_node()
+        shutdown_context()
+
+
+# ------------------------------------------------------------------------- services
+
+def call_service(node, srv_type, name: str, request, *, wait: float = 5.0,
+                 timeout: float = 10.0, hint: str = ""):
+    """Call ``name`` and return the response; ServiceUnavailable says what went wrong.
+
+    ``wait`` bounds the wait for the service to be discovered, ``timeout`` the wait for
+    its response; ``hint`` is added to the "not available" message (which node serves it).
+    """
+    client = node.create_client(srv_type, name)
+    try:
+        if not client.wait_for_service(timeout_sec=wait):
+            raise ServiceUnavailable(f"no {name} service within {wait} s" + (f" ({hint})" if hint else ""))
+        future = client.call_async(request)
+        rclpy.spin_until_future_complete(node, future, timeout_sec=timeout)
+        if not future.done():
+            raise ServiceUnavailable(f"{name} gave no response within {timeout} s")
+        return future.result()
+    finally:
+        node.destroy_client(client)
+
+
+def add_wait_arguments(parser, wait: float = 5.0, timeout: float = 10.0) -> None:
+    """The --wait/--timeout options of every command that calls a service."""
+    parser.add_argument("--wait", type=float, default=wait, metavar="SECONDS",
+                        help=f"how long to wait for the service to appear (default {wait:g})")
+    parser.add_argument("--timeout", type=float, default=timeout, metavar="SECONDS",
+                        help=f"how long to wait for the response (default {timeout:g})")
+
+
+def call_once(prog: str, srv_type, name: str, request, args, hint: str = ""):
+    """One call from a short-lived hidden node, for a ``pbd PROG`` command.
+
+    Uses ``args.wait``/``args.timeout`` (see :func:`add_wait_arguments`). Returns the
+    response, or None after printing ``pbd PROG: <why>`` to stderr when the service is
+    missing or silent (commands then exit 2).
+    """
+    with cli_node(prog) as node:
+        try:
+            return call_service(node, srv_type, name, request, wait=args.wait,
+                                timeout=args.timeout, hint=hint)
+        except ServiceUnavailable as err:
+            print(f"pbd {prog}: {err}", file=sys.stderr)
+            return None
+
+
+# ------------------------------------------------------------------------- topics
+
+def latest_message(prog: str, msg_type, topic: str, wait: float):
+    """The newest sample of the latched ``topic`` within ``wait`` seconds, or None.
+
+    The subscription is transient_local, so what the publisher keeps arrives at once;
+    several queued samples may arrive together, and the last one is current.
+    """
+    received = []
+    with cli_node(prog) as node:
+        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        node.create_subscription(msg_type, topic, received.append, qos)
+        if not wait_until(node, lambda: received, wait):
+            return None
+        rclpy.spin_once(node, timeout_sec=0.0)
+    return received[-1]
+
+
+# ------------------------------------------------------------------------- discovery
+
+def add_discovery_arguments(parser) -> None:
+    """The --spin-time option of the commands that list the graph."""
+    parser.add_argument(
+        "--spin-time", type=float, default=DEFAULT_SPIN_TIME, metavar="SECONDS",
+        help="listen for discovery at least this long (default "
+             f"{DEFAULT_SPIN_TIME}: Fast DDS re-announces every 3 s), then until the graph "
+             f"has been unchanged for {DEFAULT_QUIET} s (at most {4 * DEFAULT_QUIET} s more)")
+
+
+def is_hidden(name: str) -> bool:
+    """ROS hides names with a part starting with an underscore."""
+    return any(part.startswith("_") for part in name.split("/") if part)
+
+
+# ------------------------------------------------------------------------- launch files
+
+def find_launch_file(package: str, file: str) -> Path:
+    """The one file named ``file`` under the package's share folder (UsageError if none
+    or several)."""
+    share = Path(find_package_share(package))
+    direct = share / file
+    if direct.is_file():
+        return direct
+    matches = sorted(p for p in share.rglob(Path(file).name) if p.is_file())
+    if not matches:
+        raise UsageError(f"no file {file!r} in package {package!r} (searched {share})")
+    if len(matches) > 1:
+        raise UsageError(f"several files named {file!r} in {package!r}: "
+                         + ", ".join(str(m) for m in matches))
+    return matches[0]

@@ -1,0 +1,100 @@
+"""pbd: the command-line tool of the programming-by-demonstration graph (the core).
+
+Commands are plug-ins, in the manner of ros2cli: every package lists command modules in
+the ``pbd.commands`` entry-point group of its setup.py (this package the graph tools,
+pbd_learner and pbd_sim their own). A command module has
+
+- a docstring: its first line is the one-line help, the whole is ``pbd CMD --help``;
+- ``add_arguments(parser)``: its options, on an ``argparse`` sub-parser;
+- ``main(args) -> int``: the exit status.
+
+A command is imported only when it is chosen, so command modules import what they need
+at the top, and ``pbd --help`` stays fast: the one-line help of the others is read from
+their source without running it.
+"""
+from __future__ import annotations
+
+import argparse
+import ast
+import importlib.util
+import os
+import sys
+from importlib.metadata import EntryPoint, entry_points
+
+ENTRY_POINT_GROUP = "pbd.commands"
+DESCRIPTION = ("Teach a robot a pick-and-place task by demonstration, "
+               "and inspect the ROS 2 graph that learns it.")
+
+
+def registered_commands() -> dict[str, EntryPoint]:
+    """Every registered command's entry point, by command name, none of them loaded.
+
+    A package can be visible twice on sys.path (a build folder and its install); the
+    first entry point of a name wins, as in Python's own import order.
+    """
+    commands: dict[str, EntryPoint] = {}
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        commands.setdefault(ep.name, ep)
+    return commands
+
+
+def summary(ep: EntryPoint) -> str:
+    """The first line of a command module's docstring, read from its source, not run."""
+    try:
+        spec = importlib.util.find_spec(ep.value)
+        with open(spec.origin, encoding="utf-8") as source:
+            doc = ast.get_docstring(ast.parse(source.read())) or ""
+    except (ImportError, AttributeError, TypeError, OSError, SyntaxError, ValueError) as err:
+        return f"(cannot be read: {err})"
+    return doc.strip().splitlines()[0] if doc.strip() else ""
+
+
+def overview_parser(commands: dict[str, EntryPoint]) -> argparse.ArgumentParser:
+    """``pbd --help``: every command with its one-line help."""
+    parser = argparse.ArgumentParser(
+        prog="pbd", description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Commands:\n" + "\n".join(f"  {name:12s} {summary(commands[name])}"
+                                         for name in sorted(commands))
+               + "\n\n'pbd COMMAND --help' describes a command.")
+    parser.add_argument("command", nargs="?", metavar="COMMAND", choices=sorted(commands),
+                        help="one of the commands below")
+    return parser
+
+
+def command_parser(name: str, module) -> argparse.ArgumentParser:
+    """The parser of ``pbd NAME``, from the command module."""
+    doc = (module.__doc__ or "").strip()
+    parser = argparse.ArgumentParser(prog=f"pbd {name}", description=doc,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    module.add_arguments(parser)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    commands = registered_commands()
+    if not argv or argv[0].startswith("-") or argv[0] not in commands:
+        # no command chosen (or an unknown one): the overview, or argparse's refusal
+        parser = overview_parser(commands)
+        parser.parse_args(argv[:1])   # -h prints the overview; an unknown name is refused
+        parser.print_help()
+        return 0
+    name = argv[0]
+    try:
+        module = commands[name].load()
+    except Exception as err:  # a broken plug-in must say so, not take the tool down
+        print(f"pbd: command {name!r} could not be loaded: {err}", file=sys.stderr)
+        return 2
+    args = command_parser(name, module).parse_args(argv[1:])
+    try:
+        return int(module.main(args) or 0)
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:
+        # The reader went away (`pbd echo ... | head`): stop quietly, as cat does.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
+
+
+if __name__ == "__main__":
+    sys.exit(main())

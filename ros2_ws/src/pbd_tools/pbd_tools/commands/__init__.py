@@ -1,0 +1,1 @@
+"""The graph commands of the ``pbd`` tool (entry-point group ``pbd.commands``)."""

@@ -1,0 +1,97 @@
+"""Print the messages of a topic as YAML (like ros2 topic echo).
+
+The type is taken from the graph (the first publisher discovered within --wait seconds)
+unless --type is given. The subscription's QoS matches the publishers: transient_local
+if all of them are, so latched topics (/pbd/scene, /pbd/model, ...) print at once;
+reliable if all of them are. Each message is printed as block YAML followed by ``---``.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import rclpy
+
+from ..api import cli_node
+from ..discovery import DEFAULT_SPIN_TIME, wait_for_topic_type, wait_until
+from ..interfaces import InterfaceError, get_interface_class
+from ..message_data import message_to_yaml
+from ..qos import DURABILITY_CHOICES, RELIABILITY_CHOICES, matching_qos
+from ..stop_signal import StopSignal
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("topic", help="topic name, e.g. /pbd/model")
+    parser.add_argument("--type", dest="msg_type", metavar="TYPE",
+                        help="message type (default: from the graph), e.g. pbd_msgs/msg/TaskModel")
+    parser.add_argument("--once", action="store_true", help="print the first message and exit")
+    parser.add_argument("--count", type=int, default=0, metavar="N",
+                        help="exit after N messages (default: run until Ctrl-C)")
+    parser.add_argument("--qos-durability", choices=DURABILITY_CHOICES, default="auto",
+                        help="default auto: transient_local if every publisher is")
+    parser.add_argument("--qos-reliability", choices=RELIABILITY_CHOICES, default="auto",
+                        help="default auto: reliable if every publisher is")
+    parser.add_argument("--qos-depth", type=int, default=10, metavar="N",
+                        help="history depth: how many latched samples can arrive at once")
+    parser.add_argument("--wait", type=float, default=10.0, metavar="SECONDS",
+                        help="how long to wait for a publisher to discover the type "
+                             "(default 10)")
+    parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
+                        help="give up (exit 1) if no message arrived within this time")
+
+
+def main(args) -> int:
+    limit = 1 if args.once else args.count
+    with StopSignal() as stop, cli_node("echo", own_signals=True) as node:
+        topic = node.resolve_topic_name(args.topic)
+        type_string = args.msg_type
+        if type_string is None:
+            try:
+                type_string = wait_for_topic_type(node, topic, args.wait, stop.is_set)
+            except ValueError as err:
+                print(f"pbd echo: {err}; pass --type", file=sys.stderr)
+                return 2
+            if type_string is None:
+                if stop.is_set():
+                    return 130
+                print(f"pbd echo: no publisher of {topic} discovered within {args.wait} s; "
+                      f"pass --type to subscribe anyway", file=sys.stderr)
+                return 2
+        else:
+            # Give discovery a bounded chance so the QoS can match the publishers.
+            wait_until(node, lambda: node.get_publishers_info_by_topic(topic),
+                       min(args.wait, DEFAULT_SPIN_TIME), stop.is_set)
+        try:
+            msg_class = get_interface_class(type_string)
+        except InterfaceError as err:
+            print(f"pbd echo: {err}", file=sys.stderr)
+            return 2
+        publishers = node.get_publishers_info_by_topic(topic)
+        qos = matching_qos((p.qos_profile for p in publishers), depth=args.qos_depth,
+                           durability=args.qos_durability, reliability=args.qos_reliability)
+        received = 0
+        reader_gone = False
+
+        def on_message(msg):
+            nonlocal received, reader_gone
+            if (limit and received >= limit) or reader_gone:
+                return
+            received += 1
+            try:
+                sys.stdout.write(message_to_yaml(msg) + "---\n")
+                sys.stdout.flush()
+            except BrokenPipeError:  # e.g. `pbd echo ... | head`: stop quietly
+                reader_gone = True
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+        node.create_subscription(msg_class, topic, on_message, qos)
+        deadline = None if args.timeout is None else time.monotonic() + args.timeout
+        while not stop.is_set() and not reader_gone and not (limit and received >= limit):
+            if deadline is not None and time.monotonic() >= deadline:
+                print(f"pbd echo: no message on {topic} within {args.timeout} s"
+                      if not received else f"pbd echo: timeout after {received} messages",
+                      file=sys.stderr)
+                return 1
+            rclpy.spin_once(node, timeout_sec=0.1)
+    return 0

@@ -1,0 +1,107 @@
+"""The names of the teaching graph: every topic and service, its type and its QoS intent.
+
+The one home of these facts. Nodes and commands both read them here, and this module
+imports neither rclpy nor any message package, so the learning core, the docs test and
+any tool can use it. :func:`pbd_tools.qos.profile` turns a :class:`Topic` into an rclpy
+``QoSProfile``.
+
+All nodes run in the namespace ``/pbd`` and use relative names: the learner publishes
+``MODEL.name`` ("model"), which is ``MODEL.path`` ("/pbd/model"). A service that belongs
+to one node (``~/reset_scene`` of the world) has ``node`` set: the server creates
+``Service.private_name`` and clients call ``Service.name`` ("world/reset_scene").
+
+QoS intent
+----------
+``latched``  reliable + transient_local, keep last ``depth``: state that a late joiner
+             needs at once (the scene, the model, the last execution, the history of
+             demonstrations). ``ros2 topic echo`` and our ``pbd echo`` match it.
+``events``   reliable + volatile, keep last ``depth``: a stream for whoever listens now.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+NAMESPACE = "pbd"
+LATCHED, EVENTS = "latched", "events"
+
+
+@dataclass(frozen=True)
+class Topic:
+    """A topic of the graph, relative to :data:`NAMESPACE`."""
+
+    name: str
+    type: str            # interface type string, e.g. "pbd_msgs/msg/TaskModel"
+    qos: str             # LATCHED or EVENTS
+    depth: int
+    publisher: str       # the node(s) that publish it
+    description: str
+
+    @property
+    def path(self) -> str:
+        return f"/{NAMESPACE}/{self.name}"
+
+
+@dataclass(frozen=True)
+class Service:
+    """A service of the graph; ``node`` is set for a node's private (``~/``) service."""
+
+    name: str            # relative to the namespace, e.g. "judge" or "world/reset_scene"
+    type: str
+    server: str          # the node that serves it
+    description: str
+    node: str = ""
+
+    @property
+    def path(self) -> str:
+        return f"/{NAMESPACE}/{self.name}"
+
+    @property
+    def private_name(self) -> str:
+        """What the serving node passes to ``create_service``."""
+        return "~/" + self.name.split("/", 1)[1] if self.node else self.name
+
+
+# The demonstration history is latched deep enough to re-deliver a whole teaching
+# session to a learner that restarts; the learner de-duplicates by id.
+DEMONSTRATION_HISTORY = 200
+
+SCENE = Topic("scene", "pbd_msgs/msg/Scene", LATCHED, 1, "world",
+              "the scene the world shows now, with the pose of every object")
+SCENE_IMAGE = Topic("scene_image", "sensor_msgs/msg/Image", LATCHED, 1, "world",
+                    "a top-view picture of the table (rgb8), after every reset and placement")
+PLACEMENTS = Topic("placements", "pbd_msgs/msg/Placement", EVENTS, 50, "world",
+                   "every placement attempt, by the instructor or the robot")
+DEMONSTRATIONS = Topic("demonstrations", "pbd_msgs/msg/Demonstration", LATCHED,
+                       DEMONSTRATION_HISTORY, "observer",
+                       "finished demonstrations: one positive and one negative instance per "
+                       "other place for every block")
+MODEL = Topic("model", "pbd_msgs/msg/TaskModel", LATCHED, 1, "learner",
+              "the promising subset, its decision tree, accuracies, step log, alternatives "
+              "and the open question's id")
+FEATURE_QUESTION = Topic("feature_question", "pbd_msgs/msg/FeatureQuestion", LATCHED, 1,
+                         "learner", "the robot's open question (empty id: none)")
+EXECUTIONS = Topic("executions", "pbd_msgs/msg/ExecutionReport", LATCHED, 1, "executor",
+                   "the robot's last execution: which block went where, with confidence")
+JUDGMENTS = Topic("judgments", "pbd_msgs/msg/Judgment", LATCHED, 50, "executor",
+                  "the instructor's verdicts on executions")
+PROPOSAL = Topic("proposal", "pbd_msgs/msg/Scene", LATCHED, 1, "proposer",
+                 "the scene the robot asks to be shown next (active teaching)")
+STATUS = Topic("status", "pbd_msgs/msg/NodeStatus", LATCHED, 20,
+               "learner, executor, proposer", "what each node accepted or refused, and why")
+
+JUDGE = Service("judge", "pbd_msgs/srv/Judge", "executor",
+                "the instructor's verdict on an execution, once per execution")
+ANSWER_FEATURE_QUESTION = Service("answer_feature_question",
+                                  "pbd_msgs/srv/AnswerFeatureQuestion", "learner",
+                                  "answer the open question: does the feature matter?")
+WORLD_RESET = Service("world/reset_scene", "pbd_msgs/srv/ResetScene", "world",
+                      "load a scene sampled from a seed, or a given one", node="world")
+WORLD_PLACE = Service("world/place_block", "pbd_msgs/srv/PlaceBlock", "world",
+                      "put a block on a place, by hand or with the arm", node="world")
+OBSERVER_FINISH = Service("observer/finish", "pbd_msgs/srv/FinishDemonstration", "observer",
+                          "the finish button: publish the demonstration", node="observer")
+
+TOPICS: tuple[Topic, ...] = (SCENE, SCENE_IMAGE, PLACEMENTS, DEMONSTRATIONS, MODEL,
+                             FEATURE_QUESTION, EXECUTIONS, JUDGMENTS, PROPOSAL, STATUS)
+SERVICES: tuple[Service, ...] = (JUDGE, ANSWER_FEATURE_QUESTION, WORLD_RESET, WORLD_PLACE,
+                                 OBSERVER_FINISH)

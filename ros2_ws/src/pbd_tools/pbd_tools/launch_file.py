@@ -1,0 +1,383 @@
+"""The subset of the ROS 2 YAML launch frontend that this project uses, parsed to specs.
+
+A file that ``ros2 launch`` (launch_yaml + launch_ros) runs on a full install::
+
+    launch:
+    - arg:
+        name: strategy
+        default: paper
+        description: "learning strategy"
+        choice: [{value: paper}, {value: jmi}, {value: exact}]
+    - node:
+        pkg: pbd_learner
+        exec: learner
+        name: learner
+        namespace: pbd
+        output: screen
+        on_exit: shutdown
+        args: "--ros-args --log-level info"
+        param:
+        - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+        - {name: strategy, value: $(var strategy)}
+        remap:
+        - {from: model, to: /pbd/model}
+
+Accepted, with launch_ros's attribute names and meaning: ``arg`` (name, default,
+description, choice); ``node`` (pkg, exec, name, namespace, output, args, param entries
+``{name, value}`` and ``{from}``, remap entries ``{from, to}``, ``on_exit: shutdown``);
+substitutions ``$(var NAME)`` and ``$(find-pkg-share PKG)``. Anything else (another
+action, attribute or substitution, nested parameters) is a :class:`LaunchFileError`
+that names it, so a file never means something different here and under ``ros2 launch``.
+A value outside an argument's ``choice`` list is refused before anything starts, with
+launch's own sentence ("Argument "strategy" provided value "exat" is not valid. Valid
+options are: [...]").
+
+:func:`parse_launch_file` is pure apart from the two look-ups it is given (package
+share folder, executable path), which default to the ament index. Each node becomes a
+:class:`ProcessSpec` whose command is what launch_ros runs::
+
+    <prefix>/lib/<pkg>/<exec> ARGS... --ros-args -r __node:=NAME -r __ns:=/NS
+        -p NAME:=VALUE --params-file FILE -r FROM:=TO
+
+``output`` is accepted (screen, log, both) but every node's output is printed, with
+its ``[name]`` prefix: pbd launch keeps no log files.
+
+Parameters keep launch_ros's precedence. launch_ros writes each ``{name, value}`` entry
+to a temporary ``/**`` parameter file and passes every entry as ``--params-file`` in list
+order; rcl stores a ``-p`` rule under ``/**`` too and applies ``--params-file`` and
+``-p`` in command-line order, the later one winning. So emitting ``-p`` and
+``--params-file`` in the file's order gives every parameter the value ros2 launch gives it.
+"""
+from __future__ import annotations
+
+import os
+import re
+import shlex
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import yaml
+
+
+class LaunchFileError(ValueError):
+    """A launch file outside the supported subset, or one that cannot be resolved."""
+
+
+@dataclass(frozen=True)
+class ArgSpec:
+    """A declared launch argument."""
+
+    name: str
+    default: str | None
+    description: str
+    choices: tuple[str, ...] | None = None   # the ``choice`` values; None: any value
+
+
+@dataclass(frozen=True)
+class ProcessSpec:
+    """One process to start: its output label, full command and exit behaviour."""
+
+    label: str                       # prefix of its output lines: "[label] ..."
+    cmd: tuple[str, ...]
+    shutdown_on_exit: bool = False   # on_exit: shutdown
+    output: str = "screen"
+    package: str = ""
+    executable: str = ""
+
+
+@dataclass(frozen=True)
+class LaunchDescription:
+    """What a launch file declares and starts, in file order."""
+
+    arguments: tuple[ArgSpec, ...]
+    processes: tuple[ProcessSpec, ...]
+    configuration: Mapping[str, str] = field(default_factory=dict)  # final $(var) values
+
+
+ARG_ATTRIBUTES = {"name", "default", "description", "choice"}
+NODE_ATTRIBUTES = {"pkg", "exec", "name", "namespace", "output", "param", "remap", "args",
+                   "on_exit"}
+OUTPUT_VALUES = {"screen", "log", "both"}
+_SUBSTITUTION = re.compile(r"\$\(")
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+# -- default look-ups: the ament index, as launch_ros's substitutions use it ------------
+
+def ament_prefixes() -> list[Path]:
+    return [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+
+
+def _package_prefix(package: str) -> Path:
+    for prefix in ament_prefixes():
+        if (prefix / "share" / "ament_index" / "resource_index" / "packages" / package).is_file():
+            return prefix
+    raise LaunchFileError(f"package {package!r} not found in the ament index "
+                          f"(AMENT_PREFIX_PATH); is the workspace sourced?")
+
+
+def find_package_share(package: str) -> str:
+    """``<prefix>/share/<pkg>``, what ``$(find-pkg-share PKG)`` expands to."""
+    return str(_package_prefix(package) / "share" / package)
+
+
+def find_executable(package: str, executable: str) -> str:
+    """``<prefix>/lib/<pkg>/<exec>``, where launch_ros (and ros2 run) look for it."""
+    path = _package_prefix(package) / "lib" / package / executable
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        raise LaunchFileError(f"package {package!r} has no executable {executable!r} "
+                              f"(looked for {path})")
+    return str(path)
+
+
+# -- substitutions ----------------------------------------------------------------------
+
+def substitute(text: str, configuration: Mapping[str, str],
+               find_share: Callable[[str], str], where: str) -> str:
+    """Expand ``$(var NAME)`` and ``$(find-pkg-share PKG)`` in ``text``."""
+    out, pos = [], 0
+    for match in _SUBSTITUTION.finditer(text):
+        if match.start() < pos:
+            continue
+        end = text.find(")", match.end())
+        inner = text[match.end():end] if end >= 0 else ""
+        if end < 0 or "$(" in inner:
+            raise LaunchFileError(f"{where}: unterminated or nested substitution in {text!r}")
+        parts = inner.split()
+        if len(parts) != 2 or parts[0] not in ("var", "find-pkg-share"):
+            raise LaunchFileError(
+                f"{where}: unsupported substitution $({inner}); only $(var NAME) and "
+                f"$(find-pkg-share PKG) are supported")
+        kind, argument = parts
+        if kind == "var":
+            if argument not in configuration:
+                raise LaunchFileError(
+                    f"{where}: launch argument {argument!r} is not set; declare it with a "
+                    f"default or pass {argument}:=VALUE")
+            value = configuration[argument]
+        else:
+            value = find_share(argument)
+        out += [text[pos:match.start()], value]
+        pos = end + 1
+    out.append(text[pos:])
+    return "".join(out)
+
+
+# -- parsing ----------------------------------------------------------------------------
+
+def parse_launch_file(path: str | Path, arguments: Mapping[str, str] | None = None, *,
+                      find_share: Callable[[str], str] = find_package_share,
+                      find_exec: Callable[[str, str], str] = find_executable,
+                      ) -> LaunchDescription:
+    """Parse a YAML launch file into the processes it starts (see the module docstring).
+
+    ``arguments`` are the ``name:=value`` pairs of the command line; they override the
+    defaults of the declared ``arg`` entries, as in ``ros2 launch``.
+    """
+    path = Path(path)
+    try:
+        tree = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as err:
+        raise LaunchFileError(f"cannot read launch file {path}: {err}") from None
+    except yaml.YAMLError as err:
+        raise LaunchFileError(f"{path}: not valid YAML: {err}") from None
+    return parse_launch_tree(tree, arguments, source=str(path), find_share=find_share,
+                             find_exec=find_exec)
+
+
+def parse_launch_tree(tree: Any, arguments: Mapping[str, str] | None = None, *,
+                      source: str = "<launch>",
+                      find_share: Callable[[str], str] = find_package_share,
+                      find_exec: Callable[[str, str], str] = find_executable,
+                      ) -> LaunchDescription:
+    """:func:`parse_launch_file` on already loaded YAML data."""
+    if not isinstance(tree, dict) or list(tree) != ["launch"]:
+        raise LaunchFileError(f"{source}: the file must have exactly one top-level key, 'launch'")
+    entries = tree["launch"]
+    if not isinstance(entries, list):
+        raise LaunchFileError(f"{source}: 'launch' must be a list of actions")
+    given = dict(arguments or {})
+    configuration: dict[str, str] = dict(given)
+    declared: list[ArgSpec] = []
+    processes: list[ProcessSpec] = []
+    for index, entry in enumerate(entries):
+        where = f"{source}: launch[{index}]"
+        if not isinstance(entry, dict) or len(entry) != 1:
+            raise LaunchFileError(f"{where}: each action must be a mapping with one key "
+                                  f"(arg or node), got {entry!r}")
+        (kind, body), = entry.items()
+        if kind == "arg":
+            arg = _parse_arg(body, where, configuration, find_share)
+            declared.append(arg)
+            if arg.name not in configuration:
+                if arg.default is None:
+                    raise LaunchFileError(f"{where}: launch argument {arg.name!r} has no "
+                                          f"default; pass {arg.name}:=VALUE")
+                configuration[arg.name] = arg.default
+            value = configuration[arg.name]
+            if arg.choices is not None and value not in arg.choices:
+                raise LaunchFileError(
+                    f'{where}: Argument "{arg.name}" provided value "{value}" is not valid. '
+                    f"Valid options are: {list(arg.choices)}")
+        elif kind == "node":
+            processes.append(_parse_node(body, f"{where} (node)", configuration,
+                                         find_share, find_exec))
+        else:
+            raise LaunchFileError(
+                f"{where}: action {kind!r} is not supported by pbd launch "
+                f"(supported: arg, node)")
+    return LaunchDescription(tuple(declared), tuple(_unique_labels(processes)), configuration)
+
+
+def _check_attributes(body: Any, allowed: set[str], where: str) -> dict:
+    if not isinstance(body, dict):
+        raise LaunchFileError(f"{where}: expected a mapping of attributes, got {body!r}")
+    unknown = sorted(set(body) - allowed)
+    if unknown:
+        raise LaunchFileError(f"{where}: unsupported attribute(s) {', '.join(unknown)} "
+                              f"(supported: {', '.join(sorted(allowed))})")
+    return body
+
+
+def _text(body: dict, key: str, where: str, configuration, find_share,
+          required: bool = False) -> str | None:
+    if key not in body or body[key] is None:
+        if required:
+            raise LaunchFileError(f"{where}: attribute {key!r} is required")
+        return None
+    value = body[key]
+    if isinstance(value, (dict, list)):
+        raise LaunchFileError(f"{where}: attribute {key!r} must be text, got {value!r}")
+    return substitute(_scalar_text(value), configuration, find_share, f"{where} {key}")
+
+
+def _scalar_text(value: Any) -> str:
+    """A YAML scalar as the text the launch frontend sees (true -> 'true')."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
+def _parse_arg(body, where, configuration, find_share) -> ArgSpec:
+    body = _check_attributes(body, ARG_ATTRIBUTES, f"{where} (arg)")
+    name = _text(body, "name", where, {}, find_share, required=True)
+    if not _NAME.match(name):
+        raise LaunchFileError(f"{where}: invalid launch argument name {name!r}")
+    default = _text(body, "default", where, configuration, find_share)
+    description = body.get("description")
+    choices = None
+    if "choice" in body:
+        entries = body["choice"]
+        if not isinstance(entries, list) or not entries:
+            raise LaunchFileError(f"{where}: 'choice' must be a non-empty list of {{value: ...}}")
+        choices = []
+        for k, entry in enumerate(entries):
+            entry = _check_attributes(entry, {"value"}, f"{where} choice[{k}]")
+            if "value" not in entry or isinstance(entry["value"], (dict, list)):
+                raise LaunchFileError(f"{where} choice[{k}]: needs a text 'value'")
+            choices.append(_scalar_text(entry["value"]))
+        if default is not None and default not in choices:
+            raise LaunchFileError(f'{where}: Provided default_value "{default}" is not in '
+                                  f'provided choices "{choices}".')
+        choices = tuple(choices)
+    return ArgSpec(name, default, "" if description is None else str(description), choices)
+
+
+def _parse_node(body, where, configuration, find_share, find_exec) -> ProcessSpec:
+    body = _check_attributes(body, NODE_ATTRIBUTES, where)
+
+    def text(key, required=False):
+        return _text(body, key, where, configuration, find_share, required)
+
+    package = text("pkg", required=True)
+    executable = text("exec", required=True)
+    name = text("name")
+    namespace = text("namespace")
+    output = text("output") or "screen"
+    if output not in OUTPUT_VALUES:
+        raise LaunchFileError(f"{where}: output must be one of {sorted(OUTPUT_VALUES)}, "
+                              f"got {output!r}")
+    on_exit = text("on_exit")
+    if on_exit not in (None, "shutdown"):
+        raise LaunchFileError(f"{where}: on_exit must be 'shutdown' (the only value "
+                              f"launch supports), got {on_exit!r}")
+    cmd = [find_exec(package, executable)]
+    args = text("args")
+    if args:
+        cmd += shlex.split(args)
+    ros_args: list[str] = []
+    if name is not None:
+        if not name or "/" in name:
+            raise LaunchFileError(f"{where}: invalid node name {name!r}")
+        ros_args += ["-r", f"__node:={name}"]
+    if namespace is not None:
+        ros_args += ["-r", f"__ns:={namespace if namespace.startswith('/') else '/' + namespace}"]
+    for k, param in enumerate(_entry_list(body, "param", where)):
+        ros_args += _parse_param(param, f"{where} param[{k}]", configuration, find_share)
+    for k, remap in enumerate(_entry_list(body, "remap", where)):
+        here = f"{where} remap[{k}]"
+        remap = _check_attributes(remap, {"from", "to"}, here)
+        source = _text(remap, "from", here, configuration, find_share, required=True)
+        target = _text(remap, "to", here, configuration, find_share, required=True)
+        ros_args += ["-r", f"{source}:={target}"]
+    if ros_args:
+        cmd += ["--ros-args", *ros_args]
+    return ProcessSpec(label=name or executable, cmd=tuple(cmd),
+                       shutdown_on_exit=on_exit == "shutdown", output=output,
+                       package=package, executable=executable)
+
+
+def _entry_list(body: dict, key: str, where: str) -> list:
+    entries = body.get(key)
+    if entries is None:
+        return []
+    if not isinstance(entries, list):
+        raise LaunchFileError(f"{where}: {key!r} must be a list of entries")
+    return entries
+
+
+def _parse_param(param, where, configuration, find_share) -> list[str]:
+    if not isinstance(param, dict):
+        raise LaunchFileError(f"{where}: expected {{name, value}} or {{from}}, got {param!r}")
+    if "from" in param:
+        param = _check_attributes(param, {"from"}, where)
+        return ["--params-file", _text(param, "from", where, configuration, find_share,
+                                       required=True)]
+    if "param" in param:
+        raise LaunchFileError(f"{where}: nested parameters are not supported; "
+                              f"use a dotted name such as group.name")
+    param = _check_attributes(param, {"name", "value"}, where)
+    name = _text(param, "name", where, configuration, find_share, required=True)
+    if "value" not in param:
+        raise LaunchFileError(f"{where}: parameter {name!r} has no value")
+    return ["-p", f"{name}:={_param_value(param['value'], where, configuration, find_share)}"]
+
+
+def _param_value(value: Any, where: str, configuration, find_share) -> str:
+    """A parameter value as the YAML text rcl parses after ``-p name:=``.
+
+    Text is passed as is after substitution, so rcl types it as launch_ros does (a
+    YAML parse: "2" is an integer, "ads" a string); lists become YAML flow sequences.
+    """
+    if isinstance(value, str):
+        return substitute(value, configuration, find_share, where)
+    if isinstance(value, (bool, int, float)):
+        return _scalar_text(value) if isinstance(value, bool) else repr(value)
+    if isinstance(value, list) and all(isinstance(v, (bool, int, float, str)) for v in value):
+        items = [substitute(v, configuration, find_share, where) if isinstance(v, str) else v
+                 for v in value]
+        return yaml.safe_dump(items, default_flow_style=True, width=10**9).strip()
+    raise LaunchFileError(f"{where}: unsupported parameter value {value!r}")
+
+
+def _unique_labels(processes: list[ProcessSpec]) -> list[ProcessSpec]:
+    """Give processes with the same label a numeric suffix (talker, talker-2, ...)."""
+    seen: dict[str, int] = {}
+    out = []
+    for spec in processes:
+        seen[spec.label] = seen.get(spec.label, 0) + 1
+        if seen[spec.label] > 1:
+            spec = ProcessSpec(**{**spec.__dict__, "label": f"{spec.label}-{seen[spec.label]}"})
+        out.append(spec)
+    return out

@@ -1,0 +1,76 @@
+"""QoS profiles: the graph's own (from its declared intent), and one that matches any publishers.
+
+:func:`profile` is the profile a node of the graph uses for one of its topics
+(:mod:`pbd_tools.graph` states each topic's intent, latched or events, and depth).
+
+:func:`matching_qos` is for tools that subscribe to a topic they do not own.
+
+A subscription matches a publisher when it asks for no more than is offered: a
+reliable subscription does not match a best-effort publisher, and a transient_local one
+does not match a volatile publisher. So, as ``ros2 topic echo`` does, ask for reliable
+only if *every* publisher is reliable, and for transient_local only if every publisher
+is (which is what makes latched topics such as /pbd/model arrive at once).
+
+The history depth of a publisher is not announced in discovery (endpoint info says
+depth 0), so the depth is the caller's choice: how many latched samples a late
+subscriber can receive at once.
+"""
+from __future__ import annotations
+
+from typing import Iterable
+
+from .graph import LATCHED, Topic
+
+DURABILITY_CHOICES = ("auto", "volatile", "transient_local")
+
+
+def profile(topic: Topic, depth: int | None = None):
+    """The ``QoSProfile`` of a graph topic: reliable, keep last ``depth`` (default the
+    topic's), transient_local when the topic is latched, else volatile.
+
+    A reader that must see every sample of a latched history (a test, a recorder) may
+    ask for a deeper ``depth`` than the publisher keeps.
+    """
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST,
+                      depth=topic.depth if depth is None else depth,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=(DurabilityPolicy.TRANSIENT_LOCAL if topic.qos == LATCHED
+                                  else DurabilityPolicy.VOLATILE))
+RELIABILITY_CHOICES = ("auto", "reliable", "best_effort")
+
+
+def matching_qos(publisher_profiles: Iterable, depth: int = 10,
+                 durability: str = "auto", reliability: str = "auto"):
+    """A keep-last ``QoSProfile`` of ``depth`` compatible with all ``publisher_profiles``.
+
+    ``durability``/``reliability`` other than "auto" override the choice.
+    """
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    profiles = list(publisher_profiles)
+    if durability not in DURABILITY_CHOICES:
+        raise ValueError(f"durability must be one of {DURABILITY_CHOICES}, not {durability!r}")
+    if reliability not in RELIABILITY_CHOICES:
+        raise ValueError(f"reliability must be one of {RELIABILITY_CHOICES}, not {reliability!r}")
+    if durability == "auto":
+        latched = bool(profiles) and all(
+            p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles)
+        durability = "transient_local" if latched else "volatile"
+    if reliability == "auto":
+        # With no publisher known yet, reliable is the ROS default and matches most.
+        reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in profiles)
+        reliability = "reliable" if reliable else "best_effort"
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        durability=(DurabilityPolicy.TRANSIENT_LOCAL if durability == "transient_local"
+                    else DurabilityPolicy.VOLATILE),
+        reliability=(ReliabilityPolicy.RELIABLE if reliability == "reliable"
+                     else ReliabilityPolicy.BEST_EFFORT))
+
+
+def describe_qos(profile) -> str:
+    """``reliable, transient_local, depth 1``-style summary of a profile."""
+    return (f"{profile.reliability.name.lower()}, {profile.durability.name.lower()}, "
+            f"depth {profile.depth}")

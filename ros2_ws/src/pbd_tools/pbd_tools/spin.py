@@ -1,0 +1,73 @@
+"""The one ``main`` every node of the graph shares: init, build, spin, shut down cleanly."""
+from __future__ import annotations
+
+import sys
+import threading
+from typing import Callable
+
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation
+
+
+def shutdown_context() -> None:
+    """Shut the default context down if it is still up.
+
+    rclpy's own SIGINT handler shuts the context down too; when the signal lands between
+    try_shutdown's "still up?" check and its shutdown, rcl reports "already called",
+    which only means the work is done.
+    """
+    try:
+        rclpy.try_shutdown()
+    except rclpy_implementation.RCLError as err:
+        if "already called" not in str(err):
+            raise
+
+
+def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads: int = 1,
+              refused: tuple[type[Exception], ...] = (),
+              work: Callable[["rclpy.node.Node"], int] | None = None) -> int:
+    """Run a node until Ctrl-C or shutdown (or until ``work`` returns); the exit code.
+
+    ``make_node`` refusing its configuration ends with the reason and exit code 2: a
+    parameter value its checks refuse (see :mod:`pbd_tools.parameters`), or one of
+    ``refused`` (such as OSError for a port in use).
+    ``threads > 1`` spins a multi-threaded executor, for nodes that block in a callback
+    group of their own. With ``work``, the executor spins in a thread of its own while
+    ``work(node)`` runs in this one, and its result is the exit code (a node that follows
+    a protocol and then ends, such as the scripted instructor). A node's ``close()``
+    method, if it has one, is called on the way out (files, servers, the physics client).
+    """
+    rclpy.init(args=args)
+    try:
+        node = make_node()
+    except (ParameterException, *refused) as err:
+        print(f"{getattr(make_node, '__name__', 'node')}: {err}", file=sys.stderr)
+        shutdown_context()
+        return 2
+    executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(threads)
+    executor.add_node(node)
+    spinner = None
+    code = 0
+    try:
+        if work is None:
+            executor.spin()
+        else:
+            spinner = threading.Thread(target=executor.spin, daemon=True)
+            spinner.start()
+            code = work(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 130 if work is not None else 0
+    finally:
+        close = getattr(node, "close", None)
+        if close is not None:
+            close()
+        # Shut the context down before destroying the node: that wakes a spinning thread,
+        # which is joined first (destroying a node under a live spin aborts the process).
+        shutdown_context()
+        if spinner is not None:
+            spinner.join()
+        executor.shutdown()
+        node.destroy_node()
+    return code

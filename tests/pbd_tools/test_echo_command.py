@@ -1,0 +1,108 @@
+"""pbd echo / topics / nodes against real publisher processes."""
+import signal
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+from pbd_msgs.msg import TaskModel
+
+HERE = Path(__file__).parent
+PEERS = HERE.parent / "peers"
+PUBLISHER = PEERS / "latched_publisher.py"
+MODEL_FIELDS = "{revision: 4, strategy: paper, subset: [object.color, place.color], " \
+               "scores: [0.5, 0.25], train_accuracy: 1.0, demonstrations: 2}"
+
+
+def run(cmd, timeout=60):
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+
+
+def run_together(*cmds, timeout=60):
+    """Run commands at once (each waits for discovery on its own), in order of cmds."""
+    procs = [subprocess.Popen(c, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for c in cmds]
+    results = []
+    for proc in procs:
+        out, err = proc.communicate(timeout=timeout)
+        results.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
+    return results
+
+
+def documents(stdout: str) -> list:
+    """The YAML documents of echo's output, which ends every message with '---'."""
+    assert stdout.endswith("---\n"), stdout
+    return [yaml.safe_load(part) for part in stdout.split("---\n")[:-1]]
+
+
+@pytest.fixture(scope="module")
+def model_publisher(module_spawn):
+    """A latched TaskModel published once on /pbd/model by node /pbd/fake_learner."""
+    pub = module_spawn.python(PUBLISHER, "/pbd/model", "pbd_msgs/msg/TaskModel", MODEL_FIELDS,
+                              "--ros-args", "-r", "__node:=fake_learner", "-r", "__ns:=/pbd")
+    pub.wait_for_output("ready")
+    return pub
+
+
+def test_echo_once_prints_a_latched_message_published_before_it_started(model_publisher,
+                                                                        pbd_exe):
+    out = run([pbd_exe, "echo", "/pbd/model", "--once", "--timeout", "30"])
+    assert out.returncode == 0, out.stderr
+    (doc,) = documents(out.stdout)
+    assert list(doc) == list(TaskModel.get_fields_and_field_types())
+    assert doc["revision"] == 4 and doc["strategy"] == "paper"
+    assert doc["subset"] == ["object.color", "place.color"] and doc["scores"] == [0.5, 0.25]
+    assert doc["train_accuracy"] == 1.0 and doc["demonstrations"] == 2
+    assert doc["header"] == {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}
+
+
+def test_a_volatile_echo_misses_the_latched_message(model_publisher, pbd_exe):
+    # The publisher published once, before this subscription existed: only a
+    # transient_local subscription can receive it (which is what auto QoS chooses).
+    out = run([pbd_exe, "echo", "/pbd/model", "--once", "--qos-durability", "volatile",
+               "--timeout", "2"])
+    assert out.returncode == 1 and out.stdout == "", (out.stdout, out.stderr)
+    assert "no message on /pbd/model" in out.stderr
+
+
+def test_echo_count_from_a_volatile_periodic_publisher(spawn, pbd_exe):
+    pub = spawn.python(PUBLISHER, "/pbd/status", "pbd_msgs/msg/NodeStatus",
+                       "{node: learner, level: 1, message: still thinking}", "--volatile")
+    pub.wait_for_output("ready")
+    out = run([pbd_exe, "echo", "/pbd/status", "--count", "3", "--timeout", "30"])
+    assert out.returncode == 0, out.stderr
+    docs = documents(out.stdout)
+    assert len(docs) == 3
+    assert all(d["node"] == "learner" and d["level"] == 1 for d in docs)
+    # Without a limit it runs until Ctrl-C, and then exits cleanly.
+    echo = spawn([pbd_exe, "echo", "/pbd/status"])
+    echo.wait_for_output("---\n")
+    echo.send_signal(signal.SIGINT)
+    assert echo.wait() == 0, echo.output()
+    assert "Traceback" not in echo.output()
+
+
+def test_echo_without_publisher_reports_it(pbd_exe):
+    out = run([pbd_exe, "echo", "/pbd/nobody_publishes_this", "--wait", "1"])
+    assert out.returncode == 2
+    assert "no publisher of /pbd/nobody_publishes_this" in out.stderr
+
+
+def test_topics_and_nodes_list_the_graph(model_publisher, spawn, pbd_exe):
+    hidden = spawn.python(PUBLISHER, "/pbd/scene", "pbd_msgs/msg/Scene", "{}",
+                          "--ros-args", "-r", "__node:=_hidden_world")
+    hidden.wait_for_output("ready")
+    # A generous bound (the default is 3.5 s) so that a loaded machine cannot fail this.
+    wait = ["--spin-time", "6"]
+    topics, nodes, every = run_together([pbd_exe, "topics", "-t", *wait],
+                                        [pbd_exe, "nodes", *wait],
+                                        [pbd_exe, "nodes", "--all", *wait])
+    assert topics.returncode == nodes.returncode == every.returncode == 0, topics.stderr
+    lines = topics.stdout.splitlines()
+    assert "/pbd/model [pbd_msgs/msg/TaskModel]" in lines
+    assert "/pbd/scene [pbd_msgs/msg/Scene]" in lines
+    names = nodes.stdout.splitlines()
+    assert "/pbd/fake_learner" in names and "/_hidden_world" not in names
+    assert not any("_pbd_" in n for n in names)  # the tools' own hidden nodes
+    every = every.stdout.splitlines()
+    assert "/_hidden_world" in every and "/pbd/fake_learner" in every

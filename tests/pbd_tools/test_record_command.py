@@ -1,0 +1,154 @@
+"""pbd record writes a rosbag2 (MCAP) folder that rosbags reads back; pbd bag-info."""
+import signal
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from pbd_tools.message_definition import msg_dependencies, ros2msg_definition
+
+HERE = Path(__file__).parent
+PEERS = HERE.parent / "peers"
+PUBLISHER = PEERS / "latched_publisher.py"
+MSG_SOURCES = HERE.parents[1] / "ros2_ws" / "src" / "pbd_msgs" / "msg"
+MODEL_FIELDS = "{revision: 4, strategy: exact, subset: [object.color], scores: [0.25]}"
+
+
+def source_typestore():
+    """Jazzy's standard types plus pbd_msgs parsed by rosbags from the source .msg files."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types = {}
+    for path in MSG_SOURCES.glob("*.msg"):
+        types.update(get_types_from_msg(path.read_text(), f"pbd_msgs/msg/{path.stem}"))
+    store.register(types)
+    return store
+
+
+def metadata(bag: Path) -> dict:
+    return yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+
+
+def topic_metadata(bag: Path) -> dict:
+    return {t["topic_metadata"]["name"]: t for t in metadata(bag)["topics_with_message_count"]}
+
+
+@pytest.fixture
+def publishers(spawn):
+    model = spawn.python(PUBLISHER, "/pbd/model", "pbd_msgs/msg/TaskModel", MODEL_FIELDS)
+    status = spawn.python(PUBLISHER, "/pbd/status", "pbd_msgs/msg/NodeStatus",
+                          "{node: learner, level: 2, message: boom}", "--volatile")
+    other = spawn.python(PUBLISHER, "/elsewhere/scene", "pbd_msgs/msg/Scene", "{scene_id: s1}")
+    for child in (model, status, other):
+        child.wait_for_output("ready")
+
+
+def test_record_until_sigint_and_read_back(publishers, spawn, pbd_exe, tmp_path):
+    bag = tmp_path / "bag"
+    rec = spawn([pbd_exe, "record", bag])
+    rec.wait_for_output("first message on /pbd/model")
+    rec.wait_for_output("first message on /pbd/status")
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait() == 0, rec.output()
+    assert "stopped (SIGINT)" in rec.output()
+
+    info = metadata(bag)
+    assert info["storage_identifier"] == "mcap" and info["version"] == 9
+    assert info["relative_file_paths"] == ["bag.mcap"] and (bag / "bag.mcap").is_file()
+    topics = topic_metadata(bag)
+    assert set(topics) == {"/pbd/model", "/pbd/status"}  # default: /pbd/ topics only
+    model_qos, = topics["/pbd/model"]["topic_metadata"]["offered_qos_profiles"]
+    assert model_qos["durability"] == "transient_local" and model_qos["reliability"] == "reliable"
+    status_qos, = topics["/pbd/status"]["topic_metadata"]["offered_qos_profiles"]
+    assert status_qos["durability"] == "volatile"
+
+    store = source_typestore()
+    for name, typ in (("/pbd/model", "pbd_msgs/msg/TaskModel"),
+                      ("/pbd/status", "pbd_msgs/msg/NodeStatus")):
+        meta = topics[name]["topic_metadata"]
+        assert meta["type"] == typ and meta["serialization_format"] == "cdr"
+        assert meta["type_description_hash"] == store.hash_rihs01(typ)
+
+    decoded = {"/pbd/model": [], "/pbd/status": []}
+    with Reader(bag) as reader:
+        for connection, _, raw in reader.messages():
+            decoded[connection.topic].append(store.deserialize_cdr(raw, connection.msgtype))
+        for connection in reader.connections:
+            # The embedded definition is complete: rosbags rebuilds the same type from it.
+            embedded = get_typestore(Stores.EMPTY)
+            embedded.register(get_types_from_msg(connection.msgdef.data, connection.msgtype))
+            assert embedded.hash_rihs01(connection.msgtype) == store.hash_rihs01(connection.msgtype)
+    (model,) = decoded["/pbd/model"]
+    assert model.revision == 4 and model.strategy == "exact"
+    assert list(model.subset) == ["object.color"] and list(model.scores) == [0.25]
+    assert decoded["/pbd/status"]
+    assert all(s.node == "learner" and s.level == 2 for s in decoded["/pbd/status"])
+    assert topics["/pbd/status"]["message_count"] == len(decoded["/pbd/status"])
+
+    check = subprocess.run([pbd_exe, "bag-info", bag, "--check"], capture_output=True,
+                           text=True, timeout=60)
+    assert check.returncode == 0, check.stderr
+    assert "Storage id:        mcap" in check.stdout
+    assert ("Topic: /pbd/model | Type: pbd_msgs/msg/TaskModel | Count: 1 | "
+            "Serialization Format: cdr | QoS: reliable transient_local") in check.stdout
+    total = 1 + len(decoded["/pbd/status"])
+    assert f"Check:             {total} of {total} messages decoded" in check.stdout
+
+
+def test_record_named_topics_until_sigterm(publishers, spawn, pbd_exe, tmp_path):
+    bag = tmp_path / "named"
+    rec = spawn([pbd_exe, "record", bag, "/elsewhere/scene"])
+    rec.wait_for_output("first message on /elsewhere/scene")
+    rec.send_signal(signal.SIGTERM)
+    assert rec.wait() == 0, rec.output()
+    assert "stopped (SIGTERM)" in rec.output()
+    topics = topic_metadata(bag)
+    assert set(topics) == {"/elsewhere/scene"} and topics["/elsewhere/scene"]["message_count"] == 1
+    with Reader(bag) as reader:
+        (connection, _, raw), = list(reader.messages())
+    assert source_typestore().deserialize_cdr(raw, connection.msgtype).scene_id == "s1"
+
+
+def test_record_for_a_duration_leaves_a_readable_bag(pbd_exe, tmp_path):
+    bag = tmp_path / "empty"
+    out = subprocess.run([pbd_exe, "record", bag, "/pbd/nothing_here", "--duration", "1"],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert "stopped (duration reached)" in out.stderr
+    with Reader(bag) as reader:
+        assert reader.message_count == 0
+    assert metadata(bag)["storage_identifier"] == "mcap"
+
+
+def test_record_refuses_an_existing_folder(pbd_exe, tmp_path):
+    (tmp_path / "keep.txt").write_text("mine")
+    out = subprocess.run([pbd_exe, "record", tmp_path, "--duration", "1"],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and "exists already" in out.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt"]
+
+
+def test_dependencies_follow_rosbag2s_rules():
+    text = ("# geometry_msgs/Pose in a comment is no field\n"
+            "Header header\n"
+            "uint8 KIND=1\n"
+            "foo_msgs/Bar[] bars  # trailing comment\n"
+            "int32[3] fixed\n"
+            "string<=5 short\n"
+            "foo_msgs/Bar again\n"
+            "Attribute[<=4] bounded\n")
+    assert msg_dependencies(text, "pkg") == ["foo_msgs/Bar", "pkg/Attribute", "pkg/Header"]
+
+
+def test_definition_embeds_each_dependency_once():
+    text = ros2msg_definition("pbd_msgs/msg/Scene")
+    assert text.startswith((MSG_SOURCES / "Scene.msg").read_text())
+    blocks = text.split("\n" + "=" * 80 + "\n")
+    headers = [b.splitlines()[0] for b in blocks[1:]]
+    assert sorted(headers) == sorted(set(headers))
+    assert set(headers) == {"MSG: pbd_msgs/SceneObject", "MSG: pbd_msgs/Attribute",
+                            "MSG: geometry_msgs/Pose", "MSG: geometry_msgs/Point",
+                            "MSG: geometry_msgs/Quaternion", "MSG: std_msgs/Header",
+                            "MSG: builtin_interfaces/Time"}
