@@ -9,7 +9,7 @@ baseline measured in the same process: 1000 bare physics steps of the same loade
     PYTHONPATH=ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim \
     python benchmarks/bench_sim.py --scenes 10 --markdown results/sim_benchmark.md
 
-Target from the issue: well under 2 s per 5-block execution.
+Target: well under 2 s per 5-block execution.
 """
 from __future__ import annotations
 

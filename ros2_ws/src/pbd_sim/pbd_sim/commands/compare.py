@@ -1,4 +1,4 @@
-"""Compare paper, jmi, exact and active teaching over many seeds (issue #6) and write a report.
+"""Compare paper, jmi, exact and active teaching over many seeds and write a report.
 
     pbd compare --seeds 100 --out results/beyond
 

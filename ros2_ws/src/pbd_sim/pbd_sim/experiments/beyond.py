@@ -1,4 +1,4 @@
-"""Beyond the paper (issue #6): paper vs jmi vs exact vs active teaching, many seeds.
+"""Beyond the paper: paper vs jmi vs exact vs active teaching, many seeds.
 
 For every task of :data:`~pbd_sim.matching_task.TASKS` and every seed, each *learner*
 receives demonstrations one at a time and we record, after each, whether its subset is

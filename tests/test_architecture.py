@@ -1,0 +1,126 @@
+"""The import rules of docs/architecture.md, enforced on the source tree.
+
+Every module of the four packages is parsed (not imported) and each of its imports is
+resolved to a module name; the rules say which layers may import which. A second check
+imports the plain-Python layers in a fresh interpreter and looks at ``sys.modules``, so a
+third-party import that pulls rclpy in would be caught too.
+"""
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[1] / "ros2_ws" / "src"
+PACKAGES = ("pbd_tools", "pbd_learner", "pbd_sim")
+ROS = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "geometry_msgs", "pbd_msgs",
+       "ament_index_python", "rosidl_parser", "rosbags")
+
+# layer: (module prefixes in it, roots it may import besides the standard library and
+# the scientific stack). A module belongs to the first layer whose prefix matches.
+LAYERS = {
+    "graph names": (("pbd_tools.graph",), ()),
+    "tools": (("pbd_tools",), ("pbd_tools",) + ROS),
+    "learner adapters": (("pbd_learner.nodes", "pbd_learner.commands"),
+                         ("pbd_learner", "pbd_tools") + ROS),
+    "learning core": (("pbd_learner",), ("pbd_learner",)),
+    "sim adapters": (("pbd_sim.nodes", "pbd_sim.commands"),
+                     ("pbd_sim", "pbd_learner", "pbd_tools") + ROS),
+    "sim library": (("pbd_sim",), ("pbd_sim", "pbd_learner", "pybullet", "pybullet_data",
+                                    "pybullet_utils", "PIL")),
+}
+# imports any module may use: the standard library and the scientific stack
+COMMON = set(sys.stdlib_module_names) | {"numpy", "scipy", "yaml", "matplotlib"}
+# the adapter layers may not import these parts of the learning core's own package
+ADAPTER_PREFIXES = ("pbd_learner.nodes", "pbd_learner.commands", "pbd_sim.nodes",
+                    "pbd_sim.commands")
+
+
+def modules():
+    """(module name, path) of every module of the packages."""
+    for package in PACKAGES:
+        root = SRC / package / package
+        for path in sorted(root.rglob("*.py")):
+            rel = path.relative_to(root.parent).with_suffix("")
+            parts = list(rel.parts)
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            yield ".".join(parts), path
+
+
+def imported(module: str, path: Path) -> set[str]:
+    """Absolute names of the modules ``path`` imports (relative imports resolved)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = module if path.name == "__init__.py" else module.rsplit(".", 1)[0]
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[:len(package.split(".")) - node.level + 1]
+                prefix = ".".join(base)
+                target = f"{prefix}.{node.module}" if node.module else prefix
+            else:
+                target = node.module
+            names.add(target)
+            # "from pkg import module" imports pkg.module when it is one of ours
+            names.update(f"{target}.{alias.name}" for alias in node.names
+                         if target.split(".")[0] in PACKAGES)
+    return names
+
+
+def layer_of(module: str) -> str:
+    for name, (prefixes, _) in LAYERS.items():
+        if any(module == p or module.startswith(p + ".") for p in prefixes):
+            return name
+    raise AssertionError(f"{module} belongs to no layer of docs/architecture.md")
+
+
+ALL = list(modules())
+
+
+def test_each_module_imports_only_what_its_layer_may():
+    assert len(ALL) > 60
+    wrong = {}
+    for module, path in ALL:
+        _, allowed = LAYERS[layer_of(module)]
+        bad = sorted(name for name in imported(module, path)
+                     if name.split(".")[0] not in COMMON
+                     and not any(name == a or name.startswith(a + ".") for a in allowed))
+        if bad:
+            wrong[f"{module} ({layer_of(module)})"] = bad
+    assert not wrong, wrong
+
+
+def test_the_core_layers_reach_no_adapter():
+    """Plain-Python modules never import a node or a command module."""
+    for module, path in ALL:
+        if layer_of(module) in ("learning core", "sim library", "graph names"):
+            reached = [n for n in imported(module, path) if n.startswith(ADAPTER_PREFIXES)]
+            assert not reached, f"{module} imports adapters {reached}"
+
+
+def test_no_command_imports_another_command():
+    commands = [(m, p) for m, p in ALL if ".commands." in m]
+    assert len(commands) > 15
+    for module, path in commands:
+        others = [n for n in imported(module, path)
+                  if ".commands." in n and n != module and not n.endswith(".commands")]
+        assert not others, f"{module} imports the commands {others}; share code in pbd_tools.api"
+
+
+def test_the_plain_layers_import_no_ros_at_run_time():
+    """Importing every learning-core, sim-library and graph-names module loads no rclpy."""
+    plain = [m for m, _ in ALL
+             if layer_of(m) in ("learning core", "sim library", "graph names")]
+    code = ("import importlib, sys\n"
+            f"for m in {plain!r}: importlib.import_module(m)\n"
+            "bad = sorted(m for m in sys.modules if m.split('.')[0] in "
+            f"{ROS!r})\n"
+            "assert not bad, bad\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert len(plain) > 30
