@@ -149,7 +149,7 @@ def colliding_pairs(X: np.ndarray, y: np.ndarray, subset: Sequence[int],
 
 
 def _colliding_pairs(X, y, subset, limit=None) -> list[tuple[int, int]]:
-    keys = _projection_keys(X[:, list(subset)])
+    keys = projection_keys(X[:, list(subset)])
     # a projection value collides when it carries both labels
     n_groups = int(keys.max()) + 1 if keys.size else 0
     has_pos = np.bincount(keys[y == 1], minlength=n_groups) > 0
@@ -166,7 +166,7 @@ def _colliding_pairs(X, y, subset, limit=None) -> list[tuple[int, int]]:
     return pairs
 
 
-def _projection_keys(P: np.ndarray) -> np.ndarray:
+def projection_keys(P: np.ndarray) -> np.ndarray:
     """Group ids ``0..g-1`` of the distinct rows of ``P`` (equal rows, equal ids)."""
     if P.shape[1] == 0:
         return np.zeros(P.shape[0], dtype=np.int64)

@@ -24,7 +24,7 @@ from typing import Any, Hashable, Iterable, Mapping, Sequence
 from .dataset import Dataset, DatasetError
 from .id3 import DecisionTree
 from .steps import Step
-from .strategies import Refinement, Strategy, make_strategy
+from .strategies import Refinement, Strategy, Suspect, make_strategy
 
 __all__ = ["Update", "IncrementalLearner"]
 
@@ -42,13 +42,15 @@ class Update:
     steps: tuple[Step, ...]
     alternatives: tuple[tuple[str, ...], ...]
     model: DecisionTree
+    suspects: tuple[Suspect, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON line ``./pbd learn`` prints for this demonstration."""
         return {"demonstration": self.demonstration, "subset": list(self.subset),
                 "train_accuracy": self.train_accuracy, "test_accuracy": self.test_accuracy,
                 "converged": self.converged, "steps": [s.to_dict() for s in self.steps],
-                "alternatives": [list(a) for a in self.alternatives]}
+                "alternatives": [list(a) for a in self.alternatives],
+                "suspects": [s.to_dict() for s in self.suspects]}
 
 
 class IncrementalLearner:
@@ -88,22 +90,26 @@ class IncrementalLearner:
 
     def add_demonstration(self, feature_names: Sequence[str],
                           rows: Sequence[Sequence[Hashable]],
-                          labels: Sequence[int]) -> Update:
-        """Learn from one demonstration.
+                          labels: Sequence[int], *, demonstration_id: str | None = None,
+                          blocks: Sequence[str] | None = None,
+                          places: Sequence[str] | None = None) -> Update:
+        """Learn from one demonstration; ``blocks`` and ``places`` name each instance's
+        block and place (the placements a noise-aware strategy may suspect).
 
         Raises :class:`~pbd_learner.dataset.DatasetError`, changing nothing, if invalid.
         """
         data = self.data if self.data is not None else Dataset.empty(feature_names)
-        y = data.validate(feature_names, rows, labels)
+        y = data.validate(feature_names, rows, labels, blocks, places)
         test_accuracy = None
         if self.refinement is not None:
             test_accuracy = self.refinement.model.accuracy(data.encode(rows), y)
-        saved = (data.X, data.y, data.demo)
-        data.append(feature_names, rows, labels)
+        mark = data.mark()
+        data.append(feature_names, rows, labels, demonstration_id=demonstration_id,
+                    blocks=blocks, places=places)
         try:
             refinement = self.strategy.refine(data, self.refinement, test_accuracy)
         except Exception:
-            data.X, data.y, data.demo = saved   # leave the learner as it was
+            data.rollback(mark)   # leave the learner as it was
             raise
         # Code books only grow, so extra codes from a failed call are harmless.
         self.data, self.refinement = data, refinement
@@ -131,6 +137,23 @@ class IncrementalLearner:
                                                self.last.test_accuracy)
         return self._record(self.refinement, self.last.demonstration, self.last.test_accuracy)
 
+    def tell_placement(self, demonstration_id: str, block_id: str, mistake: bool) -> Update:
+        """The instructor's answer about a placement: ``mistake`` (leave it out) or not
+        (intended: keep it as hard evidence); relearn and return the update, as
+        :meth:`tell` does. ValueError (nothing changed) for a strategy without
+        placement answers, an unknown placement or no demonstration yet."""
+        if not self.strategy.takes_placement_answers:
+            raise ValueError(f"strategy {self.strategy_name!r} does not take answers about "
+                             f"placements")
+        if self.data is None or self.last is None:
+            raise ValueError("no demonstration yet: nothing to relearn")
+        if self.data.unit_of(demonstration_id, block_id) is None:
+            raise ValueError(f"no block {block_id!r} in demonstration {demonstration_id!r}")
+        self.strategy.tell_placement(demonstration_id, block_id, bool(mistake))
+        self.refinement = self.strategy.refine(self.data, self.refinement,
+                                               self.last.test_accuracy)
+        return self._record(self.refinement, self.last.demonstration, self.last.test_accuracy)
+
     def _record(self, refinement: Refinement, demonstration: int,
                 test_accuracy: float | None) -> Update:
         """The one place an :class:`Update` is built, from the strategy's refinement."""
@@ -140,15 +163,19 @@ class IncrementalLearner:
             test_accuracy=test_accuracy,
             converged=(test_accuracy == 1.0 and refinement.train_accuracy == 1.0),
             steps=tuple(refinement.steps), alternatives=tuple(refinement.alternatives),
-            model=refinement.model)
+            model=refinement.model, suspects=tuple(refinement.suspects))
         self.updates.append(update)
         return update
 
     def add_record(self, record: Mapping[str, Any]) -> Update:
-        """``add_demonstration`` from a ``{"features", "instances", "labels"}`` mapping."""
+        """``add_demonstration`` from a ``{"features", "instances", "labels"}`` mapping,
+        with optional ``"demonstration_id"``, ``"blocks"`` and ``"places"``."""
         try:
             return self.add_demonstration(record["features"], record["instances"],
-                                          record["labels"])
+                                          record["labels"],
+                                          demonstration_id=record.get("demonstration_id"),
+                                          blocks=record.get("blocks"),
+                                          places=record.get("places"))
         except KeyError as err:
             raise DatasetError(f"missing key {err.args[0]!r}") from None
 

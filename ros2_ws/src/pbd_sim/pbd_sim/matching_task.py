@@ -414,15 +414,21 @@ def coded_instances(scene: Scene, assignment: Mapping[str, str]):
     return X, y
 
 
-def demonstration_record(scene: Scene, rule: MatchingRule) -> dict:
+def demonstration_record(scene: Scene, rule: MatchingRule,
+                         assignment: Mapping[str, str] | None = None) -> dict:
     """The instructor's demonstration of ``scene`` as one JSONL line of ``./pbd learn``.
 
-    ``{"features": FEATURE_NAMES, "instances": [[30 values], ...], "labels": [0/1, ...]}``
-    plus ``"scene_id"`` for provenance.
+    ``{"features": FEATURE_NAMES, "instances": [[30 values], ...], "labels": [0/1, ...],
+    "blocks": [...], "places": [...]}`` (each instance's block and place) plus
+    ``"demonstration_id"`` and ``"scene_id"``. ``assignment`` (block id -> place id)
+    defaults to the rule's (:func:`demonstrate`); pass another for a demonstration with
+    mistakes.
     """
-    rows = instances(scene, demonstrate(scene, rule))
-    return {"scene_id": scene.scene_id, "features": list(FEATURE_NAMES),
-            "instances": [r[2] for r in rows], "labels": [r[3] for r in rows]}
+    rows = instances(scene, assignment if assignment is not None else demonstrate(scene, rule))
+    return {"demonstration_id": f"demo-{scene.scene_id}", "scene_id": scene.scene_id,
+            "features": list(FEATURE_NAMES),
+            "instances": [r[2] for r in rows], "labels": [r[3] for r in rows],
+            "blocks": [r[0] for r in rows], "places": [r[1] for r in rows]}
 
 
 def judge(scene: Scene, rule: MatchingRule, final_places: Mapping[str, str | None]

@@ -1,7 +1,7 @@
 """The refinement strategies, selectable by name.
 
 ``paper`` (:mod:`.paper`) is the seed paper's method; ``jmi`` (:mod:`.jmi`) and ``exact``
-(:mod:`.exact`) go past it. The interface is :class:`Strategy` (:mod:`._base`). The
+(:mod:`.exact`) go past it; ``robust`` (:mod:`.robust`) survives the instructor's mistakes. The interface is :class:`Strategy` (:mod:`._base`). The
 table :data:`STRATEGIES` is the one registration: a name used by ``pbd learn
 --strategy``, the learner node's ``strategy`` parameter and the experiments. A strategy
 of your own needs no registration to be used from Python: pass an instance to
@@ -11,16 +11,17 @@ from __future__ import annotations
 
 from typing import Any
 
-from ._base import Refinement, Strategy
+from ._base import Refinement, Strategy, Suspect
 from .exact import ExactStrategy
 from .jmi import JMIStrategy
 from .paper import PaperStrategy
+from .robust import RobustStrategy
 
-__all__ = ["Refinement", "Strategy", "STRATEGIES", "available_strategies", "make_strategy",
-           "ExactStrategy", "JMIStrategy", "PaperStrategy"]
+__all__ = ["Refinement", "Strategy", "Suspect", "STRATEGIES", "available_strategies",
+           "make_strategy", "ExactStrategy", "JMIStrategy", "PaperStrategy", "RobustStrategy"]
 
 STRATEGIES: dict[str, type[Strategy]] = {
-    cls.name: cls for cls in (PaperStrategy, JMIStrategy, ExactStrategy)}
+    cls.name: cls for cls in (PaperStrategy, JMIStrategy, ExactStrategy, RobustStrategy)}
 
 
 def available_strategies() -> list[str]:

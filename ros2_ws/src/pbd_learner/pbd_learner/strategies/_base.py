@@ -6,9 +6,11 @@ convergence). A strategy owns only the choice of the next subset and model, in
 :meth:`Strategy.refine`.
 
 Answering is a declared capability: a strategy that can use the instructor's answer to
-"does feature F matter?" sets ``takes_feature_answers`` and implements :meth:`Strategy.tell`.
-Callers (the loop, the learner node's question policy) read the flag, never probe for
-methods.
+"does feature F matter?" sets ``takes_feature_answers`` and implements :meth:`Strategy.tell`;
+one that suspects placements of being mistakes (and so can be told "that was a mistake"
+or "that was intended") sets ``takes_placement_answers`` and implements
+:meth:`Strategy.tell_placement`. Callers (the loop, the question policy) read the flags,
+never probe for methods.
 """
 from __future__ import annotations
 
@@ -24,6 +26,27 @@ if TYPE_CHECKING:  # imported for annotations only, to keep this module dependen
 
 
 @dataclass(frozen=True)
+class Suspect:
+    """A placement the strategy believes was a mistake.
+
+    ``place_id`` is where the instructor put the block, ``suggested_place_id`` where the
+    rest of the evidence points ("" when the model names no place), ``confidence`` the
+    strategy's probability that it was a mistake.
+    """
+
+    demonstration_id: str
+    block_id: str
+    place_id: str
+    suggested_place_id: str
+    confidence: float
+
+    def to_dict(self) -> dict:
+        return {"demonstration_id": self.demonstration_id, "block_id": self.block_id,
+                "place_id": self.place_id, "suggested_place_id": self.suggested_place_id,
+                "confidence": self.confidence}
+
+
+@dataclass(frozen=True)
 class Refinement:
     """What a strategy returns after one demonstration."""
 
@@ -35,6 +58,8 @@ class Refinement:
     # Other subsets of the same size that fit every demonstration equally well
     # (reported by strategies that can know it, such as ``exact``).
     alternatives: tuple[tuple[str, ...], ...] = field(default=())
+    # Placements believed to be mistakes, most confident first (``robust``).
+    suspects: tuple[Suspect, ...] = field(default=())
 
 
 class Strategy(abc.ABC):
@@ -43,6 +68,8 @@ class Strategy(abc.ABC):
     name: ClassVar[str]
     #: Whether :meth:`tell` takes the instructor's answers to feature questions.
     takes_feature_answers: ClassVar[bool] = False
+    #: Whether :meth:`tell_placement` takes answers about suspected placements.
+    takes_placement_answers: ClassVar[bool] = False
 
     @abc.abstractmethod
     def refine(self, data: "Dataset", previous: Refinement | None,
@@ -64,3 +91,8 @@ class Strategy(abc.ABC):
         """Record the instructor's answer to "does ``feature`` matter?" (strategies with
         ``takes_feature_answers``); the next :meth:`refine` uses it."""
         raise ValueError(f"strategy {self.name!r} does not take feature answers")
+
+    def tell_placement(self, demonstration_id: str, block_id: str, mistake: bool) -> None:
+        """Record the instructor's answer about a placement: a mistake (leave it out) or
+        intended (keep it as hard evidence); strategies with ``takes_placement_answers``."""
+        raise ValueError(f"strategy {self.name!r} does not take answers about placements")

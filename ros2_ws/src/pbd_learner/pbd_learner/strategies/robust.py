@@ -1,0 +1,157 @@
+"""``robust``: the cheapest explanation of the demonstrations, mistaken placements included.
+
+People misclick and misplace blocks. After each demonstration this strategy explains all
+demonstrations as a small feature subset plus a few *suspected placements* (one block of
+one demonstration: its positive instance and its negatives), by the objective of
+:mod:`pbd_learner.explanations`:
+
+    cost(S, M) = |S| * c_f + |M| * c_m  bits,  c_f = log2((1 - pi) / pi),  c_m = log2((1 - eps) / eps)
+
+the negative log posterior of "each feature matters with probability pi, each placement
+is a mistake with probability eps", with every placement outside ``M`` consistent with
+``S``. It finds every explanation of minimum cost, exactly; ties are reported as ties.
+The defaults (``error_rate`` eps = 0.05, ``feature_prior`` pi = 0.005) make one feature
+cost 7.64 bits and one suspect 4.25: a placement is suspected when that saves a
+feature, and never two suspects where one feature would do. Explaining a mistake away
+instead, with extra features that carve an exception for it, takes one feature or more
+per mistake once the demonstrations hold a few examples of each type, so it costs more.
+With no mistake, no placement's removal saves a feature and the answer is ``exact``'s:
+the smallest consistent subsets, the first in column order reported, the others as
+``alternatives``.
+
+The model is the ID3 tree on the reported subset, fit to the placements not suspected
+(its training accuracy, on those, is 100%). Each suspect carries where the block was
+put, where the model puts it (``suggested_place_id``) and a confidence (the posterior
+odds against keeping it, see :mod:`pbd_learner.explanations`).
+
+The instructor's answers are knowledge: features that matter or not (``tell``), and
+placements that were mistakes (left out) or intended (kept as hard evidence, never
+suspected: ``tell_placement``).
+"""
+from __future__ import annotations
+
+from typing import Iterable
+
+import numpy as np
+
+from ..dataset import Dataset
+from ..explanations import ExplanationSearch, NoExplanation, Prices
+from ..id3 import DecisionTree, training_accuracy
+from ..min_features import Known
+from ..steps import Step
+from ._base import Refinement, Strategy, Suspect
+from .exact import feature_groups
+
+
+class RobustStrategy(Strategy):
+    """Minimum-cost explanation with suspected placements (``--strategy robust``).
+
+    Parameters
+    ----------
+    error_rate : float
+        Prior probability that a placement is a mistake (eps).
+    feature_prior : float
+        Prior probability that a feature matters (pi).
+    max_suspects : int
+        Explanations with more suspected placements are not considered.
+    max_alternatives : int
+        Cap on the optimal explanations enumerated per update.
+    required, excluded : iterables of feature names
+        Features known to matter / known to be irrelevant.
+    """
+
+    name = "robust"
+    takes_feature_answers = True
+    takes_placement_answers = True
+
+    def __init__(self, error_rate: float = 0.05, feature_prior: float = 0.005,
+                 max_suspects: int = 16, max_alternatives: int = 100,
+                 required: Iterable[str] = (), excluded: Iterable[str] = ()):
+        self.prices = Prices.from_rates(feature_prior, error_rate)
+        self.max_suspects = int(max_suspects)
+        self.max_alternatives = int(max_alternatives)
+        if self.max_alternatives < 1:
+            raise ValueError("max_alternatives must be at least 1")
+        self.known = Known(frozenset(required), frozenset(excluded))
+        self.kept: set[tuple[str, str]] = set()       # (demonstration id, block id)
+        self.mistakes: set[tuple[str, str]] = set()
+        self._search: ExplanationSearch | None = None
+        self._names: tuple[str, ...] = ()
+
+    def tell(self, feature: str, matters: bool) -> None:
+        self.known = self.known.told(feature, matters)
+
+    def tell_placement(self, demonstration_id: str, block_id: str, mistake: bool) -> None:
+        key = (demonstration_id, block_id)
+        (self.mistakes if mistake else self.kept).add(key)
+        (self.kept if mistake else self.mistakes).discard(key)
+
+    def refine(self, data: Dataset, previous: Refinement | None,
+               test_accuracy: float | None) -> Refinement:
+        names = data.feature_names
+        if self._search is None or self._names != names:
+            groups = feature_groups(names)
+            ids = {g: i for i, g in enumerate(dict.fromkeys(groups))}
+            self._search = ExplanationSearch([ids[g] for g in groups], self.prices,
+                                             self.max_suspects, self.max_alternatives)
+            self._names = names
+        units = {(p.demonstration_id, p.block_id): u for u, p in enumerate(data.placements)}
+        kept = frozenset(units[k] for k in self.kept if k in units)
+        gone = frozenset(units[k] for k in self.mistakes if k in units)
+        known = self.known.columns({n: j for j, n in enumerate(names)})
+        try:
+            result = self._search.update(data.X, data.y, data.unit, data.demo, known=known,
+                                         kept=kept, excluded=gone)
+        except NoExplanation as err:
+            self._search = None
+            subset = tuple(f for f in names if f not in self.known.excluded)
+            return Refinement(subset=subset, scores=tuple(float("nan") for _ in subset),
+                              model=DecisionTree.fit(data, subset),
+                              train_accuracy=training_accuracy(data, subset),
+                              steps=(Step("robust", "info", "", "explanation", float("nan"),
+                                          f"no explanation: {err}"),))
+        subsets = list(dict.fromkeys(tuple(names[j] for j in e.subset)
+                                     for e in result.explanations))
+        subset = subsets[0]
+        best = result.best
+        share = {f: sum(f in s for s in subsets) / len(subsets) for f in subset}
+        believed = ~np.isin(data.unit, np.fromiter(set(best.suspects) | gone, dtype=np.int64))
+        kept_data = data.subset_rows(believed)
+        model = DecisionTree.fit(kept_data, subset)
+        confidence = self._search.confidences(data.X, data.y, data.unit, result, kept=kept,
+                                              excluded=gone)
+        suspects = sorted((self._suspect(data, model, u, confidence[u]) for u in confidence),
+                          key=lambda s: (-s.confidence, s.demonstration_id, s.block_id))
+        steps = [Step("robust", "select", f, "explanation", share[f],
+                      f"in {share[f]:.0%} of the {len(result.explanations)} cheapest "
+                      f"explanations ({result.cost:.1f} bits)"
+                      + (" (instructor: matters)" if f in self.known.required else ""))
+                 for f in subset]
+        for s in suspects:
+            steps.append(Step("robust", "info", "", "suspect", s.confidence,
+                              f"{s.block_id} of {s.demonstration_id} on {s.place_id}: the rest "
+                              f"of the evidence says {s.suggested_place_id or 'no place'} "
+                              f"(confidence {s.confidence:.2f})"))
+        tie = len(result.explanations) > 1
+        steps.append(Step("robust", "info", "", "alternatives", float(len(subsets) - 1),
+                          (f"{len(result.explanations)} explanations tie at {result.cost:.1f} "
+                           f"bits" if tie else "one explanation is the cheapest")
+                          + ("" if result.complete else
+                             f" (enumeration capped at {self.max_alternatives})")
+                          + (f"; {len(gone)} placements left out (instructor: mistake)"
+                             if gone else "")))
+        return Refinement(subset=subset, scores=tuple(share[f] for f in subset), model=model,
+                          train_accuracy=training_accuracy(kept_data, subset),
+                          steps=tuple(steps), alternatives=tuple(subsets[1:]),
+                          suspects=tuple(suspects))
+
+    @staticmethod
+    def _suspect(data: Dataset, model: DecisionTree, u: int, confidence: float) -> Suspect:
+        """The suspected placement ``u``, with the place the model puts its block on."""
+        placement = data.placements[u]
+        rows = np.flatnonzero(data.unit == u)
+        proba = model.predict_proba(data.X[rows])
+        i = int(np.argmax(proba))
+        suggested = data.place[rows[i]] if proba[i] > 0.5 else ""
+        return Suspect(placement.demonstration_id, placement.block_id, placement.place_id,
+                       suggested, float(confidence))
