@@ -10,17 +10,22 @@ from pbd_learner.explanations import (Explanation, ExplanationSearch, NoExplanat
 from pbd_learner.min_features import Known
 
 
-def valid_ref(X, y, unit, S, M):
-    """Literal definition: no kept positive and kept negative agree on every feature of S."""
+def valid_ref(X, y, unit, S, M, demo):
+    """Literal definition: no kept positive and kept negative agree on every feature of S,
+    no placement's own positive and negative do (suspected or not), and nothing is
+    suspected while there is a single demonstration."""
+    if M and len(set(demo.tolist())) < 2:
+        return False
     keep = [i for i in range(len(y)) if unit[i] not in M]
-    for p in keep:
-        for n in keep:
+    for p in range(len(y)):
+        for n in range(len(y)):
             if y[p] == 1 and y[n] == 0 and all(X[p, j] == X[n, j] for j in S):
-                return False
+                if unit[p] == unit[n] or (p in keep and n in keep):
+                    return False
     return True
 
 
-def optimum_ref(X, y, unit, prices, max_suspects, required=(), excluded=(), kept=()):
+def optimum_ref(X, y, unit, demo, prices, max_suspects, required=(), excluded=(), kept=()):
     """(cost, sorted explanations) by itertools over every subset and every suspect set."""
     d, units = X.shape[1], sorted(set(unit.tolist()))
     free = [j for j in range(d) if j not in required and j not in excluded]
@@ -34,7 +39,7 @@ def optimum_ref(X, y, unit, prices, max_suspects, required=(), excluded=(), kept
                 if cost > best + 1e-9:
                     break
                 hits = [M for M in itertools.combinations(suspectable, m)
-                        if valid_ref(X, y, unit, S, set(M))]
+                        if valid_ref(X, y, unit, S, set(M), demo)]
                 if hits:
                     if cost < best - 1e-9:
                         best, found = cost, []
@@ -75,8 +80,8 @@ def relational(n_problems, seed, mistake_rate=0.2):
                          ids=["suspect-cheaper", "suspect-dearer", "suspect-two-features"])
 def test_all_minimum_cost_explanations_match_brute_force(prices):
     checked = suspected = 0
-    for X, y, unit, demo, groups in relational(70, seed=1):
-        cost, ref = optimum_ref(X, y, unit, prices, max_suspects=3)
+    for X, y, unit, demo, groups in relational(140, seed=1):
+        cost, ref = optimum_ref(X, y, unit, demo, prices, max_suspects=3)
         search = ExplanationSearch(groups, prices, max_suspects=3, max_explanations=10_000)
         if not ref:
             with pytest.raises(NoExplanation):
@@ -94,12 +99,12 @@ def test_knowledge_and_kept_placements_match_brute_force():
     rng = np.random.default_rng(3)
     prices = Prices(1.0, 0.75)
     checked = 0
-    for X, y, unit, demo, groups in relational(50, seed=2):
+    for X, y, unit, demo, groups in relational(90, seed=2):
         d = X.shape[1]
         req = (int(rng.integers(d)),)
         exc = tuple(int(j) for j in range(d) if j not in req and rng.random() < 0.25)
         kept = frozenset(int(u) for u in np.unique(unit) if rng.random() < 0.3)
-        cost, ref = optimum_ref(X, y, unit, prices, 3, req, exc, kept)
+        cost, ref = optimum_ref(X, y, unit, demo, prices, 3, req, exc, kept)
         search = ExplanationSearch(groups, prices, max_suspects=3, max_explanations=10_000)
         if not ref:
             with pytest.raises(NoExplanation):
@@ -113,20 +118,21 @@ def test_knowledge_and_kept_placements_match_brute_force():
     assert checked > 25
 
 
-def test_incremental_updates_equal_one_shot_and_never_get_cheaper():
+def test_incremental_updates_equal_one_shot_and_never_get_cheaper_from_the_second_on():
+    """(Suspects become possible with the second demonstration, then the cost only grows.)"""
     prices = Prices(1.0, 0.75)
     for X, y, unit, demo, groups in relational(30, seed=4, mistake_rate=0.15):
         search = ExplanationSearch(groups, prices, max_suspects=3, max_explanations=10_000)
         costs = []
         for last_demo in range(int(demo.max()) + 1):
             part = demo <= last_demo
-            cost, ref = optimum_ref(X[part], y[part], unit[part], prices, 3)
+            cost, ref = optimum_ref(X[part], y[part], unit[part], demo[part], prices, 3)
             if not ref:
                 break
             got = search.update(X[part], y[part], unit[part], demo[part])
             assert got.explanations == tuple(ref)
             costs.append(got.cost)
-        assert costs == sorted(costs)
+        assert costs[1:] == sorted(costs[1:])
 
 
 def test_excluded_placements_are_left_out():
@@ -135,7 +141,7 @@ def test_excluded_placements_are_left_out():
         units = np.unique(unit)
         gone = frozenset(int(u) for u in units[::3])
         keep = ~np.isin(unit, list(gone))
-        cost, ref = optimum_ref(X[keep], y[keep], unit[keep], prices, 3)
+        cost, ref = optimum_ref(X[keep], y[keep], unit[keep], demo[keep], prices, 3)
         if not ref:
             continue
         got = ExplanationSearch(groups, prices, 3, 10_000).update(X, y, unit, demo,

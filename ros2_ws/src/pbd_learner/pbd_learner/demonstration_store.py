@@ -1,9 +1,15 @@
-"""Durable storage of accepted demonstrations (SQLite, standard library only).
+"""Durable storage of the teaching session (SQLite, standard library only).
 
-The learner node writes every demonstration it accepts (and every answer of the
-instructor to a feature question), so a restarted learner replays the same
-demonstrations and answers in the same order and rebuilds the same model. Demonstration ids are unique: storing an id twice is a no-op, which is what
+The learner node writes every demonstration it accepts, every answer of the instructor
+to the robot's questions, and every retraction or restoration, before it counts, so a
+restarted learner replays the same record in the same order and rebuilds the same model.
+Nothing is ever deleted but by :meth:`DemonstrationStore.clear` (a new session): a
+retraction is a record of its own, so the audit trail survives and a replay gives the
+same model. Demonstration ids are unique: storing an id twice is a no-op, which is what
 makes a demonstration delivered twice count once.
+
+Schema version 2 (``PRAGMA user_version``); a version-1 file (demonstrations without
+blocks and places, answers as (feature, matters)) is migrated in place when opened.
 """
 from __future__ import annotations
 
@@ -13,19 +19,36 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Sequence
 
+SCHEMA_VERSION = 2
+
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS demonstrations (
     seq INTEGER PRIMARY KEY AUTOINCREMENT,
     demonstration_id TEXT NOT NULL UNIQUE,
     feature_names TEXT NOT NULL,   -- JSON list of str
     rows TEXT NOT NULL,            -- JSON list of lists of str
-    labels TEXT NOT NULL           -- JSON list of 0/1
+    labels TEXT NOT NULL,          -- JSON list of 0/1
+    blocks TEXT,                   -- JSON list of str (each instance's block), or NULL
+    places TEXT,                   -- JSON list of str (each instance's place), or NULL
+    instructor TEXT NOT NULL DEFAULT '',
+    scene_id TEXT NOT NULL DEFAULT ''
 );
 CREATE TABLE IF NOT EXISTS answers (
     seq INTEGER PRIMARY KEY AUTOINCREMENT,
     after_demonstrations INTEGER NOT NULL,  -- how many demonstrations were stored then
-    feature TEXT NOT NULL,
-    matters INTEGER NOT NULL                -- 1: the feature matters, 0: it does not
+    feature TEXT NOT NULL DEFAULT '',       -- a feature question's feature
+    matters INTEGER,                        -- version 1 only
+    kind TEXT NOT NULL DEFAULT 'feature',   -- 'feature' or 'placement'
+    demonstration_id TEXT NOT NULL DEFAULT '',  -- a placement question's placement
+    block_id TEXT NOT NULL DEFAULT '',
+    answer TEXT NOT NULL DEFAULT '',        -- yes, no, mistake, intended, skip
+    question_id TEXT NOT NULL DEFAULT ''
+);
+CREATE TABLE IF NOT EXISTS retractions (
+    seq INTEGER PRIMARY KEY AUTOINCREMENT,
+    demonstration_id TEXT NOT NULL,
+    block_id TEXT NOT NULL DEFAULT '',      -- '' for the whole demonstration
+    retracted INTEGER NOT NULL              -- 1 retracted, 0 restored
 )
 """
 
@@ -36,10 +59,40 @@ class StoredDemonstration:
     feature_names: tuple[str, ...]
     rows: tuple[tuple[str, ...], ...]
     labels: tuple[int, ...]
+    blocks: tuple[str, ...] | None = None
+    places: tuple[str, ...] | None = None
+    instructor: str = ""
+    scene_id: str = ""
+
+
+@dataclass(frozen=True)
+class StoredAnswer:
+    """An answer: after how many stored demonstrations, to which question, and what."""
+
+    after_demonstrations: int
+    question_id: str
+    kind: str                 # "feature" or "placement"
+    answer: str               # yes, no (feature); mistake, intended (placement); skip
+    feature: str = ""
+    demonstration_id: str = ""
+    block_id: str = ""
+
+    @property
+    def subject(self) -> tuple[str, ...]:
+        """What the question was about: (feature,) or (demonstration id, block id)."""
+        return (self.feature,) if self.kind == "feature" else (self.demonstration_id,
+                                                               self.block_id)
+
+
+@dataclass(frozen=True)
+class StoredRetraction:
+    demonstration_id: str
+    block_id: str             # "" for the whole demonstration
+    retracted: bool           # False: restored
 
 
 class DemonstrationStore:
-    """Append-only, de-duplicating store of demonstrations.
+    """Append-only, de-duplicating store of a teaching session.
 
     ``path`` is a file name, or ``":memory:"`` for a store that lives as long as the
     object (no persistence).
@@ -50,12 +103,38 @@ class DemonstrationStore:
         if self.path != ":memory:":
             Path(self.path).expanduser().parent.mkdir(parents=True, exist_ok=True)
             self.path = str(Path(self.path).expanduser())
-        # isolation_level=None: autocommit; each add() is one durable transaction.
+        # isolation_level=None: autocommit; each write is one durable transaction.
         self._db = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False)
         self._db.execute("PRAGMA journal_mode=WAL" if self.path != ":memory:" else "PRAGMA journal_mode=MEMORY")
         self._db.execute("PRAGMA synchronous=FULL")
-        self._db.executescript(_SCHEMA)
+        self._migrate()
 
+    def _migrate(self) -> None:
+        """Create the tables, or bring a version-1 file up to version 2."""
+        version = self._db.execute("PRAGMA user_version").fetchone()[0]
+        old = {r[0] for r in self._db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        if version < SCHEMA_VERSION and "demonstrations" in old:
+            columns = {r[1] for r in self._db.execute("PRAGMA table_info(demonstrations)")}
+            for name, kind in (("blocks", "TEXT"), ("places", "TEXT"),
+                               ("instructor", "TEXT NOT NULL DEFAULT ''"),
+                               ("scene_id", "TEXT NOT NULL DEFAULT ''")):
+                if name not in columns:
+                    self._db.execute(f"ALTER TABLE demonstrations ADD COLUMN {name} {kind}")
+        if version < SCHEMA_VERSION and "answers" in old:
+            columns = {r[1] for r in self._db.execute("PRAGMA table_info(answers)")}
+            for name, kind in (("kind", "TEXT NOT NULL DEFAULT 'feature'"),
+                               ("demonstration_id", "TEXT NOT NULL DEFAULT ''"),
+                               ("block_id", "TEXT NOT NULL DEFAULT ''"),
+                               ("answer", "TEXT NOT NULL DEFAULT ''"),
+                               ("question_id", "TEXT NOT NULL DEFAULT ''")):
+                if name not in columns:
+                    self._db.execute(f"ALTER TABLE answers ADD COLUMN {name} {kind}")
+            self._db.execute("UPDATE answers SET answer = CASE matters WHEN 1 THEN 'yes' "
+                             "ELSE 'no' END WHERE answer = ''")
+        self._db.executescript(_SCHEMA)
+        self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+
+    # ------------------------------------------------------------------ demonstrations
     def __contains__(self, demonstration_id: str) -> bool:
         cur = self._db.execute("SELECT 1 FROM demonstrations WHERE demonstration_id = ?",
                                (demonstration_id,))
@@ -65,39 +144,77 @@ class DemonstrationStore:
         return self._db.execute("SELECT COUNT(*) FROM demonstrations").fetchone()[0]
 
     def add(self, demonstration_id: str, feature_names: Sequence[str],
-            rows: Sequence[Sequence[str]], labels: Sequence[int]) -> bool:
+            rows: Sequence[Sequence[str]], labels: Sequence[int], *,
+            blocks: Sequence[str] | None = None, places: Sequence[str] | None = None,
+            instructor: str = "", scene_id: str = "") -> bool:
         """Store a demonstration; return False (and store nothing) if its id is known."""
         cur = self._db.execute(
-            "INSERT OR IGNORE INTO demonstrations "
-            "(demonstration_id, feature_names, rows, labels) VALUES (?, ?, ?, ?)",
+            "INSERT OR IGNORE INTO demonstrations (demonstration_id, feature_names, rows, "
+            "labels, blocks, places, instructor, scene_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
             (demonstration_id, json.dumps(list(feature_names)),
-             json.dumps([list(map(str, r)) for r in rows]), json.dumps([int(v) for v in labels])))
+             json.dumps([list(map(str, r)) for r in rows]), json.dumps([int(v) for v in labels]),
+             None if blocks is None else json.dumps(list(map(str, blocks))),
+             None if places is None else json.dumps(list(map(str, places))),
+             instructor, scene_id))
         return cur.rowcount == 1
 
     def __iter__(self) -> Iterator[StoredDemonstration]:
         """Every stored demonstration, in the order it was accepted."""
         cur = self._db.execute(
-            "SELECT demonstration_id, feature_names, rows, labels FROM demonstrations ORDER BY seq")
-        for demo_id, names, rows, labels in cur.fetchall():
-            yield StoredDemonstration(demo_id, tuple(json.loads(names)),
-                                      tuple(tuple(r) for r in json.loads(rows)),
-                                      tuple(json.loads(labels)))
+            "SELECT demonstration_id, feature_names, rows, labels, blocks, places, instructor, "
+            "scene_id FROM demonstrations ORDER BY seq")
+        for demo_id, names, rows, labels, blocks, places, instructor, scene in cur.fetchall():
+            yield StoredDemonstration(
+                demo_id, tuple(json.loads(names)), tuple(tuple(r) for r in json.loads(rows)),
+                tuple(json.loads(labels)),
+                None if blocks is None else tuple(json.loads(blocks)),
+                None if places is None else tuple(json.loads(places)), instructor, scene)
 
-    def add_answer(self, feature: str, matters: bool) -> None:
-        """Store the instructor's answer about ``feature``, after the demonstrations so far."""
-        self._db.execute("INSERT INTO answers (after_demonstrations, feature, matters) "
-                         "VALUES (?, ?, ?)", (len(self), feature, int(bool(matters))))
+    # ------------------------------------------------------------------ answers
+    def add_answer(self, question_id: str, kind: str, answer: str, *, feature: str = "",
+                   demonstration_id: str = "", block_id: str = "") -> StoredAnswer:
+        """Store an answer, after the demonstrations so far; return it."""
+        record = StoredAnswer(len(self), question_id, kind, answer, feature,
+                              demonstration_id, block_id)
+        # matters: kept filled, a version-1 file declares it NOT NULL
+        self._db.execute(
+            "INSERT INTO answers (after_demonstrations, question_id, kind, answer, feature, "
+            "demonstration_id, block_id, matters) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+            (record.after_demonstrations, question_id, kind, answer, feature,
+             demonstration_id, block_id, int(answer == "yes")))
+        return record
 
-    def answers(self) -> list[tuple[int, str, bool]]:
-        """(demonstrations stored before it, feature, matters) of every answer, in order."""
+    def answers(self) -> list[StoredAnswer]:
+        """Every answer, in order."""
         cur = self._db.execute(
-            "SELECT after_demonstrations, feature, matters FROM answers ORDER BY seq")
-        return [(n, f, bool(m)) for n, f, m in cur.fetchall()]
+            "SELECT after_demonstrations, question_id, kind, answer, feature, demonstration_id, "
+            "block_id FROM answers ORDER BY seq")
+        return [StoredAnswer(*row) for row in cur.fetchall()]
+
+    # ------------------------------------------------------------------ retractions
+    def add_retraction(self, demonstration_id: str, block_id: str, retracted: bool) -> None:
+        """Record that a demonstration (``block_id`` "") or one placement of it was
+        retracted, or restored."""
+        self._db.execute("INSERT INTO retractions (demonstration_id, block_id, retracted) "
+                         "VALUES (?, ?, ?)", (demonstration_id, block_id, int(retracted)))
+
+    def retractions(self) -> list[StoredRetraction]:
+        """Every retraction and restoration, in order (the audit trail)."""
+        cur = self._db.execute("SELECT demonstration_id, block_id, retracted FROM retractions "
+                               "ORDER BY seq")
+        return [StoredRetraction(d, b, bool(r)) for d, b, r in cur.fetchall()]
+
+    def retracted(self) -> set[tuple[str, str]]:
+        """What is retracted now: (demonstration id, block id or "") pairs."""
+        now: dict[tuple[str, str], bool] = {}
+        for r in self.retractions():
+            now[(r.demonstration_id, r.block_id)] = r.retracted
+        return {key for key, on in now.items() if on}
 
     def clear(self) -> None:
-        """Forget every demonstration and answer (a new teaching session)."""
-        self._db.execute("DELETE FROM demonstrations")
-        self._db.execute("DELETE FROM answers")
+        """Forget everything (a new teaching session)."""
+        for table in ("demonstrations", "answers", "retractions"):
+            self._db.execute(f"DELETE FROM {table}")
 
     def close(self) -> None:
         self._db.close()

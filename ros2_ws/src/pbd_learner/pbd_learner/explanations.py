@@ -3,8 +3,15 @@
 A *placement* (here: a unit) is one block of one demonstration: its positive instance
 (the place the block was put on) and its negative instances (the other places). An
 *explanation* is a feature subset ``S`` and a set ``M`` of suspected placements such that
-every placement outside ``M`` is consistent with ``S``: no positive and negative instance
-of the kept placements agree on every feature of ``S``.
+
+- every placement outside ``M`` is consistent with ``S``: no positive and negative
+  instance of the kept placements agree on every feature of ``S``;
+- ``S`` tells apart the place each block was put on from the other places of its scene,
+  for every placement, suspected or not: a suspect is a placement that contradicts
+  *other* placements; one that looks the same on ``S`` as its own alternatives only shows
+  that ``S`` cannot see the scene, and suspecting it repairs nothing;
+- nothing is suspected while the data hold a single demonstration: one demonstration
+  can be explained by a rule, and nothing yet can contradict it.
 
 The objective (a MAP estimate)
 ------------------------------
@@ -48,10 +55,11 @@ branches on the features that leave it coverable. Leaves are checked against eve
 instance, the exact minimum vertex cover of the conflict graph (placements as vertices)
 giving the suspects.
 
-Updates are incremental: the cost of the best explanation never decreases as
-demonstrations arrive (restricted to the old data, a new explanation explains it at no
-greater cost), so an old optimum that still holds is still optimal, and the search for a
-new one starts at the old cost.
+Updates are incremental: from the second demonstration on, the cost of the best
+explanation never decreases as demonstrations arrive (restricted to the old data, a new
+explanation explains it at no greater cost), so an old optimum that still holds is still
+optimal, the search for a new one starts at the old cost, and a level found empty stays
+empty.
 """
 from __future__ import annotations
 
@@ -114,12 +122,28 @@ class NoExplanation(ValueError):
 
 # --------------------------------------------------------------------------- covers
 
+def separates_own_places(X: np.ndarray, y: np.ndarray, unit: np.ndarray,
+                         subset: Sequence[int], active: np.ndarray) -> bool:
+    """Whether no placement's positive and negative instances (among ``active`` ones)
+    agree on all of ``subset``."""
+    rows = np.flatnonzero(active)
+    keys = projection_keys(X[rows][:, list(subset)])
+    code = unit[rows] * (int(keys.max()) + 1 if keys.size else 1) + keys
+    _, inverse = np.unique(code, return_inverse=True)
+    n = int(inverse.max()) + 1 if inverse.size else 0
+    yy = y[rows]
+    both = (np.bincount(inverse[yy == 1], minlength=n) > 0) & \
+        (np.bincount(inverse[yy == 0], minlength=n) > 0)
+    return not both.any()
+
+
 def conflict_edges(X: np.ndarray, y: np.ndarray, unit: np.ndarray, subset: Sequence[int],
                    active: np.ndarray, cap: int) -> set[tuple[int, int]] | None:
     """Edges ``(a, b)`` (``a <= b``) between the placements of every positive and negative
     instance among ``active`` ones that agree on all of ``subset``; None when some
     colliding value holds more than ``cap`` placements on both sides (no cover of size
-    ``cap`` exists: all of one side must go)."""
+    ``cap`` exists: all of one side must go), or one placement on both (a placement that
+    contradicts itself: no suspicion repairs it)."""
     rows = np.flatnonzero(active)
     keys = projection_keys(X[rows][:, list(subset)])
     yy, uu = y[rows], unit[rows]
@@ -137,7 +161,7 @@ def conflict_edges(X: np.ndarray, y: np.ndarray, unit: np.ndarray, subset: Seque
         members = order[lo:hi]
         pos = sorted(set(uu[members[yy[members] == 1]].tolist()))
         neg = sorted(set(uu[members[yy[members] == 0]].tolist()))
-        if min(len(pos), len(neg)) > cap:
+        if min(len(pos), len(neg)) > cap or set(pos) & set(neg):
             return None
         edges.update((min(a, b), max(a, b)) for a in pos for b in neg)
     return edges
@@ -253,6 +277,12 @@ class _LevelSearch:
                   kept)
         return self.found
 
+    def hard(self, idx, kept) -> np.ndarray:
+        """Rows only a feature can settle: inside one placement, or between kept ones."""
+        rows = self.p.rows
+        u, v = rows.u_pos[idx], rows.u_neg[idx]
+        return (u == v) | (kept[u] & kept[v])
+
     # ------------------------------------------------------------------ bound
     def group_bounds(self, idx, allowed, n_susp, kept):
         """Per group: (lower bound on its further features: 0, 1 or 2, the features that
@@ -264,7 +294,7 @@ class _LevelSearch:
         out = {}
         if not idx.size:
             return out
-        hard = kept[rows.u_pos[idx]] & kept[rows.u_neg[idx]]
+        hard = self.hard(idx, kept)
         gid, dm = rows.group[idx], rows.demo[idx]
         for g in np.unique(gid):
             sel = gid == g
@@ -312,7 +342,7 @@ class _LevelSearch:
                     allowed[j] = False
                 return
             sizes = (rows.bits[idx] & allowed).sum(axis=1)
-            hard = kept[rows.u_pos[idx]] & kept[rows.u_neg[idx]]
+            hard = self.hard(idx, kept)
             # rows only a feature can settle first, then the one with the fewest features
             pick = idx[int(np.argmin(sizes - np.where(hard, p.d + 1, 0)))]
             diff, a, b = rows.bits[pick], int(rows.u_pos[pick]), int(rows.u_neg[pick])
@@ -323,12 +353,14 @@ class _LevelSearch:
             self.node(S + [j], k_left - 1, allowed.copy(), rest, susp, n_susp, kept)
             allowed[j] = False
         # not separated by a feature: its positive's placement is suspected, or (that
-        # one kept) its negative's; each explanation is reached once
-        if n_susp < self.m:
+        # one kept) its negative's; each explanation is reached once. A row inside one
+        # placement has no such way out.
+        if n_susp < self.m and a != b:
             for u, keep_a in ((a, False), (b, True)):
-                if kept[u] or susp[u] or (keep_a and a == b):
+                if kept[u] or susp[u]:
                     continue
-                rest = idx[(rows.u_pos[idx] != u) & (rows.u_neg[idx] != u)]
+                u_pos, u_neg = rows.u_pos[idx], rows.u_neg[idx]
+                rest = idx[~(((u_pos == u) | (u_neg == u)) & (u_pos != u_neg))]
                 now_susp = susp.copy()
                 now_susp[u] = True
                 now_kept = kept
@@ -340,6 +372,8 @@ class _LevelSearch:
     def leaf(self, S, k_left, susp, n_susp, kept) -> bool:
         """Check ``S`` against every instance; True when nothing below can be new."""
         p = self.p
+        if not separates_own_places(p.X, p.y, p.unit, S, p.active):
+            return k_left == 0
         active = p.active & ~susp[p.unit]
         edges = conflict_edges(p.X, p.y, p.unit, S, active, self.m - n_susp)
         if edges is None:
@@ -356,10 +390,11 @@ class _LevelSearch:
         return True   # with features to spare it explains at a lower level: nothing new
 
     def conflict_row(self, S, allowed, susp):
-        """The colliding pair (of active, unsuspected instances) with the fewest allowed
-        features in its difference set: (difference set, positive's unit, negative's)."""
+        """The colliding pair with the fewest allowed features in its difference set:
+        (difference set, positive's unit, negative's). A pair counts when neither
+        placement is suspected, or both instances are of one placement."""
         p = self.p
-        rows = np.flatnonzero(p.active & ~susp[p.unit])
+        rows = np.flatnonzero(p.active)
         keys = projection_keys(p.X[rows][:, list(S)])
         best = None
         for key in np.unique(keys):
@@ -369,6 +404,11 @@ class _LevelSearch:
                 continue
             diff = (p.X[pos][:, None, :] != p.X[neg][None, :, :]) & allowed
             size = diff.sum(axis=2)
+            up, un = p.unit[pos][:, None], p.unit[neg][None, :]
+            counts = (up == un) | (~susp[up] & ~susp[un])
+            if not counts.any():
+                continue
+            size = np.where(counts, size, p.d + 1)
             i, j = np.unravel_index(int(np.argmin(size)), size.shape)
             if best is None or size[i, j] < best[0]:
                 best = (int(size[i, j]), p.X[pos[i]] != p.X[neg[j]],
@@ -445,7 +485,8 @@ class ExplanationSearch:
         if unit.shape != y.shape or demo.shape != y.shape:
             raise ValueError("unit and demo need one entry per instance")
         groups = self.groups if self.groups is not None else np.zeros(X.shape[1], dtype=np.int64)
-        state = (X.shape[1], known, frozenset(kept), frozenset(excluded))
+        max_suspects = self.max_suspects if len(np.unique(demo)) > 1 else 0
+        state = (X.shape[1], known, frozenset(kept), frozenset(excluded), max_suspects)
         last = self._last
         if last is None or state != self._state or len(y) < self._n:
             last, floor = None, 0.0
@@ -477,7 +518,7 @@ class ExplanationSearch:
         # 3. levels with suspects, cheapest first, below the best so far
         max_k = X.shape[1] if math.isinf(best_cost) else int(best_cost / self.prices.feature)
         levels = sorted((self.prices.cost(k, m), k, m)
-                        for m in range(1, self.max_suspects + 1)
+                        for m in range(1, max_suspects + 1)
                         for k in range(len(known.required), max_k + 1)
                         if floor - TOLERANCE <= self.prices.cost(k, m) <= best_cost + TOLERANCE)
         for cost, k, m in levels:
@@ -496,7 +537,7 @@ class ExplanationSearch:
                 found |= level
                 complete = complete and search.complete
         if not found:
-            raise NoExplanation(f"no explanation with at most {self.max_suspects} suspected "
+            raise NoExplanation(f"no explanation with at most {max_suspects} suspected "
                                 f"placements")
         self._last = ExplanationResult(best_cost, tuple(sorted(found)), complete)
         return self._last
@@ -533,6 +574,8 @@ class ExplanationSearch:
     @staticmethod
     def _holds(X, y, unit, active, e: Explanation) -> bool:
         """Whether ``e`` still explains the data (new rows included)."""
+        if not separates_own_places(X, y, unit, e.subset, active):
+            return False
         kept = active & ~np.isin(unit, np.asarray(e.suspects, dtype=np.int64))
         edges = conflict_edges(X, y, unit, e.subset, kept, 0)
         return edges is not None and not edges

@@ -1,19 +1,29 @@
 """The question policy: when the robot asks the instructor, which question, under which id.
 
-While several feature subsets fit every demonstration, the learner may ask "does feature
-F matter?" for the feature that splits the candidates most evenly
-(:func:`pbd_learner.active.choose_feature_question`). The answer is used at once
-(:meth:`~pbd_learner.refinement.IncrementalLearner.tell`) and kept with the
-demonstrations, so a replay asks and answers the same way.
+Two kinds of question, decided after every update (:meth:`QuestionPolicy.question`):
 
-The policy, in one place (:meth:`QuestionPolicy.question`):
+- **placement**: "In demonstration D you put b0 on p2; everything else says p1. Was that
+  a mistake?", about the most confident suspect of a strategy that suspects placements
+  (``robust``). Answers: ``mistake`` (the placement is left out), ``intended`` (it is
+  kept as hard evidence, never suspected again), ``skip``.
+- **feature**: "Does feature F matter?" while several feature subsets fit every
+  demonstration, for the feature that splits them most evenly
+  (:func:`pbd_learner.active.choose_feature_question`). Answers: ``yes``, ``no``,
+  ``skip``.
 
-- ask only when asking is on (``ask_features``), the strategy takes feature answers, the
-  newest update has alternatives, and some feature not asked about yet splits them;
+The policy, in one place:
+
+- suspects first (``ask_suspects``, on by default: one wrong placement can spoil
+  everything the robot learnt), then features (``ask_features``, off by default); only
+  when the strategy takes that kind of answer; never twice about the same placement or
+  feature (a skipped one included);
 - at most ``max_questions`` answers after each demonstration, so a session cannot ask
   forever (0 asks none);
 - the id of the next question is ``question-NNN``, NNN = answers so far + 1: a learner
   rebuilt from its store gives an open question the same id again.
+
+Answers are kept with the demonstrations (:mod:`pbd_learner.session`), so a replay asks and
+answers the same way.
 """
 from __future__ import annotations
 
@@ -23,25 +33,32 @@ from typing import TYPE_CHECKING, Sequence
 from .active import choose_feature_question
 
 if TYPE_CHECKING:
+    from .demonstration_store import StoredAnswer
     from .refinement import IncrementalLearner
 
-
-@dataclass(frozen=True)
-class Answer:
-    """A stored answer: after how many demonstrations, about which feature, and what."""
-
-    after_demonstrations: int
-    feature: str
-    matters: bool
+FEATURE, PLACEMENT = "feature", "placement"
+ANSWERS = {FEATURE: ("yes", "no", "skip"), PLACEMENT: ("mistake", "intended", "skip")}
 
 
 @dataclass(frozen=True)
 class Question:
-    """An open question: "does ``feature`` matter?"."""
+    """An open question; the placement fields are set for a placement question."""
 
     question_id: str
-    feature: str
+    kind: str
+    text: str
     reason: str
+    feature: str = ""
+    demonstration_id: str = ""
+    block_id: str = ""
+    place_id: str = ""
+    suggested_place_id: str = ""
+    confidence: float = 0.0
+
+    @property
+    def subject(self) -> tuple[str, ...]:
+        return (self.feature,) if self.kind == FEATURE else (self.demonstration_id,
+                                                             self.block_id)
 
 
 @dataclass(frozen=True)
@@ -49,28 +66,46 @@ class QuestionPolicy:
     """When to ask (see the module docstring)."""
 
     ask_features: bool = False
+    ask_suspects: bool = True
     max_questions: int = 2
 
     def __post_init__(self):
         if int(self.max_questions) < 0:
             raise ValueError(f"max_questions cannot be negative, got {self.max_questions}")
 
-    def question(self, learner: "IncrementalLearner", answers: Sequence[Answer],
+    def question(self, learner: "IncrementalLearner", answers: Sequence["StoredAnswer"],
                  n_demonstrations: int) -> Question | None:
         """The question to ask now, or None (see the module docstring)."""
         update = learner.last
-        if (not self.ask_features or update is None or not update.alternatives
-                or not learner.strategy.takes_feature_answers):
+        if update is None:
             return None
-        since_demonstration = sum(a.after_demonstrations == n_demonstrations for a in answers)
-        if since_demonstration >= self.max_questions:
+        if sum(a.after_demonstrations == n_demonstrations for a in answers) >= self.max_questions:
             return None
-        feature = choose_feature_question([update.subset, *update.alternatives],
-                                          learner.data.feature_names,
-                                          {a.feature for a in answers})
-        if feature is None:
-            return None
-        n = len(update.alternatives) + 1
-        return Question(f"question-{len(answers) + 1:03d}", feature,
-                        f"{n} subsets fit every demonstration; the answer about {feature} "
-                        f"tells them apart best")
+        asked = {(a.kind, a.subject) for a in answers}
+        question_id = f"question-{len(answers) + 1:03d}"
+        if self.ask_suspects and learner.strategy.takes_placement_answers:
+            for s in update.suspects:
+                if (PLACEMENT, (s.demonstration_id, s.block_id)) in asked:
+                    continue
+                evidence = (f"everything else says {s.suggested_place_id}"
+                            if s.suggested_place_id else "nothing else names a place for it")
+                return Question(
+                    question_id, PLACEMENT,
+                    f"In demonstration {s.demonstration_id} you put {s.block_id} on "
+                    f"{s.place_id}; {evidence}. Was that a mistake?",
+                    f"the cheapest explanation of the demonstrations suspects it "
+                    f"(confidence {s.confidence:.2f})",
+                    demonstration_id=s.demonstration_id, block_id=s.block_id,
+                    place_id=s.place_id, suggested_place_id=s.suggested_place_id,
+                    confidence=s.confidence)
+        if (self.ask_features and update.alternatives
+                and learner.strategy.takes_feature_answers):
+            feature = choose_feature_question(
+                [update.subset, *update.alternatives], learner.data.feature_names,
+                {a.feature for a in answers if a.kind == FEATURE})
+            if feature is not None:
+                n = len(update.alternatives) + 1
+                return Question(question_id, FEATURE, f"Does {feature} matter?",
+                                f"{n} subsets fit every demonstration; the answer about "
+                                f"{feature} tells them apart best", feature=feature)
+        return None

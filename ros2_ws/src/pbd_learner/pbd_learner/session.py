@@ -1,25 +1,63 @@
-"""The learner's session: stored demonstrations and answers, the learner rebuilt from them,
-and the question it asks.
+"""The learner's session: the stored record of teaching, the learner rebuilt from it, and
+the question it asks.
 
 This is what the learner node adapts to ROS 2 (messages in, models out); it imports no
-rclpy, so tests and tools use it directly. Every accepted demonstration and answer is
-written to the :class:`~pbd_learner.demonstration_store.DemonstrationStore` before it
-counts, and :meth:`LearningSession.rebuild` replays the store in order, so a restarted
-session (or one whose strategy changed) has the same model and the same open question.
+rclpy, so tests and tools use it directly. Every accepted demonstration, every answer
+and every retraction is written to the
+:class:`~pbd_learner.demonstration_store.DemonstrationStore` before it counts, and
+:meth:`LearningSession.rebuild` replays the store in order: a restarted session (or one
+whose strategy changed, or after a retraction) has the same model and the same open
+question as one that saw it all live.
+
+Replay: the demonstrations in arrival order, without what is retracted now (a whole
+demonstration, or the instances of one placement), each followed by the answers given
+after it: a feature answer goes to the strategy's ``tell``, a placement answer to its
+``tell_placement`` (``mistake``: left out; ``intended``: kept as hard evidence), a skip
+only marks the question as asked. Answers a strategy cannot use are kept for one that
+can.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Sequence
 
 from .dataset import DatasetError
-from .demonstration_store import DemonstrationStore
-from .questions import Answer, Question, QuestionPolicy
+from .demonstration_store import DemonstrationStore, StoredAnswer, StoredDemonstration
+from .questions import ANSWERS, FEATURE, PLACEMENT, Question, QuestionPolicy
 from .refinement import IncrementalLearner, Update
 from .strategies import make_strategy
 
 
 class QuestionError(ValueError):
-    """An answer to a question that is not the open one; nothing changed."""
+    """An answer to a question that is not open, or not an answer to it; nothing changed."""
+
+
+class RetractionError(ValueError):
+    """A retraction or restoration that cannot be done; nothing changed."""
+
+
+@dataclass(frozen=True)
+class PlacementView:
+    """One block of a demonstration as the session sees it."""
+
+    block_id: str
+    place_id: str
+    retracted: bool
+    suspected: bool
+    suggested_place_id: str = ""
+    confidence: float = 0.0
+    answer: str = ""              # the instructor's answer about it, if asked
+
+
+@dataclass(frozen=True)
+class DemonstrationView:
+    """A stored demonstration: retracted or not, and its placements."""
+
+    demonstration_id: str
+    instructor: str
+    scene_id: str
+    retracted: bool
+    placements: tuple[PlacementView, ...]
 
 
 class LearningSession:
@@ -34,33 +72,33 @@ class LearningSession:
     # ------------------------------------------------------------------ state
     @property
     def update(self) -> Update | None:
-        """The newest update (None before the first demonstration)."""
+        """The newest update (None before the first demonstration learnt)."""
         return self.learner.last
 
     @property
     def strategy(self) -> str:
         return self.learner.strategy_name
 
-    def answers(self) -> list[Answer]:
-        return [Answer(n, f, m) for n, f, m in self.store.answers()]
-
     def rebuild(self, strategy: str) -> None:
-        """A learner fed every stored demonstration and answer, in their order (answers
-        are skipped by strategies that take none); ValueError (nothing changed) for an
-        unknown strategy."""
+        """The learner replayed from the store (see the module docstring); ValueError
+        (nothing changed) for an unknown strategy."""
         make_strategy(strategy)
-        stored = list(self.store)
-        answers_after: dict[int, list[Answer]] = {}
-        for a in self.answers():
-            answers_after.setdefault(a.after_demonstrations, []).append(a)
+        answers = self.store.answers()
+        retracted = self.store.retracted()
         learner = IncrementalLearner(strategy)
-        for n, d in enumerate(stored, start=1):
-            learner.add_demonstration(d.feature_names, d.rows, d.labels)
-            if learner.strategy.takes_feature_answers:
-                for a in answers_after.get(n, []):
-                    learner.tell(a.feature, a.matters)
+        last_id = ""
+        for n, d in enumerate(self.store, start=1):
+            record = _without_retracted(d, retracted)
+            if record is not None:
+                learner.add_demonstration(d.feature_names, record[0], record[1],
+                                          demonstration_id=d.demonstration_id,
+                                          blocks=record[2], places=record[3])
+                last_id = d.demonstration_id
+            for a in answers:
+                if a.after_demonstrations == n and learner.last is not None:
+                    _tell(learner, a)
         self.learner = learner
-        self.last_demonstration_id = stored[-1].demonstration_id if stored else ""
+        self.last_demonstration_id = last_id
         self.question = self._question()
 
     def set_policy(self, policy: QuestionPolicy) -> bool:
@@ -71,11 +109,14 @@ class LearningSession:
         return before != self.question
 
     def _question(self) -> Question | None:
-        return self.policy.question(self.learner, self.answers(), len(self.store))
+        return self.policy.question(self.learner, self.store.answers(), len(self.store))
 
     # ------------------------------------------------------------------ input
     def add_demonstration(self, demonstration_id: str, feature_names: Sequence[str],
-                          rows: Sequence[Sequence[str]], labels: Sequence[int]) -> Update | None:
+                          rows: Sequence[Sequence[str]], labels: Sequence[int], *,
+                          blocks: Sequence[str] | None = None,
+                          places: Sequence[str] | None = None, instructor: str = "",
+                          scene_id: str = "") -> Update | None:
         """Learn from a demonstration and store it; None when its id was learnt before
         (a demonstration delivered twice counts once). DatasetError (nothing changed)
         for a malformed one."""
@@ -83,22 +124,126 @@ class LearningSession:
             raise DatasetError("a demonstration needs an id")
         if demonstration_id in self.store:
             return None
-        update = self.learner.add_demonstration(feature_names, rows, labels)
-        self.store.add(demonstration_id, feature_names, rows, labels)
+        update = self.learner.add_demonstration(feature_names, rows, labels,
+                                                demonstration_id=demonstration_id,
+                                                blocks=blocks, places=places)
+        self.store.add(demonstration_id, feature_names, rows, labels, blocks=blocks,
+                       places=places, instructor=instructor, scene_id=scene_id)
         self.last_demonstration_id = demonstration_id
         self.question = self._question()
         return update
 
-    def answer(self, question_id: str, matters: bool) -> Update:
-        """The instructor's answer to the open question; QuestionError (nothing changed)
-        when ``question_id`` is not the open question, ValueError when the learner
-        cannot use it."""
-        open_q = self.question
-        if open_q is None or question_id != open_q.question_id:
+    def answer(self, question_id: str, answer: str) -> tuple[Update | None, str]:
+        """The instructor's answer to the open question: the new update (None for a
+        skip) and a sentence saying what changed. QuestionError (nothing changed) when
+        ``question_id`` is not open or ``answer`` is not one of its answers."""
+        q = self.question
+        if q is None or question_id != q.question_id:
             raise QuestionError(f"no open question {question_id or '(empty id)'}"
-                                + (f" (open: {open_q.question_id})" if open_q
-                                   else " (none is open)"))
-        update = self.learner.tell(open_q.feature, matters)
-        self.store.add_answer(open_q.feature, matters)
+                                + (f" (open: {q.question_id})" if q else " (none is open)"))
+        if answer not in ANSWERS[q.kind]:
+            raise QuestionError(f"{answer!r} does not answer {q.question_id} (a {q.kind} "
+                                f"question): answer {', '.join(ANSWERS[q.kind])}")
+        record = StoredAnswer(len(self.store), q.question_id, q.kind, answer, q.feature,
+                              q.demonstration_id, q.block_id)
+        update = _tell(self.learner, record) if answer != "skip" else None
+        self.store.add_answer(q.question_id, q.kind, answer, feature=q.feature,
+                              demonstration_id=q.demonstration_id, block_id=q.block_id)
         self.question = self._question()
-        return update
+        what = (f"{q.feature} {'matters' if answer == 'yes' else 'does not matter'}"
+                if q.kind == FEATURE and answer != "skip" else
+                f"{q.block_id} of {q.demonstration_id} was "
+                f"{'a mistake: left out' if answer == 'mistake' else 'intended: kept'}"
+                if answer != "skip" else f"{q.question_id} skipped")
+        if update is not None:
+            what += (f": subset [{', '.join(update.subset)}], {len(update.alternatives)} "
+                     f"alternatives, {len(update.suspects)} suspects left")
+        return update, what
+
+    def retract(self, demonstration_id: str, block_id: str = "", *,
+                restore: bool = False) -> str:
+        """Retract a demonstration (``block_id`` "") or one placement of it, or restore
+        it; the store keeps the record and the learner is rebuilt. RetractionError
+        (nothing changed) for an unknown id or block, a retraction of what is retracted
+        already, or a restoration of what was never retracted."""
+        stored = next((d for d in self.store if d.demonstration_id == demonstration_id), None)
+        if stored is None:
+            raise RetractionError(f"unknown demonstration {demonstration_id!r}")
+        blocks = set(stored.blocks or ())
+        if block_id and block_id not in blocks:
+            raise RetractionError(f"demonstration {demonstration_id} has no block "
+                                  f"{block_id!r} (blocks: {', '.join(sorted(blocks)) or 'none'})")
+        what = f"{block_id} of {demonstration_id}" if block_id else demonstration_id
+        now = self.store.retracted()
+        if restore:
+            if (demonstration_id, block_id) not in now:
+                raise RetractionError(f"{what} is not retracted: nothing to restore")
+        else:
+            if (demonstration_id, block_id) in now:
+                raise RetractionError(f"{what} is already retracted: nothing changed")
+            if block_id and (demonstration_id, "") in now:
+                raise RetractionError(f"the whole of {demonstration_id} is retracted already")
+        self.store.add_retraction(demonstration_id, block_id, not restore)
+        self.rebuild(self.strategy)
+        return f"{what} {'restored' if restore else 'retracted'}"
+
+    # ------------------------------------------------------------------ views
+    def history(self) -> list[DemonstrationView]:
+        """Every stored demonstration with its placements: retracted, suspected (with the
+        suggestion and confidence), and the instructor's answer about it."""
+        retracted = self.store.retracted()
+        suspects = {(s.demonstration_id, s.block_id): s
+                    for s in (self.update.suspects if self.update else ())}
+        answered = {(a.demonstration_id, a.block_id): a.answer
+                    for a in self.store.answers() if a.kind == PLACEMENT}
+        out = []
+        for d in self.store:
+            whole = (d.demonstration_id, "") in retracted
+            placements = []
+            for block, place in _placements(d):
+                key = (d.demonstration_id, block)
+                s = suspects.get(key)
+                placements.append(PlacementView(
+                    block, place, whole or key in retracted, s is not None,
+                    s.suggested_place_id if s else "", s.confidence if s else 0.0,
+                    answered.get(key, "")))
+            out.append(DemonstrationView(d.demonstration_id, d.instructor, d.scene_id, whole,
+                                         tuple(placements)))
+        return out
+
+
+def _tell(learner: IncrementalLearner, a: StoredAnswer) -> Update | None:
+    """Give ``learner`` a stored answer it can use (None when it cannot)."""
+    if a.answer == "skip":
+        return None
+    if a.kind == FEATURE and learner.strategy.takes_feature_answers:
+        return learner.tell(a.feature, a.answer == "yes")
+    if (a.kind == PLACEMENT and learner.strategy.takes_placement_answers
+            and learner.data.unit_of(a.demonstration_id, a.block_id) is not None):
+        return learner.tell_placement(a.demonstration_id, a.block_id, a.answer == "mistake")
+    return None
+
+
+def _placements(d: StoredDemonstration) -> list[tuple[str, str]]:
+    """(block id, the place it was put on) of every block of ``d``, in order."""
+    if d.blocks is None:
+        return []
+    put: dict[str, str] = {}
+    for i, block in enumerate(d.blocks):
+        put.setdefault(block, "")
+        if d.labels[i] == 1 and d.places is not None:
+            put[block] = d.places[i]
+    return list(put.items())
+
+
+def _without_retracted(d: StoredDemonstration, retracted: set[tuple[str, str]]):
+    """(rows, labels, blocks, places) of ``d`` without its retracted placements; None
+    when nothing of it is left."""
+    if (d.demonstration_id, "") in retracted:
+        return None
+    keep = [i for i in range(len(d.rows))
+            if d.blocks is None or (d.demonstration_id, d.blocks[i]) not in retracted]
+    if not keep:
+        return None
+    pick = lambda seq: None if seq is None else [seq[i] for i in keep]  # noqa: E731
+    return [d.rows[i] for i in keep], [d.labels[i] for i in keep], pick(d.blocks), pick(d.places)
