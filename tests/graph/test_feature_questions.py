@@ -21,11 +21,11 @@ def _pbd(*args):
 def test_questions_are_asked_answered_used_and_replayed(spawn, graph_client, tmp_path):
     from pbd_tools import graph
     from pbd_tools.qos import profile
-    from pbd_msgs.msg import FeatureQuestion
+    from pbd_msgs.msg import Question
 
     questions: list = []
-    graph_client.node.create_subscription(FeatureQuestion, graph.FEATURE_QUESTION.path,
-                                          questions.append, profile(graph.FEATURE_QUESTION, 10))
+    graph_client.node.create_subscription(Question, graph.QUESTION.path,
+                                          questions.append, profile(graph.QUESTION, 10))
     db = tmp_path / "demos.sqlite3"
     learner = spawn(node_command("pbd_learner", "learner", database=db, fresh_start=True,
                                  strategy="exact", ask_features=True))
@@ -73,12 +73,12 @@ def _asking_graph(spawn, graph_client, tmp_path, **learner_params):
     seen. Models and executions seen before are forgotten (earlier tests' nodes)."""
     from pbd_tools import graph
     from pbd_tools.qos import profile
-    from pbd_msgs.msg import FeatureQuestion
+    from pbd_msgs.msg import Question
 
     del graph_client.models[:], graph_client.executions[:]
     questions: list = []
-    graph_client.node.create_subscription(FeatureQuestion, graph.FEATURE_QUESTION.path,
-                                          questions.append, profile(graph.FEATURE_QUESTION, 10))
+    graph_client.node.create_subscription(Question, graph.QUESTION.path,
+                                          questions.append, profile(graph.QUESTION, 10))
     world = spawn(node_command("pbd_sim", "world"))
     executor = spawn(node_command("pbd_sim", "executor"))
     learner = spawn(node_command("pbd_learner", "learner", database=tmp_path / "demos.sqlite3",

@@ -46,7 +46,7 @@ def test_instructor_answers_truthfully_and_each_demonstration_is_executed_once(
     # demonstration (they are printed before the demonstration's line).
     lines = [line for line in out.splitlines()
              if line.startswith(("question-", "demonstration "))]
-    asked = [re.fullmatch(r"(question-\d{3}): does (\S+) matter\? (yes|no)", line)
+    asked = [re.fullmatch(r"(question-\d{3}): Does (\S+) matter\? (yes|no)", line)
              for line in lines if line.startswith("question-")]
     assert asked and all(asked), lines
     asked = [(m[1], m[2], m[3] == "yes") for m in asked]
@@ -60,7 +60,7 @@ def test_instructor_answers_truthfully_and_each_demonstration_is_executed_once(
 
     # The learner asked exactly these questions and took these answers.
     for qid, feature, said_yes in asked:
-        learner.wait_for_output(f"asking {qid}: does {feature} matter?")
+        learner.wait_for_output(f"asking {qid}: Does {feature} matter?")
         learner.wait_for_output(f"{feature} {'matters' if said_yes else 'does not matter'}: subset")
 
     # One execution per demonstration, none of a model that waited for an answer.

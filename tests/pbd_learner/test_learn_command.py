@@ -31,7 +31,7 @@ def test_one_json_line_per_demonstration():
     assert code == 0 and err == ""
     assert [o["demonstration"] for o in out] == [1, 2]
     assert list(out[0]) == ["demonstration", "subset", "train_accuracy", "test_accuracy",
-                            "converged", "steps", "alternatives"]
+                            "converged", "steps", "alternatives", "suspects"]
     assert out[0]["alternatives"] == []      # the paper's strategy reports none
     assert out[0]["test_accuracy"] is None and out[1]["test_accuracy"] == 1.0
     assert set(out[1]["subset"]) == {"a", "b"} and out[1]["converged"] is True

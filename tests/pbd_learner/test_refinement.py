@@ -68,7 +68,8 @@ def test_converges_on_the_equality_rule_and_to_dict_is_the_json_line():
     assert updates[-1].converged and {"a", "b"} <= set(updates[-1].subset)
     d = updates[-1].to_dict()
     assert list(d) == ["demonstration", "subset", "train_accuracy", "test_accuracy",
-                       "converged", "steps", "alternatives"]
+                       "converged", "steps", "alternatives", "suspects"]
+    assert d["suspects"] == []   # paper suspects nothing
     assert set(d["steps"][0]) == {"phase", "action", "feature", "criterion", "score", "reason"}
     assert updates[0].to_dict()["test_accuracy"] is None
 

@@ -2,7 +2,7 @@
 import subprocess
 from pathlib import Path
 
-from pbd_msgs.msg import FeatureSubset, TaskModel
+from pbd_msgs.msg import FeatureSubset, Suspect, TaskModel
 
 from pbd_learner.commands.subset import format_subset
 
@@ -30,7 +30,8 @@ def test_format_subset_lists_what_the_learner_holds():
         "demonstrations:  3\n"
         "converged:       no\n"
         "alternatives:    1 other subset of the same size fits every demonstration\n"
-        "  - object.shape, place.shape\n")
+        "  - object.shape, place.shape\n"
+        "suspects:        none\n")
     assert format_subset(_model()) == expected
 
 
@@ -49,6 +50,18 @@ def test_format_subset_of_a_first_model():
     assert "subset:          a\n" in text  # no scores: names only
     assert "test accuracy:   n/a (first demonstration)" in text
     assert "alternatives:    none" in text
+
+
+def test_format_subset_lists_the_suspected_placements():
+    model = _model()
+    model.suspects = [Suspect(demonstration_id="demo-7", block_id="b0", place_id="p2",
+                              suggested_place_id="p1", confidence=0.97),
+                      Suspect(demonstration_id="demo-9", block_id="b3", place_id="p0",
+                              confidence=0.5)]
+    text = format_subset(model)
+    assert ("suspects:        2 placements believed to be mistakes (pbd demos lists them)\n"
+            "  - demo-7: b0 on p2, evidence says p1 (confidence 0.97)\n"
+            "  - demo-9: b3 on p0 (confidence 0.50)\n") in text
 
 
 def test_format_subset_names_the_open_question():

@@ -25,6 +25,7 @@ setup(
             'learn = pbd_learner.commands.learn',
             'answer = pbd_learner.commands.answer',
             'subset = pbd_learner.commands.subset',
+            'demos = pbd_learner.commands.demos',
         ],
     },
 )

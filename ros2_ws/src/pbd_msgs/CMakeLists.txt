@@ -20,8 +20,13 @@ set(msg_files
   "msg/TaskModel.msg"
   "msg/ExecutedPlacement.msg"
   "msg/ExecutionReport.msg"
+  "msg/Correction.msg"
   "msg/Judgment.msg"
-  "msg/FeatureQuestion.msg"
+  "msg/Question.msg"
+  "msg/Suspect.msg"
+  "msg/PlacementRecord.msg"
+  "msg/DemonstrationRecord.msg"
+  "msg/DemonstrationHistory.msg"
   "msg/NodeStatus.msg"
 )
 set(srv_files
@@ -29,7 +34,8 @@ set(srv_files
   "srv/PlaceBlock.srv"
   "srv/FinishDemonstration.srv"
   "srv/Judge.srv"
-  "srv/AnswerFeatureQuestion.srv"
+  "srv/AnswerQuestion.srv"
+  "srv/RetractDemonstration.srv"
 )
 
 rosidl_generate_interfaces(${PROJECT_NAME}

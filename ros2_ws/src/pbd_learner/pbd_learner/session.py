@@ -161,14 +161,21 @@ class LearningSession:
         return update, what
 
     def retract(self, demonstration_id: str, block_id: str = "", *,
-                restore: bool = False) -> str:
+                restore: bool = False) -> tuple[bool, str]:
         """Retract a demonstration (``block_id`` "") or one placement of it, or restore
-        it; the store keeps the record and the learner is rebuilt. RetractionError
-        (nothing changed) for an unknown id or block, a retraction of what is retracted
-        already, or a restoration of what was never retracted."""
+        it; the store keeps the record and the learner is rebuilt. Returns (changed, a
+        sentence saying what happened).
+
+        Idempotent: retracting what is retracted already (or a placement of a retracted
+        demonstration), or restoring what was restored already, changes nothing and says
+        so (``changed`` False). RetractionError (nothing changed) for an unknown id or
+        block, and for restoring what was never retracted."""
         stored = next((d for d in self.store if d.demonstration_id == demonstration_id), None)
         if stored is None:
-            raise RetractionError(f"unknown demonstration {demonstration_id!r}")
+            known = [d.demonstration_id for d in self.store]
+            raise RetractionError(f"unknown demonstration {demonstration_id!r} ("
+                                  + (f"{len(known)} stored: pbd demos lists them)" if known
+                                     else "none stored)"))
         blocks = set(stored.blocks or ())
         if block_id and block_id not in blocks:
             raise RetractionError(f"demonstration {demonstration_id} has no block "
@@ -177,15 +184,20 @@ class LearningSession:
         now = self.store.retracted()
         if restore:
             if (demonstration_id, block_id) not in now:
-                raise RetractionError(f"{what} is not retracted: nothing to restore")
+                ever = any((r.demonstration_id, r.block_id) == (demonstration_id, block_id)
+                           for r in self.store.retractions())
+                if not ever:
+                    raise RetractionError(f"{what} was never retracted: nothing to restore")
+                return False, f"{what} is restored already: nothing changed"
         else:
             if (demonstration_id, block_id) in now:
-                raise RetractionError(f"{what} is already retracted: nothing changed")
+                return False, f"{what} is retracted already: nothing changed"
             if block_id and (demonstration_id, "") in now:
-                raise RetractionError(f"the whole of {demonstration_id} is retracted already")
+                return False, (f"the whole of {demonstration_id} is retracted already: "
+                               "nothing changed")
         self.store.add_retraction(demonstration_id, block_id, not restore)
         self.rebuild(self.strategy)
-        return f"{what} {'restored' if restore else 'retracted'}"
+        return True, f"{what} {'restored' if restore else 'retracted'}"
 
     # ------------------------------------------------------------------ views
     def history(self) -> list[DemonstrationView]:

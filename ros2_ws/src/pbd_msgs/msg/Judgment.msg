@@ -3,3 +3,4 @@ std_msgs/Header header
 string execution_id
 bool correct
 string comment
+Correction[] corrections     # where the misplaced blocks belong (learnt from)

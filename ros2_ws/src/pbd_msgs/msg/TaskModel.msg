@@ -1,10 +1,10 @@
 # The promising feature subset and the task model built on it (latched on ~/model).
 std_msgs/Header header
 uint32 revision              # increases with every published model
-string strategy              # "paper", "exact", "jmi", ...
+string strategy              # "paper", "jmi", "exact", "robust"
 string[] subset              # the promising feature subset
 float64[] scores             # one per subset entry: the score it was selected with
-float64 train_accuracy       # on all demonstrations so far, 0..1
+float64 train_accuracy       # on the placements the model believes (all but suspects), 0..1
 bool has_test_accuracy       # false for the first demonstration
 float64 test_accuracy        # previous model on the newest demonstration, 0..1
 uint32 demonstrations        # demonstrations seen (each counted once)
@@ -12,7 +12,8 @@ bool converged               # train and test accuracy both 1.0
 DecisionNode[] tree          # the classifier over `subset`; empty when no model yet
 LearningStep[] steps         # what the last update did
 FeatureSubset[] alternatives # other subsets of the same size consistent with every demonstration
+Suspect[] suspects           # placements believed to be mistakes, most confident first
 string last_demonstration_id
-# The id of the FeatureQuestion the learner waits on with this model ("": none open);
+# The id of the Question the learner waits on with this model ("": none open);
 # the executor acts only on a model with no open question.
 string open_question_id

@@ -5,11 +5,17 @@
     task: task1
     gui: false
 
+/pbd/observer:
+  ros__parameters:
+    misread_rate: 0.0
+    seed: 0
+
 /pbd/learner:
   ros__parameters:
     strategy: paper
     database: ~/.ros/pbd/learner.sqlite3
     fresh_start: false
+    ask_suspects: true
     ask_features: false
     max_questions: 2
 
@@ -35,5 +41,8 @@
     use_arm: false
     follow_proposals: false
     answer_questions: false
+    mistakes: 0
+    mistake_rate: 0.0
+    corrections: false
     stop_when: converged
     step_timeout: 120.0

@@ -8,8 +8,10 @@ launch:
 - arg: {name: task, default: task1, description: "matching rule the world samples scenes for",
          choice: [{value: task1}, {value: task2}, {value: task3}, {value: task4}, {value: task5}]}
 - arg: {name: strategy, default: paper, description: "learning strategy",
-         choice: [{value: paper}, {value: jmi}, {value: exact}]}
+         choice: [{value: paper}, {value: jmi}, {value: exact}, {value: robust}]}
 - arg: {name: ask_features, default: "false", description: "the robot asks whether a feature matters (strategy exact) and acts after the answer (pbd answer)",
+         choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: ask_suspects, default: "true", description: "the robot asks whether a suspected placement was a mistake (strategy robust)",
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: max_questions, default: "2", description: "the robot asks at most this many questions after each demonstration"}
 - arg: {name: port, default: "8080", description: "HTTP port of the console on 127.0.0.1 (0: a free one)"}
@@ -49,6 +51,7 @@ launch:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: strategy, value: $(var strategy)}
     - {name: ask_features, value: $(var ask_features)}
+    - {name: ask_suspects, value: $(var ask_suspects)}
     - {name: max_questions, value: $(var max_questions)}
     - {name: database, value: $(var database)}
     - {name: fresh_start, value: $(var fresh_start)}

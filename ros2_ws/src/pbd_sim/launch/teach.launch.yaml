@@ -8,11 +8,17 @@ launch:
 - arg: {name: task, default: task1, description: "hidden matching rule",
          choice: [{value: task1}, {value: task2}, {value: task3}, {value: task4}, {value: task5}]}
 - arg: {name: strategy, default: paper, description: "learning strategy",
-         choice: [{value: paper}, {value: jmi}, {value: exact}]}
+         choice: [{value: paper}, {value: jmi}, {value: exact}, {value: robust}]}
 - arg: {name: ask_features, default: "false", description: "the robot asks whether a feature matters (strategy exact)",
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: max_questions, default: "2", description: "the robot asks at most this many questions after each demonstration"}
-- arg: {name: answer_questions, default: "false", description: "the instructor answers the robot's feature questions truthfully",
+- arg: {name: answer_questions, default: "false", description: "the instructor answers the robot's questions truthfully",
+         choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: ask_suspects, default: "true", description: "the robot asks whether a suspected placement was a mistake (strategy robust)",
+         choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: mistakes, default: "0", description: "the instructor puts this many blocks on a wrong place, among the first 12 demonstrations"}
+- arg: {name: mistake_rate, default: "0.0", description: "the instructor puts each block on a wrong place with this probability"}
+- arg: {name: corrections, default: "false", description: "after a wrong execution the instructor says where the misplaced blocks belong",
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: instructor, default: random, description: "which scenes the instructor shows",
          choice: [{value: random}, {value: deliberate}]}
@@ -58,6 +64,7 @@ launch:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: strategy, value: $(var strategy)}
     - {name: ask_features, value: $(var ask_features)}
+    - {name: ask_suspects, value: $(var ask_suspects)}
     - {name: max_questions, value: $(var max_questions)}
     - {name: database, value: $(var database)}
     - {name: fresh_start, value: $(var fresh_start)}
@@ -96,3 +103,6 @@ launch:
     - {name: max_demonstrations, value: $(var max_demonstrations)}
     - {name: follow_proposals, value: $(var follow_proposals)}
     - {name: answer_questions, value: $(var answer_questions)}
+    - {name: mistakes, value: $(var mistakes)}
+    - {name: mistake_rate, value: $(var mistake_rate)}
+    - {name: corrections, value: $(var corrections)}

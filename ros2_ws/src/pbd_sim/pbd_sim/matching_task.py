@@ -431,6 +431,39 @@ def demonstration_record(scene: Scene, rule: MatchingRule,
             "blocks": [r[0] for r in rows], "places": [r[1] for r in rows]}
 
 
+def correction_record(scene: Scene, corrections: Mapping[str, tuple[str, str | None]],
+                      demonstration_id: str) -> dict:
+    """A correction of the robot's execution as a partial demonstration record.
+
+    ``corrections`` maps a block id to (the place it belongs on, the place the robot put
+    it on or None): the right place is a positive instance, the robot's a negative (the
+    block's other places say nothing: the instructor did not judge them). ValueError
+    names an unknown block or place, or a "correction" to where the robot put it.
+    """
+    _check_block_ids(scene, corrections)
+    place_ids = {q.id for q in scene.places}
+    rows, labels, blocks, places = [], [], [], []
+    for block_id, (right, robot) in corrections.items():
+        for pid in (right, robot):
+            if pid is not None and pid not in place_ids:
+                raise ValueError(f"scene {scene.scene_id!r} has no place {pid!r}")
+        if right == robot:
+            raise ValueError(f"{block_id} is on {right} already: that corrects nothing")
+        block = scene.block(block_id)
+        for pid, label in ((right, 1), (robot, 0)):
+            if pid is None:
+                continue
+            place = scene.place(pid)
+            rows.append([block.attributes[a] for a in ATTRIBUTES]
+                        + [place.attributes[a] for a in ATTRIBUTES])
+            labels.append(label)
+            blocks.append(block_id)
+            places.append(pid)
+    return {"demonstration_id": demonstration_id, "scene_id": scene.scene_id,
+            "features": list(FEATURE_NAMES), "instances": rows, "labels": labels,
+            "blocks": blocks, "places": places}
+
+
 def judge(scene: Scene, rule: MatchingRule, final_places: Mapping[str, str | None]
           ) -> list[tuple[str, bool, str]]:
     """The instructor's judgment, block by block, in scene order.

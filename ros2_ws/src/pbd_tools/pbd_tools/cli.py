@@ -21,6 +21,8 @@ import os
 import sys
 from importlib.metadata import EntryPoint, entry_points
 
+from .usage import UsageError
+
 ENTRY_POINT_GROUP = "pbd.commands"
 DESCRIPTION = ("Teach a robot a pick-and-place task by demonstration, "
                "and inspect the ROS 2 graph that learns it.")
@@ -85,9 +87,14 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as err:  # a broken plug-in must say so, not take the tool down
         print(f"pbd: command {name!r} could not be loaded: {err}", file=sys.stderr)
         return 2
-    args = command_parser(name, module).parse_args(argv[1:])
+    parser = command_parser(name, module)
+    args = parser.parse_args(argv[1:])
     try:
         return int(module.main(args) or 0)
+    except UsageError as err:
+        # Arguments argparse accepted but that do not make sense together: refused the
+        # way argparse refuses (usage line, message, exit status 2).
+        parser.error(str(err))
     except KeyboardInterrupt:
         return 130
     except BrokenPipeError:

@@ -72,14 +72,16 @@ SCENE_IMAGE = Topic("scene_image", "sensor_msgs/msg/Image", LATCHED, 1, "world",
 PLACEMENTS = Topic("placements", "pbd_msgs/msg/Placement", EVENTS, 50, "world",
                    "every placement attempt, by the instructor or the robot")
 DEMONSTRATIONS = Topic("demonstrations", "pbd_msgs/msg/Demonstration", LATCHED,
-                       DEMONSTRATION_HISTORY, "observer",
-                       "finished demonstrations: one positive and one negative instance per "
-                       "other place for every block")
+                       DEMONSTRATION_HISTORY, "observer, executor",
+                       "finished demonstrations (one positive and one negative instance per "
+                       "other place for every block), and corrections of executions")
 MODEL = Topic("model", "pbd_msgs/msg/TaskModel", LATCHED, 1, "learner",
-              "the promising subset, its decision tree, accuracies, step log, alternatives "
-              "and the open question's id")
-FEATURE_QUESTION = Topic("feature_question", "pbd_msgs/msg/FeatureQuestion", LATCHED, 1,
-                         "learner", "the robot's open question (empty id: none)")
+              "the promising subset, its decision tree, accuracies, step log, alternatives, "
+              "suspected placements and the open question's id")
+QUESTION = Topic("question", "pbd_msgs/msg/Question", LATCHED, 1, "learner",
+                 "the robot's open question about a placement or a feature (empty id: none)")
+HISTORY = Topic("history", "pbd_msgs/msg/DemonstrationHistory", LATCHED, 1, "learner",
+                "every stored demonstration, its placements retracted, suspected or answered")
 EXECUTIONS = Topic("executions", "pbd_msgs/msg/ExecutionReport", LATCHED, 1, "executor",
                    "the robot's last execution: which block went where, with confidence")
 JUDGMENTS = Topic("judgments", "pbd_msgs/msg/Judgment", LATCHED, 50, "executor",
@@ -90,10 +92,13 @@ STATUS = Topic("status", "pbd_msgs/msg/NodeStatus", LATCHED, 20,
                "learner, executor, proposer", "what each node accepted or refused, and why")
 
 JUDGE = Service("judge", "pbd_msgs/srv/Judge", "executor",
-                "the instructor's verdict on an execution, once per execution")
-ANSWER_FEATURE_QUESTION = Service("answer_feature_question",
-                                  "pbd_msgs/srv/AnswerFeatureQuestion", "learner",
-                                  "answer the open question: does the feature matter?")
+                "the instructor's verdict on an execution, once per execution, with "
+                "corrections of misplaced blocks")
+ANSWER_QUESTION = Service("answer_question", "pbd_msgs/srv/AnswerQuestion", "learner",
+                          "answer the open question (yes/no/skip, mistake/intended/skip)")
+RETRACT_DEMONSTRATION = Service("retract_demonstration", "pbd_msgs/srv/RetractDemonstration",
+                                "learner", "take a demonstration or one placement back, or "
+                                "restore it")
 WORLD_RESET = Service("world/reset_scene", "pbd_msgs/srv/ResetScene", "world",
                       "load a scene sampled from a seed, or a given one", node="world")
 WORLD_PLACE = Service("world/place_block", "pbd_msgs/srv/PlaceBlock", "world",
@@ -102,6 +107,6 @@ OBSERVER_FINISH = Service("observer/finish", "pbd_msgs/srv/FinishDemonstration",
                           "the finish button: publish the demonstration", node="observer")
 
 TOPICS: tuple[Topic, ...] = (SCENE, SCENE_IMAGE, PLACEMENTS, DEMONSTRATIONS, MODEL,
-                             FEATURE_QUESTION, EXECUTIONS, JUDGMENTS, PROPOSAL, STATUS)
-SERVICES: tuple[Service, ...] = (JUDGE, ANSWER_FEATURE_QUESTION, WORLD_RESET, WORLD_PLACE,
-                                 OBSERVER_FINISH)
+                             QUESTION, HISTORY, EXECUTIONS, JUDGMENTS, PROPOSAL, STATUS)
+SERVICES: tuple[Service, ...] = (JUDGE, ANSWER_QUESTION, RETRACT_DEMONSTRATION, WORLD_RESET,
+                                 WORLD_PLACE, OBSERVER_FINISH)

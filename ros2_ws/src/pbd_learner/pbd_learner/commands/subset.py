@@ -2,8 +2,9 @@
 
 Reads the latched TaskModel (transient_local, so the latest model arrives at once)
 and prints the subset, train and test accuracy, the number of demonstrations, whether
-the learner converged, its strategy, the alternative subsets if any, and the feature
-question the learner waits on before the robot acts, if one is open.
+the learner converged, its strategy, the alternative subsets if any, the placements it
+believes were mistakes (``robust``), and the question the learner waits on before the
+robot acts, if one is open.
 """
 from __future__ import annotations
 
@@ -52,6 +53,16 @@ def format_subset(model, max_alternatives: int = 0) -> str:
             lines.append(f"  ... and {len(model.alternatives) - len(shown)} more (--alternatives 0 lists all)")
     else:
         lines.append("alternatives:    none")
+    if model.suspects:
+        lines.append(f"suspects:        {len(model.suspects)} placement"
+                     f"{'s' if len(model.suspects) > 1 else ''} believed to be mistakes "
+                     f"(pbd demos lists them)")
+        for s in model.suspects:
+            towards = f", evidence says {s.suggested_place_id}" if s.suggested_place_id else ""
+            lines.append(f"  - {s.demonstration_id}: {s.block_id} on {s.place_id}{towards} "
+                         f"(confidence {s.confidence:.2f})")
+    else:
+        lines.append("suspects:        none")
     if model.open_question_id:
         lines.append(f"open question:   {model.open_question_id} (the robot acts after the "
                      f"answer: pbd answer)")

@@ -3,10 +3,14 @@
 A thin adapter over :class:`pbd_learner.session.LearningSession`. Subscribes
 ``demonstrations`` (latched history, so a restarted learner is re-sent what it missed),
 stores each accepted demonstration in SQLite before publishing, and publishes the
-promising subset and its decision tree on ``model`` (latched). On start it replays the
-stored demonstrations and republishes the same model. Rejected input (a malformed
-demonstration, an answer to a question that is not open) is logged, reported on
-``status`` and changes nothing.
+promising subset, its decision tree and the suspected placements on ``model``
+(latched), the open question on ``question``, and the stored demonstrations on
+``history``. Serves ``answer_question`` and ``retract_demonstration`` (take a
+demonstration, or one placement, back; or restore it: a stored record, the model is
+relearnt). On start it replays the store and republishes the same model. Rejected input
+(a malformed demonstration, an answer to a question that is not open, a retraction of
+something unknown) is refused with the reason, logged, reported on ``status`` and
+changes nothing.
 
 Parameters
 ----------
@@ -17,27 +21,29 @@ database : str, default "~/.ros/pbd/learner.sqlite3"
     Where accepted demonstrations are kept; ":memory:" keeps nothing across restarts.
 fresh_start : bool, default False
     Forget the stored demonstrations when the node starts (a new teaching session).
+ask_suspects : bool, default True
+    Ask about the most confident suspected placement ("you put b0 on p2; everything
+    else says p1. Was that a mistake?"; strategies that suspect placements: ``robust``).
 ask_features : bool, default False
-    While the demonstrations leave several subsets possible (strategies that report
-    ``alternatives`` and take answers: ``exact``), ask the instructor on
-    ``feature_question`` whether the feature that splits them most evenly matters
-    (:mod:`pbd_learner.questions`); the answer, given through
-    ``answer_feature_question`` (``pbd answer``, or the scripted instructor with
-    ``answer_questions:=true``), is used at once and stored with the demonstrations. An
-    empty question means none is open. Turning it off withdraws an open question (the
-    model is republished with none open, so the executor acts).
+    While several subsets fit every demonstration (``exact``, ``robust``), ask whether the
+    feature that splits them most evenly matters.
 max_questions : int, default 2
     At most this many questions after each demonstration (0 asks none).
 
-Feature questions and the model
--------------------------------
+The questions (:mod:`pbd_learner.questions`) are answered through ``answer_question``
+(``pbd answer``, the console's buttons, or the scripted instructor with
+``answer_questions:=true``); the answer is used at once and stored with the
+demonstrations. An empty question means none is open; turning asking off withdraws an
+open question (the model is republished with none open, so the executor acts).
+
+The robot asks before it acts
+-----------------------------
 The question is decided *before* the model is published, and the model carries its id
 (``TaskModel.open_question_id``; empty: none open), so a reader of ``model`` alone knows
-whether the learner still waits for an answer: the robot asks before it acts, and the
-executor executes only a model with no open question. An accepted answer publishes a
-new model revision for the same demonstration (same ``last_demonstration_id``) that
-carries the next question or none. The question is published on ``feature_question``
-before the model that names it.
+whether the learner still waits for an answer: the executor executes only a model with no
+open question. An accepted answer publishes a new model revision for the same
+demonstration (same ``last_demonstration_id``) that carries the next question or none.
+The question is published on ``question`` before the model that names it.
 """
 from __future__ import annotations
 
@@ -46,8 +52,9 @@ import sys
 from rclpy.node import Node
 from std_msgs.msg import Header
 
-from pbd_msgs.msg import Demonstration, FeatureQuestion, NodeStatus, TaskModel
-from pbd_msgs.srv import AnswerFeatureQuestion
+from pbd_msgs.msg import (Demonstration, DemonstrationHistory, NodeStatus,
+                          Question as QuestionMsg, TaskModel)
+from pbd_msgs.srv import AnswerQuestion, RetractDemonstration
 from pbd_tools import graph
 from pbd_tools.parameters import Param, declare_parameters
 from pbd_tools.qos import profile
@@ -56,17 +63,19 @@ from pbd_tools.spin import spin_node
 from ..dataset import DatasetError
 from ..demonstration_store import DemonstrationStore
 from ..questions import QuestionPolicy
-from ..session import LearningSession, QuestionError
+from ..session import LearningSession, QuestionError, RetractionError
 from ..strategies import available_strategies
-from .conversions import demonstration_arrays, update_to_msg
+from .conversions import (demonstration_arrays, demonstration_placements, history_to_msg,
+                          question_to_msg, update_to_msg)
 
 PARAMETERS = (
     Param("strategy", "paper", "refinement strategy", choices=available_strategies),
     Param("database", "~/.ros/pbd/learner.sqlite3",
           "SQLite file of accepted demonstrations (':memory:' for none)", read_only=True),
     Param("fresh_start", False, "forget the stored demonstrations on start", read_only=True),
+    Param("ask_suspects", True, "ask whether a suspected placement was a mistake"),
     Param("ask_features", False, "ask whether a feature matters while several subsets fit"),
-    Param("max_questions", 2, "at most this many feature questions after each demonstration",
+    Param("max_questions", 2, "at most this many questions after each demonstration",
           minimum=0, maximum=1000),
 )
 
@@ -76,44 +85,50 @@ class LearnerNode(Node):
     def __init__(self, **kwargs):
         super().__init__("learner", **kwargs)
         self.model_pub = self.create_publisher(TaskModel, graph.MODEL.name, profile(graph.MODEL))
-        self.question_pub = self.create_publisher(FeatureQuestion, graph.FEATURE_QUESTION.name,
-                                                  profile(graph.FEATURE_QUESTION))
+        self.question_pub = self.create_publisher(QuestionMsg, graph.QUESTION.name,
+                                                  profile(graph.QUESTION))
+        self.history_pub = self.create_publisher(DemonstrationHistory, graph.HISTORY.name,
+                                                 profile(graph.HISTORY))
         self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name, profile(graph.STATUS))
         p = declare_parameters(self, PARAMETERS, on_change=self._on_parameters,
                                report=lambda text: self._report(NodeStatus.ERROR, "", text))
-        self.published_question: FeatureQuestion | None = None
+        self.published_question: QuestionMsg | None = None
         self.revision = 0
 
         self.store = DemonstrationStore(p["database"])
         if p["fresh_start"]:
             self.store.clear()
         self.session = LearningSession(self.store, p["strategy"], self._policy())
+        self._publish()     # the restored model (if any), its question (or none), the history
         if self.session.update is not None:
-            self._publish()
             self._report(NodeStatus.OK, self.session.last_demonstration_id,
                          f"restored {len(self.store)} demonstrations: subset "
                          f"{list(self.session.update.subset)}")
-        else:   # no model yet: say that no question is open
-            self._offer_question()
 
         self.create_subscription(Demonstration, graph.DEMONSTRATIONS.name, self._on_demonstration,
                                  profile(graph.DEMONSTRATIONS))
-        self.create_service(AnswerFeatureQuestion, graph.ANSWER_FEATURE_QUESTION.name,
-                            self._on_answer)
+        self.create_service(AnswerQuestion, graph.ANSWER_QUESTION.name, self._on_answer)
+        self.create_service(RetractDemonstration, graph.RETRACT_DEMONSTRATION.name,
+                            self._on_retract)
         self.get_logger().info(
             f"strategy '{p['strategy']}', {len(self.store)} stored demonstrations "
             f"({self.store.path})")
 
     def _policy(self) -> QuestionPolicy:
         return QuestionPolicy(ask_features=self.get_parameter("ask_features").value,
+                              ask_suspects=self.get_parameter("ask_suspects").value,
                               max_questions=self.get_parameter("max_questions").value)
 
     # ----------------------------------------------------------------- learning
     def _on_demonstration(self, msg: Demonstration) -> None:
         demo_id = msg.demonstration_id
         names, rows, labels = demonstration_arrays(msg)
+        blocks, places = demonstration_placements(msg)
         try:
-            update = self.session.add_demonstration(demo_id, names, rows, labels)
+            update = self.session.add_demonstration(demo_id, names, rows, labels,
+                                                    blocks=blocks, places=places,
+                                                    instructor=msg.instructor,
+                                                    scene_id=msg.scene_id)
         except DatasetError as err:
             self._report(NodeStatus.ERROR, demo_id,
                          f"demonstration {demo_id or '(no id)'} rejected: {err}")
@@ -129,46 +144,61 @@ class LearnerNode(Node):
 
     def _publish(self) -> None:
         """Publish the session's model carrying its open question (published first on
-        ``feature_question``)."""
+        ``question``), then the history it changed."""
         question_id = self._offer_question()
-        self.revision += 1
-        msg = update_to_msg(self.session.update, strategy=self.session.strategy,
-                            revision=self.revision,
-                            last_demonstration_id=self.session.last_demonstration_id)
-        msg.open_question_id = question_id
-        msg.header = Header(stamp=self.get_clock().now().to_msg())
-        self.model_pub.publish(msg)
+        if self.session.update is not None:
+            self.revision += 1
+            msg = update_to_msg(self.session.update, strategy=self.session.strategy,
+                                revision=self.revision,
+                                last_demonstration_id=self.session.last_demonstration_id)
+            msg.open_question_id = question_id
+            msg.header = Header(stamp=self.get_clock().now().to_msg())
+            self.model_pub.publish(msg)
+        self._publish_history()
 
-    # ---------------------------------------------------------- feature questions
+    def _publish_history(self) -> None:
+        msg = history_to_msg(self.session.history())
+        msg.header = Header(stamp=self.get_clock().now().to_msg())
+        self.history_pub.publish(msg)
+
+    # ---------------------------------------------------------------- questions
     def _offer_question(self) -> str:
         """Publish the session's open question unless it already is the published one;
         return its id ("" for none)."""
-        q = self.session.question
-        msg = (FeatureQuestion(question_id=q.question_id, feature=q.feature, reason=q.reason)
-               if q is not None else FeatureQuestion(reason="no open question"))
+        msg = question_to_msg(self.session.question)
         shown = self.published_question
-        if shown is None or (shown.question_id, shown.feature) != (msg.question_id, msg.feature):
-            if q is not None:
-                self.get_logger().info(f"asking {q.question_id}: does {q.feature} matter?")
+        if shown is None or (shown.question_id, shown.text) != (msg.question_id, msg.text):
+            if msg.question_id:
+                self.get_logger().info(f"asking {msg.question_id}: {msg.text}")
             msg.header = Header(stamp=self.get_clock().now().to_msg())
             self.published_question = msg
             self.question_pub.publish(msg)
         return msg.question_id
 
     def _on_answer(self, request, response):
-        asked = self.session.question
         try:
-            update = self.session.answer(request.question_id, request.matters)
+            _, response.message = self.session.answer(request.question_id, request.answer)
         except (QuestionError, ValueError) as err:
             response.accepted, response.message = False, str(err)
+            self._report(NodeStatus.WARN, request.question_id, f"answer refused: {err}")
             return response
-        feature = asked.feature
         self._publish()   # the next revision, with the next question or none
         response.accepted = True
-        response.message = (f"{feature} {'matters' if request.matters else 'does not matter'}"
-                            f": subset [{', '.join(update.subset)}], {len(update.alternatives)} "
-                            f"alternatives left")
         self._report(NodeStatus.OK, request.question_id, response.message)
+        return response
+
+    def _on_retract(self, request, response):
+        try:
+            changed, response.message = self.session.retract(
+                request.demonstration_id, request.block_id, restore=request.restore)
+        except RetractionError as err:
+            response.accepted, response.message = False, str(err)
+            self._report(NodeStatus.WARN, request.demonstration_id, f"refused: {err}")
+            return response
+        if changed:
+            self._publish()   # the model relearnt without (or with) it, and the history
+        response.accepted = True
+        self._report(NodeStatus.OK, request.demonstration_id, response.message)
         return response
 
     # --------------------------------------------------------------- parameters
@@ -178,17 +208,13 @@ class LearnerNode(Node):
         if "strategy" in names:
             strategy = self.get_parameter("strategy").value
             self.session.rebuild(strategy)
-            if self.session.update is not None:
-                self._publish()
+            self._publish()
             self._report(NodeStatus.OK, "", f"strategy set to '{strategy}'")
-        if names & {"ask_features", "max_questions"}:
+        if names & {"ask_features", "ask_suspects", "max_questions"}:
             # A question opened or withdrawn is a new model revision (the model says
             # whether a question is open), so the executor acts on a withdrawn one at once.
             if self.session.set_policy(self._policy()):
-                if self.session.update is not None:
-                    self._publish()
-                else:
-                    self._offer_question()
+                self._publish()
 
     def _report(self, level: int, subject: str, message: str) -> None:
         # One call site per severity: rclpy refuses a call site whose severity changes.

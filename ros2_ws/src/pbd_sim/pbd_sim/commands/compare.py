@@ -1,71 +1,129 @@
-"""Compare paper, jmi, exact and active teaching over many seeds and write a report.
+"""Compare the learners over many seeds (clean, or with the instructor's mistakes) and write a report.
 
     pbd compare --seeds 100 --out results/beyond
+    pbd compare --suite mistakes --seeds 100 --out results/mistakes
+    pbd compare --mistakes 1 --learner robust,cleanlab --seeds 20 --out /tmp/one
 
-Runs every learner of pbd_sim.experiments.beyond on the 5 tasks x --seeds seeds with the
-random instructor (active learners: scenes proposed by the robot from a pool), and writes
-beyond.json (every run and the summary), beyond.md (the table) and beyond.png (the
-exact-recovery curves and the distribution of demonstrations to the exact set) into --out.
+Without error options, runs every learner of pbd_sim.experiments.beyond on the 5 tasks x
+--seeds seeds with the random instructor (active learners: scenes proposed by the robot
+from a pool), and writes beyond.json (every run and the summary), beyond.md (the table)
+and beyond.png (the exact-recovery curves and the distribution of demonstrations to the
+exact set) into --out.
+
+With --mistakes N (N wrong placements among the first 12 demonstrations), --mistake-rate
+P (each placement wrong with probability P) or --misread-rate P (each attribute value
+read wrongly with probability P), runs the learners of pbd_sim.experiments.mistakes under
+that one error model; --suite mistakes runs its fixed conditions (clean, one mistake,
+rate 0.05, two misread rates) with the learners, the cleanlab peer and the corrections
+loop each is meant for. Both write mistakes.json (configuration, summary, every run),
+mistakes.md (the headline numbers with their targets, and the tables) and mistakes.png.
 Results depend only on the options, not on --jobs.
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import shlex
 import sys
 import time
 from pathlib import Path
 
 from .. import matching_task as mt
-from ..experiments import beyond
+from ..experiments import beyond, mistakes
+
+ERROR_OPTIONS = ("mistakes", "mistake_rate", "misread_rate")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", default="results/beyond", help="output folder")
+    parser.add_argument("--out", default=None,
+                        help="output folder (default results/beyond, or results/mistakes "
+                             "with errors)")
     parser.add_argument("--seeds", type=int, default=100, help="seeds per task (default 100)")
-    parser.add_argument("--demos", type=int, default=24,
-                        help="demonstrations per passive run (default 24)")
+    parser.add_argument("--suite", choices=("beyond", "mistakes"), default=None,
+                        help="beyond (the default without error options): clean teaching; "
+                             "mistakes: the conditions of the mistakes experiment")
+    parser.add_argument("--mistakes", type=int, default=None, metavar="N",
+                        help="N wrong placements at random among the first 12 "
+                             "demonstrations")
+    parser.add_argument("--mistake-rate", type=float, default=None, metavar="P",
+                        help="each placement wrong with probability P")
+    parser.add_argument("--misread-rate", type=float, default=None, metavar="P",
+                        help="each attribute value the observer reads is the other one "
+                             "with probability P")
+    parser.add_argument("--executions", type=int, default=40,
+                        help="executions per corrections / re-demonstration loop "
+                             "(default 40)")
+    parser.add_argument("--demos", type=int, default=None,
+                        help="demonstrations per passive run (default 24; --suite mistakes: "
+                             "each condition's own)")
     parser.add_argument("--active-demos", type=int, default=12,
                         help="demonstrations per active run (default 12)")
     parser.add_argument("--pool", type=int, default=32,
                         help="candidate scenes the robot chooses each proposal from (default 32)")
     parser.add_argument("--questions", type=int, default=2,
-                        help="feature questions per demonstration for exact+active+ask "
-                             "(default 2)")
+                        help="questions per demonstration for exact+active+ask and "
+                             "robust+ask (default 2)")
     parser.add_argument("--learner", action="append", dest="learners", metavar="NAME",
                         help="learner to run (repeatable or comma-separated; default all)")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
 
 
+def _fail(message: str) -> int:
+    print(f"pbd compare: {message}", file=sys.stderr)
+    return 2
+
+
+def _learners(args, known: tuple[str, ...]) -> tuple[str, ...]:
+    """The --learner names (default: all of ``known``)."""
+    return tuple(s for item in (args.learners or [",".join(known)])
+                 for s in item.split(",") if s)
+
+
+def _progress(t0: float):
+    """A progress callback: a line every 100 runs or minute, and at the end."""
+    last = [t0]
+
+    def progress(done, total):
+        now = time.perf_counter()
+        if done == total or done % 100 == 0 or now - last[0] >= 60:
+            last[0] = now
+            print(f"  {done}/{total} runs, {now - t0:.0f} s", file=sys.stderr, flush=True)
+    return progress
+
+
 def main(args: argparse.Namespace) -> int:
-    learners = tuple(s for item in (args.learners or [",".join(beyond.LEARNERS)])
-                     for s in item.split(",") if s)
+    errors = [n for n in ERROR_OPTIONS if getattr(args, n) is not None]
+    if args.suite is not None and errors:
+        return _fail(f"--{errors[0].replace('_', '-')} chooses one error model; "
+                     f"--suite {args.suite} runs its own conditions")
+    if args.suite == "mistakes" or errors:
+        return _mistakes(args)
+    return _beyond(args)
+
+
+def _beyond(args: argparse.Namespace) -> int:
+    """The clean comparison of pbd_sim.experiments.beyond."""
+    learners = _learners(args, beyond.LEARNERS)
     unknown = [s for s in learners if s not in beyond.LEARNERS]
     if unknown:
-        print(f"pbd compare: unknown learner {', '.join(unknown)}; choose from "
-              f"{', '.join(beyond.LEARNERS)}", file=sys.stderr)
-        return 2
+        return _fail(f"unknown learner {', '.join(unknown)}; choose from "
+                     f"{', '.join(beyond.LEARNERS)}")
+    args.demos = 24 if args.demos is None else args.demos
+    args.out = args.out or "results/beyond"
     for name in ("seeds", "demos", "active_demos", "pool"):
         if getattr(args, name) < 1:
-            print(f"pbd compare: --{name.replace('_', '-')} must be at least 1", file=sys.stderr)
-            return 2
+            return _fail(f"--{name.replace('_', '-')} must be at least 1")
     if args.questions < 0:
-        print("pbd compare: --questions cannot be negative", file=sys.stderr)
-        return 2
+        return _fail("--questions cannot be negative")
     command = (f"./pbd compare --seeds {args.seeds} --out {shlex.quote(args.out)} "
                f"--demos {args.demos} --active-demos {args.active_demos} --pool {args.pool} "
                f"--questions {args.questions} --learner {','.join(learners)}")
     tasks = tuple(mt.TASKS)
     t0 = time.perf_counter()
-
-    def progress(done, total):
-        if done == total or done % 100 == 0:
-            print(f"  {done}/{total} runs, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
-
     runs = beyond.run_all(args.seeds, tasks=tasks, n_demos=args.demos,
                           n_active=args.active_demos, pool=args.pool,
                           questions=args.questions, learners=learners,
-                          processes=max(1, args.jobs), progress=progress)
+                          processes=max(1, args.jobs), progress=_progress(t0))
     config = {"command": command, "seeds": args.seeds, "tasks": list(tasks),
               "demos": args.demos, "active_demos": args.active_demos, "pool": args.pool,
               "questions": args.questions, "learners": list(learners),
@@ -74,4 +132,74 @@ def main(args: argparse.Namespace) -> int:
     print((Path(args.out) / "beyond.md").read_text())
     print(f"wrote {args.out}/beyond.json, beyond.md, beyond.png "
           f"in {config['wall_seconds']} s")
+    return 0
+
+
+def _conditions(args: argparse.Namespace, learners: tuple[str, ...]):
+    """The conditions to run: the suite's (each with the chosen learners it runs), or the
+    one the error options describe."""
+    if args.suite == "mistakes":
+        out = []
+        for c in mistakes.SUITE:
+            mine = tuple(lr for lr in c.learners if lr in learners)
+            if mine:
+                out.append(dataclasses.replace(
+                    c, learners=mine, executions=args.executions,
+                    demos=c.demos if args.demos is None else args.demos))
+        return out
+    name = "+".join(f"{label}-{getattr(args, n):g}" for n, label in
+                    zip(ERROR_OPTIONS, ("mistakes", "rate", "misread"))
+                    if getattr(args, n) is not None)
+    return [mistakes.Condition(name, mistakes=args.mistakes or 0,
+                               mistake_rate=args.mistake_rate or 0.0,
+                               misread_rate=args.misread_rate or 0.0,
+                               demos=24 if args.demos is None else args.demos,
+                               learners=learners, executions=args.executions)]
+
+
+def _mistakes(args: argparse.Namespace) -> int:
+    """The experiments of pbd_sim.experiments.mistakes."""
+    learners = _learners(args, mistakes.LEARNERS)
+    unknown = [s for s in learners if s not in mistakes.LEARNERS]
+    if unknown:
+        return _fail(f"unknown learner {', '.join(unknown)}; choose from "
+                     f"{', '.join(mistakes.LEARNERS)}")
+    if args.mistakes is not None and not 0 <= args.mistakes <= mistakes.WITHIN * 5:
+        return _fail(f"--mistakes must be in 0..{mistakes.WITHIN * 5} (5 placements in each "
+                     f"of the first {mistakes.WITHIN} demonstrations)")
+    for name in ("mistake_rate", "misread_rate"):
+        value = getattr(args, name)
+        if value is not None and not 0.0 <= value <= 1.0:
+            return _fail(f"--{name.replace('_', '-')} must be a probability in [0, 1]")
+    for name in ("seeds", "demos", "executions"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            return _fail(f"--{name.replace('_', '-')} must be at least 1")
+    if args.questions < 0:
+        return _fail("--questions cannot be negative")
+    conditions = _conditions(args, learners)
+    if not conditions:
+        return _fail(f"no condition of the suite runs {', '.join(learners)}")
+    args.out = args.out or "results/mistakes"
+    options = (["--suite mistakes"] if args.suite else []) + [
+        f"--{n.replace('_', '-')} {getattr(args, n):g}" for n in ERROR_OPTIONS
+        if getattr(args, n) is not None]
+    command = " ".join(["./pbd compare", *options, f"--seeds {args.seeds}",
+                        f"--out {shlex.quote(args.out)}"]
+                       + ([f"--demos {args.demos}"] if args.demos is not None else [])
+                       + [f"--executions {args.executions}", f"--questions {args.questions}",
+                          f"--learner {','.join(learners)}", f"--jobs {args.jobs}"])
+    tasks = tuple(mt.TASKS)
+    t0 = time.perf_counter()
+    runs = mistakes.run_all(conditions, args.seeds, tasks=tasks, questions=args.questions,
+                            processes=max(1, args.jobs), progress=_progress(t0))
+    config = {"command": command, "seeds": args.seeds, "tasks": list(tasks),
+              "conditions": [dataclasses.asdict(c) | {"describe": c.describe()}
+                             for c in conditions],
+              "questions": args.questions, "jobs": args.jobs,
+              "wall_seconds": round(time.perf_counter() - t0, 1)}
+    out = Path(args.out)
+    mistakes.write_outputs(runs, conditions, out, config)
+    print((out / "mistakes.md").read_text())
+    print(f"wrote {out}/mistakes.json, mistakes.md, mistakes.png in {config['wall_seconds']} s")
     return 0

@@ -6,7 +6,14 @@ decides a place for every block from the model's decision tree (the rule of
 has the arm carry each block through the world's ``place_block`` service, and publishes
 an ``ExecutionReport`` (latched). It serves ``judge`` (``/pbd/judge``): the instructor's
 verdict for an execution id, accepted once per execution and republished on
-``judgments``; an unknown or already judged id is refused with the reason.
+``judgments``; an unknown or already judged id is refused with the reason. A wrong
+verdict may carry *corrections*, where misplaced blocks belong (``pbd judge exec-3 --wrong
+--correct b2=p1``, or dragging the block in the console): each names a block and a place
+of that execution's scene other than the robot's choice, and they are published on
+``demonstrations`` as a partial demonstration ``correction-<execution id>`` (the right
+place a positive instance, the robot's a negative), which the learner learns from. A
+correction of a block or place not in the execution, to where the robot put it, or with a
+correct verdict is refused, and the verdict with it (nothing changes).
 
 With the learner's ``ask_features`` the robot asks before it acts: a model whose
 ``open_question_id`` is set is not executed (the log says "model 3 waits for the answer
@@ -38,7 +45,8 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 
 from pbd_learner.id3 import DecisionTree
-from pbd_msgs.msg import ExecutedPlacement, ExecutionReport, Judgment, NodeStatus, Placement, TaskModel
+from pbd_msgs.msg import (Demonstration, ExecutedPlacement, ExecutionReport, Instance, Judgment,
+                          NodeStatus, Placement, TaskModel)
 from pbd_msgs.srv import Judge, PlaceBlock, ResetScene
 from pbd_tools import graph
 from pbd_tools.parameters import Param, declare_parameters
@@ -47,7 +55,7 @@ from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
 from ..execution import plan_execution
-from ..matching_task import ATTRIBUTES, FEATURE_NAMES
+from ..matching_task import ATTRIBUTES, FEATURE_NAMES, correction_record
 from .scene_msgs import scene_from_msg
 
 PARAMETERS = (
@@ -83,12 +91,15 @@ class ExecutorNode(Node):
                                                 profile(graph.EXECUTIONS))
         self.judgment_pub = self.create_publisher(Judgment, graph.JUDGMENTS.name,
                                                   profile(graph.JUDGMENTS))
+        self.correction_pub = self.create_publisher(Demonstration, graph.DEMONSTRATIONS.name,
+                                                    profile(graph.DEMONSTRATIONS))
         self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name, profile(graph.STATUS))
         self.create_service(Judge, graph.JUDGE.name, self._judge, callback_group=group)
         self.create_subscription(TaskModel, graph.MODEL.name, self._on_model, profile(graph.MODEL),
                                  callback_group=group)
         self.lock = threading.Lock()
         self.executions: dict[str, Judgment | None] = {}   # execution id -> verdict
+        self.executed_in: dict[str, tuple] = {}   # execution id -> (scene, block -> robot's place)
         self.executed: set[tuple] = set()
         self.count = 0
         self.todo: queue.Queue = queue.Queue()
@@ -159,6 +170,8 @@ class ExecutorNode(Node):
                      + "".join(f"; {d.reason}" for d in plan if d.place_id is None)))
         with self.lock:
             self.executions[execution_id] = None
+            self.executed_in[execution_id] = (scene, {p.block_id: (p.place_id if p.moved else None)
+                                                      for p in placements})
         self.report_pub.publish(report)
         self.get_logger().info(f"{execution_id} (model {model.revision}, scene {scene.scene_id}): "
                                f"{report.message}")
@@ -166,27 +179,60 @@ class ExecutorNode(Node):
     # ---------------------------------------------------------------- judgment
     def _judge(self, request, response):
         with self.lock:
-            if request.execution_id not in self.executions:
-                known = ", ".join(self.executions) or "none yet"
-                response.accepted = False
-                response.message = (f"unknown execution id {request.execution_id!r} "
-                                    f"(known: {known})")
-                return response
-            if self.executions[request.execution_id] is not None:
-                response.accepted = False
-                response.message = f"execution {request.execution_id} was already judged"
+            refusal = self._refusal(request)
+            if refusal:
+                response.accepted, response.message = False, refusal
                 return response
             verdict = Judgment(header=Header(stamp=self.get_clock().now().to_msg()),
                                execution_id=request.execution_id, correct=request.correct,
-                               comment=request.comment)
+                               comment=request.comment, corrections=list(request.corrections))
+            correction = self._correction(request)
             self.executions[request.execution_id] = verdict
         self.judgment_pub.publish(verdict)
+        if correction is not None:
+            self.correction_pub.publish(correction)
         response.accepted = True
         response.message = (f"execution {request.execution_id} judged "
-                            f"{'correct' if request.correct else 'wrong'}")
+                            f"{'correct' if request.correct else 'wrong'}"
+                            + (f"; {len(request.corrections)} corrections sent as "
+                               f"{correction.demonstration_id}" if correction else ""))
         self.get_logger().info(response.message + (f": {request.comment}" if request.comment else ""))
         return response
 
+    def _refusal(self, request) -> str:
+        """Why a judgment is refused ("" when it is accepted)."""
+        if request.execution_id not in self.executions:
+            known = ", ".join(self.executions) or "none yet"
+            return f"unknown execution id {request.execution_id!r} (known: {known})"
+        if self.executions[request.execution_id] is not None:
+            return f"execution {request.execution_id} was already judged"
+        if request.corrections and request.correct:
+            return "corrections come with a wrong verdict (the robot was right, you said)"
+        blocks = [c.block_id for c in request.corrections]
+        if len(set(blocks)) != len(blocks):
+            return f"a block is corrected twice: {', '.join(blocks)}"
+        try:
+            self._correction(request)
+        except ValueError as err:
+            return f"correction refused: {err} (execution {request.execution_id})"
+        return ""
+
+    def _correction(self, request) -> Demonstration | None:
+        """The correction as a partial demonstration (None without corrections);
+        ValueError for a block or place not in the execution."""
+        if not request.corrections:
+            return None
+        scene, robot = self.executed_in[request.execution_id]
+        record = correction_record(
+            scene, {c.block_id: (c.place_id, robot.get(c.block_id)) for c in request.corrections},
+            f"correction-{request.execution_id}")
+        return Demonstration(
+            header=Header(stamp=self.get_clock().now().to_msg()),
+            demonstration_id=record["demonstration_id"], scene_id=record["scene_id"],
+            instructor="correction", feature_names=record["features"],
+            instances=[Instance(block_id=b, place_id=q, values=v, label=y)
+                       for b, q, v, y in zip(record["blocks"], record["places"],
+                                             record["instances"], record["labels"])])
 
     def close(self) -> None:
         self.todo.put(None)   # ends the worker thread

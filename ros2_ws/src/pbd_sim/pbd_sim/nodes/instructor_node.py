@@ -8,15 +8,24 @@ or ``max_demonstrations``. It prints one line per demonstration and a summary, a
 0 when the robot learned the task (so ``on_exit: shutdown`` ends the launch with it).
 A person can take its place with ``pbd judge`` and the teaching console.
 
-Feature questions (the learner's ``ask_features``): the model for a demonstration may
-carry an open question (``TaskModel.open_question_id``), and the executor acts only on a
-model with none. With ``answer_questions`` the instructor then reads the question with
-that id on ``feature_question``, answers it truthfully (does the feature belong to the
-rule's relevant features?) through ``answer_feature_question``, prints one line
-(``question-001: does place.f3 matter? no``) and waits for the next model revision for
-the same demonstration, until one has no open question; that model's execution is the
-one it judges. Without it, the instructor waits (up to ``step_timeout`` per question)
-for someone else to answer (``pbd answer``) or for ``ask_features`` to be turned off.
+Mistakes: with ``mistakes`` (or ``mistake_rate``) it puts some blocks on a wrong place
+(:class:`pbd_sim.errors.PlacementErrors`, seeded), as a person sometimes does, and
+remembers which.
+
+Questions: the model for a demonstration may carry an open question
+(``TaskModel.open_question_id``), and the executor acts only on a model with none. With
+``answer_questions`` the instructor then reads the question with that id on
+``question``, answers it truthfully (a placement: was it one of its mistakes? a feature:
+is it one of the rule's?) through ``answer_question``, prints the exchange
+(``question-001: In demonstration ... Was that a mistake? mistake``) and waits for the
+next model revision for the same demonstration, until one has no open question; that
+model's execution is the one it judges. Without it, the instructor waits (up to
+``step_timeout`` per question) for someone else to answer (``pbd answer``).
+
+Corrections: with ``corrections``, a wrong verdict says where each misplaced block
+belongs (``Judge.corrections``); the executor sends that to the learner as a partial
+demonstration, and the instructor judges the robot's next execution, instead of
+demonstrating a whole new scene, until the robot is right.
 
 Parameters
 ----------
@@ -27,7 +36,10 @@ max_demonstrations : int, default 24
 use_arm : bool, default False        demonstrate with the arm instead of by hand
 follow_proposals : bool, default False  after the first, demonstrate the scenes the robot
                                      proposes (needs the proposer node)
-answer_questions : bool, default False  answer the robot's feature questions truthfully
+answer_questions : bool, default False  answer the robot's questions truthfully
+mistakes : int, default 0            wrong placements at random among the first 12 demonstrations
+mistake_rate : float, default 0.0    each placement wrong with this probability
+corrections : bool, default False    correct wrong executions instead of re-demonstrating
 stop_when : str, default "converged" "correct": stop at the first correct execution (Section
                                      II.C); "converged": also wait for training and testing
                                      accuracy both at 100% (Fig. 2)
@@ -44,14 +56,16 @@ import numpy as np
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 
-from pbd_msgs.msg import ExecutionReport, FeatureQuestion, Placement, Scene as SceneMsg, TaskModel
-from pbd_msgs.srv import AnswerFeatureQuestion, FinishDemonstration, Judge, PlaceBlock, ResetScene
+from pbd_msgs.msg import (Correction, ExecutionReport, Placement, Question as QuestionMsg,
+                          Scene as SceneMsg, TaskModel)
+from pbd_msgs.srv import AnswerQuestion, FinishDemonstration, Judge, PlaceBlock, ResetScene
 from pbd_tools import graph
 from pbd_tools.parameters import Param, declare_parameters
 from pbd_tools.protocol import Latest, ProtocolError, call
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
+from ..errors import PlacementErrors
 from ..instructors import DeliberateInstructor, RandomInstructor
 from ..matching_task import TASKS, demonstrate, judge
 from .proposer_node import proposal_id
@@ -68,8 +82,13 @@ PARAMETERS = (
           minimum=1),
     Param("use_arm", False, "demonstrate with the arm", read_only=True),
     Param("follow_proposals", False, "demonstrate the scene the robot proposes", read_only=True),
-    Param("answer_questions", False, "answer the robot's feature questions truthfully",
-          read_only=True),
+    Param("answer_questions", False, "answer the robot's questions truthfully", read_only=True),
+    Param("mistakes", 0, "put this many blocks on a wrong place, at random among the first 12 "
+          "demonstrations", read_only=True, minimum=0, maximum=60),
+    Param("mistake_rate", 0.0, "put each block on a wrong place with this probability",
+          read_only=True, minimum=0.0, maximum=1.0),
+    Param("corrections", False, "after a wrong execution, say where the misplaced blocks "
+          "belong instead of only judging", read_only=True),
     Param("step_timeout", 120.0, "bound in seconds on each wait for another node",
           read_only=True, check=lambda t: None if t > 0 else "step_timeout must be positive"),
     Param("stop_when", "converged", "'correct' (first correct execution) or 'converged' (and "
@@ -85,6 +104,8 @@ class InstructorNode(Node):
         p = self.p
         self.rule = TASKS[p["task"]]
         self.scenes = INSTRUCTORS[p["instructor"]](self.rule, np.random.default_rng(p["seed"]))
+        self.errors = PlacementErrors(np.random.default_rng([p["seed"], 1]),
+                                      mistakes=p["mistakes"], rate=p["mistake_rate"])
 
         group = ReentrantCallbackGroup()
         self.reset = self.create_client(ResetScene, graph.WORLD_RESET.name, callback_group=group)
@@ -92,7 +113,7 @@ class InstructorNode(Node):
         self.finish = self.create_client(FinishDemonstration, graph.OBSERVER_FINISH.name,
                                          callback_group=group)
         self.judge = self.create_client(Judge, graph.JUDGE.name, callback_group=group)
-        self.answer = self.create_client(AnswerFeatureQuestion, graph.ANSWER_FEATURE_QUESTION.name,
+        self.answer = self.create_client(AnswerQuestion, graph.ANSWER_QUESTION.name,
                                          callback_group=group)
         self.model, self.execution, self.proposal = Latest(), Latest(), Latest()
         self.question = Latest()
@@ -103,7 +124,7 @@ class InstructorNode(Node):
                 (TaskModel, graph.MODEL, self.model.set),
                 (ExecutionReport, graph.EXECUTIONS, self.execution.set),
                 (SceneMsg, graph.PROPOSAL, self.proposal.set),
-                (FeatureQuestion, graph.FEATURE_QUESTION, self.question.set),
+                (QuestionMsg, graph.QUESTION, self.question.set),
                 (SceneMsg, graph.SCENE, self._on_scene)):
             self.create_subscription(msg_type, topic.name, callback, profile(topic),
                                      callback_group=group)
@@ -142,7 +163,8 @@ class InstructorNode(Node):
         return dataclasses.replace(scene, scene_id=scene_id), source
 
     def demonstrate(self, n: int, last_model) -> str:
-        """Demonstrate one scene; return the demonstration id."""
+        """Demonstrate one scene (with this instructor's mistakes, if it makes any);
+        return the demonstration id."""
         timeout = self.p["step_timeout"]
         scene, source = self.next_scene(n, last_model)
         self.source = source
@@ -150,7 +172,8 @@ class InstructorNode(Node):
                       "reset the scene", timeout)
         if not answer.success:
             raise ProtocolError(f"reset refused: {answer.message}")
-        for block_id, place_id in demonstrate(scene, self.rule).items():
+        moves = self.errors.apply(scene, demonstrate(scene, self.rule), n - 1)
+        for block_id, place_id in moves.items():
             done = call(self.place, PlaceBlock.Request(
                 block_id=block_id, place_id=place_id, placed_by=Placement.PLACED_BY_INSTRUCTOR,
                 use_arm=self.p["use_arm"]), f"place {block_id}", timeout)
@@ -184,60 +207,86 @@ class InstructorNode(Node):
                 self.answer_question(asked)
             else:
                 self.get_logger().info(f"model {model.revision} waits for the answer to {asked} "
-                                       f"(pbd answer {asked} --yes/--no)")
+                                       f"(pbd answer {asked} ...)")
             model = self.model.wait_for(
                 lambda m: m.last_demonstration_id == demo_id and m.open_question_id != asked,
                 f"model after the answer to {asked}", timeout)
         return model
+
+    def truthful_answer(self, question) -> str:
+        """What this instructor knows: whether a feature is one of the rule's, whether a
+        placement was one of its mistakes (a correction never is)."""
+        if question.kind == QuestionMsg.KIND_FEATURE:
+            return "yes" if question.feature in self.rule.relevant_features else "no"
+        scene_id = question.demonstration_id.removeprefix("demo-")
+        return "mistake" if self.errors.was_mistake(scene_id, question.block_id) else "intended"
 
     def answer_question(self, question_id: str) -> None:
         """Answer the open question ``question_id`` truthfully and print the exchange."""
         timeout = self.p["step_timeout"]
         question = self.question.wait_for(lambda q: q.question_id == question_id,
                                           f"question {question_id}", timeout)
-        matters = question.feature in self.rule.relevant_features
-        reply = call(self.answer, AnswerFeatureQuestion.Request(question_id=question_id,
-                                                                matters=matters),
+        answer = self.truthful_answer(question)
+        reply = call(self.answer, AnswerQuestion.Request(question_id=question_id, answer=answer),
                      f"answer {question_id}", timeout)
         self.answered += reply.accepted
-        print(f"{question_id}: does {question.feature} matter? {'yes' if matters else 'no'}"
+        print(f"{question_id}: {question.text} {answer}"
               + ("" if reply.accepted else f" [answer refused: {reply.message}]"), flush=True)
 
-    def teach(self) -> int:
+    def judge_execution(self, model, label: str):
+        """Judge the robot's execution of ``model`` block by block; with ``corrections``,
+        say where the wrongly placed blocks belong. Returns (correct, the correction's
+        demonstration id or None)."""
         timeout = self.p["step_timeout"]
+        report = self.execution.wait_for(lambda r: r.model_revision == model.revision,
+                                         f"execution of model {model.revision}", timeout)
+        scene = self._scene(report.scene_id)
+        final = {pl.block_id: (pl.place_id if pl.moved else None) for pl in report.placements}
+        verdicts = judge(scene, self.rule, final)
+        wrong = [reason for _, ok, reason in verdicts if not ok]
+        correct = not wrong
+        right = demonstrate(scene, self.rule)
+        fixes = ([Correction(block_id=b, place_id=right[b]) for b, ok, _ in verdicts if not ok]
+                 if self.p["corrections"] and not correct else [])
+        comment = "all blocks on matching places" if correct else "; ".join(wrong)
+        answer = call(self.judge, Judge.Request(execution_id=report.execution_id,
+                                                correct=correct, comment=comment,
+                                                corrections=fixes),
+                      "judge the execution", timeout)
+        test = f"{model.test_accuracy:.2f}" if model.has_test_accuracy else "-"
+        shown = " (proposed scene)" if self.source == "proposed" else ""
+        print(f"{label}{shown}: subset [{', '.join(model.subset)}] "
+              f"train {model.train_accuracy:.2f} test {test} "
+              f"verdict {'correct' if correct else 'wrong'} "
+              f"({len(verdicts) - len(wrong)}/{len(verdicts)} blocks right)"
+              + (f", {len(fixes)} corrected" if fixes and answer.accepted else "")
+              + ("" if answer.accepted else f" [judgment refused: {answer.message}]"),
+              flush=True)
+        return correct, (f"correction-{report.execution_id}" if fixes and answer.accepted else None)
+
+    def teach(self) -> int:
         log = self.get_logger()
         log.info(f"teaching {self.rule.name} ({self.p['instructor']} instructor, seed "
                  f"{self.p['seed']}); true features: {', '.join(self.rule.relevant_features)}")
-        model = None
+        model, corrections = None, 0
         for n in range(1, self.p["max_demonstrations"] + 1):
-            demo_id = self.demonstrate(n, model)
-            model = self.final_model(demo_id)
-            report = self.execution.wait_for(lambda r: r.model_revision == model.revision,
-                                             f"execution of model {model.revision}", timeout)
-            scene = self._scene(report.scene_id)
-            final = {pl.block_id: (pl.place_id if pl.moved else None) for pl in report.placements}
-            verdicts = judge(scene, self.rule, final)
-            wrong = [reason for _, ok, reason in verdicts if not ok]
-            correct = not wrong
-            comment = "all blocks on matching places" if correct else "; ".join(wrong)
-            answer = call(self.judge, Judge.Request(execution_id=report.execution_id,
-                                                    correct=correct, comment=comment),
-                          "judge the execution", timeout)
-            test = f"{model.test_accuracy:.2f}" if model.has_test_accuracy else "-"
-            shown = " (proposed scene)" if self.source == "proposed" else ""
-            print(f"demonstration {n}{shown}: subset [{', '.join(model.subset)}] "
-                  f"train {model.train_accuracy:.2f} test {test} "
-                  f"verdict {'correct' if correct else 'wrong'} "
-                  f"({len(verdicts) - len(wrong)}/{len(verdicts)} blocks right)"
-                  + ("" if answer.accepted else f" [judgment refused: {answer.message}]"),
-                  flush=True)
+            model = self.final_model(self.demonstrate(n, model))
+            correct, correction = self.judge_execution(model, f"demonstration {n}")
+            # a corrected execution is learnt from, and the robot tries again
+            while correction is not None and corrections < self.p["max_demonstrations"]:
+                corrections += 1
+                model = self.final_model(correction)
+                correct, correction = self.judge_execution(model, f"correction {corrections}")
             if correct and (model.converged or self.p["stop_when"] == "correct"):
                 exact = set(model.subset) == set(self.rule.relevant_features)
-                asked = f" and {self.answered} answers" if self.answered else ""
-                print(f"summary: learned {self.rule.name} after {n} demonstrations{asked} with "
+                extra = "".join(f" and {k} {what}" for k, what in
+                                ((corrections, "corrections"), (self.answered, "answers")) if k)
+                print(f"summary: learned {self.rule.name} after {n} demonstrations{extra} with "
                       f"strategy {model.strategy}; subset [{', '.join(model.subset)}] "
                       f"{'is' if exact else 'is not'} the true feature set "
-                      f"[{', '.join(self.rule.relevant_features)}]", flush=True)
+                      f"[{', '.join(self.rule.relevant_features)}]"
+                      + (f"; {len(self.errors.wrong)} placements demonstrated wrong"
+                         if self.errors.wrong else ""), flush=True)
                 return 0
         print(f"summary: {self.rule.name} not learned within {self.p['max_demonstrations']} "
               f"demonstrations; last subset [{', '.join(model.subset) if model else ''}]",

@@ -6,22 +6,41 @@ placements into one ``Demonstration``: for every block one positive instance (th
 it was put on) and one negative per other place, each with all 30 feature values. The
 demonstrations are latched as a history, so a learner that restarts is re-sent them.
 Robot placements are not demonstrations and are ignored.
+
+Parameters
+----------
+misread_rate : float, default 0.0
+    Read each attribute value of each object wrongly with this probability (a
+    camera-based observer's noise, :func:`pbd_sim.errors.misread`); 0 reads the scene as
+    the world has it.
+seed : int, default 0
+    Seeds the misreadings (with the scene id: the same scene is misread the same way).
 """
 from __future__ import annotations
 
 import sys
+import zlib
 
+import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import Header
 
 from pbd_msgs.msg import Demonstration, Instance, Placement, Scene as SceneMsg
 from pbd_msgs.srv import FinishDemonstration
 from pbd_tools import graph
+from pbd_tools.parameters import Param, declare_parameters
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
+from ..errors import misread
 from ..matching_task import FEATURE_NAMES, instances
 from .scene_msgs import received_scene
+
+PARAMETERS = (
+    Param("misread_rate", 0.0, "read each attribute value wrongly with this probability",
+          read_only=True, minimum=0.0, maximum=1.0),
+    Param("seed", 0, "seeds the misreadings", read_only=True, minimum=0),
+)
 
 
 def _stamp(header) -> int:
@@ -32,6 +51,7 @@ class ObserverNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("observer", **kwargs)
+        self.p = declare_parameters(self, PARAMETERS)
         self.scene = None
         self.scene_stamp = -1
         self.placements: dict[str, Placement] = {}   # block id -> its last placement
@@ -98,12 +118,15 @@ class ObserverNode(Node):
             response.success = False
             response.message = f"place every block before finishing; not placed: {', '.join(missing)}"
             return response
+        seen = misread(self.scene, np.random.default_rng([self.p["seed"],
+                                                          zlib.crc32(scene_id.encode())]),
+                       self.p["misread_rate"])
         msg = Demonstration(
             header=Header(stamp=self.get_clock().now().to_msg()),
             demonstration_id=f"demo-{scene_id}", scene_id=scene_id,
             instructor=request.instructor or "human", feature_names=list(FEATURE_NAMES),
             instances=[Instance(block_id=b, place_id=q, values=values, label=label)
-                       for b, q, values, label in instances(self.scene, self.assignment)])
+                       for b, q, values, label in instances(seen, self.assignment)])
         self.demo_pub.publish(msg)
         self.finished.add(scene_id)
         response.success, response.demonstration_id = True, msg.demonstration_id

@@ -24,10 +24,7 @@ from rclpy.signals import SignalHandlerOptions
 from ..discovery import DEFAULT_QUIET, DEFAULT_SPIN_TIME, wait_until
 from ..launch_file import find_package_share
 from ..spin import shutdown_context
-
-
-class UsageError(ValueError):
-    """A command line that cannot be acted on (the message says why)."""
+from ..usage import UsageError  # noqa: F401  (re-exported: commands import it from here)
 
 
 class ServiceUnavailable(RuntimeError):

@@ -1,0 +1,152 @@
+"""The learner's session: questions about suspects and features, answers, retractions,
+and a replay from the store that gives the same model."""
+import numpy as np
+import pytest
+
+from pbd_learner.demonstration_store import DemonstrationStore
+from pbd_learner.questions import QuestionPolicy
+from pbd_learner.session import LearningSession, QuestionError, RetractionError
+from pbd_sim import matching_task as mt
+from pbd_sim.errors import PlacementErrors
+from pbd_sim.instructors import RandomInstructor
+
+
+def demonstrations(n, seed=3, mistakes=1, within=4, task="task1"):
+    rule = mt.TASKS[task]
+    instructor = RandomInstructor(rule, np.random.default_rng(seed))
+    errors = PlacementErrors(np.random.default_rng(7), mistakes=mistakes, within=within)
+    out = []
+    for i in range(n):
+        scene = instructor.next_scene()
+        out.append(mt.demonstration_record(scene, rule, errors.apply(scene, mt.demonstrate(scene, rule), i)))
+    return out, errors
+
+
+def feed(session, records):
+    for r in records:
+        session.add_demonstration(r["demonstration_id"], r["features"], r["instances"],
+                                  r["labels"], blocks=r["blocks"], places=r["places"],
+                                  instructor="test", scene_id=r["scene_id"])
+
+
+def snapshot(session):
+    u = session.update
+    return (u.subset, u.alternatives, [(s.demonstration_id, s.block_id) for s in u.suspects],
+            u.demonstration, session.question)
+
+
+def test_the_robot_asks_about_its_suspect_and_a_mistake_answer_leaves_it_out(tmp_path):
+    records, errors = demonstrations(6)
+    (scene_id, block), = errors.wrong
+    session = LearningSession(DemonstrationStore(tmp_path / "s.sqlite3"), "robust")
+    feed(session, records)
+    q = session.question
+    assert q.kind == "placement" and (q.demonstration_id, q.block_id) == (f"demo-{scene_id}", block)
+    assert q.question_id == "question-001"
+    assert q.text.startswith(f"In demonstration demo-{scene_id} you put {block} on {q.place_id};")
+    assert q.text.endswith(f"everything else says {q.suggested_place_id}. Was that a mistake?")
+    with pytest.raises(QuestionError, match="no open question question-009"):
+        session.answer("question-009", "mistake")
+    with pytest.raises(QuestionError, match="'yes' does not answer question-001"):
+        session.answer("question-001", "yes")
+    update, message = session.answer("question-001", "mistake")
+    assert update.suspects == () and "was a mistake: left out" in message
+    assert session.question is None            # nothing left to ask (features: off)
+    with pytest.raises(QuestionError, match="none is open"):
+        session.answer("question-001", "mistake")
+    # the answer is stored: a new session on the same file asks and knows the same
+    again = LearningSession(DemonstrationStore(tmp_path / "s.sqlite3"), "robust")
+    assert snapshot(again) == snapshot(session)
+
+
+def test_intended_keeps_the_placement_and_skip_moves_on(tmp_path):
+    records, errors = demonstrations(6)
+    session = LearningSession(DemonstrationStore(":memory:"), "robust",
+                              QuestionPolicy(ask_features=True))
+    feed(session, records)
+    first = session.question
+    _, message = session.answer(first.question_id, "intended")
+    assert "intended: kept" in message
+    assert all((s.demonstration_id, s.block_id) != (first.demonstration_id, first.block_id)
+               for s in session.update.suspects)
+    q = session.question
+    if q is not None:                     # never asked twice about the same thing
+        assert q.question_id == "question-002" and q.subject != first.subject
+        update, message = session.answer(q.question_id, "skip")
+        assert update is None and "skipped" in message
+    # max_questions (2) answers after the last demonstration: no more questions
+    assert session.question is None or session.question.question_id == "question-002"
+
+
+def test_feature_questions_use_yes_no_skip(tmp_path):
+    records, _ = demonstrations(1, mistakes=0)
+    session = LearningSession(DemonstrationStore(":memory:"), "exact",
+                              QuestionPolicy(ask_features=True))
+    feed(session, records)
+    q = session.question
+    assert q.kind == "feature" and q.text == f"Does {q.feature} matter?"
+    with pytest.raises(QuestionError, match="answer yes, no, skip"):
+        session.answer(q.question_id, "mistake")
+    update, message = session.answer(q.question_id, "no")
+    assert q.feature not in update.subset and "does not matter" in message
+
+
+def test_retraction_is_a_record_replayed_the_same_way_and_bad_requests_change_nothing(tmp_path):
+    records, errors = demonstrations(6)
+    path = tmp_path / "s.sqlite3"
+    session = LearningSession(DemonstrationStore(path), "robust")
+    feed(session, records)
+    (scene_id, block), = errors.wrong
+    before = snapshot(session)
+    # take the mistaken placement back: no suspect left, the demonstration count stays
+    assert session.retract(f"demo-{scene_id}", block) == \
+        (True, f"{block} of demo-{scene_id} retracted")
+    after = snapshot(session)
+    assert after[2] == [] and after[3] == before[3] and after[0] == before[0]
+    for bad, match in ((("nope",), "unknown demonstration 'nope' \\(6 stored"),
+                       ((f"demo-{scene_id}", "b9"), "has no block 'b9'")):
+        with pytest.raises(RetractionError, match=match):
+            session.retract(*bad)
+    with pytest.raises(RetractionError, match="was never retracted: nothing to restore"):
+        session.retract(records[0]["demonstration_id"], restore=True)
+    # idempotent: the same retraction again changes nothing and says so
+    assert session.retract(f"demo-{scene_id}", block) == \
+        (False, f"{block} of demo-{scene_id} is retracted already: nothing changed")
+    assert len(DemonstrationStore(path).retractions()) == 1
+    assert snapshot(session) == after
+    assert LearningSession(DemonstrationStore(path), "robust").question == session.question
+    assert snapshot(LearningSession(DemonstrationStore(path), "robust")) == after
+    # a whole demonstration, then restored: the model of before comes back
+    session.retract(records[1]["demonstration_id"])
+    assert session.update.demonstration == before[3] - 1
+    history = {d.demonstration_id: d for d in session.history()}
+    assert history[records[1]["demonstration_id"]].retracted
+    assert [p.retracted for p in history[f"demo-{scene_id}"].placements].count(True) == 1
+    whole = records[1]["demonstration_id"]
+    assert session.retract(whole, "b0") == \
+        (False, f"the whole of {whole} is retracted already: nothing changed")
+    session.retract(whole, restore=True)
+    assert session.retract(whole, restore=True) == \
+        (False, f"{whole} is restored already: nothing changed")
+    session.retract(f"demo-{scene_id}", block, restore=True)
+    assert snapshot(session) == before
+    store = DemonstrationStore(path)
+    assert [(r.block_id, r.retracted) for r in store.retractions()] == \
+        [(block, True), ("", True), ("", False), (block, False)]     # the audit trail
+
+
+def test_the_history_marks_suspects_and_answers():
+    records, errors = demonstrations(6)
+    session = LearningSession(DemonstrationStore(":memory:"), "robust")
+    feed(session, records)
+    (scene_id, block), = errors.wrong
+    history = session.history()
+    assert [d.demonstration_id for d in history] == [r["demonstration_id"] for r in records]
+    marked = [(d.demonstration_id, p.block_id) for d in history for p in d.placements
+              if p.suspected]
+    assert marked == [(f"demo-{scene_id}", block)]
+    session.answer(session.question.question_id, "mistake")
+    placement = next(p for d in session.history() for p in d.placements
+                     if (d.demonstration_id, p.block_id) == (f"demo-{scene_id}", block))
+    assert placement.answer == "mistake" and not placement.suspected
+    assert all(len(d.placements) == 5 for d in history)
