@@ -42,6 +42,7 @@
     follow_proposals: false
     answer_questions: false
     mistakes: 0
+    mistakes_within: 2
     mistake_rate: 0.0
     corrections: false
     stop_when: converged

@@ -16,7 +16,8 @@ launch:
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: ask_suspects, default: "true", description: "the robot asks whether a suspected placement was a mistake (strategy robust)",
          choice: [{value: "true"}, {value: "false"}]}
-- arg: {name: mistakes, default: "0", description: "the instructor puts this many blocks on a wrong place, among the first 12 demonstrations"}
+- arg: {name: mistakes, default: "0", description: "the instructor puts this many blocks on a wrong place, among its first mistakes_within demonstrations"}
+- arg: {name: mistakes_within, default: "2", description: "the demonstrations the instructor's mistakes fall in (12: as pbd compare --mistakes)"}
 - arg: {name: mistake_rate, default: "0.0", description: "the instructor puts each block on a wrong place with this probability"}
 - arg: {name: corrections, default: "false", description: "after a wrong execution the instructor says where the misplaced blocks belong",
          choice: [{value: "true"}, {value: "false"}]}
@@ -104,5 +105,6 @@ launch:
     - {name: follow_proposals, value: $(var follow_proposals)}
     - {name: answer_questions, value: $(var answer_questions)}
     - {name: mistakes, value: $(var mistakes)}
+    - {name: mistakes_within, value: $(var mistakes_within)}
     - {name: mistake_rate, value: $(var mistake_rate)}
     - {name: corrections, value: $(var corrections)}

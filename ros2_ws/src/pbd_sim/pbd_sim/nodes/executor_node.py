@@ -194,7 +194,8 @@ class ExecutorNode(Node):
         response.accepted = True
         response.message = (f"execution {request.execution_id} judged "
                             f"{'correct' if request.correct else 'wrong'}"
-                            + (f"; {len(request.corrections)} corrections sent as "
+                            + (f"; {len(request.corrections)} correction"
+                               f"{'' if len(request.corrections) == 1 else 's'} sent as "
                                f"{correction.demonstration_id}" if correction else ""))
         self.get_logger().info(response.message + (f": {request.comment}" if request.comment else ""))
         return response

@@ -37,7 +37,10 @@ use_arm : bool, default False        demonstrate with the arm instead of by hand
 follow_proposals : bool, default False  after the first, demonstrate the scenes the robot
                                      proposes (needs the proposer node)
 answer_questions : bool, default False  answer the robot's questions truthfully
-mistakes : int, default 0            wrong placements at random among the first 12 demonstrations
+mistakes : int, default 0            wrong placements at random among the first
+                                     ``mistakes_within`` demonstrations
+mistakes_within : int, default 2     early, so the mistake is made while the robot still learns
+                                     (12 reproduces ``pbd compare --mistakes``)
 mistake_rate : float, default 0.0    each placement wrong with this probability
 corrections : bool, default False    correct wrong executions instead of re-demonstrating
 stop_when : str, default "converged" "correct": stop at the first correct execution (Section
@@ -54,6 +57,7 @@ import time
 
 import numpy as np
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 
 from pbd_msgs.msg import (Correction, ExecutionReport, Placement, Question as QuestionMsg,
@@ -83,8 +87,10 @@ PARAMETERS = (
     Param("use_arm", False, "demonstrate with the arm", read_only=True),
     Param("follow_proposals", False, "demonstrate the scene the robot proposes", read_only=True),
     Param("answer_questions", False, "answer the robot's questions truthfully", read_only=True),
-    Param("mistakes", 0, "put this many blocks on a wrong place, at random among the first 12 "
-          "demonstrations", read_only=True, minimum=0, maximum=60),
+    Param("mistakes", 0, "put this many blocks on a wrong place, at random among the first "
+          "mistakes_within demonstrations", read_only=True, minimum=0, maximum=60),
+    Param("mistakes_within", 2, "the demonstrations the mistakes fall in (12: as pbd compare "
+          "--mistakes)", read_only=True, minimum=1, maximum=24),
     Param("mistake_rate", 0.0, "put each block on a wrong place with this probability",
           read_only=True, minimum=0.0, maximum=1.0),
     Param("corrections", False, "after a wrong execution, say where the misplaced blocks "
@@ -104,8 +110,13 @@ class InstructorNode(Node):
         p = self.p
         self.rule = TASKS[p["task"]]
         self.scenes = INSTRUCTORS[p["instructor"]](self.rule, np.random.default_rng(p["seed"]))
+        if p["mistakes"] > 5 * p["mistakes_within"]:
+            raise InvalidParameterValueException(
+                "mistakes", p["mistakes"], f"{p['mistakes']} mistakes do not fit in "
+                f"{p['mistakes_within']} demonstrations of 5 blocks (raise mistakes_within)")
         self.errors = PlacementErrors(np.random.default_rng([p["seed"], 1]),
-                                      mistakes=p["mistakes"], rate=p["mistake_rate"])
+                                      mistakes=p["mistakes"], rate=p["mistake_rate"],
+                                      within=p["mistakes_within"])
 
         group = ReentrantCallbackGroup()
         self.reset = self.create_client(ResetScene, graph.WORLD_RESET.name, callback_group=group)
@@ -172,7 +183,11 @@ class InstructorNode(Node):
                       "reset the scene", timeout)
         if not answer.success:
             raise ProtocolError(f"reset refused: {answer.message}")
-        moves = self.errors.apply(scene, demonstrate(scene, self.rule), n - 1)
+        right = demonstrate(scene, self.rule)
+        moves = self.errors.apply(scene, right, n - 1)
+        for block_id in sorted(b for b in moves if moves[b] != right[b]):
+            print(f"demonstration {n}: {block_id} put on {moves[block_id]} by mistake (it "
+                  f"belongs on {right[block_id]})", flush=True)
         for block_id, place_id in moves.items():
             done = call(self.place, PlaceBlock.Request(
                 block_id=block_id, place_id=place_id, placed_by=Placement.PLACED_BY_INSTRUCTOR,
@@ -279,19 +294,23 @@ class InstructorNode(Node):
                 correct, correction = self.judge_execution(model, f"correction {corrections}")
             if correct and (model.converged or self.p["stop_when"] == "correct"):
                 exact = set(model.subset) == set(self.rule.relevant_features)
-                extra = "".join(f" and {k} {what}" for k, what in
-                                ((corrections, "corrections"), (self.answered, "answers")) if k)
+                extra = "".join(f" and {_count(k, what)}" for k, what in
+                                ((corrections, "correction"), (self.answered, "answer")) if k)
                 print(f"summary: learned {self.rule.name} after {n} demonstrations{extra} with "
                       f"strategy {model.strategy}; subset [{', '.join(model.subset)}] "
                       f"{'is' if exact else 'is not'} the true feature set "
                       f"[{', '.join(self.rule.relevant_features)}]"
-                      + (f"; {len(self.errors.wrong)} placements demonstrated wrong"
-                         if self.errors.wrong else ""), flush=True)
+                      + (f"; {_count(len(self.errors.wrong), 'placement')} demonstrated "
+                         f"wrong on purpose" if self.errors.wrong else ""), flush=True)
                 return 0
         print(f"summary: {self.rule.name} not learned within {self.p['max_demonstrations']} "
               f"demonstrations; last subset [{', '.join(model.subset) if model else ''}]",
               flush=True)
         return 1
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
 def teach(node: InstructorNode) -> int:
