@@ -81,20 +81,34 @@ def graph_client(ros_node):
 
 
 def demonstration_msg(demo_id: str, record: dict):
-    """A Demonstration message from a ``{"features", "instances", "labels"}`` record."""
+    """A Demonstration message from a ``{"features", "instances", "labels"}`` record (and,
+    when the record has them, each instance's ``blocks`` and ``places``)."""
     from pbd_msgs.msg import Demonstration, Instance
 
-    return Demonstration(demonstration_id=demo_id, instructor="test",
-                         feature_names=list(record["features"]),
-                         instances=[Instance(values=[str(v) for v in row], label=int(label))
-                                    for row, label in zip(record["instances"], record["labels"])])
+    n = len(record["labels"])
+    blocks, places = record.get("blocks", [""] * n), record.get("places", [""] * n)
+    return Demonstration(demonstration_id=demo_id, scene_id=record.get("scene_id", ""),
+                         instructor="test", feature_names=list(record["features"]),
+                         instances=[Instance(block_id=b, place_id=q,
+                                             values=[str(v) for v in row], label=int(label))
+                                    for row, label, b, q in zip(record["instances"],
+                                                                record["labels"], blocks, places)])
 
 
-def task_records(n: int, seed: int = 7):
-    """``n`` demonstrations of task1 by the random instructor."""
+def task_records(n: int, seed: int = 7, *, mistakes: int = 0, within: int = 4):
+    """``n`` demonstrations of task1 by the random instructor; with ``mistakes``, that many
+    blocks put on a wrong place among the first ``within`` (then also returns the
+    :class:`pbd_sim.errors.PlacementErrors` that knows which)."""
     import numpy as np
+    from pbd_sim.errors import PlacementErrors
     from pbd_sim.instructors import RandomInstructor
-    from pbd_sim.matching_task import PAPER_TASK, demonstration_record
+    from pbd_sim.matching_task import PAPER_TASK, demonstrate, demonstration_record
 
     instructor = RandomInstructor(PAPER_TASK, np.random.default_rng(seed))
-    return [demonstration_record(instructor.next_scene(), PAPER_TASK) for _ in range(n)]
+    errors = PlacementErrors(np.random.default_rng([seed, 1]), mistakes=mistakes, within=within)
+    records = []
+    for i in range(n):
+        scene = instructor.next_scene()
+        moves = errors.apply(scene, demonstrate(scene, PAPER_TASK), i)
+        records.append(demonstration_record(scene, PAPER_TASK, moves))
+    return (records, errors) if mistakes else records

@@ -70,12 +70,47 @@ def test_intended_keeps_the_placement_and_skip_moves_on(tmp_path):
     assert all((s.demonstration_id, s.block_id) != (first.demonstration_id, first.block_id)
                for s in session.update.suspects)
     q = session.question
-    if q is not None:                     # never asked twice about the same thing
-        assert q.question_id == "question-002" and q.subject != first.subject
-        update, message = session.answer(q.question_id, "skip")
-        assert update is None and "skipped" in message
+    assert q is not None and q.subject != first.subject    # never twice about one thing
+    assert int(q.question_id[-3:]) > int(first.question_id[-3:])
+    update, message = session.answer(q.question_id, "skip")
+    assert update is None and "skipped" in message
     # max_questions (2) answers after the last demonstration: no more questions
-    assert session.question is None or session.question.question_id == "question-002"
+    assert session.question is None
+
+
+def test_a_question_id_names_one_question_for_good(tmp_path):
+    """Across new demonstrations, answers, retractions and a restart, an id is never
+    given to another question: an answer cannot reach a question it was not given for."""
+    records, errors = demonstrations(8, mistakes=2, within=5)
+    path = tmp_path / "s.sqlite3"
+    session = LearningSession(DemonstrationStore(path), "robust",
+                              QuestionPolicy(ask_features=True, max_questions=1))
+    seen: dict[str, tuple] = {}
+
+    def note(s):
+        if s.question is not None:
+            assert seen.setdefault(s.question.question_id, s.question.subject) == \
+                s.question.subject, s.question
+
+    for r in records:
+        feed(session, [r])
+        note(session)
+    assert seen, "the mistakes should be asked about"
+    open_before = session.question
+    restarted = LearningSession(DemonstrationStore(path), "robust",
+                                QuestionPolicy(ask_features=True, max_questions=1))
+    assert restarted.question == open_before          # same question, same id
+    (scene_id, block), *_ = sorted(errors.wrong)
+    restarted.retract(f"demo-{scene_id}", block)
+    note(restarted)
+    restarted.retract(f"demo-{scene_id}", block, restore=True)
+    note(restarted)
+    # one id per subject asked about and not yet answered: a question that comes back
+    # (after the retraction was undone) comes back under its old id
+    stored = DemonstrationStore(path).questions()
+    assert [q.question_id for q in stored] == [f"question-{k:03d}" for k in range(1, len(stored) + 1)]
+    assert len({q.subject for q in stored}) == len(stored)
+    assert set(seen) == {q.question_id for q in stored}
 
 
 def test_feature_questions_use_yes_no_skip(tmp_path):

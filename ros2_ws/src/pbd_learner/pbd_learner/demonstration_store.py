@@ -1,7 +1,8 @@
 """Durable storage of the teaching session (SQLite, standard library only).
 
-The learner node writes every demonstration it accepts, every answer of the instructor
-to the robot's questions, and every retraction or restoration, before it counts, so a
+The learner node writes every demonstration it accepts, every question the robot asks
+(so a question id is never given to another question), every answer of the instructor,
+and every retraction or restoration, before it counts, so a
 restarted learner replays the same record in the same order and rebuilds the same model.
 Nothing is ever deleted but by :meth:`DemonstrationStore.clear` (a new session): a
 retraction is a record of its own, so the audit trail survives and a replay gives the
@@ -44,6 +45,14 @@ CREATE TABLE IF NOT EXISTS answers (
     answer TEXT NOT NULL DEFAULT '',        -- yes, no, mistake, intended, skip
     question_id TEXT NOT NULL DEFAULT ''
 );
+CREATE TABLE IF NOT EXISTS questions (
+    seq INTEGER PRIMARY KEY AUTOINCREMENT,
+    question_id TEXT NOT NULL UNIQUE,
+    kind TEXT NOT NULL,                     -- 'feature' or 'placement'
+    feature TEXT NOT NULL DEFAULT '',
+    demonstration_id TEXT NOT NULL DEFAULT '',
+    block_id TEXT NOT NULL DEFAULT ''
+);
 CREATE TABLE IF NOT EXISTS retractions (
     seq INTEGER PRIMARY KEY AUTOINCREMENT,
     demonstration_id TEXT NOT NULL,
@@ -65,6 +74,27 @@ class StoredDemonstration:
     scene_id: str = ""
 
 
+def question_subject(kind: str, feature: str, demonstration_id: str, block_id: str
+                     ) -> tuple[str, ...]:
+    """What a question is about: (feature,) or (demonstration id, block id)."""
+    return (feature,) if kind == "feature" else (demonstration_id, block_id)
+
+
+@dataclass(frozen=True)
+class StoredQuestion:
+    """A question the robot asked, under the id it was asked with."""
+
+    question_id: str
+    kind: str
+    feature: str = ""
+    demonstration_id: str = ""
+    block_id: str = ""
+
+    @property
+    def subject(self) -> tuple[str, ...]:
+        return question_subject(self.kind, self.feature, self.demonstration_id, self.block_id)
+
+
 @dataclass(frozen=True)
 class StoredAnswer:
     """An answer: after how many stored demonstrations, to which question, and what."""
@@ -79,9 +109,7 @@ class StoredAnswer:
 
     @property
     def subject(self) -> tuple[str, ...]:
-        """What the question was about: (feature,) or (demonstration id, block id)."""
-        return (self.feature,) if self.kind == "feature" else (self.demonstration_id,
-                                                               self.block_id)
+        return question_subject(self.kind, self.feature, self.demonstration_id, self.block_id)
 
 
 @dataclass(frozen=True)
@@ -191,6 +219,24 @@ class DemonstrationStore:
             "block_id FROM answers ORDER BY seq")
         return [StoredAnswer(*row) for row in cur.fetchall()]
 
+    # ------------------------------------------------------------------ questions
+    def add_question(self, kind: str, *, feature: str = "", demonstration_id: str = "",
+                     block_id: str = "") -> StoredQuestion:
+        """Record a question the robot asks under the next id, ``question-NNN``."""
+        n = self._db.execute("SELECT COUNT(*) FROM questions").fetchone()[0]
+        record = StoredQuestion(f"question-{n + 1:03d}", kind, feature, demonstration_id,
+                                block_id)
+        self._db.execute("INSERT INTO questions (question_id, kind, feature, demonstration_id, "
+                         "block_id) VALUES (?, ?, ?, ?, ?)",
+                         (record.question_id, kind, feature, demonstration_id, block_id))
+        return record
+
+    def questions(self) -> list[StoredQuestion]:
+        """Every question asked, in order."""
+        cur = self._db.execute("SELECT question_id, kind, feature, demonstration_id, block_id "
+                               "FROM questions ORDER BY seq")
+        return [StoredQuestion(*row) for row in cur.fetchall()]
+
     # ------------------------------------------------------------------ retractions
     def add_retraction(self, demonstration_id: str, block_id: str, retracted: bool) -> None:
         """Record that a demonstration (``block_id`` "") or one placement of it was
@@ -213,7 +259,7 @@ class DemonstrationStore:
 
     def clear(self) -> None:
         """Forget everything (a new teaching session)."""
-        for table in ("demonstrations", "answers", "retractions"):
+        for table in ("demonstrations", "questions", "answers", "retractions"):
             self._db.execute(f"DELETE FROM {table}")
 
     def close(self) -> None:

@@ -19,8 +19,9 @@ The policy, in one place:
   feature (a skipped one included);
 - at most ``max_questions`` answers after each demonstration, so a session cannot ask
   forever (0 asks none);
-- the id of the next question is ``question-NNN``, NNN = answers so far + 1: a learner
-  rebuilt from its store gives an open question the same id again.
+- the policy decides *what* to ask; the session gives it its id (``question-NNN``,
+  recorded in the store when first asked, never given to another question; see
+  :meth:`pbd_learner.session.LearningSession.question`).
 
 Answers are kept with the demonstrations (:mod:`pbd_learner.session`), so a replay asks and
 answers the same way.
@@ -31,6 +32,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Sequence
 
 from .active import choose_feature_question
+from .demonstration_store import question_subject
 
 if TYPE_CHECKING:
     from .demonstration_store import StoredAnswer
@@ -57,8 +59,7 @@ class Question:
 
     @property
     def subject(self) -> tuple[str, ...]:
-        return (self.feature,) if self.kind == FEATURE else (self.demonstration_id,
-                                                             self.block_id)
+        return question_subject(self.kind, self.feature, self.demonstration_id, self.block_id)
 
 
 @dataclass(frozen=True)
@@ -75,14 +76,14 @@ class QuestionPolicy:
 
     def question(self, learner: "IncrementalLearner", answers: Sequence["StoredAnswer"],
                  n_demonstrations: int) -> Question | None:
-        """The question to ask now, or None (see the module docstring)."""
+        """The question to ask now (with no id yet), or None (see the module docstring)."""
         update = learner.last
         if update is None:
             return None
         if sum(a.after_demonstrations == n_demonstrations for a in answers) >= self.max_questions:
             return None
         asked = {(a.kind, a.subject) for a in answers}
-        question_id = f"question-{len(answers) + 1:03d}"
+        question_id = ""   # given by the session
         if self.ask_suspects and learner.strategy.takes_placement_answers:
             for s in update.suspects:
                 if (PLACEMENT, (s.demonstration_id, s.block_id)) in asked:

@@ -18,6 +18,7 @@ can.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -109,7 +110,27 @@ class LearningSession:
         return before != self.question
 
     def _question(self) -> Question | None:
-        return self.policy.question(self.learner, self.store.answers(), len(self.store))
+        """The policy's question now, under its id.
+
+        A question id names one question for good, so an answer can never reach another
+        question than the one it was given for. A question about a subject (a feature,
+        a placement) asked before and not answered comes back under its old id (after a
+        new model, a retraction, a restart); any other question gets the next id,
+        recorded in the store before anyone can see it.
+        """
+        answers = self.store.answers()
+        q = self.policy.question(self.learner, answers, len(self.store))
+        if q is None:
+            return None
+        answered = {a.question_id for a in answers}
+        for asked in reversed(self.store.questions()):
+            if asked.subject == q.subject and asked.kind == q.kind \
+                    and asked.question_id not in answered:
+                return dataclasses.replace(q, question_id=asked.question_id)
+        record = self.store.add_question(q.kind, feature=q.feature,
+                                         demonstration_id=q.demonstration_id,
+                                         block_id=q.block_id)
+        return dataclasses.replace(q, question_id=record.question_id)
 
     # ------------------------------------------------------------------ input
     def add_demonstration(self, demonstration_id: str, feature_names: Sequence[str],

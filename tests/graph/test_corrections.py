@@ -1,0 +1,90 @@
+"""Correcting a wrong execution with ``pbd judge --wrong --correct B=P``, in the real graph.
+
+World, executor (no arm: faster, same decisions) and an ``exact`` learner as processes;
+the test sends one demonstration of task1, the robot executes, and a person judges with
+the command line. A correction that names a block or a place not in that execution, or
+that "corrects" a block to where the robot put it, is refused with the reason and
+changes nothing (the execution can still be judged); an accepted one reaches the learner
+as the partial demonstration ``correction-exec-1`` (the right place positive, the
+robot's choice negative), listed by ``pbd demos``.
+
+A module of its own: its test publisher's latched demonstration history must hold only
+this demonstration.
+"""
+from __future__ import annotations
+
+import subprocess
+
+import yaml
+
+from conftest import REPO, demonstration_msg, node_command, task_records
+
+
+def _pbd(*args):
+    return subprocess.run([str(REPO / "pbd"), *args], capture_output=True, text=True,
+                          timeout=120)
+
+
+def _said(out, where: str) -> str:
+    """What the command told the person: the service's message (the YAML response on
+    stdout), or the usage error on stderr."""
+    return yaml.safe_load(out.stdout)["message"] if where == "stdout" else out.stderr
+
+
+def test_a_correction_is_checked_then_learnt_as_a_partial_demonstration(
+        spawn, graph_client, tmp_path):
+    from pbd_msgs.msg import Judgment
+    from pbd_tools import graph
+    from pbd_tools.qos import profile
+
+    judgments: list = []
+    graph_client.node.create_subscription(Judgment, graph.JUDGMENTS.path, judgments.append,
+                                          profile(graph.JUDGMENTS, 50))
+    world = spawn(node_command("pbd_sim", "world"))
+    spawn(node_command("pbd_sim", "executor", use_arm=False))
+    learner = spawn(node_command("pbd_learner", "learner", database=tmp_path / "demos.sqlite3",
+                                 fresh_start=True, strategy="exact"))
+    world.wait_for_output("tabletop ready")
+    learner.wait_for_output("stored demonstrations")
+    record = task_records(1, seed=5)[0]
+    graph_client.demo_pub.publish(demonstration_msg("c-demo-1", record))
+    model = graph_client.wait_model(lambda m: m.last_demonstration_id == "c-demo-1")
+    assert graph_client.spin_until(
+        lambda: any(r.model_revision == model.revision for r in graph_client.executions), 180)
+    report = [r for r in graph_client.executions if r.model_revision == model.revision][-1]
+    assert report.execution_id == "exec-1"
+    robot = {p.block_id: p.place_id for p in report.placements}
+    block = sorted(robot)[0]
+    other = sorted({p.place_id for p in report.placements} - {robot[block]})[0]
+
+    n_models = len(graph_client.models)
+    for args, code, text, where in (
+            (("--wrong", "--correct", "b9=p1"), 1, "has no blocks ['b9']", "stdout"),
+            (("--wrong", "--correct", f"{block}=p9"), 1, "has no place 'p9'", "stdout"),
+            (("--wrong", "--correct", f"{block}={robot[block]}"), 1,
+             f"{block} is on {robot[block]} already: that corrects nothing", "stdout"),
+            (("--wrong", "--correct", f"{block}={other}", "--correct", f"{block}={other}"), 1,
+             "a block is corrected twice", "stdout"),
+            (("--correct", f"{block}={other}"), 2, "give it with --wrong", "stderr"),
+            (("--wrong", "--correct", "b0"), 2, "expected BLOCK=PLACE", "stderr"),
+            (("--correct", "--wrong"), 2, "contradict each other", "stderr")):
+        out = _pbd("judge", "exec-1", *args)
+        assert out.returncode == code and text in _said(out, where), (args, out)
+    graph_client.spin_until(lambda: False, 1.0)    # let a wrongly sent message arrive
+    assert not judgments and len(graph_client.models) == n_models   # nothing changed
+
+    done = _pbd("judge", "exec-1", "--wrong", "--correct", f"{block}={other}")
+    assert done.returncode == 0, done
+    assert "1 correction sent as correction-exec-1" in _said(done, "stdout"), done.stdout
+    learnt = graph_client.wait_model(lambda m: m.last_demonstration_id == "correction-exec-1")
+    assert learnt.demonstrations == 2
+    assert graph_client.spin_until(lambda: judgments, 30)
+    assert [(c.block_id, c.place_id) for c in judgments[-1].corrections] == [(block, other)]
+    listed = _pbd("demos")
+    line = [row for row in listed.stdout.splitlines() if row.startswith("correction-exec-1")]
+    assert line and "correction" in line[0].split()[1], listed.stdout
+    shown = _pbd("demos", "show", "correction-exec-1")
+    # one placement: the right place the instructor named (the robot's is a negative)
+    assert f"  {block:4s} on {other}" in shown.stdout, shown.stdout
+    twice = _pbd("judge", "exec-1", "--correct")
+    assert twice.returncode == 1 and "exec-1 was already judged" in _said(twice, "stdout")
