@@ -4,16 +4,24 @@
     PYTHONPATH=ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim \
     python benchmarks/bench_scaling.py --out results/beyond/scaling.md
 
+    # robust, on demonstrations with one wrong placement among the first 12
+    python benchmarks/bench_scaling.py --learners "robust,exact (focus)" --mistakes 1 \
+        --features 30,300 --seeds 0,1,2,3,4 --out results/mistakes/scaling.md
+
 The paper's matching task (task1) with the random instructor; to reach d features every
 block and every place also gets (d - 30) / 2 extra random binary attributes, i.e. extra
 ``object.xK`` / ``place.xK`` noise features of the same kind as f1..f10. Each learner gets
 the same 24 demonstrations and every ``add_demonstration`` call is timed (testing
 accuracy, refinement and the ID3 fit included), each learner in a child process stopped
 after ``--budget`` seconds. Ratios are against the 30-feature run of the same strategy
-in the same invocation, and for ``exact (focus)`` (the default formulation) against the
-MILP formulation on the same demonstrations ("focus vs milp": the MILP's mean over the
-updates it finished in its budget divided by focus's mean over the same updates). Single
-seed per row: this measures cost, not accuracy; ``--seed`` picks another.
+in the same invocation, and against a baseline on the same demonstrations ("vs
+baseline": the baseline's mean over the updates both finished in their budget divided by
+this strategy's mean over the same updates): ``exact (focus)`` (the default formulation)
+against the MILP formulation, ``robust`` against ``exact``, which it costs more than
+(it also weighs suspected placements). ``--mistakes N`` puts N blocks on a wrong place,
+at random among the first 12 demonstrations (:class:`pbd_sim.errors.PlacementErrors`),
+the setting ``robust`` is for. This measures cost, not accuracy; ``--seeds`` picks the
+seeds.
 """
 from __future__ import annotations
 
@@ -27,6 +35,7 @@ import numpy as np
 
 from pbd_learner.refinement import IncrementalLearner
 from pbd_sim import matching_task as mt
+from pbd_sim.errors import PlacementErrors
 
 # (label, strategy name, parameters); "exact (milp)" is the baseline of "exact (focus)"
 LEARNERS = (
@@ -36,11 +45,16 @@ LEARNERS = (
     ("exact (milp)", "exact", {"method": "milp"}),
     # the subset only: enumeration stops at the first minimum subset (no uniqueness proof)
     ("exact (best only)", "exact", {"max_alternatives": 1}),
+    ("robust", "robust", {}),
 )
+# label: the label of its baseline on the same demonstrations
+BASELINES = {"exact (focus)": "exact (milp)", "robust": "exact (focus)"}
 
 
-def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK):
-    """``n_demos`` demonstrations of ``rule`` over ``d >= 30`` features (see module doc)."""
+def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK, *,
+                         mistakes: int = 0):
+    """``n_demos`` demonstrations of ``rule`` over ``d >= 30`` features (see module doc),
+    each ``(names, rows, labels, blocks, places)``, with ``mistakes`` wrong placements."""
     if d < len(mt.FEATURE_NAMES):
         raise ValueError(f"d must be at least {len(mt.FEATURE_NAMES)}")
     rng = np.random.default_rng(seed)
@@ -48,25 +62,27 @@ def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK):
     n_obj = extra // 2
     names = (list(mt.FEATURE_NAMES) + [f"object.x{i}" for i in range(n_obj)]
              + [f"place.x{i}" for i in range(extra - n_obj)])
+    errors = PlacementErrors(np.random.default_rng([seed, 1]), mistakes=mistakes,
+                             within=min(12, n_demos))
     demos = []
-    for _ in range(n_demos):
+    for i in range(n_demos):
         scene = mt.sample_scene(rule, rng)
-        rec = mt.demonstration_record(scene, rule)
+        rec = mt.demonstration_record(scene, rule, errors.apply(scene, mt.demonstrate(scene, rule), i))
         n_places = len(scene.places)
         block_noise = rng.integers(0, 2, (len(scene.blocks), n_obj)).astype(str)
         place_noise = rng.integers(0, 2, (n_places, extra - n_obj)).astype(str)
         rows = [list(r) + block_noise[i // n_places].tolist() + place_noise[i % n_places].tolist()
                 for i, r in enumerate(rec["instances"])]
-        demos.append((names, rows, rec["labels"]))
+        demos.append((names, rows, rec["labels"], rec["blocks"], rec["places"]))
     return demos
 
 
 def _child(strategy, params, demos, queue):
     learner = IncrementalLearner(strategy, **params)
     truth = set(mt.PAPER_TASK.relevant_features)
-    for names, rows, labels in demos:
+    for names, rows, labels, blocks, places in demos:
         t0 = time.perf_counter()
-        update = learner.add_demonstration(names, rows, labels)
+        update = learner.add_demonstration(names, rows, labels, blocks=blocks, places=places)
         queue.put((time.perf_counter() - t0, set(update.subset) == truth))
     queue.put(None)
 
@@ -112,6 +128,8 @@ def main(argv=None) -> int:
     parser.add_argument("--budget", type=float, default=120.0,
                         help="wall seconds per strategy, size and seed; the run is stopped "
                              "then (the table says how many updates finished)")
+    parser.add_argument("--mistakes", type=int, default=0,
+                        help="wrong placements among the first 12 demonstrations")
     parser.add_argument("--out", default=None, help="write the Markdown table here")
     args = parser.parse_args(argv)
     sizes = [int(v) for v in args.features.split(",")]
@@ -120,7 +138,8 @@ def main(argv=None) -> int:
     learners = [entry for entry in LEARNERS if entry[0] in wanted]
     rows, base, per_seed = [], {}, {}
     for d in sizes:
-        demo_sets = [noisy_demonstrations(d, args.demos, seed) for seed in seeds]
+        demo_sets = [noisy_demonstrations(d, args.demos, seed, mistakes=args.mistakes)
+                     for seed in seeds]
         for label, strategy, params in learners:
             runs = [time_learner(strategy, params, demos, args.budget) for demos in demo_sets]
             per_seed[label, d] = [[1000 * t for t in times] for times, _ in runs]
@@ -141,17 +160,18 @@ def main(argv=None) -> int:
             print(f"{label:14s} d={d:5d} updates {len(ms):3d} median {row[3]:9.1f} ms  "
                   f"mean {row[4]:9.1f} ms  max {row[5]:9.1f} ms  last-10 median {last10:8.1f} ms"
                   f"  x{row[7]:7.1f} vs 30  true set at the end: {ok}", flush=True)
-    # focus against the MILP on the updates the MILP finished (same demonstrations)
+    # each strategy against its baseline, on the updates both finished (same demonstrations)
     for i, r in enumerate(rows):
-        if r[0] == "exact (focus)" and ("exact (milp)", r[1]) in per_seed:
-            milp, focus = per_seed["exact (milp)", r[1]], per_seed["exact (focus)", r[1]]
-            pairs = [(m, f) for ms_m, ms_f in zip(milp, focus) for m, f in zip(ms_m, ms_f)]
+        baseline = BASELINES.get(r[0])
+        if (baseline, r[1]) in per_seed and (r[0], r[1]) in per_seed:
+            pairs = [(b, t) for ms_b, ms_t in zip(per_seed[baseline, r[1]], per_seed[r[0], r[1]])
+                     for b, t in zip(ms_b, ms_t)]
             if pairs:
-                ratio = sum(m for m, _ in pairs) / sum(f for _, f in pairs)
-                rows[i] = r[:9] + (f"x{ratio:.0f} faster ({len(pairs)} updates)",)
+                ratio = sum(b for b, _ in pairs) / sum(t for _, t in pairs)
+                rows[i] = r[:9] + (f"x{ratio:.2f} vs {baseline} ({len(pairs)} updates)",)
     table = ["| strategy | features | updates run | median ms/update | mean ms/update "
              "| max ms/update | median of the last 10 | mean vs 30 features "
-             "| true set at the end | focus vs milp |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "| true set at the end | vs baseline (its time / this time) |", "|---|---|---|---|---|---|---|---|---|---|"]
     table += [f"| {r[0]} | {r[1]} | {r[2]} | {r[3]:.1f} | {r[4]:.1f} | {r[5]:.1f} | "
               f"{r[6]:.1f} | x{r[7]:.1f} | {'yes' if r[8] else 'no'} | {r[9]} |" for r in rows]
     text = "\n".join(table) + "\n"
@@ -160,7 +180,9 @@ def main(argv=None) -> int:
                "benchmarks/bench_scaling.py " + " ".join(sys.argv[1:] if argv is None else argv))
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(
-            f"# Scaling: time per update, {args.demos} demonstrations (seeds {args.seeds})\n\n"
+            f"# Scaling: time per update, {args.demos} demonstrations (seeds {args.seeds}"
+            + (f", {args.mistakes} wrong placements among the first 12" if args.mistakes else "")
+            + ")\n\n"
             f"Command (from /work/main, venv active):\n\n    {cmd}\n\n{text}")
     print(text)
     return 0

@@ -128,7 +128,7 @@ def test_retract_restore_and_answer_with_the_command_line(spawn, graph_client, t
     qid = back.open_question_id
     assert qid == "question-001"
     answered = _pbd("answer", qid, "--mistake")
-    assert answered.returncode == 0 and "was a mistake: left out" in answered.stdout
+    assert answered.returncode == 0 and "was a mistake (left out)" in answered.stdout
     after = graph_client.wait_model(lambda m: m.revision > back.revision)
     assert _suspects(after) == [] and list(after.subset) == list(retracted.update.subset)
     closed = _pbd("answer", qid, "--mistake")

@@ -166,4 +166,4 @@ def test_prices_state_the_trade_off():
     assert p.feature == pytest.approx(math.log2(49)) and p.suspect == pytest.approx(math.log2(19))
     assert p.suspect < p.feature          # a suspect is suspected when it saves a feature
     with pytest.raises(ValueError):
-        Prices.from_rates(error_rate=0.7)
+        Prices.from_rates(feature_prior=0.02, error_rate=0.7)

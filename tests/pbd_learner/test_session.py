@@ -50,7 +50,7 @@ def test_the_robot_asks_about_its_suspect_and_a_mistake_answer_leaves_it_out(tmp
     with pytest.raises(QuestionError, match="'yes' does not answer question-001"):
         session.answer("question-001", "yes")
     update, message = session.answer("question-001", "mistake")
-    assert update.suspects == () and "was a mistake: left out" in message
+    assert update.suspects == () and "was a mistake (left out)" in message
     assert session.question is None            # nothing left to ask (features: off)
     with pytest.raises(QuestionError, match="none is open"):
         session.answer("question-001", "mistake")
@@ -66,7 +66,7 @@ def test_intended_keeps_the_placement_and_skip_moves_on(tmp_path):
     feed(session, records)
     first = session.question
     _, message = session.answer(first.question_id, "intended")
-    assert "intended: kept" in message
+    assert "intended (kept)" in message
     assert all((s.demonstration_id, s.block_id) != (first.demonstration_id, first.block_id)
                for s in session.update.suspects)
     q = session.question

@@ -26,10 +26,11 @@ tells nothing. Then, up to a constant,
 and the explanations reported are *all* those of minimum cost (exactly: a tie is
 reported as a tie). With ``M`` empty this is the MIN-FEATURES bias of
 :mod:`pbd_learner.min_features`: the clean explanations are exactly the minimum
-consistent subsets. The defaults ``pi = 0.02``, ``epsilon = 0.05`` give c_f = 5.61 bits
-and c_m = 4.25 bits: one suspect is cheaper than one feature, so a placement is suspected
-as soon as that saves a feature, and explaining a mistake away with extra features (a
-subset that carves an exception for it) always costs more than suspecting it.
+consistent subsets. Whenever one suspect is cheaper than one feature (``c_m < c_f``, as
+with the ``robust`` strategy's defaults, see :mod:`pbd_learner.strategies.robust`), a
+placement is suspected as soon as that saves a feature, and explaining a mistake away
+with extra features (a subset that carves an exception for it) costs more than
+suspecting it.
 
 The confidence in a suspect ``u`` is the posterior odds, given the reported feature
 subsets, that ``u`` is a mistake rather than its conflicting placements:
@@ -83,7 +84,7 @@ class Prices:
     suspect: float
 
     @classmethod
-    def from_rates(cls, feature_prior: float = 0.02, error_rate: float = 0.05) -> "Prices":
+    def from_rates(cls, feature_prior: float, error_rate: float) -> "Prices":
         """c_f = log2((1 - pi) / pi), c_m = log2((1 - epsilon) / epsilon)."""
         for name, p in (("feature_prior", feature_prior), ("error_rate", error_rate)):
             if not 0.0 < p < 0.5:
@@ -442,8 +443,9 @@ class ExplanationSearch:
 
     Parameters
     ----------
-    groups : sequence of int, optional
-        Feature groups (e.g. block and place attributes), as for the focus search.
+    groups : sequence of int, or None
+        Feature groups (e.g. block and place attributes), as for the focus search
+        (None: every feature a group of its own).
     prices : Prices
         The costs of a feature and of a suspect.
     max_suspects : int
@@ -452,12 +454,12 @@ class ExplanationSearch:
         Enumeration cap (``complete`` is False when it was hit).
     """
 
-    def __init__(self, groups: Sequence[int] | None = None, prices: Prices | None = None,
+    def __init__(self, groups: Sequence[int] | None, prices: Prices,
                  max_suspects: int = 16, max_explanations: int = 100):
         if int(max_suspects) < 0:
             raise ValueError(f"max_suspects cannot be negative, got {max_suspects}")
         self.groups = None if groups is None else np.asarray(groups)
-        self.prices = prices or Prices.from_rates()
+        self.prices = prices
         self.max_suspects = int(max_suspects)
         self.max_explanations = int(max_explanations)
         self._clean = IncrementalMinFeatures(FocusSolver(None if groups is None else list(groups)),

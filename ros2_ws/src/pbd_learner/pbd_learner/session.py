@@ -27,6 +27,7 @@ from .demonstration_store import DemonstrationStore, StoredAnswer, StoredDemonst
 from .questions import ANSWERS, FEATURE, PLACEMENT, Question, QuestionPolicy
 from .refinement import IncrementalLearner, Update
 from .strategies import make_strategy
+from .wording import count
 
 
 class QuestionError(ValueError):
@@ -174,11 +175,12 @@ class LearningSession:
         what = (f"{q.feature} {'matters' if answer == 'yes' else 'does not matter'}"
                 if q.kind == FEATURE and answer != "skip" else
                 f"{q.block_id} of {q.demonstration_id} was "
-                f"{'a mistake: left out' if answer == 'mistake' else 'intended: kept'}"
+                f"{'a mistake (left out)' if answer == 'mistake' else 'intended (kept)'}"
                 if answer != "skip" else f"{q.question_id} skipped")
         if update is not None:
-            what += (f": subset [{', '.join(update.subset)}], {len(update.alternatives)} "
-                     f"alternatives, {len(update.suspects)} suspects left")
+            what += (f"; now subset [{', '.join(update.subset)}], "
+                     f"{count(len(update.alternatives), 'alternative')}, "
+                     f"{count(len(update.suspects), 'suspect')}")
         return update, what
 
     def retract(self, demonstration_id: str, block_id: str = "", *,

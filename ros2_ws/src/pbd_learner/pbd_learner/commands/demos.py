@@ -33,18 +33,21 @@ def add_arguments(parser) -> None:
 
 def format_history(history: DemonstrationHistory) -> str:
     """One line per demonstration: id, instructor, placements (block->place, * suspected,
-    ~ retracted), and what is retracted."""
+    ! a mistake by the instructor's answer, ~ retracted), and what is retracted."""
     if not history.demonstrations:
         return "no demonstrations yet\n"
     lines = []
     for d in history.demonstrations:
         moves = " ".join(f"{p.block_id}->{p.place_id or '?'}"
-                         + ("*" if p.suspected else "") + ("~" if p.retracted else "")
+                         + ("*" if p.suspected else "") + ("!" if p.answer == "mistake" else "")
+                         + ("~" if p.retracted else "")
                          for p in d.placements)
         state = " RETRACTED" if d.retracted else ""
         lines.append(f"{d.demonstration_id:32s} {d.instructor or '-':12s} {moves}{state}")
     if any(p.suspected for d in history.demonstrations for p in d.placements):
         lines.append("* suspected of being a mistake (pbd demos show ID)")
+    if any(p.answer == "mistake" for d in history.demonstrations for p in d.placements):
+        lines.append("! a mistake, the instructor said (left out; pbd demos show ID)")
     if any(p.retracted for d in history.demonstrations for p in d.placements):
         lines.append("~ retracted (pbd demos restore ID [--block B])")
     return "\n".join(lines) + "\n"

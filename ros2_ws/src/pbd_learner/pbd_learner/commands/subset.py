@@ -54,9 +54,9 @@ def format_subset(model, max_alternatives: int = 0) -> str:
     else:
         lines.append("alternatives:    none")
     if model.suspects:
-        lines.append(f"suspects:        {len(model.suspects)} placement"
-                     f"{'s' if len(model.suspects) > 1 else ''} believed to be mistakes "
-                     f"(pbd demos lists them)")
+        n = len(model.suspects)
+        lines.append(f"suspects:        {n} placement{'s' if n > 1 else ''} believed to be "
+                     f"{'mistakes' if n > 1 else 'a mistake'} (pbd demos lists them)")
         for s in model.suspects:
             towards = f", evidence says {s.suggested_place_id}" if s.suggested_place_id else ""
             lines.append(f"  - {s.demonstration_id}: {s.block_id} on {s.place_id}{towards} "

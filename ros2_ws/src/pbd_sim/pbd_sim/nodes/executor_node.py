@@ -45,6 +45,7 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 
 from pbd_learner.id3 import DecisionTree
+from pbd_learner.wording import count
 from pbd_msgs.msg import (Demonstration, ExecutedPlacement, ExecutionReport, Instance, Judgment,
                           NodeStatus, Placement, TaskModel)
 from pbd_msgs.srv import Judge, PlaceBlock, ResetScene
@@ -194,8 +195,7 @@ class ExecutorNode(Node):
         response.accepted = True
         response.message = (f"execution {request.execution_id} judged "
                             f"{'correct' if request.correct else 'wrong'}"
-                            + (f"; {len(request.corrections)} correction"
-                               f"{'' if len(request.corrections) == 1 else 's'} sent as "
+                            + (f"; {count(len(request.corrections), 'correction')} sent as "
                                f"{correction.demonstration_id}" if correction else ""))
         self.get_logger().info(response.message + (f": {request.comment}" if request.comment else ""))
         return response

@@ -60,6 +60,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 
+from pbd_learner.wording import count
 from pbd_msgs.msg import (Correction, ExecutionReport, Placement, Question as QuestionMsg,
                           Scene as SceneMsg, TaskModel)
 from pbd_msgs.srv import AnswerQuestion, FinishDemonstration, Judge, PlaceBlock, ResetScene
@@ -294,23 +295,19 @@ class InstructorNode(Node):
                 correct, correction = self.judge_execution(model, f"correction {corrections}")
             if correct and (model.converged or self.p["stop_when"] == "correct"):
                 exact = set(model.subset) == set(self.rule.relevant_features)
-                extra = "".join(f" and {_count(k, what)}" for k, what in
+                extra = "".join(f" and {count(k, what)}" for k, what in
                                 ((corrections, "correction"), (self.answered, "answer")) if k)
                 print(f"summary: learned {self.rule.name} after {n} demonstrations{extra} with "
                       f"strategy {model.strategy}; subset [{', '.join(model.subset)}] "
                       f"{'is' if exact else 'is not'} the true feature set "
                       f"[{', '.join(self.rule.relevant_features)}]"
-                      + (f"; {_count(len(self.errors.wrong), 'placement')} demonstrated "
+                      + (f"; {count(len(self.errors.wrong), 'placement')} demonstrated "
                          f"wrong on purpose" if self.errors.wrong else ""), flush=True)
                 return 0
         print(f"summary: {self.rule.name} not learned within {self.p['max_demonstrations']} "
               f"demonstrations; last subset [{', '.join(model.subset) if model else ''}]",
               flush=True)
         return 1
-
-
-def _count(n: int, noun: str) -> str:
-    return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
 def teach(node: InstructorNode) -> int:
