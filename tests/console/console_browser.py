@@ -1,6 +1,6 @@
 """Helpers for driving the teaching console in the system's headless Chromium (Selenium).
 
-Used by test_console_browser.py and make_screenshots.py. The graph is started the way a
+Used by the test_console_*.py browser tests and make_screenshots.py. The graph is started the way a
 user starts it, ``pbd launch pbd_sim console.launch.yaml`` (world, observer, learner,
 executor, console), as one child process; the console's port is chosen by the system
 (``port:=0``) and read from its "teaching console: URL" line.
@@ -14,6 +14,7 @@ from __future__ import annotations
 import re
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
@@ -29,6 +30,47 @@ def launch_command(database: Path, *, seed: int = 1, strategy: str = "exact") ->
     """``pbd launch`` of the console graph on a free port, the robot moving blocks by hand."""
     return [str(PBD), "launch", "pbd_sim", "console.launch.yaml", "port:=0", "use_arm:=false",
             f"seed:={seed}", f"strategy:={strategy}", f"database:={database}", "fresh_start:=true"]
+
+
+# The mistake scenario (test_console_mistakes.py says why): the console's scenes from
+# seed 6, strategy robust, and in the third demonstration the first block on a wrong place.
+MISTAKE_LAUNCH = {"seed": 6, "strategy": "robust"}
+MISTAKE_AT = 3
+
+
+def misclick(scene, assignment) -> tuple[str, str]:
+    """The scenario's mistake in ``scene``: the first block, and the first place in scene
+    order other than the one ``assignment`` puts it on."""
+    block = scene.blocks[0].id
+    return block, next(q.id for q in scene.places if q.id != assignment[block])
+
+
+def start_graph(spawn, directory: Path, **launch) -> str:
+    """Start the console graph with ``spawn`` (the tests' ``module_spawn``) and
+    :func:`launch_command` ``launch`` arguments; the console's URL once it serves."""
+    assert CHROMIUM.exists() and CHROMEDRIVER.exists(), \
+        "needs Debian's chromium and chromium-driver (scripts/bootstrap.sh installs them)"
+    assert PBD.exists(), "build the workspace first (scripts/bootstrap.sh)"
+    graph = spawn(launch_command(directory / "learner.sqlite3", **launch))
+    return console_url(graph.wait_for_output("teaching console: http", timeout=120))
+
+
+@contextmanager
+def open_tabs(url: str, count: int = 1):
+    """``count`` tabs of headless Chromium on the console, each with its event stream live."""
+    driver = start_browser()
+    try:
+        tabs = []
+        for i in range(count):
+            if i:
+                driver.switch_to.new_window("tab")
+            driver.get(url)
+            tabs.append(ConsolePage(driver, driver.current_window_handle))
+        for tab in tabs:
+            tab.wait(lambda: tab.text("#connection") == "live", "the live event stream")
+        yield tabs
+    finally:
+        driver.quit()
 
 
 def console_url(output: str) -> str:
@@ -126,6 +168,34 @@ class ConsolePage:
     def demonstrations(self) -> int:
         return int(self.text("#demos") or 0)
 
+    def question(self) -> dict | None:
+        """The robot's open question as the page shows it: id, text, answer buttons."""
+        return self.js("""const q = document.getElementById('question');
+            if (!q.dataset.question) return null;
+            return {id: q.dataset.question, text: q.querySelector('.question-text').textContent,
+                    answers: [...q.querySelectorAll('button')].map(b => b.dataset.answer)};""")
+
+    def history(self) -> dict:
+        """The demonstration list in page order: id -> {retracted, struck (drawn struck
+        through), buttons, placements: block -> {place, suspected, text}}."""
+        # pairs, not an object: WebDriver hands objects back with their keys sorted
+        return dict(self.js("""const out = [];
+            for (const li of document.querySelectorAll('#demonstrations li.demonstration')) {
+              const title = li.querySelector('.demo-title');
+              out.push([li.dataset.demonstration, {
+                retracted: li.classList.contains('retracted'),
+                struck: getComputedStyle(title).textDecorationLine.includes('line-through'),
+                buttons: [...li.querySelectorAll(':scope > button')].map(b => b.textContent),
+                placements: Object.fromEntries([...li.querySelectorAll('li.placement')].map(p =>
+                  [p.dataset.block, {place: p.dataset.place, suspected: p.classList.contains('suspected'),
+                                     text: p.textContent}]))}]);
+            }
+            return out;"""))
+
+    def corrections(self) -> dict[str, str]:
+        return dict(self.js("return [...document.querySelectorAll('#corrections li')]"
+                            ".map(li => [li.dataset.block, li.dataset.place]);"))
+
     def execution(self) -> dict | None:
         """The execution panel: id, scene, the robot's placements and the verdict text."""
         from pbd_sim.matching_task import Scene, SceneObject
@@ -177,9 +247,46 @@ class ConsolePage:
                   f"move {block} -> {place} listed")
 
     def move_by_drag(self, block: str, place: str) -> None:
+        """Drag the block's card onto the place's card; wait until the move is listed."""
+        before = len(self.moves())
+        self.drag(block, place)
+        self.wait(lambda: len(self.moves()) == before + 1 and self.moves()[-1] == (block, place),
+                  f"dragged move {block} -> {place} listed")
+
+    def demonstrate(self, assignment) -> str:
+        """Put every block where ``assignment`` says by clicking, press Finish; the id of
+        the demonstration the observer made."""
+        scene_id = self.scene_id()
+        for block, place in assignment.items():
+            self.move(block, place)
+        self.click("#finish")
+        self.wait(lambda: f"demonstration demo-{scene_id} sent" in self.message(), "Finish accepted")
+        return f"demo-{scene_id}"
+
+    def execution_to_judge(self) -> dict:
+        """The robot's execution (see :meth:`execution`) once the page shows it, unjudged,
+        with both pictures."""
+        self.wait(lambda: self.phase() == "judging", "an execution to judge")
+        return self.wait(lambda: (lambda e: e if e and e["scene"] and len(e["pictures"]) == 2
+                                  and not e["verdict"] else None)(self.execution()),
+                         "the execution panel with its pictures")
+
+    def correct(self, block: str, place: str, drag: bool = False) -> None:
+        """Mark where a block of the robot's execution belongs: drag its card onto the
+        place's card, or click one, then the other; wait until the correction is listed."""
+        if drag:
+            self.drag(block, place)
+        else:
+            self.click(f'#blocks .card[data-id="{block}"]')
+            self.wait(lambda: self.css(f'#blocks .card.selected[data-id="{block}"]'),
+                      f"{block} selected")
+            self.click(f'#places .card[data-id="{place}"]')
+        self.wait(lambda: self.corrections().get(block) == place,
+                  f"correction {block} -> {place} listed")
+
+    def drag(self, block: str, place: str) -> None:
         """Drag the block's card onto the place's card (the page's drag and drop handlers,
         fed the events a browser sends; WebDriver cannot perform native HTML5 drags)."""
-        before = len(self.moves())
         self.wait(lambda: self.js("""
             const src = document.querySelector('#blocks .card[data-id="' + arguments[0] + '"]');
             const dst = document.querySelector('#places .card[data-id="' + arguments[1] + '"]');
@@ -189,5 +296,3 @@ class ConsolePage:
             dst.dispatchEvent(new DragEvent('dragover', {dataTransfer: dt, bubbles: true, cancelable: true}));
             dst.dispatchEvent(new DragEvent('drop', {dataTransfer: dt, bubbles: true, cancelable: true}));
             return true;""", block, place), f"drag of {block}")
-        self.wait(lambda: len(self.moves()) == before + 1 and self.moves()[-1] == (block, place),
-                  f"dragged move {block} -> {place} listed")

@@ -1,16 +1,22 @@
-"""Make the README's screenshots of the teaching console from a real run.
+"""Make the console's screenshots in docs/console.md from a real run.
 
     source scripts/env.sh && python tests/console/make_screenshots.py [--out docs/images]
 
 Starts the console graph (``pbd launch pbd_sim console.launch.yaml``) in a ROS domain of
-its own, opens the page in headless Chromium, teaches task1 by clicking like
-test_console_browser.py and writes
+its own with the mistake scenario of test_console_mistakes.py (seed 6, strategy robust,
+a misclick in the third demonstration), opens the page in headless Chromium, teaches
+task1 by clicking and writes
 
     console-demonstrate.png   a demonstration half done (a block selected, moves listed)
-    console-execution.png     the robot's execution of the first model, to be judged
-    console-learned.png       the execution judged correct, with the final model
+    console-execution.png     the robot's execution of the first model, to be judged, with
+                              a misplaced block dragged to where it belongs (then cleared:
+                              the run stays the scenario's)
+    console-question.png      the robot asks about the misclick before it acts
+    console-learned.png       the execution judged correct, with the final model and the
+                              demonstrations (the misclick answered "mistake")
 
-Deterministic: the console's scenes come from seed 1, the executor's from its seed.
+Deterministic: the console's scenes come from seed 6 and the robot's proposals, the
+executor's from its seed.
 """
 from __future__ import annotations
 
@@ -21,11 +27,13 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from console_browser import REPO, ConsolePage, console_url, launch_command, start_browser  # noqa: E402
+from console_browser import (MISTAKE_AT, MISTAKE_LAUNCH, REPO, ConsolePage,  # noqa: E402
+                             console_url, launch_command, misclick, start_browser)
 
 
 def screenshot(driver, path: Path) -> None:
@@ -47,7 +55,7 @@ def main() -> int:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=str(REPO / "docs" / "images"))
-    parser.add_argument("--max-demonstrations", type=int, default=12)
+    parser.add_argument("--max-demonstrations", type=int, default=8)
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -55,12 +63,19 @@ def main() -> int:
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     work = Path(tempfile.mkdtemp(prefix="pbd-console-shots-"))
     log = open(work / "graph.log", "wb")
-    graph = subprocess.Popen(launch_command(work / "learner.sqlite3"), stdout=log,
-                             stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    graph = subprocess.Popen(launch_command(work / "learner.sqlite3", **MISTAKE_LAUNCH),
+                             stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     driver = None
+    shots = []
+
+    def shoot(name: str) -> None:
+        page.wait(lambda: driver.execute_script(
+            "return [...document.images].every(i => i.complete && i.naturalWidth > 0)"),
+            "the pictures loaded")
+        screenshot(driver, out / name)
+        shots.append(name)
+
     try:
-        page = None
-        import time
         end = time.monotonic() + 120
         while time.monotonic() < end and graph.poll() is None:
             text = (work / "graph.log").read_text(errors="replace")
@@ -75,42 +90,50 @@ def main() -> int:
         page = ConsolePage(driver, driver.current_window_handle)
         page.wait(lambda: page.text("#connection") == "live", "the event stream")
         page.click("#new-scene")
-        shots = []
         for n in range(1, args.max_demonstrations + 1):
             page.wait(lambda: page.phase() == "demonstrating", "a scene to demonstrate")
-            moves = list(demonstrate(page.shown_scene(), PAPER_TASK).items())
-            for block, place in moves[:-1] if n == 1 else moves:
-                page.move(block, place)
+            scene = page.shown_scene()
+            assignment = demonstrate(scene, PAPER_TASK)
+            if n == MISTAKE_AT:
+                block, wrong = misclick(scene, assignment)
+                assignment[block] = wrong
+            moves = list(assignment.items())
             if n == 1:
+                for block, place in moves[:-1]:
+                    page.move(block, place)
                 page.click(f'#blocks .card[data-id="{moves[-1][0]}"]')
                 page.wait(lambda: page.css("#blocks .card.selected"), "a selected block")
-                screenshot(driver, out / "console-demonstrate.png")
-                shots.append("console-demonstrate.png")
+                shoot("console-demonstrate.png")
                 page.move(*moves[-1])
-            page.click("#finish")
-            page.wait(lambda: page.phase() == "judging", "the robot's execution")
-            shown = page.wait(lambda: (lambda e: e if e and e["scene"] and len(e["pictures"]) == 2
-                                       else None)(page.execution()), "the execution panel")
-            page.wait(lambda: driver.execute_script(
-                "return [...document.images].every(i => i.complete && i.naturalWidth > 0)"),
-                "the pictures loaded")
-            if n == 1:
-                screenshot(driver, out / "console-execution.png")
-                shots.append("console-execution.png")
+                page.click("#finish")
+            else:
+                page.demonstrate(assignment)
+            if n == MISTAKE_AT:
+                page.wait(page.question, "the robot's question")
+                page.wait(lambda: any(p["suspected"] for d in page.history().values()
+                                      for p in d["placements"].values()),
+                          "the suspect in the history")
+                shoot("console-question.png")
+                page.click("#answer-mistake")
+            shown = page.execution_to_judge()
+            page.wait(lambda: f"proposal-{n:03d}" in page.text("#proposal"), "the proposal")
+            right_places = demonstrate(shown["scene"], PAPER_TASK)
+            misplaced = [b for b in right_places if shown["placements"][b] != right_places[b]]
+            if n == 1 and misplaced:
+                page.correct(misplaced[0], right_places[misplaced[0]], drag=True)
+                shoot("console-execution.png")
+                page.click("#clear-corrections")
+                page.wait(lambda: page.corrections() == {}, "the corrections cleared")
             right = all(ok for _, ok, _ in judge(shown["scene"], PAPER_TASK, shown["placements"]))
             page.click("#judge-correct" if right else "#judge-wrong")
             page.wait(lambda: "judged" in page.message(), "the verdict")
             if right:
-                page.wait(lambda: driver.execute_script(
-                    "return [...document.images].every(i => i.complete && i.naturalWidth > 0)"),
-                    "the pictures loaded")
-                screenshot(driver, out / "console-learned.png")
-                shots.append("console-learned.png")
+                shoot("console-learned.png")
                 print(f"learned after {n} demonstrations; subset {page.subset()}")
                 break
         for name in shots:
             print(f"wrote {out / name}")
-        return 0 if "console-learned.png" in shots else 1
+        return 0 if len(shots) == 4 else 1
     finally:
         if driver is not None:
             driver.quit()

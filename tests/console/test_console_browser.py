@@ -18,37 +18,16 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from console_browser import (CHROMEDRIVER, CHROMIUM, PBD, ConsolePage, console_url,  # noqa: E402
-                             launch_command, start_browser)
+from console_browser import open_tabs, start_graph  # noqa: E402
 
 MAX_DEMONSTRATIONS = 12
 
 
-
 @pytest.fixture(scope="module")
-def url(module_spawn, tmp_path_factory):
-    assert CHROMIUM.exists() and CHROMEDRIVER.exists(), \
-        "needs Debian's chromium and chromium-driver (scripts/bootstrap.sh installs them)"
-    assert PBD.exists(), "build the workspace first (scripts/bootstrap.sh)"
-    db = tmp_path_factory.mktemp("console") / "learner.sqlite3"
-    graph = module_spawn(launch_command(db))
-    return console_url(graph.wait_for_output("teaching console: http", timeout=120))
-
-
-@pytest.fixture(scope="module")
-def tabs(url):
-    driver = start_browser()
-    try:
-        driver.get(url)
-        a = ConsolePage(driver, driver.current_window_handle)
-        driver.switch_to.new_window("tab")
-        driver.get(url)
-        b = ConsolePage(driver, driver.current_window_handle)
-        for tab in (a, b):
-            tab.wait(lambda: tab.text("#connection") == "live", "the live event stream")
+def tabs(module_spawn, tmp_path_factory):
+    url = start_graph(module_spawn, tmp_path_factory.mktemp("console"))
+    with open_tabs(url, 2) as (a, b):
         yield a, b
-    finally:
-        driver.quit()
 
 
 def test_teach_task1_by_clicking_until_the_robot_is_right(tabs):
@@ -112,9 +91,7 @@ def test_teach_task1_by_clicking_until_the_robot_is_right(tabs):
         assert a.text("#train") == "100 %"
         assert a.text("#tree") not in ("", "(no model yet)")
         # The robot executes in a refreshed scene; the page shows it.
-        a.wait(lambda: a.phase() == "judging", f"execution after demonstration {n}")
-        shown = a.wait(lambda: (lambda e: e if e and e["scene"] and len(e["pictures"]) == 2
-                                else None)(a.execution()), "execution panel with pictures")
+        shown = a.execution_to_judge()
         assert set(shown["placements"]) == {blk.id for blk in shown["scene"].blocks}
         final = dict(shown["placements"])
         right = all(ok for _, ok, _ in judge(shown["scene"], PAPER_TASK, final))

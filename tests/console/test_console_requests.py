@@ -21,11 +21,12 @@ from pbd_sim.matching_task import PAPER_TASK, demonstrate, scene_from_seed
 
 
 class FakeGraph:
-    """World + observer + executor: the state a request may change, and a call log."""
+    """World + observer + executor + learner: the state a request may change, and a call log."""
 
     def __init__(self):
         self.scene, self.on, self.calls, self.judged = None, {}, [], {}
         self.refuse_next = 0   # how many coming placements to refuse
+        self.refusal = ""      # the learner refuses the next answer or retraction with this
 
     def reset(self, seed=None, scene=None):
         self.calls.append(("reset", seed if scene is None else scene.scene_id))
@@ -47,10 +48,23 @@ class FakeGraph:
         self.calls.append(("finish",))
         return True, "ok", f"demo-{self.scene.scene_id}"
 
-    def judge(self, execution_id, correct, comment):
-        self.calls.append(("judge", execution_id, correct))
+    def judge(self, execution_id, correct, comment, corrections):
+        self.calls.append(("judge", execution_id, correct, list(corrections)))
         self.judged[execution_id] = correct
-        return True, f"execution {execution_id} judged"
+        return True, (f"execution {execution_id} judged" + (
+            f"; {len(corrections)} corrections sent as correction-{execution_id}"
+            if corrections else ""))
+
+    def _learner(self, call):
+        self.calls.append(call)
+        refusal, self.refusal = self.refusal, ""
+        return (False, refusal) if refusal else (True, f"{call[0]} done")
+
+    def answer(self, question_id, answer):
+        return self._learner(("answer", question_id, answer))
+
+    def retract(self, demonstration_id, block_id, restore):
+        return self._learner(("retract", demonstration_id, block_id, restore))
 
 
 @pytest.fixture
@@ -190,7 +204,7 @@ def test_a_model_with_an_open_question_is_waited_on_until_the_answer(console):
                       "open_question_id": "question-001"})
     shown = state(url)
     assert shown["phase"] == "waiting"
-    assert "./pbd answer question-001 --yes (or --no)" in shown["notice"]
+    assert "the robot asks question-001 before it acts" in shown["notice"]
     session.on_model({"revision": 5, "last_demonstration_id": "demo-scene-seed3", "has_tree": True,
                       "open_question_id": ""})
     session.on_execution({"execution_id": "exec-1", "scene_id": "scene-seed1001",
@@ -279,3 +293,156 @@ def test_only_local_json_requests_may_act(console):
             urllib.request.urlopen(request, timeout=10)
         assert err.value.code == code
     assert len(graph.calls) == calls and state(url)["scene"] is None
+
+
+# ---------------------------------------------------------------- questions, history, corrections
+
+PLACEMENT_QUESTION = {"question_id": "question-002", "kind": "placement",
+                      "text": "In demonstration demo-s you put b0 on p2; everything else says "
+                              "p1. Was that a mistake?", "reason": "suspected",
+                      "feature": "", "demonstration_id": "demo-s", "block_id": "b0",
+                      "place_id": "p2", "suggested_place_id": "p1", "confidence": 0.9}
+
+
+def test_answers_are_checked_against_the_open_question(console):
+    graph, session, url = console
+    refused(url, graph, "answer", {"question_id": "question-001", "answer": "yes"},
+            "the robot asks nothing now: there is no open question")
+    session.on_question(PLACEMENT_QUESTION)
+    shown = state(url)["question"]
+    assert shown["answers"] == ["mistake", "intended", "skip"] and state(url)["can"]["answer"]
+    refused(url, graph, "answer", {"question_id": "question-001", "answer": "mistake"},
+            "question 'question-001' is not open (the robot asks question-002)")
+    refused(url, graph, "answer", {"question_id": "question-002", "answer": "yes"},
+            "'yes' does not answer question-002: answer mistake, intended, skip")
+    # the learner's refusal is shown, and nothing changed here
+    graph.refusal = "no open question question-002 (open: question-003)"
+    code, reply = post(url, "answer", {"question_id": "question-002", "answer": "mistake"})
+    assert code == 400 and reply["error"] == ("the robot refused the answer: no open question "
+                                              "question-002 (open: question-003)")
+    assert state(url)["question"]["question_id"] == "question-002"
+    code, reply = post(url, "answer", {"question_id": "question-002", "answer": "mistake"})
+    assert code == 200 and reply["message"] == "question-002 answered mistake: answer done"
+    assert graph.calls[-1] == ("answer", "question-002", "mistake")
+    # answered: not answered twice before the learner's next question arrives
+    refused(url, graph, "answer", {"question_id": "question-002", "answer": "mistake"},
+            "there is no open question")
+    session.on_question(dict(PLACEMENT_QUESTION, question_id="question-003", kind="feature",
+                             feature="place.size", text="Does place.size matter?"))
+    assert state(url)["question"]["answers"] == ["yes", "no", "skip"]
+    session.on_question(None)
+    assert state(url)["question"] is None and not state(url)["can"]["answer"]
+
+
+HISTORY = [{"demonstration_id": "demo-a", "instructor": "human", "scene_id": "a",
+            "retracted": False,
+            "placements": [{"block_id": "b0", "place_id": "p1", "retracted": False,
+                            "suspected": False, "suggested_place_id": "", "confidence": 0.0,
+                            "answer": ""}]}]
+
+
+def test_retractions_name_a_stored_demonstration_and_wait_for_the_robot(console):
+    graph, session, url = console
+    refused(url, graph, "retract", {"demonstration_id": "demo-a"},
+            "unknown demonstration 'demo-a' (known: none yet)")
+    session.on_history(HISTORY)
+    assert state(url)["demonstration_history"] == HISTORY
+    refused(url, graph, "retract", {"demonstration_id": "demo-x"},
+            "unknown demonstration 'demo-x' (known: demo-a)")
+    refused(url, graph, "retract", {"demonstration_id": "demo-a", "block": "b7"},
+            "demonstration demo-a has no block 'b7' (blocks: b0)")
+    refused(url, graph, "retract", {"demonstration_id": "demo-a", "restore": "yes"},
+            "restore: true or false")
+    code, reply = post(url, "retract", {"demonstration_id": "demo-a"})
+    assert code == 200 and reply["message"] == "retract done"
+    assert graph.calls[-1] == ("retract", "demo-a", "", False)
+    graph.refusal = "demo-a was never retracted: nothing to restore"
+    code, reply = post(url, "retract", {"demonstration_id": "demo-a", "block": "b0",
+                                        "restore": True})
+    assert code == 400 and reply["error"] == ("the robot refused: demo-a was never retracted: "
+                                              "nothing to restore")
+    assert graph.calls[-1] == ("retract", "demo-a", "b0", True)
+
+    # Not during a demonstration with moves, nor while the robot works on one.
+    post(url, "new_scene")
+    session.on_scene(graph.scene, stamp=10)
+    moves = list(demonstrate(graph.scene, PAPER_TASK).items())
+    post(url, "move", {"block": moves[0][0], "place": moves[0][1]})
+    refused(url, graph, "retract", {"demonstration_id": "demo-a"},
+            "cannot change the demonstrations during a demonstration")
+    for block, place in moves[1:]:
+        post(url, "move", {"block": block, "place": place})
+    post(url, "finish")
+    refused(url, graph, "retract", {"demonstration_id": "demo-a"},
+            "the robot is still working on demo-scene-seed3")
+
+
+def _judging(graph, session, url):
+    """An execution of a fake model in scene seed 1001 shown in the world: exec-1, where the
+    robot put b0 on a wrong place and left b1 where it was."""
+    post(url, "new_scene")
+    session.on_scene(graph.scene, stamp=10)
+    for block, place in demonstrate(graph.scene, PAPER_TASK).items():
+        post(url, "move", {"block": block, "place": place})
+    post(url, "finish")
+    session.on_model({"revision": 4, "last_demonstration_id": "demo-scene-seed3", "has_tree": True})
+    scene = scene_from_seed(PAPER_TASK, 1001, scene_id="scene-seed1001")
+    right = demonstrate(scene, PAPER_TASK)
+    robot = dict(right, b0=next(q.id for q in scene.places if q.id != right["b0"]))
+    session.on_scene(scene, stamp=20)
+    session.on_execution({"execution_id": "exec-1", "scene_id": scene.scene_id,
+                          "model_revision": 4, "success": True, "message": "4/5 blocks placed",
+                          "placements": [{"block_id": b, "place_id": q, "decision": "unique",
+                                          "confidence": 1.0, "moved": b != "b1", "error": ""}
+                                         for b, q in robot.items()]})
+    return scene, right, robot
+
+
+def test_corrections_are_checked_and_kept_until_the_verdict(console):
+    graph, session, url = console
+    scene, right, robot = _judging(graph, session, url)
+    shown = state(url)
+    assert shown["phase"] == "judging" and shown["can"]["correct"]
+    assert shown["scene"]["correcting"] == "exec-1"
+    assert {b["id"]: b["on"] for b in shown["scene"]["blocks"]} == dict(robot, b1=None)
+    refused(url, graph, "correct", {"execution_id": "exec-9", "block": "b0", "place": "p0"},
+            "unknown execution 'exec-9' (known: exec-1)")
+    refused(url, graph, "correct", {"execution_id": "exec-1", "block": "b9", "place": "p0"},
+            "there is no block 'b9' in scene scene-seed1001")
+    refused(url, graph, "correct", {"execution_id": "exec-1", "block": "b0", "place": "p9"},
+            "there is no place 'p9' in scene scene-seed1001")
+    refused(url, graph, "correct", {"execution_id": "exec-1", "block": "b0", "place": robot["b0"]},
+            f"the robot put b0 on {robot['b0']}: a correction names the place where it belongs")
+    refused(url, graph, "clear_corrections", {"execution_id": "exec-1"},
+            "no corrections of exec-1 to clear")
+
+    code, reply = post(url, "correct", {"execution_id": "exec-1", "block": "b0", "place": right["b0"]})
+    assert code == 200 and reply["message"].startswith(f"b0 belongs on {right['b0']}")
+    assert graph.calls[-1][0] == "finish"          # the world was not touched
+    refused(url, graph, "judge", {"execution_id": "exec-1", "correct": True},
+            f"cannot judge exec-1 correct: you moved b0 to {right['b0']}")
+    assert post(url, "clear_corrections", {"execution_id": "exec-1"})[0] == 200
+    assert state(url)["executions"][0]["corrections"] == {}
+    # a block the robot left in place may be corrected; correcting one again replaces it
+    other = next(q.id for q in scene.places if q.id not in (right["b0"], robot["b0"]))
+    for block, place in (("b1", right["b1"]), ("b0", other), ("b0", right["b0"])):
+        assert post(url, "correct", {"execution_id": "exec-1", "block": block, "place": place})[0] == 200
+    assert state(url)["executions"][0]["corrections"] == {"b1": right["b1"], "b0": right["b0"]}
+
+
+def test_wrong_sends_the_corrections_and_waits_for_what_the_robot_learns_from_them(console):
+    graph, session, url = console
+    scene, right, robot = _judging(graph, session, url)
+    post(url, "correct", {"execution_id": "exec-1", "block": "b0", "place": right["b0"]})
+    code, reply = post(url, "judge", {"execution_id": "exec-1", "correct": False})
+    assert code == 200 and "1 corrections sent as correction-exec-1" in reply["message"]
+    assert graph.calls[-1] == ("judge", "exec-1", False, [("b0", right["b0"])])
+    # no new scene: the robot executes the model learnt from the correction first
+    shown = state(url)
+    assert shown["phase"] == "waiting" and shown["awaiting"] == "correction-exec-1"
+    assert graph.calls[-1][0] == "judge"
+    session.on_model({"revision": 5, "last_demonstration_id": "correction-exec-1", "has_tree": True})
+    session.on_execution({"execution_id": "exec-2", "scene_id": "scene-seed1002",
+                          "model_revision": 5, "success": True, "message": "5/5 blocks placed",
+                          "placements": []})
+    assert state(url)["phase"] == "judging" and state(url)["pending_execution"] == "exec-2"

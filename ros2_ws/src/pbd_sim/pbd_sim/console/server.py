@@ -8,6 +8,12 @@
     POST /api/move              {"block": "block_0", "place": "place_2"}
     POST /api/undo, /api/finish, /api/new_scene            (no body)
     POST /api/judge             {"execution_id": "exec-1", "correct": true, "comment": ""}
+                                (a wrong verdict carries the execution's pending corrections)
+    POST /api/correct           {"execution_id": "exec-1", "block": "b2", "place": "p1"}
+    POST /api/clear_corrections {"execution_id": "exec-1"}
+    POST /api/answer            {"question_id": "question-001", "answer": "mistake"}
+    POST /api/retract           {"demonstration_id": "demo-scene-seed1", "block": "",
+                                 "restore": false}   (block "": the whole demonstration)
 
 A POST answers ``200 {"ok": true, "message": ...}``, ``400 {"ok": false, "error": ...}``
 for bad input (nothing changed), or ``503`` when the graph did not answer. Every
@@ -194,15 +200,11 @@ class _Handler(BaseHTTPRequestHandler):
             return self._error(HTTPStatus.UNSUPPORTED_MEDIA_TYPE,
                                "send actions as Content-Type: application/json")
         path = self.path.split("?", 1)[0]
-        actions = {"/api/move": self._move, "/api/undo": lambda body: self.server.session.undo(),
-                   "/api/finish": lambda body: self.server.session.finish(),
-                   "/api/new_scene": lambda body: self.server.session.new_scene(),
-                   "/api/judge": self._judge}
-        if path not in actions:
+        if path not in _ACTIONS:
             return self._error(HTTPStatus.NOT_FOUND, f"no such action: {path}")
         try:
             body = self._body()
-            message = actions[path](body)
+            message = _ACTIONS[path](self.server.session, body)
         except ConsoleError as err:
             return self._error(HTTPStatus.BAD_REQUEST, str(err))
         except GraphError as err:
@@ -227,9 +229,19 @@ class _Handler(BaseHTTPRequestHandler):
             raise ConsoleError("the request body must be a JSON object")
         return body
 
-    def _move(self, body: dict) -> str:
-        return self.server.session.move(body.get("block"), body.get("place"))
 
-    def _judge(self, body: dict) -> str:
-        return self.server.session.judge(body.get("execution_id"), body.get("correct"),
-                                         body.get("comment", ""))
+# Each action: the session's request with the body's fields (the session checks them).
+_ACTIONS = {
+    "/api/move": lambda s, body: s.move(body.get("block"), body.get("place")),
+    "/api/undo": lambda s, body: s.undo(),
+    "/api/finish": lambda s, body: s.finish(),
+    "/api/new_scene": lambda s, body: s.new_scene(),
+    "/api/judge": lambda s, body: s.judge(body.get("execution_id"), body.get("correct"),
+                                          body.get("comment", "")),
+    "/api/correct": lambda s, body: s.correct(body.get("execution_id"), body.get("block"),
+                                              body.get("place")),
+    "/api/clear_corrections": lambda s, body: s.clear_corrections(body.get("execution_id")),
+    "/api/answer": lambda s, body: s.answer(body.get("question_id"), body.get("answer")),
+    "/api/retract": lambda s, body: s.retract(body.get("demonstration_id"), body.get("block", ""),
+                                              body.get("restore", False)),
+}

@@ -1,7 +1,8 @@
 """The teaching console's state: what the world shows, the instructor's moves, the robot's view.
 
 One :class:`TeachingSession` serves every open page. Requests (move, undo, finish, new
-scene, judge) are checked before anything is touched; a refused request raises
+scene, correct, judge, answer, retract) are checked before anything is touched; a refused
+request raises
 :class:`ConsoleError` with the sentence the page shows, and changes nothing. They run one
 at a time (an action lock), so two tabs cannot interleave half-done moves. What arrives
 from the graph (scene, placements, model, executions, judgments, proposal, pictures) is
@@ -12,7 +13,11 @@ The session talks to the graph through ``graph``, any object with
     reset(seed=None, scene=None) -> Scene    sample scene ``seed``, or load ``scene``
     place(block_id, place_id) -> (ok, message)    the instructor's move (by hand)
     finish() -> (ok, message, demonstration_id)   the finish button
-    judge(execution_id, correct, comment) -> (accepted, message)
+    judge(execution_id, correct, comment, corrections) -> (accepted, message)
+        corrections: [(block_id, place_id), ...], with a wrong verdict only
+    answer(question_id, answer) -> (accepted, message)    the robot's open question
+    retract(demonstration_id, block_id, restore) -> (accepted, message)
+        block_id "": the whole demonstration; restore: undo a retraction
 
 raising :class:`GraphError` when the graph cannot answer. The ROS node passes service
 clients; tests pass a fake.
@@ -20,6 +25,14 @@ clients; tests pass a fake.
 Undo reloads the demonstration scene and replays the remaining moves: the observer
 treats every scene message as a reload and keeps only the placements made after it.
 A move the world refuses is undone the same way, so the world always matches ``moves``.
+
+Corrections are kept here, per execution, until the verdict: the person marks where
+misplaced blocks of the robot's execution belong (the world is not touched), and Wrong
+sends them with the judgment. The executor turns them into a demonstration of their
+own (:func:`correction_id`), so after such a verdict the page waits for the robot's
+execution of what it learnt from them, as after Finish, instead of loading a new scene
+(which that execution would replace). Correct with corrections pending is refused: the
+two contradict each other, and silently dropping what the person marked would lose it.
 """
 from __future__ import annotations
 
@@ -28,6 +41,8 @@ import threading
 import time
 from collections import OrderedDict
 from typing import Callable
+
+from pbd_learner.questions import ANSWERS
 
 from ..matching_task import ATTRIBUTES, Scene
 
@@ -44,8 +59,17 @@ PHASE_TEXT = {
     "no_scene": "Press New scene to start a demonstration.",
     "demonstrating": "Demonstrate: choose a block, then the place it belongs on; Finish when every block is placed.",
     "waiting": "The robot is learning from your demonstration and executing it...",
-    "judging": "Judge the robot's execution: Correct or Wrong.",
+    "judging": "Judge the robot's execution: Correct, or Wrong (move misplaced blocks to "
+               "where they belong first, to tell the robot).",
 }
+ASKING_TEXT = "The robot asks you a question before it acts: answer it under What the robot believes."
+
+
+def correction_id(execution_id: str) -> str:
+    """The id of the demonstration the executor makes of a judgment's corrections
+    (``correction-<execution id>``, the executor's naming; the model learnt from it
+    names it as its last demonstration)."""
+    return f"correction-{execution_id}"
 
 
 def _object_view(obj, pixel=None) -> dict:
@@ -91,6 +115,8 @@ class TeachingSession:
         self.proposal: Scene | None = None
         self.used_proposals: set[str] = set()
         self.executions: OrderedDict[str, dict] = OrderedDict()
+        self.question: dict | None = None      # the learner's open question (None: none)
+        self.demonstration_history: list[dict] = []   # the learner's stored demonstrations
         self.notice = ""
 
     # ------------------------------------------------------------------ listeners
@@ -145,16 +171,7 @@ class TeachingSession:
         """Raise ConsoleError unless moving ``block_id`` onto ``place_id`` is allowed now."""
         with self._state:
             scene = self._require_demonstrating("move a block")
-            if not isinstance(block_id, str) or not isinstance(place_id, str):
-                raise ConsoleError("a move needs a block id and a place id (text)")
-            blocks = [b.id for b in scene.blocks]
-            places = [q.id for q in scene.places]
-            if block_id not in blocks:
-                raise ConsoleError(f"there is no block {block_id!r} in scene {scene.scene_id} "
-                                   f"(blocks: {', '.join(blocks)})")
-            if place_id not in places:
-                raise ConsoleError(f"there is no place {place_id!r} in scene {scene.scene_id} "
-                                   f"(places: {', '.join(places)})")
+            _check_block_and_place(scene, block_id, place_id, "a move")
             on = dict(self.moves).get(block_id)
             if on is not None:
                 raise ConsoleError(f"{block_id} is already on {on}; undo that move to place "
@@ -184,16 +201,84 @@ class TeachingSession:
                 raise ConsoleError(f"cannot load a new scene: the robot is still working on "
                                    f"demonstration {self.awaiting}")
 
+    def _unjudged_execution(self, execution_id) -> dict:
+        """The record of an execution that awaits its verdict; ConsoleError otherwise."""
+        if not isinstance(execution_id, str) or execution_id not in self.executions:
+            known = ", ".join(self.executions) or "none yet"
+            raise ConsoleError(f"unknown execution {execution_id!r} (known: {known})")
+        execution = self.executions[execution_id]
+        if execution["verdict"] is not None:
+            raise ConsoleError(f"execution {execution_id} was already judged "
+                               f"{'correct' if execution['verdict']['correct'] else 'wrong'}")
+        return execution
+
     def check_judge(self, execution_id, correct) -> None:
         with self._state:
             if not isinstance(correct, bool):
                 raise ConsoleError("a judgment needs correct: true or false")
-            if not isinstance(execution_id, str) or execution_id not in self.executions:
-                known = ", ".join(self.executions) or "none yet"
-                raise ConsoleError(f"unknown execution {execution_id!r} (known: {known})")
-            if self.executions[execution_id]["verdict"] is not None:
-                raise ConsoleError(f"execution {execution_id} was already judged "
-                                   f"{'correct' if self.executions[execution_id]['verdict']['correct'] else 'wrong'}")
+            corrections = self._unjudged_execution(execution_id)["corrections"]
+            if correct and corrections:
+                raise ConsoleError(
+                    f"cannot judge {execution_id} correct: you moved "
+                    + ", ".join(f"{b} to {q}" for b, q in corrections.items())
+                    + " (the robot was wrong, then); press Wrong to send the corrections, "
+                    "or Clear corrections")
+
+    def check_correction(self, execution_id, block_id, place_id) -> None:
+        """Raise ConsoleError unless ``block_id`` of the execution may be marked as
+        belonging on ``place_id``."""
+        with self._state:
+            execution = self._unjudged_execution(execution_id)
+            scene = self.scenes.get(execution["scene_id"])
+            if scene is None:
+                raise ConsoleError(f"the console no longer has the scene of {execution_id}: "
+                                   f"correct it with pbd judge {execution_id} --wrong --correct B=P")
+            _check_block_and_place(scene, block_id, place_id, "a correction")
+            robot = _robot_places(execution).get(block_id)
+            if place_id == robot:
+                raise ConsoleError(f"the robot put {block_id} on {place_id}: a correction names "
+                                   f"the place where it belongs instead")
+
+    def check_clear_corrections(self, execution_id) -> None:
+        with self._state:
+            if not self._unjudged_execution(execution_id)["corrections"]:
+                raise ConsoleError(f"no corrections of {execution_id} to clear")
+
+    def check_answer(self, question_id, answer) -> None:
+        with self._state:
+            q = self.question
+            if q is None:
+                raise ConsoleError("the robot asks nothing now: there is no open question")
+            if question_id != q["question_id"]:
+                raise ConsoleError(f"question {question_id!r} is not open (the robot asks "
+                                   f"{q['question_id']})")
+            if answer not in q["answers"]:
+                raise ConsoleError(f"{answer!r} does not answer {q['question_id']}: answer "
+                                   + ", ".join(q["answers"]))
+
+    def check_retract(self, demonstration_id, block_id, restore) -> None:
+        with self._state:
+            if not all(isinstance(x, str) for x in (demonstration_id, block_id)) \
+                    or not isinstance(restore, bool):
+                raise ConsoleError("a retraction needs a demonstration id and a block id (text, "
+                                   "\"\" for the whole demonstration) and restore: true or false")
+            # The robot relearns and executes the changed model at once: that would race
+            # the execution it owes, or reset the world under the moves made so far.
+            if self._phase() == "waiting":
+                raise ConsoleError(f"cannot change the demonstrations now: the robot is still "
+                                   f"working on {self.awaiting}; wait for its execution (or "
+                                   f"answer its question) first")
+            if self._phase() == "demonstrating" and self.moves:
+                raise ConsoleError("cannot change the demonstrations during a demonstration: "
+                                   "finish it, or undo its moves, first")
+            known = {d["demonstration_id"]: d for d in self.demonstration_history}
+            if demonstration_id not in known:
+                raise ConsoleError(f"unknown demonstration {demonstration_id!r} (known: "
+                                   f"{', '.join(known) or 'none yet'})")
+            blocks = [p["block_id"] for p in known[demonstration_id]["placements"]]
+            if block_id and block_id not in blocks:
+                raise ConsoleError(f"demonstration {demonstration_id} has no block {block_id!r} "
+                                   f"(blocks: {', '.join(blocks)})")
 
     # ------------------------------------------------------------------ actions
     def move(self, block_id, place_id) -> str:
@@ -230,12 +315,65 @@ class TeachingSession:
                 raise ConsoleError(f"the observer refused the demonstration: {message}")
             with self._state:
                 self.demonstrated.append(demo_id)
-                self.awaiting, self.awaiting_since = demo_id, self.clock()
-                self.awaiting_revision = None
+                self._await(demo_id)
                 self.notice = f"demonstration {demo_id} sent: {message}"
-                # a model for it may already be here (topics race the service answer)
-                if self.model is not None and self.model["last_demonstration_id"] == demo_id:
-                    self._model_arrived(self.model)
+            self._changed()
+            return self.notice
+
+    def _await(self, demonstration_id: str) -> None:
+        """Wait for the robot's execution of the model learnt from ``demonstration_id``."""
+        self.awaiting, self.awaiting_since = demonstration_id, self.clock()
+        self.awaiting_revision = None
+        # a model for it may already be here (topics race the service answer)
+        if self.model is not None and self.model["last_demonstration_id"] == demonstration_id:
+            self._model_arrived(self.model)
+
+    def correct(self, execution_id, block_id, place_id) -> str:
+        """Mark where a block of the robot's execution belongs (sent with Wrong)."""
+        with self._action:
+            self.check_correction(execution_id, block_id, place_id)
+            with self._state:
+                self.executions[execution_id]["corrections"][block_id] = place_id
+                self.notice = (f"{block_id} belongs on {place_id}: press Wrong to tell the "
+                               f"robot (Clear corrections to take it back)")
+            self._changed()
+            return self.notice
+
+    def clear_corrections(self, execution_id) -> str:
+        with self._action:
+            self.check_clear_corrections(execution_id)
+            with self._state:
+                self.executions[execution_id]["corrections"].clear()
+                self.notice = f"corrections of {execution_id} cleared"
+            self._changed()
+            return self.notice
+
+    def answer(self, question_id, answer) -> str:
+        """Answer the robot's open question; the learner's reply is the notice."""
+        with self._action:
+            self.check_answer(question_id, answer)
+            accepted, message = self.graph.answer(question_id, answer)
+            if not accepted:
+                raise ConsoleError(f"the robot refused the answer: {message}")
+            with self._state:
+                # The next question (or none) comes on the question topic; until then
+                # this one is answered and must not be answered twice.
+                if self.question is not None and self.question["question_id"] == question_id:
+                    self.question = None
+                self.notice = f"{question_id} answered {answer}: {message}"
+            self._changed()
+            return self.notice
+
+    def retract(self, demonstration_id, block_id="", restore=False) -> str:
+        """Take a demonstration (or one block of it) back, or restore it; the learner
+        relearns and its history topic shows the result."""
+        with self._action:
+            self.check_retract(demonstration_id, block_id, restore)
+            accepted, message = self.graph.retract(demonstration_id, block_id, restore)
+            if not accepted:
+                raise ConsoleError(f"the robot refused: {message}")
+            with self._state:
+                self.notice = message
             self._changed()
             return self.notice
 
@@ -247,15 +385,22 @@ class TeachingSession:
     def judge(self, execution_id, correct, comment: str = "") -> str:
         with self._action:
             self.check_judge(execution_id, correct)
-            accepted, message = self.graph.judge(execution_id, correct, str(comment or ""))
+            corrections = list(self.executions[execution_id]["corrections"].items())
+            accepted, message = self.graph.judge(execution_id, correct, str(comment or ""),
+                                                 corrections)
             if not accepted:
                 raise ConsoleError(f"the judgment was refused: {message}")
             with self._state:
                 self._record_verdict(execution_id, correct, comment)
                 n = len(self.demonstrated)
-                self.notice = (f"execution {execution_id} judged correct: the robot has learned "
-                               f"the task after {n} demonstration{'s' * (n != 1)}" if correct else
-                               f"execution {execution_id} judged wrong: demonstrate again")
+                if correct:
+                    self.notice = (f"execution {execution_id} judged correct: the robot has "
+                                   f"learned the task after {n} demonstration{'s' * (n != 1)}")
+                elif corrections:
+                    self._await(correction_id(execution_id))
+                    self.notice = f"{message}: the robot relearns and executes again"
+                else:
+                    self.notice = f"execution {execution_id} judged wrong: demonstrate again"
             notice = self.notice
             self._changed()
             # The paper's loop: after the verdict the instructor demonstrates again.
@@ -374,9 +519,8 @@ class TeachingSession:
         elif any(e["model_revision"] == model["revision"] for e in self.executions.values()):
             self.awaiting = None
         elif model.get("open_question_id"):   # the robot asks before it acts
-            qid = model["open_question_id"]
-            self.notice = (f"the robot asks {qid} before it acts: answer with "
-                           f"./pbd answer {qid} --yes (or --no)")
+            self.notice = (f"the robot asks {model['open_question_id']} before it acts: "
+                           f"answer it under What the robot believes")
 
     def on_proposal(self, scene: Scene) -> None:
         with self._state:
@@ -390,6 +534,7 @@ class TeachingSession:
             if report["execution_id"] in self.executions:
                 return   # latched and re-delivered
             self.executions[report["execution_id"]] = dict(report, verdict=None,
+                                                           corrections={},
                                                            received=self.clock())
             while len(self.executions) > self.history:
                 self.executions.popitem(last=False)
@@ -408,22 +553,48 @@ class TeachingSession:
         self.executions[execution_id]["verdict"] = {"correct": bool(correct),
                                                     "comment": str(comment or "")}
 
+    def on_question(self, question: dict | None) -> None:
+        """The learner's open question (see :func:`pbd_sim.nodes.console_node.question_view`:
+        question_id, kind, text, reason, the placement's fields), None when none is open.
+        The answers the page offers are the learner's own for that kind."""
+        with self._state:
+            self.question = None if question is None else dict(
+                question, answers=list(ANSWERS[question["kind"]]))
+        self._changed()
+
+    def on_history(self, demonstrations: list[dict]) -> None:
+        """The learner's stored demonstrations (see
+        :func:`pbd_sim.nodes.console_node.history_view`)."""
+        with self._state:
+            self.demonstration_history = list(demonstrations)
+        self._changed()
+
     # ------------------------------------------------------------------ snapshot
     def snapshot(self, has_image: Callable[[str], bool] = lambda key: True) -> dict:
         """Everything a page shows, JSON-able."""
         with self._state:
             phase = self._phase()
-            placed = dict(self.moves) if phase == "demonstrating" else {}
+            unjudged = self._unjudged()
+            # The world shows the execution to judge: its blocks can be corrected.
+            correcting = (unjudged[-1] if phase != "demonstrating" and unjudged
+                          and self.scene is not None and self.scene.scene_id
+                          == self.executions[unjudged[-1]]["scene_id"] else None)
+            corrected = self.executions[correcting]["corrections"] if correcting else {}
+            placed = (dict(self.moves) if phase == "demonstrating" else
+                      _robot_places(self.executions[correcting]) if correcting else {})
             scene = None
             if self.scene is not None:
                 holds: dict[str, list[str]] = {q.id: [] for q in self.scene.places}
                 for b, q in placed.items():
-                    holds[q].append(b)
+                    if q is not None:
+                        holds[q].append(b)
                 scene = {
                     "scene_id": self.scene.scene_id, "seed": int(self.scene.seed),
                     "is_demonstration": phase == "demonstrating",
+                    "correcting": correcting,
                     "attributes": list(ATTRIBUTES),
-                    "blocks": [dict(_object_view(b, self.pixels.get(b.id)), on=placed.get(b.id))
+                    "blocks": [dict(_object_view(b, self.pixels.get(b.id)), on=placed.get(b.id),
+                                    corrected=corrected.get(b.id))
                                for b in self.scene.blocks],
                     "places": [dict(_object_view(q, self.pixels.get(q.id)), holds=holds[q.id])
                                for q in self.scene.places],
@@ -435,14 +606,16 @@ class TeachingSession:
                 ex_scene = self.scenes.get(e["scene_id"])
                 executions.append(dict(
                     {k: v for k, v in e.items() if k != "received"},
+                    corrections=dict(e["corrections"]),   # a copy: JSON is made unlocked
                     before=str(before) if before is not None and has_image(str(before)) else None,
                     after=str(after) if after is not None and has_image(str(after)) else None,
                     scene=None if ex_scene is None else {
                         "blocks": [_object_view(b) for b in ex_scene.blocks],
                         "places": [_object_view(q) for q in ex_scene.places]}))
-            unjudged = self._unjudged()
             return {
-                "version": self.version, "phase": phase, "phase_text": PHASE_TEXT[phase],
+                "version": self.version, "phase": phase,
+                "phase_text": (ASKING_TEXT if phase == "waiting" and self.question
+                               else PHASE_TEXT[phase]),
                 "notice": self.notice, "scene": scene,
                 "image": self.current_image, "image_size": self.image_size,
                 "moves": [{"block": b, "place": q} for b, q in self.moves] if phase == "demonstrating" else [],
@@ -455,12 +628,37 @@ class TeachingSession:
                     "used": self.proposal.scene_id in self.used_proposals},
                 "executions": executions,
                 "pending_execution": unjudged[-1] if unjudged else None,
+                "question": self.question,
+                "demonstration_history": self.demonstration_history,
                 "can": {"move": phase == "demonstrating",
                         "undo": phase == "demonstrating" and bool(self.moves),
                         "finish": phase == "demonstrating" and bool(self.moves),
                         "new_scene": phase != "waiting",
-                        "judge": bool(unjudged)},
+                        "judge": bool(unjudged),
+                        "correct": correcting is not None,
+                        "answer": self.question is not None},
             }
+
+
+def _check_block_and_place(scene: Scene, block_id, place_id, what: str) -> None:
+    """ConsoleError unless ``block_id`` and ``place_id`` name a block and a place of ``scene``."""
+    if not isinstance(block_id, str) or not isinstance(place_id, str):
+        raise ConsoleError(f"{what} needs a block id and a place id (text)")
+    blocks = [b.id for b in scene.blocks]
+    places = [q.id for q in scene.places]
+    if block_id not in blocks:
+        raise ConsoleError(f"there is no block {block_id!r} in scene {scene.scene_id} "
+                           f"(blocks: {', '.join(blocks)})")
+    if place_id not in places:
+        raise ConsoleError(f"there is no place {place_id!r} in scene {scene.scene_id} "
+                           f"(places: {', '.join(places)})")
+
+
+def _robot_places(execution: dict) -> dict[str, str | None]:
+    """Block id -> the place the robot put it on (None: it stays where it was), as the
+    executor counts it for a correction."""
+    return {p["block_id"]: p["place_id"] if p["moved"] else None
+            for p in execution["placements"]}
 
 
 def finite_or_none(x: float) -> float | None:

@@ -7,8 +7,13 @@ undoes a move (the scene is reloaded and the other moves replayed) and presses F
 (``observer/finish``, instructor "human"). The page shows the learner's ``model`` live
 (subset and scores, accuracies, decision tree, alternatives), the robot's ``proposal``,
 and each execution (``executions``, before/after pictures from ``scene_image``) with
-Correct / Wrong buttons that call ``judge``, as ``pbd judge`` does. After a verdict the
-next scene is loaded: the robot's proposal when it has an unused one, else seed k.
+Correct / Wrong buttons that call ``judge``, as ``pbd judge`` does; blocks the robot
+misplaced can be moved to where they belong first, and Wrong sends those corrections
+with the verdict. After a verdict the next scene is loaded: the robot's proposal when it
+has an unused one, else seed k. The learner's open ``question`` is shown with a button
+per answer (``answer_question``, as ``pbd answer`` does), and its ``history`` of
+demonstrations with Retract / Restore buttons (``retract_demonstration``, as
+``pbd demos retract`` does).
 
 Parameters
 ----------
@@ -27,8 +32,11 @@ from rclpy.node import Node
 from sensor_msgs.msg import Image
 
 from pbd_learner.id3 import DecisionTree
-from pbd_msgs.msg import ExecutionReport, Judgment, Placement, Scene as SceneMsg, TaskModel
-from pbd_msgs.srv import FinishDemonstration, Judge, PlaceBlock, ResetScene
+from pbd_learner.questions import FEATURE, PLACEMENT
+from pbd_msgs.msg import (Correction, DemonstrationHistory, ExecutionReport, Judgment, Placement,
+                          Question, Scene as SceneMsg, TaskModel)
+from pbd_msgs.srv import (AnswerQuestion, FinishDemonstration, Judge, PlaceBlock,
+                          ResetScene, RetractDemonstration)
 from pbd_tools import graph
 from pbd_tools.parameters import Param, declare_parameters
 from pbd_tools.protocol import ProtocolError, call
@@ -88,8 +96,33 @@ def execution_view(msg: ExecutionReport) -> dict:
                             "moved": bool(p.moved), "error": p.error} for p in msg.placements]}
 
 
+def question_view(msg: Question) -> dict | None:
+    """What the page shows of the open Question (None: none open)."""
+    kinds = {Question.KIND_FEATURE: FEATURE, Question.KIND_PLACEMENT: PLACEMENT}
+    if not msg.question_id or msg.kind not in kinds:
+        return None
+    return {"question_id": msg.question_id, "kind": kinds[msg.kind], "text": msg.text,
+            "reason": msg.reason, "feature": msg.feature,
+            "demonstration_id": msg.demonstration_id, "block_id": msg.block_id,
+            "place_id": msg.place_id, "suggested_place_id": msg.suggested_place_id,
+            "confidence": finite_or_none(msg.confidence)}
+
+
+def history_view(msg: DemonstrationHistory) -> list[dict]:
+    """What the page shows of the learner's stored demonstrations."""
+    return [{"demonstration_id": d.demonstration_id, "instructor": d.instructor,
+             "scene_id": d.scene_id, "retracted": bool(d.retracted),
+             "placements": [{"block_id": p.block_id, "place_id": p.place_id,
+                             "retracted": bool(p.retracted), "suspected": bool(p.suspected),
+                             "suggested_place_id": p.suggested_place_id,
+                             "confidence": finite_or_none(p.confidence), "answer": p.answer}
+                            for p in d.placements]}
+            for d in msg.demonstrations]
+
+
 class RosGraph:
-    """The session's ``graph``: the world, observer and executor services (blocking calls)."""
+    """The session's ``graph``: the world, observer, executor and learner services
+    (blocking calls)."""
 
     def __init__(self, node: Node, group, timeout: float):
         self.timeout = timeout
@@ -98,6 +131,10 @@ class RosGraph:
         self._finish = node.create_client(FinishDemonstration, graph.OBSERVER_FINISH.name,
                                           callback_group=group)
         self._judge = node.create_client(Judge, graph.JUDGE.name, callback_group=group)
+        self._answer = node.create_client(AnswerQuestion, graph.ANSWER_QUESTION.name,
+                                          callback_group=group)
+        self._retract = node.create_client(RetractDemonstration,
+                                           graph.RETRACT_DEMONSTRATION.name, callback_group=group)
 
     def _call(self, client, request, what):
         try:
@@ -130,10 +167,24 @@ class RosGraph:
             threading.Event().wait(0.1)
         return answer.success, answer.message, answer.demonstration_id
 
-    def judge(self, execution_id, correct, comment):
-        answer = self._call(self._judge, Judge.Request(execution_id=execution_id, correct=correct,
-                                                       comment=comment), "judge the execution")
+    def judge(self, execution_id, correct, comment, corrections):
+        answer = self._call(self._judge, Judge.Request(
+            execution_id=execution_id, correct=correct, comment=comment,
+            corrections=[Correction(block_id=b, place_id=q) for b, q in corrections]),
+            "judge the execution")
         return answer.accepted, answer.message
+
+    def answer(self, question_id, answer):
+        reply = self._call(self._answer, AnswerQuestion.Request(question_id=question_id,
+                                                                answer=answer),
+                           "answer the question")
+        return reply.accepted, reply.message
+
+    def retract(self, demonstration_id, block_id, restore):
+        reply = self._call(self._retract, RetractDemonstration.Request(
+            demonstration_id=demonstration_id, block_id=block_id, restore=restore),
+            "restore the demonstration" if restore else "retract the demonstration")
+        return reply.accepted, reply.message
 
 
 class ConsoleNode(Node):
@@ -158,7 +209,11 @@ class ConsoleNode(Node):
                 (TaskModel, graph.MODEL, self._on_model),
                 (ExecutionReport, graph.EXECUTIONS, self._on_execution),
                 (Judgment, graph.JUDGMENTS, self._on_judgment),
-                (SceneMsg, graph.PROPOSAL, self._on_proposal)]
+                (SceneMsg, graph.PROPOSAL, self._on_proposal),
+                (Question, graph.QUESTION,
+                 lambda msg: self.session.on_question(question_view(msg))),
+                (DemonstrationHistory, graph.HISTORY,
+                 lambda msg: self.session.on_history(history_view(msg)))]
         for msg_type, topic, callback in subs:
             self.create_subscription(msg_type, topic.name, callback, profile(topic),
                                      callback_group=group)
@@ -205,9 +260,9 @@ class ConsoleNode(Node):
         if scene is not None:
             self.session.on_proposal(scene)
 
-
     def close(self) -> None:
         self.server.stop()
+
 
 def main(args=None) -> int:
     # OSError: the port is taken.

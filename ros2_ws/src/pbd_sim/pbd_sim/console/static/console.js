@@ -1,10 +1,12 @@
 // The teaching console page: renders the server's snapshot (pushed by server-sent
 // events on /events) and sends the instructor's actions to the JSON API. The page keeps
 // only the block this tab has selected; everything else comes from the server, so every
-// open tab shows the same state.
+// open tab shows the same state. The same choice of a block, then a place (or a drag)
+// is a move while demonstrating and a correction while judging the robot's execution.
 "use strict";
 
 const MAIN_ATTRIBUTES = ["background_color", "bounding_color", "outside_shape", "inside_shape", "size"];
+const ANSWER_LABELS = {yes: "Yes", no: "No", mistake: "Mistake", intended: "Intended", skip: "Skip"};
 let state = null;
 let selected = null;   // block id chosen in this tab, waiting for a place
 
@@ -60,7 +62,7 @@ function attrText(obj) {
 }
 
 function chooseBlock(id) {
-  if (!state || !state.can.move) { say("no demonstration in progress: press New scene", "error"); return; }
+  if (!state || !(state.can.move || state.can.correct)) { say("no demonstration in progress: press New scene", "error"); return; }
   selected = selected === id ? null : id;
   render();
 }
@@ -70,28 +72,39 @@ async function choosePlace(id) {
   const block = selected;
   selected = null;
   render();
-  await post("move", {block: block, place: id});
+  if (state.can.move) await post("move", {block: block, place: id});
+  else await post("correct", {execution_id: state.scene.correcting, block: block, place: id});
+}
+
+function whereText(scene, b) {
+  if (scene.is_demonstration) return b.on ? "on " + b.on : "";
+  if (!scene.correcting) return "";
+  return "robot: " + (b.on || "stays") + (b.corrected ? "; belongs on " + b.corrected : "");
 }
 
 function renderScene(s) {
   const scene = s.scene;
-  $("scene-id").textContent = scene ? scene.scene_id + (scene.is_demonstration ? " (your demonstration)" : " (robot's execution)") : "";
+  $("scene-id").textContent = scene ? scene.scene_id + (scene.is_demonstration ? " (your demonstration)" :
+                                                        scene.correcting ? " (robot's execution " + scene.correcting + ")" : "") : "";
   if (s.image) $("scene-img").src = "/image/" + s.image + ".png";
   const spots = $("hotspots"), blocks = $("blocks"), places = $("places");
   spots.replaceChildren(); blocks.replaceChildren(); places.replaceChildren();
   if (!scene) return;
-  if (selected && !(scene.is_demonstration && scene.blocks.some((b) => b.id === selected))) selected = null;
+  const active = scene.is_demonstration || Boolean(scene.correcting);   // blocks can be chosen
+  if (selected && !(active && scene.blocks.some((b) => b.id === selected))) selected = null;
   const [w, h] = s.image_size || [0, 0];
   for (const b of scene.blocks) {
-    const card = el("div", {class: "card block" + (b.id === selected ? " selected" : "") + (b.on ? " placed" : ""),
+    const movable = scene.is_demonstration ? !b.on : Boolean(scene.correcting);
+    const card = el("div", {class: "card block" + (b.id === selected ? " selected" : "") +
+                                   (scene.is_demonstration && b.on ? " placed" : ""),
                             "data-id": b.id, "data-attributes": JSON.stringify(b.attributes),
-                            draggable: scene.is_demonstration && !b.on ? "true" : "false",
+                            draggable: movable ? "true" : "false",
                             onclick: () => chooseBlock(b.id),
                             ondragstart: (e) => { e.dataTransfer.setData("text/plain", b.id); }},
                     el("div", {class: "title", text: b.id}), ...attrText(b),
-                    el("div", {class: "where", text: b.on ? "on " + b.on : ""}));
+                    el("div", {class: "where" + (b.corrected ? " corrected" : ""), text: whereText(scene, b)}));
     blocks.append(card);
-    if (b.pixel && w && scene.is_demonstration && !b.on) {
+    if (b.pixel && w && movable) {
       spots.append(el("button", {class: "spot block" + (b.id === selected ? " selected" : ""), type: "button",
                                  "data-id": b.id, title: b.id,
                                  style: `left:${100 * b.pixel[0] / w}%;top:${100 * b.pixel[1] / h}%`,
@@ -105,7 +118,7 @@ function renderScene(s) {
                              onclick: () => choosePlace(q.id), ...drop},
                      el("div", {class: "title", text: q.id}), ...attrText(q),
                      el("div", {class: "where", text: q.holds.length ? "holds " + q.holds.join(", ") : ""})));
-    if (q.pixel && w && scene.is_demonstration) {
+    if (q.pixel && w && active) {
       spots.append(el("button", {class: "spot place", type: "button", "data-id": q.id, title: q.id,
                                  style: `left:${100 * q.pixel[0] / w}%;top:${100 * q.pixel[1] / h}%`,
                                  onclick: () => choosePlace(q.id), ...drop}));
@@ -122,8 +135,7 @@ function renderModel(s) {
   $("train").textContent = m ? pct(m.train_accuracy) : "-";
   $("test").textContent = m ? pct(m.test_accuracy) : "-";
   $("strategy").textContent = m ? m.strategy + " (model " + m.revision + ")" +
-    (m.open_question_id ? "; waits for the answer to " + m.open_question_id +
-                          " (./pbd answer " + m.open_question_id + " --yes or --no)" : "") : "-";
+    (m.open_question_id ? "; waits for your answer to " + m.open_question_id : "") : "-";
   $("subset").tBodies[0].replaceChildren(...(m ? m.subset : []).map((f) =>
     el("tr", {"data-feature": f.feature}, el("td", {text: f.feature}), el("td", {text: num(f.score)}))));
   $("tree").textContent = m && m.tree ? m.tree : "(no model yet)";
@@ -137,13 +149,23 @@ function renderModel(s) {
     : "(no proposal)");
 }
 
+function correctionsView(e) {
+  const corrections = Object.entries(e.corrections || {});
+  return el("div", {class: "corrections"},
+    el("div", {class: "noise", text: "Misplaced blocks? Drag one (or click it, then its place) to where it belongs, then press Wrong."}),
+    el("ul", {id: "corrections"}, ...corrections.map(([b, q]) => el("li", {"data-block": b, "data-place": q, text: b + " belongs on " + q}))),
+    corrections.length ? el("button", {id: "clear-corrections", type: "button",
+                                       onclick: () => post("clear_corrections", {execution_id: e.execution_id})}, "Clear corrections") : "");
+}
+
 function execView(e, current) {
   const rows = e.placements.map((p) => el("tr", {"data-block": p.block_id, "data-place": p.place_id || ""},
     el("td", {text: p.block_id}), el("td", {text: "\u2192 " + (p.place_id || "(stays)")}),
-    el("td", {text: "confidence " + num(p.confidence)}), el("td", {text: p.decision + (p.error ? " (" + p.error + ")" : "")})));
+    el("td", {text: "confidence " + num(p.confidence)}), el("td", {text: p.decision + (p.error ? " (" + p.error + ")" : "")}),
+    el("td", {class: "corrected", text: (e.corrections || {})[p.block_id] ? "belongs on " + e.corrections[p.block_id] : ""})));
   const verdict = e.verdict
     ? el("div", {class: "verdict " + (e.verdict.correct ? "correct" : "wrong"), text: "judged " + (e.verdict.correct ? "correct" : "wrong") + (e.verdict.comment ? ": " + e.verdict.comment : "")})
-    : el("div", {class: "judge"},
+    : el("div", {class: "judge"}, correctionsView(e),
          el("button", {id: "judge-correct", type: "button", onclick: () => post("judge", {execution_id: e.execution_id, correct: true, comment: "judged on the console"})}, "Correct"), " ",
          el("button", {id: "judge-wrong", type: "button", onclick: () => post("judge", {execution_id: e.execution_id, correct: false, comment: "judged on the console"})}, "Wrong"));
   const pic = (key, caption) => el("figure", {}, key ? el("img", {src: "/image/" + key + ".png", alt: caption}) : el("div", {text: "(no picture)"}),
@@ -166,6 +188,43 @@ function renderExecutions(s) {
                    text: e.verdict ? (e.verdict.correct ? "correct" : "wrong") : "not judged"}))));
 }
 
+function renderQuestion(s) {
+  const q = s.question, box = $("question");
+  box.dataset.question = q ? q.question_id : "";
+  if (!q) { box.className = "none"; box.replaceChildren("(nothing now)"); return; }
+  box.className = "open " + q.kind;
+  box.replaceChildren(el("div", {class: "question-text", text: q.text}),
+    el("div", {class: "noise", text: q.question_id + ": " + q.reason}),
+    el("div", {class: "answers"}, ...q.answers.map((a) => el("button", {
+      id: "answer-" + a, type: "button", "data-answer": a,
+      onclick: () => post("answer", {question_id: q.question_id, answer: a})}, ANSWER_LABELS[a] || a))));
+}
+
+function placementView(p) {
+  return el("li", {class: "placement" + (p.retracted ? " retracted" : "") + (p.suspected ? " suspected" : ""),
+                   "data-block": p.block_id, "data-place": p.place_id},
+    p.block_id + " \u2192 " + (p.place_id || "?"),
+    p.suspected ? el("span", {class: "suspect", text: " suspected: the rest says " + (p.suggested_place_id || "no place") +
+                                                     " (confidence " + pct(p.confidence) + ")"}) : "",
+    p.answer ? el("span", {class: "answer", text: " (you said: " + p.answer + ")"}) : "");
+}
+
+function demonstrationView(d) {
+  const restore = d.retracted;
+  return el("li", {class: "demonstration" + (d.retracted ? " retracted" : ""), "data-demonstration": d.demonstration_id},
+    el("span", {class: "demo-title"}, el("b", {text: d.demonstration_id}), " by " + (d.instructor || "-")),
+    el("button", {class: restore ? "restore" : "retract", type: "button",
+                  onclick: () => post("retract", {demonstration_id: d.demonstration_id, block: "", restore: restore})},
+       restore ? "Restore" : "Retract"),
+    el("ul", {class: "placements"}, ...d.placements.map(placementView)));
+}
+
+function renderHistory(s) {
+  const demos = s.demonstration_history;
+  $("demonstrations").replaceChildren(...(demos.length ? demos.map(demonstrationView)
+                                                       : [el("li", {class: "none", text: "(none yet)"})]));
+}
+
 function render() {
   const s = state;
   if (!s) return;
@@ -173,8 +232,10 @@ function render() {
   document.body.dataset.phase = s.phase;
   $("phase").textContent = s.phase_text;
   renderScene(s);
+  renderQuestion(s);
   renderModel(s);
   renderExecutions(s);
+  renderHistory(s);
   // Buttons stay enabled: a press at the wrong moment gets the server's explanation.
 }
 
