@@ -26,6 +26,7 @@ seeds.
 from __future__ import annotations
 
 import argparse
+import shlex
 import statistics
 import sys
 import time
@@ -177,11 +178,12 @@ def main(argv=None) -> int:
     text = "\n".join(table) + "\n"
     if args.out:
         cmd = ("PYTHONPATH=ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim python "
-               "benchmarks/bench_scaling.py " + " ".join(sys.argv[1:] if argv is None else argv))
+               "benchmarks/bench_scaling.py " + shlex.join(sys.argv[1:] if argv is None else argv))
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(
             f"# Scaling: time per update, {args.demos} demonstrations (seeds {args.seeds}"
-            + (f", {args.mistakes} wrong placements among the first 12" if args.mistakes else "")
+            + (f", {args.mistakes} wrong placement{'' if args.mistakes == 1 else 's'} among "
+               f"the first 12" if args.mistakes else "")
             + ")\n\n"
             f"Command (from /work/main, venv active):\n\n    {cmd}\n\n{text}")
     print(text)

@@ -27,6 +27,9 @@ LAYERS = {
     "learning core": (("pbd_learner",), ("pbd_learner",)),
     "sim adapters": (("pbd_sim.nodes", "pbd_sim.commands"),
                      ("pbd_sim", "pbd_learner", "pbd_tools") + ROS),
+    # the experiments also run the peers the learners are compared with
+    "experiments": (("pbd_sim.experiments",), ("pbd_sim", "pbd_learner", "sklearn",
+                                               "cleanlab")),
     "sim library": (("pbd_sim",), ("pbd_sim", "pbd_learner", "pybullet", "pybullet_data",
                                     "pybullet_utils", "PIL")),
 }
@@ -97,7 +100,7 @@ def test_each_module_imports_only_what_its_layer_may():
 def test_the_core_layers_reach_no_adapter():
     """Plain-Python modules never import a node or a command module."""
     for module, path in ALL:
-        if layer_of(module) in ("learning core", "sim library", "graph names"):
+        if layer_of(module) in ("learning core", "sim library", "experiments", "graph names"):
             reached = [n for n in imported(module, path) if n.startswith(ADAPTER_PREFIXES)]
             assert not reached, f"{module} imports adapters {reached}"
 
@@ -114,7 +117,7 @@ def test_no_command_imports_another_command():
 def test_the_plain_layers_import_no_ros_at_run_time():
     """Importing every learning-core, sim-library and graph-names module loads no rclpy."""
     plain = [m for m, _ in ALL
-             if layer_of(m) in ("learning core", "sim library", "graph names")]
+             if layer_of(m) in ("learning core", "sim library", "experiments", "graph names")]
     code = ("import importlib, sys\n"
             f"for m in {plain!r}: importlib.import_module(m)\n"
             "bad = sorted(m for m in sys.modules if m.split('.')[0] in "

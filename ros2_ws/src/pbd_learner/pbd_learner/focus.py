@@ -110,6 +110,11 @@ class DifferenceSetPool:
         return idx
 
 
+# The number of set bits of every byte value (np.bitwise_count needs NumPy 2; the
+# ros:jazzy image has NumPy 1.26).
+_ONES = np.array([bin(v).count("1") for v in range(256)], dtype=np.uint8)
+
+
 def _unpack(word: np.ndarray, d: int) -> np.ndarray:
     return np.flatnonzero(np.unpackbits(word, bitorder="little")[:d])
 
@@ -168,7 +173,7 @@ class _FocusSearch:
                                # one gets one at most, in every unhit set of the group
                                if g_lb == 1 and budget - (lb - 1) == 1), None)
             if candidates is None:   # the smallest unhit set: fewest branches
-                candidates = rows[int(np.argmin(np.bitwise_count(rows).sum(axis=1)))]
+                candidates = rows[int(np.argmin(_ONES[rows].sum(axis=1)))]
         allowed = allowed.copy()
         seen = len(self.pool)
         for j in _unpack(candidates, self.pool.d):

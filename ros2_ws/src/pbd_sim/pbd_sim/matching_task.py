@@ -431,6 +431,11 @@ def demonstration_record(scene: Scene, rule: MatchingRule,
             "blocks": [r[0] for r in rows], "places": [r[1] for r in rows]}
 
 
+def correction_id(execution_id: str) -> str:
+    """The demonstration id of the corrections given with the verdict on an execution."""
+    return f"correction-{execution_id}"
+
+
 def correction_record(scene: Scene, corrections: Mapping[str, tuple[str, str | None]],
                       demonstration_id: str) -> dict:
     """A correction of the robot's execution as a partial demonstration record.

@@ -29,8 +29,9 @@ A move the world refuses is undone the same way, so the world always matches ``m
 Corrections are kept here, per execution, until the verdict: the person marks where
 misplaced blocks of the robot's execution belong (the world is not touched), and Wrong
 sends them with the judgment. The executor turns them into a demonstration of their
-own (:func:`correction_id`), so after such a verdict the page waits for the robot's
-execution of what it learnt from them, as after Finish, instead of loading a new scene
+own (:func:`pbd_sim.matching_task.correction_id`), so after such a verdict the page
+waits for the robot's execution of what it learnt from them, as after Finish, instead
+of loading a new scene
 (which that execution would replace). Correct with corrections pending is refused: the
 two contradict each other, and silently dropping what the person marked would lose it.
 """
@@ -44,7 +45,7 @@ from typing import Callable
 
 from pbd_learner.questions import ANSWERS
 
-from ..matching_task import ATTRIBUTES, Scene
+from ..matching_task import ATTRIBUTES, Scene, correction_id
 
 
 class ConsoleError(ValueError):
@@ -63,13 +64,6 @@ PHASE_TEXT = {
                "where they belong first, to tell the robot).",
 }
 ASKING_TEXT = "The robot asks you a question before it acts: answer it under What the robot believes."
-
-
-def correction_id(execution_id: str) -> str:
-    """The id of the demonstration the executor makes of a judgment's corrections
-    (``correction-<execution id>``, the executor's naming; the model learnt from it
-    names it as its last demonstration)."""
-    return f"correction-{execution_id}"
 
 
 def _object_view(obj, pixel=None) -> dict:

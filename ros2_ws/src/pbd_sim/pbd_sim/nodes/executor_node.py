@@ -56,7 +56,7 @@ from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
 from ..execution import plan_execution
-from ..matching_task import ATTRIBUTES, FEATURE_NAMES, correction_record
+from ..matching_task import ATTRIBUTES, FEATURE_NAMES, correction_id, correction_record
 from .scene_msgs import scene_from_msg
 
 PARAMETERS = (
@@ -226,7 +226,7 @@ class ExecutorNode(Node):
         scene, robot = self.executed_in[request.execution_id]
         record = correction_record(
             scene, {c.block_id: (c.place_id, robot.get(c.block_id)) for c in request.corrections},
-            f"correction-{request.execution_id}")
+            correction_id(request.execution_id))
         return Demonstration(
             header=Header(stamp=self.get_clock().now().to_msg()),
             demonstration_id=record["demonstration_id"], scene_id=record["scene_id"],

@@ -72,7 +72,7 @@ from pbd_tools.spin import spin_node
 
 from ..errors import PlacementErrors
 from ..instructors import DeliberateInstructor, RandomInstructor
-from ..matching_task import TASKS, demonstrate, judge
+from ..matching_task import TASKS, correction_id, demonstrate, judge
 from .proposer_node import proposal_id
 from .scene_msgs import scene_from_msg, scene_to_msg
 
@@ -278,7 +278,7 @@ class InstructorNode(Node):
               + (f", {len(fixes)} corrected" if fixes and answer.accepted else "")
               + ("" if answer.accepted else f" [judgment refused: {answer.message}]"),
               flush=True)
-        return correct, (f"correction-{report.execution_id}" if fixes and answer.accepted else None)
+        return correct, (correction_id(report.execution_id) if fixes and answer.accepted else None)
 
     def teach(self) -> int:
         log = self.get_logger()

@@ -63,6 +63,7 @@ class ProposerNode(Node):
         self.data: Dataset | None = None
         self.seen: set[str] = set()
         self.proposed_for: set[str] = set()
+        self.waiting_model: TaskModel | None = None
         self.proposal_pub = self.create_publisher(SceneMsg, graph.PROPOSAL.name,
                                                   profile(graph.PROPOSAL))
         self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name, profile(graph.STATUS))
@@ -82,11 +83,20 @@ class ProposerNode(Node):
             return   # the learner rejects it too (and reports it)
         self.data = data
         self.seen.add(msg.demonstration_id)
+        # The model for this demonstration may have come first (the two topics are not
+        # ordered): it waited for its demonstration, which is here now.
+        waiting, self.waiting_model = self.waiting_model, None
+        if waiting is not None and waiting.last_demonstration_id == msg.demonstration_id:
+            self._on_model(waiting)
+        elif waiting is not None:
+            self.waiting_model = waiting
 
     def _on_model(self, model: TaskModel) -> None:
         demo_id = model.last_demonstration_id
-        if (not model.tree or model.open_question_id or demo_id in self.proposed_for
-                or demo_id not in self.seen):
+        if not model.tree or model.open_question_id or demo_id in self.proposed_for:
+            return
+        if demo_id not in self.seen:
+            self.waiting_model = model      # proposed for once its demonstration arrives
             return
         self.proposed_for.add(demo_id)
         candidates = [tuple(model.subset)] + [tuple(a.features) for a in model.alternatives]
