@@ -96,7 +96,9 @@ def _settled(flags: Sequence[bool]) -> int | None:
     return 1
 
 
-def _rngs(task_index: int, seed: int):
+def rngs(task_index: int, seed: int):
+    """The generators of one (task, seed): scenes ``[seed, task]``, active pools
+    ``[seed, task, 1]``."""
     return (np.random.default_rng([seed, task_index]),
             np.random.default_rng([seed, task_index, 1]))
 
@@ -107,7 +109,7 @@ def run_passive(learner_name: str, task: str, seed: int, n_demos: int) -> Run:
     rule = mt.TASKS[task]
     truth = set(rule.relevant_features)
     task_index = list(mt.TASKS).index(task)
-    rng, _ = _rngs(task_index, seed)
+    rng, _ = rngs(task_index, seed)
     order = (np.random.default_rng([seed, task_index, 2]).permutation(len(mt.FEATURE_NAMES))
              if learner_name.endswith("-shuffled") else np.arange(len(mt.FEATURE_NAMES)))
     instructor = RandomInstructor(rule, rng)
@@ -122,14 +124,15 @@ def run_passive(learner_name: str, task: str, seed: int, n_demos: int) -> Run:
         hit = set(update.subset) == truth
         run.reported.append(hit)
         if strategy == "exact":
-            run.unique.append(not update.alternatives and _complete(update.steps))
+            run.unique.append(not update.alternatives and enumeration_complete(update.steps))
             hit = hit and run.unique[-1]
         run.exact.append(hit)
     run.seconds = time.perf_counter() - t0
     return run
 
 
-def _complete(steps) -> bool:
+def enumeration_complete(steps) -> bool:
+    """Whether the strategy enumerated every alternative (no "capped" alternatives step)."""
     return not any(s.criterion == "alternatives" and "capped" in s.reason for s in steps)
 
 
@@ -138,7 +141,7 @@ def run_active(task: str, seed: int, n_demos: int, *, pool: int = 32, questions:
     """``exact`` with scene proposals (and, with ``questions > 0``, feature questions)."""
     rule = mt.TASKS[task]
     truth = set(rule.relevant_features)
-    rng, pool_rng = _rngs(list(mt.TASKS).index(task), seed)
+    rng, pool_rng = rngs(list(mt.TASKS).index(task), seed)
     strategy = make_strategy("exact")
     data = Dataset.empty(mt.FEATURE_NAMES)
     scene = RandomInstructor(rule, rng).next_scene()
@@ -161,7 +164,7 @@ def run_active(task: str, seed: int, n_demos: int, *, pool: int = 32, questions:
             run.questions += 1
             ref = strategy.refine(data, None, None)
         run.reported.append(set(ref.subset) == truth)
-        run.unique.append(not ref.alternatives and _complete(ref.steps))
+        run.unique.append(not ref.alternatives and enumeration_complete(ref.steps))
         run.exact.append(run.reported[-1] and run.unique[-1])
         if n + 1 < n_demos:
             scenes = [mt.sample_scene(rule, pool_rng, scene_id=f"proposal-{n + 1:03d}-{i:02d}")
@@ -187,17 +190,24 @@ def run_all(seeds: int, *, tasks: Sequence[str] = tuple(mt.TASKS), n_demos: int 
     """Every learner on every task x seed (seeds 0..seeds-1)."""
     jobs = [(lr, t, s, n_demos, n_active, pool, questions)
             for lr in learners for t in tasks for s in range(seeds)]
+    return map_jobs(_one, jobs, processes=processes, progress=progress)
+
+
+def map_jobs(fn, jobs: Sequence, *, processes: int = 2, progress=None, chunksize: int = 8
+             ) -> list:
+    """``[fn(j) for j in jobs]``, in order, on ``processes`` forked workers (1: in this
+    process); ``progress(done, total)`` after each result."""
     if processes <= 1:
         out = []
         for i, j in enumerate(jobs):
-            out.append(_one(j))
+            out.append(fn(j))
             if progress:
                 progress(i + 1, len(jobs))
         return out
     from multiprocessing import get_context
     with get_context("fork").Pool(processes) as p:
         out = []
-        for i, r in enumerate(p.imap(_one, jobs, chunksize=8)):
+        for i, r in enumerate(p.imap(fn, jobs, chunksize=chunksize)):
             out.append(r)
             if progress:
                 progress(i + 1, len(jobs))
