@@ -17,6 +17,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <!-- pybullet has no rosdep key on every platform; it is installed with pip. -->
 
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -14,6 +14,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <!-- rosbags (bag files without rosbag2) has no rosdep key; it is installed with pip. -->
 
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
