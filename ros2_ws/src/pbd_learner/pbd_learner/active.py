@@ -1,4 +1,5 @@
-"""Active teaching: which demonstration, or which question, the robot should ask for.
+"""
+Active teaching: which demonstration, or which question, the robot should ask for.
 
 The learner holds a set ``H`` of candidate hypotheses -- for the ``exact`` strategy, the
 smallest feature subsets consistent with every demonstration so far, each with the model
@@ -52,7 +53,7 @@ def partition_entropy(outcomes: Iterable[Hashable]) -> float:
 
 
 def expected_survivors(outcomes: Iterable[Hashable]) -> float:
-    """Expected number of hypotheses left after the answer, ``sum n_k^2 / N``."""
+    """Return the expected number of hypotheses left after the answer, ``sum n_k^2 / N``."""
     counts = np.fromiter(Counter(outcomes).values(), dtype=float)
     return float((counts ** 2).sum() / counts.sum()) if counts.size else 0.0
 
@@ -69,13 +70,15 @@ class QueryChoice:
 
 
 def choose_query(outcomes: Sequence[Sequence[Hashable]]) -> QueryChoice:
-    """The query that splits the hypotheses most evenly.
+    """
+    Return the query that splits the hypotheses most evenly.
 
     Parameters
     ----------
     outcomes : sequence over queries of sequences over hypotheses
         ``outcomes[q][h]`` is the (hashable) answer hypothesis ``h`` predicts for query
         ``q``; every query lists the same hypotheses in the same order.
+
     """
     if len(outcomes) == 0:
         raise ValueError("no query to choose from")
@@ -95,7 +98,8 @@ def choose_query(outcomes: Sequence[Sequence[Hashable]]) -> QueryChoice:
 
 
 def choose_query_by_survival(survives: np.ndarray) -> QueryChoice:
-    """The query with the fewest expected surviving candidates, by simulating answers.
+    """
+    Return the query with the fewest expected surviving candidates, by simulating answers.
 
     ``survives[q, h, g]`` is True when candidate ``g`` would still fit the data if query
     ``q`` were answered as candidate ``h`` predicts (``h`` taken as the truth, uniform
@@ -128,7 +132,8 @@ def feature_question_outcomes(subsets: Sequence[Iterable[Hashable]],
 def choose_feature_question(subsets: Sequence[Iterable[Hashable]],
                             features: Sequence[Hashable],
                             asked: Iterable[Hashable] = ()) -> Hashable | None:
-    """The feature whose "does it matter?" answer splits the subsets most evenly.
+    """
+    Return the feature whose "does it matter?" answer splits the subsets most evenly.
 
     Features in ``asked`` are skipped. Returns None when no feature splits the candidates
     (all of them agree on every feature), i.e. a question cannot help.
@@ -143,13 +148,15 @@ def choose_feature_question(subsets: Sequence[Iterable[Hashable]],
 
 def apply_feature_answer(subsets: Sequence[Iterable[Hashable]], feature: Hashable,
                          matters: bool) -> list[tuple]:
-    """The candidate subsets that agree with the answer (order kept)."""
+    """Return the candidate subsets that agree with the answer (order kept)."""
     return [tuple(s) for s in subsets if (feature in set(s)) == bool(matters)]
 
 
 def predicted_assignment(proba: np.ndarray) -> tuple[int, ...]:
-    """For a ``(n_blocks, n_places)`` table of predicted match probabilities, the place
-    index each block goes to (argmax; ties to the first place).
+    """
+    Return the place index each block goes to (argmax; ties to the first place).
+
+    ``proba`` is a ``(n_blocks, n_places)`` table of predicted match probabilities.
 
     This is what a hypothesis predicts the instructor will *do* with a scene, the
     observable outcome of a demonstration query in the matching task.

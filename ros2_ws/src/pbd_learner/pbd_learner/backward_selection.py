@@ -1,4 +1,5 @@
-"""Sequential Backward Selection by redundancy analysis (Algorithm 2 of the paper).
+"""
+Sequential Backward Selection by redundancy analysis (Algorithm 2 of the paper).
 
 Redundancy is measured with symmetrical uncertainty (Eq. 4), as in FCBF (Yu & Liu 2004):
 
@@ -87,7 +88,8 @@ class BackwardSelection:
 
 
 def backward_select(data: Dataset, subset: Sequence[str]) -> BackwardSelection:
-    """Remove redundant features from ``subset`` while training accuracy stays at 100%.
+    """
+    Remove redundant features from ``subset`` while training accuracy stays at 100%.
 
     Trial accuracies are :func:`~pbd_learner.id3.training_accuracy` (what the refit ID3
     tree would score), so no tree is grown here. Subset order is kept.

@@ -1,4 +1,5 @@
-"""Labelled categorical instances accumulated over demonstrations.
+"""
+Labelled categorical instances accumulated over demonstrations.
 
 Feature values arrive as text (or any hashable); learning works on small integer codes.
 Each column keeps its own code book, which only grows, so codes stay valid as new
@@ -31,7 +32,8 @@ class Placement(NamedTuple):
 
 @dataclass
 class Dataset:
-    """All instances seen so far, integer-coded per feature.
+    """
+    All instances seen so far, integer-coded per feature.
 
     Attributes
     ----------
@@ -49,6 +51,7 @@ class Dataset:
         Every placement, in arrival order.
     place : list of str
         The place id of each instance ("" when the demonstration names none).
+
     """
 
     feature_names: tuple[str, ...]
@@ -70,7 +73,7 @@ class Dataset:
             raise DatasetError("a demonstration needs at least one feature")
         d = len(names)
         return cls(names, np.zeros((0, d), dtype=np.int64), np.zeros(0, dtype=np.int64),
-                   np.zeros(0, dtype=np.int64), [dict() for _ in range(d)])
+                   np.zeros(0, dtype=np.int64), [{} for _ in range(d)])
 
     @property
     def n_features(self) -> int:
@@ -93,7 +96,8 @@ class Dataset:
             raise KeyError(f"unknown feature {err.args[0]!r}") from None
 
     def encode(self, rows: Sequence[Sequence[Hashable]], grow: bool = False) -> np.ndarray:
-        """Integer codes of raw rows.
+        """
+        Integer codes of raw rows.
 
         With ``grow=False`` a value never seen in a column gets code -1, which no
         model has a branch for (models then fall back to their node's majority).
@@ -148,7 +152,8 @@ class Dataset:
                labels: Sequence[int], *, demonstration_id: str | None = None,
                blocks: Sequence[str] | None = None,
                places: Sequence[str] | None = None) -> np.ndarray:
-        """Validate and add one demonstration; return the codes of its rows.
+        """
+        Validate and add one demonstration; return the codes of its rows.
 
         ``blocks[i]`` names instance i's block (its placement in this demonstration;
         default: each instance its own), ``places[i]`` its place. Nothing is changed when
@@ -157,7 +162,8 @@ class Dataset:
         y = self.validate(feature_names, rows, labels, blocks, places)
         codes = self.encode(rows, grow=True)
         demo_id = demonstration_id or f"demonstration-{self.n_demonstrations + 1}"
-        blocks = [str(b) for b in blocks] if blocks is not None else [f"#{i}" for i in range(len(y))]
+        blocks = ([str(b) for b in blocks] if blocks is not None
+                  else [f"#{i}" for i in range(len(y))])
         places = [str(q) for q in places] if places is not None else [""] * len(y)
         index: dict[str, int] = {}
         unit = np.empty(len(y), dtype=np.int64)
@@ -187,14 +193,14 @@ class Dataset:
         del self.place[n:], self.placements[n_units:], self.demonstration_ids[n_demos:]
 
     def unit_of(self, demonstration_id: str, block_id: str) -> int | None:
-        """The placement index of a block of a demonstration (None if there is none)."""
+        """Return the placement index of a block of a demonstration (None if there is none)."""
         for u, p in enumerate(self.placements):
             if p.demonstration_id == demonstration_id and p.block_id == block_id:
                 return u
         return None
 
     def decode(self, j: int, code: int) -> Hashable:
-        """The raw value behind code ``code`` of column ``j``."""
+        """Return the raw value behind code ``code`` of column ``j``."""
         for value, c in self._codebooks[j].items():
             if c == code:
                 return value
@@ -205,8 +211,11 @@ class Dataset:
         return sorted(self._codebooks[j], key=self._codebooks[j].__getitem__)
 
     def subset_rows(self, mask: np.ndarray) -> "Dataset":
-        """A view-like copy holding only the selected instances (code books and the list
-        of placements shared)."""
+        """
+        Return a view-like copy holding only the selected instances.
+
+        The code books and the list of placements are shared.
+        """
         return Dataset(self.feature_names, self.X[mask], self.y[mask], self.demo[mask],
                        self._codebooks, self.unit[mask], self.placements,
                        [q for q, keep in zip(self.place, mask) if keep], self.demonstration_ids)

@@ -1,4 +1,5 @@
-"""Durable storage of the teaching session (SQLite, standard library only).
+"""
+Durable storage of the teaching session (SQLite, standard library only).
 
 The learner node writes every demonstration it accepts, every question the robot asks
 (so a question id is never given to another question), every answer of the instructor,
@@ -14,10 +15,10 @@ blocks and places, answers as (feature, matters)) is migrated in place when open
 """
 from __future__ import annotations
 
-import json
-import sqlite3
 from dataclasses import dataclass
+import json
 from pathlib import Path
+import sqlite3
 from typing import Iterator, Sequence
 
 SCHEMA_VERSION = 2
@@ -76,7 +77,7 @@ class StoredDemonstration:
 
 def question_subject(kind: str, feature: str, demonstration_id: str, block_id: str
                      ) -> tuple[str, ...]:
-    """What a question is about: (feature,) or (demonstration id, block id)."""
+    """Return what a question is about: (feature,) or (demonstration id, block id)."""
     return (feature,) if kind == "feature" else (demonstration_id, block_id)
 
 
@@ -120,7 +121,8 @@ class StoredRetraction:
 
 
 class DemonstrationStore:
-    """Append-only, de-duplicating store of a teaching session.
+    """
+    Append-only, de-duplicating store of a teaching session.
 
     ``path`` is a file name, or ``":memory:"`` for a store that lives as long as the
     object (no persistence).
@@ -133,7 +135,8 @@ class DemonstrationStore:
             self.path = str(Path(self.path).expanduser())
         # isolation_level=None: autocommit; each write is one durable transaction.
         self._db = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False)
-        self._db.execute("PRAGMA journal_mode=WAL" if self.path != ":memory:" else "PRAGMA journal_mode=MEMORY")
+        self._db.execute("PRAGMA journal_mode=WAL" if self.path != ":memory:"
+                         else "PRAGMA journal_mode=MEMORY")
         self._db.execute("PRAGMA synchronous=FULL")
         self._migrate()
 
@@ -239,8 +242,11 @@ class DemonstrationStore:
 
     # ------------------------------------------------------------------ retractions
     def add_retraction(self, demonstration_id: str, block_id: str, retracted: bool) -> None:
-        """Record that a demonstration (``block_id`` "") or one placement of it was
-        retracted, or restored."""
+        """
+        Record that a demonstration or one placement of it was retracted, or restored.
+
+        ``block_id`` "" stands for the whole demonstration.
+        """
         self._db.execute("INSERT INTO retractions (demonstration_id, block_id, retracted) "
                          "VALUES (?, ?, ?)", (demonstration_id, block_id, int(retracted)))
 
@@ -251,7 +257,7 @@ class DemonstrationStore:
         return [StoredRetraction(d, b, bool(r)) for d, b, r in cur.fetchall()]
 
     def retracted(self) -> set[tuple[str, str]]:
-        """What is retracted now: (demonstration id, block id or "") pairs."""
+        """Return what is retracted now: (demonstration id, block id or "") pairs."""
         now: dict[tuple[str, str], bool] = {}
         for r in self.retractions():
             now[(r.demonstration_id, r.block_id)] = r.retracted

@@ -1,4 +1,5 @@
-"""The cheapest explanations of demonstrations that may hold mistaken placements.
+"""
+The cheapest explanations of demonstrations that may hold mistaken placements.
 
 A *placement* (here: a unit) is one block of one demonstration: its positive instance
 (the place the block was put on) and its negative instances (the other places). An
@@ -64,8 +65,8 @@ empty.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+import math
 from typing import Sequence
 
 import numpy as np
@@ -125,8 +126,11 @@ class NoExplanation(ValueError):
 
 def separates_own_places(X: np.ndarray, y: np.ndarray, unit: np.ndarray,
                          subset: Sequence[int], active: np.ndarray) -> bool:
-    """Whether no placement's positive and negative instances (among ``active`` ones)
-    agree on all of ``subset``."""
+    """
+    Tell whether no placement's positive and negative instances agree on all of ``subset``.
+
+    Only the ``active`` instances count.
+    """
     rows = np.flatnonzero(active)
     keys = projection_keys(X[rows][:, list(subset)])
     code = unit[rows] * (int(keys.max()) + 1 if keys.size else 1) + keys
@@ -140,11 +144,14 @@ def separates_own_places(X: np.ndarray, y: np.ndarray, unit: np.ndarray,
 
 def conflict_edges(X: np.ndarray, y: np.ndarray, unit: np.ndarray, subset: Sequence[int],
                    active: np.ndarray, cap: int) -> set[tuple[int, int]] | None:
-    """Edges ``(a, b)`` (``a <= b``) between the placements of every positive and negative
-    instance among ``active`` ones that agree on all of ``subset``; None when some
-    colliding value holds more than ``cap`` placements on both sides (no cover of size
-    ``cap`` exists: all of one side must go), or one placement on both (a placement that
-    contradicts itself: no suspicion repairs it)."""
+    """
+    Return the edges between the placements of colliding instances, or None.
+
+    Edges ``(a, b)`` (``a <= b``) join the placements of every positive and negative instance among
+    ``active`` ones that agree on all of ``subset``; None when some colliding value holds more than
+    ``cap`` placements on both sides (no cover of size ``cap`` exists: all of one side must go), or
+    one placement on both (a placement that contradicts itself: no suspicion repairs it).
+    """
     rows = np.flatnonzero(active)
     keys = projection_keys(X[rows][:, list(subset)])
     yy, uu = y[rows], unit[rows]
@@ -170,10 +177,13 @@ def conflict_edges(X: np.ndarray, y: np.ndarray, unit: np.ndarray, subset: Seque
 
 def minimum_covers(edges, budget: int, kept=frozenset(), limit: int = 1000
                    ) -> tuple[int | None, list[frozenset]]:
-    """``(tau, covers)``: the minimum vertex cover size ``tau`` of the graph ``edges`` (a
-    pair ``(a, a)`` is a loop: ``a`` must be in every cover) when ``tau <= budget`` with no
-    vertex of ``kept`` in a cover, and every cover of that size (at most ``limit``);
-    ``(None, [])`` when there is none."""
+    """
+    Return ``(tau, covers)``, the minimum vertex covers of ``edges`` within ``budget``.
+
+    ``tau`` is the minimum vertex cover size of the graph ``edges`` (a pair ``(a, a)`` is a loop:
+    ``a`` must be in every cover) when ``tau <= budget`` with no vertex of ``kept`` in a cover, and
+    ``covers`` every cover of that size (at most ``limit``); ``(None, [])`` when there is none.
+    """
     adj: dict[int, set[int]] = {}
     for a, b in edges:
         adj.setdefault(a, set()).add(b)
@@ -186,8 +196,11 @@ def minimum_covers(edges, budget: int, kept=frozenset(), limit: int = 1000
 
 
 def _covers(adj: dict[int, set[int]], s: int, kept, limit: int) -> list[frozenset]:
-    """Every vertex cover of at most ``s`` vertices (none in ``kept``), each produced once:
-    branch on a vertex of largest degree, in the cover or (all its neighbours in it) not."""
+    """
+    Every vertex cover of at most ``s`` vertices (none in ``kept``), each produced once.
+
+    Branch on a vertex of largest degree, in the cover or (all its neighbours in it) not.
+    """
     if not any(adj.values()):
         return [frozenset()]
     if s <= 0:
@@ -215,7 +228,8 @@ def _without(adj, vertices) -> dict[int, set[int]]:
 # --------------------------------------------------------------------------- one level
 
 class _Constraints:
-    """The positive-negative pairs inside each feature group, with their placements.
+    """
+    The positive-negative pairs inside each feature group, with their placements.
 
     Two instances that agree on every feature outside group ``g`` differ only inside it,
     so only ``g``'s features separate them; these pairs drive the bound and the branching.
@@ -253,7 +267,8 @@ class _Constraints:
 
 
 class _LevelSearch:
-    """Every explanation with exactly ``k`` features and exactly ``m`` suspects.
+    """
+    Every explanation with exactly ``k`` features and exactly ``m`` suspects.
 
     Placements are tracked as boolean masks over unit ids: ``susp`` (suspected on this
     path) and ``kept`` (never suspected: the instructor's word, or decided on this path).
@@ -286,11 +301,15 @@ class _LevelSearch:
 
     # ------------------------------------------------------------------ bound
     def group_bounds(self, idx, allowed, n_susp, kept):
-        """Per group: (lower bound on its further features: 0, 1 or 2, the features that
-        would leave it coverable with one more). A row is escapable when one of its
-        placements may still be suspected; rows inside different demonstrations share no
-        placement, so rows spanning more demonstrations than suspects are left cannot all
-        be escaped (a matching that large needs that many suspects)."""
+        """
+        Per group: a lower bound on its further features, and the features that keep it coverable.
+
+        Each group gets (lower bound on its further features: 0, 1 or 2, the features that would
+        leave it coverable with one more). A row is escapable when one of its placements may still
+        be suspected; rows inside different demonstrations share no placement, so rows spanning
+        more demonstrations than suspects are left cannot all be escaped (a matching that large
+        needs that many suspects).
+        """
         p, left, rows = self.p, self.m - n_susp, self.p.rows
         out = {}
         if not idx.size:
@@ -391,9 +410,12 @@ class _LevelSearch:
         return True   # with features to spare it explains at a lower level: nothing new
 
     def conflict_row(self, S, allowed, susp):
-        """The colliding pair with the fewest allowed features in its difference set:
-        (difference set, positive's unit, negative's). A pair counts when neither
-        placement is suspected, or both instances are of one placement."""
+        """
+        Return the colliding pair with the fewest allowed features in its difference set.
+
+        The pair is (difference set, positive's unit, negative's). A pair counts when neither
+        placement is suspected, or both instances are of one placement.
+        """
         p = self.p
         rows = np.flatnonzero(p.active)
         keys = projection_keys(p.X[rows][:, list(S)])
@@ -439,7 +461,8 @@ class _Problem:
 # --------------------------------------------------------------------------- the search
 
 class ExplanationSearch:
-    """All minimum-cost explanations of a dataset that only grows (see the module docstring).
+    """
+    All minimum-cost explanations of a dataset that only grows (see the module docstring).
 
     Parameters
     ----------
@@ -452,6 +475,7 @@ class ExplanationSearch:
         Explanations with more suspects are not considered.
     max_explanations : int
         Enumeration cap (``complete`` is False when it was hit).
+
     """
 
     def __init__(self, groups: Sequence[int] | None, prices: Prices,
@@ -473,17 +497,22 @@ class ExplanationSearch:
     def update(self, X, y, unit, demo=None, *, known: Known = Known(),
                kept: frozenset = frozenset(), excluded: frozenset = frozenset(),
                lower: float | None = None) -> ExplanationResult:
-        """The explanations of all of ``(X, y)``; ``unit[i]`` is instance i's placement and
-        ``demo[i]`` its demonstration (placements never span demonstrations).
+        """
+        Return the explanations of all of ``(X, y)``.
+
+        ``unit[i]`` is instance i's placement and ``demo[i]`` its demonstration (placements never
+        span demonstrations).
 
         ``known`` holds the feature answers (column indices); placements in ``kept`` are
         never suspected (the instructor said they were intended), those in ``excluded``
         are left out (the instructor said they were mistakes). Rows beyond the previous
         call are new; fewer rows, or other knowledge, start afresh. ``lower`` is a known
-        lower bound on the cost (e.g. of the same data under fewer constraints)."""
+        lower bound on the cost (e.g. of the same data under fewer constraints).
+        """
         X, y = np.asarray(X), np.asarray(y)
         unit = np.asarray(unit, dtype=np.int64)
-        demo = np.zeros(len(y), dtype=np.int64) if demo is None else np.asarray(demo, dtype=np.int64)
+        demo = (np.zeros(len(y), dtype=np.int64) if demo is None
+                else np.asarray(demo, dtype=np.int64))
         if unit.shape != y.shape or demo.shape != y.shape:
             raise ValueError("unit and demo need one entry per instance")
         groups = self.groups if self.groups is not None else np.zeros(X.shape[1], dtype=np.int64)
@@ -545,14 +574,17 @@ class ExplanationSearch:
         return self._last
 
     def _floor_of(self, k: int) -> int:
-        """The fewest suspects k features can explain with: what was found for k, or
-        for more features (fewer features never need fewer suspects)."""
+        """
+        Return the fewest suspects k features can explain with.
+
+        What was found for k, or for more features (fewer features never need fewer suspects).
+        """
         return max((m for kk, m in self._vc_floor.items() if kk >= k), default=0)
 
     def confidences(self, X, y, unit, result: ExplanationResult, *,
                     kept: frozenset = frozenset(), excluded: frozenset = frozenset()
                     ) -> dict[int, float]:
-        """The confidence of every suspect of ``result`` (see the module docstring)."""
+        """Return the confidence of every suspect of ``result`` (see the module docstring)."""
         unit = np.asarray(unit, dtype=np.int64)
         active = ~np.isin(unit, np.fromiter(excluded, dtype=np.int64, count=len(excluded)))
         suspects = sorted({u for e in result.explanations for u in e.suspects})

@@ -1,4 +1,5 @@
-"""FOCUS: all minimum hitting sets of the difference sets, by branching with a group bound.
+"""
+FOCUS: all minimum hitting sets of the difference sets, by branching with a group bound.
 
 The search behind :class:`FocusSolver` (see :mod:`pbd_learner.min_features` for the
 problem). By increasing size ``k``: take a difference set not yet hit and branch on each
@@ -31,7 +32,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .min_features import Known, MinFeaturesResult, NoConsistentSubset, Solver, missed_sets
+from .min_features import Known, MinFeaturesResult, missed_sets, NoConsistentSubset, Solver
 
 #: Largest pool of difference sets kept in memory (bytes of packed rows); beyond it the
 #: pairs of further rows enter only when a candidate subset misses them (lazy).
@@ -39,7 +40,8 @@ POOL_MAX_BYTES = 1 << 24
 
 
 class DifferenceSetPool:
-    """Distinct difference sets, one bit-packed row (one bit per feature) each.
+    """
+    Distinct difference sets, one bit-packed row (one bit per feature) each.
 
     Rows are ``uint8`` words in little bit order (feature ``j`` is bit ``j % 8`` of byte
     ``j // 8``). Each set also knows its *group*: the features may be partitioned into
@@ -55,6 +57,7 @@ class DifferenceSetPool:
     groups : sequence of int, optional
         Group id of each feature (any partition is valid; it only changes the bound's
         strength). Default: one group.
+
     """
 
     def __init__(self, d: int, groups: Sequence[int] | None = None):
@@ -79,7 +82,8 @@ class DifferenceSetPool:
         return np.packbits(sets, axis=1, bitorder="little")
 
     def add(self, sets: np.ndarray, *, dedupe: bool = True) -> np.ndarray:
-        """Append boolean ``(m, d)`` sets; returns the indices of the rows added.
+        """
+        Append boolean ``(m, d)`` sets; returns the indices of the rows added.
 
         With ``dedupe`` the whole pool is re-sorted into distinct rows (indices change:
         only between searches). Without it the rows are appended as given (the search's
@@ -100,11 +104,11 @@ class DifferenceSetPool:
         return np.arange(start, len(self))
 
     def contains(self, idx: np.ndarray, j: int) -> np.ndarray:
-        """For the sets ``idx``: does each contain feature ``j``?"""
+        """Tell for each of the sets ``idx`` whether it contains feature ``j``."""
         return ((self.rows[idx, j >> 3] >> (j & 7)) & 1).astype(bool)
 
     def unhit(self, idx: np.ndarray, features) -> np.ndarray:
-        """The sets of ``idx`` that contain none of ``features``."""
+        """Return the sets of ``idx`` that contain none of ``features``."""
         for j in features:
             idx = idx[~self.contains(idx, j)]
         return idx
@@ -128,8 +132,11 @@ class _FocusSearch:
         self.missed: np.ndarray | None = None   # pool indices of the last leaf's misses
 
     def bound(self, idx: np.ndarray, allowed: np.ndarray):
-        """(lower bound on the features still needed, [(group, its bound, AND of its
-        unhit sets)], the unhit sets restricted to ``allowed``).
+        """
+        Bound the features still needed to hit the sets ``idx``.
+
+        Returns (lower bound on the features still needed, [(group, its bound, AND of its unhit
+        sets)], the unhit sets restricted to ``allowed``).
 
         A group's unhit sets need 0 features (none unhit), 1 (some allowed feature of the
         group lies in all of them: their AND) or at least 2. Groups share no feature, so
@@ -188,8 +195,12 @@ class _FocusSearch:
             allowed[j >> 3] &= np.uint8(~(1 << (j & 7)) & 0xFF)
 
     def leaf(self, chosen: list[int], budget: int) -> None:
-        """``chosen`` hits every set of the pool: report it if the check agrees, else
-        keep the sets it misses in ``self.missed`` (added to the pool)."""
+        """
+        ``chosen`` hits every set of the pool.
+
+        Report it if the check agrees, else keep the sets it misses in ``self.missed`` (added to
+        the pool).
+        """
         missed = self.check(chosen) if self.check is not None else None
         if missed is None or len(missed) == 0:
             if budget:
@@ -202,7 +213,8 @@ class _FocusSearch:
 
     def split(self, chosen: list[int], idx: np.ndarray, allowed: np.ndarray,
               parts) -> bool:
-        """Solve a *tight* node (bound == budget) group by group; False if it cannot.
+        """
+        Solve a *tight* node (bound == budget) group by group; False if it cannot.
 
         Tight means every group takes exactly its bound: 1 feature from its AND, or 2
         that hit its own unhit sets (a search inside the group alone, the same for every
@@ -263,7 +275,8 @@ _SPLIT_CELLS_MAX = 20_000_000
 def focus_hitting_sets(pool: DifferenceSetPool | np.ndarray, *, required: Iterable[int] = (),
                        excluded: Iterable[int] = (), min_size: int = 0,
                        max_solutions: int = 1000, check=None) -> MinFeaturesResult:
-    """All minimum hitting sets of a family of difference sets, by FOCUS-style search.
+    """
+    All minimum hitting sets of a family of difference sets, by FOCUS-style search.
 
     By increasing size ``k`` from a lower bound: take a set not yet hit and branch on each
     of its allowed features, excluding the features of earlier siblings so that every
@@ -296,12 +309,14 @@ def focus_hitting_sets(pool: DifferenceSetPool | np.ndarray, *, required: Iterab
         (empty when it is consistent). Given, every subset is checked against it before
         it is reported, so the pool may hold only some of the sets (lazy constraints):
         the missing ones are added when a subset misses them.
+
     """
     if not isinstance(pool, DifferenceSetPool):
         sets = np.asarray(pool, dtype=bool)
         pool = DifferenceSetPool(sets.shape[1])
         pool.add(sets)
-    return _search(pool, Known(frozenset(int(j) for j in required), frozenset(int(j) for j in excluded)), min_size,
+    return _search(pool, Known(frozenset(int(j) for j in required),
+                               frozenset(int(j) for j in excluded)), min_size,
                    max_solutions, check)
 
 
@@ -333,9 +348,12 @@ def _search(pool: DifferenceSetPool, known: Known, min_size: int, max_solutions:
 
 
 class FocusSolver(Solver):
-    """The FOCUS search (:func:`focus_hitting_sets`) over a pool of difference sets that
-    grows with the rows, features grouped by ``groups`` (one id per feature; None: one
-    group)."""
+    """
+    The FOCUS search (:func:`focus_hitting_sets`) over a growing pool of difference sets.
+
+    The pool grows with the rows; features are grouped by ``groups`` (one id per feature; None: one
+    group).
+    """
 
     name = "focus"
 
@@ -356,8 +374,11 @@ class FocusSolver(Solver):
                        lambda subset: missed_sets(X, y, subset, excluded_mask))
 
     def _grow_pool(self, X: np.ndarray, y: np.ndarray) -> None:
-        """Add the difference sets of the pairs involving rows not offered yet, while the
-        pool stays under :data:`POOL_MAX_BYTES` (the search's checks add the rest)."""
+        """
+        Add the difference sets of the pairs involving rows not offered yet.
+
+        Only while the pool stays under :data:`POOL_MAX_BYTES` (the search's checks add the rest).
+        """
         old, n = self._pooled, X.shape[0]
         if n == old:
             return

@@ -1,4 +1,5 @@
-"""Sequential Forward Selection with CMIM (Eq. 3, Algorithm 1 of the paper).
+"""
+Sequential Forward Selection with CMIM (Eq. 3, Algorithm 1 of the paper).
 
 Conditional Mutual Information Maximin (Fleuret 2004; Wang et al.) scores a candidate
 X_i against the already selected set S by its *worst* conditional relevance:
@@ -18,7 +19,7 @@ the choice is deterministic for given data and column order.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import Sequence, TYPE_CHECKING
 
 import numpy as np
 
@@ -50,13 +51,18 @@ def argmax_first(scores: np.ndarray, tolerance: float = TIE_TOLERANCE) -> int:
 
 
 def cmim_scores(X: np.ndarray, y: np.ndarray, selected: Sequence[int]) -> np.ndarray:
-    """CMIM score of every column; selected columns get ``-inf``.
+    """
+    CMIM score of every column; selected columns get ``-inf``.
 
     Parameters
     ----------
-    X : ndarray (n, d) of non-negative integer codes
-    y : ndarray (n,) of class codes
-    selected : column indices already in S
+    X : ndarray (n, d)
+        Non-negative integer codes.
+    y : ndarray (n,)
+        Class codes.
+    selected : sequence of int
+        Column indices already in S.
+
     """
     X = np.asarray(X, dtype=np.int64)
     if not selected:
@@ -81,17 +87,23 @@ class CMIMSelection:
 def cmim_select(X: np.ndarray, y: np.ndarray, n_select: int,
                 initial: Sequence[int] = (), candidates: Sequence[int] | None = None
                 ) -> CMIMSelection:
-    """Greedily add ``n_select`` columns to ``initial`` by CMIM.
+    """
+    Greedily add ``n_select`` columns to ``initial`` by CMIM.
 
     The running minimum over S is updated with one vectorised conditional-MI pass per
     added feature, so selecting k of d features costs k passes over the data.
 
     Parameters
     ----------
-    X, y : integer codes, as in :func:`cmim_scores`
-    n_select : how many columns to add (fewer if the candidates run out)
-    initial : columns already selected (not returned)
-    candidates : columns allowed to be added; default all
+    X, y : ndarray
+        Integer codes, as in :func:`cmim_scores`.
+    n_select : int
+        How many columns to add (fewer if the candidates run out).
+    initial : sequence of int
+        Columns already selected (not returned).
+    candidates : sequence of int, optional
+        Columns allowed to be added; default all.
+
     """
     X = np.asarray(X, dtype=np.int64)
     d = X.shape[1]
@@ -132,7 +144,8 @@ class ForwardSelection:
 
 def forward_select(data: "Dataset", subset: Sequence[str] = (),
                    scores: Sequence[float] = ()) -> ForwardSelection:
-    """SFS of Fig. 2: add CMIM's best feature, repeat until ID3's training accuracy is 100%.
+    """
+    SFS of Fig. 2: add CMIM's best feature, repeat until ID3's training accuracy is 100%.
 
     Starts from ``subset`` (the previous promising subset, possibly empty) and stops early
     when no candidate is left. Every addition is recorded as a :class:`Step` with its
@@ -177,8 +190,12 @@ def forward_select(data: "Dataset", subset: Sequence[str] = (),
 
 
 def finish_selection(stage: str, subset, scores, accuracy: float, steps) -> ForwardSelection:
-    """The result of a forward selection; says why when it ends short of 100% training
-    accuracy (no feature is left to tell some instances apart)."""
+    """
+    Return the result of a forward selection.
+
+    Says why when it ends short of 100% training accuracy (no feature is left to tell some
+    instances apart).
+    """
     if accuracy < 1.0:
         steps = [*steps, Step(stage, "info", "", "train_accuracy", accuracy,
                               "no candidate feature left: some instances agree on every "

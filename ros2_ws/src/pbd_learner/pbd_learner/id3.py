@@ -1,4 +1,5 @@
-"""ID3 decision trees (Quinlan 1986) on categorical features: the paper's task model.
+"""
+ID3 decision trees (Quinlan 1986) on categorical features: the paper's task model.
 
 Growing a node with instances S and unused features A:
 
@@ -33,7 +34,7 @@ from the message alone.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Hashable, Sequence
+from typing import Any, Hashable, Sequence, TYPE_CHECKING
 
 import numpy as np
 
@@ -54,7 +55,8 @@ def majority(n_positive: int, n: int) -> int:
 
 
 def training_accuracy(data: "Dataset", subset: Sequence[str]) -> float:
-    """``DecisionTree.fit(data, subset).accuracy(data.X, data.y)`` without growing the tree.
+    """
+    ``DecisionTree.fit(data, subset).accuracy(data.X, data.y)`` without growing the tree.
 
     Equal to ``sum_g max(n0_g, n1_g) / n`` over the groups of instances that share their
     values on ``subset`` (see the module docstring for why).
@@ -88,7 +90,8 @@ class Node:
 
 
 class DecisionTree:
-    """An ID3 tree over a named feature subset.
+    """
+    An ID3 tree over a named feature subset.
 
     Construct with :meth:`fit` (from a :class:`~pbd_learner.dataset.Dataset`) or
     :meth:`from_nodes` (from ``DecisionNode`` dictionaries).
@@ -104,7 +107,8 @@ class DecisionTree:
     # ------------------------------------------------------------------ fitting
     @classmethod
     def fit(cls, data: "Dataset", subset: Sequence[str]) -> "DecisionTree":
-        """Grow an ID3 tree on every instance of ``data`` using only ``subset``.
+        """
+        Grow an ID3 tree on every instance of ``data`` using only ``subset``.
 
         The tree is grown level by level: the (value, label) counts of every open node
         and every feature come from one ``bincount`` per level. A feature already tested
@@ -223,8 +227,11 @@ class DecisionTree:
         return at
 
     def predict(self, codes: np.ndarray) -> np.ndarray:
-        """Labels (0/1) for rows of integer codes coded like the training ``Dataset``
-        (``Dataset.X`` or ``Dataset.encode(rows)``; -1 marks an unseen value)."""
+        """
+        Predict labels (0/1) for rows of integer codes coded like the training ``Dataset``.
+
+        Rows as in ``Dataset.X`` or ``Dataset.encode(rows)``; -1 marks an unseen value.
+        """
         labels = np.array([n.label for n in self.nodes], dtype=np.int64)
         return labels[self._reached(codes)]
 
@@ -241,7 +248,8 @@ class DecisionTree:
         return float(np.mean(self.predict(codes) == y))
 
     def predict_values(self, rows: Sequence[Sequence[Hashable]]) -> np.ndarray:
-        """Labels for raw rows ordered like ``feature_names``; values compare as text.
+        """
+        Labels for raw rows ordered like ``feature_names``; values compare as text.
 
         Works for every tree, including one rebuilt by :meth:`from_nodes`.
         """
@@ -276,7 +284,8 @@ class DecisionTree:
     @classmethod
     def from_nodes(cls, nodes: Sequence[dict[str, Any]], feature_names: Sequence[str],
                    data: "Dataset | None" = None) -> "DecisionTree":
-        """Rebuild a tree from ``DecisionNode`` dictionaries (or objects with those fields).
+        """
+        Rebuild a tree from ``DecisionNode`` dictionaries (or objects with those fields).
 
         ``feature_names`` are the columns of the rows it will be applied to. Pass the
         ``data`` whose code books :meth:`predict` should use; without it only

@@ -1,4 +1,5 @@
-"""Information measures on discrete (categorical) data, in bits.
+"""
+Information measures on discrete (categorical) data, in bits.
 
 Every quantity is a combination of plug-in (maximum-likelihood) entropies of empirical
 distributions, so one entropy routine carries all of them:
@@ -46,7 +47,8 @@ _MAX_TABLE_CELLS = 1 << 24
 # --------------------------------------------------------------------------- coding
 
 def factorize(values: Sequence[Hashable] | np.ndarray) -> np.ndarray:
-    """Dense integer codes 0..k-1 of a 1-D sequence of hashable values.
+    """
+    Dense integer codes 0..k-1 of a 1-D sequence of hashable values.
 
     Equal values get equal codes. Numeric and string numpy arrays go through
     ``np.unique``; any other sequence through a dictionary in first-seen order, so
@@ -65,7 +67,8 @@ def factorize(values: Sequence[Hashable] | np.ndarray) -> np.ndarray:
 
 
 def joint_codes(columns: Iterable[np.ndarray]) -> np.ndarray:
-    """One dense code per distinct row of several integer-coded columns.
+    """
+    One dense code per distinct row of several integer-coded columns.
 
     Two rows get the same code exactly when they agree on every column, so
     ``H(joint_codes([a, b])) == H(A, B)``. Codes are combined in mixed radix; the running
@@ -109,7 +112,8 @@ def _densify(codes: np.ndarray) -> np.ndarray:
 
 
 def _as_condition(given) -> np.ndarray:
-    """Codes of a condition: one column, a 2-D (n, k) array, or a list of columns.
+    """
+    Codes of a condition: one column, a 2-D (n, k) array, or a list of columns.
 
     A list or tuple whose items are all lists or arrays is a list of columns; any
     other sequence is one column of values (tuples are values).
@@ -147,8 +151,11 @@ def joint_entropy(*columns: Sequence[Hashable]) -> float:
 
 
 def joint_entropy_codes(X: np.ndarray) -> float:
-    """H(X_1, ..., X_k) of the columns of an integer-code matrix (n, k); fast path of
-    :func:`joint_entropy` (0 for no columns: the empty joint is constant)."""
+    """
+    H(X_1, ..., X_k) of the columns of an integer-code matrix (n, k).
+
+    Fast path of :func:`joint_entropy` (0 for no columns: the empty joint is constant).
+    """
     X = np.asarray(X, dtype=np.int64)
     if X.ndim != 2:
         raise ValueError(f"expected a 2-D code matrix, got shape {X.shape}")
@@ -173,7 +180,8 @@ def mutual_information(x: Sequence[Hashable], y: Sequence[Hashable]) -> float:
 
 
 def conditional_mutual_information(x: Sequence[Hashable], y: Sequence[Hashable], given) -> float:
-    """I(X; Y | Z) in bits (Eq. 2), >= 0.
+    """
+    I(X; Y | Z) in bits (Eq. 2), >= 0.
 
     ``given`` is the condition Z: one column, a 2-D array of shape (n, k) or a list of
     k columns; several columns condition on their joint value (the paper's X_S).
@@ -192,7 +200,8 @@ def information_gain(x: Sequence[Hashable], y: Sequence[Hashable]) -> float:
 
 
 def symmetrical_uncertainty(x: Sequence[Hashable], y: Sequence[Hashable]) -> float:
-    """SU(X, Y) = 2 IG(X | Y) / (H(X) + H(Y))  (Eq. 4), in [0, 1].
+    """
+    SU(X, Y) = 2 IG(X | Y) / (H(X) + H(Y))  (Eq. 4), in [0, 1].
 
     When both variables are constant the ratio is 0/0; we return 0 (no correlation can
     be observed), the convention of FCBF implementations.
@@ -215,17 +224,20 @@ def _check_lengths(*codes: np.ndarray) -> None:
 # --------------------------------------------------------------------------- fast paths
 
 def entropy_columns(X: np.ndarray, given: np.ndarray | None = None) -> np.ndarray:
-    """H(X_i, Z) for every column i of an integer-code matrix, in one pass.
+    """
+    H(X_i, Z) for every column i of an integer-code matrix, in one pass.
 
     Parameters
     ----------
-    X : ndarray of shape (n, d), non-negative int codes
+    X : ndarray of shape (n, d)
+        Non-negative int codes.
     given : ndarray of shape (n,), non-negative int codes, optional
         A column (use :func:`joint_codes` for several) joined to every X_i;
         without it the result is H(X_i).
 
     Each column's joint value with Z is offset into its own block of one flat
     ``bincount``; the entropy per block is ``log2 n - sum c log2 c / n``.
+
     """
     X = np.asarray(X, dtype=np.int64)
     n, d = X.shape
@@ -260,7 +272,8 @@ def entropy_columns(X: np.ndarray, given: np.ndarray | None = None) -> np.ndarra
 
 
 def _dense_counts(X: np.ndarray, z: np.ndarray, nz: int | None = None) -> np.ndarray | None:
-    """Per-column contingency tables ``counts[i, x, z]`` from one bincount, or None if huge.
+    """
+    Per-column contingency tables ``counts[i, x, z]`` from one bincount, or None if huge.
 
     ``nz`` is the number of z codes (default ``max(z) + 1``).
     """
@@ -301,7 +314,8 @@ def mutual_information_columns(X: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 def conditional_mutual_information_columns(X: np.ndarray, y: np.ndarray,
                                            given: np.ndarray) -> np.ndarray:
-    """I(X_i; Y | Z) for every column i; ``given`` is one code column or a 2-D code matrix.
+    """
+    I(X_i; Y | Z) for every column i; ``given`` is one code column or a 2-D code matrix.
 
     Uses I(X;Y|Z) = H(X,Z) + H(Y,Z) - H(X,Y,Z) - H(Z); the two X-dependent terms come from
     one table of (x, z, y) counts per column, counted for all columns at once.
@@ -321,7 +335,10 @@ def conditional_mutual_information_columns(X: np.ndarray, y: np.ndarray,
         d, k = counts.shape[:2]
         counts = counts.reshape(d, k, nz, ny)
         cz, cyz = np.bincount(z), np.bincount(yz)
-        clog = lambda c: float(np.dot(c, np.log2(np.maximum(c, 1))))
+
+        def clog(c):
+            return float(np.dot(c, np.log2(np.maximum(c, 1))))
+
         # n I = sum c_xzy log c_xzy - sum c_xz log c_xz - sum c_zy log c_zy + sum c_z log c_z
         cmi = (_sum_clogc(counts, (1, 2, 3)) - _sum_clogc(counts.sum(axis=3), (1, 2))
                - clog(cyz) + clog(cz)) / n
@@ -329,7 +346,11 @@ def conditional_mutual_information_columns(X: np.ndarray, y: np.ndarray,
 
 
 def symmetrical_uncertainty_columns(X: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """SU(X_i, Y) = 2 I(X_i; Y) / (H(X_i) + H(Y)) for every column i (0 where both are constant)."""
+    """
+    SU(X_i, Y) = 2 I(X_i; Y) / (H(X_i) + H(Y)) for every column i.
+
+    The value is 0 where both are constant.
+    """
     y = _densify(np.asarray(y, dtype=np.int64))
     hx, hy = entropy_columns(X), _entropy_of_codes(y)
     mi = np.maximum(hx + hy - entropy_columns(X, y), 0.0)
@@ -340,7 +361,8 @@ def symmetrical_uncertainty_columns(X: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 def conditional_mutual_information_table(X: np.ndarray, y: np.ndarray,
                                          cols: Sequence[int] | None = None) -> np.ndarray:
-    """``out[i, j] = I(X_cols[i]; Y | X_j)`` for every column j, and ``out[i, d] = I(X_cols[i]; Y)``.
+    """
+    ``out[i, j] = I(X_cols[i]; Y | X_j)`` for every column j, and ``out[i, d] = I(X_cols[i]; Y)``.
 
     The last column conditions on a constant, i.e. is the plain mutual information. With
     counts ``c(x, z, y)`` over n instances,

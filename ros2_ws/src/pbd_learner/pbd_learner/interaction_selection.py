@@ -1,4 +1,5 @@
-"""Interaction-aware forward selection: joint mutual information of feature pairs.
+"""
+Interaction-aware forward selection: joint mutual information of feature pairs.
 
 CMIM (:mod:`pbd_learner.forward_selection`) ranks single features, so a *complementary*
 pair -- two features that tell nothing about the label alone but everything together,
@@ -29,11 +30,11 @@ index (for pairs: the lexicographically first pair) wins, as in the CMIM selecto
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Sequence
+from typing import Sequence, TYPE_CHECKING
 
 import numpy as np
 
-from .forward_selection import TIE_TOLERANCE, ForwardSelection, argmax_first, finish_selection
+from .forward_selection import argmax_first, finish_selection, ForwardSelection, TIE_TOLERANCE
 from .id3 import training_accuracy
 from .information import (conditional_mutual_information_columns, joint_codes,
                           mutual_information_columns)
@@ -68,7 +69,8 @@ def single_information(X: np.ndarray, y: np.ndarray, selected: Sequence[int]) ->
 
 def pair_information(X: np.ndarray, y: np.ndarray, selected: Sequence[int] = ()
                      ) -> tuple[np.ndarray, np.ndarray]:
-    """``gain2(i, j) = I(X_i, X_j; Y | X_S)`` for every pair ``i < j`` outside ``S``.
+    """
+    ``gain2(i, j) = I(X_i, X_j; Y | X_S)`` for every pair ``i < j`` outside ``S``.
 
     Returns ``(pairs, scores)``: an ``(m, 2)`` array of column pairs in lexicographic
     order and their scores.
@@ -91,7 +93,8 @@ def pair_information(X: np.ndarray, y: np.ndarray, selected: Sequence[int] = ()
 
 def interaction_forward_select(data: "Dataset", subset: Sequence[str] = (),
                                scores: Sequence[float] = ()) -> ForwardSelection:
-    """Grow ``subset`` by single features or complementary pairs until it fits the data.
+    """
+    Grow ``subset`` by single features or complementary pairs until it fits the data.
 
     Same contract as :func:`~pbd_learner.forward_selection.forward_select` (the paper's
     SFS) with the pair-aware criterion of the module docstring; each added feature gets

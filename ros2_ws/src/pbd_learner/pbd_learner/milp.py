@@ -1,4 +1,5 @@
-"""The minimum consistent subsets as a lazy integer program (HiGHS): the baseline of focus.
+"""
+The minimum consistent subsets as a lazy integer program (HiGHS): the baseline of focus.
 
 Integer program ``min sum_j x_j  s.t.  sum_{j in D} x_j >= 1`` for each difference set
 ``D``, ``x in {0,1}^d``, solved exactly by HiGHS through :func:`scipy.optimize.milp` (see
@@ -23,11 +24,12 @@ import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import csr_matrix, vstack
 
-from .min_features import Known, MinFeaturesResult, NoConsistentSubset, Solver, missed_sets
+from .min_features import Known, MinFeaturesResult, missed_sets, NoConsistentSubset, Solver
 
 
 class LazyHittingSetMILP:
-    """Exact minimum hitting sets of all difference sets of a growing dataset, by MILP.
+    """
+    Exact minimum hitting sets of all difference sets of a growing dataset, by MILP.
 
     Keeps the generated constraints (boolean rows over features) between calls; see
     the module docstring for the formulation.
@@ -38,6 +40,7 @@ class LazyHittingSetMILP:
         Number of features.
     batch : int
         Violated constraints added per round (one per colliding projection value).
+
     """
 
     def __init__(self, d: int, batch: int = 32):
@@ -110,7 +113,8 @@ class LazyHittingSetMILP:
     def solve(self, X: np.ndarray, y: np.ndarray, known: Known = Known(), *,
               max_solutions: int = 1000, start: Sequence[Sequence[int]] = (),
               min_size: int = 0) -> MinFeaturesResult:
-        """All minimum consistent subsets of ``(X, y)`` (see :class:`MinFeaturesResult`).
+        """
+        All minimum consistent subsets of ``(X, y)`` (see :class:`MinFeaturesResult`).
 
         ``start`` may list subsets already known to be consistent *and* of minimum size
         (all of one size, fitting ``required``/``excluded``); the search then only
@@ -142,8 +146,11 @@ class LazyHittingSetMILP:
 
 
 class MilpSolver(Solver):
-    """:class:`LazyHittingSetMILP` as a :class:`~pbd_learner.min_features.Solver`: the
-    constraints found are kept across updates."""
+    """
+    :class:`LazyHittingSetMILP` as a :class:`~pbd_learner.min_features.Solver`.
+
+    The constraints found are kept across updates.
+    """
 
     name = "milp"
 

@@ -1,4 +1,5 @@
-"""Smallest feature subsets consistent with every demonstration (the MIN-FEATURES bias).
+"""
+Smallest feature subsets consistent with every demonstration (the MIN-FEATURES bias).
 
 Let the demonstrations be instances ``x_1..x_n`` over features ``F = {1..d}`` with labels
 ``y_i in {0, 1}``. A subset ``S`` is *consistent* when no positive and negative instance
@@ -47,7 +48,8 @@ import numpy as np
 
 
 class NoConsistentSubset(ValueError):
-    """No allowed subset separates the positives from the negatives.
+    """
+    No allowed subset separates the positives from the negatives.
 
     Raised when a positive and a negative instance agree on every allowed feature
     (contradictory demonstrations, or the needed features were excluded).
@@ -56,7 +58,8 @@ class NoConsistentSubset(ValueError):
 
 @dataclass(frozen=True)
 class MinFeaturesResult:
-    """All smallest consistent subsets found.
+    """
+    All smallest consistent subsets found.
 
     Attributes
     ----------
@@ -70,6 +73,7 @@ class MinFeaturesResult:
         ``k`` may exist.
     method : str
         ``"focus"`` or ``"milp"``: the formulation that ran.
+
     """
 
     size: int
@@ -88,7 +92,8 @@ class MinFeaturesResult:
 
 @dataclass(frozen=True)
 class Known:
-    """The instructor's answers: features in every subset, features in none.
+    """
+    The instructor's answers: features in every subset, features in none.
 
     Features are named by column index for the solvers (by name in a strategy, which
     maps them with :meth:`columns`). Checked when built: a feature cannot be both.
@@ -105,13 +110,13 @@ class Known:
             raise ValueError(f"features both required and excluded: {sorted(both)}")
 
     def told(self, feature, matters: bool) -> "Known":
-        """These answers with the new one about ``feature`` (which replaces an older one)."""
+        """Return these answers plus the new one about ``feature`` (replacing an older one)."""
         req, exc = set(self.required) - {feature}, set(self.excluded) - {feature}
         (req if matters else exc).add(feature)
         return Known(frozenset(req), frozenset(exc))
 
     def columns(self, index) -> "Known":
-        """The same answers with every feature mapped by ``index`` (a name -> column map)."""
+        """Return these answers with every feature mapped by ``index`` (a name -> column map)."""
         return Known(frozenset(index[f] for f in self.required),
                      frozenset(index[f] for f in self.excluded))
 
@@ -138,7 +143,8 @@ def check_xy(X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def colliding_pairs(X: np.ndarray, y: np.ndarray, subset: Sequence[int],
                     limit: int | None = None) -> list[tuple[int, int]]:
-    """Positive-negative pairs (row indices) that agree on every feature of ``subset``.
+    """
+    Positive-negative pairs (row indices) that agree on every feature of ``subset``.
 
     One pair per colliding projection value: the positive and its closest negative (in
     Hamming distance over all features), because that pair has the smallest difference
@@ -181,17 +187,19 @@ def projection_keys(P: np.ndarray) -> np.ndarray:
 
 
 def is_consistent(X: np.ndarray, y: np.ndarray, subset: Sequence[int]) -> bool:
-    """True when no positive and negative row of ``X`` agree on all of ``subset``."""
+    """Return True when no positive and negative row of ``X`` agree on all of ``subset``."""
     X, y = check_xy(X, y)
     return not _colliding_pairs(X, y, subset, limit=1)
 
 
 def missed_sets(X: np.ndarray, y: np.ndarray, subset: Sequence[int],
                 excluded: np.ndarray | None = None, limit: int = 32) -> np.ndarray:
-    """Difference sets (boolean rows) that ``subset`` does not hit: one per colliding
-    projection value (see :func:`colliding_pairs`), at most ``limit``; empty when the
-    subset is consistent. Raises :class:`NoConsistentSubset` when such a set has no
-    feature outside the boolean mask ``excluded``: nothing allowed can ever hit it.
+    """
+    Difference sets (boolean rows) that ``subset`` does not hit.
+
+    One per colliding projection value (see :func:`colliding_pairs`), at most ``limit``; empty when
+    the subset is consistent. Raises :class:`NoConsistentSubset` when such a set has no feature
+    outside the boolean mask ``excluded``: nothing allowed can ever hit it.
     """
     pairs = _colliding_pairs(X, y, subset, limit=limit)
     if not pairs:
@@ -206,7 +214,8 @@ def missed_sets(X: np.ndarray, y: np.ndarray, subset: Sequence[int],
 
 
 def difference_sets(X: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Distinct difference sets ``D(p, n)`` of all positive-negative pairs.
+    """
+    Distinct difference sets ``D(p, n)`` of all positive-negative pairs.
 
     Returns a boolean matrix of shape ``(m, d)``, one distinct row per set, rows in
     lexicographic order of their bytes (deterministic). Memory is
@@ -223,7 +232,8 @@ def difference_sets(X: np.ndarray, y: np.ndarray) -> np.ndarray:
 # ------------------------------------------------------------------------- the solvers
 
 class Solver(abc.ABC):
-    """A search for all minimum consistent subsets, keeping its own state between updates.
+    """
+    A search for all minimum consistent subsets, keeping its own state between updates.
 
     :class:`IncrementalMinFeatures` calls :meth:`search` only when the survivors of the
     last answer do not settle the new one, with checked inputs; a solver may keep what
@@ -236,7 +246,8 @@ class Solver(abc.ABC):
     @abc.abstractmethod
     def search(self, X: np.ndarray, y: np.ndarray, known: Known, *, min_size: int,
                max_solutions: int, start: Sequence[Sequence[int]] = ()) -> MinFeaturesResult:
-        """All minimum consistent subsets of ``(X, y)`` under ``known``.
+        """
+        All minimum consistent subsets of ``(X, y)`` under ``known``.
 
         ``min_size`` is a valid lower bound (the answer never shrinks as rows arrive);
         ``start`` lists subsets already known to be consistent and of minimum size.
@@ -253,8 +264,10 @@ class Solver(abc.ABC):
 def minimum_consistent_subsets(X: np.ndarray, y: np.ndarray, solver: Solver, *,
                                required: Iterable[int] = (), excluded: Iterable[int] = (),
                                max_solutions: int = 1000) -> MinFeaturesResult:
-    """Every smallest subset of columns of ``X`` consistent with labels ``y``, found by
-    ``solver`` (e.g. ``FocusSolver()``). Raises :class:`NoConsistentSubset` for
+    """
+    Find every smallest subset of columns of ``X`` consistent with labels ``y``.
+
+    Found by ``solver`` (e.g. ``FocusSolver()``). Raises :class:`NoConsistentSubset` for
     contradictory data (or when ``excluded`` leaves nothing that separates them).
     """
     return IncrementalMinFeatures(solver, max_solutions).update(
@@ -262,7 +275,8 @@ def minimum_consistent_subsets(X: np.ndarray, y: np.ndarray, solver: Solver, *,
 
 
 class IncrementalMinFeatures:
-    """Minimum consistent subsets of a dataset that only grows (rows appended).
+    """
+    Minimum consistent subsets of a dataset that only grows (rows appended).
 
     Two facts make updates cheap: difference sets of old pairs never change (only the
     pairs involving new rows are added), and the minimum size never decreases. So when
@@ -277,6 +291,7 @@ class IncrementalMinFeatures:
         :class:`~pbd_learner.milp.MilpSolver`).
     max_solutions : int
         Enumeration cap.
+
     """
 
     def __init__(self, solver: Solver, max_solutions: int = 1000):
@@ -293,7 +308,8 @@ class IncrementalMinFeatures:
 
     def update(self, X: np.ndarray, y: np.ndarray, *, required: Iterable[int] = (),
                excluded: Iterable[int] = ()) -> MinFeaturesResult:
-        """The answer for all of ``(X, y)``; rows beyond the previous call are new.
+        """
+        Return the answer for all of ``(X, y)``; rows beyond the previous call are new.
 
         If ``X`` has fewer rows or other columns than before (a different dataset), state
         is reset.

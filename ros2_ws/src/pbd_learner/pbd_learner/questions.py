@@ -1,4 +1,5 @@
-"""The question policy: when the robot asks the instructor, which question, under which id.
+"""
+The question policy: when the robot asks the instructor, which question, under which id.
 
 Two kinds of question, decided after every update (:meth:`QuestionPolicy.question`):
 
@@ -29,7 +30,7 @@ answers the same way.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import Sequence, TYPE_CHECKING
 
 from .active import choose_feature_question
 from .demonstration_store import question_subject
@@ -76,7 +77,7 @@ class QuestionPolicy:
 
     def question(self, learner: "IncrementalLearner", answers: Sequence["StoredAnswer"],
                  n_demonstrations: int) -> Question | None:
-        """The question to ask now (with no id yet), or None (see the module docstring)."""
+        """Return the question to ask now (with no id yet), or None (see the module docstring)."""
         update = learner.last
         if update is None:
             return None

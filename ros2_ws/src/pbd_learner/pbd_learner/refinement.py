@@ -1,4 +1,5 @@
-"""The incremental learning loop of Fig. 2: one update per demonstration.
+"""
+The incremental learning loop of Fig. 2: one update per demonstration.
 
 For demonstration n the loop
 
@@ -24,7 +25,7 @@ from typing import Any, Hashable, Iterable, Mapping, Sequence
 from .dataset import Dataset, DatasetError
 from .id3 import DecisionTree
 from .steps import Step
-from .strategies import Refinement, Strategy, Suspect, make_strategy
+from .strategies import make_strategy, Refinement, Strategy, Suspect
 
 __all__ = ["Update", "IncrementalLearner"]
 
@@ -45,7 +46,7 @@ class Update:
     suspects: tuple[Suspect, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON line ``./pbd learn`` prints for this demonstration."""
+        """Return the JSON line ``./pbd learn`` prints for this demonstration."""
         return {"demonstration": self.demonstration, "subset": list(self.subset),
                 "train_accuracy": self.train_accuracy, "test_accuracy": self.test_accuracy,
                 "converged": self.converged, "steps": [s.to_dict() for s in self.steps],
@@ -54,7 +55,8 @@ class Update:
 
 
 class IncrementalLearner:
-    """Feeds demonstrations one by one to a refinement strategy.
+    """
+    Feeds demonstrations one by one to a refinement strategy.
 
     Parameters
     ----------
@@ -62,6 +64,7 @@ class IncrementalLearner:
         A registered strategy name (``"paper"``, ...) or an instance.
     **params
         Passed to the strategy's constructor when ``strategy`` is a name.
+
     """
 
     def __init__(self, strategy: str | Strategy = "paper", **params: Any):
@@ -93,8 +96,11 @@ class IncrementalLearner:
                           labels: Sequence[int], *, demonstration_id: str | None = None,
                           blocks: Sequence[str] | None = None,
                           places: Sequence[str] | None = None) -> Update:
-        """Learn from one demonstration; ``blocks`` and ``places`` name each instance's
-        block and place (the placements a noise-aware strategy may suspect).
+        """
+        Learn from one demonstration.
+
+        ``blocks`` and ``places`` name each instance's block and place (the placements a noise-
+        aware strategy may suspect).
 
         Raises :class:`~pbd_learner.dataset.DatasetError`, changing nothing, if invalid.
         """
@@ -119,7 +125,8 @@ class IncrementalLearner:
                             None if test_accuracy is None else float(test_accuracy))
 
     def tell(self, feature: str, matters: bool) -> Update:
-        """The instructor's answer to "does ``feature`` matter?"; relearn and return the update.
+        """
+        Take the instructor's answer to "does ``feature`` matter?"; relearn and return the update.
 
         Only strategies with ``takes_feature_answers`` take answers (``exact``). The new
         update keeps the demonstration count and the testing accuracy of the last one;
@@ -138,10 +145,13 @@ class IncrementalLearner:
         return self._record(self.refinement, self.last.demonstration, self.last.test_accuracy)
 
     def tell_placement(self, demonstration_id: str, block_id: str, mistake: bool) -> Update:
-        """The instructor's answer about a placement: ``mistake`` (leave it out) or not
-        (intended: keep it as hard evidence); relearn and return the update, as
-        :meth:`tell` does. ValueError (nothing changed) for a strategy without
-        placement answers, an unknown placement or no demonstration yet."""
+        """
+        Take the instructor's answer about a placement; relearn and return the update.
+
+        The answer is ``mistake`` (leave it out) or not (intended: keep it as hard evidence), as
+        :meth:`tell` does. ValueError (nothing changed) for a strategy without placement answers,
+        an unknown placement or no demonstration yet.
+        """
         if not self.strategy.takes_placement_answers:
             raise ValueError(f"strategy {self.strategy_name!r} does not take answers about "
                              f"placements")
@@ -156,7 +166,7 @@ class IncrementalLearner:
 
     def _record(self, refinement: Refinement, demonstration: int,
                 test_accuracy: float | None) -> Update:
-        """The one place an :class:`Update` is built, from the strategy's refinement."""
+        """Build an :class:`Update` from the strategy's refinement (the one place one is built)."""
         update = Update(
             demonstration=demonstration, subset=tuple(refinement.subset),
             scores=tuple(refinement.scores), train_accuracy=float(refinement.train_accuracy),
@@ -168,8 +178,11 @@ class IncrementalLearner:
         return update
 
     def add_record(self, record: Mapping[str, Any]) -> Update:
-        """``add_demonstration`` from a ``{"features", "instances", "labels"}`` mapping,
-        with optional ``"demonstration_id"``, ``"blocks"`` and ``"places"``."""
+        """
+        Learn from a ``{"features", "instances", "labels"}`` mapping (``add_demonstration``).
+
+        Optional keys: ``"demonstration_id"``, ``"blocks"`` and ``"places"``.
+        """
         try:
             return self.add_demonstration(record["features"], record["instances"],
                                           record["labels"],
@@ -182,7 +195,7 @@ class IncrementalLearner:
     @classmethod
     def replay(cls, demonstrations: Iterable[Mapping[str, Any] | tuple],
                strategy: str | Strategy = "paper", **params: Any) -> "IncrementalLearner":
-        """A learner fed ``demonstrations`` in order: records or (names, rows, labels)."""
+        """Return a learner fed ``demonstrations`` in order: records or (names, rows, labels)."""
         learner = cls(strategy, **params)
         for demo in demonstrations:
             if isinstance(demo, Mapping):

@@ -1,5 +1,7 @@
-"""The learner's session: the stored record of teaching, the learner rebuilt from it, and
-the question it asks.
+"""
+The learner's session.
+
+The stored record of teaching, the learner rebuilt from it, and the question it asks.
 
 This is what the learner node adapts to ROS 2 (messages in, models out); it imports no
 rclpy, so tests and tools use it directly. Every accepted demonstration, every answer
@@ -74,7 +76,7 @@ class LearningSession:
     # ------------------------------------------------------------------ state
     @property
     def update(self) -> Update | None:
-        """The newest update (None before the first demonstration learnt)."""
+        """Return the newest update, or None before the first demonstration learnt."""
         return self.learner.last
 
     @property
@@ -82,8 +84,11 @@ class LearningSession:
         return self.learner.strategy_name
 
     def rebuild(self, strategy: str) -> None:
-        """The learner replayed from the store (see the module docstring); ValueError
-        (nothing changed) for an unknown strategy."""
+        """
+        Rebuild the learner by replaying the store (see the module docstring).
+
+        ValueError (nothing changed) for an unknown strategy.
+        """
         make_strategy(strategy)
         answers = self.store.answers()
         retracted = self.store.retracted()
@@ -104,14 +109,18 @@ class LearningSession:
         self.question = self._question()
 
     def set_policy(self, policy: QuestionPolicy) -> bool:
-        """Ask under ``policy`` from now on; True when that opens, changes or withdraws the
-        open question."""
+        """
+        Ask under ``policy`` from now on.
+
+        True when that opens, changes or withdraws the open question.
+        """
         self.policy = policy
         before, self.question = self.question, self._question()
         return before != self.question
 
     def _question(self) -> Question | None:
-        """The policy's question now, under its id.
+        """
+        Return the policy's question now, under its id.
 
         A question id names one question for good, so an answer can never reach another
         question than the one it was given for. A question about a subject (a feature,
@@ -139,9 +148,12 @@ class LearningSession:
                           blocks: Sequence[str] | None = None,
                           places: Sequence[str] | None = None, instructor: str = "",
                           scene_id: str = "") -> Update | None:
-        """Learn from a demonstration and store it; None when its id was learnt before
-        (a demonstration delivered twice counts once). DatasetError (nothing changed)
-        for a malformed one."""
+        """
+        Learn from a demonstration and store it.
+
+        None when its id was learnt before (a demonstration delivered twice counts once).
+        DatasetError (nothing changed) for a malformed one.
+        """
         if not demonstration_id:
             raise DatasetError("a demonstration needs an id")
         if demonstration_id in self.store:
@@ -156,9 +168,12 @@ class LearningSession:
         return update
 
     def answer(self, question_id: str, answer: str) -> tuple[Update | None, str]:
-        """The instructor's answer to the open question: the new update (None for a
-        skip) and a sentence saying what changed. QuestionError (nothing changed) when
-        ``question_id`` is not open or ``answer`` is not one of its answers."""
+        """
+        Take the instructor's answer to the open question.
+
+        Returns the new update (None for a skip) and a sentence saying what changed. QuestionError
+        (nothing changed) when ``question_id`` is not open or ``answer`` is not one of its answers.
+        """
         q = self.question
         if q is None or question_id != q.question_id:
             raise QuestionError(f"no open question {question_id or '(empty id)'}"
@@ -185,14 +200,17 @@ class LearningSession:
 
     def retract(self, demonstration_id: str, block_id: str = "", *,
                 restore: bool = False) -> tuple[bool, str]:
-        """Retract a demonstration (``block_id`` "") or one placement of it, or restore
-        it; the store keeps the record and the learner is rebuilt. Returns (changed, a
-        sentence saying what happened).
+        """
+        Retract a demonstration (``block_id`` "") or one placement of it, or restore it.
+
+        The store keeps the record and the learner is rebuilt. Returns (changed, a sentence saying
+        what happened).
 
         Idempotent: retracting what is retracted already (or a placement of a retracted
         demonstration), or restoring what was restored already, changes nothing and says
         so (``changed`` False). RetractionError (nothing changed) for an unknown id or
-        block, and for restoring what was never retracted."""
+        block, and for restoring what was never retracted.
+        """
         stored = next((d for d in self.store if d.demonstration_id == demonstration_id), None)
         if stored is None:
             known = [d.demonstration_id for d in self.store]
@@ -224,8 +242,12 @@ class LearningSession:
 
     # ------------------------------------------------------------------ views
     def history(self) -> list[DemonstrationView]:
-        """Every stored demonstration with its placements: retracted, suspected (with the
-        suggestion and confidence), and the instructor's answer about it."""
+        """
+        Every stored demonstration with its placements.
+
+        Retracted, suspected (with the suggestion and confidence), and the instructor's answer
+        about it.
+        """
         retracted = self.store.retracted()
         suspects = {(s.demonstration_id, s.block_id): s
                     for s in (self.update.suspects if self.update else ())}
@@ -272,8 +294,11 @@ def _placements(d: StoredDemonstration) -> list[tuple[str, str]]:
 
 
 def _without_retracted(d: StoredDemonstration, retracted: set[tuple[str, str]]):
-    """(rows, labels, blocks, places) of ``d`` without its retracted placements; None
-    when nothing of it is left."""
+    """
+    (rows, labels, blocks, places) of ``d`` without its retracted placements.
+
+    None when nothing of it is left.
+    """
     if (d.demonstration_id, "") in retracted:
         return None
     keep = [i for i in range(len(d.rows))

@@ -1,4 +1,5 @@
-"""One inspectable decision of a learner: what it added, removed or kept, and why.
+"""
+One inspectable decision of a learner: what it added, removed or kept, and why.
 
 Every selector (forward, backward, pair-aware, exact) reports its work as a sequence of
 :class:`Step` entries; the learner node publishes them as ``pbd_msgs/LearningStep`` and
@@ -6,8 +7,8 @@ Every selector (forward, backward, pair-aware, exact) reports its work as a sequ
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from typing import Any
 
 

@@ -1,4 +1,5 @@
-"""pbd_sim: the matching-task domain, a pybullet tabletop world with a Panda arm, and nodes.
+"""
+pbd_sim: the matching-task domain, a pybullet tabletop world with a Panda arm, and nodes.
 
 Plain-Python modules (no rclpy): ``matching_task`` (Table I, rules, instructors, judging;
 numpy only), ``layout`` (table geometry), ``execution`` (the robot's decision rule and

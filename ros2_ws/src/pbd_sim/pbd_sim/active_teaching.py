@@ -1,4 +1,5 @@
-"""Active teaching in the matching domain: which scene should the robot ask to be shown?
+"""
+Active teaching in the matching domain: which scene the robot should ask to be shown.
 
 The candidates are the subsets still consistent with every demonstration (the model's
 subset and its alternatives). Showing a scene reveals the instructor's move, and so the
@@ -22,7 +23,8 @@ from . import matching_task as mt
 
 
 def forced_labels(data: Dataset, subset: Sequence[str], codes: np.ndarray) -> np.ndarray:
-    """Labels the demonstrations *force* on new rows under a candidate subset.
+    """
+    Labels the demonstrations *force* on new rows under a candidate subset.
 
     A row whose projection onto ``subset`` equals that of a demonstrated instance must get
     its label (1 or 0; the subset is consistent, so the label is unique); any other row
@@ -44,7 +46,8 @@ def _project_groups(codes: np.ndarray) -> np.ndarray:
 
 def propose_scene(data: Dataset, candidates: Sequence[Sequence[str]],
                   pool: Sequence[mt.Scene]) -> tuple[int, float]:
-    """Index of the pool scene with the fewest expected surviving candidates, and that score.
+    """
+    Index of the pool scene with the fewest expected surviving candidates, and that score.
 
     Each candidate ``h`` predicts the instructor's move on a scene with its ID3 model
     (every block to its most probable place), giving labels ``L_h``. Candidate ``g``

@@ -1,4 +1,5 @@
-"""The Franka Panda of ``pybullet_data`` with a suction-style grasp.
+"""
+The Franka Panda of ``pybullet_data`` with a suction-style grasp.
 
 Motion: a Cartesian straight line from the tool's current position to the goal is cut
 into waypoints ``WAYPOINT_SPACING`` apart; every waypoint is solved by pybullet's damped
@@ -139,7 +140,8 @@ class PandaArm:
     def _hold(self, q) -> None:
         self.bc.setJointMotorControlArray(self.body, list(ARM_JOINTS), self.bc.POSITION_CONTROL,
                                           targetPositions=list(q), forces=list(FORCES),
-                                          positionGains=[POSITION_GAIN] * 7, velocityGains=[1.0] * 7)
+                                          positionGains=[POSITION_GAIN] * 7,
+                                          velocityGains=[1.0] * 7)
 
     def move_to(self, goal) -> MoveResult:
         """Move the tool along a straight line to ``goal`` (world metres)."""

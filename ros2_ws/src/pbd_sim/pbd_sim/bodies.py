@@ -1,4 +1,5 @@
-"""pybullet bodies that show every attribute of Table I.
+"""
+pybullet bodies that show every attribute of Table I.
 
 A block or place is one multibody: the base carries the collision shape and the *body*
 in the background color; thin visual-only layers on its top face show the rest:
@@ -11,8 +12,9 @@ in the background color; thin visual-only layers on its top face show the rest:
 
 The separator line keeps the rim visible when the bounding and background colors are equal.
 Outside shapes: cube (box) or cylinder for blocks, rectangle (box) or ellipse for places
-(round shapes are drawn as elliptic prism meshes with flat caps); inside shapes use the same primitives (cube/rectangle -> square/rectangle,
-cylinder/ellipse -> disc/ellipse). Size scales the body (see :mod:`pbd_sim.layout`).
+(round shapes are drawn as elliptic prism meshes with flat caps); inside shapes use the same
+primitives (cube/rectangle -> square/rectangle, cylinder/ellipse -> disc/ellipse). Size scales
+the body (see :mod:`pbd_sim.layout`).
 The redundant features f1..f10 have no look; they stay on the scene object only.
 
 Every function takes a ``pybullet_utils.bullet_client.BulletClient`` so several worlds can
@@ -38,7 +40,8 @@ _ROUND = {"cylinder", "ellipse"}
 
 
 def _ellipse_prism(a: float, b: float, height: float, n: int = 48):
-    """Mesh of an elliptic prism centered at the origin: vertices, indices, normals.
+    """
+    Mesh of an elliptic prism centered at the origin: vertices, indices, normals.
 
     Caps and side have their own vertices so the caps get the flat normal (0, 0, +-1);
     shared vertices would shade a flat disc like a dome.
@@ -119,7 +122,7 @@ def block_height(obj: SceneObject) -> float:
 
 
 def create_block(bc, obj: SceneObject, xy) -> int:
-    """A dynamic block resting on the table at ``xy``; returns its body id."""
+    """Create a dynamic block resting on the table at ``xy``; return its body id."""
     edge = block_height(obj)
     half = (edge / 2, edge / 2)
     return _decorated_body(bc, obj, half, edge, BLOCK_MASS, (0.18 * edge, 0.18 * edge),
@@ -127,7 +130,7 @@ def create_block(bc, obj: SceneObject, xy) -> int:
 
 
 def create_place(bc, obj: SceneObject, xy) -> int:
-    """A static place plate on the table at ``xy``; returns its body id."""
+    """Create a static place plate on the table at ``xy``; return its body id."""
     half = PLACE_HALF_EXTENTS[obj.attributes["size"]]
     return _decorated_body(bc, obj, half, PLACE_THICKNESS, 0.0,
                            (0.27 * half[0], 0.22 * half[1]),
@@ -135,7 +138,7 @@ def create_place(bc, obj: SceneObject, xy) -> int:
 
 
 def create_table(bc, half_extents=(1.0, 1.0)) -> int:
-    """A static table top whose upper face is ``z = 0``."""
+    """Create a static table top whose upper face is ``z = 0``."""
     h = 0.02
     col = bc.createCollisionShape(bc.GEOM_BOX, halfExtents=[half_extents[0], half_extents[1], h])
     vis = bc.createVisualShape(bc.GEOM_BOX, halfExtents=[half_extents[0], half_extents[1], h],

@@ -1,4 +1,5 @@
-"""The instructor's demonstration, carried out in the world.
+"""
+The instructor's demonstration, carried out in the world.
 
 For each block in scene order the instructor puts it on its one matching place under the
 hidden rule (:func:`pbd_sim.matching_task.demonstrate`), by hand (``use_arm=False``, the
@@ -7,7 +8,7 @@ world reports every placement to its listeners as it happens, with ``placed_by="
 """
 from __future__ import annotations
 
-from .matching_task import MatchingRule, demonstrate
+from .matching_task import demonstrate, MatchingRule
 
 
 def perform_demonstration(world, rule: MatchingRule, use_arm: bool = False) -> list:

@@ -1,4 +1,5 @@
-"""What people and cameras get wrong: misplaced blocks, misread attributes.
+"""
+What people and cameras get wrong: misplaced blocks, misread attributes.
 
 Two error models for the experiments and the scripted instructor, both seeded:
 
@@ -37,8 +38,11 @@ class PlacementErrors:
 
     def apply(self, scene: Scene, assignment: Mapping[str, str], demonstration: int
               ) -> dict[str, str]:
-        """``assignment`` with this instructor's mistakes in the ``demonstration``-th
-        (0-based) demonstration, which shows ``scene``."""
+        """
+        Return ``assignment`` with this instructor's mistakes in one demonstration.
+
+        That is the ``demonstration``-th (0-based) demonstration, which shows ``scene``.
+        """
         out = dict(assignment)
         for i, block in enumerate(scene.blocks):
             planned = (demonstration, i) in self._planned
@@ -53,8 +57,11 @@ class PlacementErrors:
 
 
 def misread(scene: Scene, rng: np.random.Generator, rate: float) -> Scene:
-    """``scene`` as an observer that misreads each attribute value with probability ``rate``
-    sees it (the same scene when ``rate`` is 0)."""
+    """
+    Return ``scene`` as seen by an observer that misreads attribute values.
+
+    Each attribute value is misread with probability ``rate`` (the same scene when ``rate`` is 0).
+    """
     if not rate:
         return scene
 

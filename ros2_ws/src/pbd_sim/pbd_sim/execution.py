@@ -1,4 +1,5 @@
-"""The robot's execution of a learned task: decide a place for every block, then carry it out.
+"""
+The robot's execution of a learned task: decide a place for every block, then carry it out.
 
 The model is anything that scores a (block, place) pair: ``score(block, place) -> float`` in
 [0, 1], the fraction of positive training instances the model assigns to the pair (for a
@@ -19,8 +20,8 @@ A block then counts as not placed, which the instructor's judgment marks as wron
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+import math
 from typing import Callable
 
 from .matching_task import Scene, SceneObject
@@ -41,7 +42,7 @@ class Decision:
 
 
 def plan_execution(scene: Scene, score: Score, threshold: float = 0.5) -> list[Decision]:
-    """A Decision per block by the rule in the module docstring."""
+    """Return a Decision per block by the rule in the module docstring."""
     if not 0.0 <= threshold < 1.0:
         raise ValueError(f"threshold must be in [0, 1), got {threshold}")
     plan = []
@@ -104,7 +105,8 @@ class ExecutionReport:
 
 def execute(world, plan: list[Decision], use_arm: bool = True, go_home: bool = True
             ) -> ExecutionReport:
-    """Carry out ``plan`` in ``world`` (a loaded TabletopWorld) with ``placed_by="robot"``.
+    """
+    Carry out ``plan`` in ``world`` (a loaded TabletopWorld) with ``placed_by="robot"``.
 
     Blocks are handled in plan order; a failed placement is recorded and the execution goes
     on with the next block. The arm returns home at the end (``go_home``) so the table can

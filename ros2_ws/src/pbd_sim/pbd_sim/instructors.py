@@ -1,4 +1,5 @@
-"""The scripted instructors of the matching task: which scene each demonstration shows.
+"""
+The scripted instructors of the matching task: which scene each demonstration shows.
 
 The paper's Section III compares two: a *random* instructor, who demonstrates whatever
 scene the simulator generates, and a *deliberate* one, who chooses scenes that show the
@@ -12,9 +13,9 @@ import numpy as np
 
 from pbd_learner.information import conditional_mutual_information_table
 
-from .matching_task import (ATTRIBUTES, FEATURE_NAMES, MatchingRule, Scene, build_scene,
-                            check_sizes, coded_instances, demonstrate, draw_seed,
-                            rule_types, sample_scene)
+from .matching_task import (ATTRIBUTES, build_scene, check_sizes, coded_instances, demonstrate,
+                            draw_seed, FEATURE_NAMES, MatchingRule, rule_types, sample_scene,
+                            Scene)
 
 
 class RandomInstructor:
@@ -35,7 +36,8 @@ class RandomInstructor:
 
 
 class DeliberateInstructor:
-    """A careful instructor (Section III): full coverage of the goal state, uninformative noise.
+    """
+    A careful instructor (Section III): full coverage of the goal state, uninformative noise.
 
     Each scene is built in two steps.
 
@@ -111,9 +113,9 @@ class DeliberateInstructor:
         best = None
         for _ in range(self.n_candidates):
             scene = build_scene(rule, f"deliberate-{self.count:03d}", seed, block_types,
-                                 place_types,
-                                 self._balanced(g, self.n_blocks, block_noise_attrs),
-                                 self._balanced(g, self.n_places, place_noise_attrs))
+                                place_types,
+                                self._balanced(g, self.n_blocks, block_noise_attrs),
+                                self._balanced(g, self.n_places, place_noise_attrs))
             X, y = coded_instances(scene, demonstrate(scene, rule))
             X_all = np.concatenate([self._X, X])
             y_all = np.concatenate([self._y, y])

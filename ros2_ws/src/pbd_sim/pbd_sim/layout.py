@@ -1,4 +1,5 @@
-"""Where things are on the table: block homes, place centers, drop slots, footprints.
+"""
+Where things are on the table: block homes, place centers, drop slots, footprints.
 
 Pure geometry (numpy only), shared by the world, the renderer and the tests. The world
 frame has the robot base at the origin, x pointing away from the robot and z up; the
@@ -30,7 +31,8 @@ N_SLOTS = 5
 
 
 def slot_offsets(n_slots: int = N_SLOTS, ring: tuple[float, float] = SLOT_RING) -> np.ndarray:
-    """Slot centers relative to the place center, shape (n_slots, 2).
+    """
+    Slot centers relative to the place center, shape (n_slots, 2).
 
     Slot k sits at angle ``pi/2 + 2 pi k / n`` on the ellipse with semi-axes ``ring``:
     slot 0 is on the +y side (towards the blocks), the others follow counter-clockwise
@@ -42,7 +44,8 @@ def slot_offsets(n_slots: int = N_SLOTS, ring: tuple[float, float] = SLOT_RING) 
 
 def inside_footprint(dx: float, dy: float, shape: str, half_extents: tuple[float, float]
                      ) -> bool:
-    """Whether the point (dx, dy), relative to a place's center, lies on the place.
+    """
+    Whether the point (dx, dy), relative to a place's center, lies on the place.
 
     rectangle: ``|dx| <= a and |dy| <= b``; ellipse: ``(dx/a)^2 + (dy/b)^2 <= 1``.
     """
@@ -56,7 +59,8 @@ def inside_footprint(dx: float, dy: float, shape: str, half_extents: tuple[float
 
 @dataclass(frozen=True)
 class Layout:
-    """Table positions (x, y) in metres: block homes in scene order, place centers in scene order.
+    """
+    Table positions (x, y) in metres: block homes in scene order, place centers in scene order.
 
     The default is the reachable layout described in the module docstring; tests pass
     layouts with a place out of reach, fewer slots or slots off the places to provoke

@@ -1,4 +1,5 @@
-"""The matching task of the seed paper: blocks, places, rules, sampling and judging.
+"""
+The matching task of the seed paper: blocks, places, rules, sampling and judging.
 
 Every object (block or place) carries the 15 attributes of Table I; an instance of the
 learning problem is one (block, place) pair described by 30 features, the block's
@@ -41,8 +42,8 @@ Determinism: every random choice comes from the ``numpy.random.Generator`` passe
 """
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass, field
+import itertools
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -91,7 +92,7 @@ def corresponds(object_attribute: str, object_value: str,
 class SceneObject:
     """A block or a place with its 15 attribute values (validated, copied on creation)."""
 
-    id: str
+    id: str  # noqa: A003 (the id field of pbd_msgs/msg/SceneObject)
     kind: str
     attributes: dict[str, str] = field(hash=False)
 
@@ -123,7 +124,8 @@ class SceneObject:
 
 @dataclass(frozen=True)
 class Scene:
-    """One demonstration's (or execution's) world: blocks on the left, places on the right.
+    """
+    One demonstration's (or execution's) world: blocks on the left, places on the right.
 
     ``seed`` is the integer that seeded this scene's private generator (drawn from the
     caller's generator), kept for provenance: ``scene_from_seed(rule, scene.seed)``
@@ -215,14 +217,14 @@ class MatchingRule:
 
     @property
     def relevant_features(self) -> tuple[str, ...]:
-        """The rule's true features, in FEATURE_NAMES order."""
+        """Return the rule's true features, in FEATURE_NAMES order."""
         wanted = ({f"object.{a}" for a in self.object_attributes}
                   | {f"place.{b}" for b in self.place_attributes})
         return tuple(f for f in FEATURE_NAMES if f in wanted)
 
     @property
     def n_types(self) -> int:
-        """Number of block (or place) types the rule distinguishes, ``2**len(pairs)``."""
+        """Count the block (or place) types the rule distinguishes, ``2**len(pairs)``."""
         return 2 ** len(self.pairs)
 
     def block_type(self, block: SceneObject) -> tuple[int, ...]:
@@ -286,7 +288,7 @@ def rule_types(rule: MatchingRule) -> list[tuple[int, ...]]:
 
 
 def check_sizes(rule: MatchingRule, n_blocks: int, n_places: int) -> None:
-    """ValueError unless every block can have exactly one matching place (see above)."""
+    """Raise ValueError unless every block can have exactly one matching place (see above)."""
     if n_blocks < 1:
         raise ValueError(f"n_blocks must be at least 1, got {n_blocks}")
     if not 1 <= n_places <= rule.n_types:
@@ -306,8 +308,12 @@ def _make_object(kind: str, oid: str, relevant: Sequence[str], typ: Sequence[int
 
 
 def build_scene(rule, scene_id, seed, block_types, place_types, block_noise, place_noise):
-    """A scene whose i-th block has type ``block_types[i]`` on the rule's attributes and
-    ``block_noise[i]`` (value indices) elsewhere; the same for places."""
+    """
+    Return a scene of the given block and place types.
+
+    Its i-th block has type ``block_types[i]`` on the rule's attributes and ``block_noise[i]``
+    (value indices) elsewhere; the same for places.
+    """
     blocks = tuple(_make_object("block", f"b{i}", rule.object_attributes, t, block_noise[i])
                    for i, t in enumerate(block_types))
     places = tuple(_make_object("place", f"p{j}", rule.place_attributes, t, place_noise[j])
@@ -316,13 +322,16 @@ def build_scene(rule, scene_id, seed, block_types, place_types, block_noise, pla
 
 
 def draw_seed(rng: np.random.Generator) -> int:
-    """A scene seed drawn from ``rng``."""
+    """Return a scene seed drawn from ``rng``."""
     return int(rng.integers(0, 2 ** 63 - 1))
 
 
 def scene_from_seed(rule: MatchingRule, seed: int, *, n_blocks: int = 5, n_places: int = 4,
                     scene_id: str | None = None) -> Scene:
-    """The random instructor's scene generated from the private generator ``default_rng(seed)``.
+    """
+    Return the random instructor's scene generated from ``default_rng(seed)``.
+
+    The generator is private to this scene.
 
     Sampling: the places get ``n_places`` distinct types drawn without replacement from
     ``{0,1}^k`` (for the paper's domain: a random permutation of all 4), each block's type is
@@ -340,12 +349,13 @@ def scene_from_seed(rule: MatchingRule, seed: int, *, n_blocks: int = 5, n_place
     place_noise = [dict(zip(ATTRIBUTES, g.integers(0, 2, size=len(ATTRIBUTES)).tolist()))
                    for _ in range(n_places)]
     return build_scene(rule, scene_id or f"scene-{seed:016x}", seed, block_types,
-                        place_types, block_noise, place_noise)
+                       place_types, block_noise, place_noise)
 
 
 def sample_scene(rule: MatchingRule, rng: np.random.Generator, *, n_blocks: int = 5,
                  n_places: int = 4, scene_id: str | None = None) -> Scene:
-    """A random instructor's scene: every block has exactly one matching place.
+    """
+    Return a random instructor's scene: every block has exactly one matching place.
 
     Draws one integer seed from ``rng`` and builds the scene with :func:`scene_from_seed`,
     so the same generator state always gives the same scene.
@@ -358,7 +368,8 @@ def sample_scene(rule: MatchingRule, rng: np.random.Generator, *, n_blocks: int 
 # --------------------------------------------------------------------------- demonstration
 
 def demonstrate(scene: Scene, rule: MatchingRule) -> dict[str, str]:
-    """The instructor's move for every block: its one matching place under ``rule``.
+    """
+    Return the instructor's move for every block: its one matching place under ``rule``.
 
     Raises ValueError if a block has no or several matching places (a scene not made for
     this rule).
@@ -375,7 +386,7 @@ def demonstrate(scene: Scene, rule: MatchingRule) -> dict[str, str]:
 
 
 def _check_block_ids(scene: Scene, block_ids) -> None:
-    """ValueError naming the ids that are not blocks of ``scene``."""
+    """Raise ValueError naming the ids that are not blocks of ``scene``."""
     known = {b.id for b in scene.blocks}
     unknown = [k for k in block_ids if k not in known]
     if unknown:
@@ -384,7 +395,8 @@ def _check_block_ids(scene: Scene, block_ids) -> None:
 
 def instances(scene: Scene, assignment: Mapping[str, str]
               ) -> list[tuple[str, str, list[str], int]]:
-    """One instance per (block, place) pair, blocks then places in scene order.
+    """
+    One instance per (block, place) pair, blocks then places in scene order.
 
     ``values`` follow FEATURE_NAMES (block attributes, then place attributes); ``label`` is 1
     for the place the block was put on, so each block yields 1 positive and
@@ -416,7 +428,8 @@ def coded_instances(scene: Scene, assignment: Mapping[str, str]):
 
 def demonstration_record(scene: Scene, rule: MatchingRule,
                          assignment: Mapping[str, str] | None = None) -> dict:
-    """The instructor's demonstration of ``scene`` as one JSONL line of ``./pbd learn``.
+    """
+    Return the instructor's demonstration of ``scene`` as one JSONL line of ``./pbd learn``.
 
     ``{"features": FEATURE_NAMES, "instances": [[30 values], ...], "labels": [0/1, ...],
     "blocks": [...], "places": [...]}`` (each instance's block and place) plus
@@ -432,13 +445,14 @@ def demonstration_record(scene: Scene, rule: MatchingRule,
 
 
 def correction_id(execution_id: str) -> str:
-    """The demonstration id of the corrections given with the verdict on an execution."""
+    """Return the demonstration id of the corrections given with the verdict on an execution."""
     return f"correction-{execution_id}"
 
 
 def correction_record(scene: Scene, corrections: Mapping[str, tuple[str, str | None]],
                       demonstration_id: str) -> dict:
-    """A correction of the robot's execution as a partial demonstration record.
+    """
+    Return a correction of the robot's execution as a partial demonstration record.
 
     ``corrections`` maps a block id to (the place it belongs on, the place the robot put
     it on or None): the right place is a positive instance, the robot's a negative (the
@@ -471,7 +485,8 @@ def correction_record(scene: Scene, corrections: Mapping[str, tuple[str, str | N
 
 def judge(scene: Scene, rule: MatchingRule, final_places: Mapping[str, str | None]
           ) -> list[tuple[str, bool, str]]:
-    """The instructor's judgment, block by block, in scene order.
+    """
+    Return the instructor's judgment, block by block, in scene order.
 
     A block is correct iff it ended on a place that matches it under ``rule``. A block
     missing from ``final_places`` or mapped to None counts as not placed (incorrect).

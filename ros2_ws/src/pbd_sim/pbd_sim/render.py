@@ -1,4 +1,5 @@
-"""Headless pictures of the tabletop: pybullet's ER_TINY_RENDERER (CPU, no display) to PNG.
+"""
+Headless pictures of the tabletop: pybullet's ER_TINY_RENDERER (CPU, no display) to PNG.
 
 Two fixed cameras: ``"top"`` looks straight down with the far side of the table (+x) at
 the top of the image, so blocks appear on the left and places on the right as in Fig. 3 of
@@ -8,10 +9,10 @@ sizes in relief. PNG files are written with zlib only.
 """
 from __future__ import annotations
 
-import struct
-import zlib
 from dataclasses import dataclass
 from pathlib import Path
+import struct
+import zlib
 
 import numpy as np
 

@@ -1,4 +1,5 @@
-"""The tabletop world: a pybullet scene of blocks, places and a Panda arm.
+"""
+The tabletop world: a pybullet scene of blocks, places and a Panda arm.
 
 ``TabletopWorld`` builds a :class:`~pbd_sim.matching_task.Scene` on the table (see
 :mod:`pbd_sim.layout` for where things go and :mod:`pbd_sim.bodies` for how every
@@ -28,7 +29,7 @@ from pybullet_utils.bullet_client import BulletClient
 
 from . import bodies
 from .arm import PandaArm
-from .layout import BLOCK_EDGE, PLACE_HALF_EXTENTS, PLACE_THICKNESS, Layout, inside_footprint
+from .layout import BLOCK_EDGE, inside_footprint, Layout, PLACE_HALF_EXTENTS, PLACE_THICKNESS
 from .matching_task import Scene
 
 TIME_STEP = 1.0 / 240.0
@@ -43,7 +44,8 @@ Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
 
 @dataclass(frozen=True)
 class PlacementResult:
-    """Outcome of one attempt to put ``block_id`` on ``place_id``.
+    """
+    Outcome of one attempt to put ``block_id`` on ``place_id``.
 
     ``final_pose`` is the block's (position, quaternion) after the attempt; ``slot`` the drop
     slot used (None if none was reached); ``steps`` the physics steps the attempt took.
@@ -148,7 +150,7 @@ class TabletopWorld:
         return self.layout.place_centers[index]
 
     def location_of(self, block_id: str) -> str | None:
-        """The place the block rests on (module docstring), or None."""
+        """Return the place the block rests on (module docstring), or None."""
         scene = self._require_scene()
         (x, y, z), orn = self.block_pose(block_id)
         block = scene.block(block_id)
@@ -187,7 +189,8 @@ class TabletopWorld:
 
     def place_block(self, block_id: str, place_id: str, placed_by: str = "instructor",
                     use_arm: bool = False) -> PlacementResult:
-        """Put a block into the first free drop slot of a place and check where it ended.
+        """
+        Put a block into the first free drop slot of a place and check where it ended.
 
         Unknown ids or ``placed_by`` raise; everything that can go wrong in the world is
         returned as a failed :class:`PlacementResult` with the reason.
@@ -236,7 +239,7 @@ class TabletopWorld:
         return result
 
     def _carry(self, body: int, h: float, slot_xy) -> tuple[bool, str, int]:
-        """Pick ``body`` (height h) with the arm and drop it at ``slot_xy``: (ok, reason, steps)."""
+        """Pick ``body`` (height h) with the arm, drop it at ``slot_xy``: (ok, reason, steps)."""
         arm, steps = self.arm, 0
         (bx, by, bz), _ = self.bc.getBasePositionAndOrientation(body)
         top = bz + h / 2

@@ -1,4 +1,5 @@
-"""pbd_tools: the ``pbd`` command line and the ROS 2 graph tools of the teaching graph.
+"""
+pbd_tools: the ``pbd`` command line and the ROS 2 graph tools of the teaching graph.
 
 Stand-ins for the parts of a full ROS 2 install that the PyPI wheels lack (ros2cli,
 launch, rosbag2, rosidl_runtime_py), written against the public rclpy API so that they

@@ -1,4 +1,5 @@
-"""pbd: the command-line tool of the programming-by-demonstration graph (the core).
+"""
+pbd: the command-line tool of the programming-by-demonstration graph (the core).
 
 Commands are plug-ins, in the manner of ros2cli: every package lists command modules in
 the ``pbd.commands`` entry-point group of its setup.py (this package the graph tools,
@@ -16,10 +17,10 @@ from __future__ import annotations
 
 import argparse
 import ast
+from importlib.metadata import entry_points, EntryPoint
 import importlib.util
 import os
 import sys
-from importlib.metadata import EntryPoint, entry_points
 
 from .usage import UsageError
 
@@ -29,7 +30,8 @@ DESCRIPTION = ("Teach a robot a pick-and-place task by demonstration, "
 
 
 def registered_commands() -> dict[str, EntryPoint]:
-    """Every registered command's entry point, by command name, none of them loaded.
+    """
+    Every registered command's entry point, by command name, none of them loaded.
 
     A package can be visible twice on sys.path (a build folder and its install); the
     first entry point of a name wins, as in Python's own import order.
@@ -41,7 +43,7 @@ def registered_commands() -> dict[str, EntryPoint]:
 
 
 def summary(ep: EntryPoint) -> str:
-    """The first line of a command module's docstring, read from its source, not run."""
+    """Return the first line of a command module's docstring, read from its source, not run."""
     try:
         spec = importlib.util.find_spec(ep.value)
         with open(spec.origin, encoding="utf-8") as source:
@@ -64,7 +66,7 @@ def overview_parser(commands: dict[str, EntryPoint]) -> argparse.ArgumentParser:
 
 
 def command_parser(name: str, module) -> argparse.ArgumentParser:
-    """The parser of ``pbd NAME``, from the command module."""
+    """Return the parser of ``pbd NAME``, from the command module."""
     doc = (module.__doc__ or "").strip()
     parser = argparse.ArgumentParser(prog=f"pbd {name}", description=doc,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)

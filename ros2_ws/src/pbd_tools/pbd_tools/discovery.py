@@ -1,4 +1,5 @@
-"""Bounded waits for DDS discovery, and listings of the ROS 2 graph.
+"""
+Bounded waits for DDS discovery, and listings of the ROS 2 graph.
 
 A new participant learns of the others from their discovery announcements. Measured
 here (Fast DDS 2.14, the Jazzy default RMW, LOCALHOST range) a new participant often
@@ -31,12 +32,12 @@ class GraphSnapshot(NamedTuple):
 
 
 def join_name(namespace: str, name: str) -> str:
-    """The fully qualified node name ``/ns/name`` (``/name`` in the root namespace)."""
+    """Return the fully qualified node name ``/ns/name`` (``/name`` in the root namespace)."""
     return namespace.rstrip("/") + "/" + name
 
 
 def snapshot(node) -> GraphSnapshot:
-    """The graph as ``node`` sees it now, its own hidden node left out."""
+    """Return the graph as ``node`` sees it now, its own hidden node left out."""
     own = join_name(node.get_namespace(), node.get_name())
     nodes = sorted(join_name(ns, n) for n, ns in node.get_node_names_and_namespaces())
     topics = sorted((t, tuple(types)) for t, types in node.get_topic_names_and_types())
@@ -55,7 +56,8 @@ def _spin_for(node, seconds: float) -> None:
 
 def settled_graph(node, spin_time: float = DEFAULT_SPIN_TIME, quiet: float = DEFAULT_QUIET,
                   max_time: float | None = None) -> GraphSnapshot:
-    """The graph once discovery has settled (see the module docstring for the bound).
+    """
+    Return the graph once discovery has settled (see the module docstring for the bound).
 
     ``max_time`` defaults to ``spin_time + 4 * quiet``.
     """
@@ -75,7 +77,8 @@ def settled_graph(node, spin_time: float = DEFAULT_SPIN_TIME, quiet: float = DEF
 
 def wait_until(node, condition: Callable[[], object], timeout: float,
                stop: Callable[[], bool] | None = None) -> object:
-    """Spin ``node`` until ``condition()`` is truthy (returned) or ``timeout`` s pass (None).
+    """
+    Spin ``node`` until ``condition()`` is truthy (returned) or ``timeout`` s pass (None).
 
     ``stop`` (e.g. a StopSignal's is_set) ends the wait early, also returning None.
     """
@@ -90,7 +93,7 @@ def wait_until(node, condition: Callable[[], object], timeout: float,
 
 
 def topic_types(node, topic: str) -> list[str]:
-    """The types published or subscribed on ``topic`` as known now (empty if unknown)."""
+    """Return the types published or subscribed on ``topic`` as known now (empty if unknown)."""
     for name, types in node.get_topic_names_and_types():
         if name == topic:
             return list(types)
@@ -98,7 +101,8 @@ def topic_types(node, topic: str) -> list[str]:
 
 
 def wait_for_topic_type(node, topic: str, timeout: float, stop=None) -> str | None:
-    """The single type of ``topic`` once some publisher of it is discovered.
+    """
+    Return the single type of ``topic`` once some publisher of it is discovered.
 
     Raises ValueError when the graph shows more than one type for the topic.
     """

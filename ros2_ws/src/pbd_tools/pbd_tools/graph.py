@@ -1,4 +1,5 @@
-"""The names of the teaching graph: every topic and service, its type and its QoS intent.
+"""
+The names of the teaching graph: every topic and service, its type and its QoS intent.
 
 The one home of these facts. Nodes and commands both read them here, and this module
 imports neither rclpy nor any message package, so the learning core, the docs test and
@@ -30,7 +31,7 @@ class Topic:
     """A topic of the graph, relative to :data:`NAMESPACE`."""
 
     name: str
-    type: str            # interface type string, e.g. "pbd_msgs/msg/TaskModel"
+    type: str            # noqa: A003 (a field name); interface type, e.g. "pbd_msgs/msg/Scene"
     qos: str             # LATCHED or EVENTS
     depth: int
     publisher: str       # the node(s) that publish it
@@ -46,7 +47,7 @@ class Service:
     """A service of the graph; ``node`` is set for a node's private (``~/``) service."""
 
     name: str            # relative to the namespace, e.g. "judge" or "world/reset_scene"
-    type: str
+    type: str            # noqa: A003 (a field name, as Topic.type)
     server: str          # the node that serves it
     description: str
     node: str = ""
@@ -57,7 +58,7 @@ class Service:
 
     @property
     def private_name(self) -> str:
-        """What the serving node passes to ``create_service``."""
+        """Return what the serving node passes to ``create_service``."""
         return "~/" + self.name.split("/", 1)[1] if self.node else self.name
 
 

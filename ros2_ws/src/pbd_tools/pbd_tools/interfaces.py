@@ -1,4 +1,5 @@
-"""ROS 2 interface type strings and the Python classes generated for them.
+"""
+ROS 2 interface type strings and the Python classes generated for them.
 
 A type string names an interface as ``<package>/<kind>/<Name>`` with kind ``msg``,
 ``srv`` or ``action`` (the form ``ros2 topic list -t`` prints and rosbag2 stores).
@@ -31,7 +32,7 @@ def split_type_string(type_string: str) -> tuple[str, str, str]:
 
 
 def get_interface_class(type_string: str) -> type:
-    """The generated Python class of ``type_string`` (e.g. ``pbd_msgs/msg/TaskModel``)."""
+    """Return the generated Python class of ``type_string`` (e.g. ``pbd_msgs/msg/TaskModel``)."""
     package, kind, name = split_type_string(type_string)
     try:
         module = importlib.import_module(f"{package}.{kind}")
@@ -49,14 +50,15 @@ def get_interface_class(type_string: str) -> type:
 
 
 def type_string_of(obj: object) -> str:
-    """The type string of a message (or service) instance or class."""
+    """Return the type string of a message (or service) instance or class."""
     cls = obj if isinstance(obj, type) else type(obj)
     package, kind = cls.__module__.split(".")[:2]
     return f"{package}/{kind}/{cls.__name__}"
 
 
 def list_package_interfaces(package: str, kind: str = "msg") -> list[str]:
-    """Type strings of every ``kind`` interface that ``package`` installs, sorted.
+    """
+    Type strings of every ``kind`` interface that ``package`` installs, sorted.
 
     Read from the ament index resource ``rosidl_interfaces/<package>``, which
     rosidl_generate_interfaces writes (one ``msg/Name.idl`` line per interface; the

@@ -1,4 +1,5 @@
-"""The subset of the ROS 2 YAML launch frontend that this project uses, parsed to specs.
+"""
+The subset of the ROS 2 YAML launch frontend that this project uses, parsed to specs.
 
 A file that ``ros2 launch`` (launch_yaml + launch_ros) runs on a full install::
 
@@ -50,11 +51,11 @@ order; rcl stores a ``-p`` rule under ``/**`` too and applies ``--params-file`` 
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import os
+from pathlib import Path
 import re
 import shlex
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import yaml
@@ -170,7 +171,8 @@ def parse_launch_file(path: str | Path, arguments: Mapping[str, str] | None = No
                       find_share: Callable[[str], str] = find_package_share,
                       find_exec: Callable[[str, str], str] = find_executable,
                       ) -> LaunchDescription:
-    """Parse a YAML launch file into the processes it starts (see the module docstring).
+    """
+    Parse a YAML launch file into the processes it starts (see the module docstring).
 
     ``arguments`` are the ``name:=value`` pairs of the command line; they override the
     defaults of the declared ``arg`` entries, as in ``ros2 launch``.
@@ -253,7 +255,7 @@ def _text(body: dict, key: str, where: str, configuration, find_share,
 
 
 def _scalar_text(value: Any) -> str:
-    """A YAML scalar as the text the launch frontend sees (true -> 'true')."""
+    """Return a YAML scalar as the text the launch frontend sees (true -> 'true')."""
     if isinstance(value, bool):
         return "true" if value else "false"
     return str(value)
@@ -355,7 +357,8 @@ def _parse_param(param, where, configuration, find_share) -> list[str]:
 
 
 def _param_value(value: Any, where: str, configuration, find_share) -> str:
-    """A parameter value as the YAML text rcl parses after ``-p name:=``.
+    """
+    Return a parameter value as the YAML text rcl parses after ``-p name:=``.
 
     Text is passed as is after substitution, so rcl types it as launch_ros does (a
     YAML parse: "2" is an integer, "ads" a string); lists become YAML flow sequences.

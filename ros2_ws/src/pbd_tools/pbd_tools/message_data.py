@@ -1,4 +1,5 @@
-"""ROS 2 messages <-> plain Python data, and the YAML that ``ros2 topic echo`` prints.
+"""
+ROS 2 messages <-> plain Python data, and the YAML that ``ros2 topic echo`` prints.
 
 Generic over every generated message class: a message's fields are listed by
 ``get_fields_and_field_types()`` (name -> IDL type text, in declaration order) and
@@ -12,21 +13,15 @@ and the message is left as it was.
 """
 from __future__ import annotations
 
+from collections import OrderedDict
 import copy
 import importlib
 import sys
-from collections import OrderedDict
 from typing import Any, Mapping
 
+from rosidl_parser.definition import (AbstractGenericString, AbstractNestedType, Array, BasicType,
+                                      BoundedSequence, NamespacedType)
 import yaml
-from rosidl_parser.definition import (
-    AbstractNestedType,
-    AbstractGenericString,
-    Array,
-    BasicType,
-    BoundedSequence,
-    NamespacedType,
-)
 
 
 class MessageDataError(ValueError):
@@ -34,7 +29,7 @@ class MessageDataError(ValueError):
 
 
 def is_message(value: object) -> bool:
-    """True for an instance of a generated ROS message class."""
+    """Return True for an instance of a generated ROS message class."""
     return hasattr(type(value), "get_fields_and_field_types") and hasattr(value, "SLOT_TYPES")
 
 
@@ -45,7 +40,7 @@ def field_slots(msg_or_cls: Any) -> list[tuple[str, Any]]:
 
 
 def message_to_ordereddict(msg: Any) -> OrderedDict:
-    """A message as an ``OrderedDict`` of plain data, fields in declaration order."""
+    """Return a message as an ``OrderedDict`` of plain data, fields in declaration order."""
     return OrderedDict((name, _to_plain(getattr(msg, name))) for name, _ in field_slots(msg))
 
 
@@ -73,13 +68,14 @@ _EchoDumper.add_representer(
 
 
 def message_to_yaml(msg: Any, flow_style: bool = False) -> str:
-    """The message as block YAML, as ``ros2 topic echo`` prints it (without ``---``)."""
+    """Return the message as block YAML, as ``ros2 topic echo`` prints it (without ``---``)."""
     return yaml.dump(message_to_ordereddict(msg), Dumper=_EchoDumper, allow_unicode=True,
                      width=sys.maxsize, default_flow_style=flow_style, sort_keys=False)
 
 
 def set_message_fields(msg: Any, values: Mapping[str, Any]) -> Any:
-    """Set the fields of ``msg`` from plain data (a mapping, nested for nested messages).
+    """
+    Set the fields of ``msg`` from plain data (a mapping, nested for nested messages).
 
     Top-level fields not named keep their values; a nested mapping builds a fresh nested
     message (its unnamed fields at their defaults), as rosidl_runtime_py does. All or
@@ -147,7 +143,7 @@ def _from_plain(slot: Any, value: Any, current: Any, where: str) -> Any:
 
 
 def _element_class(slot: Any) -> type | None:
-    """The message class of a sequence's elements, imported from its namespaced name."""
+    """Return the message class of a sequence's elements, imported from its namespaced name."""
     if not isinstance(slot.value_type, NamespacedType):
         return None
     module = importlib.import_module(".".join(slot.value_type.namespaces))

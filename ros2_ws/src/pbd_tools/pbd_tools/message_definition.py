@@ -1,4 +1,5 @@
-"""The message definition text and type hash that rosbag2 stores with each topic.
+"""
+The message definition text and type hash that rosbag2 stores with each topic.
 
 rosbag2 (Jazzy, rosbag2_cpp's LocalMessageDefinitionSource) embeds a *complete*
 definition in the ``ros2msg`` encoding: the installed ``share/<pkg>/msg/<Name>.msg``
@@ -16,10 +17,10 @@ writes it as ``type_description_hash`` in metadata.yaml.
 from __future__ import annotations
 
 import json
-import re
 from pathlib import Path
+import re
 
-from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 
 from .interfaces import InterfaceError, split_type_string
 
@@ -38,7 +39,8 @@ def interface_file(type_string: str, suffix: str) -> Path:
     try:
         share = Path(get_package_share_directory(package))
     except PackageNotFoundError:
-        raise InterfaceError(f"package {package!r} is not installed (no ament index entry)") from None
+        raise InterfaceError(f"package {package!r} is not installed "
+                             "(no ament index entry)") from None
     path = share / kind / f"{name}{suffix}"
     if not path.is_file():
         raise InterfaceError(f"{type_string} has no installed definition {path}")
@@ -57,7 +59,7 @@ def msg_dependencies(text: str, package: str) -> list[str]:
 
 
 def ros2msg_definition(type_string: str) -> str:
-    """The complete ``ros2msg`` definition of a message type, as rosbag2 embeds it."""
+    """Return the complete ``ros2msg`` definition of a message type, as rosbag2 embeds it."""
     seen: set[str] = set()
 
     def append(dep_type: str) -> str:
@@ -74,7 +76,7 @@ def ros2msg_definition(type_string: str) -> str:
 
 
 def type_description_hash(type_string: str) -> str:
-    """The ``RIHS01_<sha256>`` hash of an interface, from rosidl's generated .json."""
+    """Return the ``RIHS01_<sha256>`` hash of an interface, from rosidl's generated .json."""
     path = interface_file(type_string, ".json")
     wanted = "/".join(split_type_string(type_string))
     for entry in json.loads(path.read_text(encoding="utf-8")).get("type_hashes", []):

@@ -1,4 +1,5 @@
-"""One policy for the parameters of every node of the graph.
+"""
+One policy for the parameters of every node of the graph.
 
 Each node states its parameters as :class:`Param` entries (default, description, and
 what makes a value valid) and declares them with :func:`declare_parameters`:
@@ -26,7 +27,8 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 
 @dataclass(frozen=True)
 class Param:
-    """One declared parameter and what a valid value is.
+    """
+    One declared parameter and what a valid value is.
 
     ``choices`` lists the valid values (or is a callable giving them, for lists known only
     at run time, such as the registered strategies); ``minimum``/``maximum`` bound a
@@ -74,8 +76,10 @@ class Param:
 def declare_parameters(node, params: Iterable[Param],
                        on_change: Callable[[list], None] | None = None,
                        report: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Declare ``params`` on ``node`` under the policy of the module docstring; return the
-    values the node starts with, by name.
+    """
+    Declare ``params`` on ``node`` under the policy of the module docstring.
+
+    Return the values the node starts with, by name.
 
     ``on_change(parameters)`` runs after a run-time change is committed (post-set); it
     is not called for the start-up values. ``report(sentence)`` tells of a refusal

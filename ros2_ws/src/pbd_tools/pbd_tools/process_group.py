@@ -1,4 +1,5 @@
-"""Run a group of processes as ``ros2 launch`` does: prefixed output, ordered shutdown.
+"""
+Run a group of processes as ``ros2 launch`` does: prefixed output, ordered shutdown.
 
 - Every line a child writes (stdout and stderr) is printed as ``[label] line``.
 - Shutdown sends SIGINT to every child still running, then SIGTERM after
@@ -16,13 +17,13 @@ launcher dies without stopping them (PR_SET_PDEATHSIG).
 from __future__ import annotations
 
 import ctypes
+from dataclasses import dataclass
 import os
 import signal
 import subprocess
 import sys
 import threading
 import time
-from dataclasses import dataclass
 from typing import Sequence, TextIO
 
 from .launch_file import ProcessSpec
@@ -62,7 +63,7 @@ class ProcessGroup:
         self._lock = threading.Lock()
 
     def say(self, text: str) -> None:
-        """A line of the launcher's own, as ``[pbd launch] text``."""
+        """Print a line of the launcher's own, as ``[pbd launch] text``."""
         self._write(f"[pbd launch] {text}\n")
 
     def _write(self, text: str) -> None:
@@ -77,7 +78,8 @@ class ProcessGroup:
         stream.close()
 
     def start(self) -> None:
-        """Start every process, then the threads relaying their output.
+        """
+        Start every process, then the threads relaying their output.
 
         All forks happen before any relay thread exists: the child-side hook
         (preexec_fn) is only safe in a process that has no other threads yet.
@@ -110,7 +112,8 @@ class ProcessGroup:
             child.reported = True
             child.reader.join(timeout=2.0)  # let its last lines out first
             if code == 0:
-                self.say(f"{child.spec.label}: process has finished cleanly [pid {child.popen.pid}]")
+                self.say(f"{child.spec.label}: process has finished cleanly "
+                         f"[pid {child.popen.pid}]")
             else:
                 self.say(f"{child.spec.label}: process has died [pid {child.popen.pid}, "
                          f"exit code {code}]")
@@ -122,7 +125,8 @@ class ProcessGroup:
         return [c for c in self.children if c.popen.poll() is None]
 
     def run(self, stop=None, poll: float = 0.05) -> int:
-        """Start everything and wait for the end (see the module docstring); the result.
+        """
+        Start everything and wait for the end (see the module docstring); the result.
 
         ``stop`` is a :class:`~pbd_tools.stop_signal.StopSignal` (or any
         object with ``is_set()``, ``count`` and ``received``); None means never.

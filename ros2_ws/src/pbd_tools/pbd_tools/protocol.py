@@ -1,4 +1,5 @@
-"""Blocking steps for nodes that follow a protocol in a worker thread.
+"""
+Blocking steps for nodes that follow a protocol in a worker thread.
 
 The instructor and the executor run their sequence (reset, place, finish, wait for the
 model, ...) in a thread of their own while a multi-threaded executor spins the node, so a
@@ -36,7 +37,7 @@ class Latest:
         self._cond = threading.Condition()
         self.value = None
 
-    def set(self, value) -> None:
+    def set(self, value) -> None:  # noqa: A003 (a method name, as threading.Event.set)
         """Store a new value (the subscription callback)."""
         with self._cond:
             self.value = value

@@ -1,4 +1,5 @@
-"""QoS profiles: the graph's own (from its declared intent), and one that matches any publishers.
+"""
+QoS profiles: the graph's own (from its declared intent), and one that matches any publishers.
 
 :func:`profile` is the profile a node of the graph uses for one of its topics
 (:mod:`pbd_tools.graph` states each topic's intent, latched or events, and depth).
@@ -25,8 +26,11 @@ DURABILITY_CHOICES = ("auto", "volatile", "transient_local")
 
 
 def profile(topic: Topic, depth: int | None = None):
-    """The ``QoSProfile`` of a graph topic: reliable, keep last ``depth`` (default the
-    topic's), transient_local when the topic is latched, else volatile.
+    """
+    Return the ``QoSProfile`` of a graph topic.
+
+    Reliable, keep last ``depth`` (default the topic's), transient_local when the topic is latched,
+    else volatile.
 
     A reader that must see every sample of a latched history (a test, a recorder) may
     ask for a deeper ``depth`` than the publisher keeps.
@@ -38,12 +42,15 @@ def profile(topic: Topic, depth: int | None = None):
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=(DurabilityPolicy.TRANSIENT_LOCAL if topic.qos == LATCHED
                                   else DurabilityPolicy.VOLATILE))
+
+
 RELIABILITY_CHOICES = ("auto", "reliable", "best_effort")
 
 
 def matching_qos(publisher_profiles: Iterable, depth: int = 10,
                  durability: str = "auto", reliability: str = "auto"):
-    """A keep-last ``QoSProfile`` of ``depth`` compatible with all ``publisher_profiles``.
+    """
+    Return a keep-last ``QoSProfile`` of ``depth`` compatible with all ``publisher_profiles``.
 
     ``durability``/``reliability`` other than "auto" override the choice.
     """

@@ -1,4 +1,5 @@
-"""Record topics into a rosbag2 folder (MCAP storage), written with ``rosbags``.
+"""
+Record topics into a rosbag2 folder (MCAP storage), written with ``rosbags``.
 
 What makes the folder one that ``ros2 bag info`` / ``ros2 bag play`` on a full Jazzy
 install read like their own:
@@ -23,7 +24,7 @@ from pathlib import Path
 from typing import Callable, Iterable
 
 from .graph import NAMESPACE
-from .interfaces import InterfaceError, get_interface_class
+from .interfaces import get_interface_class, InterfaceError
 from .message_definition import ros2msg_definition, type_description_hash
 from .qos import matching_qos
 
@@ -34,9 +35,9 @@ DEFAULT_EXCLUDED_TYPES = ("sensor_msgs/msg/Image",)
 
 
 def to_rosbags_qos(profile):
-    """An rclpy QoSProfile (as discovered for a publisher) as a ``rosbags`` Qos."""
-    from rosbags.interfaces import (
-        Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime)
+    """Convert an rclpy QoSProfile (as discovered for a publisher) to a ``rosbags`` Qos."""
+    from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
+                                    QosTime)
 
     def duration(d) -> QosTime:
         ns = d.nanoseconds
@@ -56,7 +57,8 @@ def to_rosbags_qos(profile):
 
 
 class BagRecorder:
-    """Subscribes to the chosen topics of ``node``'s graph and writes them to a bag.
+    """
+    Subscribes to the chosen topics of ``node``'s graph and writes them to a bag.
 
     ``topics`` None records every topic under ``/pbd/`` except those of
     ``DEFAULT_EXCLUDED_TYPES`` (pictures); otherwise exactly those

@@ -7,12 +7,14 @@ from typing import Callable
 
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import (ExternalShutdownException, MultiThreadedExecutor,
+                             SingleThreadedExecutor)
 from rclpy.impl.implementation_singleton import rclpy_implementation
 
 
 def shutdown_context() -> None:
-    """Shut the default context down if it is still up.
+    """
+    Shut the default context down if it is still up.
 
     rclpy's own SIGINT handler shuts the context down too; when the signal lands between
     try_shutdown's "still up?" check and its shutdown, rcl reports "already called",
@@ -28,7 +30,8 @@ def shutdown_context() -> None:
 def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads: int = 1,
               refused: tuple[type[Exception], ...] = (),
               work: Callable[["rclpy.node.Node"], int] | None = None) -> int:
-    """Run a node until Ctrl-C or shutdown (or until ``work`` returns); the exit code.
+    """
+    Run a node until Ctrl-C or shutdown (or until ``work`` returns); the exit code.
 
     ``make_node`` refusing its configuration ends with the reason and exit code 2: a
     parameter value its checks refuse (see :mod:`pbd_tools.parameters`), or one of

@@ -1,4 +1,5 @@
-"""SIGINT and SIGTERM as a stop request that long-running commands poll.
+"""
+SIGINT and SIGTERM as a stop request that long-running commands poll.
 
 rclpy's own handlers (installed by ``rclpy.init``) shut the context down from inside
 the signal, which leaves no chance to close a bag or stop children in order. Commands
@@ -15,7 +16,8 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class StopSignal:
-    """Context manager: while active, SIGINT/SIGTERM set an event instead of killing us.
+    """
+    Context manager: while active, SIGINT/SIGTERM set an event instead of killing us.
 
     ``received`` holds the first signal number seen (None until then); ``count`` how many
     arrived, so a caller can escalate on a second Ctrl-C.

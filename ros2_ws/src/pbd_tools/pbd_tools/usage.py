@@ -1,4 +1,5 @@
-"""The one error a ``pbd`` command raises for a command line it cannot act on.
+"""
+The one error a ``pbd`` command raises for a command line it cannot act on.
 
 Kept apart from :mod:`pbd_tools.api` (which loads rclpy) so that the ``pbd`` core can
 catch it without loading ROS.

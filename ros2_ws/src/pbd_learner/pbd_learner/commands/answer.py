@@ -1,4 +1,5 @@
-"""Answer the robot's open question (calls /pbd/answer_question).
+"""
+Answer the robot's open question (calls /pbd/answer_question).
 
     pbd answer question-001 --mistake      a placement question: it was a mistake
     pbd answer question-001 --intended     ... it was meant (keep it as evidence)

@@ -1,4 +1,5 @@
-"""List the learner's demonstrations, show one, take one back or restore it.
+"""
+List the learner's demonstrations, show one, take one back or restore it.
 
     pbd demos                             every demonstration; * marks a suspected placement
     pbd demos show demo-scene-seed7       its placements: where each block went, flags
@@ -20,7 +21,7 @@ import sys
 from pbd_msgs.msg import DemonstrationHistory
 from pbd_msgs.srv import RetractDemonstration
 from pbd_tools import graph
-from pbd_tools.api import UsageError, add_wait_arguments, call_once, latest_message
+from pbd_tools.api import add_wait_arguments, call_once, latest_message, UsageError
 
 
 def add_arguments(parser) -> None:
@@ -32,8 +33,12 @@ def add_arguments(parser) -> None:
 
 
 def format_history(history: DemonstrationHistory) -> str:
-    """One line per demonstration: id, instructor, placements (block->place, * suspected,
-    ! a mistake by the instructor's answer, ~ retracted), and what is retracted."""
+    """
+    One line per demonstration, and what is retracted.
+
+    A line: id, instructor, placements (block->place, * suspected, ! a mistake by the instructor's
+    answer, ~ retracted).
+    """
     if not history.demonstrations:
         return "no demonstrations yet\n"
     lines = []

@@ -1,4 +1,5 @@
-"""Learn offline from demonstrations in a JSONL file, printing one JSON line per demonstration.
+"""
+Learn offline from demonstrations in a JSONL file, printing one JSON line per demonstration.
 
 Each input line is one demonstration:
 
@@ -20,7 +21,7 @@ import argparse
 import json
 import os
 import sys
-from typing import IO, Any
+from typing import Any, IO
 
 from ..dataset import DatasetError
 from ..refinement import IncrementalLearner

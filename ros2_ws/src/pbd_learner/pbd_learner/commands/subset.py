@@ -1,4 +1,5 @@
-"""Show the current promising feature subset and its accuracies (from /pbd/model).
+"""
+Show the current promising feature subset and its accuracies (from /pbd/model).
 
 Reads the latched TaskModel (transient_local, so the latest model arrives at once)
 and prints the subset, train and test accuracy, the number of demonstrations, whether
@@ -24,7 +25,8 @@ def add_arguments(parser) -> None:
 
 
 def format_subset(model, max_alternatives: int = 0) -> str:
-    """The human-readable summary of a pbd_msgs/msg/TaskModel that ``pbd subset`` prints.
+    """
+    Return the human-readable summary of a pbd_msgs/msg/TaskModel that ``pbd subset`` prints.
 
     At most ``max_alternatives`` alternatives are listed (0: all), then how many more.
     """
@@ -50,7 +52,8 @@ def format_subset(model, max_alternatives: int = 0) -> str:
                      f"size fit{'' if n > 1 else 's'} every demonstration")
         lines += [f"  - {', '.join(alt.features) or '(empty)'}" for alt in shown]
         if len(shown) < len(model.alternatives):
-            lines.append(f"  ... and {len(model.alternatives) - len(shown)} more (--alternatives 0 lists all)")
+            lines.append(f"  ... and {len(model.alternatives) - len(shown)} more "
+                         "(--alternatives 0 lists all)")
     else:
         lines.append("alternatives:    none")
     if model.suspects:

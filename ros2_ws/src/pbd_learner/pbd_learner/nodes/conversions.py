@@ -21,8 +21,11 @@ def demonstration_arrays(msg: Demonstration) -> tuple[list[str], list[list[str]]
 
 
 def demonstration_placements(msg: Demonstration) -> tuple[list[str] | None, list[str] | None]:
-    """(each instance's block, each instance's place) of a Demonstration message; None
-    for a list the message leaves empty (then each instance is a placement of its own)."""
+    """
+    (each instance's block, each instance's place) of a Demonstration message.
+
+    None for a list the message leaves empty (then each instance is a placement of its own).
+    """
     blocks = [inst.block_id for inst in msg.instances]
     places = [inst.place_id for inst in msg.instances]
     return (blocks if any(blocks) else None), (places if any(places) else None)
@@ -35,7 +38,7 @@ def step_to_msg(step: Step) -> LearningStep:
 
 def update_to_msg(update: Update, *, strategy: str, revision: int,
                   last_demonstration_id: str) -> TaskModel:
-    """The TaskModel message describing a learner update."""
+    """Return the TaskModel message describing a learner update."""
     msg = TaskModel()
     msg.revision = revision
     msg.strategy = strategy
@@ -57,7 +60,7 @@ def update_to_msg(update: Update, *, strategy: str, revision: int,
 
 
 def question_to_msg(question: Question | None) -> QuestionMsg:
-    """The Question message of the open question (an empty id for none)."""
+    """Return the Question message of the open question (an empty id for none)."""
     if question is None:
         return QuestionMsg(kind=QuestionMsg.KIND_NONE, reason="no open question")
     kind = {FEATURE: QuestionMsg.KIND_FEATURE, PLACEMENT: QuestionMsg.KIND_PLACEMENT}
@@ -70,7 +73,7 @@ def question_to_msg(question: Question | None) -> QuestionMsg:
 
 
 def history_to_msg(history: list[DemonstrationView]) -> DemonstrationHistory:
-    """The DemonstrationHistory message of the session's history."""
+    """Return the DemonstrationHistory message of the session's history."""
     return DemonstrationHistory(demonstrations=[
         DemonstrationRecord(
             demonstration_id=d.demonstration_id, instructor=d.instructor,

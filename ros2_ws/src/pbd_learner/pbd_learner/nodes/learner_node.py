@@ -1,4 +1,5 @@
-"""The learner node: incremental feature set refinement on every demonstration.
+"""
+The learner node: incremental feature set refinement on every demonstration.
 
 A thin adapter over :class:`pbd_learner.session.LearningSession`. Subscribes
 ``demonstrations`` (latched history, so a restarted learner is re-sent what it missed),
@@ -44,6 +45,7 @@ whether the learner still waits for an answer: the executor executes only a mode
 open question. An accepted answer publishes a new model revision for the same
 demonstration (same ``last_demonstration_id``) that carries the next question or none.
 The question is published on ``question`` before the model that names it.
+
 """
 from __future__ import annotations
 
@@ -52,21 +54,21 @@ import sys
 from rclpy.node import Node
 from std_msgs.msg import Header
 
-from pbd_msgs.msg import (Demonstration, DemonstrationHistory, NodeStatus,
-                          Question as QuestionMsg, TaskModel)
+from pbd_msgs.msg import (Demonstration, DemonstrationHistory, NodeStatus, Question as QuestionMsg,
+                          TaskModel)
 from pbd_msgs.srv import AnswerQuestion, RetractDemonstration
 from pbd_tools import graph
-from pbd_tools.parameters import Param, declare_parameters
+from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
+from .conversions import (demonstration_arrays, demonstration_placements, history_to_msg,
+                          question_to_msg, update_to_msg)
 from ..dataset import DatasetError
 from ..demonstration_store import DemonstrationStore
 from ..questions import QuestionPolicy
 from ..session import LearningSession, QuestionError, RetractionError
 from ..strategies import available_strategies
-from .conversions import (demonstration_arrays, demonstration_placements, history_to_msg,
-                          question_to_msg, update_to_msg)
 
 PARAMETERS = (
     Param("strategy", "paper", "refinement strategy", choices=available_strategies),
@@ -89,7 +91,8 @@ class LearnerNode(Node):
                                                   profile(graph.QUESTION))
         self.history_pub = self.create_publisher(DemonstrationHistory, graph.HISTORY.name,
                                                  profile(graph.HISTORY))
-        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name, profile(graph.STATUS))
+        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name,
+                                                profile(graph.STATUS))
         p = declare_parameters(self, PARAMETERS, on_change=self._on_parameters,
                                report=lambda text: self._report(NodeStatus.ERROR, "", text))
         self.published_question: QuestionMsg | None = None
@@ -143,8 +146,11 @@ class LearnerNode(Node):
                      f"train {update.train_accuracy:.2f}, test {test}")
 
     def _publish(self) -> None:
-        """Publish the session's model carrying its open question (published first on
-        ``question``), then the history it changed."""
+        """
+        Publish the session's model carrying its open question, then the history it changed.
+
+        The question is published first, on ``question``.
+        """
         question_id = self._offer_question()
         if self.session.update is not None:
             self.revision += 1
@@ -163,8 +169,11 @@ class LearnerNode(Node):
 
     # ---------------------------------------------------------------- questions
     def _offer_question(self) -> str:
-        """Publish the session's open question unless it already is the published one;
-        return its id ("" for none)."""
+        """
+        Publish the session's open question unless it already is the published one.
+
+        Return its id ("" for none).
+        """
         msg = question_to_msg(self.session.question)
         shown = self.published_question
         if shown is None or (shown.question_id, shown.text) != (msg.question_id, msg.text):

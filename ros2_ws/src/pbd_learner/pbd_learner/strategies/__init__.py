@@ -1,8 +1,10 @@
-"""The refinement strategies, selectable by name.
+"""
+The refinement strategies, selectable by name.
 
 ``paper`` (:mod:`.paper`) is the seed paper's method; ``jmi`` (:mod:`.jmi`) and ``exact``
-(:mod:`.exact`) go past it; ``robust`` (:mod:`.robust`) survives the instructor's mistakes. The interface is :class:`Strategy` (:mod:`._base`). The
-table :data:`STRATEGIES` is the one registration: a name used by ``pbd learn
+(:mod:`.exact`) go past it; ``robust`` (:mod:`.robust`) survives the instructor's mistakes.
+The interface is :class:`Strategy` (:mod:`._base`). The table :data:`STRATEGIES` is the one
+registration: a name used by ``pbd learn
 --strategy``, the learner node's ``strategy`` parameter and the experiments. A strategy
 of your own needs no registration to be used from Python: pass an instance to
 :class:`~pbd_learner.refinement.IncrementalLearner`.

@@ -1,4 +1,5 @@
-"""The strategy interface: how the incremental loop asks for a refined feature subset.
+"""
+The strategy interface: how the incremental loop asks for a refined feature subset.
 
 The loop (:mod:`pbd_learner.refinement`) owns the demonstrations and the bookkeeping of
 Fig. 2 of the paper (test accuracy of the previous model on each new demonstration,
@@ -16,7 +17,7 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, ClassVar
+from typing import ClassVar, TYPE_CHECKING
 
 from ..steps import Step
 
@@ -27,7 +28,8 @@ if TYPE_CHECKING:  # imported for annotations only, to keep this module dependen
 
 @dataclass(frozen=True)
 class Suspect:
-    """A placement the strategy believes was a mistake.
+    """
+    A placement the strategy believes was a mistake.
 
     ``place_id`` is where the instructor put the block, ``suggested_place_id`` where the
     rest of the evidence points ("" when the model names no place), ``confidence`` the
@@ -74,7 +76,8 @@ class Strategy(abc.ABC):
     @abc.abstractmethod
     def refine(self, data: "Dataset", previous: Refinement | None,
                test_accuracy: float | None) -> Refinement:
-        """Return the refined subset and model.
+        """
+        Return the refined subset and model.
 
         Parameters
         ----------
@@ -85,14 +88,22 @@ class Strategy(abc.ABC):
         test_accuracy : float or None
             ``previous.model``'s accuracy on the newest demonstration alone, before
             it was learnt from; None on the first demonstration.
+
         """
 
     def tell(self, feature: str, matters: bool) -> None:
-        """Record the instructor's answer to "does ``feature`` matter?" (strategies with
-        ``takes_feature_answers``); the next :meth:`refine` uses it."""
+        """
+        Record the instructor's answer to "does ``feature`` matter?".
+
+        For strategies with ``takes_feature_answers``; the next :meth:`refine` uses it.
+        """
         raise ValueError(f"strategy {self.name!r} does not take feature answers")
 
     def tell_placement(self, demonstration_id: str, block_id: str, mistake: bool) -> None:
-        """Record the instructor's answer about a placement: a mistake (leave it out) or
-        intended (keep it as hard evidence); strategies with ``takes_placement_answers``."""
+        """
+        Record the instructor's answer about a placement.
+
+        A mistake (leave it out) or intended (keep it as hard evidence); strategies with
+        ``takes_placement_answers``.
+        """
         raise ValueError(f"strategy {self.name!r} does not take answers about placements")

@@ -1,4 +1,5 @@
-"""``exact``: the smallest feature subset consistent with every demonstration.
+"""
+``exact``: the smallest feature subset consistent with every demonstration.
 
 After each demonstration the strategy computes *all* minimum consistent subsets (the
 MIN-FEATURES bias; :mod:`pbd_learner.min_features`), reports the first in lexicographic
@@ -22,18 +23,21 @@ from __future__ import annotations
 
 from typing import Iterable
 
+from ._base import Refinement, Strategy
 from ..dataset import Dataset
-from ..id3 import DecisionTree, training_accuracy
 from ..focus import FocusSolver
+from ..id3 import DecisionTree, training_accuracy
 from ..milp import MilpSolver
 from ..min_features import IncrementalMinFeatures, Known, NoConsistentSubset
 from ..steps import Step
-from ._base import Refinement, Strategy
 
 
 def feature_groups(names) -> list[str]:
-    """The entity each feature describes: the part of its name before the first ``.``
-    (``object.size`` -> ``object``, ``place.size`` -> ``place``; no dot: one group).
+    """
+    Return the entity each feature describes.
+
+    The part of its name before the first ``.`` (``object.size`` -> ``object``, ``place.size`` ->
+    ``place``; no dot: one group).
 
     The grouping that makes the focus search fast (why: :mod:`pbd_learner.focus`).
     """
@@ -41,7 +45,8 @@ def feature_groups(names) -> list[str]:
 
 
 class ExactStrategy(Strategy):
-    """Minimum consistent subset with its ambiguity (``--strategy exact``).
+    """
+    Minimum consistent subset with its ambiguity (``--strategy exact``).
 
     Parameters
     ----------
@@ -54,6 +59,7 @@ class ExactStrategy(Strategy):
         Cap on the minimum subsets enumerated per update; a Step says when it was hit.
     required, excluded : iterables of feature names
         Instructor's answers: features known to matter / known to be irrelevant.
+
     """
 
     name = "exact"

@@ -1,7 +1,9 @@
-"""``jmi``: interaction-aware forward selection plus the paper's backward selection.
+"""
+``jmi``: interaction-aware forward selection plus the paper's backward selection.
 
-The loop of Fig. 2 is the paper's, unchanged (:class:`~pbd_learner.strategies.paper.PaperStrategy`):
-the subset is grown when the previous model failed on the new demonstration (or on the
+The loop of Fig. 2 is the paper's, unchanged
+(:class:`~pbd_learner.strategies.paper.PaperStrategy`): the subset is grown when the previous
+model failed on the new demonstration (or on the
 first one) and pruned by the paper's SU/Markov-blanket SBS while training accuracy stays at
 100%. Only the forward criterion differs:
 :func:`~pbd_learner.interaction_selection.interaction_forward_select` adds complementary
@@ -9,8 +11,8 @@ first one) and pruned by the paper's SU/Markov-blanket SBS while training accura
 """
 from __future__ import annotations
 
-from ..interaction_selection import interaction_forward_select
 from .paper import PaperStrategy
+from ..interaction_selection import interaction_forward_select
 
 
 class JMIStrategy(PaperStrategy):

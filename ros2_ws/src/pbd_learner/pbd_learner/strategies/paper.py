@@ -1,4 +1,5 @@
-"""The paper's strategy: CMIM forward selection plus SU backward selection (Fig. 2).
+"""
+The paper's strategy: CMIM forward selection plus SU backward selection (Fig. 2).
 
 After each demonstration:
 
@@ -13,12 +14,12 @@ After each demonstration:
 """
 from __future__ import annotations
 
+from ._base import Refinement, Strategy
 from ..backward_selection import backward_select
 from ..dataset import Dataset
 from ..forward_selection import forward_select
 from ..id3 import DecisionTree, training_accuracy
 from ..steps import Step
-from ._base import Refinement, Strategy
 
 
 class PaperStrategy(Strategy):

@@ -1,11 +1,13 @@
-"""``robust``: the cheapest explanation of the demonstrations, mistaken placements included.
+"""
+``robust``: the cheapest explanation of the demonstrations, mistaken placements included.
 
 People misclick and misplace blocks. After each demonstration this strategy explains all
 demonstrations as a small feature subset plus a few *suspected placements* (one block of
 one demonstration: its positive instance and its negatives), by the objective of
 :mod:`pbd_learner.explanations`:
 
-    cost(S, M) = |S| * c_f + |M| * c_m  bits,  c_f = log2((1 - pi) / pi),  c_m = log2((1 - eps) / eps)
+    cost(S, M) = |S| * c_f + |M| * c_m  bits,
+    c_f = log2((1 - pi) / pi),  c_m = log2((1 - eps) / eps)
 
 the negative log posterior of "each feature matters with probability pi, each placement
 is a mistake with probability eps", with every placement outside ``M`` consistent with
@@ -34,17 +36,18 @@ from typing import Iterable
 
 import numpy as np
 
+from ._base import Refinement, Strategy, Suspect
+from .exact import feature_groups
 from ..dataset import Dataset
 from ..explanations import ExplanationSearch, NoExplanation, Prices
 from ..id3 import DecisionTree, training_accuracy
 from ..min_features import Known
 from ..steps import Step
-from ._base import Refinement, Strategy, Suspect
-from .exact import feature_groups
 
 
 class RobustStrategy(Strategy):
-    """Minimum-cost explanation with suspected placements (``--strategy robust``).
+    """
+    Minimum-cost explanation with suspected placements (``--strategy robust``).
 
     Parameters
     ----------
@@ -58,6 +61,7 @@ class RobustStrategy(Strategy):
         Cap on the optimal explanations enumerated per update.
     required, excluded : iterables of feature names
         Features known to matter / known to be irrelevant.
+
     """
 
     name = "robust"
@@ -147,7 +151,7 @@ class RobustStrategy(Strategy):
 
     @staticmethod
     def _suspect(data: Dataset, model: DecisionTree, u: int, confidence: float) -> Suspect:
-        """The suspected placement ``u``, with the place the model puts its block on."""
+        """Return the suspected placement ``u``, with the place the model puts its block on."""
         placement = data.placements[u]
         rows = np.flatnonzero(data.unit == u)
         proba = model.predict_proba(data.X[rows])

@@ -1,4 +1,5 @@
-"""Compare the learners over many seeds (clean, or with the instructor's mistakes) and write a report.
+"""
+Compare the learners over many seeds (clean, or with the instructor's mistakes) and write a report.
 
     pbd compare --seeds 100 --out results/beyond
     pbd compare --suite mistakes --seeds 100 --out results/mistakes
@@ -23,10 +24,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+from pathlib import Path
 import shlex
 import sys
 import time
-from pathlib import Path
 
 from .. import matching_task as mt
 from ..experiments import beyond, mistakes
@@ -74,13 +75,13 @@ def _fail(message: str) -> int:
 
 
 def _learners(args, known: tuple[str, ...]) -> tuple[str, ...]:
-    """The --learner names (default: all of ``known``)."""
+    """Return the --learner names (default: all of ``known``)."""
     return tuple(s for item in (args.learners or [",".join(known)])
                  for s in item.split(",") if s)
 
 
 def _progress(t0: float):
-    """A progress callback: a line every 100 runs or minute, and at the end."""
+    """Return a progress callback: a line every 100 runs or minute, and at the end."""
     last = [t0]
 
     def progress(done, total):
@@ -102,7 +103,7 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _beyond(args: argparse.Namespace) -> int:
-    """The clean comparison of pbd_sim.experiments.beyond."""
+    """Run the clean comparison of pbd_sim.experiments.beyond."""
     learners = _learners(args, beyond.LEARNERS)
     unknown = [s for s in learners if s not in beyond.LEARNERS]
     if unknown:
@@ -136,8 +137,11 @@ def _beyond(args: argparse.Namespace) -> int:
 
 
 def _conditions(args: argparse.Namespace, learners: tuple[str, ...]):
-    """The conditions to run: the suite's (each with the chosen learners it runs), or the
-    one the error options describe."""
+    """
+    Return the conditions to run.
+
+    The suite's (each with the chosen learners it runs), or the one the error options describe.
+    """
     if args.suite == "mistakes":
         out = []
         for c in mistakes.SUITE:
@@ -158,7 +162,7 @@ def _conditions(args: argparse.Namespace, learners: tuple[str, ...]):
 
 
 def _mistakes(args: argparse.Namespace) -> int:
-    """The experiments of pbd_sim.experiments.mistakes."""
+    """Run the experiments of pbd_sim.experiments.mistakes."""
     learners = _learners(args, mistakes.LEARNERS)
     unknown = [s for s in learners if s not in mistakes.LEARNERS]
     if unknown:

@@ -1,4 +1,5 @@
-"""Run the seed paper's experiments (Fig. 4, Fig. 5, Table II) and write JSON, Markdown and PNG.
+"""
+Run the seed paper's experiments (Fig. 4, Fig. 5, Table II) and write JSON, Markdown and PNG.
 
     pbd experiment all --out results/paper --seeds 100
     pbd experiment table2 --strategy paper --strategy jmi --out /tmp/cmp
@@ -10,14 +11,14 @@ options, not on --jobs.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import shlex
 import sys
 import time
-from pathlib import Path
 
 from pbd_learner.strategies import available_strategies
 
-from ..experiments.paper import EXPERIMENTS, ExperimentConfig
+from ..experiments.paper import ExperimentConfig, EXPERIMENTS
 from ..experiments.report import write_result
 
 CHOICES = ("fig4", "fig5", "table2", "all")

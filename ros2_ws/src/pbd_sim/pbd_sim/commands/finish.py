@@ -1,4 +1,5 @@
-"""Finish the demonstration (the paper's finish button; calls /pbd/observer/finish).
+"""
+Finish the demonstration (the paper's finish button; calls /pbd/observer/finish).
 
 The observer publishes the demonstration, the learner refines the subset and the robot
 executes it; judge the execution with ``pbd judge``.

@@ -1,4 +1,5 @@
-"""Judge a robot execution as correct or wrong (calls the /pbd/judge service).
+"""
+Judge a robot execution as correct or wrong (calls the /pbd/judge service).
 
 ``--correct`` alone says the robot did the task right. With ``--wrong``, each
 ``--correct BLOCK=PLACE`` says where a block the robot misplaced belongs; the learner
@@ -21,7 +22,7 @@ import sys
 from pbd_msgs.msg import Correction
 from pbd_msgs.srv import Judge
 from pbd_tools import graph
-from pbd_tools.api import UsageError, add_wait_arguments, call_once
+from pbd_tools.api import add_wait_arguments, call_once, UsageError
 from pbd_tools.message_data import message_to_yaml
 
 EXIT_ACCEPTED, EXIT_REFUSED, EXIT_NO_SERVICE = 0, 1, 2
@@ -31,7 +32,8 @@ _VERDICT = "="   # the value --correct takes when given with no BLOCK=PLACE
 
 def add_arguments(parser) -> None:
     parser.add_argument("execution_id",
-                        help=f"ExecutionReport.execution_id (see pbd echo {graph.EXECUTIONS.path})")
+                        help="ExecutionReport.execution_id "
+                             f"(see pbd echo {graph.EXECUTIONS.path})")
     parser.add_argument("--correct", dest="correct", action="append", nargs="?",
                         const=_VERDICT, metavar="BLOCK=PLACE",
                         help="alone: the robot did the task right; with --wrong and "

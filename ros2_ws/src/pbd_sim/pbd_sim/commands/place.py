@@ -1,4 +1,5 @@
-"""Put a block on a place, as the instructor (calls /pbd/world/place_block).
+"""
+Put a block on a place, as the instructor (calls /pbd/world/place_block).
 
 The observer records the placement for the demonstration; ``pbd finish`` ends it.
 Exit status: 0 placed, 1 refused or failed (the reason is printed), 2 no world node.

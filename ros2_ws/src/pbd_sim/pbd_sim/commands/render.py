@@ -1,4 +1,5 @@
-"""Render a scene before and after the instructor's demonstration to PNG files.
+"""
+Render a scene before and after the instructor's demonstration to PNG files.
 
 Builds the scene a random or deliberate instructor would show for a task (seeded), renders
 it top-down and angled, lets the instructor demonstrate (by hand, or with the arm with

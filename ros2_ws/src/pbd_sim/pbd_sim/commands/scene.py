@@ -1,4 +1,5 @@
-"""Load a new scene into the world (the first step of demonstrating by hand).
+"""
+Load a new scene into the world (the first step of demonstrating by hand).
 
 Samples the scene from --seed (or loads --file, a JSON scene as written by
 ``Scene.to_dict``, for example the robot's proposal) and prints its blocks and places.
@@ -26,7 +27,7 @@ def add_arguments(parser) -> None:
 
 
 def scene_text(scene) -> str:
-    """A pbd_sim Scene as a table: one line per object, its Table I attributes."""
+    """Return a pbd_sim Scene as a table: one line per object, its Table I attributes."""
     shown = [a for a in ATTRIBUTES if not a.startswith("f")]
     lines = [f"scene {scene.scene_id}"]
     for label, objects in (("blocks", scene.blocks), ("places", scene.places)):

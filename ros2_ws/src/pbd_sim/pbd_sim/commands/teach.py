@@ -1,4 +1,5 @@
-"""Teach the robot by hand: start the graph with the teaching console and open its page.
+"""
+Teach the robot by hand: start the graph with the teaching console and open its page.
 
 Runs pbd_sim's console.launch.yaml (world, observer, learner, proposer, executor, console; no
 scripted instructor) with the ``pbd launch`` runner, prints the console's URL once it
@@ -17,7 +18,7 @@ import urllib.error
 import urllib.request
 import webbrowser
 
-from pbd_tools.api import UsageError, find_launch_file
+from pbd_tools.api import find_launch_file, UsageError
 from pbd_tools.launch_file import LaunchFileError, parse_launch_file
 from pbd_tools.process_group import ProcessGroup
 from pbd_tools.stop_signal import StopSignal
@@ -29,7 +30,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--task", default="task1",
                         help="matching rule the world samples scenes for (default task1)")
     parser.add_argument("--strategy", default="paper", help="learning strategy (default paper)")
-    parser.add_argument("--seed", type=int, default=1, help="seed of the console's scenes (default 1)")
+    parser.add_argument("--seed", type=int, default=1,
+                        help="seed of the console's scenes (default 1)")
     parser.add_argument("--no-arm", action="store_true",
                         help="the robot moves blocks directly instead of with the arm (faster)")
     parser.add_argument("--gui", action="store_true", help="also open the pybullet GUI window")
@@ -39,7 +41,11 @@ def add_arguments(parser) -> None:
 
 
 def wait_for_page(url: str, timeout: float, stop) -> bool:
-    """True once ``url`` answers HTTP, False after ``timeout`` seconds or when ``stop`` is set."""
+    """
+    Return True once ``url`` answers HTTP.
+
+    False after ``timeout`` seconds or when ``stop`` is set.
+    """
     end = time.monotonic() + timeout
     while time.monotonic() < end and not stop.is_set():
         try:
@@ -72,7 +78,8 @@ def main(args) -> int:
                     group.say(f"the console did not answer at {url} within {args.wait:.0f} s")
                 return
             group.say(f"teaching console ready: {url}")
-            if not args.no_browser and (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            if not args.no_browser and (os.environ.get("DISPLAY")
+                                        or os.environ.get("WAYLAND_DISPLAY")):
                 webbrowser.open(url)
 
         threading.Thread(target=announce, daemon=True).start()

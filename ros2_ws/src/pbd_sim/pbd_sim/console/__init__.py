@@ -1,4 +1,5 @@
-"""The teaching console: a web page on localhost to demonstrate, watch and judge by hand.
+"""
+The teaching console: a web page on localhost to demonstrate, watch and judge by hand.
 
 Plain Python (no rclpy): :mod:`.session` holds the teaching state and validates every
 request, :mod:`.images` keeps the world's pictures as PNG and maps table positions to

@@ -1,4 +1,5 @@
-"""The world's pictures for the console: PNG encoding, a bounded store, table-to-pixel mapping.
+"""
+The world's pictures for the console: PNG encoding, a bounded store, table-to-pixel mapping.
 
 The world publishes a top-view picture after every reset and every placement, stamped
 exactly like the scene or placement message it shows; :class:`ImageStore` keeps the
@@ -12,15 +13,15 @@ the page can put a clickable spot over every block and place of the picture.
 """
 from __future__ import annotations
 
+from collections import OrderedDict
 import io
 import threading
-from collections import OrderedDict
 
 import numpy as np
 
 
 def png_bytes(rgb: np.ndarray) -> bytes:
-    """An (h, w, 3) uint8 RGB array as PNG file bytes."""
+    """Encode an (h, w, 3) uint8 RGB array as PNG file bytes."""
     from PIL import Image
 
     img = np.ascontiguousarray(rgb, dtype=np.uint8)
@@ -49,7 +50,8 @@ class ImageStore:
             self._images.move_to_end(key)
             while len(self._images) > self.capacity:
                 self._images.popitem(last=False)
-            if self.latest is None or self.latest not in self._images or int(key) >= int(self.latest):
+            if (self.latest is None or self.latest not in self._images
+                    or int(key) >= int(self.latest)):
                 self.latest = key
 
     def get(self, key: str) -> bytes | None:

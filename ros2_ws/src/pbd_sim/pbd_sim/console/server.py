@@ -1,4 +1,5 @@
-"""The console's web server: the page, a JSON API and server-sent events (standard library only).
+"""
+The console's web server: the page, a JSON API and server-sent events (standard library only).
 
     GET  /                      the page (static/index.html); /static/<file> its JS and CSS
     GET  /api/state             the session snapshot (JSON)
@@ -26,12 +27,12 @@ which this server never grants).
 """
 from __future__ import annotations
 
+from http import HTTPStatus
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 import json
 import queue
 import re
 import threading
-from http import HTTPStatus
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 from . import STATIC_DIR
 from .images import ImageStore
@@ -131,7 +132,8 @@ class _Handler(BaseHTTPRequestHandler):
         host = (self.headers.get("Host") or "").rsplit(":", 1)[0]
         if host in ("127.0.0.1", "localhost", "[::1]"):
             return True
-        self._error(HTTPStatus.FORBIDDEN, f"the console answers only http://127.0.0.1, not {host!r}")
+        self._error(HTTPStatus.FORBIDDEN,
+                    f"the console answers only http://127.0.0.1, not {host!r}")
         return False
 
     def do_GET(self):  # noqa: N802 - http.server's name
@@ -176,7 +178,8 @@ class _Handler(BaseHTTPRequestHandler):
             while not self.server.stopping.is_set():
                 state = self.server.state()
                 if state["version"] != sent:
-                    self.wfile.write(b"event: state\ndata: " + json.dumps(state).encode() + b"\n\n")
+                    self.wfile.write(b"event: state\ndata: " + json.dumps(state).encode()
+                                     + b"\n\n")
                     sent = state["version"]
                 else:
                     self.wfile.write(b": keepalive\n\n")

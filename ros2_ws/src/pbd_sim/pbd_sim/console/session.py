@@ -1,4 +1,5 @@
-"""The teaching console's state: what the world shows, the instructor's moves, the robot's view.
+"""
+The teaching console's state: what the world shows, the instructor's moves, the robot's view.
 
 One :class:`TeachingSession` serves every open page. Requests (move, undo, finish, new
 scene, correct, judge, answer, retract) are checked before anything is touched; a refused
@@ -37,15 +38,15 @@ two contradict each other, and silently dropping what the person marked would lo
 """
 from __future__ import annotations
 
+from collections import OrderedDict
 import math
 import threading
 import time
-from collections import OrderedDict
 from typing import Callable
 
 from pbd_learner.questions import ANSWERS
 
-from ..matching_task import ATTRIBUTES, Scene, correction_id
+from ..matching_task import ATTRIBUTES, correction_id, Scene
 
 
 class ConsoleError(ValueError):
@@ -58,17 +59,20 @@ class GraphError(RuntimeError):
 
 PHASE_TEXT = {
     "no_scene": "Press New scene to start a demonstration.",
-    "demonstrating": "Demonstrate: choose a block, then the place it belongs on; Finish when every block is placed.",
+    "demonstrating": "Demonstrate: choose a block, then the place it belongs on; "
+                     "Finish when every block is placed.",
     "waiting": "The robot is learning from your demonstration and executing it...",
     "judging": "Judge the robot's execution: Correct, or Wrong (move misplaced blocks to "
                "where they belong first, to tell the robot).",
 }
-ASKING_TEXT = "The robot asks you a question before it acts: answer it under What the robot believes."
+ASKING_TEXT = ("The robot asks you a question before it acts: "
+               "answer it under What the robot believes.")
 
 
 def _object_view(obj, pixel=None) -> dict:
     return {"id": obj.id, "attributes": dict(obj.attributes),
-            "pixel": None if pixel is None else [round(float(pixel[0]), 1), round(float(pixel[1]), 1)]}
+            "pixel": (None if pixel is None
+                      else [round(float(pixel[0]), 1), round(float(pixel[1]), 1)])}
 
 
 class TeachingSession:
@@ -90,7 +94,7 @@ class TeachingSession:
         self.scene_stamp = -1
         self.scenes: OrderedDict[str, Scene] = OrderedDict()   # recent scenes by id
         self.scene_stamps: dict[str, int] = {}       # scene id -> stamp of its last load
-        self.robot_stamps: dict[str, int] = {}       # scene id -> stamp of the robot's last placement
+        self.robot_stamps: dict[str, int] = {}  # scene id -> stamp of the robot's last placement
         self.pixels: dict[str, tuple[float, float]] = {}       # object id -> pixel (current scene)
         self.image_size: tuple[int, int] | None = None
         self._poses: dict = {}                  # object id -> world position (current scene)
@@ -115,7 +119,7 @@ class TeachingSession:
 
     # ------------------------------------------------------------------ listeners
     def add_listener(self, callback: Callable[[], None]) -> None:
-        """``callback()`` after every change (the server pushes a new snapshot)."""
+        """Call ``callback()`` after every change (the server pushes a new snapshot)."""
         self._listeners.append(callback)
 
     def _changed(self) -> None:
@@ -196,7 +200,7 @@ class TeachingSession:
                                    f"demonstration {self.awaiting}")
 
     def _unjudged_execution(self, execution_id) -> dict:
-        """The record of an execution that awaits its verdict; ConsoleError otherwise."""
+        """Return the record of an execution that awaits its verdict; ConsoleError otherwise."""
         if not isinstance(execution_id, str) or execution_id not in self.executions:
             known = ", ".join(self.executions) or "none yet"
             raise ConsoleError(f"unknown execution {execution_id!r} (known: {known})")
@@ -219,14 +223,18 @@ class TeachingSession:
                     "or Clear corrections")
 
     def check_correction(self, execution_id, block_id, place_id) -> None:
-        """Raise ConsoleError unless ``block_id`` of the execution may be marked as
-        belonging on ``place_id``."""
+        """
+        Check that ``block_id`` of the execution may be marked as belonging on ``place_id``.
+
+        Raise ConsoleError otherwise.
+        """
         with self._state:
             execution = self._unjudged_execution(execution_id)
             scene = self.scenes.get(execution["scene_id"])
             if scene is None:
                 raise ConsoleError(f"the console no longer has the scene of {execution_id}: "
-                                   f"correct it with pbd judge {execution_id} --wrong --correct B=P")
+                                   f"correct it with pbd judge {execution_id} "
+                                   "--wrong --correct B=P")
             _check_block_and_place(scene, block_id, place_id, "a correction")
             robot = _robot_places(execution).get(block_id)
             if place_id == robot:
@@ -255,7 +263,7 @@ class TeachingSession:
             if not all(isinstance(x, str) for x in (demonstration_id, block_id)) \
                     or not isinstance(restore, bool):
                 raise ConsoleError("a retraction needs a demonstration id and a block id (text, "
-                                   "\"\" for the whole demonstration) and restore: true or false")
+                                   '"" for the whole demonstration) and restore: true or false')
             # The robot relearns and executes the changed model at once: that would race
             # the execution it owes, or reset the world under the moves made so far.
             if self._phase() == "waiting":
@@ -359,8 +367,11 @@ class TeachingSession:
             return self.notice
 
     def retract(self, demonstration_id, block_id="", restore=False) -> str:
-        """Take a demonstration (or one block of it) back, or restore it; the learner
-        relearns and its history topic shows the result."""
+        """
+        Take a demonstration (or one block of it) back, or restore it.
+
+        The learner relearns and its history topic shows the result.
+        """
         with self._action:
             self.check_retract(demonstration_id, block_id, restore)
             accepted, message = self.graph.retract(demonstration_id, block_id, restore)
@@ -441,7 +452,7 @@ class TeachingSession:
     # ------------------------------------------------------------------ from the graph
     def on_scene(self, scene: Scene, stamp: int, poses: dict | None = None,
                  to_pixels: Callable | None = None) -> None:
-        """A scene message: the world (re)loaded ``scene`` at ``stamp`` (ns)."""
+        """Handle a scene message: the world (re)loaded ``scene`` at ``stamp`` (ns)."""
         with self._state:
             if not self._scene_arrived(scene, stamp):
                 return
@@ -487,7 +498,7 @@ class TeachingSession:
         self._changed()
 
     def on_image(self, key: str, width: int, height: int) -> None:
-        """A picture stored under ``key`` (the stamp in ns, as text)."""
+        """Handle a picture stored under ``key`` (the stamp in ns, as text)."""
         with self._state:
             if self.current_image is None or int(key) >= int(self.current_image):
                 self.current_image = key
@@ -498,7 +509,7 @@ class TeachingSession:
         self._changed()
 
     def on_model(self, model: dict) -> None:
-        """A TaskModel as a dict (see :func:`pbd_sim.nodes.console_node.model_view`)."""
+        """Handle a TaskModel as a dict (see :func:`pbd_sim.nodes.console_node.model_view`)."""
         with self._state:
             self.model = model
             if self.awaiting is not None and model["last_demonstration_id"] == self.awaiting:
@@ -508,7 +519,8 @@ class TeachingSession:
     def _model_arrived(self, model: dict) -> None:
         self.awaiting_revision = model["revision"]
         if not model["has_tree"]:
-            self.notice = f"the model after {self.awaiting} has no decision tree: nothing to execute"
+            self.notice = (f"the model after {self.awaiting} has no decision tree: "
+                           "nothing to execute")
             self.awaiting = None
         elif any(e["model_revision"] == model["revision"] for e in self.executions.values()):
             self.awaiting = None
@@ -522,8 +534,12 @@ class TeachingSession:
         self._changed()
 
     def on_execution(self, report: dict) -> None:
-        """An ExecutionReport as a dict (execution_id, scene_id, model_revision, success,
-        message, placements: [{block_id, place_id, decision, confidence, moved, error}])."""
+        """
+        Handle an ExecutionReport as a dict.
+
+        Keys: execution_id, scene_id, model_revision, success, message, placements: [{block_id,
+        place_id, decision, confidence, moved, error}].
+        """
         with self._state:
             if report["execution_id"] in self.executions:
                 return   # latched and re-delivered
@@ -537,9 +553,10 @@ class TeachingSession:
         self._changed()
 
     def on_judgment(self, execution_id: str, correct: bool, comment: str) -> None:
-        """A verdict given anywhere (this page, another tab, ``pbd judge``)."""
+        """Handle a verdict given anywhere (this page, another tab, ``pbd judge``)."""
         with self._state:
-            if execution_id in self.executions and self.executions[execution_id]["verdict"] is None:
+            if (execution_id in self.executions
+                    and self.executions[execution_id]["verdict"] is None):
                 self._record_verdict(execution_id, correct, comment)
         self._changed()
 
@@ -548,17 +565,24 @@ class TeachingSession:
                                                     "comment": str(comment or "")}
 
     def on_question(self, question: dict | None) -> None:
-        """The learner's open question (see :func:`pbd_sim.nodes.console_node.question_view`:
-        question_id, kind, text, reason, the placement's fields), None when none is open.
-        The answers the page offers are the learner's own for that kind."""
+        """
+        Handle the learner's open question, None when none is open.
+
+        The question is a dict (see :func:`pbd_sim.nodes.console_node.question_view`: question_id,
+        kind, text, reason, the placement's fields). The answers the page offers are the learner's
+        own for that kind.
+        """
         with self._state:
             self.question = None if question is None else dict(
                 question, answers=list(ANSWERS[question["kind"]]))
         self._changed()
 
     def on_history(self, demonstrations: list[dict]) -> None:
-        """The learner's stored demonstrations (see
-        :func:`pbd_sim.nodes.console_node.history_view`)."""
+        """
+        Handle the learner's stored demonstrations.
+
+        See :func:`pbd_sim.nodes.console_node.history_view`.
+        """
         with self._state:
             self.demonstration_history = list(demonstrations)
         self._changed()
@@ -612,7 +636,8 @@ class TeachingSession:
                                else PHASE_TEXT[phase]),
                 "notice": self.notice, "scene": scene,
                 "image": self.current_image, "image_size": self.image_size,
-                "moves": [{"block": b, "place": q} for b, q in self.moves] if phase == "demonstrating" else [],
+                "moves": ([{"block": b, "place": q} for b, q in self.moves]
+                          if phase == "demonstrating" else []),
                 "demonstrations_sent": list(self.demonstrated), "awaiting": self.awaiting,
                 "model": self.model,
                 "proposal": None if self.proposal is None else {
@@ -635,7 +660,7 @@ class TeachingSession:
 
 
 def _check_block_and_place(scene: Scene, block_id, place_id, what: str) -> None:
-    """ConsoleError unless ``block_id`` and ``place_id`` name a block and a place of ``scene``."""
+    """Raise ConsoleError unless ``block_id`` is a block and ``place_id`` a place of ``scene``."""
     if not isinstance(block_id, str) or not isinstance(place_id, str):
         raise ConsoleError(f"{what} needs a block id and a place id (text)")
     blocks = [b.id for b in scene.blocks]
@@ -649,8 +674,11 @@ def _check_block_and_place(scene: Scene, block_id, place_id, what: str) -> None:
 
 
 def _robot_places(execution: dict) -> dict[str, str | None]:
-    """Block id -> the place the robot put it on (None: it stays where it was), as the
-    executor counts it for a correction."""
+    """
+    Map each block id to the place the robot put it on, as the executor counts it.
+
+    The count is the one of a correction; None: the block stays where it was.
+    """
     return {p["block_id"]: p["place_id"] if p["moved"] else None
             for p in execution["placements"]}
 

@@ -1,4 +1,5 @@
-"""Beyond the paper: paper vs jmi vs exact vs active teaching, many seeds.
+"""
+Beyond the paper: paper vs jmi vs exact vs active teaching, many seeds.
 
 For every task of :data:`~pbd_sim.matching_task.TASKS` and every seed, each *learner*
 receives demonstrations one at a time and we record, after each, whether its subset is
@@ -40,10 +41,10 @@ Deterministic: every random draw comes from ``numpy.random.default_rng([seed, ta
 """
 from __future__ import annotations
 
-import json
-import time
 from dataclasses import dataclass, field
+import json
 from pathlib import Path
+import time
 from typing import Sequence
 
 import numpy as np
@@ -54,8 +55,8 @@ from pbd_learner.refinement import IncrementalLearner
 from pbd_learner.strategies import make_strategy
 
 from .. import matching_task as mt
-from ..instructors import RandomInstructor
 from ..active_teaching import propose_scene
+from ..instructors import RandomInstructor
 
 LEARNERS = ("paper", "jmi", "exact", "exact-shuffled", "exact+active", "exact+active+ask")
 PASSIVE = {"paper": "paper", "jmi": "jmi", "exact": "exact", "exact-shuffled": "exact"}
@@ -97,8 +98,11 @@ def _settled(flags: Sequence[bool]) -> int | None:
 
 
 def rngs(task_index: int, seed: int):
-    """The generators of one (task, seed): scenes ``[seed, task]``, active pools
-    ``[seed, task, 1]``."""
+    """
+    Return the generators of one (task, seed).
+
+    Scenes ``[seed, task]``, active pools ``[seed, task, 1]``.
+    """
     return (np.random.default_rng([seed, task_index]),
             np.random.default_rng([seed, task_index, 1]))
 
@@ -195,8 +199,11 @@ def run_all(seeds: int, *, tasks: Sequence[str] = tuple(mt.TASKS), n_demos: int 
 
 def map_jobs(fn, jobs: Sequence, *, processes: int = 2, progress=None, chunksize: int = 8
              ) -> list:
-    """``[fn(j) for j in jobs]``, in order, on ``processes`` forked workers (1: in this
-    process); ``progress(done, total)`` after each result."""
+    """
+    Run ``[fn(j) for j in jobs]``, in order, on ``processes`` forked workers.
+
+    With 1 process: in this process; ``progress(done, total)`` after each result.
+    """
     if processes <= 1:
         out = []
         for i, j in enumerate(jobs):

@@ -1,4 +1,5 @@
-"""Teaching with mistakes: the learners when the instructor or the camera gets things wrong.
+"""
+Teaching with mistakes: the learners when the instructor or the camera gets things wrong.
 
 Every run is one (condition, learner, task, seed). A *condition* is an error model of the
 scripted random instructor (:class:`Condition`), from :mod:`pbd_sim.errors`:
@@ -50,10 +51,10 @@ random states. Nothing depends on the number of worker processes, except the tim
 """
 from __future__ import annotations
 
-import json
-import time
 from dataclasses import asdict, dataclass, field
+import json
 from pathlib import Path
+import time
 from typing import Hashable, Sequence
 
 import numpy as np
@@ -61,11 +62,11 @@ import numpy as np
 from pbd_learner.active import choose_feature_question
 from pbd_learner.refinement import IncrementalLearner, Update
 
+from . import beyond
 from .. import matching_task as mt
-from ..errors import PlacementErrors, misread
+from ..errors import misread, PlacementErrors
 from ..execution import plan_execution
 from ..instructors import RandomInstructor
-from . import beyond
 
 STRATEGY_LEARNERS = ("paper", "jmi", "exact", "robust", "robust+ask")
 DETECTORS = ("cleanlab", "cleanlab-rf")
@@ -80,8 +81,12 @@ CHECKPOINTS = beyond.CHECKPOINTS
 
 @dataclass(frozen=True)
 class Condition:
-    """One error model of the instructor and observer, the learners run under it and the
-    demonstrations per run (``demos``; the loops run up to ``executions`` executions)."""
+    """
+    One error model of the instructor and observer, with its learners and run lengths.
+
+    The learners run under it and the demonstrations per run (``demos``; the loops run up to
+    ``executions`` executions).
+    """
 
     name: str
     mistakes: int = 0
@@ -92,7 +97,7 @@ class Condition:
     executions: int = 40
 
     def describe(self) -> str:
-        """The error model in words."""
+        """Return the error model in words."""
         parts = []
         if self.mistakes:
             parts.append(f"{self.mistakes} wrong placement{'s' * (self.mistakes > 1)} among "
@@ -121,7 +126,8 @@ SUITE = (
 # --------------------------------------------------------------------------- the instructor
 
 class ErringInstructor:
-    """The random instructor of :mod:`.beyond` with a condition's errors.
+    """
+    The random instructor of :mod:`.beyond` with a condition's errors.
 
     :meth:`next_record` demonstrates the next scene (with this instructor's wrong
     placements) as the observer reads it; :attr:`mistakes` lists every wrong placement so
@@ -147,7 +153,7 @@ class ErringInstructor:
         return misread(scene, self.camera, self.misread_rate)
 
     def next_record(self) -> dict:
-        """The next demonstration, as the learner receives it."""
+        """Return the next demonstration, as the learner receives it."""
         scene = self.scenes.next_scene()
         placed = self.errors.apply(scene, mt.demonstrate(scene, self.rule), self.count)
         self.count += 1
@@ -158,7 +164,7 @@ class ErringInstructor:
         return record
 
     def was_mistake(self, demonstration_id: str, block_id: str) -> bool:
-        """The truthful answer to "was that placement a mistake?"."""
+        """Return the truthful answer to "was that placement a mistake?"."""
         scene_id = self._scene_of.get(demonstration_id)
         return scene_id is not None and self.errors.was_mistake(scene_id, block_id)
 
@@ -167,8 +173,12 @@ class ErringInstructor:
 
 @dataclass
 class Clock:
-    """The learner updates of a run: how many, their total and longest duration (seconds),
-    and which update (1-based) was the longest."""
+    """
+    The learner updates of a run.
+
+    How many, their total and longest duration (seconds), and which update (1-based) was the
+    longest.
+    """
 
     updates: int = 0
     seconds: float = 0.0
@@ -189,7 +199,8 @@ class Clock:
 
 @dataclass
 class Run:
-    """One learner (or detector) on one (condition, task, seed).
+    """
+    One learner (or detector) on one (condition, task, seed).
 
     Per demonstration n (index n - 1): ``reported`` (the subset is the true set),
     ``certain`` (``exact``/``robust``: and no other subset is optimal, the enumeration
@@ -258,10 +269,12 @@ def run_learner(condition: Condition, learner: str, task: str, seed: int, *,
 
 def answer_questions(model: IncrementalLearner, update: Update, teacher: ErringInstructor,
                      run: Run, asked: Asked, budget: int) -> Update:
-    """Up to ``budget`` truthful answers after one demonstration: first about the most
-    confident suspect not asked about before (while there is one), then about the feature
-    that splits the optimal subsets most evenly (while several are optimal); returns the
-    newest update."""
+    """
+    Give up to ``budget`` truthful answers after one demonstration; return the newest update.
+
+    First about the most confident suspect not asked about before (while there is one), then about
+    the feature that splits the optimal subsets most evenly (while several are optimal).
+    """
     truth = set(teacher.rule.relevant_features)
     for _ in range(budget):
         suspect = next((s for s in update.suspects
@@ -287,7 +300,7 @@ def answer_questions(model: IncrementalLearner, update: Update, teacher: ErringI
 # --------------------------------------------------------------------------- cleanlab
 
 def one_hot(rows: Sequence[Sequence[str]]) -> np.ndarray:
-    """The 30 features of each instance one-hot encoded over their two values (60 columns)."""
+    """One-hot encode the 30 features of each instance over their two values (60 columns)."""
     from sklearn.preprocessing import OneHotEncoder
     categories = ([list(mt.BLOCK_VALUES[a]) for a in mt.ATTRIBUTES]
                   + [list(mt.PLACE_VALUES[a]) for a in mt.ATTRIBUTES])
@@ -296,7 +309,7 @@ def one_hot(rows: Sequence[Sequence[str]]) -> np.ndarray:
 
 
 def classifier(name: str):
-    """The probabilistic classifier of a detector (see the module docstring)."""
+    """Return the probabilistic classifier of a detector (see the module docstring)."""
     from sklearn.ensemble import GradientBoostingClassifier, RandomForestClassifier
     if name == "cleanlab":
         return GradientBoostingClassifier(max_depth=4, random_state=0)
@@ -306,16 +319,22 @@ def classifier(name: str):
 
 
 def rank_placements(placement_of: Sequence[Hashable], ranked: Sequence[int]) -> list:
-    """The placements of the flagged instances ``ranked`` (indices, most suspicious
-    first), each once, in the order of its best-ranked instance; ``placement_of[i]`` is
-    instance i's placement."""
+    """
+    Return the placements of the flagged instances ``ranked``, each once.
+
+    ``ranked`` holds indices, most suspicious first; the placements come in the order of their
+    best-ranked instance; ``placement_of[i]`` is instance i's placement.
+    """
     return list(dict.fromkeys(placement_of[int(i)] for i in ranked))
 
 
 def cleanlab_placements(records: Sequence[dict], name: str = "cleanlab", folds: int = 5
                         ) -> list[tuple[str, str]]:
-    """The placements (demonstration id, block id) that cleanlab flags in ``records``,
-    most suspicious first."""
+    """
+    Return the placements that cleanlab flags in ``records``, most suspicious first.
+
+    Each placement is (demonstration id, block id).
+    """
     from cleanlab.filter import find_label_issues
     from sklearn.model_selection import cross_val_predict
     rows = [row for r in records for row in r["instances"]]
@@ -329,8 +348,11 @@ def cleanlab_placements(records: Sequence[dict], name: str = "cleanlab", folds: 
 
 
 def run_detector(condition: Condition, name: str, task: str, seed: int) -> Run:
-    """A detector on the first :data:`DETECT_AT` demonstrations (fewer if the condition
-    has fewer)."""
+    """
+    Run a detector on the first :data:`DETECT_AT` demonstrations.
+
+    Fewer if the condition has fewer.
+    """
     teacher = ErringInstructor(condition, task, seed)
     run = Run(condition.name, name, task, seed)
     records = [teacher.next_record() for _ in range(min(DETECT_AT, condition.demos))]
@@ -343,10 +365,13 @@ def run_detector(condition: Condition, name: str, task: str, seed: int) -> Run:
 
 @dataclass
 class LoopRun:
-    """One teaching loop: the instructor's effort (demonstrations, corrections,
-    placements, executions so far) when the robot first executed correctly
-    (``first_correct``) and when the reported subset was first the true set
-    (``first_true``); None: not within ``executions`` executions."""
+    """
+    One teaching loop.
+
+    The instructor's effort (demonstrations, corrections, placements, executions so far) when the
+    robot first executed correctly (``first_correct``) and when the reported subset was first the
+    true set (``first_true``); None: not within ``executions`` executions.
+    """
 
     condition: str
     learner: str
@@ -359,9 +384,12 @@ class LoopRun:
 
 
 def model_score(tree):
-    """``score(block, place)`` for :func:`plan_execution` from a learner's ID3 tree: the
-    positive fraction of the node the pair reaches (the executor node's ``tree_score``
-    without the message)."""
+    """
+    ``score(block, place)`` for :func:`plan_execution` from a learner's ID3 tree.
+
+    The positive fraction of the node the pair reaches (the executor node's ``tree_score`` without
+    the message).
+    """
     def score(block: mt.SceneObject, place: mt.SceneObject) -> float:
         row = ([block.attributes[a] for a in mt.ATTRIBUTES]
                + [place.attributes[a] for a in mt.ATTRIBUTES])
@@ -370,9 +398,13 @@ def model_score(tree):
 
 
 def run_loop(condition: Condition, learner: str, task: str, seed: int) -> LoopRun:
-    """One of :data:`LOOPS`: demonstrate once, then execute in fresh scenes until the robot
-    has executed correctly and reported the true set (or ``condition.executions``
-    executions); after a wrong execution correct its wrong blocks or demonstrate anew."""
+    """
+    One of :data:`LOOPS`.
+
+    Demonstrate once, then execute in fresh scenes until the robot has executed correctly and
+    reported the true set (or ``condition.executions`` executions); after a wrong execution correct
+    its wrong blocks or demonstrate anew.
+    """
     strategy, mode = learner.split("+")
     teacher = ErringInstructor(condition, task, seed)
     rule, truth = teacher.rule, set(teacher.rule.relevant_features)
@@ -453,18 +485,20 @@ def _spread(values: Sequence[float]) -> dict:
 
 
 def update_seconds(runs: Sequence) -> dict:
-    """Mean and longest learner update over ``runs``, and the (task, seed, update) of the
-    longest."""
+    """Mean and longest learner update over ``runs``; the (task, seed, update) of the longest."""
     slow = max(runs, key=lambda r: r.clock.slowest)
-    return {"mean": sum(r.clock.seconds for r in runs) / max(1, sum(r.clock.updates
-                                                                   for r in runs)),
+    return {"mean": (sum(r.clock.seconds for r in runs)
+                     / max(1, sum(r.clock.updates for r in runs))),
             "max": slow.clock.slowest,
             "slowest": [slow.task, slow.seed, slow.clock.slowest_update]}
 
 
 def learner_summary(runs: Sequence[Run]) -> dict:
-    """True-set rates (reported; certain), suspects and update times of one learner's runs
-    in one condition."""
+    """
+    True-set rates (reported, certain), suspects and update times of one learner's runs.
+
+    The runs of one condition.
+    """
     horizon = len(runs[0].reported)
     points = sorted({n for n in CHECKPOINTS if n <= horizon} | {horizon})
     rate = lambda flags, n: float(np.mean([f[n - 1] for f in flags]))   # noqa: E731
@@ -487,9 +521,12 @@ def learner_summary(runs: Sequence[Run]) -> dict:
 
 
 def detection_summary(runs: Sequence[Run], seen: int = DETECT_AT) -> dict:
-    """How well flagged placements find the mistakes among the ``seen`` demonstrations the
-    detector saw: pooled precision and recall, and the share of runs with a mistake whose
-    top flag is one (``top_hit``)."""
+    """
+    Measure how well flagged placements find the mistakes.
+
+    Among the ``seen`` demonstrations the detector saw: pooled precision and recall, and the share
+    of runs with a mistake whose top flag is one (``top_hit``).
+    """
     tp = fp = fn = top = with_mistakes = 0
     for r in runs:
         wrong = {(d, b) for n, d, b in r.mistakes if n <= seen}
@@ -509,8 +546,11 @@ def detection_summary(runs: Sequence[Run], seen: int = DETECT_AT) -> dict:
 
 
 def loop_summary(runs: Sequence[LoopRun]) -> dict:
-    """Median/IQR of the instructor's effort to the first correct execution and to the
-    true set, over the runs that got there (the others counted as ``not_reached``)."""
+    """
+    Median/IQR of the instructor's effort to the first correct execution and to the true set.
+
+    Over the runs that got there (the others counted as ``not_reached``).
+    """
     out = {"runs": len(runs), "update_seconds": update_seconds(runs)}
     for event in ("first_correct", "first_true"):
         reached = [getattr(r, event) for r in runs if getattr(r, event) is not None]
@@ -521,9 +561,13 @@ def loop_summary(runs: Sequence[LoopRun]) -> dict:
 
 
 def summarize(runs: Sequence, conditions: Sequence[Condition]) -> dict:
-    """Per condition: ``learners`` (:func:`learner_summary`), ``detection``
+    """
+    Summarize the runs per condition.
+
+    Each condition gets ``learners`` (:func:`learner_summary`), ``detection``
     (:func:`detection_summary` of the detectors and of ``robust``) and ``loops``
-    (:func:`loop_summary`)."""
+    (:func:`loop_summary`).
+    """
     out = {}
     for c in conditions:
         mine = [r for r in runs if r.condition == c.name]
@@ -555,8 +599,11 @@ TARGETS = {  # (condition, number) -> (">=" or "<=", bound): the issue's targets
 
 
 def headline(summary: dict) -> list[dict]:
-    """The numbers the issue asks for, each with its target from :data:`TARGETS` (``met``
-    None: no target)."""
+    """
+    Return the numbers the issue asks for, each with its target from :data:`TARGETS`.
+
+    ``met`` is None where there is no target.
+    """
     items = []
 
     def add(condition, what, value, fmt="pct"):
@@ -603,7 +650,7 @@ def _iqr(s: dict) -> str:
 
 
 def markdown(summary: dict, heads: list[dict], config: dict) -> str:
-    """The report: the headline numbers with their targets, then one table per part."""
+    """Return the report: the headline numbers with their targets, then one table per part."""
     lines = ["# Teaching with mistakes", "", "Command:", "", f"    {config['command']}", "",
              f"{config['seeds']} seeds x {len(config['tasks'])} tasks, random instructor, "
              f"30 features; wall time {config['wall_seconds']} s with {config['jobs']} "
@@ -678,9 +725,13 @@ def markdown(summary: dict, heads: list[dict], config: dict) -> str:
 
 
 def plot(summary: dict, path: Path) -> None:
-    """Three panels: true-set rate at the horizon per condition and learner; precision,
-    recall and top hit of the detectors where there were mistakes; the instructor's placements until the first correct
-    execution and the true set, per loop."""
+    """
+    Plot three panels.
+
+    True-set rate at the horizon per condition and learner; precision, recall and top hit of the
+    detectors where there were mistakes; the instructor's placements until the first correct
+    execution and the true set, per loop.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -733,8 +784,11 @@ def plot(summary: dict, path: Path) -> None:
 
 
 def run_dict(run) -> dict:
-    """A run as JSON: flags as a string of 0/1 (after demonstration 1, 2, ...), times
-    rounded to microseconds."""
+    """
+    Return a run as JSON.
+
+    Flags as a string of 0/1 (after demonstration 1, 2, ...), times rounded to microseconds.
+    """
     d = asdict(run)
     for k in ("reported", "certain"):
         if k in d:
@@ -746,8 +800,11 @@ def run_dict(run) -> dict:
 
 def write_outputs(runs: Sequence, conditions: Sequence[Condition], out_dir: Path,
                   config: dict) -> dict:
-    """mistakes.json (configuration, summary, headline and every run, one a line),
-    mistakes.md and mistakes.png in ``out_dir``; returns the summary."""
+    """
+    Write mistakes.json, mistakes.md and mistakes.png in ``out_dir``; return the summary.
+
+    mistakes.json holds the configuration, summary, headline and every run, one a line.
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
     summary = summarize(runs, conditions)
     heads = headline(summary)

@@ -1,4 +1,5 @@
-"""The seed paper's experiments (Fig. 4, Fig. 5, Table II), over many seeds.
+"""
+The seed paper's experiments (Fig. 4, Fig. 5, Table II), over many seeds.
 
 Every experiment is a pure function of an :class:`ExperimentConfig`: each seed gets its
 own generator, ``default_rng(SeedSequence([seed_base, experiment, seed]))``, and per-seed
@@ -26,10 +27,10 @@ per seed ("shuffled"), which removes that advantage.
 """
 from __future__ import annotations
 
-import itertools
-import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
+import itertools
+import os
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -62,8 +63,8 @@ class ExperimentConfig:
     fig4_test_demos: int = 10
     fig5_demos: int = 11
     table2_max_demos: int = 24          # random instructor (the paper stopped at 24)
-    table2_max_deliberate: int = 12     # deliberate instructor (the paper needed 4); its
-                                        # scene search is the slowest part of the run
+    # deliberate instructor (the paper needed 4); its scene search is the slowest part of the run
+    table2_max_deliberate: int = 12
 
     def rng(self, experiment: str, seed: int, *more: int) -> np.random.Generator:
         return np.random.default_rng(
@@ -86,7 +87,7 @@ def _map(fn: Callable, items: Sequence, jobs: int) -> list:
 # --------------------------------------------------------------------------- helpers
 
 def permute_record(record: dict, order: Sequence[int]) -> dict:
-    """The same demonstration with its feature columns in ``order``."""
+    """Return the same demonstration with its feature columns in ``order``."""
     return {"features": [record["features"][j] for j in order],
             "instances": [[row[j] for j in order] for row in record["instances"]],
             "labels": list(record["labels"])}
@@ -102,7 +103,8 @@ def column_order(kind: str, rng: np.random.Generator, d: int) -> list[int]:
 
 def learning_trace(strategy: str, records: Sequence[dict], true_set: Sequence[str],
                    stop_when_found: bool = False) -> list[dict]:
-    """Feed ``records`` to a fresh learner; one summary per demonstration.
+    """
+    Feed ``records`` to a fresh learner; one summary per demonstration.
 
     With ``stop_when_found`` the run ends at the first demonstration after which the
     subset equals ``true_set`` and the loop has converged (the instructor's stopping rule).
@@ -119,7 +121,7 @@ def learning_trace(strategy: str, records: Sequence[dict], true_set: Sequence[st
 
 
 def _summary(u, truth: frozenset) -> dict:
-    """What the experiments keep of one update, including how many additions were ties."""
+    """Return what the experiments keep of one update, including how many additions were ties."""
     adds = [s for s in u.steps if s.phase == "sfs" and s.action == "add"]
     return {"demonstration": u.demonstration, "subset": sorted(u.subset),
             "train_accuracy": u.train_accuracy, "test_accuracy": u.test_accuracy,
@@ -207,7 +209,7 @@ def _fig5_seed(args: tuple[ExperimentConfig, int]) -> dict:
 
 
 def fig5(config: ExperimentConfig) -> dict:
-    """Testing accuracy per demonstration for the five tasks (random instructor)."""
+    """Compute testing accuracy per demonstration for the five tasks (random instructor)."""
     per_seed = _map(_fig5_seed, [(config, s) for s in range(config.seeds)], config.jobs)
     runs = []
     for key in per_seed[0]:

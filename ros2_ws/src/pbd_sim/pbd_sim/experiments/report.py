@@ -1,4 +1,5 @@
-"""Markdown tables and matplotlib figures for the results of :mod:`.paper`.
+"""
+Markdown tables and matplotlib figures for the results of :mod:`.paper`.
 
 Each ``write_<experiment>(result, out_dir, command)`` writes ``<experiment>.json``,
 ``<experiment>.md`` and ``<experiment>.png`` and returns their paths. matplotlib is
@@ -116,7 +117,8 @@ def _fig5_md(result: dict, command: str) -> str:
                      " | ".join(f"{v:.2f}" for v in r["test_mean"]) + " |")
     lines += ["", f"After demonstration {c['fig5_demos']}:", "",
               "| strategy | columns | task | true features | test 100% | subset = true set "
-              "| true set within subset | subset size mean (sd) | SFS additions decided by a tie |",
+              "| true set within subset | subset size mean (sd) "
+              "| SFS additions decided by a tie |",
               "|---|---|---|---|---|---|---|---|---|"]
     for r in result["runs"]:
         f = r["final"]
@@ -175,7 +177,8 @@ def _table2_md(result: dict, command: str) -> str:
                      f"{_pct(r['rate_true_set_at_first_convergence'])} | "
                      f"{_iqr(r['final_subset_size'])} | {_ties(r['tied_additions'])} |")
     lines += ["", "Most common promising sets at the end of the runs:", "",
-              "| strategy | columns | instructor | runs | promising set |", "|---|---|---|---|---|"]
+              "| strategy | columns | instructor | runs | promising set |",
+              "|---|---|---|---|---|"]
     for r in result["rows"]:
         for s in r["most_common_final_sets"]:
             lines.append(f"| {r['strategy']} | {r['column_order']} | {r['instructor']} | "

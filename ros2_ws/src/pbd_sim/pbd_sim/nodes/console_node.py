@@ -1,4 +1,5 @@
-"""The console node: the teaching console (a web page on localhost) as a node of the graph.
+"""
+The console node: the teaching console (a web page on localhost) as a node of the graph.
 
 Serves :mod:`pbd_sim.console` on ``http://127.0.0.1:<port>/``: the world's picture and
 every block and place with its Table I attributes; the instructor demonstrates by
@@ -20,6 +21,7 @@ Parameters
 port : int, default 8080     0: pick a free port (the URL is printed and logged)
 seed : int, default 1        the console's k-th scene is sampled from seed + k
 step_timeout : float, default 120.0  bound (s) on each service call
+
 """
 from __future__ import annotations
 
@@ -35,19 +37,19 @@ from pbd_learner.id3 import DecisionTree
 from pbd_learner.questions import FEATURE, PLACEMENT
 from pbd_msgs.msg import (Correction, DemonstrationHistory, ExecutionReport, Judgment, Placement,
                           Question, Scene as SceneMsg, TaskModel)
-from pbd_msgs.srv import (AnswerQuestion, FinishDemonstration, Judge, PlaceBlock,
-                          ResetScene, RetractDemonstration)
+from pbd_msgs.srv import (AnswerQuestion, FinishDemonstration, Judge, PlaceBlock, ResetScene,
+                          RetractDemonstration)
 from pbd_tools import graph
-from pbd_tools.parameters import Param, declare_parameters
-from pbd_tools.protocol import ProtocolError, call
+from pbd_tools.parameters import declare_parameters, Param
+from pbd_tools.protocol import call, ProtocolError
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
+from .scene_msgs import received_scene, scene_from_msg, scene_to_msg
 from ..console.images import ImageStore, png_bytes, top_view_pixels
 from ..console.server import ConsoleServer
-from ..console.session import GraphError, TeachingSession, finite_or_none
+from ..console.session import finite_or_none, GraphError, TeachingSession
 from ..matching_task import FEATURE_NAMES
-from .scene_msgs import received_scene, scene_from_msg, scene_to_msg
 
 PARAMETERS = (
     Param("port", 8080, "HTTP port on 127.0.0.1 (0: a free one)", read_only=True,
@@ -64,7 +66,7 @@ def _stamp(header) -> int:
 
 
 def model_view(msg: TaskModel) -> dict:
-    """What the page shows of a TaskModel (JSON-able)."""
+    """Return what the page shows of a TaskModel (JSON-able)."""
     scores = list(msg.scores)
     try:
         tree = DecisionTree.from_nodes(msg.tree, FEATURE_NAMES).to_text() if msg.tree else ""
@@ -97,7 +99,7 @@ def execution_view(msg: ExecutionReport) -> dict:
 
 
 def question_view(msg: Question) -> dict | None:
-    """What the page shows of the open Question (None: none open)."""
+    """Return what the page shows of the open Question (None: none open)."""
     kinds = {Question.KIND_FEATURE: FEATURE, Question.KIND_PLACEMENT: PLACEMENT}
     if not msg.question_id or msg.kind not in kinds:
         return None
@@ -109,7 +111,7 @@ def question_view(msg: Question) -> dict | None:
 
 
 def history_view(msg: DemonstrationHistory) -> list[dict]:
-    """What the page shows of the learner's stored demonstrations."""
+    """Return what the page shows of the learner's stored demonstrations."""
     return [{"demonstration_id": d.demonstration_id, "instructor": d.instructor,
              "scene_id": d.scene_id, "retracted": bool(d.retracted),
              "placements": [{"block_id": p.block_id, "place_id": p.place_id,
@@ -121,8 +123,7 @@ def history_view(msg: DemonstrationHistory) -> list[dict]:
 
 
 class RosGraph:
-    """The session's ``graph``: the world, observer, executor and learner services
-    (blocking calls)."""
+    """The session's ``graph``: world, observer, executor and learner services (blocking calls)."""
 
     def __init__(self, node: Node, group, timeout: float):
         self.timeout = timeout

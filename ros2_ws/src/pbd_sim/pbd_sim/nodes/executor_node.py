@@ -1,4 +1,5 @@
-"""The executor node: the robot carries out each new task model, and takes the verdict.
+"""
+The executor node: the robot carries out each new task model, and takes the verdict.
 
 On every new ``model`` it refreshes the world with a new scene (the paper's step 3),
 decides a place for every block from the model's decision tree (the rule of
@@ -32,6 +33,7 @@ seed : int, default 1000       refreshed scene k is sampled from seed + k
 use_arm : bool, default True   pick and place with the Panda (False: move blocks directly)
 threshold : float, default 0.5 a place is positive when its score is above this
 step_timeout : float, default 120.0  bound (s) on each wait for the world
+
 """
 from __future__ import annotations
 
@@ -50,14 +52,14 @@ from pbd_msgs.msg import (Demonstration, ExecutedPlacement, ExecutionReport, Ins
                           NodeStatus, Placement, TaskModel)
 from pbd_msgs.srv import Judge, PlaceBlock, ResetScene
 from pbd_tools import graph
-from pbd_tools.parameters import Param, declare_parameters
-from pbd_tools.protocol import ProtocolError, call
+from pbd_tools.parameters import declare_parameters, Param
+from pbd_tools.protocol import call, ProtocolError
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
-from ..execution import plan_execution
-from ..matching_task import ATTRIBUTES, FEATURE_NAMES, correction_id, correction_record
 from .scene_msgs import scene_from_msg
+from ..execution import plan_execution
+from ..matching_task import ATTRIBUTES, correction_id, correction_record, FEATURE_NAMES
 
 PARAMETERS = (
     Param("seed", 1000, "refreshed scene k is sampled from seed + k", read_only=True,
@@ -94,7 +96,8 @@ class ExecutorNode(Node):
                                                   profile(graph.JUDGMENTS))
         self.correction_pub = self.create_publisher(Demonstration, graph.DEMONSTRATIONS.name,
                                                     profile(graph.DEMONSTRATIONS))
-        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name, profile(graph.STATUS))
+        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name,
+                                                profile(graph.STATUS))
         self.create_service(Judge, graph.JUDGE.name, self._judge, callback_group=group)
         self.create_subscription(TaskModel, graph.MODEL.name, self._on_model, profile(graph.MODEL),
                                  callback_group=group)
@@ -197,7 +200,8 @@ class ExecutorNode(Node):
                             f"{'correct' if request.correct else 'wrong'}"
                             + (f"; {count(len(request.corrections), 'correction')} sent as "
                                f"{correction.demonstration_id}" if correction else ""))
-        self.get_logger().info(response.message + (f": {request.comment}" if request.comment else ""))
+        self.get_logger().info(response.message
+                               + (f": {request.comment}" if request.comment else ""))
         return response
 
     def _refusal(self, request) -> str:
@@ -219,8 +223,11 @@ class ExecutorNode(Node):
         return ""
 
     def _correction(self, request) -> Demonstration | None:
-        """The correction as a partial demonstration (None without corrections);
-        ValueError for a block or place not in the execution."""
+        """
+        Return the correction as a partial demonstration (None without corrections).
+
+        ValueError for a block or place not in the execution.
+        """
         if not request.corrections:
             return None
         scene, robot = self.executed_in[request.execution_id]
@@ -237,6 +244,7 @@ class ExecutorNode(Node):
 
     def close(self) -> None:
         self.todo.put(None)   # ends the worker thread
+
 
 def main(args=None) -> int:
     return spin_node(ExecutorNode, args, threads=2)

@@ -1,4 +1,5 @@
-"""The scripted instructor: teaches a matching task until the robot gets it right.
+"""
+The scripted instructor: teaches a matching task until the robot gets it right.
 
 One round of the paper's loop (Section II.C): load a scene, put every block on its
 matching place under the hidden rule, press finish, wait for the learner's model and the
@@ -47,6 +48,7 @@ stop_when : str, default "converged" "correct": stop at the first correct execut
                                      II.C); "converged": also wait for training and testing
                                      accuracy both at 100% (Fig. 2)
 step_timeout : float, default 120.0  bound (s) on each wait for another node
+
 """
 from __future__ import annotations
 
@@ -65,16 +67,16 @@ from pbd_msgs.msg import (Correction, ExecutionReport, Placement, Question as Qu
                           Scene as SceneMsg, TaskModel)
 from pbd_msgs.srv import AnswerQuestion, FinishDemonstration, Judge, PlaceBlock, ResetScene
 from pbd_tools import graph
-from pbd_tools.parameters import Param, declare_parameters
-from pbd_tools.protocol import Latest, ProtocolError, call
+from pbd_tools.parameters import declare_parameters, Param
+from pbd_tools.protocol import call, Latest, ProtocolError
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
-from ..errors import PlacementErrors
-from ..instructors import DeliberateInstructor, RandomInstructor
-from ..matching_task import TASKS, correction_id, demonstrate, judge
 from .proposer_node import proposal_id
 from .scene_msgs import scene_from_msg, scene_to_msg
+from ..errors import PlacementErrors
+from ..instructors import DeliberateInstructor, RandomInstructor
+from ..matching_task import correction_id, demonstrate, judge, TASKS
 
 INSTRUCTORS = {"random": RandomInstructor, "deliberate": DeliberateInstructor}
 
@@ -156,7 +158,8 @@ class InstructorNode(Node):
 
     # ---------------------------------------------------------------- teaching
     def next_scene(self, n: int, last_model):
-        """The scene to demonstrate next and who chose it.
+        """
+        Return the scene to demonstrate next and who chose it.
 
         Following proposals, every scene after the first is the one the robot proposed
         after the last model (the proposer names it after the model's demonstration count).
@@ -175,12 +178,16 @@ class InstructorNode(Node):
         return dataclasses.replace(scene, scene_id=scene_id), source
 
     def demonstrate(self, n: int, last_model) -> str:
-        """Demonstrate one scene (with this instructor's mistakes, if it makes any);
-        return the demonstration id."""
+        """
+        Demonstrate one scene (with this instructor's mistakes, if it makes any).
+
+        Return the demonstration id.
+        """
         timeout = self.p["step_timeout"]
         scene, source = self.next_scene(n, last_model)
         self.source = source
-        answer = call(self.reset, ResetScene.Request(use_given_scene=True, scene=scene_to_msg(scene)),
+        answer = call(self.reset,
+                      ResetScene.Request(use_given_scene=True, scene=scene_to_msg(scene)),
                       "reset the scene", timeout)
         if not answer.success:
             raise ProtocolError(f"reset refused: {answer.message}")
@@ -208,7 +215,8 @@ class InstructorNode(Node):
         return finished.demonstration_id
 
     def final_model(self, demo_id: str):
-        """The model for ``demo_id`` with no open question: the one the robot executes.
+        """
+        Return the model for ``demo_id`` with no open question: the one the robot executes.
 
         While the newest model for the demonstration carries an open question, answer it
         (``answer_questions``) or leave it to someone else, and wait for the next
@@ -230,8 +238,12 @@ class InstructorNode(Node):
         return model
 
     def truthful_answer(self, question) -> str:
-        """What this instructor knows: whether a feature is one of the rule's, whether a
-        placement was one of its mistakes (a correction never is)."""
+        """
+        Return what this instructor knows.
+
+        Whether a feature is one of the rule's, whether a placement was one of its mistakes (a
+        correction never is).
+        """
         if question.kind == QuestionMsg.KIND_FEATURE:
             return "yes" if question.feature in self.rule.relevant_features else "no"
         scene_id = question.demonstration_id.removeprefix("demo-")
@@ -250,9 +262,12 @@ class InstructorNode(Node):
               + ("" if reply.accepted else f" [answer refused: {reply.message}]"), flush=True)
 
     def judge_execution(self, model, label: str):
-        """Judge the robot's execution of ``model`` block by block; with ``corrections``,
-        say where the wrongly placed blocks belong. Returns (correct, the correction's
-        demonstration id or None)."""
+        """
+        Judge the robot's execution of ``model`` block by block.
+
+        With ``corrections``, say where the wrongly placed blocks belong. Returns (correct, the
+        correction's demonstration id or None).
+        """
         timeout = self.p["step_timeout"]
         report = self.execution.wait_for(lambda r: r.model_revision == model.revision,
                                          f"execution of model {model.revision}", timeout)
@@ -311,7 +326,7 @@ class InstructorNode(Node):
 
 
 def teach(node: InstructorNode) -> int:
-    """The instructor's whole session; a stuck graph ends it with exit code 3."""
+    """Run the instructor's whole session; a stuck graph ends it with exit code 3."""
     try:
         return node.teach()
     except ProtocolError as err:

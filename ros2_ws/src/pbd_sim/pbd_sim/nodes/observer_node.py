@@ -1,4 +1,5 @@
-"""The observer node: watches the instructor and publishes finished demonstrations.
+"""
+The observer node: watches the instructor and publishes finished demonstrations.
 
 It follows the latched ``scene`` and every ``placements`` event. When the instructor
 calls ``~/finish`` (the paper's finish button) it turns the scene and the instructor's
@@ -15,6 +16,7 @@ misread_rate : float, default 0.0
     the world has it.
 seed : int, default 0
     Seeds the misreadings (with the scene id: the same scene is misread the same way).
+
 """
 from __future__ import annotations
 
@@ -28,13 +30,13 @@ from std_msgs.msg import Header
 from pbd_msgs.msg import Demonstration, Instance, Placement, Scene as SceneMsg
 from pbd_msgs.srv import FinishDemonstration
 from pbd_tools import graph
-from pbd_tools.parameters import Param, declare_parameters
+from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
+from .scene_msgs import received_scene
 from ..errors import misread
 from ..matching_task import FEATURE_NAMES, instances
-from .scene_msgs import received_scene
 
 PARAMETERS = (
     Param("misread_rate", 0.0, "read each attribute value wrongly with this probability",
@@ -116,7 +118,8 @@ class ObserverNode(Node):
             return response
         if missing:
             response.success = False
-            response.message = f"place every block before finishing; not placed: {', '.join(missing)}"
+            response.message = ("place every block before finishing; not placed: "
+                                f"{', '.join(missing)}")
             return response
         seen = misread(self.scene, np.random.default_rng([self.p["seed"],
                                                           zlib.crc32(scene_id.encode())]),

@@ -1,12 +1,14 @@
-"""The proposer node: the robot asks for the demonstration it needs (active teaching).
+"""
+The proposer node: the robot asks for the demonstration it needs (active teaching).
 
 After every new model it samples a pool of scenes the world can produce, and proposes the
 one whose demonstration is expected to leave the fewest of the still-consistent subsets
 (the model's subset and its ``alternatives``) alive -- the split that tells the candidates
 apart best (:func:`pbd_sim.active_teaching.propose_scene`). The proposal is latched on
 ``proposal`` with the scene id ``proposal-<n>`` (n: the model's demonstration count, three
-digits), so the scripted instructor knows which proposal answers which model; it follows it with ``follow_proposals:=true``, a person sees it with
-``pbd echo /pbd/proposal --once`` or in the teaching console. With a single candidate the
+digits), so the scripted instructor knows which proposal answers which model; it follows it
+with ``follow_proposals:=true``, a person sees it with ``pbd echo /pbd/proposal --once`` or in
+the teaching console. With a single candidate the
 proposal is simply the pool's first scene. A model with an open feature question
 (``open_question_id``) is not the last for its demonstration: the proposal waits for
 the model after the answer, whose candidates the answer has narrowed (one proposal per
@@ -19,6 +21,7 @@ task : str, default "task1"   the scene generator's rule (as the world's ``task`
                               candidates alone decide which one is proposed
 pool : int, default 32        scenes considered per proposal
 seed : int, default 2000      seeds the pools
+
 """
 from __future__ import annotations
 
@@ -32,13 +35,13 @@ from pbd_learner.dataset import Dataset, DatasetError
 from pbd_learner.nodes.conversions import demonstration_arrays
 from pbd_msgs.msg import Demonstration, NodeStatus, Scene as SceneMsg, TaskModel
 from pbd_tools import graph
-from pbd_tools.parameters import Param, declare_parameters
+from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
-from ..active_teaching import propose_scene
-from ..matching_task import TASKS, sample_scene
 from .scene_msgs import scene_to_msg
+from ..active_teaching import propose_scene
+from ..matching_task import sample_scene, TASKS
 
 PARAMETERS = (
     Param("task", "task1", "rule of the scene generator", read_only=True, choices=tuple(TASKS)),
@@ -48,7 +51,7 @@ PARAMETERS = (
 
 
 def proposal_id(demonstrations: int) -> str:
-    """The scene id of the proposal made after the model of ``demonstrations`` demonstrations."""
+    """Return the id of the scene proposed after the model of ``demonstrations`` demonstrations."""
     return f"proposal-{demonstrations:03d}"
 
 
@@ -66,7 +69,8 @@ class ProposerNode(Node):
         self.waiting_model: TaskModel | None = None
         self.proposal_pub = self.create_publisher(SceneMsg, graph.PROPOSAL.name,
                                                   profile(graph.PROPOSAL))
-        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name, profile(graph.STATUS))
+        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name,
+                                                profile(graph.STATUS))
         self.create_subscription(Demonstration, graph.DEMONSTRATIONS.name, self._on_demonstration,
                                  profile(graph.DEMONSTRATIONS))
         self.create_subscription(TaskModel, graph.MODEL.name, self._on_model, profile(graph.MODEL))

@@ -19,7 +19,7 @@ def pose_msg(position, orientation=(0.0, 0.0, 0.0, 1.0)) -> Pose:
 
 
 def scene_to_msg(scene: Scene, poses: dict | None = None) -> SceneMsg:
-    """A Scene message; ``poses`` maps object ids to (position[, quaternion])."""
+    """Build a Scene message; ``poses`` maps object ids to (position[, quaternion])."""
     poses = poses or {}
 
     def obj(o: SceneObject) -> SceneObjectMsg:
@@ -34,8 +34,12 @@ def scene_to_msg(scene: Scene, poses: dict | None = None) -> SceneMsg:
 
 
 def received_scene(msg: SceneMsg, logger, what: str = "scene") -> Scene | None:
-    """The Scene of an incoming message, or None after logging why a malformed one is
-    ignored (a node's subscription callback must not raise on bad input)."""
+    """
+    Return the Scene of an incoming message, or None for a malformed one.
+
+    A malformed one is ignored after logging why (a node's subscription callback must not raise on
+    bad input).
+    """
     try:
         return scene_from_msg(msg)
     except ValueError as err:
@@ -44,7 +48,7 @@ def received_scene(msg: SceneMsg, logger, what: str = "scene") -> Scene | None:
 
 
 def scene_from_msg(msg: SceneMsg) -> Scene:
-    """The library Scene of a message; ValueError says what is wrong with a bad one."""
+    """Return the library Scene of a message; ValueError says what is wrong with a bad one."""
     def obj(m: SceneObjectMsg, expected: str) -> SceneObject:
         kind = _KIND_NAME.get(m.kind)
         if kind != expected:

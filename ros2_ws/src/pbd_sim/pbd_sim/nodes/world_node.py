@@ -1,4 +1,5 @@
-"""The world node: owns the pybullet tabletop and carries out placements.
+"""
+The world node: owns the pybullet tabletop and carries out placements.
 
 Services ``~/reset_scene`` (sample a scene from a seed, or load a given one) and
 ``~/place_block`` (move a block onto a place, by hand or with the arm). Publishes the
@@ -17,6 +18,7 @@ gui : bool, default False
     Open the pybullet GUI window instead of running headless.
 image_width, image_height : int, default 640, 400
     Size of the ``scene_image`` pictures (0 for either: publish none).
+
 """
 from __future__ import annotations
 
@@ -30,13 +32,13 @@ from std_msgs.msg import Header
 from pbd_msgs.msg import Placement, Scene as SceneMsg
 from pbd_msgs.srv import PlaceBlock, ResetScene
 from pbd_tools import graph
-from pbd_tools.parameters import Param, declare_parameters
+from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
-from ..matching_task import TASKS, scene_from_seed
-from ..world import TabletopWorld
 from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
+from ..matching_task import scene_from_seed, TASKS
+from ..world import TabletopWorld
 
 PARAMETERS = (
     Param("task", "task1", "matching rule scenes are sampled for", read_only=True,
@@ -124,7 +126,11 @@ class WorldNode(Node):
             self._publish_image(self._shown_header)
 
     def _publish_image(self, header: Header) -> None:
-        """The table seen from the top camera, stamped like what it shows (scene or placement)."""
+        """
+        Publish the table seen from the top camera, stamped like what it shows.
+
+        What it shows is a scene or a placement.
+        """
         self._shown_header = header
         w, h = self.p["image_width"], self.p["image_height"]
         if w <= 0 or h <= 0 or self.image_pub.get_subscription_count() == 0:

@@ -1,5 +1,8 @@
-"""Helpers that the ``pbd`` commands share (the only module commands import from each other's
-package; a command never imports another command).
+"""
+Helpers that the ``pbd`` commands share.
+
+This is the only module commands import from each other's package; a command never imports another
+command.
 
 - :func:`cli_node`: the short-lived hidden node of one command-line invocation;
 - :func:`call_service`, :func:`call_once`, :func:`add_wait_arguments`: one service call
@@ -14,8 +17,8 @@ from __future__ import annotations
 
 import contextlib
 import os
-import sys
 from pathlib import Path
+import sys
 
 import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -35,7 +38,8 @@ class ServiceUnavailable(RuntimeError):
 
 @contextlib.contextmanager
 def cli_node(purpose: str, *, own_signals: bool = False):
-    """Yield a node named ``_pbd_<purpose>_<pid>`` in rclpy's default context.
+    """
+    Yield a node named ``_pbd_<purpose>_<pid>`` in rclpy's default context.
 
     The leading underscore makes it a hidden node, which ``pbd nodes`` (like
     ``ros2 node list``) leaves out. With ``own_signals`` rclpy installs no signal
@@ -61,7 +65,8 @@ def cli_node(purpose: str, *, own_signals: bool = False):
 
 def call_service(node, srv_type, name: str, request, *, wait: float = 5.0,
                  timeout: float = 10.0, hint: str = ""):
-    """Call ``name`` and return the response; ServiceUnavailable says what went wrong.
+    """
+    Call ``name`` and return the response; ServiceUnavailable says what went wrong.
 
     ``wait`` bounds the wait for the service to be discovered, ``timeout`` the wait for
     its response; ``hint`` is added to the "not available" message (which node serves it).
@@ -69,7 +74,8 @@ def call_service(node, srv_type, name: str, request, *, wait: float = 5.0,
     client = node.create_client(srv_type, name)
     try:
         if not client.wait_for_service(timeout_sec=wait):
-            raise ServiceUnavailable(f"no {name} service within {wait} s" + (f" ({hint})" if hint else ""))
+            raise ServiceUnavailable(f"no {name} service within {wait} s"
+                                     + (f" ({hint})" if hint else ""))
         future = client.call_async(request)
         rclpy.spin_until_future_complete(node, future, timeout_sec=timeout)
         if not future.done():
@@ -80,7 +86,7 @@ def call_service(node, srv_type, name: str, request, *, wait: float = 5.0,
 
 
 def add_wait_arguments(parser, wait: float = 5.0, timeout: float = 10.0) -> None:
-    """The --wait/--timeout options of every command that calls a service."""
+    """Add the --wait/--timeout options of every command that calls a service."""
     parser.add_argument("--wait", type=float, default=wait, metavar="SECONDS",
                         help=f"how long to wait for the service to appear (default {wait:g})")
     parser.add_argument("--timeout", type=float, default=timeout, metavar="SECONDS",
@@ -88,7 +94,8 @@ def add_wait_arguments(parser, wait: float = 5.0, timeout: float = 10.0) -> None
 
 
 def call_once(prog: str, srv_type, name: str, request, args, hint: str = ""):
-    """One call from a short-lived hidden node, for a ``pbd PROG`` command.
+    """
+    One call from a short-lived hidden node, for a ``pbd PROG`` command.
 
     Uses ``args.wait``/``args.timeout`` (see :func:`add_wait_arguments`). Returns the
     response, or None after printing ``pbd PROG: <why>`` to stderr when the service is
@@ -106,7 +113,8 @@ def call_once(prog: str, srv_type, name: str, request, args, hint: str = ""):
 # ------------------------------------------------------------------------- topics
 
 def latest_message(prog: str, msg_type, topic: str, wait: float):
-    """The newest sample of the latched ``topic`` within ``wait`` seconds, or None.
+    """
+    Return the newest sample of the latched ``topic`` within ``wait`` seconds, or None.
 
     The subscription is transient_local, so what the publisher keeps arrives at once;
     several queued samples may arrive together, and the last one is current.
@@ -125,7 +133,7 @@ def latest_message(prog: str, msg_type, topic: str, wait: float):
 # ------------------------------------------------------------------------- discovery
 
 def add_discovery_arguments(parser) -> None:
-    """The --spin-time option of the commands that list the graph."""
+    """Add the --spin-time option of the commands that list the graph."""
     parser.add_argument(
         "--spin-time", type=float, default=DEFAULT_SPIN_TIME, metavar="SECONDS",
         help="listen for discovery at least this long (default "
@@ -141,8 +149,11 @@ def is_hidden(name: str) -> bool:
 # ------------------------------------------------------------------------- launch files
 
 def find_launch_file(package: str, file: str) -> Path:
-    """The one file named ``file`` under the package's share folder (UsageError if none
-    or several)."""
+    """
+    Return the one file named ``file`` under the package's share folder.
+
+    UsageError if none or several.
+    """
     share = Path(find_package_share(package))
     direct = share / file
     if direct.is_file():

@@ -1,4 +1,5 @@
-"""Summarize a rosbag2 folder (like ros2 bag info), read back with rosbags.
+"""
+Summarize a rosbag2 folder (like ros2 bag info), read back with rosbags.
 
 Prints the storage, duration, time range and per-topic type, count and offered QoS.
 With --check every message is also decoded, with the types taken from the definitions
@@ -6,14 +7,14 @@ embedded in the bag; a message that does not decode makes the exit status 1.
 """
 from __future__ import annotations
 
-import sys
 from datetime import datetime, timezone
 from pathlib import Path
+import sys
 
-import yaml
 from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.errors import ReaderError
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+import yaml
 
 
 def add_arguments(parser) -> None:
@@ -23,7 +24,7 @@ def add_arguments(parser) -> None:
 
 
 def typestore_from_bag(reader):
-    """A rosbags typestore knowing every type of the bag, from its embedded definitions."""
+    """Return a rosbags typestore knowing every type of the bag, from its embedded definitions."""
     store = get_typestore(Stores.EMPTY)
     types = {}
     for connection in reader.connections:
@@ -59,7 +60,8 @@ def main(args) -> int:
         size = sum(p.stat().st_size for p in Path(args.bag).iterdir() if p.is_file())
         print(f"Files:             {', '.join(files)}")
         print(f"Bag size:          {_size(size)}")
-        print(f"Storage id:        {info['storage_identifier']} (metadata version {info['version']})")
+        print(f"Storage id:        {info['storage_identifier']} "
+              f"(metadata version {info['version']})")
         print(f"ROS Distro:        {reader.ros_distro or 'unknown'}")
         print(f"Duration:          {reader.duration / 1e9:.9f}s")
         if reader.message_count:

@@ -1,4 +1,5 @@
-"""Print the messages of a topic as YAML (like ros2 topic echo).
+"""
+Print the messages of a topic as YAML (like ros2 topic echo).
 
 The type is taken from the graph (the first publisher discovered within --wait seconds)
 unless --type is given. The subscription's QoS matches the publishers: transient_local
@@ -15,9 +16,9 @@ import rclpy
 
 from ..api import cli_node
 from ..discovery import DEFAULT_SPIN_TIME, wait_for_topic_type, wait_until
-from ..interfaces import InterfaceError, get_interface_class
+from ..interfaces import get_interface_class, InterfaceError
 from ..message_data import message_to_yaml
-from ..qos import DURABILITY_CHOICES, RELIABILITY_CHOICES, matching_qos
+from ..qos import DURABILITY_CHOICES, matching_qos, RELIABILITY_CHOICES
 from ..stop_signal import StopSignal
 
 

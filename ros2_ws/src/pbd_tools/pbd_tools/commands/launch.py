@@ -1,4 +1,5 @@
-"""Run a YAML launch file (like ros2 launch), for the subset of the format we use.
+"""
+Run a YAML launch file (like ros2 launch), for the subset of the format we use.
 
     pbd launch PACKAGE FILE.launch.yaml [name:=value ...]
     pbd launch PATH/TO/FILE.launch.yaml [name:=value ...]
@@ -14,13 +15,13 @@ everything is stopped and its exit code is returned.
 """
 from __future__ import annotations
 
+from pathlib import Path
 import shlex
 import sys
-from pathlib import Path
 
 import yaml
 
-from ..api import UsageError, find_launch_file
+from ..api import find_launch_file, UsageError
 from ..launch_file import LaunchFileError, parse_launch_file
 from ..process_group import ProcessGroup
 from ..stop_signal import StopSignal
@@ -82,8 +83,11 @@ def main(args) -> int:
 
 
 def _show_args(path: Path) -> int:
-    """Print the declared ``arg`` entries without resolving anything else (as
-    ``ros2 launch -s`` does, choices appended to the description)."""
+    """
+    Print the declared ``arg`` entries without resolving anything else.
+
+    As ``ros2 launch -s`` does, choices appended to the description.
+    """
     try:
         tree = yaml.safe_load(path.read_text(encoding="utf-8"))
         entries = tree["launch"] if isinstance(tree, dict) else None
@@ -93,7 +97,8 @@ def _show_args(path: Path) -> int:
         print(f"pbd launch: {err}", file=sys.stderr)
         return 2
     print("Arguments (pass arguments as '<name>:=<value>'):")
-    declared = [e["arg"] for e in entries if isinstance(e, dict) and isinstance(e.get("arg"), dict)]
+    declared = [e["arg"] for e in entries
+                if isinstance(e, dict) and isinstance(e.get("arg"), dict)]
     if not declared:
         print("\n  No arguments.")
     for arg in declared:

@@ -1,4 +1,5 @@
-"""List the nodes of the ROS 2 graph (like ros2 node list).
+"""
+List the nodes of the ROS 2 graph (like ros2 node list).
 
 Waits for discovery in a bounded way (see --spin-time), then prints one fully
 qualified node name per line. Hidden nodes (a name part starting with '_', such as the

@@ -1,4 +1,5 @@
-"""Get, set or list a node's parameters (like ros2 param get/set/list).
+"""
+Get, set or list a node's parameters (like ros2 param get/set/list).
 
     pbd param list /pbd/learner
     pbd param get /pbd/learner strategy
@@ -12,10 +13,10 @@ from __future__ import annotations
 
 import sys
 
-import yaml
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 from rclpy.parameter import parameter_value_to_python
+import yaml
 
 from ..api import add_wait_arguments, call_once
 
@@ -29,7 +30,7 @@ def add_arguments(parser) -> None:
 
 
 def parameter_value(text: str):
-    """An rcl_interfaces ParameterValue of a command-line value, read as YAML."""
+    """Return an rcl_interfaces ParameterValue of a command-line value, read as YAML."""
     try:
         value = yaml.safe_load(text)
     except yaml.YAMLError:
@@ -44,7 +45,7 @@ def parameter_value(text: str):
 
 
 def value_text(value) -> str:
-    """The Python value held by a ParameterValue, as text ("" for not set)."""
+    """Return the Python value held by a ParameterValue, as text ("" for not set)."""
     try:
         return repr(parameter_value_to_python(value))
     except RuntimeError:

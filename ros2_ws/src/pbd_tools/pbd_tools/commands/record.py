@@ -1,4 +1,5 @@
-"""Record topics into a rosbag2 folder with MCAP storage (like ros2 bag record).
+"""
+Record topics into a rosbag2 folder with MCAP storage (like ros2 bag record).
 
 With no TOPICS, every topic under /pbd/ is recorded except the world's pictures
 (sensor_msgs/Image; name /pbd/scene_image to record them). Topics are picked up as soon as a
@@ -21,7 +22,8 @@ from ..stop_signal import StopSignal
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("output", metavar="OUTPUT_DIR", help="bag folder to create (must not exist)")
+    parser.add_argument("output", metavar="OUTPUT_DIR",
+                        help="bag folder to create (must not exist)")
     parser.add_argument("topics", nargs="*", metavar="TOPIC",
                         help="topics to record (default: all /pbd/ topics but pictures)")
     parser.add_argument("--duration", type=float, default=None, metavar="SECONDS",

@@ -1,4 +1,5 @@
-"""List the topics of the ROS 2 graph (like ros2 topic list).
+"""
+List the topics of the ROS 2 graph (like ros2 topic list).
 
 Waits for discovery in a bounded way (see --spin-time), then prints one topic per line;
 with -t each is followed by its type(s) in brackets, as ``ros2 topic list -t`` does.
