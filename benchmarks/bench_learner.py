@@ -31,11 +31,12 @@ def bench_loop_update(seeds: int, repeats: int) -> list[dict]:
     from pbd_sim import matching_task as mt
     from pbd_sim.instructors import DeliberateInstructor, RandomInstructor
     from pbd_learner.refinement import IncrementalLearner
+    from pbd_sim.progress import track
 
     rows = []
     for instructor in (RandomInstructor, DeliberateInstructor):
         times = []
-        for seed in range(seeds):
+        for seed in track(range(seeds), seeds, instructor.__name__, unit="seed"):
             rng = np.random.default_rng(seed)
             teacher = instructor(mt.PAPER_TASK, rng)
             records = [mt.demonstration_record(teacher.next_scene(), mt.PAPER_TASK)

@@ -37,6 +37,7 @@ import numpy as np
 from pbd_learner.refinement import IncrementalLearner
 from pbd_sim import matching_task as mt
 from pbd_sim.errors import PlacementErrors
+from pbd_sim.progress import track
 
 # (label, strategy name, parameters); "exact (milp)" is the baseline of "exact (focus)"
 LEARNERS = (
@@ -142,7 +143,9 @@ def main(argv=None) -> int:
         demo_sets = [noisy_demonstrations(d, args.demos, seed, mistakes=args.mistakes)
                      for seed in seeds]
         for label, strategy, params in learners:
-            runs = [time_learner(strategy, params, demos, args.budget) for demos in demo_sets]
+            runs = [time_learner(strategy, params, demos, args.budget)
+                    for demos in track(demo_sets, len(demo_sets), f"{label}, {d} features",
+                                       unit="seed")]
             per_seed[label, d] = [[1000 * t for t in times] for times, _ in runs]
             ms = [t for times in per_seed[label, d] for t in times]
             ok = all(done for times, done in runs if len(times) == args.demos)

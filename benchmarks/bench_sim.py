@@ -24,6 +24,7 @@ import numpy as np
 from pbd_sim import matching_task as mt
 from pbd_sim.instructors import RandomInstructor
 from pbd_sim.execution import execute, plan_execution
+from pbd_sim.progress import track
 from pbd_sim.world import TabletopWorld
 
 
@@ -41,7 +42,7 @@ def main(argv=None) -> int:
     score = lambda b, q: float(rule.matches(b, q))  # noqa: E731  a correct model
     base, pick, full, hand, steps = [], [], [], [], []
     with TabletopWorld() as world:
-        for scene in scenes:
+        for scene in track(scenes, len(scenes), "scenes", unit="scene"):
             world.load_scene(scene)
             t = time.perf_counter()
             for _ in range(1000):

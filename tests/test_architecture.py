@@ -14,14 +14,14 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "ros2_ws" / "src"
 PACKAGES = ("pbd_tools", "pbd_learner", "pbd_sim")
-ROS = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "geometry_msgs", "pbd_msgs",
-       "ament_index_python", "rosidl_parser", "rosbags")
+ROS = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "geometry_msgs", "diagnostic_msgs",
+       "pbd_msgs", "ament_index_python", "rosidl_parser", "rosbags")
 
 # layer: (module prefixes in it, roots it may import besides the standard library and
 # the scientific stack). A module belongs to the first layer whose prefix matches.
 LAYERS = {
     "graph names": (("pbd_tools.graph",), ()),
-    "tools": (("pbd_tools",), ("pbd_tools",) + ROS),
+    "tools": (("pbd_tools",), ("pbd_tools", "argcomplete") + ROS),
     "learner adapters": (("pbd_learner.nodes", "pbd_learner.commands"),
                          ("pbd_learner", "pbd_tools") + ROS),
     "learning core": (("pbd_learner",), ("pbd_learner",)),
@@ -31,7 +31,7 @@ LAYERS = {
     "experiments": (("pbd_sim.experiments",), ("pbd_sim", "pbd_learner", "sklearn",
                                                "cleanlab")),
     "sim library": (("pbd_sim",), ("pbd_sim", "pbd_learner", "pybullet", "pybullet_data",
-                                    "pybullet_utils", "PIL")),
+                                    "pybullet_utils", "PIL", "tqdm")),
 }
 # imports any module may use: the standard library and the scientific stack
 COMMON = set(sys.stdlib_module_names) | {"numpy", "scipy", "yaml", "matplotlib"}

@@ -25,7 +25,7 @@ def test_graph_md_lists_every_topic_and_service_as_graph_py_names_them():
                 f"{t.description} |") in text, t.path
     for s in graph.SERVICES:
         assert f"| `{s.path}` | `{s.type}` | {s.server} | {s.description} |" in text, s.path
-    listed = set(re.findall(r"^\| `(/pbd/[a-z_/]+)` \|", text, flags=re.M))
+    listed = set(re.findall(r"^\| `(/[a-z_/]+)` \|", text, flags=re.M))
     assert listed == {t.path for t in graph.TOPICS} | {s.path for s in graph.SERVICES}
 
 

@@ -169,7 +169,7 @@ def test_compare_suite_mistakes_writes_every_output(tmp_path):
                            "--jobs", "2", "--out", str(out)],
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
-    assert "runs," in done.stderr                        # progress lines
+    assert "runs/s" not in done.stderr and "it/s" not in done.stderr   # no bar off a tty
     data = json.loads((out / "mistakes.json").read_text())
     expected = sum(len([lr for lr in c.learners if lr in learners.split(",")])
                    for c in mx.SUITE) * len(mt.TASKS)

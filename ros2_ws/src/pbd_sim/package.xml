@@ -15,6 +15,8 @@
   <exec_depend>pbd_learner</exec_depend>
   <exec_depend>pbd_tools</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- progress bars of pbd experiment and pbd compare (pbd_sim.progress) -->
+  <exec_depend>python3-tqdm</exec_depend>
   <!-- pybullet has no rosdep key on every platform; it is installed with pip. -->
 
   <test_depend>python3-pytest</test_depend>

@@ -12,6 +12,12 @@
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rosidl_parser</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- pbd_tools.health: the nodes' status on /diagnostics and /pbd/status -->
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>pbd_msgs</exec_depend>
+  <!-- tab completion of the pbd command -->
+  <exec_depend>python3-argcomplete</exec_depend>
   <!-- rosbags (bag files without rosbag2) has no rosdep key; it is installed with pip. -->
 
   <test_depend>python3-pytest</test_depend>

@@ -5,12 +5,14 @@ launch, rosbag2, rosidl_runtime_py), written against the public rclpy API so tha
 work unchanged on a full Jazzy install, and the pieces every node of the graph shares.
 One concept per module:
 
-- :mod:`.cli`                 the ``pbd`` core: the ``pbd.commands`` extension point
+- :mod:`.cli`                 the ``pbd`` core: the ``pbd.commands`` extension point, tab
+                              completion
 - :mod:`.api`                 helpers the commands share
 - :mod:`.commands`            the graph commands (nodes, topics, echo, param, record,
                               bag-info, launch)
 - :mod:`.graph`               the names, types and QoS intent of the graph (no rclpy)
 - :mod:`.qos`                 QoS profiles: the graph's own, and one matching any publisher
+- :mod:`.health`              a node's status, on /diagnostics and /pbd/status
 - :mod:`.discovery`           bounded waits for the DDS graph, node and topic listings
 - :mod:`.interfaces`          type strings ("pbd_msgs/msg/Scene") <-> classes
 - :mod:`.message_data`        messages <-> plain Python data and ``ros2 topic echo`` YAML

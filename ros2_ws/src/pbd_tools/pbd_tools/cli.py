@@ -1,3 +1,4 @@
+# PYTHON_ARGCOMPLETE_OK  (argcomplete's marker: this entry point completes itself)
 """pbd: the command-line tool of the programming-by-demonstration graph (the core).
 
 Commands are plug-ins, in the manner of ros2cli: every package lists command modules in
@@ -11,6 +12,11 @@ pbd_learner and pbd_sim their own). A command module has
 A command is imported only when it is chosen, so command modules import what they need
 at the top, and ``pbd --help`` stays fast: the one-line help of the others is read from
 their source without running it.
+
+Tab completion (argcomplete; docs/cli.md says how to turn it on): the shell runs ``pbd``
+with argcomplete's environment (``_ARGCOMPLETE``, ``COMP_LINE``, ``COMP_POINT``), and
+:func:`complete` answers from a parser with every command as a sub-parser, where only
+the command already typed is imported, for its options.
 """
 from __future__ import annotations
 
@@ -72,9 +78,43 @@ def command_parser(name: str, module) -> argparse.ArgumentParser:
     return parser
 
 
+def completion_parser(commands: dict[str, EntryPoint], line: str) -> argparse.ArgumentParser:
+    """Build the parser tab completion reads for the command ``line`` typed so far.
+
+    Every command is a sub-parser; the one already typed (a second word followed by
+    more) gets its options, the only command imported. A command that cannot be
+    loaded completes no options (``pbd NAME`` says why).
+    """
+    parser = argparse.ArgumentParser(prog="pbd", description=DESCRIPTION)
+    choices = parser.add_subparsers(dest="command", metavar="COMMAND")
+    words = line.split()
+    typed = words[1] if len(words) > 2 or (len(words) == 2 and line[-1:].isspace()) else None
+    for name in sorted(commands):
+        command = choices.add_parser(name)
+        if name == typed:
+            try:
+                commands[name].load().add_arguments(command)
+            except Exception:  # noqa: BLE001  a broken plug-in must not break the shell
+                pass
+    return parser
+
+
+def complete(commands: dict[str, EntryPoint]) -> None:
+    """Answer the shell's tab completion and exit, when argcomplete is asking."""
+    if "_ARGCOMPLETE" not in os.environ:
+        return
+    import argcomplete
+
+    line = os.environ.get("COMP_LINE", "")
+    point = os.environ.get("COMP_POINT", "")
+    line = line[:int(point)] if point.isdigit() else line
+    argcomplete.autocomplete(completion_parser(commands, line))   # exits
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     commands = registered_commands()
+    complete(commands)
     if not argv or argv[0].startswith("-") or argv[0] not in commands:
         # no command chosen (or an unknown one): the overview, or argparse's refusal
         parser = overview_parser(commands)

@@ -6,7 +6,8 @@ any tool can use it. :func:`pbd_tools.qos.profile` turns a :class:`Topic` into a
 ``QoSProfile``.
 
 All nodes run in the namespace ``/pbd`` and use relative names: the learner publishes
-``MODEL.name`` ("model"), which is ``MODEL.path`` ("/pbd/model"). A service that belongs
+``MODEL.name`` ("model"), which is ``MODEL.path`` ("/pbd/model"). The one exception is
+ROS's standard ``/diagnostics``, an absolute name that every node publishes. A service that belongs
 to one node (``~/reset_scene`` of the world) has ``node`` set: the server creates
 ``Service.private_name`` and clients call ``Service.name`` ("world/reset_scene").
 
@@ -38,7 +39,8 @@ class Topic:
 
     @property
     def path(self) -> str:
-        return f"/{NAMESPACE}/{self.name}"
+        """The absolute name: the name itself when it is absolute, else under the namespace."""
+        return self.name if self.name.startswith("/") else f"/{NAMESPACE}/{self.name}"
 
 
 @dataclass(frozen=True)
@@ -88,8 +90,14 @@ JUDGMENTS = Topic("judgments", "pbd_msgs/msg/Judgment", LATCHED, 50, "executor",
                   "the instructor's verdicts on executions")
 PROPOSAL = Topic("proposal", "pbd_msgs/msg/Scene", LATCHED, 1, "proposer",
                  "the scene the robot asks to be shown next (active teaching)")
-STATUS = Topic("status", "pbd_msgs/msg/NodeStatus", LATCHED, 20,
-               "learner, executor, proposer", "what each node accepted or refused, and why")
+STATUS = Topic("status", "pbd_msgs/msg/NodeStatus", LATCHED, 20, "every node",
+               "what each node accepted or refused, and why (mirrored on /diagnostics)")
+# ROS's standard health topic (absolute, as diagnostic_updater and rqt_robot_monitor use
+# it): each node's newest status, again every second, so a monitor that joins late sees
+# every node at once and can tell a silent node from a quiet one.
+DIAGNOSTICS = Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", EVENTS, 10,
+                    "every node", "each node's newest status (OK, WARN, ERROR), "
+                    "again every second")
 
 JUDGE = Service("judge", "pbd_msgs/srv/Judge", "executor",
                 "the instructor's verdict on an execution, once per execution, with "
@@ -107,6 +115,7 @@ OBSERVER_FINISH = Service("observer/finish", "pbd_msgs/srv/FinishDemonstration",
                           "the finish button: publish the demonstration", node="observer")
 
 TOPICS: tuple[Topic, ...] = (SCENE, SCENE_IMAGE, PLACEMENTS, DEMONSTRATIONS, MODEL,
-                             QUESTION, HISTORY, EXECUTIONS, JUDGMENTS, PROPOSAL, STATUS)
+                             QUESTION, HISTORY, EXECUTIONS, JUDGMENTS, PROPOSAL, STATUS,
+                             DIAGNOSTICS)
 SERVICES: tuple[Service, ...] = (JUDGE, ANSWER_QUESTION, RETRACT_DEMONSTRATION, WORLD_RESET,
                                  WORLD_PLACE, OBSERVER_FINISH)

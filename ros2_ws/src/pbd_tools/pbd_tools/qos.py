@@ -17,6 +17,8 @@ subscriber can receive at once.
 """
 from __future__ import annotations
 
+from collections import deque
+import threading
 from typing import Iterable
 
 from .graph import LATCHED, Topic
@@ -74,3 +76,46 @@ def describe_qos(profile) -> str:
     """``reliable, transient_local, depth 1``-style summary of a profile."""
     return (f"{profile.reliability.name.lower()}, {profile.durability.name.lower()}, "
             f"depth {profile.depth}")
+
+
+def subscribe_latched(node, msg_type, topic: Topic, callback, **kwargs) -> list:
+    """Subscribe ``topic`` (a latched one) so that a publisher of any durability is heard.
+
+    Two subscriptions with the same callback: the topic's own (transient_local: the
+    history a late joiner needs) and a volatile one, which is all a default-QoS publisher
+    (``ros2 topic pub``, a plain rclpy publisher) matches; a transient_local subscription
+    refuses such a publisher for incompatible durability. A latched publisher matches
+    both, so ``callback`` gets each of its messages twice and must ignore repeats (the
+    learner, the proposer and the executor de-duplicate by id); a message equal to one
+    of the last ``topic.depth`` delivered is dropped here already, so the second copy of
+    a refused message is not refused (and reported) twice. ``kwargs`` go to
+    ``create_subscription`` (a callback group). Returns both subscriptions.
+    """
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    from rclpy.qos import DurabilityPolicy
+
+    volatile = profile(topic)
+    volatile.durability = DurabilityPolicy.VOLATILE
+    once = _Once(callback, topic.depth)
+    # The latched one does not warn of a volatile publisher ("incompatible durability"):
+    # the volatile one hears it (and still warns of a real mismatch, best effort).
+    quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
+    return [node.create_subscription(msg_type, topic.name, once, profile(topic),
+                                     event_callbacks=quiet, **kwargs),
+            node.create_subscription(msg_type, topic.name, once, volatile, **kwargs)]
+
+
+class _Once:
+    """``callback``, but not again for a message equal to one of the last ``depth``."""
+
+    def __init__(self, callback, depth: int):
+        self.callback = callback
+        self.recent: deque = deque(maxlen=depth)
+        self.lock = threading.Lock()
+
+    def __call__(self, msg) -> None:
+        with self.lock:
+            if any(msg == seen for seen in self.recent):
+                return
+            self.recent.append(msg)
+        self.callback(msg)

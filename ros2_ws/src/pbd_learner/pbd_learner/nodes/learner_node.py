@@ -1,7 +1,8 @@
 """The learner node: incremental feature set refinement on every demonstration.
 
 A thin adapter over :class:`pbd_learner.session.LearningSession`. Subscribes
-``demonstrations`` (latched history, so a restarted learner is re-sent what it missed),
+``demonstrations`` (latched history, so a restarted learner is re-sent what it missed;
+and volatile too, so a default-QoS publisher such as ``ros2 topic pub`` is heard),
 stores each accepted demonstration in SQLite before publishing, and publishes the
 promising subset, its decision tree and the suspected placements on ``model``
 (latched), the open question on ``question``, and the stored demonstrations on
@@ -52,12 +53,13 @@ import sys
 from rclpy.node import Node
 from std_msgs.msg import Header
 
-from pbd_msgs.msg import (Demonstration, DemonstrationHistory, NodeStatus,
-                          Question as QuestionMsg, TaskModel)
+from pbd_msgs.msg import (Demonstration, DemonstrationHistory, Question as QuestionMsg,
+                          TaskModel)
 from pbd_msgs.srv import AnswerQuestion, RetractDemonstration
 from pbd_tools import graph
+from pbd_tools.health import ERROR, Health, OK, WARN
 from pbd_tools.parameters import Param, declare_parameters
-from pbd_tools.qos import profile
+from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.spin import spin_node
 
 from ..dataset import DatasetError
@@ -89,9 +91,9 @@ class LearnerNode(Node):
                                                   profile(graph.QUESTION))
         self.history_pub = self.create_publisher(DemonstrationHistory, graph.HISTORY.name,
                                                  profile(graph.HISTORY))
-        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name, profile(graph.STATUS))
+        self.health = Health(self)
         p = declare_parameters(self, PARAMETERS, on_change=self._on_parameters,
-                               report=lambda text: self._report(NodeStatus.ERROR, "", text))
+                               report=lambda text: self.health.report(ERROR, "", text))
         self.published_question: QuestionMsg | None = None
         self.revision = 0
 
@@ -101,12 +103,11 @@ class LearnerNode(Node):
         self.session = LearningSession(self.store, p["strategy"], self._policy())
         self._publish()     # the restored model (if any), its question (or none), the history
         if self.session.update is not None:
-            self._report(NodeStatus.OK, self.session.last_demonstration_id,
-                         f"restored {len(self.store)} demonstrations: subset "
-                         f"{list(self.session.update.subset)}")
+            self.health.report(OK, self.session.last_demonstration_id,
+                               f"restored {len(self.store)} demonstrations: subset "
+                               f"{list(self.session.update.subset)}")
 
-        self.create_subscription(Demonstration, graph.DEMONSTRATIONS.name, self._on_demonstration,
-                                 profile(graph.DEMONSTRATIONS))
+        subscribe_latched(self, Demonstration, graph.DEMONSTRATIONS, self._on_demonstration)
         self.create_service(AnswerQuestion, graph.ANSWER_QUESTION.name, self._on_answer)
         self.create_service(RetractDemonstration, graph.RETRACT_DEMONSTRATION.name,
                             self._on_retract)
@@ -130,17 +131,18 @@ class LearnerNode(Node):
                                                     instructor=msg.instructor,
                                                     scene_id=msg.scene_id)
         except DatasetError as err:
-            self._report(NodeStatus.ERROR, demo_id,
-                         f"demonstration {demo_id or '(no id)'} rejected: {err}")
+            self.health.report(ERROR, demo_id,
+                               f"demonstration {demo_id or '(no id)'} rejected: {err}")
             return
         if update is None:
             self.get_logger().debug(f"demonstration {demo_id} already learnt")
             return
         self._publish()
         test = "-" if update.test_accuracy is None else f"{update.test_accuracy:.2f}"
-        self._report(NodeStatus.OK, demo_id,
-                     f"demonstration {update.demonstration}: subset {list(update.subset)}, "
-                     f"train {update.train_accuracy:.2f}, test {test}")
+        self.health.report(OK, demo_id,
+                           f"demonstration {update.demonstration}: subset "
+                           f"{list(update.subset)}, train {update.train_accuracy:.2f}, "
+                           f"test {test}")
 
     def _publish(self) -> None:
         """Publish the session's model carrying its open question (published first on
@@ -180,11 +182,11 @@ class LearnerNode(Node):
             _, response.message = self.session.answer(request.question_id, request.answer)
         except (QuestionError, ValueError) as err:
             response.accepted, response.message = False, str(err)
-            self._report(NodeStatus.WARN, request.question_id, f"answer refused: {err}")
+            self.health.report(WARN, request.question_id, f"answer refused: {err}")
             return response
         self._publish()   # the next revision, with the next question or none
         response.accepted = True
-        self._report(NodeStatus.OK, request.question_id, response.message)
+        self.health.report(OK, request.question_id, response.message)
         return response
 
     def _on_retract(self, request, response):
@@ -193,12 +195,12 @@ class LearnerNode(Node):
                 request.demonstration_id, request.block_id, restore=request.restore)
         except RetractionError as err:
             response.accepted, response.message = False, str(err)
-            self._report(NodeStatus.WARN, request.demonstration_id, f"refused: {err}")
+            self.health.report(WARN, request.demonstration_id, f"refused: {err}")
             return response
         if changed:
             self._publish()   # the model relearnt without (or with) it, and the history
         response.accepted = True
-        self._report(NodeStatus.OK, request.demonstration_id, response.message)
+        self.health.report(OK, request.demonstration_id, response.message)
         return response
 
     # --------------------------------------------------------------- parameters
@@ -209,25 +211,12 @@ class LearnerNode(Node):
             strategy = self.get_parameter("strategy").value
             self.session.rebuild(strategy)
             self._publish()
-            self._report(NodeStatus.OK, "", f"strategy set to '{strategy}'")
+            self.health.report(OK, "", f"strategy set to '{strategy}'")
         if names & {"ask_features", "ask_suspects", "max_questions"}:
             # A question opened or withdrawn is a new model revision (the model says
             # whether a question is open), so the executor acts on a withdrawn one at once.
             if self.session.set_policy(self._policy()):
                 self._publish()
-
-    def _report(self, level: int, subject: str, message: str) -> None:
-        # One call site per severity: rclpy refuses a call site whose severity changes.
-        if level == NodeStatus.ERROR:
-            self.get_logger().error(message)
-        elif level == NodeStatus.WARN:
-            self.get_logger().warning(message)
-        else:
-            self.get_logger().info(message)
-        self.status_pub.publish(NodeStatus(
-            header=Header(stamp=self.get_clock().now().to_msg()),
-            node=self.get_fully_qualified_name(), level=level, subject=subject,
-            message=message))
 
     def close(self) -> None:
         self.store.close()

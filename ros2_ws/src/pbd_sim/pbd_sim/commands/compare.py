@@ -28,7 +28,7 @@ import sys
 import time
 from pathlib import Path
 
-from .. import matching_task as mt
+from .. import matching_task as mt, progress
 from ..experiments import beyond, mistakes
 
 ERROR_OPTIONS = ("mistakes", "mistake_rate", "misread_rate")
@@ -79,18 +79,6 @@ def _learners(args, known: tuple[str, ...]) -> tuple[str, ...]:
                  for s in item.split(",") if s)
 
 
-def _progress(t0: float):
-    """A progress callback: a line every 100 runs or minute, and at the end."""
-    last = [t0]
-
-    def progress(done, total):
-        now = time.perf_counter()
-        if done == total or done % 100 == 0 or now - last[0] >= 60:
-            last[0] = now
-            print(f"  {done}/{total} runs, {now - t0:.0f} s", file=sys.stderr, flush=True)
-    return progress
-
-
 def main(args: argparse.Namespace) -> int:
     errors = [n for n in ERROR_OPTIONS if getattr(args, n) is not None]
     if args.suite is not None and errors:
@@ -123,7 +111,7 @@ def _beyond(args: argparse.Namespace) -> int:
     runs = beyond.run_all(args.seeds, tasks=tasks, n_demos=args.demos,
                           n_active=args.active_demos, pool=args.pool,
                           questions=args.questions, learners=learners,
-                          processes=max(1, args.jobs), progress=_progress(t0))
+                          processes=max(1, args.jobs), progress=progress.callback("beyond"))
     config = {"command": command, "seeds": args.seeds, "tasks": list(tasks),
               "demos": args.demos, "active_demos": args.active_demos, "pool": args.pool,
               "questions": args.questions, "learners": list(learners),
@@ -192,7 +180,8 @@ def _mistakes(args: argparse.Namespace) -> int:
     tasks = tuple(mt.TASKS)
     t0 = time.perf_counter()
     runs = mistakes.run_all(conditions, args.seeds, tasks=tasks, questions=args.questions,
-                            processes=max(1, args.jobs), progress=_progress(t0))
+                            processes=max(1, args.jobs),
+                            progress=progress.callback("mistakes"))
     config = {"command": command, "seeds": args.seeds, "tasks": list(tasks),
               "conditions": [dataclasses.asdict(c) | {"describe": c.describe()}
                              for c in conditions],

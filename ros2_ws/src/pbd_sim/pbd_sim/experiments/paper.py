@@ -41,6 +41,7 @@ from pbd_learner.refinement import IncrementalLearner
 
 from .. import matching_task as mt
 from ..instructors import DeliberateInstructor, RandomInstructor
+from ..progress import track
 
 __all__ = ["ExperimentConfig", "FIG4_FEATURES", "fig4", "fig5", "table2", "learning_trace"]
 
@@ -75,12 +76,14 @@ class ExperimentConfig:
         return d
 
 
-def _map(fn: Callable, items: Sequence, jobs: int) -> list:
-    """``[fn(x) for x in items]``, in parallel processes when ``jobs > 1`` (order kept)."""
+def _map(fn: Callable, items: Sequence, jobs: int, desc: str) -> list:
+    """``[fn(x) for x in items]``, in parallel processes when ``jobs > 1`` (order kept),
+    counted on a progress bar named ``desc`` (on a terminal only)."""
     if jobs <= 1 or len(items) <= 1:
-        return [fn(x) for x in items]
+        return list(track(map(fn, items), len(items), desc, unit="seed"))
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(fn, items, chunksize=max(1, len(items) // (4 * jobs))))
+        done = pool.map(fn, items, chunksize=max(1, len(items) // (4 * jobs)))
+        return list(track(done, len(items), desc, unit="seed"))
 
 
 # --------------------------------------------------------------------------- helpers
@@ -155,7 +158,7 @@ def _all_subsets(features: Sequence[str]) -> list[tuple[str, ...]]:
 
 def fig4(config: ExperimentConfig) -> dict:
     """Training and testing accuracy of every subset of the 8 features, per subset size."""
-    per_seed = _map(_fig4_seed, [(config, s) for s in range(config.seeds)], config.jobs)
+    per_seed = _map(_fig4_seed, [(config, s) for s in range(config.seeds)], config.jobs, "fig4")
     subsets = _all_subsets(FIG4_FEATURES)
     sizes = np.array([len(s) for s in subsets])
     train = np.array([p["train"] for p in per_seed])     # (seeds, 255)
@@ -208,7 +211,7 @@ def _fig5_seed(args: tuple[ExperimentConfig, int]) -> dict:
 
 def fig5(config: ExperimentConfig) -> dict:
     """Testing accuracy per demonstration for the five tasks (random instructor)."""
-    per_seed = _map(_fig5_seed, [(config, s) for s in range(config.seeds)], config.jobs)
+    per_seed = _map(_fig5_seed, [(config, s) for s in range(config.seeds)], config.jobs, "fig5")
     runs = []
     for key in per_seed[0]:
         strategy, kind = key.split("|")
@@ -273,7 +276,8 @@ def _table2_seed(args: tuple[ExperimentConfig, int]) -> dict:
 
 def table2(config: ExperimentConfig) -> dict:
     """Random against deliberate instructor on task1: demonstrations needed, sets found."""
-    per_seed = _map(_table2_seed, [(config, s) for s in range(config.seeds)], config.jobs)
+    per_seed = _map(_table2_seed, [(config, s) for s in range(config.seeds)], config.jobs,
+                    "table2")
     truth = sorted(mt.PAPER_TASK.relevant_features)
     rows = []
     for key in per_seed[0]:

@@ -38,6 +38,7 @@ from pbd_msgs.msg import (Correction, DemonstrationHistory, ExecutionReport, Jud
 from pbd_msgs.srv import (AnswerQuestion, FinishDemonstration, Judge, PlaceBlock,
                           ResetScene, RetractDemonstration)
 from pbd_tools import graph
+from pbd_tools.health import Health
 from pbd_tools.parameters import Param, declare_parameters
 from pbd_tools.protocol import ProtocolError, call
 from pbd_tools.qos import profile
@@ -217,6 +218,7 @@ class ConsoleNode(Node):
         for msg_type, topic, callback in subs:
             self.create_subscription(msg_type, topic.name, callback, profile(topic),
                                      callback_group=group)
+        self.health = Health(self)
         self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
         self.thread.start()
         self.get_logger().info(f"teaching console at {self.server.url}")

@@ -6,7 +6,9 @@ decides a place for every block from the model's decision tree (the rule of
 has the arm carry each block through the world's ``place_block`` service, and publishes
 an ``ExecutionReport`` (latched). It serves ``judge`` (``/pbd/judge``): the instructor's
 verdict for an execution id, accepted once per execution and republished on
-``judgments``; an unknown or already judged id is refused with the reason. A wrong
+``judgments``; an unknown or already judged id is refused with the reason. A verdict
+published on ``judgments`` by someone else (``ros2 topic pub``, latched or default QoS)
+is taken the same way, once per execution id; a refusal of one is reported. A wrong
 verdict may carry *corrections*, where misplaced blocks belong (``pbd judge exec-3 --wrong
 --correct b2=p1``, or dragging the block in the console): each names a block and a place
 of that execution's scene other than the robot's choice, and they are published on
@@ -47,12 +49,13 @@ from std_msgs.msg import Header
 from pbd_learner.id3 import DecisionTree
 from pbd_learner.wording import count
 from pbd_msgs.msg import (Demonstration, ExecutedPlacement, ExecutionReport, Instance, Judgment,
-                          NodeStatus, Placement, TaskModel)
+                          Placement, TaskModel)
 from pbd_msgs.srv import Judge, PlaceBlock, ResetScene
 from pbd_tools import graph
+from pbd_tools.health import ERROR, Health, OK, WARN
 from pbd_tools.parameters import Param, declare_parameters
 from pbd_tools.protocol import ProtocolError, call
-from pbd_tools.qos import profile
+from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.spin import spin_node
 
 from ..execution import plan_execution
@@ -94,8 +97,9 @@ class ExecutorNode(Node):
                                                   profile(graph.JUDGMENTS))
         self.correction_pub = self.create_publisher(Demonstration, graph.DEMONSTRATIONS.name,
                                                     profile(graph.DEMONSTRATIONS))
-        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name, profile(graph.STATUS))
+        self.health = Health(self)
         self.create_service(Judge, graph.JUDGE.name, self._judge, callback_group=group)
+        subscribe_latched(self, Judgment, graph.JUDGMENTS, self._on_judgment, callback_group=group)
         self.create_subscription(TaskModel, graph.MODEL.name, self._on_model, profile(graph.MODEL),
                                  callback_group=group)
         self.lock = threading.Lock()
@@ -129,11 +133,8 @@ class ExecutorNode(Node):
             try:
                 self._execute(model)
             except (ProtocolError, ValueError) as err:
-                self.get_logger().error(f"execution of model {model.revision} failed: {err}")
-                self.status_pub.publish(NodeStatus(
-                    header=Header(stamp=self.get_clock().now().to_msg()),
-                    node=self.get_fully_qualified_name(), level=NodeStatus.ERROR,
-                    subject=str(model.revision), message=str(err)))
+                self.health.report(ERROR, str(model.revision),
+                                   f"execution of model {model.revision} failed: {err}")
 
     def _execute(self, model: TaskModel) -> None:
         timeout = self.p["step_timeout"]
@@ -197,8 +198,24 @@ class ExecutorNode(Node):
                             f"{'correct' if request.correct else 'wrong'}"
                             + (f"; {count(len(request.corrections), 'correction')} sent as "
                                f"{correction.demonstration_id}" if correction else ""))
-        self.get_logger().info(response.message + (f": {request.comment}" if request.comment else ""))
+        self.health.report(OK, request.execution_id,
+                           response.message + (f": {request.comment}" if request.comment else ""))
         return response
+
+    def _on_judgment(self, msg: Judgment) -> None:
+        """Take a verdict published on ``judgments`` as ``judge`` takes one.
+
+        Someone else's (``ros2 topic pub``, any QoS); the executor's own verdicts come
+        back here too and are skipped.
+        """
+        with self.lock:
+            if self.executions.get(msg.execution_id) == msg:
+                return   # the verdict this node published
+        request = Judge.Request(execution_id=msg.execution_id, correct=msg.correct,
+                                comment=msg.comment, corrections=list(msg.corrections))
+        response = self._judge(request, Judge.Response())
+        if not response.accepted:
+            self.health.report(WARN, msg.execution_id, f"judgment refused: {response.message}")
 
     def _refusal(self, request) -> str:
         """Why a judgment is refused ("" when it is accepted)."""

@@ -65,6 +65,7 @@ from pbd_msgs.msg import (Correction, ExecutionReport, Placement, Question as Qu
                           Scene as SceneMsg, TaskModel)
 from pbd_msgs.srv import AnswerQuestion, FinishDemonstration, Judge, PlaceBlock, ResetScene
 from pbd_tools import graph
+from pbd_tools.health import ERROR, Health
 from pbd_tools.parameters import Param, declare_parameters
 from pbd_tools.protocol import Latest, ProtocolError, call
 from pbd_tools.qos import profile
@@ -141,6 +142,7 @@ class InstructorNode(Node):
             self.create_subscription(msg_type, topic.name, callback, profile(topic),
                                      callback_group=group)
         self.exit_code: int | None = None
+        self.health = Health(self)
 
     def _on_scene(self, msg: SceneMsg) -> None:
         with self._scene_cond:
@@ -315,7 +317,7 @@ def teach(node: InstructorNode) -> int:
     try:
         return node.teach()
     except ProtocolError as err:
-        node.get_logger().error(str(err))
+        node.health.report(ERROR, "", str(err))
         return 3
 
 

@@ -14,7 +14,8 @@ misread_rate : float, default 0.0
     camera-based observer's noise, :func:`pbd_sim.errors.misread`); 0 reads the scene as
     the world has it.
 seed : int, default 0
-    Seeds the misreadings (with the scene id: the same scene is misread the same way).
+    Seeds the misreadings (with the scene id, less the world's run token: the same scene
+    is misread the same way in every run).
 """
 from __future__ import annotations
 
@@ -28,12 +29,14 @@ from std_msgs.msg import Header
 from pbd_msgs.msg import Demonstration, Instance, Placement, Scene as SceneMsg
 from pbd_msgs.srv import FinishDemonstration
 from pbd_tools import graph
+from pbd_tools.health import Health, OK
 from pbd_tools.parameters import Param, declare_parameters
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
 from ..errors import misread
 from ..matching_task import FEATURE_NAMES, instances
+from ..scene_ids import stable_scene_id
 from .scene_msgs import received_scene
 
 PARAMETERS = (
@@ -65,6 +68,7 @@ class ObserverNode(Node):
         self.create_subscription(Placement, graph.PLACEMENTS.name, self._on_placement,
                                  profile(graph.PLACEMENTS))
         self.create_service(FinishDemonstration, graph.OBSERVER_FINISH.private_name, self._finish)
+        self.health = Health(self)
 
     def _on_scene(self, msg: SceneMsg) -> None:
         scene = received_scene(msg, self.get_logger())
@@ -118,8 +122,8 @@ class ObserverNode(Node):
             response.success = False
             response.message = f"place every block before finishing; not placed: {', '.join(missing)}"
             return response
-        seen = misread(self.scene, np.random.default_rng([self.p["seed"],
-                                                          zlib.crc32(scene_id.encode())]),
+        stable = zlib.crc32(stable_scene_id(scene_id).encode())   # the same in every run
+        seen = misread(self.scene, np.random.default_rng([self.p["seed"], stable]),
                        self.p["misread_rate"])
         msg = Demonstration(
             header=Header(stamp=self.get_clock().now().to_msg()),
@@ -132,7 +136,7 @@ class ObserverNode(Node):
         response.success, response.demonstration_id = True, msg.demonstration_id
         response.message = (f"demonstration {msg.demonstration_id}: {len(msg.instances)} "
                             f"instances from {len(self.assignment)} placements")
-        self.get_logger().info(response.message)
+        self.health.report(OK, msg.demonstration_id, response.message)
         return response
 
 

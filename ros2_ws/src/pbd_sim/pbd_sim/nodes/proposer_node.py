@@ -30,10 +30,11 @@ from std_msgs.msg import Header
 
 from pbd_learner.dataset import Dataset, DatasetError
 from pbd_learner.nodes.conversions import demonstration_arrays
-from pbd_msgs.msg import Demonstration, NodeStatus, Scene as SceneMsg, TaskModel
+from pbd_msgs.msg import Demonstration, Scene as SceneMsg, TaskModel
 from pbd_tools import graph
+from pbd_tools.health import Health, OK
 from pbd_tools.parameters import Param, declare_parameters
-from pbd_tools.qos import profile
+from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.spin import spin_node
 
 from ..active_teaching import propose_scene
@@ -66,9 +67,8 @@ class ProposerNode(Node):
         self.waiting_model: TaskModel | None = None
         self.proposal_pub = self.create_publisher(SceneMsg, graph.PROPOSAL.name,
                                                   profile(graph.PROPOSAL))
-        self.status_pub = self.create_publisher(NodeStatus, graph.STATUS.name, profile(graph.STATUS))
-        self.create_subscription(Demonstration, graph.DEMONSTRATIONS.name, self._on_demonstration,
-                                 profile(graph.DEMONSTRATIONS))
+        self.health = Health(self)
+        subscribe_latched(self, Demonstration, graph.DEMONSTRATIONS, self._on_demonstration)
         self.create_subscription(TaskModel, graph.MODEL.name, self._on_model, profile(graph.MODEL))
 
     def _on_demonstration(self, msg: Demonstration) -> None:
@@ -110,9 +110,7 @@ class ProposerNode(Node):
                 f"{survivors:.2f} of {len(candidates)} candidate subsets left"
                 if len(candidates) > 1 else
                 f"proposal after {demo_id}: any scene (one candidate subset)")
-        self.get_logger().info(text)
-        self.status_pub.publish(NodeStatus(header=msg.header, node=self.get_fully_qualified_name(),
-                                           level=NodeStatus.OK, subject=demo_id, message=text))
+        self.health.report(OK, demo_id, text)
 
 
 def main(args=None) -> int:

@@ -1,6 +1,7 @@
 """The world node: owns the pybullet tabletop and carries out placements.
 
-Services ``~/reset_scene`` (sample a scene from a seed, or load a given one) and
+Services ``~/reset_scene`` (sample a scene from a seed, under a new id every time:
+:mod:`pbd_sim.scene_ids`; or load a given one, which keeps its id) and
 ``~/place_block`` (move a block onto a place, by hand or with the arm). Publishes the
 scene on ``scene`` (latched) and every placement attempt on ``placements``, and a
 top-view picture of the table on ``scene_image`` (latched ``sensor_msgs/Image``, rgb8)
@@ -30,11 +31,13 @@ from std_msgs.msg import Header
 from pbd_msgs.msg import Placement, Scene as SceneMsg
 from pbd_msgs.srv import PlaceBlock, ResetScene
 from pbd_tools import graph
+from pbd_tools.health import ERROR, Health
 from pbd_tools.parameters import Param, declare_parameters
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
 from ..matching_task import TASKS, scene_from_seed
+from ..scene_ids import SceneIds
 from ..world import TabletopWorld
 from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
 
@@ -57,6 +60,7 @@ class WorldNode(Node):
         self.rule = TASKS[self.p["task"]]
         self.world = TabletopWorld(gui=self.p["gui"])
         self._last_placement = Placement()
+        self.scene_ids = SceneIds()   # a new id for every seeded reset
         self.world.add_listener(self._on_placement)
         self.scene_pub = self.create_publisher(SceneMsg, graph.SCENE.name, profile(graph.SCENE))
         self.placement_pub = self.create_publisher(Placement, graph.PLACEMENTS.name,
@@ -67,6 +71,7 @@ class WorldNode(Node):
             event_callbacks=PublisherEventCallbacks(matched=self._on_image_matched))
         self.create_service(ResetScene, graph.WORLD_RESET.private_name, self._reset)
         self.create_service(PlaceBlock, graph.WORLD_PLACE.private_name, self._place)
+        self.health = Health(self, hardware_id="pybullet tabletop")
         self.get_logger().info(f"tabletop ready (scenes for {self.rule.name})")
 
     def _scene_msg(self) -> SceneMsg:
@@ -83,11 +88,11 @@ class WorldNode(Node):
                 scene = scene_from_msg(request.scene)
             else:
                 scene = scene_from_seed(self.rule, int(request.seed),
-                                        scene_id=f"scene-seed{request.seed}")
+                                        scene_id=self.scene_ids.fresh(request.seed))
             self.world.load_scene(scene)
         except (ValueError, KeyError) as err:
             response.success, response.message = False, f"scene refused: {err}"
-            self.get_logger().error(response.message)
+            self.health.report(ERROR, request.scene.scene_id, response.message)
             return response
         response.scene = self._scene_msg()
         self.scene_pub.publish(response.scene)

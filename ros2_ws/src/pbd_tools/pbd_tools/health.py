@@ -1,0 +1,97 @@
+"""A node's health, reported the standard way (``/diagnostics``) and on ``/pbd/status``.
+
+Every node of the graph makes one :class:`Health` and reports through it what it
+accepted or refused::
+
+    self.health = Health(self)
+    self.health.report(OK, demo_id, "demonstration 3: subset [...]")
+
+Each report is logged (at the matching severity), published once on ``status``
+(``pbd_msgs/NodeStatus``, latched: the graph's own tools and tests read it) and as a
+``diagnostic_msgs/DiagnosticArray`` on ``/diagnostics``, the topic standard ROS tools
+(``ros2 topic echo /diagnostics``, the diagnostic aggregator, rqt_robot_monitor) read.
+The newest status is sent on ``/diagnostics`` again every ``period`` seconds, as
+diagnostic_updater does, so a monitor that starts late sees every node at once, and a
+node that stopped reporting shows as stale there. A node that has reported nothing yet
+is OK, "running".
+
+One ``DiagnosticStatus`` per node: ``name`` is the node's fully qualified name
+(``/pbd/learner``, the same as ``NodeStatus.node``), ``hardware_id`` what the node runs
+on (the host, or what it simulates), ``level`` and ``message`` those of the report, and
+``values`` the id the report is about (``subject``: a demonstration, question,
+execution ...) and how many reports the node has made.
+"""
+from __future__ import annotations
+
+import socket
+import threading
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from std_msgs.msg import Header
+
+from pbd_msgs.msg import NodeStatus
+
+from . import graph
+from .qos import profile
+
+OK, WARN, ERROR = NodeStatus.OK, NodeStatus.WARN, NodeStatus.ERROR
+# NodeStatus and DiagnosticStatus use the same numbers for the same levels.
+assert (OK, WARN, ERROR) == tuple(ord(level) for level in (
+    DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR))
+
+
+class Health:
+    """The health of ``node``: its newest report, on ``/diagnostics`` and ``status``."""
+
+    def __init__(self, node, hardware_id: str = "", period: float = 1.0):
+        """Create both publishers and the timer; publish "running" (OK) at once.
+
+        ``hardware_id`` defaults to the host name (the nodes are software on this machine).
+        """
+        self.node = node
+        self.hardware_id = hardware_id or socket.gethostname()
+        self.status_pub = node.create_publisher(NodeStatus, graph.STATUS.name,
+                                                profile(graph.STATUS))
+        self.diagnostics_pub = node.create_publisher(DiagnosticArray, graph.DIAGNOSTICS.name,
+                                                     profile(graph.DIAGNOSTICS))
+        self._lock = threading.Lock()
+        self._newest = (OK, "", "running")
+        self._reports = 0
+        self.timer = node.create_timer(period, self.publish_diagnostics)
+        self.publish_diagnostics()
+
+    def report(self, level: int, subject: str, message: str) -> None:
+        """Log ``message`` and publish it as the node's status, about ``subject``."""
+        log = self.node.get_logger()
+        # One call site per severity: rclpy refuses a call site whose severity changes.
+        if level == ERROR:
+            log.error(message)
+        elif level == WARN:
+            log.warning(message)
+        else:
+            log.info(message)
+        with self._lock:
+            self._newest = (level, subject, message)
+            self._reports += 1
+        self.status_pub.publish(NodeStatus(
+            header=self._header(), node=self.node.get_fully_qualified_name(), level=level,
+            subject=subject, message=message))
+        self.publish_diagnostics()
+
+    def diagnostic_status(self) -> DiagnosticStatus:
+        """Return the node's newest status as a ``DiagnosticStatus``."""
+        with self._lock:
+            (level, subject, message), reports = self._newest, self._reports
+        return DiagnosticStatus(
+            level=bytes([level]), name=self.node.get_fully_qualified_name(), message=message,
+            hardware_id=self.hardware_id,
+            values=[KeyValue(key="subject", value=subject),
+                    KeyValue(key="reports", value=str(reports))])
+
+    def publish_diagnostics(self) -> None:
+        """Publish the newest status on ``/diagnostics`` (the timer calls this too)."""
+        self.diagnostics_pub.publish(DiagnosticArray(header=self._header(),
+                                                     status=[self.diagnostic_status()]))
+
+    def _header(self) -> Header:
+        return Header(stamp=self.node.get_clock().now().to_msg())
