@@ -40,6 +40,7 @@ from pbd_msgs.msg import (Correction, DemonstrationHistory, ExecutionReport, Jud
 from pbd_msgs.srv import (AnswerQuestion, FinishDemonstration, Judge, PlaceBlock, ResetScene,
                           RetractDemonstration)
 from pbd_tools import graph
+from pbd_tools.health import Health
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, ProtocolError
 from pbd_tools.qos import profile
@@ -218,6 +219,7 @@ class ConsoleNode(Node):
         for msg_type, topic, callback in subs:
             self.create_subscription(msg_type, topic.name, callback, profile(topic),
                                      callback_group=group)
+        self.health = Health(self)
         self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
         self.thread.start()
         self.get_logger().info(f"teaching console at {self.server.url}")
