@@ -1,4 +1,5 @@
-"""Progress bars for the long runs: experiments, comparisons and benchmarks.
+"""
+Progress bars for the long runs: experiments, comparisons and benchmarks.
 
 One tqdm bar on stderr, shown only while stderr is a terminal (tqdm's ``disable=None``):
 a person watching ``pbd experiment table2`` sees how far it is and how long is left, and
@@ -32,7 +33,8 @@ def track(items: Iterable[T], total: int | None = None, desc: str = "",
 
 
 def callback(desc: str = "", unit: str = "run") -> Callable[[int, int], None]:
-    """Return a callback for ``beyond.map_jobs`` that draws a :func:`bar`.
+    """
+    Return a callback for ``beyond.map_jobs`` that draws a :func:`bar`.
 
     The callback takes ``(done, total)``; the bar is made on its first call (when the
     total is known) and closed at ``done == total``.

@@ -1,4 +1,5 @@
-"""Scene ids: a new one for every seeded reset of the world, saying the seed.
+"""
+Scene ids: a new one for every seeded reset of the world, saying the seed.
 
 The world names the scene it samples from seed 5 ``scene-seed5-k3x9f2-1``: the seed, a
 token of this world process (six random base-36 characters, drawn once when it starts)

@@ -81,7 +81,8 @@ def command_parser(name: str, module) -> argparse.ArgumentParser:
 
 
 def completion_parser(commands: dict[str, EntryPoint], line: str) -> argparse.ArgumentParser:
-    """Build the parser tab completion reads for the command ``line`` typed so far.
+    """
+    Build the parser tab completion reads for the command ``line`` typed so far.
 
     Every command is a sub-parser; the one already typed (a second word followed by
     more) gets its options, the only command imported. A command that cannot be

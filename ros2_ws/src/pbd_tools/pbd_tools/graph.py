@@ -40,7 +40,7 @@ class Topic:
 
     @property
     def path(self) -> str:
-        """The absolute name: the name itself when it is absolute, else under the namespace."""
+        """Return the absolute name: the name itself when absolute, else under the namespace."""
         return self.name if self.name.startswith("/") else f"/{NAMESPACE}/{self.name}"
 
 

@@ -1,4 +1,5 @@
-"""A node's health, reported the standard way (``/diagnostics``) and on ``/pbd/status``.
+"""
+A node's health, reported the standard way (``/diagnostics``) and on ``/pbd/status``.
 
 Every node of the graph makes one :class:`Health` and reports through it what it
 accepted or refused::
@@ -44,7 +45,8 @@ class Health:
     """The health of ``node``: its newest report, on ``/diagnostics`` and ``status``."""
 
     def __init__(self, node, hardware_id: str = "", period: float = 1.0):
-        """Create both publishers and the timer; publish "running" (OK) at once.
+        """
+        Create both publishers and the timer; publish "running" (OK) at once.
 
         ``hardware_id`` defaults to the host name (the nodes are software on this machine).
         """

@@ -86,7 +86,8 @@ def describe_qos(profile) -> str:
 
 
 def subscribe_latched(node, msg_type, topic: Topic, callback, **kwargs) -> list:
-    """Subscribe ``topic`` (a latched one) so that a publisher of any durability is heard.
+    """
+    Subscribe ``topic`` (a latched one) so that a publisher of any durability is heard.
 
     Two subscriptions with the same callback: the topic's own (transient_local: the
     history a late joiner needs) and a volatile one, which is all a default-QoS publisher

@@ -205,7 +205,8 @@ class ExecutorNode(Node):
         return response
 
     def _on_judgment(self, msg: Judgment) -> None:
-        """Take a verdict published on ``judgments`` as ``judge`` takes one.
+        """
+        Take a verdict published on ``judgments`` as ``judge`` takes one.
 
         Someone else's (``ros2 topic pub``, any QoS); the executor's own verdicts come
         back here too and are skipped.
