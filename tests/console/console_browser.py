@@ -26,10 +26,14 @@ CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
                   "--disable-component-update", "--disable-sync")
 
 
-def launch_command(database: Path, *, seed: int = 1, strategy: str = "exact") -> list[str]:
-    """``pbd launch`` of the console graph on a free port, the robot moving blocks by hand."""
-    return [str(PBD), "launch", "pbd_sim", "console.launch.yaml", "port:=0", "use_arm:=false",
-            f"seed:={seed}", f"strategy:={strategy}", f"database:={database}", "fresh_start:=true"]
+def launch_command(database: Path, *, seed: int = 1, strategy: str = "exact",
+                   use_arm: bool = False, speed: float = 0.0) -> list[str]:
+    """``pbd launch`` of the console graph on a free port, the robot moving blocks by hand
+    (``use_arm``: with the arm; ``speed``: the world's physics at that multiple of real
+    time, 0 as fast as it can)."""
+    return [str(PBD), "launch", "pbd_sim", "console.launch.yaml", "port:=0",
+            f"use_arm:={str(use_arm).lower()}", f"speed:={speed}", f"seed:={seed}",
+            f"strategy:={strategy}", f"database:={database}", "fresh_start:=true"]
 
 
 # The mistake scenario (test_console_mistakes.py says why): the console's scenes from

@@ -18,15 +18,16 @@ NODE_MODULES = {"learner": "pbd_learner.nodes.learner_node", "world": "pbd_sim.n
                 "proposer": "pbd_sim.nodes.proposer_node", "console": "pbd_sim.nodes.console_node"}
 
 
-def test_graph_md_lists_every_topic_and_service_as_graph_py_names_them():
+def test_graph_md_lists_every_topic_service_and_action_as_graph_py_names_them():
     text = (DOCS / "graph.md").read_text()
     for t in graph.TOPICS:
         assert (f"| `{t.path}` | `{t.type}` | {t.qos}, depth {t.depth} | {t.publisher} | "
                 f"{t.description} |") in text, t.path
-    for s in graph.SERVICES:
+    for s in (*graph.SERVICES, *graph.ACTIONS):
         assert f"| `{s.path}` | `{s.type}` | {s.server} | {s.description} |" in text, s.path
     listed = set(re.findall(r"^\| `(/pbd/[a-z_/]+)` \|", text, flags=re.M))
-    assert listed == {t.path for t in graph.TOPICS} | {s.path for s in graph.SERVICES}
+    assert listed == ({t.path for t in graph.TOPICS} | {s.path for s in graph.SERVICES}
+                      | {a.path for a in graph.ACTIONS})
 
 
 @pytest.mark.parametrize("node", sorted(NODE_MODULES))

@@ -152,3 +152,42 @@ def test_pure_modules_import_neither_rclpy_nor_pybullet_needlessly():
             "import pbd_sim.world, pbd_sim.render, pbd_sim.commands.render;"
             "assert 'rclpy' not in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@pytest.mark.parametrize("use_arm", [True, False])
+def test_a_move_reports_its_phases_and_stops_only_before_the_grasp(world, use_arm):
+    """Phases in order; False at "grasp" leaves the block untouched and tells no listener;
+    False at any later phase is not a safe point: the block is still placed."""
+    scene = mt.sample_scene(mt.PAPER_TASK, np.random.default_rng(3))
+    world.load_scene(scene)
+    heard = []
+    world.add_listener(heard.append)
+    block, place = scene.blocks[0].id, scene.places[0].id
+    before = world.block_pose(block)
+
+    phases = []
+    stopped = world.place_block(block, place, "robot", use_arm,
+                                progress=lambda ph: phases.append(ph) or ph != "grasp")
+    assert phases == ["approach", "grasp"]
+    assert stopped.canceled and not stopped.success and "was not moved" in stopped.message
+    assert np.allclose(world.block_pose(block)[0], before[0], atol=1e-4) and not heard
+    assert world.location_of(block) is None and not world.arm.holding
+
+    phases = []
+    placed = world.place_block(block, place, "robot", use_arm,
+                               progress=lambda ph: phases.append(ph) or ph == "grasp")
+    assert phases == ["approach", "grasp", "carry", "release"]
+    assert placed.success and not placed.canceled and world.location_of(block) == place
+    assert heard == [placed]
+
+
+def test_speed_keeps_the_physics_to_a_multiple_of_real_time():
+    import time
+
+    with pytest.raises(ValueError, match="speed must be"):
+        TabletopWorld(speed=-1.0)
+    with TabletopWorld(speed=4.0) as w:
+        start = time.monotonic()
+        for _ in range(240):          # one simulated second, at 4x real time
+            w.bc.stepSimulation()
+        assert time.monotonic() - start >= 0.25 - 0.01

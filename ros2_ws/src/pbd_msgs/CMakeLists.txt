@@ -6,6 +6,7 @@ find_package(rosidl_default_generators REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 set(msg_files
   "msg/Attribute.msg"
@@ -37,11 +38,16 @@ set(srv_files
   "srv/AnswerQuestion.srv"
   "srv/RetractDemonstration.srv"
 )
+set(action_files
+  "action/PickPlace.action"
+  "action/ExecuteModel.action"
+)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   ${msg_files}
   ${srv_files}
-  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
+  ${action_files}
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -3,7 +3,7 @@
 <package format="3">
   <name>pbd_msgs</name>
   <version>0.1.0</version>
-  <description>Messages and services of the programming-by-demonstration graph: scenes, placements, demonstrations, task models, executions and judgments.</description>
+  <description>Messages, services and actions of the programming-by-demonstration graph: scenes, placements, demonstrations, task models, executions and judgments.</description>
   <maintainer email="pbd@example.org">PbD maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -13,6 +13,7 @@
   <depend>builtin_interfaces</depend>
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
+  <depend>action_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
   <member_of_group>rosidl_interface_packages</member_of_group>

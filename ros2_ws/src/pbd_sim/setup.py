@@ -40,6 +40,8 @@ setup(
             'experiment = pbd_sim.commands.experiment',
             'compare = pbd_sim.commands.compare',
             'judge = pbd_sim.commands.judge',
+            'execute = pbd_sim.commands.execute',
+            'cancel = pbd_sim.commands.cancel',
         ],
     },
 )

@@ -4,6 +4,7 @@
   ros__parameters:
     task: task1
     gui: false
+    speed: 0.0
 
 /pbd/observer:
   ros__parameters:
@@ -25,6 +26,7 @@
     use_arm: true
     threshold: 0.5
     step_timeout: 120.0
+    auto_execute: true
 
 /pbd/proposer:
   ros__parameters:

@@ -20,6 +20,7 @@ launch:
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: gui, default: "false", description: "open the pybullet GUI window",
          choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: speed, default: "0.0", description: "the world's physics at this multiple of real time (1.0: the arm moves at a real arm's pace; 0: as fast as possible)"}
 - arg: {name: database, default: /tmp/pbd_console.sqlite3, description: "the learner's demonstration store"}
 - arg: {name: fresh_start, default: "true", description: "forget stored demonstrations on start",
          choice: [{value: "true"}, {value: "false"}]}
@@ -33,6 +34,7 @@ launch:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: task, value: $(var task)}
     - {name: gui, value: $(var gui)}
+    - {name: speed, value: $(var speed)}
 
 - node:
     pkg: pbd_sim

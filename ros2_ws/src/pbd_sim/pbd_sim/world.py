@@ -14,11 +14,22 @@ fails (unreachable, missed or dropped block, block outside the place, place full
 back as ``PlacementResult(success=False, message=<reason>)`` and is passed to listeners
 like a successful one, so an observer sees every placement as it happens.
 
+Phases and stopping: ``place_block(..., progress=f)`` calls ``f(phase)`` as each phase of
+the move begins (:data:`PHASES`: approach, grasp, carry, release; by hand they pass at
+once). Only the call for ``"grasp"`` may stop the move (``f`` returns False): that is the
+one safe point before the block is touched, so the block stays where it stands, the arm
+backs off, and the result is ``canceled`` (not passed to listeners: nothing was placed).
+Once the block is held the move always runs to the release, so a block is never left
+floating.
+
 Physics: fixed time step 1/240 s, gravity -9.81 m/s^2; all loops are bounded by step
 counts (no wall-clock timeouts). Headless ``p.DIRECT`` by default, ``gui=True`` for a window.
+The physics runs as fast as the computer can, or with ``speed=s`` at ``s`` times real
+time (1.0: a move takes as long as the real arm's would, to watch it or to stop it).
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Callable
 
@@ -37,8 +48,10 @@ DROP_GAP = 0.003         # m, a block is released this far above the plate
 SETTLE_STEPS = 60        # physics steps after a block is let go
 MAX_TILT_DEG = 20.0
 PLACERS = ("instructor", "robot")
+PHASES = ("approach", "grasp", "carry", "release")
 
 Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
+_CANCELED = "canceled"   # the reason _carry gives for a move stopped before the grasp
 
 
 @dataclass(frozen=True)
@@ -46,7 +59,8 @@ class PlacementResult:
     """Outcome of one attempt to put ``block_id`` on ``place_id``.
 
     ``final_pose`` is the block's (position, quaternion) after the attempt; ``slot`` the drop
-    slot used (None if none was reached); ``steps`` the physics steps the attempt took.
+    slot used (None if none was reached); ``steps`` the physics steps the attempt took;
+    ``canceled`` is True when the move was stopped before the grasp (the block untouched).
     """
 
     success: bool
@@ -57,14 +71,38 @@ class PlacementResult:
     placed_by: str = "instructor"
     slot: int | None = None
     steps: int = 0
+    canceled: bool = False
+
+
+class PacedClient(BulletClient):
+    """A BulletClient whose ``stepSimulation`` keeps to ``speed`` times real time (0: free).
+
+    A step that comes late does not make the next ones hurry: the pace restarts from now.
+    """
+
+    def __init__(self, connection_mode, speed: float = 0.0):
+        super().__init__(connection_mode=connection_mode)
+        self._period = TIME_STEP / speed if speed > 0 else 0.0
+        self._due = time.monotonic()
+
+    def stepSimulation(self, *args, **kwargs):  # noqa: N802 - pybullet's name
+        result = super().__getattr__("stepSimulation")(*args, **kwargs)
+        if self._period:
+            self._due = max(self._due + self._period, time.monotonic())
+            delay = self._due - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+        return result
 
 
 class TabletopWorld:
     """A pybullet world holding one scene at a time. Use as a context manager or call close()."""
 
-    def __init__(self, gui: bool = False, layout: Layout | None = None):
+    def __init__(self, gui: bool = False, layout: Layout | None = None, speed: float = 0.0):
+        if speed < 0:
+            raise ValueError(f"speed must be 0 (as fast as possible) or positive, not {speed}")
         self.layout = layout or Layout()
-        self.bc = BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
+        self.bc = PacedClient(p.GUI if gui else p.DIRECT, speed)
         self.bc.setTimeStep(TIME_STEP)
         self.bc.setGravity(0, 0, -9.81)
         if gui:
@@ -186,11 +224,14 @@ class TabletopWorld:
         return n
 
     def place_block(self, block_id: str, place_id: str, placed_by: str = "instructor",
-                    use_arm: bool = False) -> PlacementResult:
+                    use_arm: bool = False,
+                    progress: Callable[[str], bool] | None = None) -> PlacementResult:
         """Put a block into the first free drop slot of a place and check where it ended.
 
         Unknown ids or ``placed_by`` raise; everything that can go wrong in the world is
-        returned as a failed :class:`PlacementResult` with the reason.
+        returned as a failed :class:`PlacementResult` with the reason. ``progress`` is
+        told each phase as it begins; returning False at ``"grasp"`` stops the move there
+        (module docstring).
         """
         body = self._block_body(block_id)
         scene = self.scene
@@ -206,14 +247,25 @@ class TabletopWorld:
         index = [q.id for q in scene.places].index(place_id)
         sx, sy = self.layout.slots(index)[slot]
         h = BLOCK_EDGE[scene.block(block_id).attributes["size"]]
-        self._slot_of.pop(block_id, None)  # it leaves wherever it was
+        progress = progress or (lambda phase: True)
         if use_arm:
-            ok, message, steps = self._carry(body, h, (sx, sy))
+            ok, message, steps = self._carry(body, h, (sx, sy), progress)
         else:
-            self.bc.resetBasePositionAndOrientation(
-                body, [sx, sy, PLACE_THICKNESS + h / 2 + DROP_GAP], [0, 0, 0, 1])
-            self.bc.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
-            ok, message, steps = True, "", self._settle()
+            progress("approach")
+            if progress("grasp") is False:
+                ok, message, steps = False, _CANCELED, 0
+            else:
+                progress("carry")
+                progress("release")
+                self.bc.resetBasePositionAndOrientation(
+                    body, [sx, sy, PLACE_THICKNESS + h / 2 + DROP_GAP], [0, 0, 0, 1])
+                self.bc.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
+                ok, message, steps = True, "", self._settle()
+        if not ok and message == _CANCELED:
+            return PlacementResult(False, f"canceled before the grasp: {block_id} was not "
+                                          f"moved", self.block_pose(block_id), block_id,
+                                   place_id, placed_by, None, steps, canceled=True)
+        self._slot_of.pop(block_id, None)  # it leaves wherever it was
         if ok:
             where = self.location_of(block_id)
             if where == place_id:
@@ -235,8 +287,12 @@ class TabletopWorld:
             callback(result)
         return result
 
-    def _carry(self, body: int, h: float, slot_xy) -> tuple[bool, str, int]:
-        """Pick ``body`` (height h) with the arm and drop it at ``slot_xy``: (ok, reason, steps)."""
+    def _carry(self, body: int, h: float, slot_xy, progress) -> tuple[bool, str, int]:
+        """Pick ``body`` (height h) with the arm and drop it at ``slot_xy``: (ok, reason, steps).
+
+        ``progress(phase)`` is told each phase; False at "grasp" backs off untouched and
+        returns the reason :data:`_CANCELED`.
+        """
         arm, steps = self.arm, 0
         (bx, by, bz), _ = self.bc.getBasePositionAndOrientation(body)
         top = bz + h / 2
@@ -249,14 +305,19 @@ class TabletopWorld:
             steps += r.steps
             return None if r.success else f"{what}: {r.message}"
 
+        progress("approach")
         for goal, what in (([bx, by, HOVER_Z], "approach"), (pick, "descend to block")):
             err = go(goal, what)
             if err:
                 return False, err, steps
+        if progress("grasp") is False:   # the safe point: nothing is held yet
+            go([bx, by, HOVER_Z], "retreat")
+            return False, _CANCELED, steps
         g = arm.grasp(body, top)
         if not g.success:
             go([bx, by, HOVER_Z], "retreat")
             return False, f"grasp: {g.message}", steps
+        progress("carry")
         err = go([bx, by, HOVER_Z], "lift")
         if err is None:
             err = go([drop[0], drop[1], HOVER_Z], "carry")
@@ -273,6 +334,7 @@ class TabletopWorld:
             steps += self._settle()
             go([bx, by, HOVER_Z], "retreat")
             return False, err + (f"; {back}" if back else "; block put back"), steps
+        progress("release")
         arm.release()
         steps += self._settle()
         go([drop[0], drop[1], HOVER_Z], "retreat")

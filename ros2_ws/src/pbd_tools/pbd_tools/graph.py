@@ -1,4 +1,4 @@
-"""The names of the teaching graph: every topic and service, its type and its QoS intent.
+"""The names of the teaching graph: every topic, service and action, its type and QoS intent.
 
 The one home of these facts. Nodes and commands both read them here, and this module
 imports neither rclpy nor any message package, so the learning core, the docs test and
@@ -9,6 +9,9 @@ All nodes run in the namespace ``/pbd`` and use relative names: the learner publ
 ``MODEL.name`` ("model"), which is ``MODEL.path`` ("/pbd/model"). A service that belongs
 to one node (``~/reset_scene`` of the world) has ``node`` set: the server creates
 ``Service.private_name`` and clients call ``Service.name`` ("world/reset_scene").
+An :class:`Action` is named the same way (the world's ``~/pick_place``); ROS 2 builds
+its goal, cancel and result services and its feedback and status topics under
+``<path>/_action/`` with the QoS of rclpy's action defaults.
 
 QoS intent
 ----------
@@ -61,6 +64,41 @@ class Service:
         return "~/" + self.name.split("/", 1)[1] if self.node else self.name
 
 
+@dataclass(frozen=True)
+class Action:
+    """An action of the graph; ``node`` is set for a node's private (``~/``) action."""
+
+    name: str            # relative to the namespace, e.g. "execute_model" or "world/pick_place"
+    type: str            # e.g. "pbd_msgs/action/ExecuteModel"
+    server: str
+    description: str
+    node: str = ""
+
+    @property
+    def path(self) -> str:
+        return f"/{NAMESPACE}/{self.name}"
+
+    @property
+    def private_name(self) -> str:
+        """What the serving node passes to ``ActionServer``."""
+        return "~/" + self.name.split("/", 1)[1] if self.node else self.name
+
+    @property
+    def feedback_topic(self) -> str:
+        """The hidden topic every goal's feedback is published on (any client may read it)."""
+        return f"{self.path}/_action/feedback"
+
+    @property
+    def status_topic(self) -> str:
+        """The hidden topic with the status of every goal the server keeps."""
+        return f"{self.path}/_action/status"
+
+    @property
+    def cancel_service(self) -> str:
+        """The hidden cancel service (an all-zero goal id and stamp cancels every goal)."""
+        return f"{self.path}/_action/cancel_goal"
+
+
 # The demonstration history is latched deep enough to re-deliver a whole teaching
 # session to a learner that restarts; the learner de-duplicates by id.
 DEMONSTRATION_HISTORY = 200
@@ -106,7 +144,16 @@ WORLD_PLACE = Service("world/place_block", "pbd_msgs/srv/PlaceBlock", "world",
 OBSERVER_FINISH = Service("observer/finish", "pbd_msgs/srv/FinishDemonstration", "observer",
                           "the finish button: publish the demonstration", node="observer")
 
+PICK_PLACE = Action("world/pick_place", "pbd_msgs/action/PickPlace", "world",
+                    "one pick-and-place with phase feedback (approach, grasp, carry, "
+                    "release); cancel stops before the grasp or after the release",
+                    node="world")
+EXECUTE_MODEL = Action("execute_model", "pbd_msgs/action/ExecuteModel", "executor",
+                       "execute a task model (newest or a revision) block by block; cancel "
+                       "stops after the current block; the result is the ExecutionReport")
+
 TOPICS: tuple[Topic, ...] = (SCENE, SCENE_IMAGE, PLACEMENTS, DEMONSTRATIONS, MODEL,
                              QUESTION, HISTORY, EXECUTIONS, JUDGMENTS, PROPOSAL, STATUS)
 SERVICES: tuple[Service, ...] = (JUDGE, ANSWER_QUESTION, RETRACT_DEMONSTRATION, WORLD_RESET,
                                  WORLD_PLACE, OBSERVER_FINISH)
+ACTIONS: tuple[Action, ...] = (PICK_PLACE, EXECUTE_MODEL)

@@ -29,6 +29,33 @@ def call(client, request, what: str, timeout: float = 120.0) -> Any:
     return future.result()
 
 
+def run_goal(client, name: str, goal, what: str, timeout: float = 120.0, feedback=None):
+    """Send an action goal to ``client`` (of action ``name``), wait for its end and return
+    ``(status, result)``.
+
+    ``feedback(msg)`` gets each feedback message as it arrives; each wait (the server,
+    the goal's acceptance, its result) is bounded by ``timeout`` seconds. A rejected goal
+    raises :class:`ProtocolError`; the status is an ``action_msgs/GoalStatus`` value.
+    """
+    if not client.wait_for_server(timeout_sec=timeout):
+        raise ProtocolError(f"{what}: action {name} is not available")
+    handle = _wait(client.send_goal_async(
+        goal, feedback_callback=(lambda m: feedback(m.feedback)) if feedback else None),
+        what, f"{name} did not take the goal", timeout)
+    if not handle.accepted:
+        raise ProtocolError(f"{what}: {name} rejected the goal")
+    response = _wait(handle.get_result_async(), what, f"no result from {name}", timeout)
+    return response.status, response.result
+
+
+def _wait(future, what: str, silence: str, timeout: float):
+    done = threading.Event()
+    future.add_done_callback(lambda _: done.set())
+    if not done.wait(timeout):
+        raise ProtocolError(f"{what}: {silence} within {timeout:.0f} s")
+    return future.result()
+
+
 class Latest:
     """The newest value of a topic, with a blocking wait for one that satisfies a test."""
 

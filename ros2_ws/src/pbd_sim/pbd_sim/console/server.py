@@ -14,6 +14,7 @@
     POST /api/answer            {"question_id": "question-001", "answer": "mistake"}
     POST /api/retract           {"demonstration_id": "demo-scene-seed1", "block": "",
                                  "restore": false}   (block "": the whole demonstration)
+    POST /api/stop              (no body) stop the robot's execution after the current block
 
 A POST answers ``200 {"ok": true, "message": ...}``, ``400 {"ok": false, "error": ...}``
 for bad input (nothing changed), or ``503`` when the graph did not answer. Every
@@ -242,6 +243,7 @@ _ACTIONS = {
                                               body.get("place")),
     "/api/clear_corrections": lambda s, body: s.clear_corrections(body.get("execution_id")),
     "/api/answer": lambda s, body: s.answer(body.get("question_id"), body.get("answer")),
+    "/api/stop": lambda s, body: s.stop(),
     "/api/retract": lambda s, body: s.retract(body.get("demonstration_id"), body.get("block", ""),
                                               body.get("restore", False)),
 }

@@ -18,6 +18,7 @@ The session talks to the graph through ``graph``, any object with
     answer(question_id, answer) -> (accepted, message)    the robot's open question
     retract(demonstration_id, block_id, restore) -> (accepted, message)
         block_id "": the whole demonstration; restore: undo a retraction
+    cancel() -> int    cancel the robot's running execution: how many goals stop
 
 raising :class:`GraphError` when the graph cannot answer. The ROS node passes service
 clients; tests pass a fake.
@@ -25,6 +26,10 @@ clients; tests pass a fake.
 Undo reloads the demonstration scene and replays the remaining moves: the observer
 treats every scene message as a reload and keeps only the placements made after it.
 A move the world refuses is undone the same way, so the world always matches ``moves``.
+
+While the robot executes, the executor's action feedback is the ``progress`` line
+(block i of n, the block, its place, the arm's phase); Stop cancels the execution, which
+ends after the current block with a report like any other (it can be judged).
 
 Corrections are kept here, per execution, until the verdict: the person marks where
 misplaced blocks of the robot's execution belong (the world is not touched), and Wrong
@@ -109,6 +114,7 @@ class TeachingSession:
         self.proposal: Scene | None = None
         self.used_proposals: set[str] = set()
         self.executions: OrderedDict[str, dict] = OrderedDict()
+        self.progress: dict | None = None      # the running execution's feedback (None: idle)
         self.question: dict | None = None      # the learner's open question (None: none)
         self.demonstration_history: list[dict] = []   # the learner's stored demonstrations
         self.notice = ""
@@ -371,6 +377,23 @@ class TeachingSession:
             self._changed()
             return self.notice
 
+    def stop(self) -> str:
+        """Stop the robot's execution after the current block (the Stop button)."""
+        with self._action:
+            with self._state:
+                running = self.progress
+            if running is None:
+                raise ConsoleError("nothing to stop: the robot is not executing")
+            if not self.graph.cancel():
+                raise ConsoleError("nothing to stop: the execution has just ended")
+            with self._state:
+                if self.progress is not None:
+                    self.progress["stopping"] = True
+                self.notice = (f"stopping {running['execution_id']} after the current block "
+                               f"({running['block_id']})")
+            self._changed()
+            return self.notice
+
     def new_scene(self) -> str:
         with self._action:
             self.check_new_scene()
@@ -516,6 +539,18 @@ class TeachingSession:
             self.notice = (f"the robot asks {model['open_question_id']} before it acts: "
                            f"answer it under What the robot believes")
 
+    def on_progress(self, progress: dict | None) -> None:
+        """Feedback of the running execution (execution_id, index, total, block_id,
+        place_id, phase), or None when no execution runs any more."""
+        with self._state:
+            if progress is None:
+                self.progress = None
+            elif progress["execution_id"] not in self.executions:   # not a late one
+                stopping = (self.progress is not None and self.progress["stopping"]
+                            and self.progress["execution_id"] == progress["execution_id"])
+                self.progress = dict(progress, stopping=stopping)
+        self._changed()
+
     def on_proposal(self, scene: Scene) -> None:
         with self._state:
             self.proposal = scene
@@ -527,6 +562,8 @@ class TeachingSession:
         with self._state:
             if report["execution_id"] in self.executions:
                 return   # latched and re-delivered
+            if self.progress is not None and self.progress["execution_id"] == report["execution_id"]:
+                self.progress = None
             self.executions[report["execution_id"]] = dict(report, verdict=None,
                                                            corrections={},
                                                            received=self.clock())
@@ -623,6 +660,7 @@ class TeachingSession:
                 "executions": executions,
                 "pending_execution": unjudged[-1] if unjudged else None,
                 "question": self.question,
+                "progress": None if self.progress is None else dict(self.progress),
                 "demonstration_history": self.demonstration_history,
                 "can": {"move": phase == "demonstrating",
                         "undo": phase == "demonstrating" and bool(self.moves),
@@ -630,7 +668,8 @@ class TeachingSession:
                         "new_scene": phase != "waiting",
                         "judge": bool(unjudged),
                         "correct": correcting is not None,
-                        "answer": self.question is not None},
+                        "answer": self.question is not None,
+                        "stop": self.progress is not None and not self.progress["stopping"]},
             }
 
 

@@ -13,7 +13,10 @@ with the verdict. After a verdict the next scene is loaded: the robot's proposal
 has an unused one, else seed k. The learner's open ``question`` is shown with a button
 per answer (``answer_question``, as ``pbd answer`` does), and its ``history`` of
 demonstrations with Retract / Restore buttons (``retract_demonstration``, as
-``pbd demos retract`` does).
+``pbd demos retract`` does). While the robot executes, the feedback of the executor's
+``execute_model`` action (read from its feedback topic, whoever sent the goal) is a
+progress line, and Stop cancels the execution (the action's cancel service, as
+``pbd cancel`` does): it ends after the current block.
 
 Parameters
 ----------
@@ -27,12 +30,16 @@ import sys
 import threading
 
 import numpy as np
+from action_msgs.msg import GoalStatus, GoalStatusArray
+from action_msgs.srv import CancelGoal
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
 from pbd_learner.id3 import DecisionTree
 from pbd_learner.questions import FEATURE, PLACEMENT
+from pbd_msgs.action import ExecuteModel
 from pbd_msgs.msg import (Correction, DemonstrationHistory, ExecutionReport, Judgment, Placement,
                           Question, Scene as SceneMsg, TaskModel)
 from pbd_msgs.srv import (AnswerQuestion, FinishDemonstration, Judge, PlaceBlock,
@@ -96,6 +103,22 @@ def execution_view(msg: ExecutionReport) -> dict:
                             "moved": bool(p.moved), "error": p.error} for p in msg.placements]}
 
 
+def progress_view(feedback) -> dict:
+    """What the page shows of one ``execute_model`` feedback message."""
+    return {"execution_id": feedback.execution_id, "model_revision": int(feedback.model_revision),
+            "index": int(feedback.index), "total": int(feedback.total),
+            "block_id": feedback.block_id, "place_id": feedback.place_id or None,
+            "phase": feedback.phase}
+
+
+# What rclpy's ActionServer uses for an action's feedback and status topics.
+FEEDBACK_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+STATUS_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+RUNNING = (GoalStatus.STATUS_ACCEPTED, GoalStatus.STATUS_EXECUTING, GoalStatus.STATUS_CANCELING)
+
+
 def question_view(msg: Question) -> dict | None:
     """What the page shows of the open Question (None: none open)."""
     kinds = {Question.KIND_FEATURE: FEATURE, Question.KIND_PLACEMENT: PLACEMENT}
@@ -135,6 +158,8 @@ class RosGraph:
                                           callback_group=group)
         self._retract = node.create_client(RetractDemonstration,
                                            graph.RETRACT_DEMONSTRATION.name, callback_group=group)
+        self._cancel = node.create_client(CancelGoal, graph.EXECUTE_MODEL.cancel_service,
+                                          callback_group=group)
 
     def _call(self, client, request, what):
         try:
@@ -187,6 +212,12 @@ class RosGraph:
         return reply.accepted, reply.message
 
 
+    def cancel(self) -> int:
+        # no goal named: every goal of the executor's action (there is one at a time)
+        reply = self._call(self._cancel, CancelGoal.Request(), "stop the execution")
+        return len(reply.goals_canceling)
+
+
 class ConsoleNode(Node):
 
     def __init__(self, **kwargs):
@@ -217,6 +248,12 @@ class ConsoleNode(Node):
         for msg_type, topic, callback in subs:
             self.create_subscription(msg_type, topic.name, callback, profile(topic),
                                      callback_group=group)
+        self.create_subscription(
+            ExecuteModel.Impl.FeedbackMessage, graph.EXECUTE_MODEL.feedback_topic,
+            lambda msg: self.session.on_progress(progress_view(msg.feedback)), FEEDBACK_QOS,
+            callback_group=group)
+        self.create_subscription(GoalStatusArray, graph.EXECUTE_MODEL.status_topic,
+                                 self._on_goal_status, STATUS_QOS, callback_group=group)
         self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
         self.thread.start()
         self.get_logger().info(f"teaching console at {self.server.url}")
@@ -251,6 +288,11 @@ class ConsoleNode(Node):
 
     def _on_execution(self, msg: ExecutionReport) -> None:
         self.session.on_execution(execution_view(msg))
+
+    def _on_goal_status(self, msg: GoalStatusArray) -> None:
+        """No execution goal runs any more (ended, refused or failed): no progress line."""
+        if not any(g.status in RUNNING for g in msg.status_list):
+            self.session.on_progress(None)
 
     def _on_judgment(self, msg: Judgment) -> None:
         self.session.on_judgment(msg.execution_id, msg.correct, msg.comment)

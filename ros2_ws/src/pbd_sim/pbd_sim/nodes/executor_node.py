@@ -1,10 +1,22 @@
 """The executor node: the robot carries out each new task model, and takes the verdict.
 
-On every new ``model`` it refreshes the world with a new scene (the paper's step 3),
-decides a place for every block from the model's decision tree (the rule of
-:mod:`pbd_sim.execution`: the most confident positive place; none -> the block stays),
-has the arm carry each block through the world's ``place_block`` service, and publishes
-an ``ExecutionReport`` (latched). It serves ``judge`` (``/pbd/judge``): the instructor's
+Every execution is a goal of its ``execute_model`` action (``/pbd/execute_model``): it
+refreshes the world with a new scene (the paper's step 3), decides a place for every
+block from the model's decision tree (the rule of :mod:`pbd_sim.execution`: the most
+confident positive place; none -> the block stays), has the arm carry each block with
+the world's ``pick_place`` action, and publishes the ``ExecutionReport`` (latched) as
+well as returning it as the goal's result. Feedback comes block by block: block i of n,
+the block, its place and the arm's phase, then ``done`` with what happened and where the
+block came to rest. A cancel takes effect after the current block: the blocks done so
+far stay where the feedback said, the others are left where they stand, and the report
+("canceled after 2/5 blocks") is published and can be judged like any other.
+
+The goal names a model revision (0: the newest); a revision never received, or a model
+with no tree or with an open question, is refused: the goal is aborted with the reason as
+the report's message, and nothing moves. Goals run one at a time, in order. With
+``auto_execute`` (the default) every new model is executed as it arrives, by a goal the
+executor sends itself, so its progress is seen and stopped like any other (``pbd
+execute`` and ``pbd cancel``, the console's Stop). It serves ``judge`` (``/pbd/judge``): the instructor's
 verdict for an execution id, accepted once per execution and republished on
 ``judgments``; an unknown or already judged id is refused with the reason. A wrong
 verdict may carry *corrections*, where misplaced blocks belong (``pbd judge exec-3 --wrong
@@ -32,26 +44,31 @@ seed : int, default 1000       refreshed scene k is sampled from seed + k
 use_arm : bool, default True   pick and place with the Panda (False: move blocks directly)
 threshold : float, default 0.5 a place is positive when its score is above this
 step_timeout : float, default 120.0  bound (s) on each wait for the world
+auto_execute : bool, default True  execute every new model (False: only on request)
 """
 from __future__ import annotations
 
+import collections
 import queue
 import sys
 import threading
 
 import rclpy
+from action_msgs.msg import GoalStatus
+from rclpy.action import ActionClient, ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import Header
 
 from pbd_learner.id3 import DecisionTree
 from pbd_learner.wording import count
+from pbd_msgs.action import ExecuteModel, PickPlace
 from pbd_msgs.msg import (Demonstration, ExecutedPlacement, ExecutionReport, Instance, Judgment,
                           NodeStatus, Placement, TaskModel)
-from pbd_msgs.srv import Judge, PlaceBlock, ResetScene
+from pbd_msgs.srv import Judge, ResetScene
 from pbd_tools import graph
 from pbd_tools.parameters import Param, declare_parameters
-from pbd_tools.protocol import ProtocolError, call
+from pbd_tools.protocol import ProtocolError, call, run_goal
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
@@ -67,7 +84,10 @@ PARAMETERS = (
           minimum=0.0, check=lambda t: None if t < 1.0 else "threshold must be below 1"),
     Param("step_timeout", 120.0, "bound in seconds on each wait for the world", read_only=True,
           check=lambda t: None if t > 0 else "step_timeout must be positive"),
+    Param("auto_execute", True, "execute every new model as it arrives (false: only on "
+          "request)", read_only=True),
 )
+DONE = "done"   # the feedback phase of a finished block
 
 
 def tree_score(model: TaskModel):
@@ -87,7 +107,8 @@ class ExecutorNode(Node):
         self.p = declare_parameters(self, PARAMETERS)
         group = ReentrantCallbackGroup()
         self.reset = self.create_client(ResetScene, graph.WORLD_RESET.name, callback_group=group)
-        self.place = self.create_client(PlaceBlock, graph.WORLD_PLACE.name, callback_group=group)
+        self.pick_place = ActionClient(self, PickPlace, graph.PICK_PLACE.name,
+                                       callback_group=group)
         self.report_pub = self.create_publisher(ExecutionReport, graph.EXECUTIONS.name,
                                                 profile(graph.EXECUTIONS))
         self.judgment_pub = self.create_publisher(Judgment, graph.JUDGMENTS.name,
@@ -102,13 +123,26 @@ class ExecutorNode(Node):
         self.executions: dict[str, Judgment | None] = {}   # execution id -> verdict
         self.executed_in: dict[str, tuple] = {}   # execution id -> (scene, block -> robot's place)
         self.executed: set[tuple] = set()
+        self.models: dict[int, TaskModel] = {}   # revision -> the newest model with it
+        self.newest: TaskModel | None = None
         self.count = 0
+        self.goals = threading.Lock()
+        self.running = None                  # the goal executing now
+        self.waiting: collections.deque = collections.deque()
+        self.server = ActionServer(self, ExecuteModel, graph.EXECUTE_MODEL.name, self._serve,
+                                   callback_group=group, handle_accepted_callback=self._queue,
+                                   cancel_callback=lambda goal: CancelResponse.ACCEPT)
+        self.own_goals = ActionClient(self, ExecuteModel, graph.EXECUTE_MODEL.name,
+                                      callback_group=group)
         self.todo: queue.Queue = queue.Queue()
         self.worker = threading.Thread(target=self._work, daemon=True)
         self.worker.start()
 
     # --------------------------------------------------------------- execution
     def _on_model(self, model: TaskModel) -> None:
+        self.models[model.revision] = self.newest = model
+        if not self.p["auto_execute"]:
+            return
         if model.open_question_id:   # the robot asks before it acts
             self.get_logger().info(f"model {model.revision} waits for the answer to "
                                    f"{model.open_question_id}")
@@ -122,20 +156,102 @@ class ExecutorNode(Node):
         self.todo.put(model)
 
     def _work(self) -> None:
+        """Execute the queued new models one by one, each as a goal sent to ourselves."""
         while rclpy.ok():
             model = self.todo.get()
             if model is None:
                 return
             try:
-                self._execute(model)
-            except (ProtocolError, ValueError) as err:
-                self.get_logger().error(f"execution of model {model.revision} failed: {err}")
-                self.status_pub.publish(NodeStatus(
-                    header=Header(stamp=self.get_clock().now().to_msg()),
-                    node=self.get_fully_qualified_name(), level=NodeStatus.ERROR,
-                    subject=str(model.revision), message=str(err)))
+                run_goal(self.own_goals, graph.EXECUTE_MODEL.path,
+                         ExecuteModel.Goal(revision=model.revision),
+                         f"execute model {model.revision}", self.p["step_timeout"] * 10)
+            except ProtocolError as err:
+                self._failed(model.revision, err)
 
-    def _execute(self, model: TaskModel) -> None:
+    def _failed(self, revision: int, err) -> None:
+        self.get_logger().error(f"execution of model {revision} failed: {err}")
+        self.status_pub.publish(NodeStatus(
+            header=Header(stamp=self.get_clock().now().to_msg()),
+            node=self.get_fully_qualified_name(), level=NodeStatus.ERROR,
+            subject=str(revision), message=str(err)))
+
+    # ------------------------------------------------------------ the action
+    def _queue(self, goal_handle) -> None:
+        """Start an accepted goal, or keep it until the running one ends (one at a time)."""
+        with self.goals:
+            if self.running is None:
+                self.running = goal_handle
+                goal_handle.execute()
+            else:
+                self.waiting.append(goal_handle)
+
+    def _next(self) -> None:
+        with self.goals:
+            self.running = self.waiting.popleft() if self.waiting else None
+            if self.running is not None:
+                self.running.execute()
+
+    def _model_to_execute(self, revision: int) -> tuple[TaskModel | None, str]:
+        """The model a goal asks for, or why there is none to execute."""
+        known = ", ".join(str(r) for r in sorted(self.models)) or "none yet"
+        model = self.newest if revision == 0 else self.models.get(revision)
+        if model is None:
+            return None, (f"no model with revision {revision} (known: {known})" if revision
+                          else "no model yet: demonstrate the task first")
+        if not model.tree:
+            return None, f"model {model.revision} has no decision tree yet"
+        if model.open_question_id:
+            return None, (f"model {model.revision} waits for the answer to "
+                          f"{model.open_question_id}")
+        return model, ""
+
+    def _serve(self, goal_handle) -> ExecuteModel.Result:
+        """Run one ``execute_model`` goal to its end (canceled, aborted or succeeded)."""
+        revision = goal_handle.request.revision
+        try:
+            model, refusal = self._model_to_execute(revision)
+            if goal_handle.is_cancel_requested:   # while it waited for its turn
+                goal_handle.canceled()
+                return ExecuteModel.Result(report=ExecutionReport(
+                    model_revision=revision, success=False,
+                    message="canceled before it began; nothing moved"))
+            if refusal:
+                self.get_logger().warning(f"execute_model refused: {refusal}")
+                goal_handle.abort()
+                return ExecuteModel.Result(report=ExecutionReport(
+                    model_revision=revision, success=False, message=refusal))
+            try:
+                report, canceled = self._execute(model, goal_handle)
+            except (ProtocolError, ValueError) as err:
+                self._failed(model.revision, err)
+                goal_handle.abort()
+                return ExecuteModel.Result(report=ExecutionReport(
+                    model_revision=model.revision, success=False,
+                    message=f"execution failed: {err}"))
+            if canceled:
+                goal_handle.canceled()
+            else:
+                goal_handle.succeed()
+            return ExecuteModel.Result(report=report)
+        finally:
+            self._next()
+
+    def _place(self, d, feedback) -> tuple[bool, str, object]:
+        """Carry one block with the world's pick_place: (moved, error, final pose)."""
+        status, result = run_goal(
+            self.pick_place, graph.PICK_PLACE.path,
+            PickPlace.Goal(block_id=d.block_id, place_id=d.place_id,
+                           placed_by=Placement.PLACED_BY_ROBOT, use_arm=self.p["use_arm"]),
+            f"place {d.block_id}", self.p["step_timeout"],
+            feedback=lambda f: feedback(f.phase))
+        if status not in (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_ABORTED):
+            raise ProtocolError(f"place {d.block_id}: the world ended the move with status "
+                                f"{status}: {result.message}")
+        return result.success, "" if result.success else result.message, \
+            result.placement.final_pose
+
+    def _execute(self, model: TaskModel, goal_handle) -> tuple[ExecutionReport, bool]:
+        """The execution of ``model`` for ``goal_handle``: (report, canceled)."""
         timeout = self.p["step_timeout"]
         self.count += 1
         execution_id = f"exec-{self.count}"
@@ -144,31 +260,43 @@ class ExecutorNode(Node):
         if not reset.success:
             raise ProtocolError(f"refresh refused: {reset.message}")
         scene = scene_from_msg(reset.scene)
+        poses = {b.id: b.pose for b in reset.scene.blocks}
         plan = plan_execution(scene, tree_score(model), self.p["threshold"])
-        placements = []
-        for d in plan:
+        placements, canceled = [], False
+        for i, d in enumerate(plan, 1):
+            if goal_handle.is_cancel_requested:   # cancel takes effect between blocks
+                canceled = True
+                break
+            step = dict(execution_id=execution_id, scene_id=scene.scene_id,
+                        model_revision=model.revision, index=i, total=len(plan),
+                        block_id=d.block_id, place_id=d.place_id or "")
             done = ExecutedPlacement(block_id=d.block_id, place_id=d.place_id or "",
                                      confidence=float(d.score if d.score is not None else
                                                       max(s for _, s in d.scores)),
                                      decision=("no_place" if d.place_id is None else
                                                "unique" if len(d.positives) == 1 else
                                                "most_confident"))
+            pose = poses[d.block_id]
             if d.place_id is not None:
-                answer = call(self.place, PlaceBlock.Request(
-                    block_id=d.block_id, place_id=d.place_id,
-                    placed_by=Placement.PLACED_BY_ROBOT,
-                    use_arm=self.p["use_arm"]), f"place {d.block_id}", timeout)
-                done.moved, done.error = answer.success, "" if answer.success else answer.message
+                done.moved, done.error, pose = self._place(
+                    d, lambda phase: goal_handle.publish_feedback(
+                        ExecuteModel.Feedback(**step, phase=phase)))
             placements.append(done)
+            goal_handle.publish_feedback(ExecuteModel.Feedback(
+                **step, phase=DONE, placement=done, final_pose=pose))
         moved = sum(p.moved for p in placements)
         failed = [p.error for p in placements if p.error]
+        handled = {p.block_id for p in placements}
         report = ExecutionReport(
             header=Header(stamp=self.get_clock().now().to_msg()), execution_id=execution_id,
             scene_id=scene.scene_id, model_revision=model.revision, placements=placements,
-            success=moved == len(placements),
-            message=(f"{moved}/{len(placements)} blocks placed"
+            success=moved == len(plan),
+            message=((f"canceled after {len(placements)}/{len(plan)} blocks; " if canceled
+                      else "")
+                     + f"{moved}/{len(placements)} blocks placed"
                      + (f"; failures: {'; '.join(failed)}" if failed else "")
-                     + "".join(f"; {d.reason}" for d in plan if d.place_id is None)))
+                     + "".join(f"; {d.reason}" for d in plan
+                               if d.place_id is None and d.block_id in handled)))
         with self.lock:
             self.executions[execution_id] = None
             self.executed_in[execution_id] = (scene, {p.block_id: (p.place_id if p.moved else None)
@@ -176,6 +304,7 @@ class ExecutorNode(Node):
         self.report_pub.publish(report)
         self.get_logger().info(f"{execution_id} (model {model.revision}, scene {scene.scene_id}): "
                                f"{report.message}")
+        return report, canceled
 
     # ---------------------------------------------------------------- judgment
     def _judge(self, request, response):
@@ -237,9 +366,15 @@ class ExecutorNode(Node):
 
     def close(self) -> None:
         self.todo.put(None)   # ends the worker thread
+        self.server.destroy()
+        self.own_goals.destroy()
+        self.pick_place.destroy()
+
 
 def main(args=None) -> int:
-    return spin_node(ExecutorNode, args, threads=2)
+    # One thread runs the goal (it waits on the world), the others take the world's
+    # answers, cancel requests, models and judgments meanwhile.
+    return spin_node(ExecutorNode, args, threads=4)
 
 
 if __name__ == "__main__":

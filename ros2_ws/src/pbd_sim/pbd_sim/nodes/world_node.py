@@ -1,7 +1,15 @@
 """The world node: owns the pybullet tabletop and carries out placements.
 
 Services ``~/reset_scene`` (sample a scene from a seed, or load a given one) and
-``~/place_block`` (move a block onto a place, by hand or with the arm). Publishes the
+``~/place_block`` (move a block onto a place, by hand or with the arm; used by the
+observer's and console's placements), and the action ``~/pick_place``: the same move
+(one piece of code does both), with feedback on each phase as it begins (approach,
+grasp, carry, release). Cancelling a ``pick_place`` goal stops at a safe point: before
+the grasp, the block stays untouched where it stands (result: not placed, goal
+canceled); once the block is held the move runs on to the release, and the goal ends
+canceled with the placement in the result. A block is never left floating. The world
+does one thing at a time: a reset, a placement or a goal waits for the one running.
+Publishes the
 scene on ``scene`` (latched) and every placement attempt on ``placements``, and a
 top-view picture of the table on ``scene_image`` (latched ``sensor_msgs/Image``, rgb8)
 after every reset and every placement, stamped like the scene or placement it shows.
@@ -17,16 +25,23 @@ gui : bool, default False
     Open the pybullet GUI window instead of running headless.
 image_width, image_height : int, default 640, 400
     Size of the ``scene_image`` pictures (0 for either: publish none).
+speed : float, default 0.0
+    Run the physics at this multiple of real time (1.0: the arm moves as fast as the real
+    one, to watch it or stop it in time; 0: as fast as the computer can).
 """
 from __future__ import annotations
 
 import sys
+import threading
 
+from rclpy.action import ActionServer, CancelResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
+from pbd_msgs.action import PickPlace
 from pbd_msgs.msg import Placement, Scene as SceneMsg
 from pbd_msgs.srv import PlaceBlock, ResetScene
 from pbd_tools import graph
@@ -46,6 +61,8 @@ PARAMETERS = (
           minimum=0),
     Param("image_height", 400, "height of the scene_image pictures (0: none)", read_only=True,
           minimum=0),
+    Param("speed", 0.0, "physics at this multiple of real time (0: as fast as possible)",
+          read_only=True, minimum=0.0),
 )
 
 
@@ -55,7 +72,8 @@ class WorldNode(Node):
         super().__init__("world", **kwargs)
         self.p = declare_parameters(self, PARAMETERS)
         self.rule = TASKS[self.p["task"]]
-        self.world = TabletopWorld(gui=self.p["gui"])
+        self.world = TabletopWorld(gui=self.p["gui"], speed=self.p["speed"])
+        self._busy = threading.RLock()   # pybullet and the scene: one user at a time
         self._last_placement = Placement()
         self.world.add_listener(self._on_placement)
         self.scene_pub = self.create_publisher(SceneMsg, graph.SCENE.name, profile(graph.SCENE))
@@ -65,8 +83,15 @@ class WorldNode(Node):
         self.image_pub = self.create_publisher(
             Image, graph.SCENE_IMAGE.name, profile(graph.SCENE_IMAGE),
             event_callbacks=PublisherEventCallbacks(matched=self._on_image_matched))
-        self.create_service(ResetScene, graph.WORLD_RESET.private_name, self._reset)
-        self.create_service(PlaceBlock, graph.WORLD_PLACE.private_name, self._place)
+        # Reentrant: a cancel request must be taken while a goal moves the arm.
+        group = ReentrantCallbackGroup()
+        self.create_service(ResetScene, graph.WORLD_RESET.private_name, self._reset,
+                            callback_group=group)
+        self.create_service(PlaceBlock, graph.WORLD_PLACE.private_name, self._place,
+                            callback_group=group)
+        self.pick_place = ActionServer(self, PickPlace, graph.PICK_PLACE.private_name,
+                                       self._pick_place, callback_group=group,
+                                       cancel_callback=lambda goal: CancelResponse.ACCEPT)
         self.get_logger().info(f"tabletop ready (scenes for {self.rule.name})")
 
     def _scene_msg(self) -> SceneMsg:
@@ -78,6 +103,10 @@ class WorldNode(Node):
         return msg
 
     def _reset(self, request, response):
+        with self._busy:
+            return self._reset_locked(request, response)
+
+    def _reset_locked(self, request, response):
         try:
             if request.use_given_scene:
                 scene = scene_from_msg(request.scene)
@@ -96,18 +125,45 @@ class WorldNode(Node):
         return response
 
     def _place(self, request, response):
-        if self.world.scene is None:
-            response.success, response.message = False, "no scene loaded; call reset_scene first"
-            return response
-        try:
-            result = self.world.place_block(request.block_id, request.place_id,
-                                            request.placed_by or "instructor", request.use_arm)
-        except (KeyError, ValueError) as err:
-            response.success, response.message = False, str(err).strip("'\"")
-            return response
-        response.success, response.message = result.success, result.message
-        response.placement = self._last_placement
+        response.success, response.message, response.placement = self._move(request)
         return response
+
+    def _pick_place(self, goal_handle):
+        """Serve one ``pick_place`` goal: phase feedback, cancel at the safe point."""
+        goal = goal_handle.request
+
+        def progress(phase: str) -> bool:
+            goal_handle.publish_feedback(PickPlace.Feedback(
+                phase=phase, block_id=goal.block_id, place_id=goal.place_id))
+            return not (phase == PickPlace.Feedback.PHASE_GRASP
+                        and goal_handle.is_cancel_requested)
+
+        success, message, placement = self._move(goal, progress)
+        if goal_handle.is_cancel_requested:
+            goal_handle.canceled()
+        elif success:
+            goal_handle.succeed()
+        else:
+            goal_handle.abort()
+        return PickPlace.Result(success=success, message=message, placement=placement)
+
+    def _move(self, request, progress=None) -> tuple[bool, str, Placement]:
+        """Carry out a PlaceBlock request or PickPlace goal: (success, message, placement).
+
+        The placement is the one published on ``placements`` (empty when the move was
+        refused or stopped before the grasp, which publishes nothing).
+        """
+        with self._busy:
+            if self.world.scene is None:
+                return False, "no scene loaded; call reset_scene first", Placement()
+            self._last_placement = Placement()
+            try:
+                result = self.world.place_block(request.block_id, request.place_id,
+                                                request.placed_by or "instructor",
+                                                request.use_arm, progress)
+            except (KeyError, ValueError) as err:
+                return False, str(err).strip("'\""), Placement()
+            return result.success, result.message, self._last_placement
 
     def _on_placement(self, result) -> None:
         msg = Placement(header=Header(stamp=self.get_clock().now().to_msg(), frame_id="world"),
@@ -121,7 +177,8 @@ class WorldNode(Node):
 
     def _on_image_matched(self, status) -> None:
         if status.current_count_change > 0 and self._shown_header is not None:
-            self._publish_image(self._shown_header)
+            with self._busy:
+                self._publish_image(self._shown_header)
 
     def _publish_image(self, header: Header) -> None:
         """The table seen from the top camera, stamped like what it shows (scene or placement)."""
@@ -134,11 +191,14 @@ class WorldNode(Node):
                                      is_bigendian=0, step=3 * w, data=rgb.tobytes()))
 
     def close(self) -> None:
-        self.world.close()
+        self.pick_place.destroy()
+        with self._busy:
+            self.world.close()
 
 
 def main(args=None) -> int:
-    return spin_node(WorldNode, args)
+    # Two threads: one moves the arm for a goal, the other takes its cancel request.
+    return spin_node(WorldNode, args, threads=2)
 
 
 if __name__ == "__main__":

@@ -4,6 +4,9 @@ package; a command never imports another command).
 - :func:`cli_node`: the short-lived hidden node of one command-line invocation;
 - :func:`call_service`, :func:`call_once`, :func:`add_wait_arguments`: one service call
   with bounded waits and clear errors;
+- :func:`run_action`, :func:`cancel_all_goals`: one action goal to its end with its
+  feedback as it arrives (Ctrl-C cancels it), and cancelling whatever goal an action
+  server runs;
 - :func:`latest_message`: the newest sample of a latched topic;
 - :func:`add_discovery_arguments`, :func:`is_hidden`: reading the graph as ``ros2 node
   list`` does;
@@ -101,6 +104,63 @@ def call_once(prog: str, srv_type, name: str, request, args, hint: str = ""):
         except ServiceUnavailable as err:
             print(f"pbd {prog}: {err}", file=sys.stderr)
             return None
+
+
+# ------------------------------------------------------------------------- actions
+
+def run_action(node, action_type, name: str, goal, *, wait: float = 5.0,
+               timeout: float = 600.0, feedback=None, hint: str = ""):
+    """Send ``goal`` to the action ``name`` and spin until it ends: ``(status, result)``.
+
+    ``feedback(msg)`` is called with each feedback message as it arrives. Ctrl-C (or
+    ``timeout`` seconds without an end) cancels the goal, then waits for the server to
+    end it, so the robot stops as the server's cancel promises. ServiceUnavailable when no
+    server appears within ``wait`` seconds or the goal is not answered.
+    """
+    from rclpy.action import ActionClient
+
+    client = ActionClient(node, action_type, name)
+    try:
+        if not client.wait_for_server(timeout_sec=wait):
+            raise ServiceUnavailable(f"no {name} action within {wait} s"
+                                     + (f" ({hint})" if hint else ""))
+        sent = client.send_goal_async(
+            goal, feedback_callback=(lambda m: feedback(m.feedback)) if feedback else None)
+        rclpy.spin_until_future_complete(node, sent, timeout_sec=wait)
+        if not sent.done():
+            raise ServiceUnavailable(f"{name} did not take the goal within {wait} s")
+        handle = sent.result()
+        if not handle.accepted:
+            raise ServiceUnavailable(f"{name} rejected the goal")
+        result = handle.get_result_async()
+        try:
+            rclpy.spin_until_future_complete(node, result, timeout_sec=timeout)
+        except KeyboardInterrupt:
+            pass
+        if not result.done():
+            print(f"stopping: canceling the goal of {name}", file=sys.stderr)
+            handle.cancel_goal_async()
+            rclpy.spin_until_future_complete(node, result, timeout_sec=timeout)
+            if not result.done():
+                raise ServiceUnavailable(f"{name} did not end the canceled goal")
+        return result.result().status, result.result().result
+    finally:
+        client.destroy()
+
+
+def cancel_all_goals(node, cancel_service: str, *, wait: float = 5.0, timeout: float = 10.0,
+                     hint: str = ""):
+    """Ask an action (its ``cancel_service``, see ``graph.Action``) to cancel every goal it
+    has: the goals now canceling.
+
+    The request names no goal (all-zero id and stamp), which ROS 2 defines as "every
+    goal", so it stops a goal whoever sent it. An empty list: nothing was running.
+    """
+    from action_msgs.srv import CancelGoal
+
+    answer = call_service(node, CancelGoal, cancel_service, CancelGoal.Request(),
+                          wait=wait, timeout=timeout, hint=hint)
+    return list(answer.goals_canceling)
 
 
 # ------------------------------------------------------------------------- topics

@@ -188,6 +188,19 @@ function renderExecutions(s) {
                    text: e.verdict ? (e.verdict.correct ? "correct" : "wrong") : "not judged"}))));
 }
 
+function progressText(p) {
+  const where = p.place_id ? p.block_id + " \u2192 " + p.place_id : p.block_id + " stays";
+  return "Executing " + p.execution_id + ": block " + p.index + " of " + p.total + ", " + where +
+         " (" + p.phase + ")" + (p.stopping ? ", stopping after this block" : "");
+}
+
+function renderProgress(s) {
+  const p = s.progress, line = $("progress");
+  line.className = p ? "running" : "none";
+  line.dataset.index = p ? String(p.index) : "";
+  line.textContent = p ? progressText(p) : "(the robot is not moving)";
+}
+
 function renderQuestion(s) {
   const q = s.question, box = $("question");
   box.dataset.question = q ? q.question_id : "";
@@ -234,6 +247,7 @@ function render() {
   renderScene(s);
   renderQuestion(s);
   renderModel(s);
+  renderProgress(s);
   renderExecutions(s);
   renderHistory(s);
   // Buttons stay enabled: a press at the wrong moment gets the server's explanation.
@@ -250,5 +264,6 @@ document.addEventListener("DOMContentLoaded", () => {
   $("undo").addEventListener("click", () => post("undo"));
   $("finish").addEventListener("click", () => post("finish"));
   $("new-scene").addEventListener("click", () => post("new_scene"));
+  $("stop").addEventListener("click", () => post("stop"));
   connect();
 });
