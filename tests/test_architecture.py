@@ -15,7 +15,7 @@ from pathlib import Path
 SRC = Path(__file__).resolve().parents[1] / "ros2_ws" / "src"
 PACKAGES = ("pbd_tools", "pbd_learner", "pbd_sim")
 ROS = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "geometry_msgs", "pbd_msgs",
-       "ament_index_python", "rosidl_parser", "rosbags")
+       "action_msgs", "ament_index_python", "rosidl_parser", "rosbags")
 
 # layer: (module prefixes in it, roots it may import besides the standard library and
 # the scientific stack). A module belongs to the first layer whose prefix matches.

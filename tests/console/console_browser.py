@@ -28,9 +28,11 @@ CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 
 def launch_command(database: Path, *, seed: int = 1, strategy: str = "exact",
                    use_arm: bool = False, speed: float = 0.0) -> list[str]:
-    """``pbd launch`` of the console graph on a free port, the robot moving blocks by hand
-    (``use_arm``: with the arm; ``speed``: the world's physics at that multiple of real
-    time, 0 as fast as it can)."""
+    """Build the ``pbd launch`` command of the console graph on a free port.
+
+    The robot moves blocks by hand unless ``use_arm``; ``speed`` runs the world's physics
+    at that multiple of real time (0: as fast as it can).
+    """
     return [str(PBD), "launch", "pbd_sim", "console.launch.yaml", "port:=0",
             f"use_arm:={str(use_arm).lower()}", f"speed:={speed}", f"seed:={seed}",
             f"strategy:={strategy}", f"database:={database}", "fresh_start:=true"]

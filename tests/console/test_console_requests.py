@@ -66,6 +66,13 @@ class FakeGraph:
     def retract(self, demonstration_id, block_id, restore):
         return self._learner(("retract", demonstration_id, block_id, restore))
 
+    def cancel(self):
+        """The executor's cancel: how many goals stop (``running`` of them run now)."""
+        stopping, self.running = getattr(self, "running", 0), 0
+        if stopping:
+            self.calls.append(("cancel",))
+        return stopping
+
 
 @pytest.fixture
 def console():
@@ -446,3 +453,28 @@ def test_wrong_sends_the_corrections_and_waits_for_what_the_robot_learns_from_th
                           "model_revision": 5, "success": True, "message": "5/5 blocks placed",
                           "placements": []})
     assert state(url)["phase"] == "judging" and state(url)["pending_execution"] == "exec-2"
+
+
+def test_the_progress_line_follows_the_feedback_and_stop_cancels(console):
+    graph, session, url = console
+    refused(url, graph, "stop", {}, "nothing to stop: the robot is not executing")
+    step = {"execution_id": "exec-1", "model_revision": 1, "index": 2, "total": 5,
+            "block_id": "b1", "place_id": "p3", "phase": "carry"}
+    session.on_progress(step)
+    assert state(url)["progress"] == dict(step, stopping=False) and state(url)["can"]["stop"]
+    # the executor answers that nothing runs any more (it just ended): refused, unchanged
+    refused(url, graph, "stop", {}, "nothing to stop: the execution has just ended")
+    graph.running = 1
+    code, reply = post(url, "stop")
+    assert code == 200 and "stopping exec-1 after the current block (b1)" in reply["message"]
+    assert graph.calls[-1] == ("cancel",) and state(url)["progress"]["stopping"]
+    assert not state(url)["can"]["stop"]
+    session.on_progress(dict(step, phase="release"))
+    assert state(url)["progress"]["stopping"]        # still stopping, at the next feedback
+    session.on_execution({"execution_id": "exec-1", "scene_id": "s", "model_revision": 1,
+                          "success": False, "message": "canceled after 3/5 blocks",
+                          "placements": []})
+    assert state(url)["progress"] is None
+    session.on_progress(dict(step, phase="done"))    # a late feedback of a reported one
+    assert state(url)["progress"] is None
+

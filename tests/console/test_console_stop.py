@@ -10,8 +10,8 @@ the execution, which ends after the current block: the report on the page says
 """
 from __future__ import annotations
 
-import sys
 from pathlib import Path
+import sys
 
 import pytest
 

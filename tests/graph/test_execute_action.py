@@ -2,7 +2,8 @@
 
 World (at real-time pace, ``speed:=1.0``: a block takes a real arm's seconds, so a
 cancel sent at the first feedback comes while the execution runs), executor
-(``auto_execute:=false``, with the arm) and an ``exact`` learner run as processes; the test sends the learner one demonstration and then drives the action with
+(``auto_execute:=false``, with the arm) and an ``exact`` learner run as processes; the
+test sends the learner one demonstration and then drives the action with
 nothing but rclpy and the generated pbd_msgs types: one goal runs to its end with
 feedback for every block; a second goal is canceled at its first feedback and stops
 after the current block, with the world consistent (every block done so far rests where
@@ -32,7 +33,7 @@ def graph_with_model(module_spawn, graph_client, tmp_path_factory):
     graph_client.node.create_subscription(
         Placement, "/pbd/placements", placements.append, 100)
     world = module_spawn(node_command("pbd_sim", "world", speed=1.0))
-    module_spawn(node_command("pbd_sim", "executor", auto_execute=False))
+    executor = module_spawn(node_command("pbd_sim", "executor", auto_execute=False))
     learner = module_spawn(node_command(
         "pbd_learner", "learner", database=tmp_path_factory.mktemp("db") / "demos.sqlite3",
         fresh_start=True, strategy="exact"))
@@ -40,6 +41,7 @@ def graph_with_model(module_spawn, graph_client, tmp_path_factory):
     learner.wait_for_output("stored demonstrations")
     graph_client.demo_pub.publish(demonstration_msg("a-demo-1", task_records(1, seed=5)[0]))
     model = graph_client.wait_model(lambda m: m.last_demonstration_id == "a-demo-1")
+    executor.wait_for_output(f"model {model.revision} received", timeout=60)
     return model, world, placements
 
 
@@ -130,7 +132,6 @@ def test_feedback_for_every_block_and_cancel_after_the_current_block(
     reset = graph_client.call(ResetScene, "/pbd/world/reset_scene", ResetScene.Request(seed=3))
     assert reset.success, reset.message
     assert world.popen.poll() is None
-
 
 
 def test_pbd_execute_prints_progress_and_pbd_cancel_stops_it(graph_with_model, spawn, pbd_exe):

@@ -11,6 +11,7 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
   <exec_depend>pbd_msgs</exec_depend>
   <exec_depend>pbd_learner</exec_depend>
   <exec_depend>pbd_tools</exec_depend>

@@ -29,8 +29,8 @@ time (1.0: a move takes as long as the real arm's would, to watch it or to stop 
 """
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
+import time
 from typing import Callable
 
 import numpy as np

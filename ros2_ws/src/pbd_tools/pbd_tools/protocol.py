@@ -30,8 +30,9 @@ def call(client, request, what: str, timeout: float = 120.0) -> Any:
 
 
 def run_goal(client, name: str, goal, what: str, timeout: float = 120.0, feedback=None):
-    """Send an action goal to ``client`` (of action ``name``), wait for its end and return
-    ``(status, result)``.
+    """Send an action goal, wait for its end and return ``(status, result)``.
+
+    ``client`` is an ActionClient of the action ``name`` (named in the errors).
 
     ``feedback(msg)`` gets each feedback message as it arrives; each wait (the server,
     the goal's acceptance, its result) is bounded by ``timeout`` seconds. A rejected goal

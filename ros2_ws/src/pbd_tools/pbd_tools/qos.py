@@ -41,6 +41,24 @@ def profile(topic: Topic, depth: int | None = None):
 RELIABILITY_CHOICES = ("auto", "reliable", "best_effort")
 
 
+def action_feedback_profile():
+    """The QoS of an action's feedback topic (rclpy's ActionServer default).
+
+    Reliable, volatile, keep last 10: for a reader of ``graph.Action.feedback_topic``
+    that is not the goal's client (the console showing every execution's progress).
+    """
+    from rclpy.qos import QoSProfile
+
+    return QoSProfile(depth=10)
+
+
+def action_status_profile():
+    """The QoS of an action's status topic (``graph.Action.status_topic``), latched."""
+    from rclpy.qos import qos_profile_action_status_default
+
+    return qos_profile_action_status_default
+
+
 def matching_qos(publisher_profiles: Iterable, depth: int = 10,
                  durability: str = "auto", reliability: str = "auto"):
     """A keep-last ``QoSProfile`` of ``depth`` compatible with all ``publisher_profiles``.

@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 
 from pbd_tools import graph
-from pbd_tools.api import ServiceUnavailable, add_wait_arguments, cancel_all_goals, cli_node
+from pbd_tools.api import add_wait_arguments, cancel_all_goals, cli_node, ServiceUnavailable
 
 EXIT_CANCELING, EXIT_NOTHING, EXIT_NO_EXECUTOR = 0, 1, 2
 

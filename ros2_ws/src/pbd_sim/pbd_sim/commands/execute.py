@@ -24,7 +24,7 @@ from action_msgs.msg import GoalStatus
 
 from pbd_msgs.action import ExecuteModel
 from pbd_tools import graph
-from pbd_tools.api import ServiceUnavailable, cli_node, run_action
+from pbd_tools.api import cli_node, run_action, ServiceUnavailable
 
 EXIT_DONE, EXIT_REFUSED, EXIT_NO_EXECUTOR = 0, 1, 2
 ENDS = {GoalStatus.STATUS_SUCCEEDED: "done", GoalStatus.STATUS_CANCELED: "canceled",

@@ -540,8 +540,10 @@ class TeachingSession:
                            f"answer it under What the robot believes")
 
     def on_progress(self, progress: dict | None) -> None:
-        """Feedback of the running execution (execution_id, index, total, block_id,
-        place_id, phase), or None when no execution runs any more."""
+        """Show the running execution's feedback, or no progress (None: none runs).
+
+        The feedback as a dict: execution_id, index, total, block_id, place_id, phase.
+        """
         with self._state:
             if progress is None:
                 self.progress = None
@@ -562,7 +564,8 @@ class TeachingSession:
         with self._state:
             if report["execution_id"] in self.executions:
                 return   # latched and re-delivered
-            if self.progress is not None and self.progress["execution_id"] == report["execution_id"]:
+            running = self.progress
+            if running is not None and running["execution_id"] == report["execution_id"]:
                 self.progress = None
             self.executions[report["execution_id"]] = dict(report, verdict=None,
                                                            corrections={},

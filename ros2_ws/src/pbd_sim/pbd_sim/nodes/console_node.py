@@ -29,12 +29,11 @@ from __future__ import annotations
 import sys
 import threading
 
-import numpy as np
 from action_msgs.msg import GoalStatus, GoalStatusArray
 from action_msgs.srv import CancelGoal
+import numpy as np
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
 from pbd_learner.id3 import DecisionTree
@@ -47,7 +46,7 @@ from pbd_msgs.srv import (AnswerQuestion, FinishDemonstration, Judge, PlaceBlock
 from pbd_tools import graph
 from pbd_tools.parameters import Param, declare_parameters
 from pbd_tools.protocol import ProtocolError, call
-from pbd_tools.qos import profile
+from pbd_tools.qos import action_feedback_profile, action_status_profile, profile
 from pbd_tools.spin import spin_node
 
 from ..console.images import ImageStore, png_bytes, top_view_pixels
@@ -104,18 +103,14 @@ def execution_view(msg: ExecutionReport) -> dict:
 
 
 def progress_view(feedback) -> dict:
-    """What the page shows of one ``execute_model`` feedback message."""
+    """Turn one ``execute_model`` feedback message into what the page shows."""
     return {"execution_id": feedback.execution_id, "model_revision": int(feedback.model_revision),
             "index": int(feedback.index), "total": int(feedback.total),
             "block_id": feedback.block_id, "place_id": feedback.place_id or None,
             "phase": feedback.phase}
 
 
-# What rclpy's ActionServer uses for an action's feedback and status topics.
-FEEDBACK_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
-STATUS_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# goal states of an execution that has not ended yet
 RUNNING = (GoalStatus.STATUS_ACCEPTED, GoalStatus.STATUS_EXECUTING, GoalStatus.STATUS_CANCELING)
 
 
@@ -211,7 +206,6 @@ class RosGraph:
             "restore the demonstration" if restore else "retract the demonstration")
         return reply.accepted, reply.message
 
-
     def cancel(self) -> int:
         # no goal named: every goal of the executor's action (there is one at a time)
         reply = self._call(self._cancel, CancelGoal.Request(), "stop the execution")
@@ -250,10 +244,12 @@ class ConsoleNode(Node):
                                      callback_group=group)
         self.create_subscription(
             ExecuteModel.Impl.FeedbackMessage, graph.EXECUTE_MODEL.feedback_topic,
-            lambda msg: self.session.on_progress(progress_view(msg.feedback)), FEEDBACK_QOS,
+            lambda msg: self.session.on_progress(progress_view(msg.feedback)),
+            action_feedback_profile(),
             callback_group=group)
         self.create_subscription(GoalStatusArray, graph.EXECUTE_MODEL.status_topic,
-                                 self._on_goal_status, STATUS_QOS, callback_group=group)
+                                 self._on_goal_status, action_status_profile(),
+                                 callback_group=group)
         self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
         self.thread.start()
         self.get_logger().info(f"teaching console at {self.server.url}")

@@ -16,7 +16,9 @@ with no tree or with an open question, is refused: the goal is aborted with the 
 the report's message, and nothing moves. Goals run one at a time, in order. With
 ``auto_execute`` (the default) every new model is executed as it arrives, by a goal the
 executor sends itself, so its progress is seen and stopped like any other (``pbd
-execute`` and ``pbd cancel``, the console's Stop). It serves ``judge`` (``/pbd/judge``): the instructor's
+execute`` and ``pbd cancel``, the console's Stop).
+
+It serves ``judge`` (``/pbd/judge``): the instructor's
 verdict for an execution id, accepted once per execution and republished on
 ``judgments``; an unknown or already judged id is refused with the reason. A wrong
 verdict may carry *corrections*, where misplaced blocks belong (``pbd judge exec-3 --wrong
@@ -53,8 +55,8 @@ import queue
 import sys
 import threading
 
-import rclpy
 from action_msgs.msg import GoalStatus
+import rclpy
 from rclpy.action import ActionClient, ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
@@ -68,7 +70,7 @@ from pbd_msgs.msg import (Demonstration, ExecutedPlacement, ExecutionReport, Ins
 from pbd_msgs.srv import Judge, ResetScene
 from pbd_tools import graph
 from pbd_tools.parameters import Param, declare_parameters
-from pbd_tools.protocol import ProtocolError, call, run_goal
+from pbd_tools.protocol import call, ProtocolError, run_goal
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
@@ -142,6 +144,8 @@ class ExecutorNode(Node):
     def _on_model(self, model: TaskModel) -> None:
         self.models[model.revision] = self.newest = model
         if not self.p["auto_execute"]:
+            self.get_logger().info(f"model {model.revision} received (auto_execute is off: "
+                                   f"an execute_model goal executes it)")
             return
         if model.open_question_id:   # the robot asks before it acts
             self.get_logger().info(f"model {model.revision} waits for the answer to "
@@ -192,7 +196,7 @@ class ExecutorNode(Node):
                 self.running.execute()
 
     def _model_to_execute(self, revision: int) -> tuple[TaskModel | None, str]:
-        """The model a goal asks for, or why there is none to execute."""
+        """Find the model a goal asks for: (model, "") or (None, why there is none)."""
         known = ", ".join(str(r) for r in sorted(self.models)) or "none yet"
         model = self.newest if revision == 0 else self.models.get(revision)
         if model is None:
@@ -251,7 +255,7 @@ class ExecutorNode(Node):
             result.placement.final_pose
 
     def _execute(self, model: TaskModel, goal_handle) -> tuple[ExecutionReport, bool]:
-        """The execution of ``model`` for ``goal_handle``: (report, canceled)."""
+        """Execute ``model`` for ``goal_handle`` and publish the report: (report, canceled)."""
         timeout = self.p["step_timeout"]
         self.count += 1
         execution_id = f"exec-{self.count}"
@@ -293,7 +297,8 @@ class ExecutorNode(Node):
             success=moved == len(plan),
             message=((f"canceled after {len(placements)}/{len(plan)} blocks; " if canceled
                       else "")
-                     + f"{moved}/{len(placements)} blocks placed"
+                     + (f"{moved}/{len(placements)} blocks placed" if placements
+                        else "nothing moved")
                      + (f"; failures: {'; '.join(failed)}" if failed else "")
                      + "".join(f"; {d.reason}" for d in plan
                                if d.place_id is None and d.block_id in handled)))

@@ -150,8 +150,9 @@ def run_action(node, action_type, name: str, goal, *, wait: float = 5.0,
 
 def cancel_all_goals(node, cancel_service: str, *, wait: float = 5.0, timeout: float = 10.0,
                      hint: str = ""):
-    """Ask an action (its ``cancel_service``, see ``graph.Action``) to cancel every goal it
-    has: the goals now canceling.
+    """Ask an action to cancel every goal it has; return the goals now canceling.
+
+    ``cancel_service`` is the action's (see ``graph.Action.cancel_service``).
 
     The request names no goal (all-zero id and stamp), which ROS 2 defines as "every
     goal", so it stops a goal whoever sent it. An empty list: nothing was running.
