@@ -44,7 +44,7 @@ def test_pbd_is_a_console_script_that_runs():
         assert command in out.stdout
 
 
-@pytest.mark.parametrize("kind", ["msg", "srv"])
+@pytest.mark.parametrize("kind", ["msg", "srv", "action"])
 def test_interface_definitions_are_installed_in_share(kind):
     sources = sorted((SRC / "pbd_msgs" / kind).glob(f"*.{kind}"))
     assert sources

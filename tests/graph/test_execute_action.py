@@ -206,3 +206,23 @@ def test_pick_place_cancels_at_a_safe_point(graph_with_model, graph_client, canc
         assert not placements
     reset = graph_client.call(ResetScene, "/pbd/world/reset_scene", ResetScene.Request(seed=12))
     assert reset.success and world.popen.poll() is None
+
+
+def test_pick_place_refuses_an_unknown_block_and_moves_nothing(graph_with_model, graph_client):
+    from action_msgs.msg import GoalStatus
+    from rclpy.action import ActionClient
+
+    from pbd_msgs.action import PickPlace
+
+    _, world, placements = graph_with_model
+    placements.clear()
+    client = ActionClient(graph_client.node, PickPlace, "/pbd/world/pick_place")
+    assert graph_client.spin_until(client.server_is_ready, 60)
+    sent = client.send_goal_async(PickPlace.Goal(block_id="b9", place_id="p0",
+                                                 placed_by="robot", use_arm=True))
+    assert graph_client.spin_until(sent.done, 60) and sent.result().accepted
+    end = _result(sent.result(), graph_client.spin_until, 60)
+    assert end.status == GoalStatus.STATUS_ABORTED and not end.result.success
+    assert "has no block 'b9'" in end.result.message, end.result.message
+    graph_client.spin_until(lambda: placements, 1.0)   # a placement wrongly published would arrive
+    assert not placements and world.popen.poll() is None
