@@ -42,7 +42,7 @@ RELIABILITY_CHOICES = ("auto", "reliable", "best_effort")
 
 
 def action_feedback_profile():
-    """The QoS of an action's feedback topic (rclpy's ActionServer default).
+    """Return the QoS of an action's feedback topic (rclpy's ActionServer default).
 
     Reliable, volatile, keep last 10: for a reader of ``graph.Action.feedback_topic``
     that is not the goal's client (the console showing every execution's progress).
@@ -53,7 +53,7 @@ def action_feedback_profile():
 
 
 def action_status_profile():
-    """The QoS of an action's status topic (``graph.Action.status_topic``), latched."""
+    """Return the QoS of an action's status topic (``graph.Action.status_topic``), latched."""
     from rclpy.qos import qos_profile_action_status_default
 
     return qos_profile_action_status_default
