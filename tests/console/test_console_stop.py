@@ -1,7 +1,7 @@
 """End to end: the robot's execution shows as a progress line, and Stop cancels it.
 
 The real graph (``pbd launch pbd_sim console.launch.yaml``, the robot with the arm and
-the world at real-time pace, ``speed:=1.0``, so that an execution lasts some seconds a
+the world at half real-time pace, ``speed:=0.5``, so that an execution lasts some seconds a
 block, as a real arm's does, and Stop comes while it runs) and headless Chromium. Stop with
 nothing running is refused with a sentence. After the first demonstration the page shows
 "Executing exec-1: block i of 5, ..." from the executor's action feedback; Stop cancels
@@ -21,7 +21,7 @@ from console_browser import open_tabs, start_graph  # noqa: E402
 
 @pytest.fixture(scope="module")
 def page(module_spawn, tmp_path_factory):
-    url = start_graph(module_spawn, tmp_path_factory.mktemp("console"), use_arm=True, speed=1.0)
+    url = start_graph(module_spawn, tmp_path_factory.mktemp("console"), use_arm=True, speed=0.5)
     with open_tabs(url) as (tab,):
         yield tab
 

@@ -1,6 +1,6 @@
 """The executor's ``execute_model`` action, driven from a raw rclpy ``ActionClient``.
 
-World (at real-time pace, ``speed:=1.0``: a block takes a real arm's seconds, so a
+World (at half real-time pace, ``speed:=0.5``: a block takes seconds, so a
 cancel sent at the first feedback comes while the execution runs), executor
 (``auto_execute:=false``, with the arm) and an ``exact`` learner run as processes; the
 test sends the learner one demonstration and then drives the action with
@@ -32,7 +32,7 @@ def graph_with_model(module_spawn, graph_client, tmp_path_factory):
     placements: list = []
     graph_client.node.create_subscription(
         Placement, "/pbd/placements", placements.append, 100)
-    world = module_spawn(node_command("pbd_sim", "world", speed=1.0))
+    world = module_spawn(node_command("pbd_sim", "world", speed=0.5))
     executor = module_spawn(node_command("pbd_sim", "executor", auto_execute=False))
     learner = module_spawn(node_command(
         "pbd_learner", "learner", database=tmp_path_factory.mktemp("db") / "demos.sqlite3",
