@@ -106,3 +106,60 @@ def test_topics_and_nodes_list_the_graph(model_publisher, spawn, pbd_exe):
     assert not any("_pbd_" in n for n in names)  # the tools' own hidden nodes
     every = every.stdout.splitlines()
     assert "/_hidden_world" in every and "/pbd/fake_learner" in every
+
+
+# A model with a sequence, a string sequence and a string longer than ros2 topic echo's
+# default truncate length (128), published on a topic of its own.
+LONG = 130
+LONG_MODEL = ("{revision: 7, strategy: " + "s" * 200 + ", "
+              "scores: [" + ", ".join(str(k) for k in range(LONG)) + "], "
+              "subset: [" + ", ".join(f"f{k}" for k in range(LONG)) + "]}")
+
+
+@pytest.fixture(scope="module")
+def long_model_publisher(module_spawn):
+    pub = module_spawn.python(PUBLISHER, "/pbd/long_model", "pbd_msgs/msg/TaskModel",
+                              LONG_MODEL)
+    pub.wait_for_output("ready")
+    return pub
+
+
+def echo_long(pbd_exe, *flags) -> dict:
+    out = run([pbd_exe, "echo", "/pbd/long_model", "--once", "--timeout", "30", *flags])
+    assert out.returncode == 0, out.stderr
+    (doc,) = documents(out.stdout)
+    return doc
+
+
+def test_echo_truncates_arrays_and_strings_by_default(long_model_publisher, pbd_exe):
+    doc = echo_long(pbd_exe)
+    assert doc["scores"] == [float(k) for k in range(128)] + ["..."]
+    assert doc["subset"] == [f"f{k}" for k in range(128)] + ["..."]
+    assert doc["strategy"] == "s" * 128 + "..."
+    assert doc["revision"] == 7 and doc["tree"] == []   # short ones whole
+    # --truncate-length sets the length, as in ros2 topic echo
+    doc = echo_long(pbd_exe, "--truncate-length", "3")
+    assert doc["scores"] == [0.0, 1.0, 2.0, "..."] and doc["strategy"] == "sss..."
+
+
+def test_echo_full_length_prints_everything(long_model_publisher, pbd_exe):
+    doc = echo_long(pbd_exe, "--full-length")
+    assert doc["scores"] == [float(k) for k in range(LONG)]
+    assert doc["subset"] == [f"f{k}" for k in range(LONG)]
+    assert doc["strategy"] == "s" * 200
+
+
+def test_echo_no_arr_prints_array_fields_as_type_and_length(long_model_publisher, pbd_exe):
+    doc = echo_long(pbd_exe, "--no-arr")
+    assert doc["scores"] == f"<sequence type: double, length: {LONG}>"
+    assert doc["subset"] == f"<sequence type: string, length: {LONG}>"
+    assert doc["tree"] == "<sequence type: pbd_msgs/msg/DecisionNode, length: 0>"
+    assert doc["strategy"] == "s" * 128 + "..."          # strings stay (truncated)
+
+
+def test_echo_no_str_prints_string_fields_as_their_length(long_model_publisher, pbd_exe):
+    doc = echo_long(pbd_exe, "--no-str")
+    assert doc["strategy"] == "<string length: <200>>"
+    assert doc["header"]["frame_id"] == "<string length: <0>>"
+    assert doc["subset"][:2] == ["<string length: <2>>", "<string length: <2>>"]
+    assert doc["scores"][:2] == [0.0, 1.0]               # numbers stay

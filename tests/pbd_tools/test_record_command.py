@@ -1,5 +1,7 @@
 """pbd record writes a rosbag2 (MCAP) folder that rosbags reads back; pbd bag-info."""
+import json
 import signal
+import struct
 import subprocess
 from pathlib import Path
 
@@ -25,6 +27,65 @@ def source_typestore():
         types.update(get_types_from_msg(path.read_text(), f"pbd_msgs/msg/{path.stem}"))
     store.register(types)
     return store
+
+
+def mcap_records(path: Path, opcode: int) -> list[bytes]:
+    """The bodies of the top-level records of an MCAP file with ``opcode``.
+
+    Read here byte by byte after the MCAP specification, not with the library that wrote
+    the file: the summary section repeats every channel outside the chunks.
+    """
+    data = path.read_bytes()
+    assert data[:8] == b"\x89MCAP0\r\n", "not an MCAP file"
+    at, out = 8, []
+    while at + 9 <= len(data) - 8:
+        op, length = struct.unpack_from("<BQ", data, at)
+        if op == opcode:
+            out.append(data[at + 9:at + 9 + length])
+        at += 9 + length
+    return out
+
+
+def mcap_string(body: bytes, at: int) -> tuple[str, int]:
+    (size,) = struct.unpack_from("<I", body, at)
+    return body[at + 4:at + 4 + size].decode(), at + 4 + size
+
+
+def mcap_map(body: bytes, at: int) -> dict[str, str]:
+    (size,) = struct.unpack_from("<I", body, at)
+    out, at, end = {}, at + 4, at + 4 + size
+    while at < end:
+        key, at = mcap_string(body, at)
+        out[key], at = mcap_string(body, at)
+    return out
+
+
+def mcap_channels(path: Path) -> dict[str, dict[str, str]]:
+    """topic -> the metadata of its channel record (id, schema id, topic, encoding, map)."""
+    out = {}
+    for body in mcap_records(path, 0x04):
+        topic, at = mcap_string(body, 4)
+        _, at = mcap_string(body, at)
+        out[topic] = mcap_map(body, at)
+    return out
+
+
+def mcap_metadata(path: Path) -> dict[str, dict[str, str]]:
+    """name -> the map of each metadata record (rosbag2 writes one named rosbag2)."""
+    out = {}
+    for body in mcap_records(path, 0x0C):
+        name, at = mcap_string(body, 0)
+        out[name] = mcap_map(body, at)
+    return out
+
+
+def installed_type_hash(type_string: str) -> str:
+    """The RIHS01 hash in the type description rosidl installed for ``type_string``."""
+    from ament_index_python.packages import get_package_share_directory
+    package, kind, name = type_string.split("/")
+    text = (Path(get_package_share_directory(package)) / kind / f"{name}.json").read_text()
+    (entry,) = [t for t in json.loads(text)["type_hashes"] if t["type_name"] == type_string]
+    return entry["hash_string"]
 
 
 def metadata(bag: Path) -> dict:
@@ -56,6 +117,7 @@ def test_record_until_sigint_and_read_back(publishers, spawn, pbd_exe, tmp_path)
 
     info = metadata(bag)
     assert info["storage_identifier"] == "mcap" and info["version"] == 9
+    assert info["ros_distro"] == "jazzy"
     assert info["relative_file_paths"] == ["bag.mcap"] and (bag / "bag.mcap").is_file()
     topics = topic_metadata(bag)
     assert set(topics) == {"/pbd/model", "/pbd/status"}  # default: /pbd/ topics only
@@ -70,6 +132,21 @@ def test_record_until_sigint_and_read_back(publishers, spawn, pbd_exe, tmp_path)
         meta = topics[name]["topic_metadata"]
         assert meta["type"] == typ and meta["serialization_format"] == "cdr"
         assert meta["type_description_hash"] == store.hash_rihs01(typ)
+
+    # As Jazzy's rosbag2 writes them: every MCAP channel carries its QoS offers and its
+    # type hash, and the rosbag2 metadata record names the distribution.
+    channels = mcap_channels(bag / "bag.mcap")
+    assert set(channels) == {"/pbd/model", "/pbd/status"}
+    for name, typ in (("/pbd/model", "pbd_msgs/msg/TaskModel"),
+                      ("/pbd/status", "pbd_msgs/msg/NodeStatus")):
+        assert set(channels[name]) == {"offered_qos_profiles", "topic_type_hash"}
+        assert channels[name]["topic_type_hash"] == installed_type_hash(typ)
+        assert channels[name]["topic_type_hash"].startswith("RIHS01_")
+        assert len(channels[name]["topic_type_hash"]) == len("RIHS01_") + 64
+        offered, = yaml.safe_load(channels[name]["offered_qos_profiles"])
+        assert offered["reliability"] == "reliable"
+    serialized = yaml.safe_load(mcap_metadata(bag / "bag.mcap")["rosbag2"]["serialized_metadata"])
+    assert serialized["ros_distro"] == "jazzy"
 
     decoded = {"/pbd/model": [], "/pbd/status": []}
     with Reader(bag) as reader:

@@ -28,6 +28,7 @@ setup(
             'param = pbd_tools.commands.param',
             'record = pbd_tools.commands.record',
             'bag-info = pbd_tools.commands.bag_info',
+            'play = pbd_tools.commands.play',
             'launch = pbd_tools.commands.launch',
         ],
     },

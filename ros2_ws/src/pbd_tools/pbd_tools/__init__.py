@@ -8,14 +8,15 @@ One concept per module:
 - :mod:`.cli`                 the ``pbd`` core: the ``pbd.commands`` extension point
 - :mod:`.api`                 helpers the commands share
 - :mod:`.commands`            the graph commands (nodes, topics, echo, param, record,
-                              bag-info, launch)
+                              play, bag-info, launch)
 - :mod:`.graph`               the names, types and QoS intent of the graph (no rclpy)
 - :mod:`.qos`                 QoS profiles: the graph's own, and one matching any publisher
 - :mod:`.discovery`           bounded waits for the DDS graph, node and topic listings
 - :mod:`.interfaces`          type strings ("pbd_msgs/msg/Scene") <-> classes
 - :mod:`.message_data`        messages <-> plain Python data and ``ros2 topic echo`` YAML
 - :mod:`.message_definition`  rosbag2's ``ros2msg`` definition text and RIHS01 hashes
-- :mod:`.recorder`            writing a rosbag2 (MCAP) folder with ``rosbags``
+- :mod:`.bag`                 rosbag2 (MCAP) folders as Jazzy writes them, read back
+- :mod:`.recorder`            recording topics of the graph into such a folder
 - :mod:`.launch_file`         the YAML launch frontend subset, parsed to process specs
 - :mod:`.process_group`       running those processes with prefixed output and shutdown
 - :mod:`.stop_signal`         turning SIGINT/SIGTERM into a clean stop request

@@ -20,8 +20,9 @@ from typing import Any, Mapping
 
 import yaml
 from rosidl_parser.definition import (
-    AbstractNestedType,
     AbstractGenericString,
+    AbstractNestedType,
+    AbstractWString,
     Array,
     BasicType,
     BoundedSequence,
@@ -44,23 +45,76 @@ def field_slots(msg_or_cls: Any) -> list[tuple[str, Any]]:
     return list(zip(names, msg_or_cls.SLOT_TYPES))
 
 
-def message_to_ordereddict(msg: Any) -> OrderedDict:
-    """A message as an ``OrderedDict`` of plain data, fields in declaration order."""
-    return OrderedDict((name, _to_plain(getattr(msg, name))) for name, _ in field_slots(msg))
+def message_to_ordereddict(msg: Any, *, truncate_length: int | None = None,
+                           no_arr: bool = False, no_str: bool = False) -> OrderedDict:
+    """A message as an ``OrderedDict`` of plain data, fields in declaration order.
+
+    The options are ``ros2 topic echo``'s (rosidl_runtime_py's): ``truncate_length`` cuts
+    every sequence, array, string and bytes value longer than it to its first
+    ``truncate_length`` items followed by ``'...'``; ``no_arr`` replaces every array or
+    sequence field by ``<sequence type: T, length: N>`` (``<array type: T[N]>``,
+    ``<sequence type: T[MAX], length: N>`` for bounded ones); ``no_str`` replaces every
+    string by ``<string length: <N>>``. The defaults keep everything.
+    """
+    options = {"truncate_length": truncate_length, "no_arr": no_arr, "no_str": no_str}
+    return OrderedDict((name, _to_plain(getattr(msg, name), slot, **options))
+                       for name, slot in field_slots(msg))
 
 
-def _to_plain(value: Any) -> Any:
+def _to_plain(value: Any, slot: Any = None, *, truncate_length: int | None = None,
+              no_arr: bool = False, no_str: bool = False) -> Any:
+    """``value`` as plain data, shortened as :func:`message_to_ordereddict` says.
+
+    ``slot`` is its field's rosidl type (None for an item of a sequence, which
+    ``no_arr`` leaves alone, as rosidl_runtime_py does).
+    """
+    options = {"truncate_length": truncate_length, "no_arr": no_arr, "no_str": no_str}
     if is_message(value):
-        return message_to_ordereddict(value)
-    if isinstance(value, (bytes, str, bool, int, float)):
+        return message_to_ordereddict(value, **options)
+    if isinstance(value, str):
+        if no_str:
+            return f"<string length: <{len(value)}>>"
+        if truncate_length is not None and len(value) > truncate_length:
+            return value[:truncate_length] + "..."
+        return value
+    if isinstance(value, bytes):
+        if truncate_length is not None and len(value) > truncate_length:
+            return value[:truncate_length] + b"..."
+        return value
+    if isinstance(value, (bool, int, float)):
         return value
     # Sequences and arrays: list, array.array (sequences of numbers), numpy arrays
     # (fixed-size arrays of numbers); numpy scalars become Python numbers via tolist().
-    if hasattr(value, "tolist"):
-        return value.tolist()
-    if isinstance(value, (list, tuple)):
-        return [_to_plain(v) for v in value]
+    if hasattr(value, "tolist") and not hasattr(value, "__len__"):
+        return value.tolist()   # a numpy scalar
+    if hasattr(value, "__len__"):
+        if no_arr and isinstance(slot, AbstractNestedType):
+            return _abbreviated(value, slot)
+        items = value.tolist() if hasattr(value, "tolist") else list(value)
+        cut = truncate_length is not None and len(items) > truncate_length
+        if cut:
+            items = items[:truncate_length]
+        items = [_to_plain(v, **options) for v in items]
+        return items + ["..."] if cut else items
     return value
+
+
+def _abbreviated(value: Any, slot: Any) -> str:
+    """Describe an array or sequence field as ``--no-arr`` prints it (rosidl_runtime_py's text)."""
+    item = slot.value_type
+    if isinstance(item, BasicType):
+        name = item.typename
+    elif isinstance(item, AbstractGenericString):
+        name = "wstring" if isinstance(item, AbstractWString) else "string"
+    elif isinstance(item, NamespacedType):
+        name = "/".join(item.namespaced_name())
+    else:
+        name = getattr(item, "name", "unknown")
+    if isinstance(slot, Array):
+        return f"<array type: {name}[{slot.size}]>"
+    if isinstance(slot, BoundedSequence):
+        return f"<sequence type: {name}[{slot.maximum_size}], length: {len(value)}>"
+    return f"<sequence type: {name}, length: {len(value)}>"
 
 
 class _EchoDumper(yaml.SafeDumper):
@@ -72,10 +126,16 @@ _EchoDumper.add_representer(
         "tag:yaml.org,2002:map", data.items()))
 
 
-def message_to_yaml(msg: Any, flow_style: bool = False) -> str:
-    """The message as block YAML, as ``ros2 topic echo`` prints it (without ``---``)."""
-    return yaml.dump(message_to_ordereddict(msg), Dumper=_EchoDumper, allow_unicode=True,
-                     width=sys.maxsize, default_flow_style=flow_style, sort_keys=False)
+def message_to_yaml(msg: Any, flow_style: bool = False, *, truncate_length: int | None = None,
+                    no_arr: bool = False, no_str: bool = False) -> str:
+    """The message as block YAML, as ``ros2 topic echo`` prints it (without ``---``).
+
+    ``truncate_length``, ``no_arr`` and ``no_str`` as in :func:`message_to_ordereddict`.
+    """
+    data = message_to_ordereddict(msg, truncate_length=truncate_length, no_arr=no_arr,
+                                  no_str=no_str)
+    return yaml.dump(data, Dumper=_EchoDumper, allow_unicode=True, width=sys.maxsize,
+                     default_flow_style=flow_style, sort_keys=False)
 
 
 def set_message_fields(msg: Any, values: Mapping[str, Any]) -> Any:

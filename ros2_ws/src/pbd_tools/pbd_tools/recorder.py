@@ -3,12 +3,16 @@
 What makes the folder one that ``ros2 bag info`` / ``ros2 bag play`` on a full Jazzy
 install read like their own:
 
-- metadata.yaml version 9 (Jazzy's), storage_identifier ``mcap``;
+- metadata.yaml version 9 (Jazzy's), storage_identifier ``mcap``, ``ros_distro`` the
+  distribution, and every MCAP channel with ``offered_qos_profiles`` and
+  ``topic_type_hash`` metadata (see :mod:`.bag`);
 - each topic's ``offered_qos_profiles`` are the QoS of its publishers as discovered,
   so a latched topic is stored as ``durability: transient_local`` and replayed latched;
 - each topic's message definition is rosbag2's ``ros2msg`` text built from the
-  installed .msg files and its ``type_description_hash`` rosidl's RIHS01 hash
-  (see :mod:`.message_definition`);
+  installed .msg files (see :mod:`.message_definition`), and its type hash
+  (``type_description_hash``, ``topic_type_hash``) the RIHS01 hash its publishers
+  announce in discovery, as rosbag2 records it; the installed type description's hash
+  when they announce none;
 - messages are stored as the serialized CDR bytes as received (``raw=True``
   subscriptions), stamped with the receive time, as rosbag2 does.
 
@@ -22,6 +26,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable, Iterable
 
+from .bag import Rosbag2Writer, to_rosbags_qos
 from .graph import NAMESPACE
 from .interfaces import InterfaceError, get_interface_class
 from .message_definition import ros2msg_definition, type_description_hash
@@ -33,26 +38,16 @@ DEFAULT_PREFIX = f"/{NAMESPACE}/"
 DEFAULT_EXCLUDED_TYPES = ("sensor_msgs/msg/Image",)
 
 
-def to_rosbags_qos(profile):
-    """An rclpy QoSProfile (as discovered for a publisher) as a ``rosbags`` Qos."""
-    from rosbags.interfaces import (
-        Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime)
+def announced_type_hash(publishers) -> str:
+    """Give the ``RIHS01_...`` type hash all ``publishers`` announce in discovery.
 
-    def duration(d) -> QosTime:
-        ns = d.nanoseconds
-        return QosTime(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000)
-
-    return Qos(
-        history=QosHistory[profile.history.name],
-        depth=profile.depth,
-        reliability=QosReliability[profile.reliability.name],
-        durability=QosDurability[profile.durability.name],
-        deadline=duration(profile.deadline),
-        lifespan=duration(profile.lifespan),
-        liveliness=QosLiveliness[profile.liveliness.name],
-        liveliness_lease_duration=duration(profile.liveliness_lease_duration),
-        avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions,
-    )
+    "" if they do not agree or announce none (a distribution before Iron, an invalid hash).
+    """
+    hashes = {str(getattr(p, "topic_type_hash", "")) for p in publishers}
+    if len(hashes) != 1:
+        return ""
+    (found,) = hashes
+    return found if found.startswith("RIHS") else ""
 
 
 class BagRecorder:
@@ -67,14 +62,12 @@ class BagRecorder:
 
     def __init__(self, node, output_dir: str | Path, topics: Iterable[str] | None = None,
                  depth: int = 100, log: Callable[[str], None] = print):
-        from rosbags.rosbag2 import StoragePlugin, Writer
-
         self.node = node
         self.topics = None if topics is None else [node.resolve_topic_name(t) for t in topics]
         self.depth = depth
         self.log = log
         self.path = Path(output_dir)
-        self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer = Rosbag2Writer(self.path)
         self.connections: dict[str, object] = {}
         self.counts: dict[str, int] = {}
         self._subscriptions = []
@@ -124,7 +117,7 @@ class BagRecorder:
             try:
                 msg_class = get_interface_class(type_string)
                 msgdef = ros2msg_definition(type_string)
-                rihs01 = type_description_hash(type_string)
+                rihs01 = announced_type_hash(publishers) or type_description_hash(type_string)
             except InterfaceError as err:  # e.g. a type whose package is not installed here
                 self.log(f"skipping {topic}: {err}")
                 self.connections[topic] = None

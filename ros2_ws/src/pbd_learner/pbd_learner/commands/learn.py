@@ -1,4 +1,7 @@
-"""Learn offline from demonstrations in a JSONL file, printing one JSON line per demonstration.
+"""Learn offline from demonstrations in a JSONL file or a recorded bag, one JSON line each.
+
+    pbd learn DEMOS.jsonl [--strategy S]      demonstrations, one JSON object per line
+    pbd learn --bag BAG [--strategy S]        a teaching session recorded with pbd record
 
 Each input line is one demonstration:
 
@@ -13,6 +16,15 @@ learner prints
 Malformed input -- bad JSON, a row of the wrong length, labels other than 0/1, feature
 names changing between lines -- stops with "FILE:LINE: reason" on stderr and exit code 2;
 the lines before it have been printed and nothing is learnt from the bad one.
+
+With --bag the session recorded in a rosbag2 folder is relearnt, in the order it was
+received: every demonstration on /pbd/demonstrations (corrections of executions
+included; one delivered twice counts once), and what the learner's /pbd/history shows
+changing between its snapshots: a demonstration or one placement retracted or
+restored, an answer about a placement (mistake/intended). Answers about features are
+on no topic, so they are not in a bag. Each change that gives a new model prints a line
+as above with "event" (demonstration, retraction, restoration, answer) and "id" added.
+A bag that cannot be read or holds no demonstration stops with exit code 2.
 """
 from __future__ import annotations
 
@@ -23,15 +35,20 @@ import sys
 from typing import IO, Any
 
 from ..dataset import DatasetError
+from ..demonstration_store import DemonstrationStore
+from ..questions import PLACEMENT
 from ..refinement import IncrementalLearner
+from ..session import LearningSession, RetractionError
 from ..strategies import available_strategies
 
 EXIT_BAD_INPUT = 2
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("demos", metavar="DEMOS.jsonl",
+    parser.add_argument("demos", metavar="DEMOS.jsonl", nargs="?",
                         help="demonstrations, one JSON object per line ('-' for stdin)")
+    parser.add_argument("--bag", metavar="BAG",
+                        help="relearn the teaching session recorded in this bag folder")
     parser.add_argument("--strategy", default="paper",
                         help="refinement strategy: " + ", ".join(available_strategies())
                              + " (default: paper)")
@@ -96,6 +113,121 @@ def run(stream: IO[str], name: str, strategy: str, out: IO[str], err: IO[str],
     return 0
 
 
+def history_changes(before, after):
+    """Find what changed between two of the learner's history snapshots, in order.
+
+    ``before`` and ``after`` are DemonstrationHistory messages (``before`` None for the
+    first). Yields ("retract" | "restore", demonstration id, block id or "") and ("answer",
+    demonstration id, block id, answer). A demonstration new in ``after`` is no change
+    (it comes on the demonstrations topic); placements of a demonstration retracted
+    whole, before or after, follow the whole one and are no change of their own.
+    """
+    old = {d.demonstration_id: d for d in (before.demonstrations if before else ())}
+    for d in after.demonstrations:
+        was = old.get(d.demonstration_id)
+        if was is None:
+            continue
+        if d.retracted != was.retracted:
+            yield ("retract" if d.retracted else "restore", d.demonstration_id, "")
+        placed = {p.block_id: p for p in was.placements}
+        for p in d.placements:
+            q = placed.get(p.block_id)
+            if q is None:
+                continue
+            if p.retracted != q.retracted and not (d.retracted or was.retracted):
+                yield ("retract" if p.retracted else "restore", d.demonstration_id, p.block_id)
+            if p.answer != q.answer and p.answer:
+                yield ("answer", d.demonstration_id, p.block_id, p.answer)
+
+
+def relearn_bag(bag: str, strategy: str, warn):
+    """Replay the teaching session recorded in ``bag`` into a fresh session in memory.
+
+    Yields (event, id, update, session) for every demonstration, retraction,
+    restoration or answer that gave a new model (see the module docstring). BagError
+    for a bag that cannot be read, ValueError for an unknown strategy; ``warn(text)``
+    is told about a recorded message that cannot be learnt from (it is left out).
+    """
+    # Imported here, not at the top: learning from a JSONL file needs no ROS at all.
+    from pbd_msgs.msg import Demonstration, DemonstrationHistory
+    from pbd_tools import graph
+    from pbd_tools.bag import open_bag
+    from rclpy.serialization import deserialize_message
+
+    from ..nodes.conversions import demonstration_arrays, demonstration_placements
+
+    session = LearningSession(DemonstrationStore(":memory:"), strategy)
+    reader = open_bag(bag)
+    try:
+        wanted = [c for c in reader.connections
+                  if c.topic in (graph.DEMONSTRATIONS.path, graph.HISTORY.path)]
+        history = None
+        for connection, _, raw in reader.messages(connections=wanted):
+            if connection.topic == graph.DEMONSTRATIONS.path:
+                msg = deserialize_message(bytes(raw), Demonstration)
+                names, rows, labels = demonstration_arrays(msg)
+                blocks, places = demonstration_placements(msg)
+                try:
+                    update = session.add_demonstration(
+                        msg.demonstration_id, names, rows, labels, blocks=blocks,
+                        places=places, instructor=msg.instructor, scene_id=msg.scene_id)
+                except DatasetError as err:
+                    warn(f"demonstration {msg.demonstration_id or '(no id)'} left out: {err}")
+                    continue
+                if update is not None:
+                    yield "demonstration", msg.demonstration_id, update, session
+                continue
+            snapshot = deserialize_message(bytes(raw), DemonstrationHistory)
+            for change in history_changes(history, snapshot):
+                update = _apply(session, change, warn)
+                if update is not None:
+                    yield (("retraction", "restoration", "answer")[
+                        ("retract", "restore", "answer").index(change[0])],
+                        "/".join(x for x in change[1:3] if x), update, session)
+            history = snapshot
+    finally:
+        reader.close()
+
+
+def _apply(session: LearningSession, change: tuple, warn):
+    """Apply one history change to ``session``; return its update (None: no change)."""
+    if change[0] == "answer":
+        _, demonstration_id, block_id, answer = change
+        session.store.add_answer(f"bag-answer-{len(session.store.answers()) + 1}",
+                                 PLACEMENT, answer, demonstration_id=demonstration_id,
+                                 block_id=block_id)
+        session.rebuild(session.strategy)
+        return session.update
+    kind, demonstration_id, block_id = change
+    try:
+        changed, _ = session.retract(demonstration_id, block_id, restore=kind == "restore")
+    except RetractionError as err:
+        warn(f"a recorded {kind} left out: {err}")
+        return None
+    return session.update if changed else None
+
+
+def run_bag(bag: str, strategy: str, out: IO[str], err: IO[str],
+            show_model: bool = False) -> int:
+    """Relearn the session recorded in ``bag`` with ``strategy``, one line per model."""
+    try:
+        learner = None
+        for event, subject, update, session in relearn_bag(
+                bag, strategy, warn=lambda text: print(f"pbd learn: {text}", file=err)):
+            out.write(json.dumps({"event": event, "id": subject, **update.to_dict()}) + "\n")
+            out.flush()
+            learner = session.learner
+    except ValueError as e:   # a BagError, or an unknown strategy
+        print(f"pbd learn: {e}", file=err)
+        return EXIT_BAD_INPUT
+    if learner is None:
+        print(f"pbd learn: {bag}: no demonstrations", file=err)
+        return EXIT_BAD_INPUT
+    if show_model:
+        print(learner.model.to_text(), file=err)
+    return 0
+
+
 def main(args: argparse.Namespace) -> int:
     try:
         return _main(args)
@@ -105,6 +237,11 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _main(args: argparse.Namespace) -> int:
+    if (args.demos is None) == (args.bag is None):
+        print("pbd learn: give either DEMOS.jsonl or --bag BAG", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.bag is not None:
+        return run_bag(args.bag, args.strategy, sys.stdout, sys.stderr, args.model)
     if args.demos == "-":
         return run(sys.stdin, "<stdin>", args.strategy, sys.stdout, sys.stderr, args.model)
     try:

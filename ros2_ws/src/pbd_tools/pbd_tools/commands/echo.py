@@ -4,6 +4,11 @@ The type is taken from the graph (the first publisher discovered within --wait s
 unless --type is given. The subscription's QoS matches the publishers: transient_local
 if all of them are, so latched topics (/pbd/scene, /pbd/model, ...) print at once;
 reliable if all of them are. Each message is printed as block YAML followed by ``---``.
+
+As in ``ros2 topic echo``, arrays, sequences, strings and bytes longer than
+--truncate-length (default 128) are cut to that many items followed by '...';
+--full-length prints them whole, --no-arr prints only the type and length of array
+fields, --no-str only the length of strings.
 """
 from __future__ import annotations
 
@@ -19,6 +24,17 @@ from ..interfaces import InterfaceError, get_interface_class
 from ..message_data import message_to_yaml
 from ..qos import DURABILITY_CHOICES, RELIABILITY_CHOICES, matching_qos
 from ..stop_signal import StopSignal
+
+# ros2 topic echo's default (ros2topic/verb/echo.py, Jazzy).
+DEFAULT_TRUNCATE_LENGTH = 128
+
+
+def non_negative_int(text: str) -> int:
+    """Parse an integer 0 or more (an argparse type)."""
+    value = int(text)
+    if value < 0:
+        raise ValueError(text)
+    return value
 
 
 def add_arguments(parser) -> None:
@@ -39,10 +55,23 @@ def add_arguments(parser) -> None:
                              "(default 10)")
     parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
                         help="give up (exit 1) if no message arrived within this time")
+    parser.add_argument("--full-length", "-f", action="store_true",
+                        help="print arrays, bytes and strings whole (default: cut after "
+                             "--truncate-length items, followed by '...')")
+    parser.add_argument("--truncate-length", "-l", type=non_negative_int,
+                        default=DEFAULT_TRUNCATE_LENGTH, metavar="N",
+                        help="cut arrays, bytes and strings after N items (default "
+                             f"{DEFAULT_TRUNCATE_LENGTH})")
+    parser.add_argument("--no-arr", action="store_true",
+                        help="print array fields as their type and length only")
+    parser.add_argument("--no-str", action="store_true",
+                        help="print string fields as their length only")
 
 
 def main(args) -> int:
     limit = 1 if args.once else args.count
+    shown = {"truncate_length": None if args.full_length else args.truncate_length,
+             "no_arr": args.no_arr, "no_str": args.no_str}
     with StopSignal() as stop, cli_node("echo", own_signals=True) as node:
         topic = node.resolve_topic_name(args.topic)
         type_string = args.msg_type
@@ -79,7 +108,7 @@ def main(args) -> int:
                 return
             received += 1
             try:
-                sys.stdout.write(message_to_yaml(msg) + "---\n")
+                sys.stdout.write(message_to_yaml(msg, **shown) + "---\n")
                 sys.stdout.flush()
             except BrokenPipeError:  # e.g. `pbd echo ... | head`: stop quietly
                 reader_gone = True

@@ -1,0 +1,164 @@
+"""Play a rosbag2 folder back: republish its messages (like ros2 bag play).
+
+Every topic of the bag (or only --topics) gets a publisher with the QoS its recorded
+publishers offered, as rosbag2's player chooses it: their reliability and durability
+when they all offered the same (so a latched topic is republished latched, and a
+subscriber that joins during playback still receives its history), else the default
+(reliable, volatile). The history depth is the graph's for its own topics
+(pbd_tools.graph), else 10. Messages are published as recorded (serialized CDR), in
+the order and at the pace they were received, scaled by --rate (2: twice as fast).
+With --loop playback starts again at the end, until Ctrl-C.
+
+--wait-for-subscribers waits (bounded) until every played topic has a subscriber before
+the first message, so that nothing is published before anyone listens; --delay waits a
+fixed time instead. Playback stops on Ctrl-C (SIGINT) or SIGTERM, then waits (at most --wait-acked seconds)
+until reliable subscribers have acknowledged what was published. A missing or
+unreadable bag, or a topic the bag does not have, is refused with exit status 2.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+from rclpy.duration import Duration
+from rclpy.qos import ReliabilityPolicy
+
+from ..api import cli_node, UsageError
+from ..bag import BagError, DEFAULT_DEPTH, open_bag, playback_qos
+from ..graph import TOPICS
+from ..interfaces import get_interface_class, InterfaceError
+from ..qos import describe_qos
+from ..stop_signal import StopSignal
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("bag", metavar="BAG", help="bag folder (with metadata.yaml)")
+    parser.add_argument("--rate", "-r", type=float, default=1.0, metavar="R",
+                        help="playback speed factor (default 1: as recorded; 2: twice as fast)")
+    parser.add_argument("--topics", nargs="+", metavar="TOPIC",
+                        help="play only these topics (default: all of the bag)")
+    parser.add_argument("--loop", "-l", action="store_true",
+                        help="start again at the end, until Ctrl-C")
+    parser.add_argument("--delay", "-d", type=float, default=0.0, metavar="SECONDS",
+                        help="wait this long after creating the publishers, before the first "
+                             "message, so that subscribers can discover them (default 0)")
+    parser.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="SECONDS",
+                        help="before the first message, wait at most this long until every "
+                             "played topic has a subscriber (default 0: do not wait)")
+    parser.add_argument("--wait-acked", type=float, default=5.0, metavar="SECONDS",
+                        help="at the end, wait at most this long for reliable subscribers "
+                             "to acknowledge every message (default 5)")
+
+
+def chosen_connections(reader, topics: list[str] | None) -> list:
+    """Pick the bag's connections of ``topics`` (all of them for None).
+
+    UsageError, naming the bag's topics, for a topic it does not have.
+    """
+    if topics is None:
+        return list(reader.connections)
+    wanted = {t if t.startswith("/") else "/" + t for t in topics}
+    known = {c.topic for c in reader.connections}
+    missing = sorted(wanted - known)
+    if missing:
+        raise UsageError(f"the bag has no topic {', '.join(missing)} "
+                         f"(it has: {', '.join(sorted(known)) or 'none'})")
+    return [c for c in reader.connections if c.topic in wanted]
+
+
+def graph_depth(topic: str) -> int:
+    """Give the history depth the graph declares for ``topic``; the default for others."""
+    return next((t.depth for t in TOPICS if t.path == topic), DEFAULT_DEPTH)
+
+
+def main(args) -> int:
+    if not args.rate > 0:
+        raise UsageError(f"--rate must be more than 0, not {args.rate:g}")
+    if min(args.delay, args.wait_acked, args.wait_for_subscribers) < 0:
+        raise UsageError("--delay, --wait-for-subscribers and --wait-acked must not be negative")
+    try:
+        reader = open_bag(args.bag)
+    except BagError as err:
+        raise UsageError(str(err)) from None
+
+    def log(text: str) -> None:
+        print(f"[pbd play] {text}", file=sys.stderr, flush=True)
+
+    try:
+        connections = chosen_connections(reader, args.topics)
+        classes = {}
+        for c in connections:
+            try:
+                classes[c.topic] = get_interface_class(c.msgtype)
+            except InterfaceError as err:
+                if args.topics is not None:
+                    raise UsageError(f"cannot play {c.topic}: {err}") from None
+                log(f"skipping {c.topic}: {err}")
+        connections = [c for c in connections if c.topic in classes]
+        with StopSignal() as stop, cli_node("play", own_signals=True) as node:
+            publishers = {}
+            for c in connections:
+                qos = playback_qos(c.ext.offered_qos_profiles, depth=graph_depth(c.topic))
+                publishers[c.topic] = node.create_publisher(classes[c.topic], c.topic, qos)
+                log(f"playing {c.topic} [{c.msgtype}] ({describe_qos(qos)}), "
+                    f"{c.msgcount} messages")
+            missing = wait_for_subscribers(publishers, args.wait_for_subscribers, stop)
+            if missing:
+                log(f"no subscriber of {', '.join(missing)} within "
+                    f"{args.wait_for_subscribers:g} s; playing anyway")
+            stop.wait(args.delay)
+            counts = play(reader, connections, publishers, args.rate, args.loop, stop)
+            reliable = [p for p in publishers.values()
+                        if p.qos_profile.reliability == ReliabilityPolicy.RELIABLE]
+            acked = all(p.wait_for_all_acked(Duration(seconds=args.wait_acked))
+                        for p in reliable)
+            for p in publishers.values():
+                node.destroy_publisher(p)
+        why = {2: "SIGINT", 15: "SIGTERM"}.get(stop.received, "end of the bag")
+    finally:
+        reader.close()
+    log(f"stopped ({why}): {sum(counts.values())} messages on {len(counts)} topics"
+        + ("" if acked else f"; not every message acknowledged within {args.wait_acked} s"))
+    for topic, count in sorted(counts.items()):
+        log(f"  {topic}: {count}")
+    return 0
+
+
+def wait_for_subscribers(publishers: dict, timeout: float, stop) -> list[str]:
+    """Wait (at most ``timeout`` s) until every publisher has a matched subscription.
+
+    Returns the topics still without one (none when ``timeout`` is 0: no wait).
+    """
+    def missing() -> list[str]:
+        return sorted(t for t, p in publishers.items() if not p.get_subscription_count())
+
+    if timeout <= 0:
+        return []
+    end = time.monotonic() + timeout
+    while missing() and not stop.is_set() and time.monotonic() < end:
+        stop.wait(0.05)
+    return missing()
+
+
+def play(reader, connections, publishers, rate: float, loop: bool, stop) -> dict[str, int]:
+    """Publish the messages of ``connections`` in time order; the number per topic.
+
+    ``rate`` times as fast as recorded, once or (``loop``) until ``stop``.
+    """
+    counts = {c.topic: 0 for c in connections}
+    if not connections:
+        return counts
+    while not stop.is_set():
+        start, first = time.monotonic(), None
+        for connection, stamp, raw in reader.messages(connections=connections):
+            first = stamp if first is None else first
+            due = start + (stamp - first) / 1e9 / rate
+            while not stop.is_set() and time.monotonic() < due:
+                stop.wait(min(due - time.monotonic(), 0.1))
+            if stop.is_set():
+                break
+            publishers[connection.topic].publish(bytes(raw))
+            counts[connection.topic] += 1
+        if not loop or first is None:
+            break
+    return counts

@@ -1,0 +1,109 @@
+"""Record a teaching run of the real graph, play it back, relearn it.
+
+The whole graph (headless pybullet world, observer, learner, proposer, executor and the
+scripted instructor) teaches task1 through the launch file while ``pbd record`` records
+every /pbd/ topic. The bag is then played with ``pbd play`` into a fresh learner process:
+
+- with the live run's strategy, the fresh learner publishes the same models, revision by
+  revision, as the live learner did (read back from the bag);
+- with another strategy, it publishes the models ``pbd learn --bag --strategy`` gives
+  offline from the same bag.
+"""
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+
+from conftest import node_command
+
+LIVE, OTHER = "paper", "jmi"
+
+
+def recorded_models(bag) -> list:
+    """Read the TaskModel messages of the bag's /pbd/model, in the order recorded."""
+    from pbd_msgs.msg import TaskModel
+    from rclpy.serialization import deserialize_message
+    from rosbags.rosbag2 import Reader
+
+    from pbd_tools import graph
+
+    with Reader(bag) as reader:
+        wanted = [c for c in reader.connections if c.topic == graph.MODEL.path]
+        return [deserialize_message(bytes(raw), TaskModel)
+                for _, _, raw in reader.messages(connections=wanted)]
+
+
+def summary(models) -> list[tuple]:
+    """List (demonstrations, subset, last demonstration) of each model: what must agree."""
+    return [(m.demonstrations, list(m.subset), m.last_demonstration_id) for m in models]
+
+
+def play_into_fresh_learner(strategy, bag, spawn, pbd_exe, ros_node, tmp_path, expected):
+    """Play the bag's demonstrations into a fresh learner with ``strategy``.
+
+    Returns the ``expected`` number of models it publishes.
+    """
+    from pbd_msgs.msg import TaskModel
+
+    from pbd_tools import graph
+    from pbd_tools.qos import profile
+
+    models = []
+    sub = ros_node.create_subscription(TaskModel, graph.MODEL.path, models.append,
+                                       profile(graph.MODEL, 100))
+    learner = spawn(node_command("pbd_learner", "learner", strategy=strategy,
+                                 database=tmp_path / f"{strategy}.sqlite3", fresh_start=True))
+    learner.wait_for_output("stored demonstrations")
+    # Every model must reach this subscription, not only the latched newest one.
+    assert ros_node.spin_until(lambda: sub.get_publisher_count() == 1, 60), learner.output()
+    play = subprocess.run([pbd_exe, "play", bag, "--topics", graph.DEMONSTRATIONS.path,
+                           "--rate", "10", "--wait-for-subscribers", "60"],
+                          capture_output=True, text=True, timeout=300)
+    assert play.returncode == 0, play.stderr
+    assert ros_node.spin_until(lambda: len(models) >= expected, 120), \
+        (summary(models), learner.output())
+    assert learner.stop() == 0, learner.output()
+    ros_node.destroy_subscription(sub)
+    assert all(m.strategy == strategy for m in models)
+    return models
+
+
+def test_record_play_and_relearn_a_teaching_run(spawn, pbd_exe, ros_node, tmp_path):
+    bag = tmp_path / "session"
+    rec = spawn([pbd_exe, "record", bag])
+    rec.wait_for_output("writing")
+    teach = spawn([pbd_exe, "launch", "pbd_sim", "teach.launch.yaml", f"strategy:={LIVE}",
+                   "max_demonstrations:=4", "seed:=3", "log_level:=warn",
+                   f"database:={tmp_path / 'live.sqlite3'}"])
+    teach.wait(600)
+    assert "[instructor] demonstration " in teach.output(), teach.output()
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(60) == 0, rec.output()
+
+    live = recorded_models(bag)
+    assert live, rec.output()
+    assert [m.revision for m in live] == list(range(1, len(live) + 1)), summary(live)
+    assert all(m.strategy == LIVE for m in live)
+    assert live[-1].demonstrations >= 1
+
+    # Same strategy: the same models as the live learner, revision by revision.
+    same = play_into_fresh_learner(LIVE, bag, spawn, pbd_exe, ros_node, tmp_path, len(live))
+    assert summary(same) == summary(live)
+
+    # Offline, the same bag gives the live models with the live strategy...
+    offline = subprocess.run([pbd_exe, "learn", "--bag", bag, "--strategy", LIVE],
+                             capture_output=True, text=True, timeout=300)
+    assert offline.returncode == 0, offline.stderr
+    lines = [json.loads(line) for line in offline.stdout.splitlines()]
+    assert [(d["demonstration"], d["subset"], d["id"]) for d in lines] == summary(live)
+    assert all(d["event"] == "demonstration" for d in lines)
+
+    # ...and another strategy's models, which a fresh learner with it publishes too.
+    offline = subprocess.run([pbd_exe, "learn", "--bag", bag, "--strategy", OTHER],
+                             capture_output=True, text=True, timeout=300)
+    assert offline.returncode == 0, offline.stderr
+    lines = [json.loads(line) for line in offline.stdout.splitlines()]
+    other = play_into_fresh_learner(OTHER, bag, spawn, pbd_exe, ros_node, tmp_path,
+                                    len(lines))
+    assert summary(other) == [(d["demonstration"], d["subset"], d["id"]) for d in lines]
