@@ -17,14 +17,17 @@ VOLATILE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
 T0 = 1_700_000_000 * 10**9
 
 
-def write_bag(path, topics):
-    """Write a bag of ``topics``: (topic, message class, offered QoS, [(seconds, message)])."""
+def write_bag(path, topics, type_hash=None):
+    """Write a bag of ``topics``: (topic, message class, offered QoS, [(seconds, message)]).
+
+    ``type_hash``, if given, is recorded for every topic instead of the installed one.
+    """
     with Rosbag2Writer(path) as writer:
         for topic, cls, qos, messages in topics:
             type_string = f"pbd_msgs/msg/{cls.__name__}"
             connection = writer.add_connection(
                 topic, type_string, msgdef=ros2msg_definition(type_string),
-                rihs01=type_description_hash(type_string),
+                rihs01=type_hash or type_description_hash(type_string),
                 offered_qos_profiles=[to_rosbags_qos(qos)])
             for seconds, msg in messages:
                 writer.write(connection, T0 + int(seconds * 1e9), serialize_message(msg))
@@ -130,3 +133,16 @@ def test_a_missing_or_broken_bag_is_a_usage_error(tmp_path, pbd_exe):
     _, out = played_in(pbd_exe, tmp_path / "not_a_bag")
     assert out.returncode == 2 and "no metadata.yaml" in out.stderr, out.stderr
     assert "Traceback" not in out.stderr
+
+
+def test_a_topic_recorded_with_another_type_definition_is_not_played(tmp_path, pbd_exe):
+    other = "RIHS01_" + "0" * 64
+    bag = write_bag(tmp_path / "old", [
+        ("/pbd/status", NodeStatus, VOLATILE, [(0.0, NodeStatus(message="old"))])], other)
+    _, out = played_in(pbd_exe, bag)
+    assert out.returncode == 0, out.stderr
+    assert "skipping /pbd/status: pbd_msgs/msg/NodeStatus was recorded with another " \
+           f"definition (type hash {other}" in out.stderr
+    assert "0 messages on 0 topics" in out.stderr
+    _, out = played_in(pbd_exe, bag, "--topics", "/pbd/status")
+    assert out.returncode == 2 and "cannot play /pbd/status" in out.stderr, out.stderr

@@ -12,8 +12,10 @@ one that Jazzy's ``ros2 bag`` treats as its own (rosbag2_storage_mcap, jazzy bra
   metadata record.
 
 Reading: :func:`open_bag` opens a bag with a clear :class:`BagError` for what cannot be
-read, and :func:`playback_qos` is the QoS rosbag2's player offers for a recorded topic
-(:func:`to_rosbags_qos` the other way: a discovered QoS as recorded).
+read, :func:`check_installed_type` refuses a topic recorded with a type definition
+other than the installed one, and :func:`playback_qos` is the QoS rosbag2's player
+offers for a recorded topic (:func:`to_rosbags_qos` the other way: a discovered QoS as
+recorded).
 """
 from __future__ import annotations
 
@@ -25,6 +27,9 @@ from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.rosbag2.errors import ReaderError
 from rosbags.rosbag2.storage_mcap import Channel, McapWriter, write_channel, write_string
 import yaml
+
+from .interfaces import InterfaceError
+from .message_definition import type_description_hash
 
 DEFAULT_ROS_DISTRO = "jazzy"
 # rclcpp's default history depth (rmw_qos_profile_default), which rosbag2's player uses
@@ -123,6 +128,19 @@ def open_bag(path: str | Path) -> Reader:
     except (ReaderError, OSError, KeyError, ValueError) as err:
         raise BagError(f"cannot read {path}: {err}") from None
     return reader
+
+
+def check_installed_type(connection) -> None:
+    """Refuse a recorded topic whose type is not installed, or installed differently.
+
+    The recorded type hash (when the bag has one) must be the installed type's: CDR bytes
+    of another definition would be republished or decoded as garbage. InterfaceError
+    says which.
+    """
+    installed = type_description_hash(connection.msgtype)   # InterfaceError if missing
+    if connection.digest and connection.digest != installed:
+        raise InterfaceError(f"{connection.msgtype} was recorded with another definition "
+                             f"(type hash {connection.digest}, installed {installed})")
 
 
 def playback_qos(offered_profiles, depth: int = DEFAULT_DEPTH):

@@ -151,7 +151,8 @@ def relearn_bag(bag: str, strategy: str, warn):
     # Imported here, not at the top: learning from a JSONL file needs no ROS at all.
     from pbd_msgs.msg import Demonstration, DemonstrationHistory
     from pbd_tools import graph
-    from pbd_tools.bag import open_bag
+    from pbd_tools.bag import BagError, check_installed_type, open_bag
+    from pbd_tools.interfaces import InterfaceError
     from rclpy.serialization import deserialize_message
 
     from ..nodes.conversions import demonstration_arrays, demonstration_placements
@@ -161,6 +162,11 @@ def relearn_bag(bag: str, strategy: str, warn):
     try:
         wanted = [c for c in reader.connections
                   if c.topic in (graph.DEMONSTRATIONS.path, graph.HISTORY.path)]
+        for c in wanted:
+            try:
+                check_installed_type(c)
+            except InterfaceError as err:
+                raise BagError(f"{bag}: cannot read {c.topic}: {err}") from None
         history = None
         for connection, _, raw in reader.messages(connections=wanted):
             if connection.topic == graph.DEMONSTRATIONS.path:

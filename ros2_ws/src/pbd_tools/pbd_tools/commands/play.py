@@ -11,9 +11,11 @@ With --loop playback starts again at the end, until Ctrl-C.
 
 --wait-for-subscribers waits (bounded) until every played topic has a subscriber before
 the first message, so that nothing is published before anyone listens; --delay waits a
-fixed time instead. Playback stops on Ctrl-C (SIGINT) or SIGTERM, then waits (at most --wait-acked seconds)
-until reliable subscribers have acknowledged what was published. A missing or
-unreadable bag, or a topic the bag does not have, is refused with exit status 2.
+fixed time instead. Playback stops on Ctrl-C (SIGINT) or SIGTERM, then waits (at most
+--wait-acked seconds) until reliable subscribers have acknowledged what was published. A missing or
+unreadable bag, or a topic the bag does not have, is refused with exit status 2; a topic
+whose type is not installed here, or was recorded with another definition of it (its
+type hash differs), is skipped with a notice (refused when named in --topics).
 """
 from __future__ import annotations
 
@@ -24,7 +26,7 @@ from rclpy.duration import Duration
 from rclpy.qos import ReliabilityPolicy
 
 from ..api import cli_node, UsageError
-from ..bag import BagError, DEFAULT_DEPTH, open_bag, playback_qos
+from ..bag import BagError, check_installed_type, DEFAULT_DEPTH, open_bag, playback_qos
 from ..graph import TOPICS
 from ..interfaces import get_interface_class, InterfaceError
 from ..qos import describe_qos
@@ -89,6 +91,7 @@ def main(args) -> int:
         classes = {}
         for c in connections:
             try:
+                check_installed_type(c)
                 classes[c.topic] = get_interface_class(c.msgtype)
             except InterfaceError as err:
                 if args.topics is not None:
