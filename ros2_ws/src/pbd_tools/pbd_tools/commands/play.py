@@ -113,8 +113,10 @@ def main(args) -> int:
             counts = play(reader, connections, publishers, args.rate, args.loop, stop)
             reliable = [p for p in publishers.values()
                         if p.qos_profile.reliability == ReliabilityPolicy.RELIABLE]
-            acked = all(p.wait_for_all_acked(Duration(seconds=args.wait_acked))
-                        for p in reliable)
+            # each waited for (a list, not all()'s short cut), up to --wait-acked in all
+            end = time.monotonic() + args.wait_acked
+            acked = all([p.wait_for_all_acked(Duration(
+                seconds=max(0.0, end - time.monotonic()))) for p in reliable])
             for p in publishers.values():
                 node.destroy_publisher(p)
         why = {2: "SIGINT", 15: "SIGTERM"}.get(stop.received, "end of the bag")
