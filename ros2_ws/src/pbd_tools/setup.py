@@ -30,6 +30,7 @@ setup(
             "record = pbd_tools.commands.record",
             "bag-info = pbd_tools.commands.bag_info",
             "launch = pbd_tools.commands.launch",
+            "play = pbd_tools.commands.play",
         ],
     },
 )
