@@ -15,7 +15,14 @@
   <exec_depend>pbd_learner</exec_depend>
   <exec_depend>pbd_tools</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <!-- pybullet has no rosdep key on every platform; it is installed with pip. -->
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-pil</exec_depend>
+  <exec_depend>python3-sklearn</exec_depend>
+  <!-- pybullet is not packaged for apt: rosdistro's key installs it with pip (on Python
+       3.12, the Python of Ubuntu 24.04, pip compiles it from source; see docker/). -->
+  <exec_depend>python3-pybullet-pip</exec_depend>
+  <!-- cleanlab (a peer of the mistakes experiment, imported only there) has no
+       rosdep key in rosdistro: pip install cleanlab==2.9.0 (requirements.txt). -->
 
   <test_depend>python3-pytest</test_depend>
 

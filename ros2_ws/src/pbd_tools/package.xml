@@ -12,7 +12,9 @@
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rosidl_parser</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- rosbags (bag files without rosbag2) has no rosdep key; it is installed with pip. -->
+  <!-- rosbags (bag files without rosbag2) is not packaged for apt; rosdistro's key
+       installs it with pip. -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
