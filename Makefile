@@ -3,8 +3,12 @@
 .DEFAULT_GOAL := help
 SHELL := /bin/bash
 RUN := source scripts/env.sh &&
+# The NumPy 1.26 test venv (scripts/bootstrap.sh makes it) runs the library from its sources.
+VENV_NUMPY126 ?= .venv-numpy126
+SOURCES := ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim:ros2_ws/src/pbd_tools
+NUMPY126_TESTS = $$(sed -e 's/\#.*//' -e '/^!/d' tests/numpy-1.26-tests.txt)
 
-.PHONY: help bootstrap build demo test bench experiments pictures console-pictures teach clean
+.PHONY: help bootstrap build demo test test-numpy126 bench experiments pictures console-pictures teach clean
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
@@ -17,8 +21,13 @@ build: bootstrap ## Rebuild ros2_ws when its sources changed (same as bootstrap)
 demo: bootstrap ## Run the whole node graph teaching the paper's first task, headless
 	@./pbd launch pbd_sim teach.launch.yaml log_level:=warn $(ARGS)
 
-test: bootstrap ## Run every test (unit, simulator, DDS integration)
+test: bootstrap ## Run every test (unit, simulator, DDS integration), then test-numpy126
 	@$(RUN) python -m pytest tests -q
+	@$(MAKE) --no-print-directory test-numpy126
+
+test-numpy126: bootstrap ## The learning core and strategy tests again, on NumPy 1.26.4 (no ROS)
+	@echo "== the tests of tests/numpy-1.26-tests.txt on NumPy $$($(VENV_NUMPY126)/bin/python -c 'import numpy; print(numpy.__version__)')"
+	@PYTHONPATH=$(SOURCES) $(VENV_NUMPY126)/bin/python -m pytest -q -p no:cacheprovider $(NUMPY126_TESTS)
 
 bench: bootstrap ## Run the benchmarks (speed, as ratios against a baseline run)
 	@$(RUN) for b in benchmarks/bench_*.py; do echo "== $$b"; python $$b || exit 1; done

@@ -47,3 +47,27 @@ def test_every_numpy_name_the_code_uses_exists_in_numpy_1_26():
     assert sum(map(len, used.values())) > 50
     missing = {f: sorted(n for n in names if n not in NAMES) for f, names in used.items()}
     assert not {f: n for f, n in missing.items() if n}, missing
+
+
+def numpy_126_test_list() -> tuple[list[str], dict[str, str]]:
+    """(modules run on NumPy 1.26, {module left out: reason}) of tests/numpy-1.26-tests.txt."""
+    run, left_out = [], {}
+    for line in (REPO / "tests" / "numpy-1.26-tests.txt").read_text().splitlines():
+        line = line.strip()
+        if line.startswith("!"):
+            path, _, reason = line[1:].partition(":")
+            left_out[path.strip()] = reason.strip()
+        elif line and not line.startswith("#"):
+            run.append(line)
+    return run, left_out
+
+
+def test_every_learning_core_test_runs_on_numpy_1_26_or_says_why_not():
+    # make test-numpy126 runs the listed modules in .venv-numpy126 (no ROS there).
+    run, left_out = numpy_126_test_list()
+    assert all((REPO / path).is_file() for path in [*run, *left_out]), (run, left_out)
+    assert all(left_out.values()), left_out
+    core = {p.relative_to(REPO).as_posix()
+            for p in (REPO / "tests" / "pbd_learner").glob("test_*.py")}
+    assert not core - set(run) - set(left_out), sorted(core - set(run) - set(left_out))
+    assert not set(run) & set(left_out)
