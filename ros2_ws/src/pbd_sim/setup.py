@@ -29,6 +29,8 @@ setup(
             'instructor = pbd_sim.nodes.instructor_node:main',
             'proposer = pbd_sim.nodes.proposer_node:main',
             'console = pbd_sim.nodes.console_node:main',
+            # a scripted teaching run with the instructor's exit status (not `pbd teach`)
+            'teach = pbd_sim.nodes.teach_run:main',
         ],
         # Commands this package adds to the pbd tool (pbd_tools).
         'pbd.commands': [
