@@ -11,9 +11,9 @@ NUMPY126_TESTS = $$(sed -e 's/\#.*//' -e '/^!/d' tests/numpy-1.26-tests.txt)
 .PHONY: help bootstrap build demo test test-numpy126 bench experiments pictures console-pictures teach clean
 
 help: ## List the targets
-	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
+	@grep -E '^[a-z0-9-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-15s %s\n", $$1, $$2}'
 
-bootstrap: ## Create .venv, install ROS 2 Jazzy + dependencies, fix up CMake, colcon build
+bootstrap: ## Create .venv (ROS 2 Jazzy + dependencies, CMake fix-up, colcon build) and .venv-numpy126
 	@scripts/bootstrap.sh
 
 build: bootstrap ## Rebuild ros2_ws when its sources changed (same as bootstrap)
