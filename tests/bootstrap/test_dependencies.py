@@ -19,8 +19,8 @@ Code under ``<package>/test/`` (the ament linters) may take its modules from
 from __future__ import annotations
 
 import ast
-import sys
 from pathlib import Path
+import sys
 
 from ament_index_python.packages import get_packages_with_prefixes
 from catkin_pkg.package import parse_package
@@ -59,7 +59,7 @@ TEST_LISTS = ("exec_depends", "test_depends")
 
 
 def imported_modules(path: Path) -> set[str]:
-    """Top-level names of the absolute imports in ``path`` that are neither stdlib nor ours."""
+    """Return the top-level names of the third-party absolute imports in ``path``."""
     names = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
         if isinstance(node, ast.Import):
@@ -85,7 +85,7 @@ def package_imports(package: str) -> dict[str, dict[str, list[str]]]:
 
 
 def declared(package: str, lists: tuple[str, ...]) -> set[str]:
-    """The keys in the given dependency lists of ``package``'s package.xml.
+    """Return the keys in the given dependency lists of ``package``'s package.xml.
 
     Parsed with catkin_pkg, as rosdep and colcon do: a file they cannot read (say, "--"
     inside an XML comment) fails here rather than quietly declaring nothing.
@@ -95,7 +95,7 @@ def declared(package: str, lists: tuple[str, ...]) -> set[str]:
 
 
 def rosdep_key(module: str, ros_packages: set[str]) -> str | None:
-    """The rosdep key of ``module`` (KeyError: the table has no line for it)."""
+    """Return the rosdep key of ``module`` (KeyError: the table has no line for it)."""
     if module in ros_packages:
         return module
     return ROSDEP_KEYS[module]

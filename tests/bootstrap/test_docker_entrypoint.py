@@ -8,8 +8,8 @@ what it runs is its own (it ``exec``s).
 from __future__ import annotations
 
 import os
-import subprocess
 from pathlib import Path
+import subprocess
 
 import pytest
 

@@ -30,7 +30,7 @@ LAUNCH_FILE = "teach.launch.yaml"
 
 
 def parser() -> argparse.ArgumentParser:
-    """The command line: the launch arguments, and launch's listing and dry-run flags."""
+    """Build the command line: launch arguments, and launch's listing and dry-run flags."""
     out = argparse.ArgumentParser(
         prog="ros2 run pbd_sim teach",
         description=(f"Run {PACKAGE}'s {LAUNCH_FILE} (a scripted teaching run) and exit "
