@@ -28,8 +28,10 @@ RUN apt-get update && apt-get install -y --no-install-recommends \
 
 # pybullet 3.2.7 has no wheel for Python 3.12, so pip compiles it from its source
 # distribution (Bullet's C++ and the pybullet module): by far the longest step of this
-# build, many minutes with no output of its own. Its own layer, so it is compiled once.
-RUN echo "compiling pybullet 3.2.7 from source (no wheel for Python 3.12): about 10 to 20 minutes" \
+# build, with no output of its own. Measured here for the same source on Python 3.11
+# (`pip wheel --no-binary pybullet pybullet==3.2.7`): 9.6 minutes on 2 cores shared with
+# other work; fewer with more cores. Its own layer, so it is compiled once.
+RUN echo "compiling pybullet 3.2.7 from source (no wheel for Python 3.12): about 10 minutes" \
     && time pip3 install pybullet==3.2.7 \
     && python3 -c "import pybullet; print('pybullet', pybullet.__file__)"
 
