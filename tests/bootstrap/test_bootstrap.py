@@ -1,9 +1,11 @@
-"""The bootstrap: idempotent, and one clear line when the environment is wrong."""
+"""The bootstrap: idempotent, one clear line when the environment is wrong, progress on a tty."""
 import os
+from pathlib import Path
+import pty
 import stat
 import subprocess
 import sys
-from pathlib import Path
+import threading
 
 ROOT = Path(__file__).resolve().parents[2]
 BOOTSTRAP = ROOT / "scripts" / "bootstrap.sh"
@@ -64,3 +66,48 @@ def _base_python():
     # The interpreter the venv was made from (a venv's python cannot make a clean venv
     # reliably on every distribution).
     return getattr(sys, "_base_executable", None) or sys.executable
+
+
+def _drain(fd: int, chunks: list[bytes]) -> None:
+    """Read a pty's master side until the other side is closed (EIO)."""
+    while True:
+        try:
+            data = os.read(fd, 4096)
+        except OSError:
+            return
+        if not data:
+            return
+        chunks.append(data)
+
+
+def test_numpy126_venv_is_made_once_with_a_status_line_on_a_terminal(tmp_path):
+    # Only stage 5 has work: the main venv and the build are stamped (make test made them).
+    # stderr is a terminal (a pty), stdout a pipe: the counts go to the terminal only.
+    venv = tmp_path / "venv-numpy126"
+    env = {k: v for k, v in os.environ.items() if k != "PBD_VENV"}
+    env["PBD_VENV_NUMPY126"] = str(venv)
+    master, slave = pty.openpty()
+    chunks: list[bytes] = []
+    reader = threading.Thread(target=_drain, args=(master, chunks), daemon=True)
+    reader.start()
+    try:
+        out = subprocess.run([str(BOOTSTRAP)], env=env, stdin=subprocess.DEVNULL,
+                             stdout=subprocess.PIPE, stderr=slave, text=True, timeout=900)
+    finally:
+        os.close(slave)
+        reader.join(timeout=10)
+        os.close(master)
+    terminal = b"".join(chunks).decode("utf-8", "replace")
+    assert out.returncode == 0, terminal
+    assert "bootstrap: creating the NumPy 1.26 test venv in" in out.stdout, out.stdout
+    assert "\r\x1b[Kbootstrap: pip, packages collected: 1  " in terminal, terminal
+    assert "packages collected" not in out.stdout
+    version = subprocess.run([str(venv / "bin" / "python"), "-c",
+                              "import numpy; print(numpy.__version__)"],
+                             capture_output=True, text=True, timeout=60)
+    assert version.stdout.strip() == "1.26.4", version.stderr
+    # once: the second run finds the stamp and says nothing but "ready", not even on stderr
+    again = subprocess.run([str(BOOTSTRAP)], env=env, capture_output=True, text=True,
+                           stdin=subprocess.DEVNULL, timeout=300)
+    assert again.returncode == 0 and again.stderr == "", again.stderr
+    assert again.stdout.strip().splitlines() == ["bootstrap: ready"]
