@@ -35,11 +35,13 @@ RUN echo "compiling pybullet 3.2.7 from source (no wheel for Python 3.12): about
     && time pip3 install pybullet==3.2.7 \
     && python3 -c "import pybullet; print('pybullet', pybullet.__file__)"
 
-# What is not packaged for apt or has no rosdep key, at the versions requirements.txt pins
-# (their dependencies from apt where Ubuntu has them); the constraint keeps apt's NumPy.
+# What is not packaged for apt or has no rosdep key, at the versions requirements.txt pins,
+# with their dependencies from apt where Ubuntu has them (so pip brings no second NumPy,
+# SciPy or scikit-learn); the constraint keeps apt's NumPy whatever they ask for.
 RUN apt-get update && apt-get install -y --no-install-recommends \
-        python3-apsw python3-lz4 python3-pandas python3-ruamel.yaml python3-termcolor \
-        python3-tqdm ros-jazzy-rosbag2-storage-mcap \
+        python3-numpy python3-scipy python3-sklearn python3-pandas python3-tqdm \
+        python3-termcolor python3-apsw python3-lz4 python3-ruamel.yaml \
+        ros-jazzy-rosbag2-storage-mcap \
     && rm -rf /var/lib/apt/lists/* \
     && echo "numpy==$(python3 -c 'import numpy; print(numpy.__version__)')" > /tmp/numpy.txt \
     && pip3 install -c /tmp/numpy.txt rosbags==0.11.9 cleanlab==2.9.0
