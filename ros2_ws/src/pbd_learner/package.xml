@@ -11,6 +11,11 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>pbd_msgs</exec_depend>
   <exec_depend>pbd_tools</exec_depend>
+  <!-- used at run time through pbd_tools (parameter descriptors, message data, interface
+       look-up) by the learner node and the commands -->
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rosidl_parser</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

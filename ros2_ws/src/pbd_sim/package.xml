@@ -14,6 +14,8 @@
   <exec_depend>pbd_msgs</exec_depend>
   <exec_depend>pbd_learner</exec_depend>
   <exec_depend>pbd_tools</exec_depend>
+  <!-- the nodes' parameter descriptors, through pbd_tools.parameters -->
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pil</exec_depend>
