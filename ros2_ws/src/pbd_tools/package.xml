@@ -19,7 +19,9 @@
   <exec_depend>pbd_msgs</exec_depend>
   <!-- tab completion of the pbd command -->
   <exec_depend>python3-argcomplete</exec_depend>
-  <!-- rosbags (bag files without rosbag2) has no rosdep key; it is installed with pip. -->
+  <!-- rosbags (bag files without rosbag2) is not packaged for apt; rosdistro's key
+       installs it with pip. -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
