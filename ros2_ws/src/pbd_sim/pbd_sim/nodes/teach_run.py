@@ -1,4 +1,5 @@
-"""``ros2 run pbd_sim teach``: one scripted teaching run that exits with its outcome.
+"""
+``ros2 run pbd_sim teach``: one scripted teaching run that exits with its outcome.
 
 Starts the teaching graph of pbd_sim's ``teach.launch.yaml`` (world, observer, learner,
 proposer, executor and the scripted instructor) with the same ``name:=value`` arguments
