@@ -61,7 +61,7 @@ import threading
 
 from action_msgs.msg import GoalStatus
 import rclpy
-from rclpy.action import ActionClient, ActionServer, CancelResponse
+from rclpy.action import ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import Header
@@ -73,6 +73,7 @@ from pbd_msgs.msg import (Demonstration, ExecutedPlacement, ExecutionReport, Ins
                           Placement, TaskModel)
 from pbd_msgs.srv import Judge, ResetScene
 from pbd_tools import graph
+from pbd_tools.action_client import ActionClient
 from pbd_tools.health import ERROR, Health, OK, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, ProtocolError, run_goal

@@ -125,7 +125,7 @@ def run_action(node, action_type, name: str, goal, *, wait: float = 5.0,
     end it, so the robot stops as the server's cancel promises. ServiceUnavailable when no
     server appears within ``wait`` seconds or the goal is not answered.
     """
-    from rclpy.action import ActionClient
+    from ..action_client import ActionClient
 
     client = ActionClient(node, action_type, name)
     try:
