@@ -8,20 +8,26 @@
     python benchmarks/bench_scaling.py --learners "robust,exact (focus)" --mistakes 1 \
         --features 30,300 --seeds 0,1,2,3,4 --out results/mistakes/scaling.md
 
+    # exact against its code before issue 15 (tests/pbd_learner/exact_reference.py)
+    python benchmarks/bench_scaling.py --learners "exact (focus),exact (before)" \
+        --features 30,300,3000,10000 --seeds 0,1,2 --out results/speed/exact-scaling.md
+
 The paper's matching task (task1) with the random instructor; to reach d features every
 block and every place also gets (d - 30) / 2 extra random binary attributes, i.e. extra
-``object.xK`` / ``place.xK`` noise features of the same kind as f1..f10. Each learner gets
-the same 24 demonstrations and every ``add_demonstration`` call is timed (testing
+``object.xK`` / ``place.xK`` noise features of the same kind as f1..f10. Each learner
+gets the same 24 demonstrations and every ``add_demonstration`` call is timed (testing
 accuracy, refinement and the ID3 fit included), each learner in a child process stopped
-after ``--budget`` seconds. Ratios are against the 30-feature run of the same strategy
-in the same invocation, and against a baseline on the same demonstrations ("vs
-baseline": the baseline's mean over the updates both finished in their budget divided by
-this strategy's mean over the same updates): ``exact (focus)`` (the default formulation)
-against the MILP formulation, ``robust`` against ``exact``, which it costs more than
-(it also weighs suspected placements). ``--mistakes N`` puts N blocks on a wrong place,
-at random among the first 12 demonstrations (:class:`pbd_sim.errors.PlacementErrors`),
-the setting ``robust`` is for. This measures cost, not accuracy; ``--seeds`` picks the
-seeds.
+after ``--budget`` seconds, the learners in turn on each seed. Ratios are against the
+30-feature run of the same strategy in the same invocation, and against a baseline on
+the same demonstrations ("vs baseline": the baseline's mean over the updates both
+finished in their budget divided by this strategy's mean over the same updates): ``exact
+(focus)`` (the default formulation) against its code before issue 15 (``exact
+(before)``, the same answers, kept in tests/pbd_learner/exact_reference.py) when that
+ran, else against the MILP formulation; ``robust`` against ``exact``, which it costs
+more than (it also weighs suspected placements). ``--mistakes N`` puts N blocks on a
+wrong place, at random among the first 12 demonstrations
+(:class:`pbd_sim.errors.PlacementErrors`), the setting ``robust`` is for. This measures
+cost, not accuracy; ``--seeds`` picks the seeds.
 """
 from __future__ import annotations
 
@@ -39,7 +45,11 @@ from pbd_sim import matching_task as mt
 from pbd_sim.errors import PlacementErrors
 from pbd_sim.progress import track
 
-# (label, strategy name, parameters); "exact (milp)" is the baseline of "exact (focus)"
+REPO = Path(__file__).resolve().parents[1]
+#: The strategy name of the reference learner (not a registered strategy).
+REFERENCE_EXACT = "exact, before issue 15"
+
+# (label, strategy name, parameters)
 LEARNERS = (
     ("paper", "paper", {}),
     ("jmi", "jmi", {}),
@@ -48,9 +58,11 @@ LEARNERS = (
     # the subset only: enumeration stops at the first minimum subset (no uniqueness proof)
     ("exact (best only)", "exact", {"max_alternatives": 1}),
     ("robust", "robust", {}),
+    # exact as it was before issue 15: the reference the fast paths are checked against
+    ("exact (before)", REFERENCE_EXACT, {}),
 )
-# label: the label of its baseline on the same demonstrations
-BASELINES = {"exact (focus)": "exact (milp)", "robust": "exact (focus)"}
+# label: the labels of its baselines on the same demonstrations, the first that ran counts
+BASELINES = {"exact (focus)": ("exact (before)", "exact (milp)"), "robust": ("exact (focus)",)}
 
 
 def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK, *,
@@ -79,8 +91,17 @@ def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK, *,
     return demos
 
 
+def make_learner(strategy: str, params: dict) -> IncrementalLearner:
+    """Return a learner of ``strategy``, or the reference learner of the old ``exact``."""
+    if strategy == REFERENCE_EXACT:
+        sys.path.insert(0, str(REPO / "tests" / "pbd_learner"))
+        from exact_reference import ReferenceLearner
+        return ReferenceLearner(**params)
+    return IncrementalLearner(strategy, **params)
+
+
 def _child(strategy, params, demos, queue):
-    learner = IncrementalLearner(strategy, **params)
+    learner = make_learner(strategy, params)
     truth = set(mt.PAPER_TASK.relevant_features)
     for names, rows, labels, blocks, places in demos:
         t0 = time.perf_counter()
@@ -142,10 +163,14 @@ def main(argv=None) -> int:
     for d in sizes:
         demo_sets = [noisy_demonstrations(d, args.demos, seed, mistakes=args.mistakes)
                      for seed in seeds]
+        # seed by seed, every learner in turn: a change of the machine's load falls on
+        # all of them, not on the one that happened to run then
+        runs_of = {label: [] for label, _, _ in learners}
+        for demos in track(demo_sets, len(demo_sets), f"{d} features", unit="seed"):
+            for label, strategy, params in learners:
+                runs_of[label].append(time_learner(strategy, params, demos, args.budget))
         for label, strategy, params in learners:
-            runs = [time_learner(strategy, params, demos, args.budget)
-                    for demos in track(demo_sets, len(demo_sets), f"{label}, {d} features",
-                                       unit="seed")]
+            runs = runs_of[label]
             per_seed[label, d] = [[1000 * t for t in times] for times, _ in runs]
             ms = [t for times in per_seed[label, d] for t in times]
             ok = all(done for times, done in runs if len(times) == args.demos)
@@ -166,7 +191,7 @@ def main(argv=None) -> int:
                   f"  x{row[7]:7.1f} vs 30  true set at the end: {ok}", flush=True)
     # each strategy against its baseline, on the updates both finished (same demonstrations)
     for i, r in enumerate(rows):
-        baseline = BASELINES.get(r[0])
+        baseline = next((b for b in BASELINES.get(r[0], ()) if (b, r[1]) in per_seed), None)
         if (baseline, r[1]) in per_seed and (r[0], r[1]) in per_seed:
             pairs = [(b, t) for ms_b, ms_t in zip(per_seed[baseline, r[1]], per_seed[r[0], r[1]])
                      for b, t in zip(ms_b, ms_t)]

@@ -18,9 +18,10 @@ features, so each group must contribute features of its own to any consistent su
 Per group, the unhit sets inside it need 0 features (none), 1 (some allowed feature of
 the group is in all of them) or at least 2; groups share no feature, so these bounds add
 up: 4 at once on the paper's rules (two pairs of attributes). A node whose bound equals
-its budget (*tight*) is solved group by group, each group's options found by a small
-search of its own, and the options are joined by a matrix product over the sets that
-span groups. Any grouping gives the same answer; a good one makes it fast.
+its budget (*tight*) is solved group by group: each group's options (one feature of the
+AND of its sets, or every pair of features that hits them all) are listed at once with
+bit masks of the sets each feature misses, and joined over the sets that span groups the
+same way. Any grouping gives the same answer; a good one makes it fast.
 
 Every reported subset is checked against the data, so the pool of sets may be partial:
 once it holds :data:`POOL_MAX_BYTES`, the pairs of further rows enter only when a
@@ -211,15 +212,32 @@ class _FocusSearch:
         else:
             self.missed = self.pool.add(missed, dedupe=False)
 
+    def options(self, idx: np.ndarray, g_lb: int, inter: np.ndarray,
+                allowed: np.ndarray) -> np.ndarray | None:
+        """
+        Return every way one group of a tight node can take its bound, or None if too many.
+
+        The group's unhit sets are ``idx``, its bound ``g_lb``, their AND ``inter``, its
+        allowed features ``allowed``. Bound 1: the features of ``inter``, one per row;
+        bound 2: every pair of allowed features that hits all of ``idx``
+        (:func:`_hitting_pairs`), rows in lexicographic order. None when there are
+        :data:`_SPLIT_OPTIONS_MAX` options or more.
+        """
+        if g_lb == 1:
+            return _unpack(inter, self.pool.d)[:, None]
+        return _hitting_pairs(self.pool.rows[idx], allowed, self.pool.d, _SPLIT_OPTIONS_MAX)
+
     def split(self, chosen: list[int], idx: np.ndarray, allowed: np.ndarray,
               parts) -> bool:
         """
         Solve a *tight* node (bound == budget) group by group; False if it cannot.
 
         Tight means every group takes exactly its bound: 1 feature from its AND, or 2
-        that hit its own unhit sets (a search inside the group alone, the same for every
-        choice in the other groups). The product of the groups' options is filtered by
-        the sets spanning groups, with one matrix product per pair of groups.
+        that hit its own unhit sets (:meth:`options`, found inside the group alone, the
+        same for every choice in the other groups). The product of the groups' options
+        is filtered by the sets spanning groups: each option's bit mask of the spanning
+        sets it misses (:func:`_miss_masks`), ANDed over the groups; a combination whose
+        AND is zero hits them all.
         """
         mixed = idx[self.pool.group[idx] < 0]
         if len(parts) < 2 and not mixed.size:
@@ -227,42 +245,39 @@ class _FocusSearch:
         d = self.pool.d
         options = []
         for g, g_lb, inter in parts:
-            if g_lb == 1:
-                opts = _unpack(inter, d)[:, None]
-            else:
-                inside = self.pool.inside[g] & allowed
-                sub = _FocusSearch(self.pool, None, _SPLIT_OPTIONS_MAX)
-                sub.node([], idx[self.pool.group[idx] == g], inside, g_lb)
-                if len(sub.found) >= _SPLIT_OPTIONS_MAX:
-                    return False             # too many to join: branch instead
-                opts = np.array(sorted(sub.found), dtype=np.int64).reshape(-1, g_lb)
+            opts = self.options(idx[self.pool.group[idx] == g], g_lb, inter,
+                                self.pool.inside[g] & allowed)
+            if opts is None:
+                return False                 # too many to join: branch instead
             if not len(opts):
                 return True                  # a group cannot be completed: no solution
             if len(opts) * max(1, len(mixed)) > _SPLIT_CELLS_MAX:
                 return False
             options.append(opts)
-        bits = np.unpackbits(self.pool.rows[mixed], axis=1, bitorder="little")[:, :d]
-        # misses[k][s, i]: option i of group k misses spanning set s
-        misses = [(bits[:, o].sum(axis=2) == 0).astype(np.float32) for o in options]
+        # masks[k][i]: the spanning sets option i of group k misses (bit masks, 64 a word)
+        features = np.unique(np.concatenate([o.reshape(-1) for o in options]))
+        at = np.zeros(d, dtype=np.int64)
+        at[features] = np.arange(len(features))
+        feature_masks = _miss_masks(self.pool.rows[mixed], features)
+        masks = [np.bitwise_and.reduce(feature_masks[at[o]], axis=1) for o in options]
         # partial combinations of the first groups, and the spanning sets each misses
         combos = np.zeros((1, 0), dtype=np.int64)
-        missing = np.ones((len(mixed), 1), dtype=np.float32)
-        for opts, miss in zip(options[:-1], misses[:-1]):
+        missing = np.full((1, feature_masks.shape[1]), ~np.uint64(0), dtype=np.uint64)
+        for opts, mask in zip(options[:-1], masks[:-1]):
             if len(combos) * len(opts) * max(1, len(mixed)) > _SPLIT_CELLS_MAX:
                 return False
             i, j = np.divmod(np.arange(len(combos) * len(opts)), len(opts))
             combos = np.concatenate([combos[i], opts[j]], axis=1)
-            missing = missing[:, i] * miss[:, j]
-        # with the last group: keep the pairs missing no spanning set (a zero in the
-        # product of the miss indicators), a block of combinations at a time so that an
-        # enumeration stopped at the cap stops early
-        for start in range(0, len(combos), 256):
-            both = missing[:, start:start + 256].T @ misses[-1]
-            for i, row in enumerate(both):
-                for j in np.flatnonzero(row == 0):
-                    self.leaf(chosen + combos[start + i].tolist() + options[-1][j].tolist(), 0)
-                    if len(self.found) >= self.cap:
-                        return True
+            missing = missing[i] & mask[j]
+        # with the last group: keep the pairs that miss no spanning set together, a block
+        # of combinations at a time so that an enumeration stopped at the cap stops early
+        last = masks[-1]
+        step = max(1, _CLASH_BLOCK_CELLS // len(last))
+        for start in range(0, len(combos), step):
+            for i, j in zip(*_disjoint(missing[start:start + step], last)):
+                self.leaf(chosen + combos[start + i].tolist() + options[-1][j].tolist(), 0)
+                if len(self.found) >= self.cap:
+                    return True
         return True
 
 
@@ -270,6 +285,76 @@ class _FocusSearch:
 #: its miss matrices (else it branches as usual).
 _SPLIT_OPTIONS_MAX = 50000
 _SPLIT_CELLS_MAX = 20_000_000
+#: Cells of the (option x option) tables of clashes computed at a time.
+_CLASH_BLOCK_CELLS = 1 << 18
+
+
+def _miss_masks(rows: np.ndarray, features: np.ndarray) -> np.ndarray:
+    """
+    Return, for each of ``features``, the bit mask of the packed sets ``rows`` it is not in.
+
+    Shape ``(len(features), ceil(len(rows) / 64))``, ``uint64`` words: bit ``s`` set when
+    set ``s`` lacks the feature. Two features (or options) hit every set together exactly
+    when their masks share no bit.
+    """
+    miss = np.unpackbits(rows, axis=1, bitorder="little")[:, features] == 0   # (sets, n)
+    packed = np.packbits(miss, axis=0)                                         # (bytes, n)
+    words = np.zeros((len(features), -(-packed.shape[0] // 8) * 8), dtype=np.uint8)
+    words[:, :packed.shape[0]] = packed.T
+    return words.view(np.uint64)
+
+
+def _disjoint(left: np.ndarray, right: np.ndarray, *, above: bool = False):
+    """
+    Return the pairs ``(i, j)`` of rows of ``left`` and ``right`` whose masks share no bit.
+
+    Two index arrays, in row-major order (by ``i``, then ``j``); with ``above`` only
+    ``j > i``. The first word is compared for every pair, the others only for the pairs
+    still disjoint: on difference sets a pair rarely survives 64 sets, so that is one
+    vectorised pass, not one per word.
+    """
+    if left.shape[1]:
+        free = (left[:, 0, None] & right[None, :, 0]) == 0
+    else:
+        free = np.ones((len(left), len(right)), dtype=bool)
+    if above:
+        free &= np.arange(len(right)) > np.arange(len(left))[:, None]
+    first, second = np.divmod(np.flatnonzero(free), free.shape[1])   # faster than nonzero
+    for w in range(1, left.shape[1]):
+        keep = (left[first, w] & right[second, w]) == 0
+        first, second = first[keep], second[keep]
+    return first, second
+
+
+def _hitting_pairs(rows: np.ndarray, allowed: np.ndarray, d: int,
+                   cap: int) -> np.ndarray | None:
+    """
+    Return every pair of ``allowed`` features that hits all the packed sets ``rows``.
+
+    The pairs are ``(a, b)`` rows with ``a < b``, in lexicographic order; None when there
+    are ``cap`` or more. This is what the search of a group with bound 2 finds (pick a
+    set, branch on its features, then the AND of the sets left), done all at once: each
+    feature gets the bit mask of the sets it misses (64 sets a word), and a pair hits
+    every set exactly when its two masks share no bit (:func:`_disjoint`, a block of
+    first features at a time, stopped as soon as the cap is reached) instead of one
+    search node per pair. (A float matrix product would count the same but goes through
+    BLAS threads, which are erratic on a loaded machine.)
+    """
+    features = _unpack(allowed, d)
+    n = len(features)
+    masks = _miss_masks(rows, features)
+    step = max(1, _CLASH_BLOCK_CELLS // max(1, n))
+    found, count = [], 0
+    for start in range(0, n, step):
+        # rows: features start, start + 1, ...; columns: features start, start + 1, ...
+        first, second = _disjoint(masks[start:start + step], masks[start:], above=True)
+        count += len(first)
+        if count >= cap:
+            return None
+        found.append(np.stack([features[start + first], features[start + second]], axis=1))
+    if not found:
+        return np.zeros((0, 2), dtype=np.int64)
+    return np.concatenate(found).astype(np.int64)
 
 
 def focus_hitting_sets(pool: DifferenceSetPool | np.ndarray, *, required: Iterable[int] = (),
@@ -321,7 +406,7 @@ def focus_hitting_sets(pool: DifferenceSetPool | np.ndarray, *, required: Iterab
 
 
 def _search(pool: DifferenceSetPool, known: Known, min_size: int, max_solutions: int,
-            check) -> MinFeaturesResult:
+            check, searcher: type[_FocusSearch] = _FocusSearch) -> MinFeaturesResult:
     """:func:`focus_hitting_sets` on a pool, with checked arguments."""
     d = pool.d
     req, exc = sorted(known.required), sorted(known.excluded)
@@ -333,7 +418,7 @@ def _search(pool: DifferenceSetPool, known: Known, min_size: int, max_solutions:
     if idx.size and not (pool.rows[idx] & allowed).any(axis=1).all():
         raise NoConsistentSubset("a positive and a negative instance agree on every "
                                  "allowed feature")
-    search = _FocusSearch(pool, check, max_solutions)
+    search = searcher(pool, check, max_solutions)
     k = max(min_size - len(req), search.bound(idx, allowed)[0])
     while k <= int(allowed_bool.sum()):
         search.node(list(req), idx, allowed, k)
@@ -356,6 +441,8 @@ class FocusSolver(Solver):
     """
 
     name = "focus"
+    #: The depth-first search it runs (a subclass may change how a tight node is solved).
+    searcher = _FocusSearch
 
     def __init__(self, groups: Sequence[int] | None = None):
         self.groups = None if groups is None else list(groups)
@@ -371,7 +458,7 @@ class FocusSolver(Solver):
         self._grow_pool(X, y)
         excluded_mask = known.excluded_mask(X.shape[1])
         return _search(self._pool, known, min_size, max_solutions,
-                       lambda subset: missed_sets(X, y, subset, excluded_mask))
+                       lambda subset: missed_sets(X, y, subset, excluded_mask), self.searcher)
 
     def _grow_pool(self, X: np.ndarray, y: np.ndarray) -> None:
         """

@@ -22,6 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Hashable, Iterable, Mapping, Sequence
 
+import numpy as np
+
 from .dataset import Dataset, DatasetError
 from .id3 import DecisionTree
 from .steps import Step
@@ -106,13 +108,17 @@ class IncrementalLearner:
         """
         data = self.data if self.data is not None else Dataset.empty(feature_names)
         y = data.validate(feature_names, rows, labels, blocks, places)
-        test_accuracy = None
-        if self.refinement is not None:
-            test_accuracy = self.refinement.model.accuracy(data.encode(rows), y)
+        seen = data.code_counts()
         mark = data.mark()
-        data.append(feature_names, rows, labels, demonstration_id=demonstration_id,
-                    blocks=blocks, places=places)
+        codes = data.append(feature_names, rows, labels, demonstration_id=demonstration_id,
+                            blocks=blocks, places=places)
         try:
+            test_accuracy = None
+            if self.refinement is not None:
+                # the new rows as the previous model sees them: values new to a column
+                # (codes given by this append) are -1, as data.encode(rows) would say
+                test_accuracy = self.refinement.model.accuracy(np.where(codes < seen, codes, -1),
+                                                               y)
             refinement = self.strategy.refine(data, self.refinement, test_accuracy)
         except Exception:
             data.rollback(mark)   # leave the learner as it was

@@ -81,12 +81,15 @@ class ExactStrategy(Strategy):
         """Record the instructor's answer to "does ``feature`` matter?"."""
         self.known = self.known.told(feature, matters)
 
+    def _solver(self, names: tuple[str, ...]) -> MilpSolver | FocusSolver:
+        """Return a fresh solver of ``method`` for features ``names``."""
+        return MilpSolver() if self.method == "milp" else FocusSolver(feature_groups(names))
+
     def refine(self, data: Dataset, previous: Refinement | None,
                test_accuracy: float | None) -> Refinement:
         if self._search is None or self._names != data.feature_names:
-            solver = (MilpSolver() if self.method == "milp"
-                      else FocusSolver(feature_groups(data.feature_names)))
-            self._search = IncrementalMinFeatures(solver, self.max_alternatives)
+            self._search = IncrementalMinFeatures(self._solver(data.feature_names),
+                                                  self.max_alternatives)
             self._names = data.feature_names
         names = data.feature_names
         try:
