@@ -12,7 +12,8 @@ import pytest
 
 from pbd_learner import focus
 from pbd_learner.dataset import CodeBooks, Dataset
-from pbd_learner.focus import _FocusSearch, _hitting_pairs, DifferenceSetPool, FocusSolver
+from pbd_learner.focus import _distinct_rows, _FocusSearch, _hitting_pairs, DifferenceSetPool, \
+    FocusSolver
 from pbd_learner.min_features import IncrementalMinFeatures
 from pbd_learner.refinement import IncrementalLearner
 from pbd_sim import matching_task as mt
@@ -50,6 +51,16 @@ def test_hitting_pairs_are_the_pairs_the_search_finds():
             assert got is not None and [tuple(p) for p in got.tolist()] == ref
             compared += 1
     assert compared > 100 and capped > 20
+
+
+def test_distinct_rows_are_numpys_unique_rows():
+    """The pool's deduplication keeps np.unique's order, on which the search's order rests."""
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        m, width = int(rng.integers(0, 300)), int(rng.integers(0, 40))
+        rows = rng.integers(0, int(rng.choice([2, 256])), (m, width), dtype=np.uint8)
+        rows = np.concatenate([rows, rows[: m // 2]])
+        assert np.array_equal(_distinct_rows(rows), np.unique(rows, axis=0))
 
 
 def noisy_task(n_features, n_demos, seed, rule=mt.PAPER_TASK):

@@ -94,7 +94,7 @@ class DifferenceSetPool:
         start = len(self)
         rows = np.concatenate([self.rows, new])
         if dedupe:
-            rows = np.unique(rows, axis=0)
+            rows = _distinct_rows(rows)
             start = 0
         self.rows = rows
         fresh = rows[start:]
@@ -113,6 +113,19 @@ class DifferenceSetPool:
         for j in features:
             idx = idx[~self.contains(idx, j)]
         return idx
+
+
+def _distinct_rows(rows: np.ndarray) -> np.ndarray:
+    """
+    Return the distinct rows of ``uint8`` rows in lexicographic order of their bytes.
+
+    What ``np.unique(rows, axis=0)`` returns, several times faster on wide rows: each row
+    is compared as one opaque value (a memcmp) instead of byte column by byte column.
+    """
+    if rows.shape[1] == 0:
+        return np.unique(rows, axis=0)
+    keys = np.ascontiguousarray(rows).view(np.dtype((np.void, rows.shape[1]))).reshape(-1)
+    return rows[np.unique(keys, return_index=True)[1]]
 
 
 # The number of set bits of every byte value (np.bitwise_count needs NumPy 2; the
@@ -309,16 +322,18 @@ def _disjoint(left: np.ndarray, right: np.ndarray, *, above: bool = False):
     Return the pairs ``(i, j)`` of rows of ``left`` and ``right`` whose masks share no bit.
 
     Two index arrays, in row-major order (by ``i``, then ``j``); with ``above`` only
-    ``j > i``. The first word is compared for every pair, the others only for the pairs
-    still disjoint: on difference sets a pair rarely survives 64 sets, so that is one
-    vectorised pass, not one per word.
+    ``j > i`` (``right`` then starts with the rows of ``left``). The first word is
+    compared for every pair, the others only for the pairs still disjoint: on difference
+    sets a pair rarely survives 64 sets, so that is one vectorised pass, not one per
+    word.
     """
     if left.shape[1]:
         free = (left[:, 0, None] & right[None, :, 0]) == 0
     else:
         free = np.ones((len(left), len(right)), dtype=bool)
     if above:
-        free &= np.arange(len(right)) > np.arange(len(left))[:, None]
+        block = np.arange(len(left))     # j > i only matters in the first columns
+        free[:, :len(left)] &= block > block[:, None]
     first, second = np.divmod(np.flatnonzero(free), free.shape[1])   # faster than nonzero
     for w in range(1, left.shape[1]):
         keep = (left[first, w] & right[second, w]) == 0
