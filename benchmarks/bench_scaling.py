@@ -147,7 +147,10 @@ def main(argv=None) -> int:
     parser.add_argument("--demos", type=int, default=24)
     parser.add_argument("--seeds", default="0",
                         help="comma-separated seeds; the times of all are pooled")
-    parser.add_argument("--learners", default=",".join(lbl for lbl, _, _ in LEARNERS))
+    parser.add_argument("--learners", default=",".join(lbl for lbl, strategy, _ in LEARNERS
+                                                       if strategy != REFERENCE_EXACT),
+                        help="comma-separated labels; default: all but the reference "
+                             "'exact (before)'")
     parser.add_argument("--budget", type=float, default=120.0,
                         help="wall seconds per strategy, size and seed; the run is stopped "
                              "then (the table says how many updates finished)")
