@@ -7,6 +7,8 @@ RUN := source scripts/env.sh &&
 VENV_NUMPY126 ?= .venv-numpy126
 SOURCES := ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim:ros2_ws/src/pbd_tools
 NUMPY126_TESTS = $$(sed -e 's/\#.*//' -e '/^!/d' tests/numpy-1.26-tests.txt)
+# The ament flake8 / pep257 tests of each Python package (colcon test runs the same files)
+LINT_TESTS := ros2_ws/src/pbd_learner/test ros2_ws/src/pbd_sim/test ros2_ws/src/pbd_tools/test
 
 .PHONY: help bootstrap build demo test test-numpy126 bench experiments pictures console-pictures teach clean
 
@@ -21,8 +23,8 @@ build: bootstrap ## Rebuild ros2_ws when its sources changed (same as bootstrap)
 demo: bootstrap ## Run the whole node graph teaching the paper's first task, headless
 	@./pbd launch pbd_sim teach.launch.yaml log_level:=warn $(ARGS)
 
-test: bootstrap ## Run every test (unit, simulator, DDS integration), then test-numpy126
-	@$(RUN) python -m pytest tests -q
+test: bootstrap ## Run every test (unit, simulator, DDS integration, the packages' lint tests), then test-numpy126
+	@$(RUN) python -m pytest tests $(LINT_TESTS) -q
 	@$(MAKE) --no-print-directory test-numpy126
 
 test-numpy126: bootstrap ## The learning core and strategy tests again, on NumPy 1.26.4 (no ROS)
