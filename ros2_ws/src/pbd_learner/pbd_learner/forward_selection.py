@@ -15,6 +15,13 @@ zero as long as any unrelated feature is in S: CMIM cannot see such pairs.
 Tie-breaking: among candidates whose score is within ``TIE_TOLERANCE`` bits of the best,
 the one that comes first in column order wins. Scores are exact functions of counts, so
 the choice is deterministic for given data and column order.
+
+:func:`cmim_select` and :func:`forward_select` run the search of
+:class:`~pbd_learner.lazy_cmim.LazyCMIM` (Fleuret's lazy evaluation over popcount or
+bincount tables: exact, and orders of magnitude faster on wide data);
+:func:`cmim_select_reference` keeps the plain running-minimum implementation, one
+vectorised pass over every column per added feature, that the tests and benchmarks compare
+it against.
 """
 from __future__ import annotations
 
@@ -25,16 +32,14 @@ import numpy as np
 
 from .id3 import training_accuracy
 from .information import conditional_mutual_information_columns, mutual_information_columns
+from .lazy_cmim import LazyCMIM, TIE_TOLERANCE
 from .steps import Step
 
 if TYPE_CHECKING:
     from .dataset import Dataset
 
 __all__ = ["TIE_TOLERANCE", "TIE_NOTE", "CMIMSelection", "cmim_scores", "cmim_select",
-           "argmax_first", "ForwardSelection", "forward_select"]
-
-#: Scores closer than this (bits) are treated as equal; the lower column index wins.
-TIE_TOLERANCE = 1e-10
+           "cmim_select_reference", "argmax_first", "ForwardSelection", "forward_select"]
 
 #: Appears in a step's reason when the addition was decided by the tie-breaking rule.
 TIE_NOTE = "tie broken by column order"
@@ -88,10 +93,34 @@ def cmim_select(X: np.ndarray, y: np.ndarray, n_select: int,
                 initial: Sequence[int] = (), candidates: Sequence[int] | None = None
                 ) -> CMIMSelection:
     """
-    Greedily add ``n_select`` columns to ``initial`` by CMIM.
+    Greedily add ``n_select`` columns to ``initial`` by CMIM (fast and exact).
+
+    Same arguments and result as :func:`cmim_select_reference`; the search is
+    :class:`~pbd_learner.lazy_cmim.LazyCMIM`, which re-scores a candidate only against
+    the features selected since its last update and only while it could still win.
+    """
+    search = LazyCMIM(X, y, initial, candidates)
+    chosen: list[int] = []
+    scores: list[float] = []
+    while len(chosen) < n_select:
+        pick = search.best()
+        if pick is None:
+            break
+        chosen.append(pick[0])
+        scores.append(pick[1])
+        search.add(pick[0])
+    return CMIMSelection(tuple(chosen), tuple(scores))
+
+
+def cmim_select_reference(X: np.ndarray, y: np.ndarray, n_select: int,
+                          initial: Sequence[int] = (),
+                          candidates: Sequence[int] | None = None) -> CMIMSelection:
+    """
+    Greedily add ``n_select`` columns to ``initial`` by CMIM: the plain implementation.
 
     The running minimum over S is updated with one vectorised conditional-MI pass per
-    added feature, so selecting k of d features costs k passes over the data.
+    added feature, so selecting k of d features costs k passes over the data. Kept as the
+    reference :func:`cmim_select` is tested and benchmarked against.
 
     Parameters
     ----------
@@ -157,34 +186,28 @@ def forward_select(data: "Dataset", subset: Sequence[str] = (),
     cols = data.index(subset)
     accuracy = training_accuracy(data, subset)
     steps: list[Step] = []
-    running: np.ndarray | None = None   # CMIM scores, updated with each added feature
+    search = LazyCMIM(data.X, data.y, cols)       # CMIM scores against S = cols, lazily
     while accuracy < 1.0 and len(cols) < data.n_features:
         criterion = "cmim" if cols else "mi"
-        if running is None or len(cols) == 1:   # from scratch, or MI -> first minimum
-            running = cmim_scores(data.X, data.y, cols)
-        else:                                     # fold in the feature added last
-            np.minimum(running, conditional_mutual_information_columns(
-                data.X, data.y, data.X[:, cols[-1]]), out=running)
-            running[cols] = -np.inf
-        s = running
-        j = argmax_first(s)
-        rest = s.copy()
-        rest[j] = -np.inf
+        candidates = search.n_candidates
+        j, score = search.best()
         runner = ""
-        if np.isfinite(rest).any():
-            r = argmax_first(rest)
-            runner = f"; runner-up {data.feature_names[r]} {rest[r]:.3f}"
-            tied = int(np.sum(rest >= s[j] - TIE_TOLERANCE))
+        second = search.best(exclude=[j])
+        if second is not None:
+            r, r_score = second
+            runner = f"; runner-up {data.feature_names[r]} {r_score:.3f}"
+            tied = search.ties(score, exclude=[j])
             if tied:
                 runner += f"; {TIE_NOTE} (tied with {tied} other{'s' if tied > 1 else ''})"
+        search.add(j)
         cols.append(j)
         subset.append(data.feature_names[j])
-        scores.append(float(s[j]))
+        scores.append(score)
         accuracy = training_accuracy(data, subset)
         label = "I(X;Y)" if criterion == "mi" else "min_j I(X;Y|X_j)"
-        steps.append(Step("sfs", "add", subset[-1], criterion, float(s[j]),
-                          f"highest {label} = {s[j]:.3f} bits among "
-                          f"{int(np.isfinite(s).sum())} candidates{runner}; "
+        steps.append(Step("sfs", "add", subset[-1], criterion, score,
+                          f"highest {label} = {score:.3f} bits among "
+                          f"{candidates} candidates{runner}; "
                           f"training accuracy now {accuracy:.3f}"))
     return finish_selection("sfs", subset, scores, accuracy, steps)
 

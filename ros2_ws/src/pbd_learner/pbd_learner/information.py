@@ -36,7 +36,8 @@ __all__ = [
     "mutual_information", "conditional_mutual_information", "information_gain",
     "symmetrical_uncertainty", "entropy_columns", "mutual_information_columns",
     "conditional_mutual_information_columns", "conditional_mutual_information_table",
-    "symmetrical_uncertainty_columns",
+    "symmetrical_uncertainty_columns", "clog_sum", "mutual_information_from_counts",
+    "conditional_mutual_information_from_counts",
 ]
 
 # Above this many cells a per-column contingency table is counted by sorting instead of
@@ -304,12 +305,47 @@ def mutual_information_columns(X: np.ndarray, y: np.ndarray) -> np.ndarray:
     if counts is None:
         mi = entropy_columns(X) + _entropy_of_codes(y) - entropy_columns(X, y)
     else:
-        # n I = sum c_xy log c_xy - sum c_x log c_x - sum c_y log c_y + n log n
-        n = X.shape[0]
-        cy = np.bincount(y)
-        mi = (_sum_clogc(counts, (1, 2)) - _sum_clogc(counts.sum(axis=2), (1,))
-              - float(np.dot(cy, np.log2(np.maximum(cy, 1)))) + n * np.log2(n)) / n
+        return mutual_information_from_counts(counts, np.bincount(y))
     return np.maximum(mi, 0.0)
+
+
+def clog_sum(c: np.ndarray) -> float:
+    """``sum c log2 c`` of a vector of counts (0 log 0 = 0)."""
+    return float(np.dot(c, np.log2(np.maximum(c, 1))))
+
+
+def mutual_information_from_counts(counts: np.ndarray, cy: np.ndarray) -> np.ndarray:
+    """
+    I(X_i; Y) in bits from per-column contingency tables ``counts[i, x, y]``.
+
+    ``cy`` is ``bincount`` of the class codes. This is the one formula every MI fast path
+    uses (the bincount one here and the popcount one of :mod:`pbd_learner.lazy_cmim`), so
+    equal tables give equal floats:
+    ``n I = sum c_xy log c_xy - sum c_x log c_x - sum c_y log c_y + n log n``.
+    """
+    n = int(cy.sum())
+    if n == 0:
+        return np.zeros(counts.shape[0])
+    mi = (_sum_clogc(counts, (1, 2)) - _sum_clogc(counts.sum(axis=2), (1,))
+          - clog_sum(cy) + n * np.log2(n)) / n
+    return np.maximum(mi, 0.0)
+
+
+def conditional_mutual_information_from_counts(counts: np.ndarray, clog_yz, clog_z,
+                                               n: int) -> np.ndarray:
+    """
+    I(X_i; Y | Z_i) in bits from per-column tables ``counts[i, x, z, y]`` over n rows.
+
+    ``clog_yz`` and ``clog_z`` are :func:`clog_sum` of the (z, y) and z margins: one
+    number, or one per table when each table has its own Z. Shared by the bincount and
+    popcount fast paths (see :func:`mutual_information_from_counts`):
+    ``n I = sum c_xzy log c_xzy - sum c_xz log c_xz - sum c_zy log c_zy + sum c_z log c_z``.
+    """
+    if n == 0:
+        return np.zeros(counts.shape[0])
+    cmi = (_sum_clogc(counts, (1, 2, 3)) - _sum_clogc(counts.sum(axis=3), (1, 2))
+           - clog_yz + clog_z) / n
+    return np.maximum(cmi, 0.0)
 
 
 def conditional_mutual_information_columns(X: np.ndarray, y: np.ndarray,
@@ -331,17 +367,10 @@ def conditional_mutual_information_columns(X: np.ndarray, y: np.ndarray,
         cmi = (entropy_columns(X, z) + _entropy_of_codes(yz)
                - entropy_columns(X, yz) - _entropy_of_codes(z))
     else:
-        n = X.shape[0]
         d, k = counts.shape[:2]
-        counts = counts.reshape(d, k, nz, ny)
-        cz, cyz = np.bincount(z), np.bincount(yz)
-
-        def clog(c):
-            return float(np.dot(c, np.log2(np.maximum(c, 1))))
-
-        # n I = sum c_xzy log c_xzy - sum c_xz log c_xz - sum c_zy log c_zy + sum c_z log c_z
-        cmi = (_sum_clogc(counts, (1, 2, 3)) - _sum_clogc(counts.sum(axis=3), (1, 2))
-               - clog(cyz) + clog(cz)) / n
+        return conditional_mutual_information_from_counts(
+            counts.reshape(d, k, nz, ny), clog_sum(np.bincount(yz)), clog_sum(np.bincount(z)),
+            X.shape[0])
     return np.maximum(cmi, 0.0)
 
 

@@ -1,0 +1,434 @@
+"""
+Exact CMIM at scale: Fleuret's lazy evaluation over fast counts.
+
+CMIM (see :mod:`pbd_learner.forward_selection`) adds, at each step, the candidate with the
+highest score ``min_{j in S} I(X_i; Y | X_j)`` (``I(X_i; Y)`` while S is empty). Computed
+naively that is one conditional-MI pass over every candidate per added feature. Fleuret
+(JMLR 2004) makes it fast with two ideas, both used here, neither an approximation:
+
+* **Lazy evaluation.** A score only goes down as S grows, so each candidate keeps its
+  *partial* minimum over the first ``done[i]`` features of S, an upper bound of its true
+  score. A step re-scores candidates best bound first, and each only against the features
+  selected since its last update and only while its bound could still win: once the bound
+  falls below the best known complete score (less the tie tolerance), the candidate can
+  neither win nor tie and is left for later.
+* **Fast counting.** The table of counts ``c(x, z, y)`` behind ``I(X_i; Y | X_j)`` comes
+  from popcounts of bit-packed columns when every column is binary (``c(1, 1, y)`` is the
+  popcount of ``X_i & X_j & [Y = y]``; the other cells follow from margins), and from one
+  ``bincount`` of combined codes over just the candidates being re-scored otherwise.
+
+Scores come from the same count-to-bits formulas as the vectorised columns functions of
+:mod:`pbd_learner.information`, and ties are broken as there (within
+:data:`~pbd_learner.forward_selection.TIE_TOLERANCE` bits of the best, the lowest column
+wins), so the selections equal the plain implementation's, ties included. Everything is
+plain NumPy that also runs on NumPy 1.26 (no ``bitwise_count``: the popcount is the
+classic SWAR bit trick on uint64 words).
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .information import (_densify, clog_sum, conditional_mutual_information_from_counts,
+                          mutual_information_from_counts)
+
+__all__ = ["TIE_TOLERANCE", "popcount64", "pack_columns", "LazyCMIM"]
+
+#: With at most this many candidates, each addition completes them all at once: the
+#: bookkeeping of lazy evaluation would cost more than the counts it saves.
+EAGER_CANDIDATES = 64
+
+#: Scores closer than this (bits) are treated as equal; the lower column index wins.
+#: (Defined here, where the search lives; forward_selection re-exports it.)
+TIE_TOLERANCE = 1e-10
+
+_M1 = np.uint64(0x5555555555555555)
+_M2 = np.uint64(0x3333333333333333)
+_M4 = np.uint64(0x0F0F0F0F0F0F0F0F)
+_H01 = np.uint64(0x0101010101010101)
+_S1, _S2, _S4, _S56 = np.uint64(1), np.uint64(2), np.uint64(4), np.uint64(56)
+
+
+def popcount64(words: np.ndarray) -> np.ndarray:
+    """
+    Return the number of set bits of every uint64 word (the input is overwritten).
+
+    The SWAR popcount (pairs, nibbles, bytes, then one multiply sums the bytes), all in
+    place; exact, and available on every NumPy (``np.bitwise_count`` is NumPy 2 only).
+    """
+    t = words >> _S1
+    t &= _M1
+    words -= t
+    np.right_shift(words, _S2, out=t)
+    t &= _M2
+    words &= _M2
+    words += t
+    np.right_shift(words, _S4, out=t)
+    words += t
+    words &= _M4
+    words *= _H01
+    words >>= _S56
+    return words
+
+
+def pack_columns(B: np.ndarray) -> np.ndarray:
+    """
+    Bit-pack the 0/1 columns of an (n, d) array into uint64 words of shape (ceil(n/64), d).
+
+    Bit ``r % 64`` of word ``r // 64`` of column i is ``B[r, i]``; padding bits are 0, so
+    they never add to a popcount. Eight rows make one byte per column; the shifts run on
+    the rows viewed as uint64, eight columns per word (a 0/1 byte shifted by at most 7
+    stays in its byte), which is several times faster than ``np.packbits`` along axis 0.
+    """
+    B = np.asarray(B)
+    if B.dtype != np.uint8:
+        B = B.astype(np.uint8)
+    n, d = B.shape
+    words = -(-n // 64)
+    pad = (-d) % 8                                      # columns up to a multiple of 8
+    if pad or not B.flags.c_contiguous:
+        wide = np.zeros((n, d + pad), dtype=np.uint8)
+        wide[:, :d] = B
+        B = wide
+    lanes = B.view(np.uint64)                           # (n, (d + pad) / 8)
+    packed = np.zeros((words * 8, lanes.shape[1]), dtype=np.uint64)
+    full = n // 8
+    if full:
+        groups = lanes[:full * 8].reshape(full, 8, lanes.shape[1])
+        for bit in range(8):
+            packed[:full] |= groups[:, bit, :] << np.uint64(bit)
+    for r in range(full * 8, n):
+        packed[full] |= lanes[r] << np.uint64(r - full * 8)
+    as_bytes = packed.view(np.uint8)[:, :d]             # (bytes, d): byte b of column i
+    # bytes of a word must be adjacent: transpose to (d, bytes), view as words, back
+    return np.ascontiguousarray(np.ascontiguousarray(as_bytes.T).view(np.uint64).T)
+
+
+#: Words (uint64) or cells a single counting call may hold; larger work is chunked.
+_CHUNK = 1 << 22
+
+
+def _pair_chunks(total: int, per_pair: int):
+    """Yield slices of ``range(total)`` holding at most ``_CHUNK // per_pair`` pairs."""
+    step = max(1, _CHUNK // max(per_pair, 1))
+    for start in range(0, total, step):
+        yield slice(start, min(start + step, total))
+
+
+class _BitCounts:
+    """
+    Count tables of binary columns from popcounts of bit-packed columns.
+
+    Per pair (candidate X, selected Z) only ``c(x=1, z=1, y)`` is counted, as the
+    popcount of ``X & Z & [Y = y]``; every other cell follows from margins counted once:
+    ``c(x=1, y)`` per column and ``c(z=1, y)`` per selected feature.
+    """
+
+    def __init__(self, X: np.ndarray, y: np.ndarray, ny: int):
+        self.n, self.d = X.shape
+        self.ny = ny
+        self.bits = pack_columns(X)                                       # (words, d)
+        self.ymask = pack_columns(y[:, None] == np.arange(ny)[None, :])   # (words, ny)
+        self.cy = np.bincount(y, minlength=ny)
+        self.x1y = np.stack([popcount64(self.bits & self.ymask[:, [c]]).sum(
+            axis=0, dtype=np.int64) for c in range(ny)], axis=1)          # (d, ny)
+        self.nz: list[int] = []                      # per selected feature: 1 or 2 values
+        self.clogs: list[tuple[float, float]] = []   # clog_sum of c(z, y) and of c(z)
+        self.z1y: list[np.ndarray] = []              # c(z=1, y)
+        # per selected feature: the words of [Z = 1 and Y = y]
+        self._stacked = np.zeros((self.bits.shape[0], 0, ny), dtype=np.uint64)
+
+    def mi(self) -> np.ndarray:
+        counts = np.empty((self.d, 2, self.ny), dtype=np.int64)
+        counts[:, 1] = self.x1y
+        counts[:, 0] = self.cy - self.x1y
+        return mutual_information_from_counts(counts, self.cy)
+
+    def add(self, s: int) -> None:
+        """Register the selected feature X_s as the next condition Z."""
+        z1y = self.x1y[s]
+        ones = int(z1y.sum())
+        if 0 < ones < self.n:          # z takes both values: dense codes 0 and 1
+            cyz = np.concatenate([self.cy - z1y, z1y])
+            nz, clogs = 2, (clog_sum(_trim(cyz)), clog_sum(np.array([self.n - ones, ones])))
+        else:                          # constant: one code, as _densify makes it
+            nz, clogs = 1, (clog_sum(self.cy), clog_sum(np.array([self.n])))
+        self.nz.append(nz)
+        self.clogs.append(clogs)
+        self.z1y.append(z1y)
+        used = len(self.nz) - 1
+        if used == self._stacked.shape[1]:           # grow the (words, S, ny) store
+            grown = np.zeros((self._stacked.shape[0], 2 * used + 8, self.ny), dtype=np.uint64)
+            grown[:, :used] = self._stacked
+            self._stacked = grown
+        self._stacked[:, used] = self.bits[:, s][:, None] & self.ymask
+
+    def cmi(self, cols: np.ndarray, steps) -> np.ndarray:
+        """Return I(X_cols[p]; Y | Z_steps[p]) for every pair p (``steps`` may be one int)."""
+        if np.ndim(steps) == 0:
+            return self._cmi_group(cols, int(steps), self.nz[steps])
+        out = np.empty(len(cols))
+        nz = np.asarray(self.nz)[steps]
+        for width in (1, 2):
+            sel = np.flatnonzero(nz == width)
+            if sel.size:
+                out[sel] = self._cmi_group(cols[sel], steps[sel], width)
+        return out
+
+    def _cmi_group(self, cols: np.ndarray, steps, width: int) -> np.ndarray:
+        """CMI of pairs whose Z all take ``width`` values (1: constant, 2: both)."""
+        x1y = self.x1y[cols]
+        counts = np.empty((len(cols), 2, width, self.ny), dtype=np.int64)
+        if width == 1:                     # Z constant: the table is c(x, y)
+            counts[:, 1, 0] = x1y
+            counts[:, 0, 0] = self.cy - x1y
+        else:
+            one = np.ndim(steps) == 0
+            a = np.empty((len(cols), self.ny), dtype=np.int64)     # c(x=1, z=1, y)
+            for part in _pair_chunks(len(cols), self.bits.shape[0] * self.ny):
+                mask = self._stacked[:, steps, None, :] if one else self._stacked[:, steps[part]]
+                a[part] = popcount64(self.bits[:, cols[part]][:, :, None] & mask).sum(
+                    axis=0, dtype=np.int64)
+            z1y = self.z1y[steps] if one else np.asarray(self.z1y)[steps]
+            counts[:, 1, 1] = a
+            counts[:, 1, 0] = x1y - a
+            counts[:, 0, 1] = z1y - a
+            counts[:, 0, 0] = (self.cy - z1y) - counts[:, 1, 0]
+        if np.ndim(steps) == 0:
+            clog_yz, clog_z = self.clogs[steps]
+        else:
+            clog_yz, clog_z = np.asarray(self.clogs)[steps].T
+        return conditional_mutual_information_from_counts(counts, clog_yz, clog_z, self.n)
+
+
+def _trim(c: np.ndarray) -> np.ndarray:
+    """Drop trailing zeros, so a margin is the same vector ``np.bincount`` gives."""
+    nz = np.flatnonzero(c)
+    return c[:nz[-1] + 1] if nz.size else c[:1]
+
+
+class _CodeCounts:
+    """
+    Count tables of few-valued columns from one ``bincount`` of combined codes.
+
+    Columns are kept as contiguous rows (``X.T``) and the codes ``z * ny + y`` of every
+    selected feature as rows too, so the codes of a batch of (candidate, feature) pairs
+    are gathered row by row and counted at once.
+    """
+
+    def __init__(self, X: np.ndarray, y: np.ndarray, ny: int):
+        self.n, self.d = X.shape
+        self.k = int(X.max(initial=0)) + 1 if X.size else 1
+        small = np.uint8 if self.k <= 1 << 8 else np.uint16 if self.k <= 1 << 16 else np.int64
+        self.XT = np.ascontiguousarray(np.asarray(X).T, dtype=small)   # (d, n) rows
+        self.y, self.ny = y, ny
+        self.yz = np.zeros((0, self.n), dtype=np.int64)   # per selected feature: z * ny + y
+        self.nz: list[int] = []
+        self.clogs: list[tuple[float, float]] = []
+
+    def mi(self) -> np.ndarray:
+        counts = np.zeros((self.d, self.k * self.ny), dtype=np.int64)
+        if self.n:
+            cells = self.k * self.ny
+            for part in _pair_chunks(self.d, max(cells, self.n)):
+                flat = self.XT[part].astype(np.int64)   # (not `* np.int64`: NumPy 1.26
+                flat *= self.ny                          # would keep uint8 and overflow)
+                flat += self.y
+                m = flat.shape[0]
+                flat += (np.arange(m, dtype=np.int64) * cells)[:, None]
+                counts[part] = np.bincount(flat.ravel(), minlength=m * cells).reshape(m, cells)
+        return mutual_information_from_counts(counts.reshape(self.d, self.k, self.ny),
+                                              np.bincount(self.y, minlength=self.ny))
+
+    def add(self, s: int) -> None:
+        """Register the selected feature X_s as the next condition Z."""
+        z = _densify(self.XT[s].astype(np.int64))
+        yz = z * self.ny + self.y           # z-major, so counts reshape to (x, z, y)
+        self.yz = np.concatenate([self.yz, yz[None, :]])
+        self.nz.append(int(z.max(initial=0)) + 1)
+        self.clogs.append((clog_sum(np.bincount(yz)), clog_sum(np.bincount(z))))
+
+    def cmi(self, cols: np.ndarray, steps: np.ndarray) -> np.ndarray:
+        """Return I(X_cols[p]; Y | Z_steps[p]) for every pair p."""
+        out = np.zeros(len(cols))
+        if self.n == 0:
+            return out
+        if np.ndim(steps) == 0:
+            steps = np.full(len(cols), int(steps))
+        nz = np.asarray(self.nz)[steps]
+        clog_yz = np.asarray([c[0] for c in self.clogs])[steps]
+        clog_z = np.asarray([c[1] for c in self.clogs])[steps]
+        for width in np.unique(nz):         # one table shape (k, nz, ny) per group
+            width = int(width)
+            sel = np.flatnonzero(nz == width)
+            cells = self.k * width * self.ny
+            for part in _pair_chunks(sel.size, max(cells, self.n)):
+                p = sel[part]
+                flat = self.XT[cols[p]].astype(np.int64)
+                flat *= width * self.ny
+                flat += self.yz[steps[p]]
+                flat += (np.arange(p.size, dtype=np.int64) * cells)[:, None]
+                counts = np.bincount(flat.ravel(), minlength=p.size * cells).reshape(
+                    p.size, self.k, width, self.ny)
+                out[p] = conditional_mutual_information_from_counts(
+                    counts, clog_yz[p], clog_z[p], self.n)
+        return out
+
+
+class LazyCMIM:
+    """
+    CMIM's greedy search with lazy evaluation, one :meth:`best` / :meth:`add` at a time.
+
+    ``initial`` columns are in S from the start; ``candidates`` (default all) are the
+    columns that may be chosen. :meth:`best` returns what the plain implementation's
+    ``argmax_first`` over its full score vector would; :meth:`ties` counts the other
+    candidates within the tolerance of a score.
+    """
+
+    def __init__(self, X: np.ndarray, y: np.ndarray, initial: Sequence[int] = (),
+                 candidates: Sequence[int] | None = None):
+        X = np.asarray(X)
+        if X.ndim != 2:
+            raise ValueError(f"expected a 2-D code matrix, got shape {X.shape}")
+        if X.dtype.kind not in "biu":
+            X = np.asarray(X, dtype=np.int64)
+        n, d = X.shape
+        y = np.asarray(y, dtype=np.int64).reshape(-1)
+        if y.shape[0] != n:
+            raise ValueError(f"y has {y.shape[0]} labels for {n} rows of X")
+        if n and d and X.min() < 0:
+            raise ValueError("codes must be non-negative (unseen values have no place in "
+                             "counts)")
+        y = _densify(y)
+        ny = int(y.max(initial=0)) + 1
+        binary = n > 0 and d > 0 and int(X.max()) == 1
+        self._counts = _BitCounts(X, y, ny) if binary else _CodeCounts(X, y, ny)
+        self.allowed = np.zeros(d, dtype=bool)
+        self.allowed[np.arange(d) if candidates is None else list(candidates)] = True
+        self.selected: list[int] = []
+        self.partial = np.full(d, np.inf)      # upper bound: min over S[:done] of the CMI
+        self.done = np.zeros(d, dtype=np.int64)
+        for j in initial:
+            self._select(int(j))
+        if not self.selected:
+            self.partial = self._counts.mi()    # final scores while S is empty
+        elif self.n_candidates <= EAGER_CANDIDATES:
+            self._update(np.flatnonzero(self.allowed), -np.inf)
+
+    # ------------------------------------------------------------------ public
+
+    def best(self, exclude: Sequence[int] = ()) -> tuple[int, float] | None:
+        """Return (column, score) CMIM adds next (lowest column among ties), or None."""
+        mask = self._mask(exclude)
+        k = len(self.selected)
+        if k:
+            self._settle(mask)
+        scores = np.where(mask & (self.done == k), self.partial, -np.inf)
+        top = scores.max(initial=-np.inf)
+        if top == -np.inf:
+            return None
+        j = int(np.argmax(scores >= top - TIE_TOLERANCE))
+        return j, float(scores[j])
+
+    def ties(self, score: float, exclude: Sequence[int] = ()) -> int:
+        """Return how many candidates (besides ``exclude``) score >= score - tolerance."""
+        mask = self._mask(exclude)
+        floor = score - TIE_TOLERANCE
+        k = len(self.selected)
+        if k:
+            self._settle(mask, floor)
+        return int(np.count_nonzero(mask & (self.done == k) & (self.partial >= floor)))
+
+    def _mask(self, exclude: Sequence[int]) -> np.ndarray:
+        """Return the candidates, less ``exclude``."""
+        if not len(exclude):
+            return self.allowed
+        mask = self.allowed.copy()
+        mask[list(exclude)] = False
+        return mask
+
+    def add(self, j: int) -> None:
+        """Put column ``j`` into S (it stops being a candidate)."""
+        first = not self.selected
+        self._select(j)
+        if first:                               # from MI to a minimum of CMIs
+            self.partial = np.full(self.allowed.shape[0], np.inf)
+            self.done[:] = 0
+        if self.n_candidates <= EAGER_CANDIDATES:
+            self._update(np.flatnonzero(self.allowed), -np.inf)
+
+    @property
+    def n_candidates(self) -> int:
+        return int(self.allowed.sum())
+
+    # ------------------------------------------------------------------ internals
+
+    def _select(self, j: int) -> None:
+        self.selected.append(j)
+        self.allowed[j] = False
+        self._counts.add(j)
+
+    def _settle(self, mask: np.ndarray, floor: float | None = None) -> None:
+        """
+        Complete every candidate in ``mask`` that could score ``floor`` or more.
+
+        Without ``floor``, every candidate that could tie with the best: afterwards each
+        candidate is either complete (its partial minimum covers all of S) or its bound is
+        below ``best - tolerance``, where best is the highest complete score, so the
+        winner and everything tied with it are complete. Candidates are completed best
+        bound first, in batches that double, so a high
+        complete score is known early and prunes the rest.
+        """
+        k = len(self.selected)
+        if not (mask & (self.done < k)).any():
+            return
+        known = mask & (self.done == k)
+        best = self.partial[known].max() if known.any() else -np.inf
+        batch = 64
+        # First the candidates that were complete before the last addition (the strongest
+        # of the last step, likely strong again): a high complete score, found cheaply.
+        cut = best - TIE_TOLERANCE if floor is None else floor
+        need = np.flatnonzero(mask & (self.done == k - 1) & (self.partial >= cut))
+        if need.size == 0:
+            need = np.flatnonzero(mask & (self.done < k) & (self.partial >= cut))
+        while need.size:
+            # (no finite bound: nothing to order by or prune with, complete them all)
+            if need.size > batch and np.isfinite(self.partial[need]).any():
+                need = need[np.argpartition(-self.partial[need], batch)[:batch]]
+            batch *= 2
+            self._update(need, cut)
+            full = need[self.done[need] == k]
+            if full.size:
+                best = max(best, float(self.partial[full].max()))
+            cut = best - TIE_TOLERANCE if floor is None else floor
+            need = np.flatnonzero(mask & (self.done < k) & (self.partial >= cut))
+
+    def _update(self, cols: np.ndarray, cut: float) -> None:
+        """
+        Fold the missing features of S into ``cols`` while their bound is >= cut.
+
+        Features are folded in selection order, in rounds of 4, 8, 16, ... features per
+        candidate, each round one vectorised count over all (candidate, feature) pairs;
+        a candidate whose bound drops below ``cut`` leaves at the end of its round.
+        """
+        k = len(self.selected)
+        block = 4
+        while True:
+            live = cols[(self.done[cols] < k) & (self.partial[cols] >= cut)]
+            if live.size == 0:
+                return
+            start = self.done[live]
+            if start[0] == k - 1 and (start == k - 1).all():   # the usual: one feature
+                cmi = self._counts.cmi(live, k - 1)
+                self.partial[live] = np.minimum(self.partial[live], cmi)
+                self.done[live] = k
+                return
+            stop = np.minimum(start + block, k)
+            reps = stop - start
+            first = np.cumsum(reps) - reps            # where each candidate's pairs begin
+            steps = np.repeat(start - first, reps) + np.arange(int(reps.sum()))
+            cmi = self._counts.cmi(np.repeat(live, reps), steps)
+            self.partial[live] = np.minimum(self.partial[live], np.minimum.reduceat(cmi, first))
+            self.done[live] = stop
+            block *= 2
