@@ -208,36 +208,55 @@ def _trim(c: np.ndarray) -> np.ndarray:
     return c[:nz[-1] + 1] if nz.size else c[:1]
 
 
+def _small_uint(cells: int):
+    """Return the smallest integer type that holds the codes 0..cells-1."""
+    return np.uint8 if cells <= 1 << 8 else np.uint16 if cells <= 1 << 16 else np.int64
+
+
+def _cell_indices(x: np.ndarray, factor: int, low: np.ndarray, cells: int) -> np.ndarray:
+    """
+    Return ``x * factor + low + row * cells``, flattened: bincount indices, one block a row.
+
+    ``x`` (a fresh copy, changed in place) holds codes of several rows; ``x * factor + low``
+    is below ``cells``, so it is computed in one byte per code for few-valued columns and
+    widened only to add the row offsets.
+    """
+    small = _small_uint(cells)
+    code = x.astype(small, copy=False)
+    code *= factor                      # in place: stays `small` on every NumPy
+    code += low
+    index = code.astype(np.intp)
+    index += (np.arange(index.shape[0], dtype=np.intp) * cells)[:, None]
+    return index.ravel()
+
+
 class _CodeCounts:
     """
     Count tables of few-valued columns from one ``bincount`` of combined codes.
 
     Columns are kept as contiguous rows (``X.T``) and the codes ``z * ny + y`` of every
-    selected feature as rows too, so the codes of a batch of (candidate, feature) pairs
-    are gathered row by row and counted at once.
+    selected feature as rows too, both in the smallest integer type, so the codes of a
+    batch of (candidate, feature) pairs are gathered row by row and counted at once.
     """
 
     def __init__(self, X: np.ndarray, y: np.ndarray, ny: int):
         self.n, self.d = X.shape
         self.k = int(X.max(initial=0)) + 1 if X.size else 1
-        small = np.uint8 if self.k <= 1 << 8 else np.uint16 if self.k <= 1 << 16 else np.int64
-        self.XT = np.ascontiguousarray(np.asarray(X).T, dtype=small)   # (d, n) rows
+        self.XT = np.ascontiguousarray(np.asarray(X).T, dtype=_small_uint(self.k))  # (d, n)
         self.y, self.ny = y, ny
-        self.yz = np.zeros((0, self.n), dtype=np.int64)   # per selected feature: z * ny + y
+        self.yz: list[np.ndarray] = []      # per selected feature: z * ny + y
         self.nz: list[int] = []
         self.clogs: list[tuple[float, float]] = []
 
     def mi(self) -> np.ndarray:
-        counts = np.zeros((self.d, self.k * self.ny), dtype=np.int64)
+        cells = self.k * self.ny
+        counts = np.zeros((self.d, cells), dtype=np.int64)
         if self.n:
-            cells = self.k * self.ny
+            y = self.y.astype(_small_uint(self.ny))
             for part in _pair_chunks(self.d, max(cells, self.n)):
-                flat = self.XT[part].astype(np.int64)   # (not `* np.int64`: NumPy 1.26
-                flat *= self.ny                          # would keep uint8 and overflow)
-                flat += self.y
-                m = flat.shape[0]
-                flat += (np.arange(m, dtype=np.int64) * cells)[:, None]
-                counts[part] = np.bincount(flat.ravel(), minlength=m * cells).reshape(m, cells)
+                flat = _cell_indices(self.XT[part].copy(), self.ny, y, cells)
+                m = part.stop - part.start
+                counts[part] = np.bincount(flat, minlength=m * cells).reshape(m, cells)
         return mutual_information_from_counts(counts.reshape(self.d, self.k, self.ny),
                                               np.bincount(self.y, minlength=self.ny))
 
@@ -245,12 +264,13 @@ class _CodeCounts:
         """Register the selected feature X_s as the next condition Z."""
         z = _densify(self.XT[s].astype(np.int64))
         yz = z * self.ny + self.y           # z-major, so counts reshape to (x, z, y)
-        self.yz = np.concatenate([self.yz, yz[None, :]])
-        self.nz.append(int(z.max(initial=0)) + 1)
+        nz = int(z.max(initial=0)) + 1
+        self.yz.append(yz.astype(_small_uint(nz * self.ny)))
+        self.nz.append(nz)
         self.clogs.append((clog_sum(np.bincount(yz)), clog_sum(np.bincount(z))))
 
-    def cmi(self, cols: np.ndarray, steps: np.ndarray) -> np.ndarray:
-        """Return I(X_cols[p]; Y | Z_steps[p]) for every pair p."""
+    def cmi(self, cols: np.ndarray, steps) -> np.ndarray:
+        """Return I(X_cols[p]; Y | Z_steps[p]) for every pair p (``steps`` may be one int)."""
         out = np.zeros(len(cols))
         if self.n == 0:
             return out
@@ -265,11 +285,13 @@ class _CodeCounts:
             cells = self.k * width * self.ny
             for part in _pair_chunks(sel.size, max(cells, self.n)):
                 p = sel[part]
-                flat = self.XT[cols[p]].astype(np.int64)
-                flat *= width * self.ny
-                flat += self.yz[steps[p]]
-                flat += (np.arange(p.size, dtype=np.int64) * cells)[:, None]
-                counts = np.bincount(flat.ravel(), minlength=p.size * cells).reshape(
+                first = steps[p[0]]
+                if (steps[p] == first).all():          # one Z: its codes broadcast
+                    low = self.yz[first]
+                else:
+                    low = np.stack([self.yz[t] for t in steps[p]])
+                flat = _cell_indices(self.XT[cols[p]], width * self.ny, low, cells)
+                counts = np.bincount(flat, minlength=p.size * cells).reshape(
                     p.size, self.k, width, self.ny)
                 out[p] = conditional_mutual_information_from_counts(
                     counts, clog_yz[p], clog_z[p], self.n)
