@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 
-def bench_loop_update(seeds: int, repeats: int) -> list[dict]:
+def bench_loop_update(seeds: int, repeats: int, strategy: str = "paper") -> list[dict]:
     from pbd_sim import matching_task as mt
     from pbd_sim.instructors import DeliberateInstructor, RandomInstructor
     from pbd_learner.refinement import IncrementalLearner
@@ -41,7 +41,7 @@ def bench_loop_update(seeds: int, repeats: int) -> list[dict]:
             teacher = instructor(mt.PAPER_TASK, rng)
             records = [mt.demonstration_record(teacher.next_scene(), mt.PAPER_TASK)
                        for _ in range(25)]
-            learner = IncrementalLearner.replay(records[:24], "paper")
+            learner = IncrementalLearner.replay(records[:24], strategy)
             best = float("inf")
             for _ in range(repeats):   # best of a few: the update's own cost, not noise
                 trial = copy.deepcopy(learner)

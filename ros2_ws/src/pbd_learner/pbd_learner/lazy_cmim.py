@@ -305,7 +305,9 @@ class LazyCMIM:
     ``initial`` columns are in S from the start; ``candidates`` (default all) are the
     columns that may be chosen. :meth:`best` returns what the plain implementation's
     ``argmax_first`` over its full score vector would; :meth:`ties` counts the other
-    candidates within the tolerance of a score.
+    candidates within the tolerance of a score. With at most :data:`EAGER_CANDIDATES`
+    candidates left (the 30 features of the matching task), every addition completes them
+    all at once instead.
     """
 
     def __init__(self, X: np.ndarray, y: np.ndarray, initial: Sequence[int] = (),
@@ -399,8 +401,8 @@ class LazyCMIM:
         candidate is either complete (its partial minimum covers all of S) or its bound is
         below ``best - tolerance``, where best is the highest complete score, so the
         winner and everything tied with it are complete. Candidates are completed best
-        bound first, in batches that double, so a high
-        complete score is known early and prunes the rest.
+        bound first, in batches that double, so a high complete score is known early and
+        prunes the rest.
         """
         k = len(self.selected)
         if not (mask & (self.done < k)).any():
