@@ -1,0 +1,57 @@
+"""
+The graph latency benchmark runs end to end on the real graph and writes its tables.
+
+Not a timing test: it checks that a short run (2 demonstrations, no arm) of
+benchmarks/bench_graph.py, with the real nodes in separate processes, ends cleanly and
+writes every step's times, the bare round trips and ratios that are those times' quotient,
+whatever the numbers are.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+import re
+
+REPO = Path(__file__).resolve().parents[2]
+BENCH = REPO / "benchmarks" / "bench_graph.py"
+NUMBER = r"([0-9]+(?:\.[0-9]+)?)"
+
+
+def table_rows(text: str, heading: str) -> list[list[str]]:
+    """Return the cells of the Markdown table under ``## heading`` (header rows left out)."""
+    section = text.split(f"## {heading}\n", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in section.splitlines() if line.startswith("|")]
+    return [[c.strip() for c in line.strip("|").split("|")] for line in rows[2:]]
+
+
+def test_two_demonstrations_give_every_step_a_time_a_baseline_and_a_ratio(spawn, tmp_path):
+    out = tmp_path / "graph.md"
+    child = spawn.python(str(BENCH), "--demonstrations", "2", "--arm", "without",
+                         "--round-trips", "2", "--settle", "0", "--timeout", "60",
+                         "--markdown", str(out))
+    assert child.wait(timeout=170) == 0, child.output()
+    text = out.read_text()
+
+    steps = table_rows(text, "Steps")
+    assert [(r[0], r[1].split(" → ")[0]) for r in steps] == [
+        ("no arm", "Finish call"), ("no arm", "Demonstration received"),
+        ("no arm", "TaskModel received"), ("no arm", "Finish call")], steps
+    for executor, step, median, p90, kind, rt, ratio in steps:
+        median, p90, rt = float(median), float(p90), float(rt)
+        assert 0 <= median <= p90 and rt > 0, (step, median, p90, rt)
+        # the ratio is the step's median over the bare round trip (both printed rounded)
+        assert math.isclose(float(ratio.removeprefix("x")), median / rt, rel_tol=0.02,
+                            abs_tol=0.1), step
+
+    baseline = {r[0]: r for r in table_rows(text, "Bare DDS baseline (same run)")}
+    for kind in ("demonstration", "model", "report"):
+        size, rt_median, rt_p90 = (float(v) for v in baseline[kind][1:4])
+        assert size > 0 and 0 < rt_median <= rt_p90, baseline[kind]
+
+    targets = text.split("## Targets\n", 1)[1].split("\n## ", 1)[0]
+    for target in (rf"Finish → model median {NUMBER} ms, target under 50 ms",
+                   rf"model → report median {NUMBER} ms, target under 100 ms",
+                   rf"largest step / bare round trip x{NUMBER}, target at most x3"):
+        assert re.search(target + ": (met|missed)", targets), (target, targets)
+    per_demo = [line for line in text.splitlines() if re.match(r"\| no arm \| [12] \|", line)]
+    assert len(per_demo) == 2, text
