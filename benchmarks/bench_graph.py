@@ -576,8 +576,10 @@ def main(argv=None) -> int:
                 bar(len(configs) * args.demonstrations, "demonstrations",
                     unit="demo") as progress:
             for use_arm in configs:
-                # A node of its own for each graph: a reader that outlived the previous
-                # graph's world lost its placement events in the next one (seen twice).
+                # A node of its own for each graph: with one node for both, its placements
+                # reader lost events of the second graph's world at its second or third
+                # demonstration, every time (reader depth 50, 200 or 1000; with or
+                # without --settle). Not understood; see results/speed/graph.md.
                 bench = Bench(args.timeout, args.images)
                 try:
                     bench.wait_echo()
