@@ -63,7 +63,11 @@ def test_every_node_of_the_graph_publishes_its_status_on_diagnostics(
     diag = next(s for s in seen if learnt(s))
     subject = dict((v.key, v.value) for v in diag.values)["subject"]
     assert subject.startswith("demo-") and diag.level == DiagnosticStatus.OK
-    assert ros_node.spin_until(lambda: any(s.subject == subject for s in statuses), 30)
-    mirror = next(s for s in statuses if s.subject == subject)
+    # (the observer reports the same demonstration id too: the learner's own report)
+    def mirrored(s):
+        return s.subject == subject and s.node == diag.name
+
+    assert ros_node.spin_until(lambda: any(mirrored(s) for s in statuses), 30)
+    mirror = next(s for s in statuses if mirrored(s))
     assert (mirror.node, mirror.level, mirror.message) == (
         diag.name, ord(diag.level), diag.message)
