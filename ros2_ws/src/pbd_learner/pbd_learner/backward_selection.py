@@ -28,11 +28,12 @@ from typing import Sequence
 import numpy as np
 
 from .dataset import Dataset
-from .id3 import training_accuracy
-from .information import symmetrical_uncertainty_columns
+from .id3 import group_accuracy, training_accuracy
+from .information import joint_codes, symmetrical_uncertainty_columns
 from .steps import Step
 
-__all__ = ["Redundancy", "redundancy_analysis", "BackwardSelection", "backward_select"]
+__all__ = ["Redundancy", "redundancy_analysis", "BackwardSelection", "backward_select",
+           "backward_select_reference"]
 
 
 @dataclass(frozen=True)
@@ -87,13 +88,115 @@ class BackwardSelection:
     steps: tuple[Step, ...]
 
 
+class _ReferenceTrials:
+    """Trial accuracies as first written: the joint codes of the whole trial subset each time."""
+
+    def __init__(self, data: Dataset, subset: Sequence[str], candidates: Sequence[str]):
+        self.data, self.subset = data, list(subset)
+
+    def accuracy_without(self, f: str) -> float:
+        return training_accuracy(self.data, [g for g in self.subset if g != f])
+
+    def remove(self, f: str) -> None:
+        self.subset = [g for g in self.subset if g != f]
+
+    def keep(self, f: str) -> None:
+        pass
+
+
+class _JoinTrials:
+    """
+    Trial accuracies from prefix and suffix joint codes: one two-column join per trial.
+
+    Training accuracy depends only on the grouping of the instances by their values on
+    the subset, not on column order. Candidates are tried in a fixed order c_1..c_k, so
+    the trial without c_t groups by (the never-tried features and the c_s kept before t)
+    joined with (c_{t+1}, ..., c_k): the first part grows by one column per kept
+    candidate, the second is precomputed right to left. A grouping with n groups (every
+    instance alone) stays so when joined with more columns; its accuracy is 1.0.
+    """
+
+    def __init__(self, data: Dataset, subset: Sequence[str], candidates: Sequence[str]):
+        self.y = data.y
+        self.n = n = data.n_instances
+        tried = set(candidates)
+        fixed = [data.X[:, j] for j in data.index([g for g in subset if g not in tried])]
+        self.prefix = _Grouping.of(fixed, n)
+        self.step = {f: t for t, f in enumerate(candidates)}
+        self.columns = [data.X[:, j] for j in data.index(candidates)]
+        self.suffix: list[_Grouping] = [_Grouping.of([], n)] * len(candidates)
+        for t in range(len(candidates) - 2, -1, -1):
+            self.suffix[t] = self.suffix[t + 1].join(self.columns[t + 1])
+
+    def accuracy_without(self, f: str) -> float:
+        return self.prefix.joined(self.suffix[self.step[f]]).accuracy(self.y)
+
+    def remove(self, f: str) -> None:
+        pass
+
+    def keep(self, f: str) -> None:
+        self.prefix = self.prefix.join(self.columns[self.step[f]])
+
+
+@dataclass(frozen=True)
+class _Grouping:
+    """Dense group codes of the instances (``codes`` is None once every instance is alone)."""
+
+    codes: np.ndarray | None
+    size: int                       # number of groups
+
+    @classmethod
+    def of(cls, columns: Sequence[np.ndarray], n: int) -> "_Grouping":
+        if not columns:              # one group (none if there are no instances)
+            return cls(np.zeros(n, dtype=np.int64) if n > 1 else None, min(n, 1))
+        return cls._dense(joint_codes(columns), n)
+
+    @classmethod
+    def _dense(cls, codes: np.ndarray, n: int) -> "_Grouping":
+        size = int(codes.max(initial=-1)) + 1
+        return cls(None if size >= n else codes, size)
+
+    def join(self, column: np.ndarray) -> "_Grouping":
+        if self.codes is None:
+            return self
+        return self._dense(joint_codes([self.codes, column]), self.codes.shape[0])
+
+    def joined(self, other: "_Grouping") -> "_Grouping":
+        if self.codes is None:
+            return self
+        if other.codes is None:
+            return other
+        return self._dense(joint_codes([self.codes, other.codes]), self.codes.shape[0])
+
+    def accuracy(self, y: np.ndarray) -> float:
+        return 1.0 if self.codes is None else group_accuracy(self.codes, y)
+
+
 def backward_select(data: Dataset, subset: Sequence[str]) -> BackwardSelection:
     """
     Remove redundant features from ``subset`` while training accuracy stays at 100%.
 
     Trial accuracies are :func:`~pbd_learner.id3.training_accuracy` (what the refit ID3
-    tree would score), so no tree is grown here. Subset order is kept.
+    tree would score), so no tree is grown here. Subset order is kept. Each trial is one
+    join of precomputed prefix and suffix groupings (:class:`_JoinTrials`); the result
+    equals :func:`backward_select_reference`'s.
     """
+    if len(set(subset)) != len(subset):     # a repeated name: trials drop every copy
+        return backward_select_reference(data, subset)
+    return _backward_walk(data, subset, _JoinTrials)
+
+
+def backward_select_reference(data: Dataset, subset: Sequence[str]) -> BackwardSelection:
+    """
+    :func:`backward_select` as first written: each trial groups by the whole trial subset.
+
+    Kept as the reference the fast trials are tested and benchmarked against.
+    """
+    return _backward_walk(data, subset, _ReferenceTrials)
+
+
+def _backward_walk(data: Dataset, subset: Sequence[str], trials_of) -> BackwardSelection:
+    """Walk the removal candidates weakest first; ``trials_of`` computes trial accuracies."""
     subset = list(subset)
     accuracy = training_accuracy(data, subset)
     red = redundancy_analysis(data, subset)
@@ -104,7 +207,9 @@ def backward_select(data: Dataset, subset: Sequence[str]) -> BackwardSelection:
                               f"predominant: SU({f}, Y) = {c:.3f} and no approximate "
                               "Markov blanket in the subset"))
     removed: list[str] = []
-    for f in red.candidates:
+    candidates = red.candidates
+    trials = trials_of(data, subset, candidates if accuracy == 1.0 else ())
+    for f in candidates:
         k = red.features.index(f)
         c, b, s = red.c_correlation[k], red.blanket[k], red.f_correlation[k]
         why = (f"approximate Markov blanket {b}: SU({f}, {b}) = {s:.3f} > SU({f}, Y) = {c:.3f}"
@@ -114,15 +219,16 @@ def backward_select(data: Dataset, subset: Sequence[str]) -> BackwardSelection:
                               f"{why}, but training accuracy is {accuracy:.3f} < 1, "
                               "so nothing is removed"))
             continue
-        trial = [g for g in subset if g != f]
-        trial_acc = training_accuracy(data, trial)
+        trial_acc = trials.accuracy_without(f)
         if trial_acc == 1.0:
-            subset = trial
+            subset = [g for g in subset if g != f]
+            trials.remove(f)
             removed.append(f)
             steps.append(Step("sbs", "remove", f, "markov_blanket" if b else "su",
                               s if b else c,
                               f"{why}; training accuracy stays 1.000 without it"))
         else:
+            trials.keep(f)
             steps.append(Step("sbs", "keep", f, "train_accuracy", trial_acc,
                               f"{why}, but training accuracy would drop to {trial_acc:.3f}"))
     return BackwardSelection(tuple(subset), accuracy, tuple(removed), tuple(steps))

@@ -43,7 +43,7 @@ from .information import joint_codes
 if TYPE_CHECKING:
     from .dataset import Dataset
 
-__all__ = ["DecisionTree", "Node", "majority", "training_accuracy"]
+__all__ = ["DecisionTree", "Node", "group_accuracy", "majority", "training_accuracy"]
 
 # Cells of one level's count table; more open nodes are counted in chunks.
 _MAX_COUNT_CELLS = 1 << 22
@@ -66,8 +66,80 @@ def training_accuracy(data: "Dataset", subset: Sequence[str]) -> float:
         return 1.0
     cols = data.index(subset)
     group = joint_codes(data.X[:, j] for j in cols) if cols else np.zeros(n, dtype=np.int64)
-    counts = np.bincount(group * 2 + data.y, minlength=2 * (int(group.max()) + 1))
-    return float(counts.reshape(-1, 2).max(axis=1).sum() / n)
+    return group_accuracy(group, data.y)
+
+
+def group_accuracy(group: np.ndarray, y: np.ndarray) -> float:
+    """
+    Return ``sum_g max(n0_g, n1_g) / n`` for dense group codes ``group`` and 0/1 labels.
+
+    The one formula behind :func:`training_accuracy` and the backward step's trials
+    (:mod:`pbd_learner.backward_selection`), so equal groupings give equal floats.
+    """
+    counts = np.bincount(group * 2 + y, minlength=2 * (int(group.max()) + 1))
+    return float(counts.reshape(-1, 2).max(axis=1).sum() / group.shape[0])
+
+
+class _ReferenceCells:
+    """Count-table indices of a level as first written: int64 arithmetic on every cell."""
+
+    def __init__(self, data: "Dataset", columns: Sequence[int]):
+        self.X = data.X[:, columns]          # local copy: column p is subset[p]
+        self.y = data.y
+        self.k = int(self.X.max()) + 1 if self.X.size else 1
+
+    def indices(self, r: np.ndarray, li: np.ndarray, m: int) -> np.ndarray:
+        """Return ``((node * s + feature) * k + value) * 2 + label`` of rows ``r``, flat."""
+        s, k = self.X.shape[1], self.k
+        return (((li[:, None] * s + np.arange(s)) * k + self.X[r]) * 2
+                + self.y[r][:, None]).ravel()
+
+    def values(self, r: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """Return the code of row ``r[i]`` in subset column ``p[i]``."""
+        return self.X[r, p]
+
+
+class _CellCodes:
+    """
+    The same indices as :class:`_ReferenceCells`, with ``value * 2 + label`` precomputed.
+
+    That code is stored once per cell in the smallest unsigned type (one byte for up to
+    128 values), made block by block of rows from ``data.X`` (no int64 copy of the
+    subset's columns), so a level gathers one byte per cell and widens it while adding
+    the feature's and the node's offsets, into one index buffer allocated once per tree:
+    two passes instead of six over int64 cells, and no fresh pages per level (at
+    10,000 x 1,000 a fresh 80 MB temporary costs more in page faults than its arithmetic).
+    """
+
+    _ROWS = 1024                          # rows per block while making the codes
+
+    def __init__(self, data: "Dataset", columns: Sequence[int]):
+        X, y = data.X, data.y
+        n, s = X.shape[0], len(columns)
+        take = np.asarray(columns, dtype=np.intp)
+        high = max((int(X[a:a + self._ROWS].take(take, axis=1).max(initial=0))
+                    for a in range(0, n, self._ROWS)), default=0) if s else 0
+        self.k = k = high + 1
+        kind = np.uint8 if 2 * k <= 1 << 8 else np.uint16 if 2 * k <= 1 << 16 else np.int64
+        self.code = np.empty((n, s), dtype=kind)
+        for a in range(0, n, self._ROWS):
+            block = X[a:a + self._ROWS].take(take, axis=1)
+            block *= 2
+            block += y[a:a + self._ROWS, None]
+            self.code[a:a + self._ROWS] = block
+        self.feature = np.arange(s, dtype=np.intp) * (2 * k)
+        self.block = s * 2 * k
+        self.buffer = np.empty(n * s, dtype=np.intp)
+
+    def indices(self, r: np.ndarray, li: np.ndarray, m: int) -> np.ndarray:
+        flat = self.buffer[:r.size * self.feature.size].reshape(r.size, self.feature.size)
+        np.add(self.code[r], self.feature, out=flat)
+        if m > 1:
+            flat += (li.astype(np.intp) * self.block)[:, None]
+        return flat.reshape(-1)
+
+    def values(self, r: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return self.code[r, p].astype(np.int64) >> 1
 
 
 @dataclass
@@ -114,13 +186,29 @@ class DecisionTree:
         and every feature come from one ``bincount`` per level. A feature already tested
         on a node's path is constant there, so excluding non-varying features is the
         same as ID3's "unused features". Nodes are numbered breadth-first (root 0).
+        The counts are indexed by :class:`_CellCodes` (value and label precombined in
+        one byte for few-valued columns); the tree equals :meth:`fit_reference`'s.
         """
+        return cls._grow(data, subset, _CellCodes)
+
+    @classmethod
+    def fit_reference(cls, data: "Dataset", subset: Sequence[str]) -> "DecisionTree":
+        """
+        :meth:`fit` with the count indices computed as first written (int64 arithmetic).
+
+        Kept as the reference the fast counting is tested and benchmarked against.
+        """
+        return cls._grow(data, subset, _ReferenceCells)
+
+    @classmethod
+    def _grow(cls, data: "Dataset", subset: Sequence[str], cells_of) -> "DecisionTree":
+        """Grow the tree level by level; ``cells_of`` indexes each level's count table."""
         subset = tuple(subset)
         columns = data.index(subset)
-        X = data.X[:, columns]          # local copy: column p is subset[p]
         y = data.y
-        n, s = X.shape
-        k = int(X.max()) + 1 if X.size else 1
+        n, s = data.n_instances, len(columns)
+        cells = cells_of(data, columns)
+        k = cells.k
         # c log2 c for every count a node can have, looked up instead of recomputed
         c = np.arange(n + 1, dtype=float)
         clogc = np.zeros_like(c)
@@ -149,8 +237,7 @@ class DecisionTree:
                 local[ids] = np.arange(m)
                 li = local[node_of_row[rows]]           # node of each row, in this chunk
                 r, li = rows[li >= 0], li[li >= 0]
-                Xr = X[r]
-                flat = (((li[:, None] * s + np.arange(s)) * k + Xr) * 2 + y[r][:, None]).ravel()
+                flat = cells.indices(r, li, m)
                 counts = np.bincount(flat, minlength=m * s * k * 2).reshape(m, s, k, 2)
                 per_value = counts.sum(axis=3)                      # (m, s, k)
                 varies = (per_value > 0).sum(axis=2) > 1            # (m, s)
@@ -176,7 +263,7 @@ class DecisionTree:
                         child_of[i, code] = child
                         if 0 < pos_v < n_v:
                             next_open.append(child)
-                to = child_of[li, Xr[np.arange(r.size), best[li]]]
+                to = child_of[li, cells.values(r, best[li])]
                 moved_rows.append(r[to >= 0])
                 moved_to.append(to[to >= 0])
             rows = np.concatenate(moved_rows)
