@@ -1,15 +1,18 @@
 """The fast backward step and ID3 counting (issue 15) give the results of the code they replaced.
 
+``redundancy_analysis`` counts the SU tables by popcounts or small codes and
 ``backward_select`` joins precomputed prefix and suffix groupings per trial instead of the
 whole trial subset; ``DecisionTree.fit`` indexes its count tables from one precombined
-byte per cell. Both keep the old code as ``backward_select_reference`` and
-``DecisionTree.fit_reference``; here the two are run side by side on random data (ties,
-copies, constant columns, tiny and empty data, many values) and on matching-task data, and
-must agree exactly: the same subsets, removals, steps (scores included) and trees.
+byte per cell. The old code is kept as ``redundancy_analysis_reference``,
+``backward_select_reference`` and ``DecisionTree.fit_reference``; here the two are run
+side by side on random data (ties, copies, constant columns, tiny and empty data, many
+values) and on matching-task data, and must agree exactly: the same order, blankets and
+SU floats, subsets, removals, steps (scores included) and trees.
 """
 import numpy as np
 
-from pbd_learner.backward_selection import backward_select, backward_select_reference
+from pbd_learner.backward_selection import backward_select, backward_select_reference, \
+    redundancy_analysis, redundancy_analysis_reference
 from pbd_learner.dataset import Dataset
 from pbd_learner.id3 import DecisionTree, group_accuracy, training_accuracy
 from pbd_learner.refinement import IncrementalLearner
@@ -56,6 +59,44 @@ def test_backward_step_equals_reference_on_random_data():
         removals += len(ref.removed)
         trials += sum(s.criterion == "train_accuracy" for s in ref.steps)
     assert removals > 300 and trials > 100     # both outcomes of a trial were exercised
+
+
+def same_analysis(got, ref):
+    """Return whether two Redundancy results are equal, float for float (nan = nan)."""
+    return (got.features == ref.features and got.c_correlation == ref.c_correlation
+            and got.blanket == ref.blanket
+            and np.array_equal(got.f_correlation, ref.f_correlation, equal_nan=True))
+
+
+def test_redundancy_analysis_equals_reference_on_random_data():
+    rng = np.random.default_rng(17)
+    blankets = 0
+    for _ in range(600):
+        data, names = random_case(rng)
+        subset = list(rng.permutation(names))[:int(rng.integers(1, len(names) + 1))]
+        got, ref = redundancy_analysis(data, subset), redundancy_analysis_reference(data, subset)
+        assert same_analysis(got, ref)
+        blankets += sum(1 for b in ref.blanket if b)
+    assert blankets > 300
+
+
+def test_redundancy_analysis_equals_reference_wide_and_many_valued():
+    """Binary (popcounts), 3- and 4-valued (table widths of 8 and more), codes past 127."""
+    rng = np.random.default_rng(18)
+    for values in (2, 3, 4, 200):
+        X = rng.integers(0, values, (600, 80))
+        X[:, 40:50] = X[:, :10]
+        X[:, 50:55] = 0
+        y = ((X[:, 0] + X[:, 1]) % 2).astype(np.int64)
+        data, names = dataset(X, y)
+        for subset in (names, names[5:60]):
+            ref = redundancy_analysis_reference(data, subset)
+            assert same_analysis(redundancy_analysis(data, subset), ref)
+        assert any(ref.blanket)
+    empty = Dataset.empty(["a", "b"])
+    assert same_analysis(redundancy_analysis(empty, ["a", "b"]),
+                         redundancy_analysis_reference(empty, ["a", "b"]))
+    assert backward_select(empty, ["a", "b"]) == backward_select_reference(empty, ["a", "b"])
 
 
 def test_backward_step_equals_reference_with_repeated_names():

@@ -29,11 +29,14 @@ import numpy as np
 
 from .dataset import Dataset
 from .id3 import group_accuracy, training_accuracy
-from .information import joint_codes, symmetrical_uncertainty_columns
+from .information import (_densify, _entropy_of_codes, _MAX_TABLE_CELLS, entropy_from_counts,
+                          joint_codes, symmetrical_uncertainty_columns,
+                          symmetrical_uncertainty_from_entropies)
+from .lazy_cmim import pack_columns, popcount64
 from .steps import Step
 
-__all__ = ["Redundancy", "redundancy_analysis", "BackwardSelection", "backward_select",
-           "backward_select_reference"]
+__all__ = ["Redundancy", "redundancy_analysis", "redundancy_analysis_reference",
+           "BackwardSelection", "backward_select", "backward_select_reference"]
 
 
 @dataclass(frozen=True)
@@ -53,11 +56,130 @@ class Redundancy:
     @property
     def candidates(self) -> tuple[str, ...]:
         """Non-predominant features, weakest C-correlation first (the order tried)."""
-        return tuple(f for f in reversed(self.features) if f not in self.predominant)
+        predominant = set(self.predominant)
+        return tuple(f for f in reversed(self.features) if f not in predominant)
 
 
 def redundancy_analysis(data: Dataset, subset: Sequence[str]) -> Redundancy:
-    """C- and F-correlations of ``subset`` and the approximate Markov blankets among it."""
+    """
+    C- and F-correlations of ``subset`` and the approximate Markov blankets among it.
+
+    The FCBF walk of :func:`redundancy_analysis_reference`, with the F-correlations of a
+    predominant feature against the later ones from :class:`_PairCounts` (the same count
+    tables, by popcounts or one-byte codes, through the same formulas), so the result
+    equals the reference's, floats included.
+    """
+    subset = tuple(subset)
+    cols = data.index(subset)
+    X = np.take(data.X, cols, axis=1)
+    pairs = _PairCounts(X)
+    su_y = pairs.su(range(len(subset)), data.y) if subset else np.zeros(0)
+    order = sorted(range(len(subset)), key=lambda k: -su_y[k])   # stable: ties keep order
+    blanket = {k: "" for k in order}
+    f_corr = {k: float("nan") for k in order}
+    standing = [k for k in order if su_y[k] > 0]
+    for a, p in enumerate(standing):
+        if blanket[p]:
+            continue
+        later = [q for q in standing[a + 1:] if not blanket[q]]
+        if not later:
+            continue
+        su_pq = pairs.su(later, X[:, p], pairs.bits[:, p] if pairs.binary else None)
+        for q, s in zip(later, su_pq):
+            if su_y[p] >= su_y[q] and s > su_y[q]:
+                blanket[q], f_corr[q] = subset[p], float(s)
+    return Redundancy(tuple(subset[k] for k in order), tuple(float(su_y[k]) for k in order),
+                      tuple(blanket[k] for k in order), tuple(f_corr[k] for k in order))
+
+
+class _PairCounts:
+    """
+    ``symmetrical_uncertainty_columns(X[:, later], z)`` from faster counts.
+
+    That call counts two tables per column q of ``later``: the values of q (width ``k``,
+    the largest code among ``later`` plus one) and the pairs (q, z) (width ``k * nz``,
+    ``nz`` the values of z). The first is a slice of a value table counted once; the
+    second comes from popcounts of bit-packed columns when all are binary, and from one
+    ``bincount`` of small codes otherwise. Both go through the same formulas
+    (:func:`~pbd_learner.information.entropy_from_counts`,
+    :func:`~pbd_learner.information.symmetrical_uncertainty_from_entropies`) on tables
+    of the same widths, so the floats are the reference's. Where the reference would
+    count sparsely (huge tables) or codes are large, the reference call itself is made.
+    """
+
+    def __init__(self, X: np.ndarray):
+        self.X = X
+        self.n, d = n, d = X.shape
+        self.high = X.max(axis=0) if n else np.zeros(d, dtype=np.int64)
+        top = int(self.high.max(initial=0)) + 1
+        self.small = top <= 1 << 7
+        self.binary = top <= 2
+        self.values = np.zeros((d, top), dtype=np.int64)           # c(q = v)
+        if not self.small:
+            return
+        XT = np.ascontiguousarray(X.astype(np.uint16).T)           # (d, n)
+        for v in range(top):
+            self.values[:, v] = np.count_nonzero(XT == v, axis=1)
+        if self.binary:
+            self.bits = pack_columns(X)                               # (words, d)
+        else:
+            self.codes = XT
+
+    def su(self, later: Sequence[int], given: np.ndarray, bits: np.ndarray | None = None
+           ) -> np.ndarray:
+        """
+        Return SU(X_q, Z) for every q in ``later``, Z the codes ``given``.
+
+        ``bits`` are the packed bits of ``given`` when it is a 0/1 column of ``X``.
+        """
+        later = np.asarray(later, dtype=np.intp)
+        if self.n == 0 or not self.small:
+            return symmetrical_uncertainty_columns(self.X[:, later], given)
+        z = _densify(np.asarray(given, dtype=np.int64))
+        k = int(self.high[later].max()) + 1
+        nz = int(z.max()) + 1
+        if k * nz * later.size > _MAX_TABLE_CELLS or (self.binary and nz > 2):
+            return symmetrical_uncertainty_columns(self.X[:, later], given)
+        hx = entropy_from_counts(self.values[later, :k], self.n)
+        if self.binary:
+            joint = self._binary_pairs(later, z, bits, k, nz)
+        else:
+            code = self.codes[later] * nz + z.astype(np.uint16)     # (d, n): x * nz + z
+            flat = code.astype(np.intp)
+            flat += (np.arange(later.size, dtype=np.intp) * (k * nz))[:, None]
+            joint = np.bincount(flat.ravel(), minlength=later.size * k * nz).reshape(
+                later.size, k * nz)
+        hxy = entropy_from_counts(joint, self.n)
+        return symmetrical_uncertainty_from_entropies(hx, _entropy_of_codes(z), hxy)
+
+    def _binary_pairs(self, later: np.ndarray, z: np.ndarray, bits: np.ndarray | None,
+                      k: int, nz: int) -> np.ndarray:
+        """Return the (x, z) tables, cell ``x * nz + z``, of binary columns by popcounts."""
+        joint = np.zeros((later.size, k * nz), dtype=np.int64)
+        cz = np.bincount(z, minlength=nz)
+        if k == 1:                       # every later column is constant 0
+            joint[:, :] = cz
+            return joint
+        x1 = self.values[later, 1]
+        if nz == 1:                      # z constant
+            joint[:, 0], joint[:, 1] = self.n - x1, x1
+            return joint
+        if bits is None:
+            bits = pack_columns(z[:, None])[:, 0]
+        both = popcount64(self.bits[:, later] & bits[:, None]).sum(axis=0, dtype=np.int64)
+        joint[:, 3] = both
+        joint[:, 2] = x1 - both
+        joint[:, 1] = cz[1] - both
+        joint[:, 0] = self.n - x1 - cz[1] + both
+        return joint
+
+
+def redundancy_analysis_reference(data: Dataset, subset: Sequence[str]) -> Redundancy:
+    """
+    :func:`redundancy_analysis` as first written: two SU passes over the later columns.
+
+    Kept as the reference the fast analysis is tested and benchmarked against.
+    """
     subset = tuple(subset)
     cols = data.index(subset)
     X = data.X[:, cols]
@@ -94,6 +216,9 @@ class _ReferenceTrials:
     def __init__(self, data: Dataset, subset: Sequence[str], candidates: Sequence[str]):
         self.data, self.subset = data, list(subset)
 
+    def full_accuracy(self) -> float:
+        return training_accuracy(self.data, self.subset)
+
     def accuracy_without(self, f: str) -> float:
         return training_accuracy(self.data, [g for g in self.subset if g != f])
 
@@ -127,6 +252,12 @@ class _JoinTrials:
         self.suffix: list[_Grouping] = [_Grouping.of([], n)] * len(candidates)
         for t in range(len(candidates) - 2, -1, -1):
             self.suffix[t] = self.suffix[t + 1].join(self.columns[t + 1])
+
+    def full_accuracy(self) -> float:
+        """Return the training accuracy of the whole subset (before any trial)."""
+        if not self.columns:
+            return self.prefix.accuracy(self.y)
+        return self.prefix.joined(self.suffix[0].join(self.columns[0])).accuracy(self.y)
 
     def accuracy_without(self, f: str) -> float:
         return self.prefix.joined(self.suffix[self.step[f]]).accuracy(self.y)
@@ -183,7 +314,7 @@ def backward_select(data: Dataset, subset: Sequence[str]) -> BackwardSelection:
     """
     if len(set(subset)) != len(subset):     # a repeated name: trials drop every copy
         return backward_select_reference(data, subset)
-    return _backward_walk(data, subset, _JoinTrials)
+    return _backward_walk(data, subset, redundancy_analysis, _JoinTrials)
 
 
 def backward_select_reference(data: Dataset, subset: Sequence[str]) -> BackwardSelection:
@@ -192,14 +323,17 @@ def backward_select_reference(data: Dataset, subset: Sequence[str]) -> BackwardS
 
     Kept as the reference the fast trials are tested and benchmarked against.
     """
-    return _backward_walk(data, subset, _ReferenceTrials)
+    return _backward_walk(data, subset, redundancy_analysis_reference, _ReferenceTrials)
 
 
-def _backward_walk(data: Dataset, subset: Sequence[str], trials_of) -> BackwardSelection:
+def _backward_walk(data: Dataset, subset: Sequence[str], analysis,
+                   trials_of) -> BackwardSelection:
     """Walk the removal candidates weakest first; ``trials_of`` computes trial accuracies."""
     subset = list(subset)
-    accuracy = training_accuracy(data, subset)
-    red = redundancy_analysis(data, subset)
+    red = analysis(data, subset)
+    candidates = red.candidates
+    trials = trials_of(data, subset, candidates)
+    accuracy = trials.full_accuracy()
     steps: list[Step] = []
     for f, c, b in zip(red.features, red.c_correlation, red.blanket):
         if c > 0 and not b:
@@ -207,8 +341,6 @@ def _backward_walk(data: Dataset, subset: Sequence[str], trials_of) -> BackwardS
                               f"predominant: SU({f}, Y) = {c:.3f} and no approximate "
                               "Markov blanket in the subset"))
     removed: list[str] = []
-    candidates = red.candidates
-    trials = trials_of(data, subset, candidates if accuracy == 1.0 else ())
     for f in candidates:
         k = red.features.index(f)
         c, b, s = red.c_correlation[k], red.blanket[k], red.f_correlation[k]

@@ -36,7 +36,8 @@ __all__ = [
     "mutual_information", "conditional_mutual_information", "information_gain",
     "symmetrical_uncertainty", "entropy_columns", "mutual_information_columns",
     "conditional_mutual_information_columns", "conditional_mutual_information_table",
-    "symmetrical_uncertainty_columns", "clog_sum", "mutual_information_from_counts",
+    "symmetrical_uncertainty_columns", "symmetrical_uncertainty_from_entropies",
+    "entropy_from_counts", "clog_sum", "mutual_information_from_counts",
     "conditional_mutual_information_from_counts",
 ]
 
@@ -260,16 +261,41 @@ def entropy_columns(X: np.ndarray, given: np.ndarray | None = None) -> np.ndarra
     if width * d <= _MAX_TABLE_CELLS:
         flat = (cell + np.arange(d, dtype=np.int64) * width).ravel()
         counts = np.bincount(flat, minlength=width * d).reshape(d, width)
-        clogc = np.zeros(counts.shape)
-        np.multiply(counts, np.log2(counts, where=counts > 0, out=clogc), out=clogc,
-                    where=counts > 0)
-        s = clogc.sum(axis=1)
+        return entropy_from_counts(counts, n)
     else:
         # Sparse path: count only the cells that occur.
         keys = cell + np.arange(d, dtype=np.int64) * width   # (n, d); fits int64 for sane sizes
         uniq, c = np.unique(keys.ravel(), return_counts=True)
         s = np.bincount(uniq // width, weights=c * np.log2(c), minlength=d)
     return np.log2(n) - s / n
+
+
+def entropy_from_counts(counts: np.ndarray, n: int) -> np.ndarray:
+    """
+    Return the entropy (bits) of each row of a (d, width) table of counts over n instances.
+
+    The dense path of :func:`entropy_columns`, shared with the counts of
+    :mod:`pbd_learner.backward_selection`, so equal tables of equal width give equal
+    floats: ``log2 n - sum c log2 c / n`` per row.
+    """
+    clogc = np.zeros(counts.shape)
+    np.multiply(counts, np.log2(counts, where=counts > 0, out=clogc), out=clogc,
+                where=counts > 0)
+    s = clogc.sum(axis=1)
+    return np.log2(n) - s / n
+
+
+def symmetrical_uncertainty_from_entropies(hx: np.ndarray, hy: float,
+                                           hxy: np.ndarray) -> np.ndarray:
+    """
+    Return SU = 2 I / (H(X) + H(Y)) from H(X_i), H(Y) and H(X_i, Y) (0 where both are 0).
+
+    The formula of :func:`symmetrical_uncertainty_columns`, shared with the backward step.
+    """
+    mi = np.maximum(hx + hy - hxy, 0.0)
+    denom = hx + hy
+    su = np.divide(2.0 * mi, denom, out=np.zeros_like(mi), where=denom > 0)
+    return np.minimum(su, 1.0)
 
 
 def _dense_counts(X: np.ndarray, z: np.ndarray, nz: int | None = None) -> np.ndarray | None:
@@ -382,10 +408,7 @@ def symmetrical_uncertainty_columns(X: np.ndarray, y: np.ndarray) -> np.ndarray:
     """
     y = _densify(np.asarray(y, dtype=np.int64))
     hx, hy = entropy_columns(X), _entropy_of_codes(y)
-    mi = np.maximum(hx + hy - entropy_columns(X, y), 0.0)
-    denom = hx + hy
-    su = np.divide(2.0 * mi, denom, out=np.zeros_like(mi), where=denom > 0)
-    return np.minimum(su, 1.0)
+    return symmetrical_uncertainty_from_entropies(hx, hy, entropy_columns(X, y))
 
 
 def conditional_mutual_information_table(X: np.ndarray, y: np.ndarray,
