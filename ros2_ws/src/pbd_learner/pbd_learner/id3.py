@@ -48,6 +48,10 @@ __all__ = ["DecisionTree", "Node", "group_accuracy", "majority", "training_accur
 # Cells of one level's count table; more open nodes are counted in chunks.
 _MAX_COUNT_CELLS = 1 << 22
 
+# Up to this many data cells (instances x subset features) :meth:`DecisionTree.fit` indexes
+# its counts as the reference does: the one-byte codes' set-up costs more than it saves.
+_SMALL_CELLS = 1 << 16
+
 
 def majority(n_positive: int, n: int) -> int:
     """Majority label of ``n`` instances with ``n_positive`` positives; ties (and n=0) -> 0."""
@@ -186,10 +190,12 @@ class DecisionTree:
         and every feature come from one ``bincount`` per level. A feature already tested
         on a node's path is constant there, so excluding non-varying features is the
         same as ID3's "unused features". Nodes are numbered breadth-first (root 0).
-        The counts are indexed by :class:`_CellCodes` (value and label precombined in
-        one byte for few-valued columns); the tree equals :meth:`fit_reference`'s.
+        Above :data:`_SMALL_CELLS` cells the counts are indexed by :class:`_CellCodes`
+        (value and label precombined in one byte for few-valued columns); the tree
+        equals :meth:`fit_reference`'s either way (the same counts).
         """
-        return cls._grow(data, subset, _CellCodes)
+        small = data.n_instances * len(subset) <= _SMALL_CELLS     # set-up would not pay
+        return cls._grow(data, subset, _ReferenceCells if small else _CellCodes)
 
     @classmethod
     def fit_reference(cls, data: "Dataset", subset: Sequence[str]) -> "DecisionTree":
