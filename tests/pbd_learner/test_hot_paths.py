@@ -3,17 +3,18 @@
 ``redundancy_analysis`` counts the SU tables by popcounts or small codes and
 ``backward_select`` joins precomputed prefix and suffix groupings per trial instead of the
 whole trial subset; ``DecisionTree.fit`` indexes its count tables from one precombined
-byte per cell (above a size; the tests lower it to 0). The old code is kept as
+byte per cell (both above a size; the tests lower it to 0). The old code is kept as
 ``redundancy_analysis_reference``, ``backward_select_reference`` and ``DecisionTree.fit_reference``; here the two are run
 side by side on random data (ties, copies, constant columns, tiny and empty data, many
 values) and on matching-task data, and must agree exactly: the same order, blankets and
 SU floats, subsets, removals, steps (scores included) and trees.
 """
 import numpy as np
+import pytest
 
 from pbd_learner.backward_selection import backward_select, backward_select_reference, \
     redundancy_analysis, redundancy_analysis_reference
-from pbd_learner import id3
+from pbd_learner import backward_selection, id3
 from pbd_learner.dataset import Dataset
 from pbd_learner.id3 import DecisionTree, group_accuracy, training_accuracy
 from pbd_learner.refinement import IncrementalLearner
@@ -67,6 +68,13 @@ def same_analysis(got, ref):
     return (got.features == ref.features and got.c_correlation == ref.c_correlation
             and got.blanket == ref.blanket
             and np.array_equal(got.f_correlation, ref.f_correlation, equal_nan=True))
+
+
+@pytest.fixture(autouse=True)
+def fast_paths_even_on_tiny_data(monkeypatch):
+    """Lower the sizes below which the fast code hands over to the reference to 0."""
+    monkeypatch.setattr(backward_selection, "_SMALL_CELLS", 0)
+    monkeypatch.setattr(id3, "_SMALL_CELLS", 0)
 
 
 def test_redundancy_analysis_equals_reference_on_random_data():
@@ -130,8 +138,7 @@ def test_group_accuracy_is_training_accuracy():
         assert group_accuracy(group.reshape(-1), data.y) == training_accuracy(data, names[:3])
 
 
-def test_id3_equals_reference_on_random_data(monkeypatch):
-    monkeypatch.setattr(id3, "_SMALL_CELLS", 0)     # the one-byte codes even on tiny data
+def test_id3_equals_reference_on_random_data():
     rng = np.random.default_rng(16)
     for _ in range(300):
         data, names = random_case(rng)
@@ -142,8 +149,7 @@ def test_id3_equals_reference_on_random_data(monkeypatch):
         assert [n.codes for n in got.nodes] == [n.codes for n in ref.nodes]
 
 
-def test_id3_equals_reference_with_many_values_and_no_instances(monkeypatch):
-    monkeypatch.setattr(id3, "_SMALL_CELLS", 0)
+def test_id3_equals_reference_with_many_values_and_no_instances():
     rng = np.random.default_rng(3)
     for values in (129, 300):          # codes in two bytes, then in int64
         X = rng.integers(0, values, (400, 5))
@@ -156,9 +162,8 @@ def test_id3_equals_reference_with_many_values_and_no_instances(monkeypatch):
         DecisionTree.fit_reference(empty, ["a"]).to_nodes()
 
 
-def test_matching_task_equals_reference(monkeypatch):
+def test_matching_task_equals_reference():
     """Every update's data of the 30-feature matching task, both instructors."""
-    monkeypatch.setattr(id3, "_SMALL_CELLS", 0)
     compared = 0
     for seed, instructor in ((0, RandomInstructor), (1, DeliberateInstructor)):
         rng = np.random.default_rng(seed)

@@ -38,6 +38,10 @@ from .steps import Step
 __all__ = ["Redundancy", "redundancy_analysis", "redundancy_analysis_reference",
            "BackwardSelection", "backward_select", "backward_select_reference"]
 
+#: Up to this many data cells (instances x subset features) :func:`redundancy_analysis`
+#: runs :func:`redundancy_analysis_reference` (the 30 features of the matching task).
+_SMALL_CELLS = 1 << 16
+
 
 @dataclass(frozen=True)
 class Redundancy:
@@ -67,8 +71,11 @@ def redundancy_analysis(data: Dataset, subset: Sequence[str]) -> Redundancy:
     The FCBF walk of :func:`redundancy_analysis_reference`, with the F-correlations of a
     predominant feature against the later ones from :class:`_PairCounts` (the same count
     tables, by popcounts or one-byte codes, through the same formulas), so the result
-    equals the reference's, floats included.
+    equals the reference's, floats included. Up to :data:`_SMALL_CELLS` data cells the
+    reference runs itself: setting up the counts would cost more than they save.
     """
+    if data.n_instances * len(subset) <= _SMALL_CELLS:
+        return redundancy_analysis_reference(data, subset)
     subset = tuple(subset)
     cols = data.index(subset)
     X = np.take(data.X, cols, axis=1)
