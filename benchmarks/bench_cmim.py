@@ -133,6 +133,25 @@ def bench_no_regression(baseline: str, seeds: int, repeats: int, rounds: int) ->
     return rows
 
 
+def regression_section(args, loop: list[dict]) -> list[str]:
+    """Return the Markdown lines of the no-regression table of :func:`bench_no_regression`."""
+    lines: list[str] = []
+    lines += ["", f"## No regression at 30 features: one loop update, this tree against "
+              f"`{args.baseline}`", "",
+              "The 25th demonstration's update after 24 (bench_learner.py's loop update: best "
+              f"of 3 repeats per seed, {args.seeds} seeds), {args.rounds} alternating rounds "
+              "per tree in subprocesses; median over rounds of the per-round median, worst "
+              "seed over all rounds. Ratio = baseline / this tree (>= 1: no slower).", "",
+              "| strategy | instructor | baseline median (ms) | this tree median (ms) "
+              "| baseline worst (ms) | this tree worst (ms) | ratio |",
+              "|---|---|---|---|---|---|---|"]
+    for r in loop:
+        lines.append(f"| {r['strategy']} | {r['instructor']} | {r['baseline_ms']:.2f} | "
+                     f"{r['new_ms']:.2f} | {r['baseline_max_ms']:.2f} | {r['new_max_ms']:.2f} | "
+                     f"{r['ratio']:.2f} |")
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="timed runs of the fast CMIM")
@@ -185,19 +204,7 @@ def main(argv: list[str] | None = None) -> int:
         lines.append(f"| {r['values']} | {r['fast_median_s']:.4f} ({r['fast_best_s']:.4f}) | "
                      f"{r['reference_s']:.4f} | {r['skfeature_s']:.2f} | {r['ratio']:.0f}x | "
                      f"{r['ratio_reference']:.0f}x | {r['same_selection']} |")
-    lines += ["", f"## No regression at 30 features: one loop update, this tree against "
-              f"`{args.baseline}`", "",
-              "The 25th demonstration's update after 24 (bench_learner.py's loop update: best "
-              f"of 3 repeats per seed, {args.seeds} seeds), {args.rounds} alternating rounds "
-              "per tree in subprocesses; median over rounds of the per-round median, worst "
-              "seed over all rounds. Ratio = baseline / this tree (>= 1: no slower).", "",
-              "| strategy | instructor | baseline median (ms) | this tree median (ms) "
-              "| baseline worst (ms) | this tree worst (ms) | ratio |",
-              "|---|---|---|---|---|---|---|"]
-    for r in loop:
-        lines.append(f"| {r['strategy']} | {r['instructor']} | {r['baseline_ms']:.2f} | "
-                     f"{r['new_ms']:.2f} | {r['baseline_max_ms']:.2f} | {r['new_max_ms']:.2f} | "
-                     f"{r['ratio']:.2f} |")
+    lines += regression_section(args, loop)
     report = "\n".join(lines) + "\n"
     print(report)
     if args.out:

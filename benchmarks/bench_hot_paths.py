@@ -33,7 +33,8 @@ import sys
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_cmim import bench_no_regression, make_data, timed  # noqa: E402, I100
+from bench_cmim import (  # noqa: E402, I100
+    bench_no_regression, make_data, regression_section, timed)
 
 #: The commit before these fast paths: what "no regression" is measured against.
 BASELINE = "6bb2973"
@@ -132,19 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         same = "-" if r["same"] is None else str(r["same"])
         lines.append(f"| {r['what']} | {r['values']} | {r['features']:,} | {r['fast_s']:.3f} "
                      f"({r['best_s']:.3f}) | {ref} | {ratio} | {same} | {r['detail']} |")
-    lines += ["", f"## No regression at 30 features: one loop update, this tree against "
-              f"`{args.baseline}`", "",
-              "The 25th demonstration's update after 24 (bench_learner.py's loop update: best "
-              f"of 3 repeats per seed, {args.seeds} seeds), {args.rounds} alternating rounds "
-              "per tree in subprocesses; median over rounds of the per-round median, worst "
-              "seed over all rounds. Ratio = baseline / this tree (>= 1: no slower).", "",
-              "| strategy | instructor | baseline median (ms) | this tree median (ms) "
-              "| baseline worst (ms) | this tree worst (ms) | ratio |",
-              "|---|---|---|---|---|---|---|"]
-    for r in loop:
-        lines.append(f"| {r['strategy']} | {r['instructor']} | {r['baseline_ms']:.2f} | "
-                     f"{r['new_ms']:.2f} | {r['baseline_max_ms']:.2f} | {r['new_max_ms']:.2f} | "
-                     f"{r['ratio']:.2f} |")
+    lines += regression_section(args, loop)
     report = "\n".join(lines) + "\n"
     print(report)
     if args.out:
