@@ -133,6 +133,15 @@ def bench_no_regression(baseline: str, seeds: int, repeats: int, rounds: int) ->
     return rows
 
 
+def add_regression_arguments(parser: argparse.ArgumentParser, baseline: str) -> None:
+    """Add the options of :func:`bench_no_regression` and the report file to ``parser``."""
+    parser.add_argument("--baseline", default=baseline,
+                        help="git revision for the no-regression rows (default %(default)s)")
+    parser.add_argument("--seeds", type=int, default=10, help="seeds of the loop update")
+    parser.add_argument("--rounds", type=int, default=2, help="alternating old/new rounds")
+    parser.add_argument("--out", type=Path, help="also write a Markdown report here")
+
+
 def regression_section(args, loop: list[dict]) -> list[str]:
     """Return the Markdown lines of the no-regression table of :func:`bench_no_regression`."""
     lines: list[str] = []
@@ -155,11 +164,7 @@ def regression_section(args, loop: list[dict]) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="timed runs of the fast CMIM")
-    parser.add_argument("--baseline", default=BASELINE,
-                        help="git revision for the no-regression rows (default %(default)s)")
-    parser.add_argument("--seeds", type=int, default=10, help="seeds of the loop update")
-    parser.add_argument("--rounds", type=int, default=2, help="alternating old/new rounds")
-    parser.add_argument("--out", type=Path, help="also write a Markdown report here")
+    add_regression_arguments(parser, BASELINE)
     args = parser.parse_args(argv)
 
     load = os.getloadavg()[0]

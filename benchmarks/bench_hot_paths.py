@@ -34,7 +34,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_cmim import (  # noqa: E402, I100
-    bench_no_regression, make_data, regression_section, timed)
+    add_regression_arguments, bench_no_regression, make_data, regression_section, timed)
 
 #: The commit before these fast paths: what "no regression" is measured against.
 BASELINE = "6bb2973"
@@ -93,11 +93,7 @@ def bench_rows(values: int, repeats: int) -> list[dict]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="timed runs of the fast code")
-    parser.add_argument("--baseline", default=BASELINE,
-                        help="git revision for the no-regression rows (default %(default)s)")
-    parser.add_argument("--seeds", type=int, default=10, help="seeds of the loop update")
-    parser.add_argument("--rounds", type=int, default=2, help="alternating old/new rounds")
-    parser.add_argument("--out", type=Path, help="also write a Markdown report here")
+    add_regression_arguments(parser, BASELINE)
     args = parser.parse_args(argv)
 
     load = os.getloadavg()[0]

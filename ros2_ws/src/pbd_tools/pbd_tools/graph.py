@@ -63,28 +63,19 @@ class Service:
 
     @property
     def private_name(self) -> str:
-        """Return what the serving node passes to ``create_service``."""
+        """Return what the serving node passes to ``create_service`` (``ActionServer``)."""
         return "~/" + self.name.split("/", 1)[1] if self.node else self.name
 
 
 @dataclass(frozen=True)
-class Action:
-    """An action of the graph; ``node`` is set for a node's private (``~/``) action."""
+class Action(Service):
+    """
+    An action of the graph: named, typed and served as a service is.
 
-    name: str            # relative to the namespace, e.g. "execute_model" or "world/pick_place"
-    type: str            # noqa: A003 (a field name, as Topic.type)
-    server: str
-    description: str
-    node: str = ""
-
-    @property
-    def path(self) -> str:
-        return f"/{NAMESPACE}/{self.name}"
-
-    @property
-    def private_name(self) -> str:
-        """Return the name the serving node passes to ``ActionServer``."""
-        return "~/" + self.name.split("/", 1)[1] if self.node else self.name
+    ``name`` e.g. "execute_model" or "world/pick_place"; ``private_name`` is what the
+    serving node passes to ``ActionServer``. An action adds the hidden topics and the
+    cancel service that rcl_action makes under its name.
+    """
 
     @property
     def feedback_topic(self) -> str:
