@@ -29,6 +29,8 @@ set(msg_files
   "msg/DemonstrationRecord.msg"
   "msg/DemonstrationHistory.msg"
   "msg/NodeStatus.msg"
+  "msg/FeatureDomain.msg"
+  "msg/FeatureSchema.msg"
 )
 set(srv_files
   "srv/ResetScene.srv"
