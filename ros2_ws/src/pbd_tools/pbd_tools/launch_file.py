@@ -26,15 +26,23 @@ A file that ``ros2 launch`` (launch_yaml + launch_ros) runs on a full install::
 Accepted, with launch_ros's attribute names and meaning: ``arg`` (name, default,
 description, choice); ``node`` (pkg, exec, name, namespace, output, args, param entries
 ``{name, value}`` and ``{from}``, remap entries ``{from, to}``, ``on_exit: shutdown``);
-substitutions ``$(var NAME)`` and ``$(find-pkg-share PKG)``. Anything else (another
+substitutions ``$(var NAME)``, ``$(find-pkg-share PKG)`` and ``$(command 'CMD' [ON_STDERR])``
+(CMD's standard output, as it is, trailing newline included; ON_STDERR ``fail``, the
+default, ``ignore``, ``warn`` or ``capture``, as in launch). Anything else (another
 action, attribute or substitution, nested parameters) is a :class:`LaunchFileError`
 that names it, so a file never means something different here and under ``ros2 launch``.
 A value outside an argument's ``choice`` list is refused before anything starts, with
 launch's own sentence ("Argument "strategy" provided value "exat" is not valid. Valid
 options are: [...]").
 
+An argument's default is substituted only when the command line does not set the
+argument, and once: every ``$(var NAME)`` sees the same value. That is launch's
+``DeclareLaunchArgument``, and what gives each launch one fresh session id for all its
+nodes (``default: $(command 'python3 -m pbd_tools.sessions new')``).
+
 :func:`parse_launch_file` is pure apart from the two look-ups it is given (package
-share folder, executable path), which default to the ament index. Each node becomes a
+share folder, executable path), which default to the ament index, and the commands of
+``$(command)`` substitutions, which it runs. Each node becomes a
 :class:`ProcessSpec` whose command is what launch_ros runs::
 
     <prefix>/lib/<pkg>/<exec> ARGS... --ros-args -r __node:=NAME -r __ns:=/NS
@@ -56,6 +64,8 @@ import os
 from pathlib import Path
 import re
 import shlex
+import subprocess
+import sys
 from typing import Any, Callable, Mapping
 
 import yaml
@@ -70,7 +80,7 @@ class ArgSpec:
     """A declared launch argument."""
 
     name: str
-    default: str | None
+    default: str | None    # as written (substitutions not performed)
     description: str
     choices: tuple[str, ...] | None = None   # the ``choice`` values; None: any value
 
@@ -134,22 +144,74 @@ def find_executable(package: str, executable: str) -> str:
 
 # -- substitutions ----------------------------------------------------------------------
 
+def run_command(command: str, on_stderr: str, where: str) -> str:
+    """
+    Return the standard output of ``command``, what ``$(command ...)`` expands to.
+
+    As launch's ``Command`` substitution: the command is split shell-like and run without
+    a shell; a non-zero exit is an error, and so is any output on stderr when
+    ``on_stderr`` is ``fail`` (``ignore``: dropped, ``warn``: printed, ``capture``: part
+    of the result).
+    """
+    if on_stderr not in ("fail", "ignore", "warn", "capture"):
+        raise LaunchFileError(f"{where}: expected 'on_stderr' to be one of: 'fail', "
+                              f"'ignore', 'warn' or 'capture', got {on_stderr!r}")
+    try:
+        result = subprocess.run(
+            shlex.split(command), stdout=subprocess.PIPE, text=True,
+            stderr=subprocess.STDOUT if on_stderr == "capture" else subprocess.PIPE)
+    except (OSError, ValueError) as err:
+        raise LaunchFileError(f"{where}: $(command {command!r}) cannot run: {err}") from None
+    if result.returncode != 0:
+        raise LaunchFileError(f"{where}: executed command failed (exit {result.returncode}). "
+                              f"Command: {command}\nCaptured stderr output: {result.stderr}")
+    if result.stderr and on_stderr == "fail":
+        raise LaunchFileError(f"{where}: executed command showed stderr output. Command: "
+                              f"{command}\nCaptured stderr output:\n{result.stderr}")
+    if result.stderr and on_stderr == "warn":
+        print(f"pbd launch: {where}: command {command!r} showed stderr output:\n"
+              f"{result.stderr}", file=sys.stderr)
+    return result.stdout
+
+
+def _closing_parenthesis(text: str, start: int) -> int:
+    """Return the index of the ``)`` that ends a substitution, -1 if none (quotes skipped)."""
+    quote = None
+    for k in range(start, len(text)):
+        if quote:
+            quote = None if text[k] == quote else quote
+        elif text[k] in "'\"":
+            quote = text[k]
+        elif text[k] == ")":
+            return k
+    return -1
+
+
 def substitute(text: str, configuration: Mapping[str, str],
                find_share: Callable[[str], str], where: str) -> str:
-    """Expand ``$(var NAME)`` and ``$(find-pkg-share PKG)`` in ``text``."""
+    """Expand ``$(var NAME)``, ``$(find-pkg-share PKG)`` and ``$(command ...)`` in ``text``."""
     out, pos = [], 0
     for match in _SUBSTITUTION.finditer(text):
         if match.start() < pos:
             continue
-        end = text.find(")", match.end())
+        end = _closing_parenthesis(text, match.end())
         inner = text[match.end():end] if end >= 0 else ""
         if end < 0 or "$(" in inner:
             raise LaunchFileError(f"{where}: unterminated or nested substitution in {text!r}")
-        parts = inner.split()
+        try:
+            parts = shlex.split(inner)
+        except ValueError as err:
+            raise LaunchFileError(f"{where}: cannot read substitution $({inner}): {err}"
+                                  ) from None
+        if parts and parts[0] == "command" and len(parts) in (2, 3):
+            value = run_command(parts[1], parts[2] if len(parts) == 3 else "fail", where)
+            out += [text[pos:match.start()], value]
+            pos = end + 1
+            continue
         if len(parts) != 2 or parts[0] not in ("var", "find-pkg-share"):
             raise LaunchFileError(
-                f"{where}: unsupported substitution $({inner}); only $(var NAME) and "
-                f"$(find-pkg-share PKG) are supported")
+                f"{where}: unsupported substitution $({inner}); only $(var NAME), "
+                f"$(find-pkg-share PKG) and $(command 'CMD' [ON_STDERR]) are supported")
         kind, argument = parts
         if kind == "var":
             if argument not in configuration:
@@ -216,7 +278,9 @@ def parse_launch_tree(tree: Any, arguments: Mapping[str, str] | None = None, *,
                 if arg.default is None:
                     raise LaunchFileError(f"{where}: launch argument {arg.name!r} has no "
                                           f"default; pass {arg.name}:=VALUE")
-                configuration[arg.name] = arg.default
+                # Performed here, once, as DeclareLaunchArgument.execute does.
+                configuration[arg.name] = substitute(arg.default, configuration, find_share,
+                                                     f"{where} default")
             value = configuration[arg.name]
             if arg.choices is not None and value not in arg.choices:
                 raise LaunchFileError(
@@ -266,7 +330,10 @@ def _parse_arg(body, where, configuration, find_share) -> ArgSpec:
     name = _text(body, "name", where, {}, find_share, required=True)
     if not _NAME.match(name):
         raise LaunchFileError(f"{where}: invalid launch argument name {name!r}")
-    default = _text(body, "default", where, configuration, find_share)
+    default = body.get("default")
+    if isinstance(default, (dict, list)):
+        raise LaunchFileError(f"{where}: attribute 'default' must be text, got {default!r}")
+    default = None if default is None else _scalar_text(default)
     description = body.get("description")
     choices = None
     if "choice" in body:
@@ -279,7 +346,9 @@ def _parse_arg(body, where, configuration, find_share) -> ArgSpec:
             if "value" not in entry or isinstance(entry["value"], (dict, list)):
                 raise LaunchFileError(f"{where} choice[{k}]: needs a text 'value'")
             choices.append(_scalar_text(entry["value"]))
-        if default is not None and default not in choices:
+        # launch checks a default against the choices when the argument is declared.
+        if default is not None and substitute(default, configuration, find_share,
+                                              where) not in choices:
             raise LaunchFileError(f'{where}: Provided default_value "{default}" is not in '
                                   f'provided choices "{choices}".')
         choices = tuple(choices)
@@ -364,7 +433,9 @@ def _param_value(value: Any, where: str, configuration, find_share) -> str:
     YAML parse: "2" is an integer, "ads" a string); lists become YAML flow sequences.
     """
     if isinstance(value, str):
-        return substitute(value, configuration, find_share, where)
+        # launch_ros passes an empty text as the empty string (ros2/launch_ros#300); so
+        # does rcl's YAML for ''.
+        return substitute(value, configuration, find_share, where) or "''"
     if isinstance(value, (bool, int, float)):
         return _scalar_text(value) if isinstance(value, bool) else repr(value)
     if isinstance(value, list) and all(isinstance(v, (bool, int, float, str)) for v in value):
