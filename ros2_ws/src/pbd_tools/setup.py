@@ -31,6 +31,7 @@ setup(
             "bag-info = pbd_tools.commands.bag_info",
             "launch = pbd_tools.commands.launch",
             "play = pbd_tools.commands.play",
+            "sessions = pbd_tools.commands.sessions",
         ],
     },
 )

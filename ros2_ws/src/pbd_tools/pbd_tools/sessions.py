@@ -10,17 +10,32 @@ graphs with two session ids never share a file.
 A node with the ``session`` parameter set keeps its state in :func:`state_file` of that
 session, written with :class:`StateFile` (atomically: a reader or a SIGKILL never sees
 half a file); with ``session`` empty it keeps its state in memory only.
+
+The learner also writes ``session.json`` (:data:`METADATA`: when the session was created
+and last started, its task and strategy) when it starts; :func:`list_sessions` and
+:func:`session_info` read it, and count the stored demonstrations of ``learner.sqlite3``
+read-only, for ``pbd sessions``.
+
+A launch file gives every launch a fresh id with ``$(command 'python3 -m pbd_tools.sessions
+new')``: the command prints :func:`new_session_id` with no newline, as the id itself.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 import datetime
 import json
 import os
 from pathlib import Path
 import re
 import secrets
+import shutil
+import sqlite3
+import sys
 import tempfile
 from typing import Any
+
+METADATA = "session.json"          # written by the learner on start
+LEARNER_STORE = "learner.sqlite3"  # the learner's demonstration store
 
 # Letters, digits, '-', '_' and '.', not starting with '.': a folder name on every system.
 _VALID_ID = re.compile(r"^[A-Za-z0-9_-][A-Za-z0-9_.-]{0,99}$")
@@ -38,6 +53,17 @@ def check_session_id(session_id: str) -> str:
         raise ValueError(f"bad session id {session_id!r}: use 1-100 letters, digits, "
                          "'-', '_' or '.', not starting with '.'")
     return session_id
+
+
+def session_id_refusal(session_id: str) -> str | None:
+    """Return why ``session_id`` is not a valid id ("" is valid: no session), or None."""
+    if session_id == "":
+        return None
+    try:
+        check_session_id(session_id)
+    except ValueError as err:
+        return str(err)
+    return None
 
 
 def new_session_id() -> str:
@@ -101,3 +127,130 @@ class StateFile:
             if os.path.exists(temporary):
                 os.unlink(temporary)
             raise
+
+
+# -- metadata and listing (pbd sessions) --------------------------------------------------
+
+def _now() -> str:
+    """Return the current UTC time as ISO 8601 text, to the second."""
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+
+
+def record_start(session_id: str, **fields: str) -> dict:
+    """
+    Record in ``session.json`` that session ``session_id`` was started or changed.
+
+    ``created`` is set the first time, ``last_used`` every time; ``fields`` (such as
+    ``task`` and ``strategy``) replace the recorded values, an empty one is left out.
+    Return the document as it was before (empty for a new session).
+    """
+    metadata = StateFile(session_dir(session_id) / METADATA)
+    document = metadata.load() or {}
+    previous = dict(document)
+    now = _now()
+    document.setdefault("created", now)
+    document["last_used"] = now
+    document["session"] = session_id
+    document.update({key: value for key, value in fields.items() if value})
+    metadata.save(document)
+    return previous
+
+
+def count_demonstrations(store: Path) -> int | None:
+    """
+    Return how many demonstrations the learner store ``store`` holds, reading it only.
+
+    None when there is no readable store (no file, not a learner store).
+    """
+    if not store.is_file():
+        return None
+    try:
+        # mode=ro: never creates, migrates or locks the file for writing (a running
+        # learner may be writing it; SQLite's WAL lets a reader in at the same time).
+        db = sqlite3.connect(f"{store.resolve().as_uri()}?mode=ro", uri=True, timeout=2.0)
+        try:
+            return int(db.execute("SELECT COUNT(*) FROM demonstrations").fetchone()[0])
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return None
+
+
+@dataclass(frozen=True)
+class SessionInfo:
+    """What ``pbd sessions`` shows of one session folder."""
+
+    session_id: str
+    path: Path
+    created: str          # ISO 8601 UTC ("" when unknown)
+    last_used: str        # ISO 8601 UTC: the last start, or the newest file if later
+    task: str
+    strategy: str
+    demonstrations: int | None   # None: no readable learner store
+    size: int             # bytes of every file in the folder
+
+    def as_dict(self) -> dict:
+        """Return the info as JSON-ready data (``path`` as text)."""
+        return {"session": self.session_id, "path": str(self.path), "created": self.created,
+                "last_used": self.last_used, "task": self.task, "strategy": self.strategy,
+                "demonstrations": self.demonstrations, "size": self.size}
+
+
+def _stamp(seconds: float) -> str:
+    return datetime.datetime.fromtimestamp(seconds, datetime.timezone.utc).isoformat(
+        timespec="seconds")
+
+
+def session_info(session_id: str) -> SessionInfo:
+    """Return the :class:`SessionInfo` of a session; FileNotFoundError when there is none."""
+    folder = session_dir(session_id, create=False)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"no session {session_id!r} in {sessions_root()}")
+    metadata = StateFile(folder / METADATA).load() or {}
+    files = [p for p in folder.rglob("*") if p.is_file()]
+    stats = [p.stat() for p in files]
+    newest = max([s.st_mtime for s in stats], default=folder.stat().st_mtime)
+    # ISO 8601 UTC texts of one format compare in time order.
+    last_used = max(str(metadata.get("last_used", "")), _stamp(newest))
+    created = str(metadata.get("created", "")) or _stamp(folder.stat().st_mtime)
+    return SessionInfo(session_id, folder, created, last_used, str(metadata.get("task", "")),
+                       str(metadata.get("strategy", "")),
+                       count_demonstrations(folder / LEARNER_STORE),
+                       sum(s.st_size for s in stats))
+
+
+def list_sessions() -> list[SessionInfo]:
+    """Return every session under :func:`sessions_root`, the last used first."""
+    root = sessions_root()
+    if not root.is_dir():
+        return []
+    found = [session_info(p.name) for p in root.iterdir()
+             if p.is_dir() and _VALID_ID.match(p.name)]
+    return sorted(found, key=lambda s: (s.last_used, s.created, s.session_id), reverse=True)
+
+
+def remove_session(session_id: str) -> Path:
+    """Delete a session's folder and everything in it; return the folder."""
+    folder = session_dir(session_id, create=False)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"no session {session_id!r} in {sessions_root()}")
+    shutil.rmtree(folder)
+    return folder
+
+
+def main(argv: list[str] | None = None) -> int:
+    """
+    Run ``python3 -m pbd_tools.sessions new``: print a fresh session id, no newline.
+
+    No newline because launch's ``$(command ...)`` substitutes the output as it is.
+    """
+    argv = sys.argv[1:] if argv is None else argv
+    if argv != ["new"]:
+        print("usage: python3 -m pbd_tools.sessions new", file=sys.stderr)
+        return 2
+    sys.stdout.write(new_session_id())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,93 @@
+"""
+List the teaching sessions (their stores under ~/.ros/pbd/sessions), show or remove one.
+
+    pbd sessions                 every session, the last used first
+    pbd sessions show ID         one session: its details and files
+    pbd sessions rm ID           delete a session's folder (stop its graph first)
+    pbd sessions --json          the same data as JSON
+
+A session is one teaching of one task (pbd_tools.sessions): each launch of
+teach.launch.yaml or console.launch.yaml starts a fresh one unless one is named, and
+naming it resumes it with its stored demonstrations:
+
+    pbd launch pbd_sim teach.launch.yaml session:=ID
+
+The demonstration counts are read from each learner.sqlite3 read-only, so listing is
+safe while a graph is teaching; "-" means the session has no learner store.
+ROS_HOME moves the folder, as for every ROS 2 tool.
+"""
+from __future__ import annotations
+
+import json
+import sys
+
+from .. import sessions
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("action", nargs="?", default="list", choices=("list", "show", "rm"),
+                        help="list (default), show ID, or rm ID")
+    parser.add_argument("session", nargs="?", metavar="ID", help="session id (show, rm)")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+def size_text(size: int) -> str:
+    """Return a byte count as ``ls -h`` would (``812 B``, ``1.4 KiB``)."""
+    value = float(size)
+    for unit in ("B", "KiB", "MiB"):
+        if value < 1024:
+            return f"{int(value)} B" if unit == "B" else f"{value:.1f} {unit}"
+        value /= 1024
+    return f"{value:.1f} GiB"
+
+
+def table(infos: list[sessions.SessionInfo]) -> str:
+    """Return the sessions as aligned columns under a header line."""
+    header = ("SESSION", "CREATED", "LAST USED", "TASK", "STRATEGY", "DEMOS", "SIZE")
+    rows = [header] + [
+        (i.session_id, i.created, i.last_used, i.task or "-", i.strategy or "-",
+         "-" if i.demonstrations is None else str(i.demonstrations), size_text(i.size))
+        for i in infos]
+    widths = [max(len(row[k]) for row in rows) for k in range(len(header))]
+    return "\n".join("  ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip()
+                     for row in rows)
+
+
+def main(args) -> int:
+    if args.action == "list":
+        if args.session:
+            print("pbd sessions: 'list' takes no session id (use 'show ID')", file=sys.stderr)
+            return 2
+        infos = sessions.list_sessions()
+        if args.json:
+            print(json.dumps([i.as_dict() for i in infos], indent=1))
+        elif infos:
+            print(table(infos))
+        else:
+            print(f"no sessions in {sessions.sessions_root()}")
+        return 0
+    if not args.session:
+        print(f"pbd sessions: '{args.action}' needs a session id", file=sys.stderr)
+        return 2
+    try:
+        info = sessions.session_info(args.session)
+        if args.action == "rm":
+            print(f"removed {sessions.remove_session(args.session)}")
+            return 0
+    except (ValueError, FileNotFoundError) as err:
+        print(f"pbd sessions: {err}", file=sys.stderr)
+        return 1
+    files = sorted(p.relative_to(info.path).as_posix() for p in info.path.rglob("*")
+                   if p.is_file())
+    if args.json:
+        print(json.dumps({**info.as_dict(), "files": files}, indent=1))
+        return 0
+    demos = "-" if info.demonstrations is None else info.demonstrations
+    for label, value in (("Session", info.session_id), ("Folder", info.path),
+                         ("Created", info.created), ("Last used", info.last_used),
+                         ("Task", info.task or "-"), ("Strategy", info.strategy or "-"),
+                         ("Demonstrations", demos), ("Size", size_text(info.size)),
+                         ("Files", ", ".join(files) or "-")):
+        print(f"{label + ':':16s}{value}")
+    print(f"Resume with: pbd launch pbd_sim teach.launch.yaml session:={info.session_id}")
+    return 0

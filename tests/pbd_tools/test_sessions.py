@@ -1,0 +1,211 @@
+"""
+Session folders, atomic state files, and the listing behind ``pbd sessions``.
+
+Every test runs with ROS_HOME in its own temporary folder: nothing is written to ~/.ros.
+"""
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+from pbd_learner.demonstration_store import DemonstrationStore
+from pbd_tools import sessions
+from pbd_tools.sessions import StateFile
+
+
+@pytest.fixture(autouse=True)
+def ros_home(tmp_path, monkeypatch):
+    home = tmp_path / "ros_home"
+    monkeypatch.setenv("ROS_HOME", str(home))
+    return home
+
+
+def test_new_ids_are_valid_unique_and_start_with_the_time():
+    ids = [sessions.new_session_id() for _ in range(500)]
+    assert len(set(ids)) == len(ids)
+    for session_id in ids:
+        assert sessions.check_session_id(session_id) == session_id
+        assert sessions.session_id_refusal(session_id) is None
+    stamp = ids[0].split("-")
+    assert len(stamp) == 3 and stamp[0].isdigit() and len(stamp[0]) == 8
+
+
+@pytest.mark.parametrize("bad", ["", ".hidden", "..", "a/b", "a b", "x" * 101, "ü"])
+def test_bad_ids_are_refused_with_the_reason(bad):
+    with pytest.raises(ValueError, match="bad session id"):
+        sessions.check_session_id(bad)
+    with pytest.raises(ValueError):
+        sessions.session_dir(bad)
+    if bad:   # "" means "no session" for a node's parameter
+        assert "bad session id" in sessions.session_id_refusal(bad)
+    else:
+        assert sessions.session_id_refusal(bad) is None
+
+
+def test_session_folders_are_under_ros_home(ros_home):
+    assert sessions.sessions_root() == ros_home / "pbd" / "sessions"
+    folder = sessions.session_dir("run-1", create=False)
+    assert folder == ros_home / "pbd" / "sessions" / "run-1" and not folder.exists()
+    assert sessions.session_dir("run-1").is_dir()
+    assert sessions.state_file("run-1", "world.json") == folder / "world.json"
+    assert sessions.state_file("", "world.json") is None
+
+
+def test_without_ros_home_the_folder_is_dot_ros_in_home(tmp_path, monkeypatch):
+    monkeypatch.delenv("ROS_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path))
+    assert sessions.sessions_root() == tmp_path / ".ros" / "pbd" / "sessions"
+
+
+def test_a_state_file_saves_and_loads(tmp_path):
+    state = StateFile(tmp_path / "deep" / "node.json")
+    assert state.load() is None
+    state.save({"counter": 3, "ids": ["a", "b"]})
+    assert StateFile(tmp_path / "deep" / "node.json").load() == {"counter": 3, "ids": ["a", "b"]}
+
+
+def test_a_save_that_fails_midway_leaves_the_old_document_and_no_temporary(tmp_path):
+    path = tmp_path / "node.json"
+    state = StateFile(path)
+    state.save({"counter": 1})
+    before = path.read_bytes()
+    # json.dump writes "{"counter": 2, "x": ' and then fails on the object: a crash
+    # in the middle of writing.
+    with pytest.raises(TypeError):
+        state.save({"counter": 2, "x": object()})
+    assert path.read_bytes() == before and state.load() == {"counter": 1}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["node.json"]
+
+
+def test_an_unreadable_or_foreign_state_file_loads_as_none(tmp_path):
+    (tmp_path / "broken.json").write_text('{"counter": ')
+    (tmp_path / "list.json").write_text("[1, 2]")
+    assert StateFile(tmp_path / "broken.json").load() is None
+    assert StateFile(tmp_path / "list.json").load() is None
+
+
+def test_without_a_path_the_document_lives_in_memory_as_a_copy():
+    state = StateFile(None)
+    document = {"ids": [1]}
+    state.save(document)
+    document["ids"].append(2)
+    assert state.load() == {"ids": [1]}
+    with pytest.raises(TypeError):
+        state.save({"x": object()})
+    assert state.load() == {"ids": [1]}
+
+
+def store_with(session_id: str, count: int, prefix: str = "d") -> DemonstrationStore:
+    store = DemonstrationStore(sessions.session_dir(session_id) / sessions.LEARNER_STORE)
+    for k in range(count):
+        store.add(f"{prefix}{k}", ["colour"], [["red"], ["blue"]], [1, 0])
+    return store
+
+
+def set_times(session_id: str, created: str, last_used: str) -> None:
+    state = StateFile(sessions.session_dir(session_id) / sessions.METADATA)
+    state.save({**(state.load() or {}), "created": created, "last_used": last_used})
+
+
+def test_record_start_keeps_created_and_returns_what_was_recorded_before():
+    assert sessions.record_start("s", task="task1", strategy="exact") == {}
+    first = StateFile(sessions.session_dir("s") / sessions.METADATA).load()
+    assert (first["task"], first["strategy"], first["session"]) == ("task1", "exact", "s")
+    set_times("s", "2020-01-01T00:00:00+00:00", "2020-01-01T00:00:00+00:00")
+    before = sessions.record_start("s", task="", strategy="paper")
+    assert before["strategy"] == "exact"
+    now = StateFile(sessions.session_dir("s") / sessions.METADATA).load()
+    assert now["created"] == "2020-01-01T00:00:00+00:00"
+    assert now["last_used"] > now["created"]
+    assert (now["task"], now["strategy"]) == ("task1", "paper")   # "" leaves task as it was
+
+
+def test_listing_counts_the_demonstrations_reading_only():
+    store_with("old", 2).close()
+    sessions.record_start("old", task="task2", strategy="paper")
+    live = store_with("new", 3)            # still open: a learner that is running
+    sessions.record_start("new", task="task1", strategy="exact")
+    sessions.session_dir("empty")
+    # Times fixed by hand: the order must not depend on how fast this test runs.
+    set_times("old", "2020-01-01T00:00:00+00:00", "2020-01-02T00:00:00+00:00")
+    set_times("new", "2020-01-03T00:00:00+00:00", "2020-01-04T00:00:00+00:00")
+    store_file = sessions.session_dir("old") / sessions.LEARNER_STORE
+    stored = store_file.read_bytes()
+    found = {s.session_id: s for s in sessions.list_sessions()}
+    assert set(found) == {"old", "new", "empty"}
+    assert (found["old"].demonstrations, found["new"].demonstrations) == (2, 3)
+    assert found["empty"].demonstrations is None and found["empty"].size == 0
+    assert (found["new"].task, found["new"].strategy) == ("task1", "exact")
+    assert found["old"].created == "2020-01-01T00:00:00+00:00"
+    assert found["old"].size >= len(stored) > 0
+    assert store_file.read_bytes() == stored           # read-only: not even migrated
+    # last used: the recorded start, or a file written later (the store, just now)
+    assert found["new"].last_used > "2020-01-04T00:00:00+00:00"
+    live.close()
+
+
+def test_the_order_follows_last_used():
+    for name, day in (("a", "05"), ("b", "07"), ("c", "06")):
+        set_times(name, "2020-01-01T00:00:00+00:00", f"2099-01-{day}T00:00:00+00:00")
+    assert [s.session_id for s in sessions.list_sessions()] == ["b", "c", "a"]
+
+
+def test_a_file_that_is_not_a_learner_store_counts_as_none():
+    (sessions.session_dir("odd") / sessions.LEARNER_STORE).write_text("not sqlite")
+    assert sessions.session_info("odd").demonstrations is None
+
+
+def test_unknown_sessions_and_removal():
+    with pytest.raises(FileNotFoundError, match="no session 'nope'"):
+        sessions.session_info("nope")
+    store_with("gone", 1).close()
+    assert sessions.remove_session("gone") == sessions.session_dir("gone", create=False)
+    assert sessions.list_sessions() == []
+    with pytest.raises(FileNotFoundError):
+        sessions.remove_session("gone")
+
+
+def test_the_module_prints_a_new_id_without_a_newline():
+    out = subprocess.run([sys.executable, "-m", "pbd_tools.sessions", "new"],
+                         capture_output=True, text=True, check=True)
+    assert out.stderr == "" and sessions.check_session_id(out.stdout) == out.stdout
+    bad = subprocess.run([sys.executable, "-m", "pbd_tools.sessions"], capture_output=True,
+                         text=True)
+    assert bad.returncode == 2 and "usage" in bad.stderr
+
+
+def run_pbd(pbd_exe, *args):
+    return subprocess.run([pbd_exe, "sessions", *args], capture_output=True, text=True,
+                          env=os.environ.copy(), timeout=60)
+
+
+def test_pbd_sessions_lists_shows_and_removes(pbd_exe, ros_home):
+    out = run_pbd(pbd_exe)
+    assert out.returncode == 0 and "no sessions in" in out.stdout
+    store_with("s-one", 4).close()
+    sessions.record_start("s-one", task="task3", strategy="exact")
+    set_times("s-one", "2020-01-01T00:00:00+00:00", "2099-01-01T00:00:00+00:00")
+    sessions.session_dir("s-two")
+    out = run_pbd(pbd_exe)
+    lines = out.stdout.splitlines()
+    assert out.returncode == 0 and lines[0].split()[:3] == ["SESSION", "CREATED", "LAST"]
+    first = lines[1].split()
+    assert first[0] == "s-one" and first[3:6] == ["task3", "exact", "4"]
+    assert lines[2].split()[0] == "s-two"
+    data = json.loads(run_pbd(pbd_exe, "--json").stdout)
+    assert [d["session"] for d in data] == ["s-one", "s-two"]
+    assert data[0]["demonstrations"] == 4 and data[1]["demonstrations"] is None
+    shown = run_pbd(pbd_exe, "show", "s-one")
+    assert shown.returncode == 0 and "Demonstrations: 4" in shown.stdout
+    assert "learner.sqlite3" in shown.stdout and "session:=s-one" in shown.stdout
+    assert json.loads(run_pbd(pbd_exe, "show", "s-one", "--json").stdout)["task"] == "task3"
+    missing = run_pbd(pbd_exe, "show", "nope")
+    assert missing.returncode == 1 and "no session 'nope'" in missing.stderr
+    assert run_pbd(pbd_exe, "show").returncode == 2
+    assert run_pbd(pbd_exe, "show", "../x").returncode == 1
+    removed = run_pbd(pbd_exe, "rm", "s-two")
+    assert removed.returncode == 0 and not (ros_home / "pbd" / "sessions" / "s-two").exists()
+    assert [d["session"] for d in json.loads(run_pbd(pbd_exe, "--json").stdout)] == ["s-one"]
