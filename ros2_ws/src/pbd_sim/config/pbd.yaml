@@ -14,7 +14,7 @@
 /pbd/learner:
   ros__parameters:
     strategy: paper
-    database: ~/.ros/pbd/learner.sqlite3
+    database: ""           # "": learner.sqlite3 of the session (see launch/teach.launch.yaml)
     fresh_start: false
     ask_suspects: true
     ask_features: false

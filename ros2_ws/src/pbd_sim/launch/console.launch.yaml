@@ -21,8 +21,10 @@ launch:
 - arg: {name: gui, default: "false", description: "open the pybullet GUI window",
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: speed, default: "0.0", description: "the world's physics at this multiple of real time (1.0: the arm moves at a real arm's pace; 0: as fast as possible)"}
-- arg: {name: database, default: /tmp/pbd_console.sqlite3, description: "the learner's demonstration store"}
-- arg: {name: fresh_start, default: "true", description: "forget stored demonstrations on start",
+- arg: {name: session, default: "$(command 'python3 -m pbd_tools.sessions new')",
+         description: "teaching session: every node keeps its state in ~/.ros/pbd/sessions/SESSION/ (default: a fresh one per launch; name a session to resume it, pbd sessions lists them)"}
+- arg: {name: database, default: "", description: "the learner's demonstration store (default: learner.sqlite3 of the session)"}
+- arg: {name: fresh_start, default: "false", description: "forget the stored demonstrations on start (a fresh session has none; a resumed one keeps its own unless this is true)",
          choice: [{value: "true"}, {value: "false"}]}
 
 - node:
@@ -32,6 +34,7 @@ launch:
     namespace: pbd
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: session, value: $(var session)}
     - {name: task, value: $(var task)}
     - {name: gui, value: $(var gui)}
     - {name: speed, value: $(var speed)}
@@ -43,6 +46,7 @@ launch:
     namespace: pbd
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: session, value: $(var session)}
 
 - node:
     pkg: pbd_learner
@@ -51,7 +55,9 @@ launch:
     namespace: pbd
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: session, value: $(var session)}
     - {name: strategy, value: $(var strategy)}
+    - {name: task, value: $(var task)}
     - {name: ask_features, value: $(var ask_features)}
     - {name: ask_suspects, value: $(var ask_suspects)}
     - {name: max_questions, value: $(var max_questions)}
@@ -65,6 +71,7 @@ launch:
     namespace: pbd
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: session, value: $(var session)}
     - {name: task, value: $(var task)}
 
 - node:
@@ -74,6 +81,7 @@ launch:
     namespace: pbd
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: session, value: $(var session)}
     - {name: use_arm, value: $(var use_arm)}
 
 - node:
@@ -84,5 +92,6 @@ launch:
     output: screen
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: session, value: $(var session)}
     - {name: port, value: $(var port)}
     - {name: seed, value: $(var seed)}

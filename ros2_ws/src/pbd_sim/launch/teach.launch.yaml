@@ -29,8 +29,10 @@ launch:
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: gui, default: "false", description: "open the pybullet GUI window",
          choice: [{value: "true"}, {value: "false"}]}
-- arg: {name: database, default: /tmp/pbd_learner.sqlite3, description: "the learner's demonstration store"}
-- arg: {name: fresh_start, default: "true", description: "forget stored demonstrations on start",
+- arg: {name: session, default: "$(command 'python3 -m pbd_tools.sessions new')",
+         description: "teaching session: every node keeps its state in ~/.ros/pbd/sessions/SESSION/ (default: a fresh one per launch; name a session to resume it, pbd sessions lists them)"}
+- arg: {name: database, default: "", description: "the learner's demonstration store (default: learner.sqlite3 of the session)"}
+- arg: {name: fresh_start, default: "false", description: "forget the stored demonstrations on start (a fresh session has none; a resumed one keeps its own unless this is true)",
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: log_level, default: info, description: "log level of the world, observer, learner and executor",
          choice: [{value: debug}, {value: info}, {value: warn}, {value: error}, {value: fatal}]}
@@ -43,6 +45,7 @@ launch:
     args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: session, value: $(var session)}
     - {name: task, value: $(var task)}
     - {name: gui, value: $(var gui)}
 
@@ -54,6 +57,7 @@ launch:
     args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: session, value: $(var session)}
 
 - node:
     pkg: pbd_learner
@@ -63,7 +67,9 @@ launch:
     args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: session, value: $(var session)}
     - {name: strategy, value: $(var strategy)}
+    - {name: task, value: $(var task)}
     - {name: ask_features, value: $(var ask_features)}
     - {name: ask_suspects, value: $(var ask_suspects)}
     - {name: max_questions, value: $(var max_questions)}
@@ -78,6 +84,7 @@ launch:
     args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: session, value: $(var session)}
     - {name: task, value: $(var task)}
 
 - node:
@@ -88,6 +95,7 @@ launch:
     args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: session, value: $(var session)}
 
 - node:
     pkg: pbd_sim
@@ -98,6 +106,7 @@ launch:
     on_exit: shutdown
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: session, value: $(var session)}
     - {name: task, value: $(var task)}
     - {name: instructor, value: $(var instructor)}
     - {name: seed, value: $(var seed)}

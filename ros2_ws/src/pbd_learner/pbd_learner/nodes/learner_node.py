@@ -19,10 +19,22 @@ Parameters
 strategy : str, default "paper"
     The refinement strategy (``pbd learn --help`` lists them); changing it at run time
     relearns from every stored demonstration.
-database : str, default "~/.ros/pbd/learner.sqlite3"
-    Where accepted demonstrations are kept; ":memory:" keeps nothing across restarts.
+session : str, default ""
+    The teaching session (:mod:`pbd_tools.sessions`): with ``database`` "", the store is
+    ``learner.sqlite3`` in ``~/.ros/pbd/sessions/<session>/``, and ``session.json`` there
+    records when it was created and last used, its task and strategy (``pbd sessions``).
+    "" with ``database`` "": a fresh session of its own (its id is logged). The launch
+    files pass one fresh id per launch, or the one named to resume.
+task : str, default ""
+    The task being taught, recorded in ``session.json`` only (the learner never uses the
+    hidden rule); resuming a session with another task is reported as a WARN.
+database : str, default ""
+    Where accepted demonstrations are kept, instead of the session's store (an explicit
+    file wins over ``session``); ":memory:" keeps nothing across restarts.
 fresh_start : bool, default False
-    Forget the stored demonstrations when the node starts (a new teaching session).
+    Forget the stored demonstrations when the node starts. A fresh session has none, so
+    it is for an explicit ``database`` (or to restart a named session from nothing);
+    resuming a session keeps its demonstrations, which is why the default is False.
 ask_suspects : bool, default True
     Ask about the most confident suspected placement ("you put b0 on p2; everything
     else says p1. Was that a mistake?"; strategies that suspect placements: ``robust``).
@@ -58,7 +70,7 @@ from std_msgs.msg import Header
 from pbd_msgs.msg import (Demonstration, DemonstrationHistory, Question as QuestionMsg,
                           TaskModel)
 from pbd_msgs.srv import AnswerQuestion, RetractDemonstration
-from pbd_tools import graph
+from pbd_tools import graph, sessions
 from pbd_tools.health import ERROR, Health, OK, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile, subscribe_latched
@@ -74,8 +86,13 @@ from ..strategies import available_strategies
 
 PARAMETERS = (
     Param("strategy", "paper", "refinement strategy", choices=available_strategies),
-    Param("database", "~/.ros/pbd/learner.sqlite3",
-          "SQLite file of accepted demonstrations (':memory:' for none)", read_only=True),
+    Param("session", "", "teaching session whose folder holds the store ('': a fresh one)",
+          read_only=True, check=sessions.session_id_refusal),
+    Param("task", "", "the task taught, recorded in the session's session.json",
+          read_only=True),
+    Param("database", "",
+          "SQLite file of accepted demonstrations ('': the session's; ':memory:' for none)",
+          read_only=True),
     Param("fresh_start", False, "forget the stored demonstrations on start", read_only=True),
     Param("ask_suspects", True, "ask whether a suspected placement was a mistake"),
     Param("ask_features", False, "ask whether a feature matters while several subsets fit"),
@@ -99,7 +116,8 @@ class LearnerNode(Node):
         self.published_question: QuestionMsg | None = None
         self.revision = 0
 
-        self.store = DemonstrationStore(p["database"])
+        self.session_id, database = self._store_location(p)
+        self.store = DemonstrationStore(database)
         if p["fresh_start"]:
             self.store.clear()
         self.session = LearningSession(self.store, p["strategy"], self._policy())
@@ -114,8 +132,28 @@ class LearnerNode(Node):
         self.create_service(RetractDemonstration, graph.RETRACT_DEMONSTRATION.name,
                             self._on_retract)
         self.get_logger().info(
-            f"strategy '{p['strategy']}', {len(self.store)} stored demonstrations "
-            f"({self.store.path})")
+            f"session '{self.session_id}', strategy '{p['strategy']}', "
+            f"{len(self.store)} stored demonstrations ({self.store.path})")
+
+    def _store_location(self, p: dict) -> tuple[str, str]:
+        """
+        Return the session id ("" for none) and the store file the parameters ``p`` choose.
+
+        An explicit ``database`` wins; otherwise the session's ``learner.sqlite3``, in a
+        fresh session when none is named. A session's start is recorded in its
+        ``session.json``.
+        """
+        session_id = p["session"] or ("" if p["database"] else sessions.new_session_id())
+        if session_id:
+            before = sessions.record_start(session_id, task=p["task"], strategy=p["strategy"])
+            if before.get("task") and p["task"] and before["task"] != p["task"]:
+                self.health.report(WARN, session_id,
+                                   f"session {session_id} was teaching {before['task']}, "
+                                   f"now {p['task']}: its stored demonstrations are of "
+                                   f"{before['task']}")
+        if p["database"]:
+            return session_id, p["database"]
+        return session_id, str(sessions.session_dir(session_id) / sessions.LEARNER_STORE)
 
     def _policy(self) -> QuestionPolicy:
         return QuestionPolicy(ask_features=self.get_parameter("ask_features").value,
@@ -219,6 +257,8 @@ class LearnerNode(Node):
             strategy = self.get_parameter("strategy").value
             self.session.rebuild(strategy)
             self._publish()
+            if self.session_id:
+                sessions.record_start(self.session_id, strategy=strategy)
             self.health.report(OK, "", f"strategy set to '{strategy}'")
         if names & {"ask_features", "ask_suspects", "max_questions"}:
             # A question opened or withdrawn is a new model revision (the model says

@@ -4,9 +4,12 @@ Teach the robot by hand: start the graph with the teaching console and open its 
 Runs pbd_sim's console.launch.yaml (world, observer, learner, proposer, executor, console; no
 scripted instructor) with the ``pbd launch`` runner, prints the console's URL once it
 answers and opens it in a web browser when a display is available. Ctrl-C stops it.
+Each run is a fresh teaching session (its store in ~/.ros/pbd/sessions/ID/, its id
+printed); --session ID resumes one with its demonstrations (pbd sessions lists them).
 
     ./pbd teach                       http://127.0.0.1:8080/
     ./pbd teach --port 8090 --strategy exact --no-browser
+    ./pbd teach --session 20261217-051400-k3x9q2
 """
 from __future__ import annotations
 
@@ -21,6 +24,7 @@ import webbrowser
 from pbd_tools.api import find_launch_file, UsageError
 from pbd_tools.launch_file import LaunchFileError, parse_launch_file
 from pbd_tools.process_group import ProcessGroup
+from pbd_tools.sessions import session_id_refusal
 from pbd_tools.stop_signal import StopSignal
 
 
@@ -36,6 +40,8 @@ def add_arguments(parser) -> None:
                         help="the robot moves blocks directly instead of with the arm (faster)")
     parser.add_argument("--gui", action="store_true", help="also open the pybullet GUI window")
     parser.add_argument("--no-browser", action="store_true", help="only print the URL")
+    parser.add_argument("--session", metavar="ID",
+                        help="resume this teaching session (default: a fresh one)")
     parser.add_argument("--wait", type=float, default=120.0, metavar="SECONDS",
                         help="how long to wait for the page to answer (default 120)")
 
@@ -63,6 +69,12 @@ def main(args) -> int:
     arguments = {"port": str(args.port), "task": args.task, "strategy": args.strategy,
                  "seed": str(args.seed), "use_arm": "false" if args.no_arm else "true",
                  "gui": "true" if args.gui else "false"}
+    if args.session:
+        reason = session_id_refusal(args.session)
+        if reason:
+            print(f"pbd teach: --session: {reason}", file=sys.stderr)
+            return 2
+        arguments["session"] = args.session
     try:
         description = parse_launch_file(find_launch_file("pbd_sim", "console.launch.yaml"),
                                         arguments)
@@ -71,6 +83,8 @@ def main(args) -> int:
         return 2
     url = f"http://127.0.0.1:{args.port}/"
     group = ProcessGroup(description.processes)
+    session = description.configuration["session"]
+    group.say(f"teaching session {session} (resume it with: pbd teach --session {session})")
     with StopSignal() as stop:
         def announce():
             if not wait_for_page(url, args.wait, stop):
