@@ -6,7 +6,12 @@ with an exclusive lock file (/tmp/pbd-ros-domain-<id>.lock) held for the whole
 session, and discovery is kept on this host (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
 Both are set in os.environ before any test imports rclpy, so the test process and
 every child process it starts use them. A set PBD_TEST_ROS_DOMAIN_ID is used instead of
-claiming one (so a pytest run started by a test shares its parent's domain).
+claiming one (so a pytest run started by a test shares its parent's domain). A test
+that runs a second graph beside the first takes another domain with :func:`free_ros_domain`.
+
+ROS_HOME (where ROS 2 tools and the teaching sessions keep their files, ~/.ros by
+default) is a temporary folder of the session, unless PBD_TEST_ROS_HOME names one: tests
+never write to the real ~/.ros.
 """
 from __future__ import annotations
 
@@ -29,12 +34,16 @@ sys.path.insert(0, str(PEERS))
 
 # Domains 1..101 are valid with every RMW on Linux (0 is everyone's default: not used).
 _DOMAINS = range(1, 102)
-_domain_lock = None
+_domain_locks: list = []   # lock files held (open) until the session's process ends
 
 
-def _claim_ros_domain() -> int:
-    """Lock and return a free ROS_DOMAIN_ID, starting from a pid-dependent one."""
-    global _domain_lock
+def claim_ros_domain() -> int:
+    """
+    Lock and return a free ROS_DOMAIN_ID, starting from a pid-dependent one.
+
+    The lock is held until this process ends; a domain this process holds already is
+    not free (flock locks of two opens of one file conflict).
+    """
     start = os.getpid() % len(_DOMAINS)
     for k in range(len(_DOMAINS)):
         domain = _DOMAINS[(start + k) % len(_DOMAINS)]
@@ -44,14 +53,17 @@ def _claim_ros_domain() -> int:
         except OSError:
             handle.close()
             continue
-        _domain_lock = handle  # held (open) until the session's process ends
+        _domain_locks.append(handle)
         return domain
     raise RuntimeError("every ROS domain 1..101 is locked by another test session")
 
 
 def pytest_configure(config):
     if "PBD_TEST_ROS_DOMAIN_ID" not in os.environ:
-        os.environ["PBD_TEST_ROS_DOMAIN_ID"] = str(_claim_ros_domain())
+        os.environ["PBD_TEST_ROS_DOMAIN_ID"] = str(claim_ros_domain())
+    if "PBD_TEST_ROS_HOME" not in os.environ:
+        os.environ["PBD_TEST_ROS_HOME"] = tempfile.mkdtemp(prefix="pbd-test-ros-home-")
+    os.environ["ROS_HOME"] = os.environ["PBD_TEST_ROS_HOME"]
     os.environ["ROS_DOMAIN_ID"] = os.environ["PBD_TEST_ROS_DOMAIN_ID"]
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     os.environ.pop("ROS_STATIC_PEERS", None)
@@ -137,6 +149,12 @@ def _spawner(directory: Path):
     finally:
         for child in reversed(children):
             child.stop()
+
+
+@pytest.fixture(scope="session")
+def free_ros_domain() -> int:
+    """A second ROS_DOMAIN_ID, locked for this session like its own (for a second graph)."""
+    return claim_ros_domain()
 
 
 @pytest.fixture

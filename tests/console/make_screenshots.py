@@ -47,7 +47,7 @@ def claim_domain() -> int:
     spec = importlib.util.spec_from_file_location("pbd_tests_conftest", REPO / "tests" / "conftest.py")
     conftest = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(conftest)
-    return conftest._claim_ros_domain()
+    return conftest.claim_ros_domain()
 
 
 def main() -> int:
