@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -63,7 +64,16 @@ def pytest_configure(config):
         os.environ["PBD_TEST_ROS_DOMAIN_ID"] = str(claim_ros_domain())
     if "PBD_TEST_ROS_HOME" not in os.environ:
         os.environ["PBD_TEST_ROS_HOME"] = tempfile.mkdtemp(prefix="pbd-test-ros-home-")
+        config.pbd_own_ros_home = os.environ["PBD_TEST_ROS_HOME"]
     os.environ["ROS_HOME"] = os.environ["PBD_TEST_ROS_HOME"]
+
+
+def pytest_unconfigure(config):
+    # The session's ROS_HOME goes with it (a pytest started by a test shares it, and
+    # leaves it to the session that made it).
+    own = getattr(config, "pbd_own_ros_home", None)
+    if own:
+        shutil.rmtree(own, ignore_errors=True)
     os.environ["ROS_DOMAIN_ID"] = os.environ["PBD_TEST_ROS_DOMAIN_ID"]
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     os.environ.pop("ROS_STATIC_PEERS", None)
