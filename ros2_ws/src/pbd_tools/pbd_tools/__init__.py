@@ -10,7 +10,7 @@ One concept per module:
                               completion
 - :mod:`.api`                 helpers the commands share
 - :mod:`.commands`            the graph commands (nodes, topics, echo, param, record,
-                              play, bag-info, launch)
+                              play, bag-info, launch, sessions)
 - :mod:`.graph`               the names, types and QoS intent of the graph (no rclpy)
 - :mod:`.qos`                 QoS profiles: the graph's own, and one matching any publisher
 - :mod:`.health`              a node's status, on /diagnostics and /pbd/status
@@ -26,4 +26,5 @@ One concept per module:
 - :mod:`.spin`                the one ``main`` of every node of the graph
 - :mod:`.parameters`          one policy for the parameters of every node
 - :mod:`.protocol`            bounded blocking steps for nodes that follow a protocol
+- :mod:`.sessions`            teaching sessions: their folders, state files and listing
 """
