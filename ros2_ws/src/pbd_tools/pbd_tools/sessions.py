@@ -201,14 +201,30 @@ def _stamp(seconds: float) -> str:
         timespec="seconds")
 
 
+def _file_stats(folder: Path) -> list[os.stat_result]:
+    """
+    Return the stat of every file under ``folder``.
+
+    A file that goes while it is listed is left out: running nodes replace their state
+    files through temporaries, and SQLite's journal files come and go.
+    """
+    stats = []
+    for path in folder.rglob("*"):
+        try:
+            if path.is_file():
+                stats.append(path.stat())
+        except FileNotFoundError:
+            continue
+    return stats
+
+
 def session_info(session_id: str) -> SessionInfo:
     """Return the :class:`SessionInfo` of a session; FileNotFoundError when there is none."""
     folder = session_dir(session_id, create=False)
     if not folder.is_dir():
         raise FileNotFoundError(f"no session {session_id!r} in {sessions_root()}")
     metadata = StateFile(folder / METADATA).load() or {}
-    files = [p for p in folder.rglob("*") if p.is_file()]
-    stats = [p.stat() for p in files]
+    stats = _file_stats(folder)
     newest = max([s.st_mtime for s in stats], default=folder.stat().st_mtime)
     # ISO 8601 UTC texts of one format compare in time order.
     last_used = max(str(metadata.get("last_used", "")), _stamp(newest))
@@ -224,8 +240,13 @@ def list_sessions() -> list[SessionInfo]:
     root = sessions_root()
     if not root.is_dir():
         return []
-    found = [session_info(p.name) for p in root.iterdir()
-             if p.is_dir() and _VALID_ID.match(p.name)]
+    found = []
+    for folder in root.iterdir():
+        if folder.is_dir() and _VALID_ID.match(folder.name):
+            try:
+                found.append(session_info(folder.name))
+            except FileNotFoundError:
+                continue   # removed while listed
     return sorted(found, key=lambda s: (s.last_used, s.created, s.session_id), reverse=True)
 
 
