@@ -10,6 +10,9 @@ did not within ``max_demonstrations``, 3 when the graph got stuck (see
     ros2 run pbd_sim teach strategy:=robust mistakes:=1
     ros2 run pbd_sim teach --show-args
 
+Each run is a fresh teaching session, stored in ``~/.ros/pbd/sessions/<id>/``
+(``pbd sessions`` lists them); ``session:=ID`` resumes one with its demonstrations.
+
 Why it exists: ``ros2 launch`` does not pass a process's exit code on (it returns 0 after
 ``on_exit: shutdown``), so a script, CI job or ``docker run`` on a full ROS 2 install cannot
 tell a failed teaching run from a good one. This runs the file with the project's own
