@@ -168,6 +168,19 @@ def test_unknown_sessions_and_removal():
         sessions.remove_session("gone")
 
 
+def test_a_session_in_use_is_not_removed_unless_forced():
+    live = store_with("busy", 1)          # this process holds the store open
+    with pytest.raises(RuntimeError, match=f"in use by process\\(es\\) {os.getpid()}"):
+        sessions.remove_session("busy")
+    assert sessions.session_info("busy").demonstrations == 1
+    live.close()
+    assert sessions.processes_using(sessions.session_dir("busy")) == []
+    live = store_with("busy", 0)
+    sessions.remove_session("busy", force=True)
+    assert sessions.list_sessions() == []
+    live.close()
+
+
 def test_the_module_prints_a_new_id_without_a_newline():
     out = subprocess.run([sys.executable, "-m", "pbd_tools.sessions", "new"],
                          capture_output=True, text=True, check=True)
@@ -206,6 +219,10 @@ def test_pbd_sessions_lists_shows_and_removes(pbd_exe, ros_home):
     assert missing.returncode == 1 and "no session 'nope'" in missing.stderr
     assert run_pbd(pbd_exe, "show").returncode == 2
     assert run_pbd(pbd_exe, "show", "../x").returncode == 1
+    live = store_with("s-two", 0)   # a learner of a running graph has it open
+    busy = run_pbd(pbd_exe, "rm", "s-two")
+    assert busy.returncode == 1 and f"in use by process(es) {os.getpid()}" in busy.stderr
+    live.close()
     removed = run_pbd(pbd_exe, "rm", "s-two")
     assert removed.returncode == 0 and not (ros_home / "pbd" / "sessions" / "s-two").exists()
     assert [d["session"] for d in json.loads(run_pbd(pbd_exe, "--json").stdout)] == ["s-one"]

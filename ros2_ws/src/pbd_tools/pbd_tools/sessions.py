@@ -250,11 +250,47 @@ def list_sessions() -> list[SessionInfo]:
     return sorted(found, key=lambda s: (s.last_used, s.created, s.session_id), reverse=True)
 
 
-def remove_session(session_id: str) -> Path:
-    """Delete a session's folder and everything in it; return the folder."""
+def processes_using(folder: Path) -> list[int]:
+    """
+    Return the ids of the processes that have a file under ``folder`` open (Linux /proc).
+
+    Processes this user may not inspect are not seen; without /proc the list is empty.
+    """
+    inside = str(folder.resolve()) + os.sep
+    pids = []
+    for entry in Path("/proc").glob("[0-9]*"):
+        try:
+            fds = list((entry / "fd").iterdir())
+        except OSError:
+            continue   # gone, or not ours to look at
+        if any(_link(fd).startswith(inside) for fd in fds):
+            pids.append(int(entry.name))
+    return sorted(pids)
+
+
+def _link(fd: Path) -> str:
+    """Return what an open file descriptor in /proc points to ("" once it is closed)."""
+    try:
+        return os.readlink(fd)
+    except OSError:
+        return ""
+
+
+def remove_session(session_id: str, *, force: bool = False) -> Path:
+    """
+    Delete a session's folder and everything in it; return the folder.
+
+    Refused (RuntimeError naming them) while processes have its files open, such as the
+    learner of a running graph, unless ``force``.
+    """
     folder = session_dir(session_id, create=False)
     if not folder.is_dir():
         raise FileNotFoundError(f"no session {session_id!r} in {sessions_root()}")
+    users = processes_using(folder)
+    if users and not force:
+        raise RuntimeError(f"session {session_id!r} is in use by process(es) "
+                           f"{', '.join(map(str, users))}: stop its graph first "
+                           f"(or --force)")
     shutil.rmtree(folder)
     return folder
 

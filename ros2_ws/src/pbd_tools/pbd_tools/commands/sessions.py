@@ -3,7 +3,7 @@ List the teaching sessions (their stores under ~/.ros/pbd/sessions), show or rem
 
     pbd sessions                 every session, the last used first
     pbd sessions show ID         one session: its details and files
-    pbd sessions rm ID           delete a session's folder (stop its graph first)
+    pbd sessions rm ID           delete a session's folder (refused while in use)
     pbd sessions --json          the same data as JSON
 
 A session is one teaching of one task (pbd_tools.sessions): each launch of
@@ -29,6 +29,8 @@ def add_arguments(parser) -> None:
                         help="list (default), show ID, or rm ID")
     parser.add_argument("session", nargs="?", metavar="ID", help="session id (show, rm)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.add_argument("--force", action="store_true",
+                        help="rm: delete even while processes have its files open")
 
 
 def size_text(size: int) -> str:
@@ -72,9 +74,9 @@ def main(args) -> int:
     try:
         info = sessions.session_info(args.session)
         if args.action == "rm":
-            print(f"removed {sessions.remove_session(args.session)}")
+            print(f"removed {sessions.remove_session(args.session, force=args.force)}")
             return 0
-    except (ValueError, FileNotFoundError) as err:
+    except (ValueError, FileNotFoundError, RuntimeError) as err:
         print(f"pbd sessions: {err}", file=sys.stderr)
         return 1
     files = sorted(p.relative_to(info.path).as_posix() for p in info.path.rglob("*")
