@@ -19,8 +19,18 @@ The redundant features f1..f10 have no look; they stay on the scene object only.
 
 Every function takes a ``pybullet_utils.bullet_client.BulletClient`` so several worlds can
 live in one process.
+
+Nothing is made twice: pybullet never gives back the memory of a shape, and little of a
+removed multibody's (creating the bodies anew for every scene load grew a world by about
+1.5 MB a load). So each distinct visual and collision shape (kind, size, color) is created
+once per client and shared, and a :class:`BodyPool` keeps the bodies of earlier scenes
+instead of removing them: a body of the same look (kind, shapes, colors, size) is moved
+into the next scene, the rest wait on a parking shelf far off the table (out of the
+cameras' and the arm's reach, each on its own spot, so they never touch).
 """
 from __future__ import annotations
+
+import weakref
 
 import numpy as np
 
@@ -74,6 +84,24 @@ def _ellipse_prism(a: float, b: float, height: float, n: int = 48):
     return verts, idx, normals
 
 
+# client -> {(what, shape, half, height, rgba): shape index}; see the module docstring.
+_SHAPES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _shared(make):
+    """Make ``make(bc, *key)`` create its shape once per client and key, then reuse it."""
+    def shared(bc, *key):
+        cache = _SHAPES.setdefault(bc, {})
+        full_key = (make.__name__,) + tuple(tuple(k) if isinstance(k, list) else k
+                                            for k in key)
+        if full_key not in cache:
+            cache[full_key] = make(bc, *key)
+        return cache[full_key]
+    shared.__doc__ = make.__doc__
+    return shared
+
+
+@_shared
 def _visual(bc, shape: str, half: tuple[float, float], height: float, rgba):
     """Visual shape of a piece: a box for cube/rectangle, an elliptic prism mesh otherwise."""
     a, b = half
@@ -84,6 +112,7 @@ def _visual(bc, shape: str, half: tuple[float, float], height: float, rgba):
                                 rgbaColor=rgba)
 
 
+@_shared
 def _collision(bc, shape: str, half: tuple[float, float], height: float):
     a, b = half
     if shape in _ROUND and abs(a - b) < 1e-12:
@@ -137,11 +166,79 @@ def create_place(bc, obj: SceneObject, xy) -> int:
                            [xy[0], xy[1], PLACE_THICKNESS / 2])
 
 
-def create_table(bc, half_extents=(1.0, 1.0)) -> int:
+def create_table(bc, half_extents=(1.0, 1.0), center=(0.3, 0.0)) -> int:
     """Create a static table top whose upper face is ``z = 0``."""
     h = 0.02
     col = bc.createCollisionShape(bc.GEOM_BOX, halfExtents=[half_extents[0], half_extents[1], h])
     vis = bc.createVisualShape(bc.GEOM_BOX, halfExtents=[half_extents[0], half_extents[1], h],
                                rgbaColor=TABLE)
     return bc.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=col,
-                              baseVisualShapeIndex=vis, basePosition=[0.3, 0.0, -h])
+                              baseVisualShapeIndex=vis, basePosition=[center[0], center[1], -h])
+
+
+PARK_ORIGIN = (0.3, 30.0)   # m, corner of the parking shelf (far off the table)
+PARK_PITCH = 0.3            # m, between two parked bodies (wider than any piece)
+PARK_COLUMNS = 20           # spots in a row of the shelf; it has room for 100 rows
+
+
+def look(obj: SceneObject) -> tuple:
+    """Return what a body shows of ``obj`` (two objects of one look share a body)."""
+    a = obj.attributes
+    return (obj.kind, a["outside_shape"], a["inside_shape"], a["bounding_color"],
+            a["background_color"], a["size"])
+
+
+class BodyPool:
+    """
+    The bodies of one client's pieces, reused across scenes (module docstring).
+
+    :meth:`park_all` sends every body to its spot on the shelf; :meth:`take` brings one
+    of the object's look to ``xy`` on the table (at rest, upright), creating it only when
+    every body of that look is already in use. ``on_create(body)`` is called once for
+    each new body (the arm is told to ignore it).
+    """
+
+    def __init__(self, bc, on_create=lambda body: None):
+        self.bc = bc
+        self._on_create = on_create
+        self._spot: dict[int, int] = {}          # body -> its parking spot number
+        self._free: dict[tuple, list[int]] = {}  # look -> parked bodies of that look
+        self._in_use: dict[int, tuple] = {}      # body on the table -> its look
+        self._rest_z: dict[int, float] = {}      # body -> its center's height at rest
+        create_table(bc, half_extents=(PARK_COLUMNS / 2 * PARK_PITCH, 50 * PARK_PITCH),
+                     center=(PARK_ORIGIN[0] + (PARK_COLUMNS - 1) / 2 * PARK_PITCH,
+                             PARK_ORIGIN[1] + 49.5 * PARK_PITCH))
+
+    def park_all(self) -> None:
+        """Move every body on the table to its parking spot, at rest."""
+        for body, key in self._in_use.items():
+            self._free.setdefault(key, []).append(body)
+            self._put(body, self._parking(body))
+        self._in_use = {}
+
+    def take(self, obj: SceneObject, xy) -> int:
+        """Return a body of ``obj``'s look resting at ``xy`` on the table."""
+        key = look(obj)
+        free = self._free.get(key)
+        if free:
+            body = free.pop(0)
+        else:
+            body = (create_block if obj.kind == "block" else create_place)(self.bc, obj, xy)
+            self._spot[body] = len(self._spot)
+            self._rest_z[body] = (PLACE_THICKNESS if obj.kind == "place"
+                                  else block_height(obj)) / 2
+            self._on_create(body)
+        self._in_use[body] = key
+        self._put(body, (xy[0], xy[1], self._rest_z[body]))
+        return body
+
+    def _parking(self, body: int) -> tuple[float, float, float]:
+        row, column = divmod(self._spot[body], PARK_COLUMNS)
+        return (PARK_ORIGIN[0] + column * PARK_PITCH, PARK_ORIGIN[1] + row * PARK_PITCH,
+                self._rest_z[body])
+
+    def _put(self, body: int, position) -> None:
+        """Set ``body`` at ``position``, upright, still and awake (as if just created)."""
+        self.bc.resetBasePositionAndOrientation(body, position, [0, 0, 0, 1])
+        self.bc.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
+        self.bc.changeDynamics(body, -1, activationState=self.bc.ACTIVATION_STATE_WAKE_UP)

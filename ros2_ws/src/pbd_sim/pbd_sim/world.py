@@ -113,6 +113,7 @@ class TabletopWorld:
             self.bc.resetDebugVisualizerCamera(1.0, -90, -60, [0.45, -0.04, 0.0])
         bodies.create_table(self.bc)
         self.arm = PandaArm(self.bc)
+        self._pool = bodies.BodyPool(self.bc, self.arm.ignore_collisions_with)
         self.scene: Scene | None = None
         self._blocks: dict[str, int] = {}
         self._places: dict[str, int] = {}
@@ -140,15 +141,13 @@ class TabletopWorld:
             raise ValueError(f"the layout has {len(self.layout.place_centers)} places, the "
                              f"scene {scene.scene_id!r} has {len(scene.places)}")
         self.arm.reset()
-        for body in list(self._blocks.values()) + list(self._places.values()):
-            self.bc.removeBody(body)
+        # The pieces of the last scene are parked, not removed (bodies.BodyPool: memory).
+        self._pool.park_all()
         self._blocks, self._places, self._slot_of = {}, {}, {}
         for q, xy in zip(scene.places, self.layout.place_centers):
-            self._places[q.id] = bodies.create_place(self.bc, q, xy)
+            self._places[q.id] = self._pool.take(q, xy)
         for b, xy in zip(scene.blocks, self.layout.block_homes):
-            body = bodies.create_block(self.bc, b, xy)
-            self.arm.ignore_collisions_with(body)
-            self._blocks[b.id] = body
+            self._blocks[b.id] = self._pool.take(b, xy)
         self.scene = scene
 
     def reset_scene(self) -> None:
