@@ -204,6 +204,30 @@ class TabletopWorld:
                 return q.id
         return None
 
+    def placed_on(self, block_id: str) -> str | None:
+        """Return the place a successful placement put ``block_id`` on, or None."""
+        self._block_body(block_id)
+        where = self._slot_of.get(block_id)
+        return where[0] if where else None
+
+    def placed(self) -> dict[str, tuple[str, int]]:
+        """Block id -> (place id, slot) of every block successfully placed since the load."""
+        return dict(self._slot_of)
+
+    def put_block(self, block_id: str, place_id: str, slot: int, pose: Pose) -> None:
+        """
+        Set a block back where an earlier placement left it, directly (no arm, no listeners).
+
+        A restarted world uses it to restore its placements (the physics is not stepped).
+        """
+        body = self._block_body(block_id)
+        if place_id not in self._places or not 0 <= slot < self.layout.n_slots:
+            raise KeyError(f"scene {self.scene.scene_id!r} has no place {place_id!r} "
+                           f"slot {slot}")
+        self.bc.resetBasePositionAndOrientation(body, pose[0], pose[1])
+        self.bc.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
+        self._slot_of[block_id] = (place_id, slot)
+
     def final_places(self) -> dict[str, str | None]:
         """Block id -> the place it rests on (or None), for every block, in scene order."""
         return {b.id: self.location_of(b.id) for b in self._require_scene().blocks}

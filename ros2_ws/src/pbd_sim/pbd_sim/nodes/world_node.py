@@ -30,12 +30,46 @@ image_width, image_height : int, default 640, 400
 speed : float, default 0.0
     Run the physics at this multiple of real time (1.0: the arm moves as fast as the real
     one, to watch it or stop it in time; 0: as fast as the computer can).
+execution_lease : float, default 600.0
+    Seconds after which an execution's ownership of the world ends even without its report
+    (a dead executor must not lock the world for good).
+session : str, default ""
+    Keep the world's state in ``world.json`` of this session (:mod:`pbd_tools.sessions`)
+    and restore it on start; "" keeps it in memory only.
+
+One owner at a time
+-------------------
+A reset with ``requester="executor"`` and ``request_id=<execution id>`` starts that
+execution's ownership of the world. Until the world sees that execution's report on
+``executions`` (or the executor resets for a new execution, or ``execution_lease``
+passes), it refuses, with ``busy=true`` and the reason, every reset and ``place_block``
+whose requester is not ``"executor"`` and every ``pick_place`` goal whose ``request_id``
+is not the execution id or ``<execution id>/<anything>``. With no such reset there is no
+ownership and nothing is refused for it. A reset asked by the executor while a
+demonstration is in progress (instructor placements in the current scene and no
+``Demonstration`` of it seen on ``demonstrations``) is refused with ``busy=true`` too.
+A placement is refused when its ``scene_id`` names another scene than the current one
+("" means the current one), or when its block was already placed since the last reset.
+
+Idempotent requests: a reset, placement or goal whose non-empty ``request_id`` was
+answered before gets that answer again and nothing is done (the last 256 answers of
+each kind; answers refused as busy are not kept, a retry may succeed).
+
+Restart: with ``session`` set the world saves after every change the scene as published,
+the scene-id counter, the blocks placed (where, by whom, their poses), the ownership,
+the scenes demonstrated and the answers. On start it loads that scene, sets the placed
+blocks back on their places directly, republishes the scene latched with the same id
+and stamp (a reader sees the same load, not a new one) and sends the placements made
+before the restart again to every reader that connects.
 
 """
 from __future__ import annotations
 
+from collections import deque, OrderedDict
+from dataclasses import asdict, dataclass
 import sys
 import threading
+import time
 
 from rclpy.action import ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -45,18 +79,34 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
 from pbd_msgs.action import PickPlace
-from pbd_msgs.msg import Placement, Scene as SceneMsg
+from pbd_msgs.msg import Demonstration, ExecutionReport, Placement, Scene as SceneMsg
 from pbd_msgs.srv import PlaceBlock, ResetScene
 from pbd_tools import graph
-from pbd_tools.health import ERROR, Health
+from pbd_tools.health import ERROR, Health, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
+from pbd_tools.sessions import check_session_id, state_file, StateFile
 from pbd_tools.spin import spin_node
 
-from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
+from .scene_msgs import msg_from_data, msg_to_data, pose_msg, scene_from_msg, scene_to_msg
 from ..matching_task import scene_from_seed, TASKS
 from ..scene_ids import SceneIds
 from ..world import TabletopWorld
+
+EXECUTOR = "executor"
+ANSWERS_KEPT = 256      # per kind of request (reset, place, pick_place)
+DEMONSTRATED_KEPT = 256
+
+
+def _session_refusal(value: str) -> str | None:
+    """Return why ``value`` is not a session id ("" is: no session), or None."""
+    try:
+        if value:
+            check_session_id(value)
+    except ValueError as err:
+        return str(err)
+    return None
+
 
 PARAMETERS = (
     Param("task", "task1", "matching rule scenes are sampled for", read_only=True,
@@ -68,7 +118,53 @@ PARAMETERS = (
           minimum=0),
     Param("speed", 0.0, "physics at this multiple of real time (0: as fast as possible)",
           read_only=True, minimum=0.0),
+    Param("execution_lease", 600.0, "seconds an execution owns the world without its report",
+          read_only=True, minimum=0.001),
+    Param("session", "", "keep the world's state in this session's world.json ('': memory)",
+          read_only=True, check=_session_refusal),
 )
+
+
+@dataclass
+class Ownership:
+    """The execution that owns the world: its id, its scene, since when (epoch seconds)."""
+
+    execution_id: str
+    scene_id: str
+    since: float
+
+    def owns(self, kind: str, request) -> bool:
+        """Whether ``request`` (a reset, place or pick_place goal) comes from this execution."""
+        if kind != "pick_place" and getattr(request, "requester", "") == EXECUTOR:
+            return True
+        rid = request.request_id
+        return rid == self.execution_id or rid.startswith(self.execution_id + "/")
+
+    def busy(self) -> str:
+        return (f"the robot is executing {self.execution_id} in scene {self.scene_id}; "
+                "wait for its report or cancel it")
+
+
+class Answers:
+    """The last answers to requests with a request id, by kind (module docstring)."""
+
+    def __init__(self, saved: dict | None = None):
+        self._by_kind: dict[str, OrderedDict] = {
+            kind: OrderedDict(items) for kind, items in (saved or {}).items()}
+
+    def get(self, kind: str, request_id: str) -> dict | None:
+        return self._by_kind.get(kind, {}).get(request_id) if request_id else None
+
+    def put(self, kind: str, request_id: str, answer: dict) -> None:
+        if not request_id or answer.get("busy"):
+            return
+        kept = self._by_kind.setdefault(kind, OrderedDict())
+        kept[request_id] = answer
+        while len(kept) > ANSWERS_KEPT:
+            kept.popitem(last=False)
+
+    def data(self) -> dict:
+        return {kind: list(kept.items()) for kind, kept in self._by_kind.items()}
 
 
 class WorldNode(Node):
@@ -79,16 +175,33 @@ class WorldNode(Node):
         self.rule = TASKS[self.p["task"]]
         self.world = TabletopWorld(gui=self.p["gui"], speed=self.p["speed"])
         self._busy = threading.RLock()   # pybullet and the scene: one user at a time
+        self._state = threading.RLock()  # what is saved; held briefly, never while moving
         self._last_placement = Placement()
         self.scene_ids = SceneIds()   # a new id for every seeded reset
+        self.owner: Ownership | None = None
+        self.answers = Answers()
+        self.demonstrated: deque[str] = deque(maxlen=DEMONSTRATED_KEPT)
+        self._scene_published: SceneMsg | None = None
+        self._placements: list[Placement] = []      # published in the current scene
+        self._placed_by: dict[str, str] = {}        # block -> who placed it (current scene)
+        self._restored: list[Placement] = []        # sent again to each new reader
+        self._world_part: dict = {}                 # saved world state, kept under _busy
+        self.store = StateFile(state_file(self.p["session"], "world.json"))
         self.world.add_listener(self._on_placement)
         self.scene_pub = self.create_publisher(SceneMsg, graph.SCENE.name, profile(graph.SCENE))
-        self.placement_pub = self.create_publisher(Placement, graph.PLACEMENTS.name,
-                                                   profile(graph.PLACEMENTS))
+        self.placement_pub = self.create_publisher(
+            Placement, graph.PLACEMENTS.name, profile(graph.PLACEMENTS),
+            event_callbacks=PublisherEventCallbacks(matched=self._on_placements_matched))
         self._shown_header: Header | None = None   # what the current picture shows
         self.image_pub = self.create_publisher(
             Image, graph.SCENE_IMAGE.name, profile(graph.SCENE_IMAGE),
             event_callbacks=PublisherEventCallbacks(matched=self._on_image_matched))
+        self.health = Health(self, hardware_id="pybullet tabletop")
+        self._restore(self.store.load())
+        self.create_subscription(ExecutionReport, graph.EXECUTIONS.name, self._on_execution,
+                                 profile(graph.EXECUTIONS))
+        self.create_subscription(Demonstration, graph.DEMONSTRATIONS.name,
+                                 self._on_demonstration, profile(graph.DEMONSTRATIONS))
         # Reentrant: a cancel request must be taken while a goal moves the arm.
         group = ReentrantCallbackGroup()
         self.create_service(ResetScene, graph.WORLD_RESET.private_name, self._reset,
@@ -98,9 +211,103 @@ class WorldNode(Node):
         self.pick_place = ActionServer(self, PickPlace, graph.PICK_PLACE.private_name,
                                        self._pick_place, callback_group=group,
                                        cancel_callback=lambda goal: CancelResponse.ACCEPT)
-        self.health = Health(self, hardware_id="pybullet tabletop")
         self.get_logger().info(f"tabletop ready (scenes for {self.rule.name})")
 
+    # ---------------------------------------------------------------- state file
+    def _remember_world(self) -> None:
+        """Take the world's part of the state (called under ``_busy``, after each change)."""
+        self._world_part = {
+            "token": self.scene_ids.token, "resets": self.scene_ids.resets,
+            "scene": (msg_to_data(self._scene_published)
+                      if self._scene_published is not None else None),
+            "placements": [msg_to_data(m) for m in self._placements[-ANSWERS_KEPT:]],
+            "placed": [{"block": b, "place": q, "slot": slot, "placed_by": self._placed_by[b],
+                        "pose": [list(v) for v in self.world.block_pose(b)]}
+                       for b, (q, slot) in self.world.placed().items()],
+        }
+
+    def _save(self) -> None:
+        with self._state:
+            self.store.save(dict(
+                self._world_part, answers=self.answers.data(),
+                owner=asdict(self.owner) if self.owner else None,
+                demonstrated=list(self.demonstrated)))
+
+    def _restore(self, saved: dict | None) -> None:
+        """Carry on from a saved state (module docstring); a broken one is reported, not used."""
+        if not saved:
+            return
+        try:
+            self.scene_ids = SceneIds(saved["token"])
+            self.scene_ids.resets = int(saved["resets"])
+            self.answers = Answers(saved.get("answers"))
+            self.owner = Ownership(**saved["owner"]) if saved.get("owner") else None
+            self.demonstrated.extend(saved.get("demonstrated", []))
+            if saved.get("scene"):
+                msg = msg_from_data(SceneMsg, saved["scene"])
+                self.world.load_scene(scene_from_msg(msg))
+                for placed in saved["placed"]:
+                    self.world.put_block(placed["block"], placed["place"], int(placed["slot"]),
+                                         tuple(tuple(v) for v in placed["pose"]))
+                    self._placed_by[placed["block"]] = placed["placed_by"]
+                self._placements = [msg_from_data(Placement, m) for m in saved["placements"]]
+                self._restored = list(self._placements)
+                self._scene_published = msg
+                self.scene_pub.publish(msg)
+                self._shown_header = (self._placements[-1] if self._placements else msg).header
+        except (KeyError, TypeError, ValueError) as err:
+            self.health.report(ERROR, "world.json", f"could not restore the saved world "
+                               f"({type(err).__name__}: {err}); starting empty")
+            self.world.scene, self._placements, self._placed_by = None, [], {}
+            self._scene_published, self._restored = None, []
+            self.owner, self.answers = None, Answers()
+            return
+        with self._busy:
+            self._remember_world()
+        scene = self._scene_published.scene_id if self._scene_published else "none"
+        self.get_logger().info(f"restored the saved world: scene {scene}, "
+                               f"{len(self._placed_by)} blocks placed")
+
+    # ---------------------------------------------------------------- ownership
+    def _active_owner(self) -> Ownership | None:
+        """Return the owning execution, ending an ownership whose lease has passed."""
+        with self._state:
+            owner = self.owner
+            if owner is not None and time.time() - owner.since > self.p["execution_lease"]:
+                self.owner = None
+                self._save()
+                self.health.report(WARN, owner.execution_id, f"{owner.execution_id} sent no "
+                                   f"report within {self.p['execution_lease']:g} s; the world "
+                                   "takes orders from anyone again")
+            return self.owner
+
+    def _on_execution(self, msg: ExecutionReport) -> None:
+        with self._state:
+            if self.owner is not None and msg.execution_id == self.owner.execution_id:
+                self.owner = None
+                self._save()
+
+    def _on_demonstration(self, msg: Demonstration) -> None:
+        with self._state:
+            if msg.scene_id and msg.scene_id not in self.demonstrated:
+                self.demonstrated.append(msg.scene_id)
+                self._save()
+
+    def _demonstration_in_progress(self) -> str | None:
+        """Return why a demonstration is in progress in the current scene, or None."""
+        scene = self.world.scene
+        shown = [b for b, who in self._placed_by.items()
+                 if who == Placement.PLACED_BY_INSTRUCTOR]
+        if scene is None or not shown or scene.scene_id in self.demonstrated:
+            return None
+        return (f"a demonstration is in progress in scene {scene.scene_id} (placed: "
+                f"{', '.join(sorted(shown))}; no finish yet); reset after it is finished")
+
+    def _refuse(self, level, subject: str, message: str, busy: bool) -> dict:
+        self.health.report(level, subject, message)
+        return {"success": False, "message": message, "busy": busy}
+
+    # ---------------------------------------------------------------- reset
     def _scene_msg(self) -> SceneMsg:
         scene = self.world.scene
         poses = {b.id: self.world.block_pose(b.id) for b in scene.blocks}
@@ -110,10 +317,23 @@ class WorldNode(Node):
         return msg
 
     def _reset(self, request, response):
-        with self._busy:
-            return self._reset_locked(request, response)
+        answer = self.answers.get("reset", request.request_id)
+        if answer is None:
+            with self._busy:
+                answer = (self.answers.get("reset", request.request_id)
+                          or self._reset_locked(request))
+            with self._state:
+                self.answers.put("reset", request.request_id, answer)
+                self._save()
+        return msg_from_data(ResetScene.Response, answer)
 
-    def _reset_locked(self, request, response):
+    def _reset_locked(self, request) -> dict:
+        owner = self._active_owner()
+        subject = request.request_id or request.requester or "reset"
+        if owner is not None and request.requester != EXECUTOR:
+            return self._refuse(WARN, subject, f"reset refused: {owner.busy()}", True)
+        if request.requester == EXECUTOR and (why := self._demonstration_in_progress()):
+            return self._refuse(WARN, subject, f"reset refused: {why}", True)
         try:
             if request.use_given_scene:
                 scene = scene_from_msg(request.scene)
@@ -122,18 +342,23 @@ class WorldNode(Node):
                                         scene_id=self.scene_ids.fresh(request.seed))
             self.world.load_scene(scene)
         except (ValueError, KeyError) as err:
-            response.success, response.message = False, f"scene refused: {err}"
-            self.health.report(ERROR, request.scene.scene_id, response.message)
-            return response
-        response.scene = self._scene_msg()
-        self.scene_pub.publish(response.scene)
-        self._publish_image(response.scene.header)
-        response.success, response.message = True, f"scene {scene.scene_id} loaded"
-        return response
+            return self._refuse(ERROR, request.scene.scene_id, f"scene refused: {err}", False)
+        msg = self._scene_msg()
+        self._scene_published, self._placements, self._placed_by = msg, [], {}
+        self._restored = []
+        with self._state:
+            if request.requester == EXECUTOR and request.request_id:
+                self.owner = Ownership(request.request_id, scene.scene_id, time.time())
+        self._remember_world()
+        self.scene_pub.publish(msg)
+        self._publish_image(msg.header)
+        return {"success": True, "message": f"scene {scene.scene_id} loaded", "busy": False,
+                "scene": msg_to_data(msg)}
 
+    # ---------------------------------------------------------------- moves
     def _place(self, request, response):
-        response.success, response.message, response.placement = self._move(request)
-        return response
+        answer = self._move("place", request)
+        return msg_from_data(PlaceBlock.Response, answer)
 
     def _pick_place(self, goal_handle):
         """Serve one ``pick_place`` goal: phase feedback, cancel at the safe point."""
@@ -145,33 +370,62 @@ class WorldNode(Node):
             return not (phase == PickPlace.Feedback.PHASE_GRASP
                         and goal_handle.is_cancel_requested)
 
-        success, message, placement = self._move(goal, progress)
+        answer = self._move("pick_place", goal, progress)
         if goal_handle.is_cancel_requested:
             goal_handle.canceled()
-        elif success:
+        elif answer["success"]:
             goal_handle.succeed()
         else:
             goal_handle.abort()
-        return PickPlace.Result(success=success, message=message, placement=placement)
+        answer = {k: v for k, v in answer.items() if k != "busy"}
+        return msg_from_data(PickPlace.Result, answer)
 
-    def _move(self, request, progress=None) -> tuple[bool, str, Placement]:
+    def _move(self, kind: str, request, progress=None) -> dict:
         """
-        Carry out a PlaceBlock request or PickPlace goal: (success, message, placement).
+        Carry out a PlaceBlock request or PickPlace goal, or refuse it: the answer's fields.
 
-        The placement is the one published on ``placements`` (empty when the move was
-        refused or stopped before the grasp, which publishes nothing).
+        The answer's placement is the one published on ``placements`` (none when the move
+        was refused or stopped before the grasp, which publishes nothing).
         """
+        answer = self.answers.get(kind, request.request_id)
+        if answer is not None:
+            return answer
         with self._busy:
-            if self.world.scene is None:
-                return False, "no scene loaded; call reset_scene first", Placement()
-            self._last_placement = Placement()
-            try:
-                result = self.world.place_block(request.block_id, request.place_id,
-                                                request.placed_by or "instructor",
-                                                request.use_arm, progress)
-            except (KeyError, ValueError) as err:
-                return False, str(err).strip("'\""), Placement()
-            return result.success, result.message, self._last_placement
+            # Checked again: a retry may have waited here while its first try ran.
+            answer = (self.answers.get(kind, request.request_id)
+                      or self._move_locked(kind, request, progress))
+            self._remember_world()
+        with self._state:
+            self.answers.put(kind, request.request_id, answer)
+            self._save()
+        return answer
+
+    def _move_locked(self, kind: str, request, progress) -> dict:
+        scene = self.world.scene
+        what = f"{kind} {request.block_id} on {request.place_id}"
+        if scene is None:
+            return self._refuse(ERROR, what, "no scene loaded; call reset_scene first", False)
+        if request.scene_id and request.scene_id != scene.scene_id:
+            return self._refuse(ERROR, what, f"{what} refused: meant for scene "
+                                f"{request.scene_id}, the world shows {scene.scene_id}", False)
+        owner = self._active_owner()
+        if owner is not None and not owner.owns(kind, request):
+            return self._refuse(WARN, what, f"{what} refused: {owner.busy()}", True)
+        self._last_placement = Placement()
+        try:
+            if (on := self.world.placed_on(request.block_id)) is not None:
+                return self._refuse(ERROR, what, f"{request.block_id} is already on {on}; "
+                                    "reset the scene to place it again", False)
+            result = self.world.place_block(request.block_id, request.place_id,
+                                            request.placed_by or "instructor",
+                                            request.use_arm, progress)
+        except (KeyError, ValueError) as err:
+            return self._refuse(ERROR, what, str(err).strip("'\""), False)
+        if result.success:
+            self._placed_by[result.block_id] = result.placed_by
+        return {"success": result.success, "message": result.message, "busy": False,
+                "moved": not result.canceled and result.steps > 0,
+                "placement": msg_to_data(self._last_placement)}
 
     def _on_placement(self, result) -> None:
         msg = Placement(header=Header(stamp=self.get_clock().now().to_msg(), frame_id="world"),
@@ -180,9 +434,18 @@ class WorldNode(Node):
                         success=result.success, message=result.message,
                         final_pose=pose_msg(*result.final_pose))
         self._last_placement = msg
+        self._placements.append(msg)
         self.placement_pub.publish(msg)
         self._publish_image(msg.header)
 
+    def _on_placements_matched(self, status) -> None:
+        # Placements are events (not latched): a reader of the world before its restart
+        # connects anew and is sent the placements it would otherwise not know of.
+        if status.current_count_change > 0:
+            for msg in list(self._restored):
+                self.placement_pub.publish(msg)
+
+    # ---------------------------------------------------------------- pictures
     def _on_image_matched(self, status) -> None:
         if status.current_count_change > 0 and self._shown_header is not None:
             with self._busy:
