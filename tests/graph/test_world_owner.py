@@ -66,14 +66,14 @@ def pick_place(graph_client, block, place_id, **fields):
         client.destroy()
 
 
-def until(graph_client, attempt, what: str):
+def until(graph_client, attempt, what: str, timeout: float = 30.0):
     """Repeat ``attempt()`` until its answer succeeds (a topic is read later); return it."""
     answers = []
 
     def done():
         answers.append(attempt())
         return answers[-1].success
-    assert graph_client.spin_until(done, 30), f"{what}: {answers[-1].message}"
+    assert graph_client.spin_until(done, timeout), f"{what}: {answers[-1].message}"
     return answers[-1]
 
 
