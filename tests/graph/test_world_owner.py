@@ -36,17 +36,39 @@ def reports(ros_node):
                                                          scene_id=scene_id)))
 
 
+def call(graph_client, srv_type, name: str, request):
+    """
+    Call a service; with a request id, retry every 10 s until answered (as callers will).
+
+    Right after a server restarts, a request can go to the dead server still known to
+    DDS, or reach the new one before it has matched the caller: it is never answered.
+    The request id makes the retry safe (the world answers a request once).
+    """
+    if not request.request_id:
+        return graph_client.call(srv_type, name, request)
+    client = graph_client.node.create_client(srv_type, name)
+    try:
+        for _ in range(12):
+            assert graph_client.spin_until(client.service_is_ready, 60), f"no {name}"
+            future = client.call_async(request)
+            if graph_client.spin_until(future.done, 10):
+                return future.result()
+        raise AssertionError(f"{name} did not answer {request.request_id} in 12 tries")
+    finally:
+        graph_client.node.destroy_client(client)
+
+
 def reset(graph_client, seed=3, **fields):
     from pbd_msgs.srv import ResetScene
-    return graph_client.call(ResetScene, "/pbd/world/reset_scene",
-                             ResetScene.Request(seed=seed, **fields))
+    return call(graph_client, ResetScene, "/pbd/world/reset_scene",
+                ResetScene.Request(seed=seed, **fields))
 
 
 def place(graph_client, block="b0", place_id="p0", **fields):
     from pbd_msgs.srv import PlaceBlock
     fields.setdefault("placed_by", "instructor")
-    return graph_client.call(PlaceBlock, "/pbd/world/place_block",
-                             PlaceBlock.Request(block_id=block, place_id=place_id, **fields))
+    return call(graph_client, PlaceBlock, "/pbd/world/place_block",
+                PlaceBlock.Request(block_id=block, place_id=place_id, **fields))
 
 
 def pick_place(graph_client, block, place_id, **fields):

@@ -58,12 +58,12 @@ def test_a_killed_world_comes_back_with_its_scene_and_placements(spawn, tmp_path
     retried = place(graph_client, b0, q0, request_id="place-1")
     assert (retried.success, retried.message, retried.placement) == \
         (first.success, first.message, first.placement)
-    assert place(graph_client, b1, q2).message == \
+    assert place(graph_client, b1, q2, request_id="place-2b").message == \
         f"{b1} is already on {q1}; reset the scene to place it again"
     third = place(graph_client, b2, q2, request_id="place-3")
     assert third.success and third.placement.scene_id == loaded.scene.scene_id, third.message
     assert reset(graph_client, seed=3, request_id="reset-1").scene == loaded.scene
-    fresh = reset(graph_client, seed=3)
+    fresh = reset(graph_client, seed=3, request_id="reset-2")
     assert fresh.success and fresh.scene.scene_id != loaded.scene.scene_id
     # The same run token, the reset counter carried on: ids stay unique.
     assert fresh.scene.scene_id.rsplit("-", 1)[0] == loaded.scene.scene_id.rsplit("-", 1)[0]
@@ -76,7 +76,7 @@ def test_an_execution_still_owns_a_restarted_world_and_its_lease_runs_out(spawn,
     assert reset(graph_client, requester="executor", request_id="exec-r1").success
     kill(world)
     world = start_world(spawn, tmp_path, session="s2", execution_lease=20.0)
-    refused = reset(graph_client, requester="console")
+    refused = reset(graph_client, requester="console", request_id="console-1")
     assert refused.busy and "executing exec-r1" in refused.message, refused.message
     until(graph_client, lambda: reset(graph_client, requester="console"),
           "a reset once the lease ran out", timeout=90)

@@ -17,6 +17,16 @@ misread_rate : float, default 0.0
 seed : int, default 0
     Seeds the misreadings (with the scene id, less the world's run token: the same scene
     is misread the same way in every run).
+session : str, default ""
+    Keep the observer's state in this session (:mod:`pbd_tools.sessions`) and carry on
+    from it on start; "" keeps it in memory only.
+
+Restart: with ``session`` set, ``observer.json`` holds the current scene (as received,
+with its stamp), the instructor's placements seen in it, the scenes already demonstrated
+and the answers to ``finish`` calls with a request id; ``observer-demonstrations.json``
+the demonstrations published (the latched history, sent again on start). So a person's
+half-finished demonstration carries on after a restart, and a ``finish`` retried with the
+same ``request_id`` gets the same demonstration id back and publishes nothing new.
 
 """
 from __future__ import annotations
@@ -31,11 +41,13 @@ from std_msgs.msg import Header
 from pbd_msgs.msg import Demonstration, Instance, Placement, Scene as SceneMsg
 from pbd_msgs.srv import FinishDemonstration
 from pbd_tools import graph
-from pbd_tools.health import Health, OK
+from pbd_tools.health import ERROR, Health, OK
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
+from pbd_tools.sessions import state_file, StateFile
 from pbd_tools.spin import spin_node
 
+from .saved_state import msg_from_data, msg_to_data, session_param
 from .scene_msgs import received_scene
 from ..errors import misread
 from ..matching_task import FEATURE_NAMES, instances
@@ -45,7 +57,9 @@ PARAMETERS = (
     Param("misread_rate", 0.0, "read each attribute value wrongly with this probability",
           read_only=True, minimum=0.0, maximum=1.0),
     Param("seed", 0, "seeds the misreadings", read_only=True, minimum=0),
+    session_param("observer"),
 )
+ANSWERS_KEPT = 256
 
 
 def _stamp(header) -> int:
@@ -58,6 +72,7 @@ class ObserverNode(Node):
         super().__init__("observer", **kwargs)
         self.p = declare_parameters(self, PARAMETERS)
         self.scene = None
+        self.scene_msg: SceneMsg | None = None   # as received, for the state file
         self.scene_stamp = -1
         self.placements: dict[str, Placement] = {}   # block id -> its last placement
         self.finished: set[str] = set()
@@ -71,8 +86,44 @@ class ObserverNode(Node):
                                  profile(graph.PLACEMENTS))
         self.create_service(FinishDemonstration, graph.OBSERVER_FINISH.private_name, self._finish)
         self.health = Health(self)
+        self.answers: dict[str, dict] = {}    # finish request id -> its answer (insertion order)
+        self.demonstrations: list[Demonstration] = []   # published, the latched history
+        self.store = StateFile(state_file(self.p["session"], "observer.json"))
+        self.demo_store = StateFile(state_file(self.p["session"],
+                                               "observer-demonstrations.json"))
+        self._restore(self.store.load(), self.demo_store.load())
 
-    def _on_scene(self, msg: SceneMsg) -> None:
+    # ---------------------------------------------------------------- state file
+    def _save(self) -> None:
+        self.store.save({
+            "scene": msg_to_data(self.scene_msg) if self.scene is not None else None,
+            "placements": [msg_to_data(m) for m in self.placements.values()],
+            "finished": sorted(self.finished), "answers": list(self.answers.items())})
+
+    def _restore(self, saved: dict | None, demos: dict | None) -> None:
+        """Carry on from a saved state (module docstring); a broken one is reported."""
+        try:
+            for data in (demos or {}).get("demonstrations", []):
+                self.demonstrations.append(msg_from_data(Demonstration, data))
+                self.demo_pub.publish(self.demonstrations[-1])
+            if not saved:
+                return
+            self.finished = set(saved["finished"])
+            self.answers = dict(saved["answers"])
+            if saved["scene"] is not None:
+                self._on_scene(msg_from_data(SceneMsg, saved["scene"]), save=False)
+                for data in saved["placements"]:
+                    self._on_placement(msg_from_data(Placement, data), save=False)
+        except (KeyError, TypeError, ValueError) as err:
+            self.health.report(ERROR, "observer.json", "could not restore the saved observer "
+                               f"({type(err).__name__}: {err}); starting empty")
+            self.scene, self.scene_stamp, self.placements = None, -1, {}
+            return
+        self.get_logger().info(
+            f"restored the saved observer: scene {self.scene.scene_id if self.scene else '-'}"
+            f", {len(self.placements)} placements, {len(self.demonstrations)} demonstrations")
+
+    def _on_scene(self, msg: SceneMsg, save: bool = True) -> None:
         scene = received_scene(msg, self.get_logger())
         if scene is None:
             return
@@ -84,11 +135,14 @@ class ObserverNode(Node):
                    if self.scene is not None and scene.scene_id == self.scene.scene_id else [])
                 if _stamp(p.header) > loaded]
         self.scene, self.scene_stamp, self.placements = scene, loaded, {}
+        self.scene_msg = msg
         self.pending.clear()
         for placement in sorted(keep, key=lambda p: _stamp(p.header)):
-            self._on_placement(placement)
+            self._on_placement(placement, save=False)
+        if save:
+            self._save()
 
-    def _on_placement(self, msg: Placement) -> None:
+    def _on_placement(self, msg: Placement, save: bool = True) -> None:
         if msg.placed_by != Placement.PLACED_BY_INSTRUCTOR:
             return
         if self.scene is None or msg.scene_id != self.scene.scene_id:
@@ -101,6 +155,8 @@ class ObserverNode(Node):
         else:
             # A failed move leaves the block wherever the physics put it: not a placement.
             self.placements.pop(msg.block_id, None)
+        if save:
+            self._save()
 
     @property
     def assignment(self) -> dict[str, str]:
@@ -108,6 +164,9 @@ class ObserverNode(Node):
         return {b: p.place_id for b, p in self.placements.items()}
 
     def _finish(self, request, response):
+        answer = self.answers.get(request.request_id) if request.request_id else None
+        if answer is not None:   # a retry: the first answer, nothing published again
+            return msg_from_data(FinishDemonstration.Response, answer)
         if self.scene is None:
             response.success, response.message = False, "no scene to demonstrate in yet"
             return response
@@ -134,11 +193,18 @@ class ObserverNode(Node):
             instructor=request.instructor or "human", feature_names=list(FEATURE_NAMES),
             instances=[Instance(block_id=b, place_id=q, values=values, label=label)
                        for b, q, values, label in instances(seen, self.assignment)])
+        self.demonstrations = (self.demonstrations + [msg])[-graph.DEMONSTRATIONS.depth:]
+        self.demo_store.save({"demonstrations": [msg_to_data(d) for d in self.demonstrations]})
         self.demo_pub.publish(msg)
         self.finished.add(scene_id)
         response.success, response.demonstration_id = True, msg.demonstration_id
         response.message = (f"demonstration {msg.demonstration_id}: {len(msg.instances)} "
                             f"instances from {len(self.assignment)} placements")
+        if request.request_id:
+            self.answers[request.request_id] = msg_to_data(response)
+            for old in list(self.answers)[:-ANSWERS_KEPT]:
+                del self.answers[old]
+        self._save()
         self.health.report(OK, msg.demonstration_id, response.message)
         return response
 

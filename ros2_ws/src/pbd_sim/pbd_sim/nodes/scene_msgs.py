@@ -1,13 +1,5 @@
-"""
-Between :mod:`pbd_sim.matching_task` scenes and ``pbd_msgs/Scene`` messages.
-
-Also any message to and from plain JSON data (:func:`msg_to_data`, :func:`msg_from_data`),
-for the nodes that keep messages in their session's state file.
-"""
+"""Between :mod:`pbd_sim.matching_task` scenes and ``pbd_msgs/Scene`` messages."""
 from __future__ import annotations
-
-import importlib
-import re
 
 from geometry_msgs.msg import Point, Pose, Quaternion
 
@@ -65,39 +57,3 @@ def scene_from_msg(msg: SceneMsg) -> Scene:
 
     return Scene(msg.scene_id, int(msg.seed), tuple(obj(b, "block") for b in msg.blocks),
                  tuple(obj(q, "place") for q in msg.places))
-
-
-_ELEMENT = re.compile(r"^(?:sequence<)?([^<>\[\]]+?)(?:, \d+)?>?(?:\[\d*\])?$")
-
-
-def msg_to_data(msg):
-    """Return ``msg`` as JSON data: a message is a dict of its fields, an array a list."""
-    if hasattr(msg, "get_fields_and_field_types"):
-        return {name: msg_to_data(getattr(msg, name))
-                for name in msg.get_fields_and_field_types()}
-    if isinstance(msg, (list, tuple)) or hasattr(msg, "tolist"):
-        return [msg_to_data(v) for v in (msg.tolist() if hasattr(msg, "tolist") else msg)]
-    return msg
-
-
-def _message_class(type_name: str):
-    """Return the class of ``pkg/Name`` (None for a primitive type such as ``float64``)."""
-    element = _ELEMENT.match(type_name).group(1)
-    if "/" not in element:
-        return None
-    package, name = element.split("/")[0], element.split("/")[-1]
-    return getattr(importlib.import_module(f"{package}.msg"), name)
-
-
-def msg_from_data(cls, data: dict):
-    """Return a ``cls`` message with the fields of ``data`` (:func:`msg_to_data`'s inverse)."""
-    msg = cls()
-    for name, type_name in cls.get_fields_and_field_types().items():
-        if name not in data:
-            continue
-        value, nested = data[name], _message_class(type_name)
-        if nested is not None:
-            value = ([msg_from_data(nested, v) for v in value] if isinstance(value, list)
-                     else msg_from_data(nested, value))
-        setattr(msg, name, value)
-    return msg

@@ -59,8 +59,9 @@ Restart: with ``session`` set the world saves after every change the scene as pu
 the scene-id counter, the blocks placed (where, by whom, their poses), the ownership,
 the scenes demonstrated and the answers. On start it loads that scene, sets the placed
 blocks back on their places directly, republishes the scene latched with the same id
-and stamp (a reader sees the same load, not a new one) and sends the placements made
-before the restart again to every reader that connects.
+and stamp (a reader sees the same load, not a new one). Placements are events, not
+latched: every reader that connects (a restarted observer, or any reader of a restarted
+world) is sent the placements made so far in the current scene.
 
 """
 from __future__ import annotations
@@ -85,10 +86,11 @@ from pbd_tools import graph
 from pbd_tools.health import ERROR, Health, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
-from pbd_tools.sessions import check_session_id, state_file, StateFile
+from pbd_tools.sessions import state_file, StateFile
 from pbd_tools.spin import spin_node
 
-from .scene_msgs import msg_from_data, msg_to_data, pose_msg, scene_from_msg, scene_to_msg
+from .saved_state import msg_from_data, msg_to_data, session_param
+from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
 from ..matching_task import scene_from_seed, TASKS
 from ..scene_ids import SceneIds
 from ..world import TabletopWorld
@@ -96,16 +98,6 @@ from ..world import TabletopWorld
 EXECUTOR = "executor"
 ANSWERS_KEPT = 256      # per kind of request (reset, place, pick_place)
 DEMONSTRATED_KEPT = 256
-
-
-def _session_refusal(value: str) -> str | None:
-    """Return why ``value`` is not a session id ("" is: no session), or None."""
-    try:
-        if value:
-            check_session_id(value)
-    except ValueError as err:
-        return str(err)
-    return None
 
 
 PARAMETERS = (
@@ -120,8 +112,7 @@ PARAMETERS = (
           read_only=True, minimum=0.0),
     Param("execution_lease", 600.0, "seconds an execution owns the world without its report",
           read_only=True, minimum=0.001),
-    Param("session", "", "keep the world's state in this session's world.json ('': memory)",
-          read_only=True, check=_session_refusal),
+    session_param("world"),
 )
 
 
@@ -184,7 +175,6 @@ class WorldNode(Node):
         self._scene_published: SceneMsg | None = None
         self._placements: list[Placement] = []      # published in the current scene
         self._placed_by: dict[str, str] = {}        # block -> who placed it (current scene)
-        self._restored: list[Placement] = []        # sent again to each new reader
         self._world_part: dict = {}                 # saved world state, kept under _busy
         self.store = StateFile(state_file(self.p["session"], "world.json"))
         self.world.add_listener(self._on_placement)
@@ -251,7 +241,6 @@ class WorldNode(Node):
                                          tuple(tuple(v) for v in placed["pose"]))
                     self._placed_by[placed["block"]] = placed["placed_by"]
                 self._placements = [msg_from_data(Placement, m) for m in saved["placements"]]
-                self._restored = list(self._placements)
                 self._scene_published = msg
                 self.scene_pub.publish(msg)
                 self._shown_header = (self._placements[-1] if self._placements else msg).header
@@ -259,7 +248,7 @@ class WorldNode(Node):
             self.health.report(ERROR, "world.json", f"could not restore the saved world "
                                f"({type(err).__name__}: {err}); starting empty")
             self.world.scene, self._placements, self._placed_by = None, [], {}
-            self._scene_published, self._restored = None, []
+            self._scene_published = None
             self.owner, self.answers = None, Answers()
             return
         with self._busy:
@@ -345,7 +334,6 @@ class WorldNode(Node):
             return self._refuse(ERROR, request.scene.scene_id, f"scene refused: {err}", False)
         msg = self._scene_msg()
         self._scene_published, self._placements, self._placed_by = msg, [], {}
-        self._restored = []
         with self._state:
             if request.requester == EXECUTOR and request.request_id:
                 self.owner = Ownership(request.request_id, scene.scene_id, time.time())
@@ -439,10 +427,11 @@ class WorldNode(Node):
         self._publish_image(msg.header)
 
     def _on_placements_matched(self, status) -> None:
-        # Placements are events (not latched): a reader of the world before its restart
-        # connects anew and is sent the placements it would otherwise not know of.
+        # Placements are events (not latched): a reader that connects late (a restarted
+        # observer, or every reader of a restarted world) is sent those of this scene. The
+        # readers already connected get them twice: same messages, same stamps.
         if status.current_count_change > 0:
-            for msg in list(self._restored):
+            for msg in list(self._placements):
                 self.placement_pub.publish(msg)
 
     # ---------------------------------------------------------------- pictures

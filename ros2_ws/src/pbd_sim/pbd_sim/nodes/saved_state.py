@@ -1,0 +1,66 @@
+"""
+What the sim nodes keep in their session: the ``session`` parameter, messages as JSON.
+
+A node with ``session`` set keeps its durable state in ``state_file(session, "<node>.json")``
+(:mod:`pbd_tools.sessions`); the messages in it are stored as plain JSON data
+(:func:`msg_to_data`) and read back as messages (:func:`msg_from_data`).
+"""
+from __future__ import annotations
+
+import importlib
+import re
+
+from pbd_tools.parameters import Param
+from pbd_tools.sessions import check_session_id
+
+
+def session_refusal(value: str) -> str | None:
+    """Return why ``value`` is not a session id ("" is one: no session), or None."""
+    try:
+        if value:
+            check_session_id(value)
+    except ValueError as err:
+        return str(err)
+    return None
+
+
+def session_param(node: str) -> Param:
+    """Return the read-only ``session`` parameter of ``node`` (module docstring)."""
+    return Param("session", "", f"keep the {node}'s state in this session's {node}.json "
+                 "('': in memory only)", read_only=True, check=session_refusal)
+
+
+_ELEMENT = re.compile(r"^(?:sequence<)?([^<>\[\]]+?)(?:, \d+)?>?(?:\[\d*\])?$")
+
+
+def msg_to_data(msg):
+    """Return ``msg`` as JSON data: a message is a dict of its fields, an array a list."""
+    if hasattr(msg, "get_fields_and_field_types"):
+        return {name: msg_to_data(getattr(msg, name))
+                for name in msg.get_fields_and_field_types()}
+    if isinstance(msg, (list, tuple)) or hasattr(msg, "tolist"):
+        return [msg_to_data(v) for v in (msg.tolist() if hasattr(msg, "tolist") else msg)]
+    return msg
+
+
+def _message_class(type_name: str):
+    """Return the class of ``pkg/Name`` (None for a primitive type such as ``float64``)."""
+    element = _ELEMENT.match(type_name).group(1)
+    if "/" not in element:
+        return None
+    package, name = element.split("/")[0], element.split("/")[-1]
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+def msg_from_data(cls, data: dict):
+    """Return a ``cls`` message with the fields of ``data`` (:func:`msg_to_data`'s inverse)."""
+    msg = cls()
+    for name, type_name in cls.get_fields_and_field_types().items():
+        if name not in data:
+            continue
+        value, nested = data[name], _message_class(type_name)
+        if nested is not None:
+            value = ([msg_from_data(nested, v) for v in value] if isinstance(value, list)
+                     else msg_from_data(nested, value))
+        setattr(msg, name, value)
+    return msg
