@@ -95,6 +95,8 @@ class ObserverNode(Node):
 
     # ---------------------------------------------------------------- state file
     def _save(self) -> None:
+        if self.store.path is None:
+            return   # no session: the state lives in the node's fields only
         self.store.save({
             "scene": msg_to_data(self.scene_msg) if self.scene is not None else None,
             "placements": [msg_to_data(m) for m in self.placements.values()],
@@ -194,7 +196,9 @@ class ObserverNode(Node):
             instances=[Instance(block_id=b, place_id=q, values=values, label=label)
                        for b, q, values, label in instances(seen, self.assignment)])
         self.demonstrations = (self.demonstrations + [msg])[-graph.DEMONSTRATIONS.depth:]
-        self.demo_store.save({"demonstrations": [msg_to_data(d) for d in self.demonstrations]})
+        if self.demo_store.path is not None:
+            self.demo_store.save({"demonstrations": [msg_to_data(d)
+                                                     for d in self.demonstrations]})
         self.demo_pub.publish(msg)
         self.finished.add(scene_id)
         response.success, response.demonstration_id = True, msg.demonstration_id

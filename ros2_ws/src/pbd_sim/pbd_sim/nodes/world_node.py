@@ -61,7 +61,8 @@ the scenes demonstrated and the answers. On start it loads that scene, sets the 
 blocks back on their places directly, republishes the scene latched with the same id
 and stamp (a reader sees the same load, not a new one). Placements are events, not
 latched: every reader that connects (a restarted observer, or any reader of a restarted
-world) is sent the placements made so far in the current scene.
+world) is sent the placements made so far in the current scene (the readers connected
+already get them again: the same messages, the same stamps).
 
 """
 from __future__ import annotations
@@ -211,12 +212,15 @@ class WorldNode(Node):
             "scene": (msg_to_data(self._scene_published)
                       if self._scene_published is not None else None),
             "placements": [msg_to_data(m) for m in self._placements[-ANSWERS_KEPT:]],
-            "placed": [{"block": b, "place": q, "slot": slot, "placed_by": self._placed_by[b],
+            "placed": [{"block": b, "place": q, "slot": slot,
+                        "placed_by": self._placed_by.get(b, "instructor"),
                         "pose": [list(v) for v in self.world.block_pose(b)]}
                        for b, (q, slot) in self.world.placed().items()],
         }
 
     def _save(self) -> None:
+        if self.store.path is None:
+            return   # no session: the state lives in the node's fields only
         with self._state:
             self.store.save(dict(
                 self._world_part, answers=self.answers.data(),
@@ -278,9 +282,9 @@ class WorldNode(Node):
 
     def _on_demonstration(self, msg: Demonstration) -> None:
         with self._state:
+            # Not saved for this alone: the history is latched, a restarted world hears it.
             if msg.scene_id and msg.scene_id not in self.demonstrated:
                 self.demonstrated.append(msg.scene_id)
-                self._save()
 
     def _demonstration_in_progress(self) -> str | None:
         """Return why a demonstration is in progress in the current scene, or None."""
