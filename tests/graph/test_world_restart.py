@@ -81,3 +81,18 @@ def test_an_execution_still_owns_a_restarted_world_and_its_lease_runs_out(spawn,
     until(graph_client, lambda: reset(graph_client, requester="console"),
           "a reset once the lease ran out", timeout=90)
     assert world.popen.poll() is None
+
+
+def test_a_broken_state_file_is_reported_and_the_world_starts_empty(spawn, tmp_path,
+                                                                    graph_client):
+    home = tmp_path / "ros_home"
+    saved = home / "pbd" / "sessions" / "s3" / "world.json"
+    saved.parent.mkdir(parents=True)
+    saved.write_text('{"token": "abc123", "scene": {"scene_id": 5}}')
+    world = start_world(spawn, tmp_path, session="s3")
+    assert "could not restore the saved world (KeyError" in world.output()
+    assert "starting empty" in world.output()
+    loaded = reset(graph_client, seed=2, request_id="after-broken")
+    assert loaded.success, loaded.message
+    assert "-abc123-" not in loaded.scene.scene_id     # nothing of the broken file is used
+    assert world.popen.poll() is None

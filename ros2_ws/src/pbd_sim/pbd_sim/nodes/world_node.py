@@ -254,6 +254,7 @@ class WorldNode(Node):
             self.world.scene, self._placements, self._placed_by = None, [], {}
             self._scene_published = None
             self.owner, self.answers = None, Answers()
+            self.scene_ids = SceneIds()   # a fresh token: the old one's count is unknown
             return
         with self._busy:
             self._remember_world()

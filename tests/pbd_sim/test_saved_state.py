@@ -1,0 +1,33 @@
+"""Messages kept in a session's state file come back equal; the session parameter's check."""
+import json
+
+import pytest
+
+
+def round_trip(msg):
+    from pbd_sim.nodes.saved_state import msg_from_data, msg_to_data
+    return msg_from_data(type(msg), json.loads(json.dumps(msg_to_data(msg))))
+
+
+def test_messages_with_nested_messages_arrays_and_stamps_come_back_equal():
+    from pbd_msgs.msg import Demonstration, Instance
+    from pbd_msgs.srv import ResetScene
+    from pbd_sim.matching_task import scene_from_seed, TASKS
+    from pbd_sim.nodes.scene_msgs import scene_to_msg
+
+    scene = scene_to_msg(scene_from_seed(TASKS["task1"], 3), {"b0": ((0.1, 0.2, 0.3),)})
+    scene.header.stamp.sec, scene.header.stamp.nanosec = 17, 123
+    answer = ResetScene.Response(success=True, message="scene loaded", scene=scene)
+    demo = Demonstration(demonstration_id="demo-x", feature_names=["a", "b"],
+                         instances=[Instance(block_id="b0", place_id="p1", values=["1", "x"],
+                                             label=1)])
+    for msg in (scene, answer, demo):
+        assert round_trip(msg) == msg
+    assert round_trip(scene) != scene_to_msg(scene_from_seed(TASKS["task1"], 4))
+
+
+@pytest.mark.parametrize("value, refused", [("", False), ("teach-1", False),
+                                            ("../etc", True), (".hidden", True)])
+def test_the_session_parameter_refuses_what_is_no_folder_name(value, refused):
+    from pbd_sim.nodes.saved_state import session_refusal
+    assert (session_refusal(value) is not None) == refused
