@@ -113,6 +113,7 @@ class TabletopWorld:
             self.bc.resetDebugVisualizerCamera(1.0, -90, -60, [0.45, -0.04, 0.0])
         bodies.create_table(self.bc)
         self.arm = PandaArm(self.bc)
+        self._pool = bodies.BodyPool(self.bc, self.arm.ignore_collisions_with)
         self.scene: Scene | None = None
         self._blocks: dict[str, int] = {}
         self._places: dict[str, int] = {}
@@ -140,15 +141,13 @@ class TabletopWorld:
             raise ValueError(f"the layout has {len(self.layout.place_centers)} places, the "
                              f"scene {scene.scene_id!r} has {len(scene.places)}")
         self.arm.reset()
-        for body in list(self._blocks.values()) + list(self._places.values()):
-            self.bc.removeBody(body)
+        # The pieces of the last scene are parked, not removed (bodies.BodyPool: memory).
+        self._pool.park_all()
         self._blocks, self._places, self._slot_of = {}, {}, {}
         for q, xy in zip(scene.places, self.layout.place_centers):
-            self._places[q.id] = bodies.create_place(self.bc, q, xy)
+            self._places[q.id] = self._pool.take(q, xy)
         for b, xy in zip(scene.blocks, self.layout.block_homes):
-            body = bodies.create_block(self.bc, b, xy)
-            self.arm.ignore_collisions_with(body)
-            self._blocks[b.id] = body
+            self._blocks[b.id] = self._pool.take(b, xy)
         self.scene = scene
 
     def reset_scene(self) -> None:
@@ -204,6 +203,30 @@ class TabletopWorld:
             if inside_footprint(x - cx, y - cy, q.attributes["outside_shape"], half):
                 return q.id
         return None
+
+    def placed_on(self, block_id: str) -> str | None:
+        """Return the place a successful placement put ``block_id`` on, or None."""
+        self._block_body(block_id)
+        where = self._slot_of.get(block_id)
+        return where[0] if where else None
+
+    def placed(self) -> dict[str, tuple[str, int]]:
+        """Block id -> (place id, slot) of every block successfully placed since the load."""
+        return dict(self._slot_of)
+
+    def put_block(self, block_id: str, place_id: str, slot: int, pose: Pose) -> None:
+        """
+        Set a block back where an earlier placement left it, directly (no arm, no listeners).
+
+        A restarted world uses it to restore its placements (the physics is not stepped).
+        """
+        body = self._block_body(block_id)
+        if place_id not in self._places or not 0 <= slot < self.layout.n_slots:
+            raise KeyError(f"scene {self.scene.scene_id!r} has no place {place_id!r} "
+                           f"slot {slot}")
+        self.bc.resetBasePositionAndOrientation(body, pose[0], pose[1])
+        self.bc.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
+        self._slot_of[block_id] = (place_id, slot)
 
     def final_places(self) -> dict[str, str | None]:
         """Block id -> the place it rests on (or None), for every block, in scene order."""
