@@ -10,8 +10,14 @@ retraction is a record of its own, so the audit trail survives and a replay give
 same model. Demonstration ids are unique: storing an id twice is a no-op, which is what
 makes a demonstration delivered twice count once.
 
+The ``meta`` table keeps the node's counters: the last model revision published and what
+that model was (:meth:`DemonstrationStore.model_revision`), so revisions never repeat
+across restarts; :meth:`DemonstrationStore.clear` keeps it (a new session's revisions go
+on counting).
+
 Schema version 2 (``PRAGMA user_version``); a version-1 file (demonstrations without
-blocks and places, answers as (feature, matters)) is migrated in place when opened.
+blocks and places, answers as (feature, matters)) is migrated in place when opened, and
+a file without ``meta`` gets it.
 """
 from __future__ import annotations
 
@@ -59,6 +65,10 @@ CREATE TABLE IF NOT EXISTS retractions (
     demonstration_id TEXT NOT NULL,
     block_id TEXT NOT NULL DEFAULT '',      -- '' for the whole demonstration
     retracted INTEGER NOT NULL              -- 1 retracted, 0 restored
+);
+CREATE TABLE IF NOT EXISTS meta (
+    key TEXT PRIMARY KEY,
+    value TEXT NOT NULL                     -- JSON
 )
 """
 
@@ -262,6 +272,20 @@ class DemonstrationStore:
         for r in self.retractions():
             now[(r.demonstration_id, r.block_id)] = r.retracted
         return {key for key, on in now.items() if on}
+
+    # ------------------------------------------------------------------ model revisions
+    def model_revision(self) -> tuple[int, object]:
+        """Return the last model revision published and the model's fingerprint (0, None)."""
+        row = self._db.execute("SELECT value FROM meta WHERE key = 'model_revision'").fetchone()
+        if row is None:
+            return 0, None
+        saved = json.loads(row[0])
+        return int(saved["revision"]), saved.get("fingerprint")
+
+    def set_model_revision(self, revision: int, fingerprint: object) -> None:
+        """Record that model ``revision`` is published (``fingerprint``: JSON data)."""
+        self._db.execute("INSERT OR REPLACE INTO meta (key, value) VALUES ('model_revision', ?)",
+                         (json.dumps({"revision": int(revision), "fingerprint": fingerprint}),))
 
     def clear(self) -> None:
         """Forget everything (a new teaching session)."""

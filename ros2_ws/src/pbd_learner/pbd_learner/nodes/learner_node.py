@@ -9,7 +9,9 @@ promising subset, its decision tree and the suspected placements on ``model``
 (latched), the open question on ``question``, and the stored demonstrations on
 ``history``. Serves ``answer_question`` and ``retract_demonstration`` (take a
 demonstration, or one placement, back; or restore it: a stored record, the model is
-relearnt). On start it replays the store and republishes the same model. Rejected input
+relearnt). On start it replays the store and republishes the same model, under the same
+revision: revisions are counted in the store and never repeat across restarts (a model
+that differs from the last one published gets the next). Rejected input
 (a malformed demonstration, an answer to a question that is not open, a retraction of
 something unknown) is refused with the reason, logged, reported on ``status`` and
 changes nothing.
@@ -50,6 +52,8 @@ The question is published on ``question`` before the model that names it.
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import sys
 
 from rclpy.node import Node
@@ -60,6 +64,7 @@ from pbd_msgs.msg import (Demonstration, DemonstrationHistory, Question as Quest
 from pbd_msgs.srv import AnswerQuestion, RetractDemonstration
 from pbd_tools import graph
 from pbd_tools.health import ERROR, Health, OK, WARN
+from pbd_tools.message_data import message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.spin import spin_node
@@ -97,7 +102,6 @@ class LearnerNode(Node):
         p = declare_parameters(self, PARAMETERS, on_change=self._on_parameters,
                                report=lambda text: self.health.report(ERROR, "", text))
         self.published_question: QuestionMsg | None = None
-        self.revision = 0
 
         self.store = DemonstrationStore(p["database"])
         if p["fresh_start"]:
@@ -154,14 +158,31 @@ class LearnerNode(Node):
         """
         question_id = self._offer_question()
         if self.session.update is not None:
-            self.revision += 1
             msg = update_to_msg(self.session.update, strategy=self.session.strategy,
-                                revision=self.revision,
+                                revision=0,
                                 last_demonstration_id=self.session.last_demonstration_id)
             msg.open_question_id = question_id
+            msg.revision = self._revision(msg)
             msg.header = Header(stamp=self.get_clock().now().to_msg())
             self.model_pub.publish(msg)
         self._publish_history()
+
+    def _revision(self, msg: TaskModel) -> int:
+        """
+        Return the revision of model ``msg`` (revision 0, no header), stored before publishing.
+
+        The counter lives in the store, so a restarted learner goes on counting; the model
+        published last keeps its revision when it is published again unchanged (a restart
+        republishing it), so the executor knows it executed it already.
+        """
+        # Not the CDR bytes: their padding is not always the same for the same message.
+        plain = json.dumps(message_to_ordereddict(msg), default=str)
+        fingerprint = hashlib.sha256(plain.encode()).hexdigest()
+        last, published = self.store.model_revision()
+        if fingerprint == published:
+            return last
+        self.store.set_model_revision(last + 1, fingerprint)
+        return last + 1
 
     def _publish_history(self) -> None:
         msg = history_to_msg(self.session.history())
