@@ -1,62 +1,170 @@
 """
-Blocking steps for nodes that follow a protocol in a worker thread.
+Blocking steps for nodes that follow a protocol in a worker thread, retried until a deadline.
 
 The instructor and the executor run their sequence (reset, place, finish, wait for the
 model, ...) in a thread of their own while a multi-threaded executor spins the node, so a
 step can block on a service response or on a topic without stalling callbacks. Every
 wait has a bound, and running out of it raises :class:`ProtocolError` naming the step:
 the bounds are generous limits on a stuck graph, not timing the protocol relies on.
+
+Calls survive a server that restarts (issue 14). :func:`call` and :func:`run_goal` give a
+request its id (the ``request_id`` field, when the request has one and it is empty: a
+fresh :func:`new_request_id`; a caller that must repeat a request after its own restart
+sets one itself) and send the very same request again, with backoff (:class:`Backoff`:
+0.2 s doubling to 5 s) until the overall ``timeout``, while
+
+- the server is absent (not started yet, or restarting),
+- it vanished while the request was in flight (the answer can never come), or an
+  attempt got no answer within ``attempt`` seconds,
+- it refused with ``busy`` true (ResetScene, PlaceBlock: "only for now", e.g. while an
+  execution runs or a demonstration is in progress).
+
+A server that answers the same ``request_id`` with its first answer (the world, the
+observer) so carries a retried request out once. Any other answer, success or refusal,
+is returned to the caller at once.
 """
 from __future__ import annotations
 
 import threading
+import time
 from typing import Any, Callable
+import uuid
+
+FIRST_DELAY = 0.2     # seconds before the first retry
+MAX_DELAY = 5.0       # the backoff doubles up to this
+ATTEMPT = 30.0        # default bound on one attempt's wait for an answer
+_POLL = 0.25          # how often an attempt checks that its server is still there
 
 
 class ProtocolError(RuntimeError):
     """A protocol step that could not complete (service missing, no answer, no data)."""
 
 
-def call(client, request, what: str, timeout: float = 120.0) -> Any:
-    """Call a service and return its response, waiting at most ``timeout`` seconds."""
-    if not client.wait_for_service(timeout_sec=timeout):
-        raise ProtocolError(f"{what}: service {client.srv_name} is not available")
-    done = threading.Event()
-    future = client.call_async(request)
-    future.add_done_callback(lambda _: done.set())
-    if not done.wait(timeout):
-        client.remove_pending_request(future)
-        raise ProtocolError(f"{what}: no answer from {client.srv_name} within {timeout:.0f} s")
+def new_request_id() -> str:
+    """Return a fresh request id (random, unique across processes and restarts)."""
+    return uuid.uuid4().hex
+
+
+class Backoff:
+    """Delays between one request's attempts: ``first`` doubling to ``cap``, ``timeout`` in all."""
+
+    def __init__(self, timeout: float, first: float = FIRST_DELAY, cap: float = MAX_DELAY):
+        self.end = time.monotonic() + timeout
+        self.delay, self.cap = first, cap
+        self.retries = 0
+
+    def remaining(self) -> float:
+        """Seconds left before the deadline (0 once it passed)."""
+        return max(0.0, self.end - time.monotonic())
+
+    def wait(self) -> bool:
+        """Sleep before the next attempt; False (without sleeping) once the deadline passed."""
+        left = self.remaining()
+        if left <= 0:
+            return False
+        time.sleep(min(self.delay, left))
+        self.delay = min(self.delay * 2, self.cap)
+        self.retries += 1
+        return True
+
+
+def _with_request_id(request) -> None:
+    if hasattr(request, "request_id") and not request.request_id:
+        request.request_id = new_request_id()
+
+
+def _answer(future, done: threading.Event, ready: Callable[[], bool], timeout: float):
+    """Wait for ``future``: its result, or None when the server vanished or ``timeout`` passed."""
+    end = time.monotonic() + timeout
+    while not done.wait(min(_POLL, max(0.0, end - time.monotonic()))):
+        if time.monotonic() >= end or not ready():
+            return None
     return future.result()
 
 
-def run_goal(client, name: str, goal, what: str, timeout: float = 120.0, feedback=None):
+def call(client, request, what: str, timeout: float = 120.0, attempt: float = ATTEMPT,
+         retry_busy: bool = True) -> Any:
+    """
+    Call a service and return its response, retried until ``timeout`` seconds (see above).
+
+    ``attempt`` bounds the wait for one answer; ``retry_busy`` False returns a busy
+    refusal at once (a person would rather read it than wait). Raises
+    :class:`ProtocolError` when the deadline passes without an answer, or with the
+    server still busy.
+    """
+    _with_request_id(request)
+    backoff = Backoff(timeout)
+    why = f"service {client.srv_name} is not available"
+    while True:
+        if client.service_is_ready():
+            done = threading.Event()
+            future = client.call_async(request)
+            future.add_done_callback(lambda _: done.set())
+            response = _answer(future, done, client.service_is_ready,
+                               min(attempt, max(backoff.remaining(), _POLL)))
+            if response is None:
+                client.remove_pending_request(future)
+                why = f"no answer from {client.srv_name}"
+            elif (retry_busy and getattr(response, "busy", False)
+                  and not getattr(response, "success", True)):
+                why = f"{client.srv_name} stayed busy: {response.message}"
+            else:
+                return response
+        if not backoff.wait():
+            raise ProtocolError(f"{what}: {why} (within {timeout:.0f} s, "
+                                f"{backoff.retries} retries)")
+
+
+def run_goal(client, name: str, goal, what: str, timeout: float = 120.0, feedback=None,
+             resend: bool = True, attempt: float = ATTEMPT):
     """
     Send an action goal, wait for its end and return ``(status, result)``.
 
     ``client`` is an ActionClient of the action ``name`` (named in the errors).
-
-    ``feedback(msg)`` gets each feedback message as it arrives; each wait (the server,
-    the goal's acceptance, its result) is bounded by ``timeout`` seconds. A rejected goal
-    raises :class:`ProtocolError`; the status is an ``action_msgs/GoalStatus`` value.
+    ``feedback(msg)`` gets each feedback message as it arrives. While the server is
+    absent, the goal waits for it, with backoff until ``timeout``. With ``resend`` the
+    same goal (so the same ``request_id``) is sent again when the server does not take it
+    within ``attempt`` seconds or vanishes before the result (its restart answers a
+    repeated request id with the first result). Without ``resend`` (a goal without a
+    request id, which must not run twice) it is sent once, and its acceptance and result
+    are awaited until ``timeout``. A
+    rejected goal raises :class:`ProtocolError`; the status is an
+    ``action_msgs/GoalStatus`` value.
     """
-    if not client.wait_for_server(timeout_sec=timeout):
-        raise ProtocolError(f"{what}: action {name} is not available")
-    handle = _wait(client.send_goal_async(
-        goal, feedback_callback=(lambda m: feedback(m.feedback)) if feedback else None),
-        what, f"{name} did not take the goal", timeout)
-    if not handle.accepted:
-        raise ProtocolError(f"{what}: {name} rejected the goal")
-    response = _wait(handle.get_result_async(), what, f"no result from {name}", timeout)
-    return response.status, response.result
+    _with_request_id(goal)
+    backoff = Backoff(timeout)
+    why = f"action {name} is not available"
+    on_feedback = (lambda m: feedback(m.feedback)) if feedback else None
+    while True:
+        if client.server_is_ready():
+            handle = _future(client.send_goal_async(goal, feedback_callback=on_feedback),
+                             client.server_is_ready if resend else (lambda: True),
+                             min(attempt if resend else timeout, max(backoff.remaining(), _POLL)))
+            if handle is None and not resend:
+                raise ProtocolError(f"{what}: {name} did not take the goal within "
+                                    f"{timeout:.0f} s")
+            if handle is None:
+                why = f"{name} did not take the goal"
+            elif not handle.accepted:
+                raise ProtocolError(f"{what}: {name} rejected the goal")
+            else:
+                ready = client.server_is_ready if resend else (lambda: True)
+                response = _future(handle.get_result_async(), ready,
+                                   max(backoff.remaining(), _POLL))
+                if response is not None:
+                    return response.status, response.result
+                if not resend:
+                    raise ProtocolError(f"{what}: no result from {name} within {timeout:.0f} s")
+                why = f"no result from {name}"
+        if not backoff.wait():
+            raise ProtocolError(f"{what}: {why} (within {timeout:.0f} s, "
+                                f"{backoff.retries} retries)")
 
 
-def _wait(future, what: str, silence: str, timeout: float):
+def _future(future, ready: Callable[[], bool], timeout: float):
     done = threading.Event()
     future.add_done_callback(lambda _: done.set())
-    if not done.wait(timeout):
-        raise ProtocolError(f"{what}: {silence} within {timeout:.0f} s")
-    return future.result()
+    return _answer(future, done, ready, timeout)
 
 
 class Latest:
