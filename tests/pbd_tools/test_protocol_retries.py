@@ -1,0 +1,115 @@
+"""pbd_tools.protocol retries a call until its server is there and no longer busy.
+
+The client begins before the server exists (a peer process started afterwards, or the
+real world node), and the call succeeds once the server answers; a busy refusal is
+retried with the same request id.
+"""
+from __future__ import annotations
+
+import re
+import threading
+
+from conftest import PEERS
+
+REPO = PEERS.parents[1]
+
+
+def _in_thread(function):
+    """Run ``function()`` in a thread; return a dict that gets its ``result`` or ``error``."""
+    out: dict = {}
+
+    def run():
+        try:
+            out["result"] = function()
+        except Exception as err:   # noqa: BLE001 (handed to the test, which fails with it)
+            out["error"] = err
+    threading.Thread(target=run, daemon=True).start()
+    return out
+
+
+def test_a_call_retries_until_its_late_server_answers_and_is_not_busy(spawn, ros_node):
+    from pbd_msgs.srv import ResetScene
+    from pbd_tools.protocol import call
+
+    name = "/retry_test/reset_scene"
+    client = ros_node.create_client(ResetScene, name)
+    out = _in_thread(lambda: call(client, ResetScene.Request(seed=3, requester="executor"),
+                                  "reset", timeout=120))
+    assert not client.service_is_ready()     # the call began before its server
+    server = spawn.python(PEERS / "busy_reset_server.py", name, "2")
+    assert ros_node.spin_until(lambda: out, 120), server.output()
+    assert "error" not in out, out
+    assert out["result"].success and out["result"].message == "scene loaded"
+    seen = re.findall(r"^request (\S+) executor (busy|done)$", server.output(), re.M)
+    assert [state for _, state in seen] == ["busy", "busy", "done"], server.output()
+    assert len({request_id for request_id, _ in seen}) == 1 and seen[0][0]   # one request
+
+
+def test_a_call_whose_server_dies_before_answering_is_sent_again_to_the_next(spawn, ros_node):
+    from pbd_msgs.srv import ResetScene
+    from pbd_tools.protocol import call
+
+    name = "/retry_test/reset_scene_dies"
+    dying = spawn.python(PEERS / "busy_reset_server.py", name, "0", "--die")
+    dying.wait_for_output("ready")
+    client = ros_node.create_client(ResetScene, name)
+    assert ros_node.spin_until(client.service_is_ready, 60)
+    out = _in_thread(lambda: call(client, ResetScene.Request(seed=4, requester="instructor"),
+                                  "reset", timeout=120))
+    assert dying.popen.wait(60) == 0 and not out   # got the request, never answered
+    second = spawn.python(PEERS / "busy_reset_server.py", name, "0")
+    assert ros_node.spin_until(lambda: out, 120), second.output()
+    assert "error" not in out, out
+    assert out["result"].success
+    died = re.findall(r"^request (\S+) instructor dies$", dying.output(), re.M)
+    done = re.findall(r"^request (\S+) instructor done$", second.output(), re.M)
+    assert died and done == died    # the same request, sent again
+
+
+def test_a_busy_refusal_is_returned_at_once_without_retry_busy(spawn, ros_node):
+    from pbd_msgs.srv import ResetScene
+    from pbd_tools.protocol import call
+
+    name = "/retry_test/reset_scene_once"
+    server = spawn.python(PEERS / "busy_reset_server.py", name, "1")
+    server.wait_for_output("ready")
+    client = ros_node.create_client(ResetScene, name)
+    out = _in_thread(lambda: call(client, ResetScene.Request(seed=3), "reset", timeout=120,
+                                  retry_busy=False))
+    assert ros_node.spin_until(lambda: out, 120)
+    assert out["result"].busy and not out["result"].success
+
+
+def test_a_goal_waits_for_its_late_action_server(spawn, ros_node):
+    """The world's pick_place, sent before the world runs: answered once it is up."""
+    from action_msgs.msg import GoalStatus
+    from pbd_msgs.action import PickPlace
+    from pbd_tools import graph
+    from pbd_tools.action_client import ActionClient
+    from pbd_tools.protocol import run_goal
+
+    client = ActionClient(ros_node, PickPlace, graph.PICK_PLACE.path)
+    goal = PickPlace.Goal(block_id="b0", place_id="p0", placed_by="robot")
+    out = _in_thread(lambda: run_goal(client, graph.PICK_PLACE.path, goal, "place b0",
+                                      timeout=120))
+    assert not client.server_is_ready()
+    world = REPO / "ros2_ws" / "install" / "pbd_sim" / "lib" / "pbd_sim" / "world"
+    spawn([world, "--ros-args", "-r", "__ns:=/pbd", "-p", "image_width:=0"])
+    assert ros_node.spin_until(lambda: out, 120)
+    assert "error" not in out, out
+    status, result = out["result"]
+    # No scene is loaded: the world's answer, which the goal got once it was up.
+    assert status == GoalStatus.STATUS_ABORTED and "no scene loaded" in result.message
+    assert goal.request_id     # the goal got a request id, the same for every attempt
+
+
+def test_deadline_names_the_missing_service(ros_node):
+    from pbd_msgs.srv import ResetScene
+    from pbd_tools.protocol import call, ProtocolError
+
+    client = ros_node.create_client(ResetScene, "/retry_test/nobody")
+    out = _in_thread(lambda: call(client, ResetScene.Request(), "reset", timeout=1.5))
+    assert ros_node.spin_until(lambda: out, 30)
+    assert isinstance(out.get("error"), ProtocolError), out
+    assert "/retry_test/nobody is not available" in str(out["error"])
+    assert "retries" in str(out["error"])
