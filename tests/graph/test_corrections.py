@@ -13,6 +13,8 @@ this demonstration.
 """
 from __future__ import annotations
 
+import re
+
 import subprocess
 
 import yaml
@@ -52,7 +54,8 @@ def test_a_correction_is_checked_then_learnt_as_a_partial_demonstration(
     assert graph_client.spin_until(
         lambda: any(r.model_revision == model.revision for r in graph_client.executions), 180)
     report = [r for r in graph_client.executions if r.model_revision == model.revision][-1]
-    assert report.execution_id == "exec-1"
+    execution = report.execution_id   # exec-<the executor's token>-1
+    assert re.fullmatch(r"exec-[0-9a-z]{6}-1", execution), execution
     robot = {p.block_id: p.place_id for p in report.placements}
     block = sorted(robot)[0]
     other = sorted({p.place_id for p in report.placements} - {robot[block]})[0]
@@ -68,23 +71,23 @@ def test_a_correction_is_checked_then_learnt_as_a_partial_demonstration(
             (("--correct", f"{block}={other}"), 2, "give it with --wrong", "stderr"),
             (("--wrong", "--correct", "b0"), 2, "expected BLOCK=PLACE", "stderr"),
             (("--correct", "--wrong"), 2, "contradict each other", "stderr")):
-        out = _pbd("judge", "exec-1", *args)
+        out = _pbd("judge", execution, *args)
         assert out.returncode == code and text in _said(out, where), (args, out)
     graph_client.spin_until(lambda: False, 1.0)    # let a wrongly sent message arrive
     assert not judgments and len(graph_client.models) == n_models   # nothing changed
 
-    done = _pbd("judge", "exec-1", "--wrong", "--correct", f"{block}={other}")
+    done = _pbd("judge", execution, "--wrong", "--correct", f"{block}={other}")
     assert done.returncode == 0, done
-    assert "1 correction sent as correction-exec-1" in _said(done, "stdout"), done.stdout
-    learnt = graph_client.wait_model(lambda m: m.last_demonstration_id == "correction-exec-1")
+    assert f"1 correction sent as correction-{execution}" in _said(done, "stdout"), done.stdout
+    learnt = graph_client.wait_model(lambda m: m.last_demonstration_id == f"correction-{execution}")
     assert learnt.demonstrations == 2
     assert graph_client.spin_until(lambda: judgments, 30)
     assert [(c.block_id, c.place_id) for c in judgments[-1].corrections] == [(block, other)]
     listed = _pbd("demos")
-    line = [row for row in listed.stdout.splitlines() if row.startswith("correction-exec-1")]
+    line = [row for row in listed.stdout.splitlines() if row.startswith(f"correction-{execution}")]
     assert line and "correction" in line[0].split()[1], listed.stdout
-    shown = _pbd("demos", "show", "correction-exec-1")
+    shown = _pbd("demos", "show", f"correction-{execution}")
     # one placement: the right place the instructor named (the robot's is a negative)
     assert f"  {block:4s} on {other}" in shown.stdout, shown.stdout
-    twice = _pbd("judge", "exec-1", "--correct")
-    assert twice.returncode == 1 and "exec-1 was already judged" in _said(twice, "stdout")
+    twice = _pbd("judge", execution, "--correct")
+    assert twice.returncode == 1 and f"{execution} was already judged" in _said(twice, "stdout")

@@ -9,6 +9,8 @@ these demonstrations.
 """
 from __future__ import annotations
 
+import re
+
 import subprocess
 
 from conftest import REPO, demonstration_msg, node_command, task_records
@@ -114,7 +116,7 @@ def test_the_robot_acts_after_ask_features_is_turned_off(spawn, graph_client, tm
     assert list(acting.subset) == list(asking.subset)
     assert [a.features for a in acting.alternatives] == [a.features for a in asking.alternatives]
     report = _execution_of(graph_client, acting)
-    assert report.execution_id == "exec-1"
+    assert re.fullmatch(r"exec-[0-9a-z]{6}-1", report.execution_id), report.execution_id
     withdrawn = _pbd("answer", "question-001", "--yes")
     assert withdrawn.returncode == 1 and "none is open" in withdrawn.stdout, withdrawn.stdout
 
@@ -137,5 +139,6 @@ def test_max_questions_bounds_the_questions_per_demonstration(spawn, graph_clien
     assert after.alternatives and after.open_question_id == ""
     assert after.last_demonstration_id == "q-demo-1"
     report = _execution_of(graph_client, after)
-    assert report.execution_id == "exec-1"        # the model that waited was never executed
+    # the model that waited was never executed
+    assert re.fullmatch(r"exec-[0-9a-z]{6}-1", report.execution_id), report.execution_id
     assert graph_client.spin_until(lambda: questions[-1].question_id == "", 30)

@@ -67,17 +67,17 @@ def test_instructor_answers_truthfully_and_each_demonstration_is_executed_once(
     demonstrations = [line for line in lines if line.startswith("demonstration ")]
     n = len(demonstrations)
     assert n >= 2 and "verdict correct" in demonstrations[-1]
-    executor.wait_for_output(f"execution exec-{n} judged")
+    executor.wait_for_output(f"-{n} judged")
     log = executor.output()
-    executed = re.findall(r"(exec-\d+) \(model (\d+),", log)
-    assert [e for e, _ in executed] == [f"exec-{k}" for k in range(1, n + 1)], log
+    executed = re.findall(r"exec-[0-9a-z]{6}-(\d+) \(model (\d+),", log)
+    assert [int(e) for e, _ in executed] == list(range(1, n + 1)), log
     # A model with an open question is never executed. (The executor keeps only the
     # newest model, so one quickly replaced by the next answer's may never reach it: the
     # models it logs as waiting are some of those the questions held back.)
     waited = re.findall(r"model (\d+) waits for the answer to (question-\d{3})", log)
     assert waited and {qid for _, qid in waited} <= {qid for qid, _, _ in asked}, log
     assert not {rev for rev, _ in waited} & {rev for _, rev in executed}, log
-    assert f"exec-{n + 1}" not in log
+    assert not re.search(rf"exec-[0-9a-z]{{6}}-{n + 1}\b", log)
 
     final = graph_client.wait_model(lambda m: m.converged)
     assert set(final.subset) == set(rule.relevant_features)

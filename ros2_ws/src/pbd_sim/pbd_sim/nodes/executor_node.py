@@ -19,9 +19,30 @@ the report's message, and nothing moves. Goals run one at a time, in order. With
 executor sends itself, so its progress is seen and stopped like any other (``pbd
 execute`` and ``pbd cancel``, the console's Stop).
 
+Execution ids are ``exec-<token>-<n>``: a token of six random characters drawn when the
+process starts (as the world's scene ids, :mod:`pbd_sim.scene_ids`) and the execution's
+number, so a restarted executor never reuses an id. The refresh asks the world as
+``requester="executor"`` with the execution id as its ``request_id``, and each
+``pick_place`` goal names the execution's scene and a request id of its own; every call
+is retried with backoff while the world is away or refuses with ``busy`` (a person's
+demonstration in progress: the executor waits for its finish, up to ``step_timeout``).
+
+With ``session`` set the executor keeps ``executor.json`` in the session's folder
+(:mod:`pbd_tools.sessions`): the models executed, each execution (its model, scene, the
+robot's placements and its verdict) and the one running. A restarted executor does not
+execute a model it executed before, takes verdicts for the executions of the process
+before, and republishes the last report (latched). An execution it was running when it
+was killed is *interrupted*: it never had a report, it is reported on ``status`` (WARN)
+and any verdict for it is refused ("interrupted ... cannot be judged"); its model is
+executed again, from a fresh scene, under a new id, when the model arrives (latched),
+and that execution is judged as usual. So every execution with a report is judged at
+most once, and none is left in between.
+
 It serves ``judge`` (``/pbd/judge``): the instructor's
 verdict for an execution id, accepted once per execution and republished on
-``judgments``; an unknown or already judged id is refused with the reason. A verdict
+``judgments``; an unknown id is refused with the reason. The same verdict again (a
+retry) is accepted ("already judged ...: same verdict") and changes nothing; a different
+verdict for a judged execution is refused. A verdict
 published on ``judgments`` by someone else (``ros2 topic pub``, latched or default QoS)
 is taken the same way, once per execution id; a refusal of one is reported. A wrong
 verdict may carry *corrections*, where misplaced blocks belong (``pbd judge exec-3 --wrong
@@ -50,11 +71,13 @@ use_arm : bool, default True   pick and place with the Panda (False: move blocks
 threshold : float, default 0.5 a place is positive when its score is above this
 step_timeout : float, default 120.0  bound (s) on each wait for the world
 auto_execute : bool, default True  execute every new model (False: only on request)
+session : str, default ""      keep executor.json in this session's folder ("": memory only)
 
 """
 from __future__ import annotations
 
 import collections
+import json
 import queue
 import sys
 import threading
@@ -75,14 +98,18 @@ from pbd_msgs.srv import Judge, ResetScene
 from pbd_tools import graph
 from pbd_tools.action_client import ActionClient
 from pbd_tools.health import ERROR, Health, OK, WARN
+from pbd_tools.message_data import message_to_ordereddict, set_message_fields
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, ProtocolError, run_goal
 from pbd_tools.qos import profile, subscribe_latched
+from pbd_tools.sessions import state_file, StateFile
 from pbd_tools.spin import spin_node
 
 from .scene_msgs import scene_from_msg
 from ..execution import plan_execution
-from ..matching_task import ATTRIBUTES, correction_id, correction_record, FEATURE_NAMES
+from ..matching_task import (ATTRIBUTES, correction_id, correction_record, FEATURE_NAMES,
+                             Scene)
+from ..scene_ids import run_token
 
 PARAMETERS = (
     Param("seed", 1000, "refreshed scene k is sampled from seed + k", read_only=True,
@@ -94,8 +121,29 @@ PARAMETERS = (
           check=lambda t: None if t > 0 else "step_timeout must be positive"),
     Param("auto_execute", True, "execute every new model as it arrives (false: only on "
           "request)", read_only=True),
+    Param("session", "", "teaching session whose executor.json keeps the executions "
+          "('': memory only)", read_only=True),
 )
 DONE = "done"   # the feedback phase of a finished block
+
+
+def model_key(model: TaskModel) -> str:
+    """
+    Return what tells two models apart for execution, as a string (kept in executor.json).
+
+    The strategy, last demonstration, subset and alternatives: a restarted learner
+    republishing a model it published before gives the same key, and it is not executed
+    again.
+    """
+    return json.dumps([model.strategy, model.last_demonstration_id, list(model.subset),
+                       [list(a.features) for a in model.alternatives]])
+
+
+class Interrupted:
+    """An execution that a restart of the executor cut off: never judged (see the module)."""
+
+    def __init__(self, revision: int):
+        self.revision = revision
 
 
 def tree_score(model: TaskModel):
@@ -129,12 +177,18 @@ class ExecutorNode(Node):
         self.create_subscription(TaskModel, graph.MODEL.name, self._on_model, profile(graph.MODEL),
                                  callback_group=group)
         self.lock = threading.Lock()
-        self.executions: dict[str, Judgment | None] = {}   # execution id -> verdict
+        # execution id -> its verdict (None: not judged yet; Interrupted: never judged)
+        self.executions: dict[str, Judgment | Interrupted | None] = {}
         self.executed_in: dict[str, tuple] = {}   # execution id -> (scene, block -> robot's place)
-        self.executed: set[tuple] = set()
+        self.executed: set[str] = set()           # model_key of every model queued or done
         self.models: dict[int, TaskModel] = {}   # revision -> the newest model with it
         self.newest: TaskModel | None = None
+        self.token = run_token()   # execution ids exec-<token>-<n>: unique across restarts
         self.count = 0
+        self.state = StateFile(state_file(self.p["session"], "executor.json"))
+        self.saved = {"finished": [], "executions": {}, "running": None, "count": 0,
+                      "last_report": None}
+        self._restore()
         self.goals = threading.Lock()
         self.running = None                  # the goal executing now
         self.waiting: collections.deque = collections.deque()
@@ -159,12 +213,77 @@ class ExecutorNode(Node):
                                    f"{model.open_question_id}")
             return
         # A restarted learner republishes the same model: execute each model once.
-        key = (model.strategy, model.last_demonstration_id, tuple(model.subset),
-               tuple(tuple(a.features) for a in model.alternatives))
-        if not model.tree or key in self.executed:
-            return
-        self.executed.add(key)
+        key = model_key(model)
+        with self.lock:
+            if not model.tree:
+                return
+            if key in self.executed:
+                self.get_logger().info(f"model {model.revision} was executed before: not "
+                                       f"executed again")
+                return
+            self.executed.add(key)
         self.todo.put(model)
+
+    # ------------------------------------------------------------ durable state
+    def _restore(self) -> None:
+        """
+        Take up the executions of the process before (with ``session``; see the module).
+
+        The models it executed are not executed again; an execution it was running is
+        interrupted (never judged), and its model is executed again when it arrives; its
+        last report is published again (latched).
+        """
+        saved = self.state.load()
+        if not saved:
+            return
+        self.saved.update(saved)
+        self.count = int(self.saved["count"])
+        self.executed.update(self.saved["finished"])
+        for execution_id, entry in self.saved["executions"].items():
+            verdict = entry.get("verdict")
+            self.executions[execution_id] = (
+                Interrupted(entry["revision"]) if entry.get("interrupted") else
+                None if verdict is None else
+                set_message_fields(Judgment(), verdict))
+            if entry.get("scene"):
+                self.executed_in[execution_id] = (Scene.from_dict(entry["scene"]),
+                                                  entry["robot"])
+        running, self.saved["running"] = self.saved["running"], None
+        if running:
+            execution_id = running["execution_id"]
+            self.executions[execution_id] = Interrupted(running["revision"])
+            self.saved["executions"][execution_id] = {"revision": running["revision"],
+                                                      "interrupted": True}
+            self.health.report(WARN, execution_id,
+                               f"{execution_id} (model {running['revision']}) was interrupted "
+                               f"by a restart of the executor: it is never judged, and the "
+                               f"model is executed again")
+        self.state.save(self.saved)
+        if self.saved["last_report"]:
+            self.report_pub.publish(set_message_fields(ExecutionReport(),
+                                                       self.saved["last_report"]))
+        self.get_logger().info(f"restored {count(len(self.executions), 'execution')} and "
+                               f"{count(len(self.executed), 'executed model')} from "
+                               f"{self.state.path}")
+
+    def _save_running(self, execution_id: str, model: TaskModel) -> None:
+        with self.lock:
+            self.saved["count"] = self.count
+            self.saved["running"] = {"execution_id": execution_id, "revision": model.revision}
+            self.state.save(self.saved)
+
+    def _save_finished(self, model: TaskModel, report: ExecutionReport, scene, robot) -> None:
+        """Record a finished execution (before its report is published: see the module)."""
+        with self.lock:
+            self.executions[report.execution_id] = None
+            self.executed_in[report.execution_id] = (scene, robot)
+            self.saved["finished"] = sorted(set(self.saved["finished"]) | {model_key(model)})
+            self.saved["executions"][report.execution_id] = {
+                "revision": model.revision, "scene": scene.to_dict(), "robot": robot,
+                "verdict": None}
+            self.saved["running"] = None
+            self.saved["last_report"] = json.loads(json.dumps(message_to_ordereddict(report)))
+            self.state.save(self.saved)
 
     def _work(self) -> None:
         """Execute the queued new models one by one, each as a goal sent to ourselves."""
@@ -243,12 +362,13 @@ class ExecutorNode(Node):
         finally:
             self._next()
 
-    def _place(self, d, feedback) -> tuple[bool, str, object]:
+    def _place(self, d, execution_id: str, scene_id: str, feedback) -> tuple[bool, str, object]:
         """Carry one block with the world's pick_place: (moved, error, final pose)."""
         status, result = run_goal(
             self.pick_place, graph.PICK_PLACE.path,
             PickPlace.Goal(block_id=d.block_id, place_id=d.place_id,
-                           placed_by=Placement.PLACED_BY_ROBOT, use_arm=self.p["use_arm"]),
+                           placed_by=Placement.PLACED_BY_ROBOT, use_arm=self.p["use_arm"],
+                           request_id=f"{execution_id}-{d.block_id}", scene_id=scene_id),
             f"place {d.block_id}", self.p["step_timeout"],
             feedback=lambda f: feedback(f.phase))
         if status not in (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_ABORTED):
@@ -259,11 +379,26 @@ class ExecutorNode(Node):
 
     def _execute(self, model: TaskModel, goal_handle) -> tuple[ExecutionReport, bool]:
         """Execute ``model`` for ``goal_handle`` and publish the report: (report, canceled)."""
-        timeout = self.p["step_timeout"]
         self.count += 1
-        execution_id = f"exec-{self.count}"
+        execution_id = f"exec-{self.token}-{self.count}"
         seed = self.p["seed"] + self.count
-        reset = call(self.reset, ResetScene.Request(seed=seed), "refresh the scene", timeout)
+        self._save_running(execution_id, model)
+        try:
+            return self._execute_as(execution_id, seed, model, goal_handle)
+        except (ProtocolError, ValueError):
+            with self.lock:   # failed, reported as such: not an interruption
+                self.saved["running"] = None
+                self.state.save(self.saved)
+            raise
+
+    def _execute_as(self, execution_id: str, seed: int, model: TaskModel, goal_handle
+                    ) -> tuple[ExecutionReport, bool]:
+        timeout = self.p["step_timeout"]
+        # Retried while the world is away or busy (a demonstration in progress): the
+        # world answers a repeated request id once.
+        reset = call(self.reset, ResetScene.Request(seed=seed, requester="executor",
+                                                    request_id=execution_id),
+                     "refresh the scene", timeout)
         if not reset.success:
             raise ProtocolError(f"refresh refused: {reset.message}")
         scene = scene_from_msg(reset.scene)
@@ -286,7 +421,7 @@ class ExecutorNode(Node):
             pose = poses[d.block_id]
             if d.place_id is not None:
                 done.moved, done.error, pose = self._place(
-                    d, lambda phase: goal_handle.publish_feedback(
+                    d, execution_id, scene.scene_id, lambda phase: goal_handle.publish_feedback(
                         ExecuteModel.Feedback(**step, phase=phase)))
             placements.append(done)
             goal_handle.publish_feedback(ExecuteModel.Feedback(
@@ -305,10 +440,8 @@ class ExecutorNode(Node):
                      + (f"; failures: {'; '.join(failed)}" if failed else "")
                      + "".join(f"; {d.reason}" for d in plan
                                if d.place_id is None and d.block_id in handled)))
-        with self.lock:
-            self.executions[execution_id] = None
-            self.executed_in[execution_id] = (scene, {p.block_id: (p.place_id if p.moved else None)
-                                                      for p in placements})
+        self._save_finished(model, report, scene,
+                            {p.block_id: (p.place_id if p.moved else None) for p in placements})
         self.report_pub.publish(report)
         self.get_logger().info(f"{execution_id} (model {model.revision}, scene {scene.scene_id}): "
                                f"{report.message}")
@@ -317,6 +450,14 @@ class ExecutorNode(Node):
     # ---------------------------------------------------------------- judgment
     def _judge(self, request, response):
         with self.lock:
+            judged = self.executions.get(request.execution_id)
+            if isinstance(judged, Judgment) and _same_verdict(judged, request):
+                # a retry (the instructor's, after a lost answer or its restart)
+                response.accepted = True
+                response.message = (f"execution {request.execution_id} was already judged "
+                                    f"{'correct' if judged.correct else 'wrong'}: same verdict, "
+                                    f"nothing changed")
+                return response
             refusal = self._refusal(request)
             if refusal:
                 response.accepted, response.message = False, refusal
@@ -326,6 +467,10 @@ class ExecutorNode(Node):
                                comment=request.comment, corrections=list(request.corrections))
             correction = self._correction(request)
             self.executions[request.execution_id] = verdict
+            entry = self.saved["executions"].get(request.execution_id)
+            if entry is not None:
+                entry["verdict"] = json.loads(json.dumps(message_to_ordereddict(verdict)))
+                self.state.save(self.saved)
         self.judgment_pub.publish(verdict)
         if correction is not None:
             self.correction_pub.publish(correction)
@@ -359,8 +504,14 @@ class ExecutorNode(Node):
         if request.execution_id not in self.executions:
             known = ", ".join(self.executions) or "none yet"
             return f"unknown execution id {request.execution_id!r} (known: {known})"
-        if self.executions[request.execution_id] is not None:
-            return f"execution {request.execution_id} was already judged"
+        judged = self.executions[request.execution_id]
+        if isinstance(judged, Interrupted):
+            return (f"execution {request.execution_id} was interrupted by a restart of the "
+                    f"executor and cannot be judged (model {judged.revision} is executed again "
+                    f"under a new id)")
+        if judged is not None:
+            return (f"execution {request.execution_id} was already judged "
+                    f"{'correct' if judged.correct else 'wrong'} (a different verdict is refused)")
         if request.corrections and request.correct:
             return "corrections come with a wrong verdict (the robot was right, you said)"
         blocks = [c.block_id for c in request.corrections]
@@ -393,10 +544,18 @@ class ExecutorNode(Node):
                                              record["instances"], record["labels"])])
 
     def close(self) -> None:
+        """Stop the worker and the action servers and clients."""
         self.todo.put(None)   # ends the worker thread
         self.server.destroy()
         self.own_goals.destroy()
         self.pick_place.destroy()
+
+
+def _same_verdict(judged: Judgment, request) -> bool:
+    """Tell whether ``request`` repeats the verdict ``judged`` (correct, same corrections)."""
+    return (judged.correct == request.correct
+            and [(c.block_id, c.place_id) for c in judged.corrections]
+            == [(c.block_id, c.place_id) for c in request.corrections])
 
 
 def main(args=None) -> int:
