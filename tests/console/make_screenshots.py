@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -116,7 +117,8 @@ def main() -> int:
                 shoot("console-question.png")
                 page.click("#answer-mistake")
             shown = page.execution_to_judge()
-            page.wait(lambda: f"proposal-{n:03d}" in page.text("#proposal"), "the proposal")
+            page.wait(lambda: re.search(rf"proposal-[0-9a-z]{{6}}-{n:03d}",
+                                        page.text("#proposal")), "the proposal")
             right_places = demonstrate(shown["scene"], PAPER_TASK)
             misplaced = [b for b in right_places if shown["placements"][b] != right_places[b]]
             if n == 1 and misplaced:

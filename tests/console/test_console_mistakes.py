@@ -12,7 +12,7 @@ right placement (two demonstrations are little evidence). Replaying the run with
 library (:class:`pbd_learner.session.LearningSession` with strategy ``robust``, the
 demonstrations from :func:`pbd_sim.matching_task.demonstration_record`, the proposer's
 scenes from :func:`pbd_sim.active_teaching.propose_scene` with its seed 2000) gives, for
-the console's seed 6: scenes scene-seed6, proposal-001, proposal-002; without a mistake
+the console's seed 6: scenes scene-seed6, proposal-<token>-001, proposal-<token>-002; without a mistake
 the robot is right after the third demonstration. With b0 of proposal-002 on the first
 other place (p0 instead of p2) the robot asks exactly one question, about that
 placement (confidence 1.00), and after "mistake" it executes correctly with the true
@@ -31,6 +31,7 @@ so it also runs alone.
 """
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -73,7 +74,9 @@ def judge_by_the_rule(page, n: int) -> bool:
     from pbd_sim.matching_task import PAPER_TASK, judge
 
     shown = page.execution_to_judge()
-    page.wait(lambda: f"proposal-{n:03d} (next scene)" in page.text("#proposal"),
+    # proposal-<the proposer's token>-<n>
+    page.wait(lambda: re.search(rf"proposal-[0-9a-z]{{6}}-{n:03d} \(next scene\)",
+                                page.text("#proposal")),
               f"the proposal after {n} demonstrations")
     right = all(ok for _, ok, _ in judge(shown["scene"], PAPER_TASK, shown["placements"]))
     page.click("#judge-correct" if right else "#judge-wrong")

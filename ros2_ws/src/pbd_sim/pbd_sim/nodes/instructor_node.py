@@ -28,6 +28,23 @@ belongs (``Judge.corrections``); the executor sends that to the learner as a par
 demonstration, and the instructor judges the robot's next execution, instead of
 demonstrating a whole new scene, until the robot is right.
 
+Resuming: every call to another node is retried with backoff while it restarts
+(:mod:`pbd_tools.protocol`), as ``requester="instructor"`` and with a request id that
+names the step (``instructor-<token>-<n>-place-b2``), so a repeated step is carried out
+once. With ``session`` set the instructor keeps its progress in ``instructor.json`` of
+the session's folder (:mod:`pbd_tools.sessions`), saved after every step: the
+demonstrations given, the position in its scene sequence, its mistakes (and their
+generator), the demonstration in progress (scene, placements done), what it waits for
+(the execution after a demonstration or a correction, and the verdict it decided on) and
+the executions it judged. A restarted instructor with the same session continues where it
+stopped: it finishes the demonstration in progress (the world kept the scene and its
+placements), never gives a finished one again, gives a decided verdict again (the
+executor accepts the same verdict twice without change) and never judges another
+execution of the same model: it matches executions by model revision (unique) and
+execution id. A session whose teaching ended ends again at once with the same exit code.
+Scene ids carry a token of the teaching (six random characters, kept in the session):
+``task1-random-s1-k3x9f2-001``.
+
 Parameters
 ----------
 task : str, default "task1"          the hidden rule (see pbd_sim.matching_task.TASKS)
@@ -48,6 +65,8 @@ stop_when : str, default "converged" "correct": stop at the first correct execut
                                      II.C); "converged": also wait for training and testing
                                      accuracy both at 100% (Fig. 2)
 step_timeout : float, default 120.0  bound (s) on each wait for another node
+session : str, default ""            keep instructor.json in this session's folder ("": memory
+                                     only)
 
 """
 from __future__ import annotations
@@ -71,13 +90,15 @@ from pbd_tools.health import ERROR, Health
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, Latest, ProtocolError
 from pbd_tools.qos import profile
+from pbd_tools.sessions import state_file, StateFile
 from pbd_tools.spin import spin_node
 
-from .proposer_node import proposal_id
+from .proposer_node import proposal_count
 from .scene_msgs import scene_from_msg, scene_to_msg
 from ..errors import PlacementErrors
 from ..instructors import DeliberateInstructor, RandomInstructor
-from ..matching_task import correction_id, demonstrate, judge, TASKS
+from ..matching_task import correction_id, demonstrate, judge, Scene, TASKS
+from ..scene_ids import run_token
 
 INSTRUCTORS = {"random": RandomInstructor, "deliberate": DeliberateInstructor}
 
@@ -103,6 +124,8 @@ PARAMETERS = (
           read_only=True, check=lambda t: None if t > 0 else "step_timeout must be positive"),
     Param("stop_when", "converged", "'correct' (first correct execution) or 'converged' (and "
           "both accuracies at 100%)", read_only=True, choices=("correct", "converged")),
+    Param("session", "", "teaching session whose instructor.json keeps the progress "
+          "('': memory only)", read_only=True),
 )
 
 
@@ -145,6 +168,9 @@ class InstructorNode(Node):
                                      callback_group=group)
         self.exit_code: int | None = None
         self.health = Health(self)
+        self.source = p["instructor"]
+        self.state = StateFile(state_file(p["session"], "instructor.json"))
+        self._restore()
 
     def _on_scene(self, msg: SceneMsg) -> None:
         with self._scene_cond:
@@ -158,62 +184,126 @@ class InstructorNode(Node):
                 raise ProtocolError(f"scene {scene_id} was never published")
             return self.known_scenes[scene_id]
 
+    # ---------------------------------------------------------------- progress
+    def _restore(self) -> None:
+        """
+        Take up the progress saved by the process before (``session``), or start afresh.
+
+        The scene generator is brought to the same position by drawing the scenes drawn
+        before again; the mistakes' generator and the mistakes made are restored as saved.
+        """
+        saved = self.state.load()
+        self.progress = {"token": run_token(), "own_scenes": 0, "demonstrations": 0,
+                         "corrections": 0, "answered": 0, "current": None, "pending": None,
+                         "last_demonstrations": None, "judged": {}, "finished": None,
+                         "errors": None}
+        if not saved:
+            return
+        self.progress.update(saved)
+        for _ in range(self.progress["own_scenes"]):
+            self.scenes.next_scene()
+        if self.progress["errors"]:
+            self.errors.rng.bit_generator.state = self.progress["errors"]["rng"]
+            self.errors.wrong = {tuple(w) for w in self.progress["errors"]["wrong"]}
+        self.answered = self.progress["answered"]
+        current = self.progress["current"]
+        print(f"resuming: {count(self.progress['demonstrations'], 'demonstration')} given, "
+              f"{count(len(self.progress['judged']), 'execution')} judged"
+              + (f", demonstration {current['n']} in progress" if current else "")
+              + (f", waiting for the execution after {self.progress['pending']['label']}"
+                 if self.progress["pending"] else ""), flush=True)
+
+    def _save(self) -> None:
+        self.progress["errors"] = {"rng": self.errors.rng.bit_generator.state,
+                                   "wrong": sorted(self.errors.wrong)}
+        self.progress["answered"] = self.answered
+        self.state.save(self.progress)
+
+    def _request_id(self, n: int, step: str) -> str:
+        """Return the request id of one step of demonstration ``n`` (the same after a restart)."""
+        return f"instructor-{self.progress['token']}-{n}-{step}"
+
     # ---------------------------------------------------------------- teaching
-    def next_scene(self, n: int, last_model):
+    def next_scene(self, n: int):
         """
         Return the scene to demonstrate next and who chose it.
 
         Following proposals, every scene after the first is the one the robot proposed
-        after the last model (the proposer names it after the model's demonstration count).
-        Scene ids name task, source, seed and count, so demonstration ids stay unique
-        across teaching sessions that share a learner database.
+        after the last model (for its demonstration count, :func:`proposal_count`).
+        Scene ids name task, source, seed, this teaching's token and the count
+        (``task1-random-s1-k3x9f2-001``), so demonstration ids stay unique across teaching
+        sessions that share a learner database, and a resumed session goes on counting.
         """
-        if self.p["follow_proposals"] and last_model is not None:
-            wanted = proposal_id(last_model.demonstrations)
-            msg = self.proposal.wait_for(lambda s: s.scene_id == wanted,
-                                         f"the robot's proposal {wanted}",
+        last = self.progress["last_demonstrations"]
+        if self.p["follow_proposals"] and last is not None:
+            msg = self.proposal.wait_for(lambda s: proposal_count(s.scene_id) == last,
+                                         f"the robot's proposal after {last} demonstrations",
                                          self.p["step_timeout"])
             scene, source = scene_from_msg(msg), "proposed"
         else:
             scene, source = self.scenes.next_scene(), self.p["instructor"]
-        scene_id = f"{self.rule.name}-{source}-s{self.p['seed']}-{n:03d}"
+            self.progress["own_scenes"] += 1
+        scene_id = f"{self.rule.name}-{source}-s{self.p['seed']}-{self.progress['token']}-{n:03d}"
         return dataclasses.replace(scene, scene_id=scene_id), source
 
-    def demonstrate(self, n: int, last_model) -> str:
+    def demonstrate(self, n: int) -> str:
         """
         Demonstrate one scene (with this instructor's mistakes, if it makes any).
 
-        Return the demonstration id.
+        Return the demonstration id. Each step is saved as it is done: a restarted
+        instructor carries on with the next one (the world keeps the scene and its
+        placements), and repeats at most the step it was in, under the same request id.
         """
         timeout = self.p["step_timeout"]
-        scene, source = self.next_scene(n, last_model)
+        current = self.progress["current"]
+        if current is None or current["n"] != n:
+            scene, source = self.next_scene(n)
+            right = demonstrate(scene, self.rule)
+            moves = self.errors.apply(scene, right, n - 1)
+            current = {"n": n, "scene": scene.to_dict(), "source": source, "moves": moves,
+                       "reset": False, "placed": []}
+            self.progress["current"] = current
+            self._save()
+            for block_id in sorted(b for b in moves if moves[b] != right[b]):
+                print(f"demonstration {n}: {block_id} put on {moves[block_id]} by mistake (it "
+                      f"belongs on {right[block_id]})", flush=True)
+        scene, source = Scene.from_dict(current["scene"]), current["source"]
+        moves = current["moves"]
         self.source = source
-        answer = call(self.reset,
-                      ResetScene.Request(use_given_scene=True, scene=scene_to_msg(scene)),
-                      "reset the scene", timeout)
-        if not answer.success:
-            raise ProtocolError(f"reset refused: {answer.message}")
-        right = demonstrate(scene, self.rule)
-        moves = self.errors.apply(scene, right, n - 1)
-        for block_id in sorted(b for b in moves if moves[b] != right[b]):
-            print(f"demonstration {n}: {block_id} put on {moves[block_id]} by mistake (it "
-                  f"belongs on {right[block_id]})", flush=True)
+        if not current["reset"]:
+            answer = call(self.reset, ResetScene.Request(
+                use_given_scene=True, scene=scene_to_msg(scene), requester="instructor",
+                request_id=self._request_id(n, "reset")), "reset the scene", timeout)
+            if not answer.success:
+                raise ProtocolError(f"reset refused: {answer.message}")
+            current["reset"] = True
+            self._save()
         for block_id, place_id in moves.items():
+            if block_id in current["placed"]:
+                continue
             done = call(self.place, PlaceBlock.Request(
                 block_id=block_id, place_id=place_id, placed_by=Placement.PLACED_BY_INSTRUCTOR,
-                use_arm=self.p["use_arm"]), f"place {block_id}", timeout)
+                use_arm=self.p["use_arm"], requester="instructor", scene_id=scene.scene_id,
+                request_id=self._request_id(n, f"place-{block_id}")), f"place {block_id}", timeout)
             if not done.success:
                 raise ProtocolError(f"placing {block_id} on {place_id} failed: {done.message}")
+            current["placed"].append(block_id)
+            self._save()
         # The observer may still be reading the last placement events: a refusal for
-        # unplaced blocks is retried a bounded number of times.
-        for _ in range(50):
-            finished = call(self.finish, FinishDemonstration.Request(instructor=source),
-                            "finish the demonstration", timeout)
+        # unplaced blocks is retried a bounded number of times (each a request of its own).
+        for attempt in range(50):
+            finished = call(self.finish, FinishDemonstration.Request(
+                instructor=source, request_id=self._request_id(n, f"finish-{attempt}")),
+                "finish the demonstration", timeout)
             if finished.success or "not placed" not in finished.message:
                 break
             time.sleep(0.1)
         if not finished.success:
             raise ProtocolError(f"finish refused: {finished.message}")
+        self.progress.update(demonstrations=n, current=None, pending={
+            "demonstration_id": finished.demonstration_id, "label": f"demonstration {n}",
+            "source": source, "verdict": None})
+        self._save()
         return finished.demonstration_id
 
     def final_model(self, demo_id: str):
@@ -260,70 +350,122 @@ class InstructorNode(Node):
         reply = call(self.answer, AnswerQuestion.Request(question_id=question_id, answer=answer),
                      f"answer {question_id}", timeout)
         self.answered += reply.accepted
+        self._save()
         print(f"{question_id}: {question.text} {answer}"
               + ("" if reply.accepted else f" [answer refused: {reply.message}]"), flush=True)
 
-    def judge_execution(self, model, label: str):
+    def verdict(self, model) -> dict:
         """
-        Judge the robot's execution of ``model`` block by block.
+        Judge the robot's execution of ``model`` block by block; return the verdict to give.
 
-        With ``corrections``, say where the wrongly placed blocks belong. Returns (correct, the
-        correction's demonstration id or None).
+        The execution is the newest report for the model's revision not judged yet (model
+        revisions are unique, execution ids too). With ``corrections``, the verdict says
+        where the wrongly placed blocks belong. The verdict is saved before it is given.
         """
-        timeout = self.p["step_timeout"]
-        report = self.execution.wait_for(lambda r: r.model_revision == model.revision,
-                                         f"execution of model {model.revision}", timeout)
+        judged = self.progress["judged"]
+        report = self.execution.wait_for(
+            lambda r: r.model_revision == model.revision and r.execution_id not in judged,
+            f"execution of model {model.revision}", self.p["step_timeout"])
         scene = self._scene(report.scene_id)
         final = {pl.block_id: (pl.place_id if pl.moved else None) for pl in report.placements}
         verdicts = judge(scene, self.rule, final)
         wrong = [reason for _, ok, reason in verdicts if not ok]
-        correct = not wrong
         right = demonstrate(scene, self.rule)
-        fixes = ([Correction(block_id=b, place_id=right[b]) for b, ok, _ in verdicts if not ok]
-                 if self.p["corrections"] and not correct else [])
-        comment = "all blocks on matching places" if correct else "; ".join(wrong)
-        answer = call(self.judge, Judge.Request(execution_id=report.execution_id,
-                                                correct=correct, comment=comment,
-                                                corrections=fixes),
-                      "judge the execution", timeout)
+        fixes = ([[b, right[b]] for b, ok, _ in verdicts if not ok]
+                 if self.p["corrections"] and wrong else [])
         test = f"{model.test_accuracy:.2f}" if model.has_test_accuracy else "-"
-        shown = " (proposed scene)" if self.source == "proposed" else ""
-        print(f"{label}{shown}: subset [{', '.join(model.subset)}] "
-              f"train {model.train_accuracy:.2f} test {test} "
-              f"verdict {'correct' if correct else 'wrong'} "
-              f"({len(verdicts) - len(wrong)}/{len(verdicts)} blocks right)"
+        verdict = {
+            "execution_id": report.execution_id, "revision": model.revision,
+            "correct": not wrong, "comment": "; ".join(wrong) or "all blocks on matching places",
+            "corrections": fixes, "blocks": len(verdicts), "right": len(verdicts) - len(wrong),
+            "model": {"subset": list(model.subset), "train": f"{model.train_accuracy:.2f}",
+                      "test": test, "converged": bool(model.converged),
+                      "strategy": model.strategy, "demonstrations": model.demonstrations}}
+        self.progress["pending"]["verdict"] = verdict
+        self._save()
+        return verdict
+
+    def give_verdict(self, verdict: dict, label: str):
+        """
+        Give ``verdict`` through the judgment service and print it; return (correct, correction).
+
+        The correction is the correction's demonstration id, or None. Given again after a
+        restart, the executor accepts the same verdict once more without change.
+        """
+        fixes = [Correction(block_id=b, place_id=q) for b, q in verdict["corrections"]]
+        answer = call(self.judge, Judge.Request(
+            execution_id=verdict["execution_id"], correct=verdict["correct"],
+            comment=verdict["comment"], corrections=fixes), "judge the execution",
+            self.p["step_timeout"])
+        model = verdict["model"]
+        shown = " (proposed scene)" if self.progress["pending"]["source"] == "proposed" else ""
+        print(f"{label}{shown}: subset [{', '.join(model['subset'])}] "
+              f"train {model['train']} test {model['test']} "
+              f"verdict {'correct' if verdict['correct'] else 'wrong'} "
+              f"({verdict['right']}/{verdict['blocks']} blocks right)"
               + (f", {len(fixes)} corrected" if fixes and answer.accepted else "")
               + ("" if answer.accepted else f" [judgment refused: {answer.message}]"),
               flush=True)
-        return correct, (correction_id(report.execution_id) if fixes and answer.accepted else None)
+        correction = (correction_id(verdict["execution_id"]) if fixes and answer.accepted
+                      else None)
+        self.progress["judged"][verdict["execution_id"]] = {
+            "revision": verdict["revision"], "correct": verdict["correct"],
+            "accepted": answer.accepted, "label": label}
+        return verdict["correct"], correction
 
     def teach(self) -> int:
+        """
+        Teach until the robot learned the task (0) or ``max_demonstrations`` (1).
+
+        A resumed session goes on from its saved progress; one that ended ends again at once.
+        """
         log = self.get_logger()
         log.info(f"teaching {self.rule.name} ({self.p['instructor']} instructor, seed "
                  f"{self.p['seed']}); true features: {', '.join(self.rule.relevant_features)}")
-        model, corrections = None, 0
-        for n in range(1, self.p["max_demonstrations"] + 1):
-            model = self.final_model(self.demonstrate(n, model))
-            correct, correction = self.judge_execution(model, f"demonstration {n}")
+        progress, limit = self.progress, self.p["max_demonstrations"]
+        if progress["finished"] is not None:
+            print(f"summary: this session's teaching ended already (exit "
+                  f"{progress['finished']})", flush=True)
+            return progress["finished"]
+        while progress["pending"] is not None or progress["demonstrations"] < limit:
+            if progress["pending"] is None:
+                self.demonstrate(progress["demonstrations"] + 1)
+            pending = progress["pending"]
+            verdict = pending["verdict"] or self.verdict(
+                self.final_model(pending["demonstration_id"]))
+            correct, correction = self.give_verdict(verdict, pending["label"])
+            model = verdict["model"]
+            progress["last_demonstrations"] = model["demonstrations"]
+            progress["last_subset"] = model["subset"]
             # a corrected execution is learnt from, and the robot tries again
-            while correction is not None and corrections < self.p["max_demonstrations"]:
-                corrections += 1
-                model = self.final_model(correction)
-                correct, correction = self.judge_execution(model, f"correction {corrections}")
-            if correct and (model.converged or self.p["stop_when"] == "correct"):
-                exact = set(model.subset) == set(self.rule.relevant_features)
+            if correction is not None and progress["corrections"] < limit:
+                progress["corrections"] += 1
+                progress["pending"] = {"demonstration_id": correction, "verdict": None,
+                                       "label": f"correction {progress['corrections']}",
+                                       "source": pending["source"]}
+                self._save()
+                continue
+            progress["pending"] = None
+            if correct and (model["converged"] or self.p["stop_when"] == "correct"):
+                exact = set(model["subset"]) == set(self.rule.relevant_features)
                 extra = "".join(f" and {count(k, what)}" for k, what in
-                                ((corrections, "correction"), (self.answered, "answer")) if k)
-                print(f"summary: learned {self.rule.name} after {n} demonstrations{extra} with "
-                      f"strategy {model.strategy}; subset [{', '.join(model.subset)}] "
+                                ((progress["corrections"], "correction"),
+                                 (self.answered, "answer")) if k)
+                print(f"summary: learned {self.rule.name} after "
+                      f"{progress['demonstrations']} demonstrations{extra} with "
+                      f"strategy {model['strategy']}; subset [{', '.join(model['subset'])}] "
                       f"{'is' if exact else 'is not'} the true feature set "
                       f"[{', '.join(self.rule.relevant_features)}]"
                       + (f"; {count(len(self.errors.wrong), 'placement')} demonstrated "
                          f"wrong on purpose" if self.errors.wrong else ""), flush=True)
+                progress["finished"] = 0
+                self._save()
                 return 0
-        print(f"summary: {self.rule.name} not learned within {self.p['max_demonstrations']} "
-              f"demonstrations; last subset [{', '.join(model.subset) if model else ''}]",
-              flush=True)
+            self._save()
+        print(f"summary: {self.rule.name} not learned within {limit} demonstrations; last "
+              f"subset [{', '.join((progress.get('last_subset') or []))}]", flush=True)
+        progress["finished"] = 1
+        self._save()
         return 1
 
 

@@ -5,8 +5,11 @@ After every new model it samples a pool of scenes the world can produce, and pro
 one whose demonstration is expected to leave the fewest of the still-consistent subsets
 (the model's subset and its ``alternatives``) alive -- the split that tells the candidates
 apart best (:func:`pbd_sim.active_teaching.propose_scene`). The proposal is latched on
-``proposal`` with the scene id ``proposal-<n>`` (n: the model's demonstration count, three
-digits), so the scripted instructor knows which proposal answers which model; it follows it
+``proposal`` with the scene id ``proposal-<token>-<n>`` (token: six random characters
+drawn when the process starts, as in the world's scene ids, so a restarted proposer never
+reuses an id for another scene; n: the model's demonstration count, three digits), so the
+scripted instructor knows which proposal answers which model (:func:`proposal_count`);
+it follows it
 with ``follow_proposals:=true``, a person sees it with ``pbd echo /pbd/proposal --once`` or in
 the teaching console. With a single candidate the
 proposal is simply the pool's first scene. A model with an open feature question
@@ -25,6 +28,7 @@ seed : int, default 2000      seeds the pools
 """
 from __future__ import annotations
 
+import re
 import sys
 
 import numpy as np
@@ -43,6 +47,7 @@ from pbd_tools.spin import spin_node
 from .scene_msgs import scene_to_msg
 from ..active_teaching import propose_scene
 from ..matching_task import sample_scene, TASKS
+from ..scene_ids import run_token
 
 PARAMETERS = (
     Param("task", "task1", "rule of the scene generator", read_only=True, choices=tuple(TASKS)),
@@ -51,9 +56,18 @@ PARAMETERS = (
 )
 
 
-def proposal_id(demonstrations: int) -> str:
-    """Return the id of the scene proposed after the model of ``demonstrations`` demonstrations."""
-    return f"proposal-{demonstrations:03d}"
+_PROPOSAL = re.compile(r"^proposal-[0-9a-z]{6}-(\d+)$")
+
+
+def proposal_id(token: str, demonstrations: int) -> str:
+    """Return the id of a proposal after the model of ``demonstrations`` demonstrations."""
+    return f"proposal-{token}-{demonstrations:03d}"
+
+
+def proposal_count(scene_id: str) -> int | None:
+    """Return the demonstration count a proposal id answers (None: not a proposal's id)."""
+    match = _PROPOSAL.match(scene_id)
+    return int(match.group(1)) if match else None
 
 
 class ProposerNode(Node):
@@ -64,6 +78,7 @@ class ProposerNode(Node):
         self.rule = TASKS[p["task"]]
         self.pool = p["pool"]
         self.rng = np.random.default_rng(p["seed"])
+        self.token = run_token()
         self.data: Dataset | None = None
         self.seen: set[str] = set()
         self.proposed_for: set[str] = set()
@@ -103,7 +118,7 @@ class ProposerNode(Node):
             return
         self.proposed_for.add(demo_id)
         candidates = [tuple(model.subset)] + [tuple(a.features) for a in model.alternatives]
-        scene_id = proposal_id(model.demonstrations)
+        scene_id = proposal_id(self.token, model.demonstrations)
         pool = [sample_scene(self.rule, self.rng, scene_id=scene_id) for _ in range(self.pool)]
         index, survivors = propose_scene(self.data, candidates, pool)
         msg = scene_to_msg(pool[index])

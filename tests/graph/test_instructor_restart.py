@@ -1,0 +1,79 @@
+"""The scripted instructor SIGKILLed mid-teaching and restarted with its session.
+
+World, observer, learner, proposer, executor and the instructor (following the robot's
+proposals), every node its own process over DDS. The instructor is killed as soon as it
+has judged its first execution (it is then judging, demonstrating or waiting), and
+started again with the same ``session``: it takes up its saved progress, and the
+teaching finishes and learns. No demonstration is given twice, no scene is demonstrated
+twice, every execution is judged exactly once.
+"""
+from __future__ import annotations
+
+import collections
+import os
+import re
+import signal
+
+from conftest import node_command
+
+SESSION = "instructor-restart"
+
+
+def test_killed_instructor_resumes_its_session_and_the_robot_learns(
+        spawn, graph_client, ros_node, tmp_path):
+    from pbd_msgs.msg import Demonstration, Judgment
+    from pbd_tools import graph
+    from pbd_tools.qos import profile
+
+    demonstrations, judgments = [], []
+    ros_node.create_subscription(Demonstration, graph.DEMONSTRATIONS.path,
+                                 demonstrations.append, profile(graph.DEMONSTRATIONS, 100))
+    ros_node.create_subscription(Judgment, graph.JUDGMENTS.path, judgments.append,
+                                 profile(graph.JUDGMENTS, 100))
+    env = {**os.environ, "ROS_HOME": str(tmp_path)}
+    world = spawn(node_command("pbd_sim", "world", image_width=0))
+    spawn(node_command("pbd_sim", "observer"))
+    learner = spawn(node_command("pbd_learner", "learner", database=tmp_path / "demos.sqlite3",
+                                 fresh_start=True))
+    spawn(node_command("pbd_sim", "proposer"))
+    spawn(node_command("pbd_sim", "executor", use_arm=False, seed=500))
+    world.wait_for_output("tabletop ready")
+    learner.wait_for_output("stored demonstrations")
+    # Placements are not latched: the observer must hear them from the first one on.
+    assert ros_node.spin_until(lambda: ros_node.count_subscribers(graph.PLACEMENTS.path) > 0
+                               and ros_node.count_publishers(graph.PLACEMENTS.path) > 0, 60)
+    ros_node.spin_until(lambda: False, 2.0)   # and the world's writer its reader (discovery)
+
+    instructor_cmd = node_command("pbd_sim", "instructor", instructor="deliberate", seed=3,
+                                  follow_proposals=True, max_demonstrations=16,
+                                  session=SESSION)
+    first = spawn(instructor_cmd, env=env)
+    first.wait_for_output("demonstration 1: ", 300)
+    first.popen.send_signal(signal.SIGKILL)
+    assert first.popen.wait(30) == -signal.SIGKILL
+
+    second = spawn(instructor_cmd, env=env)
+    code = second.wait(900)
+    out = second.output()
+    assert code == 0, first.output() + "\n----\n" + out
+    assert "resuming: " in out and "summary: learned task1" in out, out
+
+    # Every demonstration given once, each of its own scene, and all of them learnt.
+    final = graph_client.wait_model(lambda m: m.converged)
+    ros_node.spin_until(lambda: len({d.demonstration_id for d in demonstrations})
+                        >= final.demonstrations, 30)
+    given = collections.Counter(d.demonstration_id for d in demonstrations)
+    assert all(n == 1 for n in given.values()), given
+    assert len({d.scene_id for d in demonstrations}) == len(given) == final.demonstrations
+    # Each demonstration's verdict line: 1..n, none missing (one may be printed by both
+    # processes when the kill fell between giving the verdict and saving it).
+    both = first.output() + out
+    numbers = {int(n) for n in re.findall(r"^demonstration (\d+)(?: \(proposed scene\))?: "
+                                          r"subset", both, re.M)}
+    assert numbers == set(range(1, final.demonstrations + 1)), both
+    # Every execution judged exactly once: one verdict published per execution id, and the
+    # executions the instructor judged are those of the verdict lines.
+    assert ros_node.spin_until(lambda: len(judgments) >= len(numbers), 30)
+    judged = collections.Counter(j.execution_id for j in judgments)
+    assert all(n == 1 for n in judged.values()) and len(judged) == len(numbers), judged
+    assert "[judgment refused" not in both, both
