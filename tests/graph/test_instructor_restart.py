@@ -5,7 +5,8 @@ proposals), every node its own process over DDS. The instructor is killed as soo
 has judged its first execution (it is then judging, demonstrating or waiting), and
 started again with the same ``session``: it takes up its saved progress, and the
 teaching finishes and learns. No demonstration is given twice, no scene is demonstrated
-twice, every execution is judged exactly once.
+twice, every execution is judged exactly once. Started once more, the instructor of the
+finished session ends at once with the same exit status.
 """
 from __future__ import annotations
 
@@ -77,3 +78,8 @@ def test_killed_instructor_resumes_its_session_and_the_robot_learns(
     judged = collections.Counter(j.execution_id for j in judgments)
     assert all(n == 1 for n in judged.values()) and len(judged) == len(numbers), judged
     assert "[judgment refused" not in both, both
+
+    # The session's teaching ended: started again, the instructor ends at once, the same way.
+    third = spawn(instructor_cmd, env=env)
+    assert third.wait(120) == 0, third.output()
+    assert "this session's teaching ended already (exit 0)" in third.output()

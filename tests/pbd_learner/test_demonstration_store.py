@@ -66,3 +66,17 @@ def test_memory_store_keeps_nothing_across_objects():
     first.add("d", NAMES, [["0", "1"]], [1])
     assert len(first) == 1
     assert len(DemonstrationStore(":memory:")) == 0
+
+
+def test_the_model_revision_survives_reopening_and_a_fresh_start(tmp_path):
+    path = tmp_path / "demos.sqlite3"
+    store = DemonstrationStore(path)
+    assert store.model_revision() == (0, None)
+    store.set_model_revision(1, "first")
+    store.set_model_revision(2, "second")
+    store.close()
+    again = DemonstrationStore(path)
+    assert again.model_revision() == (2, "second")
+    again.clear()     # a new session's models go on counting: revisions never repeat
+    assert again.model_revision() == (2, "second")
+    again.close()
