@@ -127,9 +127,8 @@ def run_goal(client, name: str, goal, what: str, timeout: float = 120.0, feedbac
     within ``attempt`` seconds or vanishes before the result (its restart answers a
     repeated request id with the first result). Without ``resend`` (a goal without a
     request id, which must not run twice) it is sent once, and its acceptance and result
-    are awaited until ``timeout``. A
-    rejected goal raises :class:`ProtocolError`; the status is an
-    ``action_msgs/GoalStatus`` value.
+    are awaited until ``timeout``. A rejected goal raises :class:`ProtocolError`; the
+    status is an ``action_msgs/GoalStatus`` value.
     """
     _with_request_id(goal)
     backoff = Backoff(timeout)

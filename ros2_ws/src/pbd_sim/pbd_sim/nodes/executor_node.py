@@ -294,7 +294,8 @@ class ExecutorNode(Node):
             try:
                 run_goal(self.own_goals, graph.EXECUTE_MODEL.path,
                          ExecuteModel.Goal(revision=model.revision),
-                         f"execute model {model.revision}", self.p["step_timeout"] * 10)
+                         f"execute model {model.revision}", self.p["step_timeout"] * 10,
+                         resend=False)   # no request id: a goal sent twice runs twice
             except ProtocolError as err:
                 self._failed(model.revision, err)
 
