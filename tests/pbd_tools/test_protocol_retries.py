@@ -6,11 +6,11 @@ retried with the same request id.
 """
 from __future__ import annotations
 
+from pathlib import Path
 import re
 import threading
 
-from conftest import PEERS
-
+PEERS = Path(__file__).resolve().parents[1] / "peers"
 REPO = PEERS.parents[1]
 
 
