@@ -2,20 +2,22 @@
 
 World, observer, learner, proposer, executor and the instructor (following the robot's
 proposals), every node its own process over DDS. The instructor is killed as soon as it
-has judged its first execution (it is then judging, demonstrating or waiting), and
-started again with the same ``session``: it takes up its saved progress, and the
-teaching finishes and learns. No demonstration is given twice, no scene is demonstrated
+has judged its first execution (it is then saving the verdict or demonstrating), started
+again with the same ``session``, killed again while it waits for the robot's execution of
+its second demonstration, and started once more: each time it takes up its saved
+progress, and the teaching finishes and learns. No demonstration is given twice, no scene is demonstrated
 twice, every execution is judged exactly once. Started once more, the instructor of the
 finished session ends at once with the same exit status.
 """
 from __future__ import annotations
 
 import collections
+import json
 import os
 import re
 import signal
 
-from conftest import node_command
+from conftest import node_command, wait_until
 
 SESSION = "instructor-restart"
 
@@ -37,7 +39,8 @@ def test_killed_instructor_resumes_its_session_and_the_robot_learns(
     learner = spawn(node_command("pbd_learner", "learner", database=tmp_path / "demos.sqlite3",
                                  fresh_start=True))
     spawn(node_command("pbd_sim", "proposer"))
-    spawn(node_command("pbd_sim", "executor", use_arm=False, seed=500))
+    # With the arm: an execution lasts long enough for the second kill to fall in it.
+    spawn(node_command("pbd_sim", "executor", use_arm=True, seed=500))
     world.wait_for_output("tabletop ready")
     learner.wait_for_output("stored demonstrations")
     # Placements are not latched: the observer must hear them from the first one on.
@@ -53,11 +56,26 @@ def test_killed_instructor_resumes_its_session_and_the_robot_learns(
     first.popen.send_signal(signal.SIGKILL)
     assert first.popen.wait(30) == -signal.SIGKILL
 
+    # Killed again while it waits for the robot's execution of demonstration 2.
     second = spawn(instructor_cmd, env=env)
-    code = second.wait(900)
-    out = second.output()
-    assert code == 0, first.output() + "\n----\n" + out
-    assert "resuming: " in out and "summary: learned task1" in out, out
+    state = tmp_path / "pbd" / "sessions" / SESSION / "instructor.json"
+
+    def waiting_for_execution_2():
+        saved = json.loads(state.read_text())
+        return (saved["demonstrations"] == 2 and saved["current"] is None
+                and saved["pending"] and saved["pending"]["verdict"] is None)
+    wait_until(waiting_for_execution_2, 300, "the wait for the execution of demonstration 2")
+    second.popen.send_signal(signal.SIGKILL)
+    assert second.popen.wait(30) == -signal.SIGKILL
+
+    last = spawn(instructor_cmd, env=env)
+    code = last.wait(900)
+    out = last.output()
+    runs = [first.output(), second.output(), out]
+    assert code == 0, "\n----\n".join(runs)
+    assert "summary: learned task1" in out, out
+    assert "resuming: 2 demonstrations given" in out and "waiting for the execution after " \
+        "demonstration 2" in out, out
 
     # Every demonstration given once, each of its own scene, and all of them learnt.
     final = graph_client.wait_model(lambda m: m.converged)
@@ -68,7 +86,7 @@ def test_killed_instructor_resumes_its_session_and_the_robot_learns(
     assert len({d.scene_id for d in demonstrations}) == len(given) == final.demonstrations
     # Each demonstration's verdict line: 1..n, none missing (one may be printed by both
     # processes when the kill fell between giving the verdict and saving it).
-    both = first.output() + out
+    both = "".join(runs)
     numbers = {int(n) for n in re.findall(r"^demonstration (\d+)(?: \(proposed scene\))?: "
                                           r"subset", both, re.M)}
     assert numbers == set(range(1, final.demonstrations + 1)), both
@@ -80,6 +98,6 @@ def test_killed_instructor_resumes_its_session_and_the_robot_learns(
     assert "[judgment refused" not in both, both
 
     # The session's teaching ended: started again, the instructor ends at once, the same way.
-    third = spawn(instructor_cmd, env=env)
-    assert third.wait(120) == 0, third.output()
-    assert "this session's teaching ended already (exit 0)" in third.output()
+    again = spawn(instructor_cmd, env=env)
+    assert again.wait(120) == 0, again.output()
+    assert "this session's teaching ended already (exit 0)" in again.output()
