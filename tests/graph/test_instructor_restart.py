@@ -22,6 +22,24 @@ from conftest import node_command, wait_until
 SESSION = "instructor-restart"
 
 
+def _start_graph(spawn, ros_node, tmp_path, strategy: str, use_arm: bool) -> None:
+    """Start world, observer, learner, proposer and executor, ready for an instructor."""
+    from pbd_tools import graph
+
+    world = spawn(node_command("pbd_sim", "world", image_width=0))
+    spawn(node_command("pbd_sim", "observer"))
+    learner = spawn(node_command("pbd_learner", "learner", database=tmp_path / "demos.sqlite3",
+                                 fresh_start=True, strategy=strategy))
+    spawn(node_command("pbd_sim", "proposer"))
+    spawn(node_command("pbd_sim", "executor", use_arm=use_arm, seed=500))
+    world.wait_for_output("tabletop ready")
+    learner.wait_for_output("stored demonstrations")
+    # Placements are not latched: the observer must hear them from the first one on.
+    assert ros_node.spin_until(lambda: ros_node.count_subscribers(graph.PLACEMENTS.path) > 0
+                               and ros_node.count_publishers(graph.PLACEMENTS.path) > 0, 60)
+    ros_node.spin_until(lambda: False, 2.0)   # and the world's writer its reader (discovery)
+
+
 def test_killed_instructor_resumes_its_session_and_the_robot_learns(
         spawn, graph_client, ros_node, tmp_path):
     from pbd_msgs.msg import Demonstration, Judgment
@@ -34,19 +52,8 @@ def test_killed_instructor_resumes_its_session_and_the_robot_learns(
     ros_node.create_subscription(Judgment, graph.JUDGMENTS.path, judgments.append,
                                  profile(graph.JUDGMENTS, 100))
     env = {**os.environ, "ROS_HOME": str(tmp_path)}
-    world = spawn(node_command("pbd_sim", "world", image_width=0))
-    spawn(node_command("pbd_sim", "observer"))
-    learner = spawn(node_command("pbd_learner", "learner", database=tmp_path / "demos.sqlite3",
-                                 fresh_start=True))
-    spawn(node_command("pbd_sim", "proposer"))
     # With the arm: an execution lasts long enough for the second kill to fall in it.
-    spawn(node_command("pbd_sim", "executor", use_arm=True, seed=500))
-    world.wait_for_output("tabletop ready")
-    learner.wait_for_output("stored demonstrations")
-    # Placements are not latched: the observer must hear them from the first one on.
-    assert ros_node.spin_until(lambda: ros_node.count_subscribers(graph.PLACEMENTS.path) > 0
-                               and ros_node.count_publishers(graph.PLACEMENTS.path) > 0, 60)
-    ros_node.spin_until(lambda: False, 2.0)   # and the world's writer its reader (discovery)
+    _start_graph(spawn, ros_node, tmp_path, "paper", use_arm=True)
 
     instructor_cmd = node_command("pbd_sim", "instructor", instructor="deliberate", seed=3,
                                   follow_proposals=True, max_demonstrations=16,
@@ -101,3 +108,34 @@ def test_killed_instructor_resumes_its_session_and_the_robot_learns(
     again = spawn(instructor_cmd, env=env)
     assert again.wait(120) == 0, again.output()
     assert "this session's teaching ended already (exit 0)" in again.output()
+
+
+def test_killed_instructor_keeps_its_mistake_and_answers_about_it_truthfully(
+        spawn, ros_node, tmp_path):
+    """Killed right after it drew its mistake (demonstrating it): not drawn again, and
+    the robot's question about it is answered "mistake" by the restarted instructor."""
+    env = {**os.environ, "ROS_HOME": str(tmp_path)}
+    _start_graph(spawn, ros_node, tmp_path, "robust", use_arm=False)
+    instructor_cmd = node_command("pbd_sim", "instructor", mistakes=1, answer_questions=True,
+                                  session="instructor-mistake")
+    first = spawn(instructor_cmd, env=env)
+    first.wait_for_output(" by mistake ", 300)
+    first.popen.send_signal(signal.SIGKILL)
+    assert first.popen.wait(30) == -signal.SIGKILL
+
+    last = spawn(instructor_cmd, env=env)
+    code = last.wait(900)
+    out = last.output()
+    both = first.output() + out
+    assert code == 0, both
+    assert "resuming: " in out and "in progress" in out, out
+    mistakes = re.findall(r"^demonstration (\d+): (b\d) put on (p\d) by mistake", both, re.M)
+    assert len(mistakes) == 1, both          # drawn once, and carried out once
+    n, block, put = mistakes[0]
+    asked = re.findall(r"^(question-\d{3}): In demonstration (\S+) you put (b\d) on (p\d); "
+                       r"everything else says p\d\. Was that a mistake\? (mistake|intended)",
+                       out, re.M)
+    hits = [a for a in asked if a[1].endswith(f"-{int(n):03d}") and a[2] == block]
+    assert len(hits) == 1 and hits[0][3:] == (put, "mistake"), asked
+    assert "[answer refused" not in both
+    assert "1 placement demonstrated wrong on purpose" in out, out
