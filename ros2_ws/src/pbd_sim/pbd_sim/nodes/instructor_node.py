@@ -168,7 +168,6 @@ class InstructorNode(Node):
                                      callback_group=group)
         self.exit_code: int | None = None
         self.health = Health(self)
-        self.source = p["instructor"]
         self.state = StateFile(state_file(p["session"], "instructor.json"))
         self._restore()
 
@@ -269,7 +268,6 @@ class InstructorNode(Node):
                       f"belongs on {right[block_id]})", flush=True)
         scene, source = Scene.from_dict(current["scene"]), current["source"]
         moves = current["moves"]
-        self.source = source
         if not current["reset"]:
             answer = call(self.reset, ResetScene.Request(
                 use_given_scene=True, scene=scene_to_msg(scene), requester="instructor",
