@@ -369,7 +369,7 @@ class ExecutorNode(Node):
             self.pick_place, graph.PICK_PLACE.path,
             PickPlace.Goal(block_id=d.block_id, place_id=d.place_id,
                            placed_by=Placement.PLACED_BY_ROBOT, use_arm=self.p["use_arm"],
-                           request_id=f"{execution_id}-{d.block_id}", scene_id=scene_id),
+                           request_id=f"{execution_id}/{d.block_id}", scene_id=scene_id),
             f"place {d.block_id}", self.p["step_timeout"],
             feedback=lambda f: feedback(f.phase))
         if status not in (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_ABORTED):
