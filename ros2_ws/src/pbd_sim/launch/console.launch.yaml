@@ -24,12 +24,17 @@ launch:
 - arg: {name: database, default: /tmp/pbd_console.sqlite3, description: "the learner's demonstration store"}
 - arg: {name: fresh_start, default: "true", description: "forget stored demonstrations on start",
          choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: respawn, default: "true", description: "restart a node that dies (the instructor only when killed by a signal: its own exit ends the launch)",
+         choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: respawn_delay, default: "1.0", description: "seconds between a node's death and its restart"}
 
 - node:
     pkg: pbd_sim
     exec: world
     name: world
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: task, value: $(var task)}
@@ -41,6 +46,8 @@ launch:
     exec: observer
     name: observer
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
 
@@ -49,6 +56,8 @@ launch:
     exec: learner
     name: learner
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: strategy, value: $(var strategy)}
@@ -63,6 +72,8 @@ launch:
     exec: proposer
     name: proposer
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: task, value: $(var task)}
@@ -72,6 +83,8 @@ launch:
     exec: executor
     name: executor
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: use_arm, value: $(var use_arm)}
@@ -81,6 +94,8 @@ launch:
     exec: console
     name: console
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     output: screen
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}

@@ -4,6 +4,8 @@
 #   ./pbd launch pbd_sim teach.launch.yaml strategy:=exact ask_features:=true answer_questions:=true
 #     (the robot asks whether features matter, the instructor answers before it judges)
 # The launch ends when the instructor does: exit code 0 when the robot learned the task.
+# Every node is respawned when it dies (respawn:=false to turn it off); the instructor only
+# when a signal killed it, so that its own exit still ends the launch (see pbd launch --help).
 launch:
 - arg: {name: task, default: task1, description: "hidden matching rule",
          choice: [{value: task1}, {value: task2}, {value: task3}, {value: task4}, {value: task5}]}
@@ -27,6 +29,8 @@ launch:
 - arg: {name: max_demonstrations, default: "24", description: "the instructor gives up after this many"}
 - arg: {name: follow_proposals, default: "false", description: "demonstrate the scenes the robot proposes",
          choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: use_arm, default: "true", description: "the robot executes with the arm (false: moves blocks directly, faster)",
+         choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: gui, default: "false", description: "open the pybullet GUI window",
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: database, default: /tmp/pbd_learner.sqlite3, description: "the learner's demonstration store"}
@@ -34,12 +38,17 @@ launch:
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: log_level, default: info, description: "log level of the world, observer, learner and executor",
          choice: [{value: debug}, {value: info}, {value: warn}, {value: error}, {value: fatal}]}
+- arg: {name: respawn, default: "true", description: "restart a node that dies (the instructor only when killed by a signal: its own exit ends the launch)",
+         choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: respawn_delay, default: "1.0", description: "seconds between a node's death and its restart"}
 
 - node:
     pkg: pbd_sim
     exec: world
     name: world
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
@@ -51,6 +60,8 @@ launch:
     exec: observer
     name: observer
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
@@ -60,6 +71,8 @@ launch:
     exec: learner
     name: learner
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
@@ -75,6 +88,8 @@ launch:
     exec: proposer
     name: proposer
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
@@ -85,15 +100,20 @@ launch:
     exec: executor
     name: executor
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     args: --ros-args --log-level $(var log_level)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
+    - {name: use_arm, value: $(var use_arm)}
 
 - node:
     pkg: pbd_sim
     exec: instructor
     name: instructor
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     output: screen
     on_exit: shutdown
     param:

@@ -25,7 +25,8 @@ A file that ``ros2 launch`` (launch_yaml + launch_ros) runs on a full install::
 
 Accepted, with launch_ros's attribute names and meaning: ``arg`` (name, default,
 description, choice); ``node`` (pkg, exec, name, namespace, output, args, param entries
-``{name, value}`` and ``{from}``, remap entries ``{from, to}``, ``on_exit: shutdown``);
+``{name, value}`` and ``{from}``, remap entries ``{from, to}``, ``on_exit: shutdown``,
+``respawn`` and ``respawn_delay``);
 substitutions ``$(var NAME)`` and ``$(find-pkg-share PKG)``. Anything else (another
 action, attribute or substitution, nested parameters) is a :class:`LaunchFileError`
 that names it, so a file never means something different here and under ``ros2 launch``.
@@ -39,6 +40,14 @@ share folder, executable path), which default to the ament index. Each node beco
 
     <prefix>/lib/<pkg>/<exec> ARGS... --ros-args -r __node:=NAME -r __ns:=/NS
         -p NAME:=VALUE --params-file FILE -r FROM:=TO
+
+``respawn: "true"`` restarts the node's process whenever it exits, ``respawn_delay``
+seconds later (default 0), unless the launch is shutting down (launch's ExecuteLocal).
+A node with both ``respawn`` and ``on_exit: shutdown`` is where the two differ: pbd launch
+respawns it when a signal killed it (SIGKILL, a crash) and ends the launch when it exits
+by itself, with its exit code; ros2 launch ends the launch on every exit of it (its
+shutdown event cancels the pending respawn during ``respawn_delay``). See
+:mod:`.process_group`.
 
 ``output`` is accepted (screen, log, both) but every node's output is printed, with
 its ``[name]`` prefix: pbd launch keeps no log files.
@@ -82,6 +91,8 @@ class ProcessSpec:
     label: str                       # prefix of its output lines: "[label] ..."
     cmd: tuple[str, ...]
     shutdown_on_exit: bool = False   # on_exit: shutdown
+    respawn: bool = False            # restart the process when it exits
+    respawn_delay: float = 0.0       # seconds between the exit and the restart
     output: str = "screen"
     package: str = ""
     executable: str = ""
@@ -98,7 +109,7 @@ class LaunchDescription:
 
 ARG_ATTRIBUTES = {"name", "default", "description", "choice"}
 NODE_ATTRIBUTES = {"pkg", "exec", "name", "namespace", "output", "param", "remap", "args",
-                   "on_exit"}
+                   "on_exit", "respawn", "respawn_delay"}
 OUTPUT_VALUES = {"screen", "log", "both"}
 _SUBSTITUTION = re.compile(r"\$\(")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -304,6 +315,8 @@ def _parse_node(body, where, configuration, find_share, find_exec) -> ProcessSpe
     if on_exit not in (None, "shutdown"):
         raise LaunchFileError(f"{where}: on_exit must be 'shutdown' (the only value "
                               f"launch supports), got {on_exit!r}")
+    respawn = _boolean(text("respawn"), "respawn", where)
+    respawn_delay = _seconds(text("respawn_delay"), "respawn_delay", where)
     cmd = [find_exec(package, executable)]
     args = text("args")
     if args:
@@ -327,7 +340,30 @@ def _parse_node(body, where, configuration, find_share, find_exec) -> ProcessSpe
         cmd += ["--ros-args", *ros_args]
     return ProcessSpec(label=name or executable, cmd=tuple(cmd),
                        shutdown_on_exit=on_exit == "shutdown", output=output,
-                       package=package, executable=executable)
+                       package=package, executable=executable, respawn=respawn,
+                       respawn_delay=respawn_delay)
+
+
+def _boolean(value: str | None, key: str, where: str) -> bool:
+    """Read a boolean attribute as launch does (true/false, any case; absent: false)."""
+    if value is None:
+        return False
+    if value.lower() not in ("true", "false"):
+        raise LaunchFileError(f"{where}: {key} must be true or false, got {value!r}")
+    return value.lower() == "true"
+
+
+def _seconds(value: str | None, key: str, where: str) -> float:
+    """Read a non-negative duration in seconds (absent: 0)."""
+    if value is None:
+        return 0.0
+    try:
+        seconds = float(value)
+    except ValueError:
+        seconds = -1.0
+    if not seconds >= 0.0 or seconds == float("inf"):
+        raise LaunchFileError(f"{where}: {key} must be a number of seconds >= 0, got {value!r}")
+    return seconds
 
 
 def _entry_list(body: dict, key: str, where: str) -> list:

@@ -13,6 +13,17 @@ Run a group of processes as ``ros2 launch`` does: prefixed output, ordered shutd
 Children run in their own process group, so a terminal's Ctrl-C reaches only the
 launcher, which then stops them in order; on Linux they also get SIGTERM if the
 launcher dies without stopping them (PR_SET_PDEATHSIG).
+
+Respawn (a spec's ``respawn``, as launch's ExecuteLocal): a process that exits is started
+again with the same command ``respawn_delay`` seconds later, whatever its exit code,
+unless shutdown has begun; a shutdown during the delay cancels the restart. The launcher
+says ``[pbd launch] NAME: respawning in 1.0 s`` and then ``NAME: respawned with pid N``.
+A process with both ``respawn`` and ``shutdown_on_exit`` is respawned only when a signal
+ended it (SIGKILL, a crash: a negative return code); when it exits by itself the group
+shuts down with its exit code. So a teaching instructor killed mid-run comes back, and its
+normal end (0: learned, 1: not learned, 3: stuck) still ends the launch. (ros2 launch
+cannot express this: there, on_exit: shutdown wins on every exit.) The group waits while
+a restart is pending, so it does not end between a death and its respawn.
 """
 from __future__ import annotations
 
@@ -31,11 +42,22 @@ from .launch_file import ProcessSpec
 _PR_SET_PDEATHSIG = 1
 
 
-def _die_with_parent() -> None:  # runs in the child between fork and exec
+def _load_prctl():
     try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
-    except OSError:
-        pass
+        return ctypes.CDLL("libc.so.6", use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+
+
+# Looked up once, here: a respawn forks while the relay threads run, and the child then
+# should only make the one call, not load a library (dlopen takes locks another thread
+# may have held at the fork).
+_PRCTL = _load_prctl() if sys.platform.startswith("linux") else None
+
+
+def _die_with_parent() -> None:  # runs in the child between fork and exec
+    if _PRCTL is not None:
+        _PRCTL(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 @dataclass
@@ -44,6 +66,8 @@ class _Child:
     popen: subprocess.Popen
     reader: threading.Thread
     reported: bool = False
+    restart_at: float | None = None   # monotonic time of a pending respawn
+    respawns: int = 0
 
 
 class ProcessGroup:
@@ -60,6 +84,7 @@ class ProcessGroup:
         self.sigterm_timeout = sigterm_timeout
         self.sigkill_timeout = sigkill_timeout
         self.children: list[_Child] = []
+        self.stopping = False             # shutdown has begun: nothing is respawned
         self._lock = threading.Lock()
 
     def say(self, text: str) -> None:
@@ -77,20 +102,23 @@ class ProcessGroup:
             self._write(f"[{label}] {line}\n")
         stream.close()
 
+    def _popen(self, spec: ProcessSpec) -> subprocess.Popen:
+        return subprocess.Popen(
+            list(spec.cmd), stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT, env=self.env, start_new_session=True,
+            preexec_fn=_die_with_parent if _PRCTL is not None else None)
+
     def start(self) -> None:
         """
         Start every process, then the threads relaying their output.
 
-        All forks happen before any relay thread exists: the child-side hook
-        (preexec_fn) is only safe in a process that has no other threads yet.
+        The first forks happen before any relay thread exists, the safe order for a
+        child-side hook (preexec_fn); a respawn's fork has to happen later (see _PRCTL).
         """
         try:
             for spec in self.specs:
                 try:
-                    popen = subprocess.Popen(
-                        list(spec.cmd), stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                        stderr=subprocess.STDOUT, env=self.env, start_new_session=True,
-                        preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
+                    popen = self._popen(spec)
                 except OSError as err:
                     self.say(f"cannot start {spec.label} ({spec.cmd[0]}): {err}")
                     raise
@@ -101,6 +129,25 @@ class ProcessGroup:
         finally:
             for child in self.children:
                 child.reader.start()
+
+    def _respawn_due(self) -> None:
+        """Start again every process whose respawn delay has passed."""
+        now = time.monotonic()
+        for child in self.children:
+            if child.restart_at is None or child.restart_at > now or self.stopping:
+                continue
+            child.restart_at = None
+            try:
+                popen = self._popen(child.spec)
+            except OSError as err:  # e.g. the executable was removed: it stays down
+                self.say(f"cannot respawn {child.spec.label}: {err}")
+                continue
+            child.popen, child.reported = popen, False
+            child.respawns += 1
+            child.reader = threading.Thread(target=self._relay,
+                                            args=(child.spec.label, popen.stdout), daemon=True)
+            child.reader.start()
+            self.say(f"{child.spec.label}: respawned with pid {popen.pid}")
 
     def _report_exits(self) -> _Child | None:
         """Report newly exited children; return the first with shutdown_on_exit."""
@@ -117,12 +164,23 @@ class ProcessGroup:
             else:
                 self.say(f"{child.spec.label}: process has died [pid {child.popen.pid}, "
                          f"exit code {code}]")
-            if child.spec.shutdown_on_exit and trigger is None:
+            spec = child.spec
+            killed = code < 0
+            if self.stopping:
+                continue
+            if spec.respawn and (killed or not spec.shutdown_on_exit):
+                child.restart_at = time.monotonic() + spec.respawn_delay
+                self.say(f"{spec.label}: respawning in {spec.respawn_delay:g} s")
+            elif spec.shutdown_on_exit and trigger is None:
                 trigger = child
         return trigger
 
     def running(self) -> list[_Child]:
         return [c for c in self.children if c.popen.poll() is None]
+
+    def pending(self) -> list[_Child]:
+        """Children waiting for their respawn."""
+        return [c for c in self.children if c.restart_at is not None]
 
     def run(self, stop=None, poll: float = 0.05) -> int:
         """
@@ -147,14 +205,19 @@ class ProcessGroup:
                 self.say(f"{signal.Signals(stop.received).name} received: shutting down")
                 self.shutdown(stop)
                 return 128 + int(stop.received)
-            if not self.running():
+            self._respawn_due()
+            if not self.running() and not self.pending():
                 self._report_exits()
-                return 0 if all(c.popen.returncode == 0 for c in self.children) else 1
+                if not self.pending():
+                    return 0 if all(c.popen.returncode == 0 for c in self.children) else 1
             time.sleep(poll)
 
     def shutdown(self, stop=None) -> None:
         """SIGINT, then SIGTERM, then SIGKILL to every child still running."""
         stop = stop if stop is not None else _NeverStop()
+        self.stopping = True
+        for child in self.children:
+            child.restart_at = None   # a pending respawn is cancelled
         stages = [(signal.SIGINT, self.sigterm_timeout),
                   (signal.SIGTERM, self.sigkill_timeout),
                   (signal.SIGKILL, 5.0)]

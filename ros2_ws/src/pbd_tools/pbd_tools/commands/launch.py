@@ -6,12 +6,14 @@ Run a YAML launch file (like ros2 launch), for the subset of the format we use.
 
 The file is looked up in the package's share folder (as ros2 launch does). Accepted:
 `arg` (with `choice`), `node` (pkg, exec, name, namespace, output, param, remap, args,
-on_exit: shutdown), $(var NAME) and $(find-pkg-share PKG); anything else is refused with
-an error naming it (see pbd_tools/launch_file.py), and so is a value outside an
-argument's choices, before anything starts. Each node's output lines are prefixed with
-[name]. Ctrl-C or SIGTERM stops all nodes (SIGINT, then SIGTERM and SIGKILL after
+on_exit: shutdown, respawn, respawn_delay), $(var NAME) and $(find-pkg-share PKG);
+anything else is refused with an error naming it (see pbd_tools/launch_file.py), and so is
+a value outside an argument's choices, before anything starts. Each node's output lines
+are prefixed with [name]. Ctrl-C or SIGTERM stops all nodes (SIGINT, then SIGTERM and SIGKILL after
 --sigterm-timeout/--sigkill-timeout). When a node with on_exit: shutdown exits,
-everything is stopped and its exit code is returned.
+everything is stopped and its exit code is returned. A node with respawn: true is started
+again respawn_delay seconds after it exits, unless the launch is shutting down; one that
+also has on_exit: shutdown only when a signal killed it (its own exit ends the launch).
 """
 from __future__ import annotations
 
