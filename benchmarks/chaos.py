@@ -78,12 +78,19 @@ launch:
 
 @dataclass(frozen=True)
 class Trial:
-    """One run: kill ``node`` (None: no kill) ``moment`` seconds after the launch starts."""
+    """
+    One run: kill ``node`` (None: no kill) ``moment`` seconds after the launch starts.
+
+    With ``after_progress`` the moment counts from the instructor's first progress line
+    instead (its first demonstration judged): a kill then falls in the middle of the
+    teaching whatever the machine's speed, which the small test uses.
+    """
 
     strategy: str
     node: str | None
     moment: float = 0.0
     seed: int = 3             # the instructor's scenes (the same in every trial)
+    after_progress: bool = False
 
 
 @dataclass
@@ -333,6 +340,13 @@ def run_trial(trial: Trial, work: Path, respawn_delay: float = 1.0,
 def _kill_at(trial: Trial, outcome: Outcome, launch: Watched, owner: Watched,
              start: float) -> None:
     """Wait for the moment, then SIGKILL the node's current process, once."""
+    if trial.after_progress:
+        while launch.popen.poll() is None:
+            first = launch.first_after(0.0, PROGRESS)
+            if first is not None:
+                start = first
+                break
+            time.sleep(0.02)
     while time.monotonic() < start + trial.moment:
         if launch.popen.poll() is not None:
             break

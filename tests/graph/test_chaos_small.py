@@ -1,0 +1,80 @@
+"""
+The fault matrix, small: each node SIGKILLed once during a scripted teaching (``exact``).
+
+It runs benchmarks/chaos.py's own trial (:func:`chaos.run_trial`: a bag recorded
+throughout, ``pbd launch pbd_sim teach.launch.yaml`` with respawn, one SIGKILL) and its
+checks: the run learns, no demonstration lost or counted twice, no execution judged twice
+or left unjudged, no id with two contents. The kill comes right after the instructor's
+first demonstration is judged, so it falls in the middle of the teaching on any machine.
+A run with no kill must pass the same checks, and each check must catch a bag tampered
+to break it: the harness itself is tested too.
+"""
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+from pathlib import Path
+import sys
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+_spec = importlib.util.spec_from_file_location("chaos", REPO / "benchmarks" / "chaos.py")
+chaos = importlib.util.module_from_spec(_spec)
+sys.modules["chaos"] = chaos   # its dataclasses look their module up there
+_spec.loader.exec_module(chaos)
+
+STRATEGY = "exact"
+
+
+def explain(outcome) -> str:
+    """Say why a trial failed, with the end of its launcher output."""
+    tail = "\n".join(outcome.log.read_text(encoding="utf-8").splitlines()[-40:])
+    return f"{outcome.outcome}: {'; '.join(outcome.failures)}\n--- {outcome.log}:\n{tail}"
+
+
+def test_a_run_without_a_kill_passes_and_each_check_catches_a_tampered_bag(tmp_path):
+    outcome = chaos.run_trial(chaos.Trial(STRATEGY, None), tmp_path / "none")
+    assert outcome.outcome == "pass", explain(outcome)
+    assert outcome.demonstrations >= 1 and outcome.executions >= 1
+    topics = chaos.read_bag(tmp_path / "none" / "bag")
+    assert chaos.check_bag(topics)[0] == []
+
+    def broken(topic, change) -> list[str]:
+        copy = {name: list(messages) for name, messages in topics.items()}
+        copy[topic] = change(copy[topic])
+        return chaos.check_bag(copy)[0]
+
+    def again(messages, **changes):   # the first message again, with other content
+        return messages + [dataclasses.replace(messages[0], **changes)]
+
+    first = topics["/pbd/demonstrations"][0]
+    assert any("demonstration id" in f for f in
+               broken("/pbd/demonstrations", lambda m: again(m, scene_id="elsewhere")))
+    assert any("(lost)" in f for f in broken(      # one the learner never counted
+        "/pbd/demonstrations",
+        lambda m: m + [dataclasses.replace(first, demonstration_id="demo-extra")]))
+    assert any("(counted twice)" in f for f in broken("/pbd/model", lambda m: [
+        dataclasses.replace(x, demonstrations=x.demonstrations + 1) for x in m]))
+    assert any("lists" in f and "twice" in f for f in broken("/pbd/history", lambda m: [
+        dataclasses.replace(x, demonstrations=list(x.demonstrations) * 2) for x in m]))
+    assert any("model revision" in f for f in
+               broken("/pbd/model", lambda m: again(m, train_accuracy=0.25)))
+    assert any("execution id" in f for f in
+               broken("/pbd/executions", lambda m: again(m, scene_id="elsewhere")))
+    assert any("judged twice" in f for f in broken(
+        "/pbd/judgments", lambda m: again(m, correct=not m[0].correct)))
+    assert any("left unjudged" in f for f in broken("/pbd/judgments", lambda m: m[1:]))
+    assert any("scene id" in f for f in
+               broken("/pbd/scene", lambda m: again(m, seed=m[0].seed + 1)))
+    assert any("proposal id" in f for f in
+               broken("/pbd/proposal", lambda m: again(m, seed=m[0].seed + 1)))
+
+
+@pytest.mark.parametrize("node", chaos.NODES)
+def test_a_node_killed_once_mid_teaching_leaves_the_run_whole(node, tmp_path):
+    outcome = chaos.run_trial(chaos.Trial(STRATEGY, node, 0.0, after_progress=True),
+                              tmp_path / node)
+    assert outcome.killed_pid is not None, explain(outcome)
+    assert outcome.respawn_s is not None, explain(outcome)     # respawn brought it back
+    assert outcome.outcome == "pass", explain(outcome)
