@@ -37,6 +37,7 @@ import argparse
 from dataclasses import dataclass, field
 import os
 from pathlib import Path
+import re
 import statistics
 import sys
 import tempfile
@@ -108,6 +109,7 @@ class Sampler(threading.Thread):
         super().__init__(daemon=True)
         self.launch, self.soak, self.interval = launch, soak, interval
         self.phase, self.item = "start", 0
+        self.gone: set[str] = set()
         self.stopped = threading.Event()
 
     def run(self) -> None:
@@ -115,15 +117,16 @@ class Sampler(threading.Thread):
             self.sample()
 
     def sample(self) -> None:
-        """Read every node's RSS now; note a node whose process is gone."""
+        """Read every node's RSS now; note (once) a node whose process is gone."""
         now = time.monotonic()
         for node in NODES:
             pid = self.launch.pid_of(node)
             value = None if pid is None else rss_kb(pid)
             if value is None:
-                note = f"{node} not running at {self.phase} item {self.item}"
-                if note.split(" at ")[0] not in " ".join(self.soak.notes):
-                    self.soak.notes.append(note)
+                if node not in self.gone:
+                    self.gone.add(node)
+                    self.soak.notes.append(f"{node} not running from {self.phase} "
+                                           f"item {self.item} on")
                 continue
             self.soak.samples.append(Sample(now, self.phase, self.item, node, value))
 
@@ -213,6 +216,10 @@ def run(episodes: int, scene_loads: int, strategy: str, interval: float, work: P
     sampler = Sampler(launch, soak, interval)
     client = None
     try:
+        for node in NODES:   # every node started, so the sampler knows each one's pid
+            if not launch.wait_for(re.compile(rf"^\[pbd launch\] {node}: started with pid"),
+                                   60):
+                raise RuntimeError(f"{node} did not start:\n{launch.output()}")
         client = Client()
         sampler.start()
         sampler.phase = "episodes"
