@@ -21,11 +21,12 @@ For every node in ``--nodes`` x ``--trials-per-node`` moments x ``--strategies``
      different contents is a failure (the same content again is a redelivery, e.g. a
      latched message republished after a restart, and allowed);
    - the node was killed (a moment after the run ended is reported as "missed", not
-     passed).
+     passed; the matrix then runs that trial once more at half the moment, and says so).
 
-Moments are drawn (seeded by ``--seed``) uniformly in 5..95% of the duration of a run with
-no kill, measured first for each strategy (that baseline run is also in the table, node
-"none": it must pass every check, or the harness itself is wrong). Per trial the table
+Moments are drawn (seeded by ``--seed``) uniformly in 5..90% of the teaching time of a run
+with no kill (launch start to the instructor's summary), measured first for each strategy
+(that baseline run is also in the table, node "none": it must pass every check, or the
+harness itself is wrong). Per trial the table
 gives the moment, the outcome, and two recovery times from the kill: until the launcher
 respawned the node (``respawn``, about ``respawn_delay``), and until the teaching made
 progress again (``progress``: the instructor's next "demonstration"/"correction"/"summary"
@@ -104,6 +105,8 @@ class Outcome:
     respawn_s: float | None = None
     progress_s: float | None = None
     duration_s: float = 0.0
+    teaching_s: float | None = None    # launch start -> the instructor's summary line
+    note: str = ""
     demonstrations: int = 0
     executions: int = 0
     failures: list[str] = field(default_factory=list)
@@ -318,6 +321,8 @@ def run_trial(trial: Trial, work: Path, respawn_delay: float = 1.0,
         except subprocess.TimeoutExpired:
             outcome.failures.append(f"the run did not end within {timeout:.0f} s")
         outcome.duration_s = time.monotonic() - start
+        summary = launch.first_after(start, re.compile(r"^\[instructor\] summary:"))
+        outcome.teaching_s = None if summary is None else summary - start
         launch.stop()
         _recovery(outcome, launch, extra[0] if extra else launch)
     finally:
@@ -385,7 +390,7 @@ def plan(nodes, trials_per_node: int, strategies, seed: int,
          durations: dict[str, float]) -> list[Trial]:
     """Draw the trials: each node x ``trials_per_node`` moments x strategy, seeded."""
     rng = random.Random(seed)
-    return [Trial(strategy, node, round(rng.uniform(0.05, 0.95) * durations[strategy], 2))
+    return [Trial(strategy, node, round(rng.uniform(0.05, 0.9) * durations[strategy], 2))
             for strategy in strategies for node in nodes for _ in range(trials_per_node)]
 
 
@@ -399,11 +404,16 @@ def run_matrix(nodes, trials_per_node: int, strategies, seed: int, work: Path,
                              respawn_delay)
         outcomes.append(baseline)
         say(baseline)
-    durations = {o.trial.strategy: o.duration_s for o in outcomes}
+    durations = {o.trial.strategy: o.teaching_s or o.duration_s for o in outcomes}
     trials = plan(nodes, trials_per_node, strategies, seed, durations)
     for k, trial in enumerate(trials):
         outcome = run_trial(trial, work / f"{trial.strategy}-{trial.node}-{k:03d}",
                             respawn_delay)
+        if outcome.outcome == "missed":   # a faster run than the baseline: kill earlier
+            earlier = Trial(trial.strategy, trial.node, round(trial.moment / 2, 2), trial.seed)
+            outcome = run_trial(earlier, work / f"{trial.strategy}-{trial.node}-{k:03d}-again",
+                                respawn_delay)
+            outcome.note = f"drawn at {trial.moment:.1f} s, after that run's end: halved"
         outcomes.append(outcome)
         say(outcome)
     return outcomes
@@ -453,7 +463,7 @@ def markdown(outcomes: list[Outcome], command: str, plot_name: str | None) -> st
         lines.append(f"| {k} | {o.trial.strategy} | {o.trial.node or 'none'} | "
                      f"{o.trial.moment:.1f} | {o.outcome} | {_seconds(o.respawn_s)} | "
                      f"{_seconds(o.progress_s)} | {o.duration_s:.1f} | {o.demonstrations} | "
-                     f"{o.executions} | {reasons} |")
+                     f"{o.executions} | {'; '.join(filter(None, [reasons, o.note]))} |")
     return "\n".join(lines) + "\n"
 
 
