@@ -352,8 +352,9 @@ def _kill_at(trial: Trial, outcome: Outcome, launch: Watched, owner: Watched,
                 start = first
                 break
             time.sleep(0.02)
-    while time.monotonic() < start + trial.moment:
-        if launch.popen.poll() is not None:
+    # Until the launcher has said the node's pid (slow under load), the moment waits.
+    while time.monotonic() < start + trial.moment or owner.pid_of(trial.node) is None:
+        if launch.popen.poll() is not None or owner.popen.poll() is not None:
             break
         time.sleep(0.02)
     pid = owner.pid_of(trial.node)
@@ -377,7 +378,10 @@ def _recovery(outcome: Outcome, launch: Watched, owner: Watched) -> None:
     respawned = owner.first_after(outcome.kill_time, re.compile(
         rf"^\[pbd launch\] {re.escape(outcome.trial.node)}: respawned with pid"))
     if respawned is None:
-        outcome.failures.append(f"{outcome.trial.node} was not respawned")
+        if launch.first_after(outcome.kill_time, re.compile(r"^\[pbd launch\] .*shutting down")):
+            outcome.note = "the launch ended during the respawn delay"   # nothing was left to do
+        else:
+            outcome.failures.append(f"{outcome.trial.node} was not respawned")
         return
     outcome.respawn_s = respawned - outcome.kill_time
     progressed = launch.first_after(respawned, PROGRESS)
