@@ -24,11 +24,12 @@ For every node in ``--nodes`` x ``--trials-per-node`` moments x ``--strategies``
      passed; the matrix then runs that trial once more at half the moment, and says so).
 
 Moments are drawn (seeded by ``--seed``) uniformly in 5..90% of the teaching time of a run
-with no kill (launch start to the instructor's summary), measured first for each strategy
-(that baseline run is also in the table, node "none": it must pass every check, or the
-harness itself is wrong). Per trial the table
-gives the moment, the outcome, and two recovery times from the kill: until the launcher
-respawned the node (``respawn``, about ``respawn_delay``), and until the teaching made
+with no kill (the instructor's first log line, "teaching task1 ...", to its summary),
+measured first for each strategy (that baseline run is also in the table, node "none": it
+must pass every check, or the harness itself is wrong). A moment counts from that first
+line of the trial's own instructor, so the graph's start-up, whose length varies with the
+machine's load, is left out. Per trial the table gives the moment, the outcome, and two
+recovery times from the kill: until the launcher respawned the node (``respawn``, about ``respawn_delay``), and until the teaching made
 progress again (``progress``: the instructor's next "demonstration"/"correction"/"summary"
 line; "-" when none came after the respawn).
 
@@ -62,6 +63,12 @@ STRATEGIES = ("exact", "paper")
 REPO = Path(__file__).resolve().parent.parent
 PBD = str(REPO / "pbd")
 PROGRESS = re.compile(r"^\[instructor\] (demonstration \d+|correction \d+|summary:)")
+# What a kill moment counts from: the launch's start, the instructor's first log line
+# (it starts teaching; the graph's start-up time, which varies with the load, is left
+# out), or its first judged demonstration (a kill then falls mid-teaching).
+ANCHORS = {"launch": None,
+           "teaching": re.compile(r"^\[instructor\] .*\bteaching "),
+           "first judgment": PROGRESS}
 CONSOLE_LAUNCH = """\
 launch:
 - node:
@@ -80,18 +87,17 @@ launch:
 @dataclass(frozen=True)
 class Trial:
     """
-    One run: kill ``node`` (None: no kill) ``moment`` seconds after the launch starts.
+    One run: kill ``node`` (None: no kill) ``moment`` seconds after ``anchor``.
 
-    With ``after_progress`` the moment counts from the instructor's first progress line
-    instead (its first demonstration judged): a kill then falls in the middle of the
-    teaching whatever the machine's speed, which the small test uses.
+    ``anchor`` is a key of :data:`ANCHORS`: the matrix counts from "teaching", the small
+    test kills at the "first judgment" (mid-teaching whatever the machine's speed).
     """
 
     strategy: str
     node: str | None
     moment: float = 0.0
     seed: int = 3             # the instructor's scenes (the same in every trial)
-    after_progress: bool = False
+    anchor: str = "teaching"
 
 
 @dataclass
@@ -105,7 +111,7 @@ class Outcome:
     respawn_s: float | None = None
     progress_s: float | None = None
     duration_s: float = 0.0
-    teaching_s: float | None = None    # launch start -> the instructor's summary line
+    teaching_s: float | None = None    # the "teaching" anchor -> the instructor's summary
     note: str = ""
     demonstrations: int = 0
     executions: int = 0
@@ -322,7 +328,9 @@ def run_trial(trial: Trial, work: Path, respawn_delay: float = 1.0,
             outcome.failures.append(f"the run did not end within {timeout:.0f} s")
         outcome.duration_s = time.monotonic() - start
         summary = launch.first_after(start, re.compile(r"^\[instructor\] summary:"))
-        outcome.teaching_s = None if summary is None else summary - start
+        began = launch.first_after(start, ANCHORS["teaching"])
+        if summary is not None and began is not None:
+            outcome.teaching_s = summary - began
         launch.stop()
         _recovery(outcome, launch, extra[0] if extra else launch)
     finally:
@@ -345,13 +353,13 @@ def run_trial(trial: Trial, work: Path, respawn_delay: float = 1.0,
 def _kill_at(trial: Trial, outcome: Outcome, launch: Watched, owner: Watched,
              start: float) -> None:
     """Wait for the moment, then SIGKILL the node's current process, once."""
-    if trial.after_progress:
-        while launch.popen.poll() is None:
-            first = launch.first_after(0.0, PROGRESS)
-            if first is not None:
-                start = first
-                break
-            time.sleep(0.02)
+    anchor = ANCHORS[trial.anchor]
+    while anchor is not None and launch.popen.poll() is None:
+        seen = launch.first_after(0.0, anchor)
+        if seen is not None:
+            start = seen
+            break
+        time.sleep(0.02)
     # Until the launcher has said the node's pid (slow under load), the moment waits.
     while time.monotonic() < start + trial.moment or owner.pid_of(trial.node) is None:
         if launch.popen.poll() is not None or owner.popen.poll() is not None:
@@ -414,7 +422,8 @@ def run_matrix(nodes, trials_per_node: int, strategies, seed: int, work: Path,
         outcome = run_trial(trial, work / f"{trial.strategy}-{trial.node}-{k:03d}",
                             respawn_delay)
         if outcome.outcome == "missed":   # a faster run than the baseline: kill earlier
-            earlier = Trial(trial.strategy, trial.node, round(trial.moment / 2, 2), trial.seed)
+            earlier = Trial(trial.strategy, trial.node, round(trial.moment / 2, 2), trial.seed,
+                            trial.anchor)
             outcome = run_trial(earlier, work / f"{trial.strategy}-{trial.node}-{k:03d}-again",
                                 respawn_delay)
             outcome.note = f"drawn at {trial.moment:.1f} s, after that run's end: halved"
@@ -435,8 +444,8 @@ def markdown(outcomes: list[Outcome], command: str, plot_name: str | None) -> st
              f"`{command}`", "",
              "Each trial runs teach.launch.yaml (follow_proposals, use_arm false, respawn "
              "after 1 s) with a bag recorded throughout, SIGKILLs one node once at the "
-             "moment (seconds after the launch started), and passes when the run learns "
-             "(exit 0) and the bag shows no demonstration lost or counted twice, no "
+             "moment (seconds after the instructor started teaching), and passes when the run "
+             "learns (exit 0) and the bag shows no demonstration lost or counted twice, no "
              "execution judged twice or left unjudged, and no id (scene, demonstration, "
              "execution, model revision, proposal) with two contents. respawn: kill -> the "
              "launcher restarted the node; progress: kill -> the instructor's next line. "

@@ -73,7 +73,7 @@ def test_a_run_without_a_kill_passes_and_each_check_catches_a_tampered_bag(tmp_p
 
 @pytest.mark.parametrize("node", chaos.NODES)
 def test_a_node_killed_once_mid_teaching_leaves_the_run_whole(node, tmp_path):
-    outcome = chaos.run_trial(chaos.Trial(STRATEGY, node, 0.0, after_progress=True),
+    outcome = chaos.run_trial(chaos.Trial(STRATEGY, node, 0.0, anchor="first judgment"),
                               tmp_path / node)
     assert outcome.killed_pid is not None, explain(outcome)
     assert outcome.respawn_s is not None, explain(outcome)     # respawn brought it back
