@@ -29,9 +29,10 @@ measured first for each strategy (that baseline run is also in the table, node "
 must pass every check, or the harness itself is wrong). A moment counts from that first
 line of the trial's own instructor, so the graph's start-up, whose length varies with the
 machine's load, is left out. Per trial the table gives the moment, the outcome, and two
-recovery times from the kill: until the launcher respawned the node (``respawn``, about ``respawn_delay``), and until the teaching made
-progress again (``progress``: the instructor's next "demonstration"/"correction"/"summary"
-line; "-" when none came after the respawn).
+recovery times from the kill: until the launcher respawned the node (``respawn``, about
+``respawn_delay``), and until the teaching made progress again (``progress``: the
+instructor's next "demonstration"/"correction"/"summary" line; "-" when none came after
+the respawn).
 
     source scripts/env.sh && ROS_DOMAIN_ID=85 python benchmarks/chaos.py \
         --out results/robustness/chaos.md
