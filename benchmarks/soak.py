@@ -28,8 +28,9 @@ node's RSS over the run.
         --episodes 200 --scene-loads 1000 --out results/robustness/soak.md \
         --plot results/robustness/soak-rss.png
 
-An episode (strategy exact, no arm) takes about 5-10 s and a scene load about 0.1 s on an
-idle machine: the full soak takes roughly 20-40 minutes.
+Measured on this project's 2-core machine under load (12 episodes, 300 loads): an episode
+(strategy exact, no arm) about 4 s plus ~1 s to start over, a scene load about 0.07 s, so
+the full soak takes about 20 minutes (up to ~40 on a busy machine).
 """
 from __future__ import annotations
 
