@@ -26,12 +26,17 @@ launch:
 - arg: {name: database, default: "", description: "the learner's demonstration store (default: learner.sqlite3 of the session)"}
 - arg: {name: fresh_start, default: "false", description: "forget the stored demonstrations on start (a fresh session has none; a resumed one keeps its own unless this is true)",
          choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: respawn, default: "true", description: "restart a node that dies (the instructor only when killed by a signal: its own exit ends the launch)",
+         choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: respawn_delay, default: "1.0", description: "seconds between a node's death and its restart"}
 
 - node:
     pkg: pbd_sim
     exec: world
     name: world
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: session, value: $(var session)}
@@ -44,6 +49,8 @@ launch:
     exec: observer
     name: observer
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: session, value: $(var session)}
@@ -53,6 +60,8 @@ launch:
     exec: learner
     name: learner
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: session, value: $(var session)}
@@ -69,6 +78,8 @@ launch:
     exec: proposer
     name: proposer
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: session, value: $(var session)}
@@ -79,6 +90,8 @@ launch:
     exec: executor
     name: executor
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: session, value: $(var session)}
@@ -89,6 +102,8 @@ launch:
     exec: console
     name: console
     namespace: pbd
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
     output: screen
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
