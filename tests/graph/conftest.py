@@ -45,6 +45,16 @@ class GraphClient:
         self.executions: list = []
         self.demo_pub = ros_node.create_publisher(
             Demonstration, graph.DEMONSTRATIONS.path, profile(graph.DEMONSTRATIONS))
+        # The learner checks demonstrations against the observer's declared schema (and
+        # holds them until there is one): declare it, as the observer does, for the tests
+        # that run a learner without an observer.
+        from pbd_learner.nodes.conversions import schema_to_msg
+        from pbd_msgs.msg import FeatureSchema
+        from pbd_sim.nodes.observer_node import matching_schema
+
+        self.schema_pub = ros_node.create_publisher(FeatureSchema, graph.SCHEMA.path,
+                                                    profile(graph.SCHEMA))
+        self.schema_pub.publish(schema_to_msg(matching_schema()))
         # Deep reader queues: the test must see every sample, not just the newest.
         ros_node.create_subscription(TaskModel, graph.MODEL.path, self.models.append,
                                      profile(graph.MODEL, 100))

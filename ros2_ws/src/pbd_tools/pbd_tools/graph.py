@@ -107,6 +107,9 @@ DEMONSTRATIONS = Topic("demonstrations", "pbd_msgs/msg/Demonstration", LATCHED,
                        DEMONSTRATION_HISTORY, "observer, executor",
                        "finished demonstrations (one positive and one negative instance per "
                        "other place for every block), and corrections of executions")
+SCHEMA = Topic("schema", "pbd_msgs/msg/FeatureSchema", LATCHED, 1, "observer",
+               "the declared feature names, each feature's allowed values and the structure "
+               "of a demonstration (one positive per block): what the learner checks")
 MODEL = Topic("model", "pbd_msgs/msg/TaskModel", LATCHED, 1, "learner",
               "the promising subset, its decision tree, accuracies, step log, alternatives, "
               "suspected placements and the open question's id")
@@ -152,7 +155,7 @@ EXECUTE_MODEL = Action("execute_model", "pbd_msgs/action/ExecuteModel", "executo
                        "execute a task model (newest or a revision) block by block; cancel "
                        "stops after the current block; the result is the ExecutionReport")
 
-TOPICS: tuple[Topic, ...] = (SCENE, SCENE_IMAGE, PLACEMENTS, DEMONSTRATIONS, MODEL,
+TOPICS: tuple[Topic, ...] = (SCENE, SCENE_IMAGE, PLACEMENTS, SCHEMA, DEMONSTRATIONS, MODEL,
                              QUESTION, HISTORY, EXECUTIONS, JUDGMENTS, PROPOSAL, STATUS,
                              DIAGNOSTICS)
 SERVICES: tuple[Service, ...] = (JUDGE, ANSWER_QUESTION, RETRACT_DEMONSTRATION, WORLD_RESET,

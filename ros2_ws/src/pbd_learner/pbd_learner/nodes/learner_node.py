@@ -14,6 +14,19 @@ relearnt). On start it replays the store and republishes the same model. Rejecte
 something unknown) is refused with the reason, logged, reported on ``status`` and
 changes nothing.
 
+It trusts no demonstration: each one (the observer's, and the executor's corrections) is
+checked against the schema the observer declares on ``schema`` (latched; checks in
+:mod:`pbd_learner.schema`), never against the first demonstration seen. Until a schema
+is declared, demonstrations are held in memory (at most 200, each within
+``max_instances``; reported WARN) and learnt from once it is. A refused demonstration
+(another feature list, a value outside its domain or not finite, labels all 0, a block
+with no or two positives, a (block, place) pair twice, more than ``max_instances``
+instances) is reported ERROR with the reason and nothing is stored. A known id with the
+same content is a quiet re-delivery; with different content it is refused loudly,
+naming both. A schema that contradicts the stored demonstrations is refused too.
+Demonstrations are taken in a callback group of their own (on a multi-threaded
+executor), so a huge one never holds up the services.
+
 Parameters
 ----------
 strategy : str, default "paper"
@@ -31,6 +44,9 @@ ask_features : bool, default False
     feature that splits them most evenly matters.
 max_questions : int, default 2
     At most this many questions after each demonstration (0 asks none).
+max_instances : int, default 2000
+    A demonstration of more instances is refused (counted before anything else is done
+    with it).
 
 The questions (:mod:`pbd_learner.questions`) are answered through ``answer_question``
 (``pbd answer``, the console's buttons, or the scripted instructor with
@@ -51,12 +67,14 @@ The question is published on ``question`` before the model that names it.
 from __future__ import annotations
 
 import sys
+import threading
 
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import Header
 
-from pbd_msgs.msg import (Demonstration, DemonstrationHistory, Question as QuestionMsg,
-                          TaskModel)
+from pbd_msgs.msg import (Demonstration, DemonstrationHistory, FeatureSchema as FeatureSchemaMsg,
+                          Question as QuestionMsg, TaskModel)
 from pbd_msgs.srv import AnswerQuestion, RetractDemonstration
 from pbd_tools import graph
 from pbd_tools.health import ERROR, Health, OK, WARN
@@ -64,11 +82,13 @@ from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.spin import spin_node
 
-from .conversions import (demonstration_arrays, demonstration_placements, history_to_msg,
-                          question_to_msg, update_to_msg)
+from .conversions import (demonstration_input, history_to_msg, question_to_msg,
+                          schema_from_msg, update_to_msg)
 from ..dataset import DatasetError
 from ..demonstration_store import DemonstrationStore
 from ..questions import QuestionPolicy
+from ..schema import (check_size, content_difference, content_key, DemonstrationInput, Intake,
+                      SchemaError)
 from ..session import LearningSession, QuestionError, RetractionError
 from ..strategies import available_strategies
 
@@ -81,6 +101,8 @@ PARAMETERS = (
     Param("ask_features", False, "ask whether a feature matters while several subsets fit"),
     Param("max_questions", 2, "at most this many questions after each demonstration",
           minimum=0, maximum=1000),
+    Param("max_instances", 2000, "a demonstration of more instances is refused",
+          read_only=True, minimum=1),
 )
 
 
@@ -98,6 +120,11 @@ class LearnerNode(Node):
                                report=lambda text: self.health.report(ERROR, "", text))
         self.published_question: QuestionMsg | None = None
         self.revision = 0
+        # The session is shared by the demonstration group's thread and the services'.
+        self.lock = threading.RLock()
+        self.intake = Intake(max_instances=p["max_instances"],
+                             hold_limit=graph.DEMONSTRATION_HISTORY)
+        self.contents: dict[str, int] | None = None   # stored id -> content hash (lazily)
 
         self.store = DemonstrationStore(p["database"])
         if p["fresh_start"]:
@@ -109,7 +136,12 @@ class LearnerNode(Node):
                                f"restored {len(self.store)} demonstrations: subset "
                                f"{list(self.session.update.subset)}")
 
-        subscribe_latched(self, Demonstration, graph.DEMONSTRATIONS, self._on_demonstration)
+        # Its own group: checking a big demonstration never delays an answer or a retraction.
+        intake = MutuallyExclusiveCallbackGroup()
+        subscribe_latched(self, FeatureSchemaMsg, graph.SCHEMA, self._on_schema,
+                          callback_group=intake)
+        subscribe_latched(self, Demonstration, graph.DEMONSTRATIONS, self._on_demonstration,
+                          callback_group=intake)
         self.create_service(AnswerQuestion, graph.ANSWER_QUESTION.name, self._on_answer)
         self.create_service(RetractDemonstration, graph.RETRACT_DEMONSTRATION.name,
                             self._on_retract)
@@ -123,28 +155,96 @@ class LearnerNode(Node):
                               max_questions=self.get_parameter("max_questions").value)
 
     # ----------------------------------------------------------------- learning
-    def _on_demonstration(self, msg: Demonstration) -> None:
-        demo_id = msg.demonstration_id
-        names, rows, labels = demonstration_arrays(msg)
-        blocks, places = demonstration_placements(msg)
+    def _on_schema(self, msg: FeatureSchemaMsg) -> None:
         try:
-            update = self.session.add_demonstration(demo_id, names, rows, labels,
-                                                    blocks=blocks, places=places,
-                                                    instructor=msg.instructor,
-                                                    scene_id=msg.scene_id)
-        except DatasetError as err:
-            self.health.report(ERROR, demo_id,
-                               f"demonstration {demo_id or '(no id)'} rejected: {err}")
+            schema = schema_from_msg(msg)
+            if schema == self.intake.schema:
+                return      # the same declaration again (a restarted observer)
+            with self.lock:
+                stored = next(iter(self.store), None)
+                due = self.intake.set_schema(
+                    schema, None if stored is None else stored.feature_names)
+        except SchemaError as err:
+            self.health.report(ERROR, msg.schema_id[:80], f"schema refused: {err}")
             return
-        if update is None:
-            self.get_logger().debug(f"demonstration {demo_id} already learnt")
+        self.health.report(OK, schema.schema_id,
+                           f"schema {schema.schema_id}: {len(schema.feature_names)} features"
+                           + (", one positive per block" if schema.one_positive_per_block
+                              else "") + (f"; {len(due)} held demonstrations due" if due
+                                          else ""))
+        for demo, refusal in due:
+            self._take(demo, refusal)
+
+    def _on_demonstration(self, msg: Demonstration) -> None:
+        try:
+            # Counted before anything is built from it: a huge message is refused at once.
+            check_size(len(msg.instances), self.intake.max_instances)
+        except SchemaError as err:
+            demo = DemonstrationInput(msg.demonstration_id, (), (), ())
+            self._take(demo, str(err))
             return
-        self._publish()
+        demo = demonstration_input(msg)
+        with self.lock:
+            due = self.intake.offer(demo)
+        if not due:
+            self.health.report(WARN, demo.demonstration_id,
+                               f"{demo.name} held: no schema declared yet "
+                               f"({len(self.intake.held)} waiting)")
+        for demo, refusal in due:
+            self._take(demo, refusal)
+
+    def _take(self, demo: DemonstrationInput, refusal: str) -> None:
+        """Learn from and store ``demo``, or report why not (``refusal``, or a conflict)."""
+        demo_id = demo.demonstration_id
+        if refusal:
+            self.health.report(ERROR, demo_id, f"{demo.name} rejected: {refusal}")
+            return
+        with self.lock:
+            conflict = self._conflict(demo)
+            if conflict:
+                self.health.report(ERROR, demo_id, conflict)
+                return
+            try:
+                update = self.session.add_demonstration(
+                    demo_id, demo.feature_names, demo.rows, demo.labels, blocks=demo.blocks,
+                    places=demo.places, instructor=demo.instructor, scene_id=demo.scene_id)
+            except DatasetError as err:
+                self.health.report(ERROR, demo_id, f"{demo.name} rejected: {err}")
+                return
+            if update is None:
+                self.get_logger().debug(f"demonstration {demo_id} already learnt")
+                return
+            if self.contents is not None:
+                self.contents[demo_id] = hash(content_key(demo))
+            self._publish()
         test = "-" if update.test_accuracy is None else f"{update.test_accuracy:.2f}"
         self.health.report(OK, demo_id,
                            f"demonstration {update.demonstration}: subset "
                            f"{list(update.subset)}, train {update.train_accuracy:.2f}, "
                            f"test {test}")
+
+    def _conflict(self, demo: DemonstrationInput) -> str:
+        """
+        Return why ``demo`` reuses a stored id for other content ("" when it does not).
+
+        A re-delivery of the same content is no conflict (the session ignores it).
+        """
+        demo_id = demo.demonstration_id
+        if demo_id not in self.store:
+            return ""
+        if self.contents is None:       # built once, on the first known id
+            self.contents = {d.demonstration_id: hash(content_key(d)) for d in self.store}
+        if self.contents.get(demo_id) == hash(content_key(demo)):
+            return ""
+        stored = next(d for d in self.store if d.demonstration_id == demo_id)
+        difference = content_difference(stored, demo)
+        if not difference:
+            return ""
+        return (f"demonstration {demo_id} is already stored with different content "
+                f"({difference}); refused: the one from {demo.instructor or '(unnamed)'} in "
+                f"scene {demo.scene_id or '(none)'} ({len(demo.rows)} instances); stored: "
+                f"the one from {stored.instructor or '(unnamed)'} in scene "
+                f"{stored.scene_id or '(none)'} ({len(stored.rows)} instances)")
 
     def _publish(self) -> None:
         """
@@ -186,6 +286,10 @@ class LearnerNode(Node):
         return msg.question_id
 
     def _on_answer(self, request, response):
+        with self.lock:
+            return self._answer(request, response)
+
+    def _answer(self, request, response):
         try:
             _, response.message = self.session.answer(request.question_id, request.answer)
         except (QuestionError, ValueError) as err:
@@ -198,6 +302,10 @@ class LearnerNode(Node):
         return response
 
     def _on_retract(self, request, response):
+        with self.lock:
+            return self._retract(request, response)
+
+    def _retract(self, request, response):
         try:
             changed, response.message = self.session.retract(
                 request.demonstration_id, request.block_id, restore=request.restore)
@@ -214,7 +322,10 @@ class LearnerNode(Node):
     # --------------------------------------------------------------- parameters
     def _on_parameters(self, changed) -> None:
         """Act on committed changes (the values were checked in on-set)."""
-        names = {p.name for p in changed}
+        with self.lock:
+            self._apply_parameters({p.name for p in changed})
+
+    def _apply_parameters(self, names: set[str]) -> None:
         if "strategy" in names:
             strategy = self.get_parameter("strategy").value
             self.session.rebuild(strategy)
@@ -231,7 +342,8 @@ class LearnerNode(Node):
 
 
 def main(args=None) -> int:
-    return spin_node(LearnerNode, args)
+    # Demonstrations in one thread, services and parameters in another (and a spare).
+    return spin_node(LearnerNode, args, threads=3)
 
 
 if __name__ == "__main__":

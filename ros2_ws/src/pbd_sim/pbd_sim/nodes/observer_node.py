@@ -8,6 +8,11 @@ it was put on) and one negative per other place, each with all 30 feature values
 demonstrations are latched as a history, so a learner that restarts is re-sent them.
 Robot placements are not demonstrations and are ignored.
 
+On start it declares, latched on ``schema``, what its demonstrations look like
+(:func:`matching_schema`): the feature names, the two values each may take (the matching
+task's attribute domains; a misread value is still one of them) and one positive instance
+per block. The learner checks every demonstration against it.
+
 Parameters
 ----------
 misread_rate : float, default 0.0
@@ -28,7 +33,10 @@ import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import Header
 
-from pbd_msgs.msg import Demonstration, Instance, Placement, Scene as SceneMsg
+from pbd_learner.nodes.conversions import schema_to_msg
+from pbd_learner.schema import FeatureSchema
+from pbd_msgs.msg import (Demonstration, FeatureSchema as FeatureSchemaMsg, Instance, Placement,
+                          Scene as SceneMsg)
 from pbd_msgs.srv import FinishDemonstration
 from pbd_tools import graph
 from pbd_tools.health import Health, OK
@@ -38,7 +46,7 @@ from pbd_tools.spin import spin_node
 
 from .scene_msgs import received_scene
 from ..errors import misread
-from ..matching_task import FEATURE_NAMES, instances
+from ..matching_task import ATTRIBUTES, BLOCK_VALUES, FEATURE_NAMES, instances, PLACE_VALUES
 from ..scene_ids import stable_scene_id
 
 PARAMETERS = (
@@ -46,6 +54,12 @@ PARAMETERS = (
           read_only=True, minimum=0.0, maximum=1.0),
     Param("seed", 0, "seeds the misreadings", read_only=True, minimum=0),
 )
+
+
+def matching_schema() -> FeatureSchema:
+    """Return the schema of the matching task's demonstrations (what the observer declares)."""
+    domains = ([BLOCK_VALUES[a] for a in ATTRIBUTES] + [PLACE_VALUES[a] for a in ATTRIBUTES])
+    return FeatureSchema.make(FEATURE_NAMES, domains, one_positive_per_block=True)
 
 
 def _stamp(header) -> int:
@@ -71,6 +85,13 @@ class ObserverNode(Node):
                                  profile(graph.PLACEMENTS))
         self.create_service(FinishDemonstration, graph.OBSERVER_FINISH.private_name, self._finish)
         self.health = Health(self)
+        self.schema_pub = self.create_publisher(FeatureSchemaMsg, graph.SCHEMA.name,
+                                                profile(graph.SCHEMA))
+        schema = schema_to_msg(matching_schema())
+        schema.header = Header(stamp=self.get_clock().now().to_msg())
+        self.schema_pub.publish(schema)
+        self.health.report(OK, schema.schema_id, f"declared schema {schema.schema_id}: "
+                           f"{len(schema.feature_names)} features, one positive per block")
 
     def _on_scene(self, msg: SceneMsg) -> None:
         scene = received_scene(msg, self.get_logger())

@@ -14,6 +14,13 @@ proposal is simply the pool's first scene. A model with an open feature question
 the model after the answer, whose candidates the answer has narrowed (one proposal per
 demonstration, as in the experiments).
 
+It survives any input: it takes the demonstrations the learner takes, checked the same
+way against the observer's declared ``schema`` (:class:`pbd_learner.schema.Intake`: held
+until a schema is declared, refused when they break it, or have more than ``max_instances``
+instances), and reports (WARN) what it leaves out; a model it cannot propose for (one
+naming features its demonstrations lack) is reported (ERROR), not fatal. A bad message
+that stays latched is refused again after a restart, never a crash.
+
 Parameters
 ----------
 task : str, default "task1"   the scene generator's rule (as the world's ``task``): pool
@@ -21,6 +28,7 @@ task : str, default "task1"   the scene generator's rule (as the world's ``task`
                               candidates alone decide which one is proposed
 pool : int, default 32        scenes considered per proposal
 seed : int, default 2000      seeds the pools
+max_instances : int, default 2000  a larger demonstration is left out (as the learner's)
 
 """
 from __future__ import annotations
@@ -32,10 +40,12 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 
 from pbd_learner.dataset import Dataset, DatasetError
-from pbd_learner.nodes.conversions import demonstration_arrays
-from pbd_msgs.msg import Demonstration, Scene as SceneMsg, TaskModel
+from pbd_learner.nodes.conversions import demonstration_input, schema_from_msg
+from pbd_learner.schema import check_size, DemonstrationInput, Intake, SchemaError
+from pbd_msgs.msg import (Demonstration, FeatureSchema as FeatureSchemaMsg, Scene as SceneMsg,
+                          TaskModel)
 from pbd_tools import graph
-from pbd_tools.health import Health, OK
+from pbd_tools.health import ERROR, Health, OK, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.spin import spin_node
@@ -48,6 +58,8 @@ PARAMETERS = (
     Param("task", "task1", "rule of the scene generator", read_only=True, choices=tuple(TASKS)),
     Param("pool", 32, "scenes considered per proposal", read_only=True, minimum=1),
     Param("seed", 2000, "seeds the pools of candidate scenes", read_only=True, minimum=0),
+    Param("max_instances", 2000, "a demonstration of more instances is left out",
+          read_only=True, minimum=1),
 )
 
 
@@ -68,33 +80,74 @@ class ProposerNode(Node):
         self.seen: set[str] = set()
         self.proposed_for: set[str] = set()
         self.waiting_model: TaskModel | None = None
+        self.intake = Intake(max_instances=p["max_instances"],
+                             hold_limit=graph.DEMONSTRATION_HISTORY)
         self.proposal_pub = self.create_publisher(SceneMsg, graph.PROPOSAL.name,
                                                   profile(graph.PROPOSAL))
         self.health = Health(self)
+        subscribe_latched(self, FeatureSchemaMsg, graph.SCHEMA, self._on_schema)
         subscribe_latched(self, Demonstration, graph.DEMONSTRATIONS, self._on_demonstration)
         self.create_subscription(TaskModel, graph.MODEL.name, self._on_model, profile(graph.MODEL))
 
+    def _on_schema(self, msg: FeatureSchemaMsg) -> None:
+        try:
+            schema = schema_from_msg(msg)
+            if schema == self.intake.schema:
+                return
+            due = self.intake.set_schema(
+                schema, None if self.data is None else self.data.feature_names)
+        except SchemaError as err:
+            self.health.report(ERROR, msg.schema_id[:80], f"schema refused: {err}")
+            return
+        for demo, refusal in due:
+            self._take(demo, refusal)
+
     def _on_demonstration(self, msg: Demonstration) -> None:
         # The same demonstrations the learner learns from, to score candidates on.
-        if not msg.demonstration_id or msg.demonstration_id in self.seen:
+        if msg.demonstration_id in self.seen:
             return
-        names, rows, labels = demonstration_arrays(msg)
-        data = self.data if self.data is not None else Dataset.empty(names)
         try:
-            data.append(names, rows, labels)
-        except DatasetError:
-            return   # the learner rejects it too (and reports it)
+            check_size(len(msg.instances), self.intake.max_instances)   # before converting
+        except SchemaError as err:
+            self._take(DemonstrationInput(msg.demonstration_id, (), (), ()), str(err))
+            return
+        for demo, refusal in self.intake.offer(demonstration_input(msg)):
+            self._take(demo, refusal)
+
+    def _take(self, demo: DemonstrationInput, refusal: str) -> None:
+        """Add ``demo`` to the data candidates are scored on, or report why not."""
+        if not refusal and demo.demonstration_id in self.seen:
+            return
+        if not refusal:
+            try:
+                data = (self.data if self.data is not None
+                        else Dataset.empty(demo.feature_names))
+                data.append(demo.feature_names, demo.rows, demo.labels)
+            except DatasetError as err:
+                refusal = str(err)
+        if refusal:
+            # The learner refuses it too (and reports it, ERROR): not a proposer failure.
+            self.health.report(WARN, demo.demonstration_id, f"{demo.name} left out: {refusal}")
+            return
         self.data = data
-        self.seen.add(msg.demonstration_id)
+        self.seen.add(demo.demonstration_id)
         # The model for this demonstration may have come first (the two topics are not
         # ordered): it waited for its demonstration, which is here now.
         waiting, self.waiting_model = self.waiting_model, None
-        if waiting is not None and waiting.last_demonstration_id == msg.demonstration_id:
+        if waiting is not None and waiting.last_demonstration_id == demo.demonstration_id:
             self._on_model(waiting)
         elif waiting is not None:
             self.waiting_model = waiting
 
     def _on_model(self, model: TaskModel) -> None:
+        try:
+            self._propose(model)
+        except (DatasetError, ValueError, KeyError, IndexError) as err:
+            # A model that does not fit the demonstrations here (a stray one on ``model``).
+            self.health.report(ERROR, model.last_demonstration_id[:80],
+                               f"no proposal for model revision {model.revision}: {err}")
+
+    def _propose(self, model: TaskModel) -> None:
         demo_id = model.last_demonstration_id
         if not model.tree or model.open_question_id or demo_id in self.proposed_for:
             return
