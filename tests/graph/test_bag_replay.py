@@ -40,7 +40,7 @@ def summary(models) -> list[tuple]:
 
 
 def play_into_fresh_learner(strategy, bag, spawn, pbd_exe, ros_node, tmp_path, expected):
-    """Play the bag's demonstrations into a fresh learner with ``strategy``.
+    """Play the bag's schema and demonstrations into a fresh learner with ``strategy``.
 
     Returns the ``expected`` number of models it publishes.
     """
@@ -57,7 +57,9 @@ def play_into_fresh_learner(strategy, bag, spawn, pbd_exe, ros_node, tmp_path, e
     learner.wait_for_output("stored demonstrations")
     # Every model must reach this subscription, not only the latched newest one.
     assert ros_node.spin_until(lambda: sub.get_publisher_count() == 1, 60), learner.output()
-    play = subprocess.run([pbd_exe, "play", bag, "--topics", graph.DEMONSTRATIONS.path,
+    # The observer's declared schema too: the learner checks demonstrations against it.
+    play = subprocess.run([pbd_exe, "play", bag, "--topics", graph.SCHEMA.path,
+                           graph.DEMONSTRATIONS.path,
                            "--rate", "10", "--wait-for-subscribers", "60"],
                           capture_output=True, text=True, timeout=300)
     assert play.returncode == 0, play.stderr
