@@ -188,7 +188,7 @@ class LearnerNode(Node):
             due = self.intake.offer(demo)
         if not due:
             self.health.report(WARN, demo.demonstration_id,
-                               f"{demo.name} held: no schema declared yet "
+                               f"held {demo.name}: no schema declared yet "
                                f"({len(self.intake.held)} waiting)")
         for demo, refusal in due:
             self._take(demo, refusal)
