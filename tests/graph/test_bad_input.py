@@ -39,6 +39,21 @@ def watch(ros_node):
 
 
 @pytest.fixture(scope="module")
+def diagnostics(ros_node):
+    """Every DiagnosticStatus of the learner on /diagnostics."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from pbd_tools import graph
+    from pbd_tools.qos import profile
+
+    seen: list = []
+    ros_node.create_subscription(
+        DiagnosticArray, graph.DIAGNOSTICS.path,
+        lambda a: seen.extend(s for s in a.status if s.name == LEARNER),
+        profile(graph.DIAGNOSTICS, 1000))
+    return seen
+
+
+@pytest.fixture(scope="module")
 def history(ros_node):
     from pbd_msgs.msg import DemonstrationHistory
     from pbd_tools import graph
@@ -86,7 +101,8 @@ def test_the_observer_declares_the_matching_schema(nodes, ros_node, watch):
 
 
 def test_every_bad_demonstration_is_refused_and_changes_nothing(
-        nodes, graph_client, watch, history, records):
+        nodes, graph_client, watch, history, diagnostics, records):
+    from diagnostic_msgs.msg import DiagnosticStatus
     from pbd_learner.nodes.conversions import schema_to_msg
     from pbd_learner.schema import FeatureSchema
     from pbd_msgs.msg import FeatureDomain, FeatureSchema as FeatureSchemaMsg, NodeStatus
@@ -114,6 +130,10 @@ def test_every_bad_demonstration_is_refused_and_changes_nothing(
         status = learner.wait(lambda s: s.subject == f"bad-{name}", after=start)
         assert status.level == NodeStatus.ERROR, (name, status.message)
         assert words in status.message and "rejected" in status.message, (name, status.message)
+        # The same ERROR on /diagnostics, the standard health topic.
+        assert graph_client.spin_until(lambda: any(
+            d.level == DiagnosticStatus.ERROR and d.message == status.message
+            for d in diagnostics), 30), (name, status.message)
 
     # A known id with other content: refused loudly, naming both.
     start = len(learner.seen)
