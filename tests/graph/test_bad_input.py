@@ -233,3 +233,24 @@ def test_a_huge_demonstration_is_refused_by_its_size_while_services_answer(
     graph_client.demo_pub.publish(demonstration_msg("after-huge", records[2]))
     graph_client.wait_model(lambda m: m.last_demonstration_id == "after-huge")
     assert alive(nodes) == {"learner": None, "proposer": None, "observer": None}
+
+
+def test_the_size_and_id_are_read_from_the_bytes_without_building_the_message():
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import Header
+
+    from pbd_learner.nodes.conversions import peek_demonstration
+    from pbd_msgs.msg import Demonstration, Instance
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        def text():
+            return "é" * int(rng.integers(0, 3)) + "x" * int(rng.integers(0, 9))
+        msg = Demonstration(
+            header=Header(frame_id=text()), demonstration_id=text(), scene_id=text(),
+            instructor=text(), feature_names=[text() for _ in range(int(rng.integers(0, 6)))],
+            instances=[Instance(block_id=text(), values=[text()])] * int(rng.integers(0, 7)))
+        assert peek_demonstration(serialize_message(msg)) == (msg.demonstration_id,
+                                                              len(msg.instances))
+    with pytest.raises(ValueError):
+        peek_demonstration(b"\x00\x01\x00\x00\x00")

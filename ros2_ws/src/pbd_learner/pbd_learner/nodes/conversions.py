@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import struct
 
 from pbd_msgs.msg import (DecisionNode, Demonstration, DemonstrationHistory,
                           DemonstrationRecord, FeatureDomain, FeatureSchema as FeatureSchemaMsg,
@@ -48,6 +49,44 @@ def demonstration_input(msg: Demonstration) -> DemonstrationInput:
         blocks=None if blocks is None else tuple(blocks),
         places=None if places is None else tuple(places),
         instructor=msg.instructor, scene_id=msg.scene_id)
+
+
+def peek_demonstration(raw: bytes) -> tuple[str, int]:
+    """
+    Return (demonstration id, number of instances) of a serialized Demonstration.
+
+    Read from the CDR bytes as a raw subscription delivers them, without building the
+    message: turning 100,000 instances into Python objects takes seconds and hundreds
+    of MB, only to refuse them. The fields before ``instances`` are the header (stamp,
+    frame id), three strings and ``feature_names``; every length is a 4-byte-aligned
+    uint32 (alignment counts from after the 4-byte encapsulation header, whose second
+    byte says the byte order). ValueError for bytes that are not such a message.
+    """
+    order = "<" if raw[1:2] == b"\x01" else ">"
+    pos = 4
+
+    def u32() -> int:
+        nonlocal pos
+        pos = 4 + ((pos - 4 + 3) & ~3)
+        try:
+            (value,) = struct.unpack_from(order + "I", raw, pos)
+        except struct.error as err:
+            raise ValueError(f"not a serialized Demonstration: {err}") from None
+        pos += 4
+        return value
+
+    def string() -> bytes:
+        nonlocal pos
+        n = u32()               # with its terminating NUL
+        text, pos = raw[pos:pos + max(n - 1, 0)], pos + n
+        return text
+
+    u32(), u32(), string()      # header: stamp (sec, nanosec), frame_id
+    demonstration_id = string()
+    string(), string()          # scene_id, instructor
+    for _ in range(u32()):
+        string()                # feature_names
+    return demonstration_id.decode("utf-8", "replace"), u32()
 
 
 def schema_to_msg(schema: FeatureSchema) -> FeatureSchemaMsg:

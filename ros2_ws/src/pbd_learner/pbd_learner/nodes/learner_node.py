@@ -25,7 +25,9 @@ instances) is reported ERROR with the reason and nothing is stored. A known id w
 same content is a quiet re-delivery; with different content it is refused loudly,
 naming both. A schema that contradicts the stored demonstrations is refused too.
 Demonstrations are taken in a callback group of their own (on a multi-threaded
-executor), so a huge one never holds up the services.
+executor), so a huge one never holds up the services, and as serialized bytes: the
+instance count is read from them (:func:`conversions.peek_demonstration`) before the
+message is built, so a huge one is refused without turning it into Python objects.
 
 Parameters
 ----------
@@ -71,6 +73,7 @@ import threading
 
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Header
 
 from pbd_msgs.msg import (Demonstration, DemonstrationHistory, FeatureSchema as FeatureSchemaMsg,
@@ -82,8 +85,8 @@ from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.spin import spin_node
 
-from .conversions import (demonstration_input, history_to_msg, question_to_msg,
-                          schema_from_msg, update_to_msg)
+from .conversions import (demonstration_input, history_to_msg, peek_demonstration,
+                          question_to_msg, schema_from_msg, update_to_msg)
 from ..dataset import DatasetError
 from ..demonstration_store import DemonstrationStore
 from ..questions import QuestionPolicy
@@ -140,8 +143,9 @@ class LearnerNode(Node):
         intake = MutuallyExclusiveCallbackGroup()
         subscribe_latched(self, FeatureSchemaMsg, graph.SCHEMA, self._on_schema,
                           callback_group=intake)
+        # Raw: the size is read from the bytes before a huge message is built.
         subscribe_latched(self, Demonstration, graph.DEMONSTRATIONS, self._on_demonstration,
-                          callback_group=intake)
+                          callback_group=intake, raw=True)
         self.create_service(AnswerQuestion, graph.ANSWER_QUESTION.name, self._on_answer)
         self.create_service(RetractDemonstration, graph.RETRACT_DEMONSTRATION.name,
                             self._on_retract)
@@ -175,15 +179,18 @@ class LearnerNode(Node):
         for demo, refusal in due:
             self._take(demo, refusal)
 
-    def _on_demonstration(self, msg: Demonstration) -> None:
+    def _on_demonstration(self, raw: bytes) -> None:
         try:
             # Counted before anything is built from it: a huge message is refused at once.
-            check_size(len(msg.instances), self.intake.max_instances)
+            demo_id, instances = peek_demonstration(raw)
+            check_size(instances, self.intake.max_instances)
         except SchemaError as err:
-            demo = DemonstrationInput(msg.demonstration_id, (), (), ())
-            self._take(demo, str(err))
+            self._take(DemonstrationInput(demo_id, (), (), ()), str(err))
             return
-        demo = demonstration_input(msg)
+        except ValueError as err:    # not from a Demonstration publisher: DDS checks types
+            self.health.report(ERROR, "", f"unreadable demonstration: {err}")
+            return
+        demo = demonstration_input(deserialize_message(raw, Demonstration))
         with self.lock:
             due = self.intake.offer(demo)
         if not due:

@@ -37,10 +37,12 @@ import sys
 
 import numpy as np
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Header
 
 from pbd_learner.dataset import Dataset, DatasetError
-from pbd_learner.nodes.conversions import demonstration_input, schema_from_msg
+from pbd_learner.nodes.conversions import (demonstration_input, peek_demonstration,
+                                           schema_from_msg)
 from pbd_learner.schema import check_size, DemonstrationInput, Intake, SchemaError
 from pbd_msgs.msg import (Demonstration, FeatureSchema as FeatureSchemaMsg, Scene as SceneMsg,
                           TaskModel)
@@ -86,7 +88,9 @@ class ProposerNode(Node):
                                                   profile(graph.PROPOSAL))
         self.health = Health(self)
         subscribe_latched(self, FeatureSchemaMsg, graph.SCHEMA, self._on_schema)
-        subscribe_latched(self, Demonstration, graph.DEMONSTRATIONS, self._on_demonstration)
+        # Raw, as the learner's: a huge demonstration is refused before it is built.
+        subscribe_latched(self, Demonstration, graph.DEMONSTRATIONS, self._on_demonstration,
+                          raw=True)
         self.create_subscription(TaskModel, graph.MODEL.name, self._on_model, profile(graph.MODEL))
 
     def _on_schema(self, msg: FeatureSchemaMsg) -> None:
@@ -102,16 +106,21 @@ class ProposerNode(Node):
         for demo, refusal in due:
             self._take(demo, refusal)
 
-    def _on_demonstration(self, msg: Demonstration) -> None:
+    def _on_demonstration(self, raw: bytes) -> None:
         # The same demonstrations the learner learns from, to score candidates on.
-        if msg.demonstration_id in self.seen:
-            return
         try:
-            check_size(len(msg.instances), self.intake.max_instances)   # before converting
+            demo_id, instances = peek_demonstration(raw)
+            if demo_id in self.seen:
+                return
+            check_size(instances, self.intake.max_instances)   # before building it
         except SchemaError as err:
-            self._take(DemonstrationInput(msg.demonstration_id, (), (), ()), str(err))
+            self._take(DemonstrationInput(demo_id, (), (), ()), str(err))
             return
-        for demo, refusal in self.intake.offer(demonstration_input(msg)):
+        except ValueError as err:    # not from a Demonstration publisher: DDS checks types
+            self.health.report(ERROR, "", f"unreadable demonstration: {err}")
+            return
+        demo = demonstration_input(deserialize_message(raw, Demonstration))
+        for demo, refusal in self.intake.offer(demo):
             self._take(demo, refusal)
 
     def _take(self, demo: DemonstrationInput, refusal: str) -> None:
