@@ -1,10 +1,11 @@
-"""A seeded fuzz of the running graph from a raw rclpy client: 500+ malformed messages
+"""A seeded fuzz of the running graph from a raw rclpy client: 560 malformed messages
 (demonstrations, judgments, schemas) and service calls (answer, retract, judge, finish,
 reset, place) with garbage ids, wrong lengths, nan, huge strings.
 
 Against real world, observer, learner, proposer and executor processes: none crashes,
-every refused call says so, every refused message is reported on /pbd/status with its
-reason, and the learner's state is unchanged (its stored demonstrations and model), so a
+every refused call says so (and the learner's answer and retraction refusals are on
+/pbd/status too), every refused message is reported on /pbd/status with its reason
+(learner: demonstrations, schemas; executor: judgments), and the learner's state is unchanged (its stored demonstrations and model), so a
 real demonstration afterwards is learnt. The world is only sent requests it must refuse
 (unknown blocks and places, scenes that are not scenes), whatever it is busy with.
 """
@@ -78,7 +79,8 @@ class Fuzz:
 
     def round(self, n: int) -> list:
         """
-        Send ``n`` things; each gives ("status", node, subject, words) or ("call", future, what).
+        Send ``n`` things; each gives ("status", node, subject, words) or ("call", future,
+        what, the status it must bring or None).
 
         At most one schema per round: ``schema`` is latched with depth 1, so of two sent
         at once only the newer need arrive (the newest declaration is all that counts).
@@ -169,9 +171,11 @@ class Fuzz:
 
         rng, g = self.rng, lambda: garbage(self.rng)
         which = int(rng.integers(6))
+        report = None    # the learner reports its refusals (WARN); the others answer them
         if which == 0:
             srv, request = AnswerQuestion, AnswerQuestion.Request(
                 question_id=g(), answer=str(rng.choice(["yes", "no", "mistake", g()])))
+            report = (LEARNER, request.question_id, "answer refused: no open question")
         elif which == 1:
             # Unknown ids, an unknown block of the stored one, or restoring what was never
             # retracted: all refused.
@@ -180,6 +184,7 @@ class Fuzz:
             srv, request = RetractDemonstration, RetractDemonstration.Request(
                 demonstration_id=demo_id, block_id=block, restore=(block == "" or
                                                                     bool(rng.integers(2))))
+            report = (LEARNER, demo_id, "refused: ")
         elif which == 2:
             srv, request = Judge, Judge.Request(execution_id=g(), correct=bool(rng.integers(2)),
                                                 comment=g())
@@ -199,7 +204,7 @@ class Fuzz:
                 block_id=g(), place_id=g(), placed_by=g(), use_arm=bool(rng.integers(2)),
                 request_id=g(), requester=g())
         self._tally(f"call:{srv.__name__}")
-        return ("call", self.clients[srv].call_async(request), srv.__name__)
+        return ("call", self.clients[srv].call_async(request), srv.__name__, report)
 
 
 def refused(name: str, response) -> bool:
@@ -229,9 +234,9 @@ def test_a_seeded_fuzz_changes_nothing_and_crashes_nothing(nodes, graph_client, 
     wrong = []
     for _ in range(ROUNDS):
         sent = fuzz.round(PER_ROUND)
-        calls = [(future, name) for kind, future, name in
-                 (s for s in sent if s[0] == "call")]
-        expected = [s[1:] for s in sent if s[0] == "status"]
+        calls = [s[1:3] for s in sent if s[0] == "call"]
+        expected = ([s[1:] for s in sent if s[0] == "status"]
+                    + [s[3] for s in sent if s[0] == "call" and s[3] is not None])
         assert ros_node.spin_until(lambda: all(f.done() for f, _ in calls), 60), \
             f"unanswered calls: {[n for f, n in calls if not f.done()]}"
         wrong += [(name, f.result().message[:200]) for f, name in calls
