@@ -5,8 +5,9 @@ reset, place) with garbage ids, wrong lengths, nan, huge strings.
 Against real world, observer, learner, proposer and executor processes: none crashes,
 every refused call says so (and the learner's answer and retraction refusals are on
 /pbd/status too), every refused message is reported on /pbd/status with its reason
-(learner: demonstrations, schemas; executor: judgments), and the learner's state is unchanged (its stored demonstrations and model), so a
-real demonstration afterwards is learnt. The world is only sent requests it must refuse
+(learner: demonstrations, schemas; executor: judgments), and the learner's state is
+unchanged (its stored demonstrations and model), so a real demonstration afterwards is
+learnt. The world is only sent requests it must refuse
 (unknown blocks and places, scenes that are not scenes), whatever it is busy with.
 """
 from __future__ import annotations
@@ -214,6 +215,13 @@ def refused(name: str, response) -> bool:
 
 
 def test_a_seeded_fuzz_changes_nothing_and_crashes_nothing(nodes, graph_client, ros_node):
+    from pbd_msgs.msg import DemonstrationHistory
+    from pbd_tools import graph
+    from pbd_tools.qos import profile
+
+    history: list = []
+    ros_node.create_subscription(DemonstrationHistory, graph.HISTORY.path, history.append,
+                                 profile(graph.HISTORY))
     records = task_records(3, seed=SEED)
     good = [demonstration_msg(r["demonstration_id"], r) for r in records]
     graph_client.demo_pub.publish(good[0])
@@ -254,6 +262,9 @@ def test_a_seeded_fuzz_changes_nothing_and_crashes_nothing(nodes, graph_client, 
     # Nobody crashed, and the learner's state is what it was.
     assert {name: child.popen.poll() for name, child in nodes.items()} == dict.fromkeys(nodes)
     assert len(graph_client.models) == models, "a malformed input changed the model"
+    assert ros_node.spin_until(lambda: history, 30)
+    assert [(d.demonstration_id, d.retracted) for d in history[-1].demonstrations] == [
+        (good[0].demonstration_id, False)], "a malformed input changed the stored ones"
     graph_client.demo_pub.publish(good[2])
     after = graph_client.wait_model(lambda m: m.last_demonstration_id == good[2].demonstration_id)
     assert after.demonstrations == baseline.demonstrations + 1 == 2
