@@ -48,7 +48,7 @@ class GraphClient:
         # The learner checks demonstrations against the observer's declared schema (and
         # holds them until there is one): declare it, as the observer does, for the tests
         # that run a learner without an observer.
-        from pbd_learner.nodes.conversions import schema_to_msg
+        from pbd_learner.nodes.schema_msgs import schema_to_msg
         from pbd_msgs.msg import FeatureSchema
         from pbd_sim.nodes.observer_node import matching_schema
 

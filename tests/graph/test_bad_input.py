@@ -103,7 +103,7 @@ def test_the_observer_declares_the_matching_schema(nodes, ros_node, watch):
 def test_every_bad_demonstration_is_refused_and_changes_nothing(
         nodes, graph_client, watch, history, diagnostics, records):
     from diagnostic_msgs.msg import DiagnosticStatus
-    from pbd_learner.nodes.conversions import schema_to_msg
+    from pbd_learner.nodes.schema_msgs import schema_to_msg
     from pbd_learner.schema import FeatureSchema
     from pbd_msgs.msg import FeatureDomain, FeatureSchema as FeatureSchemaMsg, NodeStatus
     from pbd_sim.nodes.observer_node import matching_schema
@@ -239,7 +239,7 @@ def test_the_size_and_id_are_read_from_the_bytes_without_building_the_message():
     from rclpy.serialization import serialize_message
     from std_msgs.msg import Header
 
-    from pbd_learner.nodes.conversions import peek_demonstration
+    from pbd_learner.nodes.schema_msgs import peek_demonstration
     from pbd_msgs.msg import Demonstration, Instance
 
     rng = np.random.default_rng(3)

@@ -143,7 +143,7 @@ class Fuzz:
         return ("status", EXECUTOR, execution_id, "judgment refused: unknown execution id")
 
     def _schema(self):
-        from pbd_learner.nodes.conversions import schema_to_msg
+        from pbd_learner.nodes.schema_msgs import schema_to_msg
         from pbd_msgs.msg import FeatureDomain
         from pbd_sim.nodes.observer_node import matching_schema
 

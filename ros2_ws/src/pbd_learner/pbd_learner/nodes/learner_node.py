@@ -26,7 +26,7 @@ same content is a quiet re-delivery; with different content it is refused loudly
 naming both. A schema that contradicts the stored demonstrations is refused too.
 Demonstrations are taken in a callback group of their own (on a multi-threaded
 executor), so a huge one never holds up the services, and as serialized bytes: the
-instance count is read from them (:func:`conversions.peek_demonstration`) before the
+instance count is read from them (:func:`schema_msgs.peek_demonstration`) before the
 message is built, so a huge one is refused without turning it into Python objects.
 
 Parameters
@@ -85,8 +85,8 @@ from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.spin import spin_node
 
-from .conversions import (demonstration_input, history_to_msg, peek_demonstration,
-                          question_to_msg, schema_from_msg, update_to_msg)
+from .conversions import history_to_msg, question_to_msg, update_to_msg
+from .schema_msgs import demonstration_input, peek_demonstration, schema_from_msg
 from ..dataset import DatasetError
 from ..demonstration_store import DemonstrationStore
 from ..questions import QuestionPolicy

@@ -33,7 +33,7 @@ import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import Header
 
-from pbd_learner.nodes.conversions import schema_to_msg
+from pbd_learner.nodes.schema_msgs import schema_to_msg
 from pbd_learner.schema import FeatureSchema
 from pbd_msgs.msg import (Demonstration, FeatureSchema as FeatureSchemaMsg, Instance, Placement,
                           Scene as SceneMsg)

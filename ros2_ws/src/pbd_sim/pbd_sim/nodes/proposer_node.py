@@ -41,7 +41,7 @@ from rclpy.serialization import deserialize_message
 from std_msgs.msg import Header
 
 from pbd_learner.dataset import Dataset, DatasetError
-from pbd_learner.nodes.conversions import (demonstration_input, peek_demonstration,
+from pbd_learner.nodes.schema_msgs import (demonstration_input, peek_demonstration,
                                            schema_from_msg)
 from pbd_learner.schema import check_size, DemonstrationInput, Intake, SchemaError
 from pbd_msgs.msg import (Demonstration, FeatureSchema as FeatureSchemaMsg, Scene as SceneMsg,

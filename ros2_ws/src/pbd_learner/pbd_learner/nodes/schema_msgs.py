@@ -1,0 +1,101 @@
+"""
+Between the schema and demonstration messages and :mod:`pbd_learner.schema`.
+
+Light on purpose (pbd_msgs and the schema checks only, none of the learners): the
+observer imports it to declare its schema, and every millisecond of its start-up is
+time the instructor may already be demonstrating in.
+"""
+from __future__ import annotations
+
+import struct
+
+from pbd_msgs.msg import Demonstration, FeatureDomain, FeatureSchema as FeatureSchemaMsg
+
+from ..schema import DemonstrationInput, FeatureSchema, SchemaError
+
+
+def demonstration_input(msg: Demonstration) -> DemonstrationInput:
+    """
+    Return all of a Demonstration message, unchecked, as plain Python.
+
+    ``blocks`` (``places``) is None when no instance names one (then each instance is a
+    placement of its own), as :func:`.conversions.demonstration_placements` has it.
+    """
+    blocks = tuple(inst.block_id for inst in msg.instances)
+    places = tuple(inst.place_id for inst in msg.instances)
+    return DemonstrationInput(
+        demonstration_id=msg.demonstration_id, feature_names=tuple(msg.feature_names),
+        rows=tuple(tuple(inst.values) for inst in msg.instances),
+        labels=tuple(int(inst.label) for inst in msg.instances),
+        blocks=blocks if any(blocks) else None, places=places if any(places) else None,
+        instructor=msg.instructor, scene_id=msg.scene_id)
+
+
+def peek_demonstration(raw: bytes) -> tuple[str, int]:
+    """
+    Return (demonstration id, number of instances) of a serialized Demonstration.
+
+    Read from the CDR bytes as a raw subscription delivers them, without building the
+    message: turning 100,000 instances into Python objects takes seconds and hundreds
+    of MB, only to refuse them. The fields before ``instances`` are the header (stamp,
+    frame id), three strings and ``feature_names``; every length is a 4-byte-aligned
+    uint32 (alignment counts from after the 4-byte encapsulation header, whose second
+    byte says the byte order). ValueError for bytes that are not such a message.
+    """
+    order = "<" if raw[1:2] == b"\x01" else ">"
+    pos = 4
+
+    def u32() -> int:
+        nonlocal pos
+        pos = 4 + ((pos - 4 + 3) & ~3)
+        try:
+            (value,) = struct.unpack_from(order + "I", raw, pos)
+        except struct.error as err:
+            raise ValueError(f"not a serialized Demonstration: {err}") from None
+        pos += 4
+        return value
+
+    def string() -> bytes:
+        nonlocal pos
+        n = u32()               # with its terminating NUL
+        text, pos = raw[pos:pos + max(n - 1, 0)], pos + n
+        return text
+
+    u32(), u32(), string()      # header: stamp (sec, nanosec), frame_id
+    demonstration_id = string()
+    string(), string()          # scene_id, instructor
+    for _ in range(u32()):
+        string()                # feature_names
+    return demonstration_id.decode("utf-8", "replace"), u32()
+
+
+def schema_to_msg(schema: FeatureSchema) -> FeatureSchemaMsg:
+    """Return the FeatureSchema message declaring ``schema`` (with its content hash)."""
+    return FeatureSchemaMsg(
+        schema_id=schema.schema_id, feature_names=list(schema.feature_names),
+        domains=[FeatureDomain(name=n, values=list(d))
+                 for n, d in zip(schema.feature_names, schema.domains)],
+        one_positive_per_block=schema.one_positive_per_block)
+
+
+def schema_from_msg(msg: FeatureSchemaMsg) -> FeatureSchema:
+    """
+    Return the schema a FeatureSchema message declares; SchemaError for a bad one.
+
+    Every domain must name its feature, in order; a ``schema_id`` that is set must be
+    the hash of the content (an empty one is computed).
+    """
+    names = list(msg.feature_names)
+    if len(msg.domains) != len(names):
+        raise SchemaError(f"schema has {len(names)} feature names but {len(msg.domains)} "
+                          "domains (one per feature)")
+    for j, (name, domain) in enumerate(zip(names, msg.domains)):
+        if domain.name != name:
+            raise SchemaError(f"schema: domain {j} is named {domain.name[:40]!r}, not "
+                              f"{name[:40]!r}")
+    schema = FeatureSchema.make(names, [list(d.values) for d in msg.domains],
+                                msg.one_positive_per_block)
+    if msg.schema_id and msg.schema_id != schema.schema_id:
+        raise SchemaError(f"schema id {msg.schema_id[:40]!r} is not the hash of its content "
+                          f"({schema.schema_id})")
+    return schema
