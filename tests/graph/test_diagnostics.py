@@ -64,8 +64,10 @@ def test_every_node_of_the_graph_publishes_its_status_on_diagnostics(
     subject = dict((v.key, v.value) for v in diag.values)["subject"]
     assert subject.startswith("demo-") and diag.level == DiagnosticStatus.OK
     # (the observer reports the same demonstration id too: the learner's own report)
+    # (the learner may have reported the same id before, e.g. "held demonstration ..." while
+    # the observer's schema was on its way: the mirror of this report has its message)
     def mirrored(s):
-        return s.subject == subject and s.node == diag.name
+        return s.subject == subject and s.node == diag.name and s.message == diag.message
 
     assert ros_node.spin_until(lambda: any(mirrored(s) for s in statuses), 30)
     mirror = next(s for s in statuses if mirrored(s))
