@@ -133,11 +133,19 @@ class DemonstrationStore:
         if self.path != ":memory:":
             Path(self.path).expanduser().parent.mkdir(parents=True, exist_ok=True)
             self.path = str(Path(self.path).expanduser())
-        # isolation_level=None: autocommit; each write is one durable transaction.
+        # isolation_level=None: autocommit; each write is its own transaction.
         self._db = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False)
         self._db.execute("PRAGMA journal_mode=WAL" if self.path != ":memory:"
                          else "PRAGMA journal_mode=MEMORY")
-        self._db.execute("PRAGMA synchronous=FULL")
+        # NORMAL, not FULL: no fsync per write (FULL's ~2 ms were most of the learner's
+        # step, results/speed/graph.md). In WAL mode this loses nothing when the learner
+        # process dies (SIGKILL included); sqlite.org's PRAGMA synchronous documentation:
+        # "WAL mode is always consistent with synchronous=NORMAL, but WAL mode does lose
+        # durability. A transaction committed in WAL mode with synchronous=NORMAL might
+        # roll back following a power loss or system crash. Transactions are durable
+        # across application crashes regardless of the synchronous setting or journal
+        # mode." So only a power cut or OS crash may drop the last writes, never corrupt.
+        self._db.execute("PRAGMA synchronous=NORMAL")
         self._migrate()
 
     def _migrate(self) -> None:
