@@ -316,11 +316,55 @@ def _dense_counts(X: np.ndarray, z: np.ndarray, nz: int | None = None) -> np.nda
     return np.bincount(flat, minlength=width * d).reshape(d, k, nz)
 
 
+#: Integer counts up to this many get ``c log2 c`` from :func:`_clogc_table`.
+_CLOGC_TABLE_MAX = 1 << 20
+_clogc_cache = np.zeros(1)
+
+
+def _clogc_table(top: int) -> np.ndarray:
+    """
+    Return ``t[c] = c log2 c`` for c = 0..top at least (0 log 0 = 0), cached and grown.
+
+    Computed by the very operations :func:`_sum_clogc` applies elementwise, so a look-up
+    gives the same float as computing it in place (checked on NumPy 1.26 and 2.x): only
+    faster, one gather instead of a log and a multiply per cell.
+    """
+    global _clogc_cache
+    table = _clogc_cache
+    if table.shape[0] <= top:
+        c = np.arange(max(top + 1, 2 * table.shape[0]), dtype=np.int64)
+        table = np.zeros(c.shape, dtype=float)
+        np.log2(c, where=c > 0, out=table)
+        table *= c
+        _clogc_cache = table
+    return table
+
+
 def _sum_clogc(counts: np.ndarray, axes: tuple[int, ...]) -> np.ndarray:
+    """Sum ``c log2 c`` of integer-valued counts over ``axes`` (0 log 0 = 0)."""
+    if counts.dtype.kind in "iu" and counts.size:
+        top = int(counts.max())
+        if top <= _CLOGC_TABLE_MAX and counts.min() >= 0:
+            return _clogc_table(top)[counts].sum(axis=axes)
     out = np.zeros(counts.shape, dtype=float)
     np.log2(counts, where=counts > 0, out=out)
     out *= counts
     return out.sum(axis=axes)
+
+
+def _sum_last_axis(counts: np.ndarray) -> np.ndarray:
+    """
+    Return ``counts.sum(axis=-1)``, for integer counts as a loop over the few last values.
+
+    The same integers (integer sums are exact in any order); NumPy's reduction over a
+    short trailing axis costs several times more than these adds of whole slices.
+    """
+    if counts.dtype.kind not in "iu" or counts.shape[-1] > 16:
+        return counts.sum(axis=-1)
+    out = counts[..., 0].copy()
+    for c in range(1, counts.shape[-1]):
+        out += counts[..., c]
+    return out
 
 
 def mutual_information_columns(X: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -352,7 +396,7 @@ def mutual_information_from_counts(counts: np.ndarray, cy: np.ndarray) -> np.nda
     n = int(cy.sum())
     if n == 0:
         return np.zeros(counts.shape[0])
-    mi = (_sum_clogc(counts, (1, 2)) - _sum_clogc(counts.sum(axis=2), (1,))
+    mi = (_sum_clogc(counts, (1, 2)) - _sum_clogc(_sum_last_axis(counts), (1,))
           - clog_sum(cy) + n * np.log2(n)) / n
     return np.maximum(mi, 0.0)
 
@@ -369,7 +413,7 @@ def conditional_mutual_information_from_counts(counts: np.ndarray, clog_yz, clog
     """
     if n == 0:
         return np.zeros(counts.shape[0])
-    cmi = (_sum_clogc(counts, (1, 2, 3)) - _sum_clogc(counts.sum(axis=3), (1, 2))
+    cmi = (_sum_clogc(counts, (1, 2, 3)) - _sum_clogc(_sum_last_axis(counts), (1, 2))
            - clog_yz + clog_z) / n
     return np.maximum(cmi, 0.0)
 

@@ -39,6 +39,10 @@ __all__ = ["TIE_TOLERANCE", "popcount64", "pack_columns", "LazyCMIM"]
 #: bookkeeping of lazy evaluation would cost more than the counts it saves.
 EAGER_CANDIDATES = 64
 
+#: The search keeps about this many of the highest bounds in its pool (see
+#: ``LazyCMIM._in_pool``), so a step costs the pool's size, not the number of columns.
+_POOL = 2048
+
 #: Scores closer than this (bits) are treated as equal; the lower column index wins.
 #: (Defined here, where the search lives; forward_selection re-exports it.)
 TIE_TOLERANCE = 1e-10
@@ -48,15 +52,19 @@ _M2 = np.uint64(0x3333333333333333)
 _M4 = np.uint64(0x0F0F0F0F0F0F0F0F)
 _H01 = np.uint64(0x0101010101010101)
 _S1, _S2, _S4, _S56 = np.uint64(1), np.uint64(2), np.uint64(4), np.uint64(56)
+_bitwise_count = getattr(np, "bitwise_count", None)      # NumPy >= 2.0
 
 
 def popcount64(words: np.ndarray) -> np.ndarray:
     """
-    Return the number of set bits of every uint64 word (the input is overwritten).
+    Return the number of set bits of every uint64 word (the input may be overwritten).
 
-    The SWAR popcount (pairs, nibbles, bytes, then one multiply sums the bytes), all in
-    place; exact, and available on every NumPy (``np.bitwise_count`` is NumPy 2 only).
+    ``np.bitwise_count`` (one CPU popcount a word) where NumPy has it (2.0 on), else the
+    SWAR popcount (pairs, nibbles, bytes, then one multiply sums the bytes), all in
+    place. Both are exact; the result's integer type differs (sum it with a ``dtype``).
     """
+    if _bitwise_count is not None:
+        return _bitwise_count(words)
     t = words >> _S1
     t &= _M1
     words -= t
@@ -136,8 +144,12 @@ class _BitCounts:
         self.nz: list[int] = []                      # per selected feature: 1 or 2 values
         self.clogs: list[tuple[float, float]] = []   # clog_sum of c(z, y) and of c(z)
         self.z1y: list[np.ndarray] = []              # c(z=1, y)
-        # per selected feature: the words of [Z = 1 and Y = y]
-        self._stacked = np.zeros((self.bits.shape[0], 0, ny), dtype=np.uint64)
+        # per class y, per selected feature: the words of [Z = 1 and Y = y]; one 2-D
+        # (words, S) array a class, so every count below runs on 2-D arrays (a trailing
+        # axis of ny values made NumPy's AND and sum several times slower)
+        self._stacked = np.zeros((ny, self.bits.shape[0], 0), dtype=np.uint64)
+        # popcount sums of one column fit 16 bits up to 65,535 rows: a faster sum
+        self._sum_type = np.uint16 if self.n < 1 << 16 else np.int64
 
     def mi(self) -> np.ndarray:
         counts = np.empty((self.d, 2, self.ny), dtype=np.int64)
@@ -157,19 +169,21 @@ class _BitCounts:
         self.nz.append(nz)
         self.clogs.append(clogs)
         self.z1y.append(z1y)
+        # the same as arrays, indexed by step in every count (not rebuilt per count)
+        self.nz_a, self.clogs_a, self.z1y_a = map(np.asarray, (self.nz, self.clogs, self.z1y))
         used = len(self.nz) - 1
-        if used == self._stacked.shape[1]:           # grow the (words, S, ny) store
-            grown = np.zeros((self._stacked.shape[0], 2 * used + 8, self.ny), dtype=np.uint64)
-            grown[:, :used] = self._stacked
+        if used == self._stacked.shape[2]:           # grow the (ny, words, S) store
+            grown = np.zeros(self._stacked.shape[:2] + (2 * used + 8,), dtype=np.uint64)
+            grown[:, :, :used] = self._stacked
             self._stacked = grown
-        self._stacked[:, used] = self.bits[:, s][:, None] & self.ymask
+        self._stacked[:, :, used] = (self.bits[:, s][:, None] & self.ymask).T
 
     def cmi(self, cols: np.ndarray, steps) -> np.ndarray:
         """Return I(X_cols[p]; Y | Z_steps[p]) for every pair p (``steps`` may be one int)."""
         if np.ndim(steps) == 0:
             return self._cmi_group(cols, int(steps), self.nz[steps])
         out = np.empty(len(cols))
-        nz = np.asarray(self.nz)[steps]
+        nz = self.nz_a[steps]
         for width in (1, 2):
             sel = np.flatnonzero(nz == width)
             if sel.size:
@@ -187,10 +201,11 @@ class _BitCounts:
             one = np.ndim(steps) == 0
             a = np.empty((len(cols), self.ny), dtype=np.int64)     # c(x=1, z=1, y)
             for part in _pair_chunks(len(cols), self.bits.shape[0] * self.ny):
-                mask = self._stacked[:, steps, None, :] if one else self._stacked[:, steps[part]]
-                a[part] = popcount64(self.bits[:, cols[part]][:, :, None] & mask).sum(
-                    axis=0, dtype=np.int64)
-            z1y = self.z1y[steps] if one else np.asarray(self.z1y)[steps]
+                x = self.bits[:, cols[part]]
+                for c, zy in enumerate(self._stacked):
+                    mask = zy[:, steps, None] if one else zy[:, steps[part]]
+                    a[part, c] = popcount64(x & mask).sum(axis=0, dtype=self._sum_type)
+            z1y = self.z1y_a[steps]
             counts[:, 1, 1] = a
             counts[:, 1, 0] = x1y - a
             counts[:, 0, 1] = z1y - a
@@ -198,7 +213,7 @@ class _BitCounts:
         if np.ndim(steps) == 0:
             clog_yz, clog_z = self.clogs[steps]
         else:
-            clog_yz, clog_z = np.asarray(self.clogs)[steps].T
+            clog_yz, clog_z = self.clogs_a[steps].T
         return conditional_mutual_information_from_counts(counts, clog_yz, clog_z, self.n)
 
 
@@ -268,6 +283,7 @@ class _CodeCounts:
         self.yz.append(yz.astype(_small_uint(nz * self.ny)))
         self.nz.append(nz)
         self.clogs.append((clog_sum(np.bincount(yz)), clog_sum(np.bincount(z))))
+        self.nz_a, self.clogs_a = np.asarray(self.nz), np.asarray(self.clogs)
 
     def cmi(self, cols: np.ndarray, steps) -> np.ndarray:
         """Return I(X_cols[p]; Y | Z_steps[p]) for every pair p (``steps`` may be one int)."""
@@ -276,9 +292,8 @@ class _CodeCounts:
             return out
         if np.ndim(steps) == 0:
             steps = np.full(len(cols), int(steps))
-        nz = np.asarray(self.nz)[steps]
-        clog_yz = np.asarray([c[0] for c in self.clogs])[steps]
-        clog_z = np.asarray([c[1] for c in self.clogs])[steps]
+        nz = self.nz_a[steps]
+        clog_yz, clog_z = self.clogs_a[steps].T
         for width in np.unique(nz):         # one table shape (k, nz, ny) per group
             width = int(width)
             sel = np.flatnonzero(nz == width)
@@ -333,6 +348,8 @@ class LazyCMIM:
         self.selected: list[int] = []
         self.partial = np.full(d, np.inf)      # upper bound: min over S[:done] of the CMI
         self.done = np.zeros(d, dtype=np.int64)
+        self._pool: np.ndarray | None = None   # see _in_pool
+        self._pool_floor = -np.inf
         for j in initial:
             self._select(int(j))
         if not self.selected:
@@ -346,23 +363,27 @@ class LazyCMIM:
         """Return (column, score) CMIM adds next (lowest column among ties), or None."""
         mask = self._mask(exclude)
         k = len(self.selected)
-        if k:
-            self._settle(mask)
-        scores = np.where(mask & (self.done == k), self.partial, -np.inf)
+        if k:                               # the winner and its ties are in the pool
+            cols = self._settle(mask)
+            scores = np.where(self.done[cols] == k, self.partial[cols], -np.inf)
+        else:
+            cols = np.arange(mask.shape[0])
+            scores = np.where(mask, self.partial, -np.inf)
         top = scores.max(initial=-np.inf)
         if top == -np.inf:
             return None
-        j = int(np.argmax(scores >= top - TIE_TOLERANCE))
-        return j, float(scores[j])
+        at = int(np.argmax(scores >= top - TIE_TOLERANCE))     # cols ascend: lowest wins
+        return int(cols[at]), float(scores[at])
 
     def ties(self, score: float, exclude: Sequence[int] = ()) -> int:
         """Return how many candidates (besides ``exclude``) score >= score - tolerance."""
         mask = self._mask(exclude)
         floor = score - TIE_TOLERANCE
         k = len(self.selected)
-        if k:
-            self._settle(mask, floor)
-        return int(np.count_nonzero(mask & (self.done == k) & (self.partial >= floor)))
+        if not k:
+            return int(np.count_nonzero(mask & (self.partial >= floor)))
+        cols = self._settle(mask, floor)
+        return int(np.count_nonzero((self.done[cols] == k) & (self.partial[cols] >= floor)))
 
     def _mask(self, exclude: Sequence[int]) -> np.ndarray:
         """Return the candidates, less ``exclude``."""
@@ -379,6 +400,7 @@ class LazyCMIM:
         if first:                               # from MI to a minimum of CMIs
             self.partial = np.full(self.allowed.shape[0], np.inf)
             self.done[:] = 0
+            self._pool, self._pool_floor = None, -np.inf
         if self.n_candidates <= EAGER_CANDIDATES:
             self._update(np.flatnonzero(self.allowed), -np.inf)
 
@@ -393,7 +415,7 @@ class LazyCMIM:
         self.allowed[j] = False
         self._counts.add(j)
 
-    def _settle(self, mask: np.ndarray, floor: float | None = None) -> None:
+    def _settle(self, mask: np.ndarray, floor: float | None = None) -> np.ndarray:
         """
         Complete every candidate in ``mask`` that could score ``floor`` or more.
 
@@ -402,20 +424,24 @@ class LazyCMIM:
         below ``best - tolerance``, where best is the highest complete score, so the
         winner and everything tied with it are complete. Candidates are completed best
         bound first, in batches that double, so a high complete score is known early and
-        prunes the rest.
+        prunes the rest. Return, ascending, the candidates of ``mask`` in the pool: every
+        candidate whose bound is at least the final cut is among them.
         """
         k = len(self.selected)
-        if not (mask & (self.done < k)).any():
-            return
-        known = mask & (self.done == k)
-        best = self.partial[known].max() if known.any() else -np.inf
+        cols = self._in_pool(mask)
+        done, part = self.done[cols], self.partial[cols]
+        known = done == k
+        best = part[known].max() if known.any() else -np.inf
+        cut = best - TIE_TOLERANCE if floor is None else floor
+        if cut < self._pool_floor and (floor is not None or best > -np.inf):
+            cols = self._in_pool(mask, cut)        # a lower cut than the pool covers
+            done, part = self.done[cols], self.partial[cols]
         batch = 64
         # First the candidates that were complete before the last addition (the strongest
         # of the last step, likely strong again): a high complete score, found cheaply.
-        cut = best - TIE_TOLERANCE if floor is None else floor
-        need = np.flatnonzero(mask & (self.done == k - 1) & (self.partial >= cut))
+        need = cols[(done == k - 1) & (part >= cut)]
         if need.size == 0:
-            need = np.flatnonzero(mask & (self.done < k) & (self.partial >= cut))
+            need = cols[(done < k) & (part >= cut)]
         while need.size:
             # (no finite bound: nothing to order by or prune with, complete them all)
             if need.size > batch and np.isfinite(self.partial[need]).any():
@@ -426,7 +452,37 @@ class LazyCMIM:
             if full.size:
                 best = max(best, float(self.partial[full].max()))
             cut = best - TIE_TOLERANCE if floor is None else floor
-            need = np.flatnonzero(mask & (self.done < k) & (self.partial >= cut))
+            if cut < self._pool_floor:             # only while no score is known yet
+                cols = self._in_pool(mask, cut)
+            part = self.partial[cols]
+            need = cols[(self.done[cols] < k) & (part >= cut)]
+        if cols.size > 4 * _POOL and cut > self._pool_floor:
+            cols = self._in_pool(mask, cut, rebuild=True)   # tighten a loose pool
+        return cols
+
+    def _in_pool(self, mask: np.ndarray, cut: float = np.inf,
+                 rebuild: bool = False) -> np.ndarray:
+        """
+        Return, ascending, the candidates of ``mask`` in the pool, one that covers ``cut``.
+
+        The pool holds the candidates whose bound was at least ``_pool_floor`` when it was
+        made; bounds only fall, so every candidate outside it is below that floor, and the
+        search, whose cut is at least the floor, needs to look only inside: its work per
+        step follows the pool, not the number of columns. A cut below the floor (or
+        ``rebuild``) makes a new pool with one pass over every column: the candidates down
+        to the cut, or to the :data:`_POOL`-th highest bound if that is lower.
+        """
+        if rebuild or cut < self._pool_floor or self._pool is None:
+            cand = np.flatnonzero(self.allowed)
+            bound = self.partial[cand]
+            floor = min(cut, np.partition(bound, bound.size - _POOL)[bound.size - _POOL]
+                        if bound.size > _POOL else -np.inf)
+            self._pool, self._pool_floor = cand[bound >= floor], floor
+        else:                                       # drop the ones that fell below
+            pool = self._pool
+            self._pool = pool[self.allowed[pool] & (self.partial[pool] >= self._pool_floor)]
+        pool = self._pool
+        return pool if mask is self.allowed else pool[mask[pool]]
 
     def _update(self, cols: np.ndarray, cut: float) -> None:
         """
