@@ -39,6 +39,10 @@ __all__ = ["TIE_TOLERANCE", "popcount64", "pack_columns", "LazyCMIM"]
 #: bookkeeping of lazy evaluation would cost more than the counts it saves.
 EAGER_CANDIDATES = 64
 
+#: Few-valued columns are counted from bit planes while the popcounts per pair,
+#: (k - 1)^2 classes for codes 0..k-1, are at most this many; beyond, one bincount.
+_PLANE_CELLS = 128
+
 #: The search keeps about this many of the highest bounds in its pool (see
 #: ``LazyCMIM._in_pool``), so a step costs the pool's size, not the number of columns.
 _POOL = 2048
@@ -90,7 +94,9 @@ def pack_columns(B: np.ndarray) -> np.ndarray:
     stays in its byte), which is several times faster than ``np.packbits`` along axis 0.
     """
     B = np.asarray(B)
-    if B.dtype != np.uint8:
+    if B.dtype == bool:
+        B = B.view(np.uint8)
+    elif B.dtype != np.uint8:
         B = B.astype(np.uint8)
     n, d = B.shape
     words = -(-n // 64)
@@ -124,59 +130,78 @@ def _pair_chunks(total: int, per_pair: int):
         yield slice(start, min(start + step, total))
 
 
-class _BitCounts:
+class _PlaneCounts:
     """
-    Count tables of binary columns from popcounts of bit-packed columns.
+    Count tables of few-valued columns from popcounts of bit planes.
 
-    Per pair (candidate X, selected Z) only ``c(x=1, z=1, y)`` is counted, as the
-    popcount of ``X & Z & [Y = y]``; every other cell follows from margins counted once:
-    ``c(x=1, y)`` per column and ``c(z=1, y)`` per selected feature.
+    Each code a >= 1 of the columns' codes 0..k-1 is a bit-packed plane ``[X = a]`` (a
+    binary column is its own plane), each class a mask ``[Y = y]``, and each selected
+    feature, densified to codes 0..nz-1 as the reference does, the planes
+    ``[Z = b and Y = y]`` for b >= 1. Per pair (candidate X, selected Z) only the cells
+    ``c(x=a, z=b, y)`` with a, b >= 1 are counted, as popcounts of ``[X = a] & [Z = b and
+    Y = y]``; the cells of x = 0 and of z = 0 follow from margins counted once, ``c(x, y)``
+    per column and ``c(z, y)`` per selected feature. The tables have the reference's
+    shape (k, nz, y), so the shared count-to-bits formula gives the same floats.
     """
 
-    def __init__(self, X: np.ndarray, y: np.ndarray, ny: int):
+    def __init__(self, X: np.ndarray, y: np.ndarray, ny: int, k: int):
         self.n, self.d = X.shape
-        self.ny = ny
-        self.bits = pack_columns(X)                                       # (words, d)
+        self.k, self.ny = k, ny
+        self.planes = [pack_columns(X if k == 2 else X == a) for a in range(1, k)]
         self.ymask = pack_columns(y[:, None] == np.arange(ny)[None, :])   # (words, ny)
         self.cy = np.bincount(y, minlength=ny)
-        self.x1y = np.stack([popcount64(self.bits & self.ymask[:, [c]]).sum(
-            axis=0, dtype=np.int64) for c in range(ny)], axis=1)          # (d, ny)
-        self.nz: list[int] = []                      # per selected feature: 1 or 2 values
-        self.clogs: list[tuple[float, float]] = []   # clog_sum of c(z, y) and of c(z)
-        self.z1y: list[np.ndarray] = []              # c(z=1, y)
-        # per class y, per selected feature: the words of [Z = 1 and Y = y]; one 2-D
-        # (words, S) array a class, so every count below runs on 2-D arrays (a trailing
-        # axis of ny values made NumPy's AND and sum several times slower)
-        self._stacked = np.zeros((ny, self.bits.shape[0], 0), dtype=np.uint64)
+        self.xy = np.empty((self.d, k, ny), dtype=np.int64)               # c(x, y)
+        for a, plane in enumerate(self.planes, 1):
+            for c in range(ny):
+                self.xy[:, a, c] = popcount64(plane & self.ymask[:, c, None]).sum(
+                    axis=0, dtype=np.int64)
+        self.xy[:, 0] = self.cy - self.xy[:, 1:].sum(axis=1)
+        words = self.ymask.shape[0]
+        # per step (selected feature): its number of codes, clog_sum of c(z, y) and of
+        # c(z), and c(z, y) padded to k codes
+        self.nz: list[int] = []
+        self.nz_a = np.zeros(0, dtype=np.int64)
+        self.clogs_a = np.zeros((0, 2))
+        self.czy = np.zeros((0, k, ny), dtype=np.int64)
+        # [Z = b and Y = y] of every step, as 2-D (words, steps) arrays, one per (b, y),
+        # so every count below runs on 2-D arrays (a trailing axis of classes made
+        # NumPy's AND and sum several times slower)
+        self._stacked = np.zeros((k - 1, ny, words, 0), dtype=np.uint64)
         # popcount sums of one column fit 16 bits up to 65,535 rows: a faster sum
         self._sum_type = np.uint16 if self.n < 1 << 16 else np.int64
 
     def mi(self) -> np.ndarray:
-        counts = np.empty((self.d, 2, self.ny), dtype=np.int64)
-        counts[:, 1] = self.x1y
-        counts[:, 0] = self.cy - self.x1y
-        return mutual_information_from_counts(counts, self.cy)
+        return mutual_information_from_counts(self.xy, self.cy)
 
     def add(self, s: int) -> None:
-        """Register the selected feature X_s as the next condition Z."""
-        z1y = self.x1y[s]
-        ones = int(z1y.sum())
-        if 0 < ones < self.n:          # z takes both values: dense codes 0 and 1
-            cyz = np.concatenate([self.cy - z1y, z1y])
-            nz, clogs = 2, (clog_sum(_trim(cyz)), clog_sum(np.array([self.n - ones, ones])))
-        else:                          # constant: one code, as _densify makes it
-            nz, clogs = 1, (clog_sum(self.cy), clog_sum(np.array([self.n])))
+        """
+        Register the selected feature X_s as the next condition Z.
+
+        Everything comes from X_s's planes and margins: its codes present, in order, are
+        the dense codes b = 0..nz-1 the reference gives it, so ``c(z=b, y)`` is
+        ``c(x=u_b, y)`` and ``[Z = b]`` (b >= 1, so u_b >= 1) is the plane of u_b.
+        """
+        present = np.flatnonzero(self.xy[s].sum(axis=1))        # u_0 < u_1 < ...
+        nz = max(int(present.size), 1)
+        czy = np.zeros((self.k, self.ny), dtype=np.int64)
+        czy[:present.size] = self.xy[s, present]
+        flat = czy[:nz].ravel()                 # = np.bincount(z * ny + y), trailing 0s cut
+        last = np.flatnonzero(flat)
+        flat = flat[:last[-1] + 1] if last.size else flat[:1]
+        used = len(self.nz)
         self.nz.append(nz)
-        self.clogs.append(clogs)
-        self.z1y.append(z1y)
-        # the same as arrays, indexed by step in every count (not rebuilt per count)
-        self.nz_a, self.clogs_a, self.z1y_a = map(np.asarray, (self.nz, self.clogs, self.z1y))
-        used = len(self.nz) - 1
-        if used == self._stacked.shape[2]:           # grow the (ny, words, S) store
-            grown = np.zeros(self._stacked.shape[:2] + (2 * used + 8,), dtype=np.uint64)
-            grown[:, :, :used] = self._stacked
+        self.nz_a = np.append(self.nz_a, nz)
+        self.clogs_a = np.vstack([self.clogs_a, [clog_sum(flat),
+                                                 clog_sum(czy[:nz].sum(axis=1))]])
+        self.czy = np.concatenate([self.czy, czy[None]])
+        if used == self._stacked.shape[3]:           # grow the (k-1, ny, words, S) store
+            grown = np.zeros(self._stacked.shape[:3] + (2 * used + 8,), dtype=np.uint64)
+            grown[..., :used] = self._stacked
             self._stacked = grown
-        self._stacked[:, :, used] = (self.bits[:, s][:, None] & self.ymask).T
+        for b in range(1, nz):
+            plane = self.planes[present[b] - 1][:, s]
+            for c in range(self.ny):
+                self._stacked[b - 1, c, :, used] = plane & self.ymask[:, c]
 
     def cmi(self, cols: np.ndarray, steps) -> np.ndarray:
         """Return I(X_cols[p]; Y | Z_steps[p]) for every pair p (``steps`` may be one int)."""
@@ -184,43 +209,34 @@ class _BitCounts:
             return self._cmi_group(cols, int(steps), self.nz[steps])
         out = np.empty(len(cols))
         nz = self.nz_a[steps]
-        for width in (1, 2):
+        for width in range(1, self.k + 1):          # one table shape (k, nz, ny) a group
             sel = np.flatnonzero(nz == width)
             if sel.size:
                 out[sel] = self._cmi_group(cols[sel], steps[sel], width)
         return out
 
     def _cmi_group(self, cols: np.ndarray, steps, width: int) -> np.ndarray:
-        """CMI of pairs whose Z all take ``width`` values (1: constant, 2: both)."""
-        x1y = self.x1y[cols]
-        counts = np.empty((len(cols), 2, width, self.ny), dtype=np.int64)
+        """CMI of pairs whose Z all take ``width`` codes."""
+        one = np.ndim(steps) == 0
+        xy = self.xy[cols]                                          # (m, k, ny)
+        counts = np.empty((len(cols), self.k, width, self.ny), dtype=np.int64)
         if width == 1:                     # Z constant: the table is c(x, y)
-            counts[:, 1, 0] = x1y
-            counts[:, 0, 0] = self.cy - x1y
+            counts[:, :, 0] = xy
         else:
-            one = np.ndim(steps) == 0
-            a = np.empty((len(cols), self.ny), dtype=np.int64)     # c(x=1, z=1, y)
-            for part in _pair_chunks(len(cols), self.bits.shape[0] * self.ny):
-                x = self.bits[:, cols[part]]
-                for c, zy in enumerate(self._stacked):
-                    mask = zy[:, steps, None] if one else zy[:, steps[part]]
-                    a[part, c] = popcount64(x & mask).sum(axis=0, dtype=self._sum_type)
-            z1y = self.z1y_a[steps]
-            counts[:, 1, 1] = a
-            counts[:, 1, 0] = x1y - a
-            counts[:, 0, 1] = z1y - a
-            counts[:, 0, 0] = (self.cy - z1y) - counts[:, 1, 0]
-        if np.ndim(steps) == 0:
-            clog_yz, clog_z = self.clogs[steps]
-        else:
-            clog_yz, clog_z = self.clogs_a[steps].T
+            words = self.ymask.shape[0]
+            for part in _pair_chunks(len(cols), words * (width - 1) * self.ny):
+                for a, plane in enumerate(self.planes, 1):
+                    x = plane[:, cols[part]]
+                    for b in range(1, width):
+                        for c, zy in enumerate(self._stacked[b - 1]):
+                            mask = zy[:, steps, None] if one else zy[:, steps[part]]
+                            counts[part, a, b, c] = popcount64(x & mask).sum(
+                                axis=0, dtype=self._sum_type)
+            # z = 0 from the margins c(x, y), then x = 0 from the margins c(z, y)
+            counts[:, 1:, 0] = xy[:, 1:] - counts[:, 1:, 1:].sum(axis=2)
+            counts[:, 0] = self.czy[steps][..., :width, :] - counts[:, 1:].sum(axis=1)
+        clog_yz, clog_z = self.clogs_a[steps].T
         return conditional_mutual_information_from_counts(counts, clog_yz, clog_z, self.n)
-
-
-def _trim(c: np.ndarray) -> np.ndarray:
-    """Drop trailing zeros, so a margin is the same vector ``np.bincount`` gives."""
-    nz = np.flatnonzero(c)
-    return c[:nz[-1] + 1] if nz.size else c[:1]
 
 
 def _small_uint(cells: int):
@@ -341,8 +357,9 @@ class LazyCMIM:
                              "counts)")
         y = _densify(y)
         ny = int(y.max(initial=0)) + 1
-        binary = n > 0 and d > 0 and int(X.max()) == 1
-        self._counts = _BitCounts(X, y, ny) if binary else _CodeCounts(X, y, ny)
+        k = int(X.max()) + 1 if n and d else 1
+        planes = k == 2 or 2 < k and (k - 1) ** 2 * ny <= _PLANE_CELLS
+        self._counts = _PlaneCounts(X, y, ny, k) if planes else _CodeCounts(X, y, ny)
         self.allowed = np.zeros(d, dtype=bool)
         self.allowed[np.arange(d) if candidates is None else list(candidates)] = True
         self.selected: list[int] = []
