@@ -121,16 +121,24 @@ class _CellCodes:
         X, y = data.X, data.y
         n, s = X.shape[0], len(columns)
         take = np.asarray(columns, dtype=np.intp)
-        high = max((int(X[a:a + self._ROWS].take(take, axis=1).max(initial=0))
-                    for a in range(0, n, self._ROWS)), default=0) if s else 0
+        every = s == X.shape[1] and bool((take == np.arange(s)).all())
+
+        def block(a: int) -> np.ndarray:
+            """Rows a.. of the subset's columns (a view when the subset is every column)."""
+            rows = X[a:a + self._ROWS]
+            return rows if every else rows.take(take, axis=1)
+
+        high = max((int(block(a).max(initial=0)) for a in range(0, n, self._ROWS)),
+                   default=0) if s else 0
         self.k = k = high + 1
         kind = np.uint8 if 2 * k <= 1 << 8 else np.uint16 if 2 * k <= 1 << 16 else np.int64
         self.code = np.empty((n, s), dtype=kind)
-        for a in range(0, n, self._ROWS):
-            block = X[a:a + self._ROWS].take(take, axis=1)
-            block *= 2
-            block += y[a:a + self._ROWS, None]
-            self.code[a:a + self._ROWS] = block
+        labels = y.astype(kind)
+        for a in range(0, n, self._ROWS):            # value * 2 + label, in `kind` itself
+            code = self.code[a:a + self._ROWS]
+            code[...] = block(a)
+            code *= 2
+            code += labels[a:a + self._ROWS, None]
         self.feature = np.arange(s, dtype=np.intp) * (2 * k)
         self.block = s * 2 * k
         self.buffer = np.empty(n * s, dtype=np.intp)
@@ -191,11 +199,15 @@ class DecisionTree:
         on a node's path is constant there, so excluding non-varying features is the
         same as ID3's "unused features". Nodes are numbered breadth-first (root 0).
         Above :data:`_SMALL_CELLS` cells the counts are indexed by :class:`_CellCodes`
-        (value and label precombined in one byte for few-valued columns); the tree
-        equals :meth:`fit_reference`'s either way (the same counts).
+        (value and label precombined in one byte for few-valued columns), and a node's
+        largest child gets its counts by subtraction, its parent's less its siblings'
+        (only the smaller children's rows are counted); the tree equals
+        :meth:`fit_reference`'s either way (the same counts).
         """
         small = data.n_instances * len(subset) <= _SMALL_CELLS     # set-up would not pay
-        return cls._grow(data, subset, _ReferenceCells if small else _CellCodes)
+        if small:
+            return cls._grow(data, subset, _ReferenceCells)
+        return cls._grow(data, subset, _CellCodes, subtract=True)
 
     @classmethod
     def fit_reference(cls, data: "Dataset", subset: Sequence[str]) -> "DecisionTree":
@@ -207,8 +219,17 @@ class DecisionTree:
         return cls._grow(data, subset, _ReferenceCells)
 
     @classmethod
-    def _grow(cls, data: "Dataset", subset: Sequence[str], cells_of) -> "DecisionTree":
-        """Grow the tree level by level; ``cells_of`` indexes each level's count table."""
+    def _grow(cls, data: "Dataset", subset: Sequence[str], cells_of,
+              subtract: bool = False) -> "DecisionTree":
+        """
+        Grow the tree level by level; ``cells_of`` indexes each level's count table.
+
+        With ``subtract``, when a node splits and its largest child stays open, the node
+        keeps its table, the child's other siblings (open or pure) are counted at the next
+        level, and the largest child's table is the node's less the siblings' (exact:
+        integers), when that counts fewer rows than the child itself, within a memory
+        budget of :data:`_MAX_COUNT_CELLS` kept cells a level.
+        """
         subset = tuple(subset)
         columns = data.index(subset)
         y = data.y
@@ -232,51 +253,116 @@ class DecisionTree:
         open_ids = [0] if s and 0 < pos < n else []
         rows = np.arange(n)
         node_of_row = np.zeros(n, dtype=np.int64)
-        chunk = max(1, _MAX_COUNT_CELLS // max(1, s * k * 2))
+        table_cells = s * k * 2
+        chunk = max(1, _MAX_COUNT_CELLS // max(1, table_cells))
+        # subtraction: tables kept of split nodes, the largest child -> its parent, every
+        # other child -> its parent (rows of pure ones stay one level more, as helpers)
+        kept: dict[int, np.ndarray] = {}
+        derived_from: dict[int, int] = {}
+        sibling_of: dict[int, int] = {}
+
+        def count(units: list[int], unit_of_node: np.ndarray) -> np.ndarray:
+            """Count tables of ``units``; ``unit_of_node`` maps a row's node to its unit."""
+            li = unit_of_node[node_of_row[rows]]
+            r, li = rows[li >= 0], li[li >= 0]
+            m = len(units)
+            flat = cells.indices(r, li, m)
+            return np.bincount(flat, minlength=m * table_cells).reshape(m, s, k, 2)
+
+        def tables_by_subtraction() -> dict[int, np.ndarray]:
+            """Count the siblings of every derived child and subtract: the level's tables."""
+            ready: dict[int, np.ndarray] = {}
+            parents = sorted(kept)
+            acc = {p: np.zeros((s, k, 2), dtype=np.int64) for p in parents}
+            siblings = sorted(sibling_of)
+            for start in range(0, len(siblings), chunk):
+                part = siblings[start:start + chunk]
+                unit = np.full(len(nodes), -1, dtype=np.int64)
+                unit[part] = np.arange(len(part))
+                for nid, table in zip(part, count(part, unit)):
+                    acc[sibling_of[nid]] += table
+                    if nid in open_set:
+                        ready[nid] = table
+            for child, parent in derived_from.items():
+                ready[child] = kept[parent] - acc[parent]
+            return ready
+
         while open_ids:
+            open_set = set(open_ids)
+            ready = tables_by_subtraction() if subtract and kept else {}
+            kept, derived_from, sibling_of = {}, {}, {}
+            budget = _MAX_COUNT_CELLS
+            level_ids: list[int] = []
+            level_best: list[int] = []
+            level_children: list[np.ndarray] = []
             next_open: list[int] = []
-            moved_rows, moved_to = [], []
             for start in range(0, len(open_ids), chunk):   # bounded memory per bincount
                 ids = open_ids[start:start + chunk]
-                m = len(ids)
-                local = np.full(len(nodes), -1, dtype=np.int64)
-                local[ids] = np.arange(m)
-                li = local[node_of_row[rows]]           # node of each row, in this chunk
-                r, li = rows[li >= 0], li[li >= 0]
-                flat = cells.indices(r, li, m)
-                counts = np.bincount(flat, minlength=m * s * k * 2).reshape(m, s, k, 2)
-                per_value = counts.sum(axis=3)                      # (m, s, k)
-                varies = (per_value > 0).sum(axis=2) > 1            # (m, s)
+                todo = [nid for nid in ids if nid not in ready]
+                counts = np.empty((len(ids), s, k, 2), dtype=np.int64)
+                if todo:
+                    unit = np.full(len(nodes), -1, dtype=np.int64)
+                    unit[todo] = np.arange(len(todo))
+                    fresh = count(todo, unit)
+                    at = {nid: i for i, nid in enumerate(todo)}
+                for i, nid in enumerate(ids):
+                    counts[i] = ready.pop(nid) if nid in ready else fresh[at[nid]]
+                # (integer sums: the same numbers as .sum(axis=3) and (> 0).sum(axis=2),
+                # without NumPy's slow reductions over a short last axis)
+                per_value = counts[..., 0] + counts[..., 1]         # (m, s, k)
+                varies = np.count_nonzero(per_value, axis=2) > 1    # (m, s)
                 # Maximising IG(Y|a) = H(Y) - H(Y|a) is minimising
                 #   n H(Y|a) = sum_v c_v log2 c_v - sum_{v,y} c_{v,y} log2 c_{v,y}
                 cond = clogc[per_value].sum(axis=2) - clogc[counts].sum(axis=(2, 3))
                 cond = np.where(varies, cond, np.inf)
                 # first feature (subset order) within 1e-9 of the best: the tie rule
                 best = np.argmax(cond <= cond.min(axis=1, keepdims=True) + 1e-9, axis=1)
-                child_of = np.full((m, k), -1, dtype=np.int64)
                 for i, nid in enumerate(ids):
                     if not varies[i].any():
                         continue             # instances agree on the subset: stays a leaf
                     b = int(best[i])
                     node = nodes[nid]
                     node.column, node.feature = columns[b], subset[b]
+                    child_of = np.full(k, -1, dtype=np.int64)
+                    sizes: list[tuple[int, int, bool]] = []
                     for code in np.flatnonzero(per_value[i, b]).tolist():
                         pos_v, n_v = int(counts[i, b, code, 1]), int(per_value[i, b, code])
                         child = new_node(pos_v, n_v)
                         node.codes.append(code)
                         node.values.append(text[b][code])
                         node.children.append(child)
-                        child_of[i, code] = child
+                        child_of[code] = child
+                        sizes.append((child, n_v, 0 < pos_v < n_v))
                         if 0 < pos_v < n_v:
                             next_open.append(child)
-                to = child_of[li, cells.values(r, best[li])]
-                moved_rows.append(r[to >= 0])
-                moved_to.append(to[to >= 0])
-            rows = np.concatenate(moved_rows)
-            node_of_row[rows] = np.concatenate(moved_to)
-            is_open = np.zeros(len(nodes), dtype=bool)
-            is_open[next_open] = True
-            rows = rows[is_open[node_of_row[rows]]]
+                    level_ids.append(nid)
+                    level_best.append(b)
+                    level_children.append(child_of)
+                    if subtract:
+                        largest = max(sizes, key=lambda t: t[1])        # first of the largest
+                        others = [t for t in sizes if t[0] != largest[0]]
+                        pure = sum(t[1] for t in others if not t[2])
+                        need = (2 + sum(t[2] for t in others)) * table_cells
+                        if largest[2] and largest[1] > pure and need <= budget:
+                            budget -= need
+                            kept[nid] = counts[i].copy()
+                            derived_from[largest[0]] = nid
+                            for t in others:
+                                sibling_of[t[0]] = nid
+            # every row of a split node moves to its child (rows of a leaf stop here)
+            local = np.full(len(nodes), -1, dtype=np.int64)
+            local[level_ids] = np.arange(len(level_ids))
+            li = local[node_of_row[rows]]
+            r, li = rows[li >= 0], li[li >= 0]
+            if r.size:
+                table = np.stack(level_children)
+                to = table[li, cells.values(r, np.asarray(level_best, dtype=np.int64)[li])]
+                r, to = r[to >= 0], to[to >= 0]
+                node_of_row[r] = to
+            keep = np.zeros(len(nodes), dtype=bool)
+            keep[next_open] = True
+            keep[list(sibling_of)] = True            # pure siblings: counted once more
+            rows = r[keep[node_of_row[r]]]
             open_ids = next_open
         return cls(nodes, subset, tuple(data.feature_names))
 
