@@ -1,7 +1,7 @@
 r"""
 Benchmarks of the fast CMIM (not tests: timings depend on the machine).
 
-1. ``cmim_select`` (lazy evaluation, popcount / bincount tables) against
+1. ``cmim_select`` (lazy evaluation, bit-plane popcount or bincount tables) against
    ``cmim_select_reference`` (one vectorised CMI pass per addition) in the same process,
    select 50: 500 x 40,000 binary (Fleuret's 2004 setting; target <= 0.1 s),
    10,000 x 1,000 binary (target <= 0.2 s), and 10,000 x 1,000 with 4 values per feature

@@ -6,8 +6,8 @@ Benchmarks of the backward step and ID3 at 10,000 x 1,000 (not tests: timings va
 2. ``backward_select`` (trials join prefix and suffix groupings) against
    ``backward_select_reference`` on subsets of 50 and 200 features; the fast one also on
    all 1,000 (the reference would take minutes there).
-3. ``DecisionTree.fit`` (one-byte cell codes, a reused index buffer) against
-   ``DecisionTree.fit_reference`` on 50 and 1,000 features.
+3. ``DecisionTree.fit`` (one-byte cell codes, a reused index buffer, the largest child's
+   counts by subtraction) against ``DecisionTree.fit_reference`` on 50 and 1,000 features.
 4. No regression at 30 features: bench_learner.py's loop update for ``paper``, ``jmi``
    and ``exact`` with this tree's pbd_learner and with the one of ``--baseline``,
    alternately in subprocesses of the same run (bench_cmim.py's helper).

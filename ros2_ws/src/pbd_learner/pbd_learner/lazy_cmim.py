@@ -11,18 +11,21 @@ naively that is one conditional-MI pass over every candidate per added feature. 
   score. A step re-scores candidates best bound first, and each only against the features
   selected since its last update and only while its bound could still win: once the bound
   falls below the best known complete score (less the tie tolerance), the candidate can
-  neither win nor tie and is left for later.
+  neither win nor tie and is left for later. The candidates with the highest bounds are
+  kept in a pool (every one outside is below its floor), so a step looks at the pool,
+  not at every column.
 * **Fast counting.** The table of counts ``c(x, z, y)`` behind ``I(X_i; Y | X_j)`` comes
-  from popcounts of bit-packed columns when every column is binary (``c(1, 1, y)`` is the
-  popcount of ``X_i & X_j & [Y = y]``; the other cells follow from margins), and from one
-  ``bincount`` of combined codes over just the candidates being re-scored otherwise.
+  from popcounts of bit planes for binary and few-valued columns (``c(a, b, y)`` for
+  a, b >= 1 is the popcount of ``[X_i = a] & [X_j = b] & [Y = y]``; the other cells
+  follow from margins), and from one ``bincount`` of combined codes over just the
+  candidates being re-scored for columns with more values.
 
 Scores come from the same count-to-bits formulas as the vectorised columns functions of
 :mod:`pbd_learner.information`, and ties are broken as there (within
 :data:`~pbd_learner.forward_selection.TIE_TOLERANCE` bits of the best, the lowest column
 wins), so the selections equal the plain implementation's, ties included. Everything is
-plain NumPy that also runs on NumPy 1.26 (no ``bitwise_count``: the popcount is the
-classic SWAR bit trick on uint64 words).
+plain NumPy that also runs on NumPy 1.26 (no ``bitwise_count`` there: the popcount is then
+the classic SWAR bit trick on uint64 words).
 """
 from __future__ import annotations
 
