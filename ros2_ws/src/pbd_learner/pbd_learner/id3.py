@@ -292,21 +292,22 @@ class DecisionTree:
             ready = tables_by_subtraction() if subtract and kept else {}
             kept, derived_from, sibling_of = {}, {}, {}
             budget = _MAX_COUNT_CELLS
-            level_ids: list[int] = []
-            level_best: list[int] = []
-            level_children: list[np.ndarray] = []
+            level_ids: list[int] = []                  # the nodes split at this level
+            level_best: list[np.ndarray] = []          # their tested subset column
+            level_children: list[np.ndarray] = []      # their child per code, or -1
             next_open: list[int] = []
             for start in range(0, len(open_ids), chunk):   # bounded memory per bincount
                 ids = open_ids[start:start + chunk]
                 todo = [nid for nid in ids if nid not in ready]
-                counts = np.empty((len(ids), s, k, 2), dtype=np.int64)
                 if todo:
                     unit = np.full(len(nodes), -1, dtype=np.int64)
                     unit[todo] = np.arange(len(todo))
-                    fresh = count(todo, unit)
-                    at = {nid: i for i, nid in enumerate(todo)}
-                for i, nid in enumerate(ids):
-                    counts[i] = ready.pop(nid) if nid in ready else fresh[at[nid]]
+                    counts = count(todo, unit)
+                if len(todo) < len(ids):                # some tables came by subtraction
+                    fresh, at = counts if todo else None, {nid: i for i, nid in enumerate(todo)}
+                    counts = np.empty((len(ids), s, k, 2), dtype=np.int64)
+                    for i, nid in enumerate(ids):
+                        counts[i] = ready.pop(nid) if nid in ready else fresh[at[nid]]
                 # (integer sums: the same numbers as .sum(axis=3) and (> 0).sum(axis=2),
                 # without NumPy's slow reductions over a short last axis)
                 per_value = counts[..., 0] + counts[..., 1]         # (m, s, k)
@@ -317,13 +318,14 @@ class DecisionTree:
                 cond = np.where(varies, cond, np.inf)
                 # first feature (subset order) within 1e-9 of the best: the tie rule
                 best = np.argmax(cond <= cond.min(axis=1, keepdims=True) + 1e-9, axis=1)
+                child_of = np.full((len(ids), k), -1, dtype=np.int64)
+                split = varies.any(axis=1)
                 for i, nid in enumerate(ids):
-                    if not varies[i].any():
+                    if not split[i]:
                         continue             # instances agree on the subset: stays a leaf
                     b = int(best[i])
                     node = nodes[nid]
                     node.column, node.feature = columns[b], subset[b]
-                    child_of = np.full(k, -1, dtype=np.int64)
                     sizes: list[tuple[int, int, bool]] = []
                     for code in np.flatnonzero(per_value[i, b]).tolist():
                         pos_v, n_v = int(counts[i, b, code, 1]), int(per_value[i, b, code])
@@ -331,13 +333,11 @@ class DecisionTree:
                         node.codes.append(code)
                         node.values.append(text[b][code])
                         node.children.append(child)
-                        child_of[code] = child
+                        child_of[i, code] = child
                         sizes.append((child, n_v, 0 < pos_v < n_v))
                         if 0 < pos_v < n_v:
                             next_open.append(child)
                     level_ids.append(nid)
-                    level_best.append(b)
-                    level_children.append(child_of)
                     if subtract:
                         largest = max(sizes, key=lambda t: t[1])        # first of the largest
                         others = [t for t in sizes if t[0] != largest[0]]
@@ -349,14 +349,16 @@ class DecisionTree:
                             derived_from[largest[0]] = nid
                             for t in others:
                                 sibling_of[t[0]] = nid
+                level_best.append(best[split])
+                level_children.append(child_of[split])
             # every row of a split node moves to its child (rows of a leaf stop here)
             local = np.full(len(nodes), -1, dtype=np.int64)
             local[level_ids] = np.arange(len(level_ids))
             li = local[node_of_row[rows]]
             r, li = rows[li >= 0], li[li >= 0]
             if r.size:
-                table = np.stack(level_children)
-                to = table[li, cells.values(r, np.asarray(level_best, dtype=np.int64)[li])]
+                table, tested = np.concatenate(level_children), np.concatenate(level_best)
+                to = table[li, cells.values(r, tested[li])]
                 r, to = r[to >= 0], to[to >= 0]
                 node_of_row[r] = to
             keep = np.zeros(len(nodes), dtype=bool)

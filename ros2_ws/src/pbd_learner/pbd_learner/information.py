@@ -316,6 +316,10 @@ def _dense_counts(X: np.ndarray, z: np.ndarray, nz: int | None = None) -> np.nda
     return np.bincount(flat, minlength=width * d).reshape(d, k, nz)
 
 
+#: Count arrays of at least this many cells take the fast paths below (on smaller ones
+#: their set-up costs more than it saves: the 30 features of the matching task).
+_LARGE = 1 << 12
+
 #: Integer counts up to this many get ``c log2 c`` from :func:`_clogc_table`.
 _CLOGC_TABLE_MAX = 1 << 20
 _clogc_cache = np.zeros(1)
@@ -342,7 +346,7 @@ def _clogc_table(top: int) -> np.ndarray:
 
 def _sum_clogc(counts: np.ndarray, axes: tuple[int, ...]) -> np.ndarray:
     """Sum ``c log2 c`` of integer-valued counts over ``axes`` (0 log 0 = 0)."""
-    if counts.dtype.kind in "iu" and counts.size:
+    if counts.dtype.kind in "iu" and counts.size >= _LARGE:
         top = int(counts.max())
         if top <= _CLOGC_TABLE_MAX and counts.min() >= 0:
             return _clogc_table(top)[counts].sum(axis=axes)
@@ -359,7 +363,7 @@ def _sum_last_axis(counts: np.ndarray) -> np.ndarray:
     The same integers (integer sums are exact in any order); NumPy's reduction over a
     short trailing axis costs several times more than these adds of whole slices.
     """
-    if counts.dtype.kind not in "iu" or counts.shape[-1] > 16:
+    if counts.dtype.kind not in "iu" or counts.shape[-1] > 16 or counts.size < _LARGE:
         return counts.sum(axis=-1)
     out = counts[..., 0].copy()
     for c in range(1, counts.shape[-1]):
