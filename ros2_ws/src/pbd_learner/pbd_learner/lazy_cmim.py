@@ -11,18 +11,21 @@ naively that is one conditional-MI pass over every candidate per added feature. 
   score. A step re-scores candidates best bound first, and each only against the features
   selected since its last update and only while its bound could still win: once the bound
   falls below the best known complete score (less the tie tolerance), the candidate can
-  neither win nor tie and is left for later.
+  neither win nor tie and is left for later. The candidates with the highest bounds are
+  kept in a pool (every one outside is below its floor), so a step looks at the pool,
+  not at every column.
 * **Fast counting.** The table of counts ``c(x, z, y)`` behind ``I(X_i; Y | X_j)`` comes
-  from popcounts of bit-packed columns when every column is binary (``c(1, 1, y)`` is the
-  popcount of ``X_i & X_j & [Y = y]``; the other cells follow from margins), and from one
-  ``bincount`` of combined codes over just the candidates being re-scored otherwise.
+  from popcounts of bit planes for binary and few-valued columns (``c(a, b, y)`` for
+  a, b >= 1 is the popcount of ``[X_i = a] & [X_j = b] & [Y = y]``; the other cells
+  follow from margins), and from one ``bincount`` of combined codes over just the
+  candidates being re-scored for columns with more values.
 
 Scores come from the same count-to-bits formulas as the vectorised columns functions of
 :mod:`pbd_learner.information`, and ties are broken as there (within
 :data:`~pbd_learner.forward_selection.TIE_TOLERANCE` bits of the best, the lowest column
 wins), so the selections equal the plain implementation's, ties included. Everything is
-plain NumPy that also runs on NumPy 1.26 (no ``bitwise_count``: the popcount is the
-classic SWAR bit trick on uint64 words).
+plain NumPy that also runs on NumPy 1.26 (no ``bitwise_count`` there: the popcount is then
+the classic SWAR bit trick on uint64 words).
 """
 from __future__ import annotations
 
@@ -39,6 +42,14 @@ __all__ = ["TIE_TOLERANCE", "popcount64", "pack_columns", "LazyCMIM"]
 #: bookkeeping of lazy evaluation would cost more than the counts it saves.
 EAGER_CANDIDATES = 64
 
+#: Few-valued columns are counted from bit planes while the popcounts per pair,
+#: (k - 1)^2 classes for codes 0..k-1, are at most this many; beyond, one bincount.
+_PLANE_CELLS = 128
+
+#: The search keeps about this many of the highest bounds in its pool (see
+#: ``LazyCMIM._in_pool``), so a step costs the pool's size, not the number of columns.
+_POOL = 2048
+
 #: Scores closer than this (bits) are treated as equal; the lower column index wins.
 #: (Defined here, where the search lives; forward_selection re-exports it.)
 TIE_TOLERANCE = 1e-10
@@ -48,15 +59,19 @@ _M2 = np.uint64(0x3333333333333333)
 _M4 = np.uint64(0x0F0F0F0F0F0F0F0F)
 _H01 = np.uint64(0x0101010101010101)
 _S1, _S2, _S4, _S56 = np.uint64(1), np.uint64(2), np.uint64(4), np.uint64(56)
+_bitwise_count = getattr(np, "bitwise_count", None)      # NumPy >= 2.0
 
 
 def popcount64(words: np.ndarray) -> np.ndarray:
     """
-    Return the number of set bits of every uint64 word (the input is overwritten).
+    Return the number of set bits of every uint64 word (the input may be overwritten).
 
-    The SWAR popcount (pairs, nibbles, bytes, then one multiply sums the bytes), all in
-    place; exact, and available on every NumPy (``np.bitwise_count`` is NumPy 2 only).
+    ``np.bitwise_count`` (one CPU popcount a word) where NumPy has it (2.0 on), else the
+    SWAR popcount (pairs, nibbles, bytes, then one multiply sums the bytes), all in
+    place. Both are exact; the result's integer type differs (sum it with a ``dtype``).
     """
+    if _bitwise_count is not None:
+        return _bitwise_count(words)
     t = words >> _S1
     t &= _M1
     words -= t
@@ -82,7 +97,9 @@ def pack_columns(B: np.ndarray) -> np.ndarray:
     stays in its byte), which is several times faster than ``np.packbits`` along axis 0.
     """
     B = np.asarray(B)
-    if B.dtype != np.uint8:
+    if B.dtype == bool:
+        B = B.view(np.uint8)
+    elif B.dtype != np.uint8:
         B = B.astype(np.uint8)
     n, d = B.shape
     words = -(-n // 64)
@@ -116,96 +133,113 @@ def _pair_chunks(total: int, per_pair: int):
         yield slice(start, min(start + step, total))
 
 
-class _BitCounts:
+class _PlaneCounts:
     """
-    Count tables of binary columns from popcounts of bit-packed columns.
+    Count tables of few-valued columns from popcounts of bit planes.
 
-    Per pair (candidate X, selected Z) only ``c(x=1, z=1, y)`` is counted, as the
-    popcount of ``X & Z & [Y = y]``; every other cell follows from margins counted once:
-    ``c(x=1, y)`` per column and ``c(z=1, y)`` per selected feature.
+    Each code a >= 1 of the columns' codes 0..k-1 is a bit-packed plane ``[X = a]`` (a
+    binary column is its own plane), each class a mask ``[Y = y]``, and each selected
+    feature, densified to codes 0..nz-1 as the reference does, the planes
+    ``[Z = b and Y = y]`` for b >= 1. Per pair (candidate X, selected Z) only the cells
+    ``c(x=a, z=b, y)`` with a, b >= 1 are counted, as popcounts of ``[X = a] & [Z = b and
+    Y = y]``; the cells of x = 0 and of z = 0 follow from margins counted once, ``c(x, y)``
+    per column and ``c(z, y)`` per selected feature. The tables have the reference's
+    shape (k, nz, y), so the shared count-to-bits formula gives the same floats.
     """
 
-    def __init__(self, X: np.ndarray, y: np.ndarray, ny: int):
+    def __init__(self, X: np.ndarray, y: np.ndarray, ny: int, k: int):
         self.n, self.d = X.shape
-        self.ny = ny
-        self.bits = pack_columns(X)                                       # (words, d)
+        self.k, self.ny = k, ny
+        self.planes = [pack_columns(X if k == 2 else X == a) for a in range(1, k)]
         self.ymask = pack_columns(y[:, None] == np.arange(ny)[None, :])   # (words, ny)
         self.cy = np.bincount(y, minlength=ny)
-        self.x1y = np.stack([popcount64(self.bits & self.ymask[:, [c]]).sum(
-            axis=0, dtype=np.int64) for c in range(ny)], axis=1)          # (d, ny)
-        self.nz: list[int] = []                      # per selected feature: 1 or 2 values
-        self.clogs: list[tuple[float, float]] = []   # clog_sum of c(z, y) and of c(z)
-        self.z1y: list[np.ndarray] = []              # c(z=1, y)
-        # per selected feature: the words of [Z = 1 and Y = y]
-        self._stacked = np.zeros((self.bits.shape[0], 0, ny), dtype=np.uint64)
+        self.xy = np.empty((self.d, k, ny), dtype=np.int64)               # c(x, y)
+        for a, plane in enumerate(self.planes, 1):
+            for c in range(ny):
+                self.xy[:, a, c] = popcount64(plane & self.ymask[:, c, None]).sum(
+                    axis=0, dtype=np.int64)
+        self.xy[:, 0] = self.cy - self.xy[:, 1:].sum(axis=1)
+        words = self.ymask.shape[0]
+        # per step (selected feature): its number of codes, clog_sum of c(z, y) and of
+        # c(z), and c(z, y) padded to k codes
+        self.nz: list[int] = []
+        self.nz_a = np.zeros(0, dtype=np.int64)
+        self.clogs_a = np.zeros((0, 2))
+        self.czy = np.zeros((0, k, ny), dtype=np.int64)
+        # [Z = b and Y = y] of every step, as 2-D (words, steps) arrays, one per (b, y),
+        # so every count below runs on 2-D arrays (a trailing axis of classes made
+        # NumPy's AND and sum several times slower)
+        self._stacked = np.zeros((k - 1, ny, words, 0), dtype=np.uint64)
+        # popcount sums of one column fit 16 bits up to 65,535 rows: a faster sum
+        self._sum_type = np.uint16 if self.n < 1 << 16 else np.int64
 
     def mi(self) -> np.ndarray:
-        counts = np.empty((self.d, 2, self.ny), dtype=np.int64)
-        counts[:, 1] = self.x1y
-        counts[:, 0] = self.cy - self.x1y
-        return mutual_information_from_counts(counts, self.cy)
+        return mutual_information_from_counts(self.xy, self.cy)
 
     def add(self, s: int) -> None:
-        """Register the selected feature X_s as the next condition Z."""
-        z1y = self.x1y[s]
-        ones = int(z1y.sum())
-        if 0 < ones < self.n:          # z takes both values: dense codes 0 and 1
-            cyz = np.concatenate([self.cy - z1y, z1y])
-            nz, clogs = 2, (clog_sum(_trim(cyz)), clog_sum(np.array([self.n - ones, ones])))
-        else:                          # constant: one code, as _densify makes it
-            nz, clogs = 1, (clog_sum(self.cy), clog_sum(np.array([self.n])))
+        """
+        Register the selected feature X_s as the next condition Z.
+
+        Everything comes from X_s's planes and margins: its codes present, in order, are
+        the dense codes b = 0..nz-1 the reference gives it, so ``c(z=b, y)`` is
+        ``c(x=u_b, y)`` and ``[Z = b]`` (b >= 1, so u_b >= 1) is the plane of u_b.
+        """
+        present = np.flatnonzero(self.xy[s].sum(axis=1))        # u_0 < u_1 < ...
+        nz = max(int(present.size), 1)
+        czy = np.zeros((self.k, self.ny), dtype=np.int64)
+        czy[:present.size] = self.xy[s, present]
+        flat = czy[:nz].ravel()                 # = np.bincount(z * ny + y), trailing 0s cut
+        last = np.flatnonzero(flat)
+        flat = flat[:last[-1] + 1] if last.size else flat[:1]
+        used = len(self.nz)
         self.nz.append(nz)
-        self.clogs.append(clogs)
-        self.z1y.append(z1y)
-        used = len(self.nz) - 1
-        if used == self._stacked.shape[1]:           # grow the (words, S, ny) store
-            grown = np.zeros((self._stacked.shape[0], 2 * used + 8, self.ny), dtype=np.uint64)
-            grown[:, :used] = self._stacked
+        self.nz_a = np.append(self.nz_a, nz)
+        self.clogs_a = np.vstack([self.clogs_a, [clog_sum(flat),
+                                                 clog_sum(czy[:nz].sum(axis=1))]])
+        self.czy = np.concatenate([self.czy, czy[None]])
+        if used == self._stacked.shape[3]:           # grow the (k-1, ny, words, S) store
+            grown = np.zeros(self._stacked.shape[:3] + (2 * used + 8,), dtype=np.uint64)
+            grown[..., :used] = self._stacked
             self._stacked = grown
-        self._stacked[:, used] = self.bits[:, s][:, None] & self.ymask
+        for b in range(1, nz):
+            plane = self.planes[present[b] - 1][:, s]
+            for c in range(self.ny):
+                self._stacked[b - 1, c, :, used] = plane & self.ymask[:, c]
 
     def cmi(self, cols: np.ndarray, steps) -> np.ndarray:
         """Return I(X_cols[p]; Y | Z_steps[p]) for every pair p (``steps`` may be one int)."""
         if np.ndim(steps) == 0:
             return self._cmi_group(cols, int(steps), self.nz[steps])
         out = np.empty(len(cols))
-        nz = np.asarray(self.nz)[steps]
-        for width in (1, 2):
+        nz = self.nz_a[steps]
+        for width in range(1, self.k + 1):          # one table shape (k, nz, ny) a group
             sel = np.flatnonzero(nz == width)
             if sel.size:
                 out[sel] = self._cmi_group(cols[sel], steps[sel], width)
         return out
 
     def _cmi_group(self, cols: np.ndarray, steps, width: int) -> np.ndarray:
-        """CMI of pairs whose Z all take ``width`` values (1: constant, 2: both)."""
-        x1y = self.x1y[cols]
-        counts = np.empty((len(cols), 2, width, self.ny), dtype=np.int64)
+        """CMI of pairs whose Z all take ``width`` codes."""
+        one = np.ndim(steps) == 0
+        xy = self.xy[cols]                                          # (m, k, ny)
+        counts = np.empty((len(cols), self.k, width, self.ny), dtype=np.int64)
         if width == 1:                     # Z constant: the table is c(x, y)
-            counts[:, 1, 0] = x1y
-            counts[:, 0, 0] = self.cy - x1y
+            counts[:, :, 0] = xy
         else:
-            one = np.ndim(steps) == 0
-            a = np.empty((len(cols), self.ny), dtype=np.int64)     # c(x=1, z=1, y)
-            for part in _pair_chunks(len(cols), self.bits.shape[0] * self.ny):
-                mask = self._stacked[:, steps, None, :] if one else self._stacked[:, steps[part]]
-                a[part] = popcount64(self.bits[:, cols[part]][:, :, None] & mask).sum(
-                    axis=0, dtype=np.int64)
-            z1y = self.z1y[steps] if one else np.asarray(self.z1y)[steps]
-            counts[:, 1, 1] = a
-            counts[:, 1, 0] = x1y - a
-            counts[:, 0, 1] = z1y - a
-            counts[:, 0, 0] = (self.cy - z1y) - counts[:, 1, 0]
-        if np.ndim(steps) == 0:
-            clog_yz, clog_z = self.clogs[steps]
-        else:
-            clog_yz, clog_z = np.asarray(self.clogs)[steps].T
+            words = self.ymask.shape[0]
+            for part in _pair_chunks(len(cols), words * (width - 1) * self.ny):
+                for a, plane in enumerate(self.planes, 1):
+                    x = plane[:, cols[part]]
+                    for b in range(1, width):
+                        for c, zy in enumerate(self._stacked[b - 1]):
+                            mask = zy[:, steps, None] if one else zy[:, steps[part]]
+                            counts[part, a, b, c] = popcount64(x & mask).sum(
+                                axis=0, dtype=self._sum_type)
+            # z = 0 from the margins c(x, y), then x = 0 from the margins c(z, y)
+            counts[:, 1:, 0] = xy[:, 1:] - counts[:, 1:, 1:].sum(axis=2)
+            counts[:, 0] = self.czy[steps][..., :width, :] - counts[:, 1:].sum(axis=1)
+        clog_yz, clog_z = self.clogs_a[steps].T
         return conditional_mutual_information_from_counts(counts, clog_yz, clog_z, self.n)
-
-
-def _trim(c: np.ndarray) -> np.ndarray:
-    """Drop trailing zeros, so a margin is the same vector ``np.bincount`` gives."""
-    nz = np.flatnonzero(c)
-    return c[:nz[-1] + 1] if nz.size else c[:1]
 
 
 def _small_uint(cells: int):
@@ -268,6 +302,7 @@ class _CodeCounts:
         self.yz.append(yz.astype(_small_uint(nz * self.ny)))
         self.nz.append(nz)
         self.clogs.append((clog_sum(np.bincount(yz)), clog_sum(np.bincount(z))))
+        self.nz_a, self.clogs_a = np.asarray(self.nz), np.asarray(self.clogs)
 
     def cmi(self, cols: np.ndarray, steps) -> np.ndarray:
         """Return I(X_cols[p]; Y | Z_steps[p]) for every pair p (``steps`` may be one int)."""
@@ -276,9 +311,8 @@ class _CodeCounts:
             return out
         if np.ndim(steps) == 0:
             steps = np.full(len(cols), int(steps))
-        nz = np.asarray(self.nz)[steps]
-        clog_yz = np.asarray([c[0] for c in self.clogs])[steps]
-        clog_z = np.asarray([c[1] for c in self.clogs])[steps]
+        nz = self.nz_a[steps]
+        clog_yz, clog_z = self.clogs_a[steps].T
         for width in np.unique(nz):         # one table shape (k, nz, ny) per group
             width = int(width)
             sel = np.flatnonzero(nz == width)
@@ -326,13 +360,16 @@ class LazyCMIM:
                              "counts)")
         y = _densify(y)
         ny = int(y.max(initial=0)) + 1
-        binary = n > 0 and d > 0 and int(X.max()) == 1
-        self._counts = _BitCounts(X, y, ny) if binary else _CodeCounts(X, y, ny)
+        k = int(X.max()) + 1 if n and d else 1
+        planes = k == 2 or 2 < k and (k - 1) ** 2 * ny <= _PLANE_CELLS
+        self._counts = _PlaneCounts(X, y, ny, k) if planes else _CodeCounts(X, y, ny)
         self.allowed = np.zeros(d, dtype=bool)
         self.allowed[np.arange(d) if candidates is None else list(candidates)] = True
         self.selected: list[int] = []
         self.partial = np.full(d, np.inf)      # upper bound: min over S[:done] of the CMI
         self.done = np.zeros(d, dtype=np.int64)
+        self._pool: np.ndarray | None = None   # see _in_pool
+        self._pool_floor = -np.inf
         for j in initial:
             self._select(int(j))
         if not self.selected:
@@ -346,23 +383,27 @@ class LazyCMIM:
         """Return (column, score) CMIM adds next (lowest column among ties), or None."""
         mask = self._mask(exclude)
         k = len(self.selected)
-        if k:
-            self._settle(mask)
-        scores = np.where(mask & (self.done == k), self.partial, -np.inf)
+        if k:                               # the winner and its ties are in the pool
+            cols = self._settle(mask)
+            scores = np.where(self.done[cols] == k, self.partial[cols], -np.inf)
+        else:
+            cols = np.arange(mask.shape[0])
+            scores = np.where(mask, self.partial, -np.inf)
         top = scores.max(initial=-np.inf)
         if top == -np.inf:
             return None
-        j = int(np.argmax(scores >= top - TIE_TOLERANCE))
-        return j, float(scores[j])
+        at = int(np.argmax(scores >= top - TIE_TOLERANCE))     # cols ascend: lowest wins
+        return int(cols[at]), float(scores[at])
 
     def ties(self, score: float, exclude: Sequence[int] = ()) -> int:
         """Return how many candidates (besides ``exclude``) score >= score - tolerance."""
         mask = self._mask(exclude)
         floor = score - TIE_TOLERANCE
         k = len(self.selected)
-        if k:
-            self._settle(mask, floor)
-        return int(np.count_nonzero(mask & (self.done == k) & (self.partial >= floor)))
+        if not k:
+            return int(np.count_nonzero(mask & (self.partial >= floor)))
+        cols = self._settle(mask, floor)
+        return int(np.count_nonzero((self.done[cols] == k) & (self.partial[cols] >= floor)))
 
     def _mask(self, exclude: Sequence[int]) -> np.ndarray:
         """Return the candidates, less ``exclude``."""
@@ -379,6 +420,7 @@ class LazyCMIM:
         if first:                               # from MI to a minimum of CMIs
             self.partial = np.full(self.allowed.shape[0], np.inf)
             self.done[:] = 0
+            self._pool, self._pool_floor = None, -np.inf
         if self.n_candidates <= EAGER_CANDIDATES:
             self._update(np.flatnonzero(self.allowed), -np.inf)
 
@@ -393,7 +435,7 @@ class LazyCMIM:
         self.allowed[j] = False
         self._counts.add(j)
 
-    def _settle(self, mask: np.ndarray, floor: float | None = None) -> None:
+    def _settle(self, mask: np.ndarray, floor: float | None = None) -> np.ndarray:
         """
         Complete every candidate in ``mask`` that could score ``floor`` or more.
 
@@ -402,20 +444,24 @@ class LazyCMIM:
         below ``best - tolerance``, where best is the highest complete score, so the
         winner and everything tied with it are complete. Candidates are completed best
         bound first, in batches that double, so a high complete score is known early and
-        prunes the rest.
+        prunes the rest. Return, ascending, the candidates of ``mask`` in the pool: every
+        candidate whose bound is at least the final cut is among them.
         """
         k = len(self.selected)
-        if not (mask & (self.done < k)).any():
-            return
-        known = mask & (self.done == k)
-        best = self.partial[known].max() if known.any() else -np.inf
+        cols = self._in_pool(mask)
+        done, part = self.done[cols], self.partial[cols]
+        known = done == k
+        best = part[known].max() if known.any() else -np.inf
+        cut = best - TIE_TOLERANCE if floor is None else floor
+        if cut < self._pool_floor and (floor is not None or best > -np.inf):
+            cols = self._in_pool(mask, cut)        # a lower cut than the pool covers
+            done, part = self.done[cols], self.partial[cols]
         batch = 64
         # First the candidates that were complete before the last addition (the strongest
         # of the last step, likely strong again): a high complete score, found cheaply.
-        cut = best - TIE_TOLERANCE if floor is None else floor
-        need = np.flatnonzero(mask & (self.done == k - 1) & (self.partial >= cut))
+        need = cols[(done == k - 1) & (part >= cut)]
         if need.size == 0:
-            need = np.flatnonzero(mask & (self.done < k) & (self.partial >= cut))
+            need = cols[(done < k) & (part >= cut)]
         while need.size:
             # (no finite bound: nothing to order by or prune with, complete them all)
             if need.size > batch and np.isfinite(self.partial[need]).any():
@@ -426,7 +472,37 @@ class LazyCMIM:
             if full.size:
                 best = max(best, float(self.partial[full].max()))
             cut = best - TIE_TOLERANCE if floor is None else floor
-            need = np.flatnonzero(mask & (self.done < k) & (self.partial >= cut))
+            if cut < self._pool_floor:             # only while no score is known yet
+                cols = self._in_pool(mask, cut)
+            part = self.partial[cols]
+            need = cols[(self.done[cols] < k) & (part >= cut)]
+        if cols.size > 4 * _POOL and cut > self._pool_floor:
+            cols = self._in_pool(mask, cut, rebuild=True)   # tighten a loose pool
+        return cols
+
+    def _in_pool(self, mask: np.ndarray, cut: float = np.inf,
+                 rebuild: bool = False) -> np.ndarray:
+        """
+        Return, ascending, the candidates of ``mask`` in the pool, one that covers ``cut``.
+
+        The pool holds the candidates whose bound was at least ``_pool_floor`` when it was
+        made; bounds only fall, so every candidate outside it is below that floor, and the
+        search, whose cut is at least the floor, needs to look only inside: its work per
+        step follows the pool, not the number of columns. A cut below the floor (or
+        ``rebuild``) makes a new pool with one pass over every column: the candidates down
+        to the cut, or to the :data:`_POOL`-th highest bound if that is lower.
+        """
+        if rebuild or cut < self._pool_floor or self._pool is None:
+            cand = np.flatnonzero(self.allowed)
+            bound = self.partial[cand]
+            floor = min(cut, np.partition(bound, bound.size - _POOL)[bound.size - _POOL]
+                        if bound.size > _POOL else -np.inf)
+            self._pool, self._pool_floor = cand[bound >= floor], floor
+        else:                                       # drop the ones that fell below
+            pool = self._pool
+            self._pool = pool[self.allowed[pool] & (self.partial[pool] >= self._pool_floor)]
+        pool = self._pool
+        return pool if mask is self.allowed else pool[mask[pool]]
 
     def _update(self, cols: np.ndarray, cut: float) -> None:
         """
