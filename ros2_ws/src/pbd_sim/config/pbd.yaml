@@ -19,6 +19,7 @@
     ask_suspects: true
     ask_features: false
     max_questions: 2
+    max_instances: 2000    # a larger demonstration is refused (counted before it is read)
 
 /pbd/executor:
   ros__parameters:

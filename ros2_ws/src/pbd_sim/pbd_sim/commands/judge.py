@@ -6,8 +6,8 @@ Judge a robot execution as correct or wrong (calls the /pbd/judge service).
 learns from it as a partial demonstration (that place positive, the robot's choice
 negative), so one wrong execution can teach without a whole new demonstration::
 
-    pbd judge exec-3 --correct
-    pbd judge exec-3 --wrong --correct b2=p1 --correct b0=p3
+    pbd judge exec-k3x9q2-3 --correct
+    pbd judge exec-k3x9q2-3 --wrong --correct b2=p1 --correct b0=p3
 
 Prints the service's response as YAML. Exit status: 0 when the judgment was accepted,
 1 when the service refused it (unknown or already judged execution, a correction that

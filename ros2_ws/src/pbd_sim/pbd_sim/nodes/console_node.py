@@ -160,13 +160,15 @@ class RosGraph:
 
     def _call(self, client, request, what):
         try:
-            return call(client, request, what, self.timeout)
+            # A person would rather read "the robot is executing ..." than wait for it.
+            return call(client, request, what, self.timeout, retry_busy=False)
         except ProtocolError as err:
             raise GraphError(str(err)) from None
 
     def reset(self, seed=None, scene=None):
         request = (ResetScene.Request(use_given_scene=True, scene=scene_to_msg(scene))
                    if scene is not None else ResetScene.Request(seed=int(seed)))
+        request.requester = "console"
         answer = self._call(self._reset, request, "load the scene")
         if not answer.success:
             raise GraphError(f"the world refused the scene: {answer.message}")
@@ -175,7 +177,7 @@ class RosGraph:
     def place(self, block_id, place_id):
         answer = self._call(self._place, PlaceBlock.Request(
             block_id=block_id, place_id=place_id, placed_by=Placement.PLACED_BY_INSTRUCTOR,
-            use_arm=False), f"place {block_id}")
+            use_arm=False, requester="console"), f"place {block_id}")
         return answer.success, answer.message
 
     def finish(self):

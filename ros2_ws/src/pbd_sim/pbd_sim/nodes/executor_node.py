@@ -462,6 +462,8 @@ class ExecutorNode(Node):
             refusal = self._refusal(request)
             if refusal:
                 response.accepted, response.message = False, refusal
+                self.health.report(WARN, request.execution_id[:80] or "judge",
+                                   f"judgment refused: {refusal}")
                 return response
             verdict = Judgment(header=Header(stamp=self.get_clock().now().to_msg()),
                                execution_id=request.execution_id, correct=request.correct,
@@ -496,9 +498,7 @@ class ExecutorNode(Node):
                 return   # the verdict this node published
         request = Judge.Request(execution_id=msg.execution_id, correct=msg.correct,
                                 comment=msg.comment, corrections=list(msg.corrections))
-        response = self._judge(request, Judge.Response())
-        if not response.accepted:
-            self.health.report(WARN, msg.execution_id, f"judgment refused: {response.message}")
+        self._judge(request, Judge.Response())   # a refusal is reported there
 
     def _refusal(self, request) -> str:
         """Why a judgment is refused ("" when it is accepted)."""

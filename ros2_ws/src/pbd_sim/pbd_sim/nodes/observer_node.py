@@ -49,7 +49,7 @@ from pbd_msgs.msg import (Demonstration, FeatureSchema as FeatureSchemaMsg, Inst
                           Scene as SceneMsg)
 from pbd_msgs.srv import FinishDemonstration
 from pbd_tools import graph
-from pbd_tools.health import ERROR, Health, OK
+from pbd_tools.health import ERROR, Health, OK, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
 from pbd_tools.sessions import state_file, StateFile
@@ -190,6 +190,13 @@ class ObserverNode(Node):
         answer = self.answers.get(request.request_id) if request.request_id else None
         if answer is not None:   # a retry: the first answer, nothing published again
             return msg_from_data(FinishDemonstration.Response, answer)
+        response = self._finish_new(request, response)
+        if not response.success:   # every refusal is on /pbd/status, not only in the answer
+            self.health.report(WARN, self.scene.scene_id if self.scene else "finish",
+                               f"finish refused: {response.message}")
+        return response
+
+    def _finish_new(self, request, response):
         if self.scene is None:
             response.success, response.message = False, "no scene to demonstrate in yet"
             return response
