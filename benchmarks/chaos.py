@@ -10,7 +10,13 @@ For every node in ``--nodes`` x ``--trials-per-node`` moments x ``--strategies``
    teaching console, from a one-node launch file with the same respawn;
 3. at the trial's moment the node's current process (its pid as the launcher printed it)
    gets SIGKILL, once, and respawn brings it back;
-4. the launch ends when the instructor does; the trial then passes when all of these hold:
+4. the instructor runs from a launch file of its own (teach.launch.yaml's instructor entry,
+   with its respawn and ``on_exit: shutdown``; the graph's file has the other nodes), so
+   when the teaching ends the graph stays up until the recorder has discovered every
+   process started so far (a respawned node is found by the recorder's DDS participant
+   only at a later discovery announcement, with Fast DDS after a SIGKILL sometimes
+   seconds later: a graph stopped before that would take the newest of what the node
+   published out of the bag); then both stop, and the trial passes when all of these hold:
 
    - the run finished and learned: exit code 0 and the instructor's "summary: learned";
    - checked against the bag (:func:`check_bag`): no demonstration lost or counted twice
@@ -47,6 +53,7 @@ from __future__ import annotations
 import argparse
 from collections import defaultdict
 from dataclasses import dataclass, field, fields, is_dataclass
+import math
 import os
 from pathlib import Path
 import random
@@ -59,10 +66,13 @@ import tempfile
 import threading
 import time
 
+import yaml
+
 NODES = ("world", "observer", "learner", "executor", "instructor", "proposer", "console")
 STRATEGIES = ("exact", "paper")
 REPO = Path(__file__).resolve().parent.parent
 PBD = str(REPO / "pbd")
+TEACH = REPO / "ros2_ws/install/pbd_sim/share/pbd_sim/launch/teach.launch.yaml"
 PROGRESS = re.compile(r"^\[instructor\] (demonstration \d+|correction \d+|summary:)")
 # What a kill moment counts from: the launch's start, the instructor's first log line
 # (it starts teaching; the graph's start-up time, which varies with the load, is left
@@ -113,6 +123,7 @@ class Outcome:
     progress_s: float | None = None
     duration_s: float = 0.0
     teaching_s: float | None = None    # the "teaching" anchor -> the instructor's summary
+    catch_up_s: float | None = None    # the summary -> the recorder knew every process
     note: str = ""
     demonstrations: int = 0
     executions: int = 0
@@ -298,6 +309,69 @@ def trial_env(work: Path) -> dict:
     return env
 
 
+def split_launch_file(work: Path) -> tuple[Path, Path]:
+    """
+    Write teach.launch.yaml as two launch files in ``work``: the graph, and its instructor.
+
+    Both take every argument of the original. The graph's file has every node but the
+    instructor; the instructor's has it alone, with its respawn and its ``on_exit:
+    shutdown``, so the instructor's launch ends with the teaching while the graph stays
+    up until the bag has caught up with it (see :func:`_wait_for_recorder`).
+    """
+    tree = yaml.safe_load(TEACH.read_text(encoding="utf-8"))
+
+    def is_instructor(entry) -> bool:
+        return "node" in entry and entry["node"].get("exec") == "instructor"
+
+    graph, teacher = work / "graph.launch.yaml", work / "instructor.launch.yaml"
+    graph.write_text(yaml.safe_dump(
+        {"launch": [e for e in tree["launch"] if not is_instructor(e)]}, sort_keys=False))
+    teacher.write_text(yaml.safe_dump(
+        {"launch": [e for e in tree["launch"] if "arg" in e or is_instructor(e)]},
+        sort_keys=False))
+    return graph, teacher
+
+
+STARTED = re.compile(r"^\[pbd launch\] \S+: (?:started|respawned) with pid")
+ANNOUNCED = re.compile(r"^\[pbd record\] publisher of /pbd/status: ")
+
+
+def recorder_caught_up(starts: list[float], announced: list[float]) -> bool:
+    """
+    Tell whether the recorder can have discovered every process started at ``starts``.
+
+    ``announced``: when the recorder announced a new publisher of /pbd/status (every
+    node has one, so every process is announced once, when discovery first shows it).
+    For every start ``t``, at least as many announcements must have come after ``t``
+    as processes started from ``t`` on: a process started last and not yet discovered
+    leaves one announcement missing.
+    """
+    starts, announced = sorted(starts), sorted(announced)
+    return all(sum(a > t for a in announced) >= len(starts) - i for i, t in enumerate(starts))
+
+
+def _wait_for_recorder(recorder: Watched, launches: list[Watched], timeout: float) -> float | None:
+    """
+    Wait until the recorder has discovered every process of ``launches``; the seconds waited.
+
+    A process started moments ago (a respawn) is discovered by the recorder's DDS
+    participant only at the next discovery announcement of either side, and with
+    Fast DDS after a SIGKILL sometimes many seconds later; a graph shut down before that
+    takes with it what the process published (its latched topics' history), and the bag
+    would lack it. None when ``timeout`` passed first.
+    """
+    begin = time.monotonic()
+    while True:
+        starts = [t for launch in launches for t, line in launch.snapshot()
+                  if STARTED.match(line)]
+        announced = [t for t, line in recorder.snapshot() if ANNOUNCED.match(line)]
+        if recorder_caught_up(starts, announced):
+            return time.monotonic() - begin
+        if time.monotonic() - begin > timeout:
+            return None
+        time.sleep(0.05)
+
+
 def run_trial(trial: Trial, work: Path, respawn_delay: float = 1.0,
               timeout: float = 600.0) -> Outcome:
     """Run ``trial`` in the folder ``work`` (created) and check it."""
@@ -306,6 +380,7 @@ def run_trial(trial: Trial, work: Path, respawn_delay: float = 1.0,
     outcome = Outcome(trial, log=work / "launch.log")
     recorder = Watched([PBD, "record", str(work / "bag")], work / "record.log", env)
     extra: list[Watched] = []
+    graph = None
     try:
         # The recorder is up before any node, so no latched or event message is missed.
         if not recorder.wait_for(re.compile(r"recording|waiting|\[pbd record\]"), 60):
@@ -314,15 +389,19 @@ def run_trial(trial: Trial, work: Path, respawn_delay: float = 1.0,
             console_file = work / "console.launch.yaml"
             console_file.write_text(CONSOLE_LAUNCH.format(delay=respawn_delay))
             extra.append(Watched([PBD, "launch", str(console_file)], work / "console.log", env))
+        graph_file, teacher_file = split_launch_file(work)
+        arguments = [f"strategy:={trial.strategy}", f"seed:={trial.seed}",
+                     "follow_proposals:=true", "use_arm:=false", "log_level:=warn",
+                     f"respawn_delay:={respawn_delay}", f"session:=chaos-{work.name}",
+                     f"database:={work / 'learner.sqlite3'}"]
         start = time.monotonic()
-        launch = Watched([PBD, "launch", "pbd_sim", "teach.launch.yaml",
-                          f"strategy:={trial.strategy}", f"seed:={trial.seed}",
-                          "follow_proposals:=true", "use_arm:=false", "log_level:=warn",
-                          f"respawn_delay:={respawn_delay}", f"session:=chaos-{work.name}",
-                          f"database:={work / 'learner.sqlite3'}"],
+        graph = Watched([PBD, "launch", str(graph_file), *arguments], work / "graph.log", env)
+        launch = Watched([PBD, "launch", str(teacher_file), *arguments],
                          work / "launch.log", env)
+        owner = {"console": extra[0] if extra else None, "instructor": launch}.get(
+            trial.node, graph)
         if trial.node is not None:
-            _kill_at(trial, outcome, launch, extra[0] if extra else launch, start)
+            _kill_at(trial, outcome, launch, owner, start)
         try:
             outcome.exit_code = launch.popen.wait(max(1.0, timeout - (time.monotonic() - start)))
         except subprocess.TimeoutExpired:
@@ -332,10 +411,15 @@ def run_trial(trial: Trial, work: Path, respawn_delay: float = 1.0,
         began = launch.first_after(start, ANCHORS["teaching"])
         if summary is not None and began is not None:
             outcome.teaching_s = summary - began
+        outcome.catch_up_s = _wait_for_recorder(recorder, [graph, launch, *extra], 60.0)
+        if outcome.catch_up_s is None:
+            outcome.failures.append("the recorder did not discover every restarted process "
+                                    "within 60 s (the bag may lack what it published)")
         launch.stop()
-        _recovery(outcome, launch, extra[0] if extra else launch)
+        graph.stop()
+        _recovery(outcome, launch, owner, respawn_delay)
     finally:
-        for process in extra:
+        for process in extra + ([graph] if graph is not None else []):
             process.stop()
         recorder.stop()
     out = launch.output()
@@ -367,28 +451,41 @@ def _kill_at(trial: Trial, outcome: Outcome, launch: Watched, owner: Watched,
             break
         time.sleep(0.02)
     pid = owner.pid_of(trial.node)
-    if launch.popen.poll() is not None or pid is None:
+    if launch.popen.poll() is not None or _shutting_down(launch) or pid is None:
         outcome.failures.append(MISSED if pid is not None else
                                 f"no pid of {trial.node} in the launcher's output")
         return
     try:
         os.kill(pid, signal.SIGKILL)
-    except ProcessLookupError:      # it died on its own just now: the trial says so
-        outcome.failures.append(f"{trial.node} (pid {pid}) was already gone at the moment")
+    except ProcessLookupError:
+        # Gone by itself: the run's end took it (MISSED), or it died on its own (a failure).
+        outcome.failures.append(MISSED if _shutting_down(launch) else
+                                f"{trial.node} (pid {pid}) was already gone at the moment")
         return
     outcome.killed_pid = pid
     outcome.kill_time = time.monotonic()
 
 
-def _recovery(outcome: Outcome, launch: Watched, owner: Watched) -> None:
+SHUTTING_DOWN = re.compile(r"^\[pbd launch\] .*shutting down")
+
+
+def _shutting_down(launch: Watched, before: float = math.inf) -> bool:
+    """Tell whether the launcher began its shutdown (the run is ending), before ``before``."""
+    began = launch.first_after(0.0, SHUTTING_DOWN)
+    return began is not None and began < before
+
+
+def _recovery(outcome: Outcome, launch: Watched, owner: Watched, respawn_delay: float) -> None:
     """Fill in the respawn and progress times after the kill, from the launchers' lines."""
     if outcome.kill_time is None:
         return
     respawned = owner.first_after(outcome.kill_time, re.compile(
         rf"^\[pbd launch\] {re.escape(outcome.trial.node)}: respawned with pid"))
     if respawned is None:
-        if launch.first_after(outcome.kill_time, re.compile(r"^\[pbd launch\] .*shutting down")):
-            outcome.note = "the launch ended during the respawn delay"   # nothing was left to do
+        if _shutting_down(launch, before=outcome.kill_time + respawn_delay + 1.0):
+            # The run was ending (its summary said, or the kill came as it ended): a launch
+            # that is shutting down respawns nothing, as ros2 launch does.
+            outcome.note = "the launch ended during the respawn delay"
         else:
             outcome.failures.append(f"{outcome.trial.node} was not respawned")
         return
@@ -449,8 +546,10 @@ def markdown(outcomes: list[Outcome], command: str, plot_name: str | None) -> st
              "learns (exit 0) and the bag shows no demonstration lost or counted twice, no "
              "execution judged twice or left unjudged, and no id (scene, demonstration, "
              "execution, model revision, proposal) with two contents. respawn: kill -> the "
-             "launcher restarted the node; progress: kill -> the instructor's next line. "
-             'Node "none": the baseline without a kill (checks the harness).', ""]
+             "launcher restarted the node; progress: kill -> the instructor's next line; "
+             "bag catch-up: the teaching's end -> the recorder had discovered every process "
+             "(the graph stays up until then, so the bag holds what a restarted node "
+             'published). Node "none": the baseline without a kill (checks the harness).', ""]
     passed = sum(o.outcome == "pass" for o in outcomes)
     lines += [f"**{passed} of {len(outcomes)} trials passed.**", "",
               "| node | strategy | passed | failed | missed | median respawn (s) "
@@ -470,13 +569,14 @@ def markdown(outcomes: list[Outcome], command: str, plot_name: str | None) -> st
         lines += ["", f"![recovery times]({plot_name})"]
     lines += ["", "## Trials", "",
               "| # | strategy | node | moment (s) | outcome | respawn (s) | progress (s) "
-              "| run (s) | demos | executions | failures |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
+              "| run (s) | bag catch-up (s) | demos | executions | failures |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for k, o in enumerate(outcomes):
         reasons = "; ".join(o.failures).replace("|", "/")
         lines.append(f"| {k} | {o.trial.strategy} | {o.trial.node or 'none'} | "
                      f"{o.trial.moment:.1f} | {o.outcome} | {_seconds(o.respawn_s)} | "
-                     f"{_seconds(o.progress_s)} | {o.duration_s:.1f} | {o.demonstrations} | "
+                     f"{_seconds(o.progress_s)} | {o.duration_s:.1f} | "
+                     f"{_seconds(o.catch_up_s)} | {o.demonstrations} | "
                      f"{o.executions} | {'; '.join(filter(None, [reasons, o.note]))} |")
     return "\n".join(lines) + "\n"
 

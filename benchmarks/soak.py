@@ -45,11 +45,9 @@ import tempfile
 import threading
 import time
 
-from chaos import PBD, REPO, Watched
-import yaml
+from chaos import PBD, REPO, split_launch_file, TEACH, Watched
 
 NODES = ("world", "observer", "learner", "proposer", "executor")
-TEACH = REPO / "ros2_ws/install/pbd_sim/share/pbd_sim/launch/teach.launch.yaml"
 
 
 @dataclass
@@ -72,15 +70,6 @@ class Soak:
     scene_loads: int = 0
     scene_load_failures: int = 0
     notes: list[str] = field(default_factory=list)
-
-
-def graph_launch_file(path: Path) -> Path:
-    """Write teach.launch.yaml without its instructor to ``path``."""
-    tree = yaml.safe_load(TEACH.read_text(encoding="utf-8"))
-    tree["launch"] = [entry for entry in tree["launch"]
-                      if not ("node" in entry and entry["node"].get("exec") == "instructor")]
-    path.write_text(yaml.safe_dump(tree, sort_keys=False), encoding="utf-8")
-    return path
 
 
 def instructor_command(seed: int, strategy: str) -> list[str]:
@@ -210,7 +199,7 @@ def run(episodes: int, scene_loads: int, strategy: str, interval: float, work: P
     soak = Soak()
     env = dict(os.environ, ROS_HOME=str(work / "ros_home"), ROS_LOG_DIR=str(work / "log"),
                PYTHONUNBUFFERED="1")
-    launch = Watched([PBD, "launch", str(graph_launch_file(work / "graph.launch.yaml")),
+    launch = Watched([PBD, "launch", str(split_launch_file(work)[0]),
                       f"strategy:={strategy}", "use_arm:=false", "respawn:=false",
                       "log_level:=warn", "session:=soak",
                       f"database:={work / 'learner.sqlite3'}"], work / "launch.log", env)

@@ -2,7 +2,7 @@
 The fault matrix, small: each node SIGKILLed once during a scripted teaching (``exact``).
 
 It runs benchmarks/chaos.py's own trial (:func:`chaos.run_trial`: a bag recorded
-throughout, ``pbd launch pbd_sim teach.launch.yaml`` with respawn, one SIGKILL) and its
+throughout, teach.launch.yaml's graph and instructor with respawn, one SIGKILL) and its
 checks: the run learns, no demonstration lost or counted twice, no execution judged twice
 or left unjudged, no id with two contents. The kill comes right after the instructor's
 first demonstration is judged, so it falls in the middle of the teaching on any machine.
@@ -31,6 +31,17 @@ def explain(outcome) -> str:
     """Say why a trial failed, with the end of its launcher output."""
     tail = "\n".join(outcome.log.read_text(encoding="utf-8").splitlines()[-40:])
     return f"{outcome.outcome}: {'; '.join(outcome.failures)}\n--- {outcome.log}:\n{tail}"
+
+
+def test_the_recorder_has_caught_up_once_every_start_has_an_announcement_after_it():
+    caught_up = chaos.recorder_caught_up
+    assert caught_up([], [])
+    assert caught_up([1.0, 2.0], [1.5, 2.5])
+    assert caught_up([1.0, 2.0], [2.5, 2.6])      # the first one announced late
+    assert not caught_up([1.0, 2.0], [1.5])       # the second start not announced
+    assert not caught_up([1.0, 2.0, 9.0], [1.5, 2.5, 3.0])   # a respawn at 9 not yet
+    assert caught_up([1.0, 2.0, 9.0], [1.5, 2.5, 9.4])
+    assert not caught_up([1.0], [0.5])            # an announcement before it is another's
 
 
 def test_a_run_without_a_kill_passes_and_each_check_catches_a_tampered_bag(tmp_path):

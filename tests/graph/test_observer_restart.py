@@ -100,3 +100,49 @@ def test_a_half_finished_demonstration_carries_on_after_a_restart(
     positives = {i.block_id: i.place_id for i in mine[0].instances if i.label == 1}
     assert positives == dict(plan)
     assert all(child.popen.poll() is None for child in nodes.values())
+
+
+def test_a_finish_the_observer_cannot_vouch_for_yet_is_busy_and_changes_nothing(
+        spawn, tmp_path, graph_client, demonstrations):
+    # The caller names its scene and counts its placements; an observer that has not
+    # heard of them (yet) answers busy (the caller tries again), and publishes nothing.
+    from pbd_msgs.srv import FinishDemonstration
+    from pbd_sim.matching_task import demonstrate, PAPER_TASK
+    from pbd_sim.nodes.scene_msgs import scene_from_msg
+
+    for exe in ("world", "observer"):
+        start(spawn, tmp_path, exe)
+    loaded = reset(graph_client, seed=22)
+    assert loaded.success, loaded.message
+    scene_id = loaded.scene.scene_id
+    plan = demonstrate(scene_from_msg(loaded.scene), PAPER_TASK)
+    for block, place_id in plan.items():
+        assert place(graph_client, block, place_id).success
+
+    def ask(**fields):
+        return call(graph_client, FinishDemonstration, "/pbd/observer/finish",
+                    FinishDemonstration.Request(instructor="human", **fields))
+    elsewhere = ask(scene_id="task1-s999-zzzzzz", placements=len(plan))
+    assert (elsewhere.success, elsewhere.busy) == (False, True), elsewhere.message
+    assert "task1-s999-zzzzzz" in elsewhere.message
+    # Until the observer has the scene it says so; then it counts what it heard of.
+    counted = []
+
+    def scene_known():
+        counted.append(ask(scene_id=scene_id, placements=len(plan) + 1))
+        assert (counted[-1].success, counted[-1].busy) == (False, True), counted[-1].message
+        return "not heard of scene" not in counted[-1].message
+    assert graph_client.spin_until(scene_known, 60), counted[-1].message
+    assert f"of the {len(plan) + 1} placements in scene {scene_id}" in counted[-1].message
+
+    answers = []
+
+    def finished():
+        answers.append(ask(scene_id=scene_id, placements=len(plan), request_id="f"))
+        assert answers[-1].success or answers[-1].busy, answers[-1].message
+        return answers[-1].success
+    assert graph_client.spin_until(finished, 60), answers[-1].message
+    assert not answers[-1].busy
+    assert graph_client.spin_until(lambda: demonstrations, 30)
+    graph_client.spin_until(lambda: False, 1.0)
+    assert [d.demonstration_id for d in demonstrations] == [f"demo-{scene_id}"]

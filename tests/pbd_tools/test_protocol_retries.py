@@ -66,6 +66,30 @@ def test_a_call_whose_server_dies_before_answering_is_sent_again_to_the_next(spa
     assert died and done == died    # the same request, sent again
 
 
+def test_a_server_killed_and_replaced_mid_call_gets_the_request_again_at_once(spawn, ros_node):
+    # The dead server exits without a word to DDS (as under SIGKILL), so it stays listed
+    # until its lease runs out, and its successor comes up beside it: the service never
+    # looks absent. ``attempt`` is far beyond the test's bound, so only the change in the
+    # number of servers can make the call send its request again.
+    from pbd_msgs.srv import ResetScene
+    from pbd_tools.protocol import call
+
+    name = "/retry_test/reset_scene_replaced"
+    dying = spawn.python(PEERS / "busy_reset_server.py", name, "0", "--die")
+    dying.wait_for_output("ready")
+    client = ros_node.create_client(ResetScene, name)
+    assert ros_node.spin_until(client.service_is_ready, 60)
+    out = _in_thread(lambda: call(client, ResetScene.Request(seed=5, requester="instructor"),
+                                  "reset", timeout=3600, attempt=3600, node=ros_node))
+    assert dying.popen.wait(60) == 0 and not out
+    second = spawn.python(PEERS / "busy_reset_server.py", name, "0")
+    assert ros_node.spin_until(lambda: out, 120), second.output()
+    assert "error" not in out, out
+    died = re.findall(r"^request (\S+) instructor dies$", dying.output(), re.M)
+    done = re.findall(r"^request (\S+) instructor done$", second.output(), re.M)
+    assert died and done == died
+
+
 def test_a_busy_refusal_is_returned_at_once_without_retry_busy(spawn, ros_node):
     from pbd_msgs.srv import ResetScene
     from pbd_tools.protocol import call

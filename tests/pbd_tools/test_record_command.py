@@ -3,6 +3,7 @@ import json
 import signal
 import struct
 import subprocess
+import time
 from pathlib import Path
 
 import pytest
@@ -229,3 +230,35 @@ def test_definition_embeds_each_dependency_once():
                             "MSG: geometry_msgs/Pose", "MSG: geometry_msgs/Point",
                             "MSG: geometry_msgs/Quaternion", "MSG: std_msgs/Header",
                             "MSG: builtin_interfaces/Time"}
+
+
+def test_a_restarted_publisher_is_announced_again_and_recorded(spawn, pbd_exe, tmp_path):
+    # The first process dies by SIGKILL, without a word to DDS; the second is a new
+    # publisher of the same node name, announced once more, and its message is recorded.
+    bag = tmp_path / "bag"
+    rec = spawn([pbd_exe, "record", bag, "/pbd/status"])
+    rec.wait_for_output("writing")
+    fields = "{{node: /pbd/learner, level: 0, message: {}}}"
+    first = spawn.python(PUBLISHER, "/pbd/status", "pbd_msgs/msg/NodeStatus",
+                         fields.format("first"), "--ros-args", "-r", "__node:=learner",
+                         "-r", "__ns:=/pbd")
+    first.wait_for_output("ready")
+    rec.wait_for_output("publisher of /pbd/status: /pbd/learner")
+    rec.wait_for_output("first message on /pbd/status")
+    first.send_signal(signal.SIGKILL)
+    first.wait()
+    second = spawn.python(PUBLISHER, "/pbd/status", "pbd_msgs/msg/NodeStatus",
+                          fields.format("second"), "--ros-args", "-r", "__node:=learner",
+                          "-r", "__ns:=/pbd")
+    second.wait_for_output("ready")
+    end = time.monotonic() + 60
+    while rec.output().count("publisher of /pbd/status: /pbd/learner") < 2:
+        assert time.monotonic() < end, rec.output()
+        time.sleep(0.05)
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait() == 0, rec.output()
+    store = source_typestore()
+    with Reader(bag) as reader:
+        messages = [store.deserialize_cdr(raw, c.msgtype).message
+                    for c, _, raw in reader.messages()]
+    assert "second" in messages and "first" in messages, (messages, rec.output())

@@ -16,6 +16,11 @@ sets one itself) and send the very same request again, with backoff (:class:`Bac
 - the server is absent (not started yet, or restarting),
 - it vanished while the request was in flight (the answer can never come), or an
   attempt got no answer within ``attempt`` seconds,
+- given the caller's ``node``: the number of servers of the service changed while the
+  request was in flight. A killed server stays listed until its DDS lease runs out
+  (seconds), so "vanished" alone misses a server that was killed and respawned at
+  once; its successor appearing beside it (or the dead one leaving the list) says the
+  request may have gone to a process that will never answer,
 - it refused with ``busy`` true (ResetScene, PlaceBlock: "only for now", e.g. while an
   execution runs or a demonstration is in progress).
 
@@ -82,13 +87,26 @@ def _answer(future, done: threading.Event, ready: Callable[[], bool], timeout: f
     return future.result()
 
 
+def _same_servers(node, service: str, ready: Callable[[], bool]) -> Callable[[], bool]:
+    """
+    Return a test that the servers of ``service`` are still there, and the same number.
+
+    ``ready`` (the client's own test) alone without ``node``; see the module's docstring.
+    """
+    if node is None or not hasattr(node, "count_services"):   # rclpy before Jazzy has none
+        return ready
+    servers = node.count_services(service)
+    return lambda: ready() and node.count_services(service) == servers
+
+
 def call(client, request, what: str, timeout: float = 120.0, attempt: float = ATTEMPT,
-         retry_busy: bool = True) -> Any:
+         retry_busy: bool = True, node=None) -> Any:
     """
     Call a service and return its response, retried until ``timeout`` seconds (see above).
 
     ``attempt`` bounds the wait for one answer; ``retry_busy`` False returns a busy
-    refusal at once (a person would rather read it than wait). Raises
+    refusal at once (a person would rather read it than wait); ``node`` (the client's)
+    lets an attempt end as soon as its server was replaced. Raises
     :class:`ProtocolError` when the deadline passes without an answer, or with the
     server still busy.
     """
@@ -98,9 +116,10 @@ def call(client, request, what: str, timeout: float = 120.0, attempt: float = AT
     while True:
         if client.service_is_ready():
             done = threading.Event()
+            still_there = _same_servers(node, client.srv_name, client.service_is_ready)
             future = client.call_async(request)
             future.add_done_callback(lambda _: done.set())
-            response = _answer(future, done, client.service_is_ready,
+            response = _answer(future, done, still_there,
                                min(attempt, max(backoff.remaining(), _POLL)))
             if response is None:
                 client.remove_pending_request(future)
@@ -116,7 +135,7 @@ def call(client, request, what: str, timeout: float = 120.0, attempt: float = AT
 
 
 def run_goal(client, name: str, goal, what: str, timeout: float = 120.0, feedback=None,
-             resend: bool = True, attempt: float = ATTEMPT):
+             resend: bool = True, attempt: float = ATTEMPT, node=None):
     """
     Send an action goal, wait for its end and return ``(status, result)``.
 
@@ -127,8 +146,9 @@ def run_goal(client, name: str, goal, what: str, timeout: float = 120.0, feedbac
     within ``attempt`` seconds or vanishes before the result (its restart answers a
     repeated request id with the first result). Without ``resend`` (a goal without a
     request id, which must not run twice) it is sent once, and its acceptance and result
-    are awaited until ``timeout``. A rejected goal raises :class:`ProtocolError`; the
-    status is an ``action_msgs/GoalStatus`` value.
+    are awaited until ``timeout``. ``node`` (the client's) lets a resent goal's attempt
+    end as soon as its server was replaced. A rejected goal raises
+    :class:`ProtocolError`; the status is an ``action_msgs/GoalStatus`` value.
     """
     _with_request_id(goal)
     backoff = Backoff(timeout)
@@ -136,8 +156,11 @@ def run_goal(client, name: str, goal, what: str, timeout: float = 120.0, feedbac
     on_feedback = (lambda m: feedback(m.feedback)) if feedback else None
     while True:
         if client.server_is_ready():
+            # An action's server is seen through its services (send_goal, get_result).
+            ready = (_same_servers(node, f"{name}/_action/get_result", client.server_is_ready)
+                     if resend else (lambda: True))
             handle = _future(client.send_goal_async(goal, feedback_callback=on_feedback),
-                             client.server_is_ready if resend else (lambda: True),
+                             ready,
                              min(attempt if resend else timeout, max(backoff.remaining(), _POLL)))
             if handle is None and not resend:
                 raise ProtocolError(f"{what}: {name} did not take the goal within "
@@ -147,7 +170,6 @@ def run_goal(client, name: str, goal, what: str, timeout: float = 120.0, feedbac
             elif not handle.accepted:
                 raise ProtocolError(f"{what}: {name} rejected the goal")
             else:
-                ready = client.server_is_ready if resend else (lambda: True)
                 response = _future(handle.get_result_async(), ready,
                                    max(backoff.remaining(), _POLL))
                 if response is not None:

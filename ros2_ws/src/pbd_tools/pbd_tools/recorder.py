@@ -21,6 +21,12 @@ Topics are subscribed as soon as a publisher of them is discovered (the graph is
 polled while recording), with a QoS matching those publishers and a history deep
 enough (``depth``) for a late subscription to receive a latched topic's backlog. A
 topic with several types, or of a type not installed here, is skipped with a notice.
+
+Each publisher of a recorded topic is announced once, when discovery first shows it
+("publisher of /pbd/status: /pbd/observer"): a node that restarts is a new publisher,
+and discovering a newly started process takes DDS seconds (its participant learns of
+the running ones at their next announcement), so the line tells when the bag can hold
+what the new process publishes.
 """
 from __future__ import annotations
 
@@ -73,6 +79,7 @@ class BagRecorder:
         self.writer = Rosbag2Writer(self.path)
         self.connections: dict[str, object] = {}
         self.counts: dict[str, int] = {}
+        self._publishers: set[tuple[str, bytes]] = set()   # (topic, endpoint gid) announced
         self._subscriptions = []
 
     def __enter__(self) -> "BagRecorder":
@@ -101,10 +108,13 @@ class BagRecorder:
         """Subscribe to wanted topics that gained a publisher; returns the new ones."""
         added = []
         for topic, types in self.node.get_topic_names_and_types():
-            if topic in self.connections or not self.wanted(topic):
+            if not self.wanted(topic) or self.connections.get(topic, False) is None:
                 continue
             publishers = self.node.get_publishers_info_by_topic(topic)
             if not publishers:
+                continue
+            if topic in self.connections:
+                self._announce(topic, publishers)
                 continue
             if len(types) != 1:
                 self.log(f"skipping {topic}: more than one type ({', '.join(types)})")
@@ -136,8 +146,18 @@ class BagRecorder:
                 lambda data, topic=topic: self._write(topic, data), qos, raw=True))
             self.log(f"recording {topic} [{type_string}] "
                      f"({qos.reliability.name.lower()}, {qos.durability.name.lower()})")
+            self._announce(topic, publishers)
             added.append(topic)
         return added
+
+    def _announce(self, topic: str, publishers) -> None:
+        """Log each publisher of ``topic`` not seen before (by its endpoint gid)."""
+        for info in publishers:
+            key = (topic, bytes(info.endpoint_gid))
+            if key not in self._publishers:
+                self._publishers.add(key)
+                node = f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+                self.log(f"publisher of {topic}: {node}")
 
     def _write(self, topic: str, data: bytes) -> None:
         if self.writer is None:

@@ -145,7 +145,7 @@ class RosGraph:
     """The session's ``graph``: world, observer, executor and learner services (blocking calls)."""
 
     def __init__(self, node: Node, group, timeout: float):
-        self.timeout = timeout
+        self.timeout, self._node = timeout, node
         self._reset = node.create_client(ResetScene, graph.WORLD_RESET.name, callback_group=group)
         self._place = node.create_client(PlaceBlock, graph.WORLD_PLACE.name, callback_group=group)
         self._finish = node.create_client(FinishDemonstration, graph.OBSERVER_FINISH.name,
@@ -161,7 +161,8 @@ class RosGraph:
     def _call(self, client, request, what):
         try:
             # A person would rather read "the robot is executing ..." than wait for it.
-            return call(client, request, what, self.timeout, retry_busy=False)
+            return call(client, request, what, self.timeout, retry_busy=False,
+                        node=self._node)
         except ProtocolError as err:
             raise GraphError(str(err)) from None
 

@@ -371,7 +371,7 @@ class ExecutorNode(Node):
                            placed_by=Placement.PLACED_BY_ROBOT, use_arm=self.p["use_arm"],
                            request_id=f"{execution_id}/{d.block_id}", scene_id=scene_id),
             f"place {d.block_id}", self.p["step_timeout"],
-            feedback=lambda f: feedback(f.phase))
+            feedback=lambda f: feedback(f.phase), node=self)
         if status not in (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_ABORTED):
             raise ProtocolError(f"place {d.block_id}: the world ended the move with status "
                                 f"{status}: {result.message}")
@@ -399,7 +399,7 @@ class ExecutorNode(Node):
         # world answers a repeated request id once.
         reset = call(self.reset, ResetScene.Request(seed=seed, requester="executor",
                                                     request_id=execution_id),
-                     "refresh the scene", timeout)
+                     "refresh the scene", timeout, node=self)
         if not reset.success:
             raise ProtocolError(f"refresh refused: {reset.message}")
         scene = scene_from_msg(reset.scene)

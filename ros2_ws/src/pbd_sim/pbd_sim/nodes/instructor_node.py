@@ -74,7 +74,6 @@ from __future__ import annotations
 import dataclasses
 import sys
 import threading
-import time
 
 import numpy as np
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -271,7 +270,7 @@ class InstructorNode(Node):
         if not current["reset"]:
             answer = call(self.reset, ResetScene.Request(
                 use_given_scene=True, scene=scene_to_msg(scene), requester="instructor",
-                request_id=self._request_id(n, "reset")), "reset the scene", timeout)
+                request_id=self._request_id(n, "reset")), "reset the scene", timeout, node=self)
             if not answer.success:
                 raise ProtocolError(f"reset refused: {answer.message}")
             current["reset"] = True
@@ -282,20 +281,19 @@ class InstructorNode(Node):
             done = call(self.place, PlaceBlock.Request(
                 block_id=block_id, place_id=place_id, placed_by=Placement.PLACED_BY_INSTRUCTOR,
                 use_arm=self.p["use_arm"], requester="instructor", scene_id=scene.scene_id,
-                request_id=self._request_id(n, f"place-{block_id}")), f"place {block_id}", timeout)
+                request_id=self._request_id(n, f"place-{block_id}")), f"place {block_id}", timeout,
+                node=self)
             if not done.success:
                 raise ProtocolError(f"placing {block_id} on {place_id} failed: {done.message}")
             current["placed"].append(block_id)
             self._save()
-        # The observer may still be reading the last placement events: a refusal for
-        # unplaced blocks is retried a bounded number of times (each a request of its own).
-        for attempt in range(50):
-            finished = call(self.finish, FinishDemonstration.Request(
-                instructor=source, request_id=self._request_id(n, f"finish-{attempt}")),
-                "finish the demonstration", timeout)
-            if finished.success or "not placed" not in finished.message:
-                break
-            time.sleep(0.1)
+        # Named scene and counted placements: an observer that has not heard of them all
+        # yet (still reading the world's events, or restarted) answers busy, and the call
+        # tries again with backoff.
+        finished = call(self.finish, FinishDemonstration.Request(
+            instructor=source, request_id=self._request_id(n, "finish"),
+            scene_id=scene.scene_id, placements=len(moves)),
+            "finish the demonstration", timeout, node=self)
         if not finished.success:
             raise ProtocolError(f"finish refused: {finished.message}")
         self.progress.update(demonstrations=n, current=None, pending={
@@ -346,7 +344,7 @@ class InstructorNode(Node):
                                           f"question {question_id}", timeout)
         answer = self.truthful_answer(question)
         reply = call(self.answer, AnswerQuestion.Request(question_id=question_id, answer=answer),
-                     f"answer {question_id}", timeout)
+                     f"answer {question_id}", timeout, node=self)
         self.answered += reply.accepted
         self._save()
         print(f"{question_id}: {question.text} {answer}"
@@ -394,7 +392,7 @@ class InstructorNode(Node):
         answer = call(self.judge, Judge.Request(
             execution_id=verdict["execution_id"], correct=verdict["correct"],
             comment=verdict["comment"], corrections=fixes), "judge the execution",
-            self.p["step_timeout"])
+            self.p["step_timeout"], node=self)
         model = verdict["model"]
         shown = " (proposed scene)" if self.progress["pending"]["source"] == "proposed" else ""
         print(f"{label}{shown}: subset [{', '.join(model['subset'])}] "

@@ -197,6 +197,10 @@ class ObserverNode(Node):
         return response
 
     def _finish_new(self, request, response):
+        behind = self._behind(request)
+        if behind:
+            response.success, response.busy, response.message = False, True, behind
+            return response
         if self.scene is None:
             response.success, response.message = False, "no scene to demonstrate in yet"
             return response
@@ -239,6 +243,23 @@ class ObserverNode(Node):
         self._save()
         self.health.report(OK, msg.demonstration_id, response.message)
         return response
+
+    def _behind(self, request) -> str:
+        """
+        Say how the observer lags behind what the caller did ("" when it does not).
+
+        The caller names its scene and counts its placements; the world's scene and
+        placement messages reach a restarted observer only once DDS discovery between the
+        two is complete, which can take seconds after the caller's calls succeeded.
+        """
+        seen = "no scene" if self.scene is None else f"scene {self.scene.scene_id}"
+        if request.scene_id and (self.scene is None or self.scene.scene_id != request.scene_id):
+            return (f"the observer has not heard of scene {request.scene_id} from the world "
+                    f"yet (it has {seen}); try again")
+        if len(self.assignment) < request.placements:
+            return (f"the observer has heard of {len(self.assignment)} of the "
+                    f"{request.placements} placements in {seen} so far; try again")
+        return ""
 
 
 def main(args=None) -> int:
