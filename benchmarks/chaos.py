@@ -334,6 +334,7 @@ def split_launch_file(work: Path) -> tuple[Path, Path]:
 
 STARTED = re.compile(r"^\[pbd launch\] \S+: (?:started|respawned) with pid")
 ANNOUNCED = re.compile(r"^\[pbd record\] publisher of /pbd/status: ")
+DRAIN = 1.0   # seconds from "discovered" to "received", see _wait_for_recorder
 
 
 def recorder_caught_up(starts: list[float], announced: list[float]) -> bool:
@@ -366,6 +367,10 @@ def _wait_for_recorder(recorder: Watched, launches: list[Watched], timeout: floa
                   if STARTED.match(line)]
         announced = [t for t, line in recorder.snapshot() if ANNOUNCED.match(line)]
         if recorder_caught_up(starts, announced):
+            # Discovered is not yet received: a new writer's latched history reaches the
+            # recorder a round trip after discovery. One second covers it (a trial whose
+            # bag still lacks something fails, it does not pass).
+            time.sleep(DRAIN)
             return time.monotonic() - begin
         if time.monotonic() - begin > timeout:
             return None
