@@ -16,12 +16,20 @@ from pbd_learner.forward_selection import cmim_scores, cmim_select, cmim_select_
 from pbd_learner.lazy_cmim import LazyCMIM, pack_columns, popcount64
 
 
+def countings(X):
+    """Every way of counting that applies to ``X`` (bit planes need two codes or more)."""
+    X = np.asarray(X)
+    return ["auto", "dense", "codes"] + (["planes"] if X.size and X.max() >= 1 else [])
+
+
 def assert_same(X, y, k, **kwargs):
-    fast = cmim_select(X, y, k, **kwargs)
+    """Every counting makes the reference's choices, with its scores; the "auto" one."""
     ref = cmim_select_reference(X, y, k, **kwargs)
-    assert fast.indices == ref.indices
-    np.testing.assert_allclose(fast.scores, ref.scores, rtol=0, atol=1e-12)
-    return fast
+    for counting in countings(X):
+        fast = cmim_select(X, y, k, counting=counting, **kwargs)
+        assert fast.indices == ref.indices, counting
+        np.testing.assert_allclose(fast.scores, ref.scores, rtol=0, atol=1e-12)
+    return cmim_select(X, y, k, **kwargs)
 
 
 def random_case(seed):
@@ -216,3 +224,21 @@ def test_forward_select_explains_as_the_full_scores_say():
                 tie_steps += tied > 0
             cols.append(j)
     assert tie_steps > 0
+
+
+def test_auto_counting_is_dense_on_small_samples_and_packed_on_large_ones():
+    # Speed only (every counting makes the same choices, above); the rule is by size.
+    from pbd_learner.lazy_cmim import _DENSE_CELLS
+
+    rng = np.random.default_rng(7)
+    small = rng.integers(0, 4, (480, 30))              # the matching task's loop update
+    assert small.size <= _DENSE_CELLS
+    assert LazyCMIM(small, small[:, 0] % 2).counting == "dense"
+    binary = rng.integers(0, 2, (2000, 30))
+    assert LazyCMIM(binary, binary[:, 0]).counting == "planes"
+    many = rng.integers(0, 12, (2000, 30))             # (k - 1)^2 planes: too many
+    assert LazyCMIM(many, many[:, 0] % 2).counting == "codes"
+    with pytest.raises(ValueError, match="counting must be one of"):
+        LazyCMIM(small, small[:, 0] % 2, counting="fast")
+    with pytest.raises(ValueError, match="two codes"):
+        LazyCMIM(np.zeros((5, 3), dtype=int), np.zeros(5, dtype=int), counting="planes")

@@ -90,16 +90,18 @@ class CMIMSelection:
 
 
 def cmim_select(X: np.ndarray, y: np.ndarray, n_select: int,
-                initial: Sequence[int] = (), candidates: Sequence[int] | None = None
-                ) -> CMIMSelection:
+                initial: Sequence[int] = (), candidates: Sequence[int] | None = None,
+                counting: str = "auto") -> CMIMSelection:
     """
     Greedily add ``n_select`` columns to ``initial`` by CMIM (fast and exact).
 
     Same arguments and result as :func:`cmim_select_reference`; the search is
     :class:`~pbd_learner.lazy_cmim.LazyCMIM`, which re-scores a candidate only against
     the features selected since its last update and only while it could still win.
+    ``counting`` ("auto", "dense", "planes", "codes") is LazyCMIM's: how the counts are
+    made, a matter of speed only.
     """
-    search = LazyCMIM(X, y, initial, candidates)
+    search = LazyCMIM(X, y, initial, candidates, counting=counting)
     chosen: list[int] = []
     scores: list[float] = []
     while len(chosen) < n_select:

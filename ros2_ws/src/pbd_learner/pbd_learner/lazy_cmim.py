@@ -33,8 +33,9 @@ from typing import Sequence
 
 import numpy as np
 
-from .information import (_densify, clog_sum, conditional_mutual_information_from_counts,
-                          mutual_information_from_counts)
+from .information import (_densify, clog_sum, conditional_mutual_information_columns,
+                          conditional_mutual_information_from_counts,
+                          mutual_information_columns, mutual_information_from_counts)
 
 __all__ = ["TIE_TOLERANCE", "popcount64", "pack_columns", "LazyCMIM"]
 
@@ -45,6 +46,14 @@ EAGER_CANDIDATES = 64
 #: Few-valued columns are counted from bit planes while the popcounts per pair,
 #: (k - 1)^2 classes for codes 0..k-1, are at most this many; beyond, one bincount.
 _PLANE_CELLS = 128
+
+#: Up to this many cells (rows x columns) the counts are the reference's own vectorised
+#: passes: on the matching task's few hundred rows by 30 features, packing bit planes or
+#: code rows costs more than it saves (measured: about 2x slower than the reference).
+_DENSE_CELLS = 1 << 15
+
+#: How the counts are made: "auto" picks by size and values (see :class:`LazyCMIM`).
+COUNTINGS = ("auto", "dense", "planes", "codes")
 
 #: The search keeps about this many of the highest bounds in its pool (see
 #: ``LazyCMIM._in_pool``), so a step costs the pool's size, not the number of columns.
@@ -332,6 +341,43 @@ class _CodeCounts:
         return out
 
 
+class _DenseCounts:
+    """
+    The reference's own passes: one vectorised (x, z, y) count over the candidates per Z.
+
+    :func:`~pbd_learner.information.mutual_information_columns` and
+    :func:`~pbd_learner.information.conditional_mutual_information_columns`, which
+    :func:`~pbd_learner.forward_selection.cmim_select_reference` calls, on the columns
+    asked for: per column the same floats, with no set-up to pay on small samples.
+    """
+
+    def __init__(self, X: np.ndarray, y: np.ndarray):
+        self.X = np.asarray(X, dtype=np.int64)
+        self.y = y
+        self.z: list[int] = []              # the column of each step
+
+    def mi(self) -> np.ndarray:
+        return mutual_information_columns(self.X, self.y)
+
+    def add(self, s: int) -> None:
+        """Register the selected feature X_s as the next condition Z."""
+        self.z.append(s)
+
+    def cmi(self, cols: np.ndarray, steps) -> np.ndarray:
+        """Return I(X_cols[p]; Y | Z_steps[p]) for every pair p (``steps`` may be one int)."""
+        cols = np.asarray(cols, dtype=np.int64)
+        if np.ndim(steps) == 0:
+            return conditional_mutual_information_columns(self.X[:, cols], self.y,
+                                                          self.X[:, self.z[int(steps)]])
+        steps = np.asarray(steps)
+        out = np.empty(len(cols))
+        for t in np.unique(steps).tolist():
+            sel = np.flatnonzero(steps == t)
+            out[sel] = conditional_mutual_information_columns(self.X[:, cols[sel]], self.y,
+                                                              self.X[:, self.z[t]])
+        return out
+
+
 class LazyCMIM:
     """
     CMIM's greedy search with lazy evaluation, one :meth:`best` / :meth:`add` at a time.
@@ -342,10 +388,18 @@ class LazyCMIM:
     candidates within the tolerance of a score. With at most :data:`EAGER_CANDIDATES`
     candidates left (the 30 features of the matching task), every addition completes them
     all at once instead.
+
+    ``counting`` says how the counts are made: "planes" (bit-packed ``[X = a]`` planes and
+    popcounts), "codes" (one ``bincount`` of combined codes per batch of pairs), "dense"
+    (the reference's vectorised passes), or "auto": dense up to :data:`_DENSE_CELLS`
+    rows x columns, else planes for binary and few-valued columns, codes beyond. The
+    choice changes the speed only, never a selection or a score.
     """
 
     def __init__(self, X: np.ndarray, y: np.ndarray, initial: Sequence[int] = (),
-                 candidates: Sequence[int] | None = None):
+                 candidates: Sequence[int] | None = None, counting: str = "auto"):
+        if counting not in COUNTINGS:
+            raise ValueError(f"counting must be one of {COUNTINGS}, not {counting!r}")
         X = np.asarray(X)
         if X.ndim != 2:
             raise ValueError(f"expected a 2-D code matrix, got shape {X.shape}")
@@ -361,8 +415,16 @@ class LazyCMIM:
         y = _densify(y)
         ny = int(y.max(initial=0)) + 1
         k = int(X.max()) + 1 if n and d else 1
-        planes = k == 2 or 2 < k and (k - 1) ** 2 * ny <= _PLANE_CELLS
-        self._counts = _PlaneCounts(X, y, ny, k) if planes else _CodeCounts(X, y, ny)
+        if counting == "auto":
+            planes = k == 2 or 2 < k and (k - 1) ** 2 * ny <= _PLANE_CELLS
+            counting = ("dense" if n * d <= _DENSE_CELLS else "planes" if planes
+                        else "codes")
+        if counting == "planes" and k < 2:
+            raise ValueError("counting 'planes' needs columns with two codes or more")
+        self.counting = counting
+        self._counts = {"dense": lambda: _DenseCounts(X, y),
+                        "planes": lambda: _PlaneCounts(X, y, ny, k),
+                        "codes": lambda: _CodeCounts(X, y, ny)}[counting]()
         self.allowed = np.zeros(d, dtype=bool)
         self.allowed[np.arange(d) if candidates is None else list(candidates)] = True
         self.selected: list[int] = []
