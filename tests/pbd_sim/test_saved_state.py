@@ -31,3 +31,23 @@ def test_messages_with_nested_messages_arrays_and_stamps_come_back_equal():
 def test_the_session_parameter_refuses_what_is_no_folder_name(value, refused):
     from pbd_sim.nodes.saved_state import session_refusal
     assert (session_refusal(value) is not None) == refused
+
+
+def test_the_world_keeps_the_last_answers_per_kind_and_fewer_resets():
+    # A reset's answer holds its scene: few of them are kept, so the state file stays
+    # small (it is written on every placement); retries come a few requests later.
+    from pbd_sim.nodes.world_node import Answers, ANSWERS_KEPT, RESET_ANSWERS_KEPT
+
+    answers = Answers()
+    for k in range(RESET_ANSWERS_KEPT + 5):
+        answers.put("reset", f"r{k}", {"success": True, "k": k})
+    for k in range(ANSWERS_KEPT + 5):
+        answers.put("place", f"p{k}", {"success": True, "k": k})
+    answers.put("place", "busy", {"success": False, "busy": True})   # only for now: not kept
+    assert answers.get("reset", "r4") is None and answers.get("reset", "r5")["k"] == 5
+    assert answers.get("place", "p4") is None and answers.get("place", "p5")["k"] == 5
+    assert answers.get("place", "busy") is None
+    again = Answers(json.loads(json.dumps(answers.data())))     # as saved and restored
+    assert again.get("reset", f"r{RESET_ANSWERS_KEPT + 4}") == {"success": True,
+                                                               "k": RESET_ANSWERS_KEPT + 4}
+    assert len(again.data()["reset"]) == RESET_ANSWERS_KEPT

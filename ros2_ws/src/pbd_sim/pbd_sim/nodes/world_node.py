@@ -53,7 +53,8 @@ A placement is refused when its ``scene_id`` names another scene than the curren
 
 Idempotent requests: a reset, placement or goal whose non-empty ``request_id`` was
 answered before gets that answer again and nothing is done (the last 256 answers of
-each kind; answers refused as busy are not kept, a retry may succeed).
+placements and goals, 16 of resets; answers refused as busy are not kept, a retry may
+succeed).
 
 Restart: with ``session`` set the world saves after every change the scene as published,
 the scene-id counter, the blocks placed (where, by whom, their poses), the ownership,
@@ -97,7 +98,11 @@ from ..scene_ids import SceneIds
 from ..world import TabletopWorld
 
 EXECUTOR = "executor"
-ANSWERS_KEPT = 256      # per kind of request (reset, place, pick_place)
+ANSWERS_KEPT = 256      # per kind of request (place, pick_place) ...
+# ... but a reset's answer holds its whole scene (about 7 kB): 256 of them made world.json
+# 4 MB, written again on every placement (the soak's world spent most of its time in
+# json). A retry comes within its call's deadline, a few resets later at most.
+RESET_ANSWERS_KEPT = 16
 DEMONSTRATED_KEPT = 256
 
 
@@ -152,7 +157,7 @@ class Answers:
             return
         kept = self._by_kind.setdefault(kind, OrderedDict())
         kept[request_id] = answer
-        while len(kept) > ANSWERS_KEPT:
+        while len(kept) > (RESET_ANSWERS_KEPT if kind == "reset" else ANSWERS_KEPT):
             kept.popitem(last=False)
 
     def data(self) -> dict:
