@@ -66,6 +66,9 @@ def pytest_configure(config):
         os.environ["PBD_TEST_ROS_HOME"] = tempfile.mkdtemp(prefix="pbd-test-ros-home-")
         config.pbd_own_ros_home = os.environ["PBD_TEST_ROS_HOME"]
     os.environ["ROS_HOME"] = os.environ["PBD_TEST_ROS_HOME"]
+    os.environ["ROS_DOMAIN_ID"] = os.environ["PBD_TEST_ROS_DOMAIN_ID"]
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ.pop("ROS_STATIC_PEERS", None)
 
 
 def pytest_unconfigure(config):
@@ -74,9 +77,6 @@ def pytest_unconfigure(config):
     own = getattr(config, "pbd_own_ros_home", None)
     if own:
         shutil.rmtree(own, ignore_errors=True)
-    os.environ["ROS_DOMAIN_ID"] = os.environ["PBD_TEST_ROS_DOMAIN_ID"]
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    os.environ.pop("ROS_STATIC_PEERS", None)
 
 
 class Child:

@@ -6,13 +6,14 @@ taught by the rule) the robot's first execution is wrong on this seed (the libra
 replay says so, and the test asserts it from what the page shows). The person drags a
 misplaced block onto the place it belongs on, clears that, and clicks each misplaced
 block, then its place; Correct is then refused, Wrong sends the corrections with the verdict, and the page shows the
-executor's correction demonstration ``correction-exec-1`` in the history, the model's
+executor's correction demonstration ``correction-exec-<token>-1`` in the history, the model's
 demonstration count up by one, and the robot's next execution of what it learnt.
 """
 from __future__ import annotations
 
-import sys
 from pathlib import Path
+import re
+import sys
 
 import pytest
 
@@ -37,7 +38,9 @@ def test_misplaced_blocks_are_corrected_on_the_page_and_sent_with_wrong(page):
     exec_id, robot = shown["id"], shown["placements"]
     right = demonstrate(shown["scene"], PAPER_TASK)
     misplaced = [b for b in right if robot[b] != right[b]]
-    assert exec_id == "exec-1" and misplaced, f"the robot was right on seed 1: {robot}"
+    # the executor's first execution (ids exec-<token>-<n>, the token its process's)
+    assert re.fullmatch(r"exec-[a-z0-9]{6}-1", exec_id), exec_id
+    assert misplaced, f"the robot was right on seed 1: {robot}"
     # the cards show the execution's scene with where the robot put each block
     block = misplaced[0]
     assert page.text(f'#blocks .card[data-id="{block}"] .where').startswith(
@@ -77,4 +80,4 @@ def test_misplaced_blocks_are_corrected_on_the_page_and_sent_with_wrong(page):
     assert f"correction-{exec_id} by correction" in page.text(
         f'#demonstrations li[data-demonstration="correction-{exec_id}"] .demo-title')
     page.wait(lambda: page.demonstrations() == count + 1, "the correction counted")
-    assert page.execution_to_judge()["id"] == "exec-2"
+    assert page.execution_to_judge()["id"] == exec_id[:-1] + "2"
