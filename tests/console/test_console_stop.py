@@ -4,13 +4,14 @@ The real graph (``pbd launch pbd_sim console.launch.yaml``, the robot with the a
 the world at half real-time pace, ``speed:=0.5``, so that an execution lasts some seconds a
 block, as a real arm's does, and Stop comes while it runs) and headless Chromium. Stop with
 nothing running is refused with a sentence. After the first demonstration the page shows
-"Executing exec-1: block i of 5, ..." from the executor's action feedback; Stop cancels
+"Executing exec-<token>-1: block i of 5, ..." from the executor's action feedback; Stop cancels
 the execution, which ends after the current block: the report on the page says
 "canceled after i/5 blocks", lists only those blocks, and the progress line is gone.
 """
 from __future__ import annotations
 
 from pathlib import Path
+import re
 import sys
 
 import pytest
@@ -36,13 +37,16 @@ def test_progress_appears_and_stop_cancels_after_the_current_block(page):
     page.wait(lambda: page.phase() == "demonstrating", "the first scene")
     page.demonstrate(demonstrate(page.shown_scene(), PAPER_TASK))
 
-    line = page.wait(lambda: (lambda t: t if t.startswith("Executing exec-1: block ") else "")(
+    # the executor's first execution (ids exec-<token>-<n>, the token its process's)
+    first = re.compile(r"Executing (exec-[a-z0-9]{6}-1): block ")
+    line = page.wait(lambda: (lambda t: t if first.match(t) else "")(
         page.text("#progress")), "the progress line", timeout=300)
     assert " of 5, " in line, line
+    exec_id = first.match(line).group(1)
     page.click("#stop")
-    page.wait(lambda: "stopping exec-1 after the current block" in page.message(),
+    page.wait(lambda: f"stopping {exec_id} after the current block" in page.message(),
               "Stop accepted")
-    shown = page.wait(lambda: (lambda e: e if e and e["id"] == "exec-1" else None)(
+    shown = page.wait(lambda: (lambda e: e if e and e["id"] == exec_id else None)(
         page.execution()), "the canceled execution", timeout=300)
     done = len(shown["placements"])
     assert 1 <= done < 5, shown["placements"]
