@@ -217,6 +217,7 @@ def refused(name: str, response) -> bool:
 def test_a_seeded_fuzz_changes_nothing_and_crashes_nothing(nodes, graph_client, ros_node):
     from pbd_msgs.msg import DemonstrationHistory
     from pbd_tools import graph
+    from pbd_tools.health import SUBJECT_CHARS
     from pbd_tools.qos import profile
 
     history: list = []
@@ -234,7 +235,9 @@ def test_a_seeded_fuzz_changes_nothing_and_crashes_nothing(nodes, graph_client, 
 
     def reported(node, subject, words) -> bool:
         for k, s in enumerate(watch[node].seen):
-            if k not in used[node] and s.subject == subject and words in s.message:
+            # (a report's subject is cut short: some of these ids are kilobytes long)
+            if k not in used[node] and s.subject == subject[:SUBJECT_CHARS] \
+                    and words in s.message:
                 used[node].add(k)
                 return True
         return False

@@ -36,6 +36,9 @@ from . import graph
 from .qos import profile
 
 OK, WARN, ERROR = NodeStatus.OK, NodeStatus.WARN, NodeStatus.ERROR
+#: A report's subject is cut to this many characters: it names what the report is about
+#: (an id), and a malformed request's id can be megabytes long.
+SUBJECT_CHARS = 80
 # NodeStatus and DiagnosticStatus use the same numbers for the same levels.
 assert (OK, WARN, ERROR) == tuple(ord(level) for level in (
     DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR))
@@ -63,7 +66,8 @@ class Health:
         self.publish_diagnostics()
 
     def report(self, level: int, subject: str, message: str) -> None:
-        """Log ``message`` and publish it as the node's status, about ``subject``."""
+        """Log ``message`` and publish it as the node's status, about ``subject`` (cut short)."""
+        subject = subject[:SUBJECT_CHARS]
         log = self.node.get_logger()
         # One call site per severity: rclpy refuses a call site whose severity changes.
         if level == ERROR:

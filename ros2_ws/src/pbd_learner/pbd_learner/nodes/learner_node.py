@@ -211,7 +211,7 @@ class LearnerNode(Node):
                 due = self.intake.set_schema(
                     schema, None if stored is None else stored.feature_names)
         except SchemaError as err:
-            self.health.report(ERROR, msg.schema_id[:80], f"schema refused: {err}")
+            self.health.report(ERROR, msg.schema_id, f"schema refused: {err}")
             return
         self.health.report(OK, schema.schema_id,
                            f"schema {schema.schema_id}: {len(schema.feature_names)} features"

@@ -462,7 +462,7 @@ class ExecutorNode(Node):
             refusal = self._refusal(request)
             if refusal:
                 response.accepted, response.message = False, refusal
-                self.health.report(WARN, request.execution_id[:80] or "judge",
+                self.health.report(WARN, request.execution_id or "judge",
                                    f"judgment refused: {refusal}")
                 return response
             verdict = Judgment(header=Header(stamp=self.get_clock().now().to_msg()),

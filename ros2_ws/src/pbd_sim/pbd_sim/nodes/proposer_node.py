@@ -116,7 +116,7 @@ class ProposerNode(Node):
             due = self.intake.set_schema(
                 schema, None if self.data is None else self.data.feature_names)
         except SchemaError as err:
-            self.health.report(ERROR, msg.schema_id[:80], f"schema refused: {err}")
+            self.health.report(ERROR, msg.schema_id, f"schema refused: {err}")
             return
         for demo, refusal in due:
             self._take(demo, refusal)
@@ -168,7 +168,7 @@ class ProposerNode(Node):
             self._propose(model)
         except (DatasetError, ValueError, KeyError, IndexError) as err:
             # A model that does not fit the demonstrations here (a stray one on ``model``).
-            self.health.report(ERROR, model.last_demonstration_id[:80],
+            self.health.report(ERROR, model.last_demonstration_id,
                                f"no proposal for model revision {model.revision}: {err}")
 
     def _propose(self, model: TaskModel) -> None:
