@@ -112,14 +112,18 @@ def test_a_finish_the_observer_cannot_vouch_for_yet_is_busy_and_changes_nothing(
 
     for exe in ("world", "observer"):
         start(spawn, tmp_path, exe)
-    loaded = reset(graph_client, seed=22)
+    # Request ids throughout: the tests before SIGKILLed a world and an observer, which DDS
+    # still lists for a while, so a request may go to a dead server (and is sent again).
+    loaded = reset(graph_client, seed=22, request_id="vouch-reset")
     assert loaded.success, loaded.message
     scene_id = loaded.scene.scene_id
     plan = demonstrate(scene_from_msg(loaded.scene), PAPER_TASK)
     for block, place_id in plan.items():
-        assert place(graph_client, block, place_id).success
+        assert place(graph_client, block, place_id, request_id=f"vouch-{block}").success
+    asked = iter(range(10_000))
 
     def ask(**fields):
+        fields.setdefault("request_id", f"vouch-ask-{next(asked)}")   # busy: never kept
         return call(graph_client, FinishDemonstration, "/pbd/observer/finish",
                     FinishDemonstration.Request(instructor="human", **fields))
     elsewhere = ask(scene_id="task1-s999-zzzzzz", placements=len(plan))
