@@ -45,17 +45,22 @@ def test_a_call_retries_until_its_late_server_answers_and_is_not_busy(spawn, ros
     assert len({request_id for request_id, _ in seen}) == 1 and seen[0][0]   # one request
 
 
-def test_a_call_whose_server_dies_before_answering_is_sent_again_to_the_next(spawn, ros_node):
+def _through_a_dying_server(spawn, ros_node, name: str, seed: int, **call_args):
+    """
+    Call a server that dies at the request, start its successor; return the request ids.
+
+    The dead server exits without a word to DDS (``os._exit``, as under SIGKILL). Returns
+    (the id the dead one got, the ids the successor answered) once the call returned.
+    """
     from pbd_msgs.srv import ResetScene
     from pbd_tools.protocol import call
 
-    name = "/retry_test/reset_scene_dies"
     dying = spawn.python(PEERS / "busy_reset_server.py", name, "0", "--die")
     dying.wait_for_output("ready")
     client = ros_node.create_client(ResetScene, name)
     assert ros_node.spin_until(client.service_is_ready, 60)
-    out = _in_thread(lambda: call(client, ResetScene.Request(seed=4, requester="instructor"),
-                                  "reset", timeout=120))
+    out = _in_thread(lambda: call(client, ResetScene.Request(seed=seed, requester="instructor"),
+                                  "reset", **call_args))
     assert dying.popen.wait(60) == 0 and not out   # got the request, never answered
     second = spawn.python(PEERS / "busy_reset_server.py", name, "0")
     assert ros_node.spin_until(lambda: out, 120), second.output()
@@ -63,30 +68,21 @@ def test_a_call_whose_server_dies_before_answering_is_sent_again_to_the_next(spa
     assert out["result"].success
     died = re.findall(r"^request (\S+) instructor dies$", dying.output(), re.M)
     done = re.findall(r"^request (\S+) instructor done$", second.output(), re.M)
+    return died, done
+
+
+def test_a_call_whose_server_dies_before_answering_is_sent_again_to_the_next(spawn, ros_node):
+    died, done = _through_a_dying_server(spawn, ros_node, "/retry_test/reset_scene_dies", 4,
+                                         timeout=120)
     assert died and done == died    # the same request, sent again
 
 
 def test_a_server_killed_and_replaced_mid_call_gets_the_request_again_at_once(spawn, ros_node):
-    # The dead server exits without a word to DDS (as under SIGKILL), so it stays listed
-    # until its lease runs out, and its successor comes up beside it: the service never
-    # looks absent. ``attempt`` is far beyond the test's bound, so only the change in the
-    # number of servers can make the call send its request again.
-    from pbd_msgs.srv import ResetScene
-    from pbd_tools.protocol import call
-
-    name = "/retry_test/reset_scene_replaced"
-    dying = spawn.python(PEERS / "busy_reset_server.py", name, "0", "--die")
-    dying.wait_for_output("ready")
-    client = ros_node.create_client(ResetScene, name)
-    assert ros_node.spin_until(client.service_is_ready, 60)
-    out = _in_thread(lambda: call(client, ResetScene.Request(seed=5, requester="instructor"),
-                                  "reset", timeout=3600, attempt=3600, node=ros_node))
-    assert dying.popen.wait(60) == 0 and not out
-    second = spawn.python(PEERS / "busy_reset_server.py", name, "0")
-    assert ros_node.spin_until(lambda: out, 120), second.output()
-    assert "error" not in out, out
-    died = re.findall(r"^request (\S+) instructor dies$", dying.output(), re.M)
-    done = re.findall(r"^request (\S+) instructor done$", second.output(), re.M)
+    # The dead server stays listed until its lease runs out, and its successor comes up
+    # beside it: the service never looks absent. ``attempt`` is far beyond the test's
+    # bound, so only the change in the number of servers can make the call send again.
+    died, done = _through_a_dying_server(spawn, ros_node, "/retry_test/reset_scene_replaced",
+                                         5, timeout=3600, attempt=3600, node=ros_node)
     assert died and done == died
 
 
