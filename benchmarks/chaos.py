@@ -13,10 +13,11 @@ For every node in ``--nodes`` x ``--trials-per-node`` moments x ``--strategies``
 4. the instructor runs from a launch file of its own (teach.launch.yaml's instructor entry,
    with its respawn and ``on_exit: shutdown``; the graph's file has the other nodes), so
    when the teaching ends the graph stays up until the recorder has discovered every
-   process started so far (a respawned node is found by the recorder's DDS participant
-   only at a later discovery announcement, with Fast DDS after a SIGKILL sometimes
-   seconds later: a graph stopped before that would take the newest of what the node
-   published out of the bag); then both stop, and the trial passes when all of these hold:
+   process of the graph started so far (a respawned node is found by the recorder's DDS
+   participant only at a later discovery announcement, with Fast DDS after a SIGKILL
+   sometimes seconds later: a graph stopped before that would take the newest of what the
+   node published out of the bag); then both stop, and the trial passes when all of these
+   hold:
 
    - the run finished and learned: exit code 0 and the instructor's "summary: learned";
    - checked against the bag (:func:`check_bag`): no demonstration lost or counted twice
@@ -335,6 +336,7 @@ def split_launch_file(work: Path) -> tuple[Path, Path]:
 STARTED = re.compile(r"^\[pbd launch\] \S+: (?:started|respawned) with pid")
 ANNOUNCED = re.compile(r"^\[pbd record\] publisher of /pbd/status: ")
 DRAIN = 1.0   # seconds from "discovered" to "received", see _wait_for_recorder
+INSTRUCTOR = ": /pbd/instructor"   # its announcements are not the graph's
 
 
 def recorder_caught_up(starts: list[float], announced: list[float]) -> bool:
@@ -355,6 +357,10 @@ def _wait_for_recorder(recorder: Watched, launches: list[Watched], timeout: floa
     """
     Wait until the recorder has discovered every process of ``launches``; the seconds waited.
 
+    ``launches`` are those whose processes are still up (the graph's, the console's):
+    a process that has ended can no longer be discovered, and its announcements (the
+    instructor's, by name) do not count for theirs.
+
     A process started moments ago (a respawn) is discovered by the recorder's DDS
     participant only at the next discovery announcement of either side, and with
     Fast DDS after a SIGKILL sometimes many seconds later; a graph shut down before that
@@ -365,7 +371,8 @@ def _wait_for_recorder(recorder: Watched, launches: list[Watched], timeout: floa
     while True:
         starts = [t for launch in launches for t, line in launch.snapshot()
                   if STARTED.match(line)]
-        announced = [t for t, line in recorder.snapshot() if ANNOUNCED.match(line)]
+        announced = [t for t, line in recorder.snapshot()
+                     if ANNOUNCED.match(line) and not line.endswith(INSTRUCTOR)]
         if recorder_caught_up(starts, announced):
             # Discovered is not yet received: a new writer's latched history reaches the
             # recorder a round trip after discovery. One second covers it (a trial whose
@@ -416,7 +423,9 @@ def run_trial(trial: Trial, work: Path, respawn_delay: float = 1.0,
         began = launch.first_after(start, ANCHORS["teaching"])
         if summary is not None and began is not None:
             outcome.teaching_s = summary - began
-        outcome.catch_up_s = _wait_for_recorder(recorder, [graph, launch, *extra], 60.0)
+        # The graph's processes (and the console's) are still up; the instructor's have
+        # ended, and what they published is in the bag or gone with them by now.
+        outcome.catch_up_s = _wait_for_recorder(recorder, [graph, *extra], 60.0)
         if outcome.catch_up_s is None:
             outcome.failures.append("the recorder did not discover every restarted process "
                                     "within 60 s (the bag may lack what it published)")
