@@ -366,10 +366,7 @@ class _DenseCounts:
     def cmi(self, cols: np.ndarray, steps) -> np.ndarray:
         """Return I(X_cols[p]; Y | Z_steps[p]) for every pair p (``steps`` may be one int)."""
         cols = np.asarray(cols, dtype=np.int64)
-        if np.ndim(steps) == 0:
-            return conditional_mutual_information_columns(self.X[:, cols], self.y,
-                                                          self.X[:, self.z[int(steps)]])
-        steps = np.asarray(steps)
+        steps = np.broadcast_to(np.asarray(steps, dtype=np.int64), cols.shape)
         out = np.empty(len(cols))
         for t in np.unique(steps).tolist():
             sel = np.flatnonzero(steps == t)
