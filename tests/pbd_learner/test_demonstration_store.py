@@ -80,3 +80,20 @@ def test_the_model_revision_survives_reopening_and_a_fresh_start(tmp_path):
     again.clear()     # a new session's models go on counting: revisions never repeat
     assert again.model_revision() == (2, "second")
     again.close()
+
+
+def test_first_get_and_ids_agree_with_reading_the_whole_store(tmp_path):
+    """The cheap queries (no whole-store read) give what iterating the store gives."""
+    store = DemonstrationStore(tmp_path / "store.sqlite3")
+    assert store.first() is None and store.get("d1") is None and store.ids() == []
+    store.add("d3", NAMES, [["1", "0"]], [1])
+    store.add("d1", NAMES, [["0", "0"], ["1", "1"]], [0, 1], blocks=["b0", "b0"],
+              places=["p0", "p1"], instructor="human", scene_id="s1")
+    store.add("d2", NAMES, [["1", "1"], ["0", "1"]], [1, 0], blocks=["b1", "b1"],
+              places=["p1", "p0"], scene_id="s2")
+    store.add_retraction("d3", "", True)     # a retracted one is stored all the same
+    every = list(store)
+    assert store.ids() == [d.demonstration_id for d in every] == ["d3", "d1", "d2"]
+    assert store.first() == every[0]
+    assert [store.get(d.demonstration_id) for d in every] == every
+    assert store.get("d4") is None and store.get("") is None

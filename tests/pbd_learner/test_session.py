@@ -5,6 +5,7 @@ import pytest
 
 from pbd_learner.demonstration_store import DemonstrationStore
 from pbd_learner.questions import QuestionPolicy
+from pbd_learner.refinement import IncrementalLearner
 from pbd_learner.session import LearningSession, QuestionError, RetractionError
 from pbd_sim import matching_task as mt
 from pbd_sim.errors import PlacementErrors
@@ -185,3 +186,52 @@ def test_the_history_marks_suspects_and_answers():
                      if (d.demonstration_id, p.block_id) == (f"demo-{scene_id}", block))
     assert placement.answer == "mistake" and not placement.suspected
     assert all(len(d.placements) == 5 for d in history)
+
+
+def learnt(learner, records):
+    """Give ``learner`` every record of ``records``; return it."""
+    for r in records:
+        learner.add_demonstration(r["features"], r["instances"], r["labels"],
+                                  demonstration_id=r["demonstration_id"], blocks=r["blocks"],
+                                  places=r["places"])
+    return learner
+
+
+def test_a_rebuild_reads_no_demonstration_retracted_whole_but_keeps_the_answers_in_place(
+        tmp_path, monkeypatch):
+    """A demonstration retracted whole is not read (the store keeps every retracted one),
+    yet still counts for the answers given after it: they are told where they were given."""
+    records, _ = demonstrations(6, mistakes=0)
+    kept = [records[i] for i in (0, 1, 2, 4)]
+    # the expected model: demonstrations 4 and 6 left out, each answer told where it came
+    expected = learnt(IncrementalLearner("exact"), kept[:3])
+    told = [expected.last.subset[0]]
+    expected.tell(told[0], False)
+    learnt(expected, kept[3:])
+    told.append(expected.last.subset[0])
+    expected.tell(told[1], False)
+    # answers told after other demonstrations would give another model (the test can fail)
+    assert learnt(IncrementalLearner("exact"), kept).last.subset != expected.last.subset
+    shifted = learnt(IncrementalLearner("exact"), kept)
+    assert shifted.tell(told[0], False).subset != expected.last.subset
+
+    path = tmp_path / "s.sqlite3"
+    store = DemonstrationStore(path)
+    session = LearningSession(store, "exact")
+    feed(session, records[:4])
+    store.add_answer("question-001", "feature", "no", feature=told[0])     # after 4
+    feed(session, records[4:])
+    store.add_answer("question-002", "feature", "no", feature=told[1])     # after 6
+    session.retract(records[3]["demonstration_id"])
+    reads = []
+    get = store.get
+    monkeypatch.setattr(store, "get", lambda demo_id: reads.append(demo_id) or get(demo_id))
+    monkeypatch.setattr(DemonstrationStore, "__iter__", lambda self: pytest.fail("read all"))
+    session.retract(records[5]["demonstration_id"])
+    assert reads == [records[5]["demonstration_id"]] + [r["demonstration_id"] for r in kept]
+    monkeypatch.undo()
+    want = expected.last
+    assert (session.update.subset, session.update.alternatives, session.update.demonstration) \
+        == (want.subset, want.alternatives, want.demonstration)
+    assert session.last_demonstration_id == records[4]["demonstration_id"]
+    assert snapshot(LearningSession(DemonstrationStore(path), "exact")) == snapshot(session)

@@ -208,16 +208,33 @@ class DemonstrationStore:
         return cur.rowcount == 1
 
     def __iter__(self) -> Iterator[StoredDemonstration]:
-        """Every stored demonstration, in the order it was accepted."""
-        cur = self._db.execute(
-            "SELECT demonstration_id, feature_names, rows, labels, blocks, places, instructor, "
-            "scene_id FROM demonstrations ORDER BY seq")
-        for demo_id, names, rows, labels, blocks, places, instructor, scene in cur.fetchall():
-            yield StoredDemonstration(
-                demo_id, tuple(json.loads(names)), tuple(tuple(r) for r in json.loads(rows)),
-                tuple(json.loads(labels)),
-                None if blocks is None else tuple(json.loads(blocks)),
-                None if places is None else tuple(json.loads(places)), instructor, scene)
+        """
+        Every stored demonstration, in the order it was accepted.
+
+        Read from the cursor as iterated, not fetched all at once: the store keeps every
+        retracted demonstration too, so holding the whole store's JSON made the peak
+        memory of every replay grow with it (the learner's RSS over the soak). Do not
+        write to the store while iterating it.
+        """
+        yield from map(_demonstration, self._db.execute(
+            f"SELECT {_DEMONSTRATION_COLUMNS} FROM demonstrations ORDER BY seq"))
+
+    def ids(self) -> list[str]:
+        """Every stored demonstration's id, in the order it was accepted (no rows read)."""
+        cur = self._db.execute("SELECT demonstration_id FROM demonstrations ORDER BY seq")
+        return [row[0] for row in cur]
+
+    def first(self) -> StoredDemonstration | None:
+        """Return the earliest accepted demonstration (None when none is stored)."""
+        row = self._db.execute(f"SELECT {_DEMONSTRATION_COLUMNS} FROM demonstrations "
+                               "ORDER BY seq LIMIT 1").fetchone()
+        return None if row is None else _demonstration(row)
+
+    def get(self, demonstration_id: str) -> StoredDemonstration | None:
+        """Return the demonstration stored under ``demonstration_id`` (None if unknown)."""
+        row = self._db.execute(f"SELECT {_DEMONSTRATION_COLUMNS} FROM demonstrations "
+                               "WHERE demonstration_id = ?", (demonstration_id,)).fetchone()
+        return None if row is None else _demonstration(row)
 
     # ------------------------------------------------------------------ answers
     def add_answer(self, question_id: str, kind: str, answer: str, *, feature: str = "",
@@ -302,3 +319,17 @@ class DemonstrationStore:
 
     def close(self) -> None:
         self._db.close()
+
+
+# What _demonstration reads, in its order.
+_DEMONSTRATION_COLUMNS = ("demonstration_id, feature_names, rows, labels, blocks, places, "
+                          "instructor, scene_id")
+
+
+def _demonstration(row: tuple) -> StoredDemonstration:
+    """Build a demonstration from its stored row (the columns _DEMONSTRATION_COLUMNS names)."""
+    demo_id, names, rows, labels, blocks, places, instructor, scene = row
+    return StoredDemonstration(
+        demo_id, tuple(json.loads(names)), tuple(tuple(r) for r in json.loads(rows)),
+        tuple(json.loads(labels)), None if blocks is None else tuple(json.loads(blocks)),
+        None if places is None else tuple(json.loads(places)), instructor, scene)

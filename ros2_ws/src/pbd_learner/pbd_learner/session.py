@@ -94,8 +94,12 @@ class LearningSession:
         retracted = self.store.retracted()
         learner = IncrementalLearner(strategy)
         last_id = ""
-        for n, d in enumerate(self.store, start=1):
-            record = _without_retracted(d, retracted)
+        for n, demo_id in enumerate(self.store.ids(), start=1):
+            # One retracted whole is not read at all: the store keeps every retracted
+            # demonstration, so reading them made each rebuild's peak memory grow with
+            # the store. It still counts for the answers given after it (n).
+            d = None if (demo_id, "") in retracted else self.store.get(demo_id)
+            record = None if d is None else without_retracted(d, retracted)
             if record is not None:
                 learner.add_demonstration(d.feature_names, record[0], record[1],
                                           demonstration_id=d.demonstration_id,
@@ -211,11 +215,11 @@ class LearningSession:
         so (``changed`` False). RetractionError (nothing changed) for an unknown id or
         block, and for restoring what was never retracted.
         """
-        stored = next((d for d in self.store if d.demonstration_id == demonstration_id), None)
+        stored = self.store.get(demonstration_id)
         if stored is None:
-            known = [d.demonstration_id for d in self.store]
+            known = len(self.store)
             raise RetractionError(f"unknown demonstration {demonstration_id!r} ("
-                                  + (f"{len(known)} stored: pbd demos lists them)" if known
+                                  + (f"{known} stored: pbd demos lists them)" if known
                                      else "none stored)"))
         blocks = set(stored.blocks or ())
         if block_id and block_id not in blocks:
@@ -293,11 +297,15 @@ def _placements(d: StoredDemonstration) -> list[tuple[str, str]]:
     return list(put.items())
 
 
-def _without_retracted(d: StoredDemonstration, retracted: set[tuple[str, str]]):
+def without_retracted(d, retracted: set[tuple[str, str]]):
     """
     (rows, labels, blocks, places) of ``d`` without its retracted placements.
 
-    None when nothing of it is left.
+    ``d`` is a stored or a received demonstration (anything with ``demonstration_id``,
+    ``rows``, ``labels``, ``blocks`` and ``places``); ``retracted`` holds (demonstration
+    id, block id) pairs, block id "" for a whole demonstration. None when nothing of it
+    is left. The learner's replay and the proposer's mirror of it
+    (:mod:`pbd_sim.nodes.learned_demonstrations`) both leave out what this leaves out.
     """
     if (d.demonstration_id, "") in retracted:
         return None

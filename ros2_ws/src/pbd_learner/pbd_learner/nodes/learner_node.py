@@ -207,7 +207,7 @@ class LearnerNode(Node):
             if schema == self.intake.schema:
                 return      # the same declaration again (a restarted observer)
             with self.lock:
-                stored = next(iter(self.store), None)
+                stored = self.store.first()
                 due = self.intake.set_schema(
                     schema, None if stored is None else stored.feature_names)
         except SchemaError as err:
@@ -285,7 +285,7 @@ class LearnerNode(Node):
             self.contents = {d.demonstration_id: hash(content_key(d)) for d in self.store}
         if self.contents.get(demo_id) == hash(content_key(demo)):
             return ""
-        stored = next(d for d in self.store if d.demonstration_id == demo_id)
+        stored = self.store.get(demo_id)
         difference = content_difference(stored, demo)
         if not difference:
             return ""
