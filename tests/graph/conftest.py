@@ -74,13 +74,27 @@ class GraphClient:
         assert ok, f"no such status; seen: {[(s.level, s.message) for s in self.statuses]}"
         return [s for s in self.statuses if test(s)][-1]
 
-    def call(self, srv_type, name: str, request, timeout: float = 60.0):
+    def call(self, srv_type, name: str, request, timeout: float = 60.0,
+             resend_every: float | None = None):
+        """
+        Call a service and return its answer; AssertionError when none comes in ``timeout``.
+
+        ``resend_every``: send the request again every that many seconds while it is not
+        answered, for a request its server answers once (a request id, or a verdict given
+        again): right after a server restarts, a request can go to the dead server DDS
+        still lists, or reach the new one before it has matched the caller.
+        """
         client = self.node.create_client(srv_type, name)
+        end = time.monotonic() + timeout
         try:
             assert self.spin_until(client.service_is_ready, timeout), f"{name} not available"
-            future = client.call_async(request)
-            assert self.spin_until(future.done, timeout), f"{name} did not answer"
-            return future.result()
+            while True:
+                future = client.call_async(request)
+                left = end - time.monotonic()
+                if self.spin_until(future.done, min(left, resend_every or left)):
+                    return future.result()
+                assert time.monotonic() < end, f"{name} did not answer within {timeout} s"
+                client.remove_pending_request(future)
         finally:
             self.node.destroy_client(client)
 

@@ -12,6 +12,7 @@ import json
 import os
 import re
 import signal
+import subprocess
 
 from conftest import node_command, task_records, wait_until
 
@@ -27,10 +28,19 @@ def _model(revision: int, demonstrations: int, demo_id: str):
                          last_demonstration_id=demo_id)
 
 
+def _judge(graph_client, execution_id: str, correct: bool):
+    """Judge an execution; resent while unanswered (after a restart, the first call may go
+    to the dead executor DDS still lists; a verdict given again changes nothing)."""
+    from pbd_msgs.srv import Judge
+    from pbd_tools import graph
+    return graph_client.call(Judge, graph.JUDGE.path,
+                             Judge.Request(execution_id=execution_id, correct=correct),
+                             timeout=120, resend_every=10)
+
+
 def test_restarted_executor_never_reuses_an_id_nor_executes_a_model_twice(
         spawn, graph_client, ros_node, tmp_path):
     from pbd_msgs.msg import TaskModel
-    from pbd_msgs.srv import Judge
     from pbd_tools import graph
     from pbd_tools.qos import profile
 
@@ -63,16 +73,12 @@ def test_restarted_executor_never_reuses_an_id_nor_executes_a_model_twice(
     assert executed != interrupted and executed.split("-")[1] != interrupted.split("-")[1]
     assert interrupted not in [r.execution_id for r in graph_client.executions]
 
-    def judge(execution_id, correct):
-        return graph_client.call(Judge, graph.JUDGE.path,
-                                 Judge.Request(execution_id=execution_id, correct=correct))
-
-    refused = judge(interrupted, True)
+    refused = _judge(graph_client, interrupted, True)
     assert not refused.accepted and "interrupted" in refused.message, refused.message
-    assert judge(executed, True).accepted
-    again = judge(executed, True)     # a retry: accepted, nothing changes
+    assert _judge(graph_client, executed, True).accepted
+    again = _judge(graph_client, executed, True)     # a retry: accepted, nothing changes
     assert again.accepted and "same verdict" in again.message, again.message
-    other = judge(executed, False)
+    other = _judge(graph_client, executed, False)
     assert not other.accepted and "already judged" in other.message, other.message
 
     # 3. Killed and restarted again: model 1 (still latched) is not executed again, its
@@ -81,9 +87,9 @@ def test_restarted_executor_never_reuses_an_id_nor_executes_a_model_twice(
     assert second.popen.wait(30) == -signal.SIGKILL
     third = spawn(executor_cmd, env=env)
     third.wait_for_output("model 1 was executed before: not executed again", 60)
-    kept = judge(executed, True)
+    kept = _judge(graph_client, executed, True)
     assert kept.accepted and "same verdict" in kept.message, kept.message
-    assert not judge(executed, False).accepted
+    assert not _judge(graph_client, executed, False).accepted
     models.publish(_model(2, 3, "x-demo-3"))
     assert graph_client.spin_until(
         lambda: any(r.model_revision == 2 for r in graph_client.executions), 120)
@@ -94,3 +100,59 @@ def test_restarted_executor_never_reuses_an_id_nor_executes_a_model_twice(
     assert {r.execution_id for r in graph_client.executions if r.model_revision == 1} \
         == {executed}
     assert not re.search(r"exec-\S+ \(model 1,", third.output()), third.output()
+
+
+def test_executor_keeps_only_its_newest_executions_and_models(
+        spawn, graph_client, ros_node, tmp_path, pbd_exe):
+    """
+    With ``executions_kept:=2`` and ``models_kept:=2``, three executions later the first
+    is forgotten in memory and in executor.json (its verdict is refused as unknown, saying
+    why) and so is its model (a goal naming it is refused); the newest survive a restart.
+    """
+    from pbd_msgs.msg import TaskModel
+    from pbd_tools import graph
+    from pbd_tools.qos import profile
+
+    session = "executor-bounds"
+    env = {**os.environ, "ROS_HOME": str(tmp_path)}
+    state = tmp_path / "pbd" / "sessions" / session / "executor.json"
+    executor_cmd = node_command("pbd_sim", "executor", seed=900, use_arm=False,
+                                session=session, executions_kept=2, models_kept=2)
+    world = spawn(node_command("pbd_sim", "world", image_width=0), env=env)
+    world.wait_for_output("tabletop ready")
+    executor = spawn(executor_cmd, env=env)
+    models = ros_node.create_publisher(TaskModel, graph.MODEL.path, profile(graph.MODEL))
+    graph_client.executions.clear()   # the module's first test saw reports too
+    executed = []
+    for revision in (11, 12, 13):    # one at a time: each model is executed once
+        models.publish(_model(revision, revision - 9, f"b-demo-{revision}"))
+        assert graph_client.spin_until(
+            lambda: any(r.model_revision == revision for r in graph_client.executions), 120)
+        executed.append([r.execution_id for r in graph_client.executions
+                         if r.model_revision == revision][-1])
+    first, second, third = executed
+
+    forgotten = _judge(graph_client, first, True)
+    assert not forgotten.accepted, forgotten.message
+    assert f"unknown execution id {first!r}" in forgotten.message, forgotten.message
+    assert "verdicts for its 2 newest executions" in forgotten.message, forgotten.message
+    assert _judge(graph_client, second, True).accepted
+    saved = json.loads(state.read_text())
+    assert list(saved["executions"]) == [second, third]
+    assert saved["executions"][second]["verdict"]["correct"] is True
+    assert len(saved["finished"]) == 2
+
+    old = subprocess.run([pbd_exe, "execute", "--revision", "11"], capture_output=True,
+                         text=True, timeout=120, env=env)
+    assert old.returncode == 1, old
+    assert "no model with revision 11 (known: 12, 13; the executor keeps the 2 newest)" \
+        in old.stderr, old.stderr
+
+    executor.popen.send_signal(signal.SIGKILL)
+    assert executor.popen.wait(30) == -signal.SIGKILL
+    restarted = spawn(executor_cmd, env=env)
+    restarted.wait_for_output("restored 2 executions", 60)
+    again = _judge(graph_client, second, True)
+    assert again.accepted and "same verdict" in again.message, again.message
+    assert _judge(graph_client, third, False).accepted
+    assert not _judge(graph_client, first, True).accepted

@@ -37,25 +37,9 @@ def reports(ros_node):
 
 
 def call(graph_client, srv_type, name: str, request):
-    """
-    Call a service; with a request id, retry every 10 s until answered (as callers will).
-
-    Right after a server restarts, a request can go to the dead server still known to
-    DDS, or reach the new one before it has matched the caller: it is never answered.
-    The request id makes the retry safe (the world answers a request once).
-    """
-    if not request.request_id:
-        return graph_client.call(srv_type, name, request)
-    client = graph_client.node.create_client(srv_type, name)
-    try:
-        for _ in range(12):
-            assert graph_client.spin_until(client.service_is_ready, 60), f"no {name}"
-            future = client.call_async(request)
-            if graph_client.spin_until(future.done, 10):
-                return future.result()
-        raise AssertionError(f"{name} did not answer {request.request_id} in 12 tries")
-    finally:
-        graph_client.node.destroy_client(client)
+    """Call a service; with a request id, resend every 10 s until answered (as callers will)."""
+    return graph_client.call(srv_type, name, request, timeout=120 if request.request_id else 60,
+                             resend_every=10 if request.request_id else None)
 
 
 def reset(graph_client, seed=3, **fields):

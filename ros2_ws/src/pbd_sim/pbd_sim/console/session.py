@@ -50,6 +50,7 @@ import time
 from typing import Callable
 
 from pbd_learner.questions import ANSWERS
+from pbd_learner.wording import known
 
 from ..matching_task import ATTRIBUTES, correction_id, Scene
 
@@ -208,8 +209,8 @@ class TeachingSession:
     def _unjudged_execution(self, execution_id) -> dict:
         """Return the record of an execution that awaits its verdict; ConsoleError otherwise."""
         if not isinstance(execution_id, str) or execution_id not in self.executions:
-            known = ", ".join(self.executions) or "none yet"
-            raise ConsoleError(f"unknown execution {execution_id!r} (known: {known})")
+            raise ConsoleError(f"unknown execution {execution_id!r} (known: "
+                               f"{known(self.executions)})")
         execution = self.executions[execution_id]
         if execution["verdict"] is not None:
             raise ConsoleError(f"execution {execution_id} was already judged "
@@ -279,11 +280,11 @@ class TeachingSession:
             if self._phase() == "demonstrating" and self.moves:
                 raise ConsoleError("cannot change the demonstrations during a demonstration: "
                                    "finish it, or undo its moves, first")
-            known = {d["demonstration_id"]: d for d in self.demonstration_history}
-            if demonstration_id not in known:
+            stored = {d["demonstration_id"]: d for d in self.demonstration_history}
+            if demonstration_id not in stored:
                 raise ConsoleError(f"unknown demonstration {demonstration_id!r} (known: "
-                                   f"{', '.join(known) or 'none yet'})")
-            blocks = [p["block_id"] for p in known[demonstration_id]["placements"]]
+                                   f"{known(stored)})")
+            blocks = [p["block_id"] for p in stored[demonstration_id]["placements"]]
             if block_id and block_id not in blocks:
                 raise ConsoleError(f"demonstration {demonstration_id} has no block {block_id!r} "
                                    f"(blocks: {', '.join(blocks)})")

@@ -38,6 +38,13 @@ executed again, from a fresh scene, under a new id, when the model arrives (latc
 and that execution is judged as usual. So every execution with a report is judged at
 most once, and none is left in between.
 
+What it keeps is bounded, so a session of any length runs in the same memory and the same
+executor.json: the newest ``models_kept`` model revisions (a goal naming an older one is
+refused: "no model with revision 3 ... (the executor keeps the 32 newest)"), the keys of
+the newest ``models_kept`` models executed (what a restarted learner may republish), and
+the newest ``executions_kept`` executions (a verdict for an older one is refused as
+unknown, and says that only the newest are kept).
+
 It serves ``judge`` (``/pbd/judge``): the instructor's
 verdict for an execution id, accepted once per execution and republished on
 ``judgments``; an unknown id is refused with the reason. The same verdict again (a
@@ -72,6 +79,8 @@ threshold : float, default 0.5 a place is positive when its score is above this
 step_timeout : float, default 120.0  bound (s) on each wait for the world
 auto_execute : bool, default True  execute every new model (False: only on request)
 session : str, default ""      keep executor.json in this session's folder ("": memory only)
+models_kept : int, default 32  model revisions kept for goals to name (older: refused)
+executions_kept : int, default 64  executions kept for verdicts (older: refused as unknown)
 
 """
 from __future__ import annotations
@@ -90,13 +99,14 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 
 from pbd_learner.id3 import DecisionTree
-from pbd_learner.wording import count
+from pbd_learner.wording import count, known
 from pbd_msgs.action import ExecuteModel, PickPlace
 from pbd_msgs.msg import (Demonstration, ExecutedPlacement, ExecutionReport, Instance, Judgment,
                           Placement, TaskModel)
 from pbd_msgs.srv import Judge, ResetScene
 from pbd_tools import graph
 from pbd_tools.action_client import ActionClient
+from pbd_tools.bounded import keep_newest
 from pbd_tools.health import ERROR, Health, OK, WARN
 from pbd_tools.message_data import message_to_ordereddict, set_message_fields
 from pbd_tools.parameters import declare_parameters, Param
@@ -123,6 +133,10 @@ PARAMETERS = (
           "request)", read_only=True),
     Param("session", "", "teaching session whose executor.json keeps the executions "
           "('': memory only)", read_only=True),
+    Param("models_kept", 32, "model revisions kept for execute_model goals to name",
+          read_only=True, minimum=1),
+    Param("executions_kept", 64, "executions kept for verdicts to name (an older one is "
+          "refused as unknown)", read_only=True, minimum=1),
 )
 DONE = "done"   # the feedback phase of a finished block
 
@@ -177,10 +191,11 @@ class ExecutorNode(Node):
         self.create_subscription(TaskModel, graph.MODEL.name, self._on_model, profile(graph.MODEL),
                                  callback_group=group)
         self.lock = threading.Lock()
+        # Each of these keeps its newest entries only (insertion order; see _forget).
         # execution id -> its verdict (None: not judged yet; Interrupted: never judged)
         self.executions: dict[str, Judgment | Interrupted | None] = {}
         self.executed_in: dict[str, tuple] = {}   # execution id -> (scene, block -> robot's place)
-        self.executed: set[str] = set()           # model_key of every model queued or done
+        self.executed: dict[str, None] = {}       # model_key of the models queued or done
         self.models: dict[int, TaskModel] = {}   # revision -> the newest model with it
         self.newest: TaskModel | None = None
         self.token = run_token()   # execution ids exec-<token>-<n>: unique across restarts
@@ -203,7 +218,10 @@ class ExecutorNode(Node):
 
     # --------------------------------------------------------------- execution
     def _on_model(self, model: TaskModel) -> None:
-        self.models[model.revision] = self.newest = model
+        with self.lock:
+            self.models.pop(model.revision, None)   # a revision received again is the newest
+            self.models[model.revision] = self.newest = model
+            keep_newest(self.models, self.p["models_kept"])
         if not self.p["auto_execute"]:
             self.get_logger().info(f"model {model.revision} received (auto_execute is off: "
                                    f"an execute_model goal executes it)")
@@ -221,7 +239,8 @@ class ExecutorNode(Node):
                 self.get_logger().info(f"model {model.revision} was executed before: not "
                                        f"executed again")
                 return
-            self.executed.add(key)
+            self.executed[key] = None
+            keep_newest(self.executed, self.p["models_kept"])
         self.todo.put(model)
 
     # ------------------------------------------------------------ durable state
@@ -238,7 +257,7 @@ class ExecutorNode(Node):
             return
         self.saved.update(saved)
         self.count = int(self.saved["count"])
-        self.executed.update(self.saved["finished"])
+        self.executed.update(dict.fromkeys(self.saved["finished"]))
         for execution_id, entry in self.saved["executions"].items():
             verdict = entry.get("verdict")
             self.executions[execution_id] = (
@@ -258,6 +277,7 @@ class ExecutorNode(Node):
                                f"{execution_id} (model {running['revision']}) was interrupted "
                                f"by a restart of the executor: it is never judged, and the "
                                f"model is executed again")
+        self._forget()   # a file of a version that kept everything, or of a larger bound
         self.state.save(self.saved)
         if self.saved["last_report"]:
             self.report_pub.publish(set_message_fields(ExecutionReport(),
@@ -277,13 +297,28 @@ class ExecutorNode(Node):
         with self.lock:
             self.executions[report.execution_id] = None
             self.executed_in[report.execution_id] = (scene, robot)
-            self.saved["finished"] = sorted(set(self.saved["finished"]) | {model_key(model)})
+            key = model_key(model)
+            self.saved["finished"] = [k for k in self.saved["finished"] if k != key] + [key]
             self.saved["executions"][report.execution_id] = {
                 "revision": model.revision, "scene": scene.to_dict(), "robot": robot,
                 "verdict": None}
             self.saved["running"] = None
+            self._forget()
             self.saved["last_report"] = json.loads(json.dumps(message_to_ordereddict(report)))
             self.state.save(self.saved)
+
+    def _forget(self) -> None:
+        """
+        Keep the newest executions and executed models only (``*_kept``; with the lock).
+
+        A verdict is for a recent execution, and a republished model is the learner's
+        latest: what is older is forgotten, in memory and in executor.json alike.
+        """
+        keep_newest(self.executions, self.p["executions_kept"])
+        for kept in (self.executed_in, self.saved["executions"]):
+            for execution_id in [e for e in kept if e not in self.executions]:
+                del kept[execution_id]
+        del self.saved["finished"][:-self.p["models_kept"]]
 
     def _work(self) -> None:
         """Execute the queued new models one by one, each as a goal sent to ourselves."""
@@ -320,10 +355,12 @@ class ExecutorNode(Node):
 
     def _model_to_execute(self, revision: int) -> tuple[TaskModel | None, str]:
         """Find the model a goal asks for: (model, "") or (None, why there is none)."""
-        known = ", ".join(str(r) for r in sorted(self.models)) or "none yet"
-        model = self.newest if revision == 0 else self.models.get(revision)
+        with self.lock:
+            model = self.newest if revision == 0 else self.models.get(revision)
+            kept = sorted(self.models)
         if model is None:
-            return None, (f"no model with revision {revision} (known: {known})" if revision
+            return None, (f"no model with revision {revision} (known: {known(kept)}; the "
+                          f"executor keeps the {self.p['models_kept']} newest)" if revision
                           else "no model yet: demonstrate the task first")
         if not model.tree:
             return None, f"model {model.revision} has no decision tree yet"
@@ -503,8 +540,9 @@ class ExecutorNode(Node):
     def _refusal(self, request) -> str:
         """Why a judgment is refused ("" when it is accepted)."""
         if request.execution_id not in self.executions:
-            known = ", ".join(self.executions) or "none yet"
-            return f"unknown execution id {request.execution_id!r} (known: {known})"
+            return (f"unknown execution id {request.execution_id!r} (known: "
+                    f"{known(self.executions)}; the executor takes verdicts for its "
+                    f"{self.p['executions_kept']} newest executions)")
         judged = self.executions[request.execution_id]
         if isinstance(judged, Interrupted):
             return (f"execution {request.execution_id} was interrupted by a restart of the "

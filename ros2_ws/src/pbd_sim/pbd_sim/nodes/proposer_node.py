@@ -17,6 +17,12 @@ proposal is simply the pool's first scene. A model with an open feature question
 the model after the answer, whose candidates the answer has narrowed (one proposal per
 demonstration, as in the experiments).
 
+It scores on what the learner learns from: it follows the learner's ``history``
+(latched), so a demonstration or a placement taken back (retracted, or answered
+"mistake") leaves its data as it leaves the learner's
+(:class:`.learned_demonstrations.LearnedDemonstrations`, which also bounds what a long
+session keeps in memory).
+
 It survives any input: it takes the demonstrations the learner takes, checked the same
 way against the observer's declared ``schema`` (:class:`pbd_learner.schema.Intake`: held
 until a schema is declared, refused when they break it, or have more than ``max_instances``
@@ -44,18 +50,20 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Header
 
-from pbd_learner.dataset import Dataset, DatasetError
+from pbd_learner.dataset import DatasetError
 from pbd_learner.nodes.schema_msgs import (demonstration_input, peek_demonstration,
                                            schema_from_msg)
 from pbd_learner.schema import check_size, DemonstrationInput, Intake, SchemaError
-from pbd_msgs.msg import (Demonstration, FeatureSchema as FeatureSchemaMsg, Scene as SceneMsg,
-                          TaskModel)
+from pbd_learner.wording import count
+from pbd_msgs.msg import (Demonstration, DemonstrationHistory, FeatureSchema as FeatureSchemaMsg,
+                          Scene as SceneMsg, TaskModel)
 from pbd_tools import graph
 from pbd_tools.health import ERROR, Health, OK, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.spin import spin_node
 
+from .learned_demonstrations import LearnedDemonstrations
 from .scene_msgs import scene_to_msg
 from ..active_teaching import propose_scene
 from ..matching_task import sample_scene, TASKS
@@ -93,7 +101,7 @@ class ProposerNode(Node):
         self.pool = p["pool"]
         self.rng = np.random.default_rng(p["seed"])
         self.token = run_token()
-        self.data: Dataset | None = None
+        self.demos = LearnedDemonstrations()
         self.seen: set[str] = set()
         self.proposed_for: set[str] = set()
         self.waiting_model: TaskModel | None = None
@@ -107,6 +115,7 @@ class ProposerNode(Node):
         subscribe_latched(self, Demonstration, graph.DEMONSTRATIONS, self._on_demonstration,
                           raw=True)
         self.create_subscription(TaskModel, graph.MODEL.name, self._on_model, profile(graph.MODEL))
+        subscribe_latched(self, DemonstrationHistory, graph.HISTORY, self._on_history)
 
     def _on_schema(self, msg: FeatureSchemaMsg) -> None:
         try:
@@ -114,7 +123,7 @@ class ProposerNode(Node):
             if schema == self.intake.schema:
                 return
             due = self.intake.set_schema(
-                schema, None if self.data is None else self.data.feature_names)
+                schema, None if self.demos.data is None else self.demos.data.feature_names)
         except SchemaError as err:
             self.health.report(ERROR, msg.schema_id, f"schema refused: {err}")
             return
@@ -144,16 +153,13 @@ class ProposerNode(Node):
             return
         if not refusal:
             try:
-                data = (self.data if self.data is not None
-                        else Dataset.empty(demo.feature_names))
-                data.append(demo.feature_names, demo.rows, demo.labels)
+                self.demos.add(demo)
             except DatasetError as err:
                 refusal = str(err)
         if refusal:
             # The learner refuses it too (and reports it, ERROR): not a proposer failure.
             self.health.report(WARN, demo.demonstration_id, f"{demo.name} left out: {refusal}")
             return
-        self.data = data
         self.seen.add(demo.demonstration_id)
         # The model for this demonstration may have come first (the two topics are not
         # ordered): it waited for its demonstration, which is here now.
@@ -162,6 +168,16 @@ class ProposerNode(Node):
             self._on_model(waiting)
         elif waiting is not None:
             self.waiting_model = waiting
+
+    def _on_history(self, msg: DemonstrationHistory) -> None:
+        """Leave out of the data what the learner leaves out now (see the module)."""
+        lost = self.demos.follow([d.demonstration_id for d in msg.demonstrations],
+                                 left_out_of(msg))
+        for demo_id in lost:
+            self.health.report(WARN, demo_id,
+                               f"demonstration {demo_id} was restored, but the proposer "
+                               f"forgot it (it keeps the {self.demos.retracted_kept} newest "
+                               f"retracted): its proposals go on without it")
 
     def _on_model(self, model: TaskModel) -> None:
         try:
@@ -173,7 +189,8 @@ class ProposerNode(Node):
 
     def _propose(self, model: TaskModel) -> None:
         demo_id = model.last_demonstration_id
-        if not model.tree or model.open_question_id or demo_id in self.proposed_for:
+        if (not model.tree or model.open_question_id or demo_id in self.proposed_for
+                or self.demos.data is None):
             return
         if demo_id not in self.seen:
             self.waiting_model = model      # proposed for once its demonstration arrives
@@ -182,15 +199,34 @@ class ProposerNode(Node):
         candidates = [tuple(model.subset)] + [tuple(a.features) for a in model.alternatives]
         scene_id = proposal_id(self.token, model.demonstrations)
         pool = [sample_scene(self.rule, self.rng, scene_id=scene_id) for _ in range(self.pool)]
-        index, survivors = propose_scene(self.data, candidates, pool)
+        index, survivors = propose_scene(self.demos.data, candidates, pool)
         msg = scene_to_msg(pool[index])
         msg.header = Header(stamp=self.get_clock().now().to_msg())
         self.proposal_pub.publish(msg)
-        text = (f"proposal after {demo_id}: scene {index} of {len(pool)}, expected "
-                f"{survivors:.2f} of {len(candidates)} candidate subsets left"
+        on = count(self.demos.data.n_demonstrations, "demonstration")
+        text = (f"proposal after {demo_id} (scored on {on}): scene {index} of {len(pool)}, "
+                f"expected {survivors:.2f} of {len(candidates)} candidate subsets left"
                 if len(candidates) > 1 else
-                f"proposal after {demo_id}: any scene (one candidate subset)")
+                f"proposal after {demo_id} (scored on {on}): any scene (one candidate "
+                f"subset)")
         self.health.report(OK, demo_id, text)
+
+
+def left_out_of(history: DemonstrationHistory) -> set[tuple[str, str]]:
+    """
+    Return what the learner leaves out of its data now: (demonstration id, block id).
+
+    Block id "" stands for a whole demonstration retracted; a placement is left out when
+    it is retracted or its instructor answered that it was a mistake (as the learner's
+    replay does, :mod:`pbd_learner.session`).
+    """
+    left_out = set()
+    for d in history.demonstrations:
+        if d.retracted:
+            left_out.add((d.demonstration_id, ""))
+        left_out.update((d.demonstration_id, p.block_id) for p in d.placements
+                        if p.retracted or p.answer == "mistake")
+    return left_out
 
 
 def main(args=None) -> int:
