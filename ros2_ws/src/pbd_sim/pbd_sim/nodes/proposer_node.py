@@ -189,12 +189,13 @@ class ProposerNode(Node):
 
     def _propose(self, model: TaskModel) -> None:
         demo_id = model.last_demonstration_id
-        if (not model.tree or model.open_question_id or demo_id in self.proposed_for
-                or self.demos.data is None):
+        if not model.tree or model.open_question_id or demo_id in self.proposed_for:
             return
         if demo_id not in self.seen:
             self.waiting_model = model      # proposed for once its demonstration arrives
             return
+        if self.demos.data is None:         # all it learns from is retracted: no tree to
+            return                          # tell candidates apart (the learner has none)
         self.proposed_for.add(demo_id)
         candidates = [tuple(model.subset)] + [tuple(a.features) for a in model.alternatives]
         scene_id = proposal_id(self.token, model.demonstrations)
