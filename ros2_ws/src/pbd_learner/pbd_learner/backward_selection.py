@@ -317,9 +317,12 @@ def backward_select(data: Dataset, subset: Sequence[str]) -> BackwardSelection:
     Trial accuracies are :func:`~pbd_learner.id3.training_accuracy` (what the refit ID3
     tree would score), so no tree is grown here. Subset order is kept. Each trial is one
     join of precomputed prefix and suffix groupings (:class:`_JoinTrials`); the result
-    equals :func:`backward_select_reference`'s.
+    equals :func:`backward_select_reference`'s, which runs itself up to
+    :data:`_SMALL_CELLS` data cells (there the groupings cost more calls than they save:
+    the 30-feature loop update).
     """
-    if len(set(subset)) != len(subset):     # a repeated name: trials drop every copy
+    if (len(set(subset)) != len(subset)     # a repeated name: trials drop every copy
+            or data.n_instances * len(subset) <= _SMALL_CELLS):
         return backward_select_reference(data, subset)
     return _backward_walk(data, subset, redundancy_analysis, _JoinTrials)
 

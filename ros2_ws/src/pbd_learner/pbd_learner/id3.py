@@ -261,13 +261,17 @@ class DecisionTree:
         derived_from: dict[int, int] = {}
         sibling_of: dict[int, int] = {}
 
-        def count(units: list[int], unit_of_node: np.ndarray) -> np.ndarray:
-            """Count tables of ``units``; ``unit_of_node`` maps a row's node to its unit."""
+        def count(units: list[int], unit_of_node: np.ndarray):
+            """
+            Count tables of ``units``; ``unit_of_node`` maps a row's node to its unit.
+
+            Returns the tables and the rows counted with the unit of each.
+            """
             li = unit_of_node[node_of_row[rows]]
             r, li = rows[li >= 0], li[li >= 0]
             m = len(units)
             flat = cells.indices(r, li, m)
-            return np.bincount(flat, minlength=m * table_cells).reshape(m, s, k, 2)
+            return np.bincount(flat, minlength=m * table_cells).reshape(m, s, k, 2), r, li
 
         def tables_by_subtraction() -> dict[int, np.ndarray]:
             """Count the siblings of every derived child and subtract: the level's tables."""
@@ -279,7 +283,7 @@ class DecisionTree:
                 part = siblings[start:start + chunk]
                 unit = np.full(len(nodes), -1, dtype=np.int64)
                 unit[part] = np.arange(len(part))
-                for nid, table in zip(part, count(part, unit)):
+                for nid, table in zip(part, count(part, unit)[0]):
                     acc[sibling_of[nid]] += table
                     if nid in open_set:
                         ready[nid] = table
@@ -296,22 +300,30 @@ class DecisionTree:
             level_best: list[np.ndarray] = []          # their tested subset column
             level_children: list[np.ndarray] = []      # their child per code, or -1
             next_open: list[int] = []
+            # The usual small level: one chunk, every table counted; its rows, each with
+            # its node's place in the chunk, then move to their children in one step.
+            counted = None
             for start in range(0, len(open_ids), chunk):   # bounded memory per bincount
                 ids = open_ids[start:start + chunk]
                 todo = [nid for nid in ids if nid not in ready]
                 if todo:
                     unit = np.full(len(nodes), -1, dtype=np.int64)
                     unit[todo] = np.arange(len(todo))
-                    counts = count(todo, unit)
+                    counts, r, li = count(todo, unit)
+                    if len(todo) == len(open_ids):
+                        counted = r, li
                 if len(todo) < len(ids):                # some tables came by subtraction
                     fresh, at = counts if todo else None, {nid: i for i, nid in enumerate(todo)}
                     counts = np.empty((len(ids), s, k, 2), dtype=np.int64)
                     for i, nid in enumerate(ids):
                         counts[i] = ready.pop(nid) if nid in ready else fresh[at[nid]]
-                # (integer sums: the same numbers as .sum(axis=3) and (> 0).sum(axis=2),
-                # without NumPy's slow reductions over a short last axis)
-                per_value = counts[..., 0] + counts[..., 1]         # (m, s, k)
-                varies = np.count_nonzero(per_value, axis=2) > 1    # (m, s)
+                if subtract:   # large: integer sums, the same numbers as the reductions
+                    # below without NumPy's slow reductions over a short last axis
+                    per_value = counts[..., 0] + counts[..., 1]         # (m, s, k)
+                    varies = np.count_nonzero(per_value, axis=2) > 1    # (m, s)
+                else:          # small tables: the reductions cost less than the sums
+                    per_value = counts.sum(axis=3)
+                    varies = (per_value > 0).sum(axis=2) > 1
                 # Maximising IG(Y|a) = H(Y) - H(Y|a) is minimising
                 #   n H(Y|a) = sum_v c_v log2 c_v - sum_{v,y} c_{v,y} log2 c_{v,y}
                 cond = clogc[per_value].sum(axis=2) - clogc[counts].sum(axis=(2, 3))
@@ -334,7 +346,8 @@ class DecisionTree:
                         node.values.append(text[b][code])
                         node.children.append(child)
                         child_of[i, code] = child
-                        sizes.append((child, n_v, 0 < pos_v < n_v))
+                        if subtract:
+                            sizes.append((child, n_v, 0 < pos_v < n_v))
                         if 0 < pos_v < n_v:
                             next_open.append(child)
                     level_ids.append(nid)
@@ -349,18 +362,25 @@ class DecisionTree:
                             derived_from[largest[0]] = nid
                             for t in others:
                                 sibling_of[t[0]] = nid
-                level_best.append(best[split])
-                level_children.append(child_of[split])
+                if counted is None:
+                    level_best.append(best[split])
+                    level_children.append(child_of[split])
             # every row of a split node moves to its child (rows of a leaf stop here)
-            local = np.full(len(nodes), -1, dtype=np.int64)
-            local[level_ids] = np.arange(len(level_ids))
-            li = local[node_of_row[rows]]
-            r, li = rows[li >= 0], li[li >= 0]
-            if r.size:
-                table, tested = np.concatenate(level_children), np.concatenate(level_best)
-                to = table[li, cells.values(r, tested[li])]
-                r, to = r[to >= 0], to[to >= 0]
-                node_of_row[r] = to
+            if counted is not None:           # rows of the open nodes, in chunk order
+                r, li = counted
+                to = child_of[li, cells.values(r, best[li])]   # -1 for a leaf's rows
+            else:
+                local = np.full(len(nodes), -1, dtype=np.int64)
+                local[level_ids] = np.arange(len(level_ids))
+                li = local[node_of_row[rows]]
+                r, li = rows[li >= 0], li[li >= 0]
+                table, tested = (np.concatenate(level_children) if level_children else
+                                 np.zeros((0, k), dtype=np.int64),
+                                 np.concatenate(level_best) if level_best else
+                                 np.zeros(0, dtype=np.int64))
+                to = table[li, cells.values(r, tested[li])] if r.size else li
+            r, to = r[to >= 0], to[to >= 0]
+            node_of_row[r] = to
             keep = np.zeros(len(nodes), dtype=bool)
             keep[next_open] = True
             keep[list(sibling_of)] = True            # pure siblings: counted once more

@@ -433,8 +433,7 @@ class LazyCMIM:
             self._select(int(j))
         if not self.selected:
             self.partial = self._counts.mi()    # final scores while S is empty
-        elif self.n_candidates <= EAGER_CANDIDATES:
-            self._update(np.flatnonzero(self.allowed), -np.inf)
+        self._complete_if_few()
 
     # ------------------------------------------------------------------ public
 
@@ -442,7 +441,7 @@ class LazyCMIM:
         """Return (column, score) CMIM adds next (lowest column among ties), or None."""
         mask = self._mask(exclude)
         k = len(self.selected)
-        if k:                               # the winner and its ties are in the pool
+        if not self._complete:              # the winner and its ties are in the pool
             cols = self._settle(mask)
             scores = np.where(self.done[cols] == k, self.partial[cols], -np.inf)
         else:
@@ -459,7 +458,7 @@ class LazyCMIM:
         mask = self._mask(exclude)
         floor = score - TIE_TOLERANCE
         k = len(self.selected)
-        if not k:
+        if self._complete:
             return int(np.count_nonzero(mask & (self.partial >= floor)))
         cols = self._settle(mask, floor)
         return int(np.count_nonzero((self.done[cols] == k) & (self.partial[cols] >= floor)))
@@ -480,14 +479,25 @@ class LazyCMIM:
             self.partial = np.full(self.allowed.shape[0], np.inf)
             self.done[:] = 0
             self._pool, self._pool_floor = None, -np.inf
-        if self.n_candidates <= EAGER_CANDIDATES:
-            self._update(np.flatnonzero(self.allowed), -np.inf)
+        self._complete_if_few()
 
     @property
     def n_candidates(self) -> int:
         return int(self.allowed.sum())
 
     # ------------------------------------------------------------------ internals
+
+    def _complete_if_few(self) -> None:
+        """
+        With at most :data:`EAGER_CANDIDATES` candidates, complete them all now.
+
+        ``_complete`` then says every candidate's score is final (as it is while S is
+        empty: the MI), so :meth:`best` and :meth:`ties` read the scores directly.
+        """
+        self._complete = not self.selected
+        if self.selected and self.n_candidates <= EAGER_CANDIDATES:
+            self._update(np.flatnonzero(self.allowed), -np.inf)
+            self._complete = True
 
     def _select(self, j: int) -> None:
         self.selected.append(j)
