@@ -86,6 +86,7 @@ executions_kept : int, default 64  executions kept for verdicts (older: refused 
 from __future__ import annotations
 
 import collections
+import hashlib
 import json
 import queue
 import sys
@@ -143,14 +144,16 @@ DONE = "done"   # the feedback phase of a finished block
 
 def model_key(model: TaskModel) -> str:
     """
-    Return what tells two models apart for execution, as a string (kept in executor.json).
+    Return what tells two models apart for execution, as a digest (kept in executor.json).
 
     The strategy, last demonstration, subset and alternatives: a restarted learner
     republishing a model it published before gives the same key, and it is not executed
-    again.
+    again. A SHA-256 digest of them, not the text: ``exact``'s alternatives run to
+    kilobytes a model, and executor.json is written on every execution.
     """
-    return json.dumps([model.strategy, model.last_demonstration_id, list(model.subset),
-                       [list(a.features) for a in model.alternatives]])
+    return hashlib.sha256(json.dumps(
+        [model.strategy, model.last_demonstration_id, list(model.subset),
+         [list(a.features) for a in model.alternatives]]).encode()).hexdigest()
 
 
 class Interrupted:
