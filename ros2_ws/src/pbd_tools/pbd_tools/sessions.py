@@ -111,7 +111,17 @@ class StateFile:
         return document if isinstance(document, dict) else None
 
     def save(self, document: dict[str, Any]) -> None:
-        """Write ``document`` (JSON-serialisable) so that a reader sees the old or the new."""
+        """
+        Write ``document`` (JSON-serialisable) so that a reader sees the old or the new.
+
+        A temporary file renamed over the old one: atomic for every reader, and for a
+        process killed at any moment (SIGKILL included), since what a process has written
+        is the kernel's, not the process's. No fsync: it made each save 7-20 ms here (the
+        world saves on every placement, the observer on every finish), and it guards only
+        against a power cut or an OS crash, after which a file may come back old or
+        unreadable, and an unreadable one is taken as no state (:meth:`load`). The same
+        trade as the learner's store (``synchronous=NORMAL``, demonstration_store.py).
+        """
         if self.path is None:
             self._memory = json.loads(json.dumps(document))
             return
@@ -119,9 +129,9 @@ class StateFile:
         handle, temporary = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=self.path.parent)
         try:
             with os.fdopen(handle, "w", encoding="utf-8") as out:
-                json.dump(document, out, indent=1, sort_keys=True)
-                out.flush()
-                os.fsync(out.fileno())
+                # one line, by json's C encoder (an indent takes the pure-Python one,
+                # ten times slower on the world's state); `python3 -m json.tool` shows it
+                out.write(json.dumps(document, sort_keys=True, separators=(",", ":")))
             os.replace(temporary, self.path)
         except BaseException:
             if os.path.exists(temporary):
