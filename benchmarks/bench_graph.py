@@ -21,8 +21,13 @@ The baseline runs in the same invocation, between the demonstrations, while the 
 idle: a second plain rclpy process (``--echo``) republishes whatever it receives, and
 the very messages just received (same types, sizes and QoS as the graph's topics) make the
 round trip publish -> receive -> republish -> receive; an empty service of the Finish
-type gives the round trip of a service call. The ratio of a step is its median over the
-median round trip of the message the step delivers. Afterwards the learner's own work
+type gives the round trip of a service call. The ratio of the finish and learn steps is
+their median over the median round trip of the message they deliver. The execute step is
+a dozen exchanges, not one message, so its baseline is the same exchanges made bare, the
+benchmark in the executor's place: a ``reset_scene`` call answered at once with a scene
+of the graph's size, one ``pick_place`` goal per block the execution moved, each answered
+with the world's four feedback phases and a result, and half a round trip of the
+report (it travels once). Afterwards the learner's own work
 (``LearningSession`` with its SQLite store and the message conversions, as the node does
 it, and ``IncrementalLearner`` alone), the serialisation of each message, and the world's
 scene load, placement by hand and top-view render are timed in this process, on the same
@@ -48,6 +53,8 @@ import numpy as np
 
 KINDS = ("demonstration", "model", "report")
 ECHO_SERVICE = "bench_graph/finish_echo"
+ECHO_RESET = "bench_graph/reset_echo"
+ECHO_PICK_PLACE = "bench_graph/pick_place_echo"
 STEPS = ("finish", "learn", "execute")
 TARGET_FINISH_TO_MODEL_MS = 50.0
 TARGET_EXECUTE_NO_ARM_MS = 100.0
@@ -77,11 +84,25 @@ def message_kinds() -> dict:
 # ------------------------------------------------------------------------ the echo
 
 def echo_node():
-    """Make the echo node: republish each ping on its pong; answer the Finish-type service."""
+    """
+    Make the echo node: republish each ping on its pong; answer the services and the action.
+
+    ``reset_scene`` is answered with one scene made at start (the graph's size: task1's
+    generator), ``pick_place`` with the four phases the world reports and a placement.
+    """
+    import numpy as np
+    from rclpy.action import ActionServer
     from rclpy.node import Node
 
-    from pbd_msgs.srv import FinishDemonstration
+    from pbd_msgs.action import PickPlace
+    from pbd_msgs.msg import Placement
+    from pbd_msgs.srv import FinishDemonstration, ResetScene
+    from pbd_sim.matching_task import PAPER_TASK, sample_scene
+    from pbd_sim.nodes.scene_msgs import scene_to_msg
     from pbd_tools.qos import profile
+
+    phases = (PickPlace.Feedback.PHASE_APPROACH, PickPlace.Feedback.PHASE_GRASP,
+              PickPlace.Feedback.PHASE_CARRY, PickPlace.Feedback.PHASE_RELEASE)
 
     class EchoNode(Node):
         """A plain rclpy node that sends every message back (the bare DDS baseline)."""
@@ -92,10 +113,27 @@ def echo_node():
                 pub = self.create_publisher(msg_type, pong_name(kind), profile(topic))
                 self.create_subscription(msg_type, ping_name(kind), pub.publish, profile(topic))
             self.create_service(FinishDemonstration, ECHO_SERVICE, self._answer)
+            self.scene = scene_to_msg(sample_scene(PAPER_TASK, np.random.default_rng(0)))
+            self.create_service(ResetScene, ECHO_RESET, self._reset)
+            self.action = ActionServer(self, PickPlace, ECHO_PICK_PLACE, self._pick_place)
 
         def _answer(self, request, response):
             response.success, response.message = True, "echo"
             return response
+
+        def _reset(self, request, response):
+            response.success, response.scene = True, self.scene
+            return response
+
+        def _pick_place(self, goal_handle):
+            goal = goal_handle.request
+            for phase in phases:
+                goal_handle.publish_feedback(PickPlace.Feedback(
+                    phase=phase, block_id=goal.block_id, place_id=goal.place_id))
+            goal_handle.succeed()
+            return PickPlace.Result(success=True, moved=True, placement=Placement(
+                block_id=goal.block_id, place_id=goal.place_id, placed_by=goal.placed_by,
+                scene_id=self.scene.scene_id))
 
     return EchoNode()
 
@@ -211,6 +249,11 @@ class Bench:
         self.place = node.create_client(PlaceBlock, graph.WORLD_PLACE.path)
         self.finish = node.create_client(FinishDemonstration, graph.OBSERVER_FINISH.path)
         self.echo_finish = node.create_client(FinishDemonstration, ECHO_SERVICE)
+        self.echo_reset = node.create_client(ResetScene, ECHO_RESET)
+        from rclpy.action import ActionClient
+
+        from pbd_msgs.action import PickPlace
+        self.echo_pick_place = ActionClient(node, PickPlace, ECHO_PICK_PLACE)
         self.graph = graph
 
     @staticmethod
@@ -263,6 +306,8 @@ class Bench:
     def wait_echo(self) -> None:
         """Wait until the echo serves and hears/answers each kind."""
         self.spin_until(self.echo_finish.service_is_ready, "the echo's service")
+        self.spin_until(self.echo_reset.service_is_ready, "the echo's reset_scene")
+        self.spin_until(self.echo_pick_place.server_is_ready, "the echo's pick_place")
         for kind in KINDS:
             self.spin_until(lambda k=kind: self.pings[k].get_subscription_count() >= 1
                             and self.node.count_publishers(pong_name(k)) >= 1,
@@ -369,6 +414,30 @@ class Bench:
                                       FinishDemonstration.Request(instructor="bench"),
                                       "the echo's service")
         return answered - sent
+
+    def execution_exchanges(self, moves: list[tuple[str, str]], report_rt: int) -> int:
+        """
+        Make the execute step's exchanges with the echo; their time in ns.
+
+        One ``reset_scene`` call, one ``pick_place`` goal per move in turn (sent, accepted,
+        four feedbacks, result), and half of ``report_rt``, the report's round trip.
+        """
+        from pbd_msgs.action import PickPlace
+        from pbd_msgs.msg import Placement
+        from pbd_msgs.srv import ResetScene
+
+        t0 = time.time_ns()
+        self.call(self.echo_reset, ResetScene.Request(seed=1, requester="executor"),
+                  "the echo's reset_scene")
+        for block_id, place_id in moves:
+            sent = self.echo_pick_place.send_goal_async(
+                PickPlace.Goal(block_id=block_id, place_id=place_id,
+                               placed_by=Placement.PLACED_BY_ROBOT),
+                feedback_callback=lambda _: None)
+            self.spin_until(sent.done, "the echo's pick_place goal")
+            result = sent.result().get_result_async()
+            self.spin_until(result.done, "the echo's pick_place result")
+        return time.time_ns() - t0 + report_rt // 2
 
     def close(self) -> None:
         self.executor.shutdown()
@@ -511,11 +580,17 @@ def run_config(bench: Bench, use_arm: bool, scenes, rule, args, folder: Path, pr
         for n, scene in enumerate(scenes, 1):
             group.check()
             record = bench.demonstrate(scene, rule)
-            record["rt"] = {k: [] for k in (*KINDS, "service")}
+            record["rt"] = {k: [] for k in (*KINDS, "service", "execution")}
+            report = record["messages"].get("report")
+            moves = [(p.block_id, p.place_id) for p in report.placements
+                     if p.moved] if report is not None else []
             for i in range(args.round_trips):
                 for kind, msg in record["messages"].items():
                     record["rt"][kind].append(bench.round_trip(kind, msg, f"rt-{n}-{i}"))
                 record["rt"]["service"].append(bench.service_round_trip())
+                if report is not None:
+                    record["rt"]["execution"].append(bench.execution_exchanges(
+                        moves, record["rt"]["report"][-1]))
             loads.append(os.getloadavg()[0])
             records.append(record)
             progress.set_postfix_str(label)
@@ -617,9 +692,9 @@ def rmw_name() -> str:
 def report(args, argv, results, learner, world, sizes, load_before, loads, load_after) -> str:
     """Return the Markdown report of a run."""
     rt = {k: ms([v for rs in results.values() for r in rs for v in r["rt"][k]])
-          for k in (*KINDS, "service")}
+          for k in (*KINDS, "service", "execution")}
     rt_median = {k: percentiles(v)[0] for k, v in rt.items()}
-    delivered = {"finish": "demonstration", "learn": "model", "execute": "report"}
+    delivered = {"finish": "demonstration", "learn": "model", "execute": "execution"}
     what = {"finish": "Finish call → Demonstration received",
             "learn": "Demonstration received → TaskModel received",
             "execute": "TaskModel received → ExecutionReport received"}
@@ -634,7 +709,10 @@ def report(args, argv, results, learner, world, sizes, load_before, loads, load_
         "finish). Times are medians and 90th percentiles over the demonstrations, in ms; the "
         "bare round trip is the same message sent to a plain rclpy echo process and back "
         f"({args.round_trips} after each demonstration, same QoS), and the ratio is the "
-        "step's median over the median round trip of the message the step delivers. "
+        "step's median over the median round trip of the message the step delivers; for the "
+        "execution, over the same exchanges made bare (the benchmark in the executor's "
+        "place: a reset_scene call answered with a scene, one pick_place goal per block "
+        "moved with four feedbacks and a result, half the report's round trip). "
         f"Each graph is given {args.settle:g} s after it is up for DDS discovery to settle. "
         + ("The benchmark subscribes to scene_image, as the teaching console does, so the world "
            "renders a picture after every reset and placement." if args.images else
@@ -739,7 +817,10 @@ def report(args, argv, results, learner, world, sizes, load_before, loads, load_
                      f"{ser:.3f} | {de:.3f} |")
     med, p90 = percentiles(rt["service"])
     lines += [f"| FinishDemonstration service call (empty) | – | {med:.2f} | {p90:.2f} | "
-              f"{med / 2:.2f} | – | – |", ""]
+              f"{med / 2:.2f} | – | – |"]
+    med, p90 = percentiles(rt["execution"])
+    lines += [f"| execution: reset_scene + a pick_place goal per block moved + half the "
+              f"report's round trip | – | {med:.2f} | {p90:.2f} | – | – | – |", ""]
     lines += [
         "## Our own work, timed in-process on the same demonstrations",
         "",

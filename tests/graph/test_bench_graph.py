@@ -43,10 +43,16 @@ def test_two_demonstrations_give_every_step_a_time_a_baseline_and_a_ratio(spawn,
         assert math.isclose(float(ratio.removeprefix("x")), median / rt, rel_tol=0.02,
                             abs_tol=0.1), step
 
+    # the execution's baseline is its own exchanges made bare, not one message
+    assert [r[4] for r in steps] == ["demonstration", "model", "execution",
+                                     "demonstration + model"], steps
     baseline = {r[0]: r for r in table_rows(text, "Bare DDS baseline (same run)")}
     for kind in ("demonstration", "model", "report"):
         size, rt_median, rt_p90 = (float(v) for v in baseline[kind][1:4])
         assert size > 0 and 0 < rt_median <= rt_p90, baseline[kind]
+    (exchanges,) = [r for k, r in baseline.items() if k.startswith("execution: ")]
+    report_rt, execution_rt = float(baseline["report"][2]), float(exchanges[2])
+    assert execution_rt == float(steps[2][5]) and execution_rt > report_rt / 2, exchanges
 
     targets = text.split("## Targets\n", 1)[1].split("\n## ", 1)[0]
     for target in (rf"Finish → model median {NUMBER} ms, target under 50 ms",
