@@ -333,7 +333,8 @@ def split_launch_file(work: Path) -> tuple[Path, Path]:
     return graph, teacher
 
 
-STARTED = re.compile(r"^\[pbd launch\] \S+: (?:started|respawned) with pid")
+STARTED = re.compile(r"^\[pbd launch\] \S+: (?:started|respawned) with pid (\d+)")
+ENDED = re.compile(r"^\[pbd launch\] \S+: process has (?:died|finished cleanly) \[pid (\d+)")
 ANNOUNCED = re.compile(r"^\[pbd record\] publisher of /pbd/status: ")
 DRAIN = 1.0   # seconds from "discovered" to "received", see _wait_for_recorder
 INSTRUCTOR = ": /pbd/instructor"   # its announcements are not the graph's
@@ -353,6 +354,19 @@ def recorder_caught_up(starts: list[float], announced: list[float]) -> bool:
     return all(sum(a > t for a in announced) >= len(starts) - i for i, t in enumerate(starts))
 
 
+def living_starts(lines: list[tuple[float, str]]) -> list[float]:
+    """
+    Return when each process of a launcher's ``lines`` (time, line) started, if still up.
+
+    A process that has ended (killed, or exited) may have ended before the recorder
+    discovered it (a kill 0.6 s after the start): it can never be announced, so it is
+    not waited for; what it published before it ended is the bag's to show or lack.
+    """
+    ended = {m.group(1) for _, line in lines if (m := ENDED.match(line))}
+    return [t for t, line in lines
+            if (m := STARTED.match(line)) and m.group(1) not in ended]
+
+
 def _wait_for_recorder(recorder: Watched, launches: list[Watched], timeout: float) -> float | None:
     """
     Wait until the recorder has discovered every process of ``launches``; the seconds waited.
@@ -369,8 +383,7 @@ def _wait_for_recorder(recorder: Watched, launches: list[Watched], timeout: floa
     """
     begin = time.monotonic()
     while True:
-        starts = [t for launch in launches for t, line in launch.snapshot()
-                  if STARTED.match(line)]
+        starts = [t for launch in launches for t in living_starts(launch.snapshot())]
         announced = [t for t, line in recorder.snapshot()
                      if ANNOUNCED.match(line) and not line.endswith(INSTRUCTOR)]
         if recorder_caught_up(starts, announced):
