@@ -333,3 +333,24 @@ def _demonstration(row: tuple) -> StoredDemonstration:
         demo_id, tuple(json.loads(names)), tuple(tuple(r) for r in json.loads(rows)),
         tuple(json.loads(labels)), None if blocks is None else tuple(json.loads(blocks)),
         None if places is None else tuple(json.loads(places)), instructor, scene)
+
+
+def without_retracted(d, retracted: set[tuple[str, str]]):
+    """
+    (rows, labels, blocks, places) of ``d`` without its retracted placements.
+
+    ``d`` is a stored or a received demonstration (anything with ``demonstration_id``,
+    ``rows``, ``labels``, ``blocks`` and ``places``); ``retracted`` holds (demonstration
+    id, block id) pairs, block id "" for a whole demonstration. None when nothing of it
+    is left. The learner's replay (:mod:`pbd_learner.session`) and the proposer's mirror
+    of it (:mod:`pbd_sim.nodes.learned_demonstrations`) both leave out what this leaves
+    out. Here, not in the session, so that the proposer needs no strategy imports.
+    """
+    if (d.demonstration_id, "") in retracted:
+        return None
+    keep = [i for i in range(len(d.rows))
+            if d.blocks is None or (d.demonstration_id, d.blocks[i]) not in retracted]
+    if not keep:
+        return None
+    pick = lambda seq: None if seq is None else [seq[i] for i in keep]  # noqa: E731
+    return [d.rows[i] for i in keep], [d.labels[i] for i in keep], pick(d.blocks), pick(d.places)

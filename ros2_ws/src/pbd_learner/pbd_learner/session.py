@@ -25,7 +25,8 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from .dataset import DatasetError
-from .demonstration_store import DemonstrationStore, StoredAnswer, StoredDemonstration
+from .demonstration_store import (DemonstrationStore, StoredAnswer, StoredDemonstration,
+                                  without_retracted)
 from .questions import ANSWERS, FEATURE, PLACEMENT, Question, QuestionPolicy
 from .refinement import IncrementalLearner, Update
 from .strategies import make_strategy
@@ -295,23 +296,3 @@ def _placements(d: StoredDemonstration) -> list[tuple[str, str]]:
         if d.labels[i] == 1 and d.places is not None:
             put[block] = d.places[i]
     return list(put.items())
-
-
-def without_retracted(d, retracted: set[tuple[str, str]]):
-    """
-    (rows, labels, blocks, places) of ``d`` without its retracted placements.
-
-    ``d`` is a stored or a received demonstration (anything with ``demonstration_id``,
-    ``rows``, ``labels``, ``blocks`` and ``places``); ``retracted`` holds (demonstration
-    id, block id) pairs, block id "" for a whole demonstration. None when nothing of it
-    is left. The learner's replay and the proposer's mirror of it
-    (:mod:`pbd_sim.nodes.learned_demonstrations`) both leave out what this leaves out.
-    """
-    if (d.demonstration_id, "") in retracted:
-        return None
-    keep = [i for i in range(len(d.rows))
-            if d.blocks is None or (d.demonstration_id, d.blocks[i]) not in retracted]
-    if not keep:
-        return None
-    pick = lambda seq: None if seq is None else [seq[i] for i in keep]  # noqa: E731
-    return [d.rows[i] for i in keep], [d.labels[i] for i in keep], pick(d.blocks), pick(d.places)

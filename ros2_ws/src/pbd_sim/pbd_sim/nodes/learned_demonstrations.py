@@ -6,8 +6,8 @@ demonstrations, and the learner's ``history`` says what of them is left out now:
 demonstration retracted whole, or one placement of it (retracted, or answered
 "mistake"). :class:`LearnedDemonstrations` keeps the demonstrations and builds the
 :class:`~pbd_learner.dataset.Dataset` of what is left, in arrival order, as the learner's
-replay does (:func:`pbd_learner.session.without_retracted`): a mistake that was taken back
-no longer steers the proposals.
+replay does (:func:`pbd_learner.demonstration_store.without_retracted`): a mistake that
+was taken back no longer steers the proposals.
 
 Its memory is bounded by the demonstrations that count: one retracted whole is kept
 only among the newest ``retracted_kept`` retracted ones (so that a restoration brings it
@@ -18,8 +18,8 @@ from __future__ import annotations
 from typing import Iterable
 
 from pbd_learner.dataset import Dataset
+from pbd_learner.demonstration_store import without_retracted
 from pbd_learner.schema import DemonstrationInput
-from pbd_learner.session import without_retracted
 from pbd_tools.bounded import keep_newest
 
 RETRACTED_KEPT = 32
