@@ -210,8 +210,10 @@ class Bench:
 
     def __init__(self, timeout: float, images: bool = False):
         import rclpy
+        from rclpy.action import ActionClient
         from rclpy.executors import SingleThreadedExecutor
 
+        from pbd_msgs.action import PickPlace
         from pbd_msgs.msg import Placement, Scene as SceneMsg
         from pbd_msgs.srv import FinishDemonstration, PlaceBlock, ResetScene
         from pbd_tools import graph
@@ -250,9 +252,6 @@ class Bench:
         self.finish = node.create_client(FinishDemonstration, graph.OBSERVER_FINISH.path)
         self.echo_finish = node.create_client(FinishDemonstration, ECHO_SERVICE)
         self.echo_reset = node.create_client(ResetScene, ECHO_RESET)
-        from rclpy.action import ActionClient
-
-        from pbd_msgs.action import PickPlace
         self.echo_pick_place = ActionClient(node, PickPlace, ECHO_PICK_PLACE)
         self.graph = graph
 

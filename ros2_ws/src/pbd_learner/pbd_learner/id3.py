@@ -373,12 +373,10 @@ class DecisionTree:
                 local = np.full(len(nodes), -1, dtype=np.int64)
                 local[level_ids] = np.arange(len(level_ids))
                 li = local[node_of_row[rows]]
-                r, li = rows[li >= 0], li[li >= 0]
-                table, tested = (np.concatenate(level_children) if level_children else
-                                 np.zeros((0, k), dtype=np.int64),
-                                 np.concatenate(level_best) if level_best else
-                                 np.zeros(0, dtype=np.int64))
-                to = table[li, cells.values(r, tested[li])] if r.size else li
+                r, to = rows[li >= 0], li[li >= 0]
+                if r.size:                    # then some node split: the tables exist
+                    table, tested = np.concatenate(level_children), np.concatenate(level_best)
+                    to = table[to, cells.values(r, tested[to])]
             r, to = r[to >= 0], to[to >= 0]
             node_of_row[r] = to
             keep = np.zeros(len(nodes), dtype=bool)
