@@ -2,7 +2,8 @@
 A world's memory stays flat over many scene loads, and a reused body behaves like a new one.
 
 pybullet keeps the memory of every shape and most of every removed body; the world reuses
-both (pbd_sim.bodies.BodyPool). Before, one load cost about 1.5 MB.
+both (pbd_sim.bodies.BodyPool). Before, one load cost about 1.5 MB. A parked body sleeps,
+so it costs the physics nothing (a placement cost 3x more with 75 bodies than with 12).
 """
 import numpy as np
 
@@ -56,3 +57,21 @@ def test_a_scene_in_reused_bodies_places_like_in_a_fresh_world():
     for block in expected:
         np.testing.assert_allclose(got[block][0], expected[block][0], atol=1e-4)
         np.testing.assert_allclose(got[block][1], expected[block][1], atol=1e-3)
+
+
+def test_parked_bodies_are_left_out_of_the_physics():
+    with TabletopWorld() as world:
+        for seed in range(3):
+            world.load_scene(mt.scene_from_seed(RULE, seed))
+        on_table = set(world._blocks.values()) | set(world._places.values())
+        parked = [body for body in world._pool._spot if body not in on_table]
+        blocks = [body for body in parked if world.bc.getDynamicsInfo(body, -1)[0] > 0]
+        assert blocks, "no parked block to watch"
+        for _ in range(10):     # by now a body only put to sleep is awake again (bodies.py)
+            world.bc.stepSimulation()
+        before = {body: world.bc.getBasePositionAndOrientation(body) for body in parked}
+        world.place_block(world.scene.blocks[0].id, world.scene.places[0].id)
+        # Awake on the shelf, a block's contact with it moves it a little on every step.
+        moved = [body for body in parked
+                 if world.bc.getBasePositionAndOrientation(body) != before[body]]
+        assert moved == [], f"{len(moved)} of {len(blocks)} parked blocks were stepped"

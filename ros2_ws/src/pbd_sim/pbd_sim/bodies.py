@@ -27,6 +27,14 @@ once per client and shared, and a :class:`BodyPool` keeps the bodies of earlier 
 instead of removing them: a body of the same look (kind, shapes, colors, size) is moved
 into the next scene, the rest wait on a parking shelf far off the table (out of the
 cameras' and the arm's reach, each on its own spot, so they never touch).
+
+A parked body sleeps, and nothing wakes it. pybullet makes bodies that never sleep, and an
+awake body resting on the shelf costs the physics a contact on every step: a placement by
+hand took 15 ms with 12 bodies in the world and 50 ms with 75
+(results/speed/world-placements.md). A body merely put to sleep is woken by its own first
+step's settling and stays awake for the 2 s it takes to fall asleep again, so the pool
+also forbids it to wake. Brought back to the table, a body is made as pybullet creates it:
+awake, able to wake, never to sleep.
 """
 from __future__ import annotations
 
@@ -210,10 +218,11 @@ class BodyPool:
                              PARK_ORIGIN[1] + 49.5 * PARK_PITCH))
 
     def park_all(self) -> None:
-        """Move every body on the table to its parking spot, at rest."""
+        """Move every body on the table to its parking spot, at rest and asleep."""
         for body, key in self._in_use.items():
             self._free.setdefault(key, []).append(body)
             self._put(body, self._parking(body))
+            self._activation(body, "ENABLE_SLEEPING", "SLEEP", "DISABLE_WAKEUP")
         self._in_use = {}
 
     def take(self, obj: SceneObject, xy) -> int:
@@ -230,6 +239,7 @@ class BodyPool:
             self._on_create(body)
         self._in_use[body] = key
         self._put(body, (xy[0], xy[1], self._rest_z[body]))
+        self._activation(body, "ENABLE_WAKEUP", "DISABLE_SLEEPING", "WAKE_UP")
         return body
 
     def _parking(self, body: int) -> tuple[float, float, float]:
@@ -238,7 +248,13 @@ class BodyPool:
                 self._rest_z[body])
 
     def _put(self, body: int, position) -> None:
-        """Set ``body`` at ``position``, upright, still and awake (as if just created)."""
+        """Set ``body`` at ``position``, upright and still."""
         self.bc.resetBasePositionAndOrientation(body, position, [0, 0, 0, 1])
         self.bc.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
-        self.bc.changeDynamics(body, -1, activationState=self.bc.ACTIVATION_STATE_WAKE_UP)
+
+    def _activation(self, body: int, *states: str) -> None:
+        """Apply pybullet's ``ACTIVATION_STATE_<state>`` s to ``body``, in this order."""
+        for state in states:
+            # One a call: "enable sleeping | sleep" in one call left bodies awake here.
+            self.bc.changeDynamics(body, -1,
+                                   activationState=getattr(self.bc, "ACTIVATION_STATE_" + state))
