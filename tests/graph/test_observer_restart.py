@@ -150,3 +150,51 @@ def test_a_finish_the_observer_cannot_vouch_for_yet_is_busy_and_changes_nothing(
     assert graph_client.spin_until(lambda: demonstrations, 30)
     graph_client.spin_until(lambda: False, 1.0)
     assert [d.demonstration_id for d in demonstrations] == [f"demo-{scene_id}"]
+
+
+def test_a_restarted_observer_sends_its_demonstrations_again_from_its_file(
+        spawn, tmp_path, graph_client, demonstrations):
+    # One line per demonstration in observer-demonstrations.jsonl; a session saved before
+    # that file existed has observer-demonstrations.json, which is read and carried over.
+    import json
+
+    from pbd_sim.matching_task import demonstrate, PAPER_TASK
+    from pbd_sim.nodes.saved_state import msg_to_data
+    from pbd_sim.nodes.scene_msgs import scene_from_msg
+
+    folder = tmp_path / "ros_home" / "pbd" / "sessions" / "teach"
+    nodes = {exe: start(spawn, tmp_path, exe) for exe in ("world", "observer")}
+    loaded = reset(graph_client, seed=23, request_id="history-reset")
+    assert loaded.success, loaded.message
+    for block, place_id in demonstrate(scene_from_msg(loaded.scene), PAPER_TASK).items():
+        assert place(graph_client, block, place_id, request_id=f"history-{block}").success
+    answers = []
+
+    def finished():
+        answers.append(finish(graph_client, request_id="history-finish"))
+        return answers[-1].success
+    assert graph_client.spin_until(finished, 60), answers[-1].message
+    demo_id = answers[-1].demonstration_id
+
+    def copies(n):
+        return graph_client.spin_until(
+            lambda: [d.demonstration_id for d in demonstrations] == [demo_id] * n, 30)
+    assert copies(1)
+    lines = (folder / "observer-demonstrations.jsonl").read_text().splitlines()
+    assert [json.loads(line)["demonstration_id"] for line in lines] == [demo_id]
+
+    kill(nodes["observer"])
+    nodes["observer"] = start(spawn, tmp_path, "observer")
+    assert copies(2), [d.demonstration_id for d in demonstrations]
+    assert msg_to_data(demonstrations[1]) == msg_to_data(demonstrations[0])
+
+    kill(nodes["observer"])
+    (folder / "observer-demonstrations.jsonl").unlink()
+    (folder / "observer-demonstrations.json").write_text(
+        json.dumps({"demonstrations": [msg_to_data(demonstrations[0])]}))
+    nodes["observer"] = start(spawn, tmp_path, "observer")
+    assert copies(3), [d.demonstration_id for d in demonstrations]
+    assert msg_to_data(demonstrations[2]) == msg_to_data(demonstrations[0])
+    lines = (folder / "observer-demonstrations.jsonl").read_text().splitlines()
+    assert [json.loads(line)["demonstration_id"] for line in lines] == [demo_id]
+    assert not (folder / "observer-demonstrations.json").exists()

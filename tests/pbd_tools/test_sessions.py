@@ -13,7 +13,7 @@ import pytest
 
 from pbd_learner.demonstration_store import DemonstrationStore
 from pbd_tools import sessions
-from pbd_tools.sessions import StateFile
+from pbd_tools.sessions import RecordLog, StateFile
 
 
 @pytest.fixture(autouse=True)
@@ -85,6 +85,61 @@ def test_an_unreadable_or_foreign_state_file_loads_as_none(tmp_path):
     (tmp_path / "list.json").write_text("[1, 2]")
     assert StateFile(tmp_path / "broken.json").load() is None
     assert StateFile(tmp_path / "list.json").load() is None
+
+
+def test_a_record_log_keeps_the_newest_records_by_appending_one_line_each(tmp_path):
+    path = tmp_path / "deep" / "log.jsonl"
+    log = RecordLog(path, kept=3)
+    assert log.load() == []
+    sizes = []
+    for n in range(5):
+        log.append({"n": n})
+        sizes.append(path.stat().st_size)
+    assert path.read_text().splitlines() == [f'{{"n":{n}}}' for n in range(5)]
+    assert sizes == [8, 16, 24, 32, 40]          # nothing rewritten: appended
+    assert RecordLog(path, kept=3).load() == [{"n": 2}, {"n": 3}, {"n": 4}]
+    assert RecordLog(path, kept=10).load() == [{"n": n} for n in range(5)]
+
+
+def test_a_record_log_is_compacted_to_its_newest_at_twice_the_kept(tmp_path):
+    path = tmp_path / "log.jsonl"
+    log = RecordLog(path, kept=3)
+    lines = []
+    for n in range(14):
+        log.append({"n": n})
+        lines.append(len(path.read_text().splitlines()))
+        assert log.load() == [{"n": k} for k in range(max(0, n - 2), n + 1)]
+    # 6 lines (2 * kept), then the newest 2 and the new one: 3, and so on.
+    assert lines == [1, 2, 3, 4, 5, 6, 3, 4, 5, 6, 3, 4, 5, 6]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["log.jsonl"]
+    # A second writer of the same file (a restarted node) counts the lines it finds.
+    again = RecordLog(path, kept=3)
+    for n in range(14, 17):
+        again.append({"n": n})
+    assert path.read_text().splitlines() == [f'{{"n":{n}}}' for n in range(12, 17)]
+    assert again.load() == [{"n": 14}, {"n": 15}, {"n": 16}]
+
+
+def test_a_record_log_skips_a_cut_line_and_starts_the_next_on_its_own(tmp_path):
+    path = tmp_path / "log.jsonl"
+    path.write_text('{"n":0}\n[1]\n{"n":1}\n{"n":2, "cut')   # a foreign line, a cut one
+    log = RecordLog(path, kept=5)
+    assert log.load() == [{"n": 0}, {"n": 1}]
+    log.append({"n": 3})
+    assert RecordLog(path, kept=5).load() == [{"n": 0}, {"n": 1}, {"n": 3}]
+    assert path.read_text().endswith('"cut\n{"n":3}\n')
+
+
+def test_a_record_log_without_a_path_keeps_copies_in_memory_and_refuses_no_room():
+    log = RecordLog(None, kept=2)
+    record = {"ids": [1]}
+    log.append(record)
+    record["ids"].append(2)
+    log.append({"n": 1})
+    log.append({"n": 2})
+    assert log.load() == [{"n": 1}, {"n": 2}]
+    with pytest.raises(ValueError, match="at least one record"):
+        RecordLog(None, kept=0)
 
 
 def test_without_a_path_the_document_lives_in_memory_as_a_copy():

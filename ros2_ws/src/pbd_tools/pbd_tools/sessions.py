@@ -125,18 +125,98 @@ class StateFile:
         if self.path is None:
             self._memory = json.loads(json.dumps(document))
             return
+        # one line, by json's C encoder (an indent takes the pure-Python one, ten times
+        # slower on the world's state); `python3 -m json.tool` shows it
+        _replace(self.path, _json_line(document))
+
+
+def _json_line(document) -> str:
+    """Return ``document`` as one line of compact JSON with sorted keys."""
+    return json.dumps(document, sort_keys=True, separators=(",", ":"))
+
+
+def _replace(path: Path, text: str) -> None:
+    """Replace the file ``path`` with ``text`` atomically (a temporary file renamed)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as out:
+            out.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise
+
+
+class RecordLog:
+    """
+    The newest ``kept`` records (JSON objects) on disk, one line each, added by appending.
+
+    A node that keeps a history (the observer's demonstrations) pays for one record per
+    addition, where a :class:`StateFile` of the whole history would be rewritten every time
+    (200 demonstrations are about 1 MB). Once the file holds ``2 * kept`` lines it is
+    replaced, atomically, by its newest ``kept - 1`` before the next line is added: one
+    rewrite per ``kept`` additions.
+
+    Each line goes to the file in one ``write`` on an ``O_APPEND`` descriptor, without
+    fsync (the trade of :meth:`StateFile.save`). A line that does not read as a JSON object
+    (a write cut short by a power loss) is skipped; the next line starts on a line of its
+    own. ``path`` None keeps the records in memory only.
+    """
+
+    def __init__(self, path: str | Path | None, kept: int):
+        if kept < 1:
+            raise ValueError(f"a RecordLog keeps at least one record, not {kept}")
+        self.path = Path(path) if path else None
+        self.kept = kept
+        self._memory: list[dict] = []
+        self._lines: int | None = None   # lines in the file, counted on the first append
+        self._cut = False                # the file does not end with a newline
+
+    def load(self) -> list[dict]:
+        """Return the newest ``kept`` records, oldest first ([] when there is none)."""
+        if self.path is None:
+            return list(self._memory)
+        return self._read()[-self.kept:]
+
+    def append(self, record: dict[str, Any]) -> None:
+        """Add ``record`` (JSON-serialisable) as the newest one."""
+        line = _json_line(record)
+        if self.path is None:
+            self._memory = (self._memory + [json.loads(line)])[-self.kept:]
+            return
+        if self._lines is None:
+            self._lines = len(self._read())
+        if self._lines >= 2 * self.kept:
+            newest = self._read()[-(self.kept - 1):] if self.kept > 1 else []
+            _replace(self.path, "".join(_json_line(r) + "\n" for r in newest))
+            self._lines, self._cut = len(newest), False
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=self.path.parent)
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         try:
-            with os.fdopen(handle, "w", encoding="utf-8") as out:
-                # one line, by json's C encoder (an indent takes the pure-Python one,
-                # ten times slower on the world's state); `python3 -m json.tool` shows it
-                out.write(json.dumps(document, sort_keys=True, separators=(",", ":")))
-            os.replace(temporary, self.path)
-        except BaseException:
-            if os.path.exists(temporary):
-                os.unlink(temporary)
-            raise
+            os.write(fd, (("\n" if self._cut else "") + line + "\n").encode("utf-8"))
+        finally:
+            os.close(fd)
+        self._lines, self._cut = self._lines + 1, False
+
+    def _read(self) -> list[dict]:
+        """Read every record in the file (noting whether its last line was cut short)."""
+        try:
+            with open(self.path, encoding="utf-8") as handle:
+                text = handle.read()
+        except OSError:
+            return []
+        self._cut = bool(text) and not text.endswith("\n")
+        records = []
+        for line in text.splitlines():
+            try:
+                record = json.loads(line)
+            except ValueError:
+                continue
+            if isinstance(record, dict):
+                records.append(record)
+        return records
 
 
 # -- metadata and listing (pbd sessions) --------------------------------------------------

@@ -28,8 +28,10 @@ session : str, default ""
 
 Restart: with ``session`` set, ``observer.json`` holds the current scene (as received,
 with its stamp), the instructor's placements seen in it, the scenes already demonstrated
-and the answers to ``finish`` calls with a request id; ``observer-demonstrations.json``
-the demonstrations published (the latched history, sent again on start). So a person's
+and the answers to ``finish`` calls with a request id; ``observer-demonstrations.jsonl``
+the demonstrations published (the latched history, sent again on start; one line added
+per demonstration; a session saved before that has ``observer-demonstrations.json``,
+which is carried over on start). So a person's
 half-finished demonstration carries on after a restart, and a ``finish`` retried with the
 same ``request_id`` gets the same demonstration id back and publishes nothing new.
 
@@ -52,7 +54,7 @@ from pbd_tools import graph
 from pbd_tools.health import ERROR, Health, OK, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
-from pbd_tools.sessions import state_file, StateFile
+from pbd_tools.sessions import RecordLog, state_file, StateFile
 from pbd_tools.spin import spin_node
 
 from .saved_state import msg_from_data, msg_to_data, session_param
@@ -110,9 +112,10 @@ class ObserverNode(Node):
         self.answers: dict[str, dict] = {}    # finish request id -> its answer (insertion order)
         self.demonstrations: list[Demonstration] = []   # published, the latched history
         self.store = StateFile(state_file(self.p["session"], "observer.json"))
-        self.demo_store = StateFile(state_file(self.p["session"],
-                                               "observer-demonstrations.json"))
-        self._restore(self.store.load(), self.demo_store.load())
+        self.demo_store = RecordLog(state_file(self.p["session"],
+                                               "observer-demonstrations.jsonl"),
+                                    graph.DEMONSTRATIONS.depth)
+        self._restore(self.store.load(), self.demo_store.load() or self._saved_before())
 
     # ---------------------------------------------------------------- state file
     def _save(self) -> None:
@@ -123,10 +126,20 @@ class ObserverNode(Node):
             "placements": [msg_to_data(m) for m in self.placements.values()],
             "finished": sorted(self.finished), "answers": list(self.answers.items())})
 
-    def _restore(self, saved: dict | None, demos: dict | None) -> None:
+    def _saved_before(self) -> list[dict]:
+        """Return the demonstrations of a session saved before the append-only file."""
+        old = StateFile(state_file(self.p["session"], "observer-demonstrations.json"))
+        demos = (old.load() or {}).get("demonstrations", [])
+        for data in demos:
+            self.demo_store.append(data)
+        if old.path is not None:
+            old.path.unlink(missing_ok=True)   # carried over: one home for them
+        return demos
+
+    def _restore(self, saved: dict | None, demos: list[dict]) -> None:
         """Carry on from a saved state (module docstring); a broken one is reported."""
         try:
-            for data in (demos or {}).get("demonstrations", []):
+            for data in demos:
                 self.demonstrations.append(msg_from_data(Demonstration, data))
                 self.demo_pub.publish(self.demonstrations[-1])
             if not saved:
@@ -229,8 +242,7 @@ class ObserverNode(Node):
                        for b, q, values, label in instances(seen, self.assignment)])
         self.demonstrations = (self.demonstrations + [msg])[-graph.DEMONSTRATIONS.depth:]
         if self.demo_store.path is not None:
-            self.demo_store.save({"demonstrations": [msg_to_data(d)
-                                                     for d in self.demonstrations]})
+            self.demo_store.append(msg_to_data(msg))
         self.demo_pub.publish(msg)
         self.finished.add(scene_id)
         response.success, response.demonstration_id = True, msg.demonstration_id
