@@ -155,7 +155,6 @@ class ReferenceLearner(IncrementalLearner):
             data.rollback(mark)
             raise
         self.data, self.refinement = data, refinement
-        self.demonstrations.append((tuple(feature_names), [list(r) for r in rows],
-                                    [int(v) for v in y]))
-        return self._record(refinement, len(self.demonstrations),
+        self.demonstrations += 1
+        return self._record(refinement, self.demonstrations,
                             None if test_accuracy is None else float(test_accuracy))

@@ -1,4 +1,5 @@
 """The learner's SQLite store: de-duplication, order, durability, answers, retractions."""
+import dataclasses
 import sqlite3
 
 from pbd_learner.demonstration_store import DemonstrationStore, StoredAnswer
@@ -97,3 +98,7 @@ def test_first_get_and_ids_agree_with_reading_the_whole_store(tmp_path):
     assert store.first() == every[0]
     assert [store.get(d.demonstration_id) for d in every] == every
     assert store.get("d4") is None and store.get("") is None
+    # Outlines: everything but the feature names and rows, which are empty.
+    assert list(store.outlines()) == [dataclasses.replace(d, feature_names=(), rows=())
+                                      for d in every]
+    assert [d.blocks for d in store.outlines()] == [None, ("b0", "b0"), ("b1", "b1")]

@@ -76,11 +76,14 @@ def test_converges_on_the_equality_rule_and_to_dict_is_the_json_line():
 
 def test_replay_is_deterministic():
     demos = equal_rule_demos(np.random.default_rng(4), 8)
+    records = [{"features": n, "instances": r, "labels": y} for n, r, y in demos]
     a = IncrementalLearner.replay(demos)
-    b = IncrementalLearner.replay([{"features": n, "instances": r, "labels": y}
-                                   for n, r, y in a.demonstrations])
-    assert [u.to_dict() for u in a.updates] == [u.to_dict() for u in b.updates]
+    b = IncrementalLearner.replay(records)
+    assert a.last.to_dict() == b.last.to_dict() and a.demonstrations == b.demonstrations == 8
     assert a.model.to_nodes() == b.model.to_nodes()
+    one, other = IncrementalLearner(), IncrementalLearner()   # and every update on the way
+    for demo, record in zip(demos, records):
+        assert one.add_demonstration(*demo).to_dict() == other.add_record(record).to_dict()
 
 
 def test_rejected_demonstration_changes_nothing():
@@ -93,7 +96,8 @@ def test_rejected_demonstration_changes_nothing():
         with pytest.raises(DatasetError):
             learner.add_demonstration(*bad)
     assert np.array_equal(learner.data.X, before[0]) and np.array_equal(learner.data.y, before[1])
-    assert learner.refinement is before[2] and len(learner.updates) == 1
+    assert learner.refinement is before[2] and learner.demonstrations == 1
+    assert learner.last.demonstration == 1
 
 
 def test_unseen_values_count_against_the_test_accuracy_by_majority_fallback():
@@ -151,3 +155,25 @@ def test_feature_answers_relearn_with_the_same_demonstration_count():
         IncrementalLearner("paper").tell("a", True)
     with pytest.raises(ValueError, match="no demonstration yet"):
         IncrementalLearner("exact").tell("a", True)
+
+
+@pytest.mark.parametrize("strategy", ["paper", "exact"])
+def test_a_learner_keeps_no_python_objects_per_demonstration(strategy):
+    # Its data are in its Dataset's arrays; it keeps the newest update only. Keeping every
+    # update and a copy of every demonstration's rows grew it by about 100 objects a
+    # demonstration, and every full garbage collection of the learner node with them.
+    import gc
+
+    learner = IncrementalLearner(strategy)
+    demos = equal_rule_demos(np.random.default_rng(4), 300)
+
+    def objects_after(demos):
+        for demo in demos:
+            learner.add_demonstration(*demo)
+        gc.collect()
+        return len(gc.get_objects()), len(learner.data.placements)
+    (before, units_before), (after, units) = objects_after(demos[:100]), objects_after(demos[100:])
+    assert learner.demonstrations == learner.last.demonstration == 300
+    # The dataset's placement units (one small tuple each, like a row of X) are data.
+    growth = after - before - (units - units_before)
+    assert growth < 100, f"{growth} more objects after 200 more demonstrations"

@@ -219,6 +219,17 @@ class DemonstrationStore:
         yield from map(_demonstration, self._db.execute(
             f"SELECT {_DEMONSTRATION_COLUMNS} FROM demonstrations ORDER BY seq"))
 
+    def outlines(self) -> Iterator[StoredDemonstration]:
+        """
+        Every stored demonstration, as iterating the store gives it, without rows.
+
+        The feature names and the rows are empty: what is left says who placed which block
+        where, which is what a history needs. The rows are most of a demonstration's JSON; the learner's history, published after
+        every update, read them all to use none (about 26 ms with 400 stored).
+        """
+        yield from map(_demonstration, self._db.execute(
+            f"SELECT {_OUTLINE_COLUMNS} FROM demonstrations ORDER BY seq"))
+
     def ids(self) -> list[str]:
         """Every stored demonstration's id, in the order it was accepted (no rows read)."""
         cur = self._db.execute("SELECT demonstration_id FROM demonstrations ORDER BY seq")
@@ -324,6 +335,8 @@ class DemonstrationStore:
 # What _demonstration reads, in its order.
 _DEMONSTRATION_COLUMNS = ("demonstration_id, feature_names, rows, labels, blocks, places, "
                           "instructor, scene_id")
+# The same with empty lists read in place of the feature names and the rows.
+_OUTLINE_COLUMNS = _DEMONSTRATION_COLUMNS.replace("feature_names, rows", "'[]', '[]'")
 
 
 def _demonstration(row: tuple) -> StoredDemonstration:

@@ -78,8 +78,12 @@ class IncrementalLearner:
             self.strategy = make_strategy(strategy, **params)
         self.data: Dataset | None = None
         self.refinement: Refinement | None = None
-        self.updates: list[Update] = []
-        self.demonstrations: list[tuple[tuple[str, ...], list[list[Hashable]], list[int]]] = []
+        # Only the newest update and a count: the data are in ``data``, and a session's
+        # record is its store's. Keeping every update (with its tree) and a copy of every
+        # demonstration's rows grew a learner by about 100 objects a demonstration, and
+        # Python's full garbage collections with it.
+        self.last: Update | None = None
+        self.demonstrations = 0
 
     @property
     def strategy_name(self) -> str:
@@ -88,10 +92,6 @@ class IncrementalLearner:
     @property
     def model(self) -> DecisionTree | None:
         return self.refinement.model if self.refinement else None
-
-    @property
-    def last(self) -> Update | None:
-        return self.updates[-1] if self.updates else None
 
     def add_demonstration(self, feature_names: Sequence[str],
                           rows: Sequence[Sequence[Hashable]],
@@ -125,9 +125,8 @@ class IncrementalLearner:
             raise
         # Code books only grow, so extra codes from a failed call are harmless.
         self.data, self.refinement = data, refinement
-        self.demonstrations.append((tuple(feature_names), [list(r) for r in rows],
-                                    [int(v) for v in y]))
-        return self._record(refinement, len(self.demonstrations),
+        self.demonstrations += 1
+        return self._record(refinement, self.demonstrations,
                             None if test_accuracy is None else float(test_accuracy))
 
     def tell(self, feature: str, matters: bool) -> Update:
@@ -180,7 +179,7 @@ class IncrementalLearner:
             converged=(test_accuracy == 1.0 and refinement.train_accuracy == 1.0),
             steps=tuple(refinement.steps), alternatives=tuple(refinement.alternatives),
             model=refinement.model, suspects=tuple(refinement.suspects))
-        self.updates.append(update)
+        self.last = update
         return update
 
     def add_record(self, record: Mapping[str, Any]) -> Update:

@@ -259,7 +259,7 @@ class LearningSession:
         answered = {(a.demonstration_id, a.block_id): a.answer
                     for a in self.store.answers() if a.kind == PLACEMENT}
         out = []
-        for d in self.store:
+        for d in self.store.outlines():
             whole = (d.demonstration_id, "") in retracted
             placements = []
             for block, place in _placements(d):
