@@ -47,7 +47,11 @@ def test_the_world_keeps_the_last_answers_per_kind_and_fewer_resets():
     assert answers.get("reset", "r4") is None and answers.get("reset", "r5")["k"] == 5
     assert answers.get("place", "p4") is None and answers.get("place", "p5")["k"] == 5
     assert answers.get("place", "busy") is None
-    again = Answers(json.loads(json.dumps(answers.data())))     # as saved and restored
+    # Saved from the JSON made as each answer came, which says what data() says.
+    assert json.loads(answers.json()) == json.loads(json.dumps(answers.data()))
+    assert list(json.loads(answers.json())) == ["place", "reset"]
+    again = Answers(json.loads(answers.json()))                 # as saved and restored
+    assert again.json() == answers.json()
     assert again.get("reset", f"r{RESET_ANSWERS_KEPT + 4}") == {"success": True,
                                                                "k": RESET_ANSWERS_KEPT + 4}
     assert len(again.data()["reset"]) == RESET_ANSWERS_KEPT

@@ -129,6 +129,19 @@ class StateFile:
         # slower on the world's state); `python3 -m json.tool` shows it
         _replace(self.path, _json_line(document))
 
+    def save_encoded(self, text: str) -> None:
+        """
+        Save a document given as its JSON text, as :meth:`save` does.
+
+        For a node that keeps the JSON of the parts that do not change (the world's
+        answers: most of its file, the same on every save). ``text`` must be a JSON
+        object; it is not parsed to check, which would cost what the caller saves.
+        """
+        if self.path is None:
+            self._memory = json.loads(text)
+            return
+        _replace(self.path, text)
+
 
 def _json_line(document) -> str:
     """Return ``document`` as one line of compact JSON with sorted keys."""

@@ -70,6 +70,7 @@ from __future__ import annotations
 
 from collections import deque, OrderedDict
 from dataclasses import asdict, dataclass
+import json
 import sys
 import threading
 import time
@@ -143,25 +144,42 @@ class Ownership:
 
 
 class Answers:
-    """The last answers to requests with a request id, by kind (module docstring)."""
+    """
+    The last answers to requests with a request id, by kind (module docstring).
+
+    Each answer is kept with its JSON, made once: the answers are most of world.json
+    (about 150 kB after 20 demonstrations), and encoding all of them again took about 5
+    ms of every placement.
+    """
 
     def __init__(self, saved: dict | None = None):
-        self._by_kind: dict[str, OrderedDict] = {
-            kind: OrderedDict(items) for kind, items in (saved or {}).items()}
+        self._by_kind: dict[str, OrderedDict] = {}
+        for kind, items in (saved or {}).items():
+            for request_id, answer in items:
+                self.put(kind, request_id, answer)
 
     def get(self, kind: str, request_id: str) -> dict | None:
-        return self._by_kind.get(kind, {}).get(request_id) if request_id else None
+        kept = self._by_kind.get(kind, {}).get(request_id) if request_id else None
+        return None if kept is None else kept[0]
 
     def put(self, kind: str, request_id: str, answer: dict) -> None:
         if not request_id or answer.get("busy"):
             return
         kept = self._by_kind.setdefault(kind, OrderedDict())
-        kept[request_id] = answer
+        kept[request_id] = (answer, json.dumps([request_id, answer], sort_keys=True,
+                                               separators=(",", ":")))
         while len(kept) > (RESET_ANSWERS_KEPT if kind == "reset" else ANSWERS_KEPT):
             kept.popitem(last=False)
 
     def data(self) -> dict:
-        return {kind: list(kept.items()) for kind, kept in self._by_kind.items()}
+        return {kind: [[r, a] for r, (a, _) in kept.items()]
+                for kind, kept in self._by_kind.items()}
+
+    def json(self) -> str:
+        """Return :meth:`data` as JSON text, from the answers' JSON made when they came."""
+        return "{" + ",".join(
+            f"{json.dumps(kind)}:[{','.join(text for _, text in kept.values())}]"
+            for kind, kept in sorted(self._by_kind.items())) + "}"
 
 
 class WorldNode(Node):
@@ -227,10 +245,11 @@ class WorldNode(Node):
         if self.store.path is None:
             return   # no session: the state lives in the node's fields only
         with self._state:
-            self.store.save(dict(
-                self._world_part, answers=self.answers.data(),
-                owner=asdict(self.owner) if self.owner else None,
-                demonstrated=list(self.demonstrated)))
+            rest = json.dumps(dict(self._world_part,
+                                   owner=asdict(self.owner) if self.owner else None,
+                                   demonstrated=list(self.demonstrated)),
+                              sort_keys=True, separators=(",", ":"))
+            self.store.save_encoded(f'{{"answers":{self.answers.json()},{rest[1:]}')
 
     def _restore(self, saved: dict | None) -> None:
         """Carry on from a saved state (module docstring); a broken one is reported, not used."""
