@@ -87,6 +87,13 @@ def test_an_unreadable_or_foreign_state_file_loads_as_none(tmp_path):
     assert StateFile(tmp_path / "list.json").load() is None
 
 
+def test_a_document_saved_as_its_json_text_loads_as_the_document(tmp_path):
+    for state in (StateFile(tmp_path / "node.json"), StateFile(None)):
+        state.save({"counter": 1})
+        state.save_encoded('{"answers":{"place":[["r1",{"ok":true}]]},"counter":2}')
+        assert state.load() == {"answers": {"place": [["r1", {"ok": True}]]}, "counter": 2}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["node.json"]
+
 def test_a_record_log_keeps_the_newest_records_by_appending_one_line_each(tmp_path):
     path = tmp_path / "deep" / "log.jsonl"
     log = RecordLog(path, kept=3)
