@@ -127,7 +127,7 @@ class StateFile:
             return
         # one line, by json's C encoder (an indent takes the pure-Python one, ten times
         # slower on the world's state); `python3 -m json.tool` shows it
-        _replace(self.path, _json_line(document))
+        _replace(self.path, json_line(document))
 
     def save_encoded(self, text: str) -> None:
         """
@@ -143,8 +143,8 @@ class StateFile:
         _replace(self.path, text)
 
 
-def _json_line(document) -> str:
-    """Return ``document`` as one line of compact JSON with sorted keys."""
+def json_line(document) -> str:
+    """Return ``document`` as one line of compact JSON with sorted keys (as files hold it)."""
     return json.dumps(document, sort_keys=True, separators=(",", ":"))
 
 
@@ -195,7 +195,7 @@ class RecordLog:
 
     def append(self, record: dict[str, Any]) -> None:
         """Add ``record`` (JSON-serialisable) as the newest one."""
-        line = _json_line(record)
+        line = json_line(record)
         if self.path is None:
             self._memory = (self._memory + [json.loads(line)])[-self.kept:]
             return
@@ -203,7 +203,7 @@ class RecordLog:
             self._lines = len(self._read())
         if self._lines >= 2 * self.kept:
             newest = self._read()[-(self.kept - 1):] if self.kept > 1 else []
-            _replace(self.path, "".join(_json_line(r) + "\n" for r in newest))
+            _replace(self.path, "".join(json_line(r) + "\n" for r in newest))
             self._lines, self._cut = len(newest), False
         self.path.parent.mkdir(parents=True, exist_ok=True)
         fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)

@@ -89,7 +89,7 @@ from pbd_tools import graph
 from pbd_tools.health import ERROR, Health, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
-from pbd_tools.sessions import state_file, StateFile
+from pbd_tools.sessions import json_line, state_file, StateFile
 from pbd_tools.spin import spin_node
 
 from .saved_state import msg_from_data, msg_to_data, session_param
@@ -166,8 +166,7 @@ class Answers:
         if not request_id or answer.get("busy"):
             return
         kept = self._by_kind.setdefault(kind, OrderedDict())
-        kept[request_id] = (answer, json.dumps([request_id, answer], sort_keys=True,
-                                               separators=(",", ":")))
+        kept[request_id] = (answer, json_line([request_id, answer]))
         while len(kept) > (RESET_ANSWERS_KEPT if kind == "reset" else ANSWERS_KEPT):
             kept.popitem(last=False)
 
@@ -245,10 +244,9 @@ class WorldNode(Node):
         if self.store.path is None:
             return   # no session: the state lives in the node's fields only
         with self._state:
-            rest = json.dumps(dict(self._world_part,
-                                   owner=asdict(self.owner) if self.owner else None,
-                                   demonstrated=list(self.demonstrated)),
-                              sort_keys=True, separators=(",", ":"))
+            rest = json_line(dict(self._world_part,
+                                  owner=asdict(self.owner) if self.owner else None,
+                                  demonstrated=list(self.demonstrated)))
             self.store.save_encoded(f'{{"answers":{self.answers.json()},{rest[1:]}')
 
     def _restore(self, saved: dict | None) -> None:
