@@ -14,6 +14,8 @@ import re
 import signal
 import subprocess
 
+import pytest
+
 from conftest import node_command, task_records, wait_until
 
 SESSION = "executor-restart"
@@ -28,6 +30,20 @@ def _model(revision: int, demonstrations: int, demo_id: str):
                          last_demonstration_id=demo_id)
 
 
+@pytest.fixture
+def models(ros_node):
+    # The test's latched TaskModel publisher, destroyed after it. One left alive by the
+    # test before handed its model to the next test's executors, which executed it: an
+    # execution more than that test counted, sometimes before a verdict it checked.
+    from pbd_msgs.msg import TaskModel
+    from pbd_tools import graph
+    from pbd_tools.qos import profile
+
+    publisher = ros_node.create_publisher(TaskModel, graph.MODEL.path, profile(graph.MODEL))
+    yield publisher
+    ros_node.destroy_publisher(publisher)
+
+
 def _judge(graph_client, execution_id: str, correct: bool):
     """Judge an execution; resent while unanswered (after a restart, the first call may go
     to the dead executor DDS still lists; a verdict given again changes nothing)."""
@@ -39,16 +55,11 @@ def _judge(graph_client, execution_id: str, correct: bool):
 
 
 def test_restarted_executor_never_reuses_an_id_nor_executes_a_model_twice(
-        spawn, graph_client, ros_node, tmp_path):
-    from pbd_msgs.msg import TaskModel
-    from pbd_tools import graph
-    from pbd_tools.qos import profile
-
+        spawn, graph_client, models, tmp_path):
     env = {**os.environ, "ROS_HOME": str(tmp_path)}
     state = tmp_path / "pbd" / "sessions" / SESSION / "executor.json"
     executor_cmd = node_command("pbd_sim", "executor", seed=700, use_arm=False,
                                 session=SESSION)
-    models = ros_node.create_publisher(TaskModel, graph.MODEL.path, profile(graph.MODEL))
     models.publish(_model(1, 2, "x-demo-2"))
 
     # 1. No world yet: the execution waits (retrying the reset) and is killed meanwhile.
@@ -103,16 +114,12 @@ def test_restarted_executor_never_reuses_an_id_nor_executes_a_model_twice(
 
 
 def test_executor_keeps_only_its_newest_executions_and_models(
-        spawn, graph_client, ros_node, tmp_path, pbd_exe):
+        spawn, graph_client, models, tmp_path, pbd_exe):
     """
     With ``executions_kept:=2`` and ``models_kept:=2``, three executions later the first
     is forgotten in memory and in executor.json (its verdict is refused as unknown, saying
     why) and so is its model (a goal naming it is refused); the newest survive a restart.
     """
-    from pbd_msgs.msg import TaskModel
-    from pbd_tools import graph
-    from pbd_tools.qos import profile
-
     session = "executor-bounds"
     env = {**os.environ, "ROS_HOME": str(tmp_path)}
     state = tmp_path / "pbd" / "sessions" / session / "executor.json"
@@ -121,7 +128,6 @@ def test_executor_keeps_only_its_newest_executions_and_models(
     world = spawn(node_command("pbd_sim", "world", image_width=0), env=env)
     world.wait_for_output("tabletop ready")
     executor = spawn(executor_cmd, env=env)
-    models = ros_node.create_publisher(TaskModel, graph.MODEL.path, profile(graph.MODEL))
     graph_client.executions.clear()   # the module's first test saw reports too
     executed = []
     for revision in (11, 12, 13):    # one at a time: each model is executed once

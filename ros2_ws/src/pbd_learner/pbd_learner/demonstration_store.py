@@ -224,8 +224,9 @@ class DemonstrationStore:
         Every stored demonstration, as iterating the store gives it, without rows.
 
         The feature names and the rows are empty: what is left says who placed which block
-        where, which is what a history needs. The rows are most of a demonstration's JSON; the learner's history, published after
-        every update, read them all to use none (about 26 ms with 400 stored).
+        where, which is what a history needs. The rows are most of a demonstration's JSON.
+        The learner's history, published after every update, read them all to use none:
+        21 ms a history with 400 stored, against 11.5 ms without them (in-process).
         """
         yield from map(_demonstration, self._db.execute(
             f"SELECT {_OUTLINE_COLUMNS} FROM demonstrations ORDER BY seq"))
