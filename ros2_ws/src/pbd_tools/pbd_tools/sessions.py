@@ -191,21 +191,25 @@ class RecordLog:
         """Return the newest ``kept`` records, oldest first ([] when there is none)."""
         if self.path is None:
             return list(self._memory)
-        return self._read()[-self.kept:]
+        records = self._read()
+        self._lines = len(records)   # the first append need not read the file again
+        return records[-self.kept:]
 
     def append(self, record: dict[str, Any]) -> None:
         """Add ``record`` (JSON-serialisable) as the newest one."""
         line = json_line(record)
         if self.path is None:
-            self._memory = (self._memory + [json.loads(line)])[-self.kept:]
+            self._memory.append(json.loads(line))
+            del self._memory[:-self.kept]
             return
         if self._lines is None:
             self._lines = len(self._read())
+        if self._lines == 0:   # a new file: its folder may be new too
+            self.path.parent.mkdir(parents=True, exist_ok=True)
         if self._lines >= 2 * self.kept:
             newest = self._read()[-(self.kept - 1):] if self.kept > 1 else []
             _replace(self.path, "".join(json_line(r) + "\n" for r in newest))
             self._lines, self._cut = len(newest), False
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         try:
             os.write(fd, (("\n" if self._cut else "") + line + "\n").encode("utf-8"))
