@@ -176,6 +176,25 @@ rclpy.init(args=sys.argv)
 node = rclpy.create_node("param_node")
 print("x =", node.declare_parameter("x", 0).value, flush=True)
 """
+STUCK_NODE = """\
+import sys, time
+from rclpy.node import Node
+from pbd_tools.spin import spin_node
+
+class Stuck(Node):
+    def __init__(self):
+        super().__init__("stuck")
+        print("stuck ready", flush=True)
+
+    def close(self):   # a node stuck on its way out: it never returns
+        while True:
+            try:
+                time.sleep(0.05)
+            except KeyboardInterrupt:
+                pass
+
+sys.exit(spin_node(Stuck))
+"""
 ROS_PUBLISHER = f"""\
 import os, sys
 os.execv(sys.executable, [sys.executable, {str(PEERS / 'latched_publisher.py')!r}, "chatter",
@@ -192,7 +211,7 @@ def fake_package(tmp_path):
     lib = prefix / "lib/fakepkg"
     lib.mkdir(parents=True)
     for name, body in (("talker", TALKER), ("quitter", QUITTER), ("ros_pub", ROS_PUBLISHER),
-                       ("param_node", PARAM_NODE)):
+                       ("param_node", PARAM_NODE), ("stuck", STUCK_NODE)):
         exe = lib / name
         exe.write_text(f"#!{sys.executable}\n{body}")
         exe.chmod(0o755)
@@ -293,6 +312,26 @@ def test_a_node_ignoring_sigint_gets_sigterm_after_the_grace_period(fake_package
     assert "[stubborn] talker ignores SIGINT" in out
     assert "escalating to SIGTERM for stubborn" in out
     assert "stubborn: process has died" in out  # killed by SIGTERM
+
+
+def test_a_node_stuck_on_its_way_out_prints_its_stacks_before_the_sigkill(fake_package, spawn,
+                                                                          pbd_exe):
+    prefix, env = fake_package
+    write_launch(prefix, """
+        launch:
+        - node: {pkg: fakepkg, exec: stuck, name: stuck}
+    """)
+    launch = spawn([pbd_exe, "launch", "fakepkg", "demo.launch.yaml",
+                    "--sigterm-timeout", "1", "--sigkill-timeout", "1"], env=env)
+    launch.wait_for_output("[stuck] stuck ready")
+    launch.send_signal(signal.SIGINT)
+    assert launch.wait() == 130, launch.output()
+    out = launch.output()
+    # spin_node's rclpy handlers take SIGTERM as one more shutdown request: it stays stuck
+    assert "escalating to SIGTERM for stuck" in out and "escalating to SIGKILL for stuck" in out
+    # ... and SIGUSR1 (spin_node's faulthandler) says where, before the SIGKILL
+    assert any(line.startswith("[stuck] ") and "in close" in line for line in out.splitlines()), out
+    assert "stuck: process has died" in out
 
 
 def test_a_launched_ros_node_gets_its_name_namespace_and_remaps(fake_package, spawn, pbd_exe):

@@ -5,6 +5,9 @@ Run a group of processes as ``ros2 launch`` does: prefixed output, ordered shutd
 - Shutdown sends SIGINT to every child still running, then SIGTERM after
   ``sigterm_timeout`` seconds, then SIGKILL after ``sigkill_timeout`` more (launch's
   defaults are 5 s each). A second stop request skips the rest of the current wait.
+  Before the SIGKILL a child is sent SIGUSR1, and given a moment to print where it is
+  stuck: a node run by :func:`pbd_tools.spin.spin_node` prints every thread's Python
+  stack (a child that does not handle SIGUSR1 ends by it, as it would by the SIGKILL).
 - Shutdown starts when a stop is requested (SIGINT/SIGTERM to the launcher), or when a
   process marked ``shutdown_on_exit`` exits; the group's result is then that process's
   exit code. When every process ends on its own the result is 0 if all succeeded, else
@@ -228,6 +231,8 @@ class ProcessGroup:
             if signum != signal.SIGINT:
                 self.say(f"escalating to {signal.Signals(signum).name} for "
                          f"{', '.join(c.spec.label for c in alive)}")
+            if signum == signal.SIGKILL:
+                self._ask_for_stacks(alive)
             for child in alive:
                 try:
                     child.popen.send_signal(signum)
@@ -242,6 +247,15 @@ class ProcessGroup:
         self._report_exits()
         for child in self.children:
             child.reader.join(timeout=2.0)
+
+    def _ask_for_stacks(self, children: list, wait: float = 2.0) -> None:
+        """SIGUSR1 to ``children`` (see the module), then wait for them to print it."""
+        for child in children:
+            try:
+                child.popen.send_signal(signal.SIGUSR1)
+            except ProcessLookupError:
+                pass
+        time.sleep(wait)   # the stacks come through the readers meanwhile
 
 
 class _NeverStop:

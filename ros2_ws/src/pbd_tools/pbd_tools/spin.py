@@ -1,6 +1,8 @@
 """The one ``main`` every node of the graph shares: init, build, spin, shut down cleanly."""
 from __future__ import annotations
 
+import faulthandler
+import signal
 import sys
 import threading
 from typing import Callable
@@ -18,13 +20,17 @@ def shutdown_context() -> None:
 
     rclpy's own SIGINT handler shuts the context down too; when the signal lands between
     try_shutdown's "still up?" check and its shutdown, rcl reports "already called",
-    which only means the work is done.
+    which only means the work is done. rclpy's signal handlers are then removed all the
+    same, as try_shutdown does when it wins: left in place, they take a later SIGTERM as
+    one more request to shut down, and a process stuck on its way out (a launch's
+    escalation) would ignore it until SIGKILL.
     """
     try:
         rclpy.try_shutdown()
     except rclpy_implementation.RCLError as err:
         if "already called" not in str(err):
             raise
+        rclpy.uninstall_signal_handlers()
 
 
 def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads: int = 1,
@@ -41,7 +47,12 @@ def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads:
     ``work(node)`` runs in this one, and its result is the exit code (a node that follows
     a protocol and then ends, such as the scripted instructor). A node's ``close()``
     method, if it has one, is called on the way out (files, servers, the physics client).
+
+    SIGUSR1 prints every thread's Python stack on stderr (:mod:`faulthandler`, which
+    works even while the main thread is blocked in C): ``kill -USR1 <pid>`` shows where a
+    node is stuck, and ``pbd launch`` asks so before it SIGKILLs one.
     """
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)
     try:
         node = make_node()
