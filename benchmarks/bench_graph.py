@@ -23,13 +23,14 @@ the very messages just received (same types, sizes and QoS as the graph's topics
 round trip publish -> receive -> republish -> receive; an empty service of the Finish
 type gives the round trip of a service call. The ratio of the finish and learn steps is
 their median over the median round trip of the message they deliver. The execute step is
-a dozen exchanges, not one message, so its baseline is the same exchanges made bare, the
+several exchanges, not one message, so its baseline is the same exchanges made bare, the
 benchmark in the executor's place: a ``reset_scene`` call answered at once with a scene
-of the graph's size, one ``pick_place`` goal per block the execution moved, each answered
-with the world's four feedback phases and a result, and half a round trip of the
-report (it travels once). Afterwards the learner's own work
-(``LearningSession`` with its SQLite store and the message conversions, as the node does
-it, and ``IncrementalLearner`` alone), the serialisation of each message, and the world's
+of the graph's size, one ``place_blocks`` goal with the blocks the execution moved,
+answered as the world answers it (with the arm, four feedback phases a block; a ``done``
+feedback a block; a result), and half a round trip of the report (it travels once).
+Afterwards the learner's own work (``LearningSession`` with its SQLite store and the
+message conversions, as the node does it, and ``IncrementalLearner`` alone), the
+serialisation of each message, and the world's
 scene load, placement by hand and top-view render are timed in this process, on the same
 demonstrations and scenes.
 
@@ -54,7 +55,7 @@ import numpy as np
 KINDS = ("demonstration", "model", "report")
 ECHO_SERVICE = "bench_graph/finish_echo"
 ECHO_RESET = "bench_graph/reset_echo"
-ECHO_PICK_PLACE = "bench_graph/pick_place_echo"
+ECHO_PLACE_BLOCKS = "bench_graph/place_blocks_echo"
 STEPS = ("finish", "learn", "execute")
 TARGET_FINISH_TO_MODEL_MS = 50.0
 TARGET_EXECUTE_NO_ARM_MS = 100.0
@@ -88,14 +89,15 @@ def echo_node():
     Make the echo node: republish each ping on its pong; answer the services and the action.
 
     ``reset_scene`` is answered with one scene made at start (the graph's size: task1's
-    generator), ``pick_place`` with the four phases the world reports and a placement.
+    generator), ``place_blocks`` with the feedback the world sends (phases with the arm,
+    ``done`` with an outcome for every block) and a placement a block.
     """
     import numpy as np
     from rclpy.action import ActionServer
     from rclpy.node import Node
 
-    from pbd_msgs.action import PickPlace
-    from pbd_msgs.msg import Placement
+    from pbd_msgs.action import PickPlace, PlaceBlocks
+    from pbd_msgs.msg import MoveOutcome, Placement
     from pbd_msgs.srv import FinishDemonstration, ResetScene
     from pbd_sim.matching_task import PAPER_TASK, sample_scene
     from pbd_sim.nodes.scene_msgs import scene_to_msg
@@ -115,7 +117,7 @@ def echo_node():
             self.create_service(FinishDemonstration, ECHO_SERVICE, self._answer)
             self.scene = scene_to_msg(sample_scene(PAPER_TASK, np.random.default_rng(0)))
             self.create_service(ResetScene, ECHO_RESET, self._reset)
-            self.action = ActionServer(self, PickPlace, ECHO_PICK_PLACE, self._pick_place)
+            self.action = ActionServer(self, PlaceBlocks, ECHO_PLACE_BLOCKS, self._place_blocks)
 
         def _answer(self, request, response):
             response.success, response.message = True, "echo"
@@ -125,15 +127,22 @@ def echo_node():
             response.success, response.scene = True, self.scene
             return response
 
-        def _pick_place(self, goal_handle):
+        def _place_blocks(self, goal_handle):
             goal = goal_handle.request
-            for phase in phases:
-                goal_handle.publish_feedback(PickPlace.Feedback(
-                    phase=phase, block_id=goal.block_id, place_id=goal.place_id))
+            outcomes = []
+            for index, (block_id, place_id) in enumerate(zip(goal.block_ids, goal.place_ids), 1):
+                step = {"index": index, "total": len(goal.block_ids), "block_id": block_id,
+                        "place_id": place_id}
+                for phase in phases if goal.use_arm else ():
+                    goal_handle.publish_feedback(PlaceBlocks.Feedback(**step, phase=phase))
+                outcomes.append(MoveOutcome(
+                    block_id=block_id, place_id=place_id, success=True, moved=True,
+                    placement=Placement(block_id=block_id, place_id=place_id,
+                                        placed_by=goal.placed_by, scene_id=self.scene.scene_id)))
+                goal_handle.publish_feedback(PlaceBlocks.Feedback(**step, phase="done",
+                                                                  outcome=outcomes[-1]))
             goal_handle.succeed()
-            return PickPlace.Result(success=True, moved=True, placement=Placement(
-                block_id=goal.block_id, place_id=goal.place_id, placed_by=goal.placed_by,
-                scene_id=self.scene.scene_id))
+            return PlaceBlocks.Result(success=True, moves=outcomes)
 
     return EchoNode()
 
@@ -213,7 +222,7 @@ class Bench:
         from rclpy.action import ActionClient
         from rclpy.executors import SingleThreadedExecutor
 
-        from pbd_msgs.action import PickPlace
+        from pbd_msgs.action import PlaceBlocks
         from pbd_msgs.msg import Placement, Scene as SceneMsg
         from pbd_msgs.srv import FinishDemonstration, PlaceBlock, ResetScene
         from pbd_tools import graph
@@ -252,7 +261,7 @@ class Bench:
         self.finish = node.create_client(FinishDemonstration, graph.OBSERVER_FINISH.path)
         self.echo_finish = node.create_client(FinishDemonstration, ECHO_SERVICE)
         self.echo_reset = node.create_client(ResetScene, ECHO_RESET)
-        self.echo_pick_place = ActionClient(node, PickPlace, ECHO_PICK_PLACE)
+        self.echo_place_blocks = ActionClient(node, PlaceBlocks, ECHO_PLACE_BLOCKS)
         self.graph = graph
 
     @staticmethod
@@ -306,7 +315,7 @@ class Bench:
         """Wait until the echo serves and hears/answers each kind."""
         self.spin_until(self.echo_finish.service_is_ready, "the echo's service")
         self.spin_until(self.echo_reset.service_is_ready, "the echo's reset_scene")
-        self.spin_until(self.echo_pick_place.server_is_ready, "the echo's pick_place")
+        self.spin_until(self.echo_place_blocks.server_is_ready, "the echo's place_blocks")
         for kind in KINDS:
             self.spin_until(lambda k=kind: self.pings[k].get_subscription_count() >= 1
                             and self.node.count_publishers(pong_name(k)) >= 1,
@@ -414,28 +423,30 @@ class Bench:
                                       "the echo's service")
         return answered - sent
 
-    def execution_exchanges(self, moves: list[tuple[str, str]], report_rt: int) -> int:
+    def execution_exchanges(self, moves: list[tuple[str, str]], use_arm: bool,
+                            report_rt: int) -> int:
         """
         Make the execute step's exchanges with the echo; their time in ns.
 
-        One ``reset_scene`` call, one ``pick_place`` goal per move in turn (sent, accepted,
-        four feedbacks, result), and half of ``report_rt``, the report's round trip.
+        One ``reset_scene`` call, one ``place_blocks`` goal with ``moves`` (sent, accepted,
+        the world's feedback for ``use_arm``, result), and half of ``report_rt``, the
+        report's round trip.
         """
-        from pbd_msgs.action import PickPlace
+        from pbd_msgs.action import PlaceBlocks
         from pbd_msgs.msg import Placement
         from pbd_msgs.srv import ResetScene
 
         t0 = time.time_ns()
         self.call(self.echo_reset, ResetScene.Request(seed=1, requester="executor"),
                   "the echo's reset_scene")
-        for block_id, place_id in moves:
-            sent = self.echo_pick_place.send_goal_async(
-                PickPlace.Goal(block_id=block_id, place_id=place_id,
-                               placed_by=Placement.PLACED_BY_ROBOT),
+        if moves:
+            sent = self.echo_place_blocks.send_goal_async(
+                PlaceBlocks.Goal(block_ids=[b for b, _ in moves], place_ids=[q for _, q in moves],
+                                 placed_by=Placement.PLACED_BY_ROBOT, use_arm=use_arm),
                 feedback_callback=lambda _: None)
-            self.spin_until(sent.done, "the echo's pick_place goal")
+            self.spin_until(sent.done, "the echo's place_blocks goal")
             result = sent.result().get_result_async()
-            self.spin_until(result.done, "the echo's pick_place result")
+            self.spin_until(result.done, "the echo's place_blocks result")
         return time.time_ns() - t0 + report_rt // 2
 
     def close(self) -> None:
@@ -589,7 +600,7 @@ def run_config(bench: Bench, use_arm: bool, scenes, rule, args, folder: Path, pr
                 record["rt"]["service"].append(bench.service_round_trip())
                 if report is not None:
                     record["rt"]["execution"].append(bench.execution_exchanges(
-                        moves, record["rt"]["report"][-1]))
+                        moves, use_arm, record["rt"]["report"][-1]))
             loads.append(os.getloadavg()[0])
             records.append(record)
             progress.set_postfix_str(label)
@@ -693,6 +704,9 @@ def report(args, argv, results, learner, world, sizes, load_before, loads, load_
     rt = {k: ms([v for rs in results.values() for r in rs for v in r["rt"][k]])
           for k in (*KINDS, "service", "execution")}
     rt_median = {k: percentiles(v)[0] for k, v in rt.items()}
+    # The execution's bare exchanges differ with the arm (its phases): one baseline each.
+    execution_rt = {use_arm: ms([v for r in rs for v in r["rt"]["execution"]])
+                    for use_arm, rs in results.items()}
     delivered = {"finish": "demonstration", "learn": "model", "execute": "execution"}
     what = {"finish": "Finish call → Demonstration received",
             "learn": "Demonstration received → TaskModel received",
@@ -710,8 +724,9 @@ def report(args, argv, results, learner, world, sizes, load_before, loads, load_
         f"({args.round_trips} after each demonstration, same QoS), and the ratio is the "
         "step's median over the median round trip of the message the step delivers; for the "
         "execution, over the same exchanges made bare (the benchmark in the executor's "
-        "place: a reset_scene call answered with a scene, one pick_place goal per block "
-        "moved with four feedbacks and a result, half the report's round trip). "
+        "place, for each configuration: a reset_scene call answered with a scene, one "
+        "place_blocks goal with the blocks moved, a done feedback a block (and four phases "
+        "a block with the arm) and a result, half the report's round trip). "
         f"Each graph is given {args.settle:g} s after it is up for DDS discovery to settle. "
         + ("The benchmark subscribes to scene_image, as the teaching console does, so the world "
            "renders a picture after every reset and placement." if args.images else
@@ -740,10 +755,12 @@ def report(args, argv, results, learner, world, sizes, load_before, loads, load_
             values = ms([r[step] for r in records if step in r])
             med, p90 = percentiles(values)
             kind = delivered[step]
-            ratio = med / rt_median[kind]
+            base = (percentiles(execution_rt[use_arm])[0] if kind == "execution"
+                    else rt_median[kind])
+            ratio = med / base
             ratios[(use_arm, step)] = ratio
             lines.append(f"| {label} | {what[step]} | {med:.1f} | {p90:.1f} | {kind} | "
-                         f"{rt_median[kind]:.2f} | x{ratio:.1f} |")
+                         f"{base:.2f} | x{ratio:.1f} |")
         f2m = ms([r["finish"] + r["learn"] for r in records])
         med, p90 = percentiles(f2m)
         ratios[(use_arm, "finish_to_model")] = med
@@ -817,9 +834,12 @@ def report(args, argv, results, learner, world, sizes, load_before, loads, load_
     med, p90 = percentiles(rt["service"])
     lines += [f"| FinishDemonstration service call (empty) | – | {med:.2f} | {p90:.2f} | "
               f"{med / 2:.2f} | – | – |"]
-    med, p90 = percentiles(rt["execution"])
-    lines += [f"| execution: reset_scene + a pick_place goal per block moved + half the "
-              f"report's round trip | – | {med:.2f} | {p90:.2f} | – | – | – |", ""]
+    for use_arm, values in execution_rt.items():
+        med, p90 = percentiles(values)
+        lines.append(f"| execution {'with' if use_arm else 'without'} the arm: reset_scene + "
+                     f"one place_blocks goal with the blocks moved + half the report's round "
+                     f"trip | – | {med:.2f} | {p90:.2f} | – | – | – |")
+    lines.append("")
     lines += [
         "## Our own work, timed in-process on the same demonstrations",
         "",

@@ -50,7 +50,7 @@ def test_two_demonstrations_give_every_step_a_time_a_baseline_and_a_ratio(spawn,
     for kind in ("demonstration", "model", "report"):
         size, rt_median, rt_p90 = (float(v) for v in baseline[kind][1:4])
         assert size > 0 and 0 < rt_median <= rt_p90, baseline[kind]
-    (exchanges,) = [r for k, r in baseline.items() if k.startswith("execution: ")]
+    (exchanges,) = [r for k, r in baseline.items() if k.startswith("execution without the arm")]
     report_rt, execution_rt = float(baseline["report"][2]), float(exchanges[2])
     assert execution_rt == float(steps[2][5]) and execution_rt > report_rt / 2, exchanges
 

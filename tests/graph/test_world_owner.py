@@ -168,3 +168,65 @@ def test_a_request_id_is_answered_once(world, graph_client):
     assert goal.moved and goal_again.placement == goal.placement, goal.message
     # A new id is a new request: the block is placed already.
     assert "already on p1" in place(graph_client, "b0", "p1", request_id="r-place-2").message
+
+
+def place_blocks(graph_client, blocks, places, **fields):
+    """Send one place_blocks goal; (status, result, feedback)."""
+    from pbd_msgs.action import PlaceBlocks
+    from pbd_tools.action_client import ActionClient
+
+    client = ActionClient(graph_client.node, PlaceBlocks, "/pbd/world/place_blocks")
+    feedback: list = []
+    try:
+        assert graph_client.spin_until(client.server_is_ready, 60), "no place_blocks server"
+        sent = client.send_goal_async(
+            PlaceBlocks.Goal(block_ids=blocks, place_ids=places, placed_by="robot", **fields),
+            feedback_callback=lambda m: feedback.append(m.feedback))
+        assert graph_client.spin_until(sent.done, 60) and sent.result().accepted
+        result = sent.result().get_result_async()
+        assert graph_client.spin_until(result.done, 120), "place_blocks gave no result"
+        return result.result().status, result.result().result, feedback
+    finally:
+        client.destroy()
+
+
+def test_place_blocks_makes_each_move_as_a_pick_place_goal_would(world, graph_client):
+    from action_msgs.msg import GoalStatus
+
+    scene = reset(graph_client, seed=11).scene
+    blocks = [b.id for b in scene.blocks[:3]]
+    places = [scene.places[i].id for i in range(3)]
+    status, result, feedback = place_blocks(graph_client, blocks, places,
+                                            request_id="r-plan-1", scene_id=scene.scene_id)
+    assert status == GoalStatus.STATUS_SUCCEEDED and result.success, result.message
+    assert [(m.block_id, m.place_id, m.moved) for m in result.moves] == \
+        [(b, q, True) for b, q in zip(blocks, places)]
+    assert all(m.placement.block_id == m.block_id and m.placement.success for m in result.moves)
+    # by hand: one "done" a move, in order, with the outcome the result gives
+    assert [(f.index, f.total, f.phase) for f in feedback] == [(i, 3, "done") for i in (1, 2, 3)]
+    assert [f.outcome for f in feedback] == list(result.moves)
+    # each move is the pick_place goal "<request_id>/<block>": answered again, not redone
+    single = pick_place(graph_client, blocks[1], places[1], request_id=f"r-plan-1/{blocks[1]}")
+    assert single.moved and single.placement == result.moves[1].placement
+    status, again, _ = place_blocks(graph_client, blocks, places, request_id="r-plan-1")
+    assert status == GoalStatus.STATUS_SUCCEEDED and list(again.moves) == list(result.moves)
+    # a move of its own is refused as pick_place refuses it, and the others go on
+    rest = [b.id for b in scene.blocks[2:]]
+    status, mixed, _ = place_blocks(graph_client, rest, [scene.places[3].id] * len(rest))
+    assert status == GoalStatus.STATUS_ABORTED and not mixed.success
+    assert not mixed.moves[0].moved and "already on" in mixed.moves[0].message
+    assert all(m.moved for m in mixed.moves[1:]), [m.message for m in mixed.moves]
+    assert world.popen.poll() is None
+
+
+def test_place_blocks_refuses_a_goal_without_a_place_per_block_and_moves_nothing(
+        world, graph_client):
+    from action_msgs.msg import GoalStatus
+
+    scene = reset(graph_client, seed=12).scene
+    status, result, feedback = place_blocks(graph_client, ["b0", "b1"], [scene.places[0].id])
+    assert status == GoalStatus.STATUS_ABORTED and not result.moves and not feedback
+    assert "2 block ids and 1 place ids" in result.message
+    assert place(graph_client, "b0", scene.places[0].id).success   # b0 was not moved
+    assert world.popen.poll() is None
+

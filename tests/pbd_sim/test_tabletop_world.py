@@ -191,3 +191,29 @@ def test_speed_keeps_the_physics_to_a_multiple_of_real_time():
         for _ in range(240):          # one simulated second, at 4x real time
             w.bc.stepSimulation()
         assert time.monotonic() - start >= 0.25 - 0.01
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_drop_settles_early_where_the_full_settle_leaves_it(monkeypatch, seed):
+    """A block stops being stepped once every block rests: the same rest as 60 steps give."""
+    import pbd_sim.world as world_module
+
+    def place_all(world):
+        scene = mt.sample_scene(mt.TASKS["task1"], np.random.default_rng(seed))
+        world.load_scene(scene)
+        results = [world.place_block(b.id, scene.places[i % len(scene.places)].id)
+                   for i, b in enumerate(scene.blocks)]
+        return results, world.final_poses()
+
+    with TabletopWorld() as world:
+        early, early_poses = place_all(world)
+    monkeypatch.setattr(world_module, "REST_STEPS", world_module.SETTLE_STEPS + 1)  # never
+    with TabletopWorld() as world:
+        full, full_poses = place_all(world)
+    assert all(r.steps == world_module.SETTLE_STEPS for r in full)
+    assert all(r.steps < world_module.SETTLE_STEPS for r in early), [r.steps for r in early]
+    assert [(r.success, r.message) for r in early] == [(r.success, r.message) for r in full]
+    for block, (position, orientation) in early_poses.items():
+        reference, turned = full_poses[block]
+        assert np.linalg.norm(np.subtract(position, reference)) < 1e-3, block   # 1 mm
+        assert abs(abs(np.dot(orientation, turned)) - 1) < 1e-4, block           # ~1.6 degrees

@@ -31,6 +31,7 @@ set(msg_files
   "msg/NodeStatus.msg"
   "msg/FeatureDomain.msg"
   "msg/FeatureSchema.msg"
+  "msg/MoveOutcome.msg"
 )
 set(srv_files
   "srv/ResetScene.srv"
@@ -43,6 +44,7 @@ set(srv_files
 set(action_files
   "action/PickPlace.action"
   "action/ExecuteModel.action"
+  "action/PlaceBlocks.action"
 )
 
 rosidl_generate_interfaces(${PROJECT_NAME}

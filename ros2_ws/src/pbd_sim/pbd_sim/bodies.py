@@ -33,8 +33,12 @@ awake body resting on the shelf costs the physics a contact on every step: a pla
 hand took 15 ms with 12 bodies in the world and 50 ms with 75
 (results/speed/world-placements.md). A body merely put to sleep is woken by its own first
 step's settling and stays awake for the 2 s it takes to fall asleep again, so the pool
-also forbids it to wake. Brought back to the table, a body is made as pybullet creates it:
-awake, able to wake, never to sleep.
+also forbids it to wake. It is also taken out of collision detection (collision group and
+mask 0): asleep, the parked bodies still cost every step their broadphase pairs, about a
+fifth of a step with 70 of them. Brought back to the table, a body is made as pybullet
+creates it: awake, able to wake, never to sleep, in pybullet's own collision group and
+mask for its kind (dynamic blocks: group 1, mask all; static places: group 2, mask all
+but static).
 """
 from __future__ import annotations
 
@@ -55,6 +59,10 @@ LAYER = 0.0008         # m, thickness of one visual layer (stacked to avoid z-fi
 # (scale of the top face, color key) from the bottom layer up; see the module docstring.
 _LAYERS = (("rim", 1.00), ("separator", 0.80), ("inner", 0.74))
 _ROUND = {"cylinder", "ellipse"}
+# pybullet's collision (group, mask) for a new body: btBroadphaseProxy's DefaultFilter and
+# AllFilter for a dynamic one, StaticFilter and AllFilter ^ StaticFilter for a static one.
+COLLIDES = {"block": (1, -1), "place": (2, -1 ^ 2)}
+PARKED = (0, 0)   # a parked body collides with nothing
 
 
 def _ellipse_prism(a: float, b: float, height: float, n: int = 48):
@@ -223,6 +231,7 @@ class BodyPool:
             self._free.setdefault(key, []).append(body)
             self._put(body, self._parking(body))
             self._activation(body, "ENABLE_SLEEPING", "SLEEP", "DISABLE_WAKEUP")
+            self.bc.setCollisionFilterGroupMask(body, -1, *PARKED)
         self._in_use = {}
 
     def take(self, obj: SceneObject, xy) -> int:
@@ -240,6 +249,7 @@ class BodyPool:
         self._in_use[body] = key
         self._put(body, (xy[0], xy[1], self._rest_z[body]))
         self._activation(body, "ENABLE_WAKEUP", "DISABLE_SLEEPING", "WAKE_UP")
+        self.bc.setCollisionFilterGroupMask(body, -1, *COLLIDES[obj.kind])
         return body
 
     def _parking(self, body: int) -> tuple[float, float, float]:

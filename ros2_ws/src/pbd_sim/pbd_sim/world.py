@@ -24,7 +24,10 @@ Once the block is held the move always runs to the release, so a block is never 
 floating.
 
 Physics: fixed time step 1/240 s, gravity -9.81 m/s^2; all loops are bounded by step
-counts (no wall-clock timeouts). Headless ``p.DIRECT`` by default, ``gui=True`` for a window.
+counts (no wall-clock timeouts). A released block settles until every block of the scene
+has been at rest for a few steps (about 12 steps after a drop by hand), at most
+``SETTLE_STEPS``: the same state settles the same way on every run. Headless
+``p.DIRECT`` by default, ``gui=True`` for a window.
 The physics runs as fast as the computer can, or with ``speed=s`` at ``s`` times real
 time (1.0: a move takes as long as the real arm's would, to watch it or to stop it).
 """
@@ -46,7 +49,10 @@ from .matching_task import Scene
 TIME_STEP = 1.0 / 240.0
 HOVER_Z = 0.15           # m, tool height for carrying (block bottoms clear every top by 7 cm)
 DROP_GAP = 0.003         # m, a block is released this far above the plate
-SETTLE_STEPS = 60        # physics steps after a block is let go
+SETTLE_STEPS = 60        # at most this many physics steps after a block is let go, ...
+REST_STEPS = 2           # ... fewer once every block has been at rest this many in a row:
+REST_SPEED = 1e-2        # slower than this (m/s) and turning slower than this (rad/s);
+REST_SPIN = 1e-1         # a block then rests within 0.5 mm of where 60 steps leave it
 MAX_TILT_DEG = 20.0
 PLACERS = ("instructor", "robot")
 PHASES = ("approach", "grasp", "carry", "release")
@@ -245,9 +251,20 @@ class TabletopWorld:
         return None
 
     def _settle(self, n: int = SETTLE_STEPS) -> int:
-        for _ in range(n):
+        """Step until the blocks are at rest (module docstring), at most ``n``: the steps."""
+        bodies = list(self._blocks.values())
+        still = 0
+        for step in range(1, n + 1):
             self.bc.stepSimulation()
+            still = still + 1 if all(map(self._at_rest, bodies)) else 0
+            if still == REST_STEPS:
+                return step
         return n
+
+    def _at_rest(self, body: int) -> bool:
+        velocity, spin = self.bc.getBaseVelocity(body)
+        return (np.dot(velocity, velocity) < REST_SPEED ** 2
+                and np.dot(spin, spin) < REST_SPIN ** 2)
 
     def place_block(self, block_id: str, place_id: str, placed_by: str = "instructor",
                     use_arm: bool = False,

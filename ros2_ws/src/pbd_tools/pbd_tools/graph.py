@@ -151,6 +151,10 @@ PICK_PLACE = Action("world/pick_place", "pbd_msgs/action/PickPlace", "world",
                     "one pick-and-place with phase feedback (approach, grasp, carry, "
                     "release); cancel stops before the grasp or after the release",
                     node="world")
+PLACE_BLOCKS = Action("world/place_blocks", "pbd_msgs/action/PlaceBlocks", "world",
+                      "several pick-and-places in order, in one goal (the executor's plan); "
+                      "phase feedback with the arm, done for every move; cancel stops "
+                      "between moves", node="world")
 EXECUTE_MODEL = Action("execute_model", "pbd_msgs/action/ExecuteModel", "executor",
                        "execute a task model (newest or a revision) block by block; cancel "
                        "stops after the current block; the result is the ExecutionReport")
@@ -160,4 +164,4 @@ TOPICS: tuple[Topic, ...] = (SCENE, SCENE_IMAGE, PLACEMENTS, SCHEMA, DEMONSTRATI
                              DIAGNOSTICS)
 SERVICES: tuple[Service, ...] = (JUDGE, ANSWER_QUESTION, RETRACT_DEMONSTRATION, WORLD_RESET,
                                  WORLD_PLACE, OBSERVER_FINISH)
-ACTIONS: tuple[Action, ...] = (PICK_PLACE, EXECUTE_MODEL)
+ACTIONS: tuple[Action, ...] = (PICK_PLACE, PLACE_BLOCKS, EXECUTE_MODEL)

@@ -135,7 +135,7 @@ def call(client, request, what: str, timeout: float = 120.0, attempt: float = AT
 
 
 def run_goal(client, name: str, goal, what: str, timeout: float = 120.0, feedback=None,
-             resend: bool = True, attempt: float = ATTEMPT, node=None):
+             resend: bool = True, attempt: float = ATTEMPT, node=None, accepted=None):
     """
     Send an action goal, wait for its end and return ``(status, result)``.
 
@@ -147,8 +147,10 @@ def run_goal(client, name: str, goal, what: str, timeout: float = 120.0, feedbac
     repeated request id with the first result). Without ``resend`` (a goal without a
     request id, which must not run twice) it is sent once, and its acceptance and result
     are awaited until ``timeout``. ``node`` (the client's) lets a resent goal's attempt
-    end as soon as its server was replaced. A rejected goal raises
-    :class:`ProtocolError`; the status is an ``action_msgs/GoalStatus`` value.
+    end as soon as its server was replaced. ``accepted(handle)`` gets the goal's
+    ``ClientGoalHandle`` once the server took it (to cancel it meanwhile; again for a
+    resent goal). A rejected goal raises :class:`ProtocolError`; the status is an
+    ``action_msgs/GoalStatus`` value.
     """
     _with_request_id(goal)
     backoff = Backoff(timeout)
@@ -170,6 +172,8 @@ def run_goal(client, name: str, goal, what: str, timeout: float = 120.0, feedbac
             elif not handle.accepted:
                 raise ProtocolError(f"{what}: {name} rejected the goal")
             else:
+                if accepted is not None:
+                    accepted(handle)
                 response = _future(handle.get_result_async(), ready,
                                    max(backoff.remaining(), _POLL))
                 if response is not None:

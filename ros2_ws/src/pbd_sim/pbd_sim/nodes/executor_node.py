@@ -4,8 +4,9 @@ The executor node: the robot carries out each new task model, and takes the verd
 Every execution is a goal of its ``execute_model`` action (``/pbd/execute_model``): it
 refreshes the world with a new scene (the paper's step 3), decides a place for every
 block from the model's decision tree (the rule of :mod:`pbd_sim.execution`: the most
-confident positive place; none -> the block stays), has the arm carry each block with
-the world's ``pick_place`` action, and publishes the ``ExecutionReport`` (latched) as
+confident positive place; none -> the block stays), has the arm carry the blocks with
+one goal of the world's ``place_blocks`` action (the whole plan in one exchange), and
+publishes the ``ExecutionReport`` (latched) as
 well as returning it as the goal's result. Feedback comes block by block: block i of n,
 the block, its place and the arm's phase, then ``done`` with what happened and where the
 block came to rest. A cancel takes effect after the current block: the blocks done so
@@ -22,8 +23,8 @@ execute`` and ``pbd cancel``, the console's Stop).
 Execution ids are ``exec-<token>-<n>``: a token of six random characters drawn when the
 process starts (as the world's scene ids, :mod:`pbd_sim.scene_ids`) and the execution's
 number, so a restarted executor never reuses an id. The refresh asks the world as
-``requester="executor"`` with the execution id as its ``request_id``, and each
-``pick_place`` goal names the execution's scene and a request id of its own; every call
+``requester="executor"`` with the execution id as its ``request_id``, and the
+``place_blocks`` goal names the execution's scene and the execution id too; every call
 is retried with backoff while the world is away or refuses with ``busy`` (a person's
 demonstration in progress: the executor waits for its finish, up to ``step_timeout``).
 
@@ -101,7 +102,7 @@ from std_msgs.msg import Header
 
 from pbd_learner.id3 import DecisionTree
 from pbd_learner.wording import count, known
-from pbd_msgs.action import ExecuteModel, PickPlace
+from pbd_msgs.action import ExecuteModel, PlaceBlocks
 from pbd_msgs.msg import (Demonstration, ExecutedPlacement, ExecutionReport, Instance, Judgment,
                           Placement, TaskModel)
 from pbd_msgs.srv import Judge, ResetScene
@@ -180,8 +181,8 @@ class ExecutorNode(Node):
         self.p = declare_parameters(self, PARAMETERS)
         group = ReentrantCallbackGroup()
         self.reset = self.create_client(ResetScene, graph.WORLD_RESET.name, callback_group=group)
-        self.pick_place = ActionClient(self, PickPlace, graph.PICK_PLACE.name,
-                                       callback_group=group)
+        self.place_blocks = ActionClient(self, PlaceBlocks, graph.PLACE_BLOCKS.name,
+                                         callback_group=group)
         self.report_pub = self.create_publisher(ExecutionReport, graph.EXECUTIONS.name,
                                                 profile(graph.EXECUTIONS))
         self.judgment_pub = self.create_publisher(Judgment, graph.JUDGMENTS.name,
@@ -209,10 +210,11 @@ class ExecutorNode(Node):
         self._restore()
         self.goals = threading.Lock()
         self.running = None                  # the goal executing now
+        self.world_goal = None               # its place_blocks goal (to pass a cancel on)
         self.waiting: collections.deque = collections.deque()
         self.server = ActionServer(self, ExecuteModel, graph.EXECUTE_MODEL.name, self._serve,
                                    callback_group=group, handle_accepted_callback=self._queue,
-                                   cancel_callback=lambda goal: CancelResponse.ACCEPT)
+                                   cancel_callback=self._on_cancel)
         self.own_goals = ActionClient(self, ExecuteModel, graph.EXECUTE_MODEL.name,
                                       callback_group=group)
         self.todo: queue.Queue = queue.Queue()
@@ -350,6 +352,14 @@ class ExecutorNode(Node):
             else:
                 self.waiting.append(goal_handle)
 
+    def _on_cancel(self, goal_handle) -> CancelResponse:
+        """Accept a cancel; the running goal's is passed on to its world goal at once."""
+        with self.goals:
+            world_goal = self.world_goal if goal_handle is self.running else None
+        if world_goal is not None:
+            world_goal.cancel_goal_async()   # the world stops between moves
+        return CancelResponse.ACCEPT
+
     def _next(self) -> None:
         with self.goals:
             self.running = self.waiting.popleft() if self.waiting else None
@@ -403,20 +413,92 @@ class ExecutorNode(Node):
         finally:
             self._next()
 
-    def _place(self, d, execution_id: str, scene_id: str, feedback) -> tuple[bool, str, object]:
-        """Carry one block with the world's pick_place: (moved, error, final pose)."""
-        status, result = run_goal(
-            self.pick_place, graph.PICK_PLACE.path,
-            PickPlace.Goal(block_id=d.block_id, place_id=d.place_id,
-                           placed_by=Placement.PLACED_BY_ROBOT, use_arm=self.p["use_arm"],
-                           request_id=f"{execution_id}/{d.block_id}", scene_id=scene_id),
-            f"place {d.block_id}", self.p["step_timeout"],
-            feedback=lambda f: feedback(f.phase), node=self)
-        if status not in (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_ABORTED):
-            raise ProtocolError(f"place {d.block_id}: the world ended the move with status "
-                                f"{status}: {result.message}")
-        return result.success, "" if result.success else result.message, \
-            result.placement.final_pose
+    def _carry_out(self, plan, execution_id: str, scene_id: str, revision: int, poses,
+                   goal_handle) -> tuple[list[ExecutedPlacement], bool]:
+        """
+        Carry out ``plan`` with one world ``place_blocks`` goal: (placements, canceled).
+
+        Feedback comes block by block as the world reports each move, a block the model
+        sends nowhere is done at its turn; a cancel of ``goal_handle`` reaches the world's
+        goal (:meth:`_on_cancel`), which stops between moves.
+        """
+        moves = [i for i, d in enumerate(plan) if d.place_id is not None]
+        placements: list[ExecutedPlacement] = []
+        lock = threading.Lock()   # feedback and the result may come on different threads
+
+        def step(i: int) -> dict:
+            d = plan[i]
+            return {"execution_id": execution_id, "scene_id": scene_id,
+                    "model_revision": revision, "index": i + 1, "total": len(plan),
+                    "block_id": d.block_id, "place_id": d.place_id or ""}
+
+        def done(upto: int, outcome=None) -> None:
+            """Report plan[len(placements)..upto] done: blocks that stay, then ``outcome``'s."""
+            while len(placements) <= upto:
+                i = len(placements)
+                d = plan[i]
+                placed = ExecutedPlacement(
+                    block_id=d.block_id, place_id=d.place_id or "",
+                    confidence=float(d.score if d.score is not None else
+                                     max(s for _, s in d.scores)),
+                    decision=("no_place" if d.place_id is None else
+                              "unique" if len(d.positives) == 1 else "most_confident"))
+                pose = poses[d.block_id]
+                if d.place_id is not None:
+                    placed.moved = outcome.moved
+                    placed.error = "" if outcome.success else outcome.message
+                    if outcome.placement.block_id:
+                        pose = outcome.placement.final_pose
+                placements.append(placed)
+                goal_handle.publish_feedback(ExecuteModel.Feedback(
+                    **step(i), phase=DONE, placement=placed, final_pose=pose))
+
+        def on_feedback(f) -> None:
+            with lock:
+                finished = sum(p.place_id != "" for p in placements)
+                if f.index - 1 < finished:
+                    return      # a resent goal answered again: reported already
+                if f.phase != DONE:
+                    goal_handle.publish_feedback(ExecuteModel.Feedback(
+                        **step(moves[f.index - 1]), phase=f.phase))
+                elif f.index - 1 == finished:
+                    done(moves[f.index - 1], f.outcome)
+
+        def accepted(handle) -> None:
+            with self.goals:
+                self.world_goal = handle
+            if goal_handle.is_cancel_requested:   # it came before the world took the goal
+                handle.cancel_goal_async()
+
+        status = GoalStatus.STATUS_SUCCEEDED
+        if moves and not goal_handle.is_cancel_requested:
+            try:
+                status, result = run_goal(
+                    self.place_blocks, graph.PLACE_BLOCKS.path, PlaceBlocks.Goal(
+                        block_ids=[plan[i].block_id for i in moves],
+                        place_ids=[plan[i].place_id for i in moves],
+                        placed_by=Placement.PLACED_BY_ROBOT, use_arm=self.p["use_arm"],
+                        request_id=execution_id, scene_id=scene_id),
+                    "place the blocks", self.p["step_timeout"] * len(moves),
+                    feedback=on_feedback, node=self, accepted=accepted)
+            finally:
+                with self.goals:
+                    self.world_goal = None
+            if status not in (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_ABORTED,
+                              GoalStatus.STATUS_CANCELED):
+                raise ProtocolError(f"place the blocks: the world ended the goal with status "
+                                    f"{status}: {result.message}")
+            if len(result.moves) < len(moves) and status != GoalStatus.STATUS_CANCELED:
+                raise ProtocolError(f"place the blocks: the world made {len(result.moves)} "
+                                    f"of {len(moves)} moves: {result.message}")
+            with lock:   # the result is what counts: feedback is not waited for
+                finished = sum(p.place_id != "" for p in placements)
+                for j in range(finished, len(result.moves)):
+                    done(moves[j], result.moves[j])
+        canceled = status == GoalStatus.STATUS_CANCELED or goal_handle.is_cancel_requested
+        if plan and not canceled:
+            done(len(plan) - 1)   # the blocks after the last move, which stay
+        return placements, canceled and len(placements) < len(plan)
 
     def _execute(self, model: TaskModel, goal_handle) -> tuple[ExecutionReport, bool]:
         """Execute ``model`` for ``goal_handle`` and publish the report: (report, canceled)."""
@@ -445,28 +527,8 @@ class ExecutorNode(Node):
         scene = scene_from_msg(reset.scene)
         poses = {b.id: b.pose for b in reset.scene.blocks}
         plan = plan_execution(scene, tree_score(model), self.p["threshold"])
-        placements, canceled = [], False
-        for i, d in enumerate(plan, 1):
-            if goal_handle.is_cancel_requested:   # cancel takes effect between blocks
-                canceled = True
-                break
-            step = {"execution_id": execution_id, "scene_id": scene.scene_id,
-                    "model_revision": model.revision, "index": i, "total": len(plan),
-                    "block_id": d.block_id, "place_id": d.place_id or ""}
-            done = ExecutedPlacement(block_id=d.block_id, place_id=d.place_id or "",
-                                     confidence=float(d.score if d.score is not None else
-                                                      max(s for _, s in d.scores)),
-                                     decision=("no_place" if d.place_id is None else
-                                               "unique" if len(d.positives) == 1 else
-                                               "most_confident"))
-            pose = poses[d.block_id]
-            if d.place_id is not None:
-                done.moved, done.error, pose = self._place(
-                    d, execution_id, scene.scene_id, lambda phase: goal_handle.publish_feedback(
-                        ExecuteModel.Feedback(**step, phase=phase)))
-            placements.append(done)
-            goal_handle.publish_feedback(ExecuteModel.Feedback(
-                **step, phase=DONE, placement=done, final_pose=pose))
+        placements, canceled = self._carry_out(plan, execution_id, scene.scene_id,
+                                               model.revision, poses, goal_handle)
         moved = sum(p.moved for p in placements)
         failed = [p.error for p in placements if p.error]
         handled = {p.block_id for p in placements}
@@ -590,7 +652,7 @@ class ExecutorNode(Node):
         self.todo.put(None)   # ends the worker thread
         self.server.destroy()
         self.own_goals.destroy()
-        self.pick_place.destroy()
+        self.place_blocks.destroy()
 
 
 def _same_verdict(judged: Judgment, request) -> bool:

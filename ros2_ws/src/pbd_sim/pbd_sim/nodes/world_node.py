@@ -9,7 +9,12 @@ observer's and console's placements), and the action ``~/pick_place``: the same 
 grasp, carry, release). Cancelling a ``pick_place`` goal stops at a safe point: before
 the grasp, the block stays untouched where it stands (result: not placed, goal
 canceled); once the block is held the move runs on to the release, and the goal ends
-canceled with the placement in the result. A block is never left floating. The world
+canceled with the placement in the result. A block is never left floating. The action
+``~/place_blocks`` makes several such moves in one goal, in order (the executor's whole
+plan in one exchange): each move is a ``pick_place`` goal's, with request id
+``<request_id>/<block id>``, and reports ``done`` with its outcome as feedback (with the
+arm, the phases too; by hand they pass at once and are not sent); cancel takes effect
+between moves. The world
 does one thing at a time: a reset, a placement or a goal waits for the one running.
 Publishes the
 scene on ``scene`` (latched) and every placement attempt on ``placements``, and a
@@ -43,7 +48,7 @@ A reset with ``requester="executor"`` and ``request_id=<execution id>`` starts t
 execution's ownership of the world. Until the world sees that execution's report on
 ``executions`` (or the executor resets for a new execution, or ``execution_lease``
 passes), it refuses, with ``busy=true`` and the reason, every reset and ``place_block``
-whose requester is not ``"executor"`` and every ``pick_place`` goal whose ``request_id``
+whose requester is not ``"executor"`` and every ``pick_place`` move whose ``request_id``
 is not the execution id or ``<execution id>/<anything>``. With no such reset there is no
 ownership and nothing is refused for it. A reset asked by the executor while a
 demonstration is in progress (instructor placements in the current scene and no
@@ -82,8 +87,9 @@ from rclpy.node import Node
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
-from pbd_msgs.action import PickPlace
-from pbd_msgs.msg import Demonstration, ExecutionReport, Placement, Scene as SceneMsg
+from pbd_msgs.action import PickPlace, PlaceBlocks
+from pbd_msgs.msg import (Demonstration, ExecutionReport, MoveOutcome, Placement,
+                          Scene as SceneMsg)
 from pbd_msgs.srv import PlaceBlock, ResetScene
 from pbd_tools import graph
 from pbd_tools.health import ERROR, Health, WARN
@@ -224,6 +230,9 @@ class WorldNode(Node):
         self.pick_place = ActionServer(self, PickPlace, graph.PICK_PLACE.private_name,
                                        self._pick_place, callback_group=group,
                                        cancel_callback=lambda goal: CancelResponse.ACCEPT)
+        self.place_blocks = ActionServer(self, PlaceBlocks, graph.PLACE_BLOCKS.private_name,
+                                         self._place_blocks, callback_group=group,
+                                         cancel_callback=lambda goal: CancelResponse.ACCEPT)
         self.get_logger().info(f"tabletop ready (scenes for {self.rule.name})")
 
     # ---------------------------------------------------------------- state file
@@ -394,6 +403,52 @@ class WorldNode(Node):
             goal_handle.abort()
         answer = {k: v for k, v in answer.items() if k != "busy"}
         return msg_from_data(PickPlace.Result, answer)
+
+    def _place_blocks(self, goal_handle):
+        """Serve one ``place_blocks`` goal: its moves in order, each a ``pick_place`` goal's."""
+        goal = goal_handle.request
+        total = len(goal.block_ids)
+        if len(goal.place_ids) != total:
+            message = (f"place_blocks refused: {total} block ids and {len(goal.place_ids)} "
+                       f"place ids (one place per block)")
+            self.health.report(ERROR, goal.request_id or "place_blocks", message)
+            goal_handle.abort()
+            return PlaceBlocks.Result(success=False, message=message)
+        outcomes = []
+        for index, (block_id, place_id) in enumerate(zip(goal.block_ids, goal.place_ids), 1):
+            if goal_handle.is_cancel_requested:
+                break
+            step = {"index": index, "total": total, "block_id": block_id, "place_id": place_id}
+
+            def progress(phase: str) -> bool:
+                if goal.use_arm:   # by hand the phases pass at once: nothing to watch
+                    goal_handle.publish_feedback(PlaceBlocks.Feedback(**step, phase=phase))
+                return True        # the move under way is finished (cancel: between moves)
+
+            move = PickPlace.Goal(
+                block_id=block_id, place_id=place_id, placed_by=goal.placed_by,
+                use_arm=goal.use_arm, scene_id=goal.scene_id,
+                request_id=f"{goal.request_id}/{block_id}" if goal.request_id else "")
+            answer = self._move("pick_place", move, progress)
+            outcome = MoveOutcome(
+                block_id=block_id, place_id=place_id, success=answer["success"],
+                moved=answer.get("moved", False), message=answer["message"],
+                placement=msg_from_data(Placement, answer.get("placement", {})))
+            outcomes.append(outcome)
+            goal_handle.publish_feedback(PlaceBlocks.Feedback(**step, phase="done",
+                                                              outcome=outcome))
+        placed = sum(o.success for o in outcomes)
+        success = placed == total
+        message = (f"{placed}/{total} blocks placed"
+                   + (f"; canceled after {len(outcomes)} moves" if len(outcomes) < total
+                      else ""))
+        if len(outcomes) < total:       # canceled before its end
+            goal_handle.canceled()
+        elif success:
+            goal_handle.succeed()
+        else:
+            goal_handle.abort()
+        return PlaceBlocks.Result(success=success, message=message, moves=outcomes)
 
     def _move(self, kind: str, request, progress=None) -> dict:
         """
