@@ -90,13 +90,18 @@ def test_a_busy_refusal_is_returned_at_once_without_retry_busy(spawn, ros_node):
     from pbd_msgs.srv import ResetScene
     from pbd_tools.protocol import call
 
-    name = "/retry_test/reset_scene_once"
-    server = spawn.python(PEERS / "busy_reset_server.py", name, "1")
+    # Busy for good: a call that retried busy refusals would end in an error at its
+    # timeout. (Busy only once would pass by luck when DDS drops the first response, as
+    # it can for a client that has just matched its server: the call sends again and
+    # gets a success.)
+    name = "/retry_test/reset_scene_busy"
+    server = spawn.python(PEERS / "busy_reset_server.py", name, "1000000")
     server.wait_for_output("ready")
     client = ros_node.create_client(ResetScene, name)
-    out = _in_thread(lambda: call(client, ResetScene.Request(seed=3), "reset", timeout=120,
+    out = _in_thread(lambda: call(client, ResetScene.Request(seed=3), "reset", timeout=90,
                                   retry_busy=False))
-    assert ros_node.spin_until(lambda: out, 120)
+    assert ros_node.spin_until(lambda: out, 120), server.output()
+    assert "error" not in out, (out, server.output())
     assert out["result"].busy and not out["result"].success
 
 
