@@ -702,7 +702,7 @@ def rmw_name() -> str:
 def report(args, argv, results, learner, world, sizes, load_before, loads, load_after) -> str:
     """Return the Markdown report of a run."""
     rt = {k: ms([v for rs in results.values() for r in rs for v in r["rt"][k]])
-          for k in (*KINDS, "service", "execution")}
+          for k in (*KINDS, "service")}
     rt_median = {k: percentiles(v)[0] for k, v in rt.items()}
     # The execution's bare exchanges differ with the arm (its phases): one baseline each.
     execution_rt = {use_arm: ms([v for r in rs for v in r["rt"]["execution"]])

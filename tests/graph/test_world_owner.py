@@ -229,4 +229,3 @@ def test_place_blocks_refuses_a_goal_without_a_place_per_block_and_moves_nothing
     assert "2 block ids and 1 place ids" in result.message
     assert place(graph_client, "b0", scene.places[0].id).success   # b0 was not moved
     assert world.popen.poll() is None
-

@@ -453,9 +453,12 @@ class ExecutorNode(Node):
                 goal_handle.publish_feedback(ExecuteModel.Feedback(
                     **step(i), phase=DONE, placement=placed, final_pose=pose))
 
+        def moves_done() -> int:
+            return sum(p.place_id != "" for p in placements)
+
         def on_feedback(f) -> None:
             with lock:
-                finished = sum(p.place_id != "" for p in placements)
+                finished = moves_done()
                 if f.index - 1 < finished:
                     return      # a resent goal answered again: reported already
                 if f.phase != DONE:
@@ -492,8 +495,7 @@ class ExecutorNode(Node):
                 raise ProtocolError(f"place the blocks: the world made {len(result.moves)} "
                                     f"of {len(moves)} moves: {result.message}")
             with lock:   # the result is what counts: feedback is not waited for
-                finished = sum(p.place_id != "" for p in placements)
-                for j in range(finished, len(result.moves)):
+                for j in range(moves_done(), len(result.moves)):
                     done(moves[j], result.moves[j])
         canceled = status == GoalStatus.STATUS_CANCELED or goal_handle.is_cancel_requested
         if plan and not canceled:
