@@ -32,7 +32,8 @@ Afterwards the learner's own work (``LearningSession`` with its SQLite store and
 message conversions, as the node does it, and ``IncrementalLearner`` alone), the
 serialisation of each message, and the world's
 scene load, placement by hand and top-view render are timed in this process, on the same
-demonstrations and scenes.
+demonstrations and scenes; the learn and execute steps are compared with their floor,
+their bare exchanges plus this in-process work.
 
     source scripts/env.sh && ROS_DOMAIN_ID=46 python benchmarks/bench_graph.py \
         --demonstrations 20 --markdown results/speed/graph.md --plot results/speed/graph.png
@@ -395,6 +396,7 @@ class Bench:
                  reset_to_last_move=last - stamp_ns(refreshed.header),
                  last_move_to_report=stamp_ns(report.header) - last,
                  report_to_rx=rx_report - stamp_ns(report.header))
+        t["moves"] = len(moved)
         if moved:
             t["per_move"] = t["reset_to_last_move"] // len(moved)
         t["messages"]["report"] = report
@@ -784,6 +786,7 @@ def report(args, argv, results, learner, world, sizes, load_before, loads, load_
         lines.append(f"- {label}: largest step / bare round trip x{worst:.1f}, target at most "
                      f"x{TARGET_RATIO:.0f}: {'met' if worst <= TARGET_RATIO else 'missed'} ("
                      + ", ".join(f"{s} x{ratios[(use_arm, s)]:.1f}" for s in STEPS) + ").")
+    lines += work_section(results, rt_median, execution_rt, learner, world)
     lines += [
         "",
         "## The steps split by the nodes' header stamps",
@@ -873,6 +876,44 @@ def report(args, argv, results, learner, world, sizes, load_before, loads, load_
                          f"{r['observer_to_learner'] / 1e6:.1f} | "
                          f"{learner['session'][n - 1]:.2f} |")
     return "\n".join(lines) + "\n"
+
+
+def work_section(results, rt_median, execution_rt, learner, world) -> list[str]:
+    """Return the report's section on the learn and execute steps against their floor."""
+    lines = [
+        "",
+        "## The steps against bare DDS plus our own work in-process",
+        "",
+        "The floor of a step is its bare round trip (as above) plus our own work for it timed "
+        "in this process (the last tables): for learning, the learner's update and "
+        "conversions of each demonstration; for an execution, a scene load and one "
+        "placement per block it moved (world.py alone, not the world node's state file). "
+        "What the step takes above its floor is the graph's part: waking the nodes, "
+        "scheduling them on the cores, and our work running slower in a busy process than "
+        "alone.",
+        "",
+        "| executor | step | median | floor median | above the floor | ratio |",
+        "|---|---|---:|---:|---:|---:|",
+    ]
+    place = {False: float(np.median(world["place"])),
+             True: float(np.median(world["arm"])) if world["arm"] else float("nan")}
+    load = float(np.median(world["load"]))
+    for use_arm, records in results.items():
+        label = "arm" if use_arm else "no arm"
+        learn = [r["learn"] / 1e6 for r in records]
+        # The in-process replay is of the first configuration's demonstrations.
+        floor = [rt_median["model"] + learner["session"][n] + learner["convert"][n]
+                 for n in range(min(len(records), len(learner["session"])))]
+        executed = [r for r in records if "execute" in r]
+        execute = [r["execute"] / 1e6 for r in executed]
+        bare = percentiles(execution_rt[use_arm])[0]
+        execute_floor = [bare + load + r["moves"] * place[use_arm] for r in executed]
+        for step, values, floors in (("learn", learn, floor),
+                                     ("execute", execute, execute_floor)):
+            med, low = percentiles(values)[0], percentiles(floors)[0]
+            lines.append(f"| {label} | {step} | {med:.1f} | {low:.1f} | {med - low:.1f} | "
+                         f"x{med / low:.1f} |")
+    return lines
 
 
 def plot(results, path: str) -> None:

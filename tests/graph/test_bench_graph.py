@@ -54,6 +54,17 @@ def test_two_demonstrations_give_every_step_a_time_a_baseline_and_a_ratio(spawn,
     report_rt, execution_rt = float(baseline["report"][2]), float(exchanges[2])
     assert execution_rt == float(steps[2][5]) and execution_rt > report_rt / 2, exchanges
 
+    # each floor is the step's bare exchanges plus our in-process work for it, so above them
+    floors = table_rows(text, "The steps against bare DDS plus our own work in-process")
+    assert [(r[0], r[1]) for r in floors] == [("no arm", "learn"), ("no arm", "execute")]
+    for (_, step, median, floor, above, ratio), bare in zip(
+            floors, (float(baseline["model"][2]), execution_rt)):
+        median, floor, above = float(median), float(floor), float(above)
+        assert floor > bare and median == float(steps[1 if step == "learn" else 2][2]), step
+        assert math.isclose(above, median - floor, abs_tol=0.11), step
+        assert math.isclose(float(ratio.removeprefix("x")), median / floor, rel_tol=0.02,
+                            abs_tol=0.1), step
+
     targets = text.split("## Targets\n", 1)[1].split("\n## ", 1)[0]
     for target in (rf"Finish → model median {NUMBER} ms, target under 50 ms",
                    rf"model → report median {NUMBER} ms, target under 100 ms",

@@ -7,6 +7,7 @@ A node with ``session`` set keeps its durable state in ``state_file(session, "<n
 """
 from __future__ import annotations
 
+import functools
 import importlib
 import re
 
@@ -33,11 +34,22 @@ def session_param(node: str) -> Param:
 _ELEMENT = re.compile(r"^(?:sequence<)?([^<>\[\]]+?)(?:, \d+)?>?(?:\[\d*\])?$")
 
 
+@functools.lru_cache(maxsize=None)
+def _fields(cls) -> tuple[tuple[str, type | None], ...]:
+    """
+    Return ``cls``'s fields: (name, the class of its message elements or None), in order.
+
+    Made once per class: reading the type names again for every message was half of
+    :func:`msg_to_data`'s time and three quarters of :func:`msg_from_data`'s (a scene).
+    """
+    return tuple((name, _message_class(type_name))
+                 for name, type_name in cls.get_fields_and_field_types().items())
+
+
 def msg_to_data(msg):
     """Return ``msg`` as JSON data: a message is a dict of its fields, an array a list."""
     if hasattr(msg, "get_fields_and_field_types"):
-        return {name: msg_to_data(getattr(msg, name))
-                for name in msg.get_fields_and_field_types()}
+        return {name: msg_to_data(getattr(msg, name)) for name, _ in _fields(type(msg))}
     if isinstance(msg, (list, tuple)) or hasattr(msg, "tolist"):
         return [msg_to_data(v) for v in (msg.tolist() if hasattr(msg, "tolist") else msg)]
     return msg
@@ -55,10 +67,10 @@ def _message_class(type_name: str):
 def msg_from_data(cls, data: dict):
     """Return a ``cls`` message with the fields of ``data`` (:func:`msg_to_data`'s inverse)."""
     msg = cls()
-    for name, type_name in cls.get_fields_and_field_types().items():
+    for name, nested in _fields(cls):
         if name not in data:
             continue
-        value, nested = data[name], _message_class(type_name)
+        value = data[name]
         if nested is not None:
             value = ([msg_from_data(nested, v) for v in value] if isinstance(value, list)
                      else msg_from_data(nested, value))

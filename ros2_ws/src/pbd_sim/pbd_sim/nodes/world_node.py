@@ -202,6 +202,7 @@ class WorldNode(Node):
         self.answers = Answers()
         self.demonstrated: deque[str] = deque(maxlen=DEMONSTRATED_KEPT)
         self._scene_published: SceneMsg | None = None
+        self._scene_data: tuple[SceneMsg | None, dict | None] = (None, None)  # its msg_to_data
         self._placements: list[Placement] = []      # published in the current scene
         self._placed_by: dict[str, str] = {}        # block -> who placed it (current scene)
         self._world_part: dict = {}                 # saved world state, kept under _busy
@@ -240,14 +241,25 @@ class WorldNode(Node):
         """Take the world's part of the state (called under ``_busy``, after each change)."""
         self._world_part = {
             "token": self.scene_ids.token, "resets": self.scene_ids.resets,
-            "scene": (msg_to_data(self._scene_published)
-                      if self._scene_published is not None else None),
+            "scene": self._published_scene_data(),
             "placements": [msg_to_data(m) for m in self._placements[-ANSWERS_KEPT:]],
             "placed": [{"block": b, "place": q, "slot": slot,
                         "placed_by": self._placed_by.get(b, "instructor"),
                         "pose": [list(v) for v in self.world.block_pose(b)]}
                        for b, (q, slot) in self.world.placed().items()],
         }
+
+    def _published_scene_data(self) -> dict | None:
+        """
+        Return the published scene as JSON data, converted once per scene.
+
+        A published message is not changed afterwards, and the scene is most of what is
+        converted after every move (about 0.2 ms of it, issue 15).
+        """
+        if self._scene_data[0] is not self._scene_published:
+            self._scene_data = (self._scene_published, None if self._scene_published is None
+                                else msg_to_data(self._scene_published))
+        return self._scene_data[1]
 
     def _save(self) -> None:
         if self.store.path is None:
@@ -377,7 +389,7 @@ class WorldNode(Node):
         self.scene_pub.publish(msg)
         self._publish_image(msg.header)
         return {"success": True, "message": f"scene {scene.scene_id} loaded", "busy": False,
-                "scene": msg_to_data(msg)}
+                "scene": self._published_scene_data()}
 
     # ---------------------------------------------------------------- moves
     def _place(self, request, response):
