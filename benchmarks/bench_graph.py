@@ -191,7 +191,9 @@ class Group:
         from pbd_tools.process_group import ProcessGroup
 
         self.log = open(log_path, "w")
-        self.group = ProcessGroup(specs, out=self.log)
+        # The nodes' sessions and ROS logs go beside the log, not into the user's ~/.ros.
+        env = dict(os.environ, ROS_HOME=str(log_path.parent / "ros_home"))
+        self.group = ProcessGroup(specs, out=self.log, env=env)
 
     def __enter__(self):
         self.group.start()
@@ -641,7 +643,8 @@ def main(argv=None) -> int:
     ap.add_argument("--markdown", default=None, help="also write the report to this file")
     ap.add_argument("--plot", default=None, help="write a PNG of the per-demonstration steps")
     ap.add_argument("--logs", default=None,
-                    help="keep the nodes' output and learner databases in this folder")
+                    help="keep the nodes' output, learner databases and sessions "
+                    "(ros_home/) in this folder")
     ap.add_argument("--echo", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.echo:

@@ -9,6 +9,7 @@ whatever the numbers are.
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 import re
 
@@ -25,12 +26,17 @@ def table_rows(text: str, heading: str) -> list[list[str]]:
 
 
 def test_two_demonstrations_give_every_step_a_time_a_baseline_and_a_ratio(spawn, tmp_path):
-    out = tmp_path / "graph.md"
+    out, logs = tmp_path / "graph.md", tmp_path / "logs"
+    sessions = Path(os.environ["ROS_HOME"]) / "pbd" / "sessions"
+    before = set(sessions.iterdir()) if sessions.is_dir() else set()
     child = spawn.python(str(BENCH), "--demonstrations", "2", "--arm", "without",
                          "--round-trips", "2", "--settle", "0", "--timeout", "60",
-                         "--markdown", str(out))
+                         "--markdown", str(out), "--logs", str(logs))
     assert child.wait(timeout=170) == 0, child.output()
     text = out.read_text()
+    # the graph's session is kept with the logs, and none is added to the user's ROS_HOME
+    assert [p.name for p in (logs / "ros_home" / "pbd" / "sessions").iterdir()], child.output()
+    assert (set(sessions.iterdir()) if sessions.is_dir() else set()) == before
 
     steps = table_rows(text, "Steps")
     assert [(r[0], r[1].split(" → ")[0]) for r in steps] == [
