@@ -288,3 +288,31 @@ def test_pbd_sessions_lists_shows_and_removes(pbd_exe, ros_home):
     removed = run_pbd(pbd_exe, "rm", "s-two")
     assert removed.returncode == 0 and not (ros_home / "pbd" / "sessions" / "s-two").exists()
     assert [d["session"] for d in json.loads(run_pbd(pbd_exe, "--json").stdout)] == ["s-one"]
+
+
+def test_a_record_log_rewrite_keeps_the_lines_as_written_and_parses_one_at_a_time(tmp_path):
+    import tracemalloc
+
+    path = tmp_path / "log.jsonl"
+    kept = 20
+    # Records shaped like the observer's demonstrations: many small objects per line.
+    demo = {"instances": [{"block_id": f"b{i}", "values": [f"v{k}" for k in range(30)]}
+                          for i in range(20)]}
+    lines = [json.dumps(dict(demo, n=n), separators=(",", ":")) for n in range(2 * kept - 2)]
+    lines += ['{"n": "by hand", "spaced": true}', "not json", lines[0]]   # 2 * kept records
+    path.write_text("".join(line + "\n" for line in lines))
+    log = RecordLog(path, kept=kept)
+    log.load()
+    size = path.stat().st_size
+    tracemalloc.start()
+    try:
+        log.append({"n": 2 * kept})   # the file holds 2 * kept records: rewritten first
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    written = path.read_text().splitlines()
+    valid = [line for line in lines if line != "not json"]
+    assert written[:-1] == valid[-(kept - 1):] and written[-1] == f'{{"n":{2 * kept}}}'
+    assert '{"n": "by hand", "spaced": true}' in written   # as written, not re-encoded
+    # The lines it keeps, not every record built at once (about 12x the file's size).
+    assert peak < 2 * size, (peak, size)

@@ -21,6 +21,7 @@ new')``: the command prints :func:`new_session_id` with no newline, as the id it
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 import datetime
 import json
@@ -203,12 +204,12 @@ class RecordLog:
             del self._memory[:-self.kept]
             return
         if self._lines is None:
-            self._lines = len(self._read())
+            self._lines = len(self._read(parse=False))
         if self._lines == 0:   # a new file: its folder may be new too
             self.path.parent.mkdir(parents=True, exist_ok=True)
         if self._lines >= 2 * self.kept:
-            newest = self._read()[-(self.kept - 1):] if self.kept > 1 else []
-            _replace(self.path, "".join(json_line(r) + "\n" for r in newest))
+            newest = self._read(parse=False, newest=self.kept - 1) if self.kept > 1 else []
+            _replace(self.path, "".join(line + "\n" for line in newest))
             self._lines, self._cut = len(newest), False
         fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         try:
@@ -217,23 +218,33 @@ class RecordLog:
             os.close(fd)
         self._lines, self._cut = self._lines + 1, False
 
-    def _read(self) -> list[dict]:
-        """Read every record in the file (noting whether its last line was cut short)."""
+    def _read(self, parse: bool = True, newest: int | None = None) -> list:
+        """
+        Read the records in the file (noting whether its last line was cut short).
+
+        ``newest`` keeps only the last so many. With ``parse`` False, the records' lines as
+        text: a rewrite keeps them as they are. The file is read a line at a time and each
+        line is parsed alone (to check it), so a rewrite holds its newest ``kept - 1``
+        lines only; reading the whole file into parsed records raised the observer's
+        memory for good by about 6 MB at its first rewrite, the allocator keeping what it
+        had grown to (results/robustness/soak.md).
+        """
+        records: deque = deque(maxlen=newest)
+        self._cut = False
         try:
             with open(self.path, encoding="utf-8") as handle:
-                text = handle.read()
+                for line in handle:
+                    self._cut = not line.endswith("\n")
+                    line = line.rstrip("\n")
+                    try:
+                        record = json.loads(line)
+                    except ValueError:
+                        continue
+                    if isinstance(record, dict):
+                        records.append(record if parse else line)
         except OSError:
             return []
-        self._cut = bool(text) and not text.endswith("\n")
-        records = []
-        for line in text.splitlines():
-            try:
-                record = json.loads(line)
-            except ValueError:
-                continue
-            if isinstance(record, dict):
-                records.append(record)
-        return records
+        return list(records)
 
 
 # -- metadata and listing (pbd sessions) --------------------------------------------------
