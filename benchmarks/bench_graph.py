@@ -490,7 +490,7 @@ def learner_in_process(demos, repeat: int = 3) -> dict[str, list[float]]:
                                                history_to_msg, update_to_msg)
     from pbd_learner.questions import QuestionPolicy
     from pbd_learner.refinement import IncrementalLearner
-    from pbd_learner.session import LearningSession
+    from pbd_learner.learning_session import LearningSession
 
     keys = ("session", "memory", "store", "convert", "learner")
     runs: dict[str, list] = {k: [] for k in keys}

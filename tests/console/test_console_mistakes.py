@@ -9,7 +9,7 @@ third demonstration puts the first block on a wrong place on purpose.
 Why the third, and why seed 6. The robust strategy suspects nothing from a single
 demonstration, and a mistake in the second is often explained away or confused with a
 right placement (two demonstrations are little evidence). Replaying the run with the
-library (:class:`pbd_learner.session.LearningSession` with strategy ``robust``, the
+library (:class:`pbd_learner.learning_session.LearningSession` with strategy ``robust``, the
 demonstrations from :func:`pbd_sim.matching_task.demonstration_record`, the proposer's
 scenes from :func:`pbd_sim.active_teaching.propose_scene` with its seed 2000) gives, for
 the console's seed 6: scenes scene-seed6, proposal-<token>-001, proposal-<token>-002; without a mistake
@@ -56,7 +56,7 @@ def the_library_asks_about(demonstrations) -> str:
     """What the robust strategy asks first after ``demonstrations`` [(scene, assignment)];
     "" when it asks nothing (the test's precondition, from the library alone)."""
     from pbd_learner.demonstration_store import DemonstrationStore
-    from pbd_learner.session import LearningSession
+    from pbd_learner.learning_session import LearningSession
     from pbd_sim.matching_task import PAPER_TASK, demonstration_record
 
     session = LearningSession(DemonstrationStore(":memory:"), "robust")

@@ -14,7 +14,7 @@ import pytest
 
 from conftest import node_command
 
-from pbd_tools.sessions import check_session_id
+from pbd_tools.session_folders import check_session_id
 
 
 @pytest.fixture

@@ -27,7 +27,7 @@ def _pbd(*args):
 def _reference(records, retract=(), answers=()):
     """The same session in this process: an independent replay of the same requests."""
     from pbd_learner.demonstration_store import DemonstrationStore
-    from pbd_learner.session import LearningSession
+    from pbd_learner.learning_session import LearningSession
 
     session = LearningSession(DemonstrationStore(":memory:"), "robust")
     for r in records:

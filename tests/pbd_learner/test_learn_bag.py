@@ -11,7 +11,7 @@ import numpy as np
 from pbd_learner.commands.learn import history_changes
 from pbd_learner.demonstration_store import DemonstrationStore
 from pbd_learner.nodes.conversions import history_to_msg
-from pbd_learner.session import LearningSession
+from pbd_learner.learning_session import LearningSession
 from pbd_msgs.msg import Demonstration, Instance
 from pbd_sim import matching_task as mt
 from pbd_sim.errors import PlacementErrors

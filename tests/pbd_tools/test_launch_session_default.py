@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 from pbd_tools.launch_file import LaunchFileError, parse_launch_file, parse_launch_tree
-from pbd_tools.sessions import check_session_id
+from pbd_tools.session_folders import check_session_id
 
 LAUNCH = Path(__file__).resolve().parents[2] / "ros2_ws" / "src" / "pbd_sim" / "launch"
 PY = sys.executable

@@ -356,7 +356,7 @@ def without_retracted(d, retracted: set[tuple[str, str]]):
     ``d`` is a stored or a received demonstration (anything with ``demonstration_id``,
     ``rows``, ``labels``, ``blocks`` and ``places``); ``retracted`` holds (demonstration
     id, block id) pairs, block id "" for a whole demonstration. None when nothing of it
-    is left. The learner's replay (:mod:`pbd_learner.session`) and the proposer's mirror
+    is left. The learner's replay (:mod:`pbd_learner.learning_session`) and the proposer's mirror
     of it (:mod:`pbd_sim.nodes.learned_demonstrations`) both leave out what this leaves
     out. Here, not in the session, so that the proposer needs no strategy imports.
     """

@@ -22,9 +22,9 @@ The policy, in one place:
   forever (0 asks none);
 - the policy decides *what* to ask; the session gives it its id (``question-NNN``,
   recorded in the store when first asked, never given to another question; see
-  :meth:`pbd_learner.session.LearningSession.question`).
+  :meth:`pbd_learner.learning_session.LearningSession.question`).
 
-Answers are kept with the demonstrations (:mod:`pbd_learner.session`), so a replay asks and
+Answers are kept with the demonstrations (:mod:`pbd_learner.learning_session`), so a replay asks and
 answers the same way.
 """
 from __future__ import annotations

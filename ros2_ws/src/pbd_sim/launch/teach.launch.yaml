@@ -33,7 +33,7 @@ launch:
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: gui, default: "false", description: "open the pybullet GUI window",
          choice: [{value: "true"}, {value: "false"}]}
-- arg: {name: session, default: "$(command 'python3 -m pbd_tools.sessions new')",
+- arg: {name: session, default: "$(command 'python3 -m pbd_tools.session_folders new')",
          description: "teaching session: every node keeps its state in ~/.ros/pbd/sessions/SESSION/ (default: a fresh one per launch; name a session to resume it, pbd sessions lists them)"}
 - arg: {name: database, default: "", description: "the learner's demonstration store (default: learner.sqlite3 of the session)"}
 - arg: {name: fresh_start, default: "false", description: "forget the stored demonstrations on start (a fresh session has none; a resumed one keeps its own unless this is true)",

@@ -39,7 +39,7 @@ options are: [...]").
 An argument's default is substituted only when the command line does not set the
 argument, and once: every ``$(var NAME)`` sees the same value. That is launch's
 ``DeclareLaunchArgument``, and what gives each launch one fresh session id for all its
-nodes (``default: $(command 'python3 -m pbd_tools.sessions new')``).
+nodes (``default: $(command 'python3 -m pbd_tools.session_folders new')``).
 
 :func:`parse_launch_file` is pure apart from the two look-ups it is given (package
 share folder, executable path), which default to the ament index, and the commands of

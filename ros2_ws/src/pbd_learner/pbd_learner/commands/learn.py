@@ -39,7 +39,7 @@ from ..dataset import DatasetError
 from ..demonstration_store import DemonstrationStore
 from ..questions import PLACEMENT
 from ..refinement import IncrementalLearner
-from ..session import LearningSession, RetractionError
+from ..learning_session import LearningSession, RetractionError
 from ..strategies import available_strategies
 
 EXIT_BAD_INPUT = 2

@@ -10,7 +10,7 @@ from pbd_msgs.msg import (DecisionNode, Demonstration, DemonstrationHistory,
 from ..id3 import DecisionTree
 from ..questions import FEATURE, PLACEMENT, Question
 from ..refinement import Update
-from ..session import DemonstrationView
+from ..learning_session import DemonstrationView
 from ..steps import Step
 
 

@@ -1,7 +1,7 @@
 """
 The learner node: incremental feature set refinement on every demonstration.
 
-A thin adapter over :class:`pbd_learner.session.LearningSession`. Subscribes
+A thin adapter over :class:`pbd_learner.learning_session.LearningSession`. Subscribes
 ``demonstrations`` (latched history, so a restarted learner is re-sent what it missed;
 and volatile too, so a default-QoS publisher such as ``ros2 topic pub`` is heard),
 stores each accepted demonstration in SQLite before publishing, and publishes the
@@ -37,7 +37,7 @@ strategy : str, default "paper"
     The refinement strategy (``pbd learn --help`` lists them); changing it at run time
     relearns from every stored demonstration.
 session : str, default ""
-    The teaching session (:mod:`pbd_tools.sessions`): with ``database`` "", the store is
+    The teaching session (:mod:`pbd_tools.session_folders`): with ``database`` "", the store is
     ``learner.sqlite3`` in ``~/.ros/pbd/sessions/<session>/``, and ``session.json`` there
     records when it was created and last used, its task and strategy (``pbd sessions``).
     "" with ``database`` "": a fresh session of its own (its id is logged). The launch
@@ -109,7 +109,7 @@ from ..demonstration_store import DemonstrationStore
 from ..questions import QuestionPolicy
 from ..schema import (check_size, content_difference, content_key, DemonstrationInput, Intake,
                       SchemaError)
-from ..session import LearningSession, QuestionError, RetractionError
+from ..learning_session import LearningSession, QuestionError, RetractionError
 from ..strategies import available_strategies
 
 PARAMETERS = (

@@ -24,7 +24,7 @@ import webbrowser
 from pbd_tools.api import find_launch_file, UsageError
 from pbd_tools.launch_file import LaunchFileError, parse_launch_file
 from pbd_tools.process_group import ProcessGroup
-from pbd_tools.sessions import session_id_refusal
+from pbd_tools.session_folders import session_id_refusal
 from pbd_tools.stop_signal import StopSignal
 
 

@@ -37,7 +37,7 @@ import threading
 
 from . import STATIC_DIR
 from .images import ImageStore
-from .session import ConsoleError, GraphError, TeachingSession
+from .teaching_session import ConsoleError, GraphError, TeachingSession
 
 _TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8",
           ".css": "text/css; charset=utf-8", ".svg": "image/svg+xml", ".png": "image/png"}

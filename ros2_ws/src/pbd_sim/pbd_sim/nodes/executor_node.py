@@ -29,7 +29,7 @@ is retried with backoff while the world is away or refuses with ``busy`` (a pers
 demonstration in progress: the executor waits for its finish, up to ``step_timeout``).
 
 With ``session`` set the executor keeps ``executor.json`` in the session's folder
-(:mod:`pbd_tools.sessions`): the models executed, each execution (its model, scene, the
+(:mod:`pbd_tools.session_folders`): the models executed, each execution (its model, scene, the
 robot's placements and its verdict) and the one running. A restarted executor does not
 execute a model it executed before, takes verdicts for the executions of the process
 before, and republishes the last report (latched). An execution it was running when it
@@ -114,7 +114,7 @@ from pbd_tools.message_data import message_to_ordereddict, set_message_fields
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, ProtocolError, run_goal
 from pbd_tools.qos import profile, subscribe_latched
-from pbd_tools.sessions import state_file, StateFile
+from pbd_tools.session_folders import state_file, StateFile
 from pbd_tools.spin import spin_node
 
 from .scene_msgs import scene_from_msg

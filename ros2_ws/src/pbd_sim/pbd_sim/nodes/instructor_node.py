@@ -32,7 +32,7 @@ Resuming: every call to another node is retried with backoff while it restarts
 (:mod:`pbd_tools.protocol`), as ``requester="instructor"`` and with a request id that
 names the step (``instructor-<token>-<n>-place-b2``), so a repeated step is carried out
 once. With ``session`` set the instructor keeps its progress in ``instructor.json`` of
-the session's folder (:mod:`pbd_tools.sessions`), saved after every step: the
+the session's folder (:mod:`pbd_tools.session_folders`), saved after every step: the
 demonstrations given, the position in its scene sequence, its mistakes (and their
 generator), the demonstration in progress (scene, placements done), what it waits for
 (the execution after a demonstration or a correction, and the verdict it decided on) and
@@ -89,7 +89,7 @@ from pbd_tools.health import ERROR, Health
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, Latest, ProtocolError
 from pbd_tools.qos import profile
-from pbd_tools.sessions import state_file, StateFile
+from pbd_tools.session_folders import state_file, StateFile
 from pbd_tools.spin import spin_node
 
 from .proposer_node import proposal_count

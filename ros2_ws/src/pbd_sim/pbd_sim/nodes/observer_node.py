@@ -23,7 +23,7 @@ seed : int, default 0
     Seeds the misreadings (with the scene id, less the world's run token: the same scene
     is misread the same way in every run).
 session : str, default ""
-    Keep the observer's state in this session (:mod:`pbd_tools.sessions`) and carry on
+    Keep the observer's state in this session (:mod:`pbd_tools.session_folders`) and carry on
     from it on start; "" keeps it in memory only.
 
 Restart: with ``session`` set, ``observer.json`` holds the current scene (as received,
@@ -54,7 +54,7 @@ from pbd_tools import graph
 from pbd_tools.health import ERROR, Health, OK, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
-from pbd_tools.sessions import RecordLog, state_file, StateFile
+from pbd_tools.session_folders import RecordLog, state_file, StateFile
 from pbd_tools.spin import spin_node
 
 from .saved_state import msg_from_data, msg_to_data, session_param

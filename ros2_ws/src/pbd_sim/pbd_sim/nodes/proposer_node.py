@@ -219,7 +219,7 @@ def left_out_of(history: DemonstrationHistory) -> set[tuple[str, str]]:
 
     Block id "" stands for a whole demonstration retracted; a placement is left out when
     it is retracted or its instructor answered that it was a mistake (as the learner's
-    replay does, :mod:`pbd_learner.session`).
+    replay does, :mod:`pbd_learner.learning_session`).
     """
     left_out = set()
     for d in history.demonstrations:

@@ -2,7 +2,7 @@
 What the sim nodes keep in their session: the ``session`` parameter, messages as JSON.
 
 A node with ``session`` set keeps its durable state in ``state_file(session, "<node>.json")``
-(:mod:`pbd_tools.sessions`); the messages in it are stored as plain JSON data
+(:mod:`pbd_tools.session_folders`); the messages in it are stored as plain JSON data
 (:func:`msg_to_data`) and read back as messages (:func:`msg_from_data`).
 """
 from __future__ import annotations
@@ -12,7 +12,7 @@ import importlib
 import re
 
 from pbd_tools.parameters import Param
-from pbd_tools.sessions import check_session_id
+from pbd_tools.session_folders import check_session_id
 
 
 def session_refusal(value: str) -> str | None:

@@ -39,7 +39,7 @@ execution_lease : float, default 600.0
     Seconds after which an execution's ownership of the world ends even without its report
     (a dead executor must not lock the world for good).
 session : str, default ""
-    Keep the world's state in ``world.json`` of this session (:mod:`pbd_tools.sessions`)
+    Keep the world's state in ``world.json`` of this session (:mod:`pbd_tools.session_folders`)
     and restore it on start; "" keeps it in memory only.
 
 One owner at a time
@@ -95,7 +95,7 @@ from pbd_tools import graph
 from pbd_tools.health import ERROR, Health, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
-from pbd_tools.sessions import json_line, state_file, StateFile
+from pbd_tools.session_folders import json_line, state_file, StateFile
 from pbd_tools.spin import spin_node
 
 from .saved_state import msg_from_data, msg_to_data, session_param

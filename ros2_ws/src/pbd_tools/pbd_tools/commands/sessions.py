@@ -6,7 +6,7 @@ List the teaching sessions (their stores under ~/.ros/pbd/sessions), show or rem
     pbd sessions rm ID           delete a session's folder (refused while in use)
     pbd sessions --json          the same data as JSON
 
-A session is one teaching of one task (pbd_tools.sessions): each launch of
+A session is one teaching of one task (pbd_tools.session_folders): each launch of
 teach.launch.yaml or console.launch.yaml starts a fresh one unless one is named, and
 naming it resumes it with its stored demonstrations:
 
@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import sys
 
-from .. import sessions
+from .. import session_folders
 
 
 def add_arguments(parser) -> None:
@@ -43,7 +43,7 @@ def size_text(size: int) -> str:
     return f"{value:.1f} GiB"
 
 
-def table(infos: list[sessions.SessionInfo]) -> str:
+def table(infos: list[session_folders.SessionInfo]) -> str:
     """Return the sessions as aligned columns under a header line."""
     header = ("SESSION", "CREATED", "LAST USED", "TASK", "STRATEGY", "DEMOS", "SIZE")
     rows = [header] + [
@@ -60,21 +60,21 @@ def main(args) -> int:
         if args.session:
             print("pbd sessions: 'list' takes no session id (use 'show ID')", file=sys.stderr)
             return 2
-        infos = sessions.list_sessions()
+        infos = session_folders.list_sessions()
         if args.json:
             print(json.dumps([i.as_dict() for i in infos], indent=1))
         elif infos:
             print(table(infos))
         else:
-            print(f"no sessions in {sessions.sessions_root()}")
+            print(f"no sessions in {session_folders.sessions_root()}")
         return 0
     if not args.session:
         print(f"pbd sessions: '{args.action}' needs a session id", file=sys.stderr)
         return 2
     try:
-        info = sessions.session_info(args.session)
+        info = session_folders.session_info(args.session)
         if args.action == "rm":
-            print(f"removed {sessions.remove_session(args.session, force=args.force)}")
+            print(f"removed {session_folders.remove_session(args.session, force=args.force)}")
             return 0
     except (ValueError, FileNotFoundError, RuntimeError) as err:
         print(f"pbd sessions: {err}", file=sys.stderr)

@@ -12,8 +12,8 @@ import sys
 import pytest
 
 from pbd_learner.demonstration_store import DemonstrationStore
-from pbd_tools import sessions
-from pbd_tools.sessions import RecordLog, StateFile
+from pbd_tools import session_folders
+from pbd_tools.session_folders import RecordLog, StateFile
 
 
 @pytest.fixture(autouse=True)
@@ -24,11 +24,11 @@ def ros_home(tmp_path, monkeypatch):
 
 
 def test_new_ids_are_valid_unique_and_start_with_the_time():
-    ids = [sessions.new_session_id() for _ in range(500)]
+    ids = [session_folders.new_session_id() for _ in range(500)]
     assert len(set(ids)) == len(ids)
     for session_id in ids:
-        assert sessions.check_session_id(session_id) == session_id
-        assert sessions.session_id_refusal(session_id) is None
+        assert session_folders.check_session_id(session_id) == session_id
+        assert session_folders.session_id_refusal(session_id) is None
     stamp = ids[0].split("-")
     assert len(stamp) == 3 and stamp[0].isdigit() and len(stamp[0]) == 8
 
@@ -36,28 +36,28 @@ def test_new_ids_are_valid_unique_and_start_with_the_time():
 @pytest.mark.parametrize("bad", ["", ".hidden", "..", "a/b", "a b", "x" * 101, "ü"])
 def test_bad_ids_are_refused_with_the_reason(bad):
     with pytest.raises(ValueError, match="bad session id"):
-        sessions.check_session_id(bad)
+        session_folders.check_session_id(bad)
     with pytest.raises(ValueError):
-        sessions.session_dir(bad)
+        session_folders.session_dir(bad)
     if bad:   # "" means "no session" for a node's parameter
-        assert "bad session id" in sessions.session_id_refusal(bad)
+        assert "bad session id" in session_folders.session_id_refusal(bad)
     else:
-        assert sessions.session_id_refusal(bad) is None
+        assert session_folders.session_id_refusal(bad) is None
 
 
 def test_session_folders_are_under_ros_home(ros_home):
-    assert sessions.sessions_root() == ros_home / "pbd" / "sessions"
-    folder = sessions.session_dir("run-1", create=False)
+    assert session_folders.sessions_root() == ros_home / "pbd" / "sessions"
+    folder = session_folders.session_dir("run-1", create=False)
     assert folder == ros_home / "pbd" / "sessions" / "run-1" and not folder.exists()
-    assert sessions.session_dir("run-1").is_dir()
-    assert sessions.state_file("run-1", "world.json") == folder / "world.json"
-    assert sessions.state_file("", "world.json") is None
+    assert session_folders.session_dir("run-1").is_dir()
+    assert session_folders.state_file("run-1", "world.json") == folder / "world.json"
+    assert session_folders.state_file("", "world.json") is None
 
 
 def test_without_ros_home_the_folder_is_dot_ros_in_home(tmp_path, monkeypatch):
     monkeypatch.delenv("ROS_HOME")
     monkeypatch.setenv("HOME", str(tmp_path))
-    assert sessions.sessions_root() == tmp_path / ".ros" / "pbd" / "sessions"
+    assert session_folders.sessions_root() == tmp_path / ".ros" / "pbd" / "sessions"
 
 
 def test_a_state_file_saves_and_loads(tmp_path):
@@ -161,25 +161,25 @@ def test_without_a_path_the_document_lives_in_memory_as_a_copy():
 
 
 def store_with(session_id: str, count: int, prefix: str = "d") -> DemonstrationStore:
-    store = DemonstrationStore(sessions.session_dir(session_id) / sessions.LEARNER_STORE)
+    store = DemonstrationStore(session_folders.session_dir(session_id) / session_folders.LEARNER_STORE)
     for k in range(count):
         store.add(f"{prefix}{k}", ["colour"], [["red"], ["blue"]], [1, 0])
     return store
 
 
 def set_times(session_id: str, created: str, last_used: str) -> None:
-    state = StateFile(sessions.session_dir(session_id) / sessions.METADATA)
+    state = StateFile(session_folders.session_dir(session_id) / session_folders.METADATA)
     state.save({**(state.load() or {}), "created": created, "last_used": last_used})
 
 
 def test_record_start_keeps_created_and_returns_what_was_recorded_before():
-    assert sessions.record_start("s", task="task1", strategy="exact") == {}
-    first = StateFile(sessions.session_dir("s") / sessions.METADATA).load()
+    assert session_folders.record_start("s", task="task1", strategy="exact") == {}
+    first = StateFile(session_folders.session_dir("s") / session_folders.METADATA).load()
     assert (first["task"], first["strategy"], first["session"]) == ("task1", "exact", "s")
     set_times("s", "2020-01-01T00:00:00+00:00", "2020-01-01T00:00:00+00:00")
-    before = sessions.record_start("s", task="", strategy="paper")
+    before = session_folders.record_start("s", task="", strategy="paper")
     assert before["strategy"] == "exact"
-    now = StateFile(sessions.session_dir("s") / sessions.METADATA).load()
+    now = StateFile(session_folders.session_dir("s") / session_folders.METADATA).load()
     assert now["created"] == "2020-01-01T00:00:00+00:00"
     assert now["last_used"] > now["created"]
     assert (now["task"], now["strategy"]) == ("task1", "paper")   # "" leaves task as it was
@@ -187,16 +187,16 @@ def test_record_start_keeps_created_and_returns_what_was_recorded_before():
 
 def test_listing_counts_the_demonstrations_reading_only():
     store_with("old", 2).close()
-    sessions.record_start("old", task="task2", strategy="paper")
+    session_folders.record_start("old", task="task2", strategy="paper")
     live = store_with("new", 3)            # still open: a learner that is running
-    sessions.record_start("new", task="task1", strategy="exact")
-    sessions.session_dir("empty")
+    session_folders.record_start("new", task="task1", strategy="exact")
+    session_folders.session_dir("empty")
     # Times fixed by hand: the order must not depend on how fast this test runs.
     set_times("old", "2020-01-01T00:00:00+00:00", "2020-01-02T00:00:00+00:00")
     set_times("new", "2020-01-03T00:00:00+00:00", "2020-01-04T00:00:00+00:00")
-    store_file = sessions.session_dir("old") / sessions.LEARNER_STORE
+    store_file = session_folders.session_dir("old") / session_folders.LEARNER_STORE
     stored = store_file.read_bytes()
-    found = {s.session_id: s for s in sessions.list_sessions()}
+    found = {s.session_id: s for s in session_folders.list_sessions()}
     assert set(found) == {"old", "new", "empty"}
     assert (found["old"].demonstrations, found["new"].demonstrations) == (2, 3)
     assert found["empty"].demonstrations is None and found["empty"].size == 0
@@ -212,42 +212,42 @@ def test_listing_counts_the_demonstrations_reading_only():
 def test_the_order_follows_last_used():
     for name, day in (("a", "05"), ("b", "07"), ("c", "06")):
         set_times(name, "2020-01-01T00:00:00+00:00", f"2099-01-{day}T00:00:00+00:00")
-    assert [s.session_id for s in sessions.list_sessions()] == ["b", "c", "a"]
+    assert [s.session_id for s in session_folders.list_sessions()] == ["b", "c", "a"]
 
 
 def test_a_file_that_is_not_a_learner_store_counts_as_none():
-    (sessions.session_dir("odd") / sessions.LEARNER_STORE).write_text("not sqlite")
-    assert sessions.session_info("odd").demonstrations is None
+    (session_folders.session_dir("odd") / session_folders.LEARNER_STORE).write_text("not sqlite")
+    assert session_folders.session_info("odd").demonstrations is None
 
 
 def test_unknown_sessions_and_removal():
     with pytest.raises(FileNotFoundError, match="no session 'nope'"):
-        sessions.session_info("nope")
+        session_folders.session_info("nope")
     store_with("gone", 1).close()
-    assert sessions.remove_session("gone") == sessions.session_dir("gone", create=False)
-    assert sessions.list_sessions() == []
+    assert session_folders.remove_session("gone") == session_folders.session_dir("gone", create=False)
+    assert session_folders.list_sessions() == []
     with pytest.raises(FileNotFoundError):
-        sessions.remove_session("gone")
+        session_folders.remove_session("gone")
 
 
 def test_a_session_in_use_is_not_removed_unless_forced():
     live = store_with("busy", 1)          # this process holds the store open
     with pytest.raises(RuntimeError, match=f"in use by process\\(es\\) {os.getpid()}"):
-        sessions.remove_session("busy")
-    assert sessions.session_info("busy").demonstrations == 1
+        session_folders.remove_session("busy")
+    assert session_folders.session_info("busy").demonstrations == 1
     live.close()
-    assert sessions.processes_using(sessions.session_dir("busy")) == []
+    assert session_folders.processes_using(session_folders.session_dir("busy")) == []
     live = store_with("busy", 0)
-    sessions.remove_session("busy", force=True)
-    assert sessions.list_sessions() == []
+    session_folders.remove_session("busy", force=True)
+    assert session_folders.list_sessions() == []
     live.close()
 
 
 def test_the_module_prints_a_new_id_without_a_newline():
-    out = subprocess.run([sys.executable, "-m", "pbd_tools.sessions", "new"],
+    out = subprocess.run([sys.executable, "-m", "pbd_tools.session_folders", "new"],
                          capture_output=True, text=True, check=True)
-    assert out.stderr == "" and sessions.check_session_id(out.stdout) == out.stdout
-    bad = subprocess.run([sys.executable, "-m", "pbd_tools.sessions"], capture_output=True,
+    assert out.stderr == "" and session_folders.check_session_id(out.stdout) == out.stdout
+    bad = subprocess.run([sys.executable, "-m", "pbd_tools.session_folders"], capture_output=True,
                          text=True)
     assert bad.returncode == 2 and "usage" in bad.stderr
 
@@ -261,9 +261,9 @@ def test_pbd_sessions_lists_shows_and_removes(pbd_exe, ros_home):
     out = run_pbd(pbd_exe)
     assert out.returncode == 0 and "no sessions in" in out.stdout
     store_with("s-one", 4).close()
-    sessions.record_start("s-one", task="task3", strategy="exact")
+    session_folders.record_start("s-one", task="task3", strategy="exact")
     set_times("s-one", "2020-01-01T00:00:00+00:00", "2099-01-01T00:00:00+00:00")
-    sessions.session_dir("s-two")
+    session_folders.session_dir("s-two")
     out = run_pbd(pbd_exe)
     lines = out.stdout.splitlines()
     assert out.returncode == 0 and lines[0].split()[:3] == ["SESSION", "CREATED", "LAST"]

@@ -16,7 +16,7 @@ and last started, its task and strategy) when it starts; :func:`list_sessions` a
 :func:`session_info` read it, and count the stored demonstrations of ``learner.sqlite3``
 read-only, for ``pbd sessions``.
 
-A launch file gives every launch a fresh id with ``$(command 'python3 -m pbd_tools.sessions
+A launch file gives every launch a fresh id with ``$(command 'python3 -m pbd_tools.session_folders
 new')``: the command prints :func:`new_session_id` with no newline, as the id itself.
 """
 from __future__ import annotations
@@ -415,13 +415,13 @@ def remove_session(session_id: str, *, force: bool = False) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     """
-    Run ``python3 -m pbd_tools.sessions new``: print a fresh session id, no newline.
+    Run ``python3 -m pbd_tools.session_folders new``: print a fresh session id, no newline.
 
     No newline because launch's ``$(command ...)`` substitutes the output as it is.
     """
     argv = sys.argv[1:] if argv is None else argv
     if argv != ["new"]:
-        print("usage: python3 -m pbd_tools.sessions new", file=sys.stderr)
+        print("usage: python3 -m pbd_tools.session_folders new", file=sys.stderr)
         return 2
     sys.stdout.write(new_session_id())
     return 0
