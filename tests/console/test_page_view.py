@@ -2,20 +2,26 @@
 
 The scenarios (page_view_scenarios.py) must give, moment by moment, the JSON text of
 page_views.jsonl: what the console sent before its view-building moved out of
-``TeachingSession``, key order included.
+``TeachingSession``, key order included. The other tests work small cases out by hand.
 """
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 import sys
 
 import pytest
 
+from pbd_sim.console.page_view import finite_or_none, page_view, robot_places
+from pbd_sim.console.teaching_session import TeachingSession
+from pbd_sim.matching_task import ATTRIBUTES, BLOCK_VALUES, PLACE_VALUES, Scene, SceneObject
+
 sys.path.insert(0, str(Path(__file__).parent))
-from page_view_scenarios import SCENARIOS  # noqa: E402
+from page_view_scenarios import SCENARIOS  # noqa: E402, I100
 
 CAPTURED = Path(__file__).parent / "page_views.jsonl"
+NO_SCENE = "Press New scene to start a demonstration."
 
 
 def captured(name):
@@ -23,14 +29,136 @@ def captured(name):
     return [(d["moment"], d["view"]) for d in lines if d["scenario"] == name]
 
 
-def view(session, has_image):
-    return session.snapshot(has_image=has_image)
-
-
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
 def test_each_moment_of_a_scenario_gives_the_captured_document(name):
     expected = captured(name)
-    shown = SCENARIOS[name](view)
+    assert expected, f"no captured documents of {name}"
+    shown = SCENARIOS[name](page_view)
     assert [label for label, _ in shown] == [label for label, _ in expected]
     for (label, doc), (_, want) in zip(shown, expected):
         assert json.dumps(doc) == json.dumps(want), label
+    # the server's way in: the session's snapshot, under its lock, is the same document
+    snapshots = SCENARIOS[name](lambda session, has_image: session.snapshot(has_image))
+    assert json.dumps(snapshots) == json.dumps(shown)
+
+
+def test_a_new_session_shows_no_scene_and_offers_only_new_scene():
+    doc = page_view(TeachingSession(graph=None))
+    assert list(doc) == ["version", "phase", "phase_text", "notice", "scene", "image",
+                         "image_size", "moves", "demonstrations_sent", "awaiting", "model",
+                         "proposal", "executions", "pending_execution", "question",
+                         "progress", "demonstration_history", "can"]
+    assert doc == {
+        "version": 0, "phase": "no_scene", "phase_text": NO_SCENE, "notice": "",
+        "scene": None, "image": None, "image_size": None, "moves": [],
+        "demonstrations_sent": [], "awaiting": None, "model": None, "proposal": None,
+        "executions": [], "pending_execution": None, "question": None, "progress": None,
+        "demonstration_history": [],
+        "can": {"move": False, "undo": False, "finish": False, "new_scene": True,
+                "judge": False, "correct": False, "answer": False, "stop": False}}
+
+
+def _object(kind, oid, **values):
+    table = BLOCK_VALUES if kind == "block" else PLACE_VALUES
+    return SceneObject(oid, kind, {a: values.get(a, table[a][0]) for a in ATTRIBUTES})
+
+
+def _attributes(kind, **values):
+    table = BLOCK_VALUES if kind == "block" else PLACE_VALUES
+    return {a: values.get(a, table[a][0]) for a in ATTRIBUTES}
+
+
+SMALL = Scene("small", 9, (_object("block", "b0"), _object("block", "b1", size="2")),
+              (_object("place", "p0"), _object("place", "p1", size="2")))
+POSES = {"b0": (0.25, 0.5, 0.0), "b1": (0.5, 0.1, 0.0),
+         "p0": (0.75, 0.2, 0.0), "p1": (0.9, 0.9, 0.0)}
+
+
+def camera(points, width, height):
+    return [(x * width + 0.26, y * height - 0.04) for x, y, _ in points]
+
+
+def test_an_execution_being_judged_shows_where_the_robot_put_each_block_and_the_corrections():
+    """b0 moved onto p1, b1 left where it was and marked as belonging on p1."""
+    session = TeachingSession(graph=None)
+    session.on_image("7", 100, 50)
+    session.on_scene(SMALL, 5, POSES, camera)
+    placements = [{"block_id": "b0", "place_id": "p1", "decision": "unique",
+                   "confidence": 1.0, "moved": True, "error": ""},
+                  {"block_id": "b1", "place_id": "p0", "decision": "ambiguous",
+                   "confidence": 0.5, "moved": False, "error": "no place free"}]
+    session.on_placement("small", "b0", "robot", True, 6, (0.9, 0.9, 0.01), camera)
+    session.on_execution({"execution_id": "exec-1", "scene_id": "small", "model_revision": 2,
+                          "success": True, "message": "1/2 blocks placed",
+                          "placements": placements})
+    session.correct("exec-1", "b1", "p1")
+    doc = page_view(session, has_image=lambda key: key == "5")   # the after picture is gone
+    # pixel: (x * 100 + 0.26, y * 50 - 0.04) rounded to 0.1; b0 moved onto p1's spot
+    assert doc["scene"] == {
+        "scene_id": "small", "seed": 9, "is_demonstration": False, "correcting": "exec-1",
+        "attributes": list(ATTRIBUTES),
+        "blocks": [{"id": "b0", "attributes": _attributes("block"), "pixel": [90.3, 45.0],
+                    "on": "p1", "corrected": None},
+                   {"id": "b1", "attributes": _attributes("block", size="2"),
+                    "pixel": [50.3, 5.0], "on": None, "corrected": "p1"}],
+        "places": [{"id": "p0", "attributes": _attributes("place"), "pixel": [75.3, 10.0],
+                    "holds": []},
+                   {"id": "p1", "attributes": _attributes("place", size="2"),
+                    "pixel": [90.3, 45.0], "holds": ["b0"]}]}
+    assert (doc["image"], doc["image_size"]) == ("7", (100, 50))
+    assert doc["executions"] == [{
+        "execution_id": "exec-1", "scene_id": "small", "model_revision": 2, "success": True,
+        "message": "1/2 blocks placed", "placements": placements,
+        "verdict": None, "corrections": {"b1": "p1"}, "before": "5", "after": None,
+        "scene": {"blocks": [{"id": "b0", "attributes": _attributes("block"), "pixel": None},
+                             {"id": "b1", "attributes": _attributes("block", size="2"),
+                              "pixel": None}],
+                  "places": [{"id": "p0", "attributes": _attributes("place"), "pixel": None},
+                             {"id": "p1", "attributes": _attributes("place", size="2"),
+                              "pixel": None}]}}]
+    assert list(doc["executions"][0]) == ["execution_id", "scene_id", "model_revision",
+                                          "success", "message", "placements", "verdict",
+                                          "corrections", "before", "after", "scene"]
+    assert doc["phase"] == "judging" and doc["pending_execution"] == "exec-1"
+    assert doc["can"] == {"move": False, "undo": False, "finish": False, "new_scene": True,
+                          "judge": True, "correct": True, "answer": False, "stop": False}
+    assert page_view(session)["executions"][0]["after"] == "6"
+
+    # A bigger picture: each pixel is worked out again for it.
+    session.on_image("8", 200, 100)
+    assert [b["pixel"] for b in page_view(session)["scene"]["blocks"]] == [[180.3, 90.0],
+                                                                           [100.3, 10.0]]
+
+
+def test_the_document_keeps_what_the_session_changes_in_place_afterwards():
+    """It is made into JSON after the lock is released: corrections and progress are copies."""
+    session = TeachingSession(graph=None)
+    session.on_scene(SMALL, 5)
+    session.on_execution({"execution_id": "exec-1", "scene_id": "small", "model_revision": 2,
+                          "success": True, "message": "", "placements": []})
+    session.on_progress({"execution_id": "exec-2", "model_revision": 3, "index": 1,
+                         "total": 2, "block_id": "b0", "place_id": "p0", "phase": "reach"})
+    doc = page_view(session)
+    assert doc["can"]["stop"] and doc["can"]["correct"]
+    session.correct("exec-1", "b0", "p0")
+    session.progress["stopping"] = True    # what Stop does to the running execution
+    assert doc["executions"][0]["corrections"] == {}
+    assert doc["progress"]["stopping"] is False
+    later = page_view(session)
+    assert later["executions"][0]["corrections"] == {"b0": "p0"}
+    assert later["progress"]["stopping"] is True and not later["can"]["stop"]
+
+
+def test_robot_places_counts_an_unmoved_block_as_left_where_it_was():
+    execution = {"placements": [
+        {"block_id": "b0", "place_id": "p1", "moved": True},
+        {"block_id": "b1", "place_id": "p0", "moved": False}]}
+    assert robot_places(execution) == {"b0": "p1", "b1": None}
+
+
+@pytest.mark.parametrize("x, shown", [(0.25, 0.25), (3, 3.0), (-0.0, -0.0), (1e308, 1e308),
+                                      (math.nan, None), (math.inf, None), (-math.inf, None)])
+def test_finite_or_none_gives_json_a_number_or_nothing(x, shown):
+    got = finite_or_none(x)
+    assert got == shown and (got is None or type(got) is float)
+    json.dumps(got, allow_nan=False)   # never NaN or Infinity in the JSON

@@ -2,12 +2,14 @@
 The teaching console's state: what the world shows, the instructor's moves, the robot's view.
 
 One :class:`TeachingSession` serves every open page. Requests (move, undo, finish, new
-scene, correct, judge, answer, retract) are checked before anything is touched; a refused
-request raises
-:class:`ConsoleError` with the sentence the page shows, and changes nothing. They run one
-at a time (an action lock), so two tabs cannot interleave half-done moves. What arrives
-from the graph (scene, placements, model, executions, judgments, proposal, pictures) is
-recorded under a short state lock, so it never waits for a running action.
+scene, correct, judge, answer, retract) are checked before anything is touched
+(:mod:`pbd_sim.console.request_checks`); a refused request raises :class:`ConsoleError`
+with the sentence the page shows, and changes nothing. They run one at a time (an action
+lock), so two tabs cannot interleave half-done moves. What arrives from the graph (scene,
+placements, model, executions, judgments, proposal, pictures) is recorded under a short
+state lock, so it never waits for a running action; what the world shows is kept in a
+:class:`~pbd_sim.console.shown_world.ShownWorld`. :meth:`TeachingSession.snapshot` is the
+page's document (:mod:`pbd_sim.console.page_view` builds it).
 
 The session talks to the graph through ``graph``, any object with
 
@@ -37,51 +39,28 @@ misplaced blocks of the robot's execution belong (the world is not touched), and
 sends them with the judgment. The executor turns them into a demonstration of their
 own (:func:`pbd_sim.matching_task.correction_id`), so after such a verdict the page
 waits for the robot's execution of what it learnt from them, as after Finish, instead
-of loading a new scene
-(which that execution would replace). Correct with corrections pending is refused: the
-two contradict each other, and silently dropping what the person marked would lose it.
+of loading a new scene (which that execution would replace).
 """
 from __future__ import annotations
 
 from collections import OrderedDict
-import math
 import threading
 import time
 from typing import Callable
 
 from pbd_learner.questions import ANSWERS
-from pbd_learner.wording import known
 
-from ..matching_task import ATTRIBUTES, correction_id, Scene
-
-
-class ConsoleError(ValueError):
-    """A request refused because of bad input or the wrong moment; nothing was changed."""
+from .page_view import page_view
+from .request_checks import ConsoleError, RequestChecks
+from .shown_world import ShownWorld
+from ..matching_task import correction_id, Scene
 
 
 class GraphError(RuntimeError):
     """The graph did not answer or failed (a service missing, a reset refused)."""
 
 
-PHASE_TEXT = {
-    "no_scene": "Press New scene to start a demonstration.",
-    "demonstrating": "Demonstrate: choose a block, then the place it belongs on; "
-                     "Finish when every block is placed.",
-    "waiting": "The robot is learning from your demonstration and executing it...",
-    "judging": "Judge the robot's execution: Correct, or Wrong (move misplaced blocks to "
-               "where they belong first, to tell the robot).",
-}
-ASKING_TEXT = ("The robot asks you a question before it acts: "
-               "answer it under What the robot believes.")
-
-
-def _object_view(obj, pixel=None) -> dict:
-    return {"id": obj.id, "attributes": dict(obj.attributes),
-            "pixel": (None if pixel is None
-                      else [round(float(pixel[0]), 1), round(float(pixel[1]), 1)])}
-
-
-class TeachingSession:
+class TeachingSession(RequestChecks):
     """Shared state of the console; see the module docstring."""
 
     def __init__(self, graph, *, seed: int = 1, wait_timeout: float = 300.0,
@@ -95,17 +74,7 @@ class TeachingSession:
         self._state = threading.RLock()       # short: guards every field below
         self._listeners: list[Callable[[], None]] = []
         self.version = 0
-        # the world
-        self.scene: Scene | None = None       # what the world shows now
-        self.scene_stamp = -1
-        self.scenes: OrderedDict[str, Scene] = OrderedDict()   # recent scenes by id
-        self.scene_stamps: dict[str, int] = {}       # scene id -> stamp of its last load
-        self.robot_stamps: dict[str, int] = {}  # scene id -> stamp of the robot's last placement
-        self.pixels: dict[str, tuple[float, float]] = {}       # object id -> pixel (current scene)
-        self.image_size: tuple[int, int] | None = None
-        self._poses: dict = {}                  # object id -> world position (current scene)
-        self._to_pixels: Callable | None = None
-        self.current_image: str | None = None
+        self.world = ShownWorld(history)   # its scene, recent scenes, pictures, pixels
         # the demonstration
         self.demo_scene: Scene | None = None
         self.moves: list[tuple[str, str]] = []
@@ -136,7 +105,12 @@ class TeachingSession:
             callback()
 
     # ------------------------------------------------------------------ phase
-    def _phase(self) -> str:
+    def phase(self) -> str:
+        """
+        Return the moment: no_scene, demonstrating, waiting (for the robot) or judging.
+
+        Call it under the state lock.
+        """
         # A robot that never executes (a node died) must not lock the page forever.
         if self.awaiting is not None and self.clock() - self.awaiting_since > self.wait_timeout:
             self.notice = (f"no execution of demonstration {self.awaiting} within "
@@ -144,150 +118,20 @@ class TeachingSession:
             self.awaiting = None
         if self.awaiting is not None:
             return "waiting"
-        if (self.demo_scene is not None and self.scene is not None
-                and self.scene.scene_id == self.demo_scene.scene_id
+        if (self.demo_scene is not None and self.world.scene is not None
+                and self.world.scene.scene_id == self.demo_scene.scene_id
                 and self.demo_scene.scene_id not in self._demonstrated_scenes()):
             return "demonstrating"
-        if self._unjudged():
+        if self.unjudged():
             return "judging"
         return "no_scene"
 
     def _demonstrated_scenes(self) -> set[str]:
         return {d.removeprefix("demo-") for d in self.demonstrated}
 
-    def _unjudged(self) -> list[str]:
+    def unjudged(self) -> list[str]:
+        """Return the ids of the executions that await their verdict, oldest first."""
         return [k for k, e in self.executions.items() if e["verdict"] is None]
-
-    # ------------------------------------------------------------------ checks
-    def _require_demonstrating(self, what: str) -> Scene:
-        phase = self._phase()
-        if phase == "demonstrating":
-            return self.demo_scene
-        if phase == "waiting":
-            raise ConsoleError(f"cannot {what}: the robot is still working on demonstration "
-                               f"{self.awaiting}")
-        if self.demo_scene is not None and self.scene is not None \
-                and self.scene.scene_id != self.demo_scene.scene_id:
-            raise ConsoleError(f"cannot {what}: the world shows scene {self.scene.scene_id}, "
-                               f"not your demonstration scene; press New scene")
-        raise ConsoleError(f"cannot {what}: no demonstration in progress; press New scene")
-
-    def check_move(self, block_id, place_id) -> None:
-        """Raise ConsoleError unless moving ``block_id`` onto ``place_id`` is allowed now."""
-        with self._state:
-            scene = self._require_demonstrating("move a block")
-            _check_block_and_place(scene, block_id, place_id, "a move")
-            on = dict(self.moves).get(block_id)
-            if on is not None:
-                raise ConsoleError(f"{block_id} is already on {on}; undo that move to place "
-                                   f"it again")
-
-    def check_undo(self) -> None:
-        with self._state:
-            self._require_demonstrating("undo")
-            if not self.moves:
-                raise ConsoleError("nothing to undo: no block has been placed yet")
-
-    def check_finish(self) -> None:
-        with self._state:
-            scene = self._require_demonstrating("finish")
-            if not self.moves:
-                raise ConsoleError("cannot finish: no block has been placed yet "
-                                   "(choose a block, then a place)")
-            placed = dict(self.moves)
-            missing = [b.id for b in scene.blocks if b.id not in placed]
-            if missing:
-                raise ConsoleError("cannot finish: place every block first; not placed: "
-                                   + ", ".join(missing))
-
-    def check_new_scene(self) -> None:
-        with self._state:
-            if self._phase() == "waiting":
-                raise ConsoleError(f"cannot load a new scene: the robot is still working on "
-                                   f"demonstration {self.awaiting}")
-
-    def _unjudged_execution(self, execution_id) -> dict:
-        """Return the record of an execution that awaits its verdict; ConsoleError otherwise."""
-        if not isinstance(execution_id, str) or execution_id not in self.executions:
-            raise ConsoleError(f"unknown execution {execution_id!r} (known: "
-                               f"{known(self.executions)})")
-        execution = self.executions[execution_id]
-        if execution["verdict"] is not None:
-            raise ConsoleError(f"execution {execution_id} was already judged "
-                               f"{'correct' if execution['verdict']['correct'] else 'wrong'}")
-        return execution
-
-    def check_judge(self, execution_id, correct) -> None:
-        with self._state:
-            if not isinstance(correct, bool):
-                raise ConsoleError("a judgment needs correct: true or false")
-            corrections = self._unjudged_execution(execution_id)["corrections"]
-            if correct and corrections:
-                raise ConsoleError(
-                    f"cannot judge {execution_id} correct: you moved "
-                    + ", ".join(f"{b} to {q}" for b, q in corrections.items())
-                    + " (the robot was wrong, then); press Wrong to send the corrections, "
-                    "or Clear corrections")
-
-    def check_correction(self, execution_id, block_id, place_id) -> None:
-        """
-        Check that ``block_id`` of the execution may be marked as belonging on ``place_id``.
-
-        Raise ConsoleError otherwise.
-        """
-        with self._state:
-            execution = self._unjudged_execution(execution_id)
-            scene = self.scenes.get(execution["scene_id"])
-            if scene is None:
-                raise ConsoleError(f"the console no longer has the scene of {execution_id}: "
-                                   f"correct it with pbd judge {execution_id} "
-                                   "--wrong --correct B=P")
-            _check_block_and_place(scene, block_id, place_id, "a correction")
-            robot = _robot_places(execution).get(block_id)
-            if place_id == robot:
-                raise ConsoleError(f"the robot put {block_id} on {place_id}: a correction names "
-                                   f"the place where it belongs instead")
-
-    def check_clear_corrections(self, execution_id) -> None:
-        with self._state:
-            if not self._unjudged_execution(execution_id)["corrections"]:
-                raise ConsoleError(f"no corrections of {execution_id} to clear")
-
-    def check_answer(self, question_id, answer) -> None:
-        with self._state:
-            q = self.question
-            if q is None:
-                raise ConsoleError("the robot asks nothing now: there is no open question")
-            if question_id != q["question_id"]:
-                raise ConsoleError(f"question {question_id!r} is not open (the robot asks "
-                                   f"{q['question_id']})")
-            if answer not in q["answers"]:
-                raise ConsoleError(f"{answer!r} does not answer {q['question_id']}: answer "
-                                   + ", ".join(q["answers"]))
-
-    def check_retract(self, demonstration_id, block_id, restore) -> None:
-        with self._state:
-            if not all(isinstance(x, str) for x in (demonstration_id, block_id)) \
-                    or not isinstance(restore, bool):
-                raise ConsoleError("a retraction needs a demonstration id and a block id (text, "
-                                   '"" for the whole demonstration) and restore: true or false')
-            # The robot relearns and executes the changed model at once: that would race
-            # the execution it owes, or reset the world under the moves made so far.
-            if self._phase() == "waiting":
-                raise ConsoleError(f"cannot change the demonstrations now: the robot is still "
-                                   f"working on {self.awaiting}; wait for its execution (or "
-                                   f"answer its question) first")
-            if self._phase() == "demonstrating" and self.moves:
-                raise ConsoleError("cannot change the demonstrations during a demonstration: "
-                                   "finish it, or undo its moves, first")
-            stored = {d["demonstration_id"]: d for d in self.demonstration_history}
-            if demonstration_id not in stored:
-                raise ConsoleError(f"unknown demonstration {demonstration_id!r} (known: "
-                                   f"{known(stored)})")
-            blocks = [p["block_id"] for p in stored[demonstration_id]["placements"]]
-            if block_id and block_id not in blocks:
-                raise ConsoleError(f"demonstration {demonstration_id} has no block {block_id!r} "
-                                   f"(blocks: {', '.join(blocks)})")
 
     # ------------------------------------------------------------------ actions
     def move(self, block_id, place_id) -> str:
@@ -298,11 +142,8 @@ class TeachingSession:
             if not ok:
                 self._restore(self.moves)   # the world may have left it anywhere
                 raise ConsoleError(f"the world refused the move: {message}")
-            with self._state:
-                self.moves.append((block_id, place_id))
-                self.notice = f"{block_id} placed on {place_id}"
-            self._changed()
-            return self.notice
+            return self._moved(self.moves + [(block_id, place_id)],
+                               f"{block_id} placed on {place_id}")
 
     def undo(self) -> str:
         with self._action:
@@ -310,11 +151,14 @@ class TeachingSession:
             keep = self.moves[:-1]
             block, place = self.moves[-1]
             self._restore(keep)
-            with self._state:
-                self.moves = keep
-                self.notice = f"undid {block} -> {place}"
-            self._changed()
-            return self.notice
+            return self._moved(keep, f"undid {block} -> {place}")
+
+    def _moved(self, moves: list[tuple[str, str]], notice: str) -> str:
+        """Record that the world shows the demonstration's ``moves`` now."""
+        with self._state:
+            self.moves, self.notice = moves, notice
+        self._changed()
+        return notice
 
     def finish(self) -> str:
         with self._action:
@@ -433,7 +277,7 @@ class TeachingSession:
             notice = self.notice
             self._changed()
             # The paper's loop: after the verdict the instructor demonstrates again.
-            if self._phase() != "waiting":
+            if self.phase() != "waiting":
                 try:
                     self._new_scene()
                 except GraphError as err:   # the verdict stands; say why no scene followed
@@ -459,7 +303,7 @@ class TeachingSession:
             else:
                 self.seeded_scenes += 1
             self.demo_scene, self.moves = scene, []
-            self._scene_arrived(scene, None)   # do not wait for the topic to show it
+            self.world.show(scene, None)   # do not wait for the topic to show it
             self.notice = (f"scene {scene.scene_id} loaded"
                            + (" (the robot's proposal)" if use_proposal else ""))
         self._changed()
@@ -478,58 +322,20 @@ class TeachingSession:
                  to_pixels: Callable | None = None) -> None:
         """Handle a scene message: the world (re)loaded ``scene`` at ``stamp`` (ns)."""
         with self._state:
-            if not self._scene_arrived(scene, stamp):
+            if not self.world.load(scene, stamp, poses, to_pixels):
                 return
-            self._poses, self._to_pixels = dict(poses or {}), to_pixels
-            if self._poses and to_pixels is not None and self.image_size is not None:
-                self._set_pixels(self._poses, to_pixels)
         self._changed()
-
-    def _scene_arrived(self, scene: Scene, stamp: int | None) -> bool:
-        """Record the scene the world shows; False for a load older than the last one."""
-        if stamp is not None:
-            if stamp <= self.scene_stamp:
-                return False   # an older load overtaken by a newer one
-            self.scene_stamp = stamp
-            self.scene_stamps[scene.scene_id] = stamp
-        if self.scene is None or self.scene.scene_id != scene.scene_id:
-            self.pixels = {}
-        self.scene = scene
-        self.scenes[scene.scene_id] = scene
-        self.scenes.move_to_end(scene.scene_id)
-        while len(self.scenes) > 2 * self.history:
-            self.scenes.popitem(last=False)
-        return True
-
-    def _set_pixels(self, poses: dict, to_pixels: Callable) -> None:
-        ids = list(poses)
-        if not ids:
-            return
-        w, h = self.image_size
-        uv = to_pixels([poses[i] for i in ids], w, h)
-        self.pixels.update({i: (float(u), float(v)) for i, (u, v) in zip(ids, uv)})
 
     def on_placement(self, scene_id: str, block_id: str, placed_by: str, success: bool,
                      stamp: int, position=None, to_pixels: Callable | None = None) -> None:
         with self._state:
-            if placed_by == "robot":
-                self.robot_stamps[scene_id] = max(stamp, self.robot_stamps.get(scene_id, -1))
-            if (position is not None and self.scene is not None
-                    and scene_id == self.scene.scene_id):
-                self._poses[block_id] = position
-                if to_pixels is not None and self.image_size is not None:
-                    self._set_pixels({block_id: position}, to_pixels)
+            self.world.placed(scene_id, block_id, placed_by, stamp, position, to_pixels)
         self._changed()
 
     def on_image(self, key: str, width: int, height: int) -> None:
         """Handle a picture stored under ``key`` (the stamp in ns, as text)."""
         with self._state:
-            if self.current_image is None or int(key) >= int(self.current_image):
-                self.current_image = key
-                resized = self.image_size != (width, height)
-                self.image_size = (width, height)
-                if resized and self._poses and self._to_pixels is not None:
-                    self._set_pixels(self._poses, self._to_pixels)
+            self.world.picture(key, width, height)
         self._changed()
 
     def on_model(self, model: dict) -> None:
@@ -629,104 +435,8 @@ class TeachingSession:
             self.demonstration_history = list(demonstrations)
         self._changed()
 
-    # ------------------------------------------------------------------ snapshot
+    # ------------------------------------------------------------------ the page
     def snapshot(self, has_image: Callable[[str], bool] = lambda key: True) -> dict:
-        """Everything a page shows, JSON-able."""
+        """Everything a page shows, JSON-able (see :func:`pbd_sim.console.page_view.page_view`)."""
         with self._state:
-            phase = self._phase()
-            unjudged = self._unjudged()
-            # The world shows the execution to judge: its blocks can be corrected.
-            correcting = (unjudged[-1] if phase != "demonstrating" and unjudged
-                          and self.scene is not None and self.scene.scene_id
-                          == self.executions[unjudged[-1]]["scene_id"] else None)
-            corrected = self.executions[correcting]["corrections"] if correcting else {}
-            placed = (dict(self.moves) if phase == "demonstrating" else
-                      _robot_places(self.executions[correcting]) if correcting else {})
-            scene = None
-            if self.scene is not None:
-                holds: dict[str, list[str]] = {q.id: [] for q in self.scene.places}
-                for b, q in placed.items():
-                    if q is not None:
-                        holds[q].append(b)
-                scene = {
-                    "scene_id": self.scene.scene_id, "seed": int(self.scene.seed),
-                    "is_demonstration": phase == "demonstrating",
-                    "correcting": correcting,
-                    "attributes": list(ATTRIBUTES),
-                    "blocks": [dict(_object_view(b, self.pixels.get(b.id)), on=placed.get(b.id),
-                                    corrected=corrected.get(b.id))
-                               for b in self.scene.blocks],
-                    "places": [dict(_object_view(q, self.pixels.get(q.id)), holds=holds[q.id])
-                               for q in self.scene.places],
-                }
-            executions = []
-            for e in reversed(self.executions.values()):
-                before = self.scene_stamps.get(e["scene_id"])
-                after = self.robot_stamps.get(e["scene_id"])
-                ex_scene = self.scenes.get(e["scene_id"])
-                executions.append(dict(
-                    {k: v for k, v in e.items() if k != "received"},
-                    corrections=dict(e["corrections"]),   # a copy: JSON is made unlocked
-                    before=str(before) if before is not None and has_image(str(before)) else None,
-                    after=str(after) if after is not None and has_image(str(after)) else None,
-                    scene=None if ex_scene is None else {
-                        "blocks": [_object_view(b) for b in ex_scene.blocks],
-                        "places": [_object_view(q) for q in ex_scene.places]}))
-            return {
-                "version": self.version, "phase": phase,
-                "phase_text": (ASKING_TEXT if phase == "waiting" and self.question
-                               else PHASE_TEXT[phase]),
-                "notice": self.notice, "scene": scene,
-                "image": self.current_image, "image_size": self.image_size,
-                "moves": ([{"block": b, "place": q} for b, q in self.moves]
-                          if phase == "demonstrating" else []),
-                "demonstrations_sent": list(self.demonstrated), "awaiting": self.awaiting,
-                "model": self.model,
-                "proposal": None if self.proposal is None else {
-                    "scene_id": self.proposal.scene_id,
-                    "blocks": [_object_view(b) for b in self.proposal.blocks],
-                    "places": [_object_view(q) for q in self.proposal.places],
-                    "used": self.proposal.scene_id in self.used_proposals},
-                "executions": executions,
-                "pending_execution": unjudged[-1] if unjudged else None,
-                "question": self.question,
-                "progress": None if self.progress is None else dict(self.progress),
-                "demonstration_history": self.demonstration_history,
-                "can": {"move": phase == "demonstrating",
-                        "undo": phase == "demonstrating" and bool(self.moves),
-                        "finish": phase == "demonstrating" and bool(self.moves),
-                        "new_scene": phase != "waiting",
-                        "judge": bool(unjudged),
-                        "correct": correcting is not None,
-                        "answer": self.question is not None,
-                        "stop": self.progress is not None and not self.progress["stopping"]},
-            }
-
-
-def _check_block_and_place(scene: Scene, block_id, place_id, what: str) -> None:
-    """Raise ConsoleError unless ``block_id`` is a block and ``place_id`` a place of ``scene``."""
-    if not isinstance(block_id, str) or not isinstance(place_id, str):
-        raise ConsoleError(f"{what} needs a block id and a place id (text)")
-    blocks = [b.id for b in scene.blocks]
-    places = [q.id for q in scene.places]
-    if block_id not in blocks:
-        raise ConsoleError(f"there is no block {block_id!r} in scene {scene.scene_id} "
-                           f"(blocks: {', '.join(blocks)})")
-    if place_id not in places:
-        raise ConsoleError(f"there is no place {place_id!r} in scene {scene.scene_id} "
-                           f"(places: {', '.join(places)})")
-
-
-def _robot_places(execution: dict) -> dict[str, str | None]:
-    """
-    Map each block id to the place the robot put it on, as the executor counts it.
-
-    The count is the one of a correction; None: the block stays where it was.
-    """
-    return {p["block_id"]: p["place_id"] if p["moved"] else None
-            for p in execution["placements"]}
-
-
-def finite_or_none(x: float) -> float | None:
-    """JSON has no NaN: NaN and infinities become None."""
-    return float(x) if math.isfinite(x) else None
+            return page_view(self, has_image)

@@ -54,8 +54,9 @@ from pbd_tools.spin import spin_node
 
 from .scene_msgs import received_scene, scene_from_msg, scene_to_msg
 from ..console.images import ImageStore, png_bytes, top_view_pixels
+from ..console.page_view import finite_or_none
 from ..console.server import ConsoleServer
-from ..console.teaching_session import finite_or_none, GraphError, TeachingSession
+from ..console.teaching_session import GraphError, TeachingSession
 from ..matching_task import FEATURE_NAMES
 
 PARAMETERS = (

@@ -1,0 +1,151 @@
+"""
+The teaching console's page document: a teaching session's state as the JSON the page shows.
+
+The page's script (``static/console.js``) draws this document and nothing else: the
+server sends it on ``GET /api/state`` and on its event stream after every change. Its
+keys and their order are the page's interface; tests/console/test_page_view.py holds it
+to the documents of recorded scenarios.
+
+:func:`page_view` only reads a :class:`~pbd_sim.console.teaching_session.TeachingSession`
+(under the session's state lock: ``TeachingSession.snapshot`` takes it). The document is
+turned into JSON after the lock is released, so what the session changes in place (an
+execution's corrections, the progress line) is copied; the rest it replaces whole.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+from ..matching_task import ATTRIBUTES, Scene, SceneObject
+
+PHASE_TEXT = {
+    "no_scene": "Press New scene to start a demonstration.",
+    "demonstrating": "Demonstrate: choose a block, then the place it belongs on; "
+                     "Finish when every block is placed.",
+    "waiting": "The robot is learning from your demonstration and executing it...",
+    "judging": "Judge the robot's execution: Correct, or Wrong (move misplaced blocks to "
+               "where they belong first, to tell the robot).",
+}
+ASKING_TEXT = ("The robot asks you a question before it acts: "
+               "answer it under What the robot believes.")
+
+
+def page_view(session, has_image: Callable[[str], bool] = lambda key: True) -> dict:
+    """
+    Return everything a page shows, JSON-able.
+
+    ``has_image(key)`` says whether the picture store still has the picture stamped
+    ``key``; an execution's before or after picture it lacks is shown as None.
+    """
+    phase = session.phase()
+    unjudged = session.unjudged()
+    world = session.world
+    # The world shows the execution to judge: its blocks can be corrected.
+    correcting = (unjudged[-1] if phase != "demonstrating" and unjudged
+                  and world.scene is not None and world.scene.scene_id
+                  == session.executions[unjudged[-1]]["scene_id"] else None)
+    progress = session.progress
+    return {
+        "version": session.version, "phase": phase,
+        "phase_text": (ASKING_TEXT if phase == "waiting" and session.question
+                       else PHASE_TEXT[phase]),
+        "notice": session.notice, "scene": _world_view(session, phase, correcting),
+        "image": world.image, "image_size": world.image_size,
+        "moves": ([{"block": b, "place": q} for b, q in session.moves]
+                  if phase == "demonstrating" else []),
+        "demonstrations_sent": list(session.demonstrated), "awaiting": session.awaiting,
+        "model": session.model,
+        "proposal": None if session.proposal is None else {
+            "scene_id": session.proposal.scene_id, **_scene_objects_view(session.proposal),
+            "used": session.proposal.scene_id in session.used_proposals},
+        "executions": [_execution_view(session, e, has_image)
+                       for e in reversed(session.executions.values())],
+        "pending_execution": unjudged[-1] if unjudged else None,
+        "question": session.question,
+        "progress": None if progress is None else dict(progress),
+        "demonstration_history": session.demonstration_history,
+        "can": {"move": phase == "demonstrating",
+                "undo": phase == "demonstrating" and bool(session.moves),
+                "finish": phase == "demonstrating" and bool(session.moves),
+                "new_scene": phase != "waiting",
+                "judge": bool(unjudged),
+                "correct": correcting is not None,
+                "answer": session.question is not None,
+                "stop": progress is not None and not progress["stopping"]},
+    }
+
+
+def _world_view(session, phase: str, correcting: str | None) -> dict | None:
+    """
+    Return the scene the world shows, each object with its pixel on the newest picture.
+
+    Each block is ``on`` the place of the demonstration's move, or, while the world shows
+    the execution being judged (``correcting``), the place the robot put it on, and
+    ``corrected`` to where the person marked it belongs; each place ``holds`` those blocks.
+    """
+    scene, pixels = session.world.scene, session.world.pixels
+    if scene is None:
+        return None
+    corrected = session.executions[correcting]["corrections"] if correcting else {}
+    placed = (dict(session.moves) if phase == "demonstrating" else
+              robot_places(session.executions[correcting]) if correcting else {})
+    holds: dict[str, list[str]] = {q.id: [] for q in scene.places}
+    for b, q in placed.items():
+        if q is not None:
+            holds[q].append(b)
+    return {
+        "scene_id": scene.scene_id, "seed": int(scene.seed),
+        "is_demonstration": phase == "demonstrating",
+        "correcting": correcting,
+        "attributes": list(ATTRIBUTES),
+        "blocks": [dict(object_view(b, pixels.get(b.id)), on=placed.get(b.id),
+                        corrected=corrected.get(b.id))
+                   for b in scene.blocks],
+        "places": [dict(object_view(q, pixels.get(q.id)), holds=holds[q.id])
+                   for q in scene.places],
+    }
+
+
+def _execution_view(session, execution: dict, has_image: Callable[[str], bool]) -> dict:
+    """
+    Return an execution report as shown, with its scene and its two pictures.
+
+    Before: the picture of the scene's last load; after: the one of the robot's last
+    placement in it (their keys are the stamps, as text).
+    """
+    world, scene_id = session.world, execution["scene_id"]
+    before, after = world.scene_stamps.get(scene_id), world.robot_stamps.get(scene_id)
+    scene = world.scenes.get(scene_id)
+    return dict(
+        {k: v for k, v in execution.items() if k != "received"},
+        corrections=dict(execution["corrections"]),   # a copy: JSON is made unlocked
+        before=str(before) if before is not None and has_image(str(before)) else None,
+        after=str(after) if after is not None and has_image(str(after)) else None,
+        scene=None if scene is None else _scene_objects_view(scene))
+
+
+def _scene_objects_view(scene: Scene) -> dict:
+    return {"blocks": [object_view(b) for b in scene.blocks],
+            "places": [object_view(q) for q in scene.places]}
+
+
+def object_view(obj: SceneObject, pixel=None) -> dict:
+    """Return a block or place as shown: id, attributes, pixel (rounded to 0.1, or None)."""
+    return {"id": obj.id, "attributes": dict(obj.attributes),
+            "pixel": (None if pixel is None
+                      else [round(float(pixel[0]), 1), round(float(pixel[1]), 1)])}
+
+
+def robot_places(execution: dict) -> dict[str, str | None]:
+    """
+    Map each block id to the place the robot put it on, as the executor counts it.
+
+    The count is the one of a correction; None: the block stays where it was.
+    """
+    return {p["block_id"]: p["place_id"] if p["moved"] else None
+            for p in execution["placements"]}
+
+
+def finite_or_none(x: float) -> float | None:
+    """JSON has no NaN: NaN and infinities become None."""
+    return float(x) if math.isfinite(x) else None
