@@ -78,3 +78,74 @@ def test_a_tie_is_reported_as_a_tie():
     assert {(s.demonstration_id, s.block_id) for s in u.suspects} == {("one", "#4"), ("two", "#0")}
     assert all(s.confidence == pytest.approx(0.5) for s in u.suspects)
     assert any("2 explanations tie" in s.reason for s in u.steps)
+
+
+def misplaced_second_demonstration(task, seed, n=3):
+    """``n`` random demonstrations of ``task``; in the second, b0 is put on another place."""
+    rule = mt.TASKS[task]
+    instructor = RandomInstructor(rule, np.random.default_rng(seed))
+    learner, updates = IncrementalLearner("robust"), []
+    for i in range(n):
+        scene = instructor.next_scene()
+        placements = dict(mt.demonstrate(scene, rule))
+        if i == 1:
+            placements["b0"] = next(p.id for p in scene.places if p.id != placements["b0"])
+        updates.append(learner.add_record(mt.demonstration_record(scene, rule, placements)))
+    return learner, updates
+
+
+def test_a_suspect_never_suggests_the_place_it_is_on():
+    # A suspect of a tied explanation used to take its suggestion from the model of the
+    # best explanation, which keeps that placement: "you put b1 on p3; everything else
+    # says p3". Before the fix, task1 seeds 0 and 2 gave such suspects at the second
+    # demonstration; the sweep counts every suspect of every update.
+    suspects = 0
+    for task in ("task1", "task3"):
+        for seed in range(6):
+            _, updates = misplaced_second_demonstration(task, seed)
+            for u in updates:
+                for s in u.suspects:
+                    suspects += 1
+                    assert s.suggested_place_id != s.place_id, (task, seed, s)
+    assert suspects > 10
+
+
+def test_tied_suspects_name_each_other_and_the_question_says_one_of_them_is_wrong():
+    from pbd_learner.questions import placement_question_text, QuestionPolicy
+
+    learner, updates = misplaced_second_demonstration("task1", 0, n=2)
+    u = updates[-1]
+    tied = [s for s in u.suspects if s.rivals]
+    assert tied, u.suspects
+    s = tied[0]
+    assert s.confidence == pytest.approx(0.5)
+    keys = {(r.demonstration_id, r.block_id) for r in u.suspects}
+    assert set(s.rivals) <= keys and (s.demonstration_id, s.block_id) not in s.rivals
+    rival = next(r for r in u.suspects if (r.demonstration_id, r.block_id) == s.rivals[0])
+    text = placement_question_text(s, u.suspects)
+    assert text.startswith("One of these placements is wrong: in demonstration "
+                           f"{s.demonstration_id} you put {s.block_id} on {s.place_id} (")
+    assert (f"or in demonstration {rival.demonstration_id} you put {rival.block_id} on "
+            f"{rival.place_id} (") in text
+    assert text.endswith(f"Was it {s.block_id} on {s.place_id} in {s.demonstration_id}?")
+    question = QuestionPolicy().question(learner, [], 2)
+    assert question.text == placement_question_text(u.suspects[0], u.suspects)
+    assert "equally cheap explanations" in question.reason
+    assert question.suggested_place_id != question.place_id
+
+
+def test_a_sure_suspect_is_asked_about_alone():
+    from pbd_learner.questions import placement_question_text
+    from pbd_learner.strategies import Suspect
+
+    sure = Suspect("demo-a", "b0", "p2", "p1", 0.97)
+    assert placement_question_text(sure, [sure]) == (
+        "In demonstration demo-a you put b0 on p2; everything else says p1. "
+        "Was that a mistake?")
+    lost = Suspect("demo-a", "b0", "p2", "", 0.97)
+    assert placement_question_text(lost, [lost]).endswith(
+        "nothing else names a place for it. Was that a mistake?")
+    many = Suspect("d", "b0", "p2", "p1", 0.5, tuple(("d", f"b{i}") for i in range(1, 6)))
+    rivals = [Suspect("d", f"b{i}", "p0", "p3", 0.5, (("d", "b0"),)) for i in range(1, 6)]
+    text = placement_question_text(many, [many, *rivals])
+    assert text.count("you put") == 4 and ", or 2 other placements." in text

@@ -5,8 +5,10 @@ Two kinds of question, decided after every update (:meth:`QuestionPolicy.questio
 
 - **placement**: "In demonstration D you put b0 on p2; everything else says p1. Was that
   a mistake?", about the most confident suspect of a strategy that suspects placements
-  (``robust``). Answers: ``mistake`` (the placement is left out), ``intended`` (it is
-  kept as hard evidence, never suspected again), ``skip``.
+  (``robust``); when equally cheap explanations suspect different placements, the
+  question names them (:func:`placement_question_text`). Answers: ``mistake`` (the
+  placement is left out), ``intended`` (it is kept as hard evidence, never suspected
+  again), ``skip``.
 - **feature**: "Does feature F matter?" while several feature subsets fit every
   demonstration, for the feature that splits them most evenly
   (:func:`pbd_learner.active.choose_feature_question`). Answers: ``yes``, ``no``,
@@ -34,10 +36,12 @@ from typing import Sequence, TYPE_CHECKING
 
 from .active import choose_feature_question
 from .demonstration_store import question_subject
+from .wording import count
 
 if TYPE_CHECKING:
     from .demonstration_store import StoredAnswer
     from .refinement import IncrementalLearner
+    from .strategies import Suspect
 
 FEATURE, PLACEMENT = "feature", "placement"
 ANSWERS = {FEATURE: ("yes", "no", "skip"), PLACEMENT: ("mistake", "intended", "skip")}
@@ -61,6 +65,39 @@ class Question:
     @property
     def subject(self) -> tuple[str, ...]:
         return question_subject(self.kind, self.feature, self.demonstration_id, self.block_id)
+
+
+RIVALS_NAMED = 3   # a tie's question names at most this many other placements
+
+
+def _evidence(s: "Suspect") -> str:
+    return (f"everything else says {s.suggested_place_id}" if s.suggested_place_id
+            else "nothing else names a place for it")
+
+
+def placement_question_text(s: "Suspect", suspects: Sequence["Suspect"]) -> str:
+    """
+    Word the question about suspect ``s``, naming its rivals when explanations tie.
+
+    With no rival: "In demonstration D you put b0 on p2; everything else says p1. Was that
+    a mistake?". With rivals (equally cheap explanations that suspect other placements
+    instead), the question says that one of them is wrong, and asks about ``s``: "One of
+    these placements is wrong: in demonstration D you put b0 on p1 (everything else says
+    p0), or in demonstration E you put b4 on p0 (everything else says p1). Was it b0 on
+    p1 in D?".
+    """
+    if not s.rivals:
+        return (f"In demonstration {s.demonstration_id} you put {s.block_id} on "
+                f"{s.place_id}; {_evidence(s)}. Was that a mistake?")
+    by_key = {(r.demonstration_id, r.block_id): r for r in suspects}
+    rivals = [by_key[k] for k in s.rivals if k in by_key]
+    named = [f"in demonstration {r.demonstration_id} you put {r.block_id} on {r.place_id} "
+             f"({_evidence(r)})" for r in [s] + rivals[:RIVALS_NAMED]]
+    more = len(rivals) - RIVALS_NAMED
+    listed = ", or ".join(named) + (f", or {count(more, 'other placement')}" if more > 0
+                                    else "")
+    return (f"One of these placements is wrong: {listed}. Was it {s.block_id} on "
+            f"{s.place_id} in {s.demonstration_id}?")
 
 
 @dataclass(frozen=True)
@@ -89,14 +126,12 @@ class QuestionPolicy:
             for s in update.suspects:
                 if (PLACEMENT, (s.demonstration_id, s.block_id)) in asked:
                     continue
-                evidence = (f"everything else says {s.suggested_place_id}"
-                            if s.suggested_place_id else "nothing else names a place for it")
                 return Question(
-                    question_id, PLACEMENT,
-                    f"In demonstration {s.demonstration_id} you put {s.block_id} on "
-                    f"{s.place_id}; {evidence}. Was that a mistake?",
-                    f"the cheapest explanation of the demonstrations suspects it "
-                    f"(confidence {s.confidence:.2f})",
+                    question_id, PLACEMENT, placement_question_text(s, update.suspects),
+                    (f"equally cheap explanations of the demonstrations suspect different "
+                     f"placements (confidence {s.confidence:.2f})" if s.rivals else
+                     f"the cheapest explanation of the demonstrations suspects it "
+                     f"(confidence {s.confidence:.2f})"),
                     demonstration_id=s.demonstration_id, block_id=s.block_id,
                     place_id=s.place_id, suggested_place_id=s.suggested_place_id,
                     confidence=s.confidence)

@@ -33,7 +33,9 @@ class Suspect:
 
     ``place_id`` is where the instructor put the block, ``suggested_place_id`` where the
     rest of the evidence points ("" when the model names no place), ``confidence`` the
-    strategy's probability that it was a mistake.
+    strategy's probability that it was a mistake. ``rivals`` are the placements
+    (demonstration id, block id) that equally cheap explanations suspect instead: one of
+    them, or this one, is wrong, and the demonstrations cannot tell which yet.
     """
 
     demonstration_id: str
@@ -41,11 +43,12 @@ class Suspect:
     place_id: str
     suggested_place_id: str
     confidence: float
+    rivals: tuple[tuple[str, str], ...] = ()
 
     def to_dict(self) -> dict:
         return {"demonstration_id": self.demonstration_id, "block_id": self.block_id,
                 "place_id": self.place_id, "suggested_place_id": self.suggested_place_id,
-                "confidence": self.confidence}
+                "confidence": self.confidence, "rivals": [list(r) for r in self.rivals]}
 
 
 @dataclass(frozen=True)

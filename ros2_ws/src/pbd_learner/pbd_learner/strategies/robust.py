@@ -124,7 +124,7 @@ class RobustStrategy(Strategy):
         model = DecisionTree.fit(kept_data, subset)
         confidence = self._search.confidences(data.X, data.y, data.unit, result, kept=kept,
                                               excluded=gone)
-        suspects = sorted((self._suspect(data, model, u, confidence[u]) for u in confidence),
+        suspects = sorted(self._suspects(data, result, gone, confidence),
                           key=lambda s: (-s.confidence, s.demonstration_id, s.block_id))
         steps = [Step("robust", "select", f, "explanation", share[f],
                       f"in {share[f]:.0%} of the {len(result.explanations)} cheapest "
@@ -150,12 +150,53 @@ class RobustStrategy(Strategy):
                           suspects=tuple(suspects))
 
     @staticmethod
-    def _suspect(data: Dataset, model: DecisionTree, u: int, confidence: float) -> Suspect:
-        """Return the suspected placement ``u``, with the place the model puts its block on."""
+    def _suspects(data: Dataset, result, gone: frozenset, confidence: dict[int, float]
+                  ) -> list[Suspect]:
+        """
+        Return the suspected placements of the cheapest explanations, each with its rivals.
+
+        A suspect's suggested place comes from the model of an explanation that suspects
+        it (the cheapest such, fit to the placements that explanation keeps): the model of
+        an explanation that keeps the placement would put the block back where the
+        instructor put it, a suspect that contradicts itself. Its ``rivals`` are the
+        placements that the tied explanations without it suspect instead: one of them, or
+        it, is wrong, and the data cannot yet tell which.
+        """
+        names = data.feature_names
+        explanations = result.explanations
+        everywhere = frozenset.intersection(*(frozenset(e.suspects) for e in explanations))
+        models: dict[int, DecisionTree] = {}
+        out = []
+        for u in confidence:
+            k = next(i for i, e in enumerate(explanations) if u in e.suspects)
+            if k not in models:
+                e = explanations[k]
+                out_rows = np.fromiter(set(e.suspects) | gone, dtype=np.int64)
+                models[k] = DecisionTree.fit(data.subset_rows(~np.isin(data.unit, out_rows)),
+                                             tuple(names[j] for j in e.subset))
+            rivals = sorted({v for e in explanations if u not in e.suspects
+                             for v in e.suspects} - everywhere)
+            out.append(RobustStrategy._suspect(
+                data, models[k], u, confidence[u],
+                tuple((data.placements[v].demonstration_id, data.placements[v].block_id)
+                      for v in rivals)))
+        return out
+
+    @staticmethod
+    def _suspect(data: Dataset, model: DecisionTree, u: int, confidence: float,
+                 rivals: tuple[tuple[str, str], ...] = ()) -> Suspect:
+        """
+        Return the suspected placement ``u``, with the place the model puts its block on.
+
+        The suggestion is never the block's own place: among the other places, the one the
+        model gives the highest probability, if above one half; otherwise none ("").
+        """
         placement = data.placements[u]
-        rows = np.flatnonzero(data.unit == u)
-        proba = model.predict_proba(data.X[rows])
-        i = int(np.argmax(proba))
-        suggested = data.place[rows[i]] if proba[i] > 0.5 else ""
+        rows = [r for r in np.flatnonzero(data.unit == u) if data.place[r] != placement.place_id]
+        suggested = ""
+        if rows:
+            proba = model.predict_proba(data.X[rows])
+            i = int(np.argmax(proba))
+            suggested = data.place[rows[i]] if proba[i] > 0.5 else ""
         return Suspect(placement.demonstration_id, placement.block_id, placement.place_id,
-                       suggested, float(confidence))
+                       suggested, float(confidence), rivals)
