@@ -2,7 +2,9 @@
 
 The scenarios (page_view_scenarios.py) must give, moment by moment, the JSON text of
 page_views.jsonl: what the console sent before its view-building moved out of
-``TeachingSession``, key order included. The other tests work small cases out by hand.
+``TeachingSession``, key order included, with two later changes: a proposal says whether it
+was ``demonstrated`` (not only loaded, ``used``), and the asking text names the heading
+"The robot asks". The other tests work small cases out by hand.
 """
 from __future__ import annotations
 
@@ -162,3 +164,27 @@ def test_finite_or_none_gives_json_a_number_or_nothing(x, shown):
     got = finite_or_none(x)
     assert got == shown and (got is None or type(got) is float)
     json.dumps(got, allow_nan=False)   # never NaN or Infinity in the JSON
+
+
+def test_a_proposal_only_loaded_is_not_shown_as_demonstrated():
+    session = TeachingSession(graph=None)
+    session.proposal = SMALL
+    assert page_view(session)["proposal"]["used"] is False
+    assert page_view(session)["proposal"]["demonstrated"] is False
+    session.used_proposals.add(SMALL.scene_id)          # loaded into the world
+    shown = page_view(session)["proposal"]
+    assert (shown["used"], shown["demonstrated"]) == (True, False)
+    session.demonstrated.append(f"demo-{SMALL.scene_id}")   # finished and sent
+    assert page_view(session)["proposal"]["demonstrated"] is True
+    script = (Path(page_view.__code__.co_filename).parent / "static" / "console.js").read_text()
+    assert 'p.demonstrated ? " (demonstrated)" : p.used ? " (loaded, not demonstrated yet)"' \
+        in script
+
+
+def test_the_page_sends_the_person_to_the_heading_the_question_stands_under():
+    from pbd_sim.console.page_view import ASKING_TEXT
+    page = (Path(page_view.__code__.co_filename).parent / "static" / "index.html").read_text()
+    heading = ASKING_TEXT.split("answer it under ")[1].rstrip(".")
+    assert heading == "The robot asks"
+    # the question's box is the first thing under that heading
+    assert f"<h2>{heading}</h2>\n    <div id=\"question\"" in page

@@ -7,7 +7,7 @@
 launch:
 - arg: {name: task, default: task1, description: "matching rule the world samples scenes for",
          choice: [{value: task1}, {value: task2}, {value: task3}, {value: task4}, {value: task5}]}
-- arg: {name: strategy, default: paper, description: "learning strategy",
+- arg: {name: strategy, default: robust, description: "learning strategy",
          choice: [{value: paper}, {value: jmi}, {value: exact}, {value: robust}]}
 - arg: {name: ask_features, default: "false", description: "the robot asks whether a feature matters (strategy exact) and acts after the answer (pbd answer)",
          choice: [{value: "true"}, {value: "false"}]}

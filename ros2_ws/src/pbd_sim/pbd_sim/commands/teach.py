@@ -33,7 +33,12 @@ def add_arguments(parser) -> None:
                         help="HTTP port of the console on 127.0.0.1 (default 8080)")
     parser.add_argument("--task", default="task1",
                         help="matching rule the world samples scenes for (default task1)")
-    parser.add_argument("--strategy", default="paper", help="learning strategy (default paper)")
+    # robust by default: a person teaching by hand misplaces blocks, and robust is the
+    # strategy that suspects a misplaced block and asks about it (the scripted demo keeps
+    # the paper's strategy, which it reproduces)
+    parser.add_argument("--strategy", default="robust",
+                        help="learning strategy (default robust: it asks about a block "
+                             "that looks misplaced)")
     parser.add_argument("--seed", type=int, default=1,
                         help="seed of the console's scenes (default 1)")
     parser.add_argument("--no-arm", action="store_true",

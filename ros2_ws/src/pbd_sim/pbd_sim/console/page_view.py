@@ -26,8 +26,9 @@ PHASE_TEXT = {
     "judging": "Judge the robot's execution: Correct, or Wrong (move misplaced blocks to "
                "where they belong first, to tell the robot).",
 }
+# the question stands under the page's heading "The robot asks" (static/index.html)
 ASKING_TEXT = ("The robot asks you a question before it acts: "
-               "answer it under What the robot believes.")
+               "answer it under The robot asks.")
 
 
 def page_view(session, has_image: Callable[[str], bool] = lambda key: True) -> dict:
@@ -57,7 +58,9 @@ def page_view(session, has_image: Callable[[str], bool] = lambda key: True) -> d
         "model": session.model,
         "proposal": None if session.proposal is None else {
             "scene_id": session.proposal.scene_id, **_scene_objects_view(session.proposal),
-            "used": session.proposal.scene_id in session.used_proposals},
+            "used": session.proposal.scene_id in session.used_proposals,
+            "demonstrated": (session.proposal.scene_id
+                             in {d.removeprefix("demo-") for d in session.demonstrated})},
         "executions": [_execution_view(session, e, has_image)
                        for e in reversed(session.executions.values())],
         "pending_execution": unjudged[-1] if unjudged else None,

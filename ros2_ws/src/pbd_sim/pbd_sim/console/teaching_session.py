@@ -356,7 +356,7 @@ class TeachingSession(RequestChecks):
             self.awaiting = None
         elif model.get("open_question_id"):   # the robot asks before it acts
             self.notice = (f"the robot asks {model['open_question_id']} before it acts: "
-                           f"answer it under What the robot believes")
+                           f"answer it under The robot asks")
 
     def on_progress(self, progress: dict | None) -> None:
         """

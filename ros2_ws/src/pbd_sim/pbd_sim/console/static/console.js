@@ -144,7 +144,7 @@ function renderModel(s) {
                                                      : [el("li", {text: "(none reported)"})]));
   const p = s.proposal;
   $("proposal").replaceChildren(p
-    ? el("div", {}, el("div", {text: p.scene_id + (p.used ? " (demonstrated)" : " (next scene)")}),
+    ? el("div", {}, el("div", {text: p.scene_id + (p.demonstrated ? " (demonstrated)" : p.used ? " (loaded, not demonstrated yet)" : " (next scene)")}),
          el("div", {class: "noise", text: "blocks: " + p.blocks.map((b) => b.id + " " + MAIN_ATTRIBUTES.map((a) => b.attributes[a]).join("/")).join("; ")}))
     : "(no proposal)");
 }
