@@ -24,8 +24,8 @@ The policy, in one place:
   recorded in the store when first asked, never given to another question; see
   :meth:`pbd_learner.learning_session.LearningSession.question`).
 
-Answers are kept with the demonstrations (:mod:`pbd_learner.learning_session`), so a replay asks and
-answers the same way.
+Answers are kept with the demonstrations (:mod:`pbd_learner.learning_session`), so a
+replay asks and answers the same way.
 """
 from __future__ import annotations
 

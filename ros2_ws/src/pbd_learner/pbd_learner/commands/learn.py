@@ -37,9 +37,9 @@ from typing import Any, IO
 
 from ..dataset import DatasetError
 from ..demonstration_store import DemonstrationStore
+from ..learning_session import LearningSession, RetractionError
 from ..questions import PLACEMENT
 from ..refinement import IncrementalLearner
-from ..learning_session import LearningSession, RetractionError
 from ..strategies import available_strategies
 
 EXIT_BAD_INPUT = 2

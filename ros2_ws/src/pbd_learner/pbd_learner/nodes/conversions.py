@@ -8,9 +8,9 @@ from pbd_msgs.msg import (DecisionNode, Demonstration, DemonstrationHistory,
                           Question as QuestionMsg, Suspect as SuspectMsg, TaskModel)
 
 from ..id3 import DecisionTree
+from ..learning_session import DemonstrationView
 from ..questions import FEATURE, PLACEMENT, Question
 from ..refinement import Update
-from ..learning_session import DemonstrationView
 from ..steps import Step
 
 

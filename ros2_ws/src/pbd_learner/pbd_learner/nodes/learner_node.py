@@ -95,7 +95,7 @@ from std_msgs.msg import Header
 from pbd_msgs.msg import (Demonstration, DemonstrationHistory, FeatureSchema as FeatureSchemaMsg,
                           Question as QuestionMsg, TaskModel)
 from pbd_msgs.srv import AnswerQuestion, RetractDemonstration
-from pbd_tools import graph, sessions
+from pbd_tools import graph, session_folders
 from pbd_tools.health import ERROR, Health, OK, WARN
 from pbd_tools.message_data import message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
@@ -106,16 +106,16 @@ from .conversions import history_to_msg, question_to_msg, update_to_msg
 from .schema_msgs import demonstration_input, peek_demonstration, schema_from_msg
 from ..dataset import DatasetError
 from ..demonstration_store import DemonstrationStore
+from ..learning_session import LearningSession, QuestionError, RetractionError
 from ..questions import QuestionPolicy
 from ..schema import (check_size, content_difference, content_key, DemonstrationInput, Intake,
                       SchemaError)
-from ..learning_session import LearningSession, QuestionError, RetractionError
 from ..strategies import available_strategies
 
 PARAMETERS = (
     Param("strategy", "paper", "refinement strategy", choices=available_strategies),
     Param("session", "", "teaching session whose folder holds the store ('': a fresh one)",
-          read_only=True, check=sessions.session_id_refusal),
+          read_only=True, check=session_folders.session_id_refusal),
     Param("task", "", "the task taught, recorded in the session's session.json",
           read_only=True),
     Param("database", "",
@@ -183,9 +183,10 @@ class LearnerNode(Node):
         fresh session when none is named. A session's start is recorded in its
         ``session.json``.
         """
-        session_id = p["session"] or ("" if p["database"] else sessions.new_session_id())
+        session_id = p["session"] or ("" if p["database"] else session_folders.new_session_id())
         if session_id:
-            before = sessions.record_start(session_id, task=p["task"], strategy=p["strategy"])
+            before = session_folders.record_start(session_id, task=p["task"],
+                                                  strategy=p["strategy"])
             if before.get("task") and p["task"] and before["task"] != p["task"]:
                 self.health.report(WARN, session_id,
                                    f"session {session_id} was teaching {before['task']}, "
@@ -193,7 +194,8 @@ class LearnerNode(Node):
                                    f"{before['task']}")
         if p["database"]:
             return session_id, p["database"]
-        return session_id, str(sessions.session_dir(session_id) / sessions.LEARNER_STORE)
+        store = session_folders.session_dir(session_id) / session_folders.LEARNER_STORE
+        return session_id, str(store)
 
     def _policy(self) -> QuestionPolicy:
         return QuestionPolicy(ask_features=self.get_parameter("ask_features").value,
@@ -397,7 +399,7 @@ class LearnerNode(Node):
             self.session.rebuild(strategy)
             self._publish()
             if self.session_id:
-                sessions.record_start(self.session_id, strategy=strategy)
+                session_folders.record_start(self.session_id, strategy=strategy)
             self.health.report(OK, "", f"strategy set to '{strategy}'")
         if names & {"ask_features", "ask_suspects", "max_questions"}:
             # A question opened or withdrawn is a new model revision (the model says
