@@ -71,24 +71,56 @@ def test_unknown_strategy_is_refused_with_reason(learner, graph_client):
     assert learner.popen.poll() is None
 
 
-def test_pbd_param_gets_sets_and_reports_a_refusal(learner):
+def test_pbd_param_gets_sets_and_reports_a_refusal(learner, pbd_exe):
     import subprocess
 
-    from conftest import REPO
-
     def pbd(*args):
-        return subprocess.run([str(REPO / "pbd"), "param", *args], capture_output=True,
+        return subprocess.run([pbd_exe, "param", *args], capture_output=True,
                               text=True, timeout=120)
 
     listed = pbd("list", "/pbd/learner")
     assert listed.returncode == 0
     assert {"strategy", "database", "fresh_start", "ask_features"} <= set(listed.stdout.split())
-    assert pbd("get", "/pbd/learner", "strategy").stdout.strip() == "'paper'"
+    # ros2 param get's shape: the type, then the value
+    assert pbd("get", "/pbd/learner", "strategy").stdout == "String value is: paper\n"
+    assert pbd("get", "/pbd/learner", "strategy", "--hide-type").stdout == "paper\n"
     refused = pbd("set", "/pbd/learner", "strategy", "nonsense")
     assert refused.returncode == 1 and "unknown strategy 'nonsense'" in refused.stdout
     read_only = pbd("set", "/pbd/learner", "database", "/tmp/elsewhere.sqlite3")
     assert read_only.returncode == 1 and "read-only" in read_only.stdout
     done = pbd("set", "/pbd/learner", "ask_features", "true")
     assert done.returncode == 0, done.stdout
-    assert pbd("get", "/pbd/learner", "ask_features").stdout.strip() == "True"
+    assert pbd("get", "/pbd/learner", "ask_features").stdout == "Boolean value is: True\n"
     assert pbd("get", "/pbd/no_such_node", "x", "--wait", "1").returncode == 2
+
+
+def test_pbd_param_describe_and_dump_as_ros2param_prints_them(learner, pbd_exe):
+    import subprocess
+
+    import yaml
+
+    from pbd_learner.nodes.learner_node import PARAMETERS
+
+    def pbd(*args):
+        return subprocess.run([pbd_exe, "param", *args], capture_output=True,
+                              text=True, timeout=120)
+
+    spec = {p.name: p for p in PARAMETERS}
+    described = pbd("describe", "/pbd/learner", "database")
+    assert described.returncode == 0, described.stderr
+    assert described.stdout == ("Parameter name: database\n"
+                                "  Type: string\n"
+                                f"  Description: {spec['database'].description}\n"
+                                "  Constraints:\n"
+                                "    Read only: true\n")
+    strategy = pbd("describe", "/pbd/learner", "strategy").stdout
+    assert strategy.startswith("Parameter name: strategy\n  Type: string\n  Description: ")
+    missing = pbd("describe", "/pbd/learner", "no_such_parameter")
+    assert missing.returncode == 1 and "not set" in missing.stdout
+    dumped = pbd("dump", "/pbd/learner")
+    assert dumped.returncode == 0, dumped.stderr
+    assert dumped.stdout.startswith("/pbd/learner:\n  ros__parameters:\n")
+    parameters = yaml.safe_load(dumped.stdout)["/pbd/learner"]["ros__parameters"]
+    assert parameters["strategy"] == "paper" and parameters["ask_features"] is True
+    assert set(spec) <= set(parameters) and "use_sim_time" in parameters
+    assert pbd("dump", "/pbd/no_such_node", "--wait", "1").returncode == 2

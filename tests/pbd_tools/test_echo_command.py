@@ -163,3 +163,45 @@ def test_echo_no_str_prints_string_fields_as_their_length(long_model_publisher, 
     assert doc["header"]["frame_id"] == "<string length: <0>>"
     assert doc["subset"][:2] == ["<string length: <2>>", "<string length: <2>>"]
     assert doc["scores"][:2] == [0.0, 1.0]               # numbers stay
+
+
+def test_echo_takes_the_type_after_the_topic_and_one_field(model_publisher, pbd_exe):
+    # As ros2 topic echo takes them: `echo TOPIC TYPE`, `--field a.b`.
+    out = run([pbd_exe, "echo", "/pbd/model", "pbd_msgs/msg/TaskModel", "--once",
+               "--timeout", "30", "--field", "subset"])
+    assert out.returncode == 0, out.stderr
+    assert out.stdout == "- object.color\n- place.color\n---\n"
+    out = run([pbd_exe, "echo", "/pbd/model", "--once", "--timeout", "30",
+               "--field", "header.stamp"])
+    assert out.returncode == 0, out.stderr
+    assert documents(out.stdout) == [{"sec": 0, "nanosec": 0}]
+    out = run([pbd_exe, "echo", "/pbd/model", "--once", "--field", "revision"])
+    assert out.returncode == 0 and out.stdout == "4\n---\n", out.stderr
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--field", "header.nope"], "--field header.nope: header has no field 'nope' "
+                                 "(fields: stamp, frame_id)"),
+    (["--field", "revision.x"], "revision has no field 'x' (not a message)"),
+    (["pbd_msgs/msg/TaskModel", "--type", "pbd_msgs/msg/Scene"], "two types given"),
+])
+def test_echo_refuses_a_field_the_type_does_not_have(model_publisher, pbd_exe, args, message):
+    out = run([pbd_exe, "echo", "/pbd/model", "--once", "--timeout", "30", *args])
+    assert out.returncode == 2 and message in out.stderr, out.stderr
+    assert "usage: pbd echo" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_echo_prints_a_byte_field_as_ros2_does(spawn, pbd_exe):
+    # /diagnostics levels are `byte`: rosidl_runtime_py prints a byte as the character
+    # of its code (level: "\x02"), not PyYAML's !!binary.
+    pub = spawn.python(PUBLISHER, "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
+                       "{status: [{level: 2, name: /pbd/learner, message: boom}]}")
+    pub.wait_for_output("ready")
+    out = run([pbd_exe, "echo", "/diagnostics", "--once", "--timeout", "30"])
+    assert out.returncode == 0, out.stderr
+    assert '- level: "\\x02"\n  name: /pbd/learner\n' in out.stdout, out.stdout
+    assert "binary" not in out.stdout
+    (doc,) = documents(out.stdout)
+    assert doc["status"][0]["level"] == "\x02"
+    out = run([pbd_exe, "echo", "/diagnostics", "--once", "--field", "status"])
+    assert out.returncode == 0 and out.stdout.startswith('- level: "\\x02"\n'), out.stdout

@@ -265,3 +265,115 @@ def test_a_restarted_publisher_is_announced_again(spawn, pbd_exe, tmp_path):
         messages = [store.deserialize_cdr(raw, c.msgtype).message
                     for c, _, raw in reader.messages()]
     assert messages[0] == "first", (messages, rec.output())
+
+
+def test_record_with_o_records_action_feedback_and_diagnostics(spawn, pbd_exe, tmp_path,
+                                                                 ros_node, spin_until):
+    # As ros2 bag record: -o names the bag; the default takes the graph's topics, an
+    # action's feedback (pbd_msgs/action/ExecuteModel_FeedbackMessage) and /diagnostics.
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from pbd_msgs.action import ExecuteModel
+
+    from pbd_tools import graph
+    from pbd_tools.qos import action_feedback_profile
+
+    diagnostics = spawn.python(PUBLISHER, "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
+                               "{status: [{level: 1, name: /pbd/world, message: slow}]}",
+                               "--volatile")
+    diagnostics.wait_for_output("ready")
+    bag = tmp_path / "actions"
+    rec = spawn([pbd_exe, "record", "-o", bag])
+    rec.wait_for_output("writing")
+    feedback = ros_node.create_publisher(ExecuteModel.Impl.FeedbackMessage,
+                                         graph.EXECUTE_MODEL.feedback_topic,
+                                         action_feedback_profile())
+    sent = ExecuteModel.Impl.FeedbackMessage()
+    sent.feedback.execution_id, sent.feedback.phase = "exec-1", "carry"
+
+    def recorded() -> bool:
+        feedback.publish(sent)
+        out = rec.output()
+        return all(f"first message on {t}" in out
+                   for t in (graph.EXECUTE_MODEL.feedback_topic, "/diagnostics"))
+    assert spin_until(recorded, 60), rec.output()
+    ros_node.destroy_publisher(feedback)
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait() == 0, rec.output()
+    assert "skipping" not in rec.output(), rec.output()
+    topics = topic_metadata(bag)
+    assert topics[graph.EXECUTE_MODEL.feedback_topic]["topic_metadata"]["type"] == \
+        "pbd_msgs/action/ExecuteModel_FeedbackMessage"
+    assert topics["/diagnostics"]["topic_metadata"]["type"] == "diagnostic_msgs/msg/DiagnosticArray"
+    check = subprocess.run([pbd_exe, "bag-info", bag, "--check"], capture_output=True,
+                           text=True, timeout=60)
+    assert check.returncode == 0, check.stdout + check.stderr
+    from rclpy.serialization import deserialize_message
+    with Reader(bag) as reader:
+        got = {c.topic: raw for c, _, raw in reader.messages()}
+    msg = deserialize_message(bytes(got[graph.EXECUTE_MODEL.feedback_topic]),
+                              ExecuteModel.Impl.FeedbackMessage)
+    assert msg.feedback.execution_id == "exec-1" and msg.feedback.phase == "carry"
+    status = deserialize_message(bytes(got["/diagnostics"]), DiagnosticArray).status[0]
+    assert status.level == DiagnosticStatus.WARN and status.name == "/pbd/world"
+
+
+def recorded_revisions(bag: Path) -> list[int]:
+    from pbd_msgs.msg import TaskModel
+    from rclpy.serialization import deserialize_message
+    with Reader(bag) as reader:
+        return [deserialize_message(bytes(raw), TaskModel).revision
+                for c, _, raw in reader.messages() if c.topic == "/pbd/model"]
+
+
+RUNS = 20
+
+
+def test_a_recording_started_first_holds_the_session_or_says_what_it_lacks(
+        spawn, pbd_exe, tmp_path):
+    # A learner that starts with the rest of the graph gets the latched backlog of
+    # demonstrations at once and publishes its models in a burst, on a topic that keeps
+    # only the newest. Started before the graph, the recorder is subscribed before the
+    # publisher exists, so it usually holds every revision; when DDS matched it after
+    # the burst began, the bag and the console say how many it lacks, every time.
+    complete = 0
+    for run in range(RUNS):
+        bag = tmp_path / f"run{run}"
+        rec = spawn([pbd_exe, "record", bag, "/pbd/model"])
+        rec.wait_for_output("writing")
+        learner = spawn.python(PEERS / "model_on_demonstration.py", "3")
+        observer = spawn.python(PUBLISHER, "/pbd/demonstrations", "pbd_msgs/msg/Demonstration",
+                                "{demonstration_id: d1}")
+        learner.wait_for_output("published")
+        rec.wait_for_output("first message on /pbd/model", 60)
+        rec.send_signal(signal.SIGINT)
+        assert rec.wait() == 0, rec.output()
+        for child in (learner, observer):
+            child.stop()
+        revisions = recorded_revisions(bag)
+        assert revisions == list(range(4 - len(revisions), 4)), (run, rec.output())
+        lacking = 3 - len(revisions)
+        missed = metadata(bag)["custom_data"] or {}
+        assert missed == ({"pbd.missed./pbd/model": str(lacking)} if lacking else {}), \
+            (run, rec.output())
+        assert (f"missed {lacking} message" in rec.output()) == bool(lacking), rec.output()
+        complete += not lacking
+    print(f"{complete} of {RUNS} recordings complete")
+
+
+def test_a_recording_that_missed_messages_says_so(spawn, pbd_exe, tmp_path):
+    # The publisher has sent three revisions before the recorder starts: a latched topic
+    # of depth 1 keeps the newest, and the gap in its sequence numbers shows two missed.
+    learner = spawn.python(PEERS / "model_on_demonstration.py", "3")
+    observer = spawn.python(PUBLISHER, "/pbd/demonstrations", "pbd_msgs/msg/Demonstration",
+                            "{demonstration_id: d1}")
+    learner.wait_for_output("published")
+    bag = tmp_path / "late"
+    rec = spawn([pbd_exe, "record", bag, "/pbd/model"])
+    rec.wait_for_output("first message on /pbd/model")
+    rec.wait_for_output("missed 2 messages of /pbd/model")
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait() == 0, rec.output()
+    observer.stop()
+    assert recorded_revisions(bag) == [3]
+    assert metadata(bag)["custom_data"] == {"pbd.missed./pbd/model": "2"}
+    assert "/pbd/model: 1 (2 missed before)" in rec.output()

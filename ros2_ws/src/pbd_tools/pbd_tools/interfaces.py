@@ -40,10 +40,14 @@ def get_interface_class(type_string: str) -> type:
         raise InterfaceError(
             f"cannot import the interfaces of {package!r} for {type_string!r} ({err}); "
             f"is the workspace sourced?") from None
-    try:
-        cls = getattr(module, name)
-    except AttributeError:
-        raise InterfaceError(f"package {package!r} has no {kind} named {name!r}") from None
+    cls = getattr(module, name, None)
+    if cls is None and kind == "action":
+        # A type rosidl derives from an action (ExecuteModel_FeedbackMessage, the type of
+        # its feedback topic) lives in the action's own module, beside the action class.
+        action = getattr(module, name.partition("_")[0], None)
+        cls = getattr(importlib.import_module(action.__module__), name, None) if action else None
+    if cls is None:
+        raise InterfaceError(f"package {package!r} has no {kind} named {name!r}")
     if not isinstance(cls, type):
         raise InterfaceError(f"{type_string!r} is not an interface class")
     return cls

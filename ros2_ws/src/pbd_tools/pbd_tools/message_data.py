@@ -127,6 +127,11 @@ class _EchoDumper(yaml.SafeDumper):
 _EchoDumper.add_representer(
     OrderedDict, lambda dumper, data: dumper.represent_mapping(
         "tag:yaml.org,2002:map", data.items()))
+# Bytes (a ``byte`` field, a byte[] item) as rosidl_runtime_py's message_to_yaml prints
+# them: each byte as the character of its code, so DiagnosticStatus.level 2 is
+# ``level: "\x02"``, not PyYAML's ``!!binary`` base64.
+_EchoDumper.add_representer(
+    bytes, lambda dumper, data: dumper.represent_str("".join(map(chr, data))))
 
 
 def message_to_yaml(msg: Any, flow_style: bool = False, *, truncate_length: int | None = None,
@@ -138,6 +143,25 @@ def message_to_yaml(msg: Any, flow_style: bool = False, *, truncate_length: int 
     """
     data = message_to_ordereddict(msg, truncate_length=truncate_length, no_arr=no_arr,
                                   no_str=no_str)
+    return _dump(data, flow_style)
+
+
+def field_to_yaml(value: Any, slot: Any = None, flow_style: bool = False, *,
+                  truncate_length: int | None = None, no_arr: bool = False,
+                  no_str: bool = False) -> str:
+    """
+    Return one field's value as YAML, as ``ros2 topic echo --field`` prints it.
+
+    A message as :func:`message_to_yaml`; a plain value (``slot`` its rosidl type) as its
+    YAML scalar or list, without YAML's document end marker.
+    """
+    data = _to_plain(value, slot, truncate_length=truncate_length, no_arr=no_arr,
+                     no_str=no_str)
+    text = _dump(data, flow_style)
+    return text[:-len("...\n")] if text.endswith("\n...\n") else text
+
+
+def _dump(data: Any, flow_style: bool) -> str:
     return yaml.dump(data, Dumper=_EchoDumper, allow_unicode=True, width=sys.maxsize,
                      default_flow_style=flow_style, sort_keys=False)
 
@@ -265,5 +289,5 @@ def _scalar(slot: Any, value: Any, where: str) -> Any:
 
 __all__ = [
     "MessageDataError", "is_message", "field_slots", "message_to_ordereddict",
-    "message_to_yaml", "set_message_fields",
+    "message_to_yaml", "field_to_yaml", "set_message_fields",
 ]

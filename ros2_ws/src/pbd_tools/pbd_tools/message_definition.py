@@ -10,6 +10,12 @@ the package added when missing (``geometry_msgs/Pose``, ``pbd_msgs/Attribute``),
 visited in sorted order. This module builds the same text from the same files, so a
 bag written here carries what ``ros2 bag record`` would have written.
 
+An action's topics carry the types rosidl derives from its .action file
+(``pkg/action/<Action>_FeedbackMessage`` on ``<action>/_action/feedback``): their text
+is the .action file's section (goal, result, feedback), and the feedback message is
+``unique_identifier_msgs/UUID goal_id`` and ``<pkg>/action/<Action>_Feedback feedback``,
+as rosidl defines it.
+
 The type hash is the ``RIHS01_...`` type description hash that rosidl generates into
 ``share/<pkg>/msg/<Name>.json`` (the hash rclpy also announces in discovery); rosbag2
 writes it as ``type_description_hash`` in metadata.yaml.
@@ -58,13 +64,41 @@ def msg_dependencies(text: str, package: str) -> list[str]:
     return sorted(deps)
 
 
+# The messages rosidl derives from Action.action: its three sections, and the feedback
+# message (rosidl_parser.definition.Action) that the feedback topic carries.
+_ACTION_PARTS = ("Goal", "Result", "Feedback")
+
+
+def message_text(package: str, name: str) -> str:
+    """Return the .msg text of ``package``'s message ``name``, or of one an action derives."""
+    base, _, part = name.partition("_")
+    if part in (*_ACTION_PARTS, "FeedbackMessage"):
+        try:
+            action = interface_file(f"{package}/action/{base}", ".action")
+        except InterfaceError:
+            action = None
+        if action is not None:
+            if part == "FeedbackMessage":
+                return (f"unique_identifier_msgs/UUID goal_id\n"
+                        f"{package}/action/{base}_Feedback feedback\n")
+            sections = re.split(r"^---[ \t]*\n", action.read_text(encoding="utf-8"),
+                                flags=re.M)
+            text = sections[_ACTION_PARTS.index(part)] if len(sections) == 3 else ""
+            # A relative type in an .action file is a message of the package: spelled
+            # with it, so that a reader does not look for it among the actions.
+            return re.sub(r"^(\s*)([A-Za-z][A-Za-z0-9_]*)(?=(?:\[[^\]]*\])?\s)",
+                          lambda m: m.group(0) if m.group(2) in PRIMITIVE_TYPES
+                          else f"{m.group(1)}{package}/{m.group(2)}", text, flags=re.M)
+    return interface_file(f"{package}/msg/{name}", ".msg").read_text(encoding="utf-8")
+
+
 def ros2msg_definition(type_string: str) -> str:
     """Return the complete ``ros2msg`` definition of a message type, as rosbag2 embeds it."""
     seen: set[str] = set()
 
     def append(dep_type: str) -> str:
         package, _, name = split_type_string(dep_type)
-        text = interface_file(f"{package}/msg/{name}", ".msg").read_text(encoding="utf-8")
+        text = message_text(package, name)
         out = text
         for dep in msg_dependencies(text, package):
             if dep not in seen:
@@ -77,8 +111,11 @@ def ros2msg_definition(type_string: str) -> str:
 
 def type_description_hash(type_string: str) -> str:
     """Return the ``RIHS01_<sha256>`` hash of an interface, from rosidl's generated .json."""
-    path = interface_file(type_string, ".json")
-    wanted = "/".join(split_type_string(type_string))
+    package, kind, name = split_type_string(type_string)
+    # an action's derived types are hashed in the action's own .json
+    owner = name.partition("_")[0] if kind == "action" else name
+    path = interface_file(f"{package}/{kind}/{owner}", ".json")
+    wanted = "/".join((package, kind, name))
     for entry in json.loads(path.read_text(encoding="utf-8")).get("type_hashes", []):
         if entry.get("type_name") == wanted:
             return entry["hash_string"]

@@ -1,8 +1,14 @@
 """
 Print the messages of a topic as YAML (like ros2 topic echo).
 
+    pbd echo /pbd/model                          the type from the graph
+    pbd echo /pbd/model pbd_msgs/msg/TaskModel   the type given (or --type TYPE)
+    pbd echo /pbd/model --field subset           one field (a.b for a nested one)
+
 The type is taken from the graph (the first publisher discovered within --wait seconds)
-unless --type is given. The subscription's QoS matches the publishers: transient_local
+unless it is given, as ros2 topic echo takes it (after the topic, or with --type).
+--field prints one field of each message, as ros2 topic echo --field does.
+The subscription's QoS matches the publishers: transient_local
 if all of them are, so latched topics (/pbd/scene, /pbd/model, ...) print at once;
 reliable if all of them are. Each message is printed as block YAML followed by ``---``.
 
@@ -18,11 +24,12 @@ import sys
 import time
 
 import rclpy
+from rosidl_parser.definition import NamespacedType
 
-from ..api import cli_node
+from ..api import cli_node, UsageError
 from ..discovery import DEFAULT_SPIN_TIME, wait_for_topic_type, wait_until
 from ..interfaces import get_interface_class, InterfaceError
-from ..message_data import message_to_yaml
+from ..message_data import field_slots, field_to_yaml, message_to_yaml
 from ..qos import DURABILITY_CHOICES, matching_qos, RELIABILITY_CHOICES
 from ..stop_signal import StopSignal
 
@@ -40,8 +47,13 @@ def non_negative_int(text: str) -> int:
 
 def add_arguments(parser) -> None:
     parser.add_argument("topic", help="topic name, e.g. /pbd/model")
-    parser.add_argument("--type", dest="msg_type", metavar="TYPE",
+    parser.add_argument("type_given", nargs="?", metavar="TYPE",
                         help="message type (default: from the graph), e.g. pbd_msgs/msg/TaskModel")
+    parser.add_argument("--type", dest="msg_type", metavar="TYPE",
+                        help="the message type, as an option")
+    parser.add_argument("--field", metavar="FIELD",
+                        help="print only this field of each message; '.' selects a field "
+                             "of a nested message, e.g. header.stamp")
     parser.add_argument("--once", action="store_true", help="print the first message and exit")
     parser.add_argument("--count", type=int, default=0, metavar="N",
                         help="exit after N messages (default: run until Ctrl-C)")
@@ -69,7 +81,32 @@ def add_arguments(parser) -> None:
                         help="print string fields as their length only")
 
 
+def field_path(msg_class, field: str) -> list[tuple[str, object]]:
+    """
+    Check ``field`` ("a.b") against ``msg_class``: its ``(name, rosidl type)`` steps.
+
+    UsageError naming the fields there are, for a name that is not one.
+    """
+    steps, cls, where = [], msg_class, msg_class.__name__
+    for name in field.split("."):
+        slots = dict(field_slots(cls)) if cls is not None else {}
+        if name not in slots:
+            known = f"fields: {', '.join(slots)}" if slots else "not a message"
+            raise UsageError(f"--field {field[:100]}: {where} has no field {name[:40]!r} "
+                             f"({known})")
+        slot = slots[name]
+        steps.append((name, slot))
+        where = ".".join(n for n, _ in steps)
+        cls = (get_interface_class("/".join((*slot.namespaces, slot.name)))
+               if isinstance(slot, NamespacedType) else None)
+    return steps
+
+
 def main(args) -> int:
+    if args.type_given and args.msg_type and args.type_given != args.msg_type:
+        raise UsageError(f"two types given: {args.type_given[:100]} and "
+                         f"--type {args.msg_type[:100]}")
+    args.msg_type = args.msg_type or args.type_given
     limit = 1 if args.once else args.count
     shown = {"truncate_length": None if args.full_length else args.truncate_length,
              "no_arr": args.no_arr, "no_str": args.no_str}
@@ -97,6 +134,7 @@ def main(args) -> int:
         except InterfaceError as err:
             print(f"pbd echo: {err}", file=sys.stderr)
             return 2
+        steps = field_path(msg_class, args.field) if args.field else []
         publishers = node.get_publishers_info_by_topic(topic)
         qos = matching_qos((p.qos_profile for p in publishers), depth=args.qos_depth,
                            durability=args.qos_durability, reliability=args.qos_reliability)
@@ -109,7 +147,7 @@ def main(args) -> int:
                 return
             received += 1
             try:
-                sys.stdout.write(message_to_yaml(msg, **shown) + "---\n")
+                sys.stdout.write(formatted(msg, steps, shown) + "---\n")
                 sys.stdout.flush()
             except BrokenPipeError:  # e.g. `pbd echo ... | head`: stop quietly
                 reader_gone = True
@@ -125,3 +163,12 @@ def main(args) -> int:
                 return 1
             rclpy.spin_once(node, timeout_sec=0.1)
     return 0
+
+
+def formatted(msg, steps: list, shown: dict) -> str:
+    """Return ``msg`` (or its field at ``steps``, see :func:`field_path`) as echo prints it."""
+    if not steps:
+        return message_to_yaml(msg, **shown)
+    for name, _ in steps:
+        msg = getattr(msg, name)
+    return field_to_yaml(msg, steps[-1][1], **shown)
