@@ -157,3 +157,32 @@ def test_a_missing_bag_or_one_without_demonstrations_exits_2(tmp_path, pbd_exe):
     assert out.returncode == 2 and "no demonstrations" in out.stderr, out.stderr
     out = subprocess.run([pbd_exe, "learn"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "give either DEMOS.jsonl or --bag BAG" in out.stderr
+
+
+def test_a_bag_is_relearnt_with_the_strategy_its_models_name(tmp_path, pbd_exe):
+    from pbd_msgs.msg import TaskModel
+
+    live = LiveSession(tmp_path / "bag", "exact")
+    model = live.writer.add_connection(
+        graph.MODEL.path, graph.MODEL.type, msgdef=ros2msg_definition(graph.MODEL.type),
+        rihs01=type_description_hash(graph.MODEL.type),
+        offered_qos_profiles=[to_rosbags_qos(LATCHED)])
+    for revision, r in enumerate(records(3), start=1):
+        live.demonstrate(r)
+        live.stamp += 10**8
+        live.writer.write(model, live.stamp, serialize_message(
+            TaskModel(revision=revision, strategy="exact",
+                      subset=list(live.updates[-1].subset))))
+    live.close()
+
+    chosen = subprocess.run([pbd_exe, "learn", "--bag", tmp_path / "bag"],
+                            capture_output=True, text=True, timeout=300)
+    assert chosen.returncode == 0, chosen.stderr
+    assert "pbd learn: strategy exact (the strategy of the bag's models)" in chosen.stderr
+    lines = [json.loads(line) for line in chosen.stdout.splitlines()]
+    assert lines == relearn(pbd_exe, tmp_path / "bag", "exact")
+    assert [d["subset"] for d in lines] == [list(u.subset) for u in live.updates]
+    # --strategy still decides, and nothing claims otherwise
+    named = subprocess.run([pbd_exe, "learn", "--bag", tmp_path / "bag", "--strategy", "paper"],
+                           capture_output=True, text=True, timeout=300)
+    assert named.returncode == 0 and "strategy exact" not in named.stderr, named.stderr

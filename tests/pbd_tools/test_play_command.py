@@ -146,3 +146,18 @@ def test_a_topic_recorded_with_another_type_definition_is_not_played(tmp_path, p
     assert "0 messages on 0 topics" in out.stderr
     _, out = played_in(pbd_exe, bag, "--topics", "/pbd/status")
     assert out.returncode == 2 and "cannot play /pbd/status" in out.stderr, out.stderr
+
+
+def test_wait_for_subscribers_waits_only_for_topics_someone_subscribes_to(
+        bag, spawn, pbd_exe, ros_node, spin_until):
+    # The whole bag is played, but only /pbd/status has a subscriber in this graph:
+    # the wait ends when it is matched, not after --wait-for-subscribers for /pbd/model.
+    play = spawn([pbd_exe, "play", bag, "--wait-for-subscribers", "180"])
+    play.wait_for_output("playing /pbd/status")
+    statuses = []
+    sub = ros_node.create_subscription(NodeStatus, "/pbd/status", statuses.append, VOLATILE)
+    assert play.wait(120) == 0, play.output()
+    assert spin_until(lambda: len(statuses) == 3, 30), statuses
+    ros_node.destroy_subscription(sub)
+    assert "no subscriber" not in play.output(), play.output()
+    assert "stopped (end of the bag): 4 messages on 2 topics" in play.output()

@@ -316,3 +316,48 @@ def test_a_record_log_rewrite_keeps_the_lines_as_written_and_parses_one_at_a_tim
     assert '{"n": "by hand", "spaced": true}' in written   # as written, not re-encoded
     # The lines it keeps, not every record built at once (about 12x the file's size).
     assert peak < 2 * size, (peak, size)
+
+
+def make_old(session_id: str, days: float) -> None:
+    """Give a session a last use ``days`` ago: its recorded start and every file's time."""
+    import datetime
+    when = datetime.datetime.now(datetime.timezone.utc) - datetime.timedelta(days=days)
+    set_times(session_id, when.isoformat(timespec="seconds"), when.isoformat(timespec="seconds"))
+    folder = session_folders.session_dir(session_id)
+    for path in [folder, *folder.rglob("*")]:
+        os.utime(path, (when.timestamp(), when.timestamp()))
+
+
+def test_pbd_sessions_prune_by_count_and_age_never_one_in_use(pbd_exe, ros_home):
+    for name, days in (("s-new", 0.1), ("s-week", 8), ("s-month", 30)):
+        store_with(name, 1).close()
+        make_old(name, days)
+    busy = store_with("s-busy", 1)          # this process holds its store open
+    make_old("s-busy", 60)
+
+    listed = run_pbd(pbd_exe, "--prune", "--older-than", "7d", "--dry-run")
+    assert listed.returncode == 0, listed.stderr
+    assert [line.split()[:3] for line in listed.stdout.splitlines()] == [
+        ["would", "remove", "s-week"], ["would", "remove", "s-month"],
+        ["kept", "s-busy:", "in"]], listed.stdout
+    assert f"in use by process(es) {os.getpid()}" in listed.stdout
+    assert len(session_folders.list_sessions()) == 4            # a dry run removes nothing
+
+    pruned = run_pbd(pbd_exe, "--prune", "--keep", "2")
+    assert pruned.returncode == 0, pruned.stderr
+    assert "removed s-month" in pruned.stdout and "kept s-busy" in pruned.stdout
+    assert [s.session_id for s in session_folders.list_sessions()] == ["s-new", "s-week",
+                                                                        "s-busy"]
+    aged = run_pbd(pbd_exe, "--prune", "--older-than", "7d", "--json")
+    assert aged.returncode == 0, aged.stderr
+    report = json.loads(aged.stdout)
+    assert [s["session"] for s in report["removed"]] == ["s-week"]
+    assert [s["session"] for s in report["in_use"]] == ["s-busy"]
+    busy.close()   # closing writes the store: s-busy was just used
+    assert {s.session_id for s in session_folders.list_sessions()} == {"s-new", "s-busy"}
+    for args, message in ((["--prune"], "--prune needs --keep N and/or --older-than AGE"),
+                          (["--prune", "--older-than", "soon"], "bad age 'soon'"),
+                          (["--keep", "1"], "go with --prune")):
+        refused = run_pbd(pbd_exe, *args)
+        assert refused.returncode == 2 and message in refused.stderr, refused.stderr
+    assert len(session_folders.list_sessions()) == 2

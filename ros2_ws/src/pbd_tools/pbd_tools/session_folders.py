@@ -319,9 +319,9 @@ def _stamp(seconds: float) -> str:
         timespec="seconds")
 
 
-def _file_stats(folder: Path) -> list[os.stat_result]:
+def _file_stats(folder: Path) -> list[tuple[Path, os.stat_result]]:
     """
-    Return the stat of every file under ``folder``.
+    Return every file under ``folder`` with its stat.
 
     A file that goes while it is listed is left out: running nodes replace their state
     files through temporaries, and SQLite's journal files come and go.
@@ -330,10 +330,15 @@ def _file_stats(folder: Path) -> list[os.stat_result]:
     for path in folder.rglob("*"):
         try:
             if path.is_file():
-                stats.append(path.stat())
+                stats.append((path, path.stat()))
         except FileNotFoundError:
             continue
     return stats
+
+
+# SQLite's side files: a reader opening a store in WAL mode (``pbd sessions`` itself)
+# makes and touches them, so their times tell of reading, not of use.
+_SQLITE_SIDE_FILES = ("-wal", "-shm", "-journal")
 
 
 def session_info(session_id: str) -> SessionInfo:
@@ -342,8 +347,10 @@ def session_info(session_id: str) -> SessionInfo:
     if not folder.is_dir():
         raise FileNotFoundError(f"no session {session_id!r} in {sessions_root()}")
     metadata = StateFile(folder / METADATA).load() or {}
-    stats = _file_stats(folder)
-    newest = max([s.st_mtime for s in stats], default=folder.stat().st_mtime)
+    files = _file_stats(folder)
+    stats = [s for _, s in files]
+    used = [s.st_mtime for p, s in files if not p.name.endswith(_SQLITE_SIDE_FILES)]
+    newest = max(used, default=folder.stat().st_mtime)
     # ISO 8601 UTC texts of one format compare in time order.
     last_used = max(str(metadata.get("last_used", "")), _stamp(newest))
     created = str(metadata.get("created", "")) or _stamp(folder.stat().st_mtime)
@@ -411,6 +418,68 @@ def remove_session(session_id: str, *, force: bool = False) -> Path:
                            f"(or --force)")
     shutil.rmtree(folder)
     return folder
+
+
+_AGE = re.compile(r"^(\d{1,6})([smhdw])$")
+_AGE_SECONDS = {"s": 1, "m": 60, "h": 3600, "d": 86400, "w": 7 * 86400}
+
+
+def parse_age(text: str) -> float:
+    """Return the seconds of an age such as ``7d`` (s, m, h, d, w); ValueError if it is none."""
+    match = _AGE.match(text.strip())
+    if not match:
+        raise ValueError(f"bad age {text[:40]!r}: use a number and a unit, such as 90m, "
+                         "12h, 7d or 2w")
+    return int(match.group(1)) * _AGE_SECONDS[match.group(2)]
+
+
+@dataclass(frozen=True)
+class Pruning:
+    """What :func:`prune_sessions` removed (or would), and what it left because in use."""
+
+    removed: list[SessionInfo]
+    in_use: list[tuple[SessionInfo, list[int]]]   # each with the processes using it
+
+
+def prune_sessions(*, keep: int | None = None, older_than: float | None = None,
+                   dry_run: bool = False, now: float | None = None) -> Pruning:
+    """
+    Remove old sessions: all but the ``keep`` last used, and/or those unused for ``older_than`` s.
+
+    With both, a session goes only when both say so. A session that processes have
+    files open in (a running graph's) is never removed, and is returned as in use.
+    ``dry_run`` removes nothing and returns what would go.
+    """
+    if keep is None and older_than is None:
+        raise ValueError("say what to prune: a number of sessions to keep, or an age")
+    if keep is not None and keep < 0:
+        raise ValueError(f"the number of sessions to keep must be 0 or more, not {keep}")
+    now = datetime.datetime.now(datetime.timezone.utc).timestamp() if now is None else now
+    infos = list_sessions()   # the last used first
+    chosen = []
+    for rank, info in enumerate(infos):
+        beyond = keep is None or rank >= keep
+        old = older_than is None or _age(info.last_used, now) > older_than
+        if beyond and old:
+            chosen.append(info)
+    removed, in_use = [], []
+    for info in chosen:
+        users = processes_using(info.path)
+        if users:
+            in_use.append((info, users))
+            continue
+        if not dry_run:
+            shutil.rmtree(info.path, ignore_errors=True)
+        removed.append(info)
+    return Pruning(removed, in_use)
+
+
+def _age(stamp: str, now: float) -> float:
+    """Return the seconds from the ISO 8601 time ``stamp`` to ``now`` (0 for no stamp)."""
+    try:
+        return now - datetime.datetime.fromisoformat(stamp).timestamp()
+    except ValueError:
+        return 0.0
 
 
 def main(argv: list[str] | None = None) -> int:

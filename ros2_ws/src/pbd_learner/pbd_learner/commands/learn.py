@@ -26,6 +26,11 @@ restored, an answer about a placement (mistake/intended). Answers about features
 on no topic, so they are not in a bag. Each change that gives a new model prints a line
 as above with "event" (demonstration, retraction, restoration, answer) and "id" added.
 A bag that cannot be read or holds no demonstration stops with exit code 2.
+
+With --bag the strategy is, unless --strategy names one, the one the bag's models were
+learnt with (the ``strategy`` of the newest TaskModel on /pbd/model), and
+"pbd learn: strategy ..." on stderr says which and why; a bag without models is
+relearnt with paper, the default.
 """
 from __future__ import annotations
 
@@ -43,6 +48,7 @@ from ..refinement import IncrementalLearner
 from ..strategies import available_strategies
 
 EXIT_BAD_INPUT = 2
+DEFAULT_STRATEGY = "paper"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,9 +56,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="demonstrations, one JSON object per line ('-' for stdin)")
     parser.add_argument("--bag", metavar="BAG",
                         help="relearn the teaching session recorded in this bag folder")
-    parser.add_argument("--strategy", default="paper",
+    parser.add_argument("--strategy", default=None,
                         help="refinement strategy: " + ", ".join(available_strategies())
-                             + " (default: paper)")
+                             + f" (default: {DEFAULT_STRATEGY}; with --bag the strategy of "
+                               "the bag's models)")
     parser.add_argument("--model", action="store_true",
                         help="also print the final decision tree (as text) to stderr")
 
@@ -216,10 +223,61 @@ def _apply(session: LearningSession, change: tuple, warn):
     return session.update if changed else None
 
 
-def run_bag(bag: str, strategy: str, out: IO[str], err: IO[str],
-            show_model: bool = False) -> int:
-    """Relearn the session recorded in ``bag`` with ``strategy``, one line per model."""
+def recorded_strategies(bag: str) -> list[str]:
+    """
+    List the strategies the bag's models (TaskModel on /pbd/model) name, in recorded order.
+
+    Each once, the newest last. BagError for a bag that cannot be read.
+    """
+    from pbd_msgs.msg import TaskModel
+    from pbd_tools import graph
+    from pbd_tools.bag import check_installed_type, open_bag
+    from pbd_tools.interfaces import InterfaceError
+    from rclpy.serialization import deserialize_message
+
+    found: list[str] = []
+    reader = open_bag(bag)
     try:
+        models = [c for c in reader.connections if c.topic == graph.MODEL.path]
+        try:
+            for c in models:
+                check_installed_type(c)
+        except InterfaceError:
+            return []   # models of another definition name no strategy we can trust
+        for _, _, raw in reader.messages(connections=models):
+            strategy = deserialize_message(bytes(raw), TaskModel).strategy[:100]
+            if strategy:
+                if strategy in found:
+                    found.remove(strategy)
+                found.append(strategy)
+    finally:
+        reader.close()
+    return found
+
+
+def bag_strategy(bag: str, err: IO[str]) -> str:
+    """Choose the strategy to relearn ``bag`` with (its models'), saying which on ``err``."""
+    found = recorded_strategies(bag)
+    if not found:
+        print(f"pbd learn: strategy {DEFAULT_STRATEGY} (the default: the bag holds no "
+              f"models naming theirs)", file=err)
+        return DEFAULT_STRATEGY
+    earlier = f"; earlier models: {', '.join(found[:-1])}" if len(found) > 1 else ""
+    print(f"pbd learn: strategy {found[-1]} (the strategy of the bag's models{earlier})",
+          file=err)
+    return found[-1]
+
+
+def run_bag(bag: str, strategy: str | None, out: IO[str], err: IO[str],
+            show_model: bool = False) -> int:
+    """
+    Relearn the session recorded in ``bag`` with ``strategy``, one line per model.
+
+    ``strategy`` None: the one the bag's models were learnt with (:func:`bag_strategy`).
+    """
+    try:
+        if strategy is None:
+            strategy = bag_strategy(bag, err)
         learner = None
         for event, subject, update, session in relearn_bag(
                 bag, strategy, warn=lambda text: print(f"pbd learn: {text}", file=err)):
@@ -251,15 +309,16 @@ def _main(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     if args.bag is not None:
         return run_bag(args.bag, args.strategy, sys.stdout, sys.stderr, args.model)
+    strategy = args.strategy or DEFAULT_STRATEGY
     if args.demos == "-":
-        return run(sys.stdin, "<stdin>", args.strategy, sys.stdout, sys.stderr, args.model)
+        return run(sys.stdin, "<stdin>", strategy, sys.stdout, sys.stderr, args.model)
     try:
         stream = open(args.demos, encoding="utf-8")
     except OSError as e:
         print(f"pbd learn: cannot read {args.demos}: {e.strerror}", file=sys.stderr)
         return EXIT_BAD_INPUT
     with stream:
-        return run(stream, args.demos, args.strategy, sys.stdout, sys.stderr, args.model)
+        return run(stream, args.demos, strategy, sys.stdout, sys.stderr, args.model)
 
 
 if __name__ == "__main__":  # python -m pbd_learner.commands.learn DEMOS.jsonl

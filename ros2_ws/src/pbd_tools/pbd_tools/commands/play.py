@@ -10,8 +10,10 @@ subscriber that joins during playback still receives its history), else the defa
 the order and at the pace they were received, scaled by --rate (2: twice as fast).
 With --loop playback starts again at the end, until Ctrl-C.
 
---wait-for-subscribers waits (bounded) until every played topic has a subscriber before
-the first message, so that nothing is published before anyone listens; --delay waits a
+--wait-for-subscribers waits (bounded) before the first message until something
+subscribes to a played topic and then until every played topic that the graph shows a
+subscription of has matched it, so that nothing is published before its listeners
+listen; a topic nobody subscribes to (/pbd/status, /diagnostics, ...) is not waited for; --delay waits a
 fixed time instead. Playback stops on Ctrl-C (SIGINT) or SIGTERM, then waits (at most
 --wait-acked seconds) until reliable subscribers have acknowledged what was published. A missing or
 unreadable bag, or a topic the bag does not have, is refused with exit status 2; a topic
@@ -23,10 +25,12 @@ from __future__ import annotations
 import sys
 import time
 
+import rclpy
 from rclpy.duration import Duration
 from rclpy.qos import ReliabilityPolicy
 
 from ..api import cli_node, UsageError
+from ..discovery import DEFAULT_QUIET
 from ..bag import BagError, check_installed_type, DEFAULT_DEPTH, open_bag, playback_qos
 from ..graph import TOPICS
 from ..interfaces import get_interface_class, InterfaceError
@@ -46,8 +50,9 @@ def add_arguments(parser) -> None:
                         help="wait this long after creating the publishers, before the first "
                              "message, so that subscribers can discover them (default 0)")
     parser.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="SECONDS",
-                        help="before the first message, wait at most this long until every "
-                             "played topic has a subscriber (default 0: do not wait)")
+                        help="before the first message, wait at most this long until the "
+                             "played topics that have subscribers in the graph have matched "
+                             "them (default 0: do not wait)")
     parser.add_argument("--wait-acked", type=float, default=5.0, metavar="SECONDS",
                         help="at the end, wait at most this long for reliable subscribers "
                              "to acknowledge every message (default 5)")
@@ -107,7 +112,7 @@ def main(args) -> int:
                 publishers[c.topic] = node.create_publisher(classes[c.topic], c.topic, qos)
                 log(f"playing {c.topic} [{c.msgtype}] ({describe_qos(qos)}), "
                     f"{c.msgcount} messages")
-            missing = wait_for_subscribers(publishers, args.wait_for_subscribers, stop)
+            missing = wait_for_subscribers(node, publishers, args.wait_for_subscribers, stop)
             if missing:
                 log(f"no subscriber of {', '.join(missing)} within "
                     f"{args.wait_for_subscribers:g} s; playing anyway")
@@ -131,20 +136,39 @@ def main(args) -> int:
     return 0
 
 
-def wait_for_subscribers(publishers: dict, timeout: float, stop) -> list[str]:
+def wait_for_subscribers(node, publishers: dict, timeout: float, stop,
+                         quiet: float = DEFAULT_QUIET) -> list[str]:
     """
-    Wait (at most ``timeout`` s) until every publisher has a matched subscription.
+    Wait (at most ``timeout`` s) until the played topics' subscribers are matched.
 
-    Returns the topics still without one (none when ``timeout`` is 0: no wait).
+    First until any publisher has a matched subscription (someone is there), then until
+    every topic the graph shows a subscription of has one matched and the graph has
+    not changed for ``quiet`` s (one process's endpoints are discovered together). A
+    topic that nobody subscribes to is not waited for. Returns the topics still waited
+    for: those with a subscription not yet matched, or all while none is (none when
+    ``timeout`` is 0: no wait).
     """
+    def subscribed(topic: str) -> bool:
+        return bool(node.get_subscriptions_info_by_topic(topic))
+
     def missing() -> list[str]:
-        return sorted(t for t, p in publishers.items() if not p.get_subscription_count())
+        matched = [t for t, p in publishers.items() if p.get_subscription_count()]
+        if not matched:
+            return sorted(publishers)
+        return sorted(t for t, p in publishers.items()
+                      if subscribed(t) and not p.get_subscription_count())
 
     if timeout <= 0:
         return []
     end = time.monotonic() + timeout
-    while missing() and not stop.is_set() and time.monotonic() < end:
-        stop.wait(0.05)
+    graph, since = None, time.monotonic()
+    while not stop.is_set() and time.monotonic() < end:
+        now = [t for t in sorted(publishers) if subscribed(t)]
+        if now != graph:
+            graph, since = now, time.monotonic()
+        if not missing() and time.monotonic() - since >= quiet:
+            break
+        rclpy.spin_once(node, timeout_sec=0.05)
     return missing()
 
 
