@@ -13,8 +13,8 @@ With --loop playback starts again at the end, until Ctrl-C.
 --wait-for-subscribers waits (bounded) before the first message until something
 subscribes to a played topic and then until every played topic that the graph shows a
 subscription of has matched it, so that nothing is published before its listeners
-listen; a topic nobody subscribes to (/pbd/status, /diagnostics, ...) is not waited for; --delay waits a
-fixed time instead. Playback stops on Ctrl-C (SIGINT) or SIGTERM, then waits (at most
+listen; a topic nobody subscribes to (/pbd/status, /diagnostics, ...) is not waited
+for; --delay waits a fixed time instead. Playback stops on Ctrl-C (SIGINT) or SIGTERM, then waits (at most
 --wait-acked seconds) until reliable subscribers have acknowledged what was published. A missing or
 unreadable bag, or a topic the bag does not have, is refused with exit status 2; a topic
 whose type is not installed here, or was recorded with another definition of it (its
@@ -30,8 +30,8 @@ from rclpy.duration import Duration
 from rclpy.qos import ReliabilityPolicy
 
 from ..api import cli_node, UsageError
-from ..discovery import DEFAULT_QUIET
 from ..bag import BagError, check_installed_type, DEFAULT_DEPTH, open_bag, playback_qos
+from ..discovery import DEFAULT_QUIET
 from ..graph import TOPICS
 from ..interfaces import get_interface_class, InterfaceError
 from ..qos import describe_qos
