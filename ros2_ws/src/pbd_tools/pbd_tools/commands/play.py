@@ -13,12 +13,13 @@ With --loop playback starts again at the end, until Ctrl-C.
 --wait-for-subscribers waits (bounded) before the first message until something
 subscribes to a played topic and then until every played topic that the graph shows a
 subscription of has matched it, so that nothing is published before its listeners
-listen; a topic nobody subscribes to (/pbd/status, /diagnostics, ...) is not waited
-for; --delay waits a fixed time instead. Playback stops on Ctrl-C (SIGINT) or SIGTERM, then waits (at most
---wait-acked seconds) until reliable subscribers have acknowledged what was published. A missing or
-unreadable bag, or a topic the bag does not have, is refused with exit status 2; a topic
-whose type is not installed here, or was recorded with another definition of it (its
-type hash differs), is skipped with a notice (refused when named in --topics).
+listen; a topic nobody subscribes to (/pbd/status, /diagnostics, ...) is not waited for;
+--delay waits a fixed time instead. Playback stops on Ctrl-C (SIGINT) or SIGTERM, then
+waits (at most --wait-acked seconds) until reliable subscribers have acknowledged what
+was published. A missing or unreadable bag, or a topic the bag does not have, is refused
+with exit status 2; a topic whose type is not installed here, or was recorded with
+another definition of it (its type hash differs), is skipped with a notice (refused when
+named in --topics).
 """
 from __future__ import annotations
 
