@@ -211,9 +211,6 @@ class BagRecorder:
                     continue
             if self._connect(topic, publishers) is None:
                 continue
-            qos = self._qos[topic]
-            self.log(f"recording {topic} [{type_string}] "
-                     f"({qos.reliability.name.lower()}, {qos.durability.name.lower()})")
             self._announce(topic, publishers)
             added.append(topic)
         return added
@@ -233,6 +230,9 @@ class BagRecorder:
             topic, type_string, msgdef=msgdef, rihs01=rihs01,
             offered_qos_profiles=[to_rosbags_qos(p) for p in profiles])
         self.counts[topic] = 0
+        qos = self._qos[topic]
+        self.log(f"recording {topic} [{type_string}] "
+                 f"({qos.reliability.name.lower()}, {qos.durability.name.lower()})")
         return self.connections[topic]
 
     def _announce(self, topic: str, publishers) -> None:
