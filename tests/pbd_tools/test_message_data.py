@@ -145,3 +145,16 @@ def test_type_strings_resolve_to_classes():
 def test_bad_type_strings_are_refused(bad):
     with pytest.raises(InterfaceError):
         get_interface_class(bad)
+
+
+def test_bytes_are_yaml_as_rosidl_runtime_py_prints_them():
+    # ros2 topic echo prints a byte as the character of its code, not !!binary base64.
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    from pbd_tools.message_data import field_to_yaml
+
+    text = message_to_yaml(DiagnosticStatus(level=DiagnosticStatus.ERROR, name="n"))
+    assert text.startswith('level: "\\x02"\nname: n\n'), text
+    assert yaml.safe_load(text)["level"] == "\x02"
+    assert field_to_yaml(b"\x00") == '"\\0"\n' and field_to_yaml(7) == "7\n"
+    assert message_to_yaml(DiagnosticStatus(level=DiagnosticStatus.OK)).startswith('level: "\\0"')

@@ -377,3 +377,18 @@ def test_a_recording_that_missed_messages_says_so(spawn, pbd_exe, tmp_path):
     assert recorded_revisions(bag) == [3]
     assert metadata(bag)["custom_data"] == {"pbd.missed./pbd/model": "2"}
     assert "/pbd/model: 1 (2 missed before)" in rec.output()
+
+
+def test_record_all_takes_every_topic_and_no_topic_list(publishers, spawn, pbd_exe, tmp_path):
+    # -a is ros2 bag record -a: every topic, not only the graph's.
+    bag = tmp_path / "all"
+    rec = spawn([pbd_exe, "record", "-a", "-o", bag])
+    for topic in ("/pbd/model", "/elsewhere/scene"):
+        rec.wait_for_output(f"first message on {topic}")
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait() == 0, rec.output()
+    assert {"/pbd/model", "/pbd/status", "/elsewhere/scene"} <= set(topic_metadata(bag))
+    refused = subprocess.run([pbd_exe, "record", "-a", "-o", tmp_path / "no", "/pbd/model"],
+                             capture_output=True, text=True, timeout=60)
+    assert refused.returncode == 2 and "-a records every topic" in refused.stderr
+    assert not (tmp_path / "no").exists()
