@@ -261,15 +261,18 @@ class BagRecorder:
 
     def _check_sequence(self, topic: str, number: int | None) -> None:
         """
-        Count the messages a gap in the writer's sequence numbers shows were missed.
+        Count the messages that a gap in the writer's sequence numbers shows were missed.
 
-        Only while the topic has had one publisher (numbers of several writers
-        interleave); a number not above the last is a new writer (a restart), whose
-        count starts again at 1.
+        A writer numbers its messages 1, 2, ...; the first one received here numbered 3
+        means two were sent before. Only while discovery has shown one publisher of the
+        topic (the numbers of several writers interleave; an rmw that gives no numbers
+        gives nothing to check); a number not above the last is a new writer (its
+        process restarted before discovery showed it), counted again from 1.
         """
-        publishers = {k for k in self._publishers if k[0] == topic}
-        if number is None or len(publishers) > 1 or self._sequence.get(topic, 0) is None:
-            self._sequence[topic] = None if len(publishers) > 1 else self._sequence.get(topic)
+        if number is None or self._sequence.get(topic, 0) is None:
+            return
+        if len({key for key in self._publishers if key[0] == topic}) > 1:
+            self._sequence[topic] = None   # from now on, nothing to check on this topic
             return
         last = self._sequence.get(topic, 0)
         gap = number - 1 if number <= last else number - last - 1
