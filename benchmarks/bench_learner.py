@@ -1,4 +1,5 @@
-"""Benchmarks of the learning core (not tests: timings depend on the machine).
+"""
+Benchmarks of the learning core (not tests: timings depend on the machine).
 
 1. One update of the incremental loop (strategy ``paper``) on the 30-feature matching task
    after 24 demonstrations, for the random and the deliberate instructor: median and
@@ -77,7 +78,7 @@ def bench_cmim(n: int, d: int, k: int, seed: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--out", type=Path, help="also write a Markdown report here")

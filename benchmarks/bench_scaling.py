@@ -1,4 +1,5 @@
-"""Time per update of each strategy as noise features grow: 30, 100, 300, 1000 features.
+"""
+Time per update of each strategy as noise features grow: 30, 100, 300, 1000 features.
 
     cd /work/main && source .venv/bin/activate && \
     PYTHONPATH=ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim \
@@ -67,8 +68,10 @@ BASELINES = {"exact (focus)": ("exact (before)", "exact (milp)"), "robust": ("ex
 
 def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK, *,
                          mistakes: int = 0):
-    """``n_demos`` demonstrations of ``rule`` over ``d >= 30`` features (see module doc),
-    each ``(names, rows, labels, blocks, places)``, with ``mistakes`` wrong placements."""
+    """
+    ``n_demos`` demonstrations of ``rule`` over ``d >= 30`` features (see module doc),
+    each ``(names, rows, labels, blocks, places)``, with ``mistakes`` wrong placements.
+    """
     if d < len(mt.FEATURE_NAMES):
         raise ValueError(f"d must be at least {len(mt.FEATURE_NAMES)}")
     rng = np.random.default_rng(seed)
@@ -112,7 +115,8 @@ def _child(strategy, params, demos, queue):
 
 def time_learner(strategy: str, params: dict, demos, budget: float = float("inf")
                  ) -> tuple[list[float], bool]:
-    """Seconds of each update, and whether the last finished subset is the true set.
+    """
+    Seconds of each update, and whether the last finished subset is the true set.
 
     Runs in a child process that is stopped once ``budget`` seconds of wall time have
     passed, so one very slow update cannot stall the benchmark: fewer times than
@@ -142,7 +146,7 @@ def time_learner(strategy: str, params: dict, demos, budget: float = float("inf"
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--features", default="30,100,300,1000")
     parser.add_argument("--demos", type=int, default=24)
     parser.add_argument("--seeds", default="0",

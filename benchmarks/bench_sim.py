@@ -1,4 +1,5 @@
-"""Benchmark (not a test) of the pybullet world in DIRECT mode.
+"""
+Benchmark (not a test) of the pybullet world in DIRECT mode.
 
 Measures wall time per pick-and-place with the arm and per full 5-block execution of a
 correct model, over scenes of a seeded random instructor, and expresses both as ratios of a
@@ -29,7 +30,7 @@ from pbd_sim.world import TabletopWorld
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     ap.add_argument("--scenes", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--markdown", default=None, help="also write the table to this file")

@@ -1,4 +1,5 @@
-r"""Compare two sets of bench_scaling.py tables, e.g. the same benchmark on NumPy 2 and 1.26.
+r"""
+Compare two sets of bench_scaling.py tables, e.g. the same benchmark on NumPy 2 and 1.26.
 
     python benchmarks/compare_runs.py \\
         --baseline "NumPy 2" results/numpy126/runs/numpy2-round*.md \\
@@ -72,7 +73,7 @@ def comparison(baseline: str, base_paths: list[Path], other: str,
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--baseline", nargs="+", required=True, metavar=("LABEL", "TABLE"))
     parser.add_argument("--other", nargs="+", required=True, metavar=("LABEL", "TABLE"))
     parser.add_argument("--out", help="write the Markdown table here")

@@ -1,4 +1,5 @@
-"""Fixtures shared by every test folder (keep this small and general).
+"""
+Fixtures shared by every test folder (keep this small and general).
 
 ROS isolation: each pytest session takes a DDS domain of its own, so that test runs
 happening at once on this machine never see each other's nodes. The domain is claimed
@@ -80,7 +81,8 @@ def pytest_unconfigure(config):
 
 
 class Child:
-    """A child process whose stdout and stderr go to one file, read back at will.
+    """
+    A child process whose stdout and stderr go to one file, read back at will.
 
     A file, not a pipe, so that a chatty child can never block on a full pipe while
     the test is waiting for something else.
@@ -169,7 +171,8 @@ def free_ros_domain() -> int:
 
 @pytest.fixture
 def spawn(tmp_path):
-    """Start child processes with this session's environment; all stopped at teardown.
+    """
+    Start child processes with this session's environment; all stopped at teardown.
 
     ``spawn(cmd, env=None, cwd=None)`` returns a :class:`Child`; ``cmd`` is a list.
     ``spawn.python(script, *args)`` runs a Python script with this interpreter.
@@ -187,7 +190,8 @@ def module_spawn(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def pbd_exe() -> str:
-    """The installed ``pbd`` console script (what ``ros2 run pbd_tools pbd`` runs).
+    """
+    The installed ``pbd`` console script (what ``ros2 run pbd_tools pbd`` runs).
 
     Tests run it rather than ./pbd so that they use the build they were started with
     (./pbd would first rebuild the workspace if its sources changed).
@@ -220,8 +224,10 @@ def ros_node():
 
 
 def spinner(node):
-    """``spin(condition, timeout=30)``: spin ``node`` (a :func:`ros_node`) until
-    ``condition()`` is true (returns True) or ``timeout`` seconds pass (returns False)."""
+    """
+    ``spin(condition, timeout=30)``: spin ``node`` (a :func:`ros_node`) until
+    ``condition()`` is true (returns True) or ``timeout`` seconds pass (returns False).
+    """
     def spin(condition, timeout: float = 30.0) -> bool:
         end = time.monotonic() + timeout
         while not condition():

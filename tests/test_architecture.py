@@ -1,4 +1,5 @@
-"""The import rules of docs/architecture.md, enforced on the source tree.
+"""
+The import rules of docs/architecture.md, enforced on the source tree.
 
 Every module of the four packages is parsed (not imported) and each of its imports is
 resolved to a module name; the rules say which layers may import which. A second check

@@ -1,4 +1,5 @@
-"""Every test and every process a test starts runs on the session's own ROS domain.
+"""
+Every test and every process a test starts runs on the session's own ROS domain.
 
 conftest.py locks a ROS_DOMAIN_ID per test session (a flock on
 ``$TMPDIR/pbd-ros-domain-<id>.lock``, held until the session ends) and sets it, with

@@ -1,4 +1,5 @@
-"""The lint tests of the packages check what a full Jazzy install would check.
+"""
+The lint tests of the packages check what a full Jazzy install would check.
 
 Each Python package runs ament_flake8 and ament_pep257 in its own ``test/`` folder (so
 ``colcon test`` runs them) with the ``[flake8]`` section of its setup.cfg. These checks

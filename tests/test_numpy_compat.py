@@ -1,4 +1,5 @@
-"""The code runs on NumPy 1.26, the NumPy of a full ROS 2 Jazzy install (ros:jazzy).
+"""
+The code runs on NumPy 1.26, the NumPy of a full ROS 2 Jazzy install (ros:jazzy).
 
 This venv has NumPy 2, where names such as ``np.bitwise_count`` exist that 1.26 lacks. Every
 ``np.NAME`` (and ``np.random.NAME``, ``np.linalg.NAME``, ...) the packages use must be one

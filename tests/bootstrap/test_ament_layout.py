@@ -1,4 +1,5 @@
-"""The workspace installs the way a full ROS 2 install expects.
+"""
+The workspace installs the way a full ROS 2 install expects.
 
 ``ros2 run PKG EXE`` runs ``<prefix>/lib/PKG/EXE`` of the package's ament prefix;
 ``ros2 pkg list`` and launch's find-pkg-share read share/ament_index/resource_index/
@@ -55,8 +56,10 @@ def test_interface_definitions_are_installed_in_share(kind):
 
 
 def test_the_overview_imports_no_command():
-    """``pbd --help`` lists every command with its summary without importing any of them
-    (so each command imports what it needs at the top), nor rclpy."""
+    """
+    ``pbd --help`` lists every command with its summary without importing any of them
+    (so each command imports what it needs at the top), nor rclpy.
+    """
     import sys
     code = ("import sys; from pbd_tools import cli; cmds = cli.registered_commands(); "
             "assert len(cmds) > 15 and all(cli.summary(ep) for ep in cmds.values()); "

@@ -1,4 +1,5 @@
-"""Every package.xml declares, by its rosdep key, every module its Python code imports.
+"""
+Every package.xml declares, by its rosdep key, every module its Python code imports.
 
 ``rosdep install --from-paths ros2_ws/src`` on a full ROS 2 install brings only what the
 package.xml files name, so a module the code imports but no package.xml declares is
@@ -85,7 +86,8 @@ def package_imports(package: str) -> dict[str, dict[str, list[str]]]:
 
 
 def declared(package: str, lists: tuple[str, ...]) -> set[str]:
-    """Return the keys in the given dependency lists of ``package``'s package.xml.
+    """
+    Return the keys in the given dependency lists of ``package``'s package.xml.
 
     Parsed with catkin_pkg, as rosdep and colcon do: a file they cannot read (say, "--"
     inside an XML comment) fails here rather than quietly declaring nothing.

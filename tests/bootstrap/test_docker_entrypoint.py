@@ -1,4 +1,5 @@
-"""docker/entrypoint.sh picks the scripted teaching run, whose status docker run returns.
+"""
+docker/entrypoint.sh picks the scripted teaching run, whose status docker run returns.
 
 There is no Docker engine or apt ROS here, so the script runs with stand-ins: its two
 setup files become empty files and ``ros2`` a script that prints its arguments and exits

@@ -1,4 +1,5 @@
-"""Helpers for driving the teaching console in the system's headless Chromium (Selenium).
+"""
+Helpers for driving the teaching console in the system's headless Chromium (Selenium).
 
 Used by the test_console_*.py browser tests and make_screenshots.py. The graph is started the way a
 user starts it, ``pbd launch pbd_sim console.launch.yaml`` (world, observer, learner,
@@ -28,7 +29,8 @@ CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 
 def launch_command(database: Path, *, seed: int = 1, strategy: str = "exact",
                    use_arm: bool = False, speed: float = 0.0) -> list[str]:
-    """Build the ``pbd launch`` command of the console graph on a free port.
+    """
+    Build the ``pbd launch`` command of the console graph on a free port.
 
     The robot moves blocks by hand unless ``use_arm``; ``speed`` runs the world's physics
     at that multiple of real time (0: as fast as it can).
@@ -45,15 +47,19 @@ MISTAKE_AT = 3
 
 
 def misclick(scene, assignment) -> tuple[str, str]:
-    """The scenario's mistake in ``scene``: the first block, and the first place in scene
-    order other than the one ``assignment`` puts it on."""
+    """
+    The scenario's mistake in ``scene``: the first block, and the first place in scene
+    order other than the one ``assignment`` puts it on.
+    """
     block = scene.blocks[0].id
     return block, next(q.id for q in scene.places if q.id != assignment[block])
 
 
 def start_graph(spawn, directory: Path, **launch) -> str:
-    """Start the console graph with ``spawn`` (the tests' ``module_spawn``) and
-    :func:`launch_command` ``launch`` arguments; the console's URL once it serves."""
+    """
+    Start the console graph with ``spawn`` (the tests' ``module_spawn``) and
+    :func:`launch_command` ``launch`` arguments; the console's URL once it serves.
+    """
     assert CHROMIUM.exists() and CHROMEDRIVER.exists(), \
         "needs Debian's chromium and chromium-driver (scripts/bootstrap.sh installs them)"
     assert PBD.exists(), "build the workspace first (scripts/bootstrap.sh)"
@@ -182,8 +188,10 @@ class ConsolePage:
                     answers: [...q.querySelectorAll('button')].map(b => b.dataset.answer)};""")
 
     def history(self) -> dict:
-        """The demonstration list in page order: id -> {retracted, struck (drawn struck
-        through), buttons, placements: block -> {place, suspected, text}}."""
+        """
+        The demonstration list in page order: id -> {retracted, struck (drawn struck
+        through), buttons, placements: block -> {place, suspected, text}}.
+        """
         # pairs, not an object: WebDriver hands objects back with their keys sorted
         return dict(self.js("""const out = [];
             for (const li of document.querySelectorAll('#demonstrations li.demonstration')) {
@@ -260,8 +268,10 @@ class ConsolePage:
                   f"dragged move {block} -> {place} listed")
 
     def demonstrate(self, assignment) -> str:
-        """Put every block where ``assignment`` says by clicking, press Finish; the id of
-        the demonstration the observer made."""
+        """
+        Put every block where ``assignment`` says by clicking, press Finish; the id of
+        the demonstration the observer made.
+        """
         scene_id = self.scene_id()
         for block, place in assignment.items():
             self.move(block, place)
@@ -270,16 +280,20 @@ class ConsolePage:
         return f"demo-{scene_id}"
 
     def execution_to_judge(self) -> dict:
-        """The robot's execution (see :meth:`execution`) once the page shows it, unjudged,
-        with both pictures."""
+        """
+        The robot's execution (see :meth:`execution`) once the page shows it, unjudged,
+        with both pictures.
+        """
         self.wait(lambda: self.phase() == "judging", "an execution to judge")
         return self.wait(lambda: (lambda e: e if e and e["scene"] and len(e["pictures"]) == 2
                                   and not e["verdict"] else None)(self.execution()),
                          "the execution panel with its pictures")
 
     def correct(self, block: str, place: str, drag: bool = False) -> None:
-        """Mark where a block of the robot's execution belongs: drag its card onto the
-        place's card, or click one, then the other; wait until the correction is listed."""
+        """
+        Mark where a block of the robot's execution belongs: drag its card onto the
+        place's card, or click one, then the other; wait until the correction is listed.
+        """
         if drag:
             self.drag(block, place)
         else:
@@ -291,8 +305,10 @@ class ConsolePage:
                   f"correction {block} -> {place} listed")
 
     def drag(self, block: str, place: str) -> None:
-        """Drag the block's card onto the place's card (the page's drag and drop handlers,
-        fed the events a browser sends; WebDriver cannot perform native HTML5 drags)."""
+        """
+        Drag the block's card onto the place's card (the page's drag and drop handlers,
+        fed the events a browser sends; WebDriver cannot perform native HTML5 drags).
+        """
         self.wait(lambda: self.js("""
             const src = document.querySelector('#blocks .card[data-id="' + arguments[0] + '"]');
             const dst = document.querySelector('#places .card[data-id="' + arguments[1] + '"]');

@@ -1,4 +1,5 @@
-"""Make the console's screenshots in docs/console.md from a real run.
+"""
+Make the console's screenshots in docs/console.md from a real run.
 
     source scripts/env.sh && python tests/console/make_screenshots.py [--out docs/images]
 
@@ -54,7 +55,7 @@ def claim_domain() -> int:
 def main() -> int:
     from pbd_sim.matching_task import PAPER_TASK, demonstrate, judge
 
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--out", default=str(REPO / "docs" / "images"))
     parser.add_argument("--max-demonstrations", type=int, default=8)
     args = parser.parse_args()

@@ -1,4 +1,5 @@
-"""End to end: a person teaches the paper's first task through the console in Chromium.
+"""
+End to end: a person teaches the paper's first task through the console in Chromium.
 
 The real graph runs as processes (``pbd launch pbd_sim console.launch.yaml``: world,
 observer, learner, executor, console) in this session's ROS domain; headless Chromium

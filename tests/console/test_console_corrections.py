@@ -1,4 +1,5 @@
-"""End to end: the person corrects the robot's execution on the page before pressing Wrong.
+"""
+End to end: the person corrects the robot's execution on the page before pressing Wrong.
 
 The real graph (``pbd launch pbd_sim console.launch.yaml``, strategy ``exact``, the
 console's seed 1) and headless Chromium. After the first demonstration (scene-seed1,

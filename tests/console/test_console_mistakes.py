@@ -1,4 +1,5 @@
-"""End to end: a person who makes a mistake, the robot that asks about it, and the history.
+"""
+End to end: a person who makes a mistake, the robot that asks about it, and the history.
 
 The real graph (``pbd launch pbd_sim console.launch.yaml strategy:=robust seed:=6``:
 world, observer, learner, proposer, executor, console) runs as processes; headless
@@ -53,8 +54,10 @@ def page(module_spawn, tmp_path_factory):
 
 
 def the_library_asks_about(demonstrations) -> str:
-    """What the robust strategy asks first after ``demonstrations`` [(scene, assignment)];
-    "" when it asks nothing (the test's precondition, from the library alone)."""
+    """
+    What the robust strategy asks first after ``demonstrations`` [(scene, assignment)];
+    "" when it asks nothing (the test's precondition, from the library alone).
+    """
     from pbd_learner.demonstration_store import DemonstrationStore
     from pbd_learner.learning_session import LearningSession
     from pbd_sim.matching_task import PAPER_TASK, demonstration_record
@@ -69,8 +72,10 @@ def the_library_asks_about(demonstrations) -> str:
 
 
 def judge_by_the_rule(page, n: int) -> bool:
-    """Judge the shown execution with the rule, once the proposal for model ``n`` is on
-    the page (so the next scene is that proposal); True when it was right."""
+    """
+    Judge the shown execution with the rule, once the proposal for model ``n`` is on
+    the page (so the next scene is that proposal); True when it was right.
+    """
     from pbd_sim.matching_task import PAPER_TASK, judge
 
     shown = page.execution_to_judge()

@@ -1,4 +1,5 @@
-"""The console's request handling without a browser or ROS: a fake world behind the session.
+"""
+The console's request handling without a browser or ROS: a fake world behind the session.
 
 The fake graph is an independent model of the world: it keeps where each block is and
 refuses what the real world refuses. Each bad request must get its sentence (HTTP 400
@@ -199,8 +200,10 @@ def test_finish_then_execution_then_judgment_then_a_new_scene(console):
 
 
 def test_a_model_with_an_open_question_is_waited_on_until_the_answer(console):
-    """The robot asks before it acts: the page says which question to answer, and waits
-    for the execution of the model that follows the answer."""
+    """
+    The robot asks before it acts: the page says which question to answer, and waits
+    for the execution of the model that follows the answer.
+    """
     graph, session, url = console
     post(url, "new_scene")
     session.on_scene(graph.scene, stamp=10)
@@ -385,8 +388,10 @@ def test_retractions_name_a_stored_demonstration_and_wait_for_the_robot(console)
 
 
 def _judging(graph, session, url):
-    """An execution of a fake model in scene seed 1001 shown in the world: exec-1, where the
-    robot put b0 on a wrong place and left b1 where it was."""
+    """
+    An execution of a fake model in scene seed 1001 shown in the world: exec-1, where the
+    robot put b0 on a wrong place and left b1 where it was.
+    """
     post(url, "new_scene")
     session.on_scene(graph.scene, stamp=10)
     for block, place in demonstrate(graph.scene, PAPER_TASK).items():

@@ -1,4 +1,5 @@
-"""End to end: the robot's execution shows as a progress line, and Stop cancels it.
+"""
+End to end: the robot's execution shows as a progress line, and Stop cancels it.
 
 The real graph (``pbd launch pbd_sim console.launch.yaml``, the robot with the arm and
 the world at half real-time pace, ``speed:=0.5``, so that an execution lasts some seconds a

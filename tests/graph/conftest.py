@@ -105,8 +105,10 @@ def graph_client(ros_node):
 
 
 def demonstration_msg(demo_id: str, record: dict):
-    """A Demonstration message from a ``{"features", "instances", "labels"}`` record (and,
-    when the record has them, each instance's ``blocks`` and ``places``)."""
+    """
+    A Demonstration message from a ``{"features", "instances", "labels"}`` record (and,
+    when the record has them, each instance's ``blocks`` and ``places``).
+    """
     from pbd_msgs.msg import Demonstration, Instance
 
     n = len(record["labels"])
@@ -120,9 +122,11 @@ def demonstration_msg(demo_id: str, record: dict):
 
 
 def task_records(n: int, seed: int = 7, *, mistakes: int = 0, within: int = 4):
-    """``n`` demonstrations of task1 by the random instructor; with ``mistakes``, that many
+    """
+    ``n`` demonstrations of task1 by the random instructor; with ``mistakes``, that many
     blocks put on a wrong place among the first ``within`` (then also returns the
-    :class:`pbd_sim.errors.PlacementErrors` that knows which)."""
+    :class:`pbd_sim.errors.PlacementErrors` that knows which).
+    """
     import numpy as np
     from pbd_sim.errors import PlacementErrors
     from pbd_sim.instructors import RandomInstructor

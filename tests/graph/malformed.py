@@ -1,4 +1,5 @@
-"""Malformed demonstrations and a status watcher, for test_bad_input and test_fuzz.
+"""
+Malformed demonstrations and a status watcher, for test_bad_input and test_fuzz.
 
 Each mutation turns a good demonstration (every block on one place, one positive and a
 negative per other place) into one the learner must refuse, and names the words its
@@ -114,8 +115,10 @@ def malformed(good, name: str, demo_id: str, rng):
 
 
 def under_id(msg, demo_id: str):
-    """A copy of ``msg`` under ``demo_id`` (given a stored id: another demonstration's
-    content under a known id, as a stray publisher would send it)."""
+    """
+    A copy of ``msg`` under ``demo_id`` (given a stored id: another demonstration's
+    content under a known id, as a stray publisher would send it).
+    """
     msg = copy.deepcopy(msg)
     msg.demonstration_id = demo_id
     return msg

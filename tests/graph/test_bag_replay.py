@@ -1,4 +1,5 @@
-"""Record a teaching run of the real graph, play it back, relearn it.
+"""
+Record a teaching run of the real graph, play it back, relearn it.
 
 The whole graph (headless pybullet world, observer, learner, proposer, executor and the
 scripted instructor) teaches task1 through the launch file while ``pbd record`` records
@@ -40,7 +41,8 @@ def summary(models) -> list[tuple]:
 
 
 def play_into_fresh_learner(strategy, bag, spawn, pbd_exe, ros_node, tmp_path, expected):
-    """Play the bag's schema and demonstrations into a fresh learner with ``strategy``.
+    """
+    Play the bag's schema and demonstrations into a fresh learner with ``strategy``.
 
     Returns the ``expected`` number of models it publishes.
     """

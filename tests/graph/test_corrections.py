@@ -1,4 +1,5 @@
-"""Correcting a wrong execution with ``pbd judge --wrong --correct B=P``, in the real graph.
+"""
+Correcting a wrong execution with ``pbd judge --wrong --correct B=P``, in the real graph.
 
 World, executor (no arm: faster, same decisions) and an ``exact`` learner as processes;
 the test sends one demonstration of task1, the robot executes, and a person judges with
@@ -28,8 +29,10 @@ def _pbd(*args):
 
 
 def _said(out, where: str) -> str:
-    """What the command told the person: the service's message (the YAML response on
-    stdout), or the usage error on stderr."""
+    """
+    What the command told the person: the service's message (the YAML response on
+    stdout), or the usage error on stderr.
+    """
     return yaml.safe_load(out.stdout)["message"] if where == "stdout" else out.stderr
 
 

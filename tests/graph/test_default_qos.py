@@ -1,4 +1,5 @@
-"""Default-QoS publishers on the latched topics: what ``ros2 topic pub`` sends is taken.
+"""
+Default-QoS publishers on the latched topics: what ``ros2 topic pub`` sends is taken.
 
 ``/pbd/demonstrations`` and ``/pbd/judgments`` are latched (transient_local), which a
 volatile publisher cannot serve; the learner and the executor also listen with a
@@ -15,8 +16,10 @@ from conftest import demonstration_msg, node_command, task_records
 
 
 def _published_when_heard(ros_node, publisher, msg, what: str) -> None:
-    """Publish ``msg`` once a subscriber has matched (a volatile sample sent before
-    that reaches nobody)."""
+    """
+    Publish ``msg`` once a subscriber has matched (a volatile sample sent before
+    that reaches nobody).
+    """
     assert ros_node.spin_until(lambda: publisher.get_subscription_count() > 0, 60), \
         f"nobody subscribes the {what} of a default-QoS publisher"
     publisher.publish(msg)

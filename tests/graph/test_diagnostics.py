@@ -1,4 +1,5 @@
-"""``/diagnostics``: every node of the real graph reports its health the standard way.
+"""
+``/diagnostics``: every node of the real graph reports its health the standard way.
 
 All seven nodes run as processes (world, observer, learner, executor, proposer, the
 scripted instructor teaching task1, and the console on a free port). The test reads

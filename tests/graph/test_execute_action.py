@@ -1,4 +1,5 @@
-"""The executor's ``execute_model`` action, driven from a raw rclpy ``ActionClient``.
+"""
+The executor's ``execute_model`` action, driven from a raw rclpy ``ActionClient``.
 
 World (at half real-time pace, ``speed:=0.5``: a block takes seconds, so a
 cancel sent at the first feedback comes while the execution runs), executor
@@ -166,9 +167,11 @@ def test_pbd_execute_prints_progress_and_pbd_cancel_stops_it(graph_with_model, s
 
 @pytest.mark.parametrize("cancel_at, placed", [("approach", False), ("carry", True)])
 def test_pick_place_cancels_at_a_safe_point(graph_with_model, graph_client, cancel_at, placed):
-    """Canceled while approaching: stopped before the grasp, the block untouched and no
+    """
+    Canceled while approaching: stopped before the grasp, the block untouched and no
     placement published. Canceled while carrying: the block is held, so the move runs to
-    the release; the goal ends canceled with the placement."""
+    the release; the goal ends canceled with the placement.
+    """
     from action_msgs.msg import GoalStatus
     from rclpy.action import ActionClient
 

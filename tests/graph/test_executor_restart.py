@@ -1,4 +1,5 @@
-"""The executor SIGKILLed and restarted with its session: ids never repeat, nothing twice.
+"""
+The executor SIGKILLed and restarted with its session: ids never repeat, nothing twice.
 
 The test publishes the task models itself (latched, as the learner does), so the only
 nodes are the world and the executor, each its own process. The first executor is killed
@@ -45,8 +46,10 @@ def models(ros_node):
 
 
 def _judge(graph_client, execution_id: str, correct: bool):
-    """Judge an execution; resent while unanswered (after a restart, the first call may go
-    to the dead executor DDS still lists; a verdict given again changes nothing)."""
+    """
+    Judge an execution; resent while unanswered (after a restart, the first call may go
+    to the dead executor DDS still lists; a verdict given again changes nothing).
+    """
     from pbd_msgs.srv import Judge
     from pbd_tools import graph
     return graph_client.call(Judge, graph.JUDGE.path,

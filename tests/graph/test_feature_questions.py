@@ -1,4 +1,5 @@
-"""The robot asks whether a feature matters, a person answers with ``pbd answer``.
+"""
+The robot asks whether a feature matters, a person answers with ``pbd answer``.
 
 The model carries the open question (``open_question_id``) and the executor acts only on
 a model with none: after the answer, after ``ask_features`` is turned off (the question
@@ -70,9 +71,11 @@ def test_questions_are_asked_answered_used_and_replayed(spawn, graph_client, tmp
 
 
 def _asking_graph(spawn, graph_client, tmp_path, **learner_params):
-    """World, executor and a fresh ``exact`` learner that asks, taught this module's
+    """
+    World, executor and a fresh ``exact`` learner that asks, taught this module's
     demonstration q-demo-1 (again: the learner keeps one copy); the list of questions
-    seen. Models and executions seen before are forgotten (earlier tests' nodes)."""
+    seen. Models and executions seen before are forgotten (earlier tests' nodes).
+    """
     from pbd_tools import graph
     from pbd_tools.qos import profile
     from pbd_msgs.msg import Question

@@ -1,4 +1,5 @@
-"""A seeded fuzz of the running graph from a raw rclpy client: 560 malformed messages
+"""
+A seeded fuzz of the running graph from a raw rclpy client: 560 malformed messages
 (demonstrations, judgments, schemas) and service calls (answer, retract, judge, finish,
 reset, place) with garbage ids, wrong lengths, nan, huge strings.
 

@@ -1,4 +1,5 @@
-"""The scripted instructor answers the robot's feature questions, in the real graph.
+"""
+The scripted instructor answers the robot's feature questions, in the real graph.
 
 World, observer, learner (strategy ``exact``, ``ask_features``), proposer, executor and
 the instructor (``answer_questions``, following the proposals), every node its own

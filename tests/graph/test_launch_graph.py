@@ -1,4 +1,5 @@
-"""The launch file users run: ``pbd launch pbd_sim teach.launch.yaml`` end to end.
+"""
+The launch file users run: ``pbd launch pbd_sim teach.launch.yaml`` end to end.
 
 With ``follow_proposals`` the robot proposes every scene after the first (the proposer
 node) and the instructor demonstrates those; the launch ends with the instructor, exit 0.

@@ -1,4 +1,5 @@
-"""A learner killed with SIGKILL comes back with the same model and loses nothing.
+"""
+A learner killed with SIGKILL comes back with the same model and loses nothing.
 
 A module of its own: the test publisher's latched history must hold only these
 demonstrations, since a restarted learner is re-sent all of it.

@@ -1,4 +1,5 @@
-"""Model revisions never repeat: a learner SIGKILLed and restarted goes on counting.
+"""
+Model revisions never repeat: a learner SIGKILLed and restarted goes on counting.
 
 A module of its own: the test publisher's latched history must hold only these
 demonstrations, since a restarted learner is re-sent all of it.

@@ -1,4 +1,5 @@
-"""The README's demo with a mistake, and the scripted instructor that corrects.
+"""
+The README's demo with a mistake, and the scripted instructor that corrects.
 
 ``make demo ARGS="strategy:=robust mistakes:=1 answer_questions:=true"``: the whole graph
 (world, observer, learner, proposer, executor, instructor), every node its own process.

@@ -1,4 +1,5 @@
-"""A model that reaches the proposer before its demonstration is proposed for once it comes.
+"""
+A model that reaches the proposer before its demonstration is proposed for once it comes.
 
 The two topics are not ordered: the learner publishes the model after storing the
 demonstration, but the proposer may hear the model first. The test publishes a model (as

@@ -1,4 +1,5 @@
-"""The proposer scores on what the learner learns from: a retraction leaves its data too.
+"""
+The proposer scores on what the learner learns from: a retraction leaves its data too.
 
 A learner and a proposer, each its own process; the test sends demonstrations of task1
 and retracts one through the learner's service. Each proposal's status says how many

@@ -1,4 +1,5 @@
-"""Taking demonstrations back and answering about suspects, in the real graph.
+"""
+Taking demonstrations back and answering about suspects, in the real graph.
 
 A ``robust`` learner process is sent five demonstrations of task1, one block of one of
 them put on a wrong place on purpose. It suspects that placement and asks about it; a

@@ -1,4 +1,5 @@
-"""Fresh scene ids: resetting the world to the same seed twice gives two scenes, each
+"""
+Fresh scene ids: resetting the world to the same seed twice gives two scenes, each
 demonstrated and learnt (world, observer and learner as processes, a person's calls).
 
 Before, both resets gave ``scene-seed5``, and the observer refused the second

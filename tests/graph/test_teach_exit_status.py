@@ -1,4 +1,5 @@
-"""``ros2 run pbd_sim teach``: a scripted teaching run that fails by its exit status.
+"""
+``ros2 run pbd_sim teach``: a scripted teaching run that fails by its exit status.
 
 The executable is run where ``ros2 run pbd_sim teach`` finds it (``<prefix>/lib/pbd_sim``
 of the ament index); it starts the whole graph of teach.launch.yaml as real processes and

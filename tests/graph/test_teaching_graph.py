@@ -1,4 +1,5 @@
-"""The whole teaching graph, every node its own process over DDS, on real pybullet.
+"""
+The whole teaching graph, every node its own process over DDS, on real pybullet.
 
 A person's round (reset, place, finish, judge by hand) and then the scripted instructor
 teaching the paper's first task to convergence while ``pbd record`` writes a bag, which

@@ -1,5 +1,7 @@
-"""Independent references for the minimum-consistent-subset tests: itertools brute force,
-random and matching-task-shaped problems, and the solvers by name."""
+"""
+Independent references for the minimum-consistent-subset tests: itertools brute force,
+random and matching-task-shaped problems, and the solvers by name.
+"""
 import itertools
 
 import numpy as np
@@ -29,8 +31,10 @@ def consistent_ref(X, y, S):
 
 
 def minimum_ref(X, y, required=(), excluded=()):
-    """All smallest consistent subsets (containing ``required``, avoiding ``excluded``)
-    by itertools over every subset in increasing size; () if there is none."""
+    """
+    All smallest consistent subsets (containing ``required``, avoiding ``excluded``)
+    by itertools over every subset in increasing size; () if there is none.
+    """
     free = [j for j in range(X.shape[1]) if j not in required and j not in excluded]
     for k in range(len(free) + 1):
         hits = sorted(tuple(sorted(set(required) | set(c)))
@@ -56,8 +60,10 @@ def random_problems(n_problems, seed=0):
 
 
 def matches_brute_force(X, y, **kwargs) -> bool:
-    """Assert the search lists exactly the brute force's subsets (or refuses when there
-    are none); True when some subset is consistent."""
+    """
+    Assert the search lists exactly the brute force's subsets (or refuses when there
+    are none); True when some subset is consistent.
+    """
     ref = minimum_ref(X, y)
     if not ref:
         with pytest.raises(NoConsistentSubset):
@@ -70,9 +76,11 @@ def matches_brute_force(X, y, **kwargs) -> bool:
 
 
 def relational_problems(n_problems, seed=0):
-    """Problems shaped like the matching task: every instance is a (block, place) pair of
+    """
+    Problems shaped like the matching task: every instance is a (block, place) pair of
     one scene, described by the block's features then the place's; the label says
-    whether the block goes on the place. Returns (X, y, groups)."""
+    whether the block goes on the place. Returns (X, y, groups).
+    """
     rng = np.random.default_rng(seed)
     for _ in range(n_problems):
         d_obj, d_place = int(rng.integers(3, 7)), int(rng.integers(3, 7))

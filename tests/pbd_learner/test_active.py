@@ -110,8 +110,10 @@ def test_scene_proposal_on_the_matching_task_returns_a_pool_index():
     idx, score = propose_scene(data, cands, pool)
 
     def mean_survivors(scene):
-        """Reference: append the scene labelled as each candidate's tree predicts, and
-        count the candidates still consistent (literal pairwise definition)."""
+        """
+        Reference: append the scene labelled as each candidate's tree predicts, and
+        count the candidates still consistent (literal pairwise definition).
+        """
         rows = [r[2] for r in mt.instances(scene, {b.id: scene.places[0].id
                                                    for b in scene.blocks})]
         codes = data.encode(rows)

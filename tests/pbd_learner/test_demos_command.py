@@ -1,5 +1,7 @@
-"""pbd demos: its listing and its view of one demonstration (the live command against a
-real learner is in tests/graph/test_retraction.py)."""
+"""
+pbd demos: its listing and its view of one demonstration (the live command against a
+real learner is in tests/graph/test_retraction.py).
+"""
 import subprocess
 
 from pbd_msgs.msg import DemonstrationHistory, DemonstrationRecord, PlacementRecord

@@ -1,4 +1,5 @@
-"""The fast paths of ``exact`` (issue 15) give the answers of the code they replaced.
+"""
+The fast paths of ``exact`` (issue 15) give the answers of the code they replaced.
 
 The old code is kept in exact_reference.py: the per-pair search of a tight node's group
 options and the float join, the cell-by-cell encoding and the re-stacked ``X``. Here the

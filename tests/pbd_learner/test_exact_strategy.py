@@ -61,8 +61,10 @@ def test_feature_groups_follow_the_entity_prefix():
 
 
 def test_many_noise_features_same_answers_as_the_milp():
-    """120 features (extra per-block and per-place noise): the grouped search and the
-    independent MILP formulation list the same minimum subsets after every demonstration."""
+    """
+    120 features (extra per-block and per-place noise): the grouped search and the
+    independent MILP formulation list the same minimum subsets after every demonstration.
+    """
     rule = mt.TASKS["task2"]
     rng = np.random.default_rng(12)
     extra = 45                                   # per side: 30 + 2 * 45 = 120 features

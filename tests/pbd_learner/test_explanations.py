@@ -11,9 +11,11 @@ from pbd_learner.min_features import Known
 
 
 def valid_ref(X, y, unit, S, M, demo):
-    """Literal definition: no kept positive and kept negative agree on every feature of S,
+    """
+    Literal definition: no kept positive and kept negative agree on every feature of S,
     no placement's own positive and negative do (suspected or not), and nothing is
-    suspected while there is a single demonstration."""
+    suspected while there is a single demonstration.
+    """
     if M and len(set(demo.tolist())) < 2:
         return False
     keep = [i for i in range(len(y)) if unit[i] not in M]
@@ -49,9 +51,11 @@ def optimum_ref(X, y, unit, demo, prices, max_suspects, required=(), excluded=()
 
 
 def relational(n_problems, seed, mistake_rate=0.2):
-    """Matching-task-shaped problems (block features then place features; a hidden rule
+    """
+    Matching-task-shaped problems (block features then place features; a hidden rule
     block col i == place col i), some placements put on a wrong place. Yields
-    (X, y, unit, demo, groups)."""
+    (X, y, unit, demo, groups).
+    """
     rng = np.random.default_rng(seed)
     for _ in range(n_problems):
         d_obj, d_place = int(rng.integers(2, 4)), int(rng.integers(2, 4))

@@ -92,7 +92,8 @@ def test_ties_go_to_the_first_column():
 
 
 def xor_with_distractors():
-    """Y = A xor B over a balanced design, plus distractors D1, D2 that echo Y noisily.
+    """
+    Y = A xor B over a balanced design, plus distractors D1, D2 that echo Y noisily.
 
     A and B are independent of Y alone and of Y given any distractor, since the
     distractors depend on Y only. Columns: D1, D2, A, B, N (pure noise).

@@ -1,4 +1,5 @@
-"""The fast backward step and ID3 counting (issue 15) give the results of the code they replaced.
+"""
+The fast backward step and ID3 counting (issue 15) give the results of the code they replaced.
 
 ``redundancy_analysis`` counts the SU tables by popcounts or small codes and
 ``backward_select`` joins precomputed prefix and suffix groupings per trial instead of the

@@ -1,4 +1,5 @@
-"""The fast CMIM (lazy evaluation, popcount and bincount tables) against the reference.
+"""
+The fast CMIM (lazy evaluation, popcount and bincount tables) against the reference.
 
 ``cmim_select_reference`` is the plain implementation (one vectorised CMI pass over every
 column per addition); the fast ``cmim_select`` must make the same choices, ties included,
@@ -107,7 +108,8 @@ def test_equals_the_reference_on_the_matching_task():
 
 
 def hand_worked():
-    """Y = X0 and X1 over the four combinations twice; X2 is a copy of X0.
+    """
+    Y = X0 and X1 over the four combinations twice; X2 is a copy of X0.
 
     I(X0; Y) = H(Y) - H(Y | X0) = H(1/4) - 1/2 = 0.311278 bits, the same for X1 and X2:
     a three-way tie, X0 first. Given X0, X1 decides Y whenever X0 = 1, so

@@ -1,4 +1,5 @@
-"""`pbd learn --bag`: a recorded session relearnt offline, retractions and answers in order.
+"""
+`pbd learn --bag`: a recorded session relearnt offline, retractions and answers in order.
 
 The bag is written the way the live graph fills it: each demonstration on
 /pbd/demonstrations, and after every change the learner's history on /pbd/history (built

@@ -1,5 +1,7 @@
-"""The robust strategy: exact's answer on clean data; on a mistake, the true set, the
-mistaken placement as its top suspect, and the instructor's answers used."""
+"""
+The robust strategy: exact's answer on clean data; on a mistake, the true set, the
+mistaken placement as its top suspect, and the instructor's answers used.
+"""
 import numpy as np
 import pytest
 

@@ -1,4 +1,5 @@
-"""Every pbd_msgs message and service survives a trip over DDS between two processes.
+"""
+Every pbd_msgs message and service survives a trip over DDS between two processes.
 
 The peer process (interface_peer.py) builds the same sample instances from the same
 seeds (sample_messages.py: every field non-default, nested messages and sequences
@@ -85,8 +86,10 @@ def test_service_round_trip(type_string, peer, ros_node):
 
 @pytest.mark.parametrize("type_string", MESSAGE_TYPES)
 def test_announced_type_hash_is_the_one_bags_record(type_string, received, ros_node):
-    """The RIHS01 hash the publisher announces in discovery (what rosbag2 records) is
-    the hash pbd record writes, read from rosidl's generated .json."""
+    """
+    The RIHS01 hash the publisher announces in discovery (what rosbag2 records) is
+    the hash pbd record writes, read from rosidl's generated .json.
+    """
     from pbd_tools.message_definition import type_description_hash
     cls = get_interface_class(type_string)
     (info,) = ros_node.get_publishers_info_by_topic(f"/test_msgs/{cls.__name__}")

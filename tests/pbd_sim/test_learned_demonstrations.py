@@ -1,4 +1,5 @@
-"""The proposer's mirror of the learner's data: what the history leaves out is left out.
+"""
+The proposer's mirror of the learner's data: what the history leaves out is left out.
 
 Each case is compared with a Dataset built by hand from the demonstrations that should
 count, rows of left-out placements removed by hand, in the learner's order.

@@ -1,4 +1,5 @@
-"""Progress bars (:mod:`pbd_sim.progress`): on stderr when it is a terminal, else none.
+"""
+Progress bars (:mod:`pbd_sim.progress`): on stderr when it is a terminal, else none.
 
 ``pbd experiment`` and ``pbd compare`` run as a user runs them, once with stderr on a
 pseudo-terminal (the bar is drawn there, stdout stays the results) and once with stderr

@@ -1,4 +1,5 @@
-"""pbd_tools.action_client: a goal's response is never lost (ros2/rclpy#1123).
+"""
+pbd_tools.action_client: a goal's response is never lost (ros2/rclpy#1123).
 
 The race is made certain instead of rare: the client's handle is wrapped so that every
 request, once sent, waits 0.3 s before rclpy registers its sequence number. The server

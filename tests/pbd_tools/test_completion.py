@@ -1,4 +1,5 @@
-"""Tab completion of ``pbd`` (argcomplete), driven as the shell drives it.
+"""
+Tab completion of ``pbd`` (argcomplete), driven as the shell drives it.
 
 bash's completion function runs the program with argcomplete's environment
 (``_ARGCOMPLETE=1``, the line typed so far in ``COMP_LINE`` and the cursor in

@@ -1,4 +1,5 @@
-"""``respawn`` and ``respawn_delay`` in pbd launch: parsed as launch does, run with real processes.
+"""
+``respawn`` and ``respawn_delay`` in pbd launch: parsed as launch does, run with real processes.
 
 The processes are the small executables of test_launch_command's fake package (a talker
 that runs until SIGINT, a quitter that exits with a given code); they are SIGKILLed with

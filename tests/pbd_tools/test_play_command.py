@@ -18,7 +18,8 @@ T0 = 1_700_000_000 * 10**9
 
 
 def write_bag(path, topics, type_hash=None):
-    """Write a bag of ``topics``: (topic, message class, offered QoS, [(seconds, message)]).
+    """
+    Write a bag of ``topics``: (topic, message class, offered QoS, [(seconds, message)]).
 
     ``type_hash``, if given, is recorded for every topic instead of the installed one.
     """

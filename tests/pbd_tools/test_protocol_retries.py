@@ -1,4 +1,5 @@
-"""pbd_tools.protocol retries a call until its server is there and no longer busy.
+"""
+pbd_tools.protocol retries a call until its server is there and no longer busy.
 
 The client begins before the server exists (a peer process started afterwards, or the
 real world node), and the call succeeds once the server answers; a busy refusal is

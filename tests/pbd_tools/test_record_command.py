@@ -31,7 +31,8 @@ def source_typestore():
 
 
 def mcap_records(path: Path, opcode: int) -> list[bytes]:
-    """The bodies of the top-level records of an MCAP file with ``opcode``.
+    """
+    The bodies of the top-level records of an MCAP file with ``opcode``.
 
     Read here byte by byte after the MCAP specification, not with the library that wrote
     the file: the summary section repeats every channel outside the chunks.

@@ -1,4 +1,5 @@
-"""Test helper process: a ResetScene service that is busy for its first requests.
+"""
+Test helper process: a ResetScene service that is busy for its first requests.
 
     python busy_reset_server.py SERVICE BUSY_ANSWERS [--die]
 

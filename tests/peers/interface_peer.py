@@ -1,4 +1,5 @@
-"""Test helper process: the far side of test_messages_over_dds.
+"""
+Test helper process: the far side of test_messages_over_dds.
 
     python interface_peer.py PACKAGE
 

@@ -1,4 +1,5 @@
-"""Test helper process: a minimal /pbd/judge service.
+"""
+Test helper process: a minimal /pbd/judge service.
 
     python judge_server.py EXECUTION_ID...
 

@@ -1,4 +1,5 @@
-"""Test helper process: publish one message on a topic and keep it available.
+"""
+Test helper process: publish one message on a topic and keep it available.
 
     python latched_publisher.py TOPIC TYPE FIELDS_YAML [--volatile] [--period S] [--ros-args ...]
 

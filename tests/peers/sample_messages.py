@@ -1,4 +1,5 @@
-"""Messages with a non-default value in every field, built generically for any type.
+"""
+Messages with a non-default value in every field, built generically for any type.
 
 Test helper shared by the test process and the child processes it starts, so both
 build the very same message from the same (type, seed) without exchanging it.
