@@ -1,4 +1,4 @@
-"""
+r"""
 Benchmarks of the learning core (not tests: timings depend on the machine).
 
 1. One update of the incremental loop (strategy ``paper``) on the 30-feature matching task
@@ -11,7 +11,7 @@ Benchmarks of the learning core (not tests: timings depend on the machine).
 Run from the repository top:
 
     source .venv/bin/activate
-    PYTHONPATH=ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim \\
+    PYTHONPATH=ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim \
         python benchmarks/bench_learner.py [--out results/paper/benchmarks.md]
 """
 from __future__ import annotations

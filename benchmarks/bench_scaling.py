@@ -69,8 +69,9 @@ BASELINES = {"exact (focus)": ("exact (before)", "exact (milp)"), "robust": ("ex
 def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK, *,
                          mistakes: int = 0):
     """
-    ``n_demos`` demonstrations of ``rule`` over ``d >= 30`` features (see module doc),
-    each ``(names, rows, labels, blocks, places)``, with ``mistakes`` wrong placements.
+    ``n_demos`` demonstrations of ``rule`` over ``d >= 30`` features (see module doc).
+
+    Each is ``(names, rows, labels, blocks, places)``, with ``mistakes`` wrong placements.
     """
     if d < len(mt.FEATURE_NAMES):
         raise ValueError(f"d must be at least {len(mt.FEATURE_NAMES)}")

@@ -120,7 +120,7 @@ class Child:
                              f"output:\n{self.output()}")
 
     def wait(self, timeout: float = 60.0) -> int:
-        """The exit code; fail (and kill it) if it does not exit within ``timeout``."""
+        """Return the exit code; fail (and kill it) if it does not exit in ``timeout``."""
         try:
             return self.popen.wait(timeout)
         except subprocess.TimeoutExpired:
@@ -165,7 +165,7 @@ def _spawner(directory: Path):
 
 @pytest.fixture(scope="session")
 def free_ros_domain() -> int:
-    """A second ROS_DOMAIN_ID, locked for this session like its own (for a second graph)."""
+    """Lock a second ROS_DOMAIN_ID for this session like its own (for a second graph)."""
     return claim_ros_domain()
 
 
@@ -191,7 +191,7 @@ def module_spawn(tmp_path_factory):
 @pytest.fixture(scope="session")
 def pbd_exe() -> str:
     """
-    The installed ``pbd`` console script (what ``ros2 run pbd_tools pbd`` runs).
+    Find the installed ``pbd`` console script (what ``ros2 run pbd_tools pbd`` runs).
 
     Tests run it rather than ./pbd so that they use the build they were started with
     (./pbd would first rebuild the workspace if its sources changed).
@@ -204,7 +204,7 @@ def pbd_exe() -> str:
 
 @pytest.fixture(scope="module")
 def ros_node():
-    """An rclpy node in a context of its own for the tests of one module."""
+    """Make an rclpy node in a context of its own for the tests of one module."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -225,8 +225,10 @@ def ros_node():
 
 def spinner(node):
     """
-    ``spin(condition, timeout=30)``: spin ``node`` (a :func:`ros_node`) until
-    ``condition()`` is true (returns True) or ``timeout`` seconds pass (returns False).
+    Make ``spin(condition, timeout=30)``: spin ``node`` (a :func:`ros_node`) until told.
+
+    ``spin`` spins until ``condition()`` is true (returns True) or ``timeout`` seconds
+    pass (returns False).
     """
     def spin(condition, timeout: float = 30.0) -> bool:
         end = time.monotonic() + timeout

@@ -42,7 +42,7 @@ ADAPTER_PREFIXES = ("pbd_learner.nodes", "pbd_learner.commands", "pbd_sim.nodes"
 
 
 def modules():
-    """(module name, path) of every module of the packages."""
+    """Yield (module name, path) of every module of the packages."""
     for package in PACKAGES:
         root = SRC / package / package
         for path in sorted(root.rglob("*.py")):

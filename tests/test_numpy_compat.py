@@ -1,4 +1,4 @@
-"""
+r"""
 The code runs on NumPy 1.26, the NumPy of a full ROS 2 Jazzy install (ros:jazzy).
 
 This venv has NumPy 2, where names such as ``np.bitwise_count`` exist that 1.26 lacks. Every
@@ -7,7 +7,7 @@ of NumPy 1.26.4's public names, listed in ``tests/numpy-1.26-names.txt``, which 
 in a venv with ``numpy==1.26.4``::
 
     python -c "import numpy as np; subs = ('random', 'linalg', 'fft', 'ma', 'testing', 'lib');
-               print('\\n'.join(sorted(n for n in dir(np) if not n.startswith('_'))
+               print('\n'.join(sorted(n for n in dir(np) if not n.startswith('_'))
                + [f'{s}.{n}' for s in subs for n in sorted(dir(getattr(np, s))) if not n.startswith('_')]))"
 """
 from __future__ import annotations

@@ -57,8 +57,9 @@ def test_interface_definitions_are_installed_in_share(kind):
 
 def test_the_overview_imports_no_command():
     """
-    ``pbd --help`` lists every command with its summary without importing any of them
-    (so each command imports what it needs at the top), nor rclpy.
+    ``pbd --help`` lists every command with its summary without importing any of them.
+
+    So each command imports what it needs at the top; nor does it import rclpy.
     """
     import sys
     code = ("import sys; from pbd_tools import cli; cmds = cli.registered_commands(); "

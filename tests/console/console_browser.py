@@ -48,8 +48,10 @@ MISTAKE_AT = 3
 
 def misclick(scene, assignment) -> tuple[str, str]:
     """
-    The scenario's mistake in ``scene``: the first block, and the first place in scene
-    order other than the one ``assignment`` puts it on.
+    Return the scenario's mistake in ``scene``: the first block, and a wrong place for it.
+
+    The wrong place is the first place in scene order other than the one ``assignment``
+    puts the block on.
     """
     block = scene.blocks[0].id
     return block, next(q.id for q in scene.places if q.id != assignment[block])
@@ -57,8 +59,10 @@ def misclick(scene, assignment) -> tuple[str, str]:
 
 def start_graph(spawn, directory: Path, **launch) -> str:
     """
-    Start the console graph with ``spawn`` (the tests' ``module_spawn``) and
-    :func:`launch_command` ``launch`` arguments; the console's URL once it serves.
+    Start the console graph; return the console's URL once it serves.
+
+    The graph is started with ``spawn`` (the tests' ``module_spawn``) and
+    :func:`launch_command` ``launch`` arguments.
     """
     assert CHROMIUM.exists() and CHROMEDRIVER.exists(), \
         "needs Debian's chromium and chromium-driver (scripts/bootstrap.sh installs them)"
@@ -93,7 +97,7 @@ def console_url(output: str) -> str:
 
 
 def start_browser(width: int = 1400, height: int = 1000):
-    """A Selenium driver for the system Chromium (never a downloaded browser)."""
+    """Start a Selenium driver for the system Chromium (never a downloaded browser)."""
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
@@ -161,7 +165,7 @@ class ConsolePage:
         return self.focus().driver.execute_script(script, *args)
 
     def shown_scene(self):
-        """The scene the cards show, as a matching_task.Scene."""
+        """Read the scene the cards show, as a matching_task.Scene."""
         from pbd_sim.matching_task import Scene, SceneObject
 
         cards = self.js("""return ['#blocks', '#places'].map(s => [...document.querySelectorAll(s + ' .card')]
@@ -181,7 +185,7 @@ class ConsolePage:
         return int(self.text("#demos") or 0)
 
     def question(self) -> dict | None:
-        """The robot's open question as the page shows it: id, text, answer buttons."""
+        """Read the robot's open question as the page shows it: id, text, answer buttons."""
         return self.js("""const q = document.getElementById('question');
             if (!q.dataset.question) return null;
             return {id: q.dataset.question, text: q.querySelector('.question-text').textContent,
@@ -189,8 +193,10 @@ class ConsolePage:
 
     def history(self) -> dict:
         """
-        The demonstration list in page order: id -> {retracted, struck (drawn struck
-        through), buttons, placements: block -> {place, suspected, text}}.
+        Read the demonstration list in page order.
+
+        It maps id -> {retracted, struck (drawn struck through), buttons,
+        placements: block -> {place, suspected, text}}.
         """
         # pairs, not an object: WebDriver hands objects back with their keys sorted
         return dict(self.js("""const out = [];
@@ -211,7 +217,7 @@ class ConsolePage:
                             ".map(li => [li.dataset.block, li.dataset.place]);"))
 
     def execution(self) -> dict | None:
-        """The execution panel: id, scene, the robot's placements and the verdict text."""
+        """Read the execution panel: id, scene, the robot's placements and the verdict text."""
         from pbd_sim.matching_task import Scene, SceneObject
 
         shown = self.js("""const p = document.getElementById('current-execution');
@@ -236,7 +242,7 @@ class ConsolePage:
         self.wait(lambda: self.css(selector)[0].click() or True, f"a click on {selector}")
 
     def post_from_page(self, action: str, body: dict) -> None:
-        """What a tampered page would send: the page's own post() with arbitrary input."""
+        """Send what a tampered page would: the page's own post() with arbitrary input."""
         self.focus().driver.execute_script("post(arguments[0], arguments[1]);", action, body)
 
     def move(self, block: str, place: str) -> None:
@@ -269,8 +275,9 @@ class ConsolePage:
 
     def demonstrate(self, assignment) -> str:
         """
-        Put every block where ``assignment`` says by clicking, press Finish; the id of
-        the demonstration the observer made.
+        Put every block where ``assignment`` says by clicking, press Finish.
+
+        Returns the id of the demonstration the observer made.
         """
         scene_id = self.scene_id()
         for block, place in assignment.items():
@@ -281,8 +288,9 @@ class ConsolePage:
 
     def execution_to_judge(self) -> dict:
         """
-        The robot's execution (see :meth:`execution`) once the page shows it, unjudged,
-        with both pictures.
+        Wait for the robot's execution (see :meth:`execution`) and return it.
+
+        That is once the page shows it, unjudged, with both pictures.
         """
         self.wait(lambda: self.phase() == "judging", "an execution to judge")
         return self.wait(lambda: (lambda e: e if e and e["scene"] and len(e["pictures"]) == 2
@@ -291,8 +299,10 @@ class ConsolePage:
 
     def correct(self, block: str, place: str, drag: bool = False) -> None:
         """
-        Mark where a block of the robot's execution belongs: drag its card onto the
-        place's card, or click one, then the other; wait until the correction is listed.
+        Mark where a block of the robot's execution belongs.
+
+        Drag its card onto the place's card, or click one, then the other; wait until the
+        correction is listed.
         """
         if drag:
             self.drag(block, place)
@@ -306,8 +316,10 @@ class ConsolePage:
 
     def drag(self, block: str, place: str) -> None:
         """
-        Drag the block's card onto the place's card (the page's drag and drop handlers,
-        fed the events a browser sends; WebDriver cannot perform native HTML5 drags).
+        Drag the block's card onto the place's card.
+
+        The page's drag and drop handlers are fed the events a browser sends: WebDriver
+        cannot perform native HTML5 drags.
         """
         self.wait(lambda: self.js("""
             const src = document.querySelector('#blocks .card[data-id="' + arguments[0] + '"]');

@@ -39,13 +39,13 @@ from console_browser import (MISTAKE_AT, MISTAKE_LAUNCH, REPO, ConsolePage,  # n
 
 
 def screenshot(driver, path: Path) -> None:
-    """The whole page from its top (clicks may have scrolled it)."""
+    """Take the whole page from its top (clicks may have scrolled it)."""
     driver.execute_script("window.scrollTo(0, 0)")
     driver.save_screenshot(str(path))
 
 
 def claim_domain() -> int:
-    """A ROS domain locked for this process (the test suite's own mechanism)."""
+    """Lock a ROS domain for this process (the test suite's own mechanism)."""
     spec = importlib.util.spec_from_file_location("pbd_tests_conftest", REPO / "tests" / "conftest.py")
     conftest = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(conftest)

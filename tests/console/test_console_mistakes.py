@@ -55,8 +55,10 @@ def page(module_spawn, tmp_path_factory):
 
 def the_library_asks_about(demonstrations) -> str:
     """
-    What the robust strategy asks first after ``demonstrations`` [(scene, assignment)];
-    "" when it asks nothing (the test's precondition, from the library alone).
+    Return what the robust strategy asks first after ``demonstrations``.
+
+    ``demonstrations`` is [(scene, assignment)]; "" when it asks nothing (the test's
+    precondition, from the library alone).
     """
     from pbd_learner.demonstration_store import DemonstrationStore
     from pbd_learner.learning_session import LearningSession
@@ -73,8 +75,10 @@ def the_library_asks_about(demonstrations) -> str:
 
 def judge_by_the_rule(page, n: int) -> bool:
     """
-    Judge the shown execution with the rule, once the proposal for model ``n`` is on
-    the page (so the next scene is that proposal); True when it was right.
+    Judge the shown execution with the rule; True when it was right.
+
+    Once the proposal for model ``n`` is on the page (so the next scene is that
+    proposal).
     """
     from pbd_sim.matching_task import PAPER_TASK, judge
 

@@ -68,7 +68,7 @@ class FakeGraph:
         return self._learner(("retract", demonstration_id, block_id, restore))
 
     def cancel(self):
-        """The executor's cancel: how many goals stop (``running`` of them run now)."""
+        """Cancel as the executor does: how many goals stop (``running`` of them run now)."""
         stopping, self.running = getattr(self, "running", 0), 0
         if stopping:
             self.calls.append(("cancel",))
@@ -201,8 +201,9 @@ def test_finish_then_execution_then_judgment_then_a_new_scene(console):
 
 def test_a_model_with_an_open_question_is_waited_on_until_the_answer(console):
     """
-    The robot asks before it acts: the page says which question to answer, and waits
-    for the execution of the model that follows the answer.
+    The robot asks before it acts: the page says which question to answer.
+
+    Then it waits for the execution of the model that follows the answer.
     """
     graph, session, url = console
     post(url, "new_scene")
@@ -389,8 +390,9 @@ def test_retractions_name_a_stored_demonstration_and_wait_for_the_robot(console)
 
 def _judging(graph, session, url):
     """
-    An execution of a fake model in scene seed 1001 shown in the world: exec-1, where the
-    robot put b0 on a wrong place and left b1 where it was.
+    Show an execution of a fake model in scene seed 1001 in the world: exec-1.
+
+    There the robot put b0 on a wrong place and left b1 where it was.
     """
     post(url, "new_scene")
     session.on_scene(graph.scene, stamp=10)

@@ -1,6 +1,8 @@
 """
-The documentation says what the code does: graph tables from pbd_tools.graph and the
-nodes' parameter declarations, links that resolve, a README a newcomer can read.
+The documentation says what the code does.
+
+Graph tables from pbd_tools.graph and the nodes' parameter declarations, links that
+resolve, a README a newcomer can read.
 """
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ PARAMS = REPO / "ros2_ws" / "src" / "pbd_sim" / "config" / "pbd.yaml"
 
 
 def node_command(pkg: str, exe: str, **params) -> list[str]:
-    """The command ``ros2 run PKG EXE`` runs, in namespace /pbd with the graph's YAML."""
+    """Return the command ``ros2 run PKG EXE`` runs, in namespace /pbd with the graph's YAML."""
     cmd = [str(INSTALL / pkg / "lib" / pkg / exe), "--ros-args", "-r", "__ns:=/pbd",
            "--params-file", str(PARAMS)]
     for name, value in params.items():
@@ -106,8 +106,9 @@ def graph_client(ros_node):
 
 def demonstration_msg(demo_id: str, record: dict):
     """
-    A Demonstration message from a ``{"features", "instances", "labels"}`` record (and,
-    when the record has them, each instance's ``blocks`` and ``places``).
+    Make a Demonstration message from a ``{"features", "instances", "labels"}`` record.
+
+    When the record has them, each instance's ``blocks`` and ``places`` too.
     """
     from pbd_msgs.msg import Demonstration, Instance
 
@@ -123,9 +124,10 @@ def demonstration_msg(demo_id: str, record: dict):
 
 def task_records(n: int, seed: int = 7, *, mistakes: int = 0, within: int = 4):
     """
-    ``n`` demonstrations of task1 by the random instructor; with ``mistakes``, that many
-    blocks put on a wrong place among the first ``within`` (then also returns the
-    :class:`pbd_sim.errors.PlacementErrors` that knows which).
+    ``n`` demonstrations of task1 by the random instructor.
+
+    With ``mistakes``, that many blocks put on a wrong place among the first ``within``
+    (then also returns the :class:`pbd_sim.errors.PlacementErrors` that knows which).
     """
     import numpy as np
     from pbd_sim.errors import PlacementErrors

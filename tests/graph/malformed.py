@@ -116,8 +116,10 @@ def malformed(good, name: str, demo_id: str, rng):
 
 def under_id(msg, demo_id: str):
     """
-    A copy of ``msg`` under ``demo_id`` (given a stored id: another demonstration's
-    content under a known id, as a stray publisher would send it).
+    Copy ``msg`` under ``demo_id``.
+
+    Given a stored id: another demonstration's content under a known id, as a stray
+    publisher would send it.
     """
     msg = copy.deepcopy(msg)
     msg.demonstration_id = demo_id

@@ -1,8 +1,9 @@
 """
-Every bad input of issue 14, from a raw rclpy client to the real learner, proposer and
-observer: no node crashes, each refusal is on /pbd/status with its reason, and the
-learner's state (stored demonstrations, model revision) is unchanged -- a real
-demonstration afterwards is still learnt.
+Every bad input of issue 14, from a raw rclpy client to the real nodes: none crashes.
+
+Against the real learner, proposer and observer: no node crashes, each refusal is on
+/pbd/status with its reason, and the learner's state (stored demonstrations, model
+revision) is unchanged -- a real demonstration afterwards is still learnt.
 """
 from __future__ import annotations
 

@@ -30,8 +30,10 @@ def _pbd(*args):
 
 def _said(out, where: str) -> str:
     """
-    What the command told the person: the service's message (the YAML response on
-    stdout), or the usage error on stderr.
+    Return what the command told the person.
+
+    That is the service's message (the YAML response on stdout), or the usage error on
+    stderr.
     """
     return yaml.safe_load(out.stdout)["message"] if where == "stdout" else out.stderr
 

@@ -17,8 +17,9 @@ from conftest import demonstration_msg, node_command, task_records
 
 def _published_when_heard(ros_node, publisher, msg, what: str) -> None:
     """
-    Publish ``msg`` once a subscriber has matched (a volatile sample sent before
-    that reaches nobody).
+    Publish ``msg`` once a subscriber has matched.
+
+    A volatile sample sent before that reaches nobody.
     """
     assert ros_node.spin_until(lambda: publisher.get_subscription_count() > 0, 60), \
         f"nobody subscribes the {what} of a default-QoS publisher"

@@ -47,7 +47,7 @@ def graph_with_model(module_spawn, graph_client, tmp_path_factory):
 
 
 def _raw_client(node):
-    """A plain rclpy action client of /pbd/execute_model."""
+    """Make a plain rclpy action client of /pbd/execute_model."""
     from rclpy.action import ActionClient
 
     from pbd_msgs.action import ExecuteModel
@@ -168,6 +168,8 @@ def test_pbd_execute_prints_progress_and_pbd_cancel_stops_it(graph_with_model, s
 @pytest.mark.parametrize("cancel_at, placed", [("approach", False), ("carry", True)])
 def test_pick_place_cancels_at_a_safe_point(graph_with_model, graph_client, cancel_at, placed):
     """
+    Canceled while approaching: stopped before the grasp; while carrying: released.
+
     Canceled while approaching: stopped before the grasp, the block untouched and no
     placement published. Canceled while carrying: the block is held, so the move runs to
     the release; the goal ends canceled with the placement.

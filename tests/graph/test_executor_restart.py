@@ -47,8 +47,10 @@ def models(ros_node):
 
 def _judge(graph_client, execution_id: str, correct: bool):
     """
-    Judge an execution; resent while unanswered (after a restart, the first call may go
-    to the dead executor DDS still lists; a verdict given again changes nothing).
+    Judge an execution; resent while unanswered.
+
+    After a restart, the first call may go to the dead executor DDS still lists; a
+    verdict given again changes nothing.
     """
     from pbd_msgs.srv import Judge
     from pbd_tools import graph
@@ -119,9 +121,11 @@ def test_restarted_executor_never_reuses_an_id_nor_executes_a_model_twice(
 def test_executor_keeps_only_its_newest_executions_and_models(
         spawn, graph_client, models, tmp_path, pbd_exe):
     """
-    With ``executions_kept:=2`` and ``models_kept:=2``, three executions later the first
-    is forgotten in memory and in executor.json (its verdict is refused as unknown, saying
-    why) and so is its model (a goal naming it is refused); the newest survive a restart.
+    With ``executions_kept:=2`` and ``models_kept:=2``, the oldest are forgotten.
+
+    Three executions later the first is forgotten in memory and in executor.json (its
+    verdict is refused as unknown, saying why) and so is its model (a goal naming it is
+    refused); the newest survive a restart.
     """
     session = "executor-bounds"
     env = {**os.environ, "ROS_HOME": str(tmp_path)}

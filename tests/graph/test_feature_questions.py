@@ -72,9 +72,10 @@ def test_questions_are_asked_answered_used_and_replayed(spawn, graph_client, tmp
 
 def _asking_graph(spawn, graph_client, tmp_path, **learner_params):
     """
-    World, executor and a fresh ``exact`` learner that asks, taught this module's
-    demonstration q-demo-1 (again: the learner keeps one copy); the list of questions
-    seen. Models and executions seen before are forgotten (earlier tests' nodes).
+    World, executor and a fresh ``exact`` learner that asks; the list of questions seen.
+
+    The learner is taught this module's demonstration q-demo-1 (again: the learner keeps
+    one copy). Models and executions seen before are forgotten (earlier tests' nodes).
     """
     from pbd_tools import graph
     from pbd_tools.qos import profile

@@ -1,7 +1,8 @@
 """
-A seeded fuzz of the running graph from a raw rclpy client: 560 malformed messages
-(demonstrations, judgments, schemas) and service calls (answer, retract, judge, finish,
-reset, place) with garbage ids, wrong lengths, nan, huge strings.
+A seeded fuzz of the running graph from a raw rclpy client.
+
+560 malformed messages (demonstrations, judgments, schemas) and service calls (answer,
+retract, judge, finish, reset, place) with garbage ids, wrong lengths, nan, huge strings.
 
 Against real world, observer, learner, proposer and executor processes: none crashes,
 every refused call says so (and the learner's answer and retraction refusals are on
@@ -45,7 +46,7 @@ def nodes(module_spawn, tmp_path_factory):
 
 
 def garbage(rng) -> str:
-    """A string no node knows: empty, unicode, numbers that are not, or huge."""
+    """Make a string no node knows: empty, unicode, numbers that are not, or huge."""
     kind = int(rng.integers(6))
     return ["", "ünïcødé-✓-" + str(rng.integers(1e9)), "nan", "-inf",
             "x" * int(rng.integers(1000, 20_000)), f"id-{rng.integers(1e12)}\n\t;DROP"][kind]
@@ -81,8 +82,10 @@ class Fuzz:
 
     def round(self, n: int) -> list:
         """
-        Send ``n`` things; each gives ("status", node, subject, words) or ("call", future,
-        what, the status it must bring or None).
+        Send ``n`` things; each gives a ("status", ...) or a ("call", ...) tuple.
+
+        ("status", node, subject, words) or ("call", future, what, the status it must
+        bring or None).
 
         At most one schema per round: ``schema`` is latched with depth 1, so of two sent
         at once only the newer need arrive (the newest declaration is all that counts).

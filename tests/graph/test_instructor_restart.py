@@ -114,8 +114,9 @@ def test_killed_instructor_resumes_its_session_and_the_robot_learns(
 def test_killed_instructor_keeps_its_mistake_and_answers_about_it_truthfully(
         spawn, ros_node, tmp_path):
     """
-    Killed right after it drew its mistake (demonstrating it): not drawn again, and
-    the robot's question about it is answered "mistake" by the restarted instructor.
+    Killed right after it drew its mistake (demonstrating it): not drawn again.
+
+    And the robot's question about it is answered "mistake" by the restarted instructor.
     """
     env = {**os.environ, "ROS_HOME": str(tmp_path)}
     _start_graph(spawn, ros_node, tmp_path, "robust", use_arm=False)

@@ -1,4 +1,6 @@
 """
+A half-finished demonstration carries on when the observer or the world restarts.
+
 A person's half-finished demonstration carries on when the observer or the world is
 SIGKILLed and restarted (real world and observer with a session, a private ROS_HOME):
 the demonstration has every placement, once, and a retried finish changes nothing.

@@ -26,7 +26,7 @@ def _pbd(*args):
 
 
 def _reference(records, retract=(), answers=()):
-    """The same session in this process: an independent replay of the same requests."""
+    """Replay the same requests independently: the same session in this process."""
     from pbd_learner.demonstration_store import DemonstrationStore
     from pbd_learner.learning_session import LearningSession
 

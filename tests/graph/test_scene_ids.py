@@ -1,6 +1,8 @@
 """
-Fresh scene ids: resetting the world to the same seed twice gives two scenes, each
-demonstrated and learnt (world, observer and learner as processes, a person's calls).
+Fresh scene ids: resetting the world to the same seed twice gives two scenes.
+
+Each is demonstrated and learnt (world, observer and learner as processes, a person's
+calls).
 
 Before, both resets gave ``scene-seed5``, and the observer refused the second
 demonstration as "already demonstrated".

@@ -91,7 +91,7 @@ def test_a_person_demonstrates_and_judges_by_hand(graph_nodes, graph_client):
 
 
 def test_a_person_teaches_with_the_command_line(graph_nodes, graph_client):
-    """pbd scene / place / finish / judge / subset: the instructor's part from a shell."""
+    """The instructor's part from a shell: pbd scene / place / finish / judge / subset."""
     import subprocess
 
     from pbd_sim.matching_task import PAPER_TASK, demonstrate, scene_from_seed

@@ -1,6 +1,7 @@
 """
-The world has one owner at a time, refuses conflicting orders, and answers a request once
-(a real world node; the test plays executor, instructor and console over DDS).
+The world has one owner at a time, refuses conflicting orders, and answers a request once.
+
+A real world node; the test plays executor, instructor and console over DDS.
 
 Before, a reset during an execution was carried out (the execution then reported blocks
 placed in a scene it never saw), a place meant for an earlier scene was carried out in the

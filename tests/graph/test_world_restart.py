@@ -1,7 +1,9 @@
 """
-A world with a session survives SIGKILL: the same scene (same id, same stamp), its blocks
-still placed, earlier request ids answered as before, and the ownership of an execution
-kept (a real world node in a private ROS_HOME). Also: an execution's lease runs out.
+A world with a session survives SIGKILL; an execution's lease runs out.
+
+After SIGKILL: the same scene (same id, same stamp), its blocks still placed, earlier
+request ids answered as before, and the ownership of an execution kept (a real world
+node in a private ROS_HOME). Also: an execution's lease runs out.
 """
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
 """
-Independent references for the minimum-consistent-subset tests: itertools brute force,
-random and matching-task-shaped problems, and the solvers by name.
+Independent references for the minimum-consistent-subset tests.
+
+Itertools brute force, random and matching-task-shaped problems, and the solvers by name.
 """
 import itertools
 
@@ -32,8 +33,9 @@ def consistent_ref(X, y, S):
 
 def minimum_ref(X, y, required=(), excluded=()):
     """
-    All smallest consistent subsets (containing ``required``, avoiding ``excluded``)
-    by itertools over every subset in increasing size; () if there is none.
+    All smallest consistent subsets (containing ``required``, avoiding ``excluded``).
+
+    Found by itertools over every subset in increasing size; () if there is none.
     """
     free = [j for j in range(X.shape[1]) if j not in required and j not in excluded]
     for k in range(len(free) + 1):
@@ -61,8 +63,9 @@ def random_problems(n_problems, seed=0):
 
 def matches_brute_force(X, y, **kwargs) -> bool:
     """
-    Assert the search lists exactly the brute force's subsets (or refuses when there
-    are none); True when some subset is consistent.
+    Assert the search lists exactly the brute force's subsets; True when one is consistent.
+
+    When there are none, the search must refuse.
     """
     ref = minimum_ref(X, y)
     if not ref:
@@ -77,9 +80,10 @@ def matches_brute_force(X, y, **kwargs) -> bool:
 
 def relational_problems(n_problems, seed=0):
     """
-    Problems shaped like the matching task: every instance is a (block, place) pair of
-    one scene, described by the block's features then the place's; the label says
-    whether the block goes on the place. Returns (X, y, groups).
+    Problems shaped like the matching task; returns (X, y, groups).
+
+    Every instance is a (block, place) pair of one scene, described by the block's
+    features then the place's; the label says whether the block goes on the place.
     """
     rng = np.random.default_rng(seed)
     for _ in range(n_problems):

@@ -111,8 +111,10 @@ def test_scene_proposal_on_the_matching_task_returns_a_pool_index():
 
     def mean_survivors(scene):
         """
-        Reference: append the scene labelled as each candidate's tree predicts, and
-        count the candidates still consistent (literal pairwise definition).
+        Count, for reference, the candidates still consistent after each prediction.
+
+        Append the scene labelled as each candidate's tree predicts, and count the
+        candidates still consistent (literal pairwise definition).
         """
         rows = [r[2] for r in mt.instances(scene, {b.id: scene.places[0].id
                                                    for b in scene.blocks})]

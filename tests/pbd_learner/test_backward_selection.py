@@ -24,7 +24,7 @@ def dataset(names, X, y):
 
 
 def and_with_copy_and_noise():
-    """y = a AND b; a2 is a copy of a; n is balanced noise independent of everything."""
+    """Make y = a AND b; a2 is a copy of a; n is balanced noise independent of everything."""
     rows = np.array(list(itertools.product((0, 1), repeat=3)) * 2)   # a, b, n
     a, b, n = rows.T
     y = a & b

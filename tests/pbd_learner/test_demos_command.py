@@ -1,6 +1,7 @@
 """
-pbd demos: its listing and its view of one demonstration (the live command against a
-real learner is in tests/graph/test_retraction.py).
+The listing of pbd demos and its view of one demonstration.
+
+The live command against a real learner is in tests/graph/test_retraction.py.
 """
 import subprocess
 

@@ -9,7 +9,7 @@ from pbd_sim import matching_task as mt
 
 
 def consistent_subsets_of_size(X, y, k):
-    """Reference: every k-subset whose positive and negative projections are disjoint."""
+    """List, for reference, every k-subset whose positive and negative projections are disjoint."""
     pos, neg = X[y == 1], X[y == 0]
     out = []
     for S in itertools.combinations(range(X.shape[1]), k):
@@ -62,8 +62,10 @@ def test_feature_groups_follow_the_entity_prefix():
 
 def test_many_noise_features_same_answers_as_the_milp():
     """
-    120 features (extra per-block and per-place noise): the grouped search and the
-    independent MILP formulation list the same minimum subsets after every demonstration.
+    120 features (extra per-block and per-place noise): grouped search and MILP agree.
+
+    The grouped search and the independent MILP formulation list the same minimum
+    subsets after every demonstration.
     """
     rule = mt.TASKS["task2"]
     rng = np.random.default_rng(12)

@@ -12,9 +12,11 @@ from pbd_learner.min_features import Known
 
 def valid_ref(X, y, unit, S, M, demo):
     """
-    Literal definition: no kept positive and kept negative agree on every feature of S,
-    no placement's own positive and negative do (suspected or not), and nothing is
-    suspected while there is a single demonstration.
+    Literal definition of an explanation.
+
+    No kept positive and kept negative agree on every feature of S, no placement's own
+    positive and negative do (suspected or not), and nothing is suspected while there
+    is a single demonstration.
     """
     if M and len(set(demo.tolist())) < 2:
         return False
@@ -52,9 +54,10 @@ def optimum_ref(X, y, unit, demo, prices, max_suspects, required=(), excluded=()
 
 def relational(n_problems, seed, mistake_rate=0.2):
     """
-    Matching-task-shaped problems (block features then place features; a hidden rule
-    block col i == place col i), some placements put on a wrong place. Yields
-    (X, y, unit, demo, groups).
+    Matching-task-shaped problems, some placements put on a wrong place.
+
+    Block features then place features; a hidden rule block col i == place col i.
+    Yields (X, y, unit, demo, groups).
     """
     rng = np.random.default_rng(seed)
     for _ in range(n_problems):
@@ -123,7 +126,7 @@ def test_knowledge_and_kept_placements_match_brute_force():
 
 
 def test_incremental_updates_equal_one_shot_and_never_get_cheaper_from_the_second_on():
-    """(Suspects become possible with the second demonstration, then the cost only grows.)"""
+    """Suspects become possible with the second demonstration, then the cost only grows."""
     prices = Prices(1.0, 0.75)
     for X, y, unit, demo, groups in relational(30, seed=4, mistake_rate=0.15):
         search = ExplanationSearch(groups, prices, max_suspects=3, max_explanations=10_000)

@@ -1,6 +1,7 @@
 """
-The grouped FOCUS search: the group bound, the per-group split and the lazy pool,
-against the brute force of min_features_reference.
+The grouped FOCUS search against the brute force of min_features_reference.
+
+The group bound, the per-group split and the lazy pool.
 """
 import itertools
 

@@ -12,7 +12,7 @@ LN2 = math.log(2)
 
 
 def ref_entropy(values):
-    """scipy entropy (bits) of the empirical distribution of hashable values."""
+    """Compute the scipy entropy (bits) of the empirical distribution of hashable values."""
     _, counts = np.unique(np.asarray([repr(v) for v in values]), return_counts=True)
     return scipy_entropy(counts, base=2)
 

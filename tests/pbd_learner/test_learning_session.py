@@ -1,6 +1,8 @@
 """
-The learner's session: questions about suspects and features, answers, retractions,
-and a replay from the store that gives the same model.
+The learner's session.
+
+Questions about suspects and features, answers, retractions, and a replay from the
+store that gives the same model.
 """
 import numpy as np
 import pytest
@@ -83,8 +85,10 @@ def test_intended_keeps_the_placement_and_skip_moves_on(tmp_path):
 
 def test_a_question_id_names_one_question_for_good(tmp_path):
     """
+    An answer cannot reach a question it was not given for.
+
     Across new demonstrations, answers, retractions and a restart, an id is never
-    given to another question: an answer cannot reach a question it was not given for.
+    given to another question.
     """
     records, errors = demonstrations(8, mistakes=2, within=5)
     path = tmp_path / "s.sqlite3"
@@ -204,8 +208,10 @@ def learnt(learner, records):
 def test_a_rebuild_reads_no_demonstration_retracted_whole_but_keeps_the_answers_in_place(
         tmp_path, monkeypatch):
     """
-    A demonstration retracted whole is not read (the store keeps every retracted one),
-    yet still counts for the answers given after it: they are told where they were given.
+    A demonstration retracted whole is not read, yet counts for the answers after it.
+
+    The store keeps every retracted one; the answers given after it are told where they
+    were given.
     """
     records, _ = demonstrations(6, mistakes=0)
     kept = [records[i] for i in (0, 1, 2, 4)]

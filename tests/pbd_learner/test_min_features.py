@@ -90,7 +90,7 @@ def test_incremental_updates_equal_one_shot(method):
 
 @pytest.mark.parametrize("method", ["focus", "milp"])
 def test_80_features_planted_pair(method):
-    """d = 80 (more than a machine word): a hidden XOR pair among noise columns."""
+    """Hide an XOR pair among noise columns, d = 80 (more than a machine word)."""
     rng = np.random.default_rng(7)
     X = rng.integers(0, 2, (120, 80))
     y = X[:, 17] ^ X[:, 62]

@@ -111,6 +111,7 @@ def test_unseen_values_count_against_the_test_accuracy_by_majority_fallback():
 
 class _FirstFeature(Strategy):
     """A toy strategy: always the first feature."""
+
     name = "_test_first_feature"
 
     def refine(self, data, previous, test_accuracy):

@@ -1,6 +1,8 @@
 """
-The robust strategy: exact's answer on clean data; on a mistake, the true set, the
-mistaken placement as its top suspect, and the instructor's answers used.
+The robust strategy: exact's answer on clean data, and the true set on a mistake.
+
+On a mistake: the true set, the mistaken placement as its top suspect, and the
+instructor's answers used.
 """
 import numpy as np
 import pytest
@@ -12,7 +14,7 @@ from pbd_sim.instructors import RandomInstructor
 
 
 def teach(strategy, task, seed, n, mistakes=0, within=4):
-    """A learner fed ``n`` random demonstrations, ``mistakes`` of the placements wrong."""
+    """Feed a learner ``n`` random demonstrations, ``mistakes`` of the placements wrong."""
     rule = mt.TASKS[task]
     instructor = RandomInstructor(rule, np.random.default_rng(seed))
     errors = PlacementErrors(np.random.default_rng([seed, 1]), mistakes=mistakes, within=within)

@@ -87,8 +87,10 @@ def test_service_round_trip(type_string, peer, ros_node):
 @pytest.mark.parametrize("type_string", MESSAGE_TYPES)
 def test_announced_type_hash_is_the_one_bags_record(type_string, received, ros_node):
     """
-    The RIHS01 hash the publisher announces in discovery (what rosbag2 records) is
-    the hash pbd record writes, read from rosidl's generated .json.
+    The RIHS01 hash the publisher announces in discovery is the one pbd record writes.
+
+    The hash announced is what rosbag2 records; pbd record reads it from rosidl's
+    generated .json.
     """
     from pbd_tools.message_definition import type_description_hash
     cls = get_interface_class(type_string)

@@ -20,7 +20,7 @@ def ref_type(values):
 
 
 def ref_assignment(scene, rule):
-    """block id -> its single matching place id (asserts there is exactly one)."""
+    """Map block id -> its single matching place id (asserts there is exactly one)."""
     out = {}
     for b in scene.blocks:
         hits = [q.id for q in scene.places if ref_matches(rule, b, q)]

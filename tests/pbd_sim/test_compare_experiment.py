@@ -11,8 +11,10 @@ from pbd_sim.experiments import beyond
 
 def test_shuffled_columns_change_the_tie_break_not_the_ambiguity():
     """
-    The set of minimum consistent subsets does not depend on column order, so the
-    control sees exactly the same uniqueness; only which subset is reported may differ.
+    The set of minimum consistent subsets does not depend on column order.
+
+    So the control sees exactly the same uniqueness; only which subset is reported may
+    differ.
     """
     differ = 0
     for seed in range(6):

@@ -1,6 +1,7 @@
 """
-The scripted instructors: every scene they show has one matching place per block;
-the deliberate one covers the goal state and balances its noise.
+The scripted instructors: every scene they show has one matching place per block.
+
+The deliberate one covers the goal state and balances its noise.
 """
 import numpy as np
 import pytest

@@ -30,7 +30,7 @@ def _demos(n: int, seed: int = 3) -> list[DemonstrationInput]:
 
 
 def _by_hand(demos, without_blocks=()) -> Dataset:
-    """The Dataset of ``demos`` in order, without the rows of (id, block) pairs given."""
+    """Make the Dataset of ``demos`` in order, without the rows of (id, block) pairs given."""
     data = Dataset.empty(demos[0].feature_names)
     for d in demos:
         keep = [i for i, b in enumerate(d.blocks) if (d.demonstration_id, b) not in without_blocks]

@@ -1,6 +1,7 @@
 """
-The mistakes experiment (``./pbd compare --suite mistakes``): error models, runs,
-cleanlab's placements, corrections and the command.
+The mistakes experiment (``./pbd compare --suite mistakes``).
+
+Error models, runs, cleanlab's placements, corrections and the command.
 """
 import json
 import subprocess

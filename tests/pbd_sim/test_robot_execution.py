@@ -13,7 +13,7 @@ SCENE = mt.sample_scene(mt.PAPER_TASK, np.random.default_rng(5))
 
 
 def table_score(table):
-    """A model given as {(block id, place id): score}; pairs not listed score 0."""
+    """Make a model given as {(block id, place id): score}; pairs not listed score 0."""
     return lambda b, q: table.get((b.id, q.id), 0.0)
 
 

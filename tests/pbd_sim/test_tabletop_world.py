@@ -157,7 +157,8 @@ def test_pure_modules_import_neither_rclpy_nor_pybullet_needlessly():
 @pytest.mark.parametrize("use_arm", [True, False])
 def test_a_move_reports_its_phases_and_stops_only_before_the_grasp(world, use_arm):
     """
-    Phases in order; False at "grasp" leaves the block untouched and tells no listener;
+    Phases in order; False at "grasp" leaves the block untouched and tells no listener.
+
     False at any later phase is not a safe point: the block is still placed.
     """
     scene = mt.sample_scene(mt.PAPER_TASK, np.random.default_rng(3))

@@ -30,14 +30,14 @@ def run_together(*cmds, timeout=60):
 
 
 def documents(stdout: str) -> list:
-    """The YAML documents of echo's output, which ends every message with '---'."""
+    """Parse the YAML documents of echo's output, which ends every message with '---'."""
     assert stdout.endswith("---\n"), stdout
     return [yaml.safe_load(part) for part in stdout.split("---\n")[:-1]]
 
 
 @pytest.fixture(scope="module")
 def model_publisher(module_spawn):
-    """A latched TaskModel published once on /pbd/model by node /pbd/fake_learner."""
+    """Publish a latched TaskModel once on /pbd/model by node /pbd/fake_learner."""
     pub = module_spawn.python(PUBLISHER, "/pbd/model", "pbd_msgs/msg/TaskModel", MODEL_FIELDS,
                               "--ros-args", "-r", "__node:=fake_learner", "-r", "__ns:=/pbd")
     pub.wait_for_output("ready")

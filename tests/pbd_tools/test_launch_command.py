@@ -204,7 +204,7 @@ os.execv(sys.executable, [sys.executable, {str(PEERS / 'latched_publisher.py')!r
 
 @pytest.fixture
 def fake_package(tmp_path):
-    """An ament prefix with package 'fakepkg': executables in lib/, a launch file in share/."""
+    """Make an ament prefix with package 'fakepkg': executables in lib/, a launch file in share/."""
     prefix = tmp_path / "prefix"
     (prefix / "share/ament_index/resource_index/packages").mkdir(parents=True)
     (prefix / "share/ament_index/resource_index/packages/fakepkg").write_text("")

@@ -32,7 +32,7 @@ def source_typestore():
 
 def mcap_records(path: Path, opcode: int) -> list[bytes]:
     """
-    The bodies of the top-level records of an MCAP file with ``opcode``.
+    Read the bodies of the top-level records of an MCAP file with ``opcode``.
 
     Read here byte by byte after the MCAP specification, not with the library that wrote
     the file: the summary section repeats every channel outside the chunks.
@@ -63,7 +63,7 @@ def mcap_map(body: bytes, at: int) -> dict[str, str]:
 
 
 def mcap_channels(path: Path) -> dict[str, dict[str, str]]:
-    """topic -> the metadata of its channel record (id, schema id, topic, encoding, map)."""
+    """Map topic -> the metadata of its channel record (id, schema id, topic, encoding, map)."""
     out = {}
     for body in mcap_records(path, 0x04):
         topic, at = mcap_string(body, 4)
@@ -73,7 +73,7 @@ def mcap_channels(path: Path) -> dict[str, dict[str, str]]:
 
 
 def mcap_metadata(path: Path) -> dict[str, dict[str, str]]:
-    """name -> the map of each metadata record (rosbag2 writes one named rosbag2)."""
+    """Map name -> the map of each metadata record (rosbag2 writes one named rosbag2)."""
     out = {}
     for body in mcap_records(path, 0x0C):
         name, at = mcap_string(body, 0)
@@ -82,7 +82,7 @@ def mcap_metadata(path: Path) -> dict[str, dict[str, str]]:
 
 
 def installed_type_hash(type_string: str) -> str:
-    """The RIHS01 hash in the type description rosidl installed for ``type_string``."""
+    """Read the RIHS01 hash in the type description rosidl installed for ``type_string``."""
     from ament_index_python.packages import get_package_share_directory
     package, kind, name = type_string.split("/")
     text = (Path(get_package_share_directory(package)) / kind / f"{name}.json").read_text()

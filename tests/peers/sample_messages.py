@@ -78,5 +78,5 @@ def _fill(msg, counter: _Counter):
 
 
 def sample_message(cls, seed: int = 0):
-    """An instance of ``cls`` with every field set (see the module docstring)."""
+    """Make an instance of ``cls`` with every field set (see the module docstring)."""
     return _fill(cls(), _Counter(seed))
