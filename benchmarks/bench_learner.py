@@ -19,11 +19,11 @@ from __future__ import annotations
 import argparse
 import copy
 import os
+from pathlib import Path
 import platform
 import statistics
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 

@@ -33,11 +33,11 @@ cost, not accuracy; ``--seeds`` picks the seeds.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import shlex
 import statistics
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 

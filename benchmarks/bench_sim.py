@@ -23,8 +23,8 @@ import time
 import numpy as np
 
 from pbd_sim import matching_task as mt
-from pbd_sim.instructors import RandomInstructor
 from pbd_sim.execution import execute, plan_execution
+from pbd_sim.instructors import RandomInstructor
 from pbd_sim.progress import track
 from pbd_sim.world import TabletopWorld
 

@@ -9,9 +9,9 @@ third-party import that pulls rclpy in would be caught too.
 from __future__ import annotations
 
 import ast
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "ros2_ws" / "src"
 PACKAGES = ("pbd_tools", "pbd_learner", "pbd_sim")

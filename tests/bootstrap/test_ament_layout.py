@@ -5,13 +5,13 @@ The workspace installs the way a full ROS 2 install expects.
 ``ros2 pkg list`` and launch's find-pkg-share read share/ament_index/resource_index/
 packages; rosbag2 reads message definitions from share/PKG/msg.
 """
-import os
-import subprocess
 from importlib.metadata import distribution
+import os
 from pathlib import Path
+import subprocess
 
-import pytest
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
+import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 SRC = REPO / "ros2_ws" / "src"

@@ -12,11 +12,11 @@ place card (``data-attributes``) and the execution's scene and placements.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
+from pathlib import Path
 import re
 import tempfile
 import time
-from contextlib import contextmanager
-from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
 PBD = REPO / "ros2_ws" / "install" / "pbd_tools" / "lib" / "pbd_tools" / "pbd"

@@ -24,18 +24,18 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import os
+from pathlib import Path
 import re
 import signal
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from console_browser import (MISTAKE_AT, MISTAKE_LAUNCH, REPO, ConsolePage,  # noqa: E402
-                             console_url, launch_command, misclick, start_browser)
+from console_browser import (console_url, ConsolePage, launch_command, misclick,  # noqa: E402
+                             MISTAKE_AT, MISTAKE_LAUNCH, REPO, start_browser)
 
 
 def screenshot(driver, path: Path) -> None:

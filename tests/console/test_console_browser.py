@@ -13,8 +13,8 @@ until the robot is right.
 """
 from __future__ import annotations
 
-import sys
 from pathlib import Path
+import sys
 
 import pytest
 

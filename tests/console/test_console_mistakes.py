@@ -32,14 +32,14 @@ so it also runs alone.
 """
 from __future__ import annotations
 
+from pathlib import Path
 import re
 import sys
-from pathlib import Path
 
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from console_browser import (MISTAKE_AT, MISTAKE_LAUNCH, misclick, open_tabs,  # noqa: E402
+from console_browser import (misclick, MISTAKE_AT, MISTAKE_LAUNCH, open_tabs,  # noqa: E402
                              start_graph)
 
 MAX_DEMONSTRATIONS = 8

@@ -18,7 +18,7 @@ import pytest
 from pbd_sim.console.images import ImageStore, png_bytes, top_view_pixels
 from pbd_sim.console.server import ConsoleServer
 from pbd_sim.console.teaching_session import TeachingSession
-from pbd_sim.matching_task import PAPER_TASK, demonstrate, scene_from_seed
+from pbd_sim.matching_task import demonstrate, PAPER_TASK, scene_from_seed
 
 
 class FakeGraph:

@@ -7,8 +7,8 @@ resolve, a README a newcomer can read.
 from __future__ import annotations
 
 import importlib
-import re
 from pathlib import Path
+import re
 
 import pytest
 

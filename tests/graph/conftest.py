@@ -1,8 +1,8 @@
 """Starting the teaching graph's nodes as real processes, and talking to them."""
 from __future__ import annotations
 
-import time
 from pathlib import Path
+import time
 
 import pytest
 

@@ -20,7 +20,7 @@ import subprocess
 
 import yaml
 
-from conftest import REPO, demonstration_msg, node_command, task_records
+from conftest import demonstration_msg, node_command, REPO, task_records
 
 
 def _pbd(*args):

@@ -14,7 +14,7 @@ import re
 
 import subprocess
 
-from conftest import REPO, demonstration_msg, node_command, task_records
+from conftest import demonstration_msg, node_command, REPO, task_records
 
 
 def _pbd(*args):

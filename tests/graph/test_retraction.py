@@ -15,7 +15,7 @@ from __future__ import annotations
 import signal
 import subprocess
 
-from conftest import REPO, demonstration_msg, node_command, task_records
+from conftest import demonstration_msg, node_command, REPO, task_records
 
 SEED = 3   # the mistake: b4 of the third demonstration (checked below, not assumed)
 

@@ -7,12 +7,12 @@ is read back with rosbags.
 """
 from __future__ import annotations
 
-import signal
 from pathlib import Path
+import signal
 
 import pytest
 
-from conftest import REPO, node_command
+from conftest import node_command, REPO
 
 PBD = REPO / "pbd"
 

@@ -10,7 +10,7 @@ import pytest
 
 from pbd_learner.focus import FocusSolver
 from pbd_learner.milp import MilpSolver
-from pbd_learner.min_features import NoConsistentSubset, minimum_consistent_subsets
+from pbd_learner.min_features import minimum_consistent_subsets, NoConsistentSubset
 
 
 def solver_of(method="focus", groups=None):

@@ -5,9 +5,8 @@ The live command against a real learner is in tests/graph/test_retraction.py.
 """
 import subprocess
 
-from pbd_msgs.msg import DemonstrationHistory, DemonstrationRecord, PlacementRecord
-
 from pbd_learner.commands.demos import format_demonstration, format_history
+from pbd_msgs.msg import DemonstrationHistory, DemonstrationRecord, PlacementRecord
 
 
 def _history():

@@ -7,10 +7,10 @@ new code is run beside it on random and matching-task data at a few hundred feat
 enumeration caps included (a capped list depends on the order of the search, so equal
 capped lists mean the search visits the subsets in the same order).
 """
-from exact_reference import encode_reference, ReferenceFocusSolver, ReferenceLearner
 import numpy as np
 import pytest
 
+from exact_reference import encode_reference, ReferenceFocusSolver, ReferenceLearner
 from pbd_learner import focus
 from pbd_learner.dataset import CodeBooks, Dataset
 from pbd_learner.focus import _distinct_rows, _FocusSearch, _hitting_pairs, DifferenceSetPool, \

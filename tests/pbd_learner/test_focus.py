@@ -7,11 +7,10 @@ import itertools
 
 import numpy as np
 
-from pbd_learner.focus import FocusSolver, focus_hitting_sets
-from pbd_learner.min_features import IncrementalMinFeatures, difference_sets
-
 from min_features_reference import (matches_brute_force, minimum_ref, random_problems,
                                     relational_problems, solve)
+from pbd_learner.focus import focus_hitting_sets, FocusSolver
+from pbd_learner.min_features import difference_sets, IncrementalMinFeatures
 
 
 def test_large_families_skip_the_minimality_reduction_with_the_same_answer():

@@ -3,13 +3,13 @@ import math
 
 import numpy as np
 import pytest
-from sklearn.metrics import mutual_info_score
 from skfeature.function.information_theoretical_based.CMIM import cmim as skfeature_cmim
+from sklearn.metrics import mutual_info_score
 
 from pbd_learner.dataset import Dataset
+from pbd_learner.forward_selection import (argmax_first, cmim_scores, cmim_select, forward_select,
+                                           TIE_NOTE)
 from pbd_learner.id3 import DecisionTree
-from pbd_learner.forward_selection import (TIE_NOTE, argmax_first, cmim_scores, cmim_select,
-                                           forward_select)
 
 LN2 = math.log(2)
 

@@ -13,9 +13,9 @@ SU floats, subsets, removals, steps (scores included) and trees.
 import numpy as np
 import pytest
 
+from pbd_learner import backward_selection, id3
 from pbd_learner.backward_selection import backward_select, backward_select_reference, \
     redundancy_analysis, redundancy_analysis_reference
-from pbd_learner import backward_selection, id3
 from pbd_learner.dataset import Dataset
 from pbd_learner.id3 import DecisionTree, group_accuracy, training_accuracy
 from pbd_learner.refinement import IncrementalLearner

@@ -1,7 +1,7 @@
 """ID3: hand-built trees, XOR, unseen values, message round trip, and a peer check."""
+from collections import Counter, defaultdict
 import itertools
 import math
-from collections import Counter, defaultdict
 
 import numpy as np
 import pytest

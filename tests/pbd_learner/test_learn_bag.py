@@ -9,10 +9,13 @@ import json
 import subprocess
 
 import numpy as np
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
+
 from pbd_learner.commands.learn import history_changes
 from pbd_learner.demonstration_store import DemonstrationStore
-from pbd_learner.nodes.conversions import history_to_msg
 from pbd_learner.learning_session import LearningSession
+from pbd_learner.nodes.conversions import history_to_msg
 from pbd_msgs.msg import Demonstration, Instance
 from pbd_sim import matching_task as mt
 from pbd_sim.errors import PlacementErrors
@@ -20,8 +23,6 @@ from pbd_sim.instructors import RandomInstructor
 from pbd_tools import graph
 from pbd_tools.bag import Rosbag2Writer, to_rosbags_qos
 from pbd_tools.message_definition import ros2msg_definition, type_description_hash
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import serialize_message
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

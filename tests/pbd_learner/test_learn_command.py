@@ -3,9 +3,9 @@ import io
 import itertools
 import json
 import os
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from pbd_learner.demonstration_store import DemonstrationStore
+from pbd_learner.learning_session import LearningSession, QuestionError, RetractionError
 from pbd_learner.questions import QuestionPolicy
 from pbd_learner.refinement import IncrementalLearner
-from pbd_learner.learning_session import LearningSession, QuestionError, RetractionError
 from pbd_sim import matching_task as mt
 from pbd_sim.errors import PlacementErrors
 from pbd_sim.instructors import RandomInstructor

@@ -4,14 +4,13 @@ import itertools
 import numpy as np
 import pytest
 
-from pbd_learner.focus import focus_hitting_sets
-from pbd_learner.milp import LazyHittingSetMILP
-from pbd_learner.min_features import (IncrementalMinFeatures, NoConsistentSubset,
-                                      difference_sets, is_consistent)
-from pbd_learner.strategies import ExactStrategy
-
 from min_features_reference import (consistent_ref, matches_brute_force, minimum_ref,
                                     random_problems, solve, solver_of)
+from pbd_learner.focus import focus_hitting_sets
+from pbd_learner.milp import LazyHittingSetMILP
+from pbd_learner.min_features import (difference_sets, IncrementalMinFeatures,
+                                      is_consistent, NoConsistentSubset)
+from pbd_learner.strategies import ExactStrategy
 
 
 @pytest.mark.parametrize("method", ["focus", "milp"])

@@ -7,7 +7,7 @@ import pytest
 from pbd_learner.dataset import DatasetError
 from pbd_learner.id3 import DecisionTree
 from pbd_learner.refinement import IncrementalLearner, Update
-from pbd_learner.strategies import STRATEGIES, Refinement, Strategy, available_strategies
+from pbd_learner.strategies import available_strategies, Refinement, STRATEGIES, Strategy
 
 NAMES = ["a", "b", "n1", "n2"]
 

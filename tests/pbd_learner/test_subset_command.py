@@ -1,10 +1,9 @@
 """pbd subset: its summary of a TaskModel, and the command against a real latched model."""
-import subprocess
 from pathlib import Path
-
-from pbd_msgs.msg import FeatureSubset, Suspect, TaskModel
+import subprocess
 
 from pbd_learner.commands.subset import format_subset
+from pbd_msgs.msg import FeatureSubset, Suspect, TaskModel
 
 PEERS = Path(__file__).resolve().parents[1] / "peers"
 

@@ -1,7 +1,7 @@
 """The comparison experiment (``./pbd compare``): its runs, control and summary."""
 import json
-import subprocess
 from pathlib import Path
+import subprocess
 
 import numpy as np
 

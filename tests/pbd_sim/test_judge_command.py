@@ -1,6 +1,6 @@
 """pbd judge against a real Judge server (a peer process serving /pbd/judge)."""
-import subprocess
 from pathlib import Path
+import subprocess
 
 import yaml
 

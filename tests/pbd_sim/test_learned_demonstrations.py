@@ -12,8 +12,8 @@ import pytest
 from pbd_learner.dataset import Dataset, DatasetError
 from pbd_learner.schema import DemonstrationInput
 from pbd_sim.instructors import RandomInstructor
-from pbd_sim.nodes.learned_demonstrations import LearnedDemonstrations
 from pbd_sim.matching_task import demonstrate, demonstration_record, PAPER_TASK
+from pbd_sim.nodes.learned_demonstrations import LearnedDemonstrations
 
 
 def _demos(n: int, seed: int = 3) -> list[DemonstrationInput]:

@@ -4,8 +4,8 @@ The mistakes experiment (``./pbd compare --suite mistakes``).
 Error models, runs, cleanlab's placements, corrections and the command.
 """
 import json
-import subprocess
 from pathlib import Path
+import subprocess
 
 import numpy as np
 import pytest

@@ -1,9 +1,9 @@
 """Pictures: ER_TINY_RENDERER images, the PNG writer, and the `pbd render` command."""
 import argparse
 
+from matplotlib.image import imread
 import numpy as np
 import pytest
-from matplotlib.image import imread
 
 from pbd_sim import matching_task as mt
 from pbd_sim.render import write_png

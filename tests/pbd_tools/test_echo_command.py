@@ -1,10 +1,11 @@
 """pbd echo / topics / nodes against real publisher processes."""
+from pathlib import Path
 import signal
 import subprocess
-from pathlib import Path
 
 import pytest
 import yaml
+
 from pbd_msgs.msg import TaskModel
 
 HERE = Path(__file__).parent

@@ -1,15 +1,15 @@
 """The YAML launch-file parser (pure) and pbd launch running real processes."""
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
 import textwrap
-from pathlib import Path
 
 import pytest
 
 from pbd_tools.launch_file import (
-    LaunchFileError, find_executable, parse_launch_file, parse_launch_tree)
+    find_executable, LaunchFileError, parse_launch_file, parse_launch_tree)
 
 HERE = Path(__file__).parent
 PEERS = HERE.parent / "peers"

@@ -1,17 +1,17 @@
 """message_to_ordereddict / message_to_yaml / set_message_fields and type strings."""
-import math
 from collections import OrderedDict
+import math
 
+from geometry_msgs.msg import Pose
 import pytest
 import yaml
-from geometry_msgs.msg import Pose
+
 from pbd_msgs.msg import DecisionNode, Instance, SceneObject, TaskModel
 from pbd_msgs.srv import Judge
-
 from pbd_tools.interfaces import (
-    InterfaceError, get_interface_class, split_type_string, type_string_of)
+    get_interface_class, InterfaceError, split_type_string, type_string_of)
 from pbd_tools.message_data import (
-    MessageDataError, message_to_ordereddict, message_to_yaml, set_message_fields)
+    message_to_ordereddict, message_to_yaml, MessageDataError, set_message_fields)
 
 
 def _decision_node():

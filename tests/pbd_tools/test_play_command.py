@@ -3,12 +3,13 @@ import signal
 import subprocess
 import time
 
-from pbd_msgs.msg import NodeStatus, TaskModel
-from pbd_tools.bag import Rosbag2Writer, to_rosbags_qos
-from pbd_tools.message_definition import ros2msg_definition, type_description_hash
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
+
+from pbd_msgs.msg import NodeStatus, TaskModel
+from pbd_tools.bag import Rosbag2Writer, to_rosbags_qos
+from pbd_tools.message_definition import ros2msg_definition, type_description_hash
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -1,15 +1,15 @@
 """pbd record writes a rosbag2 (MCAP) folder that rosbags reads back; pbd bag-info."""
 import json
+from pathlib import Path
 import signal
 import struct
 import subprocess
 import time
-from pathlib import Path
 
 import pytest
-import yaml
 from rosbags.rosbag2 import Reader
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+import yaml
 
 from pbd_tools.message_definition import msg_dependencies, ros2msg_definition
 

@@ -12,8 +12,8 @@ import os
 import sys
 
 import rclpy
-from pbd_msgs.srv import ResetScene
 
+from pbd_msgs.srv import ResetScene
 from peer_process import serve
 
 

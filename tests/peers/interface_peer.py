@@ -16,11 +16,10 @@ import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from sample_messages import sample_message  # noqa: E402
-
 from pbd_tools.interfaces import get_interface_class, list_package_interfaces  # noqa: E402
 from pbd_tools.message_data import message_to_ordereddict  # noqa: E402
 from peer_process import serve  # noqa: E402
+from sample_messages import sample_message  # noqa: E402
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

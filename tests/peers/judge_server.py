@@ -10,8 +10,8 @@ ones (as the real executor does), and prints every accepted judgment as
 import sys
 
 import rclpy
-from pbd_msgs.srv import Judge
 
+from pbd_msgs.srv import Judge
 from peer_process import serve
 
 

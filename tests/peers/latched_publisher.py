@@ -12,13 +12,12 @@ import argparse
 import sys
 
 import rclpy
-import yaml
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
+import yaml
 
 from pbd_tools.interfaces import get_interface_class
 from pbd_tools.message_data import set_message_fields
-
 from peer_process import serve
 
 
