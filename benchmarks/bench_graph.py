@@ -855,7 +855,8 @@ def report(args, argv, results, learner, world, sizes, load_before, loads, load_
     for key, text in (("session", "learner: LearningSession.add_demonstration (exact, SQLite "
                        "file store, question policy), as the node"),
                       ("memory", "learner: the same with an in-memory store"),
-                      ("store", "learner: the SQLite file store's write alone (WAL, synchronous=NORMAL)"),
+                      ("store", "learner: the SQLite file store's write alone (WAL, "
+                                "synchronous=NORMAL)"),
                       ("learner", "learner: IncrementalLearner.add_demonstration alone"),
                       ("convert", "learner: message → arrays, update → TaskModel, history → "
                        "DemonstrationHistory")):

@@ -26,14 +26,14 @@ from __future__ import annotations
 import argparse
 import os
 from pathlib import Path
-import platform  # noqa: I100 (the order of bench_cmim.py)
+import platform
 import shlex
 import sys
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_cmim import (  # noqa: E402, I100
+from bench_cmim import (  # noqa: E402
     add_regression_arguments, bench_no_regression, make_data, regression_section, timed)
 
 #: The commit before these fast paths: what "no regression" is measured against.

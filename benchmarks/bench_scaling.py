@@ -85,7 +85,8 @@ def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK, *,
     demos = []
     for i in range(n_demos):
         scene = mt.sample_scene(rule, rng)
-        rec = mt.demonstration_record(scene, rule, errors.apply(scene, mt.demonstrate(scene, rule), i))
+        rec = mt.demonstration_record(scene, rule,
+                                      errors.apply(scene, mt.demonstrate(scene, rule), i))
         n_places = len(scene.places)
         block_noise = rng.integers(0, 2, (len(scene.blocks), n_obj)).astype(str)
         place_noise = rng.integers(0, 2, (n_places, extra - n_obj)).astype(str)
@@ -208,7 +209,8 @@ def main(argv=None) -> int:
                 rows[i] = r[:9] + (f"x{ratio:.2f} vs {baseline} ({len(pairs)} updates)",)
     table = ["| strategy | features | updates run | median ms/update | mean ms/update "
              "| max ms/update | median of the last 10 | mean vs 30 features "
-             "| true set at the end | vs baseline (its time / this time) |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "| true set at the end | vs baseline (its time / this time) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     table += [f"| {r[0]} | {r[1]} | {r[2]} | {r[3]:.1f} | {r[4]:.1f} | {r[5]:.1f} | "
               f"{r[6]:.1f} | x{r[7]:.1f} | {'yes' if r[8] else 'no'} | {r[9]} |" for r in rows]
     text = "\n".join(table) + "\n"

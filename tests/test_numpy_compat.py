@@ -8,7 +8,8 @@ in a venv with ``numpy==1.26.4``::
 
     python -c "import numpy as np; subs = ('random', 'linalg', 'fft', 'ma', 'testing', 'lib');
                print('\n'.join(sorted(n for n in dir(np) if not n.startswith('_'))
-               + [f'{s}.{n}' for s in subs for n in sorted(dir(getattr(np, s))) if not n.startswith('_')]))"
+               + [f'{s}.{n}' for s in subs for n in sorted(dir(getattr(np, s)))
+                  if not n.startswith('_')]))"
 """
 from __future__ import annotations
 
@@ -19,7 +20,8 @@ REPO = Path(__file__).resolve().parents[1]
 SOURCES = [p for pkg in ("pbd_tools", "pbd_learner", "pbd_sim")
            for p in sorted((REPO / "ros2_ws" / "src" / pkg / pkg).rglob("*.py"))]
 SOURCES += sorted((REPO / "benchmarks").glob("*.py"))
-NAMES = {line.strip() for line in (REPO / "tests" / "numpy-1.26-names.txt").read_text().splitlines()
+NAMES = {line.strip()
+         for line in (REPO / "tests" / "numpy-1.26-names.txt").read_text().splitlines()
          if line.strip() and not line.startswith("#")} | {"__version__"}
 SUBMODULES = {"random", "linalg", "fft", "ma", "testing", "lib"}
 

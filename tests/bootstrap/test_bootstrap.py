@@ -32,7 +32,8 @@ def test_old_python_is_refused_in_one_line(tmp_path):
     fake.write_text(
         "#!/bin/sh\n"
         '[ "$1" = "-c" ] || exit 3\n'
-        f'exec {sys.executable} -c "import sys; sys.version_info = (3, 9, 18, \'final\', 0)\n$2"\n')
+        f'exec {sys.executable} -c "import sys; '
+        "sys.version_info = (3, 9, 18, 'final', 0)\n$2\"\n")
     fake.chmod(fake.stat().st_mode | stat.S_IEXEC)
     out = run_bootstrap(tmp_path, {"PYTHON": str(fake)})
     assert out.returncode != 0

@@ -144,8 +144,8 @@ class ConsolePage:
         return self.focus().driver.find_elements(By.CSS_SELECTOR, selector)
 
     def text(self, selector: str) -> str:
-        return self.js("const e = document.querySelector(arguments[0]); return e ? e.innerText : '';",
-                       selector)
+        return self.js("const e = document.querySelector(arguments[0]); "
+                       "return e ? e.innerText : '';", selector)
 
     def attribute(self, selector: str, name: str) -> str | None:
         return self.js("const e = document.querySelector(arguments[0]); "
@@ -168,7 +168,8 @@ class ConsolePage:
         """Read the scene the cards show, as a matching_task.Scene."""
         from pbd_sim.matching_task import Scene, SceneObject
 
-        cards = self.js("""return ['#blocks', '#places'].map(s => [...document.querySelectorAll(s + ' .card')]
+        cards = self.js("""return ['#blocks', '#places'].map(s =>
+            [...document.querySelectorAll(s + ' .card')]
             .map(c => [c.dataset.id, JSON.parse(c.dataset.attributes)]));""")
         return Scene(self.scene_id(), 0,
                      tuple(SceneObject(i, "block", a) for i, a in cards[0]),
@@ -176,10 +177,12 @@ class ConsolePage:
 
     def moves(self) -> list[tuple[str, str]]:
         return [tuple(m) for m in self.js(
-            "return [...document.querySelectorAll('#moves li')].map(li => [li.dataset.block, li.dataset.place]);")]
+            "return [...document.querySelectorAll('#moves li')]"
+            ".map(li => [li.dataset.block, li.dataset.place]);")]
 
     def subset(self) -> list[str]:
-        return self.js("return [...document.querySelectorAll('#subset tbody tr')].map(tr => tr.dataset.feature);")
+        return self.js("return [...document.querySelectorAll('#subset tbody tr')]"
+                       ".map(tr => tr.dataset.feature);")
 
     def demonstrations(self) -> int:
         return int(self.text("#demos") or 0)
@@ -207,7 +210,8 @@ class ConsolePage:
                 struck: getComputedStyle(title).textDecorationLine.includes('line-through'),
                 buttons: [...li.querySelectorAll(':scope > button')].map(b => b.textContent),
                 placements: Object.fromEntries([...li.querySelectorAll('li.placement')].map(p =>
-                  [p.dataset.block, {place: p.dataset.place, suspected: p.classList.contains('suspected'),
+                  [p.dataset.block, {place: p.dataset.place,
+                                     suspected: p.classList.contains('suspected'),
                                      text: p.textContent}]))}]);
             }
             return out;"""))
@@ -224,14 +228,16 @@ class ConsolePage:
             if (!p) return null;
             const v = p.querySelector('.verdict');
             return {id: p.dataset.execution, scene: JSON.parse(p.dataset.scene || 'null'),
-                    placements: [...p.querySelectorAll('table.placements tr')].map(tr => [tr.dataset.block, tr.dataset.place]),
+                    placements: [...p.querySelectorAll('table.placements tr')]
+                      .map(tr => [tr.dataset.block, tr.dataset.place]),
                     verdict: v ? v.textContent : '',
                     pictures: [...p.querySelectorAll('.exec-pictures img')].map(i => i.src)};""")
         if shown is None:
             return None
         raw = shown["scene"]
         shown["scene"] = None if raw is None else Scene(
-            "shown", 0, tuple(SceneObject(b["id"], "block", b["attributes"]) for b in raw["blocks"]),
+            "shown", 0,
+            tuple(SceneObject(b["id"], "block", b["attributes"]) for b in raw["blocks"]),
             tuple(SceneObject(q["id"], "place", q["attributes"]) for q in raw["places"]))
         shown["placements"] = {b: q or None for b, q in shown["placements"]}
         return shown
@@ -283,7 +289,8 @@ class ConsolePage:
         for block, place in assignment.items():
             self.move(block, place)
         self.click("#finish")
-        self.wait(lambda: f"demonstration demo-{scene_id} sent" in self.message(), "Finish accepted")
+        self.wait(lambda: f"demonstration demo-{scene_id} sent" in self.message(),
+                  "Finish accepted")
         return f"demo-{scene_id}"
 
     def execution_to_judge(self) -> dict:
@@ -327,6 +334,8 @@ class ConsolePage:
             if (!src || !dst || src.getAttribute('draggable') !== 'true') return false;
             const dt = new DataTransfer();
             src.dispatchEvent(new DragEvent('dragstart', {dataTransfer: dt, bubbles: true}));
-            dst.dispatchEvent(new DragEvent('dragover', {dataTransfer: dt, bubbles: true, cancelable: true}));
-            dst.dispatchEvent(new DragEvent('drop', {dataTransfer: dt, bubbles: true, cancelable: true}));
+            dst.dispatchEvent(new DragEvent('dragover',
+                                            {dataTransfer: dt, bubbles: true, cancelable: true}));
+            dst.dispatchEvent(new DragEvent('drop',
+                                            {dataTransfer: dt, bubbles: true, cancelable: true}));
             return true;""", block, place), f"drag of {block}")

@@ -46,7 +46,8 @@ def screenshot(driver, path: Path) -> None:
 
 def claim_domain() -> int:
     """Lock a ROS domain for this process (the test suite's own mechanism)."""
-    spec = importlib.util.spec_from_file_location("pbd_tests_conftest", REPO / "tests" / "conftest.py")
+    spec = importlib.util.spec_from_file_location("pbd_tests_conftest",
+                                                  REPO / "tests" / "conftest.py")
     conftest = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(conftest)
     return conftest.claim_ros_domain()

@@ -5,7 +5,8 @@ The real graph runs as processes (``pbd launch pbd_sim console.launch.yaml``: wo
 observer, learner, executor, console) in this session's ROS domain; headless Chromium
 from Debian (/usr/bin/chromium, driven by Selenium through /usr/bin/chromedriver) opens
 two tabs of the page. Tab A teaches task1 by clicking block then place cards (once on
-the world's picture, once by dragging cards), with the right place computed from the rule and the attributes the page shows; the test asserts
+the world's picture, once by dragging cards), with the right place computed from the rule
+and the attributes the page shows; the test asserts
 on what the page shows: moves in both tabs, refused bad input, the subset and the
 number of demonstrations after Finish, the execution with its pictures, and the verdict.
 It judges each execution with the rule (as the scripted instructor does) and repeats

@@ -6,7 +6,8 @@ console's seed 1) and headless Chromium. After the first demonstration (scene-se
 taught by the rule) the robot's first execution is wrong on this seed (the library's
 replay says so, and the test asserts it from what the page shows). The person drags a
 misplaced block onto the place it belongs on, clears that, and clicks each misplaced
-block, then its place; Correct is then refused, Wrong sends the corrections with the verdict, and the page shows the
+block, then its place; Correct is then refused, Wrong sends the corrections with the
+verdict, and the page shows the
 executor's correction demonstration ``correction-exec-<token>-1`` in the history, the model's
 demonstration count up by one, and the robot's next execution of what it learnt.
 """

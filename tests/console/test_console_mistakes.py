@@ -13,7 +13,8 @@ right placement (two demonstrations are little evidence). Replaying the run with
 library (:class:`pbd_learner.learning_session.LearningSession` with strategy ``robust``, the
 demonstrations from :func:`pbd_sim.matching_task.demonstration_record`, the proposer's
 scenes from :func:`pbd_sim.active_teaching.propose_scene` with its seed 2000) gives, for
-the console's seed 6: scenes scene-seed6, proposal-<token>-001, proposal-<token>-002; without a mistake
+the console's seed 6: scenes scene-seed6, proposal-<token>-001, proposal-<token>-002;
+without a mistake
 the robot is right after the third demonstration. With b0 of proposal-002 on the first
 other place (p0 instead of p2) the robot asks exactly one question, about that
 placement (confidence 1.00), and after "mistake" it executes correctly with the true

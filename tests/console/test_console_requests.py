@@ -161,7 +161,8 @@ def test_undo_reloads_the_scene_and_replays_the_other_moves(console):
     del graph.calls[:]
     code, reply = post(url, "undo")
     assert code == 200 and reply["message"] == f"undid {moves[2][0]} -> {moves[2][1]}"
-    assert graph.calls == [("reset", graph.scene.scene_id)] + [("place", b, q) for b, q in moves[:2]]
+    assert graph.calls == ([("reset", graph.scene.scene_id)]
+                           + [("place", b, q) for b, q in moves[:2]])
     assert graph.on == dict(moves[:2])
     assert [(m["block"], m["place"]) for m in state(url)["moves"]] == moves[:2]
 
@@ -177,7 +178,8 @@ def test_finish_then_execution_then_judgment_then_a_new_scene(console):
     refused(url, graph, "new_scene", {}, "still working on demonstration demo-scene-seed3")
     refused(url, graph, "move", {"block": "b0", "place": "p0"}, "still working on")
 
-    session.on_model({"revision": 4, "last_demonstration_id": "demo-scene-seed3", "has_tree": True})
+    session.on_model({"revision": 4, "last_demonstration_id": "demo-scene-seed3",
+                      "has_tree": True})
     assert state(url)["phase"] == "waiting"
     exec_scene = scene_from_seed(PAPER_TASK, 1001, scene_id="scene-seed1001")
     graph.scene = exec_scene
@@ -399,7 +401,8 @@ def _judging(graph, session, url):
     for block, place in demonstrate(graph.scene, PAPER_TASK).items():
         post(url, "move", {"block": block, "place": place})
     post(url, "finish")
-    session.on_model({"revision": 4, "last_demonstration_id": "demo-scene-seed3", "has_tree": True})
+    session.on_model({"revision": 4, "last_demonstration_id": "demo-scene-seed3",
+                      "has_tree": True})
     scene = scene_from_seed(PAPER_TASK, 1001, scene_id="scene-seed1001")
     right = demonstrate(scene, PAPER_TASK)
     robot = dict(right, b0=next(q.id for q in scene.places if q.id != right["b0"]))
@@ -430,7 +433,8 @@ def test_corrections_are_checked_and_kept_until_the_verdict(console):
     refused(url, graph, "clear_corrections", {"execution_id": "exec-1"},
             "no corrections of exec-1 to clear")
 
-    code, reply = post(url, "correct", {"execution_id": "exec-1", "block": "b0", "place": right["b0"]})
+    code, reply = post(url, "correct",
+                       {"execution_id": "exec-1", "block": "b0", "place": right["b0"]})
     assert code == 200 and reply["message"].startswith(f"b0 belongs on {right['b0']}")
     assert graph.calls[-1][0] == "finish"          # the world was not touched
     refused(url, graph, "judge", {"execution_id": "exec-1", "correct": True},
@@ -440,7 +444,8 @@ def test_corrections_are_checked_and_kept_until_the_verdict(console):
     # a block the robot left in place may be corrected; correcting one again replaces it
     other = next(q.id for q in scene.places if q.id not in (right["b0"], robot["b0"]))
     for block, place in (("b1", right["b1"]), ("b0", other), ("b0", right["b0"])):
-        assert post(url, "correct", {"execution_id": "exec-1", "block": block, "place": place})[0] == 200
+        assert post(url, "correct",
+                    {"execution_id": "exec-1", "block": block, "place": place})[0] == 200
     assert state(url)["executions"][0]["corrections"] == {"b1": right["b1"], "b0": right["b0"]}
 
 
@@ -455,7 +460,8 @@ def test_wrong_sends_the_corrections_and_waits_for_what_the_robot_learns_from_th
     shown = state(url)
     assert shown["phase"] == "waiting" and shown["awaiting"] == "correction-exec-1"
     assert graph.calls[-1][0] == "judge"
-    session.on_model({"revision": 5, "last_demonstration_id": "correction-exec-1", "has_tree": True})
+    session.on_model({"revision": 5, "last_demonstration_id": "correction-exec-1",
+                      "has_tree": True})
     session.on_execution({"execution_id": "exec-2", "scene_id": "scene-seed1002",
                           "model_revision": 5, "success": True, "message": "5/5 blocks placed",
                           "placements": []})

@@ -17,7 +17,8 @@ from pbd_tools import graph
 REPO = Path(__file__).resolve().parents[2]
 DOCS = REPO / "docs"
 NODE_MODULES = {"learner": "pbd_learner.nodes.learner_node", "world": "pbd_sim.nodes.world_node",
-                "executor": "pbd_sim.nodes.executor_node", "observer": "pbd_sim.nodes.observer_node",
+                "executor": "pbd_sim.nodes.executor_node",
+                "observer": "pbd_sim.nodes.observer_node",
                 "instructor": "pbd_sim.nodes.instructor_node",
                 "proposer": "pbd_sim.nodes.proposer_node", "console": "pbd_sim.nodes.console_node"}
 

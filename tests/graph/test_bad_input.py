@@ -93,7 +93,8 @@ def test_the_observer_declares_the_matching_schema(nodes, ros_node, watch):
     assert list(msg.domains[msg.feature_names.index("place.outside_shape")].values) == [
         "rectangle", "ellipse"]
     learner = watch[LEARNER].wait(lambda s: s.subject == expected.schema_id)
-    assert learner.level == NodeStatus.OK and "30 features, one positive per block" in learner.message
+    assert (learner.level == NodeStatus.OK
+            and "30 features, one positive per block" in learner.message)
     # The observer refuses a finish with nothing to demonstrate, and stays up.
     client = ros_node.create_client(FinishDemonstration, graph.OBSERVER_FINISH.path)
     assert ros_node.spin_until(client.service_is_ready, 30)

@@ -84,7 +84,8 @@ def test_a_correction_is_checked_then_learnt_as_a_partial_demonstration(
     done = _pbd("judge", execution, "--wrong", "--correct", f"{block}={other}")
     assert done.returncode == 0, done
     assert f"1 correction sent as correction-{execution}" in _said(done, "stdout"), done.stdout
-    learnt = graph_client.wait_model(lambda m: m.last_demonstration_id == f"correction-{execution}")
+    learnt = graph_client.wait_model(
+        lambda m: m.last_demonstration_id == f"correction-{execution}")
     assert learnt.demonstrations == 2
     assert graph_client.spin_until(lambda: judgments, 30)
     assert [(c.block_id, c.place_id) for c in judgments[-1].corrections] == [(block, other)]

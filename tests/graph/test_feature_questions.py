@@ -45,7 +45,8 @@ def test_questions_are_asked_answered_used_and_replayed(spawn, graph_client, tmp
     assert 0 < sum(question.feature in c for c in candidates) < len(candidates)
 
     wrong_id = _pbd("answer", "question-999", "--yes")
-    assert wrong_id.returncode == 1 and "no open question question-999 (open: question-001)" in wrong_id.stdout
+    assert (wrong_id.returncode == 1
+            and "no open question question-999 (open: question-001)" in wrong_id.stdout)
     # Answer truthfully for task1.
     from pbd_sim.matching_task import PAPER_TASK
     matters = question.feature in PAPER_TASK.relevant_features
@@ -131,7 +132,8 @@ def test_max_questions_bounds_the_questions_per_demonstration(spawn, graph_clien
     executor, questions = _asking_graph(spawn, graph_client, tmp_path, max_questions=1)
     asking = graph_client.wait_model(lambda m: m.last_demonstration_id == "q-demo-1")
     assert asking.open_question_id == "question-001"
-    assert graph_client.spin_until(lambda: any(q.question_id == "question-001" for q in questions), 30)
+    assert graph_client.spin_until(
+        lambda: any(q.question_id == "question-001" for q in questions), 30)
     feature = [q for q in questions if q.question_id == "question-001"][-1].feature
     executor.wait_for_output(f"model {asking.revision} waits for the answer to question-001")
 

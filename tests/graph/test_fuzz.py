@@ -230,7 +230,8 @@ def test_a_seeded_fuzz_changes_nothing_and_crashes_nothing(nodes, graph_client, 
     records = task_records(3, seed=SEED)
     good = [demonstration_msg(r["demonstration_id"], r) for r in records]
     graph_client.demo_pub.publish(good[0])
-    baseline = graph_client.wait_model(lambda m: m.last_demonstration_id == good[0].demonstration_id)
+    baseline = graph_client.wait_model(
+        lambda m: m.last_demonstration_id == good[0].demonstration_id)
     models = len(graph_client.models)
     watch = {name: StatusWatch(ros_node, name) for name in (LEARNER, EXECUTOR)}
     fuzz = Fuzz(graph_client, good[1], good[0].demonstration_id, np.random.default_rng(SEED))

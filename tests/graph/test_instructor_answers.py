@@ -62,7 +62,8 @@ def test_instructor_answers_truthfully_and_each_demonstration_is_executed_once(
     # The learner asked exactly these questions and took these answers.
     for qid, feature, said_yes in asked:
         learner.wait_for_output(f"asking {qid}: Does {feature} matter?")
-        learner.wait_for_output(f"{feature} {'matters' if said_yes else 'does not matter'}; now subset")
+        learner.wait_for_output(
+            f"{feature} {'matters' if said_yes else 'does not matter'}; now subset")
 
     # One execution per demonstration, none of a model that waited for an answer.
     demonstrations = [line for line in lines if line.startswith("demonstration ")]

@@ -6,7 +6,8 @@ proposals), every node its own process over DDS. The instructor is killed as soo
 has judged its first execution (it is then saving the verdict or demonstrating), started
 again with the same ``session``, killed again while it waits for the robot's execution of
 its second demonstration, and started once more: each time it takes up its saved
-progress, and the teaching finishes and learns. No demonstration is given twice, no scene is demonstrated
+progress, and the teaching finishes and learns. No demonstration is given twice, no scene
+is demonstrated
 twice, every execution is judged exactly once. Started once more, the instructor of the
 finished session ends at once with the same exit status.
 """

@@ -64,7 +64,8 @@ def test_unknown_strategy_is_refused_with_reason(learner, graph_client):
     assert not answer.results[0].successful
     assert "unknown strategy 'no-such-strategy'" in answer.results[0].reason
     assert "paper" in answer.results[0].reason          # the valid names are listed
-    graph_client.wait_status(lambda s: s.level == NodeStatus.ERROR and "no-such-strategy" in s.message)
+    graph_client.wait_status(
+        lambda s: s.level == NodeStatus.ERROR and "no-such-strategy" in s.message)
     current = graph_client.call(GetParameters, "/pbd/learner/get_parameters",
                                 GetParameters.Request(names=["strategy"]))
     assert current.values[0].string_value == "paper"

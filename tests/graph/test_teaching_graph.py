@@ -82,11 +82,13 @@ def test_a_person_demonstrates_and_judges_by_hand(graph_nodes, graph_client):
 
     unknown = call(Judge, "/pbd/judge", Judge.Request(execution_id="exec-999", correct=True))
     assert not unknown.accepted
-    assert "unknown execution id 'exec-999'" in unknown.message and report.execution_id in unknown.message
+    assert ("unknown execution id 'exec-999'" in unknown.message
+            and report.execution_id in unknown.message)
     accepted = call(Judge, "/pbd/judge", Judge.Request(execution_id=report.execution_id,
                                                        correct=False, comment="by hand"))
     assert accepted.accepted, accepted.message
-    again = call(Judge, "/pbd/judge", Judge.Request(execution_id=report.execution_id, correct=True))
+    again = call(Judge, "/pbd/judge",
+                 Judge.Request(execution_id=report.execution_id, correct=True))
     assert not again.accepted and "already judged" in again.message
 
 

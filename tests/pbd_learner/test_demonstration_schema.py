@@ -76,7 +76,8 @@ def test_other_feature_names_are_refused_naming_the_first_difference():
 @pytest.mark.parametrize("change, reason", [
     (dict(names=("object.color", "", "weight")), "feature name 1 is empty"),
     (dict(names=("weight", "place.color", "weight")), "'weight' is given twice"),
-    (dict(rows=[("red", "red", "1")] * 3 + [("red", "red")]), "instance 3 has 2 values, expected 3"),
+    (dict(rows=[("red", "red", "1")] * 3 + [("red", "red")]),
+     "instance 3 has 2 values, expected 3"),
     (dict(rows=[("blue", "red", "1")] + [("red", "red", "1")] * 3),
      "instance 0: object.color='blue' is not one of ['green', 'red']"),
     (dict(rows=[("red", "red", "1")] * 3 + [("red", "nan", "1")]),

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from pbd_learner.explanations import (Explanation, ExplanationSearch, minimum_covers, NoExplanation,
-                                      Prices)
+from pbd_learner.explanations import (Explanation, ExplanationSearch, minimum_covers,
+                                      NoExplanation, Prices)
 from pbd_learner.min_features import Known
 
 

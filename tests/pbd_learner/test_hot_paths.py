@@ -5,7 +5,8 @@ The fast backward step and ID3 counting (issue 15) give the results of the code 
 ``backward_select`` joins precomputed prefix and suffix groupings per trial instead of the
 whole trial subset; ``DecisionTree.fit`` indexes its count tables from one precombined
 byte per cell (both above a size; the tests lower it to 0). The old code is kept as
-``redundancy_analysis_reference``, ``backward_select_reference`` and ``DecisionTree.fit_reference``; here the two are run
+``redundancy_analysis_reference``, ``backward_select_reference`` and
+``DecisionTree.fit_reference``; here the two are run
 side by side on random data (ties, copies, constant columns, tiny and empty data, many
 values) and on matching-task data, and must agree exactly: the same order, blankets and
 SU floats, subsets, removals, steps (scores included) and trees.

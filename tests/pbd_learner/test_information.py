@@ -180,6 +180,7 @@ def test_conditional_mi_table_matches_scikit_learn(values):
     table = info.conditional_mutual_information_table(X, y.astype(np.int64), cols)
     for i, c in enumerate(cols):
         for j in range(5):
-            assert table[i, j] == pytest.approx(ref_cmi_strata_bits(X[:, c], y, X[:, j]), abs=1e-12)
+            assert table[i, j] == pytest.approx(ref_cmi_strata_bits(X[:, c], y, X[:, j]),
+                                                abs=1e-12)
         assert table[i, 5] == pytest.approx(mutual_info_score(X[:, c], y) / LN2,
                                             abs=1e-12)

@@ -23,7 +23,8 @@ def demonstrations(n, seed=3, mistakes=1, within=4, task="task1"):
     out = []
     for i in range(n):
         scene = instructor.next_scene()
-        out.append(mt.demonstration_record(scene, rule, errors.apply(scene, mt.demonstrate(scene, rule), i)))
+        out.append(mt.demonstration_record(
+            scene, rule, errors.apply(scene, mt.demonstrate(scene, rule), i)))
     return out, errors
 
 
@@ -46,7 +47,8 @@ def test_the_robot_asks_about_its_suspect_and_a_mistake_answer_leaves_it_out(tmp
     session = LearningSession(DemonstrationStore(tmp_path / "s.sqlite3"), "robust")
     feed(session, records)
     q = session.question
-    assert q.kind == "placement" and (q.demonstration_id, q.block_id) == (f"demo-{scene_id}", block)
+    assert q.kind == "placement"
+    assert (q.demonstration_id, q.block_id) == (f"demo-{scene_id}", block)
     assert q.question_id == "question-001"
     assert q.text.startswith(f"In demonstration demo-{scene_id} you put {block} on {q.place_id};")
     assert q.text.endswith(f"everything else says {q.suggested_place_id}. Was that a mistake?")
@@ -117,7 +119,8 @@ def test_a_question_id_names_one_question_for_good(tmp_path):
     # one id per subject asked about and not yet answered: a question that comes back
     # (after the retraction was undone) comes back under its old id
     stored = DemonstrationStore(path).questions()
-    assert [q.question_id for q in stored] == [f"question-{k:03d}" for k in range(1, len(stored) + 1)]
+    assert ([q.question_id for q in stored]
+            == [f"question-{k:03d}" for k in range(1, len(stored) + 1)])
     assert len({q.subject for q in stored}) == len(stored)
     assert set(seen) == {q.question_id for q in stored}
 

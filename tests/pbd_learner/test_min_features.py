@@ -1,4 +1,4 @@
-"""Smallest consistent subsets: both solvers (FOCUS and MILP) against an independent brute force."""
+"""Smallest consistent subsets: the FOCUS and MILP solvers against an independent brute force."""
 import itertools
 
 import numpy as np

@@ -22,7 +22,8 @@ def teach(strategy, task, seed, n, mistakes=0, within=4):
     for i in range(n):
         scene = instructor.next_scene()
         scenes.append(scene)
-        record = mt.demonstration_record(scene, rule, errors.apply(scene, mt.demonstrate(scene, rule), i))
+        record = mt.demonstration_record(scene, rule,
+                                         errors.apply(scene, mt.demonstrate(scene, rule), i))
         updates.append(learner.add_record(record))
     return learner, updates, scenes, errors
 
@@ -64,7 +65,8 @@ def test_answers_leave_a_mistake_out_or_keep_an_intended_placement():
     intended = twin.tell_placement(top.demonstration_id, top.block_id, mistake=False)
     assert all((s.demonstration_id, s.block_id) != (top.demonstration_id, top.block_id)
                for s in intended.suspects)
-    assert intended.subset != twin_updates[-1].subset or intended.suspects != twin_updates[-1].suspects
+    assert (intended.subset != twin_updates[-1].subset
+            or intended.suspects != twin_updates[-1].suspects)
     with pytest.raises(ValueError, match="no block 'b9'"):
         learner.tell_placement(top.demonstration_id, "b9", True)
     with pytest.raises(ValueError, match="does not take answers about placements"):

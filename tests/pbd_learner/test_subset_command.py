@@ -36,7 +36,8 @@ def test_format_subset_lists_what_the_learner_holds():
 
 def test_format_subset_shortens_a_long_list_of_alternatives():
     model = _model()
-    model.alternatives = [FeatureSubset(features=[f"object.f{k}", "place.color"]) for k in range(12)]
+    model.alternatives = [FeatureSubset(features=[f"object.f{k}", "place.color"])
+                          for k in range(12)]
     text = format_subset(model, max_alternatives=10)
     assert "12 other subsets of the same size fit every demonstration" in text
     assert text.count("  - object.f") == 10 and "object.f9," in text and "object.f10," not in text

@@ -26,13 +26,15 @@ def test_the_package_lists_its_interfaces():
     for type_string in MESSAGE_TYPES + SERVICE_TYPES:
         _, kind, name = type_string.split("/")
         assert f'"{kind}/{name}.{kind}"' in cmake
-    assert len(MESSAGE_TYPES) == cmake.count('"msg/') and len(SERVICE_TYPES) == cmake.count('"srv/')
+    assert (len(MESSAGE_TYPES) == cmake.count('"msg/')
+            and len(SERVICE_TYPES) == cmake.count('"srv/'))
 
 
 def test_samples_set_every_field_to_a_non_default_value():
     for type_string in MESSAGE_TYPES:
         cls = get_interface_class(type_string)
-        sample, default = message_to_ordereddict(sample_message(cls)), message_to_ordereddict(cls())
+        sample = message_to_ordereddict(sample_message(cls))
+        default = message_to_ordereddict(cls())
         for field, value in sample.items():
             assert value != default[field], (type_string, field)
 

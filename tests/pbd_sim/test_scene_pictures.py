@@ -42,7 +42,8 @@ def test_render_command_writes_before_and_after_pictures(tmp_path, capsys):
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == ["scene_after_angled.png", "scene_after_top.png",
                      "scene_before_angled.png", "scene_before_top.png"]
-    before, after = imread(tmp_path / "scene_before_top.png"), imread(tmp_path / "scene_after_top.png")
+    before = imread(tmp_path / "scene_before_top.png")
+    after = imread(tmp_path / "scene_after_top.png")
     assert before.shape == (48, 64, 3) and not np.array_equal(before, after)
     assert capsys.readouterr().out.count("placed on") == 5
     assert cmd.main(parser.parse_args(["--task", "nope", "--out", str(tmp_path)])) == 2

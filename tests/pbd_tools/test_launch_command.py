@@ -95,7 +95,8 @@ def test_an_argument_without_default_must_be_given():
     ("launch:\n- arg: {name: a, default: c, choice: [{value: b}]}",
      'Provided default_value "c" is not in provided choices'),
     ("launch:\n- arg: {name: a, default: b, choice: [{val: b}]}", "unsupported attribute(s) val"),
-    ("launch:\n- node: {pkg: p, exec: e, ros_args: '--log-level debug'}", "unsupported attribute(s) ros_args"),
+    ("launch:\n- node: {pkg: p, exec: e, ros_args: '--log-level debug'}",
+     "unsupported attribute(s) ros_args"),
     ("launch:\n- node: {pkg: p, exec: e, respawn_max_retries: '3'}",
      "unsupported attribute(s) respawn_max_retries"),
     ("launch:\n- node: {pkg: p, exec: e, exec_name: x}", "unsupported attribute(s) exec_name"),
@@ -109,10 +110,12 @@ def test_an_argument_without_default_must_be_given():
     ("launch:\n- node: {pkg: p, exec: e, param: [{name: x, value: '1', type: str}]}",
      "unsupported attribute(s) type"),
     ("launch:\n- node: {pkg: p, exec: e, param: [{name: x}]}", "has no value"),
-    ("launch:\n- node: {pkg: p, exec: e, param: [{name: x, value: {a: 1}}]}", "unsupported parameter value"),
+    ("launch:\n- node: {pkg: p, exec: e, param: [{name: x, value: {a: 1}}]}",
+     "unsupported parameter value"),
     ("launch:\n- node: {pkg: p, exec: e, param: {name: x, value: 1}}", "'param' must be a list"),
     ("launch:\n- node: {pkg: p, exec: e, remap: [{from: a}]}", "attribute 'to' is required"),
-    ("launch:\n- node: {pkg: p, exec: e, args: $(env HOME)}", "unsupported substitution $(env HOME)"),
+    ("launch:\n- node: {pkg: p, exec: e, args: $(env HOME)}",
+     "unsupported substitution $(env HOME)"),
     ("launch:\n- node: {pkg: p, exec: e, args: $(find-pkg-prefix p)}", "unsupported substitution"),
     ("launch:\n- node: {pkg: p, exec: e, args: '$(var $(var a))'}", "nested substitution"),
     ("launch:\n- node: {pkg: p, exec: e, args: '$(var a'}", "unterminated"),
@@ -125,7 +128,8 @@ def test_constructs_outside_the_subset_are_refused(text, message):
 
 
 def test_a_value_outside_the_choices_is_refused_before_anything_starts():
-    text = ("launch:\n- arg: {name: strategy, default: paper, choice: [{value: paper}, {value: exact}]}\n"
+    text = ("launch:\n"
+            "- arg: {name: strategy, default: paper, choice: [{value: paper}, {value: exact}]}\n"
             "- node: {pkg: p, exec: e, param: [{name: strategy, value: $(var strategy)}]}")
     assert parse(text, {"strategy": "exact"}).configuration["strategy"] == "exact"
     assert parse(text).arguments[0].choices == ("paper", "exact")
@@ -204,7 +208,7 @@ os.execv(sys.executable, [sys.executable, {str(PEERS / 'latched_publisher.py')!r
 
 @pytest.fixture
 def fake_package(tmp_path):
-    """Make an ament prefix with package 'fakepkg': executables in lib/, a launch file in share/."""
+    """Make an ament prefix with package 'fakepkg': executables in lib/, launch file in share/."""
     prefix = tmp_path / "prefix"
     (prefix / "share/ament_index/resource_index/packages").mkdir(parents=True)
     (prefix / "share/ament_index/resource_index/packages/fakepkg").write_text("")
@@ -219,7 +223,8 @@ def fake_package(tmp_path):
     broken.write_text("#!/nonexistent/python\n")
     broken.chmod(0o755)
     (prefix / "share/fakepkg/launch").mkdir(parents=True)
-    env = dict(os.environ, AMENT_PREFIX_PATH=f"{prefix}{os.pathsep}{os.environ['AMENT_PREFIX_PATH']}")
+    env = dict(os.environ,
+               AMENT_PREFIX_PATH=f"{prefix}{os.pathsep}{os.environ['AMENT_PREFIX_PATH']}")
     return prefix, env
 
 
@@ -330,7 +335,8 @@ def test_a_node_stuck_on_its_way_out_prints_its_stacks_before_the_sigkill(fake_p
     # spin_node's rclpy handlers take SIGTERM as one more shutdown request: it stays stuck
     assert "escalating to SIGTERM for stuck" in out and "escalating to SIGKILL for stuck" in out
     # ... and SIGUSR1 (spin_node's faulthandler) says where, before the SIGKILL
-    assert any(line.startswith("[stuck] ") and "in close" in line for line in out.splitlines()), out
+    assert any(line.startswith("[stuck] ") and "in close" in line
+               for line in out.splitlines()), out
     assert "stuck: process has died" in out
 
 

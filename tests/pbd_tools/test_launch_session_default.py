@@ -32,9 +32,11 @@ def params(spec) -> dict[str, str]:
     return dict(cmd[k + 1].split(":=", 1) for k, part in enumerate(cmd) if part == "-p")
 
 
+TOKEN_COMMAND = (f"$(command '{PY} -c \\\"import secrets, sys; "
+                 "sys.stdout.write(secrets.token_hex(8))\\\"')")
 RANDOM_DEFAULT = f"""
     launch:
-    - arg: {{name: token, default: "$(command '{PY} -c \\"import secrets, sys; sys.stdout.write(secrets.token_hex(8))\\"')"}}
+    - arg: {{name: token, default: "{TOKEN_COMMAND}"}}
     - node: {{pkg: a, exec: one, param: [{{name: token, value: $(var token)}}]}}
     - node: {{pkg: a, exec: two, param: [{{name: token, value: $(var token)}}]}}
 """
@@ -92,7 +94,8 @@ def test_bad_commands_are_errors_that_say_why(text, message):
 
 
 def test_an_empty_text_parameter_is_passed_as_the_empty_string():
-    text = "launch:\n- arg: {name: d, default: ''}\n- node: {pkg: a, exec: b, param: [{name: d, value: $(var d)}]}"
+    text = ("launch:\n- arg: {name: d, default: ''}\n"
+            "- node: {pkg: a, exec: b, param: [{name: d, value: $(var d)}]}")
     assert params(parse(text).processes[0]) == {"d": "''"}
 
 

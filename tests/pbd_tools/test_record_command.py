@@ -158,7 +158,8 @@ def test_record_until_sigint_and_read_back(publishers, spawn, pbd_exe, tmp_path)
             # The embedded definition is complete: rosbags rebuilds the same type from it.
             embedded = get_typestore(Stores.EMPTY)
             embedded.register(get_types_from_msg(connection.msgdef.data, connection.msgtype))
-            assert embedded.hash_rihs01(connection.msgtype) == store.hash_rihs01(connection.msgtype)
+            assert (embedded.hash_rihs01(connection.msgtype)
+                    == store.hash_rihs01(connection.msgtype))
     (model,) = decoded["/pbd/model"]
     assert model.revision == 4 and model.strategy == "exact"
     assert list(model.subset) == ["object.color"] and list(model.scores) == [0.25]

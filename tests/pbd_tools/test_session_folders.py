@@ -161,7 +161,8 @@ def test_without_a_path_the_document_lives_in_memory_as_a_copy():
 
 
 def store_with(session_id: str, count: int, prefix: str = "d") -> DemonstrationStore:
-    store = DemonstrationStore(session_folders.session_dir(session_id) / session_folders.LEARNER_STORE)
+    store = DemonstrationStore(session_folders.session_dir(session_id)
+                               / session_folders.LEARNER_STORE)
     for k in range(count):
         store.add(f"{prefix}{k}", ["colour"], [["red"], ["blue"]], [1, 0])
     return store
@@ -224,7 +225,8 @@ def test_unknown_sessions_and_removal():
     with pytest.raises(FileNotFoundError, match="no session 'nope'"):
         session_folders.session_info("nope")
     store_with("gone", 1).close()
-    assert session_folders.remove_session("gone") == session_folders.session_dir("gone", create=False)
+    assert (session_folders.remove_session("gone")
+            == session_folders.session_dir("gone", create=False))
     assert session_folders.list_sessions() == []
     with pytest.raises(FileNotFoundError):
         session_folders.remove_session("gone")

@@ -44,7 +44,8 @@ def _basic(typename: str, k: int):
         return k + 1.0 / 3.0      # needs every bit of a float64
     bits = _BITS[typename]
     if typename.startswith("uint"):
-        return (k * 2654435761 + 1) % (2 ** bits - 1) + 1 if bits == 64 else k % (2 ** bits - 1) + 1
+        return ((k * 2654435761 + 1) % (2 ** bits - 1) + 1 if bits == 64
+                else k % (2 ** bits - 1) + 1)
     if bits == 64:
         return -(2 ** 40 + k)
     return -(k % (2 ** (bits - 1) - 1) + 1)
