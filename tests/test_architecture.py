@@ -32,7 +32,7 @@ LAYERS = {
     "experiments": (("pbd_sim.experiments",), ("pbd_sim", "pbd_learner", "sklearn",
                                                "cleanlab")),
     "sim library": (("pbd_sim",), ("pbd_sim", "pbd_learner", "pybullet", "pybullet_data",
-                                    "pybullet_utils", "PIL", "tqdm")),
+                                   "pybullet_utils", "PIL", "tqdm")),
 }
 # imports any module may use: the standard library and the scientific stack
 COMMON = set(sys.stdlib_module_names) | {"numpy", "scipy", "yaml", "matplotlib"}

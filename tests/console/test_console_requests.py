@@ -490,4 +490,3 @@ def test_the_progress_line_follows_the_feedback_and_stop_cancels(console):
     assert state(url)["progress"] is None
     session.on_progress(dict(step, phase="done"))    # a late feedback of a reported one
     assert state(url)["progress"] is None
-

@@ -44,7 +44,6 @@ def test_the_recorder_has_caught_up_once_every_start_has_an_announcement_after_i
     assert not caught_up([1.0], [0.5])            # an announcement before it is another's
 
 
-
 def test_a_process_that_has_ended_is_not_waited_for():
     # the first world killed 0.6 s after its start, maybe before the recorder saw it
     lines = [(1.0, "[pbd launch] world: started with pid 11"),
@@ -58,6 +57,7 @@ def test_a_process_that_has_ended_is_not_waited_for():
     assert chaos.recorder_caught_up(chaos.living_starts(lines), [1.5, 3.1])
     assert not chaos.recorder_caught_up([t for t, line in lines if "with pid" in line],
                                         [1.5, 3.1])
+
 
 def test_a_run_without_a_kill_passes_and_each_check_catches_a_tampered_bag(tmp_path):
     outcome = chaos.run_trial(chaos.Trial(STRATEGY, None), tmp_path / "none")

@@ -58,12 +58,13 @@ def test_every_node_of_the_graph_publishes_its_status_on_diagnostics(
     # The learner's report of the instructor's first demonstration, on both topics.
     def learnt(s):
         return (s.name == "/pbd/learner" and s.message.startswith("demonstration ")
-                and dict((v.key, v.value) for v in s.values)["subject"])
+                and {v.key: v.value for v in s.values}["subject"])
     assert ros_node.spin_until(lambda: any(learnt(s) for s in seen), 180), \
         f"no learner report of a demonstration on /diagnostics: {[s.message for s in seen]}"
     diag = next(s for s in seen if learnt(s))
-    subject = dict((v.key, v.value) for v in diag.values)["subject"]
+    subject = {v.key: v.value for v in diag.values}["subject"]
     assert subject.startswith("demo-") and diag.level == DiagnosticStatus.OK
+
     # (the observer reports the same demonstration id too: the learner's own report)
     # (the learner may have reported the same id before, e.g. "held demonstration ..." while
     # the observer's schema was on its way: the mirror of this report has its message)

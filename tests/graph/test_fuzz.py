@@ -80,7 +80,7 @@ class Fuzz:
     def ready(self) -> bool:
         return all(c.service_is_ready() for c in self.clients.values())
 
-    def round(self, n: int) -> list:
+    def send_round(self, n: int) -> list:
         """
         Send ``n`` things; each gives a ("status", ...) or a ("call", ...) tuple.
 
@@ -187,8 +187,8 @@ class Fuzz:
             demo_id = self.stored_id if rng.random() < 0.4 else g()
             block = g() if demo_id != self.stored_id or rng.random() < 0.5 else ""
             srv, request = RetractDemonstration, RetractDemonstration.Request(
-                demonstration_id=demo_id, block_id=block, restore=(block == "" or
-                                                                    bool(rng.integers(2))))
+                demonstration_id=demo_id, block_id=block,
+                restore=(block == "" or bool(rng.integers(2))))
             report = (LEARNER, demo_id, "refused: ")
         elif which == 2:
             srv, request = Judge, Judge.Request(execution_id=g(), correct=bool(rng.integers(2)),
@@ -249,7 +249,7 @@ def test_a_seeded_fuzz_changes_nothing_and_crashes_nothing(nodes, graph_client, 
 
     wrong = []
     for _ in range(ROUNDS):
-        sent = fuzz.round(PER_ROUND)
+        sent = fuzz.send_round(PER_ROUND)
         calls = [s[1:3] for s in sent if s[0] == "call"]
         expected = ([s[1:] for s in sent if s[0] == "status"]
                     + [s[3] for s in sent if s[0] == "call" and s[3] is not None])

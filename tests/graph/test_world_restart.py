@@ -72,8 +72,8 @@ def test_a_killed_world_comes_back_with_its_scene_and_placements(spawn, tmp_path
     assert world.popen.poll() is None
 
 
-def test_an_execution_still_owns_a_restarted_world_and_its_lease_runs_out(spawn, tmp_path,
-                                                                         graph_client):
+def test_an_execution_still_owns_a_restarted_world_and_its_lease_runs_out(
+        spawn, tmp_path, graph_client):
     world = start_world(spawn, tmp_path, session="s2", execution_lease=20.0)
     assert reset(graph_client, requester="executor", request_id="exec-r1").success
     kill(world)

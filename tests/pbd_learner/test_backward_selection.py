@@ -13,7 +13,8 @@ from pbd_learner.id3 import DecisionTree
 
 
 def ref_su(a, b):
-    h = lambda v: scipy_entropy(np.unique(v, return_counts=True)[1], base=2)
+    def h(v):
+        return scipy_entropy(np.unique(v, return_counts=True)[1], base=2)
     return 2 * mutual_info_score(a, b) / math.log(2) / (h(a) + h(b))
 
 

@@ -74,27 +74,27 @@ def test_other_feature_names_are_refused_naming_the_first_difference():
 
 
 @pytest.mark.parametrize("change, reason", [
-    (dict(names=("object.color", "", "weight")), "feature name 1 is empty"),
-    (dict(names=("weight", "place.color", "weight")), "'weight' is given twice"),
-    (dict(rows=[("red", "red", "1")] * 3 + [("red", "red")]),
+    ({"names": ("object.color", "", "weight")}, "feature name 1 is empty"),
+    ({"names": ("weight", "place.color", "weight")}, "'weight' is given twice"),
+    ({"rows": [("red", "red", "1")] * 3 + [("red", "red")]},
      "instance 3 has 2 values, expected 3"),
-    (dict(rows=[("blue", "red", "1")] + [("red", "red", "1")] * 3),
+    ({"rows": [("blue", "red", "1")] + [("red", "red", "1")] * 3},
      "instance 0: object.color='blue' is not one of ['green', 'red']"),
-    (dict(rows=[("red", "red", "1")] * 3 + [("red", "nan", "1")]),
+    ({"rows": [("red", "red", "1")] * 3 + [("red", "nan", "1")]},
      "instance 3: place.color='nan' is not finite"),
-    (dict(rows=[("red", "red", "1")] * 2 + [("red", "red", "inf")] * 2),
+    ({"rows": [("red", "red", "1")] * 2 + [("red", "red", "inf")] * 2},
      "instance 2: weight='inf' is not finite"),
-    (dict(rows=[("red", "red", "heavy")] * 4), "weight='heavy' is not a number"),
-    (dict(labels=(1, 0, 0, 7)), "instance 3 has label 7; labels are 0 or 1"),
-    (dict(labels=(0, 0, 0, 0)), "all 4 labels are 0: no positive instance"),
-    (dict(labels=(1, 0, 0, 0)), "block 'b1' has no positive instance"),
-    (dict(labels=(1, 1, 0, 1)), "block 'b0' has 2 positive instances (on 'p0', 'p1')"),
-    (dict(places=("p0", "p0", "p0", "p1")), "block 'b0' is paired with place 'p0' twice "
+    ({"rows": [("red", "red", "heavy")] * 4}, "weight='heavy' is not a number"),
+    ({"labels": (1, 0, 0, 7)}, "instance 3 has label 7; labels are 0 or 1"),
+    ({"labels": (0, 0, 0, 0)}, "all 4 labels are 0: no positive instance"),
+    ({"labels": (1, 0, 0, 0)}, "block 'b1' has no positive instance"),
+    ({"labels": (1, 1, 0, 1)}, "block 'b0' has 2 positive instances (on 'p0', 'p1')"),
+    ({"places": ("p0", "p0", "p0", "p1")}, "block 'b0' is paired with place 'p0' twice "
                                            "(instances 0 and 1)"),
-    (dict(blocks=("b0", "", "b1", "b1")), "instance 1 names no block"),
-    (dict(places=("p0", "p1", "", "p1")), "instance 2 names no place"),
-    (dict(rows=[], labels=(), blocks=(), places=()), "at least one instance"),
-    (dict(demo_id=""), "a demonstration needs an id"),
+    ({"blocks": ("b0", "", "b1", "b1")}, "instance 1 names no block"),
+    ({"places": ("p0", "p1", "", "p1")}, "instance 2 names no place"),
+    ({"rows": [], "labels": (), "blocks": (), "places": ()}, "at least one instance"),
+    ({"demo_id": ""}, "a demonstration needs an id"),
 ])
 def test_every_way_of_breaking_the_schema_is_refused_with_its_reason(change, reason):
     demo_id = change.pop("demo_id", "d1")

@@ -8,8 +8,8 @@ from pbd_sim import matching_task as mt
 from pbd_sim.experiments import paper
 from pbd_sim.experiments.report import write_result
 
-SMALL = dict(seeds=2, fig4_train_demos=2, fig4_test_demos=2, fig5_demos=3,
-             table2_max_demos=3, table2_max_deliberate=2)
+SMALL = {"seeds": 2, "fig4_train_demos": 2, "fig4_test_demos": 2, "fig5_demos": 3,
+         "table2_max_demos": 3, "table2_max_deliberate": 2}
 
 
 def test_results_do_not_depend_on_the_number_of_jobs():

@@ -52,6 +52,6 @@ def test_the_world_keeps_the_last_answers_per_kind_and_fewer_resets():
     assert list(json.loads(answers.json())) == ["place", "reset"]
     again = Answers(json.loads(answers.json()))                 # as saved and restored
     assert again.json() == answers.json()
-    assert again.get("reset", f"r{RESET_ANSWERS_KEPT + 4}") == {"success": True,
-                                                               "k": RESET_ANSWERS_KEPT + 4}
+    assert again.get("reset", f"r{RESET_ANSWERS_KEPT + 4}") == {
+        "success": True, "k": RESET_ANSWERS_KEPT + 4}
     assert len(again.data()["reset"]) == RESET_ANSWERS_KEPT

@@ -13,7 +13,13 @@ import time
 import pytest
 
 from pbd_tools.launch_file import LaunchFileError
-from test_launch_command import fake_package, parse, write_launch  # noqa: F401 (fixture)
+import test_launch_command
+from test_launch_command import parse, write_launch
+
+# test_launch_command's fixture, found here by name. Bound by assignment, not imported:
+# pyflakes would take each test's fake_package argument for a redefinition of an unused
+# import (F811), though pytest passes the fixture in by that name.
+fake_package = test_launch_command.fake_package
 
 
 def pids(out: str, label: str) -> list[int]:

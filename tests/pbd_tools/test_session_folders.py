@@ -5,7 +5,6 @@ Every test runs with ROS_HOME in its own temporary folder: nothing is written to
 """
 import json
 import os
-from pathlib import Path
 import subprocess
 import sys
 
@@ -93,6 +92,7 @@ def test_a_document_saved_as_its_json_text_loads_as_the_document(tmp_path):
         state.save_encoded('{"answers":{"place":[["r1",{"ok":true}]]},"counter":2}')
         assert state.load() == {"answers": {"place": [["r1", {"ok": True}]]}, "counter": 2}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["node.json"]
+
 
 def test_a_record_log_keeps_the_newest_records_by_appending_one_line_each(tmp_path):
     path = tmp_path / "deep" / "log.jsonl"

@@ -26,7 +26,7 @@ class _Counter:
     def __init__(self, seed: int):
         self.value = seed
 
-    def next(self) -> int:
+    def step(self) -> int:
         self.value += 1
         return self.value
 
@@ -55,7 +55,7 @@ def _element(slot, counter: _Counter):
     if isinstance(slot, NamespacedType):
         module = importlib.import_module(".".join(slot.namespaces))
         return _fill(getattr(module, slot.name)(), counter)
-    k = counter.next()
+    k = counter.step()
     if isinstance(slot, AbstractGenericString):
         text = f"s{k}-äß✓"
         if isinstance(slot, (BoundedString, BoundedWString)):
