@@ -1,4 +1,5 @@
-"""Time per update of each strategy as noise features grow: 30, 100, 300, 1000 features.
+"""
+Time per update of each strategy as noise features grow: 30, 100, 300, 1000 features.
 
     cd /work/main && source .venv/bin/activate && \
     PYTHONPATH=ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim \
@@ -32,11 +33,11 @@ cost, not accuracy; ``--seeds`` picks the seeds.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import shlex
 import statistics
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -67,8 +68,11 @@ BASELINES = {"exact (focus)": ("exact (before)", "exact (milp)"), "robust": ("ex
 
 def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK, *,
                          mistakes: int = 0):
-    """``n_demos`` demonstrations of ``rule`` over ``d >= 30`` features (see module doc),
-    each ``(names, rows, labels, blocks, places)``, with ``mistakes`` wrong placements."""
+    """
+    ``n_demos`` demonstrations of ``rule`` over ``d >= 30`` features (see module doc).
+
+    Each is ``(names, rows, labels, blocks, places)``, with ``mistakes`` wrong placements.
+    """
     if d < len(mt.FEATURE_NAMES):
         raise ValueError(f"d must be at least {len(mt.FEATURE_NAMES)}")
     rng = np.random.default_rng(seed)
@@ -81,7 +85,8 @@ def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK, *,
     demos = []
     for i in range(n_demos):
         scene = mt.sample_scene(rule, rng)
-        rec = mt.demonstration_record(scene, rule, errors.apply(scene, mt.demonstrate(scene, rule), i))
+        rec = mt.demonstration_record(scene, rule,
+                                      errors.apply(scene, mt.demonstrate(scene, rule), i))
         n_places = len(scene.places)
         block_noise = rng.integers(0, 2, (len(scene.blocks), n_obj)).astype(str)
         place_noise = rng.integers(0, 2, (n_places, extra - n_obj)).astype(str)
@@ -112,7 +117,8 @@ def _child(strategy, params, demos, queue):
 
 def time_learner(strategy: str, params: dict, demos, budget: float = float("inf")
                  ) -> tuple[list[float], bool]:
-    """Seconds of each update, and whether the last finished subset is the true set.
+    """
+    Seconds of each update, and whether the last finished subset is the true set.
 
     Runs in a child process that is stopped once ``budget`` seconds of wall time have
     passed, so one very slow update cannot stall the benchmark: fewer times than
@@ -142,7 +148,7 @@ def time_learner(strategy: str, params: dict, demos, budget: float = float("inf"
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--features", default="30,100,300,1000")
     parser.add_argument("--demos", type=int, default=24)
     parser.add_argument("--seeds", default="0",
@@ -203,7 +209,8 @@ def main(argv=None) -> int:
                 rows[i] = r[:9] + (f"x{ratio:.2f} vs {baseline} ({len(pairs)} updates)",)
     table = ["| strategy | features | updates run | median ms/update | mean ms/update "
              "| max ms/update | median of the last 10 | mean vs 30 features "
-             "| true set at the end | vs baseline (its time / this time) |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "| true set at the end | vs baseline (its time / this time) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     table += [f"| {r[0]} | {r[1]} | {r[2]} | {r[3]:.1f} | {r[4]:.1f} | {r[5]:.1f} | "
               f"{r[6]:.1f} | x{r[7]:.1f} | {'yes' if r[8] else 'no'} | {r[9]} |" for r in rows]
     text = "\n".join(table) + "\n"

@@ -1,4 +1,5 @@
-"""Benchmark (not a test) of the pybullet world in DIRECT mode.
+"""
+Benchmark (not a test) of the pybullet world in DIRECT mode.
 
 Measures wall time per pick-and-place with the arm and per full 5-block execution of a
 correct model, over scenes of a seeded random instructor, and expresses both as ratios of a
@@ -22,14 +23,14 @@ import time
 import numpy as np
 
 from pbd_sim import matching_task as mt
-from pbd_sim.instructors import RandomInstructor
 from pbd_sim.execution import execute, plan_execution
+from pbd_sim.instructors import RandomInstructor
 from pbd_sim.progress import track
 from pbd_sim.world import TabletopWorld
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     ap.add_argument("--scenes", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--markdown", default=None, help="also write the table to this file")

@@ -1,4 +1,5 @@
-"""Fixtures shared by every test folder (keep this small and general).
+"""
+Fixtures shared by every test folder (keep this small and general).
 
 ROS isolation: each pytest session takes a DDS domain of its own, so that test runs
 happening at once on this machine never see each other's nodes. The domain is claimed
@@ -18,13 +19,13 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
+from pathlib import Path
 import shutil
 import signal
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import pytest
 
@@ -80,7 +81,8 @@ def pytest_unconfigure(config):
 
 
 class Child:
-    """A child process whose stdout and stderr go to one file, read back at will.
+    """
+    A child process whose stdout and stderr go to one file, read back at will.
 
     A file, not a pipe, so that a chatty child can never block on a full pipe while
     the test is waiting for something else.
@@ -118,7 +120,7 @@ class Child:
                              f"output:\n{self.output()}")
 
     def wait(self, timeout: float = 60.0) -> int:
-        """The exit code; fail (and kill it) if it does not exit within ``timeout``."""
+        """Return the exit code; fail (and kill it) if it does not exit in ``timeout``."""
         try:
             return self.popen.wait(timeout)
         except subprocess.TimeoutExpired:
@@ -163,13 +165,14 @@ def _spawner(directory: Path):
 
 @pytest.fixture(scope="session")
 def free_ros_domain() -> int:
-    """A second ROS_DOMAIN_ID, locked for this session like its own (for a second graph)."""
+    """Lock a second ROS_DOMAIN_ID for this session like its own (for a second graph)."""
     return claim_ros_domain()
 
 
 @pytest.fixture
 def spawn(tmp_path):
-    """Start child processes with this session's environment; all stopped at teardown.
+    """
+    Start child processes with this session's environment; all stopped at teardown.
 
     ``spawn(cmd, env=None, cwd=None)`` returns a :class:`Child`; ``cmd`` is a list.
     ``spawn.python(script, *args)`` runs a Python script with this interpreter.
@@ -187,7 +190,8 @@ def module_spawn(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def pbd_exe() -> str:
-    """The installed ``pbd`` console script (what ``ros2 run pbd_tools pbd`` runs).
+    """
+    Find the installed ``pbd`` console script (what ``ros2 run pbd_tools pbd`` runs).
 
     Tests run it rather than ./pbd so that they use the build they were started with
     (./pbd would first rebuild the workspace if its sources changed).
@@ -200,7 +204,7 @@ def pbd_exe() -> str:
 
 @pytest.fixture(scope="module")
 def ros_node():
-    """An rclpy node in a context of its own for the tests of one module."""
+    """Make an rclpy node in a context of its own for the tests of one module."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -220,8 +224,12 @@ def ros_node():
 
 
 def spinner(node):
-    """``spin(condition, timeout=30)``: spin ``node`` (a :func:`ros_node`) until
-    ``condition()`` is true (returns True) or ``timeout`` seconds pass (returns False)."""
+    """
+    Make ``spin(condition, timeout=30)``: spin ``node`` (a :func:`ros_node`) until told.
+
+    ``spin`` spins until ``condition()`` is true (returns True) or ``timeout`` seconds
+    pass (returns False).
+    """
     def spin(condition, timeout: float = 30.0) -> bool:
         end = time.monotonic() + timeout
         while not condition():

@@ -1,4 +1,5 @@
-"""The import rules of docs/architecture.md, enforced on the source tree.
+"""
+The import rules of docs/architecture.md, enforced on the source tree.
 
 Every module of the four packages is parsed (not imported) and each of its imports is
 resolved to a module name; the rules say which layers may import which. A second check
@@ -8,9 +9,9 @@ third-party import that pulls rclpy in would be caught too.
 from __future__ import annotations
 
 import ast
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "ros2_ws" / "src"
 PACKAGES = ("pbd_tools", "pbd_learner", "pbd_sim")
@@ -31,7 +32,7 @@ LAYERS = {
     "experiments": (("pbd_sim.experiments",), ("pbd_sim", "pbd_learner", "sklearn",
                                                "cleanlab")),
     "sim library": (("pbd_sim",), ("pbd_sim", "pbd_learner", "pybullet", "pybullet_data",
-                                    "pybullet_utils", "PIL", "tqdm")),
+                                   "pybullet_utils", "PIL", "tqdm")),
 }
 # imports any module may use: the standard library and the scientific stack
 COMMON = set(sys.stdlib_module_names) | {"numpy", "scipy", "yaml", "matplotlib"}
@@ -41,7 +42,7 @@ ADAPTER_PREFIXES = ("pbd_learner.nodes", "pbd_learner.commands", "pbd_sim.nodes"
 
 
 def modules():
-    """(module name, path) of every module of the packages."""
+    """Yield (module name, path) of every module of the packages."""
     for package in PACKAGES:
         root = SRC / package / package
         for path in sorted(root.rglob("*.py")):

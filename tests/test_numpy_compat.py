@@ -1,4 +1,5 @@
-"""The code runs on NumPy 1.26, the NumPy of a full ROS 2 Jazzy install (ros:jazzy).
+r"""
+The code runs on NumPy 1.26, the NumPy of a full ROS 2 Jazzy install (ros:jazzy).
 
 This venv has NumPy 2, where names such as ``np.bitwise_count`` exist that 1.26 lacks. Every
 ``np.NAME`` (and ``np.random.NAME``, ``np.linalg.NAME``, ...) the packages use must be one
@@ -6,8 +7,9 @@ of NumPy 1.26.4's public names, listed in ``tests/numpy-1.26-names.txt``, which 
 in a venv with ``numpy==1.26.4``::
 
     python -c "import numpy as np; subs = ('random', 'linalg', 'fft', 'ma', 'testing', 'lib');
-               print('\\n'.join(sorted(n for n in dir(np) if not n.startswith('_'))
-               + [f'{s}.{n}' for s in subs for n in sorted(dir(getattr(np, s))) if not n.startswith('_')]))"
+               print('\n'.join(sorted(n for n in dir(np) if not n.startswith('_'))
+               + [f'{s}.{n}' for s in subs for n in sorted(dir(getattr(np, s)))
+                  if not n.startswith('_')]))"
 """
 from __future__ import annotations
 
@@ -18,7 +20,8 @@ REPO = Path(__file__).resolve().parents[1]
 SOURCES = [p for pkg in ("pbd_tools", "pbd_learner", "pbd_sim")
            for p in sorted((REPO / "ros2_ws" / "src" / pkg / pkg).rglob("*.py"))]
 SOURCES += sorted((REPO / "benchmarks").glob("*.py"))
-NAMES = {line.strip() for line in (REPO / "tests" / "numpy-1.26-names.txt").read_text().splitlines()
+NAMES = {line.strip()
+         for line in (REPO / "tests" / "numpy-1.26-names.txt").read_text().splitlines()
          if line.strip() and not line.startswith("#")} | {"__version__"}
 SUBMODULES = {"random", "linalg", "fft", "ma", "testing", "lib"}
 

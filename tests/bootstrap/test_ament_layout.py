@@ -1,16 +1,17 @@
-"""The workspace installs the way a full ROS 2 install expects.
+"""
+The workspace installs the way a full ROS 2 install expects.
 
 ``ros2 run PKG EXE`` runs ``<prefix>/lib/PKG/EXE`` of the package's ament prefix;
 ``ros2 pkg list`` and launch's find-pkg-share read share/ament_index/resource_index/
 packages; rosbag2 reads message definitions from share/PKG/msg.
 """
-import os
-import subprocess
 from importlib.metadata import distribution
+import os
 from pathlib import Path
+import subprocess
 
-import pytest
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
+import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 SRC = REPO / "ros2_ws" / "src"
@@ -55,8 +56,11 @@ def test_interface_definitions_are_installed_in_share(kind):
 
 
 def test_the_overview_imports_no_command():
-    """``pbd --help`` lists every command with its summary without importing any of them
-    (so each command imports what it needs at the top), nor rclpy."""
+    """
+    ``pbd --help`` lists every command with its summary without importing any of them.
+
+    So each command imports what it needs at the top; nor does it import rclpy.
+    """
     import sys
     code = ("import sys; from pbd_tools import cli; cmds = cli.registered_commands(); "
             "assert len(cmds) > 15 and all(cli.summary(ep) for ep in cmds.values()); "

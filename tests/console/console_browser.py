@@ -1,4 +1,5 @@
-"""Helpers for driving the teaching console in the system's headless Chromium (Selenium).
+"""
+Helpers for driving the teaching console in the system's headless Chromium (Selenium).
 
 Used by the test_console_*.py browser tests and make_screenshots.py. The graph is started the way a
 user starts it, ``pbd launch pbd_sim console.launch.yaml`` (world, observer, learner,
@@ -11,11 +12,11 @@ place card (``data-attributes``) and the execution's scene and placements.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
+from pathlib import Path
 import re
 import tempfile
 import time
-from contextlib import contextmanager
-from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
 PBD = REPO / "ros2_ws" / "install" / "pbd_tools" / "lib" / "pbd_tools" / "pbd"
@@ -28,7 +29,8 @@ CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 
 def launch_command(database: Path, *, seed: int = 1, strategy: str = "exact",
                    use_arm: bool = False, speed: float = 0.0) -> list[str]:
-    """Build the ``pbd launch`` command of the console graph on a free port.
+    """
+    Build the ``pbd launch`` command of the console graph on a free port.
 
     The robot moves blocks by hand unless ``use_arm``; ``speed`` runs the world's physics
     at that multiple of real time (0: as fast as it can).
@@ -45,15 +47,23 @@ MISTAKE_AT = 3
 
 
 def misclick(scene, assignment) -> tuple[str, str]:
-    """The scenario's mistake in ``scene``: the first block, and the first place in scene
-    order other than the one ``assignment`` puts it on."""
+    """
+    Return the scenario's mistake in ``scene``: the first block, and a wrong place for it.
+
+    The wrong place is the first place in scene order other than the one ``assignment``
+    puts the block on.
+    """
     block = scene.blocks[0].id
     return block, next(q.id for q in scene.places if q.id != assignment[block])
 
 
 def start_graph(spawn, directory: Path, **launch) -> str:
-    """Start the console graph with ``spawn`` (the tests' ``module_spawn``) and
-    :func:`launch_command` ``launch`` arguments; the console's URL once it serves."""
+    """
+    Start the console graph; return the console's URL once it serves.
+
+    The graph is started with ``spawn`` (the tests' ``module_spawn``) and
+    :func:`launch_command` ``launch`` arguments.
+    """
     assert CHROMIUM.exists() and CHROMEDRIVER.exists(), \
         "needs Debian's chromium and chromium-driver (scripts/bootstrap.sh installs them)"
     assert PBD.exists(), "build the workspace first (scripts/bootstrap.sh)"
@@ -87,7 +97,7 @@ def console_url(output: str) -> str:
 
 
 def start_browser(width: int = 1400, height: int = 1000):
-    """A Selenium driver for the system Chromium (never a downloaded browser)."""
+    """Start a Selenium driver for the system Chromium (never a downloaded browser)."""
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
@@ -134,8 +144,8 @@ class ConsolePage:
         return self.focus().driver.find_elements(By.CSS_SELECTOR, selector)
 
     def text(self, selector: str) -> str:
-        return self.js("const e = document.querySelector(arguments[0]); return e ? e.innerText : '';",
-                       selector)
+        return self.js("const e = document.querySelector(arguments[0]); "
+                       "return e ? e.innerText : '';", selector)
 
     def attribute(self, selector: str, name: str) -> str | None:
         return self.js("const e = document.querySelector(arguments[0]); "
@@ -155,10 +165,11 @@ class ConsolePage:
         return self.focus().driver.execute_script(script, *args)
 
     def shown_scene(self):
-        """The scene the cards show, as a matching_task.Scene."""
+        """Read the scene the cards show, as a matching_task.Scene."""
         from pbd_sim.matching_task import Scene, SceneObject
 
-        cards = self.js("""return ['#blocks', '#places'].map(s => [...document.querySelectorAll(s + ' .card')]
+        cards = self.js("""return ['#blocks', '#places'].map(s =>
+            [...document.querySelectorAll(s + ' .card')]
             .map(c => [c.dataset.id, JSON.parse(c.dataset.attributes)]));""")
         return Scene(self.scene_id(), 0,
                      tuple(SceneObject(i, "block", a) for i, a in cards[0]),
@@ -166,24 +177,30 @@ class ConsolePage:
 
     def moves(self) -> list[tuple[str, str]]:
         return [tuple(m) for m in self.js(
-            "return [...document.querySelectorAll('#moves li')].map(li => [li.dataset.block, li.dataset.place]);")]
+            "return [...document.querySelectorAll('#moves li')]"
+            ".map(li => [li.dataset.block, li.dataset.place]);")]
 
     def subset(self) -> list[str]:
-        return self.js("return [...document.querySelectorAll('#subset tbody tr')].map(tr => tr.dataset.feature);")
+        return self.js("return [...document.querySelectorAll('#subset tbody tr')]"
+                       ".map(tr => tr.dataset.feature);")
 
     def demonstrations(self) -> int:
         return int(self.text("#demos") or 0)
 
     def question(self) -> dict | None:
-        """The robot's open question as the page shows it: id, text, answer buttons."""
+        """Read the robot's open question as the page shows it: id, text, answer buttons."""
         return self.js("""const q = document.getElementById('question');
             if (!q.dataset.question) return null;
             return {id: q.dataset.question, text: q.querySelector('.question-text').textContent,
                     answers: [...q.querySelectorAll('button')].map(b => b.dataset.answer)};""")
 
     def history(self) -> dict:
-        """The demonstration list in page order: id -> {retracted, struck (drawn struck
-        through), buttons, placements: block -> {place, suspected, text}}."""
+        """
+        Read the demonstration list in page order.
+
+        It maps id -> {retracted, struck (drawn struck through), buttons,
+        placements: block -> {place, suspected, text}}.
+        """
         # pairs, not an object: WebDriver hands objects back with their keys sorted
         return dict(self.js("""const out = [];
             for (const li of document.querySelectorAll('#demonstrations li.demonstration')) {
@@ -193,7 +210,8 @@ class ConsolePage:
                 struck: getComputedStyle(title).textDecorationLine.includes('line-through'),
                 buttons: [...li.querySelectorAll(':scope > button')].map(b => b.textContent),
                 placements: Object.fromEntries([...li.querySelectorAll('li.placement')].map(p =>
-                  [p.dataset.block, {place: p.dataset.place, suspected: p.classList.contains('suspected'),
+                  [p.dataset.block, {place: p.dataset.place,
+                                     suspected: p.classList.contains('suspected'),
                                      text: p.textContent}]))}]);
             }
             return out;"""))
@@ -203,21 +221,23 @@ class ConsolePage:
                             ".map(li => [li.dataset.block, li.dataset.place]);"))
 
     def execution(self) -> dict | None:
-        """The execution panel: id, scene, the robot's placements and the verdict text."""
+        """Read the execution panel: id, scene, the robot's placements and the verdict text."""
         from pbd_sim.matching_task import Scene, SceneObject
 
         shown = self.js("""const p = document.getElementById('current-execution');
             if (!p) return null;
             const v = p.querySelector('.verdict');
             return {id: p.dataset.execution, scene: JSON.parse(p.dataset.scene || 'null'),
-                    placements: [...p.querySelectorAll('table.placements tr')].map(tr => [tr.dataset.block, tr.dataset.place]),
+                    placements: [...p.querySelectorAll('table.placements tr')]
+                      .map(tr => [tr.dataset.block, tr.dataset.place]),
                     verdict: v ? v.textContent : '',
                     pictures: [...p.querySelectorAll('.exec-pictures img')].map(i => i.src)};""")
         if shown is None:
             return None
         raw = shown["scene"]
         shown["scene"] = None if raw is None else Scene(
-            "shown", 0, tuple(SceneObject(b["id"], "block", b["attributes"]) for b in raw["blocks"]),
+            "shown", 0,
+            tuple(SceneObject(b["id"], "block", b["attributes"]) for b in raw["blocks"]),
             tuple(SceneObject(q["id"], "place", q["attributes"]) for q in raw["places"]))
         shown["placements"] = {b: q or None for b, q in shown["placements"]}
         return shown
@@ -228,7 +248,7 @@ class ConsolePage:
         self.wait(lambda: self.css(selector)[0].click() or True, f"a click on {selector}")
 
     def post_from_page(self, action: str, body: dict) -> None:
-        """What a tampered page would send: the page's own post() with arbitrary input."""
+        """Send what a tampered page would: the page's own post() with arbitrary input."""
         self.focus().driver.execute_script("post(arguments[0], arguments[1]);", action, body)
 
     def move(self, block: str, place: str) -> None:
@@ -260,26 +280,37 @@ class ConsolePage:
                   f"dragged move {block} -> {place} listed")
 
     def demonstrate(self, assignment) -> str:
-        """Put every block where ``assignment`` says by clicking, press Finish; the id of
-        the demonstration the observer made."""
+        """
+        Put every block where ``assignment`` says by clicking, press Finish.
+
+        Returns the id of the demonstration the observer made.
+        """
         scene_id = self.scene_id()
         for block, place in assignment.items():
             self.move(block, place)
         self.click("#finish")
-        self.wait(lambda: f"demonstration demo-{scene_id} sent" in self.message(), "Finish accepted")
+        self.wait(lambda: f"demonstration demo-{scene_id} sent" in self.message(),
+                  "Finish accepted")
         return f"demo-{scene_id}"
 
     def execution_to_judge(self) -> dict:
-        """The robot's execution (see :meth:`execution`) once the page shows it, unjudged,
-        with both pictures."""
+        """
+        Wait for the robot's execution (see :meth:`execution`) and return it.
+
+        That is once the page shows it, unjudged, with both pictures.
+        """
         self.wait(lambda: self.phase() == "judging", "an execution to judge")
         return self.wait(lambda: (lambda e: e if e and e["scene"] and len(e["pictures"]) == 2
                                   and not e["verdict"] else None)(self.execution()),
                          "the execution panel with its pictures")
 
     def correct(self, block: str, place: str, drag: bool = False) -> None:
-        """Mark where a block of the robot's execution belongs: drag its card onto the
-        place's card, or click one, then the other; wait until the correction is listed."""
+        """
+        Mark where a block of the robot's execution belongs.
+
+        Drag its card onto the place's card, or click one, then the other; wait until the
+        correction is listed.
+        """
         if drag:
             self.drag(block, place)
         else:
@@ -291,14 +322,20 @@ class ConsolePage:
                   f"correction {block} -> {place} listed")
 
     def drag(self, block: str, place: str) -> None:
-        """Drag the block's card onto the place's card (the page's drag and drop handlers,
-        fed the events a browser sends; WebDriver cannot perform native HTML5 drags)."""
+        """
+        Drag the block's card onto the place's card.
+
+        The page's drag and drop handlers are fed the events a browser sends: WebDriver
+        cannot perform native HTML5 drags.
+        """
         self.wait(lambda: self.js("""
             const src = document.querySelector('#blocks .card[data-id="' + arguments[0] + '"]');
             const dst = document.querySelector('#places .card[data-id="' + arguments[1] + '"]');
             if (!src || !dst || src.getAttribute('draggable') !== 'true') return false;
             const dt = new DataTransfer();
             src.dispatchEvent(new DragEvent('dragstart', {dataTransfer: dt, bubbles: true}));
-            dst.dispatchEvent(new DragEvent('dragover', {dataTransfer: dt, bubbles: true, cancelable: true}));
-            dst.dispatchEvent(new DragEvent('drop', {dataTransfer: dt, bubbles: true, cancelable: true}));
+            dst.dispatchEvent(new DragEvent('dragover',
+                                            {dataTransfer: dt, bubbles: true, cancelable: true}));
+            dst.dispatchEvent(new DragEvent('drop',
+                                            {dataTransfer: dt, bubbles: true, cancelable: true}));
             return true;""", block, place), f"drag of {block}")

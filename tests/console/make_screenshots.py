@@ -1,4 +1,5 @@
-"""Make the console's screenshots in docs/console.md from a real run.
+"""
+Make the console's screenshots in docs/console.md from a real run.
 
     source scripts/env.sh && python tests/console/make_screenshots.py [--out docs/images]
 
@@ -23,29 +24,30 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import os
+from pathlib import Path
 import re
 import signal
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from console_browser import (MISTAKE_AT, MISTAKE_LAUNCH, REPO, ConsolePage,  # noqa: E402
-                             console_url, launch_command, misclick, start_browser)
+from console_browser import (console_url, ConsolePage, launch_command, misclick,  # noqa: E402
+                             MISTAKE_AT, MISTAKE_LAUNCH, REPO, start_browser)
 
 
 def screenshot(driver, path: Path) -> None:
-    """The whole page from its top (clicks may have scrolled it)."""
+    """Take the whole page from its top (clicks may have scrolled it)."""
     driver.execute_script("window.scrollTo(0, 0)")
     driver.save_screenshot(str(path))
 
 
 def claim_domain() -> int:
-    """A ROS domain locked for this process (the test suite's own mechanism)."""
-    spec = importlib.util.spec_from_file_location("pbd_tests_conftest", REPO / "tests" / "conftest.py")
+    """Lock a ROS domain for this process (the test suite's own mechanism)."""
+    spec = importlib.util.spec_from_file_location("pbd_tests_conftest",
+                                                  REPO / "tests" / "conftest.py")
     conftest = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(conftest)
     return conftest.claim_ros_domain()
@@ -54,7 +56,7 @@ def claim_domain() -> int:
 def main() -> int:
     from pbd_sim.matching_task import PAPER_TASK, demonstrate, judge
 
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--out", default=str(REPO / "docs" / "images"))
     parser.add_argument("--max-demonstrations", type=int, default=8)
     args = parser.parse_args()

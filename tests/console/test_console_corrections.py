@@ -1,11 +1,13 @@
-"""End to end: the person corrects the robot's execution on the page before pressing Wrong.
+"""
+End to end: the person corrects the robot's execution on the page before pressing Wrong.
 
 The real graph (``pbd launch pbd_sim console.launch.yaml``, strategy ``exact``, the
 console's seed 1) and headless Chromium. After the first demonstration (scene-seed1,
 taught by the rule) the robot's first execution is wrong on this seed (the library's
 replay says so, and the test asserts it from what the page shows). The person drags a
 misplaced block onto the place it belongs on, clears that, and clicks each misplaced
-block, then its place; Correct is then refused, Wrong sends the corrections with the verdict, and the page shows the
+block, then its place; Correct is then refused, Wrong sends the corrections with the
+verdict, and the page shows the
 executor's correction demonstration ``correction-exec-<token>-1`` in the history, the model's
 demonstration count up by one, and the robot's next execution of what it learnt.
 """

@@ -1,4 +1,5 @@
-"""End to end: a person who makes a mistake, the robot that asks about it, and the history.
+"""
+End to end: a person who makes a mistake, the robot that asks about it, and the history.
 
 The real graph (``pbd launch pbd_sim console.launch.yaml strategy:=robust seed:=6``:
 world, observer, learner, proposer, executor, console) runs as processes; headless
@@ -12,7 +13,8 @@ right placement (two demonstrations are little evidence). Replaying the run with
 library (:class:`pbd_learner.learning_session.LearningSession` with strategy ``robust``, the
 demonstrations from :func:`pbd_sim.matching_task.demonstration_record`, the proposer's
 scenes from :func:`pbd_sim.active_teaching.propose_scene` with its seed 2000) gives, for
-the console's seed 6: scenes scene-seed6, proposal-<token>-001, proposal-<token>-002; without a mistake
+the console's seed 6: scenes scene-seed6, proposal-<token>-001, proposal-<token>-002;
+without a mistake
 the robot is right after the third demonstration. With b0 of proposal-002 on the first
 other place (p0 instead of p2) the robot asks exactly one question, about that
 placement (confidence 1.00), and after "mistake" it executes correctly with the true
@@ -31,14 +33,14 @@ so it also runs alone.
 """
 from __future__ import annotations
 
+from pathlib import Path
 import re
 import sys
-from pathlib import Path
 
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from console_browser import (MISTAKE_AT, MISTAKE_LAUNCH, misclick, open_tabs,  # noqa: E402
+from console_browser import (misclick, MISTAKE_AT, MISTAKE_LAUNCH, open_tabs,  # noqa: E402
                              start_graph)
 
 MAX_DEMONSTRATIONS = 8
@@ -53,8 +55,12 @@ def page(module_spawn, tmp_path_factory):
 
 
 def the_library_asks_about(demonstrations) -> str:
-    """What the robust strategy asks first after ``demonstrations`` [(scene, assignment)];
-    "" when it asks nothing (the test's precondition, from the library alone)."""
+    """
+    Return what the robust strategy asks first after ``demonstrations``.
+
+    ``demonstrations`` is [(scene, assignment)]; "" when it asks nothing (the test's
+    precondition, from the library alone).
+    """
     from pbd_learner.demonstration_store import DemonstrationStore
     from pbd_learner.learning_session import LearningSession
     from pbd_sim.matching_task import PAPER_TASK, demonstration_record
@@ -69,8 +75,12 @@ def the_library_asks_about(demonstrations) -> str:
 
 
 def judge_by_the_rule(page, n: int) -> bool:
-    """Judge the shown execution with the rule, once the proposal for model ``n`` is on
-    the page (so the next scene is that proposal); True when it was right."""
+    """
+    Judge the shown execution with the rule; True when it was right.
+
+    Once the proposal for model ``n`` is on the page (so the next scene is that
+    proposal).
+    """
     from pbd_sim.matching_task import PAPER_TASK, judge
 
     shown = page.execution_to_judge()

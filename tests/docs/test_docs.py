@@ -1,10 +1,14 @@
-"""The documentation says what the code does: graph tables from pbd_tools.graph and the
-nodes' parameter declarations, links that resolve, a README a newcomer can read."""
+"""
+The documentation says what the code does.
+
+Graph tables from pbd_tools.graph and the nodes' parameter declarations, links that
+resolve, a README a newcomer can read.
+"""
 from __future__ import annotations
 
 import importlib
-import re
 from pathlib import Path
+import re
 
 import pytest
 
@@ -13,7 +17,8 @@ from pbd_tools import graph
 REPO = Path(__file__).resolve().parents[2]
 DOCS = REPO / "docs"
 NODE_MODULES = {"learner": "pbd_learner.nodes.learner_node", "world": "pbd_sim.nodes.world_node",
-                "executor": "pbd_sim.nodes.executor_node", "observer": "pbd_sim.nodes.observer_node",
+                "executor": "pbd_sim.nodes.executor_node",
+                "observer": "pbd_sim.nodes.observer_node",
                 "instructor": "pbd_sim.nodes.instructor_node",
                 "proposer": "pbd_sim.nodes.proposer_node", "console": "pbd_sim.nodes.console_node"}
 

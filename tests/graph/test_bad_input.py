@@ -1,7 +1,10 @@
-"""Every bad input of issue 14, from a raw rclpy client to the real learner, proposer and
-observer: no node crashes, each refusal is on /pbd/status with its reason, and the
-learner's state (stored demonstrations, model revision) is unchanged -- a real
-demonstration afterwards is still learnt."""
+"""
+Every bad input of issue 14, from a raw rclpy client to the real nodes: none crashes.
+
+Against the real learner, proposer and observer: no node crashes, each refusal is on
+/pbd/status with its reason, and the learner's state (stored demonstrations, model
+revision) is unchanged -- a real demonstration afterwards is still learnt.
+"""
 from __future__ import annotations
 
 import signal
@@ -90,7 +93,8 @@ def test_the_observer_declares_the_matching_schema(nodes, ros_node, watch):
     assert list(msg.domains[msg.feature_names.index("place.outside_shape")].values) == [
         "rectangle", "ellipse"]
     learner = watch[LEARNER].wait(lambda s: s.subject == expected.schema_id)
-    assert learner.level == NodeStatus.OK and "30 features, one positive per block" in learner.message
+    assert (learner.level == NodeStatus.OK
+            and "30 features, one positive per block" in learner.message)
     # The observer refuses a finish with nothing to demonstrate, and stays up.
     client = ros_node.create_client(FinishDemonstration, graph.OBSERVER_FINISH.path)
     assert ros_node.spin_until(client.service_is_ready, 30)

@@ -1,4 +1,5 @@
-"""Correcting a wrong execution with ``pbd judge --wrong --correct B=P``, in the real graph.
+"""
+Correcting a wrong execution with ``pbd judge --wrong --correct B=P``, in the real graph.
 
 World, executor (no arm: faster, same decisions) and an ``exact`` learner as processes;
 the test sends one demonstration of task1, the robot executes, and a person judges with
@@ -19,7 +20,7 @@ import subprocess
 
 import yaml
 
-from conftest import REPO, demonstration_msg, node_command, task_records
+from conftest import demonstration_msg, node_command, REPO, task_records
 
 
 def _pbd(*args):
@@ -28,8 +29,12 @@ def _pbd(*args):
 
 
 def _said(out, where: str) -> str:
-    """What the command told the person: the service's message (the YAML response on
-    stdout), or the usage error on stderr."""
+    """
+    Return what the command told the person.
+
+    That is the service's message (the YAML response on stdout), or the usage error on
+    stderr.
+    """
     return yaml.safe_load(out.stdout)["message"] if where == "stdout" else out.stderr
 
 
@@ -79,7 +84,8 @@ def test_a_correction_is_checked_then_learnt_as_a_partial_demonstration(
     done = _pbd("judge", execution, "--wrong", "--correct", f"{block}={other}")
     assert done.returncode == 0, done
     assert f"1 correction sent as correction-{execution}" in _said(done, "stdout"), done.stdout
-    learnt = graph_client.wait_model(lambda m: m.last_demonstration_id == f"correction-{execution}")
+    learnt = graph_client.wait_model(
+        lambda m: m.last_demonstration_id == f"correction-{execution}")
     assert learnt.demonstrations == 2
     assert graph_client.spin_until(lambda: judgments, 30)
     assert [(c.block_id, c.place_id) for c in judgments[-1].corrections] == [(block, other)]

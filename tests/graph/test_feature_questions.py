@@ -1,4 +1,5 @@
-"""The robot asks whether a feature matters, a person answers with ``pbd answer``.
+"""
+The robot asks whether a feature matters, a person answers with ``pbd answer``.
 
 The model carries the open question (``open_question_id``) and the executor acts only on
 a model with none: after the answer, after ``ask_features`` is turned off (the question
@@ -13,7 +14,7 @@ import re
 
 import subprocess
 
-from conftest import REPO, demonstration_msg, node_command, task_records
+from conftest import demonstration_msg, node_command, REPO, task_records
 
 
 def _pbd(*args):
@@ -44,7 +45,8 @@ def test_questions_are_asked_answered_used_and_replayed(spawn, graph_client, tmp
     assert 0 < sum(question.feature in c for c in candidates) < len(candidates)
 
     wrong_id = _pbd("answer", "question-999", "--yes")
-    assert wrong_id.returncode == 1 and "no open question question-999 (open: question-001)" in wrong_id.stdout
+    assert (wrong_id.returncode == 1
+            and "no open question question-999 (open: question-001)" in wrong_id.stdout)
     # Answer truthfully for task1.
     from pbd_sim.matching_task import PAPER_TASK
     matters = question.feature in PAPER_TASK.relevant_features
@@ -70,9 +72,12 @@ def test_questions_are_asked_answered_used_and_replayed(spawn, graph_client, tmp
 
 
 def _asking_graph(spawn, graph_client, tmp_path, **learner_params):
-    """World, executor and a fresh ``exact`` learner that asks, taught this module's
-    demonstration q-demo-1 (again: the learner keeps one copy); the list of questions
-    seen. Models and executions seen before are forgotten (earlier tests' nodes)."""
+    """
+    World, executor and a fresh ``exact`` learner that asks; the list of questions seen.
+
+    The learner is taught this module's demonstration q-demo-1 (again: the learner keeps
+    one copy). Models and executions seen before are forgotten (earlier tests' nodes).
+    """
     from pbd_tools import graph
     from pbd_tools.qos import profile
     from pbd_msgs.msg import Question
@@ -127,7 +132,8 @@ def test_max_questions_bounds_the_questions_per_demonstration(spawn, graph_clien
     executor, questions = _asking_graph(spawn, graph_client, tmp_path, max_questions=1)
     asking = graph_client.wait_model(lambda m: m.last_demonstration_id == "q-demo-1")
     assert asking.open_question_id == "question-001"
-    assert graph_client.spin_until(lambda: any(q.question_id == "question-001" for q in questions), 30)
+    assert graph_client.spin_until(
+        lambda: any(q.question_id == "question-001" for q in questions), 30)
     feature = [q for q in questions if q.question_id == "question-001"][-1].feature
     executor.wait_for_output(f"model {asking.revision} waits for the answer to question-001")
 

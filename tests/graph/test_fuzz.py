@@ -1,6 +1,8 @@
-"""A seeded fuzz of the running graph from a raw rclpy client: 560 malformed messages
-(demonstrations, judgments, schemas) and service calls (answer, retract, judge, finish,
-reset, place) with garbage ids, wrong lengths, nan, huge strings.
+"""
+A seeded fuzz of the running graph from a raw rclpy client.
+
+560 malformed messages (demonstrations, judgments, schemas) and service calls (answer,
+retract, judge, finish, reset, place) with garbage ids, wrong lengths, nan, huge strings.
 
 Against real world, observer, learner, proposer and executor processes: none crashes,
 every refused call says so (and the learner's answer and retraction refusals are on
@@ -44,7 +46,7 @@ def nodes(module_spawn, tmp_path_factory):
 
 
 def garbage(rng) -> str:
-    """A string no node knows: empty, unicode, numbers that are not, or huge."""
+    """Make a string no node knows: empty, unicode, numbers that are not, or huge."""
     kind = int(rng.integers(6))
     return ["", "ünïcødé-✓-" + str(rng.integers(1e9)), "nan", "-inf",
             "x" * int(rng.integers(1000, 20_000)), f"id-{rng.integers(1e12)}\n\t;DROP"][kind]
@@ -78,10 +80,12 @@ class Fuzz:
     def ready(self) -> bool:
         return all(c.service_is_ready() for c in self.clients.values())
 
-    def round(self, n: int) -> list:
+    def send_round(self, n: int) -> list:
         """
-        Send ``n`` things; each gives ("status", node, subject, words) or ("call", future,
-        what, the status it must bring or None).
+        Send ``n`` things; each gives a ("status", ...) or a ("call", ...) tuple.
+
+        ("status", node, subject, words) or ("call", future, what, the status it must
+        bring or None).
 
         At most one schema per round: ``schema`` is latched with depth 1, so of two sent
         at once only the newer need arrive (the newest declaration is all that counts).
@@ -183,8 +187,8 @@ class Fuzz:
             demo_id = self.stored_id if rng.random() < 0.4 else g()
             block = g() if demo_id != self.stored_id or rng.random() < 0.5 else ""
             srv, request = RetractDemonstration, RetractDemonstration.Request(
-                demonstration_id=demo_id, block_id=block, restore=(block == "" or
-                                                                    bool(rng.integers(2))))
+                demonstration_id=demo_id, block_id=block,
+                restore=(block == "" or bool(rng.integers(2))))
             report = (LEARNER, demo_id, "refused: ")
         elif which == 2:
             srv, request = Judge, Judge.Request(execution_id=g(), correct=bool(rng.integers(2)),
@@ -226,7 +230,8 @@ def test_a_seeded_fuzz_changes_nothing_and_crashes_nothing(nodes, graph_client, 
     records = task_records(3, seed=SEED)
     good = [demonstration_msg(r["demonstration_id"], r) for r in records]
     graph_client.demo_pub.publish(good[0])
-    baseline = graph_client.wait_model(lambda m: m.last_demonstration_id == good[0].demonstration_id)
+    baseline = graph_client.wait_model(
+        lambda m: m.last_demonstration_id == good[0].demonstration_id)
     models = len(graph_client.models)
     watch = {name: StatusWatch(ros_node, name) for name in (LEARNER, EXECUTOR)}
     fuzz = Fuzz(graph_client, good[1], good[0].demonstration_id, np.random.default_rng(SEED))
@@ -244,7 +249,7 @@ def test_a_seeded_fuzz_changes_nothing_and_crashes_nothing(nodes, graph_client, 
 
     wrong = []
     for _ in range(ROUNDS):
-        sent = fuzz.round(PER_ROUND)
+        sent = fuzz.send_round(PER_ROUND)
         calls = [s[1:3] for s in sent if s[0] == "call"]
         expected = ([s[1:] for s in sent if s[0] == "status"]
                     + [s[3] for s in sent if s[0] == "call" and s[3] is not None])

@@ -1,11 +1,13 @@
-"""The scripted instructor SIGKILLed mid-teaching and restarted with its session.
+"""
+The scripted instructor SIGKILLed mid-teaching and restarted with its session.
 
 World, observer, learner, proposer, executor and the instructor (following the robot's
 proposals), every node its own process over DDS. The instructor is killed as soon as it
 has judged its first execution (it is then saving the verdict or demonstrating), started
 again with the same ``session``, killed again while it waits for the robot's execution of
 its second demonstration, and started once more: each time it takes up its saved
-progress, and the teaching finishes and learns. No demonstration is given twice, no scene is demonstrated
+progress, and the teaching finishes and learns. No demonstration is given twice, no scene
+is demonstrated
 twice, every execution is judged exactly once. Started once more, the instructor of the
 finished session ends at once with the same exit status.
 """
@@ -112,8 +114,11 @@ def test_killed_instructor_resumes_its_session_and_the_robot_learns(
 
 def test_killed_instructor_keeps_its_mistake_and_answers_about_it_truthfully(
         spawn, ros_node, tmp_path):
-    """Killed right after it drew its mistake (demonstrating it): not drawn again, and
-    the robot's question about it is answered "mistake" by the restarted instructor."""
+    """
+    Killed right after it drew its mistake (demonstrating it): not drawn again.
+
+    And the robot's question about it is answered "mistake" by the restarted instructor.
+    """
     env = {**os.environ, "ROS_HOME": str(tmp_path)}
     _start_graph(spawn, ros_node, tmp_path, "robust", use_arm=False)
     instructor_cmd = node_command("pbd_sim", "instructor", mistakes=1, answer_questions=True,

@@ -1,4 +1,5 @@
-"""Taking demonstrations back and answering about suspects, in the real graph.
+"""
+Taking demonstrations back and answering about suspects, in the real graph.
 
 A ``robust`` learner process is sent five demonstrations of task1, one block of one of
 them put on a wrong place on purpose. It suspects that placement and asks about it; a
@@ -14,7 +15,7 @@ from __future__ import annotations
 import signal
 import subprocess
 
-from conftest import REPO, demonstration_msg, node_command, task_records
+from conftest import demonstration_msg, node_command, REPO, task_records
 
 SEED = 3   # the mistake: b4 of the third demonstration (checked below, not assumed)
 
@@ -25,7 +26,7 @@ def _pbd(*args):
 
 
 def _reference(records, retract=(), answers=()):
-    """The same session in this process: an independent replay of the same requests."""
+    """Replay the same requests independently: the same session in this process."""
     from pbd_learner.demonstration_store import DemonstrationStore
     from pbd_learner.learning_session import LearningSession
 

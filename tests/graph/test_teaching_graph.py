@@ -1,4 +1,5 @@
-"""The whole teaching graph, every node its own process over DDS, on real pybullet.
+"""
+The whole teaching graph, every node its own process over DDS, on real pybullet.
 
 A person's round (reset, place, finish, judge by hand) and then the scripted instructor
 teaching the paper's first task to convergence while ``pbd record`` writes a bag, which
@@ -6,12 +7,12 @@ is read back with rosbags.
 """
 from __future__ import annotations
 
-import signal
 from pathlib import Path
+import signal
 
 import pytest
 
-from conftest import REPO, node_command
+from conftest import node_command, REPO
 
 PBD = REPO / "pbd"
 
@@ -81,16 +82,18 @@ def test_a_person_demonstrates_and_judges_by_hand(graph_nodes, graph_client):
 
     unknown = call(Judge, "/pbd/judge", Judge.Request(execution_id="exec-999", correct=True))
     assert not unknown.accepted
-    assert "unknown execution id 'exec-999'" in unknown.message and report.execution_id in unknown.message
+    assert ("unknown execution id 'exec-999'" in unknown.message
+            and report.execution_id in unknown.message)
     accepted = call(Judge, "/pbd/judge", Judge.Request(execution_id=report.execution_id,
                                                        correct=False, comment="by hand"))
     assert accepted.accepted, accepted.message
-    again = call(Judge, "/pbd/judge", Judge.Request(execution_id=report.execution_id, correct=True))
+    again = call(Judge, "/pbd/judge",
+                 Judge.Request(execution_id=report.execution_id, correct=True))
     assert not again.accepted and "already judged" in again.message
 
 
 def test_a_person_teaches_with_the_command_line(graph_nodes, graph_client):
-    """pbd scene / place / finish / judge / subset: the instructor's part from a shell."""
+    """The instructor's part from a shell: pbd scene / place / finish / judge / subset."""
     import subprocess
 
     from pbd_sim.matching_task import PAPER_TASK, demonstrate, scene_from_seed

@@ -1,7 +1,9 @@
 """
-A world with a session survives SIGKILL: the same scene (same id, same stamp), its blocks
-still placed, earlier request ids answered as before, and the ownership of an execution
-kept (a real world node in a private ROS_HOME). Also: an execution's lease runs out.
+A world with a session survives SIGKILL; an execution's lease runs out.
+
+After SIGKILL: the same scene (same id, same stamp), its blocks still placed, earlier
+request ids answered as before, and the ownership of an execution kept (a real world
+node in a private ROS_HOME). Also: an execution's lease runs out.
 """
 from __future__ import annotations
 
@@ -70,8 +72,8 @@ def test_a_killed_world_comes_back_with_its_scene_and_placements(spawn, tmp_path
     assert world.popen.poll() is None
 
 
-def test_an_execution_still_owns_a_restarted_world_and_its_lease_runs_out(spawn, tmp_path,
-                                                                         graph_client):
+def test_an_execution_still_owns_a_restarted_world_and_its_lease_runs_out(
+        spawn, tmp_path, graph_client):
     world = start_world(spawn, tmp_path, session="s2", execution_lease=20.0)
     assert reset(graph_client, requester="executor", request_id="exec-r1").success
     kill(world)

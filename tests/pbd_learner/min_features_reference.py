@@ -1,5 +1,8 @@
-"""Independent references for the minimum-consistent-subset tests: itertools brute force,
-random and matching-task-shaped problems, and the solvers by name."""
+"""
+Independent references for the minimum-consistent-subset tests.
+
+Itertools brute force, random and matching-task-shaped problems, and the solvers by name.
+"""
 import itertools
 
 import numpy as np
@@ -7,7 +10,7 @@ import pytest
 
 from pbd_learner.focus import FocusSolver
 from pbd_learner.milp import MilpSolver
-from pbd_learner.min_features import NoConsistentSubset, minimum_consistent_subsets
+from pbd_learner.min_features import minimum_consistent_subsets, NoConsistentSubset
 
 
 def solver_of(method="focus", groups=None):
@@ -29,8 +32,11 @@ def consistent_ref(X, y, S):
 
 
 def minimum_ref(X, y, required=(), excluded=()):
-    """All smallest consistent subsets (containing ``required``, avoiding ``excluded``)
-    by itertools over every subset in increasing size; () if there is none."""
+    """
+    All smallest consistent subsets (containing ``required``, avoiding ``excluded``).
+
+    Found by itertools over every subset in increasing size; () if there is none.
+    """
     free = [j for j in range(X.shape[1]) if j not in required and j not in excluded]
     for k in range(len(free) + 1):
         hits = sorted(tuple(sorted(set(required) | set(c)))
@@ -56,8 +62,11 @@ def random_problems(n_problems, seed=0):
 
 
 def matches_brute_force(X, y, **kwargs) -> bool:
-    """Assert the search lists exactly the brute force's subsets (or refuses when there
-    are none); True when some subset is consistent."""
+    """
+    Assert the search lists exactly the brute force's subsets; True when one is consistent.
+
+    When there are none, the search must refuse.
+    """
     ref = minimum_ref(X, y)
     if not ref:
         with pytest.raises(NoConsistentSubset):
@@ -70,9 +79,12 @@ def matches_brute_force(X, y, **kwargs) -> bool:
 
 
 def relational_problems(n_problems, seed=0):
-    """Problems shaped like the matching task: every instance is a (block, place) pair of
-    one scene, described by the block's features then the place's; the label says
-    whether the block goes on the place. Returns (X, y, groups)."""
+    """
+    Problems shaped like the matching task; returns (X, y, groups).
+
+    Every instance is a (block, place) pair of one scene, described by the block's
+    features then the place's; the label says whether the block goes on the place.
+    """
     rng = np.random.default_rng(seed)
     for _ in range(n_problems):
         d_obj, d_place = int(rng.integers(3, 7)), int(rng.integers(3, 7))

@@ -13,7 +13,8 @@ from pbd_learner.id3 import DecisionTree
 
 
 def ref_su(a, b):
-    h = lambda v: scipy_entropy(np.unique(v, return_counts=True)[1], base=2)
+    def h(v):
+        return scipy_entropy(np.unique(v, return_counts=True)[1], base=2)
     return 2 * mutual_info_score(a, b) / math.log(2) / (h(a) + h(b))
 
 
@@ -24,7 +25,7 @@ def dataset(names, X, y):
 
 
 def and_with_copy_and_noise():
-    """y = a AND b; a2 is a copy of a; n is balanced noise independent of everything."""
+    """Make y = a AND b; a2 is a copy of a; n is balanced noise independent of everything."""
     rows = np.array(list(itertools.product((0, 1), repeat=3)) * 2)   # a, b, n
     a, b, n = rows.T
     y = a & b

@@ -1,10 +1,12 @@
-"""pbd demos: its listing and its view of one demonstration (the live command against a
-real learner is in tests/graph/test_retraction.py)."""
+"""
+The listing of pbd demos and its view of one demonstration.
+
+The live command against a real learner is in tests/graph/test_retraction.py.
+"""
 import subprocess
 
-from pbd_msgs.msg import DemonstrationHistory, DemonstrationRecord, PlacementRecord
-
 from pbd_learner.commands.demos import format_demonstration, format_history
+from pbd_msgs.msg import DemonstrationHistory, DemonstrationRecord, PlacementRecord
 
 
 def _history():

@@ -1,10 +1,12 @@
-"""The fast backward step and ID3 counting (issue 15) give the results of the code they replaced.
+"""
+The fast backward step and ID3 counting (issue 15) give the results of the code they replaced.
 
 ``redundancy_analysis`` counts the SU tables by popcounts or small codes and
 ``backward_select`` joins precomputed prefix and suffix groupings per trial instead of the
 whole trial subset; ``DecisionTree.fit`` indexes its count tables from one precombined
 byte per cell (both above a size; the tests lower it to 0). The old code is kept as
-``redundancy_analysis_reference``, ``backward_select_reference`` and ``DecisionTree.fit_reference``; here the two are run
+``redundancy_analysis_reference``, ``backward_select_reference`` and
+``DecisionTree.fit_reference``; here the two are run
 side by side on random data (ties, copies, constant columns, tiny and empty data, many
 values) and on matching-task data, and must agree exactly: the same order, blankets and
 SU floats, subsets, removals, steps (scores included) and trees.
@@ -12,9 +14,9 @@ SU floats, subsets, removals, steps (scores included) and trees.
 import numpy as np
 import pytest
 
+from pbd_learner import backward_selection, id3
 from pbd_learner.backward_selection import backward_select, backward_select_reference, \
     redundancy_analysis, redundancy_analysis_reference
-from pbd_learner import backward_selection, id3
 from pbd_learner.dataset import Dataset
 from pbd_learner.id3 import DecisionTree, group_accuracy, training_accuracy
 from pbd_learner.refinement import IncrementalLearner

@@ -1,12 +1,16 @@
-"""The learner's session: questions about suspects and features, answers, retractions,
-and a replay from the store that gives the same model."""
+"""
+The learner's session.
+
+Questions about suspects and features, answers, retractions, and a replay from the
+store that gives the same model.
+"""
 import numpy as np
 import pytest
 
 from pbd_learner.demonstration_store import DemonstrationStore
+from pbd_learner.learning_session import LearningSession, QuestionError, RetractionError
 from pbd_learner.questions import QuestionPolicy
 from pbd_learner.refinement import IncrementalLearner
-from pbd_learner.learning_session import LearningSession, QuestionError, RetractionError
 from pbd_sim import matching_task as mt
 from pbd_sim.errors import PlacementErrors
 from pbd_sim.instructors import RandomInstructor
@@ -19,7 +23,8 @@ def demonstrations(n, seed=3, mistakes=1, within=4, task="task1"):
     out = []
     for i in range(n):
         scene = instructor.next_scene()
-        out.append(mt.demonstration_record(scene, rule, errors.apply(scene, mt.demonstrate(scene, rule), i)))
+        out.append(mt.demonstration_record(
+            scene, rule, errors.apply(scene, mt.demonstrate(scene, rule), i)))
     return out, errors
 
 
@@ -42,7 +47,8 @@ def test_the_robot_asks_about_its_suspect_and_a_mistake_answer_leaves_it_out(tmp
     session = LearningSession(DemonstrationStore(tmp_path / "s.sqlite3"), "robust")
     feed(session, records)
     q = session.question
-    assert q.kind == "placement" and (q.demonstration_id, q.block_id) == (f"demo-{scene_id}", block)
+    assert q.kind == "placement"
+    assert (q.demonstration_id, q.block_id) == (f"demo-{scene_id}", block)
     assert q.question_id == "question-001"
     assert q.text.startswith(f"In demonstration demo-{scene_id} you put {block} on {q.place_id};")
     assert q.text.endswith(f"everything else says {q.suggested_place_id}. Was that a mistake?")
@@ -80,8 +86,12 @@ def test_intended_keeps_the_placement_and_skip_moves_on(tmp_path):
 
 
 def test_a_question_id_names_one_question_for_good(tmp_path):
-    """Across new demonstrations, answers, retractions and a restart, an id is never
-    given to another question: an answer cannot reach a question it was not given for."""
+    """
+    An answer cannot reach a question it was not given for.
+
+    Across new demonstrations, answers, retractions and a restart, an id is never
+    given to another question.
+    """
     records, errors = demonstrations(8, mistakes=2, within=5)
     path = tmp_path / "s.sqlite3"
     session = LearningSession(DemonstrationStore(path), "robust",
@@ -109,7 +119,8 @@ def test_a_question_id_names_one_question_for_good(tmp_path):
     # one id per subject asked about and not yet answered: a question that comes back
     # (after the retraction was undone) comes back under its old id
     stored = DemonstrationStore(path).questions()
-    assert [q.question_id for q in stored] == [f"question-{k:03d}" for k in range(1, len(stored) + 1)]
+    assert ([q.question_id for q in stored]
+            == [f"question-{k:03d}" for k in range(1, len(stored) + 1)])
     assert len({q.subject for q in stored}) == len(stored)
     assert set(seen) == {q.question_id for q in stored}
 
@@ -199,8 +210,12 @@ def learnt(learner, records):
 
 def test_a_rebuild_reads_no_demonstration_retracted_whole_but_keeps_the_answers_in_place(
         tmp_path, monkeypatch):
-    """A demonstration retracted whole is not read (the store keeps every retracted one),
-    yet still counts for the answers given after it: they are told where they were given."""
+    """
+    A demonstration retracted whole is not read, yet counts for the answers after it.
+
+    The store keeps every retracted one; the answers given after it are told where they
+    were given.
+    """
     records, _ = demonstrations(6, mistakes=0)
     kept = [records[i] for i in (0, 1, 2, 4)]
     # the expected model: demonstrations 4 and 6 left out, each answer told where it came

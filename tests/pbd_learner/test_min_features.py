@@ -1,17 +1,16 @@
-"""Smallest consistent subsets: both solvers (FOCUS and MILP) against an independent brute force."""
+"""Smallest consistent subsets: the FOCUS and MILP solvers against an independent brute force."""
 import itertools
 
 import numpy as np
 import pytest
 
-from pbd_learner.focus import focus_hitting_sets
-from pbd_learner.milp import LazyHittingSetMILP
-from pbd_learner.min_features import (IncrementalMinFeatures, NoConsistentSubset,
-                                      difference_sets, is_consistent)
-from pbd_learner.strategies import ExactStrategy
-
 from min_features_reference import (consistent_ref, matches_brute_force, minimum_ref,
                                     random_problems, solve, solver_of)
+from pbd_learner.focus import focus_hitting_sets
+from pbd_learner.milp import LazyHittingSetMILP
+from pbd_learner.min_features import (difference_sets, IncrementalMinFeatures,
+                                      is_consistent, NoConsistentSubset)
+from pbd_learner.strategies import ExactStrategy
 
 
 @pytest.mark.parametrize("method", ["focus", "milp"])
@@ -90,7 +89,7 @@ def test_incremental_updates_equal_one_shot(method):
 
 @pytest.mark.parametrize("method", ["focus", "milp"])
 def test_80_features_planted_pair(method):
-    """d = 80 (more than a machine word): a hidden XOR pair among noise columns."""
+    """Hide an XOR pair among noise columns, d = 80 (more than a machine word)."""
     rng = np.random.default_rng(7)
     X = rng.integers(0, 2, (120, 80))
     y = X[:, 17] ^ X[:, 62]

@@ -7,7 +7,7 @@ import pytest
 from pbd_learner.dataset import DatasetError
 from pbd_learner.id3 import DecisionTree
 from pbd_learner.refinement import IncrementalLearner, Update
-from pbd_learner.strategies import STRATEGIES, Refinement, Strategy, available_strategies
+from pbd_learner.strategies import available_strategies, Refinement, STRATEGIES, Strategy
 
 NAMES = ["a", "b", "n1", "n2"]
 
@@ -111,6 +111,7 @@ def test_unseen_values_count_against_the_test_accuracy_by_majority_fallback():
 
 class _FirstFeature(Strategy):
     """A toy strategy: always the first feature."""
+
     name = "_test_first_feature"
 
     def refine(self, data, previous, test_accuracy):

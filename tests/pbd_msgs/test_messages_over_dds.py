@@ -1,4 +1,5 @@
-"""Every pbd_msgs message and service survives a trip over DDS between two processes.
+"""
+Every pbd_msgs message and service survives a trip over DDS between two processes.
 
 The peer process (interface_peer.py) builds the same sample instances from the same
 seeds (sample_messages.py: every field non-default, nested messages and sequences
@@ -25,13 +26,15 @@ def test_the_package_lists_its_interfaces():
     for type_string in MESSAGE_TYPES + SERVICE_TYPES:
         _, kind, name = type_string.split("/")
         assert f'"{kind}/{name}.{kind}"' in cmake
-    assert len(MESSAGE_TYPES) == cmake.count('"msg/') and len(SERVICE_TYPES) == cmake.count('"srv/')
+    assert (len(MESSAGE_TYPES) == cmake.count('"msg/')
+            and len(SERVICE_TYPES) == cmake.count('"srv/'))
 
 
 def test_samples_set_every_field_to_a_non_default_value():
     for type_string in MESSAGE_TYPES:
         cls = get_interface_class(type_string)
-        sample, default = message_to_ordereddict(sample_message(cls)), message_to_ordereddict(cls())
+        sample = message_to_ordereddict(sample_message(cls))
+        default = message_to_ordereddict(cls())
         for field, value in sample.items():
             assert value != default[field], (type_string, field)
 
@@ -85,8 +88,12 @@ def test_service_round_trip(type_string, peer, ros_node):
 
 @pytest.mark.parametrize("type_string", MESSAGE_TYPES)
 def test_announced_type_hash_is_the_one_bags_record(type_string, received, ros_node):
-    """The RIHS01 hash the publisher announces in discovery (what rosbag2 records) is
-    the hash pbd record writes, read from rosidl's generated .json."""
+    """
+    The RIHS01 hash the publisher announces in discovery is the one pbd record writes.
+
+    The hash announced is what rosbag2 records; pbd record reads it from rosidl's
+    generated .json.
+    """
     from pbd_tools.message_definition import type_description_hash
     cls = get_interface_class(type_string)
     (info,) = ros_node.get_publishers_info_by_topic(f"/test_msgs/{cls.__name__}")

@@ -1,7 +1,7 @@
 """The comparison experiment (``./pbd compare``): its runs, control and summary."""
 import json
-import subprocess
 from pathlib import Path
+import subprocess
 
 import numpy as np
 
@@ -10,8 +10,12 @@ from pbd_sim.experiments import beyond
 
 
 def test_shuffled_columns_change_the_tie_break_not_the_ambiguity():
-    """The set of minimum consistent subsets does not depend on column order, so the
-    control sees exactly the same uniqueness; only which subset is reported may differ."""
+    """
+    The set of minimum consistent subsets does not depend on column order.
+
+    So the control sees exactly the same uniqueness; only which subset is reported may
+    differ.
+    """
     differ = 0
     for seed in range(6):
         plain = beyond.run_passive("exact", "task1", seed, 4)

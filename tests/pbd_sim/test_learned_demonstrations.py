@@ -1,4 +1,5 @@
-"""The proposer's mirror of the learner's data: what the history leaves out is left out.
+"""
+The proposer's mirror of the learner's data: what the history leaves out is left out.
 
 Each case is compared with a Dataset built by hand from the demonstrations that should
 count, rows of left-out placements removed by hand, in the learner's order.
@@ -11,8 +12,8 @@ import pytest
 from pbd_learner.dataset import Dataset, DatasetError
 from pbd_learner.schema import DemonstrationInput
 from pbd_sim.instructors import RandomInstructor
-from pbd_sim.nodes.learned_demonstrations import LearnedDemonstrations
 from pbd_sim.matching_task import demonstrate, demonstration_record, PAPER_TASK
+from pbd_sim.nodes.learned_demonstrations import LearnedDemonstrations
 
 
 def _demos(n: int, seed: int = 3) -> list[DemonstrationInput]:
@@ -29,7 +30,7 @@ def _demos(n: int, seed: int = 3) -> list[DemonstrationInput]:
 
 
 def _by_hand(demos, without_blocks=()) -> Dataset:
-    """The Dataset of ``demos`` in order, without the rows of (id, block) pairs given."""
+    """Make the Dataset of ``demos`` in order, without the rows of (id, block) pairs given."""
     data = Dataset.empty(demos[0].feature_names)
     for d in demos:
         keep = [i for i, b in enumerate(d.blocks) if (d.demonstration_id, b) not in without_blocks]

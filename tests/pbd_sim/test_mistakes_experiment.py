@@ -1,8 +1,11 @@
-"""The mistakes experiment (``./pbd compare --suite mistakes``): error models, runs,
-cleanlab's placements, corrections and the command."""
+"""
+The mistakes experiment (``./pbd compare --suite mistakes``).
+
+Error models, runs, cleanlab's placements, corrections and the command.
+"""
 import json
-import subprocess
 from pathlib import Path
+import subprocess
 
 import numpy as np
 import pytest

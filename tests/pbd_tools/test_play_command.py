@@ -3,12 +3,13 @@ import signal
 import subprocess
 import time
 
-from pbd_msgs.msg import NodeStatus, TaskModel
-from pbd_tools.bag import Rosbag2Writer, to_rosbags_qos
-from pbd_tools.message_definition import ros2msg_definition, type_description_hash
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
+
+from pbd_msgs.msg import NodeStatus, TaskModel
+from pbd_tools.bag import Rosbag2Writer, to_rosbags_qos
+from pbd_tools.message_definition import ros2msg_definition, type_description_hash
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -18,7 +19,8 @@ T0 = 1_700_000_000 * 10**9
 
 
 def write_bag(path, topics, type_hash=None):
-    """Write a bag of ``topics``: (topic, message class, offered QoS, [(seconds, message)]).
+    """
+    Write a bag of ``topics``: (topic, message class, offered QoS, [(seconds, message)]).
 
     ``type_hash``, if given, is recorded for every topic instead of the installed one.
     """

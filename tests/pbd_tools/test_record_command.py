@@ -1,15 +1,15 @@
 """pbd record writes a rosbag2 (MCAP) folder that rosbags reads back; pbd bag-info."""
 import json
+from pathlib import Path
 import signal
 import struct
 import subprocess
 import time
-from pathlib import Path
 
 import pytest
-import yaml
 from rosbags.rosbag2 import Reader
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+import yaml
 
 from pbd_tools.message_definition import msg_dependencies, ros2msg_definition
 
@@ -31,7 +31,8 @@ def source_typestore():
 
 
 def mcap_records(path: Path, opcode: int) -> list[bytes]:
-    """The bodies of the top-level records of an MCAP file with ``opcode``.
+    """
+    Read the bodies of the top-level records of an MCAP file with ``opcode``.
 
     Read here byte by byte after the MCAP specification, not with the library that wrote
     the file: the summary section repeats every channel outside the chunks.
@@ -62,7 +63,7 @@ def mcap_map(body: bytes, at: int) -> dict[str, str]:
 
 
 def mcap_channels(path: Path) -> dict[str, dict[str, str]]:
-    """topic -> the metadata of its channel record (id, schema id, topic, encoding, map)."""
+    """Map topic -> the metadata of its channel record (id, schema id, topic, encoding, map)."""
     out = {}
     for body in mcap_records(path, 0x04):
         topic, at = mcap_string(body, 4)
@@ -72,7 +73,7 @@ def mcap_channels(path: Path) -> dict[str, dict[str, str]]:
 
 
 def mcap_metadata(path: Path) -> dict[str, dict[str, str]]:
-    """name -> the map of each metadata record (rosbag2 writes one named rosbag2)."""
+    """Map name -> the map of each metadata record (rosbag2 writes one named rosbag2)."""
     out = {}
     for body in mcap_records(path, 0x0C):
         name, at = mcap_string(body, 0)
@@ -81,7 +82,7 @@ def mcap_metadata(path: Path) -> dict[str, dict[str, str]]:
 
 
 def installed_type_hash(type_string: str) -> str:
-    """The RIHS01 hash in the type description rosidl installed for ``type_string``."""
+    """Read the RIHS01 hash in the type description rosidl installed for ``type_string``."""
     from ament_index_python.packages import get_package_share_directory
     package, kind, name = type_string.split("/")
     text = (Path(get_package_share_directory(package)) / kind / f"{name}.json").read_text()
@@ -157,7 +158,8 @@ def test_record_until_sigint_and_read_back(publishers, spawn, pbd_exe, tmp_path)
             # The embedded definition is complete: rosbags rebuilds the same type from it.
             embedded = get_typestore(Stores.EMPTY)
             embedded.register(get_types_from_msg(connection.msgdef.data, connection.msgtype))
-            assert embedded.hash_rihs01(connection.msgtype) == store.hash_rihs01(connection.msgtype)
+            assert (embedded.hash_rihs01(connection.msgtype)
+                    == store.hash_rihs01(connection.msgtype))
     (model,) = decoded["/pbd/model"]
     assert model.revision == 4 and model.strategy == "exact"
     assert list(model.subset) == ["object.color"] and list(model.scores) == [0.25]

@@ -1,4 +1,5 @@
-"""Test helper process: a ResetScene service that is busy for its first requests.
+"""
+Test helper process: a ResetScene service that is busy for its first requests.
 
     python busy_reset_server.py SERVICE BUSY_ANSWERS [--die]
 
@@ -11,8 +12,8 @@ import os
 import sys
 
 import rclpy
-from pbd_msgs.srv import ResetScene
 
+from pbd_msgs.srv import ResetScene
 from peer_process import serve
 
 

@@ -1,4 +1,5 @@
-"""Test helper process: a minimal /pbd/judge service.
+"""
+Test helper process: a minimal /pbd/judge service.
 
     python judge_server.py EXECUTION_ID...
 
@@ -9,8 +10,8 @@ ones (as the real executor does), and prints every accepted judgment as
 import sys
 
 import rclpy
-from pbd_msgs.srv import Judge
 
+from pbd_msgs.srv import Judge
 from peer_process import serve
 
 

@@ -1,4 +1,5 @@
-"""Test helper process: publish one message on a topic and keep it available.
+"""
+Test helper process: publish one message on a topic and keep it available.
 
     python latched_publisher.py TOPIC TYPE FIELDS_YAML [--volatile] [--period S] [--ros-args ...]
 
@@ -11,13 +12,12 @@ import argparse
 import sys
 
 import rclpy
-import yaml
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
+import yaml
 
 from pbd_tools.interfaces import get_interface_class
 from pbd_tools.message_data import set_message_fields
-
 from peer_process import serve
 
 

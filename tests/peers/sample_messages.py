@@ -1,4 +1,5 @@
-"""Messages with a non-default value in every field, built generically for any type.
+"""
+Messages with a non-default value in every field, built generically for any type.
 
 Test helper shared by the test process and the child processes it starts, so both
 build the very same message from the same (type, seed) without exchanging it.
@@ -25,7 +26,7 @@ class _Counter:
     def __init__(self, seed: int):
         self.value = seed
 
-    def next(self) -> int:
+    def step(self) -> int:
         self.value += 1
         return self.value
 
@@ -43,7 +44,8 @@ def _basic(typename: str, k: int):
         return k + 1.0 / 3.0      # needs every bit of a float64
     bits = _BITS[typename]
     if typename.startswith("uint"):
-        return (k * 2654435761 + 1) % (2 ** bits - 1) + 1 if bits == 64 else k % (2 ** bits - 1) + 1
+        return ((k * 2654435761 + 1) % (2 ** bits - 1) + 1 if bits == 64
+                else k % (2 ** bits - 1) + 1)
     if bits == 64:
         return -(2 ** 40 + k)
     return -(k % (2 ** (bits - 1) - 1) + 1)
@@ -53,7 +55,7 @@ def _element(slot, counter: _Counter):
     if isinstance(slot, NamespacedType):
         module = importlib.import_module(".".join(slot.namespaces))
         return _fill(getattr(module, slot.name)(), counter)
-    k = counter.next()
+    k = counter.step()
     if isinstance(slot, AbstractGenericString):
         text = f"s{k}-äß✓"
         if isinstance(slot, (BoundedString, BoundedWString)):
@@ -77,5 +79,5 @@ def _fill(msg, counter: _Counter):
 
 
 def sample_message(cls, seed: int = 0):
-    """An instance of ``cls`` with every field set (see the module docstring)."""
+    """Make an instance of ``cls`` with every field set (see the module docstring)."""
     return _fill(cls(), _Counter(seed))
