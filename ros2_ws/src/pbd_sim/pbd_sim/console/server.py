@@ -43,13 +43,14 @@ may still be sending their request (past that, the one that has waited longest i
 closed: it is the slow one, a page's request arrives at once). Each reply must be taken
 by its client within ``WRITE_TIMEOUT_S``.
 
-Why asyncio and not ``ThreadingHTTPServer`` (measured with 10 MB of ids in the snapshot,
-the server in a process of its own; threads and RSS from /proc):
+Why asyncio and not ``ThreadingHTTPServer`` (measured with tests/console/probe_console_http.py:
+10 MB of ids in the snapshot, the server in a process of its own, threads and RSS from
+/proc, first events read by one client thread):
 
 - one thread per connection (the server before): 300 half-open connections made 302
   threads; 50 event streams each held a thread and serialised a snapshot of its own:
-  912 MB peak RSS, first event after 10.5 s; with the 300 half-open connections as
-  well, 352 threads, 918 MB, 14.7 s.
+  880 MB peak RSS, first events after 11.7 s (median); with the 300 half-open
+  connections as well, 352 threads, 908 MB, 15 s.
 - a bounded pool (16 threads, 10 s read timeout): slow clients hold the pool's threads
   and starve the page: behind 300 half-open connections ``GET /api/state`` and all 50
   event streams got nothing within 30 s.
@@ -57,7 +58,7 @@ the server in a process of its own; threads and RSS from /proc):
   deadline and serves every event stream (a stream costs a coroutine and a socket, not
   a thread; the snapshot is serialised once per change and its bytes written to every
   stream a chunk at a time): 300 half-open connections and 50 event streams took 3
-  threads and 87 MB; the 32 admitted streams had their first event within 1.7 s, the 18
+  threads and 86 MB; the 32 admitted streams had their first event within 3 s, the 18
   others a 503, and ``GET /api/state`` answered in 0.2 s.
 
 Only the work that may wait on the graph runs in threads: the actions on a small pool
@@ -233,7 +234,7 @@ class ConsoleServer:
     def __init__(self, session: TeachingSession, images: ImageStore,
                  host: str = "127.0.0.1", port: int = 8080):
         self.session, self.images = session, images
-        self.socket = socket.create_server((host, port), backlog=128, reuse_port=False)
+        self.socket = socket.create_server((host, port), backlog=128)
         self.server_address = self.socket.getsockname()
         self.stopping = threading.Event()
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -317,7 +318,8 @@ class ConsoleServer:
                 request = await self._read(reader)
             finally:
                 self._pending.pop(task, None)
-            if request is None:
+            if request is None:   # the client left without a whole request
+                writer.transport.abort()
                 return
             if request.method == "GET" and request.path == "/events":
                 return await self._events(reader, writer)
@@ -475,7 +477,9 @@ class ConsoleServer:
         Streams that ask after the same change share one serialisation (one future), so
         50 streams cost one copy of the snapshot, not 50.
         """
-        if self._event is None or self._event[0] != self._changes:
+        if (self._event is None or self._event[0] != self._changes
+                or self._event[1].done() and (self._event[1].cancelled()
+                                              or self._event[1].exception() is not None)):
             loop = asyncio.get_running_loop()
             self._event = (self._changes, loop.run_in_executor(self._reads, self._state_event))
         # shield: a stream that is closed while waiting must not cancel the others' future
