@@ -44,7 +44,8 @@ RUN apt-get update && apt-get install -y --no-install-recommends \
         ros-jazzy-rosbag2-storage-mcap \
     && rm -rf /var/lib/apt/lists/* \
     && echo "numpy==$(python3 -c 'import numpy; print(numpy.__version__)')" > /tmp/numpy.txt \
-    && pip3 install -c /tmp/numpy.txt rosbags==0.11.9 cleanlab==2.9.0
+    && pip3 install -c /tmp/numpy.txt rosbags==0.11.9 cleanlab==2.9.0 \
+        dask==2026.8.0 distributed==2026.8.0
 
 # Every other dependency from the package.xml files, as a ROS user installs them.
 WORKDIR /ws

@@ -27,6 +27,9 @@ LAYERS = {
     "learning core": (("pbd_learner",), ("pbd_learner",)),
     "sim adapters": (("pbd_sim.nodes", "pbd_sim.commands"),
                      ("pbd_sim", "pbd_learner", "pbd_tools") + ROS),
+    # the runner alone may hand the jobs to a Dask cluster
+    "experiment runner": (("pbd_sim.experiments.runner",),
+                          ("pbd_sim", "pbd_learner", "dask", "distributed")),
     # the experiments also run the peers the learners are compared with
     "experiments": (("pbd_sim.experiments",), ("pbd_sim", "pbd_learner", "sklearn",
                                                "cleanlab")),
@@ -100,7 +103,8 @@ def test_each_module_imports_only_what_its_layer_may():
 def test_the_core_layers_reach_no_adapter():
     """Plain-Python modules never import a node or a command module."""
     for module, path in ALL:
-        if layer_of(module) in ("learning core", "sim library", "experiments", "graph names"):
+        if layer_of(module) in ("learning core", "sim library", "experiments",
+                                "experiment runner", "graph names"):
             reached = [n for n in imported(module, path) if n.startswith(ADAPTER_PREFIXES)]
             assert not reached, f"{module} imports adapters {reached}"
 
@@ -117,7 +121,8 @@ def test_no_command_imports_another_command():
 def test_the_plain_layers_import_no_ros_at_run_time():
     """Importing every learning-core, sim-library and graph-names module loads no rclpy."""
     plain = [m for m, _ in ALL
-             if layer_of(m) in ("learning core", "sim library", "experiments", "graph names")]
+             if layer_of(m) in ("learning core", "sim library", "experiments",
+                                "experiment runner", "graph names")]
     code = ("import importlib, sys\n"
             f"for m in {plain!r}: importlib.import_module(m)\n"
             "bad = sorted(m for m in sys.modules if m.split('.')[0] in "
@@ -127,3 +132,61 @@ def test_the_plain_layers_import_no_ros_at_run_time():
                          timeout=120)
     assert out.returncode == 0, out.stderr
     assert len(plain) > 30
+
+
+# The experiment suites (each a module or a package, with the modules that are its own) and
+# the modules every suite may share. A suite runs its jobs through the runner and imports no
+# other suite: what two suites need goes to a shared module.
+SUITES = {"paper": ("pbd_sim.experiments.paper", "pbd_sim.experiments.report"),
+          "beyond": ("pbd_sim.experiments.beyond",),
+          "mistakes": ("pbd_sim.experiments.mistakes",)}
+SHARED = ("pbd_sim.experiments", "pbd_sim.experiments.runner", "pbd_sim.experiments.recovery")
+RUNNER = "pbd_sim.experiments.runner"
+
+
+def suite_of(module: str) -> str | None:
+    for suite, prefixes in SUITES.items():
+        if any(module == p or module.startswith(p + ".") for p in prefixes):
+            return suite
+    return None
+
+
+def suite_problems(imports: dict[str, set[str]]) -> list[str]:
+    """Return what breaks the suites' rules in ``imports`` (module -> names it imports)."""
+    problems = []
+    for module, names in sorted(imports.items()):
+        mine = suite_of(module)
+        if mine is None and module not in SHARED:
+            problems.append(f"{module} is neither a suite's module nor a shared one")
+        others = sorted(n for n in names if suite_of(n) not in (None, mine))
+        if mine and others:
+            problems.append(f"{module} (suite {mine}) imports another suite: {others}")
+    for suite in SUITES:
+        if not any(RUNNER in names for m, names in imports.items() if suite_of(m) == suite):
+            problems.append(f"suite {suite} does not run its jobs through {RUNNER}")
+    return problems
+
+
+def experiments_imports() -> dict[str, set[str]]:
+    return {m: imported(m, p) for m, p in ALL
+            if m == "pbd_sim.experiments" or m.startswith("pbd_sim.experiments.")}
+
+
+def test_each_suite_uses_the_runner_and_imports_no_other_suite():
+    imports = experiments_imports()
+    assert {suite_of(m) for m in imports} >= set(SUITES)
+    assert not suite_problems(imports)
+
+
+def test_the_suite_rules_catch_a_suite_that_imports_another():
+    """The check above can fail: mistakes importing beyond, or a suite without the runner."""
+    imports = experiments_imports()
+    crossing = dict(imports)
+    crossing["pbd_sim.experiments.mistakes"] = (imports["pbd_sim.experiments.mistakes"]
+                                                | {"pbd_sim.experiments.beyond"})
+    assert suite_problems(crossing) == [
+        "pbd_sim.experiments.mistakes (suite mistakes) imports another suite: "
+        "['pbd_sim.experiments.beyond']"]
+    alone = {m: names - {RUNNER} if suite_of(m) == "paper" else names
+             for m, names in imports.items()}
+    assert suite_problems(alone) == [f"suite paper does not run its jobs through {RUNNER}"]

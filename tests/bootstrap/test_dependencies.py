@@ -36,6 +36,10 @@ ROSDEP_KEYS = {
     "PIL": "python3-pil",
     "argcomplete": "python3-argcomplete",
     "cleanlab": None,
+    # Debian and Ubuntu package these as python3-dask and python3-distributed, but rosdistro
+    # (rosdep/*.yaml at 8468e88, 2026-08-22) has no key for either
+    "dask": None,
+    "distributed": None,
     "matplotlib": "python3-matplotlib",
     "numpy": "python3-numpy",
     "pybullet": "python3-pybullet-pip",
@@ -53,7 +57,7 @@ ROSDEP_KEYS = {
     "ament_pep257": "ament_pep257",
 }
 # modules without a rosdep key -> the distribution requirements.txt pins
-PIP_ONLY = {"cleanlab": "cleanlab"}
+PIP_ONLY = {"cleanlab": "cleanlab", "dask": "dask", "distributed": "distributed"}
 RUNTIME_LISTS = ("exec_depends",)        # catkin_pkg puts <depend> in each of its lists
 TEST_LISTS = ("exec_depends", "test_depends")
 

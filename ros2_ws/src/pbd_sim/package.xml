@@ -28,6 +28,11 @@
   <exec_depend>python3-pybullet-pip</exec_depend>
   <!-- cleanlab (a peer of the mistakes experiment, imported only there) has no
        rosdep key in rosdistro: pip install cleanlab==2.9.0 (requirements.txt). -->
+  <!-- dask and distributed (the scheduler option of pbd compare and pbd experiment,
+       imported only by pbd_sim.experiments.runner) have no rosdep key in rosdistro either: Debian and
+       Ubuntu package them as python3-dask and python3-distributed, but at older versions
+       than the pins, and every worker of a cluster needs the same versions:
+       pip install dask==2026.8.0 distributed==2026.8.0 (requirements.txt). -->
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

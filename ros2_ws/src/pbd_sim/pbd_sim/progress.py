@@ -5,12 +5,13 @@ One tqdm bar on stderr, shown only while stderr is a terminal (tqdm's ``disable=
 a person watching ``pbd experiment table2`` sees how far it is and how long is left, and
 a log file, a pipe or a test's captured output gets nothing, so stdout (the results) and
 stderr (the errors) of a run read the same as before. Every long command uses these
-three, so they all look and behave alike.
+two (the experiments through :class:`pbd_sim.experiments.runner.Workers`), so they all
+look and behave alike.
 """
 from __future__ import annotations
 
 import sys
-from typing import Callable, Iterable, Iterator, TypeVar
+from typing import Iterable, Iterator, TypeVar
 
 from tqdm import tqdm
 
@@ -30,22 +31,3 @@ def track(items: Iterable[T], total: int | None = None, desc: str = "",
         for item in items:
             yield item
             shown.update()
-
-
-def callback(desc: str = "", unit: str = "run") -> Callable[[int, int], None]:
-    """
-    Return a callback for ``beyond.map_jobs`` that draws a :func:`bar`.
-
-    The callback takes ``(done, total)``; the bar is made on its first call (when the
-    total is known) and closed at ``done == total``.
-    """
-    state: dict = {}
-
-    def progress(done: int, total: int) -> None:
-        shown = state.get("bar")
-        if shown is None:
-            shown = state["bar"] = bar(total, desc, unit)
-        shown.update(done - shown.n)
-        if done >= total:
-            shown.close()
-    return progress

@@ -18,7 +18,11 @@ that one error model; --suite mistakes runs its fixed conditions (clean, one mis
 rate 0.05, two misread rates) with the learners, the cleanlab peer and the corrections
 loop each is meant for. Both write mistakes.json (configuration, summary, every run),
 mistakes.md (the headline numbers with their targets, and the tables) and mistakes.png.
-Results depend only on the options, not on --jobs.
+
+--jobs N runs the jobs in N processes on this machine; --scheduler ADDRESS runs them on the
+workers of a Dask distributed cluster (docs/cli.md, "Experiments on a cluster"), and says
+how many jobs were rerun when a worker was lost. Results depend only on the options, not on
+the workers (apart from the measured times).
 """
 from __future__ import annotations
 
@@ -29,8 +33,10 @@ import shlex
 import sys
 import time
 
-from .. import matching_task as mt, progress
+from .. import matching_task as mt
 from ..experiments import beyond, mistakes
+from ..experiments.runner import (add_worker_arguments, ClusterError, Workers,
+                                  workers_from)
 
 ERROR_OPTIONS = ("mistakes", "mistake_rate", "misread_rate")
 
@@ -66,7 +72,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "robust+ask (default 2)")
     parser.add_argument("--learner", action="append", dest="learners", metavar="NAME",
                         help="learner to run (repeatable or comma-separated; default all)")
-    parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    add_worker_arguments(parser, default_jobs=2)
 
 
 def _fail(message: str) -> int:
@@ -81,16 +87,28 @@ def _learners(args, known: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def main(args: argparse.Namespace) -> int:
+    try:
+        workers = workers_from(args, default_jobs=2)
+    except ValueError as e:
+        return _fail(str(e))
+    try:
+        return _run(args, workers)
+    except ClusterError as e:        # the cluster failed the run: no results written
+        print(f"pbd compare: {e}", file=sys.stderr)
+        return 1
+
+
+def _run(args: argparse.Namespace, workers: Workers) -> int:
     errors = [n for n in ERROR_OPTIONS if getattr(args, n) is not None]
     if args.suite is not None and errors:
         return _fail(f"--{errors[0].replace('_', '-')} chooses one error model; "
                      f"--suite {args.suite} runs its own conditions")
     if args.suite == "mistakes" or errors:
-        return _mistakes(args)
-    return _beyond(args)
+        return _mistakes(args, workers)
+    return _beyond(args, workers)
 
 
-def _beyond(args: argparse.Namespace) -> int:
+def _beyond(args: argparse.Namespace, workers: Workers) -> int:
     """Run the clean comparison of pbd_sim.experiments.beyond."""
     learners = _learners(args, beyond.LEARNERS)
     unknown = [s for s in learners if s not in beyond.LEARNERS]
@@ -111,8 +129,7 @@ def _beyond(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     runs = beyond.run_all(args.seeds, tasks=tasks, n_demos=args.demos,
                           n_active=args.active_demos, pool=args.pool,
-                          questions=args.questions, learners=learners,
-                          processes=max(1, args.jobs), progress=progress.callback("beyond"))
+                          questions=args.questions, learners=learners, workers=workers)
     config = {"command": command, "seeds": args.seeds, "tasks": list(tasks),
               "demos": args.demos, "active_demos": args.active_demos, "pool": args.pool,
               "questions": args.questions, "learners": list(learners),
@@ -121,6 +138,8 @@ def _beyond(args: argparse.Namespace) -> int:
     print((Path(args.out) / "beyond.md").read_text())
     print(f"wrote {args.out}/beyond.json, beyond.md, beyond.png "
           f"in {config['wall_seconds']} s")
+    if workers.note():
+        print(workers.note())
     return 0
 
 
@@ -149,7 +168,7 @@ def _conditions(args: argparse.Namespace, learners: tuple[str, ...]):
                                learners=learners, executions=args.executions)]
 
 
-def _mistakes(args: argparse.Namespace) -> int:
+def _mistakes(args: argparse.Namespace, workers: Workers) -> int:
     """Run the experiments of pbd_sim.experiments.mistakes."""
     learners = _learners(args, mistakes.LEARNERS)
     unknown = [s for s in learners if s not in mistakes.LEARNERS]
@@ -180,19 +199,25 @@ def _mistakes(args: argparse.Namespace) -> int:
                         f"--out {shlex.quote(args.out)}"]
                        + ([f"--demos {args.demos}"] if args.demos is not None else [])
                        + [f"--executions {args.executions}", f"--questions {args.questions}",
-                          f"--learner {','.join(learners)}", f"--jobs {args.jobs}"])
+                          f"--learner {','.join(learners)}",
+                          f"--scheduler {args.scheduler}" if workers.scheduler
+                          else f"--jobs {workers.processes}"])
     tasks = tuple(mt.TASKS)
     t0 = time.perf_counter()
     runs = mistakes.run_all(conditions, args.seeds, tasks=tasks, questions=args.questions,
-                            processes=max(1, args.jobs),
-                            progress=progress.callback("mistakes"))
+                            workers=workers)
     config = {"command": command, "seeds": args.seeds, "tasks": list(tasks),
               "conditions": [dataclasses.asdict(c) | {"describe": c.describe()}
                              for c in conditions],
-              "questions": args.questions, "jobs": args.jobs,
+              "questions": args.questions,
+              "jobs": workers.cluster_size if workers.scheduler else workers.processes,
               "wall_seconds": round(time.perf_counter() - t0, 1)}
+    if workers.scheduler:
+        config["scheduler"] = workers.scheduler
     out = Path(args.out)
     mistakes.write_outputs(runs, conditions, out, config)
     print((out / "mistakes.md").read_text())
     print(f"wrote {out}/mistakes.json, mistakes.md, mistakes.png in {config['wall_seconds']} s")
+    if workers.note():
+        print(workers.note())
     return 0

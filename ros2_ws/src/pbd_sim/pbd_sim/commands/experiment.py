@@ -5,12 +5,15 @@ Run the seed paper's experiments (Fig. 4, Fig. 5, Table II) and write JSON, Mark
     pbd experiment table2 --strategy paper --strategy jmi --out /tmp/cmp
 
 Each experiment writes <name>.json (numbers, configuration and this command),
-<name>.md (tables) and <name>.png (figure) into --out. Results depend only on the
-options, not on --jobs.
+<name>.md (tables) and <name>.png (figure) into --out. --jobs N runs the seeds in N
+processes on this machine, --scheduler ADDRESS on the workers of a Dask distributed cluster
+(docs/cli.md, "Experiments on a cluster"). Results depend only on the options, not on the
+workers.
 """
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 import shlex
 import sys
@@ -20,6 +23,7 @@ from pbd_learner.strategies import available_strategies
 
 from ..experiments.paper import ExperimentConfig, EXPERIMENTS
 from ..experiments.report import write_result
+from ..experiments.runner import add_worker_arguments, ClusterError, workers_from
 
 CHOICES = ("fig4", "fig5", "table2", "all")
 
@@ -33,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--columns", default="fixed,shuffled",
                         help="column orders to run: fixed, shuffled or both (default)")
     parser.add_argument("--seed-base", type=int, default=None, help="base of every seed")
-    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
+    add_worker_arguments(parser, default_jobs="cores")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -50,11 +54,15 @@ def main(args: argparse.Namespace) -> int:
     if args.seeds < 1:
         print("pbd experiment: --seeds must be at least 1", file=sys.stderr)
         return 2
+    try:
+        workers = workers_from(args, default_jobs=os.cpu_count() or 1)
+    except ValueError as e:
+        print(f"pbd experiment: {e}", file=sys.stderr)
+        return 2
     options = {"seeds": args.seeds, "strategies": strategies, "column_orders": orders}
     if args.seed_base is not None:
         options["seed_base"] = args.seed_base
-    if args.jobs is not None:
-        options["jobs"] = max(1, args.jobs)
+    options["jobs"] = workers.processes
     config = ExperimentConfig(**options)
     # The command recorded in the results: every option that changes them, spelt out.
     command = (f"./pbd experiment {args.which} --out {shlex.quote(args.out)} "
@@ -63,10 +71,16 @@ def main(args: argparse.Namespace) -> int:
     names = list(EXPERIMENTS) if args.which == "all" else [args.which]
     for name in names:
         t0 = time.perf_counter()
-        result = EXPERIMENTS[name](config)
+        try:
+            result = EXPERIMENTS[name](config, workers)
+        except ClusterError as e:      # the cluster failed the run: no results written
+            print(f"pbd experiment: {e}", file=sys.stderr)
+            return 1
         paths = write_result(result, Path(args.out), command)
         print(f"{name}: {time.perf_counter() - t0:.0f} s -> "
               + ", ".join(str(p) for p in paths))
+    if workers.note():
+        print(workers.note())
     return 0
 
 

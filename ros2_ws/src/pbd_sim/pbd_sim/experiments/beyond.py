@@ -36,8 +36,9 @@ information limit: no other subset of that size fits the demonstrations); the ra
 the reported subset alone, which a lucky tie-break can inflate (the true features come
 early in column order), is kept as ``reported_rate_after``.
 
-Deterministic: every random draw comes from ``numpy.random.default_rng([seed, task])``
-(scenes) or ``[seed, task, 1]`` (active pools).
+Deterministic: every random draw comes from :func:`.runner.task_rng` of the (seed, task):
+its scenes (``default_rng([seed, task])``), proposal pool (``[seed, task, 1]``) and column
+order (``[seed, task, 2]``). The jobs run on :class:`.runner.Workers`.
 """
 from __future__ import annotations
 
@@ -54,13 +55,14 @@ from pbd_learner.dataset import Dataset
 from pbd_learner.refinement import IncrementalLearner
 from pbd_learner.strategies import make_strategy
 
+from .recovery import CHECKPOINTS, enumeration_complete
+from .runner import task_rng, Workers
 from .. import matching_task as mt
 from ..active_teaching import propose_scene
 from ..instructors import RandomInstructor
 
 LEARNERS = ("paper", "jmi", "exact", "exact-shuffled", "exact+active", "exact+active+ask")
 PASSIVE = {"paper": "paper", "jmi": "jmi", "exact": "exact", "exact-shuffled": "exact"}
-CHECKPOINTS = (1, 2, 3, 4, 8, 12, 24)
 
 
 @dataclass
@@ -97,26 +99,14 @@ def _settled(flags: Sequence[bool]) -> int | None:
     return 1
 
 
-def rngs(task_index: int, seed: int):
-    """
-    Return the generators of one (task, seed).
-
-    Scenes ``[seed, task]``, active pools ``[seed, task, 1]``.
-    """
-    return (np.random.default_rng([seed, task_index]),
-            np.random.default_rng([seed, task_index, 1]))
-
-
 def run_passive(learner_name: str, task: str, seed: int, n_demos: int) -> Run:
     """One passive learner (see :data:`PASSIVE`) on the random instructor's scenes."""
     strategy = PASSIVE[learner_name]
     rule = mt.TASKS[task]
     truth = set(rule.relevant_features)
-    task_index = list(mt.TASKS).index(task)
-    rng, _ = rngs(task_index, seed)
-    order = (np.random.default_rng([seed, task_index, 2]).permutation(len(mt.FEATURE_NAMES))
+    order = (task_rng(seed, task, "column order").permutation(len(mt.FEATURE_NAMES))
              if learner_name.endswith("-shuffled") else np.arange(len(mt.FEATURE_NAMES)))
-    instructor = RandomInstructor(rule, rng)
+    instructor = RandomInstructor(rule, task_rng(seed, task))
     learner = IncrementalLearner(strategy)
     run = Run(learner_name, task, seed, [])
     t0 = time.perf_counter()
@@ -135,17 +125,12 @@ def run_passive(learner_name: str, task: str, seed: int, n_demos: int) -> Run:
     return run
 
 
-def enumeration_complete(steps) -> bool:
-    """Whether the strategy enumerated every alternative (no "capped" alternatives step)."""
-    return not any(s.criterion == "alternatives" and "capped" in s.reason for s in steps)
-
-
 def run_active(task: str, seed: int, n_demos: int, *, pool: int = 32, questions: int = 0
                ) -> Run:
     """``exact`` with scene proposals (and, with ``questions > 0``, feature questions)."""
     rule = mt.TASKS[task]
     truth = set(rule.relevant_features)
-    rng, pool_rng = rngs(list(mt.TASKS).index(task), seed)
+    rng, pool_rng = task_rng(seed, task), task_rng(seed, task, "proposal pool")
     strategy = make_strategy("exact")
     data = Dataset.empty(mt.FEATURE_NAMES)
     scene = RandomInstructor(rule, rng).next_scene()
@@ -190,35 +175,14 @@ def _one(job):
 def run_all(seeds: int, *, tasks: Sequence[str] = tuple(mt.TASKS), n_demos: int = 24,
             n_active: int = 12, pool: int = 32, questions: int = 2,
             learners: Sequence[str] = LEARNERS, processes: int = 2,
-            progress=None) -> list[Run]:
-    """Every learner on every task x seed (seeds 0..seeds-1)."""
+            workers: Workers | None = None) -> list[Run]:
+    """Every learner on every task x seed (seeds 0..seeds-1), on ``workers``.
+
+    Default: ``processes`` local worker processes.
+    """
     jobs = [(lr, t, s, n_demos, n_active, pool, questions)
             for lr in learners for t in tasks for s in range(seeds)]
-    return map_jobs(_one, jobs, processes=processes, progress=progress)
-
-
-def map_jobs(fn, jobs: Sequence, *, processes: int = 2, progress=None, chunksize: int = 8
-             ) -> list:
-    """
-    Run ``[fn(j) for j in jobs]``, in order, on ``processes`` forked workers.
-
-    With 1 process: in this process; ``progress(done, total)`` after each result.
-    """
-    if processes <= 1:
-        out = []
-        for i, j in enumerate(jobs):
-            out.append(fn(j))
-            if progress:
-                progress(i + 1, len(jobs))
-        return out
-    from multiprocessing import get_context
-    with get_context("fork").Pool(processes) as p:
-        out = []
-        for i, r in enumerate(p.imap(fn, jobs, chunksize=chunksize)):
-            out.append(r)
-            if progress:
-                progress(i + 1, len(jobs))
-        return out
+    return (workers or Workers(processes)).run(_one, jobs, desc="beyond", chunksize=8)
 
 
 def summarize(runs: Sequence[Run]) -> dict:

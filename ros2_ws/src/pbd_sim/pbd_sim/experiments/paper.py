@@ -2,8 +2,9 @@
 The seed paper's experiments (Fig. 4, Fig. 5, Table II), over many seeds.
 
 Every experiment is a pure function of an :class:`ExperimentConfig`: each seed gets its
-own generator, ``default_rng(SeedSequence([seed_base, experiment, seed]))``, and per-seed
-results are gathered in seed order, so the numbers do not depend on ``jobs``.
+own generator, ``default_rng(SeedSequence([seed_base, experiment, seed]))``
+(:func:`.runner.paper_rng`), and per-seed results are gathered in seed order on
+:class:`.runner.Workers`, so the numbers do not depend on ``jobs`` or on the cluster.
 
 Protocols (the paper leaves these open; the choices are ours and stated here):
 
@@ -27,7 +28,6 @@ per seed ("shuffled"), which removes that advantage.
 """
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 import itertools
 import os
@@ -40,17 +40,15 @@ from pbd_learner.forward_selection import TIE_NOTE
 from pbd_learner.id3 import DecisionTree, training_accuracy
 from pbd_learner.refinement import IncrementalLearner
 
+from .runner import paper_rng, Workers
 from .. import matching_task as mt
 from ..instructors import DeliberateInstructor, RandomInstructor
-from ..progress import track
 
 __all__ = ["ExperimentConfig", "FIG4_FEATURES", "fig4", "fig5", "table2", "learning_trace"]
 
 FIG4_FEATURES: tuple[str, ...] = tuple(
     f"{side}.{a}" for side in ("object", "place")
     for a in ("background_color", "bounding_color", "outside_shape", "inside_shape"))
-
-_EXPERIMENT_ID = {"fig4": 4, "fig5": 5, "table2": 2}
 
 
 @dataclass(frozen=True)
@@ -68,8 +66,7 @@ class ExperimentConfig:
     table2_max_deliberate: int = 12
 
     def rng(self, experiment: str, seed: int, *more: int) -> np.random.Generator:
-        return np.random.default_rng(
-            np.random.SeedSequence([self.seed_base, _EXPERIMENT_ID[experiment], seed, *more]))
+        return paper_rng(self.seed_base, experiment, seed, *more)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -77,18 +74,12 @@ class ExperimentConfig:
         return d
 
 
-def _map(fn: Callable, items: Sequence, jobs: int, desc: str) -> list:
-    """
-    Return ``[fn(x) for x in items]``, in parallel processes when ``jobs > 1``.
-
-    The order is kept; the items are counted on a progress bar named ``desc`` (on a terminal
-    only).
-    """
-    if jobs <= 1 or len(items) <= 1:
-        return list(track(map(fn, items), len(items), desc, unit="seed"))
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        done = pool.map(fn, items, chunksize=max(1, len(items) // (4 * jobs)))
-        return list(track(done, len(items), desc, unit="seed"))
+def _per_seed(fn: Callable, config: ExperimentConfig, workers: Workers | None,
+              desc: str) -> list:
+    """Return ``[fn((config, seed)) for every seed]`` on ``workers`` (default: config.jobs)."""
+    return (workers or Workers(config.jobs)).run(
+        fn, [(config, s) for s in range(config.seeds)], desc=desc, unit="seed",
+        chunksize=max(1, config.seeds // (4 * config.jobs)))
 
 
 # --------------------------------------------------------------------------- helpers
@@ -162,9 +153,9 @@ def _all_subsets(features: Sequence[str]) -> list[tuple[str, ...]]:
     return [s for k in range(1, len(features) + 1) for s in itertools.combinations(features, k)]
 
 
-def fig4(config: ExperimentConfig) -> dict:
+def fig4(config: ExperimentConfig, workers: Workers | None = None) -> dict:
     """Training and testing accuracy of every subset of the 8 features, per subset size."""
-    per_seed = _map(_fig4_seed, [(config, s) for s in range(config.seeds)], config.jobs, "fig4")
+    per_seed = _per_seed(_fig4_seed, config, workers, "fig4")
     subsets = _all_subsets(FIG4_FEATURES)
     sizes = np.array([len(s) for s in subsets])
     train = np.array([p["train"] for p in per_seed])     # (seeds, 255)
@@ -215,9 +206,9 @@ def _fig5_seed(args: tuple[ExperimentConfig, int]) -> dict:
     return out
 
 
-def fig5(config: ExperimentConfig) -> dict:
+def fig5(config: ExperimentConfig, workers: Workers | None = None) -> dict:
     """Compute testing accuracy per demonstration for the five tasks (random instructor)."""
-    per_seed = _map(_fig5_seed, [(config, s) for s in range(config.seeds)], config.jobs, "fig5")
+    per_seed = _per_seed(_fig5_seed, config, workers, "fig5")
     runs = []
     for key in per_seed[0]:
         strategy, kind = key.split("|")
@@ -280,10 +271,9 @@ def _table2_seed(args: tuple[ExperimentConfig, int]) -> dict:
     return out
 
 
-def table2(config: ExperimentConfig) -> dict:
+def table2(config: ExperimentConfig, workers: Workers | None = None) -> dict:
     """Random against deliberate instructor on task1: demonstrations needed, sets found."""
-    per_seed = _map(_table2_seed, [(config, s) for s in range(config.seeds)], config.jobs,
-                    "table2")
+    per_seed = _per_seed(_table2_seed, config, workers, "table2")
     truth = sorted(mt.PAPER_TASK.relevant_features)
     rows = []
     for key in per_seed[0]:
@@ -348,5 +338,5 @@ def summary(values: Sequence[float]) -> dict[str, float]:
             "min": float(v.min()), "max": float(v.max())}
 
 
-EXPERIMENTS: dict[str, Callable[[ExperimentConfig], dict]] = {
+EXPERIMENTS: dict[str, Callable[..., dict]] = {  # (config, workers=None) -> result
     "fig4": fig4, "fig5": fig5, "table2": table2}
