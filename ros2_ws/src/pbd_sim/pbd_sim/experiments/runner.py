@@ -115,12 +115,6 @@ class Workers:
         self.rerun_jobs = 0
         self.cluster_size = 0      # the cluster's worker threads when the last sweep started
 
-    def describe(self) -> str:
-        """Return the workers in words, for the reports."""
-        if self.scheduler:
-            return f"{self.cluster_size} workers of the Dask cluster at {self.scheduler}"
-        return f"{self.processes} worker process{'es' * (self.processes > 1)}"
-
     def note(self) -> str | None:
         """Return what the cluster did to the sweeps in words (None: nothing to say)."""
         if not self.lost_workers:

@@ -29,7 +29,9 @@ def markdown(summary: dict, heads: list[dict], config: dict) -> str:
     lines = ["# Teaching with mistakes", "", "Command:", "", f"    {config['command']}", "",
              f"{config['seeds']} seeds x {len(config['tasks'])} tasks, random instructor, "
              f"30 features; wall time {config['wall_seconds']} s with {config['jobs']} "
-             "workers.", "", "## Headline numbers", "",
+             "workers" + (f" of the Dask cluster at {config['scheduler']}"
+                          if config.get("scheduler") else "") + ".", "",
+             "## Headline numbers", "",
              "| condition | number | value | target | met |", "|---|---|---|---|---|"]
     for h in heads:
         if h["format"] == "seconds":
