@@ -1,6 +1,10 @@
 """
-Experiments that reproduce the seed paper's results with the matching-task domain.
+The experiments: three suites of pure jobs, run by one runner on local processes or a cluster.
 
-:mod:`pbd_sim.experiments.paper` holds Fig. 4, Fig. 5 and Table II; run them with
-``./pbd experiment {fig4,fig5,table2,all} --out results/paper``.
+:mod:`.paper` (Fig. 4, Fig. 5 and Table II of the seed paper; ``./pbd experiment``, its
+report in :mod:`.report`), :mod:`.beyond` (the learners compared, ``./pbd compare``) and
+:mod:`.mistakes` (teaching with mistakes, ``./pbd compare --suite mistakes``) each make a
+list of jobs and hand it to :class:`.runner.Workers`, which also makes every generator the
+jobs draw from. No suite imports another; what they share is in :mod:`.runner` and
+:mod:`.recovery`.
 """

@@ -176,7 +176,8 @@ def run_all(seeds: int, *, tasks: Sequence[str] = tuple(mt.TASKS), n_demos: int 
             n_active: int = 12, pool: int = 32, questions: int = 2,
             learners: Sequence[str] = LEARNERS, processes: int = 2,
             workers: Workers | None = None) -> list[Run]:
-    """Every learner on every task x seed (seeds 0..seeds-1), on ``workers``.
+    """
+    Every learner on every task x seed (seeds 0..seeds-1), on ``workers``.
 
     Default: ``processes`` local worker processes.
     """
