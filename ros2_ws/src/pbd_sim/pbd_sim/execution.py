@@ -22,7 +22,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 import math
-from typing import Callable
+import threading
+from typing import Any, Callable, Sequence
 
 from .matching_task import Scene, SceneObject
 
@@ -39,6 +40,17 @@ class Decision:
     positives: tuple[str, ...]           # every place predicted positive, in scene order
     scores: tuple[tuple[str, float], ...]  # (place id, score) for every place, in scene order
     reason: str
+
+    @property
+    def kind(self) -> str:
+        """Which case of the rule decided: ``unique``, ``most_confident`` or ``no_place``."""
+        return ("no_place" if self.place_id is None else
+                "unique" if len(self.positives) == 1 else "most_confident")
+
+    @property
+    def confidence(self) -> float:
+        """The chosen place's score; for a block that stays, its best place's."""
+        return float(self.score if self.score is not None else max(s for _, s in self.scores))
 
 
 def plan_execution(scene: Scene, score: Score, threshold: float = 0.5) -> list[Decision]:
@@ -73,6 +85,81 @@ def plan_execution(scene: Scene, score: Score, threshold: float = 0.5) -> list[D
                          else ")"))
         plan.append(Decision(b.id, chosen, s_best, positives, tuple(scores), reason))
     return plan
+
+
+DONE = "done"   # the phase of a move, or of a block's turn, that is over
+
+
+class PlanProgress:
+    """
+    Which blocks of a plan are done, as the world reports the plan's moves.
+
+    The world makes the moves (the plan's blocks with a place) in plan order, in one goal,
+    and reports each move's phases, then :data:`DONE` with its outcome; the goal's result
+    holds every outcome again. ``report(i, phase, outcome)`` is told of plan block ``i``
+    in plan order, once per phase: a move's phases as they come, and ``DONE`` once per
+    block, with the move's outcome (None for a block that stays, done at its turn: before
+    the next move's outcome, or by :meth:`finish`). A report of a move done already (a
+    resent goal answered again) is dropped. The calls may come from several threads;
+    ``report`` is called under a lock, so its messages keep their order.
+    """
+
+    def __init__(self, plan: Sequence[Decision], report: Callable[[int, str, Any], None]):
+        self.plan = list(plan)
+        self.moves = [i for i, d in enumerate(self.plan) if d.place_id is not None]
+        self.outcomes: list = []   # per block done, in plan order: its move's outcome or None
+        self._report = report
+        self._lock = threading.Lock()
+
+    def moves_done(self) -> int:
+        return sum(self.plan[i].place_id is not None for i in range(len(self.outcomes)))
+
+    def moved(self, number: int, phase: str, outcome: Any = None) -> None:
+        """Take the world's report of move ``number`` (1-based): a phase, or DONE."""
+        with self._lock:
+            finished = self.moves_done()
+            if not finished < number <= len(self.moves):
+                return
+            if phase != DONE:
+                self._report(self.moves[number - 1], phase, None)
+            elif number - 1 == finished:
+                self._through(self.moves[number - 1], outcome)
+
+    def ended(self, outcomes: Sequence[Any]) -> None:
+        """Take the outcomes of the world's result (the moves made, in order)."""
+        with self._lock:
+            for j in range(self.moves_done(), min(len(outcomes), len(self.moves))):
+                self._through(self.moves[j], outcomes[j])
+
+    def finish(self) -> None:
+        """Every move made: the blocks after the last one, which stay, are done too."""
+        with self._lock:
+            self._through(len(self.plan) - 1, None)
+
+    def _through(self, upto: int, outcome: Any) -> None:
+        while len(self.outcomes) <= upto:
+            i = len(self.outcomes)
+            done = outcome if i == upto and self.plan[i].place_id is not None else None
+            self.outcomes.append(done)
+            self._report(i, DONE, done)
+
+
+def outcome_message(plan: list[Decision], moved: int, handled: list[str],
+                    failures: list[str], canceled: bool) -> str:
+    """
+    Say what an execution of ``plan`` did, as its report's one line.
+
+    ``handled`` are the blocks done (all of the plan's unless ``canceled``), ``moved`` how
+    many of them the arm moved, ``failures`` why moves failed; the reason of every handled
+    block that stays follows::
+
+        canceled after 2/5 blocks; 1/2 blocks placed; failures: ...; b3 stays: ...
+    """
+    return ((f"canceled after {len(handled)}/{len(plan)} blocks; " if canceled else "")
+            + (f"{moved}/{len(handled)} blocks placed" if handled else "nothing moved")
+            + (f"; failures: {'; '.join(failures)}" if failures else "")
+            + "".join(f"; {d.reason}" for d in plan
+                      if d.place_id is None and d.block_id in handled))
 
 
 @dataclass
