@@ -146,12 +146,16 @@ class Execution:
     robot: dict[str, str | None] = field(default_factory=dict)
     verdict: Verdict | None = None
     interrupted: bool = False
+    # the scene as data, made once: the document is made on every change, and the scenes
+    # of 64 executions are most of it (a third of a save's time, made every time)
+    _scene_data: dict | None = field(default=None, init=False, repr=False, compare=False)
 
     def to_data(self) -> dict:
         if self.interrupted:
             return {"revision": self.revision, "interrupted": True}
-        return {"revision": self.revision,
-                "scene": self.scene.to_dict() if self.scene is not None else None,
+        if self._scene_data is None and self.scene is not None:
+            self._scene_data = self.scene.to_dict()
+        return {"revision": self.revision, "scene": self._scene_data,
                 "robot": dict(self.robot),
                 "verdict": self.verdict.to_data() if self.verdict is not None else None}
 
