@@ -43,13 +43,13 @@ class Decision:
 
     @property
     def kind(self) -> str:
-        """Which case of the rule decided: ``unique``, ``most_confident`` or ``no_place``."""
+        """Return the rule's case that decided: ``unique``, ``most_confident``, ``no_place``."""
         return ("no_place" if self.place_id is None else
                 "unique" if len(self.positives) == 1 else "most_confident")
 
     @property
     def confidence(self) -> float:
-        """The chosen place's score; for a block that stays, its best place's."""
+        """Return the chosen place's score; for a block that stays, its best place's."""
         return float(self.score if self.score is not None else max(s for _, s in self.scores))
 
 
