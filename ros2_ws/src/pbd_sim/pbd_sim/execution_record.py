@@ -64,8 +64,7 @@ class ReceivedModels:
         with self._lock:
             self.models.pop(model.revision, None)   # a revision received again is the newest
             self.models[model.revision] = self.newest = model
-            for old in list(self.models)[:max(len(self.models) - self.kept, 0)]:
-                del self.models[old]
+            _keep_newest(self.models, self.kept)
 
     def to_execute(self, revision: int) -> tuple[Any, str]:
         """Find the model a goal names (0: the newest): (model, "") or (None, why not)."""
@@ -290,11 +289,15 @@ class ExecutionRecord:
 
     def _forget(self) -> None:
         """Keep the newest ``*_kept`` executions and models only (with the lock)."""
-        for kept, limit in ((self.executions, self.executions_kept),
-                            (self.taken, self.models_kept)):
-            for old in list(kept)[:max(len(kept) - limit, 0)]:
-                del kept[old]
+        _keep_newest(self.executions, self.executions_kept)
+        _keep_newest(self.taken, self.models_kept)
         del self.finished[:-self.models_kept]
 
     def _changed(self) -> None:
         self._save(self.document())
+
+
+def _keep_newest(mapping: dict, limit: int) -> None:
+    """Drop the oldest (first inserted) keys of ``mapping`` beyond ``limit``."""
+    for old in list(mapping)[:max(len(mapping) - limit, 0)]:
+        del mapping[old]
