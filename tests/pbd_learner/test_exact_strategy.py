@@ -1,10 +1,12 @@
 """The exact strategy on the matching task: alternatives listed exactly."""
 import itertools
+import math
 
 import numpy as np
+import pytest
 
 from pbd_learner.refinement import IncrementalLearner
-from pbd_learner.strategies import available_strategies
+from pbd_learner.strategies import available_strategies, ExactStrategy, RobustStrategy
 from pbd_sim import matching_task as mt
 
 
@@ -86,3 +88,19 @@ def test_many_noise_features_same_answers_as_the_milp():
             compared += 1
     assert compared >= 2
     assert set(a.subset) == set(rule.relevant_features) and a.alternatives == ()
+
+
+@pytest.mark.parametrize("strategy, reason", [
+    (lambda: ExactStrategy(excluded=["c"]), "no consistent subset: "),
+    (lambda: RobustStrategy(max_suspects=0, excluded=["c"]), "no explanation: "),
+])
+def test_contradictory_demonstrations_keep_every_allowed_feature_and_say_why(strategy, reason):
+    # The same two instances, labelled one way and then the other: nothing explains both
+    # (robust may suspect no placement here), so every feature not excluded is kept.
+    learner = IncrementalLearner(strategy())
+    rows = [["1", "x", "p"], ["0", "y", "q"]]
+    learner.add_demonstration(["a", "b", "c"], rows, [1, 0], demonstration_id="d1")
+    update = learner.add_demonstration(["a", "b", "c"], rows, [0, 1], demonstration_id="d2")
+    assert update.subset == ("a", "b") and all(math.isnan(s) for s in update.scores)
+    assert update.train_accuracy == 0.5
+    assert update.steps[-1].reason.startswith(reason), update.steps[-1]

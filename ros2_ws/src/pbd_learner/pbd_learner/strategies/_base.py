@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass, field
-from typing import ClassVar, TYPE_CHECKING
+from typing import ClassVar, Iterable, TYPE_CHECKING
 
+from ..id3 import DecisionTree, training_accuracy
 from ..steps import Step
 
-if TYPE_CHECKING:  # imported for annotations only, to keep this module dependency-free
+if TYPE_CHECKING:  # imported for annotations only
     from ..dataset import Dataset
-    from ..id3 import DecisionTree
 
 
 @dataclass(frozen=True)
@@ -107,3 +107,19 @@ class Strategy(abc.ABC):
         ``takes_placement_answers``.
         """
         raise ValueError(f"strategy {self.name!r} does not take answers about placements")
+
+
+def every_allowed_feature(data: "Dataset", excluded: Iterable[str], step: Step) -> Refinement:
+    """
+    Return the refinement for demonstrations that nothing explains: every allowed feature.
+
+    Contradictory demonstrations (the same instance positive and negative, say): no subset
+    is consistent, so the subset is every feature not ``excluded`` and the model the ID3
+    tree on it, as faithful to them as a tree can be. The scores are NaN (there are no
+    subsets to count a feature in); ``step`` says why.
+    """
+    excluded = set(excluded)
+    subset = tuple(f for f in data.feature_names if f not in excluded)
+    return Refinement(subset=subset, scores=tuple(float("nan") for _ in subset),
+                      model=DecisionTree.fit(data, subset),
+                      train_accuracy=training_accuracy(data, subset), steps=(step,))

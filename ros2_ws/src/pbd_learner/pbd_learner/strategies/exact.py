@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from typing import Iterable
 
-from ._base import Refinement, Strategy
+from ._base import every_allowed_feature, Refinement, Strategy
 from ..dataset import Dataset
 from ..focus import FocusSolver
 from ..id3 import DecisionTree, training_accuracy
@@ -97,15 +97,9 @@ class ExactStrategy(Strategy):
                 data.X, data.y, required=data.index(sorted(self.known.required)),
                 excluded=data.index(sorted(self.known.excluded)))
         except NoConsistentSubset as err:
-            # Contradictory demonstrations: nothing is consistent, keep every allowed
-            # feature so the model is as faithful as it can be, and say why.
             self._search = None
-            subset = tuple(f for f in names if f not in self.known.excluded)
-            return Refinement(subset=subset, scores=tuple(float("nan") for _ in subset),
-                              model=DecisionTree.fit(data, subset),
-                              train_accuracy=training_accuracy(data, subset),
-                              steps=(Step("exact", "info", "", "consistency", float("nan"),
-                                          f"no consistent subset: {err}"),))
+            return every_allowed_feature(data, self.known.excluded, Step(
+                "exact", "info", "", "consistency", float("nan"), f"no consistent subset: {err}"))
         subsets = [tuple(names[j] for j in s) for s in result.subsets]
         subset = subsets[0]
         share = {f: sum(f in s for s in subsets) / len(subsets) for f in subset}

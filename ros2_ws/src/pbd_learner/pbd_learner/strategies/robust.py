@@ -36,7 +36,7 @@ from typing import Iterable
 
 import numpy as np
 
-from ._base import Refinement, Strategy, Suspect
+from ._base import every_allowed_feature, Refinement, Strategy, Suspect
 from .exact import feature_groups
 from ..dataset import Dataset
 from ..explanations import ExplanationSearch, NoExplanation, Prices
@@ -108,12 +108,8 @@ class RobustStrategy(Strategy):
                                          kept=kept, excluded=gone)
         except NoExplanation as err:
             self._search = None
-            subset = tuple(f for f in names if f not in self.known.excluded)
-            return Refinement(subset=subset, scores=tuple(float("nan") for _ in subset),
-                              model=DecisionTree.fit(data, subset),
-                              train_accuracy=training_accuracy(data, subset),
-                              steps=(Step("robust", "info", "", "explanation", float("nan"),
-                                          f"no explanation: {err}"),))
+            return every_allowed_feature(data, self.known.excluded, Step(
+                "robust", "info", "", "explanation", float("nan"), f"no explanation: {err}"))
         subsets = list(dict.fromkeys(tuple(names[j] for j in e.subset)
                                      for e in result.explanations))
         subset = subsets[0]
