@@ -89,7 +89,6 @@ import threading
 
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from std_msgs.msg import Header
 
 from pbd_msgs.msg import (Demonstration, DemonstrationHistory, FeatureSchema as FeatureSchemaMsg,
@@ -103,12 +102,12 @@ from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.spin import spin_node
 
 from .conversions import history_to_msg, question_to_msg, update_to_msg
-from .schema_msgs import demonstration_input, peek_demonstration, schema_from_msg
+from .schema_msgs import read_demonstration, schema_from_msg
 from ..dataset import DatasetError
 from ..demonstration_store import DemonstrationStore
 from ..learning_session import LearningSession, QuestionError, RetractionError
 from ..questions import QuestionPolicy
-from ..schema import (check_size, content_difference, content_key, DemonstrationInput, Intake,
+from ..schema import (content_difference, content_key, DemonstrationInput, Intake,
                       SchemaError)
 from ..strategies import available_strategies
 
@@ -226,15 +225,13 @@ class LearnerNode(Node):
     def _on_demonstration(self, raw: bytes) -> None:
         try:
             # Counted before anything is built from it: a huge message is refused at once.
-            demo_id, instances = peek_demonstration(raw)
-            check_size(instances, self.intake.max_instances)
-        except SchemaError as err:
-            self._take(DemonstrationInput(demo_id, (), (), ()), str(err))
-            return
-        except ValueError as err:    # not from a Demonstration publisher: DDS checks types
+            demo, refusal = read_demonstration(raw, self.intake.max_instances)
+        except ValueError as err:    # not from a Demonstration publisher
             self.health.report(ERROR, "", f"unreadable demonstration: {err}")
             return
-        demo = demonstration_input(deserialize_message(raw, Demonstration))
+        if refusal:
+            self._take(demo, refusal)
+            return
         with self.lock:
             due = self.intake.offer(demo)
         if not due:

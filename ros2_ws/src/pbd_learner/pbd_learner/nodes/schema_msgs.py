@@ -4,14 +4,21 @@ Between the schema and demonstration messages and :mod:`pbd_learner.schema`.
 Light on purpose (pbd_msgs and the schema checks only, none of the learners): the
 observer imports it to declare its schema, and every millisecond of its start-up is
 time the instructor may already be demonstrating in.
+
+:func:`read_demonstration` is the intake of every node that takes demonstrations as
+the learner does (the learner, the proposer): from the raw bytes of a subscription,
+a demonstration too large counted and refused before it is built.
 """
 from __future__ import annotations
 
+from collections.abc import Container
 import struct
+
+from rclpy.serialization import deserialize_message
 
 from pbd_msgs.msg import Demonstration, FeatureDomain, FeatureSchema as FeatureSchemaMsg
 
-from ..schema import DemonstrationInput, FeatureSchema, SchemaError
+from ..schema import check_size, DemonstrationInput, FeatureSchema, SchemaError
 
 
 def demonstration_input(msg: Demonstration) -> DemonstrationInput:
@@ -67,6 +74,27 @@ def peek_demonstration(raw: bytes) -> tuple[str, int]:
     for _ in range(u32()):
         string()                # feature_names
     return demonstration_id.decode("utf-8", "replace"), u32()
+
+
+def read_demonstration(raw: bytes, max_instances: int, known: Container[str] = ()
+                       ) -> tuple[DemonstrationInput, str] | None:
+    """
+    Return a serialized Demonstration as plain Python, and why it is refused ("": not yet).
+
+    Counted first (:func:`peek_demonstration`): one of more than ``max_instances``
+    instances is refused at once, as an empty demonstration of its id, without being
+    built. None when its id is in ``known`` (taken already: sent again, not built
+    again). ValueError for bytes that are no Demonstration (from a raw writer: for
+    every other publisher DDS checks the type).
+    """
+    demo_id, instances = peek_demonstration(raw)
+    if demo_id in known:
+        return None
+    try:
+        check_size(instances, max_instances)
+    except SchemaError as err:
+        return DemonstrationInput(demo_id, (), (), ()), str(err)
+    return demonstration_input(deserialize_message(raw, Demonstration)), ""
 
 
 def schema_to_msg(schema: FeatureSchema) -> FeatureSchemaMsg:

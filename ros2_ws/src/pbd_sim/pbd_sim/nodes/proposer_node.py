@@ -47,13 +47,11 @@ import sys
 
 import numpy as np
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from std_msgs.msg import Header
 
 from pbd_learner.dataset import DatasetError
-from pbd_learner.nodes.schema_msgs import (demonstration_input, peek_demonstration,
-                                           schema_from_msg)
-from pbd_learner.schema import check_size, DemonstrationInput, Intake, SchemaError
+from pbd_learner.nodes.schema_msgs import read_demonstration, schema_from_msg
+from pbd_learner.schema import DemonstrationInput, Intake, SchemaError
 from pbd_learner.wording import count
 from pbd_msgs.msg import (Demonstration, DemonstrationHistory, FeatureSchema as FeatureSchemaMsg,
                           Scene as SceneMsg, TaskModel)
@@ -133,18 +131,14 @@ class ProposerNode(Node):
     def _on_demonstration(self, raw: bytes) -> None:
         # The same demonstrations the learner learns from, to score candidates on.
         try:
-            demo_id, instances = peek_demonstration(raw)
-            if demo_id in self.seen:
-                return
-            check_size(instances, self.intake.max_instances)   # before building it
-        except SchemaError as err:
-            self._take(DemonstrationInput(demo_id, (), (), ()), str(err))
-            return
-        except ValueError as err:    # not from a Demonstration publisher: DDS checks types
+            read = read_demonstration(raw, self.intake.max_instances, known=self.seen)
+        except ValueError as err:    # not from a Demonstration publisher
             self.health.report(ERROR, "", f"unreadable demonstration: {err}")
             return
-        demo = demonstration_input(deserialize_message(raw, Demonstration))
-        for demo, refusal in self.intake.offer(demo):
+        if read is None:
+            return
+        demo, refusal = read
+        for demo, refusal in [read] if refusal else self.intake.offer(demo):
             self._take(demo, refusal)
 
     def _take(self, demo: DemonstrationInput, refusal: str) -> None:
