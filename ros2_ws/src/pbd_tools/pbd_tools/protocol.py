@@ -27,18 +27,49 @@ sets one itself) and send the very same request again, with backoff (:class:`Bac
 A server that answers the same ``request_id`` with its first answer (the world, the
 observer) so carries a retried request out once. Any other answer, success or refusal,
 is returned to the caller at once.
+
+The clients come from the graph's names (:func:`service_client`): a client's name and
+type are those of one :class:`pbd_tools.graph.Service`. A teacher (the scripted
+instructor, the teaching console) calls the same five services in every round
+(:func:`teaching_clients`).
 """
 from __future__ import annotations
 
 import threading
 import time
-from typing import Any, Callable
+from typing import Any, Callable, NamedTuple
 import uuid
+
+from . import graph
+from .interfaces import get_interface_class
 
 FIRST_DELAY = 0.2     # seconds before the first retry
 MAX_DELAY = 5.0       # the backoff doubles up to this
 ATTEMPT = 30.0        # default bound on one attempt's wait for an answer
 _POLL = 0.25          # how often an attempt checks that its server is still there
+
+
+def service_client(node, service: graph.Service, callback_group=None):
+    """Return a client on ``node`` of ``service``: its name, and its type imported."""
+    return node.create_client(get_interface_class(service.type), service.name,
+                              callback_group=callback_group)
+
+
+class TeachingClients(NamedTuple):
+    """The clients of a teacher's round: load a scene, place, finish, judge, answer."""
+
+    reset: Any       # the world's reset_scene
+    place: Any       # the world's place_block
+    finish: Any      # the observer's finish
+    judge: Any       # the executor's judge
+    answer: Any      # the learner's answer_question
+
+
+def teaching_clients(node, callback_group=None) -> TeachingClients:
+    """Return the :class:`TeachingClients` of ``node`` (in ``callback_group``)."""
+    return TeachingClients(*(service_client(node, service, callback_group) for service in (
+        graph.WORLD_RESET, graph.WORLD_PLACE, graph.OBSERVER_FINISH, graph.JUDGE,
+        graph.ANSWER_QUESTION)))
 
 
 class ProtocolError(RuntimeError):

@@ -48,7 +48,7 @@ from pbd_msgs.srv import (AnswerQuestion, FinishDemonstration, Judge, PlaceBlock
 from pbd_tools import graph
 from pbd_tools.health import Health
 from pbd_tools.parameters import declare_parameters, Param
-from pbd_tools.protocol import call, ProtocolError
+from pbd_tools.protocol import call, ProtocolError, service_client, teaching_clients
 from pbd_tools.qos import action_feedback_profile, action_status_profile, profile
 from pbd_tools.spin import spin_node
 
@@ -146,15 +146,9 @@ class RosGraph:
 
     def __init__(self, node: Node, group, timeout: float):
         self.timeout, self._node = timeout, node
-        self._reset = node.create_client(ResetScene, graph.WORLD_RESET.name, callback_group=group)
-        self._place = node.create_client(PlaceBlock, graph.WORLD_PLACE.name, callback_group=group)
-        self._finish = node.create_client(FinishDemonstration, graph.OBSERVER_FINISH.name,
-                                          callback_group=group)
-        self._judge = node.create_client(Judge, graph.JUDGE.name, callback_group=group)
-        self._answer = node.create_client(AnswerQuestion, graph.ANSWER_QUESTION.name,
-                                          callback_group=group)
-        self._retract = node.create_client(RetractDemonstration,
-                                           graph.RETRACT_DEMONSTRATION.name, callback_group=group)
+        (self._reset, self._place, self._finish, self._judge,
+         self._answer) = teaching_clients(node, group)
+        self._retract = service_client(node, graph.RETRACT_DEMONSTRATION, group)
         self._cancel = node.create_client(CancelGoal, graph.EXECUTE_MODEL.cancel_service,
                                           callback_group=group)
 

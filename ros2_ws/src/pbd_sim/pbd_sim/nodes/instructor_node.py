@@ -87,7 +87,7 @@ from pbd_msgs.srv import AnswerQuestion, FinishDemonstration, Judge, PlaceBlock,
 from pbd_tools import graph
 from pbd_tools.health import ERROR, Health
 from pbd_tools.parameters import declare_parameters, Param
-from pbd_tools.protocol import call, Latest, ProtocolError
+from pbd_tools.protocol import call, Latest, ProtocolError, teaching_clients
 from pbd_tools.qos import profile
 from pbd_tools.session_folders import state_file, StateFile
 from pbd_tools.spin import spin_node
@@ -145,13 +145,8 @@ class InstructorNode(Node):
                                       within=p["mistakes_within"])
 
         group = ReentrantCallbackGroup()
-        self.reset = self.create_client(ResetScene, graph.WORLD_RESET.name, callback_group=group)
-        self.place = self.create_client(PlaceBlock, graph.WORLD_PLACE.name, callback_group=group)
-        self.finish = self.create_client(FinishDemonstration, graph.OBSERVER_FINISH.name,
-                                         callback_group=group)
-        self.judge = self.create_client(Judge, graph.JUDGE.name, callback_group=group)
-        self.answer = self.create_client(AnswerQuestion, graph.ANSWER_QUESTION.name,
-                                         callback_group=group)
+        (self.reset, self.place, self.finish, self.judge,
+         self.answer) = teaching_clients(self, group)
         self.model, self.execution, self.proposal = Latest(), Latest(), Latest()
         self.question = Latest()
         self.answered = 0
