@@ -159,8 +159,8 @@ def test_a_restarted_observer_sends_its_demonstrations_again_from_its_file(
     import json
 
     from pbd_sim.matching_task import demonstrate, PAPER_TASK
-    from pbd_sim.nodes.saved_state import msg_to_data
     from pbd_sim.nodes.scene_msgs import scene_from_msg
+    from pbd_tools.message_data import message_to_ordereddict as msg_to_data
 
     folder = tmp_path / "ros_home" / "pbd" / "sessions" / "teach"
     nodes = {exe: start(spawn, tmp_path, exe) for exe in ("world", "observer")}

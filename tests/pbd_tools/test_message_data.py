@@ -11,7 +11,8 @@ from pbd_msgs.srv import Judge
 from pbd_tools.interfaces import (
     InterfaceError, get_interface_class, split_type_string, type_string_of)
 from pbd_tools.message_data import (
-    MessageDataError, message_to_ordereddict, message_to_yaml, set_message_fields)
+    MessageDataError, message_from_data, message_to_ordereddict, message_to_yaml,
+    set_message_fields)
 
 
 def _decision_node():
@@ -129,6 +130,51 @@ def test_a_nested_mapping_builds_a_fresh_nested_message():
     model.header.stamp.sec = 5
     set_message_fields(model, {"header": {"frame_id": "map"}})
     assert model.header.frame_id == "map" and model.header.stamp.sec == 0
+
+
+def test_message_from_data_builds_a_new_message_with_the_same_checks():
+    model = message_from_data(TaskModel, {"revision": 4, "tree": [{"feature": "x"}]})
+    assert model.revision == 4 and model.tree[0].feature == "x" and model.strategy == ""
+    with pytest.raises(MessageDataError, match=r"^tree\[0\]\.label: 300 is outside uint8"):
+        message_from_data(TaskModel, {"tree": [{"label": 300}]})
+    with pytest.raises(MessageDataError, match=r"^message: expected a mapping"):
+        message_from_data(TaskModel, ["revision", 4])
+
+
+def test_strict_false_passes_over_unknown_fields_and_checks_the_rest():
+    values = {"revision": 2, "gone": 1, "tree": [{"feature": "x", "gone_too": []}]}
+    with pytest.raises(MessageDataError, match="^gone: TaskModel has no field 'gone'"):
+        message_from_data(TaskModel, values)
+    model = message_from_data(TaskModel, values, strict=False)
+    assert model.revision == 2 and model.tree[0].feature == "x"
+    with pytest.raises(MessageDataError, match=r"^scores\[1\]: expected a number"):
+        set_message_fields(TaskModel(), {"scores": [0.5, "high"], "gone": 1}, strict=False)
+
+
+def test_a_refused_value_is_quoted_short():
+    huge = "x" * 100_000
+    with pytest.raises(MessageDataError) as err:
+        set_message_fields(TaskModel(), {"revision": huge})
+    assert str(err.value).startswith("revision: expected an integer") and len(str(err.value)) < 200
+    with pytest.raises(MessageDataError) as err:
+        set_message_fields(TaskModel(), {huge: 1})
+    assert len(str(err.value)) < 1000
+
+
+def test_a_message_value_must_be_of_its_fields_type():
+    model = set_message_fields(TaskModel(), {"tree": [_decision_node()]})
+    assert model.tree[0] == _decision_node()
+    with pytest.raises(MessageDataError, match=r"^tree\[0\]: expected a DecisionNode"):
+        set_message_fields(TaskModel(), {"tree": [Instance()]})
+
+
+def test_float32_fields_are_kept_in_range():
+    from geometry_msgs.msg import Vector3Stamped   # float64: no bound but the double's
+    from std_msgs.msg import ColorRGBA              # float32
+    assert message_from_data(ColorRGBA, {"r": 0.5, "a": 1}).a == 1.0
+    with pytest.raises(MessageDataError, match=r"^g: 1e\+39 is outside float32's range"):
+        message_from_data(ColorRGBA, {"g": 1e39})
+    assert message_from_data(Vector3Stamped, {"vector": {"x": 1e39}}).vector.x == 1e39
 
 
 def test_type_strings_resolve_to_classes():

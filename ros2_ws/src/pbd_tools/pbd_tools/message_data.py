@@ -1,23 +1,37 @@
 """
 ROS 2 messages <-> plain Python data, and the YAML that ``ros2 topic echo`` prints.
 
+The one converter of the project: ``pbd echo`` and the command line's YAML input use it,
+and so do the nodes' JSON state files (:mod:`pbd_tools.session_folders`), a scene of
+which is converted after every move; so it is generic and fast.
+
 Generic over every generated message class: a message's fields are listed by
 ``get_fields_and_field_types()`` (name -> IDL type text, in declaration order) and
-described by ``SLOT_TYPES`` (rosidl_parser.definition types, in the same order).
+described by ``SLOT_TYPES`` (rosidl_parser.definition types, in the same order). What
+they say of a class is read once (:func:`_fields`): reading the type texts again for
+every message was half the time of turning a scene into data and three quarters of
+turning it back.
 
 Plain data is built from ``dict``/``list``/``bool``/``int``/``float``/``str``/``bytes``:
-a message becomes an ``OrderedDict`` of its fields, a sequence or array a ``list``.
-``set_message_fields`` is the inverse, and checks what it is given: an unknown field, a
-value of the wrong kind or out of range is a ``MessageDataError`` naming the field path,
-and the message is left as it was.
+a message becomes an ``OrderedDict`` of its fields, a sequence or array a ``list``
+(:func:`message_to_ordereddict`). :func:`set_message_fields` is the inverse
+(:func:`message_from_data` makes a new message), and checks what it is given: an
+unknown field, a value of the wrong kind or out of range is a ``MessageDataError``
+naming the field path, and the message is left as it was. Data a node wrote itself,
+possibly with a version of the messages that had other fields (the state file of an
+older session), is read with ``strict=False``: keys that name no field are passed over,
+the values are checked all the same.
 """
 from __future__ import annotations
 
 from collections import OrderedDict
-import copy
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+import functools
 import importlib
+import math
 import sys
-from typing import Any, Mapping
+from typing import Any, NamedTuple
 
 from rosidl_parser.definition import (
     AbstractGenericString,
@@ -30,9 +44,31 @@ from rosidl_parser.definition import (
 )
 import yaml
 
+_SHOWN = 60   # characters of a refused value that an error message quotes
+
 
 class MessageDataError(ValueError):
     """Plain data that does not fit a message's fields."""
+
+
+class _Misfit(Exception):
+    """A value that does not fit, on its way up to the field path that names it."""
+
+    def __init__(self, reason: str, where: str = ""):
+        super().__init__(reason)
+        self.reason, self.where = reason, where
+
+    def at(self, name: str) -> "_Misfit":
+        """Return the misfit one level up: inside field (or item) ``name``."""
+        inner = self.where
+        self.where = name + ("." + inner if inner and not inner.startswith("[") else inner)
+        return self
+
+
+def _shown(value: Any) -> str:
+    """Return ``repr(value)``, cut to :data:`_SHOWN` characters (never a whole bad input)."""
+    text = repr(value)
+    return text if len(text) <= _SHOWN else text[:_SHOWN] + "..."
 
 
 def is_message(value: object) -> bool:
@@ -40,10 +76,62 @@ def is_message(value: object) -> bool:
     return hasattr(type(value), "get_fields_and_field_types") and hasattr(value, "SLOT_TYPES")
 
 
-def field_slots(msg_or_cls: Any) -> list[tuple[str, Any]]:
-    """``(field name, rosidl type)`` pairs of a message, in declaration order."""
-    names = list(msg_or_cls.get_fields_and_field_types())
-    return list(zip(names, msg_or_cls.SLOT_TYPES))
+# what a field holds
+_SCALAR, _SCALARS, _MESSAGE, _MESSAGES = "scalar", "scalars", "message", "messages"
+
+
+class _Field(NamedTuple):
+    """One field of a message class, as the converters need it."""
+
+    name: str
+    kind: str                  # _SCALAR, _SCALARS (array or sequence), _MESSAGE, _MESSAGES
+    slot: Any                  # its rosidl type
+    cls: type | None           # the class of its message (or of its items), else None
+
+
+@functools.lru_cache(maxsize=None)
+def _fields(cls: type) -> tuple[_Field, ...]:
+    """Return the fields of message class ``cls``, in declaration order (made once a class)."""
+    fields = []
+    for name, slot in zip(cls.get_fields_and_field_types(), cls.SLOT_TYPES):
+        nested = isinstance(slot, AbstractNestedType)
+        item = slot.value_type if nested else slot
+        if isinstance(item, NamespacedType):
+            module = importlib.import_module(".".join(item.namespaces))
+            fields.append(_Field(name, _MESSAGES if nested else _MESSAGE, slot,
+                                 getattr(module, item.name)))
+        else:
+            fields.append(_Field(name, _SCALARS if nested else _SCALAR, slot, None))
+    return tuple(fields)
+
+
+# -- message -> plain data ------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class _Shortening:
+    """How ``ros2 topic echo`` shortens what it prints (:func:`message_to_ordereddict`)."""
+
+    truncate_length: int | None
+    no_arr: bool
+    no_str: bool
+
+    def cut(self, items: list) -> tuple[list, bool]:
+        """Return a sequence's first ``truncate_length`` items, and whether that left some."""
+        if self.truncate_length is None or len(items) <= self.truncate_length:
+            return items, False
+        return items[:self.truncate_length], True
+
+    def value(self, value: Any) -> Any:
+        """Return a primitive value shortened (strings and bytes; others as they are)."""
+        if isinstance(value, str):
+            if self.no_str:
+                return f"<string length: <{len(value)}>>"
+            if self.truncate_length is not None and len(value) > self.truncate_length:
+                return value[:self.truncate_length] + "..."
+        elif isinstance(value, bytes):
+            if self.truncate_length is not None and len(value) > self.truncate_length:
+                return value[:self.truncate_length] + b"..."
+        return value
 
 
 def message_to_ordereddict(msg: Any, *, truncate_length: int | None = None,
@@ -58,48 +146,35 @@ def message_to_ordereddict(msg: Any, *, truncate_length: int | None = None,
     ``<sequence type: T[MAX], length: N>`` for bounded ones); ``no_str`` replaces every
     string by ``<string length: <N>>``. The defaults keep everything.
     """
-    options = {"truncate_length": truncate_length, "no_arr": no_arr, "no_str": no_str}
-    return OrderedDict((name, _to_plain(getattr(msg, name), slot, **options))
-                       for name, slot in field_slots(msg))
+    shortening = (_Shortening(truncate_length, no_arr, no_str)
+                  if truncate_length is not None or no_arr or no_str else None)
+    return _to_data(msg, shortening)
 
 
-def _to_plain(value: Any, slot: Any = None, *, truncate_length: int | None = None,
-              no_arr: bool = False, no_str: bool = False) -> Any:
-    """
-    ``value`` as plain data, shortened as :func:`message_to_ordereddict` says.
-
-    ``slot`` is its field's rosidl type (None for an item of a sequence, which
-    ``no_arr`` leaves alone, as rosidl_runtime_py does).
-    """
-    options = {"truncate_length": truncate_length, "no_arr": no_arr, "no_str": no_str}
-    if is_message(value):
-        return message_to_ordereddict(value, **options)
-    if isinstance(value, str):
-        if no_str:
-            return f"<string length: <{len(value)}>>"
-        if truncate_length is not None and len(value) > truncate_length:
-            return value[:truncate_length] + "..."
-        return value
-    if isinstance(value, bytes):
-        if truncate_length is not None and len(value) > truncate_length:
-            return value[:truncate_length] + b"..."
-        return value
-    if isinstance(value, (bool, int, float)):
-        return value
-    # Sequences and arrays: list, array.array (sequences of numbers), numpy arrays
-    # (fixed-size arrays of numbers); numpy scalars become Python numbers via tolist().
-    if hasattr(value, "tolist") and not hasattr(value, "__len__"):
-        return value.tolist()   # a numpy scalar
-    if hasattr(value, "__len__"):
-        if no_arr and isinstance(slot, AbstractNestedType):
-            return _abbreviated(value, slot)
-        items = value.tolist() if hasattr(value, "tolist") else list(value)
-        cut = truncate_length is not None and len(items) > truncate_length
-        if cut:
-            items = items[:truncate_length]
-        items = [_to_plain(v, **options) for v in items]
-        return items + ["..."] if cut else items
-    return value
+def _to_data(msg: Any, shortening: _Shortening | None) -> OrderedDict:
+    """Return ``msg`` as plain data, shortened as ``shortening`` says (None: not at all)."""
+    data = OrderedDict()
+    for name, kind, slot, _ in _fields(type(msg)):
+        value = getattr(msg, name)
+        if kind is _MESSAGE:
+            value = _to_data(value, shortening)
+        elif kind is _SCALAR:
+            if shortening is not None:
+                value = shortening.value(value)
+        elif shortening is not None and shortening.no_arr:
+            value = _abbreviated(value, slot)
+        else:
+            # list, array.array (sequences of numbers) or a numpy array (fixed-size
+            # arrays of numbers): tolist() makes Python numbers of the last two
+            items = value.tolist() if hasattr(value, "tolist") else list(value)
+            items, cut = (items, False) if shortening is None else shortening.cut(items)
+            if kind is _MESSAGES:
+                items = [_to_data(v, shortening) for v in items]
+            elif shortening is not None:
+                items = [shortening.value(v) for v in items]
+            value = items + ["..."] if cut else items
+        data[name] = value
+    return data
 
 
 def _abbreviated(value: Any, slot: Any) -> str:
@@ -142,81 +217,124 @@ def message_to_yaml(msg: Any, flow_style: bool = False, *, truncate_length: int 
                      default_flow_style=flow_style, sort_keys=False)
 
 
-def set_message_fields(msg: Any, values: Mapping[str, Any]) -> Any:
+# -- plain data -> message ------------------------------------------------------------------
+
+def set_message_fields(msg: Any, values: Mapping[str, Any], *, strict: bool = True) -> Any:
     """
     Set the fields of ``msg`` from plain data (a mapping, nested for nested messages).
 
     Top-level fields not named keep their values; a nested mapping builds a fresh nested
     message (its unnamed fields at their defaults), as rosidl_runtime_py does. All or
-    nothing: the values are applied to a copy first, so an error changes nothing.
-    Returns ``msg``.
+    nothing: the values are set on a fresh message first, so an error changes nothing.
+    ``strict`` False passes over the keys that name no field (see the module). Returns
+    ``msg``.
+
+    Every value is checked here: the generated setters check nothing unless
+    ``ROS_PYTHON_CHECK_FIELDS=1`` (Jazzy), and a value of the wrong kind would fail only
+    when the message is published.
     """
-    trial = copy.deepcopy(msg)
-    _set_fields(trial, values, path="")
+    try:
+        trial = _build(type(msg), values, strict)
+    except _Misfit as err:
+        raise MessageDataError(f"{err.where or 'message'}: {err.reason}") from None
+    fields = _fitters(type(msg), strict)
     for name in values:  # every value already fitted once: this cannot fail
-        setattr(msg, name, getattr(trial, name))
+        if name in fields:
+            setattr(msg, name, getattr(trial, name))
     return msg
 
 
-def _set_fields(msg: Any, values: Mapping[str, Any], path: str) -> None:
-    if not isinstance(values, Mapping):
-        raise MessageDataError(
-            f"{path or 'message'}: expected a mapping of field values for "
-            f"{type(msg).__name__}, got {type(values).__name__}")
-    slots = dict(field_slots(msg))
+def message_from_data(cls: type, values: Mapping[str, Any], *, strict: bool = True) -> Any:
+    """
+    Return a new ``cls`` message with the fields ``values`` (:func:`set_message_fields`).
+
+    A fresh message needs no trial copy, so this is the faster form (a scene from a
+    state file, on every answer of the world).
+    """
+    try:
+        return _build(cls, values, strict)
+    except _Misfit as err:
+        raise MessageDataError(f"{err.where or 'message'}: {err.reason}") from None
+
+
+@functools.lru_cache(maxsize=None)
+def _fitters(cls: type, strict: bool) -> dict[str, tuple[type | None, Callable[[Any], Any]]]:
+    """
+    Return, by field name, how a value is fitted to each field of ``cls``: (exact, fit).
+
+    ``fit(value)`` returns the value to set, checked and converted (or raises _Misfit); a
+    value of type ``exact`` is set as it is (most values are: a string, a float64, a
+    bool), which spares the call. Made once a class.
+    """
+    fitters = {}
+    for name, kind, slot, nested in _fields(cls):
+        if kind is _SCALAR:
+            check = _scalar_check(slot)
+            fitters[name] = (_UNCHECKED.get(check), check)
+        elif kind is _MESSAGE:
+            fitters[name] = (None, functools.partial(_message, nested, strict))
+        else:
+            item = (functools.partial(_message, nested, strict) if kind is _MESSAGES
+                    else _scalar_check(slot.value_type))
+            fitters[name] = (None, functools.partial(_items, slot, item,
+                                                     _UNCHECKED.get(item)))
+    return fitters
+
+
+def _build(cls: type, values: Any, strict: bool) -> Any:
+    """Return a new ``cls`` message with the fields ``values``, each checked (or _Misfit)."""
+    if type(values) is not dict and not isinstance(values, Mapping):
+        raise _Misfit(f"expected a mapping of field values for {cls.__name__}, got "
+                      f"{type(values).__name__}")
+    msg = cls()
+    fitters = _fitters(cls, strict)
     for name, value in values.items():
-        where = f"{path}.{name}" if path else str(name)
-        if name not in slots:
-            raise MessageDataError(
-                f"{where}: {type(msg).__name__} has no field {name!r} "
-                f"(fields: {', '.join(slots)})")
-        converted = _from_plain(slots[name], value, getattr(msg, name), where)
-        try:
-            setattr(msg, name, converted)
-        except (AssertionError, TypeError, ValueError) as err:
-            raise MessageDataError(f"{where}: {value!r} does not fit: {err}") from None
+        fitter = fitters.get(name)
+        if fitter is None:
+            if not strict:
+                continue
+            raise _Misfit(f"{cls.__name__} has no field {_shown(name)} "
+                          f"(fields: {', '.join(fitters)})", str(name)[:_SHOWN])
+        exact, fit = fitter
+        if type(value) is not exact:
+            try:
+                value = fit(value)
+            except _Misfit as err:
+                raise err.at(name) from None
+        setattr(msg, name, value)
+    return msg
 
 
-def _from_plain(slot: Any, value: Any, current: Any, where: str) -> Any:
-    if isinstance(slot, NamespacedType):
-        if is_message(value):
-            return value
-        nested = type(current)()
-        _set_fields(nested, value, where)
-        return nested
-    if isinstance(slot, AbstractNestedType):
+def _message(cls: type, strict: bool, value: Any) -> Any:
+    """Return ``value`` as a ``cls`` message: a mapping as a new one, a message as it is."""
+    if type(value) is dict or not is_message(value):
+        return _build(cls, value, strict)
+    if not isinstance(value, cls):
+        raise _Misfit(f"expected a {cls.__name__}, got a {type(value).__name__}")
+    return value
+
+
+def _items(slot: Any, fit: Callable[[Any], Any], exact: type | None, value: Any) -> list:
+    """Return the items of an array or sequence field (of type ``slot``), each fitted."""
+    if type(value) is not list:
         # bytes is accepted for byte/uint8 arrays; other text and mappings are not lists.
         if isinstance(value, (str, Mapping)) or not hasattr(value, "__iter__"):
-            raise MessageDataError(f"{where}: expected a list, got {value!r}")
-        items = list(value)
-        if isinstance(slot, Array) and len(items) != slot.size:
-            raise MessageDataError(f"{where}: expected {slot.size} items, got {len(items)}")
-        if isinstance(slot, BoundedSequence) and len(items) > slot.maximum_size:
-            raise MessageDataError(
-                f"{where}: at most {slot.maximum_size} items, got {len(items)}")
-        element_cls = _element_class(slot)
-        out = []
-        for k, item in enumerate(items):
-            item_where = f"{where}[{k}]"
-            if isinstance(slot.value_type, NamespacedType):
-                if is_message(item):
-                    out.append(item)
-                else:
-                    element = element_cls()
-                    _set_fields(element, item, item_where)
-                    out.append(element)
-            else:
-                out.append(_scalar(slot.value_type, item, item_where))
-        return out
-    return _scalar(slot, value, where)
-
-
-def _element_class(slot: Any) -> type | None:
-    """Return the message class of a sequence's elements, imported from its namespaced name."""
-    if not isinstance(slot.value_type, NamespacedType):
-        return None
-    module = importlib.import_module(".".join(slot.value_type.namespaces))
-    return getattr(module, slot.value_type.name)
+            raise _Misfit(f"expected a list, got {_shown(value)}")
+        value = list(value)
+    if isinstance(slot, Array) and len(value) != slot.size:
+        raise _Misfit(f"expected {slot.size} items, got {len(value)}")
+    if isinstance(slot, BoundedSequence) and len(value) > slot.maximum_size:
+        raise _Misfit(f"at most {slot.maximum_size} items, got {len(value)}")
+    try:
+        return [item if type(item) is exact else fit(item) for item in value]
+    except _Misfit:
+        pass
+    for k, item in enumerate(value):   # which item it was (fitting has no side effect)
+        try:
+            fit(item)
+        except _Misfit as err:
+            raise err.at(f"[{k}]") from None
+    raise AssertionError("an item did not fit, then did")   # pragma: no cover
 
 
 _INT_RANGES = {
@@ -231,39 +349,84 @@ _INT_RANGES = {
 }
 
 
-def _scalar(slot: Any, value: Any, where: str) -> Any:
+def _scalar_check(slot: Any) -> Callable[[Any], Any]:
+    """Return the check of a primitive value of type ``slot``: value -> value, or _Misfit."""
     if isinstance(slot, AbstractGenericString):
-        if not isinstance(value, str):
-            raise MessageDataError(f"{where}: expected a string, got {value!r}")
-        return value
-    if not isinstance(slot, BasicType):
-        raise MessageDataError(f"{where}: unsupported field type {slot!r}")
-    kind = slot.typename
+        bound = getattr(slot, "maximum_size", None)   # a bounded string's
+        return _text if bound is None else functools.partial(_bounded_text, bound)
+    kind = slot.typename if isinstance(slot, BasicType) else None
     if kind == "boolean":
-        if not isinstance(value, bool):
-            raise MessageDataError(f"{where}: expected true or false, got {value!r}")
-        return value
+        return _boolean
     if kind in ("byte", "octet"):
-        if isinstance(value, int) and not isinstance(value, bool) and 0 <= value < 256:
-            return bytes([value])
-        if isinstance(value, bytes) and len(value) == 1:
-            return value
-        raise MessageDataError(f"{where}: expected one byte (0..255), got {value!r}")
+        return _byte
     if kind in _INT_RANGES:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise MessageDataError(f"{where}: expected an integer, got {value!r}")
-        lo, hi = _INT_RANGES[kind]
-        if not lo <= value <= hi:
-            raise MessageDataError(f"{where}: {value} is outside {kind}'s range {lo}..{hi}")
+        return functools.partial(_integer, kind, *_INT_RANGES[kind])
+    if kind == "float":
+        return _float32
+    if kind in ("double", "long double"):
+        return _number
+    return functools.partial(_unsupported, kind or repr(slot))
+
+
+def _text(value: Any) -> str:
+    if not isinstance(value, str):
+        raise _Misfit(f"expected a string, got {_shown(value)}")
+    return value
+
+
+def _bounded_text(bound: int, value: Any) -> str:
+    if len(_text(value)) > bound:
+        raise _Misfit(f"at most {bound} characters, got {len(value)}")
+    return value
+
+
+def _boolean(value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise _Misfit(f"expected true or false, got {_shown(value)}")
+    return value
+
+
+def _byte(value: Any) -> bytes:
+    if isinstance(value, int) and not isinstance(value, bool) and 0 <= value < 256:
+        return bytes([value])
+    if isinstance(value, bytes) and len(value) == 1:
         return value
-    if kind in ("float", "double", "long double"):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise MessageDataError(f"{where}: expected a number, got {value!r}")
-        return float(value)
-    raise MessageDataError(f"{where}: unsupported basic type {kind!r}")
+    raise _Misfit(f"expected one byte (0..255), got {_shown(value)}")
+
+
+def _integer(kind: str, lo: int, hi: int, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise _Misfit(f"expected an integer, got {_shown(value)}")
+    if not lo <= value <= hi:
+        raise _Misfit(f"{_shown(value)} is outside {kind}'s range {lo}..{hi}")
+    return value
+
+
+def _number(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _Misfit(f"expected a number, got {_shown(value)}")
+    return float(value)
+
+
+_FLOAT32_MAX = 3.4028234663852886e38
+
+
+def _float32(value: Any) -> float:
+    value = _number(value)
+    if abs(value) > _FLOAT32_MAX and not math.isinf(value):
+        raise _Misfit(f"{_shown(value)} is outside float32's range")
+    return value
+
+
+def _unsupported(kind: str, value: Any) -> Any:
+    raise _Misfit(f"unsupported field type {kind}")
+
+
+# the checks that return a value of this type as it is, and pass nothing else of it
+_UNCHECKED = {_text: str, _boolean: bool, _number: float}
 
 
 __all__ = [
-    "MessageDataError", "is_message", "field_slots", "message_to_ordereddict",
+    "MessageDataError", "is_message", "message_from_data", "message_to_ordereddict",
     "message_to_yaml", "set_message_fields",
 ]

@@ -52,12 +52,13 @@ from pbd_msgs.msg import (Demonstration, FeatureSchema as FeatureSchemaMsg, Inst
 from pbd_msgs.srv import FinishDemonstration
 from pbd_tools import graph
 from pbd_tools.health import ERROR, Health, OK, WARN
+from pbd_tools.message_data import message_from_data, message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
 from pbd_tools.session_folders import RecordLog, state_file, StateFile
 from pbd_tools.spin import spin_node
 
-from .saved_state import msg_from_data, msg_to_data, session_param
+from .saved_state import session_param
 from .scene_msgs import received_scene
 from ..errors import misread
 from ..matching_task import ATTRIBUTES, BLOCK_VALUES, FEATURE_NAMES, instances, PLACE_VALUES
@@ -122,8 +123,8 @@ class ObserverNode(Node):
         if self.store.path is None:
             return   # no session: the state lives in the node's fields only
         self.store.save({
-            "scene": msg_to_data(self.scene_msg) if self.scene is not None else None,
-            "placements": [msg_to_data(m) for m in self.placements.values()],
+            "scene": message_to_ordereddict(self.scene_msg) if self.scene is not None else None,
+            "placements": [message_to_ordereddict(m) for m in self.placements.values()],
             "finished": sorted(self.finished), "answers": list(self.answers.items())})
 
     def _saved_before(self) -> list[dict]:
@@ -140,16 +141,18 @@ class ObserverNode(Node):
         """Carry on from a saved state (module docstring); a broken one is reported."""
         try:
             for data in demos:
-                self.demonstrations.append(msg_from_data(Demonstration, data))
+                self.demonstrations.append(message_from_data(Demonstration, data, strict=False))
                 self.demo_pub.publish(self.demonstrations[-1])
             if not saved:
                 return
             self.finished = set(saved["finished"])
             self.answers = dict(saved["answers"])
             if saved["scene"] is not None:
-                self._on_scene(msg_from_data(SceneMsg, saved["scene"]), save=False)
+                self._on_scene(message_from_data(SceneMsg, saved["scene"], strict=False),
+                               save=False)
                 for data in saved["placements"]:
-                    self._on_placement(msg_from_data(Placement, data), save=False)
+                    self._on_placement(message_from_data(Placement, data, strict=False),
+                                       save=False)
         except (KeyError, TypeError, ValueError) as err:
             self.health.report(ERROR, "observer.json", "could not restore the saved observer "
                                f"({type(err).__name__}: {err}); starting empty")
@@ -202,7 +205,7 @@ class ObserverNode(Node):
     def _finish(self, request, response):
         answer = self.answers.get(request.request_id) if request.request_id else None
         if answer is not None:   # a retry: the first answer, nothing published again
-            return msg_from_data(FinishDemonstration.Response, answer)
+            return message_from_data(FinishDemonstration.Response, answer, strict=False)
         response = self._finish_new(request, response)
         if not response.success:   # every refusal is on /pbd/status, not only in the answer
             self.health.report(WARN, self.scene.scene_id if self.scene else "finish",
@@ -242,14 +245,14 @@ class ObserverNode(Node):
                        for b, q, values, label in instances(seen, self.assignment)])
         self.demonstrations = (self.demonstrations + [msg])[-graph.DEMONSTRATIONS.depth:]
         if self.demo_store.path is not None:
-            self.demo_store.append(msg_to_data(msg))
+            self.demo_store.append(message_to_ordereddict(msg))
         self.demo_pub.publish(msg)
         self.finished.add(scene_id)
         response.success, response.demonstration_id = True, msg.demonstration_id
         response.message = (f"demonstration {msg.demonstration_id}: {len(msg.instances)} "
                             f"instances from {len(self.assignment)} placements")
         if request.request_id:
-            self.answers[request.request_id] = msg_to_data(response)
+            self.answers[request.request_id] = message_to_ordereddict(response)
             for old in list(self.answers)[:-ANSWERS_KEPT]:
                 del self.answers[old]
         self._save()

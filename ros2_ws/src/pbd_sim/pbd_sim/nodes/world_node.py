@@ -93,12 +93,13 @@ from pbd_msgs.msg import (Demonstration, ExecutionReport, MoveOutcome, Placement
 from pbd_msgs.srv import PlaceBlock, ResetScene
 from pbd_tools import graph
 from pbd_tools.health import ERROR, Health, WARN
+from pbd_tools.message_data import message_from_data, message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
 from pbd_tools.session_folders import json_line, state_file, StateFile
 from pbd_tools.spin import spin_node
 
-from .saved_state import msg_from_data, msg_to_data, session_param
+from .saved_state import session_param
 from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
 from ..matching_task import scene_from_seed, TASKS
 from ..scene_ids import SceneIds
@@ -202,7 +203,7 @@ class WorldNode(Node):
         self.answers = Answers()
         self.demonstrated: deque[str] = deque(maxlen=DEMONSTRATED_KEPT)
         self._scene_published: SceneMsg | None = None
-        self._scene_data: tuple[SceneMsg | None, dict | None] = (None, None)  # its msg_to_data
+        self._scene_data: tuple[SceneMsg | None, dict | None] = (None, None)  # its data
         self._placements: list[Placement] = []      # published in the current scene
         self._placed_by: dict[str, str] = {}        # block -> who placed it (current scene)
         self._world_part: dict = {}                 # saved world state, kept under _busy
@@ -242,7 +243,7 @@ class WorldNode(Node):
         self._world_part = {
             "token": self.scene_ids.token, "resets": self.scene_ids.resets,
             "scene": self._published_scene_data(),
-            "placements": [msg_to_data(m) for m in self._placements[-ANSWERS_KEPT:]],
+            "placements": [message_to_ordereddict(m) for m in self._placements[-ANSWERS_KEPT:]],
             "placed": [{"block": b, "place": q, "slot": slot,
                         "placed_by": self._placed_by.get(b, "instructor"),
                         "pose": [list(v) for v in self.world.block_pose(b)]}
@@ -258,7 +259,7 @@ class WorldNode(Node):
         """
         if self._scene_data[0] is not self._scene_published:
             self._scene_data = (self._scene_published, None if self._scene_published is None
-                                else msg_to_data(self._scene_published))
+                                else message_to_ordereddict(self._scene_published))
         return self._scene_data[1]
 
     def _save(self) -> None:
@@ -281,13 +282,14 @@ class WorldNode(Node):
             self.owner = Ownership(**saved["owner"]) if saved.get("owner") else None
             self.demonstrated.extend(saved.get("demonstrated", []))
             if saved.get("scene"):
-                msg = msg_from_data(SceneMsg, saved["scene"])
+                msg = message_from_data(SceneMsg, saved["scene"], strict=False)
                 self.world.load_scene(scene_from_msg(msg))
                 for placed in saved["placed"]:
                     self.world.put_block(placed["block"], placed["place"], int(placed["slot"]),
                                          tuple(tuple(v) for v in placed["pose"]))
                     self._placed_by[placed["block"]] = placed["placed_by"]
-                self._placements = [msg_from_data(Placement, m) for m in saved["placements"]]
+                self._placements = [message_from_data(Placement, m, strict=False)
+                                    for m in saved["placements"]]
                 self._scene_published = msg
                 self.scene_pub.publish(msg)
                 self._shown_header = (self._placements[-1] if self._placements else msg).header
@@ -362,7 +364,7 @@ class WorldNode(Node):
             with self._state:
                 self.answers.put("reset", request.request_id, answer)
                 self._save()
-        return msg_from_data(ResetScene.Response, answer)
+        return message_from_data(ResetScene.Response, answer, strict=False)
 
     def _reset_locked(self, request) -> dict:
         owner = self._active_owner()
@@ -394,7 +396,7 @@ class WorldNode(Node):
     # ---------------------------------------------------------------- moves
     def _place(self, request, response):
         answer = self._move("place", request)
-        return msg_from_data(PlaceBlock.Response, answer)
+        return message_from_data(PlaceBlock.Response, answer, strict=False)
 
     def _pick_place(self, goal_handle):
         """Serve one ``pick_place`` goal: phase feedback, cancel at the safe point."""
@@ -414,7 +416,7 @@ class WorldNode(Node):
         else:
             goal_handle.abort()
         answer = {k: v for k, v in answer.items() if k != "busy"}
-        return msg_from_data(PickPlace.Result, answer)
+        return message_from_data(PickPlace.Result, answer, strict=False)
 
     def _place_blocks(self, goal_handle):
         """Serve one ``place_blocks`` goal: its moves in order, each a ``pick_place`` goal's."""
@@ -445,7 +447,7 @@ class WorldNode(Node):
             outcome = MoveOutcome(
                 block_id=block_id, place_id=place_id, success=answer["success"],
                 moved=answer.get("moved", False), message=answer["message"],
-                placement=msg_from_data(Placement, answer.get("placement", {})))
+                placement=message_from_data(Placement, answer.get("placement", {}), strict=False))
             outcomes.append(outcome)
             goal_handle.publish_feedback(PlaceBlocks.Feedback(**step, phase="done",
                                                               outcome=outcome))
@@ -507,7 +509,7 @@ class WorldNode(Node):
             self._placed_by[result.block_id] = result.placed_by
         return {"success": result.success, "message": result.message, "busy": False,
                 "moved": not result.canceled and result.steps > 0,
-                "placement": msg_to_data(self._last_placement)}
+                "placement": message_to_ordereddict(self._last_placement)}
 
     def _on_placement(self, result) -> None:
         msg = Placement(header=Header(stamp=self.get_clock().now().to_msg(), frame_id="world"),
