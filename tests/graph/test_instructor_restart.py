@@ -139,3 +139,14 @@ def test_killed_instructor_keeps_its_mistake_and_answers_about_it_truthfully(
     assert len(hits) == 1 and hits[0][3:] == (put, "mistake"), asked
     assert "[answer refused" not in both
     assert "1 placement demonstrated wrong on purpose" in out, out
+
+
+def test_a_bad_session_id_is_refused_clearly_and_nothing_is_written(spawn, tmp_path):
+    # Refused at start (exit 2), naming the id and what a session id is, before the
+    # instructor demonstrates or writes anything: no folder outside the sessions' one.
+    instructor = spawn(node_command("pbd_sim", "instructor", session="../elsewhere"),
+                       env={**os.environ, "ROS_HOME": str(tmp_path)})
+    assert instructor.wait(120) == 2, instructor.output()
+    out = instructor.output()
+    assert "bad session id '../elsewhere': use 1-100 letters, digits" in out, out
+    assert "teaching task1" not in out and not (tmp_path / "pbd").exists()

@@ -66,7 +66,7 @@ stop_when : str, default "converged" "correct": stop at the first correct execut
                                      accuracy both at 100% (Fig. 2)
 step_timeout : float, default 120.0  bound (s) on each wait for another node
 session : str, default ""            keep instructor.json in this session's folder ("": memory
-                                     only)
+                                     only); an id that is no folder name is refused at start
 
 """
 from __future__ import annotations
@@ -93,6 +93,7 @@ from pbd_tools.session_folders import state_file, StateFile
 from pbd_tools.spin import spin_node
 
 from .proposer_node import proposal_count
+from .saved_state import session_param
 from .scene_msgs import scene_from_msg, scene_to_msg
 from ..errors import PlacementErrors
 from ..instructors import DeliberateInstructor, RandomInstructor
@@ -123,8 +124,7 @@ PARAMETERS = (
           read_only=True, check=lambda t: None if t > 0 else "step_timeout must be positive"),
     Param("stop_when", "converged", "'correct' (first correct execution) or 'converged' (and "
           "both accuracies at 100%)", read_only=True, choices=("correct", "converged")),
-    Param("session", "", "teaching session whose instructor.json keeps the progress "
-          "('': memory only)", read_only=True),
+    session_param("instructor"),
 )
 
 
