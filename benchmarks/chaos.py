@@ -69,8 +69,10 @@ import time
 
 import yaml
 
+from pbd_learner.strategies import available_strategies, ExactStrategy, PaperStrategy
+
 NODES = ("world", "observer", "learner", "executor", "instructor", "proposer", "console")
-STRATEGIES = ("exact", "paper")
+DEFAULT_STRATEGIES = (ExactStrategy.name, PaperStrategy.name)   # a matrix of ~1 h
 REPO = Path(__file__).resolve().parent.parent
 PBD = str(REPO / "pbd")
 TEACH = REPO / "ros2_ws/install/pbd_sim/share/pbd_sim/launch/teach.launch.yaml"
@@ -640,8 +642,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].strip())
     parser.add_argument("--nodes", nargs="+", default=list(NODES), choices=NODES)
     parser.add_argument("--trials-per-node", type=int, default=5)
-    parser.add_argument("--strategies", nargs="+", default=list(STRATEGIES),
-                        choices=("exact", "paper", "jmi", "robust"))
+    parser.add_argument("--strategies", nargs="+", default=list(DEFAULT_STRATEGIES),
+                        choices=available_strategies())
     parser.add_argument("--seed", type=int, default=14, help="seeds the kill moments")
     parser.add_argument("--respawn-delay", type=float, default=1.0)
     parser.add_argument("--out", type=Path, default=REPO / "results/robustness/chaos.md")

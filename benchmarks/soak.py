@@ -47,6 +47,8 @@ import time
 
 from chaos import PBD, REPO, split_launch_file, TEACH, Watched
 
+from pbd_learner.strategies import available_strategies, ExactStrategy
+
 NODES = ("world", "observer", "learner", "proposer", "executor")
 
 
@@ -316,8 +318,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].strip())
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--scene-loads", type=int, default=1000)
-    parser.add_argument("--strategy", default="exact",
-                        choices=("exact", "paper", "jmi", "robust"))
+    parser.add_argument("--strategy", default=ExactStrategy.name,
+                        choices=available_strategies())
     parser.add_argument("--interval", type=float, default=1.0, help="seconds between samples")
     parser.add_argument("--warmup", type=float, default=0.1,
                         help="fraction of each phase before growth is measured")
