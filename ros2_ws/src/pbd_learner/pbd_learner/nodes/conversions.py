@@ -7,7 +7,6 @@ from pbd_msgs.msg import (DecisionNode, Demonstration, DemonstrationHistory,
                           DemonstrationRecord, FeatureSubset, LearningStep, PlacementRecord,
                           Question as QuestionMsg, Suspect as SuspectMsg, TaskModel)
 
-from ..id3 import DecisionTree
 from ..learning_session import DemonstrationView
 from ..questions import FEATURE, PLACEMENT, Question
 from ..refinement import Update
@@ -84,8 +83,3 @@ def history_to_msg(history: list[DemonstrationView]) -> DemonstrationHistory:
                                         confidence=float(p.confidence), answer=p.answer)
                         for p in d.placements])
         for d in history])
-
-
-def tree_from_msg(msg: TaskModel, feature_names) -> DecisionTree:
-    """Rebuild the model's decision tree to evaluate rows ordered like ``feature_names``."""
-    return DecisionTree.from_nodes(msg.tree, feature_names)
