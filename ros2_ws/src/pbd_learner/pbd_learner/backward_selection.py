@@ -23,7 +23,7 @@ that way, i.e. the model with the highest training accuracy and the fewest featu
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -81,6 +81,19 @@ def redundancy_analysis(data: Dataset, subset: Sequence[str]) -> Redundancy:
     X = np.take(data.X, cols, axis=1)
     pairs = _PairCounts(X)
     su_y = pairs.su(range(len(subset)), data.y) if subset else np.zeros(0)
+    return _fcbf_walk(subset, su_y, lambda later, p: pairs.su(
+        later, X[:, p], pairs.bits[:, p] if pairs.binary else None))
+
+
+def _fcbf_walk(subset: tuple[str, ...], su_y: np.ndarray,
+               su_with: Callable[[list[int], int], np.ndarray]) -> Redundancy:
+    """
+    Walk ``subset`` as FCBF does (module docstring), given its C-correlations ``su_y``.
+
+    ``su_with(later, p)`` returns the F-correlations SU(X_q, X_p) of the columns ``later``
+    with column ``p`` (positions in ``subset``): the one step the fast analysis and the
+    reference compute in their own ways.
+    """
     order = sorted(range(len(subset)), key=lambda k: -su_y[k])   # stable: ties keep order
     blanket = {k: "" for k in order}
     f_corr = {k: float("nan") for k in order}
@@ -91,8 +104,7 @@ def redundancy_analysis(data: Dataset, subset: Sequence[str]) -> Redundancy:
         later = [q for q in standing[a + 1:] if not blanket[q]]
         if not later:
             continue
-        su_pq = pairs.su(later, X[:, p], pairs.bits[:, p] if pairs.binary else None)
-        for q, s in zip(later, su_pq):
+        for q, s in zip(later, su_with(later, p)):
             if su_y[p] >= su_y[q] and s > su_y[q]:
                 blanket[q], f_corr[q] = subset[p], float(s)
     return Redundancy(tuple(subset[k] for k in order), tuple(float(su_y[k]) for k in order),
@@ -185,28 +197,16 @@ def redundancy_analysis_reference(data: Dataset, subset: Sequence[str]) -> Redun
     """
     :func:`redundancy_analysis` as first written: two SU passes over the later columns.
 
-    Kept as the reference the fast analysis is tested and benchmarked against.
+    Kept as the reference the fast analysis is tested and benchmarked against: the same
+    walk (:func:`_fcbf_walk`), every correlation by
+    :func:`~pbd_learner.information.symmetrical_uncertainty_columns`.
     """
     subset = tuple(subset)
     cols = data.index(subset)
     X = data.X[:, cols]
     su_y = symmetrical_uncertainty_columns(X, data.y) if subset else np.zeros(0)
-    order = sorted(range(len(subset)), key=lambda k: -su_y[k])   # stable: ties keep order
-    blanket = {k: "" for k in order}
-    f_corr = {k: float("nan") for k in order}
-    standing = [k for k in order if su_y[k] > 0]
-    for a, p in enumerate(standing):
-        if blanket[p]:
-            continue
-        later = [q for q in standing[a + 1:] if not blanket[q]]
-        if not later:
-            continue
-        su_pq = symmetrical_uncertainty_columns(X[:, later], X[:, p])
-        for q, s in zip(later, su_pq):
-            if su_y[p] >= su_y[q] and s > su_y[q]:
-                blanket[q], f_corr[q] = subset[p], float(s)
-    return Redundancy(tuple(subset[k] for k in order), tuple(float(su_y[k]) for k in order),
-                      tuple(blanket[k] for k in order), tuple(f_corr[k] for k in order))
+    return _fcbf_walk(subset, su_y,
+                      lambda later, p: symmetrical_uncertainty_columns(X[:, later], X[:, p]))
 
 
 @dataclass(frozen=True)
