@@ -85,14 +85,23 @@ class StoredDemonstration:
     scene_id: str = ""
 
 
-def question_subject(kind: str, feature: str, demonstration_id: str, block_id: str
-                     ) -> tuple[str, ...]:
-    """Return what a question is about: (feature,) or (demonstration id, block id)."""
-    return (feature,) if kind == "feature" else (demonstration_id, block_id)
+class AboutSubject:
+    """
+    What a question, or an answer to one, is about: its ``subject``.
+
+    For the records with the fields ``kind`` ("feature" or "placement"), ``feature``,
+    ``demonstration_id`` and ``block_id``: the question, its stored record, the answer.
+    """
+
+    @property
+    def subject(self) -> tuple[str, ...]:
+        """Return (feature,) for a feature question, (demonstration id, block id) else."""
+        return ((self.feature,) if self.kind == "feature"
+                else (self.demonstration_id, self.block_id))
 
 
 @dataclass(frozen=True)
-class StoredQuestion:
+class StoredQuestion(AboutSubject):
     """A question the robot asked, under the id it was asked with."""
 
     question_id: str
@@ -101,13 +110,9 @@ class StoredQuestion:
     demonstration_id: str = ""
     block_id: str = ""
 
-    @property
-    def subject(self) -> tuple[str, ...]:
-        return question_subject(self.kind, self.feature, self.demonstration_id, self.block_id)
-
 
 @dataclass(frozen=True)
-class StoredAnswer:
+class StoredAnswer(AboutSubject):
     """An answer: after how many stored demonstrations, to which question, and what."""
 
     after_demonstrations: int
@@ -117,10 +122,6 @@ class StoredAnswer:
     feature: str = ""
     demonstration_id: str = ""
     block_id: str = ""
-
-    @property
-    def subject(self) -> tuple[str, ...]:
-        return question_subject(self.kind, self.feature, self.demonstration_id, self.block_id)
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from typing import Sequence, TYPE_CHECKING
 
 from .active import choose_feature_question
-from .demonstration_store import question_subject
+from .demonstration_store import AboutSubject
 
 if TYPE_CHECKING:
     from .demonstration_store import StoredAnswer
@@ -44,7 +44,7 @@ ANSWERS = {FEATURE: ("yes", "no", "skip"), PLACEMENT: ("mistake", "intended", "s
 
 
 @dataclass(frozen=True)
-class Question:
+class Question(AboutSubject):
     """An open question; the placement fields are set for a placement question."""
 
     question_id: str
@@ -57,10 +57,6 @@ class Question:
     place_id: str = ""
     suggested_place_id: str = ""
     confidence: float = 0.0
-
-    @property
-    def subject(self) -> tuple[str, ...]:
-        return question_subject(self.kind, self.feature, self.demonstration_id, self.block_id)
 
 
 @dataclass(frozen=True)
