@@ -158,7 +158,7 @@ def _to_data(msg: Any, shortening: _Shortening | None) -> OrderedDict:
         value = getattr(msg, name)
         if kind is _MESSAGE:
             value = _to_data(value, shortening)
-        elif kind is _SCALAR:
+        elif kind is _SCALAR or isinstance(value, bytes):   # (an octet sequence may be bytes)
             if shortening is not None:
                 value = shortening.value(value)
         elif shortening is not None and shortening.no_arr:
