@@ -187,7 +187,7 @@ def test_echo_takes_the_type_after_the_topic_and_one_field(model_publisher, pbd_
     (["pbd_msgs/msg/TaskModel", "--type", "pbd_msgs/msg/Scene"], "two types given"),
 ])
 def test_echo_refuses_a_field_the_type_does_not_have(model_publisher, pbd_exe, args, message):
-    out = run([pbd_exe, "echo", "/pbd/model", "--once", "--timeout", "30", *args])
+    out = run([pbd_exe, "echo", "/pbd/model", *args, "--once", "--timeout", "30"])
     assert out.returncode == 2 and message in out.stderr, out.stderr
     assert "usage: pbd echo" in out.stderr and "Traceback" not in out.stderr
 
