@@ -29,9 +29,13 @@ def test_make_demo_with_a_mistake_asks_about_it_and_learns(spawn, tmp_path):
                           r"\(it belongs on (p\d)\)", out)
     assert len(mistakes) == 1, out
     n, block, put, right = mistakes[0]
+    # a question about one suspect, or about a tie that names the one it asks about first
     asked = re.findall(r"\[instructor\] (question-\d{3}): In demonstration (\S+) you put (b\d) "
                        r"on (p\d); everything else says (p\d)\. Was that a mistake\? "
                        r"(mistake|intended)", out)
+    asked += re.findall(r"\[instructor\] (question-\d{3}): One of these placements is wrong: "
+                        r"in demonstration (\S+) you put (b\d) on (p\d) \(everything else says "
+                        r"(p\d)\).*? Was it \3 on \4 in \2\? (mistake|intended)", out)
     # The mistake is asked about, with the right place as the evidence's, and answered
     # "mistake"; any other placement asked about was not a mistake ("intended").
     hits = [a for a in asked if (a[1].endswith(f"-{int(n):03d}"), a[2]) == (True, block)]
@@ -57,3 +61,25 @@ def test_an_instructor_that_corrects_teaches_with_corrections(spawn, tmp_path):
     assert all(int(right) + int(k) == 5 for right, k in corrected)   # every wrong one fixed
     assert re.search(r"\[instructor\] correction 1: subset", out), out
     assert re.search(r"summary: learned task1 after \d+ demonstrations and \d+ corrections? ", out)
+
+
+def test_corrections_stop_at_their_bound_and_the_next_demonstration_waits_for_no_one(
+        spawn, tmp_path):
+    # The paper's strategy does not learn task1 from corrections. The instructor used to
+    # send one correction past its bound and then demonstrate a new scene while the
+    # executor carried out that correction's model: "place b0 on p1 refused: meant for
+    # scene ..., the world shows ...", exit 3, tracebacks at shutdown.
+    run = spawn([str(REPO / "pbd"), "launch", "pbd_sim", "teach.launch.yaml",
+                 "corrections:=true", "max_corrections:=2", "max_demonstrations:=2",
+                 "log_level:=warn", f"database:={tmp_path / 'demos.sqlite3'}"])
+    code = run.wait(900)
+    out = run.output()
+    assert code == 1, out
+    labels = re.findall(r"\[instructor\] (demonstration \d|correction \d):", out)
+    assert labels[:1] == ["demonstration 1"] and "demonstration 2" in labels, out
+    assert len(labels) <= 6, out   # two demonstrations, at most two corrections each
+    corrected = re.findall(r"\[instructor\] (demonstration \d|correction \d): .*, \d corrected",
+                           out)
+    assert len(corrected) == sum(label.startswith("correction") for label in labels), out
+    assert "summary: task1 not learned within 2 demonstrations" in out, out
+    assert "refused: meant for scene" not in out and "Traceback" not in out, out

@@ -23,6 +23,7 @@ launch:
 - arg: {name: mistake_rate, default: "0.0", description: "the instructor puts each block on a wrong place with this probability"}
 - arg: {name: corrections, default: "false", description: "after a wrong execution the instructor says where the misplaced blocks belong",
          choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: max_corrections, default: "3", description: "with corrections: how many times one demonstration's executions are corrected before the instructor demonstrates again"}
 - arg: {name: instructor, default: random, description: "which scenes the instructor shows",
          choice: [{value: random}, {value: deliberate}]}
 - arg: {name: seed, default: "1", description: "seed of the instructor's scenes"}
@@ -137,3 +138,4 @@ launch:
     - {name: mistakes_within, value: $(var mistakes_within)}
     - {name: mistake_rate, value: $(var mistake_rate)}
     - {name: corrections, value: $(var corrections)}
+    - {name: max_corrections, value: $(var max_corrections)}

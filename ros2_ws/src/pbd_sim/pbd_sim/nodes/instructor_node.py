@@ -26,7 +26,8 @@ model's execution is the one it judges. Without it, the instructor waits (up to
 Corrections: with ``corrections``, a wrong verdict says where each misplaced block
 belongs (``Judge.corrections``); the executor sends that to the learner as a partial
 demonstration, and the instructor judges the robot's next execution, instead of
-demonstrating a whole new scene, until the robot is right.
+demonstrating a whole new scene, until the robot is right, or ``max_corrections`` times;
+then it judges without corrections and demonstrates a new scene.
 
 Resuming: every call to another node is retried with backoff while it restarts
 (:mod:`pbd_tools.protocol`), as ``requester="instructor"`` and with a request id that
@@ -61,6 +62,7 @@ mistakes_within : int, default 2     early, so the mistake is made while the rob
                                      (12 reproduces ``pbd compare --mistakes``)
 mistake_rate : float, default 0.0    each placement wrong with this probability
 corrections : bool, default False    correct wrong executions instead of re-demonstrating
+max_corrections : int, default 3     corrections of one demonstration's executions, at most
 stop_when : str, default "converged" "correct": stop at the first correct execution (Section
                                      II.C); "converged": also wait for training and testing
                                      accuracy both at 100% (Fig. 2)
@@ -119,6 +121,9 @@ PARAMETERS = (
           read_only=True, minimum=0.0, maximum=1.0),
     Param("corrections", False, "after a wrong execution, say where the misplaced blocks "
           "belong instead of only judging", read_only=True),
+    Param("max_corrections", 3, "with corrections: correct one demonstration's executions at "
+          "most this many times, then demonstrate again", read_only=True, minimum=1,
+          maximum=24),
     Param("step_timeout", 120.0, "bound in seconds on each wait for another node",
           read_only=True, check=lambda t: None if t > 0 else "step_timeout must be positive"),
     Param("stop_when", "converged", "'correct' (first correct execution) or 'converged' (and "
@@ -192,9 +197,9 @@ class InstructorNode(Node):
         """
         saved = self.state.load()
         self.progress = {"token": run_token(), "own_scenes": 0, "demonstrations": 0,
-                         "corrections": 0, "answered": 0, "current": None, "pending": None,
-                         "last_demonstrations": None, "judged": {}, "finished": None,
-                         "errors": None}
+                         "corrections": 0, "corrections_now": 0, "answered": 0,
+                         "current": None, "pending": None, "last_demonstrations": None,
+                         "judged": {}, "finished": None, "errors": None}
         if not saved:
             return
         self.progress.update(saved)
@@ -367,8 +372,12 @@ class InstructorNode(Node):
         verdicts = judge(scene, self.rule, final)
         wrong = [reason for _, ok, reason in verdicts if not ok]
         right = demonstrate(scene, self.rule)
-        fixes = ([[b, right[b]] for b, ok, _ in verdicts if not ok]
-                 if self.p["corrections"] and wrong else [])
+        # a correction is learnt from and executed again: only while this demonstration's
+        # corrections last, or the executor would run the correction's model while the
+        # instructor already resets the world for its next demonstration
+        correcting = (self.p["corrections"] and wrong and self.progress.get("corrections_now", 0)
+                      < self.p["max_corrections"])
+        fixes = [[b, right[b]] for b, ok, _ in verdicts if not ok] if correcting else []
         test = f"{model.test_accuracy:.2f}" if model.has_test_accuracy else "-"
         verdict = {
             "execution_id": report.execution_id, "revision": model.revision,
@@ -425,6 +434,7 @@ class InstructorNode(Node):
             return progress["finished"]
         while progress["pending"] is not None or progress["demonstrations"] < limit:
             if progress["pending"] is None:
+                progress["corrections_now"] = 0
                 self.demonstrate(progress["demonstrations"] + 1)
             pending = progress["pending"]
             verdict = pending["verdict"] or self.verdict(
@@ -434,8 +444,9 @@ class InstructorNode(Node):
             progress["last_demonstrations"] = model["demonstrations"]
             progress["last_subset"] = model["subset"]
             # a corrected execution is learnt from, and the robot tries again
-            if correction is not None and progress["corrections"] < limit:
+            if correction is not None:
                 progress["corrections"] += 1
+                progress["corrections_now"] = progress.get("corrections_now", 0) + 1
                 progress["pending"] = {"demonstration_id": correction, "verdict": None,
                                        "label": f"correction {progress['corrections']}",
                                        "source": pending["source"]}
