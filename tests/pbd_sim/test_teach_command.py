@@ -1,5 +1,9 @@
-"""``pbd teach``'s defaults: a person teaching by hand gets the strategy that asks about
-a block that looks misplaced (``robust``); the scripted demo keeps the paper's."""
+"""
+``pbd teach``'s defaults.
+
+A person teaching by hand gets the strategy that asks about a block that looks misplaced
+(``robust``); the scripted demo keeps the paper's.
+"""
 import argparse
 from pathlib import Path
 

@@ -36,9 +36,7 @@ def add_arguments(parser) -> None:
     # robust by default: a person teaching by hand misplaces blocks, and robust is the
     # strategy that suspects a misplaced block and asks about it (the scripted demo keeps
     # the paper's strategy, which it reproduces)
-    parser.add_argument("--strategy", default="robust",
-                        help="learning strategy (default robust: it asks about a block "
-                             "that looks misplaced)")
+    parser.add_argument("--strategy", default="robust", help="learning strategy (default robust)")
     parser.add_argument("--seed", type=int, default=1,
                         help="seed of the console's scenes (default 1)")
     parser.add_argument("--no-arm", action="store_true",
