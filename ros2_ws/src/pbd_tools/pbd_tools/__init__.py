@@ -26,5 +26,5 @@ One concept per module:
 - :mod:`.spin`                the one ``main`` of every node of the graph
 - :mod:`.parameters`          one policy for the parameters of every node
 - :mod:`.protocol`            bounded blocking steps for nodes that follow a protocol
-- :mod:`.sessions`            teaching sessions: their folders, state files and listing
+- :mod:`.session_folders`     teaching sessions: their folders, state files and listing
 """
