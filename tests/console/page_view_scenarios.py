@@ -1,4 +1,5 @@
-"""Scenarios of the teaching console, each a list of (label, page view) at chosen moments.
+"""
+Scenarios of the teaching console, each a list of (label, page view) at chosen moments.
 
 A scenario drives a real :class:`TeachingSession` against the fake world and learner of
 test_console_requests.py (no HTTP, no DDS) and asks ``view(session, has_image)`` for the
@@ -16,10 +17,9 @@ size, pixels of every object, a picture resized) and which pictures the store st
 """
 from __future__ import annotations
 
-from test_console_requests import FakeGraph, HISTORY, PLACEMENT_QUESTION
-
 from pbd_sim.console.teaching_session import ConsoleError, TeachingSession
 from pbd_sim.matching_task import demonstrate, PAPER_TASK, scene_from_seed
+from test_console_requests import FakeGraph, HISTORY, PLACEMENT_QUESTION
 
 
 def to_pixels(points, width, height):

@@ -1,4 +1,5 @@
-"""The console's HTTP server against hostile and broken clients, over raw sockets on 127.0.0.1.
+"""
+The console's HTTP server against hostile and broken clients, over raw sockets on 127.0.0.1.
 
 Each test speaks HTTP by hand (a socket, bytes, a bounded wait for the reply), because
 the point is what a client that no library would send gets: a negative or missing
@@ -16,12 +17,12 @@ import threading
 import time
 
 import pytest
-from test_console_requests import FakeGraph
 
 from pbd_sim.console import server as console_server
 from pbd_sim.console.images import ImageStore
 from pbd_sim.console.server import ConsoleServer
 from pbd_sim.console.teaching_session import TeachingSession
+from test_console_requests import FakeGraph
 
 WAIT_S = 30.0   # the bound on every wait for a reply (a hang fails the test, it does not block)
 MORE_THREADS = 8   # threads the server may add whatever the clients do (its pools: 4 + 1)

@@ -1,4 +1,5 @@
-"""The page's document, built from a teaching session's state, without HTTP or DDS.
+"""
+The page's document, built from a teaching session's state, without HTTP or DDS.
 
 The scenarios (page_view_scenarios.py) must give, moment by moment, the JSON text of
 page_views.jsonl: what the console sent before its view-building moved out of
@@ -187,4 +188,4 @@ def test_the_page_sends_the_person_to_the_heading_the_question_stands_under():
     heading = ASKING_TEXT.split("answer it under ")[1].rstrip(".")
     assert heading == "The robot asks"
     # the question's box is the first thing under that heading
-    assert f"<h2>{heading}</h2>\n    <div id=\"question\"" in page
+    assert f'<h2>{heading}</h2>\n    <div id="question"' in page

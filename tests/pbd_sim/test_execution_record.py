@@ -1,4 +1,5 @@
-"""The executor's saved state (pbd_sim.execution_record), without ROS: restarts, bounds, format.
+"""
+The executor's saved state (pbd_sim.execution_record), without ROS: restarts, bounds, format.
 
 ``data/executor-before-split.json`` is an ``executor.json`` written by the executor node
 before its state moved into :class:`ExecutionRecord` (commit c4aa241): two executions of

@@ -1,4 +1,5 @@
-"""Experiments on a Dask cluster (``--scheduler ADDRESS``): the same numbers as a local run.
+"""
+Experiments on a Dask cluster (``--scheduler ADDRESS``): the same numbers as a local run.
 
 A ``distributed.LocalCluster`` of two worker processes stands in for the machines of a
 cluster. ``pbd compare --suite mistakes`` runs on it as a user runs it, once undisturbed and

@@ -1,4 +1,5 @@
-"""The instructor's verdicts (pbd_sim.judging) on a record of executions, without ROS.
+"""
+The instructor's verdicts (pbd_sim.judging) on a record of executions, without ROS.
 
 The execution judged: scene 3 of task1 (blocks b0..b4, places p0..p3), where the robot
 put b0 on p1, b1 on p2 and b2 on p0 and left b3 and b4 where they stood.

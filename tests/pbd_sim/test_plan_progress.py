@@ -1,4 +1,5 @@
-"""The executor's block-by-block progress of one plan (pbd_sim.execution.PlanProgress).
+"""
+The executor's block-by-block progress of one plan (pbd_sim.execution.PlanProgress).
 
 The plan of every test: b0 -> p1, b1 stays, b2 -> p0, b3 stays. The world makes two moves
 (b0, then b2) and reports each one's phases, then ``done`` with its outcome.

@@ -11,7 +11,7 @@ from pbd_msgs.srv import Judge
 from pbd_tools.interfaces import (
     get_interface_class, InterfaceError, split_type_string, type_string_of)
 from pbd_tools.message_data import (
-    MessageDataError, message_from_data, message_to_ordereddict, message_to_yaml,
+    message_from_data, message_to_ordereddict, message_to_yaml, MessageDataError,
     set_message_fields)
 
 

@@ -270,7 +270,7 @@ def test_a_restarted_publisher_is_announced_again(spawn, pbd_exe, tmp_path):
 
 
 def test_record_with_o_records_action_feedback_and_diagnostics(spawn, pbd_exe, tmp_path,
-                                                                 ros_node, spin_until):
+                                                               ros_node, spin_until):
     # As ros2 bag record: -o names the bag; the default takes the graph's topics, an
     # action's feedback (pbd_msgs/action/ExecuteModel_FeedbackMessage) and /diagnostics.
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -305,7 +305,8 @@ def test_record_with_o_records_action_feedback_and_diagnostics(spawn, pbd_exe, t
     topics = topic_metadata(bag)
     assert topics[graph.EXECUTE_MODEL.feedback_topic]["topic_metadata"]["type"] == \
         "pbd_msgs/action/ExecuteModel_FeedbackMessage"
-    assert topics["/diagnostics"]["topic_metadata"]["type"] == "diagnostic_msgs/msg/DiagnosticArray"
+    assert topics["/diagnostics"]["topic_metadata"]["type"] == \
+        "diagnostic_msgs/msg/DiagnosticArray"
     check = subprocess.run([pbd_exe, "bag-info", bag, "--check"], capture_output=True,
                            text=True, timeout=60)
     assert check.returncode == 0, check.stdout + check.stderr

@@ -348,8 +348,8 @@ def test_pbd_sessions_prune_by_count_and_age_never_one_in_use(pbd_exe, ros_home)
     pruned = run_pbd(pbd_exe, "--prune", "--keep", "2")
     assert pruned.returncode == 0, pruned.stderr
     assert "removed s-month" in pruned.stdout and "kept s-busy" in pruned.stdout
-    assert [s.session_id for s in session_folders.list_sessions()] == ["s-new", "s-week",
-                                                                        "s-busy"]
+    assert [s.session_id for s in session_folders.list_sessions()] == [
+        "s-new", "s-week", "s-busy"]
     aged = run_pbd(pbd_exe, "--prune", "--older-than", "7d", "--json")
     assert aged.returncode == 0, aged.stderr
     report = json.loads(aged.stdout)

@@ -1,4 +1,5 @@
-"""Test helper process: a learner in miniature, publishing models as soon as it can.
+"""
+Test helper process: a learner in miniature, publishing models as soon as it can.
 
     python model_on_demonstration.py COUNT
 
