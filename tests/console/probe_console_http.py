@@ -78,18 +78,11 @@ def connect(port: int, timeout: float = 30.0) -> socket.socket:
 
 
 def receive(sock: socket.socket, limit_s: float) -> bytes:
-    """Everything until the server closes, or what came within ``limit_s``."""
-    sock.settimeout(limit_s)
-    data, deadline = bytearray(), time.monotonic() + limit_s
-    try:
-        while time.monotonic() < deadline:
-            chunk = sock.recv(1 << 20)
-            if not chunk:
-                break
-            data += chunk
-    except OSError:
-        pass
-    return bytes(data)
+    """Everything until the server closes, or what came within ``limit_s`` (the tests')."""
+    sys.path.insert(0, str(HERE))
+    from test_console_http_hardening import receive as received
+
+    return received(sock, limit_s)
 
 
 def post_head(path: str, length, content_type: str = "application/json",

@@ -19,10 +19,8 @@ import time
 import pytest
 
 from pbd_sim.console import server as console_server
-from pbd_sim.console.images import ImageStore
-from pbd_sim.console.server import ConsoleServer
 from pbd_sim.console.teaching_session import TeachingSession
-from test_console_requests import FakeGraph
+from test_console_requests import FakeGraph, serving
 
 WAIT_S = 30.0   # the bound on every wait for a reply (a hang fails the test, it does not block)
 MORE_THREADS = 8   # threads the server may add whatever the clients do (its pools: 4 + 1)
@@ -31,15 +29,8 @@ MORE_THREADS = 8   # threads the server may add whatever the clients do (its poo
 @pytest.fixture
 def console():
     graph = FakeGraph()
-    session = TeachingSession(graph, seed=3)
-    server = ConsoleServer(session, ImageStore(), port=0)
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
-    try:
+    with serving(TeachingSession(graph, seed=3), join_s=WAIT_S) as server:
         yield graph, server
-    finally:
-        server.stop()
-        thread.join(timeout=WAIT_S)
 
 
 def connect(server, timeout=WAIT_S) -> socket.socket:
@@ -56,7 +47,7 @@ def receive(sock: socket.socket, limit_s: float = WAIT_S) -> bytes:
             if not chunk:
                 break
             data += chunk
-    except (socket.timeout, ConnectionResetError):
+    except OSError:   # a time-out, or the server reset the connection: what came so far
         pass
     return data
 

@@ -7,6 +7,7 @@ through the real server) and leave both the session and the fake world unchanged
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import threading
 import urllib.error
@@ -75,17 +76,25 @@ class FakeGraph:
         return stopping
 
 
-@pytest.fixture
-def console():
-    graph = FakeGraph()
-    session = TeachingSession(graph, seed=3)
+@contextlib.contextmanager
+def serving(session, join_s: float = 30.0):
+    """Serve ``session`` on a free port from a thread until the block ends; yield the server."""
     server = ConsoleServer(session, ImageStore(), port=0)
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
     try:
-        yield graph, session, server.url
+        yield server
     finally:
         server.stop()
+        thread.join(timeout=join_s)
+
+
+@pytest.fixture
+def console():
+    graph = FakeGraph()
+    session = TeachingSession(graph, seed=3)
+    with serving(session) as server:
+        yield graph, session, server.url
 
 
 def post(url, action, body=None, raw=None):
