@@ -21,17 +21,19 @@ ROS = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "geometry_msgs", "d
 # the scientific stack). A module belongs to the first layer whose prefix matches.
 LAYERS = {
     "graph names": (("pbd_tools.graph",), ()),
+    "bounds": (("pbd_tools.bounded",), ()),
     "tools": (("pbd_tools",), ("pbd_tools", "argcomplete") + ROS),
     "learner adapters": (("pbd_learner.nodes", "pbd_learner.commands"),
                          ("pbd_learner", "pbd_tools") + ROS),
-    "learning core": (("pbd_learner",), ("pbd_learner",)),
+    "learning core": (("pbd_learner",), ("pbd_learner", "pbd_tools.bounded")),
     "sim adapters": (("pbd_sim.nodes", "pbd_sim.commands"),
                      ("pbd_sim", "pbd_learner", "pbd_tools") + ROS),
     # the experiments also run the peers the learners are compared with
     "experiments": (("pbd_sim.experiments",), ("pbd_sim", "pbd_learner", "sklearn",
                                                "cleanlab")),
-    "sim library": (("pbd_sim",), ("pbd_sim", "pbd_learner", "pybullet", "pybullet_data",
-                                    "pybullet_utils", "PIL", "tqdm")),
+    "sim library": (("pbd_sim",), ("pbd_sim", "pbd_learner", "pbd_tools.bounded",
+                                    "pybullet", "pybullet_data", "pybullet_utils", "PIL",
+                                    "tqdm")),
 }
 # imports any module may use: the standard library and the scientific stack
 COMMON = set(sys.stdlib_module_names) | {"numpy", "scipy", "yaml", "matplotlib"}
@@ -100,7 +102,8 @@ def test_each_module_imports_only_what_its_layer_may():
 def test_the_core_layers_reach_no_adapter():
     """Plain-Python modules never import a node or a command module."""
     for module, path in ALL:
-        if layer_of(module) in ("learning core", "sim library", "experiments", "graph names"):
+        if layer_of(module) in ("learning core", "sim library", "experiments", "graph names",
+                                 "bounds"):
             reached = [n for n in imported(module, path) if n.startswith(ADAPTER_PREFIXES)]
             assert not reached, f"{module} imports adapters {reached}"
 
@@ -117,7 +120,8 @@ def test_no_command_imports_another_command():
 def test_the_plain_layers_import_no_ros_at_run_time():
     """Importing every learning-core, sim-library and graph-names module loads no rclpy."""
     plain = [m for m, _ in ALL
-             if layer_of(m) in ("learning core", "sim library", "experiments", "graph names")]
+             if layer_of(m) in ("learning core", "sim library", "experiments", "graph names",
+                                 "bounds")]
     code = ("import importlib, sys\n"
             f"for m in {plain!r}: importlib.import_module(m)\n"
             "bad = sorted(m for m in sys.modules if m.split('.')[0] in "

@@ -141,7 +141,8 @@ def test_pbd_execute_prints_progress_and_pbd_cancel_stops_it(graph_with_model, s
         return subprocess.run([pbd_exe, *args], capture_output=True, text=True, timeout=600)
 
     idle = pbd("cancel")
-    assert idle.returncode == 1 and "no execution is running" in idle.stderr, idle
+    assert idle.returncode == 1, idle
+    assert "nothing to cancel: no execution is running" in idle.stderr, idle
     unknown = pbd("execute", "--revision", str(model.revision + 50))
     assert unknown.returncode == 1, unknown
     assert f"no model with revision {model.revision + 50} (known: " in unknown.stderr

@@ -30,6 +30,39 @@ def refusal(d, max_instances=100, schema=SCHEMA) -> str:
     return str(err.value)
 
 
+HUGE = "x" * 10_000_000
+
+
+@pytest.mark.parametrize("field, words", [
+    ("demo_id", "demonstration id 'xxx"), ("scene_id", "scene id 'xxx"),
+    ("instructor", "instructor 'xxx"), ("blocks", "instance 1: block id 'xxx"),
+    ("places", "instance 2: place id 'xxx")])
+def test_an_id_or_name_over_the_bound_is_refused_quoting_a_prefix(field, words):
+    # Stored, each is sent again in every history message: a 10 MB one must not get in.
+    if field == "blocks":
+        d = demo(blocks=("b0", HUGE, "b1", "b1"))
+    elif field == "places":
+        d = demo(places=("p0", "p1", HUGE, "p1"))
+    else:
+        d = demo(**{field: HUGE})
+    why = refusal(d)
+    assert why.startswith(words) and "longer than 128 characters" in why, why
+    assert len(why) < 200
+    check_demonstration(SCHEMA, demo(**{"scene_id": "s" * 128}), 100)   # the bound is kept
+
+
+def test_a_huge_free_number_is_refused_by_its_length():
+    why = refusal(demo(rows=(("red", "red", "0." + "0" * 200 + "1"), ("red", "green", "1.5"),
+                             ("green", "red", "2"), ("green", "green", "2"))))
+    assert "instance 0: weight value '0.000" in why and "longer than 128" in why
+
+
+def test_a_demonstration_held_before_the_schema_is_bounded_too():
+    intake = Intake(max_instances=100)
+    [(held, why)] = intake.offer(demo(HUGE))
+    assert why.startswith("demonstration id 'xxx") and intake.held == []
+
+
 def test_a_demonstration_that_follows_the_schema_passes():
     check_demonstration(SCHEMA, demo(), 100)
 

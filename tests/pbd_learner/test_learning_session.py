@@ -235,3 +235,32 @@ def test_a_rebuild_reads_no_demonstration_retracted_whole_but_keeps_the_answers_
         == (want.subset, want.alternatives, want.demonstration)
     assert session.last_demonstration_id == records[4]["demonstration_id"]
     assert snapshot(LearningSession(DemonstrationStore(path), "exact")) == snapshot(session)
+
+
+def test_a_copy_of_a_stored_demonstration_under_a_new_id_is_refused(tmp_path):
+    """One demonstration per scene: the same scene under a new id would count twice."""
+    from pbd_learner.dataset import DatasetError
+
+    records, _ = demonstrations(3, mistakes=0)
+    path = tmp_path / "s.sqlite3"
+    session = LearningSession(DemonstrationStore(path), "robust")
+    feed(session, records[:2])
+    first = records[0]
+    copy = dict(first, demonstration_id="copy-of-" + first["demonstration_id"])
+    with pytest.raises(DatasetError, match=f"scene {first['scene_id']} is demonstrated "
+                                           f"already, by {first['demonstration_id']}: one "
+                                           "demonstration per scene"):
+        feed(session, [copy])
+    assert len(session.store) == 2 and session.update.demonstration == 2
+    feed(session, [first])              # the same id again: a quiet re-delivery
+    assert len(session.store) == 2
+    # A retracted demonstration keeps its scene: restore it, do not send a copy.
+    session.retract(first["demonstration_id"])
+    with pytest.raises(DatasetError, match=r"\(retracted; restore it instead\)"):
+        feed(session, [copy])
+    # And so after a restart (the store keeps the scene ids).
+    restarted = LearningSession(DemonstrationStore(path), "robust")
+    with pytest.raises(DatasetError, match="is demonstrated already"):
+        feed(restarted, [copy])
+    feed(restarted, [records[2]])       # a new scene is learnt
+    assert len(restarted.store) == 3

@@ -1,7 +1,33 @@
-"""keep_newest: the bound on what a node keeps per model or execution."""
+"""The bounds on outside input (id and text limits, quoting) and keep_newest: the bound on
+what a node keeps per model or execution."""
 import json
 
-from pbd_tools.bounded import keep_newest
+from pbd_tools.bounded import (cut, first_too_long, ID_CHARS, keep_newest, quote, QUOTE_CHARS,
+                               REPORT_CHARS, too_long)
+
+HUGE = "x" * 10_000_000
+
+
+def test_quote_shows_a_short_value_whole_and_a_long_one_cut_with_its_length():
+    assert quote("p9") == "'p9'"
+    shown = quote(HUGE)
+    assert len(shown) < QUOTE_CHARS + 30 and shown.endswith("... (10000000 characters)")
+    assert quote(12345) == "'12345'"
+
+
+def test_cut_bounds_a_report_and_says_how_long_it_was():
+    assert cut("short") == "short"
+    text = cut(HUGE)
+    assert len(text) < REPORT_CHARS + 40 and text.endswith("(cut: 10000000 characters)")
+
+
+def test_too_long_refuses_over_the_limit_quoting_a_prefix():
+    assert too_long("scene id", "s" * ID_CHARS) == ""
+    why = too_long("scene id", "s" * (ID_CHARS + 1))
+    assert why.startswith("scene id 'sss") and f"longer than {ID_CHARS} characters" in why
+    assert len(why) < 120
+    assert first_too_long([("a", "ok"), ("b", HUGE), ("c", HUGE)]).startswith("b 'xxx")
+    assert first_too_long([("a", "ok")]) == ""
 
 
 def test_keeps_the_newest_by_insertion_and_returns_the_dropped_in_order():

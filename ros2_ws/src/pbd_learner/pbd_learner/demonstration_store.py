@@ -242,6 +242,12 @@ class DemonstrationStore:
                                "ORDER BY seq LIMIT 1").fetchone()
         return None if row is None else _demonstration(row)
 
+    def demonstration_of_scene(self, scene_id: str) -> str | None:
+        """Return the id of the stored demonstration of scene ``scene_id`` (None: none)."""
+        row = self._db.execute("SELECT demonstration_id FROM demonstrations WHERE scene_id = ? "
+                               "ORDER BY seq LIMIT 1", (scene_id,)).fetchone()
+        return None if row is None else row[0]
+
     def get(self, demonstration_id: str) -> StoredDemonstration | None:
         """Return the demonstration stored under ``demonstration_id`` (None if unknown)."""
         row = self._db.execute(f"SELECT {_DEMONSTRATION_COLUMNS} FROM demonstrations "

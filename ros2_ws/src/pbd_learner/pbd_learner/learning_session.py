@@ -24,6 +24,8 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Sequence
 
+from pbd_tools.bounded import cut, quote, QUOTE_CHARS
+
 from .dataset import DatasetError
 from .demonstration_store import (DemonstrationStore, StoredAnswer, StoredDemonstration,
                                   without_retracted)
@@ -157,12 +159,22 @@ class LearningSession:
         Learn from a demonstration and store it.
 
         None when its id was learnt before (a demonstration delivered twice counts once).
-        DatasetError (nothing changed) for a malformed one.
+        DatasetError (nothing changed) for a malformed one, and for a second demonstration
+        of a scene (another id, the same non-empty ``scene_id``): a copy of a stored
+        demonstration under a new id would count twice. A scene stays demonstrated when
+        its demonstration is retracted (restore it, or demonstrate a new scene: every
+        reset of the world gives a new scene id), and across restarts (the store keeps
+        it), as the observer has it.
         """
         if not demonstration_id:
             raise DatasetError("a demonstration needs an id")
         if demonstration_id in self.store:
             return None
+        if scene_id and (other := self.store.demonstration_of_scene(scene_id)) is not None:
+            retracted = " (retracted; restore it instead)" if (
+                (other, "") in self.store.retracted()) else ""
+            raise DatasetError(f"scene {scene_id} is demonstrated already, by {other}"
+                               f"{retracted}: one demonstration per scene")
         update = self.learner.add_demonstration(feature_names, rows, labels,
                                                 demonstration_id=demonstration_id,
                                                 blocks=blocks, places=places)
@@ -181,10 +193,11 @@ class LearningSession:
         """
         q = self.question
         if q is None or question_id != q.question_id:
-            raise QuestionError(f"no open question {question_id or '(empty id)'}"
+            asked = cut(question_id, QUOTE_CHARS) if question_id else "(empty id)"
+            raise QuestionError(f"no open question {asked}"
                                 + (f" (open: {q.question_id})" if q else " (none is open)"))
         if answer not in ANSWERS[q.kind]:
-            raise QuestionError(f"{answer!r} does not answer {q.question_id} (a {q.kind} "
+            raise QuestionError(f"{quote(answer)} does not answer {q.question_id} (a {q.kind} "
                                 f"question): answer {', '.join(ANSWERS[q.kind])}")
         record = StoredAnswer(len(self.store), q.question_id, q.kind, answer, q.feature,
                               q.demonstration_id, q.block_id)
@@ -219,13 +232,14 @@ class LearningSession:
         stored = self.store.get(demonstration_id)
         if stored is None:
             known = len(self.store)
-            raise RetractionError(f"unknown demonstration {demonstration_id!r} ("
+            raise RetractionError(f"unknown demonstration {quote(demonstration_id)} ("
                                   + (f"{known} stored: pbd demos lists them)" if known
                                      else "none stored)"))
         blocks = set(stored.blocks or ())
         if block_id and block_id not in blocks:
             raise RetractionError(f"demonstration {demonstration_id} has no block "
-                                  f"{block_id!r} (blocks: {', '.join(sorted(blocks)) or 'none'})")
+                                  f"{quote(block_id)} (blocks: "
+                                  f"{', '.join(sorted(blocks)) or 'none'})")
         what = f"{block_id} of {demonstration_id}" if block_id else demonstration_id
         now = self.store.retracted()
         if restore:

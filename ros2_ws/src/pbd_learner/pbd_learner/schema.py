@@ -7,13 +7,17 @@ block). The learner and the proposer check every demonstration against that decl
 never against the first demonstration they happen to see, so one stray message cannot fix
 the schema for everything after it.
 
-:class:`Intake` is their front door: it holds demonstrations until a schema is declared,
-then lets through only the ones that follow it. Everything here is plain Python (no
-rclpy), so it is tested directly. The checks, in the order they run (the cheap ones
-first, so a huge message is refused before anything is built from it):
+:class:`Intake` is their front door: it holds demonstrations (each within the bounds
+already) until a schema is declared, then lets through only the ones that follow it.
+Everything here is plain Python (no rclpy), so it is tested directly. The checks, in the
+order they run (the cheap ones first, so a huge message is refused before anything is
+built from it):
 
 1. size: at most ``max_instances`` instances (counted before the message is converted);
-2. at least one instance; feature names non-empty, unique and those of the schema;
+   the demonstration, scene, block and place ids and the instructor's name at most
+   :data:`pbd_tools.bounded.ID_CHARS` characters, and so every value outside a domain
+   (a stored text is sent again in every ``history`` message);
+2. an id; at least one instance; feature names non-empty, unique and those of the schema;
 3. every row has one value per feature, each in its feature's domain (an empty domain
    allows any finite number; "nan" and "inf" are never allowed);
 4. labels 0 or 1, and not all 0;
@@ -32,6 +36,8 @@ import hashlib
 import json
 import math
 from typing import Sequence
+
+from pbd_tools.bounded import first_too_long, ID_CHARS, quote as _show, too_long
 
 from .dataset import DatasetError
 
@@ -54,12 +60,6 @@ def _not_finite(value: str) -> bool:
         return not math.isfinite(float(value))
     except ValueError:
         return False
-
-
-def _show(value: str, limit: int = 40) -> str:
-    """Return ``repr(value)``, shortened: refusals quote input, which may be huge."""
-    text = repr(value)
-    return text if len(text) <= limit else text[:limit] + f"... ({len(value)} characters)"
 
 
 @dataclass(frozen=True)
@@ -146,11 +146,24 @@ def check_size(instances: int, max_instances: int) -> None:
         raise SchemaError(f"{instances} instances, more than max_instances ({max_instances})")
 
 
+def check_lengths(demo: DemonstrationInput) -> None:
+    """Refuse an id or name longer than ``ID_CHARS`` (each is stored and sent again)."""
+    why = first_too_long([("demonstration id", demo.demonstration_id),
+                          ("scene id", demo.scene_id), ("instructor", demo.instructor)]
+                         + [(f"instance {i}: {what}", value)
+                            for what, ids in (("block id", demo.blocks),
+                                              ("place id", demo.places))
+                            for i, value in enumerate(ids or ())])
+    if why:
+        raise SchemaError(why)
+
+
 def check_demonstration(schema: FeatureSchema, demo: DemonstrationInput,
                         max_instances: int) -> None:
     """Raise SchemaError with the first reason ``demo`` breaks ``schema``; else return."""
     n = len(demo.rows)
     check_size(n, max_instances)
+    check_lengths(demo)
     if not demo.demonstration_id:
         raise SchemaError("a demonstration needs an id")
     if n == 0:
@@ -169,6 +182,8 @@ def check_demonstration(schema: FeatureSchema, demo: DemonstrationInput,
             allowed = schema.allowed(j)
             if value in allowed:
                 continue     # the common case; a domain never holds "nan" (make checks)
+            if len(value) > ID_CHARS:
+                raise SchemaError(too_long(f"instance {i}: {names[j]} value", value, ID_CHARS))
             if _not_finite(value):
                 raise SchemaError(f"instance {i}: {names[j]}={_show(value)} is not finite")
             if allowed:
@@ -300,6 +315,7 @@ class Intake:
             return [(demo, self.refusal(demo))]
         try:
             check_size(len(demo.rows), self.max_instances)
+            check_lengths(demo)
         except SchemaError as err:
             return [(demo, str(err))]
         if len(self.held) >= self.hold_limit:

@@ -21,11 +21,26 @@ One ``DiagnosticStatus`` per node: ``name`` is the node's fully qualified name
 on (the host, or what it simulates), ``level`` and ``message`` those of the report, and
 ``values`` the id the report is about (``subject``: a demonstration, question,
 execution ...) and how many reports the node has made.
+
+Levels: OK for what was done; WARN for a refusal (bad or untimely input: the node is
+fine and changed nothing) and for a passing condition; ERROR only for a failure of the
+node itself (a saved state it could not restore, an execution that failed). A WARN is
+an event, not a state, so it clears: on ``/diagnostics`` it is shown until the next
+report or for ``clear_after`` seconds (default 5), after which the node shows OK again
+with the message "running; last warning: ..." (diagnostic_updater style: the status
+says how the node is now, and a monitor that polls every few seconds still sees the
+warning). ``status`` keeps the report itself (latched): it is the record of what was
+refused. An ERROR stays until the next report.
+
+Every text is bounded here, whatever the caller quotes: the subject is cut to
+``SUBJECT_CHARS``, the message by :func:`pbd_tools.bounded.cut` (``REPORT_CHARS``), so
+no report of any node carries a megabyte input back.
 """
 from __future__ import annotations
 
 import socket
 import threading
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import Header
@@ -33,6 +48,7 @@ from std_msgs.msg import Header
 from pbd_msgs.msg import NodeStatus
 
 from . import graph
+from .bounded import cut
 from .qos import profile
 
 OK, WARN, ERROR = NodeStatus.OK, NodeStatus.WARN, NodeStatus.ERROR
@@ -47,11 +63,13 @@ assert (OK, WARN, ERROR) == tuple(ord(level) for level in (
 class Health:
     """The health of ``node``: its newest report, on ``/diagnostics`` and ``status``."""
 
-    def __init__(self, node, hardware_id: str = "", period: float = 1.0):
+    def __init__(self, node, hardware_id: str = "", period: float = 1.0,
+                 clear_after: float = 5.0):
         """
         Create both publishers and the timer; publish "running" (OK) at once.
 
-        ``hardware_id`` defaults to the host name (the nodes are software on this machine).
+        ``hardware_id`` defaults to the host name (the nodes are software on this machine);
+        a WARN is shown on ``/diagnostics`` for ``clear_after`` seconds at most.
         """
         self.node = node
         self.hardware_id = hardware_id or socket.gethostname()
@@ -61,13 +79,15 @@ class Health:
                                                      profile(graph.DIAGNOSTICS))
         self._lock = threading.Lock()
         self._newest = (OK, "", "running")
+        self._since = time.monotonic()
+        self.clear_after = clear_after
         self._reports = 0
         self.timer = node.create_timer(period, self.publish_diagnostics)
         self.publish_diagnostics()
 
     def report(self, level: int, subject: str, message: str) -> None:
-        """Log ``message`` and publish it as the node's status, about ``subject`` (cut short)."""
-        subject = subject[:SUBJECT_CHARS]
+        """Log ``message`` and publish it as the node's status, about ``subject`` (both cut)."""
+        subject, message = subject[:SUBJECT_CHARS], cut(message)
         log = self.node.get_logger()
         # One call site per severity: rclpy refuses a call site whose severity changes.
         if level == ERROR:
@@ -78,6 +98,7 @@ class Health:
             log.info(message)
         with self._lock:
             self._newest = (level, subject, message)
+            self._since = time.monotonic()
             self._reports += 1
         self.status_pub.publish(NodeStatus(
             header=self._header(), node=self.node.get_fully_qualified_name(), level=level,
@@ -85,9 +106,11 @@ class Health:
         self.publish_diagnostics()
 
     def diagnostic_status(self) -> DiagnosticStatus:
-        """Return the node's newest status as a ``DiagnosticStatus``."""
+        """Return the node's newest status as a ``DiagnosticStatus`` (a WARN clears)."""
         with self._lock:
             (level, subject, message), reports = self._newest, self._reports
+            if level == WARN and time.monotonic() - self._since > self.clear_after:
+                level, message = OK, f"running; last warning: {message}"
         return DiagnosticStatus(
             level=bytes([level]), name=self.node.get_fully_qualified_name(), message=message,
             hardware_id=self.hardware_id,

@@ -23,7 +23,9 @@ is declared, demonstrations are held in memory (at most 200, each within
 ``max_instances``; reported WARN) and learnt from once it is. A refused demonstration
 (another feature list, a value outside its domain or not finite, labels all 0, a block
 with no or two positives, a (block, place) pair twice, more than ``max_instances``
-instances) is reported ERROR with the reason and nothing is stored. A known id with the
+instances, an id or name over 128 characters, a second demonstration of a scene) is
+reported WARN (a refusal: it clears, :mod:`pbd_tools.health`) with the reason and
+nothing is stored. A known id with the
 same content is a quiet re-delivery; with different content it is refused loudly,
 naming both. A schema that contradicts the stored demonstrations is refused too.
 Demonstrations are taken in a callback group of their own (on a multi-threaded
@@ -96,7 +98,7 @@ from pbd_msgs.msg import (Demonstration, DemonstrationHistory, FeatureSchema as 
                           Question as QuestionMsg, TaskModel)
 from pbd_msgs.srv import AnswerQuestion, RetractDemonstration
 from pbd_tools import graph, session_folders
-from pbd_tools.health import ERROR, Health, OK, WARN
+from pbd_tools.health import Health, OK, WARN
 from pbd_tools.message_data import message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile, subscribe_latched
@@ -142,7 +144,7 @@ class LearnerNode(Node):
                                                  profile(graph.HISTORY))
         self.health = Health(self)
         p = declare_parameters(self, PARAMETERS, on_change=self._on_parameters,
-                               report=lambda text: self.health.report(ERROR, "", text))
+                               report=lambda text: self.health.report(WARN, "", text))
         self.published_question: QuestionMsg | None = None
         # The session is shared by the demonstration group's thread and the services'.
         self.lock = threading.RLock()
@@ -213,7 +215,7 @@ class LearnerNode(Node):
                 due = self.intake.set_schema(
                     schema, None if stored is None else stored.feature_names)
         except SchemaError as err:
-            self.health.report(ERROR, msg.schema_id, f"schema refused: {err}")
+            self.health.report(WARN, msg.schema_id, f"schema refused: {err}")
             return
         self.health.report(OK, schema.schema_id,
                            f"schema {schema.schema_id}: {len(schema.feature_names)} features"
@@ -232,7 +234,7 @@ class LearnerNode(Node):
             self._take(DemonstrationInput(demo_id, (), (), ()), str(err))
             return
         except ValueError as err:    # not from a Demonstration publisher: DDS checks types
-            self.health.report(ERROR, "", f"unreadable demonstration: {err}")
+            self.health.report(WARN, "", f"unreadable demonstration: {err}")
             return
         demo = demonstration_input(deserialize_message(raw, Demonstration))
         with self.lock:
@@ -248,19 +250,19 @@ class LearnerNode(Node):
         """Learn from and store ``demo``, or report why not (``refusal``, or a conflict)."""
         demo_id = demo.demonstration_id
         if refusal:
-            self.health.report(ERROR, demo_id, f"{demo.name} rejected: {refusal}")
+            self.health.report(WARN, demo_id, f"{demo.name} rejected: {refusal}")
             return
         with self.lock:
             conflict = self._conflict(demo)
             if conflict:
-                self.health.report(ERROR, demo_id, conflict)
+                self.health.report(WARN, demo_id, conflict)
                 return
             try:
                 update = self.session.add_demonstration(
                     demo_id, demo.feature_names, demo.rows, demo.labels, blocks=demo.blocks,
                     places=demo.places, instructor=demo.instructor, scene_id=demo.scene_id)
             except DatasetError as err:
-                self.health.report(ERROR, demo_id, f"{demo.name} rejected: {err}")
+                self.health.report(WARN, demo_id, f"{demo.name} rejected: {err}")
                 return
             if update is None:
                 self.get_logger().debug(f"demonstration {demo_id} already learnt")

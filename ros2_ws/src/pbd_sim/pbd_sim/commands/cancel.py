@@ -30,7 +30,8 @@ def main(args) -> int:
             print(f"pbd cancel: {err}", file=sys.stderr)
             return EXIT_NO_EXECUTOR
     if not goals:
-        print("pbd cancel: no execution is running; nothing to cancel", file=sys.stderr)
+        print("pbd cancel: nothing to cancel: no execution is running (nothing changed)",
+              file=sys.stderr)
         return EXIT_NOTHING
     print(f"canceling {len(goals)} execution{'s' if len(goals) > 1 else ''}: "
           "the robot stops after the current block")

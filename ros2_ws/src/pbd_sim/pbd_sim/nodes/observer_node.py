@@ -51,6 +51,7 @@ from pbd_msgs.msg import (Demonstration, FeatureSchema as FeatureSchemaMsg, Inst
                           Scene as SceneMsg)
 from pbd_msgs.srv import FinishDemonstration
 from pbd_tools import graph
+from pbd_tools.bounded import first_too_long
 from pbd_tools.health import ERROR, Health, OK, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
@@ -210,6 +211,12 @@ class ObserverNode(Node):
         return response
 
     def _finish_new(self, request, response):
+        too_long = first_too_long([("instructor", request.instructor),
+                                   ("request id", request.request_id),
+                                   ("scene id", request.scene_id)])
+        if too_long:
+            response.success, response.message = False, too_long
+            return response
         behind = self._behind(request)
         if behind:
             response.success, response.busy, response.message = False, True, behind

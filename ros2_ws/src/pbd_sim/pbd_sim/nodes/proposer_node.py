@@ -27,7 +27,7 @@ It survives any input: it takes the demonstrations the learner takes, checked th
 way against the observer's declared ``schema`` (:class:`pbd_learner.schema.Intake`: held
 until a schema is declared, refused when they break it, or have more than ``max_instances``
 instances), and reports (WARN) what it leaves out; a model it cannot propose for (one
-naming features its demonstrations lack) is reported (ERROR), not fatal. A bad message
+naming features its demonstrations lack) is reported (WARN), not fatal. A bad message
 that stays latched is refused again after a restart, never a crash.
 
 Parameters
@@ -58,7 +58,7 @@ from pbd_learner.wording import count
 from pbd_msgs.msg import (Demonstration, DemonstrationHistory, FeatureSchema as FeatureSchemaMsg,
                           Scene as SceneMsg, TaskModel)
 from pbd_tools import graph
-from pbd_tools.health import ERROR, Health, OK, WARN
+from pbd_tools.health import Health, OK, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.spin import spin_node
@@ -125,7 +125,7 @@ class ProposerNode(Node):
             due = self.intake.set_schema(
                 schema, None if self.demos.data is None else self.demos.data.feature_names)
         except SchemaError as err:
-            self.health.report(ERROR, msg.schema_id, f"schema refused: {err}")
+            self.health.report(WARN, msg.schema_id, f"schema refused: {err}")
             return
         for demo, refusal in due:
             self._take(demo, refusal)
@@ -141,7 +141,7 @@ class ProposerNode(Node):
             self._take(DemonstrationInput(demo_id, (), (), ()), str(err))
             return
         except ValueError as err:    # not from a Demonstration publisher: DDS checks types
-            self.health.report(ERROR, "", f"unreadable demonstration: {err}")
+            self.health.report(WARN, "", f"unreadable demonstration: {err}")
             return
         demo = demonstration_input(deserialize_message(raw, Demonstration))
         for demo, refusal in self.intake.offer(demo):
@@ -157,7 +157,7 @@ class ProposerNode(Node):
             except DatasetError as err:
                 refusal = str(err)
         if refusal:
-            # The learner refuses it too (and reports it, ERROR): not a proposer failure.
+            # The learner refuses it too (and reports it): not a proposer failure.
             self.health.report(WARN, demo.demonstration_id, f"{demo.name} left out: {refusal}")
             return
         self.seen.add(demo.demonstration_id)
@@ -184,7 +184,7 @@ class ProposerNode(Node):
             self._propose(model)
         except (DatasetError, ValueError, KeyError, IndexError) as err:
             # A model that does not fit the demonstrations here (a stray one on ``model``).
-            self.health.report(ERROR, model.last_demonstration_id,
+            self.health.report(WARN, model.last_demonstration_id,
                                f"no proposal for model revision {model.revision}: {err}")
 
     def _propose(self, model: TaskModel) -> None:

@@ -92,6 +92,7 @@ from pbd_msgs.msg import (Demonstration, ExecutionReport, MoveOutcome, Placement
                           Scene as SceneMsg)
 from pbd_msgs.srv import PlaceBlock, ResetScene
 from pbd_tools import graph
+from pbd_tools.bounded import first_too_long, quote
 from pbd_tools.health import ERROR, Health, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
@@ -354,6 +355,11 @@ class WorldNode(Node):
         return msg
 
     def _reset(self, request, response):
+        if too_long := first_too_long([("request id", request.request_id),
+                                       ("requester", request.requester)]):
+            return msg_from_data(ResetScene.Response,
+                                 self._refuse(WARN, "reset", f"reset refused: {too_long}",
+                                              False))
         answer = self.answers.get("reset", request.request_id)
         if answer is None:
             with self._busy:
@@ -379,7 +385,7 @@ class WorldNode(Node):
                                         scene_id=self.scene_ids.fresh(request.seed))
             self.world.load_scene(scene)
         except (ValueError, KeyError) as err:
-            return self._refuse(ERROR, request.scene.scene_id, f"scene refused: {err}", False)
+            return self._refuse(WARN, request.scene.scene_id, f"scene refused: {err}", False)
         msg = self._scene_msg()
         self._scene_published, self._placements, self._placed_by = msg, [], {}
         with self._state:
@@ -423,7 +429,7 @@ class WorldNode(Node):
         if len(goal.place_ids) != total:
             message = (f"place_blocks refused: {total} block ids and {len(goal.place_ids)} "
                        f"place ids (one place per block)")
-            self.health.report(ERROR, goal.request_id or "place_blocks", message)
+            self.health.report(WARN, goal.request_id or "place_blocks", message)
             goal_handle.abort()
             return PlaceBlocks.Result(success=False, message=message)
         outcomes = []
@@ -469,6 +475,12 @@ class WorldNode(Node):
         The answer's placement is the one published on ``placements`` (none when the move
         was refused or stopped before the grasp, which publishes nothing).
         """
+        too_long = first_too_long([("request id", request.request_id),
+                                   ("scene id", request.scene_id),
+                                   ("block id", request.block_id),
+                                   ("place id", request.place_id)])
+        if too_long:       # refused before anything (an answer, a record) keeps it
+            return self._refuse(WARN, kind, f"{kind} refused: {too_long}", False)
         answer = self.answers.get(kind, request.request_id)
         if answer is not None:
             return answer
@@ -484,25 +496,26 @@ class WorldNode(Node):
 
     def _move_locked(self, kind: str, request, progress) -> dict:
         scene = self.world.scene
-        what = f"{kind} {request.block_id} on {request.place_id}"
+        what = f"{kind} {quote(request.block_id)} on {quote(request.place_id)}"
         if scene is None:
-            return self._refuse(ERROR, what, "no scene loaded; call reset_scene first", False)
+            return self._refuse(WARN, what, "no scene loaded; call reset_scene first", False)
         if request.scene_id and request.scene_id != scene.scene_id:
-            return self._refuse(ERROR, what, f"{what} refused: meant for scene "
-                                f"{request.scene_id}, the world shows {scene.scene_id}", False)
+            return self._refuse(WARN, what, f"{what} refused: meant for scene "
+                                f"{quote(request.scene_id)}, the world shows {scene.scene_id}",
+                                False)
         owner = self._active_owner()
         if owner is not None and not owner.owns(kind, request):
             return self._refuse(WARN, what, f"{what} refused: {owner.busy()}", True)
         self._last_placement = Placement()
         try:
             if (on := self.world.placed_on(request.block_id)) is not None:
-                return self._refuse(ERROR, what, f"{request.block_id} is already on {on}; "
+                return self._refuse(WARN, what, f"{request.block_id} is already on {on}; "
                                     "reset the scene to place it again", False)
             result = self.world.place_block(request.block_id, request.place_id,
                                             request.placed_by or "instructor",
                                             request.use_arm, progress)
         except (KeyError, ValueError) as err:
-            return self._refuse(ERROR, what, str(err).strip("'\""), False)
+            return self._refuse(WARN, what, str(err).strip("'\""), False)
         if result.success:
             self._placed_by[result.block_id] = result.placed_by
         return {"success": result.success, "message": result.message, "busy": False,
