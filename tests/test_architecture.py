@@ -31,9 +31,8 @@ LAYERS = {
     # the experiments also run the peers the learners are compared with
     "experiments": (("pbd_sim.experiments",), ("pbd_sim", "pbd_learner", "sklearn",
                                                "cleanlab")),
-    "sim library": (("pbd_sim",), ("pbd_sim", "pbd_learner", "pbd_tools.bounded",
-                                    "pybullet", "pybullet_data", "pybullet_utils", "PIL",
-                                    "tqdm")),
+    "sim library": (("pbd_sim",), ("pbd_sim", "pbd_learner", "pybullet", "pybullet_data",
+                                    "pybullet_utils", "PIL", "tqdm")),
 }
 # imports any module may use: the standard library and the scientific stack
 COMMON = set(sys.stdlib_module_names) | {"numpy", "scipy", "yaml", "matplotlib"}

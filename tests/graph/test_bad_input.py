@@ -117,7 +117,7 @@ def test_every_bad_demonstration_is_refused_and_changes_nothing(
     stray, words = malformed(good[1], "stray_31_columns", "stray-first", np.random.default_rng(0))
     graph_client.demo_pub.publish(stray)
     refused = learner.wait(lambda s: s.subject == "stray-first")
-    assert refused.level == NodeStatus.ERROR and words in refused.message
+    assert refused.level == NodeStatus.WARN and words in refused.message
 
     graph_client.demo_pub.publish(good[0])
     baseline = graph_client.wait_model(lambda m: m.last_demonstration_id == first_id)
@@ -128,18 +128,18 @@ def test_every_bad_demonstration_is_refused_and_changes_nothing(
         start = len(learner.seen)
         graph_client.demo_pub.publish(msg)
         status = learner.wait(lambda s: s.subject == f"bad-{name}", after=start)
-        assert status.level == NodeStatus.ERROR, (name, status.message)
+        assert status.level == NodeStatus.WARN, (name, status.message)
         assert words in status.message and "rejected" in status.message, (name, status.message)
-        # The same ERROR on /diagnostics, the standard health topic.
+        # The same WARN on /diagnostics, the standard health topic (a refusal, not a failure).
         assert graph_client.spin_until(lambda: any(
-            d.level == DiagnosticStatus.ERROR and d.message == status.message
+            d.level == DiagnosticStatus.WARN and d.message == status.message
             for d in diagnostics), 30), (name, status.message)
 
     # A known id with other content: refused loudly, naming both.
     start = len(learner.seen)
     graph_client.demo_pub.publish(under_id(good[2], first_id))
     status = learner.wait(lambda s: s.subject == first_id, after=start)
-    assert status.level == NodeStatus.ERROR
+    assert status.level == NodeStatus.WARN
     assert (f"demonstration {first_id} is already stored with different content (instance 0 "
             "has other values); refused: ") in status.message
     assert good[2].scene_id in status.message and good[0].scene_id in status.message
@@ -166,7 +166,7 @@ def test_every_bad_demonstration_is_refused_and_changes_nothing(
         start = len(learner.seen)
         schema_pub.publish(msg)
         status = learner.wait(lambda s: "schema refused" in s.message, after=start)
-        assert status.level == NodeStatus.ERROR and words in status.message
+        assert status.level == NodeStatus.WARN and words in status.message
     graph_client.node.destroy_publisher(schema_pub)
 
     # Nothing changed: no model since the baseline, one stored demonstration.
@@ -224,7 +224,7 @@ def test_a_huge_demonstration_is_refused_by_its_size_while_services_answer(
     assert graph_client.spin_until(future.done, 60), "the learner answered no call"
     assert not future.result().accepted and "no open question q-none" in future.result().message
     status = watch[LEARNER].wait(lambda s: s.subject == "huge-100k", timeout=120, after=start)
-    assert status.level == NodeStatus.ERROR
+    assert status.level == NodeStatus.WARN
     assert "100000 instances, more than max_instances (2000)" in status.message
     assert len(graph_client.models) == models and len(history[-1].demonstrations) == stored
     left_out = watch[PROPOSER].wait(lambda s: s.subject == "huge-100k", timeout=120)

@@ -30,19 +30,19 @@ def test_bad_demonstrations_are_reported_and_change_nothing(learner, graph_clien
     short.instances[3].values = short.instances[3].values[:-2]     # 28 values, not 30
     graph_client.demo_pub.publish(short)
     status = graph_client.wait_status(lambda s: s.subject == "bad-short")
-    assert status.level == NodeStatus.ERROR
+    assert status.level == NodeStatus.WARN
     assert "instance 3 has 28 values, expected 30" in status.message
 
     empty = Demonstration(demonstration_id="bad-empty", feature_names=list(records[1]["features"]))
     graph_client.demo_pub.publish(empty)
     status = graph_client.wait_status(lambda s: s.subject == "bad-empty")
-    assert status.level == NodeStatus.ERROR and "at least one instance" in status.message
+    assert status.level == NodeStatus.WARN and "at least one instance" in status.message
 
     labels = demonstration_msg("bad-label", records[1])
     labels.instances[0].label = 7
     graph_client.demo_pub.publish(labels)
     status = graph_client.wait_status(lambda s: s.subject == "bad-label")
-    assert status.level == NodeStatus.ERROR and "0 or 1" in status.message
+    assert status.level == NodeStatus.WARN and "0 or 1" in status.message
 
     # Still serving, and the bad ones left no trace: the next good one is demonstration 2.
     graph_client.demo_pub.publish(demonstration_msg("good-2", records[1]))
@@ -64,7 +64,7 @@ def test_unknown_strategy_is_refused_with_reason(learner, graph_client):
     assert not answer.results[0].successful
     assert "unknown strategy 'no-such-strategy'" in answer.results[0].reason
     assert "paper" in answer.results[0].reason          # the valid names are listed
-    graph_client.wait_status(lambda s: s.level == NodeStatus.ERROR and "no-such-strategy" in s.message)
+    graph_client.wait_status(lambda s: s.level == NodeStatus.WARN and "no-such-strategy" in s.message)
     current = graph_client.call(GetParameters, "/pbd/learner/get_parameters",
                                 GetParameters.Request(names=["strategy"]))
     assert current.values[0].string_value == "paper"

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from pbd_learner.commands import learn
+from pbd_tools import bounded
 
 NAMES = ["a", "b", "n"]
 ROWS = [list(r) for r in itertools.product("01", repeat=3)]
@@ -72,7 +73,9 @@ def test_unknown_strategy_and_empty_input_exit_2():
 
 def test_command_line_exit_code_and_stderr(tmp_path):
     src = Path(learn.__file__).resolve().parents[2]
-    env = dict(os.environ, PYTHONPATH=str(src))
+    # The learning core needs pbd_tools.bounded (the bounds on input) besides itself.
+    tools = Path(bounded.__file__).resolve().parents[1]
+    env = dict(os.environ, PYTHONPATH=f"{src}{os.pathsep}{tools}")
     good = tmp_path / "good.jsonl"
     good.write_text(line(GOOD) * 3)
     res = subprocess.run([sys.executable, "-m", "pbd_learner.commands.learn", "--strategy",

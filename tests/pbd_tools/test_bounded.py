@@ -12,7 +12,7 @@ def test_quote_shows_a_short_value_whole_and_a_long_one_cut_with_its_length():
     assert quote("p9") == "'p9'"
     shown = quote(HUGE)
     assert len(shown) < QUOTE_CHARS + 30 and shown.endswith("... (10000000 characters)")
-    assert quote(12345) == "'12345'"
+    assert quote(12345) == "12345" and quote(-1.5) == "-1.5"
 
 
 def test_cut_bounds_a_report_and_says_how_long_it_was():

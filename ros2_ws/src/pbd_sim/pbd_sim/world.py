@@ -41,8 +41,6 @@ import numpy as np
 import pybullet as p
 from pybullet_utils.bullet_client import BulletClient
 
-from pbd_tools.bounded import first_too_long, quote
-
 from . import bodies
 from .arm import PandaArm
 from .layout import BLOCK_EDGE, inside_footprint, Layout, PLACE_HALF_EXTENTS, PLACE_THICKNESS
@@ -145,17 +143,12 @@ class TabletopWorld:
         Remove the previous scene, build ``scene`` (blocks at their homes), arm to HOME.
 
         ValueError (nothing changed) for a scene the table cannot show: no block or no
-        place (nothing to demonstrate), more than the layout holds, or an id longer than
-        :data:`pbd_tools.bounded.ID_CHARS`.
+        place (nothing to demonstrate), or more than the layout holds.
         """
         if not scene.blocks or not scene.places:
-            raise ValueError(f"the scene {quote(scene.scene_id)} has {len(scene.blocks)} "
-                             f"blocks and {len(scene.places)} places: a scene needs at "
-                             "least one of each")
-        too_long = first_too_long([("scene id", scene.scene_id)]
-                                  + [("object id", o.id) for o in scene.blocks + scene.places])
-        if too_long:
-            raise ValueError(too_long)
+            raise ValueError(f"the scene {scene.scene_id!r} has {len(scene.blocks)} blocks "
+                             f"and {len(scene.places)} places: a scene needs at least one of "
+                             "each")
         if len(scene.blocks) > len(self.layout.block_homes):
             raise ValueError(f"the layout has {len(self.layout.block_homes)} block homes, the "
                              f"scene {scene.scene_id!r} has {len(scene.blocks)} blocks")
@@ -195,8 +188,8 @@ class TabletopWorld:
         try:
             return self._blocks[block_id]
         except KeyError:
-            raise KeyError(f"scene {self.scene.scene_id!r} has no block {quote(block_id)}; "
-                           f"blocks: {sorted(self._blocks)}") from None
+            raise KeyError(f"scene {self.scene.scene_id!r} has no block {block_id!r}; blocks: "
+                           f"{sorted(self._blocks)}") from None
 
     def block_pose(self, block_id: str) -> Pose:
         pos, orn = self.bc.getBasePositionAndOrientation(self._block_body(block_id))
@@ -244,7 +237,7 @@ class TabletopWorld:
         """
         body = self._block_body(block_id)
         if place_id not in self._places or not 0 <= slot < self.layout.n_slots:
-            raise KeyError(f"scene {self.scene.scene_id!r} has no place {quote(place_id)} "
+            raise KeyError(f"scene {self.scene.scene_id!r} has no place {place_id!r} "
                            f"slot {slot}")
         self.bc.resetBasePositionAndOrientation(body, pose[0], pose[1])
         self.bc.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
@@ -296,7 +289,7 @@ class TabletopWorld:
         body = self._block_body(block_id)
         scene = self.scene
         if place_id not in self._places:
-            raise KeyError(f"scene {scene.scene_id!r} has no place {quote(place_id)}; places: "
+            raise KeyError(f"scene {scene.scene_id!r} has no place {place_id!r}; places: "
                            f"{sorted(self._places)}")
         if placed_by not in PLACERS:
             raise ValueError(f"placed_by must be one of {PLACERS}, not {placed_by!r}")

@@ -32,10 +32,11 @@ REPORT_CHARS = 2000
 
 def quote(value, limit: int = QUOTE_CHARS) -> str:
     """Return ``repr(value)``, cut to ``limit`` characters and then saying how long it was."""
-    text = repr(value if isinstance(value, str) else str(value))
+    text = repr(value)
     if len(text) <= limit:
         return text
-    return text[:limit] + f"... ({len(str(value))} characters)"
+    size = len(value) if isinstance(value, str) else len(text)
+    return text[:limit] + f"... ({size} characters)"
 
 
 def cut(text: str, limit: int = REPORT_CHARS) -> str:

@@ -24,6 +24,8 @@ from typing import Any, Callable, Iterable, Sequence
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 
+from .bounded import quote
+
 
 @dataclass(frozen=True)
 class Param:
@@ -53,12 +55,12 @@ class Param:
         """Why ``value`` is not valid for this parameter, or None when it is."""
         choices = self.valid_choices()
         if choices is not None and value not in choices:
-            return (f"unknown {self.name} {value!r}; choose one of "
+            return (f"unknown {self.name} {quote(value)}; choose one of "
                     f"{', '.join(str(c) for c in choices)}")
         if self.minimum is not None and value < self.minimum:
-            return f"{self.name} must be at least {self.minimum:g}, not {value!r}"
+            return f"{self.name} must be at least {self.minimum:g}, not {quote(value)}"
         if self.maximum is not None and value > self.maximum:
-            return f"{self.name} must be at most {self.maximum:g}, not {value!r}"
+            return f"{self.name} must be at most {self.maximum:g}, not {quote(value)}"
         return self.check(value) if self.check is not None else None
 
     def descriptor(self) -> ParameterDescriptor:

@@ -35,6 +35,8 @@ import sys
 import tempfile
 from typing import Any
 
+from .bounded import quote
+
 METADATA = "session.json"          # written by the learner on start
 LEARNER_STORE = "learner.sqlite3"  # the learner's demonstration store
 
@@ -51,7 +53,7 @@ def sessions_root() -> Path:
 def check_session_id(session_id: str) -> str:
     """Return ``session_id`` unchanged, or raise ValueError saying what is wrong with it."""
     if not _VALID_ID.match(session_id or ""):
-        raise ValueError(f"bad session id {session_id!r}: use 1-100 letters, digits, "
+        raise ValueError(f"bad session id {quote(session_id)}: use 1-100 letters, digits, "
                          "'-', '_' or '.', not starting with '.'")
     return session_id
 

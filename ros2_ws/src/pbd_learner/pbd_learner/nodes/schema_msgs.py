@@ -10,6 +10,7 @@ from __future__ import annotations
 import struct
 
 from pbd_msgs.msg import Demonstration, FeatureDomain, FeatureSchema as FeatureSchemaMsg
+from pbd_tools.bounded import quote
 
 from ..schema import DemonstrationInput, FeatureSchema, SchemaError
 
@@ -91,11 +92,11 @@ def schema_from_msg(msg: FeatureSchemaMsg) -> FeatureSchema:
                           "domains (one per feature)")
     for j, (name, domain) in enumerate(zip(names, msg.domains)):
         if domain.name != name:
-            raise SchemaError(f"schema: domain {j} is named {domain.name[:40]!r}, not "
-                              f"{name[:40]!r}")
+            raise SchemaError(f"schema: domain {j} is named {quote(domain.name)}, not "
+                              f"{quote(name)}")
     schema = FeatureSchema.make(names, [list(d.values) for d in msg.domains],
                                 msg.one_positive_per_block)
     if msg.schema_id and msg.schema_id != schema.schema_id:
-        raise SchemaError(f"schema id {msg.schema_id[:40]!r} is not the hash of its content "
+        raise SchemaError(f"schema id {quote(msg.schema_id)} is not the hash of its content "
                           f"({schema.schema_id})")
     return schema

@@ -4,6 +4,7 @@ from __future__ import annotations
 from geometry_msgs.msg import Point, Pose, Quaternion
 
 from pbd_msgs.msg import Attribute, Scene as SceneMsg, SceneObject as SceneObjectMsg
+from pbd_tools.bounded import quote
 
 from ..matching_task import Scene, SceneObject
 
@@ -43,7 +44,7 @@ def received_scene(msg: SceneMsg, logger, what: str = "scene") -> Scene | None:
     try:
         return scene_from_msg(msg)
     except ValueError as err:
-        logger.error(f"ignoring malformed {what} {msg.scene_id!r}: {err}")
+        logger.error(f"ignoring malformed {what} {quote(msg.scene_id)}: {err}")
         return None
 
 
@@ -52,7 +53,7 @@ def scene_from_msg(msg: SceneMsg) -> Scene:
     def obj(m: SceneObjectMsg, expected: str) -> SceneObject:
         kind = _KIND_NAME.get(m.kind)
         if kind != expected:
-            raise ValueError(f"object {m.id!r} has kind {m.kind}, expected a {expected}")
+            raise ValueError(f"object {quote(m.id)} has kind {m.kind}, expected a {expected}")
         return SceneObject(m.id, kind, {a.name: a.value for a in m.attributes})
 
     return Scene(msg.scene_id, int(msg.seed), tuple(obj(b, "block") for b in msg.blocks),

@@ -379,13 +379,18 @@ class WorldNode(Node):
             return self._refuse(WARN, subject, f"reset refused: {why}", True)
         try:
             if request.use_given_scene:
-                scene = scene_from_msg(request.scene)
+                given = request.scene
+                if too_long := first_too_long(
+                        [("scene id", given.scene_id)]
+                        + [("object id", o.id) for o in list(given.blocks) + list(given.places)]):
+                    raise ValueError(too_long)
+                scene = scene_from_msg(given)
             else:
                 scene = scene_from_seed(self.rule, int(request.seed),
                                         scene_id=self.scene_ids.fresh(request.seed))
             self.world.load_scene(scene)
         except (ValueError, KeyError) as err:
-            return self._refuse(WARN, request.scene.scene_id, f"scene refused: {err}", False)
+            return self._refuse(WARN, "reset", f"scene refused: {err}", False)
         msg = self._scene_msg()
         self._scene_published, self._placements, self._placed_by = msg, [], {}
         with self._state:
