@@ -94,9 +94,10 @@ def test_the_observer_declares_the_matching_schema(nodes, ros_node, watch):
     # The observer refuses a finish with nothing to demonstrate, and stays up.
     client = ros_node.create_client(FinishDemonstration, graph.OBSERVER_FINISH.path)
     assert ros_node.spin_until(client.service_is_ready, 30)
-    future = client.call_async(FinishDemonstration.Request(instructor="x" * 10_000))
-    assert ros_node.spin_until(future.done, 30)
-    assert not future.result().success and "no scene" in future.result().message
+    for instructor, words in (("x" * 100, "no scene"), ("x" * 10_000, "longer than 128")):
+        future = client.call_async(FinishDemonstration.Request(instructor=instructor))
+        assert ros_node.spin_until(future.done, 30)
+        assert not future.result().success and words in future.result().message
     assert alive(nodes) == {"learner": None, "proposer": None, "observer": None}
 
 

@@ -19,6 +19,7 @@ import pytest
 
 from conftest import demonstration_msg, node_command, task_records
 from malformed import malformed, MUTATIONS, StatusWatch, under_id
+from pbd_tools.bounded import ID_CHARS
 
 SEED = 1414
 ROUNDS, PER_ROUND = 56, 10         # 560 messages and calls
@@ -127,6 +128,8 @@ class Fuzz:
         name = list(MUTATIONS)[choice]
         self._tally(f"demonstration:{name}")
         msg, words = malformed(self.good, name, demo_id, rng)
+        if len(demo_id) > ID_CHARS:     # refused for its id before anything else
+            words = f"longer than {ID_CHARS} characters"
         self.client.demo_pub.publish(msg)
         return ("status", LEARNER, demo_id, words)
 

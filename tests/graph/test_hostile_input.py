@@ -21,9 +21,11 @@ SHORT = 3000
 
 
 @pytest.fixture(scope="module")
-def nodes(module_spawn):
+def nodes(module_spawn, tmp_path_factory):
+    db = tmp_path_factory.mktemp("hostile") / "demos.sqlite3"
     children = {
-        "learner": module_spawn(node_command("pbd_learner", "learner", database=":memory:")),
+        "learner": module_spawn(node_command("pbd_learner", "learner", database=db,
+                                             fresh_start=True)),
         "observer": module_spawn(node_command("pbd_sim", "observer")),
         "world": module_spawn(node_command("pbd_sim", "world", image_width=0)),
         "executor": module_spawn(node_command("pbd_sim", "executor", auto_execute=False)),

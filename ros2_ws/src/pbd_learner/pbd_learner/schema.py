@@ -15,8 +15,8 @@ built from it):
 
 1. size: at most ``max_instances`` instances (counted before the message is converted);
    the demonstration, scene, block and place ids and the instructor's name at most
-   :data:`pbd_tools.bounded.ID_CHARS` characters, and so every value outside a domain
-   (a stored text is sent again in every ``history`` message);
+   :data:`pbd_tools.bounded.ID_CHARS` characters (a stored text is sent again in every
+   ``history`` message), and so every value of a feature with no listed domain;
 2. an id; at least one instance; feature names non-empty, unique and those of the schema;
 3. every row has one value per feature, each in its feature's domain (an empty domain
    allows any finite number; "nan" and "inf" are never allowed);
@@ -182,13 +182,13 @@ def check_demonstration(schema: FeatureSchema, demo: DemonstrationInput,
             allowed = schema.allowed(j)
             if value in allowed:
                 continue     # the common case; a domain never holds "nan" (make checks)
-            if len(value) > ID_CHARS:
-                raise SchemaError(too_long(f"instance {i}: {names[j]} value", value, ID_CHARS))
             if _not_finite(value):
                 raise SchemaError(f"instance {i}: {names[j]}={_show(value)} is not finite")
             if allowed:
                 raise SchemaError(f"instance {i}: {names[j]}={_show(value)} is not one of "
                                   f"{sorted(allowed)}")
+            if len(value) > ID_CHARS:    # a free number: it is stored as it came
+                raise SchemaError(too_long(f"instance {i}: {names[j]} value", value, ID_CHARS))
             if not _finite_text(value):
                 raise SchemaError(f"instance {i}: {names[j]}={_show(value)} is not a number")
     for i, label in enumerate(demo.labels):
