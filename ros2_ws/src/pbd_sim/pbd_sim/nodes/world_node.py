@@ -92,7 +92,7 @@ from pbd_msgs.msg import (Demonstration, ExecutionReport, MoveOutcome, Placement
                           Scene as SceneMsg)
 from pbd_msgs.srv import PlaceBlock, ResetScene
 from pbd_tools import graph
-from pbd_tools.bounded import first_too_long, quote
+from pbd_tools.bounded import first_too_long
 from pbd_tools.health import ERROR, Health, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
@@ -390,7 +390,7 @@ class WorldNode(Node):
                                         scene_id=self.scene_ids.fresh(request.seed))
             self.world.load_scene(scene)
         except (ValueError, KeyError) as err:
-            return self._refuse(WARN, "reset", f"scene refused: {err}", False)
+            return self._refuse(WARN, request.scene.scene_id, f"scene refused: {err}", False)
         msg = self._scene_msg()
         self._scene_published, self._placements, self._placed_by = msg, [], {}
         with self._state:
@@ -501,13 +501,12 @@ class WorldNode(Node):
 
     def _move_locked(self, kind: str, request, progress) -> dict:
         scene = self.world.scene
-        what = f"{kind} {quote(request.block_id)} on {quote(request.place_id)}"
+        what = f"{kind} {request.block_id} on {request.place_id}"   # ids bounded in _move
         if scene is None:
             return self._refuse(WARN, what, "no scene loaded; call reset_scene first", False)
         if request.scene_id and request.scene_id != scene.scene_id:
             return self._refuse(WARN, what, f"{what} refused: meant for scene "
-                                f"{quote(request.scene_id)}, the world shows {scene.scene_id}",
-                                False)
+                                f"{request.scene_id}, the world shows {scene.scene_id}", False)
         owner = self._active_owner()
         if owner is not None and not owner.owns(kind, request):
             return self._refuse(WARN, what, f"{what} refused: {owner.busy()}", True)
