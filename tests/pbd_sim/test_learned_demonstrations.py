@@ -136,3 +136,19 @@ def test_left_out_of_reads_retractions_and_mistake_answers_from_the_history():
             PlacementRecord(block_id="b2", answer="intended"),
             PlacementRecord(block_id="b3", suspected=True)])])
     assert left_out_of(history) == {("d1", ""), ("d2", "b0"), ("d2", "b1")}
+
+
+def test_a_second_demonstration_of_a_scene_is_refused_as_the_learner_refuses_it(demos):
+    import dataclasses
+
+    scened = [dataclasses.replace(d, scene_id=f"scene-{k}") for k, d in enumerate(demos)]
+    mirror = _mirror(scened[:2])
+    copy = dataclasses.replace(scened[0], demonstration_id="copy-of-d1")
+    with pytest.raises(DatasetError, match="scene scene-0 is demonstrated already, by d1"):
+        mirror.add(copy)
+    assert _same(mirror.data, _by_hand(scened[:2]))
+    mirror.follow(["d1", "d2"], {("d1", "")})     # retracted whole: the scene stays taken
+    with pytest.raises(DatasetError, match="by d1"):
+        mirror.add(copy)
+    mirror.add(scened[2])
+    assert "d3" in mirror

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from typing import Iterable
 
-from pbd_learner.dataset import Dataset
+from pbd_learner.dataset import Dataset, DatasetError
 from pbd_learner.demonstration_store import without_retracted
 from pbd_learner.schema import DemonstrationInput
 from pbd_tools.bounded import keep_newest
@@ -45,8 +45,14 @@ class LearnedDemonstrations:
         Take a new demonstration (its id not taken before).
 
         DatasetError (nothing changed) when it does not fit the data: other features,
-        bad labels.
+        bad labels; or for a second demonstration of a scene, as the learner refuses it
+        (:meth:`pbd_learner.learning_session.LearningSession.add_demonstration`).
         """
+        other = next((d.demonstration_id for d in [*self.held.values(), *self.retracted.values()]
+                      if demo.scene_id and d.scene_id == demo.scene_id), None)
+        if other is not None:
+            raise DatasetError(f"scene {demo.scene_id} is demonstrated already, by {other}: "
+                               "one demonstration per scene")
         data = self.data if self.data is not None else Dataset.empty(demo.feature_names)
         data.validate(demo.feature_names, demo.rows, demo.labels, demo.blocks, demo.places)
         if (demo.demonstration_id, "") in self.left_out:   # a latched one, after a restart
