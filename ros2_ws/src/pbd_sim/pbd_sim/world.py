@@ -139,16 +139,7 @@ class TabletopWorld:
         self.close()
 
     def load_scene(self, scene: Scene) -> None:
-        """
-        Remove the previous scene, build ``scene`` (blocks at their homes), arm to HOME.
-
-        ValueError (nothing changed) for a scene the table cannot show: no block or no
-        place (nothing to demonstrate), or more than the layout holds.
-        """
-        if not scene.blocks or not scene.places:
-            raise ValueError(f"the scene {scene.scene_id!r} has {len(scene.blocks)} blocks "
-                             f"and {len(scene.places)} places: a scene needs at least one of "
-                             "each")
+        """Remove the previous scene, build ``scene`` (blocks at their homes), arm to HOME."""
         if len(scene.blocks) > len(self.layout.block_homes):
             raise ValueError(f"the layout has {len(self.layout.block_homes)} block homes, the "
                              f"scene {scene.scene_id!r} has {len(scene.blocks)} blocks")

@@ -92,7 +92,7 @@ from pbd_msgs.msg import (Demonstration, ExecutionReport, MoveOutcome, Placement
                           Scene as SceneMsg)
 from pbd_msgs.srv import PlaceBlock, ResetScene
 from pbd_tools import graph
-from pbd_tools.bounded import first_too_long
+from pbd_tools.bounded import first_too_long, quote
 from pbd_tools.health import ERROR, Health, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
@@ -112,6 +112,24 @@ ANSWERS_KEPT = 256      # per kind of request (place, pick_place) ...
 # json). A retry comes within its call's deadline, a few resets later at most.
 RESET_ANSWERS_KEPT = 16
 DEMONSTRATED_KEPT = 256
+
+
+def given_scene(msg: SceneMsg) -> SceneMsg:
+    """
+    Return a ``reset_scene`` request's given scene, or raise ValueError for one refused.
+
+    A scene to demonstrate in needs a block and a place (a table with none teaches
+    nothing; the library still loads one, to picture the empty table), and its ids are
+    bounded (``pbd_tools.bounded.ID_CHARS``): they are published, kept and quoted.
+    """
+    if not msg.blocks or not msg.places:
+        raise ValueError(f"the scene {quote(msg.scene_id)} has {len(msg.blocks)} blocks "
+                         f"and {len(msg.places)} places: a scene needs at least one of each")
+    too_long = first_too_long([("scene id", msg.scene_id)]
+                              + [("object id", o.id) for o in [*msg.blocks, *msg.places]])
+    if too_long:
+        raise ValueError(too_long)
+    return msg
 
 
 PARAMETERS = (
@@ -379,12 +397,7 @@ class WorldNode(Node):
             return self._refuse(WARN, subject, f"reset refused: {why}", True)
         try:
             if request.use_given_scene:
-                given = request.scene
-                if too_long := first_too_long(
-                        [("scene id", given.scene_id)]
-                        + [("object id", o.id) for o in list(given.blocks) + list(given.places)]):
-                    raise ValueError(too_long)
-                scene = scene_from_msg(given)
+                scene = scene_from_msg(given_scene(request.scene))
             else:
                 scene = scene_from_seed(self.rule, int(request.seed),
                                         scene_id=self.scene_ids.fresh(request.seed))
