@@ -22,10 +22,11 @@ ROS = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "geometry_msgs", "d
 # the scientific stack). A module belongs to the first layer whose prefix matches.
 LAYERS = {
     "graph names": (("pbd_tools.graph",), ()),
+    "bounds": (("pbd_tools.bounded",), ()),
     "tools": (("pbd_tools",), ("pbd_tools", "argcomplete") + ROS),
     "learner adapters": (("pbd_learner.nodes", "pbd_learner.commands"),
                          ("pbd_learner", "pbd_tools") + ROS),
-    "learning core": (("pbd_learner",), ("pbd_learner",)),
+    "learning core": (("pbd_learner",), ("pbd_learner", "pbd_tools.bounded")),
     "sim adapters": (("pbd_sim.nodes", "pbd_sim.commands"),
                      ("pbd_sim", "pbd_learner", "pbd_tools") + ROS),
     # the runner alone may hand the jobs to a Dask cluster
@@ -105,7 +106,7 @@ def test_the_core_layers_reach_no_adapter():
     """Plain-Python modules never import a node or a command module."""
     for module, path in ALL:
         if layer_of(module) in ("learning core", "sim library", "experiments",
-                                "experiment runner", "graph names"):
+                                "experiment runner", "graph names", "bounds"):
             reached = [n for n in imported(module, path) if n.startswith(ADAPTER_PREFIXES)]
             assert not reached, f"{module} imports adapters {reached}"
 
@@ -123,7 +124,7 @@ def test_the_plain_layers_import_no_ros_at_run_time():
     """Importing every learning-core, sim-library and graph-names module loads no rclpy."""
     plain = [m for m, _ in ALL
              if layer_of(m) in ("learning core", "sim library", "experiments",
-                                "experiment runner", "graph names")]
+                                "experiment runner", "graph names", "bounds")]
     code = ("import importlib, sys\n"
             f"for m in {plain!r}: importlib.import_module(m)\n"
             "bad = sorted(m for m in sys.modules if m.split('.')[0] in "

@@ -92,6 +92,7 @@ from pbd_msgs.msg import (Demonstration, ExecutionReport, MoveOutcome, Placement
                           Scene as SceneMsg)
 from pbd_msgs.srv import PlaceBlock, ResetScene
 from pbd_tools import graph
+from pbd_tools.bounded import first_too_long, quote
 from pbd_tools.health import ERROR, Health, WARN
 from pbd_tools.message_data import message_from_data, message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
@@ -112,6 +113,24 @@ ANSWERS_KEPT = 256      # per kind of request (place, pick_place) ...
 # json). A retry comes within its call's deadline, a few resets later at most.
 RESET_ANSWERS_KEPT = 16
 DEMONSTRATED_KEPT = 256
+
+
+def given_scene(msg: SceneMsg) -> SceneMsg:
+    """
+    Return a ``reset_scene`` request's given scene, or raise ValueError for one refused.
+
+    A scene to demonstrate in needs a block and a place (a table with none teaches
+    nothing; the library still loads one, to picture the empty table), and its ids are
+    bounded (``pbd_tools.bounded.ID_CHARS``): they are published, kept and quoted.
+    """
+    if not msg.blocks or not msg.places:
+        raise ValueError(f"the scene {quote(msg.scene_id)} has {len(msg.blocks)} blocks "
+                         f"and {len(msg.places)} places: a scene needs at least one of each")
+    too_long = first_too_long([("scene id", msg.scene_id)]
+                              + [("object id", o.id) for o in [*msg.blocks, *msg.places]])
+    if too_long:
+        raise ValueError(too_long)
+    return msg
 
 
 PARAMETERS = (
@@ -356,6 +375,11 @@ class WorldNode(Node):
         return msg
 
     def _reset(self, request, response):
+        if too_long := first_too_long([("request id", request.request_id),
+                                       ("requester", request.requester)]):
+            return msg_from_data(ResetScene.Response,
+                                 self._refuse(WARN, "reset", f"reset refused: {too_long}",
+                                              False))
         answer = self.answers.get("reset", request.request_id)
         if answer is None:
             with self._busy:
@@ -375,13 +399,13 @@ class WorldNode(Node):
             return self._refuse(WARN, subject, f"reset refused: {why}", True)
         try:
             if request.use_given_scene:
-                scene = scene_from_msg(request.scene)
+                scene = scene_from_msg(given_scene(request.scene))
             else:
                 scene = scene_from_seed(self.rule, int(request.seed),
                                         scene_id=self.scene_ids.fresh(request.seed))
             self.world.load_scene(scene)
         except (ValueError, KeyError) as err:
-            return self._refuse(ERROR, request.scene.scene_id, f"scene refused: {err}", False)
+            return self._refuse(WARN, request.scene.scene_id, f"scene refused: {err}", False)
         msg = self._scene_msg()
         self._scene_published, self._placements, self._placed_by = msg, [], {}
         with self._state:
@@ -425,7 +449,7 @@ class WorldNode(Node):
         if len(goal.place_ids) != total:
             message = (f"place_blocks refused: {total} block ids and {len(goal.place_ids)} "
                        f"place ids (one place per block)")
-            self.health.report(ERROR, goal.request_id or "place_blocks", message)
+            self.health.report(WARN, goal.request_id or "place_blocks", message)
             goal_handle.abort()
             return PlaceBlocks.Result(success=False, message=message)
         outcomes = []
@@ -471,6 +495,12 @@ class WorldNode(Node):
         The answer's placement is the one published on ``placements`` (none when the move
         was refused or stopped before the grasp, which publishes nothing).
         """
+        too_long = first_too_long([("request id", request.request_id),
+                                   ("scene id", request.scene_id),
+                                   ("block id", request.block_id),
+                                   ("place id", request.place_id)])
+        if too_long:       # refused before anything (an answer, a record) keeps it
+            return self._refuse(WARN, kind, f"{kind} refused: {too_long}", False)
         answer = self.answers.get(kind, request.request_id)
         if answer is not None:
             return answer
@@ -486,11 +516,11 @@ class WorldNode(Node):
 
     def _move_locked(self, kind: str, request, progress) -> dict:
         scene = self.world.scene
-        what = f"{kind} {request.block_id} on {request.place_id}"
+        what = f"{kind} {request.block_id} on {request.place_id}"   # ids bounded in _move
         if scene is None:
-            return self._refuse(ERROR, what, "no scene loaded; call reset_scene first", False)
+            return self._refuse(WARN, what, "no scene loaded; call reset_scene first", False)
         if request.scene_id and request.scene_id != scene.scene_id:
-            return self._refuse(ERROR, what, f"{what} refused: meant for scene "
+            return self._refuse(WARN, what, f"{what} refused: meant for scene "
                                 f"{request.scene_id}, the world shows {scene.scene_id}", False)
         owner = self._active_owner()
         if owner is not None and not owner.owns(kind, request):
@@ -498,13 +528,13 @@ class WorldNode(Node):
         self._last_placement = Placement()
         try:
             if (on := self.world.placed_on(request.block_id)) is not None:
-                return self._refuse(ERROR, what, f"{request.block_id} is already on {on}; "
+                return self._refuse(WARN, what, f"{request.block_id} is already on {on}; "
                                     "reset the scene to place it again", False)
             result = self.world.place_block(request.block_id, request.place_id,
                                             request.placed_by or "instructor",
                                             request.use_arm, progress)
         except (KeyError, ValueError) as err:
-            return self._refuse(ERROR, what, str(err).strip("'\""), False)
+            return self._refuse(WARN, what, str(err).strip("'\""), False)
         if result.success:
             self._placed_by[result.block_id] = result.placed_by
         return {"success": result.success, "message": result.message, "busy": False,
