@@ -1,6 +1,8 @@
-"""Hostile or careless input that the nodes took before (issue "What a person, a ROS 2 user
-and a hostile client still hit"), from a raw rclpy client to real learner, observer, world
-and executor nodes over DDS.
+"""
+Hostile or careless input that the nodes took before, now refused.
+
+From a raw rclpy client to real learner, observer, world and executor nodes over DDS
+(issue "What a person, a ROS 2 user and a hostile client still hit").
 
 Before: a 10 MB demonstration id or instructor name was stored and sent again in every
 history; a refusal quoted a 10 MB execution id back on /pbd/status and /diagnostics; a copy
@@ -78,7 +80,7 @@ def stored_ids(graph_client, history) -> list[str]:
 
 
 def warned_then_cleared(graph_client, diagnostics, node: str, message: str) -> None:
-    """The refusal is WARN (never ERROR) on /diagnostics, and the node is OK again later."""
+    """Wait for the refusal as WARN (never ERROR) on /diagnostics, then for the node OK."""
     from diagnostic_msgs.msg import DiagnosticStatus
 
     def shown():
@@ -212,8 +214,8 @@ def test_the_world_refuses_a_10mb_request_id_and_quotes_a_prefix(nodes, graph_cl
                                 request_id=HUGE)),
             (PlaceBlock, "/pbd/world/place_block",
              PlaceBlock.Request(block_id=HUGE, place_id="p0", placed_by="instructor")),
-            (ResetScene, "/pbd/world/reset_scene", ResetScene.Request(seed=3,
-                                                                       request_id=HUGE))):
+            (ResetScene, "/pbd/world/reset_scene",
+             ResetScene.Request(seed=3, request_id=HUGE))):
         answer = graph_client.call(srv, name, request)
         assert not answer.success and "longer than 128 characters" in answer.message
         assert len(answer.message) < SHORT, len(answer.message)

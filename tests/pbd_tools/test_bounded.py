@@ -1,5 +1,8 @@
-"""The bounds on outside input (id and text limits, quoting) and keep_newest: the bound on
-what a node keeps per model or execution."""
+"""
+The bounds on outside input (id and text limits, quoting), and keep_newest.
+
+keep_newest is the bound on what a node keeps per model or execution.
+"""
 import json
 
 from pbd_tools.bounded import (cut, first_too_long, ID_CHARS, keep_newest, quote, QUOTE_CHARS,

@@ -377,9 +377,9 @@ class WorldNode(Node):
     def _reset(self, request, response):
         if too_long := first_too_long([("request id", request.request_id),
                                        ("requester", request.requester)]):
-            return msg_from_data(ResetScene.Response,
-                                 self._refuse(WARN, "reset", f"reset refused: {too_long}",
-                                              False))
+            return message_from_data(ResetScene.Response,
+                                     self._refuse(WARN, "reset", f"reset refused: {too_long}",
+                                                  False))
         answer = self.answers.get("reset", request.request_id)
         if answer is None:
             with self._busy:
