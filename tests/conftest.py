@@ -12,6 +12,10 @@ that runs a second graph beside the first takes another domain with :func:`free_
 ROS_HOME (where ROS 2 tools and the teaching sessions keep their files, ~/.ros by
 default) is a temporary folder of the session, unless PBD_TEST_ROS_HOME names one: tests
 never write to the real ~/.ros.
+
+With pytest-xdist (``-n N``) every worker is a session of its own: the controller, which
+runs no test, claims nothing, so that its workers (which inherit its os.environ when they
+start) each claim their own domain and ROS_HOME and never see each other's nodes.
 """
 from __future__ import annotations
 
@@ -59,7 +63,16 @@ def claim_ros_domain() -> int:
     raise RuntimeError("every ROS domain 1..101 is locked by another test session")
 
 
+def hands_tests_to_workers(config) -> bool:
+    """True in an xdist controller (``-n N``, N > 0): it runs no test, its workers do."""
+    return (not hasattr(config, "workerinput") and not config.getoption("collectonly")
+            and getattr(config.option, "dist", "no") != "no"
+            and bool(getattr(config.option, "tx", None)))
+
+
 def pytest_configure(config):
+    if hands_tests_to_workers(config):
+        return
     if "PBD_TEST_ROS_DOMAIN_ID" not in os.environ:
         os.environ["PBD_TEST_ROS_DOMAIN_ID"] = str(claim_ros_domain())
     if "PBD_TEST_ROS_HOME" not in os.environ:

@@ -37,3 +37,35 @@ def test_the_sessions_domain_is_locked_against_another_session():
              "except OSError:\n"
              "    sys.exit(3)\n")
     assert subprocess.run([sys.executable, "-c", probe]).returncode == 3
+
+
+PROBE = """
+import os
+from pathlib import Path
+
+
+def test_probe():
+    worker = os.environ["PYTEST_XDIST_WORKER"]
+    Path(os.environ["PROBE_OUT"], worker).write_text(
+        os.environ["ROS_DOMAIN_ID"] + " " + os.environ["ROS_HOME"])
+"""
+
+
+def test_each_xdist_worker_claims_a_domain_and_a_ros_home_of_its_own(tmp_path):
+    # pytest -n 2: the controller claims nothing, so the workers it starts (which inherit
+    # its environment) claim one each. Run outside this session (no PBD_TEST_* set).
+    (tmp_path / "conftest.py").write_text((Path(__file__).parent / "conftest.py").read_text())
+    (tmp_path / "test_probe.py").write_text(PROBE)
+    out = tmp_path / "seen"
+    out.mkdir()
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PBD_TEST_", "ROS_"))}
+    env["PROBE_OUT"] = str(out)
+    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                          "-n", "2", "--dist", "each", str(tmp_path / "test_probe.py")],
+                         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stdout + run.stderr
+    seen = {p.name: p.read_text().split(" ") for p in out.iterdir()}
+    assert sorted(seen) == ["gw0", "gw1"], seen
+    (domain0, home0), (domain1, home1) = seen["gw0"], seen["gw1"]
+    assert domain0 != domain1 and home0 != home1
+    assert os.environ["ROS_DOMAIN_ID"] not in (domain0, domain1)
