@@ -9,8 +9,15 @@ SOURCES := ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim:ros2_ws/src/pbd_tools
 NUMPY126_TESTS = $$(sed -e 's/\#.*//' -e '/^!/d' tests/numpy-1.26-tests.txt)
 # The ament flake8 / pep257 tests of each Python package (colcon test runs the same files)
 LINT_TESTS := ros2_ws/src/pbd_learner/test ros2_ws/src/pbd_sim/test ros2_ws/src/pbd_tools/test
+# pytest-xdist: tests in parallel processes, each its own ROS domain (tests/conftest.py); the
+# tests of a module that share a module-scoped fixture (a running graph) stay on one worker.
+# Graph tests wait on DDS much of the time, so one worker more than the 2 cores pays.
+TEST_WORKERS ?= 3
+XDIST = -n $(TEST_WORKERS) --dist loadgroup
+# make check: the learning core, the simulator, the tools' unit tests; no DDS, no browser
+CHECK_TESTS := tests/test_*.py tests/pbd_learner tests/pbd_sim tests/pbd_tools
 
-.PHONY: help bootstrap build demo test test-numpy126 bench experiments pictures console-pictures teach clean
+.PHONY: help bootstrap build demo test check test-numpy126 bench experiments pictures console-pictures teach clean
 
 help: ## List the targets
 	@grep -E '^[a-z0-9-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-15s %s\n", $$1, $$2}'
@@ -24,8 +31,11 @@ demo: bootstrap ## Run the whole node graph teaching the paper's first task, hea
 	@./pbd launch pbd_sim teach.launch.yaml log_level:=warn $(ARGS)
 
 test: bootstrap ## Run every test (unit, simulator, DDS integration, the packages' lint tests), then test-numpy126
-	@$(RUN) python -m pytest tests $(LINT_TESTS) -q
+	@$(RUN) python -m pytest tests $(LINT_TESTS) -q $(XDIST)
 	@$(MAKE) --no-print-directory test-numpy126
+
+check: bootstrap ## The quick subset for the edit loop: core, simulator and unit tests (no DDS, no browser)
+	@$(RUN) python -m pytest $(CHECK_TESTS) -q -m "not dds" $(XDIST)
 
 test-numpy126: bootstrap ## The learning core and strategy tests again, on NumPy 1.26.4 (no ROS)
 	@echo "== the tests of tests/numpy-1.26-tests.txt on NumPy $$($(VENV_NUMPY126)/bin/python -c 'import numpy; print(numpy.__version__)')"
