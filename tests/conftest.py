@@ -64,7 +64,7 @@ def claim_ros_domain() -> int:
 
 
 def hands_tests_to_workers(config) -> bool:
-    """True in an xdist controller (``-n N``, N > 0): it runs no test, its workers do."""
+    """Tell whether this is an xdist controller (``-n N``, N > 0): its workers run the tests."""
     return (not hasattr(config, "workerinput") and not config.getoption("collectonly")
             and getattr(config.option, "dist", "no") != "no"
             and bool(getattr(config.option, "tx", None)))

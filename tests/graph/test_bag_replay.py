@@ -71,10 +71,33 @@ def play_into_fresh_learner(strategy, bag, spawn, pbd_exe, ros_node, tmp_path, e
     return models
 
 
+def declare_topics_to_the_recorder(rec, ros_node) -> list:
+    """Have ``rec`` subscribe to the topics the test compares before the graph starts.
+
+    The recorder subscribes to a topic only once it discovers it; /pbd/model is latched
+    with depth 1, so revisions the learner published before that subscription matched would
+    be missing from the bag. A silent publisher of each topic, with the graph's QoS, lets it
+    subscribe first; returns them (destroy them before anything counts publishers).
+    """
+    from pbd_msgs.msg import Demonstration, FeatureSchema, TaskModel
+
+    from pbd_tools import graph
+    from pbd_tools.qos import profile
+
+    declared = [ros_node.create_publisher(msg_type, topic.path, profile(topic))
+                for msg_type, topic in ((TaskModel, graph.MODEL),
+                                        (Demonstration, graph.DEMONSTRATIONS),
+                                        (FeatureSchema, graph.SCHEMA))]
+    for topic in (graph.MODEL, graph.DEMONSTRATIONS, graph.SCHEMA):
+        rec.wait_for_output(f"recording {topic.path} [", 60)
+    return declared
+
+
 def test_record_play_and_relearn_a_teaching_run(spawn, pbd_exe, ros_node, tmp_path):
     bag = tmp_path / "session"
     rec = spawn([pbd_exe, "record", bag])
     rec.wait_for_output("writing")
+    declared = declare_topics_to_the_recorder(rec, ros_node)
     teach = spawn([pbd_exe, "launch", "pbd_sim", "teach.launch.yaml", f"strategy:={LIVE}",
                    "max_demonstrations:=4", "seed:=3", "log_level:=warn",
                    f"database:={tmp_path / 'live.sqlite3'}"])
@@ -82,6 +105,8 @@ def test_record_play_and_relearn_a_teaching_run(spawn, pbd_exe, ros_node, tmp_pa
     assert "[instructor] demonstration " in teach.output(), teach.output()
     rec.send_signal(signal.SIGINT)
     assert rec.wait(60) == 0, rec.output()
+    for publisher in declared:
+        ros_node.destroy_publisher(publisher)
 
     live = recorded_models(bag)
     assert live, rec.output()

@@ -66,6 +66,28 @@ def _send(client, spin_until, revision: int, feedback: list):
     return handle
 
 
+def _reset_once_free(graph_client, seed: int, timeout: float = 60.0):
+    """Reset the world's scene once no execution owns it; the ResetScene response.
+
+    The world lets an execution go when it hears its report on /pbd/executions, which
+    may come after the action's result has reached this test: a reset refused meanwhile
+    (it changes nothing) is sent again, for up to ``timeout`` seconds (the world's lease
+    of an execution without its report is 600 s, so this does not wait that out).
+    """
+    import time
+
+    from pbd_msgs.srv import ResetScene
+
+    end = time.monotonic() + timeout
+    while True:
+        reset = graph_client.call(ResetScene, "/pbd/world/reset_scene",
+                                  ResetScene.Request(seed=seed))
+        if reset.success or "the robot is executing" not in reset.message \
+                or time.monotonic() > end:
+            return reset
+        graph_client.spin_until(lambda: False, 0.2)
+
+
 def _result(handle, spin_until, timeout: float = 600):
     future = handle.get_result_async()
     assert spin_until(future.done, timeout), "no result"
@@ -75,8 +97,6 @@ def _result(handle, spin_until, timeout: float = 600):
 def test_feedback_for_every_block_and_cancel_after_the_current_block(
         graph_with_model, graph_client):
     from action_msgs.msg import GoalStatus
-
-    from pbd_msgs.srv import ResetScene
 
     model, world, placements = graph_with_model
     spin_until = graph_client.spin_until
@@ -129,7 +149,7 @@ def test_feedback_for_every_block_and_cancel_after_the_current_block(
         assert p.success and p.scene_id == report.scene_id
         assert p.final_pose == carried[p.block_id]
     # ... and it takes the next reset.
-    reset = graph_client.call(ResetScene, "/pbd/world/reset_scene", ResetScene.Request(seed=3))
+    reset = _reset_once_free(graph_client, 3)
     assert reset.success, reset.message
     assert world.popen.poll() is None
 
@@ -177,8 +197,9 @@ def test_pick_place_cancels_at_a_safe_point(graph_with_model, graph_client, canc
 
     _, world, placements = graph_with_model
     spin_until = graph_client.spin_until
-    scene = graph_client.call(ResetScene, "/pbd/world/reset_scene",
-                              ResetScene.Request(seed=11)).scene
+    reset = _reset_once_free(graph_client, 11)   # after the execution the last test canceled
+    assert reset.success, reset.message
+    scene = reset.scene
     block, place = scene.blocks[0].id, scene.places[0].id
     placements.clear()
     client = ActionClient(graph_client.node, PickPlace, "/pbd/world/pick_place")

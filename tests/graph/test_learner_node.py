@@ -74,11 +74,11 @@ def test_unknown_strategy_is_refused_with_reason(learner, graph_client):
 def test_pbd_param_gets_sets_and_reports_a_refusal(learner):
     import subprocess
 
-    from conftest import REPO
+    from conftest import INSTALL
 
-    def pbd(*args):
-        return subprocess.run([str(REPO / "pbd"), "param", *args], capture_output=True,
-                              text=True, timeout=120)
+    def pbd(*args):   # the installed pbd: ./pbd would check the set-up first, every call
+        return subprocess.run([str(INSTALL / "pbd_tools" / "lib" / "pbd_tools" / "pbd"),
+                               "param", *args], capture_output=True, text=True, timeout=120)
 
     listed = pbd("list", "/pbd/learner")
     assert listed.returncode == 0

@@ -11,9 +11,11 @@ from pathlib import Path
 
 import pytest
 
-from conftest import REPO, node_command
+from conftest import INSTALL, node_command
 
-PBD = REPO / "pbd"
+# The installed pbd (what ./pbd runs once it has checked the set-up, as it does on every
+# call: seconds each, minutes on a loaded machine).
+PBD = INSTALL / "pbd_tools" / "lib" / "pbd_tools" / "pbd"
 
 
 @pytest.fixture(scope="module")

@@ -15,6 +15,8 @@ import time
 
 import pytest
 
+pytestmark = pytest.mark.dds   # two nodes in this process, over DDS
+
 
 class _SlowToRegister:
     """The rcl action client handle, pausing after each request is sent."""

@@ -82,6 +82,7 @@ def test_echo_count_from_a_volatile_periodic_publisher(spawn, pbd_exe):
     assert "Traceback" not in echo.output()
 
 
+@pytest.mark.dds   # listens on DDS
 def test_echo_without_publisher_reports_it(pbd_exe):
     out = run([pbd_exe, "echo", "/pbd/nobody_publishes_this", "--wait", "1"])
     assert out.returncode == 2

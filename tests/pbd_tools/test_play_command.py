@@ -92,6 +92,7 @@ def played_in(pbd_exe, bag, *flags) -> tuple[float, subprocess.CompletedProcess]
     return time.monotonic() - start, out
 
 
+@pytest.mark.dds   # plays over DDS
 def test_rate_scales_the_recorded_pace(tmp_path, pbd_exe):
     # three messages over 60 s of recording
     bag = write_bag(tmp_path / "slow", [
@@ -105,6 +106,7 @@ def test_rate_scales_the_recorded_pace(tmp_path, pbd_exe):
     assert 2.0 <= took < 60.0, took
 
 
+@pytest.mark.dds   # plays over DDS
 def test_topics_selects_what_is_played(bag, pbd_exe):
     _, out = played_in(pbd_exe, bag, "--topics", "/pbd/status", "--rate", "10",
                        "--wait-for-subscribers", "0.5")

@@ -189,6 +189,7 @@ def test_record_named_topics_until_sigterm(publishers, spawn, pbd_exe, tmp_path)
     assert source_typestore().deserialize_cdr(raw, connection.msgtype).scene_id == "s1"
 
 
+@pytest.mark.dds   # listens on DDS
 def test_record_for_a_duration_leaves_a_readable_bag(pbd_exe, tmp_path):
     bag = tmp_path / "empty"
     out = subprocess.run([pbd_exe, "record", bag, "/pbd/nothing_here", "--duration", "1"],
