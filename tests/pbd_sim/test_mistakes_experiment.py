@@ -11,7 +11,9 @@ from pbd_learner.refinement import IncrementalLearner
 from pbd_sim import matching_task as mt
 from pbd_sim.experiments import mistakes as mx
 
-PBD = Path(__file__).resolve().parents[2] / "pbd"
+# The installed pbd (./pbd runs it after checking the set-up, which it does on every call:
+# seconds each, and the 120 s timeouts ran out on a loaded machine).
+PBD = Path(__file__).resolve().parents[2] / "ros2_ws/install/pbd_tools/lib/pbd_tools/pbd"
 
 
 def without_clock(run) -> dict:
