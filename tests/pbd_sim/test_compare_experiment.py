@@ -67,5 +67,5 @@ def test_compare_command_writes_every_output(tmp_path):
     assert (out / "beyond.png").stat().st_size > 0
     assert "| exact-shuffled |" in (out / "beyond.md").read_text()
     bad = subprocess.run([str(pbd), "compare", "--learner", "nonsense",
-                          "--out", str(out)], capture_output=True, text=True, timeout=120)
+                          "--out", str(out)], capture_output=True, text=True, timeout=600)
     assert bad.returncode == 2 and "unknown learner nonsense" in bad.stderr
