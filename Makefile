@@ -9,11 +9,12 @@ SOURCES := ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim:ros2_ws/src/pbd_tools
 NUMPY126_TESTS = $$(sed -e 's/\#.*//' -e '/^!/d' tests/numpy-1.26-tests.txt)
 # The ament flake8 / pep257 tests of each Python package (colcon test runs the same files)
 LINT_TESTS := ros2_ws/src/pbd_learner/test ros2_ws/src/pbd_sim/test ros2_ws/src/pbd_tools/test
-# pytest-xdist: tests in parallel processes, each its own ROS domain (tests/conftest.py); the
-# tests of a module that share a module-scoped fixture (a running graph) stay on one worker.
-# Graph tests wait on DDS much of the time, so one worker more than the 2 cores pays.
+# pytest-xdist: tests in parallel processes, each its own ROS domain (tests/conftest.py).
+# --dist loadscope keeps a module's tests on one worker, so that a module-scoped graph starts
+# once (xdist_group marks do nothing with pytest 9: xdist 3.8 renames node ids pytest no
+# longer reads). Graph tests wait on DDS much of the time: one worker more than 2 cores pays.
 TEST_WORKERS ?= 3
-XDIST = -n $(TEST_WORKERS) --dist loadgroup
+XDIST = -n $(TEST_WORKERS) --dist loadscope
 # make check: the learning core, the simulator, the tools' unit tests; no DDS, no browser
 CHECK_TESTS := tests/test_*.py tests/pbd_learner tests/pbd_sim tests/pbd_tools
 
@@ -35,7 +36,7 @@ test: bootstrap ## Run every test (unit, simulator, DDS integration, the package
 	@$(MAKE) --no-print-directory test-numpy126
 
 check: bootstrap ## The quick subset for the edit loop: core, simulator and unit tests (no DDS, no browser)
-	@$(RUN) python -m pytest $(CHECK_TESTS) -q -m "not dds" $(XDIST)
+	@$(RUN) python -m pytest $(CHECK_TESTS) -q -m "not dds" -n $(TEST_WORKERS) --dist load
 
 test-numpy126: bootstrap ## The learning core and strategy tests again, on NumPy 1.26.4 (no ROS)
 	@echo "== the tests of tests/numpy-1.26-tests.txt on NumPy $$($(VENV_NUMPY126)/bin/python -c 'import numpy; print(numpy.__version__)')"

@@ -95,25 +95,13 @@ DDS_FIXTURES = {"ros_node", "spin_until", "graph_client", "free_ros_domain", "sp
 TESTS = Path(__file__).resolve().parent
 
 
-@pytest.hookimpl(tryfirst=True)   # before xdist reads the xdist_group marks
 def pytest_collection_modifyitems(config, items):
-    """Mark the DDS tests ``dds``; keep each module with module-scoped fixtures together.
-
-    Under ``pytest -n N --dist loadgroup`` the tests of a module that share a
-    module-scoped fixture (a running graph, a test node) go to one worker as one group,
-    so that the fixture is set up once, not once per worker that gets one of its tests.
-    An explicit ``xdist_group`` mark is left as it is.
-    """
+    """Mark ``dds`` the tests of the DDS folders and those using a DDS fixture."""
     for item in items:
         path = Path(str(item.fspath)).resolve()
-        fixtures = set(item.fixturenames)
         in_dds_folder = path.parent.name in DDS_FOLDERS and path.parent.parent == TESTS
-        if in_dds_folder or fixtures & DDS_FIXTURES:
+        if in_dds_folder or set(item.fixturenames) & DDS_FIXTURES:
             item.add_marker(pytest.mark.dds)
-        if item.get_closest_marker("xdist_group") is None:
-            defs = getattr(getattr(item, "_fixtureinfo", None), "name2fixturedefs", {})
-            if any(d.scope in ("module", "package") for ds in defs.values() for d in ds):
-                item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
 
 
 def pytest_unconfigure(config):
