@@ -13,6 +13,10 @@ that runs a second graph beside the first takes another domain with :func:`free_
 ROS_HOME (where ROS 2 tools and the teaching sessions keep their files, ~/.ros by
 default) is a temporary folder of the session, unless PBD_TEST_ROS_HOME names one: tests
 never write to the real ~/.ros.
+
+With pytest-xdist (``-n N``) every worker is a session of its own: the controller, which
+runs no test, claims nothing, so that its workers (which inherit its os.environ when they
+start) each claim their own domain and ROS_HOME and never see each other's nodes.
 """
 from __future__ import annotations
 
@@ -60,7 +64,18 @@ def claim_ros_domain() -> int:
     raise RuntimeError("every ROS domain 1..101 is locked by another test session")
 
 
+def hands_tests_to_workers(config) -> bool:
+    """Tell whether this is an xdist controller (``-n N``, N > 0): its workers run the tests."""
+    return (not hasattr(config, "workerinput") and not config.getoption("collectonly")
+            and getattr(config.option, "dist", "no") != "no"
+            and bool(getattr(config.option, "tx", None)))
+
+
 def pytest_configure(config):
+    config.addinivalue_line("markers", "dds: starts ROS nodes or talks over DDS "
+                                       "(left out of make check)")
+    if hands_tests_to_workers(config):
+        return
     if "PBD_TEST_ROS_DOMAIN_ID" not in os.environ:
         os.environ["PBD_TEST_ROS_DOMAIN_ID"] = str(claim_ros_domain())
     if "PBD_TEST_ROS_HOME" not in os.environ:
@@ -70,6 +85,24 @@ def pytest_configure(config):
     os.environ["ROS_DOMAIN_ID"] = os.environ["PBD_TEST_ROS_DOMAIN_ID"]
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     os.environ.pop("ROS_STATIC_PEERS", None)
+
+
+# Folders whose every test runs ROS nodes over DDS (or a browser on them), and the
+# fixtures that start nodes or peers: their tests are marked ``dds``, which ``make check``
+# (the quick subset of the edit loop) leaves out.
+DDS_FOLDERS = ("graph", "console", "pbd_msgs")
+DDS_FIXTURES = {"ros_node", "spin_until", "graph_client", "free_ros_domain", "spawn",
+                "module_spawn"}
+TESTS = Path(__file__).resolve().parent
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark ``dds`` the tests of the DDS folders and those using a DDS fixture."""
+    for item in items:
+        path = Path(str(item.fspath)).resolve()
+        in_dds_folder = path.parent.name in DDS_FOLDERS and path.parent.parent == TESTS
+        if in_dds_folder or set(item.fixturenames) & DDS_FIXTURES:
+            item.add_marker(pytest.mark.dds)
 
 
 def pytest_unconfigure(config):

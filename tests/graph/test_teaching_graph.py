@@ -12,9 +12,11 @@ import signal
 
 import pytest
 
-from conftest import node_command, REPO
+from conftest import INSTALL, node_command, REPO
 
-PBD = REPO / "pbd"
+# The installed pbd (what ./pbd runs once it has checked the set-up, as it does on every
+# call: seconds each, minutes on a loaded machine).
+PBD = INSTALL / "pbd_tools" / "lib" / "pbd_tools" / "pbd"
 
 
 @pytest.fixture(scope="module")
