@@ -12,7 +12,7 @@ import signal
 
 import pytest
 
-from conftest import INSTALL, node_command, REPO
+from conftest import INSTALL, node_command
 
 # The installed pbd (what ./pbd runs once it has checked the set-up, as it does on every
 # call: seconds each, minutes on a loaded machine).
