@@ -36,7 +36,7 @@ test: bootstrap ## Run every test (unit, simulator, DDS integration, the package
 	@$(MAKE) --no-print-directory test-numpy126
 
 check: bootstrap ## The quick subset for the edit loop: core, simulator and unit tests (no DDS, no browser)
-	@$(RUN) python -m pytest $(CHECK_TESTS) -q -m "not dds" -n $(TEST_WORKERS) --dist load
+	@$(RUN) python -m pytest $(CHECK_TESTS) -q -m "not dds and not slow" -n $(TEST_WORKERS) --dist load
 
 test-numpy126: bootstrap ## The learning core and strategy tests again, on NumPy 1.26.4 (no ROS)
 	@echo "== the tests of tests/numpy-1.26-tests.txt on NumPy $$($(VENV_NUMPY126)/bin/python -c 'import numpy; print(numpy.__version__)')"

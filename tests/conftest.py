@@ -74,6 +74,8 @@ def hands_tests_to_workers(config) -> bool:
 def pytest_configure(config):
     config.addinivalue_line("markers", "dds: starts ROS nodes or talks over DDS "
                                        "(left out of make check)")
+    config.addinivalue_line("markers", "slow: runs a sweep or a cluster for minutes "
+                                       "(left out of make check)")
     if hands_tests_to_workers(config):
         return
     if "PBD_TEST_ROS_DOMAIN_ID" not in os.environ:

@@ -21,7 +21,8 @@ def test_make_check_runs_the_core_simulator_and_unit_tests_and_no_dds_test():
                            capture_output=True, text=True, check=True).stdout
     command = [line for line in shown.splitlines() if "python -m pytest" in line]
     assert len(command) == 1, shown
-    assert re.search(r"-m \"?not dds\"?", command[0]) and "-n " in command[0], command[0]
+    assert re.search(r"-m \"?not dds and not slow\"?", command[0]) and "-n " in command[0], \
+        command[0]
     # The same selection, collected only (in this session's environment, sourced already).
     # (-q once: one node id a line)
     pytest_args = re.sub(r"(^| )-q\b", " ", command[0].split("python -m pytest", 1)[1])
@@ -38,5 +39,7 @@ def test_make_check_runs_the_core_simulator_and_unit_tests_and_no_dds_test():
     assert "tests/pbd_learner/test_subset_command.py::test_subset_reads_the_latched_model" \
         not in ids
     assert "tests/pbd_sim/test_judge_command.py::test_judge_accepted_then_refused" not in ids
+    # the cluster runs of the experiments take minutes: marked slow, left out
+    assert not [i for i in ids if i.startswith("tests/pbd_sim/test_experiment_cluster.py")]
     assert {"tests/pbd_learner/test_subset_command.py",
             "tests/pbd_tools/test_session_folders.py"} <= {i.split("::")[0] for i in ids}

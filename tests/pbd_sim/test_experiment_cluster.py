@@ -30,6 +30,8 @@ import pytest
 
 from pbd_sim.experiments.runner import comparable
 
+pytestmark = pytest.mark.slow   # minutes of sweeps: left out of make check
+
 # The smallest run that still has every kind of job of the suite: strategies with and
 # without questions, the cleanlab peer and a corrections loop, under all five conditions.
 SUITE = ["compare", "--suite", "mistakes", "--seeds", "3", "--demos", "3", "--executions", "3",
