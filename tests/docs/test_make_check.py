@@ -1,4 +1,5 @@
-"""``make check`` (docs/architecture.md): the quick subset runs no DDS test.
+"""
+``make check`` (docs/architecture.md): the quick subset runs no DDS test.
 
 The test collects what the Makefile's own ``check`` command would run (``make -n check``
 prints it) and checks the selection: the learning core, simulator and tools tests are in

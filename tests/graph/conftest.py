@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+import re
 import time
 
 import pytest
@@ -19,6 +20,21 @@ def node_command(pkg: str, exe: str, **params) -> list[str]:
         text = str(value).lower() if isinstance(value, bool) else str(value)
         cmd += ["-p", f"{name}:={text}"]
     return cmd
+
+
+# The instructor's printed exchange about a placement, in both wordings of
+# pbd_learner.questions.placement_question_text: one suspect, or a tie naming its rivals.
+_ASKED_ALONE = re.compile(r"(question-\d{3}): In demonstration (\S+) you put (b\d) on (p\d); "
+                          r"everything else says (p\d)\. Was that a mistake\? "
+                          r"(mistake|intended)")
+_ASKED_IN_A_TIE = re.compile(r"(question-\d{3}): One of these placements is wrong: in "
+                             r"demonstration (\S+) you put (b\d) on (p\d) \(everything else "
+                             r"says (p\d)\).*? Was it \3 on \4 in \2\? (mistake|intended)")
+
+
+def placement_questions(output: str) -> list[tuple[str, str, str, str, str, str]]:
+    """Return (question id, demonstration, block, place, suggested, answer) as printed."""
+    return _ASKED_ALONE.findall(output) + _ASKED_IN_A_TIE.findall(output)
 
 
 def wait_until(condition, timeout: float = 60.0, what: str = "condition"):

@@ -74,7 +74,8 @@ def play_into_fresh_learner(strategy, bag, spawn, pbd_exe, ros_node, tmp_path, e
 
 
 def declare_topics_to_the_recorder(rec, ros_node) -> list:
-    """Have ``rec`` subscribe to the topics the test compares before the graph starts.
+    """
+    Have ``rec`` subscribe to the topics the test compares before the graph starts.
 
     The recorder subscribes to a topic only once it discovers it; /pbd/model is latched
     with depth 1, so revisions the learner published before that subscription matched would

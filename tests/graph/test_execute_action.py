@@ -68,7 +68,8 @@ def _send(client, spin_until, revision: int, feedback: list):
 
 
 def _reset_once_free(graph_client, seed: int, timeout: float = 60.0):
-    """Reset the world's scene once no execution owns it; the ResetScene response.
+    """
+    Reset the world's scene once no execution owns it; the ResetScene response.
 
     The world lets an execution go when it hears its report on /pbd/executions, which
     may come after the action's result has reached this test: a reset refused meanwhile

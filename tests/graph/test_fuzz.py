@@ -266,7 +266,9 @@ def test_a_seeded_fuzz_changes_nothing_and_crashes_nothing(nodes, graph_client, 
             pending[:] = [p for p in pending if not reported(*p)]
             return not pending
         ros_node.spin_until(settled, 60)
-        assert not pending, f"not reported: {[(n, s[:40], w) for n, s, w in pending]}"
+        newest = [(x.subject[:20], x.message[:90]) for x in watch[LEARNER].seen[-12:]]
+        assert not pending, (f"not reported: {[(n, s[:40], w) for n, s, w in pending]}; the "
+                             f"learner's newest statuses: {newest}")
     assert not wrong, f"accepted, though malformed: {wrong[:5]}"
     assert fuzz.count >= 500 and len(fuzz.kinds) >= 15, fuzz.kinds
 

@@ -19,7 +19,7 @@ import os
 import re
 import signal
 
-from conftest import node_command, wait_until
+from conftest import node_command, placement_questions, wait_until
 
 SESSION = "instructor-restart"
 
@@ -137,11 +137,9 @@ def test_killed_instructor_keeps_its_mistake_and_answers_about_it_truthfully(
     mistakes = re.findall(r"^demonstration (\d+): (b\d) put on (p\d) by mistake", both, re.M)
     assert len(mistakes) == 1, both          # drawn once, and carried out once
     n, block, put = mistakes[0]
-    asked = re.findall(r"^(question-\d{3}): In demonstration (\S+) you put (b\d) on (p\d); "
-                       r"everything else says p\d\. Was that a mistake\? (mistake|intended)",
-                       out, re.M)
+    asked = placement_questions(out)
     hits = [a for a in asked if a[1].endswith(f"-{int(n):03d}") and a[2] == block]
-    assert len(hits) == 1 and hits[0][3:] == (put, "mistake"), asked
+    assert len(hits) == 1 and (hits[0][3], hits[0][5]) == (put, "mistake"), asked
     assert "[answer refused" not in both
     assert "1 placement demonstrated wrong on purpose" in out, out
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import re
 
-from conftest import REPO
+from conftest import placement_questions, REPO
 
 
 def test_make_demo_with_a_mistake_asks_about_it_and_learns(spawn, tmp_path):
@@ -30,12 +30,7 @@ def test_make_demo_with_a_mistake_asks_about_it_and_learns(spawn, tmp_path):
     assert len(mistakes) == 1, out
     n, block, put, right = mistakes[0]
     # a question about one suspect, or about a tie that names the one it asks about first
-    asked = re.findall(r"\[instructor\] (question-\d{3}): In demonstration (\S+) you put (b\d) "
-                       r"on (p\d); everything else says (p\d)\. Was that a mistake\? "
-                       r"(mistake|intended)", out)
-    asked += re.findall(r"\[instructor\] (question-\d{3}): One of these placements is wrong: "
-                        r"in demonstration (\S+) you put (b\d) on (p\d) \(everything else says "
-                        r"(p\d)\).*? Was it \3 on \4 in \2\? (mistake|intended)", out)
+    asked = placement_questions(out)
     # The mistake is asked about, with the right place as the evidence's, and answered
     # "mistake"; any other placement asked about was not a mistake ("intended").
     hits = [a for a in asked if (a[1].endswith(f"-{int(n):03d}"), a[2]) == (True, block)]
