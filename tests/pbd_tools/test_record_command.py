@@ -387,7 +387,7 @@ def test_record_all_takes_every_topic_and_no_topic_list(publishers, spawn, pbd_e
     # -a is ros2 bag record -a: every topic, not only the graph's.
     bag = tmp_path / "all"
     rec = spawn([pbd_exe, "record", "-a", "-o", bag])
-    for topic in ("/pbd/model", "/elsewhere/scene"):
+    for topic in ("/pbd/model", "/pbd/status", "/elsewhere/scene"):
         rec.wait_for_output(f"first message on {topic}")
     rec.send_signal(signal.SIGINT)
     assert rec.wait() == 0, rec.output()
