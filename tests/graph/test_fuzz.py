@@ -263,7 +263,11 @@ def test_a_seeded_fuzz_changes_nothing_and_crashes_nothing(nodes, graph_client, 
         pending = list(expected)
 
         def settled() -> bool:
-            pending[:] = [p for p in pending if not reported(*p)]
+            # The most specific words first: a retraction's "refused: " about id nan would
+            # otherwise take the status of an answer's "answer refused: no open question"
+            # about the same id when that one arrives first, and leave the answer's unmatched.
+            pending[:] = [p for p in sorted(pending, key=lambda p: -len(p[2]))
+                          if not reported(*p)]
             return not pending
         ros_node.spin_until(settled, 60)
         newest = [(x.subject[:20], x.message[:90]) for x in watch[LEARNER].seen[-12:]]
