@@ -158,3 +158,16 @@ def task_records(n: int, seed: int = 7, *, mistakes: int = 0, within: int = 4):
         moves = errors.apply(scene, demonstrate(scene, PAPER_TASK), i)
         records.append(demonstration_record(scene, PAPER_TASK, moves))
     return (records, errors) if mistakes else records
+
+
+@pytest.fixture(scope="module")
+def history(ros_node) -> list:
+    """Every /pbd/history message the module's test node receives, in order."""
+    from pbd_msgs.msg import DemonstrationHistory
+    from pbd_tools import graph
+    from pbd_tools.qos import profile
+
+    seen: list = []
+    ros_node.create_subscription(DemonstrationHistory, graph.HISTORY.path, seen.append,
+                                 profile(graph.HISTORY))
+    return seen

@@ -56,18 +56,6 @@ def diagnostics(ros_node):
     return seen
 
 
-@pytest.fixture(scope="module")
-def history(ros_node):
-    from pbd_msgs.msg import DemonstrationHistory
-    from pbd_tools import graph
-    from pbd_tools.qos import profile
-
-    seen: list = []
-    ros_node.create_subscription(DemonstrationHistory, graph.HISTORY.path, seen.append,
-                                 profile(graph.HISTORY))
-    return seen
-
-
 def alive(nodes):
     return {name: child.popen.poll() for name, child in nodes.items()}
 

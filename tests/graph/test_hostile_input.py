@@ -58,18 +58,6 @@ def diagnostics(ros_node):
 
 
 @pytest.fixture(scope="module")
-def history(ros_node):
-    from pbd_msgs.msg import DemonstrationHistory
-    from pbd_tools import graph
-    from pbd_tools.qos import profile
-
-    seen: list = []
-    ros_node.create_subscription(DemonstrationHistory, graph.HISTORY.path, seen.append,
-                                 profile(graph.HISTORY))
-    return seen
-
-
-@pytest.fixture(scope="module")
 def records():
     return task_records(3, seed=31)
 
