@@ -279,3 +279,18 @@ def test_a_copy_of_a_stored_demonstration_under_a_new_id_is_refused(tmp_path):
         feed(restarted, [copy])
     feed(restarted, [records[2]])       # a new scene is learnt
     assert len(restarted.store) == 3
+
+
+def test_a_session_gives_its_deadline_to_a_strategy_that_takes_one():
+    records, _ = demonstrations(4)
+    session = LearningSession(DemonstrationStore(":memory:"), "robust", deadline=0.5)
+    feed(session, records)
+    assert session.learner.strategy.deadline == 0.5
+    session.set_deadline(None)
+    assert session.learner.strategy.deadline is None
+    session.rebuild("exact")           # a strategy without a deadline takes none
+    assert not session.learner.strategy.takes_deadline
+    session.set_deadline(0.1)
+    assert session.deadline == 0.1
+    session.rebuild("robust")
+    assert session.learner.strategy.deadline == 0.1

@@ -67,7 +67,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 import math
-from typing import Sequence
+import time
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -107,11 +108,23 @@ class Explanation:
 
 @dataclass(frozen=True)
 class ExplanationResult:
-    """Every explanation of minimum ``cost`` (sorted), and whether the list is complete."""
+    """
+    Every explanation of minimum ``cost`` (sorted), and whether the list is complete.
+
+    ``certain`` is False when the search stopped at its deadline: ``explanations`` then
+    holds the cheapest one found, ``cost`` its cost, and ``lower_bound`` a proven lower
+    bound on the least cost (it is ``cost`` when certain).
+    """
 
     cost: float
     explanations: tuple[Explanation, ...]
     complete: bool = True
+    certain: bool = True
+    lower_bound: float | None = None
+
+    def __post_init__(self):
+        if self.lower_bound is None:
+            object.__setattr__(self, "lower_bound", self.cost)
 
     @property
     def best(self) -> Explanation:
@@ -120,6 +133,48 @@ class ExplanationResult:
 
 class NoExplanation(ValueError):
     """Nothing explains the data within the limits (suspects, knowledge)."""
+
+
+class Budget:
+    """
+    How long a search may run: a deadline in seconds on a clock.
+
+    ``seconds`` None is no deadline. ``clock`` (default :func:`time.monotonic`) may be any
+    callable giving seconds; tests give a :class:`SolveBudget` instead, which counts steps
+    (search nodes, or solves of the integer program) and so does not depend on timing.
+    """
+
+    def __init__(self, seconds: float | None, clock: Callable[[], float] = time.monotonic):
+        self.clock = clock
+        self.end = None if seconds is None else clock() + float(seconds)
+
+    def expired(self) -> bool:
+        return self.end is not None and self.clock() >= self.end
+
+    def time_limit(self) -> float | None:
+        """Seconds left for the next solve (None: unlimited)."""
+        return None if self.end is None else max(self.end - self.clock(), 1e-3)
+
+    def spend(self) -> None:
+        """Count one step (a deadline in seconds counts time instead)."""
+
+
+class SolveBudget(Budget):
+    """A budget of ``solves`` steps, none of them timed (deterministic)."""
+
+    def __init__(self, solves: int):
+        super().__init__(None)
+        self.left = int(solves)
+
+    def expired(self) -> bool:
+        return self.left <= 0
+
+    def spend(self) -> None:
+        self.left -= 1
+
+
+class OutOfBudget(Exception):
+    """The budget ran out during a search."""
 
 
 # --------------------------------------------------------------------------- covers
@@ -193,6 +248,26 @@ def minimum_covers(edges, budget: int, kept=frozenset(), limit: int = 1000
         if found:
             return s, found
     return None, []
+
+
+def completed(X, y, unit, active, subset, kept, max_suspects: int, prices: "Prices"
+              ) -> tuple[float, Explanation] | None:
+    """
+    Return ``(cost, explanation)`` of ``subset`` with a minimum cover of its conflicts now.
+
+    None when ``subset`` cannot tell a placement's own places apart, or needs more than
+    ``max_suspects`` suspects (none may be ``kept``).
+    """
+    subset = tuple(sorted(int(j) for j in subset))
+    if not separates_own_places(X, y, unit, subset, active):
+        return None
+    edges = conflict_edges(X, y, unit, subset, active, max_suspects)
+    if edges is None:
+        return None
+    tau, covers = minimum_covers(edges, max_suspects, frozenset(kept), 1)
+    if tau is None:
+        return None
+    return prices.cost(len(subset), tau), Explanation(subset, tuple(sorted(covers[0])))
 
 
 def _covers(adj: dict[int, set[int]], s: int, kept, limit: int) -> list[frozenset]:
@@ -274,8 +349,10 @@ class _LevelSearch:
     path) and ``kept`` (never suspected: the instructor's word, or decided on this path).
     """
 
-    def __init__(self, problem: "_Problem", k: int, m: int, limit: int):
+    def __init__(self, problem: "_Problem", k: int, m: int, limit: int,
+                 budget: Budget | None = None):
         self.p, self.k, self.m, self.limit = problem, k, m, limit
+        self.budget = budget if budget is not None else Budget(None)
         self.found: set[Explanation] = set()
         self.complete = True
 
@@ -337,6 +414,9 @@ class _LevelSearch:
         if len(self.found) >= self.limit:
             self.complete = False
             return
+        if self.budget.expired():
+            raise OutOfBudget
+        self.budget.spend()
         p, rows = self.p, self.p.rows
         bounds = self.group_bounds(idx, allowed, n_susp, kept)
         lb = sum(b for b, _ in bounds.values())
@@ -475,11 +555,15 @@ class ExplanationSearch:
         Explanations with more suspects are not considered.
     max_explanations : int
         Enumeration cap (``complete`` is False when it was hit).
+    solver : str
+        ``"levels"``: the exact search by levels of this module (the reference);
+        ``"milp"``: the lazy integer program of :mod:`pbd_learner.explanation_milp` (the
+        same optimum and ties, fast in the worst case, with a deadline).
 
     """
 
     def __init__(self, groups: Sequence[int] | None, prices: Prices,
-                 max_suspects: int = 16, max_explanations: int = 100):
+                 max_suspects: int = 16, max_explanations: int = 100, solver: str = "levels"):
         if int(max_suspects) < 0:
             raise ValueError(f"max_suspects cannot be negative, got {max_suspects}")
         self.groups = None if groups is None else np.asarray(groups)
@@ -490,13 +574,18 @@ class ExplanationSearch:
                                              self.max_explanations)
         self._last: ExplanationResult | None = None
         self._state: tuple | None = None
+        self._n, self._d = 0, None
+        if solver not in ("levels", "milp"):
+            raise ValueError(f"solver must be 'levels' or 'milp', got {solver!r}")
+        self.solver = solver
+        self._program = self._new_program(0) if solver == "milp" else None
         # vc_floor[k]: fewer suspects than this explain nothing with k features. It holds
         # for later rows too (more data never lowers it), and for fewer features.
         self._vc_floor: dict[int, int] = {}
 
     def update(self, X, y, unit, demo=None, *, known: Known = Known(),
                kept: frozenset = frozenset(), excluded: frozenset = frozenset(),
-               lower: float | None = None) -> ExplanationResult:
+               lower: float | None = None, budget=None) -> ExplanationResult:
         """
         Return the explanations of all of ``(X, y)``.
 
@@ -508,6 +597,10 @@ class ExplanationSearch:
         are left out (the instructor said they were mistakes). Rows beyond the previous
         call are new; fewer rows, or other knowledge, start afresh. ``lower`` is a known
         lower bound on the cost (e.g. of the same data under fewer constraints).
+
+        ``budget`` (:class:`pbd_learner.explanation_milp.Budget`, solver ``"milp"`` only)
+        bounds the search: when it runs out the result is not ``certain`` (see
+        :class:`ExplanationResult`), and the next update carries on from its lower bound.
         """
         X, y = np.asarray(X), np.asarray(y)
         unit = np.asarray(unit, dtype=np.int64)
@@ -518,24 +611,33 @@ class ExplanationSearch:
         groups = self.groups if self.groups is not None else np.zeros(X.shape[1], dtype=np.int64)
         max_suspects = self.max_suspects if len(np.unique(demo)) > 1 else 0
         state = (X.shape[1], known, frozenset(kept), frozenset(excluded), max_suspects)
-        last = self._last
+        last, previous = self._last, self._last
+        if len(y) < self._n or X.shape[1] != self._d:
+            previous = None     # another dataset: nothing of the last one carries over
+            if self._program is not None:
+                self._program = self._new_program(X.shape[1])
         if last is None or state != self._state or len(y) < self._n:
             last, floor = None, 0.0
             self._clean.reset()     # the clean solver assumes rows are only appended
             self._vc_floor = {}
         else:
-            floor = last.cost
+            floor = last.lower_bound
         if lower is not None:
             floor = max(floor, lower)
-        self._state, self._n = state, len(y)
+        self._state, self._n, self._d = state, len(y), X.shape[1]
         active = ~np.isin(unit, np.fromiter(excluded, dtype=np.int64, count=len(excluded)))
         # 1. an old optimum that still holds is still optimal
-        if last is not None:
+        if last is not None and last.certain:
             alive = tuple(e for e in last.explanations if self._holds(X, y, unit, active, e))
             if alive and last.complete:
                 self._last = ExplanationResult(last.cost, alive, True)
                 return self._last
+        if self._program is not None:
+            self._last = self._milp(X, y, unit, demo, active, known, frozenset(kept),
+                                    max_suspects, floor, previous, budget)
+            return self._last
         # 2. the clean minimum: the upper bound, and the answer when nothing is cheaper
+        budget = budget if budget is not None else Budget(None)
         best_cost, found, complete = math.inf, set(), True
         try:
             clean = self._clean.update(X[active], y[active], required=known.required,
@@ -557,8 +659,13 @@ class ExplanationSearch:
                 break
             if m < self._floor_of(k):
                 continue
-            search = _LevelSearch(problem, k, m, self.max_explanations)
-            level = search.run()
+            search = _LevelSearch(problem, k, m, self.max_explanations, budget)
+            try:
+                level = search.run()
+            except OutOfBudget:
+                self._last = self._cut_short(X, y, unit, active, known, kept, max_suspects,
+                                             cost, best_cost, found, search.found, previous)
+                return self._last
             if not level:
                 # every cheaper level was searched: no k features explain it with <= m
                 self._vc_floor[k] = max(self._vc_floor.get(k, 0), m + 1)
@@ -572,6 +679,60 @@ class ExplanationSearch:
                                 f"placements")
         self._last = ExplanationResult(best_cost, tuple(sorted(found)), complete)
         return self._last
+
+    def _cut_short(self, X, y, unit, active, known, kept, max_suspects, level_cost,
+                   best_cost, found, level_found, previous) -> ExplanationResult:
+        """
+        Return the answer of a search stopped at its deadline in the level of ``level_cost``.
+
+        Every cheaper level was searched, so ``level_cost`` is a lower bound, and the answer is
+        certain (the ties incomplete) when something at most that cheap was found. Otherwise
+        the best of what is known: the clean minimum, the last answer's subsets with the
+        minimum covers of their conflicts now.
+        """
+        if level_found and level_cost < best_cost - TOLERANCE:
+            return ExplanationResult(level_cost, tuple(sorted(level_found)), False)
+        if found and best_cost <= level_cost + TOLERANCE:
+            return ExplanationResult(best_cost, tuple(sorted(found | level_found)), False)
+        candidates = [(best_cost, e) for e in sorted(found)[:1]]
+        for subset in ([] if previous is None else
+                       dict.fromkeys(e.subset for e in previous.explanations)):
+            if not known.required <= set(subset) or known.excluded & set(subset):
+                continue
+            done = completed(X, y, unit, active, subset, kept, max_suspects, self.prices)
+            if done is not None:
+                candidates.append(done)
+        every = [j for j in range(X.shape[1]) if j not in known.excluded]
+        done = completed(X, y, unit, active, every, kept, max_suspects, self.prices)
+        candidates += [] if done is None else [done]    # the explanation of last resort
+        if not candidates:
+            raise NoExplanation("no explanation found before the deadline")
+        cost, best = min(candidates)
+        return ExplanationResult(cost, (best,), complete=False, certain=False,
+                                 lower_bound=min(level_cost, cost))
+
+    @staticmethod
+    def _new_program(d: int):
+        from .explanation_milp import ExplanationProgram   # it builds on this module
+        return ExplanationProgram(d)
+
+    def _milp(self, X, y, unit, demo, active, known, kept, max_suspects, floor, previous,
+              budget) -> ExplanationResult:
+        """The update by the integer program, from the last answer's subsets and bound."""
+        from .explanation_milp import cheapest_explanations, ProgramInputs
+        if self._program.d != X.shape[1]:
+            self._program = self._new_program(X.shape[1])
+        n_units = int(unit.max()) + 1 if unit.size else 0
+        active_unit = np.zeros(n_units, dtype=bool)
+        active_unit[unit[active]] = True
+        inputs = ProgramInputs(X.shape[1], n_units, self.prices, max_suspects, known, kept,
+                               active_unit)
+        incumbents = ([] if previous is None else
+                      list(dict.fromkeys(e.subset for e in previous.explanations)))
+        return cheapest_explanations(self._program, X, y, unit, demo, active, inputs,
+                                     budget if budget is not None else Budget(None),
+                                     limit=self.max_explanations, floor=floor,
+                                     incumbents=incumbents)
 
     def _floor_of(self, k: int) -> int:
         """

@@ -17,6 +17,10 @@ after it: a feature answer goes to the strategy's ``tell``, a placement answer t
 ``tell_placement`` (``mistake``: left out; ``intended``: kept as hard evidence), a skip
 only marks the question as asked. Answers a strategy cannot use are kept for one that
 can.
+
+A strategy with a deadline (``takes_deadline``: ``robust``) gets the session's
+``deadline`` for every update, replays included; an update that reached it reports its
+model as not certain, and a replay may then carry on further than the live update did.
 """
 from __future__ import annotations
 
@@ -71,9 +75,10 @@ class LearningSession:
     """See the module docstring. ``strategy`` is a strategy name (ValueError if unknown)."""
 
     def __init__(self, store: DemonstrationStore, strategy: str = "paper",
-                 policy: QuestionPolicy = QuestionPolicy()):
+                 policy: QuestionPolicy = QuestionPolicy(), deadline: float | None = None):
         self.store = store
         self.policy = policy
+        self.deadline = deadline
         self.rebuild(strategy)
 
     # ------------------------------------------------------------------ state
@@ -92,10 +97,11 @@ class LearningSession:
 
         ValueError (nothing changed) for an unknown strategy.
         """
-        make_strategy(strategy)
+        params = ({"deadline": self.deadline}
+                  if make_strategy(strategy).takes_deadline else {})
         answers = self.store.answers()
         retracted = self.store.retracted()
-        learner = IncrementalLearner(strategy)
+        learner = IncrementalLearner(strategy, **params)
         last_id = ""
         for n, demo_id in enumerate(self.store.ids(), start=1):
             # One retracted whole is not read at all: the store keeps every retracted
@@ -114,6 +120,12 @@ class LearningSession:
         self.learner = learner
         self.last_demonstration_id = last_id
         self.question = self._question()
+
+    def set_deadline(self, deadline: float | None) -> None:
+        """Give the strategy ``deadline`` seconds per update from now on (if it takes one)."""
+        self.deadline = deadline
+        if self.learner.strategy.takes_deadline:
+            self.learner.strategy.deadline = deadline
 
     def set_policy(self, policy: QuestionPolicy) -> bool:
         """

@@ -46,6 +46,9 @@ class Update:
     alternatives: tuple[tuple[str, ...], ...]
     model: DecisionTree
     suspects: tuple[Suspect, ...] = ()
+    certain: bool = True                # False: stopped at a deadline (see Refinement)
+    cost: float = float("nan")
+    cost_lower_bound: float = float("nan")
 
     def to_dict(self) -> dict[str, Any]:
         """Return the JSON line ``./pbd learn`` prints for this demonstration."""
@@ -178,7 +181,9 @@ class IncrementalLearner:
             test_accuracy=test_accuracy,
             converged=(test_accuracy == 1.0 and refinement.train_accuracy == 1.0),
             steps=tuple(refinement.steps), alternatives=tuple(refinement.alternatives),
-            model=refinement.model, suspects=tuple(refinement.suspects))
+            model=refinement.model, suspects=tuple(refinement.suspects),
+            certain=refinement.certain, cost=float(refinement.cost),
+            cost_lower_bound=float(refinement.cost_lower_bound))
         self.last = update
         return update
 

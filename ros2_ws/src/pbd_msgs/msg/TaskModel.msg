@@ -13,6 +13,11 @@ DecisionNode[] tree          # the classifier over `subset`; empty when no model
 LearningStep[] steps         # what the last update did
 FeatureSubset[] alternatives # other subsets of the same size consistent with every demonstration
 Suspect[] suspects           # placements believed to be mistakes, most confident first
+# False when the search stopped at its deadline (robust): the subset is the best one
+# found, not proven cheapest, and the next update carries on.
+bool certain true
+float64 cost                 # robust: the reported explanation's cost in bits (NaN: none)
+float64 cost_lower_bound     # robust: proven lower bound on the least cost (NaN: none)
 string last_demonstration_id
 # The id of the Question the learner waits on with this model ("": none open);
 # the executor acts only on a model with no open question.

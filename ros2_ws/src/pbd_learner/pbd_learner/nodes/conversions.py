@@ -54,6 +54,9 @@ def update_to_msg(update: Update, *, strategy: str, revision: int,
     msg.suspects = [SuspectMsg(demonstration_id=s.demonstration_id, block_id=s.block_id,
                                place_id=s.place_id, suggested_place_id=s.suggested_place_id,
                                confidence=float(s.confidence)) for s in update.suspects]
+    msg.certain = bool(update.certain)
+    msg.cost = float(update.cost)
+    msg.cost_lower_bound = float(update.cost_lower_bound)
     msg.last_demonstration_id = last_demonstration_id
     return msg
 

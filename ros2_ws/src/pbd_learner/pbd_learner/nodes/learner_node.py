@@ -62,6 +62,11 @@ ask_features : bool, default False
     feature that splits them most evenly matters.
 max_questions : int, default 2
     At most this many questions after each demonstration (0 asks none).
+deadline_ms : int, default 200
+    Longest search of one update (``robust``; milliseconds). At the deadline the model is
+    the best explanation found, published with ``certain`` false and a proven lower bound
+    on the least cost (``cost_lower_bound``); the next update carries on from there. The
+    node is then busy for the deadline plus the building of the model.
 max_instances : int, default 2000
     A demonstration of more instances is refused (counted before anything else is done
     with it).
@@ -127,6 +132,8 @@ PARAMETERS = (
     Param("ask_features", False, "ask whether a feature matters while several subsets fit"),
     Param("max_questions", 2, "at most this many questions after each demonstration",
           minimum=0, maximum=1000),
+    Param("deadline_ms", 200, "robust: longest search per update (ms)", minimum=1,
+          maximum=3_600_000),
     Param("max_instances", 2000, "a demonstration of more instances is refused",
           read_only=True, minimum=1),
 )
@@ -155,7 +162,8 @@ class LearnerNode(Node):
         self.store = DemonstrationStore(database)
         if p["fresh_start"]:
             self.store.clear()
-        self.session = LearningSession(self.store, p["strategy"], self._policy())
+        self.session = LearningSession(self.store, p["strategy"], self._policy(),
+                                       deadline=p["deadline_ms"] / 1000.0)
         self._publish()     # the restored model (if any), its question (or none), the history
         if self.session.update is not None:
             self.health.report(OK, self.session.last_demonstration_id,
@@ -400,6 +408,8 @@ class LearnerNode(Node):
             if self.session_id:
                 session_folders.record_start(self.session_id, strategy=strategy)
             self.health.report(OK, "", f"strategy set to '{strategy}'")
+        if "deadline_ms" in names:
+            self.session.set_deadline(self.get_parameter("deadline_ms").value / 1000.0)
         if names & {"ask_features", "ask_suspects", "max_questions"}:
             # A question opened or withdrawn is a new model revision (the model says
             # whether a question is open), so the executor acts on a withdrawn one at once.

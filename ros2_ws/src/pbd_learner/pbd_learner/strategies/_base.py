@@ -65,6 +65,12 @@ class Refinement:
     alternatives: tuple[tuple[str, ...], ...] = field(default=())
     # Placements believed to be mistakes, most confident first (``robust``).
     suspects: tuple[Suspect, ...] = field(default=())
+    # False when the search stopped at its deadline: the subset is the best one found,
+    # not proven best; ``cost`` (bits) is its cost and ``cost_lower_bound`` a proven lower
+    # bound on the least cost (``robust``; NaN for strategies without costs).
+    certain: bool = True
+    cost: float = float("nan")
+    cost_lower_bound: float = float("nan")
 
 
 class Strategy(abc.ABC):
@@ -75,6 +81,9 @@ class Strategy(abc.ABC):
     takes_feature_answers: ClassVar[bool] = False
     #: Whether :meth:`tell_placement` takes answers about suspected placements.
     takes_placement_answers: ClassVar[bool] = False
+    #: Whether the constructor takes ``deadline`` (seconds per update, None: no limit),
+    #: and the attribute of that name may be changed between updates.
+    takes_deadline: ClassVar[bool] = False
 
     @abc.abstractmethod
     def refine(self, data: "Dataset", previous: Refinement | None,

@@ -21,6 +21,15 @@ With no mistake, no placement's removal saves a feature and the answer is ``exac
 the smallest consistent subsets, the first in column order reported, the others as
 ``alternatives``.
 
+The search is that of :mod:`pbd_learner.explanations` (by levels of increasing cost),
+with a deadline (``deadline``; the learner node's default is 0.2 s): an update that
+reaches it reports the best
+explanation known (the clean minimum, or the last update's subsets with the suspects the
+new data need), not ``certain``, with a proven lower bound on the least cost (the cost
+of the level being searched: every cheaper one is empty), and the next update carries on
+from that bound. ``solver="milp"`` runs the same objective as an integer program
+(:mod:`pbd_learner.explanation_milp`; the same answers, slower on the measured updates).
+
 The model is the ID3 tree on the reported subset, fit to the placements not suspected
 (its training accuracy, on those, is 100%). Each suspect carries where the block was
 put, where the model puts it (``suggested_place_id``) and a confidence (the posterior
@@ -39,7 +48,7 @@ import numpy as np
 from ._base import every_allowed_feature, Refinement, Strategy, Suspect
 from .exact import feature_groups
 from ..dataset import Dataset
-from ..explanations import ExplanationSearch, NoExplanation, Prices
+from ..explanations import Budget, ExplanationSearch, NoExplanation, Prices
 from ..id3 import DecisionTree, training_accuracy
 from ..min_features import Known
 from ..steps import Step
@@ -61,17 +70,35 @@ class RobustStrategy(Strategy):
         Cap on the optimal explanations enumerated per update.
     required, excluded : iterables of feature names
         Features known to matter / known to be irrelevant.
+    deadline : float or None
+        Seconds an update may search (None, the default here: no limit, so that runs are
+        reproducible; the learner node's ``deadline_ms`` is 200). At the deadline the update reports
+        the cheapest explanation found, marked not certain, with a proven lower bound on
+        the least cost; the next update carries on from there.
+    solver : str
+        ``"levels"`` (the search of :mod:`pbd_learner.explanations`, the default) or
+        ``"milp"`` (the integer program of :mod:`pbd_learner.explanation_milp`: the same
+        answers, measured slower, see results/speed/explanations.md).
+    clock : callable, optional
+        The deadline's clock (seconds); a test may pass its own.
 
     """
 
     name = "robust"
     takes_feature_answers = True
     takes_placement_answers = True
+    takes_deadline = True
 
     def __init__(self, error_rate: float = 0.05, feature_prior: float = 0.005,
                  max_suspects: int = 16, max_alternatives: int = 100,
-                 required: Iterable[str] = (), excluded: Iterable[str] = ()):
+                 required: Iterable[str] = (), excluded: Iterable[str] = (),
+                 deadline: float | None = None, solver: str = "levels", clock=None):
         self.prices = Prices.from_rates(feature_prior, error_rate)
+        if deadline is not None and not deadline > 0:
+            raise ValueError(f"deadline must be positive seconds or None, got {deadline}")
+        self.deadline = None if deadline is None else float(deadline)
+        self.solver = solver
+        self.clock = clock
         self.max_suspects = int(max_suspects)
         self.max_alternatives = int(max_alternatives)
         if self.max_alternatives < 1:
@@ -97,7 +124,8 @@ class RobustStrategy(Strategy):
             groups = feature_groups(names)
             ids = {g: i for i, g in enumerate(dict.fromkeys(groups))}
             self._search = ExplanationSearch([ids[g] for g in groups], self.prices,
-                                             self.max_suspects, self.max_alternatives)
+                                             self.max_suspects, self.max_alternatives,
+                                             solver=self.solver)
             self._names = names
         units = {(p.demonstration_id, p.block_id): u for u, p in enumerate(data.placements)}
         kept = frozenset(units[k] for k in self.kept if k in units)
@@ -105,7 +133,7 @@ class RobustStrategy(Strategy):
         known = self.known.columns({n: j for j, n in enumerate(names)})
         try:
             result = self._search.update(data.X, data.y, data.unit, data.demo, known=known,
-                                         kept=kept, excluded=gone)
+                                         kept=kept, excluded=gone, budget=self._budget())
         except NoExplanation as err:
             self._search = None
             return every_allowed_feature(data, self.known.excluded, Step(
@@ -132,18 +160,33 @@ class RobustStrategy(Strategy):
                               f"{s.block_id} of {s.demonstration_id} on {s.place_id}: the rest "
                               f"of the evidence says {s.suggested_place_id or 'no place'} "
                               f"(confidence {s.confidence:.2f})"))
+        if not result.certain:
+            steps.append(Step("robust", "info", "", "deadline", result.lower_bound,
+                              f"not certain: the search stopped at its deadline "
+                              f"({self.deadline:g} s); the best explanation found costs "
+                              f"{result.cost:.1f} bits, the cheapest costs at least "
+                              f"{result.lower_bound:.1f}; the next update carries on"))
         tie = len(result.explanations) > 1
         steps.append(Step("robust", "info", "", "alternatives", float(len(subsets) - 1),
-                          (f"{len(result.explanations)} explanations tie at {result.cost:.1f} "
+                          ("the best explanation found before the deadline"
+                           if not result.certain else
+                           f"{len(result.explanations)} explanations tie at {result.cost:.1f} "
                            f"bits" if tie else "one explanation is the cheapest")
-                          + ("" if result.complete else
+                          + ("" if result.complete or not result.certain else
                              f" (enumeration capped at {self.max_alternatives})")
                           + (f"; {len(gone)} placements left out (instructor: mistake)"
                              if gone else "")))
         return Refinement(subset=subset, scores=tuple(share[f] for f in subset), model=model,
                           train_accuracy=training_accuracy(kept_data, subset),
                           steps=tuple(steps), alternatives=tuple(subsets[1:]),
-                          suspects=tuple(suspects))
+                          suspects=tuple(suspects), certain=result.certain,
+                          cost=result.cost, cost_lower_bound=result.lower_bound)
+
+    def _budget(self) -> Budget | None:
+        if self.deadline is None:
+            return None
+        return Budget(self.deadline) if self.clock is None else Budget(self.deadline,
+                                                                       self.clock)
 
     @staticmethod
     def _suspects(data: Dataset, result, gone: frozenset, confidence: dict[int, float]
