@@ -195,23 +195,28 @@ def test_the_strategy_marks_a_model_found_at_its_deadline_not_certain():
 
     def learn(**params):
         learner = IncrementalLearner(RobustStrategy(**params))
+        out = []
         for k in range(int(demo.max()) + 1):
             rows = np.flatnonzero(demo == k)
-            learner.add_demonstration(names, X[rows].tolist(), y[rows].tolist(),
-                                      demonstration_id=f"d{k}",
-                                      blocks=[f"b{u}" for u in unit[rows]],
-                                      places=[f"p{i % 4}" for i in range(len(rows))])
-        return learner.last
+            out.append(learner.add_demonstration(
+                names, X[rows].tolist(), y[rows].tolist(), demonstration_id=f"d{k}",
+                blocks=[f"b{u}" for u in unit[rows]],
+                places=[f"p{i % 4}" for i in range(len(rows))]))
+        return out
 
     exact = learn(deadline=None)
     reference = learn(solver="milp", deadline=None)
-    assert exact.certain and exact.cost == pytest.approx(reference.cost)
-    assert (exact.subset, exact.alternatives) == (reference.subset, reference.alternatives)
-    assert exact.suspects == reference.suspects
+    for a, b in zip(exact, reference):
+        assert a.certain and a.cost == pytest.approx(b.cost)
+        assert (a.subset, a.alternatives, a.suspects) == (b.subset, b.alternatives, b.suspects)
     ticks = iter(range(0, 10_000_000, 1000))     # every look at the clock: 1000 s later
-    cut = learn(clock=lambda: next(ticks))
-    assert not cut.certain and cut.cost_lower_bound <= exact.cost <= cut.cost + 1e-9
-    assert any(s.criterion == "deadline" and "not certain" in s.reason for s in cut.steps)
+    cut = learn(clock=lambda: next(ticks), deadline=0.2)
+    assert any(not u.certain for u in cut)
+    for u, e in zip(cut, exact):
+        assert u.cost_lower_bound <= e.cost + 1e-9 <= u.cost + 2e-9
+        assert u.certain == (u.cost_lower_bound == u.cost)
+        assert u.certain or any(s.criterion == "deadline" and "not certain" in s.reason
+                                for s in u.steps)
 
 
 def test_the_deadline_is_checked():

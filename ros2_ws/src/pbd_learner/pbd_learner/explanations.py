@@ -639,14 +639,23 @@ class ExplanationSearch:
         # 2. the clean minimum: the upper bound, and the answer when nothing is cheaper
         budget = budget if budget is not None else Budget(None)
         best_cost, found, complete = math.inf, set(), True
-        try:
-            clean = self._clean.update(X[active], y[active], required=known.required,
-                                       excluded=known.excluded)
-            best_cost = self.prices.cost(clean.size, 0)
-            found = {Explanation(s, ()) for s in clean.subsets}
-            complete = clean.complete
-        except NoConsistentSubset:
-            clean = None
+        # the last answer's subsets, with the suspects the new data need: an upper bound.
+        # The clean minimum only grows, so while its last size costs more than that bound
+        # the clean search (no deadline of its own) cannot give the answer and is skipped.
+        upper = self._upper_bound(X, y, unit, active, known, kept, max_suspects, last)
+        clean_before = self._clean._last if last is not None else None
+        if clean_before is not None and \
+                self.prices.cost(clean_before.size, 0) > upper + TOLERANCE:
+            best_cost = upper
+        else:
+            try:
+                clean = self._clean.update(X[active], y[active], required=known.required,
+                                           excluded=known.excluded)
+                best_cost = self.prices.cost(clean.size, 0)
+                found = {Explanation(s, ()) for s in clean.subsets}
+                complete = clean.complete
+            except NoConsistentSubset:
+                pass
         problem = _Problem(X, y, unit, demo, groups, active, known, frozenset(kept))
         # 3. levels with suspects, cheapest first, below the best so far
         max_k = X.shape[1] if math.isinf(best_cost) else int(best_cost / self.prices.feature)
@@ -679,6 +688,17 @@ class ExplanationSearch:
                                 f"placements")
         self._last = ExplanationResult(best_cost, tuple(sorted(found)), complete)
         return self._last
+
+    def _upper_bound(self, X, y, unit, active, known, kept, max_suspects, last) -> float:
+        """The least cost of the last answer's subsets on the data now (inf: none)."""
+        best = math.inf
+        for subset in ([] if last is None else dict.fromkeys(e.subset for e in last.explanations)):
+            if not known.required <= set(subset) or known.excluded & set(subset):
+                continue
+            done = completed(X, y, unit, active, subset, kept, max_suspects, self.prices)
+            if done is not None:
+                best = min(best, done[0])
+        return best
 
     def _cut_short(self, X, y, unit, active, known, kept, max_suspects, level_cost,
                    best_cost, found, level_found, previous) -> ExplanationResult:

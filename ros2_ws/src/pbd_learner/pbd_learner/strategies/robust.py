@@ -72,7 +72,8 @@ class RobustStrategy(Strategy):
         Features known to matter / known to be irrelevant.
     deadline : float or None
         Seconds an update may search (None, the default here: no limit, so that runs are
-        reproducible; the learner node's ``deadline_ms`` is 200). At the deadline the update reports
+        reproducible; the learner node's ``deadline_ms`` is 200). At the deadline the
+        update reports
         the cheapest explanation found, marked not certain, with a proven lower bound on
         the least cost; the next update carries on from there.
     solver : str
