@@ -146,8 +146,8 @@ def report(updates: list[Update], command: str, condition: str, solver: str,
     for label, vals in ((f"{name} (all updates)", got),
                         (f"{name} (updates the reference finished)",
                          [u.got_s * 1000 for u in both]),
-                       ("levels, the reference (updates it finished)",
-                        [u.ref_s * 1000 for u in both])):
+                        ("levels, the reference (updates it finished)",
+                         [u.ref_s * 1000 for u in both])):
         if vals:
             lines.append(f"| {label} | {len(vals)} | {np.mean(vals):.1f} | "
                          f"{percentile(vals, 50):.1f} | {percentile(vals, 99):.1f} | "
@@ -171,7 +171,8 @@ def report(updates: list[Update], command: str, condition: str, solver: str,
               f"{len(ties)} updates where both enumerations were complete",
               f"- updates the reference did not finish within its budget (or sat out): {over}",
               "",
-              "Slowest updates of the reference (task, seed, demonstration: reference s, measured s):",
+              "Slowest updates of the reference (task, seed, demonstration: reference s, "
+              "measured s):",
               ""]
     for u in sorted(both, key=lambda u: -u.ref_s)[:10]:
         lines.append(f"- {u.task} seed {u.seed} demonstration {u.n} ({u.mistakes} mistakes so "

@@ -51,7 +51,7 @@ def matching(seed, demos=10, blocks=4, places=4, d_obj=5, d_place=5, rate=0.08):
 
 
 def updates(X, y, unit, demo):
-    """The data after each demonstration."""
+    """Yield the data after each demonstration."""
     for k in range(int(demo.max()) + 1):
         part = demo <= k
         yield X[part], y[part], unit[part], demo[part]
@@ -135,7 +135,7 @@ SOLVERS = pytest.mark.parametrize("solver", ["levels", "milp"])
 
 
 def hard_case(solver):
-    """A matching-task problem, its optimum, and the steps the search took to it."""
+    """Return a matching-task problem, its optimum, and the steps the search took to it."""
     X, y, unit, demo, groups, _ = matching(7, demos=12, rate=0.12)
     budget = SolveBudget(10 ** 9)
     best = ExplanationSearch(groups, ROBUST, solver=solver).update(X, y, unit, demo,

@@ -40,8 +40,8 @@ the grown pool.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -94,7 +94,7 @@ class ExplanationProgram:
 
     # ------------------------------------------------------------------ the pool
     def add_pairs(self, X, unit, p: np.ndarray, n: np.ndarray) -> int:
-        """Add the pairs (positive row ``p[i]``, negative row ``n[i]``); returns how many were new."""
+        """Add the pairs (positive ``p[i]``, negative ``n[i]``); returns how many were new."""
         if not len(p):
             return 0
         bits = X[p] != X[n]
@@ -133,7 +133,7 @@ class ExplanationProgram:
         """
         rows = np.flatnonzero(active)
         keys = projection_keys(X[rows][:, list(subset)])
-        yy, uu = y[rows], unit[rows]
+        yy = y[rows]
         n_keys = int(keys.max()) + 1 if keys.size else 0
         both = (np.bincount(keys[yy == 1], minlength=n_keys) > 0) & \
             (np.bincount(keys[yy == 0], minlength=n_keys) > 0)
@@ -200,8 +200,8 @@ class ExplanationProgram:
         if res.x is not None:
             x = res.x
             subset = tuple(int(j) for j in np.flatnonzero(x[:self.d] > 0.5))
-            suspects = tuple(int(u) for u in np.flatnonzero(x[self.d:self.d + problem.n_units]
-                                                             > 0.5))
+            z = x[self.d:self.d + problem.n_units]
+            suspects = tuple(int(u) for u in np.flatnonzero(z > 0.5))
             found = Found(subset, suspects, problem.cost(len(subset), len(suspects)))
         if res.status == 0:
             return "optimal", found, found.cost
@@ -388,14 +388,14 @@ def _cover_graph(X, y, unit, active, subset, inputs):
 
 
 def _completed(X, y, unit, active, subset, inputs: ProgramInputs) -> Found | None:
-    """The subset with a minimum cover of its conflict graph, when one fits."""
+    """Return the subset with a minimum cover of its conflict graph, when one fits."""
     done = completed(X, y, unit, active, subset, inputs.kept, inputs.max_suspects,
                      inputs.prices)
     return None if done is None else Found(done[1].subset, done[1].suspects, done[0])
 
 
 def _explanations(X, y, unit, active, subset, inputs, optimum, limit) -> set[Explanation]:
-    """The explanations of least cost with ``subset``: every minimum cover of its conflicts."""
+    """Return the cheapest explanations with ``subset``: each minimum cover of its conflicts."""
     edges = _cover_graph(X, y, unit, active, subset, inputs)
     if edges is None:
         return set()

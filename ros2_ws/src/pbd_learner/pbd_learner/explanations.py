@@ -690,7 +690,7 @@ class ExplanationSearch:
         return self._last
 
     def _upper_bound(self, X, y, unit, active, known, kept, max_suspects, last) -> float:
-        """The least cost of the last answer's subsets on the data now (inf: none)."""
+        """Return the least cost of the last answer's subsets on the data now (inf: none)."""
         best = math.inf
         for subset in ([] if last is None else dict.fromkeys(e.subset for e in last.explanations)):
             if not known.required <= set(subset) or known.excluded & set(subset):
@@ -738,7 +738,7 @@ class ExplanationSearch:
 
     def _milp(self, X, y, unit, demo, active, known, kept, max_suspects, floor, previous,
               budget) -> ExplanationResult:
-        """The update by the integer program, from the last answer's subsets and bound."""
+        """Return the update by the integer program, from the last answer's subsets and bound."""
         from .explanation_milp import cheapest_explanations, ProgramInputs
         if self._program.d != X.shape[1]:
             self._program = self._new_program(X.shape[1])
