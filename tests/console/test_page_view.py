@@ -3,9 +3,10 @@ The page's document, built from a teaching session's state, without HTTP or DDS.
 
 The scenarios (page_view_scenarios.py) must give, moment by moment, the JSON text of
 page_views.jsonl: what the console sent before its view-building moved out of
-``TeachingSession``, key order included, with two later changes: a proposal says whether it
-was ``demonstrated`` (not only loaded, ``used``), and the asking text names the heading
-"The robot asks". The other tests work small cases out by hand.
+``TeachingSession``, key order included, with three later changes: a proposal says whether it
+was ``demonstrated`` (not only loaded, ``used``), the asking text names the heading
+"The robot asks", and the document ends with what the robot sees (``seen``: None in these
+scenarios, which have no camera). The other tests work small cases out by hand.
 """
 from __future__ import annotations
 
@@ -39,7 +40,7 @@ def test_each_moment_of_a_scenario_gives_the_captured_document(name):
     shown = SCENARIOS[name](page_view)
     assert [label for label, _ in shown] == [label for label, _ in expected]
     for (label, doc), (_, want) in zip(shown, expected):
-        assert json.dumps(doc) == json.dumps(want), label
+        assert json.dumps(doc) == json.dumps(dict(want, seen=None)), label
     # the server's way in: the session's snapshot, under its lock, is the same document
     snapshots = SCENARIOS[name](lambda session, has_image: session.snapshot(has_image))
     assert json.dumps(snapshots) == json.dumps(shown)
@@ -50,7 +51,7 @@ def test_a_new_session_shows_no_scene_and_offers_only_new_scene():
     assert list(doc) == ["version", "phase", "phase_text", "notice", "scene", "image",
                          "image_size", "moves", "demonstrations_sent", "awaiting", "model",
                          "proposal", "executions", "pending_execution", "question",
-                         "progress", "demonstration_history", "can"]
+                         "progress", "demonstration_history", "can", "seen"]
     assert doc == {
         "version": 0, "phase": "no_scene", "phase_text": NO_SCENE, "notice": "",
         "scene": None, "image": None, "image_size": None, "moves": [],
@@ -58,7 +59,8 @@ def test_a_new_session_shows_no_scene_and_offers_only_new_scene():
         "executions": [], "pending_execution": None, "question": None, "progress": None,
         "demonstration_history": [],
         "can": {"move": False, "undo": False, "finish": False, "new_scene": True,
-                "judge": False, "correct": False, "answer": False, "stop": False}}
+                "judge": False, "correct": False, "answer": False, "stop": False},
+        "seen": None}
 
 
 def _object(kind, oid, **values):
@@ -189,3 +191,30 @@ def test_the_page_sends_the_person_to_the_heading_the_question_stands_under():
     assert heading == "The robot asks"
     # the question's box is the first thing under that heading
     assert f'<h2>{heading}</h2>\n    <div id="question"' in page
+
+
+def _reading(attribute, value, score):
+    return {"attribute": attribute, "value": value, "score": score, "runner_up": "x"}
+
+
+def test_what_the_robot_sees_marks_a_low_confidence_reading_and_its_object():
+    session = TeachingSession(graph=None)
+    session.on_camera_frame("100", 640, 480)
+    assert page_view(session)["seen"] == {"frame": "100", "size": [640, 480], "read": False,
+                                          "objects": []}
+    sure = {"id": "block-1", "kind": "block", "box": [10, 20, 30, 40],
+            "position": [0.4, 0.1, 0.02], "readings": [_reading("size", "large", 0.99)]}
+    unsure = dict(sure, id="block-2", readings=[_reading("size", "large", 0.99),
+                                                _reading("inside_shape", "circle", 0.6)])
+    session.on_detections("100", [sure, unsure])
+    session.on_camera_frame("200", 640, 480)      # a newer frame, not read yet
+    session.on_camera_frame("150", 640, 480)      # an older one: passed over
+    seen = page_view(session)["seen"]
+    assert (seen["frame"], seen["read"]) == ("100", True)   # the frame the boxes belong to
+    assert [(o["id"], o["low"]) for o in seen["objects"]] == [("block-1", False),
+                                                               ("block-2", True)]
+    assert [r["low"] for r in seen["objects"][1]["readings"]] == [False, True]
+    for k in range(8):                               # frame 100 leaves the kept frames
+        session.on_camera_frame(str(300 + k), 640, 480)
+    seen = page_view(session)["seen"]
+    assert (seen["frame"], seen["read"], seen["objects"]) == ("307", False, [])

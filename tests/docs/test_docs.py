@@ -20,7 +20,8 @@ NODE_MODULES = {"learner": "pbd_learner.nodes.learner_node", "world": "pbd_sim.n
                 "executor": "pbd_sim.nodes.executor_node",
                 "observer": "pbd_sim.nodes.observer_node",
                 "instructor": "pbd_sim.nodes.instructor_node",
-                "proposer": "pbd_sim.nodes.proposer_node", "console": "pbd_sim.nodes.console_node"}
+                "proposer": "pbd_sim.nodes.proposer_node", "console": "pbd_sim.nodes.console_node",
+                "perception": "pbd_sim.nodes.perception_node"}
 
 
 def test_graph_md_lists_every_topic_service_and_action_as_graph_py_names_them():

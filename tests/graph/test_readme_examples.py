@@ -6,7 +6,8 @@ tested without a change here. Each runs the whole graph of teach.launch.yaml, ev
 its own process, and must end with the instructor's "summary: learned" and exit 0.
 ``gui:=true`` is the one left out: it opens the pybullet window, and this machine has no
 display. The examples with their own, closer tests (tests/graph/test_mistakes_demo.py:
-the mistake and the corrections) are run there and not twice.
+the mistake and the corrections; test_camera_bag.py: the perception node, recorded with
+its camera) are run there and not twice.
 """
 from __future__ import annotations
 
@@ -20,7 +21,8 @@ README = (REPO / "README.md").read_text(encoding="utf-8")
 EXAMPLES = re.findall(r'ARGS="([^"]+)"', README)
 NEEDS_A_DISPLAY = {"gui:=true"}
 TESTED_ELSEWHERE = {"strategy:=robust mistakes:=1 answer_questions:=true",
-                    "strategy:=exact corrections:=true"}
+                    "strategy:=exact corrections:=true",
+                    "strategy:=exact perception:=true"}
 
 
 def test_the_readme_shows_the_examples_this_test_knows_of():
@@ -29,6 +31,8 @@ def test_the_readme_shows_the_examples_this_test_knows_of():
     elsewhere = (REPO / "tests" / "graph" / "test_mistakes_demo.py").read_text()
     assert "ARGS=strategy:=robust mistakes:=1 answer_questions:=true" in elsewhere
     assert '"strategy:=exact", "corrections:=true"' in elsewhere
+    camera = (REPO / "tests" / "graph" / "test_camera_bag.py").read_text()
+    assert 'EXAMPLE = "strategy:=exact perception:=true"' in camera
 
 
 RUN_HERE = [a for a in EXAMPLES if a not in NEEDS_A_DISPLAY | TESTED_ELSEWHERE]

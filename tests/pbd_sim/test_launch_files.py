@@ -21,3 +21,32 @@ def test_choices_are_the_strategies_tasks_and_instructors_the_nodes_know(file):
     for name, arg in arguments.items():
         if arg.default in ("true", "false"):
             assert arg.choices == ("true", "false"), name
+
+
+@pytest.mark.parametrize("file, given, started", [
+    ("teach.launch.yaml", {}, False),
+    ("teach.launch.yaml", {"perception": "true"}, True),
+    ("console.launch.yaml", {}, True),
+    ("console.launch.yaml", {"perception": "false"}, False),
+])
+def test_the_perception_node_starts_as_its_argument_says(file, given, started):
+    spec = parse_launch_file(LAUNCH / file, {"session": "s", **given},
+                             find_share=lambda pkg: str(LAUNCH.parent),
+                             find_exec=lambda pkg, exe: f"/lib/{pkg}/{exe}")
+    labels = [p.label for p in spec.processes]
+    assert ("perception" in labels) is started
+    assert "world" in labels and len(labels) == len(set(labels))
+
+
+@pytest.mark.parametrize("condition, value, started", [
+    ("if", "true", True), ("if", "0", False), ("unless", "True", False), ("unless", "0", True)])
+def test_a_node_condition_is_read_as_launch_reads_it(tmp_path, condition, value, started):
+    from pbd_tools.launch_file import LaunchFileError
+
+    path = tmp_path / "one.launch.yaml"
+    path.write_text(f"launch:\n- node: {{pkg: p, exec: e, name: n, {condition}: '{value}'}}\n")
+    spec = parse_launch_file(path, find_exec=lambda pkg, exe: exe)
+    assert bool(spec.processes) is started
+    path.write_text("launch:\n- node: {pkg: p, exec: e, if: maybe}\n")
+    with pytest.raises(LaunchFileError, match='Unknown value for condition "if": "maybe"'):
+        parse_launch_file(path, find_exec=lambda pkg, exe: exe)

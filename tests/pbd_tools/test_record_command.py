@@ -108,6 +108,15 @@ def publishers(spawn):
         child.wait_for_output("ready")
 
 
+def raw_messages(bag, topic) -> list[bytes]:
+    """The serialized messages of ``topic`` in ``bag``, read with rosbags."""
+    from rosbags.rosbag2 import Reader
+
+    with Reader(bag) as reader:
+        wanted = [c for c in reader.connections if c.topic == topic]
+        return [bytes(raw) for _, _, raw in reader.messages(connections=wanted)]
+
+
 def test_record_until_sigint_and_read_back(publishers, spawn, pbd_exe, tmp_path):
     bag = tmp_path / "bag"
     rec = spawn([pbd_exe, "record", bag])
@@ -171,7 +180,12 @@ def test_record_until_sigint_and_read_back(publishers, spawn, pbd_exe, tmp_path)
                            text=True, timeout=60)
     assert check.returncode == 0, check.stderr
     assert "Storage id:        mcap" in check.stdout
+    # the size is the serialized bytes of the topic's messages, as the bag holds them
+    from pbd_tools.commands.bag_info import _size
+
+    model_bytes = len(raw_messages(bag, "/pbd/model")[0])
     assert ("Topic: /pbd/model | Type: pbd_msgs/msg/TaskModel | Count: 1 | "
+            f"Size: {_size(model_bytes)} | "
             "Serialization Format: cdr | QoS: reliable transient_local") in check.stdout
     total = 1 + len(decoded["/pbd/status"])
     assert f"Check:             {total} of {total} messages decoded" in check.stdout

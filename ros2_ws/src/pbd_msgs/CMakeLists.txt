@@ -32,6 +32,11 @@ set(msg_files
   "msg/FeatureDomain.msg"
   "msg/FeatureSchema.msg"
   "msg/MoveOutcome.msg"
+  "msg/ObjectHypothesis.msg"
+  "msg/AttributeReading.msg"
+  "msg/BoundingBox2D.msg"
+  "msg/Detection.msg"
+  "msg/Detections.msg"
 )
 set(srv_files
   "srv/ResetScene.srv"

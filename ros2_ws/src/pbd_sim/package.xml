@@ -23,6 +23,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-sklearn</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <!-- pybullet is not packaged for apt: rosdistro's key installs it with pip (on Python
        3.12, the Python of Ubuntu 24.04, pip compiles it from source; see docker/). -->
   <exec_depend>python3-pybullet-pip</exec_depend>

@@ -31,6 +31,7 @@ setup(
             "instructor = pbd_sim.nodes.instructor_node:main",
             "proposer = pbd_sim.nodes.proposer_node:main",
             "console = pbd_sim.nodes.console_node:main",
+            "perception = pbd_sim.nodes.perception_node:main",
             # a scripted teaching run with the instructor's exit status (not `pbd teach`)
             "teach = pbd_sim.nodes.teach_run:main",
         ],

@@ -5,6 +5,13 @@
     task: task1
     gui: false
     speed: 0.0
+    camera_rate: 2.0        # camera frames per second while a block moves (0: after changes only)
+    camera_noise: realistic # none, realistic, hard
+
+/pbd/perception:
+  ros__parameters:
+    track_distance: 0.06    # metres an object may move between frames and keep its id
+    track_frames: 5
 
 /pbd/observer:
   ros__parameters:

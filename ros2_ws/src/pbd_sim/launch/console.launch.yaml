@@ -20,6 +20,11 @@ launch:
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: gui, default: "false", description: "open the pybullet GUI window",
          choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: perception, default: "true", description: "start the perception node: it reads every block and place from the camera's frames onto /pbd/detections",
+         choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: camera_noise, default: realistic, description: "how the world's camera sees the scene (light, shades, pixel noise, calibration error)",
+         choice: [{value: none}, {value: realistic}, {value: hard}]}
+- arg: {name: camera_rate, default: "2.0", description: "camera frames per second while a block moves (0: only after each settled change)"}
 - arg: {name: speed, default: "0.0", description: "the world's physics at this multiple of real time (1.0: the arm moves at a real arm's pace; 0: as fast as possible)"}
 - arg: {name: session, default: "$(command 'python3 -m pbd_tools.session_folders new')",
          description: "teaching session: every node keeps its state in ~/.ros/pbd/sessions/SESSION/ (default: a fresh one per launch; name a session to resume it, pbd sessions lists them)"}
@@ -42,7 +47,20 @@ launch:
     - {name: session, value: $(var session)}
     - {name: task, value: $(var task)}
     - {name: gui, value: $(var gui)}
+    - {name: camera_noise, value: $(var camera_noise)}
+    - {name: camera_rate, value: $(var camera_rate)}
     - {name: speed, value: $(var speed)}
+
+- node:
+    pkg: pbd_sim
+    exec: perception
+    name: perception
+    namespace: pbd
+    if: $(var perception)
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
 
 - node:
     pkg: pbd_sim

@@ -6,6 +6,9 @@
 # The launch ends when the instructor does: exit code 0 when the robot learned the task.
 # Every node is respawned when it dies (respawn:=false to turn it off); the instructor only
 # when a signal killed it, so that its own exit still ends the launch (see pbd launch --help).
+#   ./pbd launch pbd_sim teach.launch.yaml perception:=true
+#     (also the perception node, reading the world's camera onto /pbd/detections; the
+#     learner still learns from the observer's readings of the scene)
 launch:
 - arg: {name: task, default: task1, description: "hidden matching rule",
          choice: [{value: task1}, {value: task2}, {value: task3}, {value: task4}, {value: task5}]}
@@ -34,6 +37,11 @@ launch:
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: gui, default: "false", description: "open the pybullet GUI window",
          choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: perception, default: "false", description: "start the perception node: it reads every block and place from the camera's frames onto /pbd/detections",
+         choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: camera_noise, default: realistic, description: "how the world's camera sees the scene (light, shades, pixel noise, calibration error)",
+         choice: [{value: none}, {value: realistic}, {value: hard}]}
+- arg: {name: camera_rate, default: "2.0", description: "camera frames per second while a block moves (0: only after each settled change)"}
 - arg: {name: session, default: "$(command 'python3 -m pbd_tools.session_folders new')",
          description: "teaching session: every node keeps its state in ~/.ros/pbd/sessions/SESSION/ (default: a fresh one per launch; name a session to resume it, pbd sessions lists them)"}
 - arg: {name: database, default: "", description: "the learner's demonstration store (default: learner.sqlite3 of the session)"}
@@ -58,6 +66,19 @@ launch:
     - {name: session, value: $(var session)}
     - {name: task, value: $(var task)}
     - {name: gui, value: $(var gui)}
+    - {name: camera_noise, value: $(var camera_noise)}
+    - {name: camera_rate, value: $(var camera_rate)}
+
+- node:
+    pkg: pbd_sim
+    exec: perception
+    name: perception
+    namespace: pbd
+    if: $(var perception)
+    respawn: $(var respawn)
+    respawn_delay: $(var respawn_delay)
+    param:
+    - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
 
 - node:
     pkg: pbd_sim

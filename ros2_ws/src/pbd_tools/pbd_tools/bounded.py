@@ -28,6 +28,17 @@ TEXT_CHARS = 1000
 QUOTE_CHARS = 40
 #: A status report (``/pbd/status``, ``/diagnostics``) is at most this many characters.
 REPORT_CHARS = 2000
+#: The longest side of an image a node takes in (a camera frame is 640x480); a bigger
+#: one is refused before its pixels are read.
+IMAGE_SIDE = 4096
+#: What one ``pbd_msgs/Detections`` holds at most (the bounds in its .msg files, which
+#: tests/pbd_msgs checks against these): objects in a frame, attributes of an object,
+#: values of an attribute, characters of a value or an attribute's name, of a kind.
+DETECTIONS_MAX = 64
+ATTRIBUTES_MAX = 8
+HYPOTHESES_MAX = 16
+NAME_CHARS = 64
+KIND_CHARS = 16
 
 
 def quote(value, limit: int = QUOTE_CHARS) -> str:

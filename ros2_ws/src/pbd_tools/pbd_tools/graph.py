@@ -21,13 +21,18 @@ QoS intent
              needs at once (the scene, the model, the last execution, the history of
              demonstrations). ``ros2 topic echo`` and our ``pbd echo`` match it.
 ``events``   reliable + volatile, keep last ``depth``: a stream for whoever listens now.
+``sensor``   best effort + volatile, keep last ``depth`` (ROS's sensor-data QoS): the
+             camera's frames, where a new frame is worth more than a late old one. A
+             publisher sends its newest frame again to every reader that connects (the
+             late joiner's frame), as rclpy cannot make a best-effort topic latched for
+             a best-effort reader.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 NAMESPACE = "pbd"
-LATCHED, EVENTS = "latched", "events"
+LATCHED, EVENTS, SENSOR = "latched", "events", "sensor"
 
 
 @dataclass(frozen=True)
@@ -36,7 +41,7 @@ class Topic:
 
     name: str
     type: str            # noqa: A003 (a field name); interface type, e.g. "pbd_msgs/msg/Scene"
-    qos: str             # LATCHED or EVENTS
+    qos: str             # LATCHED, EVENTS or SENSOR
     depth: int
     publisher: str       # the node(s) that publish it
     description: str
@@ -101,6 +106,25 @@ SCENE = Topic("scene", "pbd_msgs/msg/Scene", LATCHED, 1, "world",
               "the scene the world shows now, with the pose of every object")
 SCENE_IMAGE = Topic("scene_image", "sensor_msgs/msg/Image", LATCHED, 1, "world",
                     "a top-view picture of the table (rgb8), after every reset and placement")
+# The camera over the table (the world's) and what the perception node reads from it.
+CAMERA_FRAME = "pbd_camera_optical"   # the optical frame: x right, y down, z forward
+TABLE_FRAME = "table"                 # the world frame of the tabletop, metres
+CAMERA_IMAGE = Topic("camera/image_raw", "sensor_msgs/msg/Image", SENSOR, 2, "world",
+                     "the overhead camera's colour frame (rgb8, 640x480), after every "
+                     "settled change and during motion at camera_rate")
+CAMERA_DEPTH = Topic("camera/depth", "sensor_msgs/msg/Image", SENSOR, 2, "world",
+                     "the same frame's depth (32FC1, metres along the optical axis)")
+CAMERA_INFO = Topic("camera/camera_info", "sensor_msgs/msg/CameraInfo", SENSOR, 2, "world",
+                    "the camera's nominal calibration (K, P, plumb_bob with zero "
+                    "distortion), with every frame, same stamp and frame_id")
+CAMERA_MOUNT = Topic("camera/mount", "geometry_msgs/msg/TransformStamped", LATCHED, 1,
+                     "world", "the camera's nominal pose: the optical frame in the table "
+                     "frame (what /tf_static would carry)")
+DETECTIONS = Topic("detections", "pbd_msgs/msg/Detections", LATCHED, 1, "perception",
+                   "every block and place seen in one camera frame, stamped like it: "
+                   "tracking id, kind, pixel box, table position, scored attributes")
+#: The camera's stream: large, left out of a recording unless asked for (pbd record --images).
+CAMERA_STREAM = (CAMERA_IMAGE, CAMERA_DEPTH, CAMERA_INFO)
 PLACEMENTS = Topic("placements", "pbd_msgs/msg/Placement", EVENTS, 50, "world",
                    "every placement attempt, by the instructor or the robot")
 DEMONSTRATIONS = Topic("demonstrations", "pbd_msgs/msg/Demonstration", LATCHED,
@@ -159,9 +183,10 @@ EXECUTE_MODEL = Action("execute_model", "pbd_msgs/action/ExecuteModel", "executo
                        "execute a task model (newest or a revision) block by block; cancel "
                        "stops after the current block; the result is the ExecutionReport")
 
-TOPICS: tuple[Topic, ...] = (SCENE, SCENE_IMAGE, PLACEMENTS, SCHEMA, DEMONSTRATIONS, MODEL,
-                             QUESTION, HISTORY, EXECUTIONS, JUDGMENTS, PROPOSAL, STATUS,
-                             DIAGNOSTICS)
+TOPICS: tuple[Topic, ...] = (SCENE, SCENE_IMAGE, CAMERA_IMAGE, CAMERA_DEPTH, CAMERA_INFO,
+                             CAMERA_MOUNT, DETECTIONS, PLACEMENTS, SCHEMA, DEMONSTRATIONS,
+                             MODEL, QUESTION, HISTORY, EXECUTIONS, JUDGMENTS, PROPOSAL,
+                             STATUS, DIAGNOSTICS)
 SERVICES: tuple[Service, ...] = (JUDGE, ANSWER_QUESTION, RETRACT_DEMONSTRATION, WORLD_RESET,
                                  WORLD_PLACE, OBSERVER_FINISH)
 ACTIONS: tuple[Action, ...] = (PICK_PLACE, PLACE_BLOCKS, EXECUTE_MODEL)

@@ -26,7 +26,8 @@ A file that ``ros2 launch`` (launch_yaml + launch_ros) runs on a full install::
 Accepted, with launch_ros's attribute names and meaning: ``arg`` (name, default,
 description, choice); ``node`` (pkg, exec, name, namespace, output, args, param entries
 ``{name, value}`` and ``{from}``, remap entries ``{from, to}``, ``on_exit: shutdown``,
-``respawn`` and ``respawn_delay``); substitutions ``$(var NAME)``, ``$(find-pkg-share PKG)``
+``respawn`` and ``respawn_delay``, and the conditions ``if`` and ``unless``: true or false,
+1 or 0 in any case, as launch's ``IfCondition`` reads them); substitutions ``$(var NAME)``, ``$(find-pkg-share PKG)``
 and ``$(command 'CMD' [ON_STDERR])`` (CMD's standard output, as it is, trailing newline
 included; ON_STDERR ``fail``, the default, ``ignore``, ``warn`` or ``capture``, as in
 launch). Anything else (another
@@ -119,7 +120,7 @@ class LaunchDescription:
 
 ARG_ATTRIBUTES = {"name", "default", "description", "choice"}
 NODE_ATTRIBUTES = {"pkg", "exec", "name", "namespace", "output", "param", "remap", "args",
-                   "on_exit", "respawn", "respawn_delay"}
+                   "on_exit", "respawn", "respawn_delay", "if", "unless"}
 OUTPUT_VALUES = {"screen", "log", "both"}
 _SUBSTITUTION = re.compile(r"\$\(")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -298,8 +299,9 @@ def parse_launch_tree(tree: Any, arguments: Mapping[str, str] | None = None, *,
                     f'{where}: Argument "{arg.name}" provided value "{value}" is not valid. '
                     f"Valid options are: {list(arg.choices)}")
         elif kind == "node":
-            processes.append(_parse_node(body, f"{where} (node)", configuration,
-                                         find_share, find_exec))
+            if _launched(body, f"{where} (node)", configuration, find_share):
+                processes.append(_parse_node(body, f"{where} (node)", configuration,
+                                             find_share, find_exec))
         else:
             raise LaunchFileError(
                 f"{where}: action {kind!r} is not supported by pbd launch "
@@ -364,6 +366,21 @@ def _parse_arg(body, where, configuration, find_share) -> ArgSpec:
                                   f'provided choices "{choices}".')
         choices = tuple(choices)
     return ArgSpec(name, default, "" if description is None else str(description), choices)
+
+
+def _launched(body, where, configuration, find_share) -> bool:
+    """Whether a node's ``if``/``unless`` conditions let it start (launch's evaluation)."""
+    body = _check_attributes(body, NODE_ATTRIBUTES, where)
+    start = True
+    for key, wanted in (("if", True), ("unless", False)):
+        value = _text(body, key, where, configuration, find_share)
+        if value is None:
+            continue
+        if value.lower() not in ("true", "false", "1", "0"):
+            raise LaunchFileError(f'{where}: Unknown value for condition "{key}": '
+                                  f'"{value}"; expected true, false, 1 or 0')
+        start = start and (value.lower() in ("true", "1")) == wanted
+    return start
 
 
 def _parse_node(body, where, configuration, find_share, find_exec) -> ProcessSpec:

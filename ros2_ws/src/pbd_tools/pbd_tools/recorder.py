@@ -18,8 +18,9 @@ install read like their own:
   subscriptions), stamped with the receive time, as rosbag2 does.
 
 Which topics: by default the graph's (every topic under ``/pbd/``, its actions' feedback
-and status topics among them, and ROS's ``/diagnostics``) but pictures; ``all_topics``
-every topic, as ``ros2 bag record -a``; or exactly the named ones.
+and status topics among them, and ROS's ``/diagnostics``) but the camera's stream and
+pictures (:data:`IMAGE_TYPES`: about 2.1 MB a frame); ``images`` adds them;
+``all_topics`` every topic, as ``ros2 bag record -a``; or exactly the named ones.
 
 When: a topic the graph declares (:mod:`.graph`: its type and QoS are known) is
 subscribed when recording starts, before any publisher of it exists, so that DDS
@@ -52,7 +53,7 @@ from pathlib import Path
 from typing import Callable, Iterable
 
 from .bag import Rosbag2Writer, to_rosbags_qos
-from .graph import ACTIONS, DIAGNOSTICS, NAMESPACE, TOPICS
+from .graph import ACTIONS, CAMERA_STREAM, DIAGNOSTICS, NAMESPACE, TOPICS
 from .interfaces import get_interface_class, InterfaceError
 from .message_definition import ros2msg_definition, type_description_hash
 from .qos import action_feedback_profile, action_status_profile, matching_qos, profile
@@ -64,9 +65,13 @@ DEFAULT_EXTRA = (DIAGNOSTICS.path,)
 # How often the graph is read for new topics and publishers (seconds).
 POLL_PERIOD = 0.05
 STATUS_TYPE = "action_msgs/msg/GoalStatusArray"
-# Left out of the default selection: the world's pictures are ~0.8 MB each and a teaching
-# session would be mostly images. Naming the topic records it.
-DEFAULT_EXCLUDED_TYPES = ("sensor_msgs/msg/Image",)
+# Left out of the default selection (``images`` adds them): a camera frame is 2.1 MB of
+# colour and depth, a picture 0.8 MB, and a teaching session would be mostly images.
+# Naming the topic records it.
+IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage",
+               "sensor_msgs/msg/CameraInfo")
+#: The camera's topics, left out by default with the images.
+IMAGE_TOPICS = tuple(t.path for t in CAMERA_STREAM)
 
 
 def declared_topics() -> dict[str, tuple[str, object]]:
@@ -102,16 +107,18 @@ class BagRecorder:
     Subscribes to the chosen topics of ``node``'s graph and writes them to a bag.
 
     ``topics`` None records the graph's topics (see the module docstring) except those
-    of ``DEFAULT_EXCLUDED_TYPES`` (pictures), every topic with ``all_topics``; otherwise
-    exactly those topics. Use as a context manager, call :meth:`poll_graph` every
+    of :data:`IMAGE_TYPES` and :data:`IMAGE_TOPICS` (pictures, the camera) unless
+    ``images``, every topic with ``all_topics``; otherwise exactly those topics.
+    Use as a context manager, call :meth:`poll_graph` every
     :data:`POLL_PERIOD` s while spinning ``node``; leaving the context closes the bag
     (metadata.yaml written, with what was missed) even after an exception.
     """
 
     def __init__(self, node, output_dir: str | Path, topics: Iterable[str] | None = None,
                  depth: int = 100, log: Callable[[str], None] = print,
-                 all_topics: bool = False):
+                 all_topics: bool = False, images: bool = False):
         self.node = node
+        self.images = images
         self.topics = None if topics is None else [node.resolve_topic_name(t) for t in topics]
         self.all_topics = all_topics and self.topics is None
         self.depth = depth
@@ -158,8 +165,8 @@ class BagRecorder:
         return self.all_topics or topic.startswith(DEFAULT_PREFIX) or topic in DEFAULT_EXTRA
 
     def _excluded(self, topic: str, type_string: str) -> bool:
-        return self.topics is None and not self.all_topics and \
-            type_string in DEFAULT_EXCLUDED_TYPES
+        return self.topics is None and not self.all_topics and not self.images and \
+            (type_string in IMAGE_TYPES or topic in IMAGE_TOPICS)
 
     def _subscribe(self, topic: str, type_string: str, qos) -> bool:
         """Subscribe ``topic`` with ``qos`` (again, if it was); False if its type is not here."""
@@ -199,7 +206,7 @@ class BagRecorder:
             type_string = types[0]
             if self._excluded(topic, type_string):
                 self.log(f"skipping {topic} [{type_string}]: left out by default; "
-                         f"name it to record it")
+                         f"name it (or pass --images) to record it")
                 self.connections[topic] = None
                 continue
             qos = matching_qos([p.qos_profile for p in publishers], depth=self.depth)

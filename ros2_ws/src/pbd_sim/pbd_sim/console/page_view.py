@@ -26,6 +26,9 @@ PHASE_TEXT = {
     "judging": "Judge the robot's execution: Correct, or Wrong (move misplaced blocks to "
                "where they belong first, to tell the robot).",
 }
+#: A reading whose best value scores below this is marked on the page ("low"), so that a
+#: person looks at it: at 0.9 the perception benchmark's wrong readings mostly fall below.
+LOW_CONFIDENCE = 0.9
 # the question stands under the page's heading "The robot asks" (static/index.html)
 ASKING_TEXT = ("The robot asks you a question before it acts: "
                "answer it under The robot asks.")
@@ -75,7 +78,32 @@ def page_view(session, has_image: Callable[[str], bool] = lambda key: True) -> d
                 "correct": correcting is not None,
                 "answer": session.question is not None,
                 "stop": progress is not None and not progress["stopping"]},
+        "seen": seen_view(session.camera_frames, session.detections),
     }
+
+
+def seen_view(frames, detections: dict | None) -> dict | None:
+    """
+    Return what the robot sees: a camera frame, and the objects read in it, or None.
+
+    ``frames``: the kept camera frames, ``(key, (width, height))``, newest last;
+    ``detections``: the newest ``{"stamp": key, "objects": [...]}``. The frame shown is
+    the one the detections were read in when it is kept (boxes drawn over it), else the
+    newest frame (with ``objects`` empty: not read yet). Every reading of an object is
+    its best value with its score, marked ``low`` below :data:`LOW_CONFIDENCE`; an object
+    with a low reading is marked ``low`` too.
+    """
+    frames = list(frames)
+    if not frames:
+        return None
+    sizes = dict(frames)
+    stamp = detections["stamp"] if detections else None
+    key = stamp if stamp in sizes else frames[-1][0]
+    objects = []
+    for obj in (detections["objects"] if key == stamp else []):
+        readings = [dict(r, low=not r["score"] >= LOW_CONFIDENCE) for r in obj["readings"]]
+        objects.append(dict(obj, readings=readings, low=any(r["low"] for r in readings)))
+    return {"frame": key, "size": list(sizes[key]), "read": key == stamp, "objects": objects}
 
 
 def _world_view(session, phase: str, correcting: str | None) -> dict | None:

@@ -43,7 +43,7 @@ of loading a new scene (which that execution would replace).
 """
 from __future__ import annotations
 
-from collections import OrderedDict
+from collections import deque, OrderedDict
 import threading
 import time
 from typing import Callable
@@ -58,6 +58,10 @@ from ..matching_task import correction_id, Scene
 
 class GraphError(RuntimeError):
     """The graph did not answer or failed (a service missing, a reset refused)."""
+
+
+#: The camera's newest frames the console keeps (the detections name theirs by stamp).
+CAMERA_FRAMES_KEPT = 8
 
 
 class TeachingSession(RequestChecks):
@@ -91,6 +95,10 @@ class TeachingSession(RequestChecks):
         self.progress: dict | None = None      # the running execution's feedback (None: idle)
         self.question: dict | None = None      # the learner's open question (None: none)
         self.demonstration_history: list[dict] = []   # the learner's stored demonstrations
+        # what the robot sees: the camera's newest frames ((key, (w, h)), newest last) and
+        # the perception node's newest detections ({"stamp": key, "objects": [...]})
+        self.camera_frames: deque = deque(maxlen=CAMERA_FRAMES_KEPT)
+        self.detections: dict | None = None
         self.notice = ""
 
     # ------------------------------------------------------------------ listeners
@@ -336,6 +344,24 @@ class TeachingSession(RequestChecks):
         """Handle a picture stored under ``key`` (the stamp in ns, as text)."""
         with self._state:
             self.world.picture(key, width, height)
+        self._changed()
+
+    def on_camera_frame(self, key: str, width: int, height: int) -> None:
+        """Handle a camera frame stored under ``key`` (its stamp in ns, as text)."""
+        with self._state:
+            if self.camera_frames and int(key) <= int(self.camera_frames[-1][0]):
+                return   # the same frame again (sent to a new reader), or an older one
+            self.camera_frames.append((key, (int(width), int(height))))
+        self._changed()
+
+    def on_detections(self, key: str, objects: list[dict]) -> None:
+        """
+        Handle the detections of the camera frame stamped ``key``.
+
+        ``objects``: see :func:`pbd_sim.nodes.console_node.detections_view`.
+        """
+        with self._state:
+            self.detections = {"stamp": key, "objects": objects}
         self._changed()
 
     def on_model(self, model: dict) -> None:

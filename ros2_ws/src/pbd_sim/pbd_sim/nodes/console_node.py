@@ -17,7 +17,10 @@ demonstrations with Retract / Restore buttons (``retract_demonstration``, as
 ``pbd demos retract`` does). While the robot executes, the feedback of the executor's
 ``execute_model`` action (read from its feedback topic, whoever sent the goal) is a
 progress line, and Stop cancels the execution (the action's cancel service, as
-``pbd cancel`` does): it ends after the current block.
+``pbd cancel`` does): it ends after the current block. What the robot sees is shown
+beside: the camera's frame (``camera/image_raw``) with the boxes of the perception node's
+``detections`` and each object's attributes as read, a reading of low confidence marked
+(:data:`pbd_sim.console.page_view.LOW_CONFIDENCE`).
 
 Parameters
 ----------
@@ -41,8 +44,8 @@ from sensor_msgs.msg import Image
 from pbd_learner.id3 import DecisionTree
 from pbd_learner.questions import FEATURE, PLACEMENT
 from pbd_msgs.action import ExecuteModel
-from pbd_msgs.msg import (Correction, DemonstrationHistory, ExecutionReport, Judgment, Placement,
-                          Question, Scene as SceneMsg, TaskModel)
+from pbd_msgs.msg import (Correction, DemonstrationHistory, Detections, ExecutionReport, Judgment,
+                          Placement, Question, Scene as SceneMsg, TaskModel)
 from pbd_msgs.srv import (AnswerQuestion, FinishDemonstration, Judge, PlaceBlock, ResetScene,
                           RetractDemonstration)
 from pbd_tools import graph
@@ -52,11 +55,12 @@ from pbd_tools.protocol import call, ProtocolError, service_client, teaching_cli
 from pbd_tools.qos import action_feedback_profile, action_status_profile, profile
 from pbd_tools.spin import spin_node
 
+from .camera_msgs import image_array, RGB8
 from .scene_msgs import received_scene, scene_from_msg, scene_to_msg
 from ..console.images import ImageStore, png_bytes, top_view_pixels
 from ..console.page_view import finite_or_none
 from ..console.server import ConsoleServer
-from ..console.teaching_session import GraphError, TeachingSession
+from ..console.teaching_session import CAMERA_FRAMES_KEPT, GraphError, TeachingSession
 from ..matching_task import FEATURE_NAMES
 
 PARAMETERS = (
@@ -212,6 +216,33 @@ class RosGraph:
         return len(reply.goals_canceling)
 
 
+def detections_view(msg: Detections) -> list[dict]:
+    """
+    Return the objects of a Detections message as the page shows them.
+
+    Each: ``id``, ``kind``, ``box`` (centre x, centre y, width, height in pixels),
+    ``position`` (table frame, m) and ``readings``: per attribute its best value and
+    score, and the next best (``runner_up``, "" when there is none).
+    """
+    objects = []
+    for d in msg.detections:
+        readings = []
+        for reading in d.attributes:
+            ranked = sorted(reading.results, key=lambda h: -h.score)
+            if not ranked:
+                continue
+            readings.append({"attribute": reading.attribute, "value": ranked[0].class_id,
+                             "score": finite_or_none(ranked[0].score) or 0.0,
+                             "runner_up": ranked[1].class_id if len(ranked) > 1 else ""})
+        objects.append({"id": d.id, "kind": d.kind,
+                        "box": [finite_or_none(v) or 0.0 for v in (
+                            d.bbox.center_x, d.bbox.center_y, d.bbox.size_x, d.bbox.size_y)],
+                        "position": [finite_or_none(v) or 0.0 for v in (
+                            d.position.x, d.position.y, d.position.z)],
+                        "readings": readings})
+    return objects
+
+
 class ConsoleNode(Node):
 
     def __init__(self, **kwargs):
@@ -220,11 +251,13 @@ class ConsoleNode(Node):
         group = ReentrantCallbackGroup()
         timeout = float(p["step_timeout"])
         self.images = ImageStore()
+        self.camera = ImageStore(CAMERA_FRAMES_KEPT)
         self.session = TeachingSession(RosGraph(self, group, timeout), seed=p["seed"],
                                        wait_timeout=max(300.0, 3 * timeout))
         port = p["port"]
         try:
-            self.server = ConsoleServer(self.session, self.images, port=port)
+            self.server = ConsoleServer(self.session, self.images, port=port,
+                                        camera=self.camera)
         except OSError as err:
             raise OSError(f"127.0.0.1:{port}: {err.strerror or err} (choose another with "
                           f"-p port:=N, or 0 for a free one)") from None
@@ -238,7 +271,11 @@ class ConsoleNode(Node):
                 (Question, graph.QUESTION,
                  lambda msg: self.session.on_question(question_view(msg))),
                 (DemonstrationHistory, graph.HISTORY,
-                 lambda msg: self.session.on_history(history_view(msg)))]
+                 lambda msg: self.session.on_history(history_view(msg))),
+                (Image, graph.CAMERA_IMAGE, self._on_camera_frame),
+                (Detections, graph.DETECTIONS,
+                 lambda msg: self.session.on_detections(str(_stamp(msg.header)),
+                                                        detections_view(msg)))]
         for msg_type, topic, callback in subs:
             self.create_subscription(msg_type, topic.name, callback, profile(topic),
                                      callback_group=group)
@@ -279,6 +316,18 @@ class ConsoleNode(Node):
         key = str(_stamp(msg.header))
         self.images.add(key, png_bytes(rgb), msg.width, msg.height)
         self.session.on_image(key, msg.width, msg.height)
+
+    def _on_camera_frame(self, msg: Image) -> None:
+        key = str(_stamp(msg.header))
+        if key in self.camera:
+            return     # the same frame again (the world sends it to every new reader)
+        try:
+            rgb = image_array(msg, RGB8)
+        except ValueError as err:
+            self.get_logger().warning(f"ignoring a camera frame: {err}")
+            return
+        self.camera.add(key, png_bytes(rgb), msg.width, msg.height)
+        self.session.on_camera_frame(key, msg.width, msg.height)
 
     def _on_model(self, msg: TaskModel) -> None:
         self.session.on_model(model_view(msg))

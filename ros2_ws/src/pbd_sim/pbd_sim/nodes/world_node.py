@@ -22,6 +22,22 @@ top-view picture of the table on ``scene_image`` (latched ``sensor_msgs/Image``,
 after every reset and every placement, stamped like the scene or placement it shows.
 Pictures are rendered only while someone subscribes (a render costs about as much as a
 placement by hand); a new subscriber is sent the current picture when it connects.
+``scene_image`` is the console's picture: a clean view that a person clicks on, not the
+robot's sensor.
+
+The camera
+----------
+A calibrated RGB-D camera over the table (:mod:`pbd_sim.camera`) publishes a frame after
+every settled change (a scene load, a placement: stamped like the scene or placement,
+as the picture is) and, while a block is moving, at ``camera_rate``: the colour image on
+``camera/image_raw`` (rgb8), the depth on ``camera/depth`` (32FC1, metres),
+``camera/camera_info`` (the nominal calibration; same stamp and frame_id as the
+images), all with sensor-data QoS (best effort, volatile). A reader that connects is
+sent the newest frame (the late joiner's frame; rendered then if nobody read it
+before). The camera's nominal pose is latched on ``camera/mount``. Frames are rendered
+only while someone reads the image or the depth (a render costs 45-100 ms), with the
+scene's seeded appearance (``camera_noise``) and pybullet's EGL renderer where it loads,
+TinyRenderer otherwise; the hardware id on ``/diagnostics`` says which.
 
 Parameters
 ----------
@@ -38,6 +54,11 @@ speed : float, default 0.0
 execution_lease : float, default 600.0
     Seconds after which an execution's ownership of the world ends even without its report
     (a dead executor must not lock the world for good).
+camera_rate : float, default 2.0
+    Frames per second while a block moves (0: a frame after each settled change only).
+camera_noise : str, default "realistic"
+    How the camera sees the scene: "none", "realistic" or "hard" (light, shades, pixel
+    noise and blur, the camera's pose within its calibration error; seeded by the scene).
 session : str, default ""
     Keep the world's state in ``world.json`` of this session (:mod:`pbd_tools.session_folders`)
     and restore it on start; "" keeps it in memory only.
@@ -81,10 +102,11 @@ import threading
 import time
 
 from rclpy.action import ActionServer, CancelResponse
-from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
-from sensor_msgs.msg import Image
+from geometry_msgs.msg import TransformStamped
+from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from pbd_msgs.action import PickPlace, PlaceBlocks
@@ -100,8 +122,10 @@ from pbd_tools.qos import profile
 from pbd_tools.session_folders import json_line, state_file, StateFile
 from pbd_tools.spin import spin_node
 
+from .camera_msgs import camera_info_msg, depth_msg, image_msg, mount_msg
 from .saved_state import session_param
 from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
+from ..camera import CAMERA_NOISE, NOMINAL_CAMERA, renderer_name
 from ..matching_task import scene_from_seed, TASKS
 from ..scene_ids import SceneIds
 from ..world import TabletopWorld
@@ -143,6 +167,10 @@ PARAMETERS = (
           minimum=0),
     Param("speed", 0.0, "physics at this multiple of real time (0: as fast as possible)",
           read_only=True, minimum=0.0),
+    Param("camera_rate", 2.0, "camera frames per second while a block moves (0: after each "
+          "settled change only)", read_only=True, minimum=0.0, maximum=30.0),
+    Param("camera_noise", "realistic", "how the camera sees the scene: light, shades, noise, "
+          "its calibration error", read_only=True, choices=CAMERA_NOISE),
     Param("execution_lease", 600.0, "seconds an execution owns the world without its report",
           read_only=True, minimum=0.001),
     session_param("world"),
@@ -236,7 +264,8 @@ class WorldNode(Node):
         self.image_pub = self.create_publisher(
             Image, graph.SCENE_IMAGE.name, profile(graph.SCENE_IMAGE),
             event_callbacks=PublisherEventCallbacks(matched=self._on_image_matched))
-        self.health = Health(self, hardware_id="pybullet tabletop")
+        self._start_camera()
+        self.health = Health(self, hardware_id=f"pybullet tabletop; camera {self._camera_name}")
         self._restore(self.store.load())
         self.create_subscription(ExecutionReport, graph.EXECUTIONS.name, self._on_execution,
                                  profile(graph.EXECUTIONS))
@@ -302,7 +331,7 @@ class WorldNode(Node):
             self.demonstrated.extend(saved.get("demonstrated", []))
             if saved.get("scene"):
                 msg = message_from_data(SceneMsg, saved["scene"], strict=False)
-                self.world.load_scene(scene_from_msg(msg))
+                self._load(scene_from_msg(msg))
                 for placed in saved["placed"]:
                     self.world.put_block(placed["block"], placed["place"], int(placed["slot"]),
                                          tuple(tuple(v) for v in placed["pose"]))
@@ -403,7 +432,7 @@ class WorldNode(Node):
             else:
                 scene = scene_from_seed(self.rule, int(request.seed),
                                         scene_id=self.scene_ids.fresh(request.seed))
-            self.world.load_scene(scene)
+            self._load(scene)
         except (ValueError, KeyError) as err:
             return self._refuse(WARN, request.scene.scene_id, f"scene refused: {err}", False)
         msg = self._scene_msg()
@@ -414,6 +443,7 @@ class WorldNode(Node):
         self._remember_world()
         self.scene_pub.publish(msg)
         self._publish_image(msg.header)
+        self._publish_camera(msg.header)
         return {"success": True, "message": f"scene {scene.scene_id} loaded", "busy": False,
                 "scene": self._published_scene_data()}
 
@@ -530,9 +560,13 @@ class WorldNode(Node):
             if (on := self.world.placed_on(request.block_id)) is not None:
                 return self._refuse(WARN, what, f"{request.block_id} is already on {on}; "
                                     "reset the scene to place it again", False)
-            result = self.world.place_block(request.block_id, request.place_id,
-                                            request.placed_by or "instructor",
-                                            request.use_arm, progress)
+            self._moving = True      # camera frames at camera_rate meanwhile
+            try:
+                result = self.world.place_block(request.block_id, request.place_id,
+                                                request.placed_by or "instructor",
+                                                request.use_arm, progress)
+            finally:
+                self._moving = False
         except (KeyError, ValueError) as err:
             return self._refuse(WARN, what, str(err).strip("'\""), False)
         if result.success:
@@ -551,6 +585,7 @@ class WorldNode(Node):
         self._placements.append(msg)
         self.placement_pub.publish(msg)
         self._publish_image(msg.header)
+        self._publish_camera(msg.header)
 
     def _on_placements_matched(self, status) -> None:
         # Placements are events (not latched): a reader that connects late (a restarted
@@ -579,6 +614,82 @@ class WorldNode(Node):
         rgb = self.world.render("top", w, h)
         self.image_pub.publish(Image(header=header, height=h, width=w, encoding="rgb8",
                                      is_bigendian=0, step=3 * w, data=rgb.tobytes()))
+
+    # ---------------------------------------------------------------- the camera
+    def _start_camera(self) -> None:
+        self._camera_name = f"{renderer_name()} renderer, {self.p['camera_noise']} noise"
+        self._moving = False
+        self._camera_lock = threading.Lock()    # one render and publication at a time
+        self._camera_header: Header | None = None     # what the newest frame shows
+        self._camera_sent: tuple | None = None        # (header, its three messages)
+        matched = PublisherEventCallbacks(matched=self._on_camera_matched)
+        self.camera_pubs = [
+            self.create_publisher(Image, graph.CAMERA_IMAGE.name, profile(graph.CAMERA_IMAGE),
+                                  event_callbacks=matched),
+            self.create_publisher(Image, graph.CAMERA_DEPTH.name, profile(graph.CAMERA_DEPTH),
+                                  event_callbacks=matched),
+            self.create_publisher(CameraInfo, graph.CAMERA_INFO.name,
+                                  profile(graph.CAMERA_INFO), event_callbacks=matched)]
+        self.mount_pub = self.create_publisher(TransformStamped, graph.CAMERA_MOUNT.name,
+                                               profile(graph.CAMERA_MOUNT))
+        self.mount_pub.publish(mount_msg(NOMINAL_CAMERA.table_from_camera,
+                                         self.get_clock().now().to_msg(),
+                                         NOMINAL_CAMERA.frame_id))
+        if self.p["camera_rate"] > 0:
+            # Its own group: the timer renders while the other thread moves the arm.
+            self.create_timer(1.0 / self.p["camera_rate"], self._on_camera_timer,
+                              callback_group=MutuallyExclusiveCallbackGroup())
+
+    def _load(self, scene) -> None:
+        """Load ``scene`` into the world, with its seeded appearance for the camera."""
+        self.world.load_scene(scene)
+        self.world.set_camera_noise(self.p["camera_noise"])
+
+    def _camera_read(self) -> bool:
+        """Whether anyone reads the camera's images (else nothing is rendered)."""
+        return any(pub.get_subscription_count() for pub in self.camera_pubs[:2])
+
+    def _publish_camera(self, header: Header, settled: bool = True) -> None:
+        """
+        Publish the camera's frame of what the world shows now, stamped like ``header``.
+
+        A settled frame (after a load or a placement) is the one sent to late joiners.
+        """
+        if settled:
+            self._camera_header = header
+        if self.world.scene is None or not self._camera_read():
+            return
+        with self._camera_lock:
+            frame = self.world.camera_frame()
+            stamped = Header(stamp=header.stamp, frame_id=NOMINAL_CAMERA.frame_id)
+            msgs = (image_msg(frame.rgb, stamped), depth_msg(frame.depth, stamped),
+                    camera_info_msg(NOMINAL_CAMERA.camera_info_fields(), stamped))
+            self._send_camera(header, msgs)
+
+    def _send_camera(self, header: Header, msgs: tuple) -> None:
+        self._camera_sent = (header, msgs)
+        for pub, msg in zip(self.camera_pubs, msgs):
+            pub.publish(msg)
+
+    def _on_camera_matched(self, status) -> None:
+        # Best effort cannot be latched for a best-effort reader: a reader that connects
+        # is sent the newest frame (those connected already get it twice, same stamp).
+        if status.current_count_change <= 0 or self._camera_header is None:
+            return
+        sent = self._camera_sent
+        if sent is not None and (self._moving or sent[0] is self._camera_header):
+            with self._camera_lock:
+                self._send_camera(*sent)
+        elif self._moving:   # the arm's thread holds the world: a frame as the timer's
+            self._publish_camera(Header(stamp=self.get_clock().now().to_msg()), settled=False)
+        else:
+            with self._busy:
+                self._publish_camera(self._camera_header)
+
+    def _on_camera_timer(self) -> None:
+        """While a block moves: a frame stamped now (pybullet is not stepped meanwhile)."""
+        if self._moving and self._camera_read():
+            self._publish_camera(Header(stamp=self.get_clock().now().to_msg()), settled=False)
 
     def close(self) -> None:
         self.pick_place.destroy()

@@ -1,7 +1,9 @@
 """
 Summarize a rosbag2 folder (like ros2 bag info), read back with rosbags.
 
-Prints the storage, duration, time range and per-topic type, count and offered QoS.
+Prints the storage, duration, time range and per-topic type, count, size (the serialized
+bytes of its messages: the camera's topics are most of a bag recorded with --images) and
+offered QoS.
 With --check every message is also decoded, with the types taken from the definitions
 embedded in the bag; a message that does not decode makes the exit status 1.
 """
@@ -46,6 +48,14 @@ def _size(n: int) -> str:
     return f"{n} B"
 
 
+def topic_sizes(reader) -> dict[int, int]:
+    """Return the serialized bytes of every connection's messages, by connection id."""
+    sizes: dict[int, int] = {}
+    for connection, _, raw in reader.messages():
+        sizes[connection.id] = sizes.get(connection.id, 0) + len(raw)
+    return sizes
+
+
 def main(args) -> int:
     try:
         reader = Reader(args.bag)
@@ -69,10 +79,12 @@ def main(args) -> int:
             print(f"End:               {_stamp(reader.end_time)}")
         print(f"Messages:          {reader.message_count}")
         print(f"Topic information: {len(reader.connections)} topics")
+        sizes = topic_sizes(reader)
         for c in reader.connections:
             qos = ", ".join(f"{q.reliability.name.lower()} {q.durability.name.lower()}"
                             for q in c.ext.offered_qos_profiles) or "unknown"
             print(f"  Topic: {c.topic} | Type: {c.msgtype} | Count: {c.msgcount} | "
+                  f"Size: {_size(sizes.get(c.id, 0))} | "
                   f"Serialization Format: {c.ext.serialization_format} | QoS: {qos}")
         if not args.check:
             return 0

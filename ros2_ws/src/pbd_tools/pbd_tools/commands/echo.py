@@ -16,6 +16,11 @@ As in ``ros2 topic echo``, arrays, sequences, strings and bytes longer than
 --truncate-length (default 128) are cut to that many items followed by '...';
 --full-length prints them whole, --no-arr prints only the type and length of array
 fields, --no-str only the length of strings.
+
+A large binary message (an Image, a CompressedImage, any message whose ``data`` holds
+more than 4096 bytes) is printed as one summary line instead (type, size, encoding or
+format, bytes, stamp, frame), not as hundreds of thousands of numbers; --full-length or
+--field prints its fields as usual.
 """
 from __future__ import annotations
 
@@ -35,6 +40,8 @@ from ..stop_signal import StopSignal
 
 # ros2 topic echo's default (ros2topic/verb/echo.py, Jazzy).
 DEFAULT_TRUNCATE_LENGTH = 128
+# A message whose ``data`` field holds more bytes than this is summed up in one line.
+LARGE_DATA = 4096
 
 
 def non_negative_int(text: str) -> int:
@@ -165,8 +172,40 @@ def main(args) -> int:
     return 0
 
 
+def summary_line(msg) -> str | None:
+    """
+    Return one line that sums up a large binary message, or None for any other.
+
+    ``sensor_msgs/msg/Image 640x480 rgb8, 921600 bytes, stamp 12.000000001, frame cam``:
+    for a message whose ``data`` field holds more than :data:`LARGE_DATA` bytes, with
+    whichever of ``width``/``height``, ``encoding``, ``format`` and ``header`` it has.
+    """
+    data = getattr(msg, "data", None)
+    if not isinstance(data, (bytes, bytearray, memoryview)) and \
+            getattr(data, "typecode", None) not in ("B", "b"):
+        return None
+    if len(data) <= LARGE_DATA:
+        return None
+    module = type(msg).__module__.split(".")
+    words = ["/".join((module[0], "msg", type(msg).__name__))]
+    if hasattr(msg, "width") and hasattr(msg, "height"):
+        words.append(f"{msg.width}x{msg.height}")
+    for name in ("encoding", "format"):
+        if getattr(msg, name, ""):
+            words.append(str(getattr(msg, name))[:40])
+    line = " ".join(words) + f", {len(data)} bytes"
+    header = getattr(msg, "header", None)
+    if header is not None and hasattr(header, "stamp"):
+        line += f", stamp {header.stamp.sec}.{header.stamp.nanosec:09d}"
+        line += f", frame {header.frame_id[:80] or '(none)'}"
+    return line
+
+
 def formatted(msg, steps: list, shown: dict) -> str:
     """Return ``msg`` (or its field at ``steps``, see :func:`field_path`) as echo prints it."""
+    if not steps and shown["truncate_length"] is not None and \
+            (line := summary_line(msg)) is not None:
+        return line + "\n"
     if not steps:
         return message_to_yaml(msg, **shown)
     for name, _ in steps:

@@ -9,8 +9,10 @@ Record topics into a rosbag2 folder with MCAP storage (like ros2 bag record).
 Without -o the first argument is the folder; without either, the folder is named
 rosbag2_YYYY_MM_DD-HH_MM_SS, as rosbag2 names it. With no TOPICS the graph's topics are
 recorded: every topic under /pbd/ (its actions' feedback and status too) and
-/diagnostics, except the world's pictures (sensor_msgs/Image; name /pbd/scene_image to
-record them). The topics the graph declares are subscribed at once, before their
+/diagnostics, except the camera's stream and the world's pictures (sensor_msgs/Image and
+CameraInfo: /pbd/camera/image_raw, depth, camera_info, /pbd/scene_image; about 2.1 MB a
+frame): --images records them too, or name them.
+The topics the graph declares are subscribed at once, before their
 publishers appear, others as soon as a publisher appears, each with a QoS matching
 its publishers (latched topics are stored with their transient_local QoS and their
 backlog is recorded). Messages a publisher sent before the recording could receive
@@ -36,10 +38,13 @@ from ..stop_signal import StopSignal
 def add_arguments(parser) -> None:
     parser.add_argument("topics", nargs="*", metavar="TOPIC",
                         help="topics to record (default: the graph's, /pbd/ and /diagnostics, "
-                             "but pictures); without -o the first is the bag folder")
+                             "but the camera and pictures); without -o the first is the bag folder")
     parser.add_argument("-o", "--output", metavar="BAG",
                         help="bag folder to create (must not exist; default "
                              "rosbag2_YYYY_MM_DD-HH_MM_SS)")
+    parser.add_argument("--images", action="store_true",
+                        help="with the graph's topics, record the camera's stream and the "
+                             "pictures too (large: about 2.1 MB a frame)")
     parser.add_argument("-a", "--all", dest="all_topics", action="store_true",
                         help="record every topic of the graph, pictures and /rosout too")
     parser.add_argument("--duration", type=float, default=None, metavar="SECONDS",
@@ -55,6 +60,9 @@ def main(args) -> int:
                        datetime.datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
     if args.all_topics and args.topics:
         raise UsageError("-a records every topic: name no topics with it")
+    if args.images and args.topics:
+        raise UsageError("--images adds the camera to the graph's topics: name no topics "
+                         "with it (or name the camera's topics among them)")
     if os.path.exists(args.output):
         print(f"pbd record: {args.output} exists already; choose a new folder", file=sys.stderr)
         return 2
@@ -66,7 +74,8 @@ def main(args) -> int:
         end = None if args.duration is None else time.monotonic() + args.duration
         next_poll = 0.0
         with BagRecorder(node, args.output, args.topics or None, depth=args.qos_depth,
-                         log=log, all_topics=args.all_topics) as recorder:
+                         log=log, all_topics=args.all_topics,
+                         images=args.images) as recorder:
             log(f"writing {args.output} (stop with Ctrl-C"
                 + (f", or after {args.duration} s)" if end else ")"))
             while not stop.is_set() and (end is None or time.monotonic() < end):

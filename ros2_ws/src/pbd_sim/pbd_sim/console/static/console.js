@@ -238,6 +238,33 @@ function renderHistory(s) {
                                                        : [el("li", {class: "none", text: "(none yet)"})]));
 }
 
+// What the robot sees: the camera frame, a box per object found, each attribute as read.
+// A reading of low confidence (the server marks it: page_view.LOW_CONFIDENCE) is marked
+// "?" and in colour, its box too, so that a person looks at it.
+function renderSeen(s) {
+  const seen = s.seen, boxes = $("boxes"), list = $("seen"), note = $("seen-note");
+  boxes.replaceChildren(); list.replaceChildren();
+  if (!seen) { note.textContent = "(no camera frame yet)"; return; }
+  $("camera-img").src = "/camera/" + seen.frame + ".png";
+  const [w, h] = seen.size;
+  note.textContent = seen.read ? seen.objects.length + " objects read in this frame"
+                               : "(this frame is not read yet: is the perception node running?)";
+  for (const o of seen.objects) {
+    const [cx, cy, sx, sy] = o.box;
+    boxes.append(el("div", {class: "box " + o.kind + (o.low ? " low" : ""), "data-id": o.id, title: o.id,
+                            style: `left:${100 * (cx - sx / 2) / w}%;top:${100 * (cy - sy / 2) / h}%;` +
+                                   `width:${100 * sx / w}%;height:${100 * sy / h}%`},
+                    el("span", {text: o.id + (o.low ? " ?" : "")})));
+    const readings = o.readings.map((r) => el("span", {class: "reading" + (r.low ? " low" : ""),
+                                                       "data-attribute": r.attribute,
+                                                       title: r.low ? "low confidence: maybe " + r.runner_up : "",
+                                                       text: `${r.attribute} ${r.value} ${(100 * r.score).toFixed(0)}%` +
+                                                             (r.low ? " ? (low confidence)" : "")}));
+    list.append(el("li", {class: o.low ? "low" : "", "data-id": o.id},
+                   el("b", {text: o.id + " "}), ...readings));
+  }
+}
+
 function render() {
   const s = state;
   if (!s) return;
@@ -245,6 +272,7 @@ function render() {
   document.body.dataset.phase = s.phase;
   $("phase").textContent = s.phase_text;
   renderScene(s);
+  renderSeen(s);
   renderQuestion(s);
   renderModel(s);
   renderProgress(s);
