@@ -28,16 +28,20 @@ CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 
 
 def launch_command(database: Path, *, seed: int = 1, strategy: str = "exact",
-                   use_arm: bool = False, speed: float = 0.0) -> list[str]:
+                   use_arm: bool = False, speed: float = 0.0,
+                   perception: bool = False, camera_noise: str = "realistic") -> list[str]:
     """
     Build the ``pbd launch`` command of the console graph on a free port.
 
     The robot moves blocks by hand unless ``use_arm``; ``speed`` runs the world's physics
-    at that multiple of real time (0: as fast as it can).
+    at that multiple of real time (0: as fast as it can). Without ``perception`` no
+    perception node and no camera (nothing rendered for it): only
+    test_console_browser.py's camera test needs them.
     """
     return [str(PBD), "launch", "pbd_sim", "console.launch.yaml", "port:=0",
             f"use_arm:={str(use_arm).lower()}", f"speed:={speed}", f"seed:={seed}",
-            f"strategy:={strategy}", f"database:={database}", "fresh_start:=true"]
+            f"strategy:={strategy}", f"database:={database}", "fresh_start:=true",
+            f"perception:={str(perception).lower()}", f"camera_noise:={camera_noise}"]
 
 
 # The mistake scenario (test_console_mistakes.py says why): the console's scenes from
@@ -174,6 +178,17 @@ class ConsolePage:
         return Scene(self.scene_id(), 0,
                      tuple(SceneObject(i, "block", a) for i, a in cards[0]),
                      tuple(SceneObject(i, "place", a) for i, a in cards[1]))
+
+    def seen(self) -> dict:
+        """Read what the robot sees as the page shows it: frame, boxes, readings, marks."""
+        return self.js("""const img = document.getElementById('camera-img');
+            return {frame: img.getAttribute('src'), loaded: img.complete && img.naturalWidth,
+                    boxes: [...document.querySelectorAll('#boxes .box')].map(b =>
+                        [b.dataset.id, b.classList.contains('low')]),
+                    readings: [...document.querySelectorAll('#seen li')].map(li =>
+                        [li.dataset.id, [...li.querySelectorAll('.reading')].map(r =>
+                            [r.dataset.attribute, r.classList.contains('low'),
+                             r.textContent])])};""")
 
     def moves(self) -> list[tuple[str, str]]:
         return [tuple(m) for m in self.js(

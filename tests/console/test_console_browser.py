@@ -10,7 +10,10 @@ and the attributes the page shows; the test asserts
 on what the page shows: moves in both tabs, refused bad input, the subset and the
 number of demonstrations after Finish, the execution with its pictures, and the verdict.
 It judges each execution with the rule (as the scripted instructor does) and repeats
-until the robot is right.
+until the robot is right. The graph has the perception node (``perception:=true``, with
+the hard camera noise): the page shows the camera's frame with a box per block and place
+read in it, each attribute as read, and marks the readings of low confidence (those the
+server's document marks, none other).
 """
 from __future__ import annotations
 
@@ -27,7 +30,8 @@ MAX_DEMONSTRATIONS = 12
 
 @pytest.fixture(scope="module")
 def tabs(module_spawn, tmp_path_factory):
-    url = start_graph(module_spawn, tmp_path_factory.mktemp("console"))
+    url = start_graph(module_spawn, tmp_path_factory.mktemp("console"), perception=True,
+                      camera_noise="hard")
     with open_tabs(url, 2) as (a, b):
         yield a, b
 
@@ -54,6 +58,8 @@ def test_teach_task1_by_clicking_until_the_robot_is_right(tabs):
         b.wait(lambda: b.scene_id() == scene.scene_id, "the same scene in the second tab")
         target = demonstrate(scene, PAPER_TASK)
         first, *rest = list(target.items())
+        if n == 1:
+            what_the_robot_sees(a, len(scene.blocks) + len(scene.places))
 
         if n == 1:
             # Finish with no move, a place that does not exist: refused, nothing changes.
@@ -114,3 +120,22 @@ def test_teach_task1_by_clicking_until_the_robot_is_right(tabs):
     a.post_from_page("judge", {"execution_id": shown["id"], "correct": True})
     a.wait(lambda: f"execution {shown['id']} was already judged" in a.message(),
            "refusal of a second judgment")
+
+
+def what_the_robot_sees(page, objects: int) -> None:
+    """The camera panel: a loaded frame, a box and a line per object, the marks as served."""
+    import json
+
+    page.wait(lambda: len(page.seen()["boxes"]) == objects and page.seen()["loaded"],
+              "the camera's frame with a box per object")
+    seen = page.seen()
+    state = json.loads(page.js("return JSON.stringify(state.seen);"))
+    assert seen["frame"] == f"/camera/{state['frame']}.png" and state["read"]
+    assert [b for b, _ in seen["boxes"]] == [o["id"] for o in state["objects"]]
+    for (oid, readings), obj in zip(seen["readings"], state["objects"]):
+        assert oid == obj["id"] and len(readings) == len(obj["readings"]) == 5
+        for (attribute, low, text), served in zip(readings, obj["readings"]):
+            assert (attribute, low) == (served["attribute"], served["low"])
+            assert text.startswith(f"{attribute} {served['value']} ")
+            assert ("(low confidence)" in text) is served["low"]
+    assert [low for _, low in seen["boxes"]] == [o["low"] for o in state["objects"]]

@@ -128,3 +128,4 @@ launch:
     - {name: session, value: $(var session)}
     - {name: port, value: $(var port)}
     - {name: seed, value: $(var seed)}
+    - {name: camera, value: $(var perception)}

@@ -27,6 +27,8 @@ Parameters
 port : int, default 8080     0: pick a free port (the URL is printed and logged)
 seed : int, default 1        the console's k-th scene is sampled from seed + k
 step_timeout : float, default 120.0  bound (s) on each service call
+camera : bool, default True  show what the robot sees: the camera's frames (the world
+                             renders them only while someone reads them) and detections
 
 """
 from __future__ import annotations
@@ -70,6 +72,8 @@ PARAMETERS = (
           minimum=0),
     Param("step_timeout", 120.0, "bound in seconds on each service call", read_only=True,
           check=lambda t: None if t > 0 else "step_timeout must be positive"),
+    Param("camera", True, "show what the robot sees (reads the camera, which the world then "
+          "renders)", read_only=True),
 )
 
 
@@ -272,10 +276,11 @@ class ConsoleNode(Node):
                  lambda msg: self.session.on_question(question_view(msg))),
                 (DemonstrationHistory, graph.HISTORY,
                  lambda msg: self.session.on_history(history_view(msg))),
-                (Image, graph.CAMERA_IMAGE, self._on_camera_frame),
                 (Detections, graph.DETECTIONS,
                  lambda msg: self.session.on_detections(str(_stamp(msg.header)),
                                                         detections_view(msg)))]
+        if p["camera"]:
+            subs.append((Image, graph.CAMERA_IMAGE, self._on_camera_frame))
         for msg_type, topic, callback in subs:
             self.create_subscription(msg_type, topic.name, callback, profile(topic),
                                      callback_group=group)
