@@ -117,18 +117,17 @@ def test_a_scene_load_publishes_one_calibrated_frame_and_the_mount_is_latched(
     assert info.distortion_model == "plumb_bob" and list(info.d) == [0.0] * 5
     # the table seen from above: depths between the camera's and the floor's
     metres = image_array(depth, "32FC1")
-    height = NOMINAL_CAMERA.table_from_camera[2, 3]
+    height = NOMINAL_CAMERA.pose()[2, 3]
     assert 0.5 * height < float(np.median(metres)) < 1.5 * height
     assert image_array(image, "rgb8").std() > 5          # not a blank frame
     assert graph_client.spin_until(lambda: camera.mounts, 30)
     mount = camera.mounts[-1]
     assert (mount.header.frame_id, mount.child_frame_id) == (TABLE_FRAME, CAMERA_FRAME)
-    assert np.allclose(mount_matrix(mount), NOMINAL_CAMERA.table_from_camera, atol=1e-9)
+    assert np.allclose(mount_matrix(mount), NOMINAL_CAMERA.pose(), atol=1e-9)
 
 
 def test_diagnostics_name_the_renderer(nodes, ros_node):
     from diagnostic_msgs.msg import DiagnosticArray
-    from pbd_sim.camera import renderer_name
     from pbd_tools import graph
     from pbd_tools.qos import profile
 
@@ -138,7 +137,9 @@ def test_diagnostics_name_the_renderer(nodes, ros_node):
                                        profile(graph.DIAGNOSTICS))
     assert ros_node.spin_until(lambda: any(s.name == "/pbd/world" for s in seen), 30)
     world = next(s for s in seen if s.name == "/pbd/world")
-    assert f"camera {renderer_name()} renderer, realistic noise" in world.hardware_id
+    renderer = world.hardware_id.split("camera ")[1].split(" renderer")[0]
+    assert renderer in ("egl", "tiny"), world.hardware_id
+    assert world.hardware_id.endswith(f"camera {renderer} renderer, realistic noise")
     ros_node.destroy_subscription(sub)
 
 

@@ -85,7 +85,8 @@ def detection_msg(seen, track_id: str) -> Detection:
 
 def calibration_from(info: CameraInfo, table_from_camera) -> Calibration:
     """Return the calibration of a CameraInfo and mount; ValueError for a refused one."""
-    return Calibration.from_camera_info(info, table_from_camera)
+    return Calibration.from_camera_info(list(info.k), int(info.width), int(info.height),
+                                        table_from_camera)
 
 
 class PerceptionNode(Node):

@@ -125,7 +125,7 @@ from pbd_tools.spin import spin_node
 from .camera_msgs import camera_info_msg, depth_msg, image_msg, mount_msg
 from .saved_state import session_param
 from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
-from ..camera import CAMERA_NOISE, NOMINAL_CAMERA, renderer_name
+from ..camera import CAMERA_NOISE, renderer_name
 from ..matching_task import scene_from_seed, TASKS
 from ..scene_ids import SceneIds
 from ..world import TabletopWorld
@@ -241,7 +241,8 @@ class WorldNode(Node):
         super().__init__("world", **kwargs)
         self.p = declare_parameters(self, PARAMETERS)
         self.rule = TASKS[self.p["task"]]
-        self.world = TabletopWorld(gui=self.p["gui"], speed=self.p["speed"])
+        self.world = TabletopWorld(gui=self.p["gui"], speed=self.p["speed"],
+                                   camera_noise=self.p["camera_noise"])
         self._busy = threading.RLock()   # pybullet and the scene: one user at a time
         self._state = threading.RLock()  # what is saved; held briefly, never while moving
         self._last_placement = Placement()
@@ -331,7 +332,7 @@ class WorldNode(Node):
             self.demonstrated.extend(saved.get("demonstrated", []))
             if saved.get("scene"):
                 msg = message_from_data(SceneMsg, saved["scene"], strict=False)
-                self._load(scene_from_msg(msg))
+                self.world.load_scene(scene_from_msg(msg))
                 for placed in saved["placed"]:
                     self.world.put_block(placed["block"], placed["place"], int(placed["slot"]),
                                          tuple(tuple(v) for v in placed["pose"]))
@@ -432,7 +433,7 @@ class WorldNode(Node):
             else:
                 scene = scene_from_seed(self.rule, int(request.seed),
                                         scene_id=self.scene_ids.fresh(request.seed))
-            self._load(scene)
+            self.world.load_scene(scene)
         except (ValueError, KeyError) as err:
             return self._refuse(WARN, request.scene.scene_id, f"scene refused: {err}", False)
         msg = self._scene_msg()
@@ -617,7 +618,8 @@ class WorldNode(Node):
 
     # ---------------------------------------------------------------- the camera
     def _start_camera(self) -> None:
-        self._camera_name = f"{renderer_name()} renderer, {self.p['camera_noise']} noise"
+        self._camera_name = (f"{renderer_name(self.world.bc)} renderer, "
+                             f"{self.p['camera_noise']} noise")
         self._moving = False
         self._camera_lock = threading.Lock()    # one render and publication at a time
         self._camera_header: Header | None = None     # what the newest frame shows
@@ -632,18 +634,13 @@ class WorldNode(Node):
                                   profile(graph.CAMERA_INFO), event_callbacks=matched)]
         self.mount_pub = self.create_publisher(TransformStamped, graph.CAMERA_MOUNT.name,
                                                profile(graph.CAMERA_MOUNT))
-        self.mount_pub.publish(mount_msg(NOMINAL_CAMERA.table_from_camera,
-                                         self.get_clock().now().to_msg(),
-                                         NOMINAL_CAMERA.frame_id))
+        camera = self.world.camera     # the nominal calibration: what CameraInfo says
+        self.mount_pub.publish(mount_msg(camera.pose(), self.get_clock().now().to_msg(),
+                                         camera.frame_id))
         if self.p["camera_rate"] > 0:
             # Its own group: the timer renders while the other thread moves the arm.
             self.create_timer(1.0 / self.p["camera_rate"], self._on_camera_timer,
                               callback_group=MutuallyExclusiveCallbackGroup())
-
-    def _load(self, scene) -> None:
-        """Load ``scene`` into the world, with its seeded appearance for the camera."""
-        self.world.load_scene(scene)
-        self.world.set_camera_noise(self.p["camera_noise"])
 
     def _camera_read(self) -> bool:
         """Whether anyone reads the camera's images (else nothing is rendered)."""
@@ -661,9 +658,10 @@ class WorldNode(Node):
             return
         with self._camera_lock:
             frame = self.world.camera_frame()
-            stamped = Header(stamp=header.stamp, frame_id=NOMINAL_CAMERA.frame_id)
+            camera = self.world.camera
+            stamped = Header(stamp=header.stamp, frame_id=camera.frame_id)
             msgs = (image_msg(frame.rgb, stamped), depth_msg(frame.depth, stamped),
-                    camera_info_msg(NOMINAL_CAMERA.camera_info_fields(), stamped))
+                    camera_info_msg(camera.camera_info_fields(), stamped))
             self._send_camera(header, msgs)
 
     def _send_camera(self, header: Header, msgs: tuple) -> None:
