@@ -624,14 +624,13 @@ class WorldNode(Node):
         self._camera_lock = threading.Lock()    # one render and publication at a time
         self._camera_header: Header | None = None     # what the newest frame shows
         self._camera_sent: tuple | None = None        # (header, its three messages)
-        matched = PublisherEventCallbacks(matched=self._on_camera_matched)
         self.camera_pubs = [
-            self.create_publisher(Image, graph.CAMERA_IMAGE.name, profile(graph.CAMERA_IMAGE),
-                                  event_callbacks=matched),
-            self.create_publisher(Image, graph.CAMERA_DEPTH.name, profile(graph.CAMERA_DEPTH),
-                                  event_callbacks=matched),
-            self.create_publisher(CameraInfo, graph.CAMERA_INFO.name,
-                                  profile(graph.CAMERA_INFO), event_callbacks=matched)]
+            self.create_publisher(msg_type, topic.name, profile(topic),
+                                  event_callbacks=PublisherEventCallbacks(
+                                      matched=lambda s, i=i: self._on_camera_matched(s, i)))
+            for i, (msg_type, topic) in enumerate(((Image, graph.CAMERA_IMAGE),
+                                                   (Image, graph.CAMERA_DEPTH),
+                                                   (CameraInfo, graph.CAMERA_INFO)))]
         self.mount_pub = self.create_publisher(TransformStamped, graph.CAMERA_MOUNT.name,
                                                profile(graph.CAMERA_MOUNT))
         camera = self.world.camera     # the nominal calibration: what CameraInfo says
@@ -669,15 +668,16 @@ class WorldNode(Node):
         for pub, msg in zip(self.camera_pubs, msgs):
             pub.publish(msg)
 
-    def _on_camera_matched(self, status) -> None:
+    def _on_camera_matched(self, status, index: int) -> None:
         # Best effort cannot be latched for a best-effort reader: a reader that connects
-        # is sent the newest frame (those connected already get it twice, same stamp).
+        # to one of the three topics is sent that topic's part of the newest frame (those
+        # connected already get it twice, same stamp); rendered now if it never was.
         if status.current_count_change <= 0 or self._camera_header is None:
             return
         sent = self._camera_sent
         if sent is not None and (self._moving or sent[0] is self._camera_header):
             with self._camera_lock:
-                self._send_camera(*sent)
+                self.camera_pubs[index].publish(sent[1][index])
         elif self._moving:   # the arm's thread holds the world: a frame as the timer's
             self._publish_camera(Header(stamp=self.get_clock().now().to_msg()), settled=False)
         else:
@@ -685,7 +685,12 @@ class WorldNode(Node):
                 self._publish_camera(self._camera_header)
 
     def _on_camera_timer(self) -> None:
-        """While a block moves: a frame stamped now (pybullet is not stepped meanwhile)."""
+        """
+        While a block moves: a frame stamped now.
+
+        Rendered in this thread while the other steps the arm: pybullet takes one call at a
+        time, so the frame falls between two steps of the motion.
+        """
         if self._moving and self._camera_read():
             self._publish_camera(Header(stamp=self.get_clock().now().to_msg()), settled=False)
 
