@@ -123,7 +123,7 @@ def test_teach_task1_by_clicking_until_the_robot_is_right(tabs):
 
 
 def what_the_robot_sees(page, objects: int) -> None:
-    """The camera panel: a loaded frame, a box and a line per object, the marks as served."""
+    """Check the camera panel: a loaded frame, a box and a line per object, marks as served."""
     import json
 
     page.wait(lambda: len(page.seen()["boxes"]) == objects and page.seen()["loaded"],

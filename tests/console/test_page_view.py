@@ -212,7 +212,7 @@ def test_what_the_robot_sees_marks_a_low_confidence_reading_and_its_object():
     seen = page_view(session)["seen"]
     assert (seen["frame"], seen["read"]) == ("100", True)   # the frame the boxes belong to
     assert [(o["id"], o["low"]) for o in seen["objects"]] == [("block-1", False),
-                                                               ("block-2", True)]
+                                                              ("block-2", True)]
     assert [r["low"] for r in seen["objects"][1]["readings"]] == [False, True]
     for k in range(8):                               # frame 100 leaves the kept frames
         session.on_camera_frame(str(300 + k), 640, 480)

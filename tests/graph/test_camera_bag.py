@@ -87,7 +87,7 @@ def test_an_independent_reader_decodes_the_camera_of_a_demo_run(demo_bag):
 
 
 def summary(d) -> tuple:
-    """What must agree of one Detections: its stamp and every object as read."""
+    """Give what must agree of one Detections: its stamp and every object as read."""
     return (stamp_of(d.header), d.header.frame_id, d.status, tuple(
         (o.id, o.kind, round(o.bbox.center_x, 6), round(o.bbox.center_y, 6),
          round(o.position.x, 6), round(o.position.y, 6), round(o.position.z, 6),

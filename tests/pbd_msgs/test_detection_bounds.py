@@ -3,7 +3,7 @@ The bounds of the Detections messages are those of pbd_tools.bounded, and rosidl
 
 The .msg files state their bounds (``string<=128``, ``Detection[<=64]``) so that every
 reader, ours or another's, knows them; this test holds them to the constants the nodes
-use (one home: bounded.py), and shows the generated classes refuse a longer value.
+use (one home: bounded.py), and shows a longer list cannot be sent.
 """
 from __future__ import annotations
 
@@ -48,11 +48,14 @@ def test_every_string_and_list_of_the_detections_is_bounded_as_bounded_py_says()
     assert {k: v for k, v in declared.items() if v is not None} == EXPECTED
 
 
-def test_the_generated_classes_refuse_what_is_over_a_bound():
+def test_a_list_over_its_bound_is_refused_when_serialized():
+    # rclpy checks field values only with ROS_PYTHON_CHECK_FIELDS set (off by default
+    # in Jazzy); the middleware refuses a sequence over its bound whatever the setting.
+    # Strings are cut by the node that builds them (perception_node.detection_msg).
     from pbd_msgs.msg import Detection, Detections
+    from rclpy._rclpy_pybind11 import RMWError
+    from rclpy.serialization import serialize_message
 
-    Detection(id="x" * bounded.ID_CHARS)
-    with pytest.raises(AssertionError):
-        Detection(id="x" * (bounded.ID_CHARS + 1))
-    with pytest.raises(AssertionError):
-        Detections(detections=[Detection()] * (bounded.DETECTIONS_MAX + 1))
+    serialize_message(Detections(detections=[Detection()] * bounded.DETECTIONS_MAX))
+    with pytest.raises(RMWError, match="Failed to serialize"):
+        serialize_message(Detections(detections=[Detection()] * (bounded.DETECTIONS_MAX + 1)))

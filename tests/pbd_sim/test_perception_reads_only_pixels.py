@@ -57,9 +57,9 @@ def test_the_perception_node_and_its_tracker_read_only_the_camera():
 
 def test_the_check_catches_a_node_that_reads_the_scene():
     cheat = NODE.read_text().replace(
-        "        self.get_logger().info(\"perception ready",
+        '        self.get_logger().info("perception ready',
         "        self.create_subscription(SceneMsg, graph.SCENE.name, print, 1)\n"
-        "        self.get_logger().info(\"perception ready", 1)
+        '        self.get_logger().info("perception ready', 1)
     cheat = "from pbd_msgs.msg import Scene as SceneMsg\nfrom ..world import TabletopWorld\n" \
         + cheat
     assert oracle_reads(cheat) == ["pbd_msgs.msg.Scene", "..world",

@@ -109,7 +109,7 @@ def publishers(spawn):
 
 
 def raw_messages(bag, topic) -> list[bytes]:
-    """The serialized messages of ``topic`` in ``bag``, read with rosbags."""
+    """Read the serialized messages of ``topic`` in ``bag`` with rosbags."""
     from rosbags.rosbag2 import Reader
 
     with Reader(bag) as reader:

@@ -27,8 +27,8 @@ Accepted, with launch_ros's attribute names and meaning: ``arg`` (name, default,
 description, choice); ``node`` (pkg, exec, name, namespace, output, args, param entries
 ``{name, value}`` and ``{from}``, remap entries ``{from, to}``, ``on_exit: shutdown``,
 ``respawn`` and ``respawn_delay``, and the conditions ``if`` and ``unless``: true or false,
-1 or 0 in any case, as launch's ``IfCondition`` reads them); substitutions ``$(var NAME)``, ``$(find-pkg-share PKG)``
-and ``$(command 'CMD' [ON_STDERR])`` (CMD's standard output, as it is, trailing newline
+1 or 0 in any case, as launch's ``IfCondition`` reads them); substitutions ``$(var NAME)``,
+``$(find-pkg-share PKG)`` and ``$(command 'CMD' [ON_STDERR])`` (CMD's standard output, as it is, trailing newline
 included; ON_STDERR ``fail``, the default, ``ignore``, ``warn`` or ``capture``, as in
 launch). Anything else (another
 action, attribute or substitution, nested parameters) is a :class:`LaunchFileError`

@@ -183,8 +183,8 @@ class PerceptionNode(Node):
         header, rgb, depth = frame["header"], frame["rgb"], frame["depth"]
         what = f"frame {header.stamp.sec}.{header.stamp.nanosec:09d}"
         cal = self.calibration
-        if rgb.shape[:2] != depth.shape or (rgb.shape[1], rgb.shape[0]) != (cal.width,
-                                                                           cal.height):
+        size = (rgb.shape[1], rgb.shape[0])
+        if rgb.shape[:2] != depth.shape or size != (cal.width, cal.height):
             self.health.report(WARN, what, f"{what} refused: image {rgb.shape[1]}x"
                                f"{rgb.shape[0]}, depth {depth.shape[1]}x{depth.shape[0]}, "
                                f"calibration {cal.width}x{cal.height}: the sizes differ")

@@ -38,7 +38,8 @@ from ..stop_signal import StopSignal
 def add_arguments(parser) -> None:
     parser.add_argument("topics", nargs="*", metavar="TOPIC",
                         help="topics to record (default: the graph's, /pbd/ and /diagnostics, "
-                             "but the camera and pictures); without -o the first is the bag folder")
+                             "but the camera and pictures); without -o the first is the bag "
+                             "folder")
     parser.add_argument("-o", "--output", metavar="BAG",
                         help="bag folder to create (must not exist; default "
                              "rosbag2_YYYY_MM_DD-HH_MM_SS)")
