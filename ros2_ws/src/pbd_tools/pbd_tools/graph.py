@@ -21,11 +21,13 @@ QoS intent
              needs at once (the scene, the model, the last execution, the history of
              demonstrations). ``ros2 topic echo`` and our ``pbd echo`` match it.
 ``events``   reliable + volatile, keep last ``depth``: a stream for whoever listens now.
-``sensor``   best effort + volatile, keep last ``depth`` (ROS's sensor-data QoS): the
-             camera's frames, where a new frame is worth more than a late old one. A
-             publisher sends its newest frame again to every reader that connects (the
-             late joiner's frame), as rclpy cannot make a best-effort topic latched for
-             a best-effort reader.
+``sensor``   reliable + volatile, keep last ``depth``: the camera's frames, where only
+             the newest matter. Not ROS's best-effort sensor-data QoS: here a
+             best-effort reader received 1 and 5 of 20 frames of 0.9 MB in two runs
+             (Fast DDS sends a message larger than its shared-memory segment over UDP
+             in fragments, and best effort drops a frame with any fragment lost;
+             benchmarks/camera_qos_probe.py). A best-effort reader still matches. The
+             publisher sends its newest frame again to every reader that connects.
 """
 from __future__ import annotations
 

@@ -22,7 +22,7 @@ from collections import deque
 import threading
 from typing import Iterable
 
-from .graph import LATCHED, SENSOR, Topic
+from .graph import LATCHED, Topic
 
 DURABILITY_CHOICES = ("auto", "volatile", "transient_local")
 
@@ -31,10 +31,9 @@ def profile(topic: Topic, depth: int | None = None):
     """
     Return the ``QoSProfile`` of a graph topic.
 
-    Keep last ``depth`` (default the topic's); reliable and transient_local when the
-    topic is latched, reliable and volatile for events, best effort and volatile for a
-    sensor stream (ROS's sensor-data QoS: rclpy's ``qos_profile_sensor_data`` with the
-    topic's depth).
+    Keep last ``depth`` (default the topic's); reliable; transient_local when the topic
+    is latched, else volatile (events and the camera's sensor stream: see
+    :mod:`pbd_tools.graph` for why the stream is reliable).
 
     A reader that must see every sample of a latched history (a test, a recorder) may
     ask for a deeper ``depth`` than the publisher keeps.
@@ -43,8 +42,7 @@ def profile(topic: Topic, depth: int | None = None):
 
     return QoSProfile(history=HistoryPolicy.KEEP_LAST,
                       depth=topic.depth if depth is None else depth,
-                      reliability=(ReliabilityPolicy.BEST_EFFORT if topic.qos == SENSOR
-                                   else ReliabilityPolicy.RELIABLE),
+                      reliability=ReliabilityPolicy.RELIABLE,
                       durability=(DurabilityPolicy.TRANSIENT_LOCAL if topic.qos == LATCHED
                                   else DurabilityPolicy.VOLATILE))
 

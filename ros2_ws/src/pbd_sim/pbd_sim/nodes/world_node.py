@@ -95,6 +95,7 @@ already get them again: the same messages, the same stamps).
 from __future__ import annotations
 
 from collections import deque, OrderedDict
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 import json
 import sys
@@ -103,7 +104,7 @@ import time
 
 from geometry_msgs.msg import TransformStamped
 from rclpy.action import ActionServer, CancelResponse
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
@@ -235,14 +236,65 @@ class Answers:
             for kind, kept in sorted(self._by_kind.items())) + "}"
 
 
+class WorldThread:
+    """
+    A pybullet world used from one thread only: every call into it runs in its thread.
+
+    pybullet's EGL renderer draws only the bodies made in the thread that loaded it, and
+    a frame asked for from another thread hangs (seen here: a scene loaded from a service
+    thread was missing from the frames), while the node serves requests on two threads.
+    So the world is made in a thread of its own and every method call and attribute read
+    on it is run there (a call from that thread itself, a placement listener's or a
+    progress callback's, runs at once). :meth:`after_each_step` runs a function after
+    every physics step, in that thread: the camera's frames during a motion.
+    """
+
+    def __init__(self, make, *args, **kwargs):
+        self._thread: threading.Thread | None = None
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="world")
+        self._world = self.call(self._make, make, args, kwargs)
+
+    def _make(self, make, args, kwargs):
+        self._thread = threading.current_thread()
+        return make(*args, **kwargs)
+
+    def call(self, fn, *args, **kwargs):
+        """Return ``fn(*args, **kwargs)``, run in the world's thread."""
+        if threading.current_thread() is self._thread:
+            return fn(*args, **kwargs)
+        return self._pool.submit(fn, *args, **kwargs).result()
+
+    def __getattr__(self, name):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        value = self.call(getattr, self._world, name)
+        if callable(value) and not isinstance(value, type):
+            return lambda *args, **kwargs: self.call(value, *args, **kwargs)
+        return value
+
+    def after_each_step(self, hook) -> None:
+        """Run ``hook()`` after every physics step of the world's client."""
+        bc = self._world.bc
+        step = bc.stepSimulation
+
+        def stepped(*args, **kwargs):
+            result = step(*args, **kwargs)
+            hook()
+            return result
+        bc.stepSimulation = stepped
+
+    def shutdown(self) -> None:
+        self._pool.shutdown()
+
+
 class WorldNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("world", **kwargs)
         self.p = declare_parameters(self, PARAMETERS)
         self.rule = TASKS[self.p["task"]]
-        self.world = TabletopWorld(gui=self.p["gui"], speed=self.p["speed"],
-                                   camera_noise=self.p["camera_noise"])
+        self.world = WorldThread(TabletopWorld, gui=self.p["gui"], speed=self.p["speed"],
+                                 camera_noise=self.p["camera_noise"])
         self._busy = threading.RLock()   # pybullet and the scene: one user at a time
         self._state = threading.RLock()  # what is saved; held briefly, never while moving
         self._last_placement = Placement()
@@ -621,8 +673,8 @@ class WorldNode(Node):
         self._camera_name = (f"{renderer_name(self.world.bc)} renderer, "
                              f"{self.p['camera_noise']} noise")
         self._moving = False
-        self._camera_lock = threading.Lock()    # one render and publication at a time
-        self._camera_header: Header | None = None     # what the newest frame shows
+        self._next_motion_frame = 0.0
+        self._camera_header: Header | None = None     # what the newest settled frame shows
         self._camera_sent: tuple | None = None        # (header, its three messages)
         self.camera_pubs = [
             self.create_publisher(msg_type, topic.name, profile(topic),
@@ -637,9 +689,7 @@ class WorldNode(Node):
         self.mount_pub.publish(mount_msg(camera.pose(), self.get_clock().now().to_msg(),
                                          camera.frame_id))
         if self.p["camera_rate"] > 0:
-            # Its own group: the timer renders while the other thread moves the arm.
-            self.create_timer(1.0 / self.p["camera_rate"], self._on_camera_timer,
-                              callback_group=MutuallyExclusiveCallbackGroup())
+            self.world.after_each_step(self._after_step)
 
     def _camera_read(self) -> bool:
         """Whether anyone reads the camera's images (else nothing is rendered)."""
@@ -650,54 +700,50 @@ class WorldNode(Node):
         Publish the camera's frame of what the world shows now, stamped like ``header``.
 
         A settled frame (after a load or a placement) is the one sent to late joiners.
+        Rendered in the world's thread.
         """
         if settled:
             self._camera_header = header
         if self.world.scene is None or not self._camera_read():
             return
-        with self._camera_lock:
-            frame = self.world.camera_frame()
-            camera = self.world.camera
-            stamped = Header(stamp=header.stamp, frame_id=camera.frame_id)
-            msgs = (image_msg(frame.rgb, stamped), depth_msg(frame.depth, stamped),
-                    camera_info_msg(camera.camera_info_fields(), stamped))
-            self._send_camera(header, msgs)
+        self.world.call(self._render_camera, header)
 
-    def _send_camera(self, header: Header, msgs: tuple) -> None:
+    def _render_camera(self, header: Header) -> None:
+        frame = self.world.camera_frame()
+        camera = self.world.camera
+        stamped = Header(stamp=header.stamp, frame_id=camera.frame_id)
+        msgs = (image_msg(frame.rgb, stamped), depth_msg(frame.depth, stamped),
+                camera_info_msg(camera.camera_info_fields(), stamped))
         self._camera_sent = (header, msgs)
         for pub, msg in zip(self.camera_pubs, msgs):
             pub.publish(msg)
 
     def _on_camera_matched(self, status, index: int) -> None:
-        # Best effort cannot be latched for a best-effort reader: a reader that connects
-        # to one of the three topics is sent that topic's part of the newest frame (those
-        # connected already get it twice, same stamp); rendered now if it never was.
+        # Not latched (see pbd_tools.graph, "sensor"): a reader that connects to one of the
+        # three topics is sent that topic's part of the newest frame (those connected
+        # already get it twice, same stamp); rendered now if it never was. While a block
+        # moves, the motion's next frame comes within 1 / camera_rate seconds anyway.
         if status.current_count_change <= 0 or self._camera_header is None:
             return
         sent = self._camera_sent
         if sent is not None and (self._moving or sent[0] is self._camera_header):
-            with self._camera_lock:
-                self.camera_pubs[index].publish(sent[1][index])
-        elif self._moving:   # the arm's thread holds the world: a frame as the timer's
-            self._publish_camera(Header(stamp=self.get_clock().now().to_msg()), settled=False)
-        else:
+            self.camera_pubs[index].publish(sent[1][index])
+        elif not self._moving:
             with self._busy:
                 self._publish_camera(self._camera_header)
 
-    def _on_camera_timer(self) -> None:
-        """
-        While a block moves: a frame stamped now.
-
-        Rendered in this thread while the other steps the arm: pybullet takes one call at a
-        time, so the frame falls between two steps of the motion.
-        """
-        if self._moving and self._camera_read():
+    def _after_step(self) -> None:
+        """After each physics step (in the world's thread): while a block moves, a frame."""
+        now = time.monotonic()
+        if self._moving and now >= self._next_motion_frame and self._camera_read():
+            self._next_motion_frame = now + 1.0 / self.p["camera_rate"]
             self._publish_camera(Header(stamp=self.get_clock().now().to_msg()), settled=False)
 
     def close(self) -> None:
         self.pick_place.destroy()
         with self._busy:
             self.world.close()
+        self.world.shutdown()
 
 
 def main(args=None) -> int:
