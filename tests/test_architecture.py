@@ -35,6 +35,9 @@ LAYERS = {
     # the experiments also run the peers the learners are compared with
     "experiments": (("pbd_sim.experiments",), ("pbd_sim", "pbd_learner", "sklearn",
                                                "cleanlab")),
+    # perception reads pixels and a calibration only: no simulator, no world, no ROS
+    "perception core": (("pbd_sim.perception",), ("pbd_sim.perception",
+                                                  "pbd_sim.matching_task", "cv2")),
     "sim library": (("pbd_sim",), ("pbd_sim", "pbd_learner", "pybullet", "pybullet_data",
                                    "pybullet_utils", "PIL", "tqdm")),
 }
@@ -106,7 +109,8 @@ def test_the_core_layers_reach_no_adapter():
     """Plain-Python modules never import a node or a command module."""
     for module, path in ALL:
         if layer_of(module) in ("learning core", "sim library", "experiments",
-                                "experiment runner", "graph names", "bounds"):
+                                "experiment runner", "graph names", "bounds",
+                                "perception core"):
             reached = [n for n in imported(module, path) if n.startswith(ADAPTER_PREFIXES)]
             assert not reached, f"{module} imports adapters {reached}"
 
@@ -124,7 +128,8 @@ def test_the_plain_layers_import_no_ros_at_run_time():
     """Importing every learning-core, sim-library and graph-names module loads no rclpy."""
     plain = [m for m, _ in ALL
              if layer_of(m) in ("learning core", "sim library", "experiments",
-                                "experiment runner", "graph names", "bounds")]
+                                "experiment runner", "graph names", "bounds",
+                                "perception core")]
     code = ("import importlib, sys\n"
             f"for m in {plain!r}: importlib.import_module(m)\n"
             "bad = sorted(m for m in sys.modules if m.split('.')[0] in "
@@ -192,3 +197,52 @@ def test_the_suite_rules_catch_a_suite_that_imports_another():
     alone = {m: names - {RUNNER} if suite_of(m) == "paper" else names
              for m, names in imports.items()}
     assert suite_problems(alone) == [f"suite paper does not run its jobs through {RUNNER}"]
+
+
+# What perception must never read (issue 24): the simulator, the world, ROS.
+NOT_FOR_PERCEPTION = ("pybullet", "pybullet_data", "pybullet_utils", "pbd_sim.world",
+                      "pbd_sim.bodies", "pbd_sim.camera", "rclpy")
+
+
+def perception_problems(imports: dict[str, set[str]]) -> list[str]:
+    """Return the forbidden imports of the perception modules in ``imports``."""
+    return [f"{module} imports {name}" for module, names in sorted(imports.items())
+            for name in sorted(names)
+            if any(name == f or name.startswith(f + ".") for f in NOT_FOR_PERCEPTION)]
+
+
+def perception_imports() -> dict[str, set[str]]:
+    return {m: imported(m, p) for m, p in ALL if layer_of(m) == "perception core"}
+
+
+def test_perception_imports_no_simulator_no_world_and_no_ros():
+    imports = perception_imports()
+    assert {"pbd_sim.perception", "pbd_sim.perception.detect"} <= set(imports)
+    assert not perception_problems(imports)
+    # at run time too: importing it loads none of them (a fresh interpreter)
+    code = ("import sys, pbd_sim.perception\n"
+            "bad = sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('pybullet', 'pybullet_data', 'pybullet_utils', 'rclpy') "
+            "or m in ('pbd_sim.world', 'pbd_sim.bodies', 'pbd_sim.camera'))\n"
+            "assert not bad, bad\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+
+
+def test_the_perception_rule_catches_a_module_that_reads_the_world(tmp_path):
+    """The check above can fail: a perception module importing the world or pybullet."""
+    spy = tmp_path / "spy.py"
+    spy.write_text("import pybullet\nfrom pbd_sim.world import TabletopWorld\n"
+                   "from ..camera import render_frame\n")
+    names = imported("pbd_sim.perception.spy", spy)
+    imports = {**perception_imports(), "pbd_sim.perception.spy": names}
+    assert perception_problems(imports) == [
+        "pbd_sim.perception.spy imports pbd_sim.camera",
+        "pbd_sim.perception.spy imports pbd_sim.camera.render_frame",
+        "pbd_sim.perception.spy imports pbd_sim.world",
+        "pbd_sim.perception.spy imports pbd_sim.world.TabletopWorld",
+        "pbd_sim.perception.spy imports pybullet"]
+    # and the layer rule refuses the same imports
+    _, allowed = LAYERS[layer_of("pbd_sim.perception.spy")]
+    assert "pybullet" not in allowed and "pbd_sim" not in allowed

@@ -23,6 +23,10 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-sklearn</exec_depend>
+  <!-- OpenCV: the perception core (pbd_sim.perception) and its benchmark; Ubuntu 24.04's
+       python3-opencv is 4.6, so the core uses no newer call (requirements.txt pins the
+       opencv-python-headless wheel for the PyPI install) -->
+  <exec_depend>python3-opencv</exec_depend>
   <!-- pybullet is not packaged for apt: rosdistro's key installs it with pip (on Python
        3.12, the Python of Ubuntu 24.04, pip compiles it from source; see docker/). -->
   <exec_depend>python3-pybullet-pip</exec_depend>

@@ -14,7 +14,10 @@ The separator line keeps the rim visible when the bounding and background colors
 Outside shapes: cube (box) or cylinder for blocks, rectangle (box) or ellipse for places
 (round shapes are drawn as elliptic prism meshes with flat caps); inside shapes use the same
 primitives (cube/rectangle -> square/rectangle, cylinder/ellipse -> disc/ellipse). Size scales
-the body (see :mod:`pbd_sim.layout`).
+the body, and the decal's fraction is the geometry's (see :class:`pbd_sim.layout.Geometry`:
+the ``hard`` camera preset builds smaller decals and nearer sizes).
+:func:`paint` gives one body its colors, each shaded by a small offset (the camera
+presets of :mod:`pbd_sim.camera`: no two objects share an exact RGB).
 The redundant features f1..f10 have no look; they stay on the scene object only.
 
 Every function takes a ``pybullet_utils.bullet_client.BulletClient`` so several worlds can
@@ -42,11 +45,15 @@ but static).
 """
 from __future__ import annotations
 
+import hashlib
+import os
+from pathlib import Path
+import tempfile
 import weakref
 
 import numpy as np
 
-from .layout import BLOCK_EDGE, PLACE_HALF_EXTENTS, PLACE_THICKNESS
+from .layout import Geometry, NOMINAL, PLACE_THICKNESS
 from .matching_task import SceneObject
 
 COLORS = {"red": (0.85, 0.10, 0.10, 1.0), "green": (0.10, 0.62, 0.18, 1.0)}
@@ -117,15 +124,35 @@ def _shared(make):
     return shared
 
 
+def prism_file(a: float, b: float, height: float) -> str:
+    """
+    Path of an OBJ file of the elliptic prism of semi-axes (a, b) and ``height`` (written once).
+
+    Round pieces are drawn from such files: the EGL renderer (:mod:`pbd_sim.camera`) draws
+    meshes from files but not meshes given as vertex lists, and it keeps one mesh per
+    file name whatever its scale, so each size has a file of its own.
+    """
+    verts, idx, normals = _ellipse_prism(a, b, height)
+    text = "".join(f"v {x:.7f} {y:.7f} {z:.7f}\n" for x, y, z in verts)
+    text += "".join(f"vn {x:.6f} {y:.6f} {z:.6f}\n" for x, y, z in normals)
+    text += "".join(f"f {idx[i] + 1}//{idx[i] + 1} {idx[i + 1] + 1}//{idx[i + 1] + 1} "
+                    f"{idx[i + 2] + 1}//{idx[i + 2] + 1}\n" for i in range(0, len(idx), 3))
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    path = Path(tempfile.gettempdir()) / f"pbd_sim_prism_{digest}.obj"
+    if not path.exists():
+        scratch = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+        scratch.write_text(text)
+        os.replace(scratch, path)      # atomic: a reader never sees half a file
+    return str(path)
+
+
 @_shared
 def _visual(bc, shape: str, half: tuple[float, float], height: float, rgba):
-    """Visual shape of a piece: a box for cube/rectangle, an elliptic prism mesh otherwise."""
+    """Visual shape of a piece: a box for cube/rectangle, a scaled round prism otherwise."""
     a, b = half
     if shape not in _ROUND:
         return bc.createVisualShape(bc.GEOM_BOX, halfExtents=[a, b, height / 2], rgbaColor=rgba)
-    verts, idx, normals = _ellipse_prism(a, b, height)
-    return bc.createVisualShape(bc.GEOM_MESH, vertices=verts, indices=idx, normals=normals,
-                                rgbaColor=rgba)
+    return bc.createVisualShape(bc.GEOM_MESH, fileName=prism_file(a, b, height), rgbaColor=rgba)
 
 
 @_shared
@@ -137,23 +164,50 @@ def _collision(bc, shape: str, half: tuple[float, float], height: float):
     return bc.createCollisionShape(bc.GEOM_BOX, halfExtents=[a, b, height / 2])
 
 
+def layer_colors(obj: SceneObject, shade=(0.0, 0.0, 0.0)) -> dict[str, tuple]:
+    """
+    RGBA of each part of ``obj``'s body, every channel shifted by ``shade`` (clipped to [0, 1]).
+
+    Parts: ``body`` (the base, sides), ``rim``, ``separator``, ``inner`` and ``decal``.
+    """
+    attrs = obj.attributes
+
+    def shaded(rgba):
+        return tuple(float(np.clip(c + d, 0.0, 1.0)) for c, d in zip(rgba[:3], shade)) + (1.0,)
+
+    background = COLORS[attrs["background_color"]]
+    return {"body": shaded(background), "rim": shaded(COLORS[attrs["bounding_color"]]),
+            "separator": shaded(SEPARATOR), "inner": shaded(background),
+            "decal": shaded(DECAL)}
+
+
+# the parts of a body in link order: -1 is the base, then the layers and the decal
+PARTS = ("body",) + tuple(name for name, _ in _LAYERS) + ("decal",)
+
+
+def paint(bc, body: int, obj: SceneObject, shade=(0.0, 0.0, 0.0)) -> None:
+    """Color ``body`` (made for ``obj``) with :func:`layer_colors` of ``shade``."""
+    colors = layer_colors(obj, shade)
+    for link, part in enumerate(PARTS, start=-1):
+        bc.changeVisualShape(body, link, rgbaColor=colors[part])
+
+
 def _decorated_body(bc, obj: SceneObject, half, height, mass, decal_half, position):
     attrs = obj.attributes
     outside, inside = attrs["outside_shape"], attrs["inside_shape"]
-    colors = {"rim": COLORS[attrs["bounding_color"]], "separator": SEPARATOR,
-              "inner": COLORS[attrs["background_color"]]}
+    colors = layer_colors(obj)
     visuals, offsets = [], []
     for k, (name, scale) in enumerate(_LAYERS):
         visuals.append(_visual(bc, outside, (half[0] * scale, half[1] * scale), LAYER,
                                colors[name]))
         offsets.append([0, 0, height / 2 + LAYER * (k + 0.5)])
-    visuals.append(_visual(bc, inside, decal_half, LAYER, DECAL))
+    visuals.append(_visual(bc, inside, decal_half, LAYER, colors["decal"]))
     offsets.append([0, 0, height / 2 + LAYER * (len(_LAYERS) + 0.5)])
     n = len(visuals)
     return bc.createMultiBody(
         baseMass=mass,
         baseCollisionShapeIndex=_collision(bc, outside, half, height),
-        baseVisualShapeIndex=_visual(bc, outside, half, height, colors["inner"]),
+        baseVisualShapeIndex=_visual(bc, outside, half, height, colors["body"]),
         basePosition=position,
         linkMasses=[0.0] * n, linkCollisionShapeIndices=[-1] * n,
         linkVisualShapeIndices=visuals, linkPositions=offsets,
@@ -162,23 +216,34 @@ def _decorated_body(bc, obj: SceneObject, half, height, mass, decal_half, positi
         linkJointTypes=[bc.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n)
 
 
-def block_height(obj: SceneObject) -> float:
-    return BLOCK_EDGE[obj.attributes["size"]]
+def block_height(obj: SceneObject, geometry: Geometry = NOMINAL) -> float:
+    return geometry.edge(obj.attributes["size"])
 
 
-def create_block(bc, obj: SceneObject, xy) -> int:
+def rest_height(obj: SceneObject, geometry: Geometry = NOMINAL) -> float:
+    """Height of ``obj``'s center above the table when it rests there."""
+    return (PLACE_THICKNESS if obj.kind == "place" else block_height(obj, geometry)) / 2
+
+
+def top_height(obj: SceneObject, geometry: Geometry = NOMINAL) -> float:
+    """Height above the table of the visible top (the decal) of ``obj`` resting there."""
+    return 2 * rest_height(obj, geometry) + LAYER * (len(_LAYERS) + 1)
+
+
+def create_block(bc, obj: SceneObject, xy, geometry: Geometry = NOMINAL) -> int:
     """Create a dynamic block resting on the table at ``xy``; return its body id."""
-    edge = block_height(obj)
+    edge = block_height(obj, geometry)
     half = (edge / 2, edge / 2)
-    return _decorated_body(bc, obj, half, edge, BLOCK_MASS, (0.18 * edge, 0.18 * edge),
+    decal = geometry.block_decal * edge
+    return _decorated_body(bc, obj, half, edge, BLOCK_MASS, (decal, decal),
                            [xy[0], xy[1], edge / 2])
 
 
-def create_place(bc, obj: SceneObject, xy) -> int:
+def create_place(bc, obj: SceneObject, xy, geometry: Geometry = NOMINAL) -> int:
     """Create a static place plate on the table at ``xy``; return its body id."""
-    half = PLACE_HALF_EXTENTS[obj.attributes["size"]]
+    half = geometry.half_extents(obj.attributes["size"])
     return _decorated_body(bc, obj, half, PLACE_THICKNESS, 0.0,
-                           (0.27 * half[0], 0.22 * half[1]),
+                           (geometry.place_decal[0] * half[0], geometry.place_decal[1] * half[1]),
                            [xy[0], xy[1], PLACE_THICKNESS / 2])
 
 
@@ -197,11 +262,11 @@ PARK_PITCH = 0.3            # m, between two parked bodies (wider than any piece
 PARK_COLUMNS = 20           # spots in a row of the shelf; it has room for 100 rows
 
 
-def look(obj: SceneObject) -> tuple:
+def look(obj: SceneObject, geometry: Geometry = NOMINAL) -> tuple:
     """Return what a body shows of ``obj`` (two objects of one look share a body)."""
     a = obj.attributes
     return (obj.kind, a["outside_shape"], a["inside_shape"], a["bounding_color"],
-            a["background_color"], a["size"])
+            a["background_color"], a["size"], geometry)
 
 
 class BodyPool:
@@ -234,17 +299,17 @@ class BodyPool:
             self.bc.setCollisionFilterGroupMask(body, -1, *PARKED)
         self._in_use = {}
 
-    def take(self, obj: SceneObject, xy) -> int:
-        """Return a body of ``obj``'s look resting at ``xy`` on the table."""
-        key = look(obj)
+    def take(self, obj: SceneObject, xy, geometry: Geometry = NOMINAL) -> int:
+        """Return a body of ``obj``'s look (in ``geometry``) resting at ``xy`` on the table."""
+        key = look(obj, geometry)
         free = self._free.get(key)
         if free:
             body = free.pop(0)
         else:
-            body = (create_block if obj.kind == "block" else create_place)(self.bc, obj, xy)
+            body = (create_block if obj.kind == "block" else create_place)(self.bc, obj, xy,
+                                                                           geometry)
             self._spot[body] = len(self._spot)
-            self._rest_z[body] = (PLACE_THICKNESS if obj.kind == "place"
-                                  else block_height(obj)) / 2
+            self._rest_z[body] = rest_height(obj, geometry)
             self._on_create(body)
         self._in_use[body] = key
         self._put(body, (xy[0], xy[1], self._rest_z[body]))

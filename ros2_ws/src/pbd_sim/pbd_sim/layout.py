@@ -16,6 +16,12 @@ semi-axes of the ellipse), size "2" is 20 % larger. Each place has five fixed dr
 a ring (semi-axes 60 x 40 mm) around its center, which leaves the inner decal visible and
 keeps blocks at least 8 mm apart, so blocks never stack or topple; the slot centers lie
 inside even the smallest elliptical place.
+
+These are the sizes of :data:`NOMINAL`, the geometry of the camera presets ``none`` and
+``realistic`` (:mod:`pbd_sim.camera`). The ``hard`` preset builds its pieces with
+:data:`NEAR_SIZES`: sizes nearer each other (blocks 29 and 33 mm, places 6 % apart) and
+smaller inside-shape decals, so a camera misreads some of them. A :class:`Geometry` is the
+one home of every size; the world, the bodies and the camera read it from here.
 """
 from __future__ import annotations
 
@@ -23,9 +29,42 @@ from dataclasses import dataclass
 
 import numpy as np
 
-BLOCK_EDGE = {"1": 0.026, "2": 0.036}                 # m, cube edge = cylinder diameter = height
-PLACE_HALF_EXTENTS = {"1": (0.090, 0.065), "2": (0.108, 0.078)}   # m, along x and y
+SIZES = ("1", "2")
 PLACE_THICKNESS = 0.004                               # m, the place is a flat plate on the table
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """
+    The sizes of the pieces (metres), by size value "1" and "2" in :data:`SIZES` order.
+
+    ``block_edges``: cube edge = cylinder diameter = height; ``place_half_extents``: along x
+    and y (rectangle, or the semi-axes of the ellipse); ``block_decal``: half side (or
+    radius) of a block's inside-shape decal over its edge; ``place_decal``: half extents of
+    a place's decal over the place's half extents.
+    """
+
+    block_edges: tuple[float, float] = (0.026, 0.036)
+    place_half_extents: tuple[tuple[float, float], tuple[float, float]] = (
+        (0.090, 0.065), (0.108, 0.078))
+    block_decal: float = 0.18
+    place_decal: tuple[float, float] = (0.27, 0.22)
+
+    def edge(self, size: str) -> float:
+        """Edge (= height) of a block of ``size``."""
+        return self.block_edges[SIZES.index(size)]
+
+    def half_extents(self, size: str) -> tuple[float, float]:
+        """Half extents (x, y) of a place of ``size``."""
+        return self.place_half_extents[SIZES.index(size)]
+
+
+NOMINAL = Geometry()
+NEAR_SIZES = Geometry(block_edges=(0.029, 0.033),
+                      place_half_extents=((0.095, 0.069), (0.101, 0.073)),
+                      block_decal=0.11, place_decal=(0.16, 0.13))
+BLOCK_EDGE = dict(zip(SIZES, NOMINAL.block_edges))          # m, of the nominal geometry
+PLACE_HALF_EXTENTS = dict(zip(SIZES, NOMINAL.place_half_extents))   # m, along x and y
 SLOT_RING = (0.060, 0.040)                            # m, semi-axes of the ring of slots
 N_SLOTS = 5
 

@@ -6,6 +6,10 @@ the top of the image, so blocks appear on the left and places on the right as in
 the seed paper; ``"angled"`` looks from across the table, facing the robot, 50 degrees
 down (so blocks appear on the right), which shows the cube/cylinder bodies and the two
 sizes in relief. PNG files are written with zlib only.
+
+These are pictures for people (the README, the console), drawn by TinyRenderer with the
+nominal look. The robot's own calibrated RGB-D camera, with its noise presets and the EGL
+renderer, is :mod:`pbd_sim.camera`; both render through its one :func:`~pbd_sim.camera.capture`.
 """
 from __future__ import annotations
 
@@ -15,6 +19,8 @@ import struct
 import zlib
 
 import numpy as np
+
+from .camera import capture
 
 
 @dataclass(frozen=True)
@@ -45,10 +51,7 @@ def render(bc, view: str = "top", width: int = 800, height: int = 600) -> np.nda
                                                  pitch=cam.pitch, roll=0.0, upAxisIndex=2)
     proj = bc.computeProjectionMatrixFOV(fov=cam.fov, aspect=width / height, nearVal=0.05,
                                          farVal=5.0)
-    _, _, rgba, _, _ = bc.getCameraImage(width, height, viewMatrix=viewm, projectionMatrix=proj,
-                                         renderer=bc.ER_TINY_RENDERER, shadow=0,
-                                         lightDirection=[0.3, 0.6, 1.0])
-    return np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))[:, :, :3].copy()
+    return capture(bc, width, height, viewm, proj)[0]
 
 
 def write_png(image: np.ndarray, path) -> Path:

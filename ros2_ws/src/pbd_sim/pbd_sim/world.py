@@ -30,6 +30,15 @@ has been at rest for a few steps (about 12 steps after a drop by hand), at most
 ``p.DIRECT`` by default, ``gui=True`` for a window.
 The physics runs as fast as the computer can, or with ``speed=s`` at ``s`` times real
 time (1.0: a move takes as long as the real arm's would, to watch it or to stop it).
+
+The camera: ``world.camera`` is the calibrated overhead RGB-D camera
+(:data:`pbd_sim.camera.NOMINAL_CAMERA`) and :meth:`TabletopWorld.camera_frame` renders what it
+sees, with ``renderer`` ``"tiny"`` (the default), ``"egl"`` or ``"auto"``
+(:func:`pbd_sim.camera.renderer_name`; ``world.renderer`` says which). Each scene loads
+under a ``camera_noise`` preset (:data:`pbd_sim.camera.CAMERA_NOISE`;
+the world's default is ``none``): its :class:`~pbd_sim.camera.Appearance` is drawn from the
+scene's seed (:func:`appearance_rng`), colors the pieces and sets their geometry (``hard``
+builds them with nearer sizes and smaller decals).
 """
 from __future__ import annotations
 
@@ -43,7 +52,9 @@ from pybullet_utils.bullet_client import BulletClient
 
 from . import bodies
 from .arm import PandaArm
-from .layout import BLOCK_EDGE, inside_footprint, Layout, PLACE_HALF_EXTENTS, PLACE_THICKNESS
+from .camera import (apply_appearance, CAMERA_NOISE, CameraModel, Frame, NOMINAL_APPEARANCE,
+                     NOMINAL_CAMERA, render_frame, renderer_name, sample_appearance)
+from .layout import inside_footprint, Layout, PLACE_THICKNESS
 from .matching_task import Scene
 
 TIME_STEP = 1.0 / 240.0
@@ -58,6 +69,14 @@ PLACERS = ("instructor", "robot")
 PHASES = ("approach", "grasp", "carry", "release")
 
 Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
+APPEARANCE_STREAM = 24   # the appearance of a scene: default_rng([scene seed, this])
+
+
+def appearance_rng(scene: Scene) -> np.random.Generator:
+    """Return the generator a scene's appearance is drawn from (same scene, same look)."""
+    return np.random.default_rng([scene.seed, APPEARANCE_STREAM])
+
+
 _CANCELED = "canceled"   # the reason _carry gives for a move stopped before the grasp
 
 
@@ -107,13 +126,21 @@ class PacedClient(BulletClient):
 class TabletopWorld:
     """A pybullet world holding one scene at a time. Use as a context manager or call close()."""
 
-    def __init__(self, gui: bool = False, layout: Layout | None = None, speed: float = 0.0):
+    def __init__(self, gui: bool = False, layout: Layout | None = None, speed: float = 0.0,
+                 camera_noise: str = "none", camera: CameraModel = NOMINAL_CAMERA,
+                 renderer: str = "tiny"):
         if speed < 0:
             raise ValueError(f"speed must be 0 (as fast as possible) or positive, not {speed}")
+        self.camera_noise = self._check_noise(camera_noise)
+        self.camera = camera
+        self.appearance = NOMINAL_APPEARANCE
+        self._frames = 0     # camera frames rendered since the scene loaded
         self.layout = layout or Layout()
         self.bc = PacedClient(p.GUI if gui else p.DIRECT, speed)
         self.bc.setTimeStep(TIME_STEP)
         self.bc.setGravity(0, 0, -9.81)
+        # the camera's renderer ("auto": EGL where it loads), chosen before any body exists
+        self.renderer = renderer_name(self.bc, renderer)
         if gui:
             self.bc.configureDebugVisualizer(self.bc.COV_ENABLE_GUI, 0)
             self.bc.resetDebugVisualizerCamera(1.0, -90, -60, [0.45, -0.04, 0.0])
@@ -138,8 +165,22 @@ class TabletopWorld:
     def __exit__(self, *exc):
         self.close()
 
-    def load_scene(self, scene: Scene) -> None:
-        """Remove the previous scene, build ``scene`` (blocks at their homes), arm to HOME."""
+    @staticmethod
+    def _check_noise(preset: str) -> str:
+        if preset not in CAMERA_NOISE:
+            raise ValueError(f"camera_noise must be one of {list(CAMERA_NOISE)}, not "
+                             f"{str(preset)[:40]!r}")
+        return preset
+
+    def load_scene(self, scene: Scene, camera_noise: str | None = None) -> None:
+        """
+        Remove the previous scene, build ``scene`` (blocks at their homes), arm to HOME.
+
+        ``camera_noise`` (a preset of :data:`pbd_sim.camera.CAMERA_NOISE`) becomes the
+        world's preset from this scene on; None keeps the current one.
+        """
+        if camera_noise is not None:
+            self.camera_noise = self._check_noise(camera_noise)
         if len(scene.blocks) > len(self.layout.block_homes):
             raise ValueError(f"the layout has {len(self.layout.block_homes)} block homes, the "
                              f"scene {scene.scene_id!r} has {len(scene.blocks)} blocks")
@@ -150,11 +191,38 @@ class TabletopWorld:
         # The pieces of the last scene are parked, not removed (bodies.BodyPool: memory).
         self._pool.park_all()
         self._blocks, self._places, self._slot_of = {}, {}, {}
+        self.appearance = sample_appearance(self.camera_noise, scene, appearance_rng(scene))
+        geometry = self.appearance.geometry
         for q, xy in zip(scene.places, self.layout.place_centers):
-            self._places[q.id] = self._pool.take(q, xy)
+            self._places[q.id] = self._pool.take(q, xy, geometry)
         for b, xy in zip(scene.blocks, self.layout.block_homes):
-            self._blocks[b.id] = self._pool.take(b, xy)
+            self._blocks[b.id] = self._pool.take(b, xy, geometry)
+        apply_appearance(self.bc, self.pieces(scene), self.appearance)
+        self._frames = 0
         self.scene = scene
+
+    @property
+    def geometry(self):
+        """Return the sizes of the pieces of the current scene (:class:`.layout.Geometry`)."""
+        return self.appearance.geometry
+
+    def pieces(self, scene: Scene | None = None) -> list[tuple]:
+        """(SceneObject, body id) of every block and place of the scene, in scene order."""
+        scene = scene or self._require_scene()
+        return ([(b, self._blocks[b.id]) for b in scene.blocks]
+                + [(q, self._places[q.id]) for q in scene.places])
+
+    def camera_frame(self, segmentation: bool = False) -> Frame:
+        """
+        Render what the camera sees now, in this scene's look (:func:`.camera.render_frame`).
+
+        Each call is the next frame (its own pixel noise, seeded by the scene).
+        ``segmentation=True`` adds the body id of each pixel: the truth, for benchmarks only.
+        """
+        self._require_scene()
+        frame = render_frame(self.bc, self.camera, self.appearance, self._frames, segmentation)
+        self._frames += 1
+        return frame
 
     def reset_scene(self) -> None:
         """Rebuild the current scene: every block back home (the paper's "refreshed" world)."""
@@ -201,11 +269,11 @@ class TabletopWorld:
         up = np.array(self.bc.getMatrixFromQuaternion(orn)).reshape(3, 3)[2, 2]
         if up < np.cos(np.radians(MAX_TILT_DEG)):
             return None
-        bottom = z - BLOCK_EDGE[block.attributes["size"]] / 2
+        bottom = z - self.geometry.edge(block.attributes["size"]) / 2
         if not -0.005 <= bottom - PLACE_THICKNESS <= 0.010:
             return None
         for q, (cx, cy) in zip(scene.places, self.layout.place_centers):
-            half = PLACE_HALF_EXTENTS[q.attributes["size"]]
+            half = self.geometry.half_extents(q.attributes["size"])
             if inside_footprint(x - cx, y - cy, q.attributes["outside_shape"], half):
                 return q.id
         return None
@@ -290,7 +358,7 @@ class TabletopWorld:
                                        f"slots)", block_id, place_id, placed_by, None, 0)
         index = [q.id for q in scene.places].index(place_id)
         sx, sy = self.layout.slots(index)[slot]
-        h = BLOCK_EDGE[scene.block(block_id).attributes["size"]]
+        h = self.geometry.edge(scene.block(block_id).attributes["size"])
         progress = progress or (lambda phase: True)
         if use_arm:
             ok, message, steps = self._carry(body, h, (sx, sy), progress)
