@@ -126,7 +126,7 @@ from pbd_tools.spin import spin_node
 from .camera_msgs import camera_info_msg, depth_msg, image_msg, mount_msg
 from .saved_state import session_param
 from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
-from ..camera import CAMERA_NOISE, renderer_name
+from ..camera import CAMERA_NOISE
 from ..matching_task import scene_from_seed, TASKS
 from ..scene_ids import SceneIds
 from ..world import TabletopWorld
@@ -294,7 +294,7 @@ class WorldNode(Node):
         self.p = declare_parameters(self, PARAMETERS)
         self.rule = TASKS[self.p["task"]]
         self.world = WorldThread(TabletopWorld, gui=self.p["gui"], speed=self.p["speed"],
-                                 camera_noise=self.p["camera_noise"])
+                                 camera_noise=self.p["camera_noise"], renderer="auto")
         self._busy = threading.RLock()   # pybullet and the scene: one user at a time
         self._state = threading.RLock()  # what is saved; held briefly, never while moving
         self._last_placement = Placement()
@@ -670,8 +670,7 @@ class WorldNode(Node):
 
     # ---------------------------------------------------------------- the camera
     def _start_camera(self) -> None:
-        self._camera_name = (f"{renderer_name(self.world.bc)} renderer, "
-                             f"{self.p['camera_noise']} noise")
+        self._camera_name = f"{self.world.renderer} renderer, {self.p['camera_noise']} noise"
         self._moving = False
         self._next_motion_frame = 0.0
         self._camera_header: Header | None = None     # what the newest settled frame shows
