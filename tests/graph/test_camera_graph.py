@@ -198,7 +198,9 @@ def test_record_leaves_the_camera_out_unless_images_and_bag_info_gives_sizes(
     info = {name: subprocess.run([pbd_exe, "bag-info", str(tmp_path / name)],
                                  capture_output=True, text=True, timeout=120).stdout
             for name in ("plain", "images")}
-    assert "/pbd/camera/" not in info["plain"] and "Topic: /pbd/scene |" in info["plain"]
+    assert "Topic: /pbd/scene |" in info["plain"]
+    assert not [t for t in ("image_raw", "depth", "camera_info")
+                if f"/pbd/camera/{t} " in info["plain"]], info["plain"]
     assert "Topic: /pbd/camera/mount |" in info["plain"]      # small and latched: kept
     for topic in ("image_raw", "depth", "camera_info"):
         assert f"Topic: /pbd/camera/{topic} | Type: sensor_msgs/msg/" in info["images"]
