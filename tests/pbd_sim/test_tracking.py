@@ -50,9 +50,13 @@ def test_kinds_never_share_a_track():
 
 def test_the_same_frames_give_the_same_ids():
     frames = [BLOCKS, moved(BLOCKS, 0.02), moved(BLOCKS, 0.3), moved(BLOCKS, 0.31)]
-    runs = [[Tracker().update(f) for f in frames] for _ in range(2)]
-    one = Tracker()
-    assert runs[0] == runs[1] == [one.update(f) for f in frames]
+
+    def run():
+        tracker = Tracker()
+        return [tracker.update(f) for f in frames]
+    first = run()
+    assert first == run()
+    assert first[0] == first[1] and first[2] == first[3] != first[0]   # the jump: new ids
 
 
 @pytest.mark.parametrize("kwargs", [{"max_distance": 0.0}, {"keep_frames": -1}])

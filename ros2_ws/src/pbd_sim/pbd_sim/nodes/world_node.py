@@ -32,9 +32,10 @@ every settled change (a scene load, a placement: stamped like the scene or place
 as the picture is) and, while a block is moving, at ``camera_rate``: the colour image on
 ``camera/image_raw`` (rgb8), the depth on ``camera/depth`` (32FC1, metres),
 ``camera/camera_info`` (the nominal calibration; same stamp and frame_id as the
-images), all with sensor-data QoS (best effort, volatile). A reader that connects is
-sent the newest frame (the late joiner's frame; rendered then if nobody read it
-before). The camera's nominal pose is latched on ``camera/mount``. Frames are rendered
+images), all reliable and volatile (``pbd_tools.graph``, "sensor", says why not best
+effort). A reader that connects is sent the newest frame (the late joiner's frame;
+rendered then if nobody read it before). Every call into pybullet runs in one thread
+(:class:`WorldThread`: the EGL renderer needs it). The camera's nominal pose is latched on ``camera/mount``. Frames are rendered
 only while someone reads the image or the depth (a render costs 45-100 ms), with the
 scene's seeded appearance (``camera_noise``) and pybullet's EGL renderer where it loads,
 TinyRenderer otherwise; the hardware id on ``/diagnostics`` says which.
