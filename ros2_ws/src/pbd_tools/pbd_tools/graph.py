@@ -111,12 +111,12 @@ SCENE_IMAGE = Topic("scene_image", "sensor_msgs/msg/Image", LATCHED, 1, "world",
 # The camera over the table (the world's) and what the perception node reads from it.
 CAMERA_FRAME = "pbd_camera_optical"   # the optical frame: x right, y down, z forward
 TABLE_FRAME = "table"                 # the world frame of the tabletop, metres
-CAMERA_IMAGE = Topic("camera/image_raw", "sensor_msgs/msg/Image", SENSOR, 2, "world",
+CAMERA_IMAGE = Topic("camera/image_raw", "sensor_msgs/msg/Image", SENSOR, 10, "world",
                      "the overhead camera's colour frame (rgb8, 640x480), after every "
                      "settled change and during motion at camera_rate")
-CAMERA_DEPTH = Topic("camera/depth", "sensor_msgs/msg/Image", SENSOR, 2, "world",
+CAMERA_DEPTH = Topic("camera/depth", "sensor_msgs/msg/Image", SENSOR, 10, "world",
                      "the same frame's depth (32FC1, metres along the optical axis)")
-CAMERA_INFO = Topic("camera/camera_info", "sensor_msgs/msg/CameraInfo", SENSOR, 2, "world",
+CAMERA_INFO = Topic("camera/camera_info", "sensor_msgs/msg/CameraInfo", SENSOR, 10, "world",
                     "the camera's nominal calibration (K, P, plumb_bob with zero "
                     "distortion), with every frame, same stamp and frame_id")
 CAMERA_MOUNT = Topic("camera/mount", "geometry_msgs/msg/TransformStamped", LATCHED, 1,
