@@ -81,9 +81,11 @@ def test_an_independent_reader_decodes_the_camera_of_a_demo_run(demo_bag):
     for info in infos:
         assert np.allclose(np.reshape(info.k, (3, 3)), NOMINAL_CAMERA.K())
         assert info.distortion_model == "plumb_bob" and (info.width, info.height) == (640, 480)
-    # every image has its depth and its CameraInfo, stamped alike
-    assert {stamp_of(m.header) for m in images} == {stamp_of(m.header) for m in depths} \
-        == {stamp_of(m.header) for m in infos}
+    # every image has its depth and its CameraInfo, stamped alike; only the newest frame
+    # may be partial (the recording stopped between its messages)
+    parts = [{stamp_of(m.header) for m in msgs} for msgs in (images, depths, infos)]
+    every, whole = set.union(*parts), set.intersection(*parts)
+    assert every - whole <= {max(every)}, sorted(every - whole)
 
 
 def summary(d) -> tuple:
