@@ -16,8 +16,8 @@ The steps (OpenCV 4.6 calls only, so Ubuntu 24.04's python3-opencv runs it):
    the outside shape from how much of that rectangle it fills (a square 1, a disc pi/4),
    the size from its height and side lengths in millimetres, the bounding color from the
    chroma (R - G) / (R + G + B) of the outer ring, the background color from that of the
-   inner ring, and the inside shape from the white decal at the center, compared with a
-   rectangle and an ellipse of the decal's own second moments.
+   inner ring, and the inside shape from how much of its own rectangle the white decal at
+   the center fills, as for the outside shape.
 4. The features become scores in :mod:`.scores` (fitted logistic models).
 
 Positions are the face's center in the table frame (metres): x and y where its ray meets
@@ -35,13 +35,14 @@ from .calibration import Calibration
 
 TALL = 0.012          # m over the table: a block's pixels (blocks are 26 mm or more)
 FLAT = 0.003          # m: a place's pixels (its top lies 6 mm up)
+LAYERS = 0.0026       # m: a face's rim lies this far below its inner face and decal
 MIN_PIXELS = {"block": 150, "place": 3000}
 PRIOR_TOP = {"block": 0.034, "place": 0.0064}   # m, face heights assumed without depth
 SIZE_SPLIT = {"block": (34.2, 31.0), "place": (197.0, 143.0)}   # mm: the features' zeros
 ROUND_FILL = 0.89     # a face filling less of its rectangle than this is taken as round
 RIM = (0.84, 0.97)    # normalized radius of the ring read for the bounding color
-INNER = (0.55, 0.70)  # ... for the background color (outside any decal)
-DECAL = 0.52          # ... within which the decal is read
+INNER = (0.63, 0.72)  # ... for the background color (outside any decal)
+DECAL = 0.62          # ... within which the decal is read (a square one's corners: 0.51)
 KINDS = ("block", "place")
 
 
@@ -153,67 +154,85 @@ def _largest(mask: np.ndarray):
 
 # --------------------------------------------------------------------------- one face
 
-def _decal_margin(minc, zone, inner, angle):
-    """(rectangle error - ellipse error) / sum for the white decal in ``zone``: > 0 round."""
-    lo = float(np.median(minc[inner])) if inner.any() else float(np.percentile(minc[zone], 20))
-    hi = float(np.percentile(minc[zone], 97)) if zone.any() else lo
-    if hi - lo < 10:
-        hi = lo + 10
-    w = np.clip((minc - lo) / (hi - lo), 0.0, 1.0) * zone
-    total = float(w.sum())
-    if total < 1.0:
-        return 0.0
-    ys, xs = np.nonzero(zone)
-    ww = w[ys, xs]
-    mx, my = float((ww * xs).sum() / total), float((ww * ys).sum() / total)
+def _fill(outline) -> tuple[float, tuple]:
+    """How much of its minimum-area rectangle a contour fills (1 square, pi/4 round), and it."""
+    rect = cv2.minAreaRect(outline)
+    (_, _), (rw, rh), _ = rect
+    # pixels inside the outline: the polygon's area plus half its perimeter (+1), over the
+    # rectangle's pixel-edge area
+    area = cv2.contourArea(outline) + cv2.arcLength(outline, True) / 2 + 1
+    return area / ((rw + 1.0) * (rh + 1.0)), rect
+
+
+def _decal_fill(minc, zone, inner_level) -> float:
+    """
+    How much of its rectangle the white decal in ``zone`` fills (as :func:`_fill`).
+
+    White is above halfway between the inner ring's level and the decal's own (the median of
+    what is brighter than halfway to the brightest): light and gloss shade a decal, they do
+    not halve it.
+    """
+    values = minc[zone]
+    if values.size == 0:
+        return ROUND_FILL
+    lo = float(np.median(inner_level)) if inner_level.size else float(np.percentile(values, 20))
+    halfway = (lo + float(np.percentile(values, 97))) / 2
+    hi = float(np.median(values[values >= halfway]))
+    white = ((minc > (lo + hi) / 2) & zone).astype(np.uint8)
+    outline = _largest(white)
+    if outline is None or len(outline) < 3:
+        return ROUND_FILL
+    # its convex hull: a block standing in front of a decal cuts a notch, not a corner
+    return _fill(cv2.convexHull(outline))[0]
+
+
+def _radius(seen_shape, x0, y0, step, center, half, angle, round_face):
+    """Return the normalized radius, in the face's frame, of patch pixels [y0::step, x0::step]."""
+    v, u = np.ogrid[y0:seen_shape[0]:step, x0:seen_shape[1]:step]
     c, s = np.cos(angle), np.sin(angle)
-    xr = (xs - mx) * c + (ys - my) * s
-    yr = -(xs - mx) * s + (ys - my) * c
-    vx = max(float((ww * xr * xr).sum() / total), 0.25)
-    vy = max(float((ww * yr * yr).sum() / total), 0.25)
-    ramp = 1.5
-    ar, br = np.sqrt(3 * vx), np.sqrt(3 * vy)
-    d_rect = np.maximum(np.abs(xr) - ar, np.abs(yr) - br)
-    ae, be = 2 * np.sqrt(vx), 2 * np.sqrt(vy)
-    d_ell = (np.sqrt((xr / ae) ** 2 + (yr / be) ** 2) - 1.0) * np.sqrt(ae * be)
-    e_rect = float(((ww - np.clip(0.5 - d_rect / ramp, 0, 1)) ** 2).sum())
-    e_ell = float(((ww - np.clip(0.5 - d_ell / ramp, 0, 1)) ** 2).sum())
-    return (e_rect - e_ell) / (e_rect + e_ell + 1e-9)
+    du, dv = u - center[0], v - center[1]
+    xr = (du * c + dv * s) / half[0]
+    yr = (dv * c - du * s) / half[1]
+    return np.sqrt(xr * xr + yr * yr) if round_face else np.maximum(np.abs(xr), np.abs(yr))
 
 
-def _read_face(kind, seen, rgb, x0, y0, z_raw, z_table, scale, cal):
+def _read_face(kind, seen, rgb, x0, y0, z_raw, z_table, scale, cal, decal_seen=None):
     """
     Features, bbox and position of one face.
 
     ``seen`` is the face's visible pixels in a patch whose corner is (x0, y0) in the image;
     ``z_raw`` the face's height in the calibrated table frame (for the rays), ``z_table``
-    its height over the table as seen, ``scale`` millimetres per pixel on the face.
+    its height over the table as seen, ``scale`` millimetres per pixel on the face;
+    ``decal_seen`` the pixels where the decal may be read (default ``seen``).
+    Colors are read on every ``step``-th pixel of large faces (places), the decal at full
+    resolution in the window around the center that can hold it.
     """
     outline = _largest(seen.astype(np.uint8))
     if kind == "place":
         outline = cv2.convexHull(outline)
-    face = np.zeros(seen.shape, np.uint8)
-    cv2.drawContours(face, [outline], -1, 1, -1)
-    (rcx, rcy), (rw, rh), angle_deg = cv2.minAreaRect(outline)
+    fill, ((rcx, rcy), (rw, rh), angle_deg) = _fill(outline)
     rw, rh = rw + 1.0, rh + 1.0                      # pixel centers -> pixel edges
-    area = float(face.sum())
-    fill = area / (rw * rh)
-    m = cv2.moments(face, binaryImage=True)
-    cu, cv_ = m["m10"] / m["m00"], m["m01"] / m["m00"]
-    # normalized radius of every patch pixel in the face's own frame
+    m = cv2.moments(outline)
+    cu, cv_ = (m["m10"] / m["m00"], m["m01"] / m["m00"]) if m["m00"] > 0 else (rcx, rcy)
     angle = np.radians(angle_deg)
-    v, u = np.mgrid[0:seen.shape[0], 0:seen.shape[1]].astype(np.float32)
-    c, s = np.cos(angle), np.sin(angle)
-    xr = ((u - rcx) * c + (v - rcy) * s) / (rw / 2)
-    yr = (-(u - rcx) * s + (v - rcy) * c) / (rh / 2)
-    radius = np.sqrt(xr * xr + yr * yr) if fill < ROUND_FILL else \
-        np.maximum(np.abs(xr), np.abs(yr))
-    px = rgb.astype(np.float32)
+    round_face = fill < ROUND_FILL
+    half = (rw / 2, rh / 2)
+    step = 2 if kind == "place" else 1
+    radius = _radius(seen.shape, 0, 0, step, (rcx, rcy), half, angle, round_face)
+    sub = seen[::step, ::step]
+    px = rgb[::step, ::step].astype(np.float32)
     chroma = (px[..., 0] - px[..., 1]) / (px.sum(axis=2) + 3.0)
-    minc = px.min(axis=2)
-    rim = seen & (radius >= RIM[0]) & (radius <= RIM[1])
-    inner = seen & (radius >= INNER[0]) & (radius <= INNER[1])
-    zone = seen & (radius < DECAL)
+    rim = sub & (radius >= RIM[0]) & (radius <= RIM[1])
+    inner = sub & (radius >= INNER[0]) & (radius <= INNER[1])
+    # the decal's window, at full resolution
+    reach = DECAL * max(half) + 2
+    wx0, wy0 = max(int(rcx - reach), 0), max(int(rcy - reach), 0)
+    wx1, wy1 = min(int(rcx + reach) + 2, seen.shape[1]), min(int(rcy + reach) + 2, seen.shape[0])
+    window = (slice(wy0, wy1), slice(wx0, wx1))
+    near = _radius((wy1, wx1), wx0, wy0, 1, (rcx, rcy), half, angle, round_face) < DECAL
+    zone = (seen if decal_seen is None else decal_seen)[window] & near
+    minc = rgb[window].min(axis=2).astype(np.float32)
+    inner_level = px.min(axis=2)[inner]
 
     def green(ring):
         return -float(np.median(chroma[ring])) if ring.any() else 0.0
@@ -227,13 +246,12 @@ def _read_face(kind, seen, rgb, x0, y0, z_raw, z_table, scale, cal):
         size = (long_side - split[0], short_side - split[1])
     features = {"background_color": (green(inner),), "bounding_color": (green(rim),),
                 "outside_shape": (fill,),
-                "inside_shape": (_decal_margin(minc, zone, inner, angle),),
+                "inside_shape": (_decal_fill(minc, zone, inner_level),),
                 "size": size}
     ctr = cal.on_plane(cu + x0, cv_ + y0, z_raw)
     z = z_table if np.isfinite(z_table) else PRIOR_TOP[kind]
-    xs, ys = np.nonzero(face.T)        # columns, rows of the face
-    bbox = ((xs.min() + xs.max()) / 2 + x0, (ys.min() + ys.max()) / 2 + y0,
-            float(xs.max() - xs.min() + 1), float(ys.max() - ys.min() + 1))
+    bx, by, bw, bh = cv2.boundingRect(outline)
+    bbox = (bx + (bw - 1) / 2 + x0, by + (bh - 1) / 2 + y0, float(bw), float(bh))
     return Reading(kind, tuple(float(b) for b in bbox),
                    (float(ctr[0]), float(ctr[1]), float(z)), features)
 
@@ -257,7 +275,9 @@ def _with_depth(rgb, depth, cal):
     readings = []
     tall = (hs > TALL).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(tall, connectivity=8)
-    tolerance = 0.0015 + 2.5 * 0.6 * sigma          # a 3 x 3 median's noise: about 0.6 sigma
+    # the face's layers (rim to decal) lie within LAYERS of its top; a 3 x 3 median's
+    # noise is about 0.6 sigma
+    tolerance = LAYERS + 0.0008 + 2.5 * 0.6 * sigma
     for i in range(1, n):
         if stats[i, cv2.CC_STAT_AREA] < MIN_PIXELS["block"]:
             continue
@@ -286,11 +306,14 @@ def _with_depth(rgb, depth, cal):
             continue
         x0, y0, sl = _patch(stats, i, h.shape)
         seen = labels[sl] == i
-        z_table = float(np.median(hm[sl][seen]))
-        z_raw = float(np.median(h[sl][seen]))
-        scale = 1000.0 * float(np.median(depth[sl][seen])) / f
+        every = (slice(None, None, 3), slice(None, None, 3))   # a ninth of a large face
+        few = seen[every]
+        z_table = float(np.median(hm[sl][every][few]))
+        z_raw = float(np.median(h[sl][every][few]))
+        scale = 1000.0 * float(np.median(depth[sl][every][few])) / f
+        # the decal may lie nearer a block than the places' margin around blocks
         readings.append(_read_face("place", seen, rgb[sl], x0, y0, z_raw, z_table, scale,
-                                   cal))
+                                   cal, decal_seen=~tall[sl].astype(bool)))
     return readings
 
 
