@@ -53,7 +53,8 @@ def test_every_node_of_the_graph_publishes_its_status_on_diagnostics(
         assert status.hardware_id and status.message
         assert [v.key for v in status.values] == ["subject", "reports"]
     world = [s for s in seen if s.name == "/pbd/world"]
-    assert all(s.hardware_id == "pybullet tabletop" for s in world)
+    # the simulator, and the camera's renderer (egl or tiny) and noise preset
+    assert all(s.hardware_id.startswith("pybullet tabletop; camera ") for s in world)
 
     # The learner's report of the instructor's first demonstration, on both topics.
     def learnt(s):

@@ -245,8 +245,8 @@ class WorldThread:
     a frame asked for from another thread hangs (seen here: a scene loaded from a service
     thread was missing from the frames), while the node serves requests on two threads.
     So the world is made in a thread of its own and every method call and attribute read
-    on it is run there (a call from that thread itself, a placement listener's or a
-    progress callback's, runs at once). :meth:`after_each_step` runs a function after
+    on it is run there, as is setting one (a call from that thread itself, a placement
+    listener's or a progress callback's, runs at once). :meth:`after_each_step` runs a function after
     every physics step, in that thread: the camera's frames during a motion.
     """
 
@@ -272,6 +272,12 @@ class WorldThread:
         if callable(value) and not isinstance(value, type):
             return lambda *args, **kwargs: self.call(value, *args, **kwargs)
         return value
+
+    def __setattr__(self, name, value):
+        if name.startswith("_"):
+            object.__setattr__(self, name, value)
+        else:
+            self.call(setattr, self._world, name, value)
 
     def after_each_step(self, hook) -> None:
         """Run ``hook()`` after every physics step of the world's client."""
