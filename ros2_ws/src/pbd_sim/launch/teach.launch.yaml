@@ -41,7 +41,7 @@ launch:
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: camera_noise, default: realistic, description: "how the world's camera sees the scene (light, shades, pixel noise, calibration error)",
          choice: [{value: none}, {value: realistic}, {value: hard}]}
-- arg: {name: camera_rate, default: "2.0", description: "camera frames per second while a block moves (0: only after each settled change)"}
+- arg: {name: camera_rate, default: "2.0", description: "camera frames per second while a block moves (0.0: only after each settled change; a number with a point, as ROS types it)"}
 - arg: {name: session, default: "$(command 'python3 -m pbd_tools.session_folders new')",
          description: "teaching session: every node keeps its state in ~/.ros/pbd/sessions/SESSION/ (default: a fresh one per launch; name a session to resume it, pbd sessions lists them)"}
 - arg: {name: database, default: "", description: "the learner's demonstration store (default: learner.sqlite3 of the session)"}

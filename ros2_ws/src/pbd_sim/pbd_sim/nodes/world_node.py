@@ -56,7 +56,8 @@ execution_lease : float, default 600.0
     Seconds after which an execution's ownership of the world ends even without its report
     (a dead executor must not lock the world for good).
 camera_rate : float, default 2.0
-    Frames per second while a block moves (0: a frame after each settled change only).
+    Frames per second while a block moves (0.0: a frame after each settled change only;
+    ``camera_rate:=0`` is an integer to ROS, refused for this double parameter).
 camera_noise : str, default "realistic"
     How the camera sees the scene: "none", "realistic" or "hard" (light, shades, pixel
     noise and blur, the camera's pose within its calibration error; seeded by the scene).
@@ -169,7 +170,7 @@ PARAMETERS = (
           minimum=0),
     Param("speed", 0.0, "physics at this multiple of real time (0: as fast as possible)",
           read_only=True, minimum=0.0),
-    Param("camera_rate", 2.0, "camera frames per second while a block moves (0: after each "
+    Param("camera_rate", 2.0, "camera frames per second while a block moves (0.0: after each "
           "settled change only)", read_only=True, minimum=0.0, maximum=30.0),
     Param("camera_noise", "realistic", "how the camera sees the scene: light, shades, noise, "
           "its calibration error", read_only=True, choices=CAMERA_NOISE),
