@@ -141,9 +141,9 @@ def run_chunk(job: tuple) -> list[dict]:
                                 c.projection_matrix(name), name)
                     other[name] = 1e3 * (time.perf_counter() - t)
             base_s = baseline(frame.rgb)
-            t = time.perf_counter()
+            t, cpu = time.perf_counter(), time.thread_time()
             seen = perceive(frame.rgb, frame.depth, calibration)
-            perceive_s = time.perf_counter() - t
+            perceive_s, perceive_cpu = time.perf_counter() - t, time.thread_time() - cpu
             truths = truth(world)
             pairs, missed, false = match(seen, truths)
             readings, position, height = [], [], []
@@ -157,6 +157,7 @@ def run_chunk(job: tuple) -> list[dict]:
                     readings.append((kind, a, obj.attributes[a], value, float(score)))
             record = {"index": index, "renderer": frame.renderer, "render_ms": 1e3 * render_s,
                       "other_render_ms": other, "perceive_ms": 1e3 * perceive_s,
+                      "perceive_cpu_ms": 1e3 * perceive_cpu,
                       "baseline_ms": 1e3 * base_s, "missed": missed, "false": false,
                       "readings": readings, "position_mm": position, "height_mm": height}
             if index in samples:
@@ -235,6 +236,7 @@ def summarize(preset: str, records: list[dict], command: str) -> dict:
     position = [p for rec in records for p in rec["position_mm"]]
     height = [abs(h) for rec in records for h in rec["height_mm"]]
     perceive_ms = [rec["perceive_ms"] for rec in records]
+    cpu_ms = [rec["perceive_cpu_ms"] for rec in records]
     base_ms = [rec["baseline_ms"] for rec in records]
     ratio = [p / b for p, b in zip(perceive_ms, base_ms)]
     render = {}
@@ -264,6 +266,7 @@ def summarize(preset: str, records: list[dict], command: str) -> dict:
         "time_ms": {
             "perceive": {"median": percentile(perceive_ms, 50),
                          "p95": percentile(perceive_ms, 95)},
+            "perceive_cpu": {"median": percentile(cpu_ms, 50), "p95": percentile(cpu_ms, 95)},
             "baseline": {"median": percentile(base_ms, 50), "p95": percentile(base_ms, 95)},
             "ratio": {"median": percentile(ratio, 50), "p95": percentile(ratio, 95)},
             "render": {name: {"median": percentile(ms, 50), "p95": percentile(ms, 95),
@@ -358,10 +361,13 @@ def targets(found: dict) -> list[tuple[str, str, bool]]:
         rows.append(("hard: AUROC of the score, right against wrong readings, >= 0.9",
                      fmt(au, ".3f"), au is not None and au >= 0.9))
     for p, s in found.items():
-        t = s["time_ms"]["perceive"]
-        rows.append((f"{p}: perception <= 20 ms a frame, median and p95",
+        t, c = s["time_ms"]["perceive"], s["time_ms"]["perceive_cpu"]
+        rows.append((f"{p}: perception <= 20 ms a frame, median and p95 (wall clock)",
                      f"{fmt(t['median'])} / {fmt(t['p95'])} ms",
                      t["median"] <= 20 and t["p95"] <= 20))
+        rows.append((f"{p}: the same in CPU time",
+                     f"{fmt(c['median'])} / {fmt(c['p95'])} ms",
+                     c["median"] <= 20 and c["p95"] <= 20))
     return rows
 
 
@@ -396,14 +402,19 @@ def write_readme(out: Path) -> None:
         lines.append(f"| `{p}` | {fmt(m['median'])} | {fmt(m['p95'])} | {fmt(m['max'])} | "
                      f"{fmt(s['height_error_mm']['median'])} |")
     lines += ["", "## Time per 640 x 480 frame", "",
-              "| preset | perception median / p95 (ms) | baseline median / p95 (ms) | "
-              "ratio median / p95 | render (ms, median / p95, frames) |",
-              "|---|---|---|---|---|"]
+              "Wall clock of one frame, and the CPU time of the thread (the machine is shared: "
+              "wall time counts the waits for a core, CPU time does not). The baseline is one "
+              "cvtColor + threshold + findContours pass over the same frame; the ratio is "
+              "perception's wall time over the baseline's, frame by frame.", "",
+              "| preset | perception wall median / p95 (ms) | perception CPU median / p95 (ms) "
+              "| baseline median / p95 (ms) | ratio median / p95 | render (ms, median / p95, "
+              "frames) |", "|---|---|---|---|---|---|"]
     for p, s in found.items():
         t = s["time_ms"]
         render = "; ".join(f"{name} {fmt(v['median'], '.1f')} / {fmt(v['p95'], '.1f')} "
                            f"({v['frames']})" for name, v in t["render"].items())
         lines.append(f"| `{p}` | {fmt(t['perceive']['median'])} / {fmt(t['perceive']['p95'])} "
+                     f"| {fmt(t['perceive_cpu']['median'])} / {fmt(t['perceive_cpu']['p95'])} "
                      f"| {fmt(t['baseline']['median'], '.3f')} / "
                      f"{fmt(t['baseline']['p95'], '.3f')} | "
                      f"x{fmt(t['ratio']['median'], '.1f')} / x{fmt(t['ratio']['p95'], '.1f')} "

@@ -111,6 +111,9 @@ class _Grid:
         self.u, self.v = u, v
         self.az = rays[..., 2].astype(np.float32)
         self.tz = np.float32(cal.table_from_camera[2, 3])
+        # every other pixel: where the objects are looked for
+        self.u2, self.v2, self.az2 = (np.ascontiguousarray(a[::2, ::2])
+                                      for a in (u, v, self.az))
 
 
 _GRIDS: dict[bytes, _Grid] = {}
@@ -127,11 +130,16 @@ def _grid(cal: Calibration) -> _Grid:
 
 # --------------------------------------------------------------------------- heights
 
-def _table_plane(h: np.ndarray, grid: _Grid):
-    """Fit the table plane to the heights: (plane image, noise sigma of the raw heights)."""
-    smooth = cv2.blur(h, (5, 5))
-    sub, raw = smooth[4::8, 4::8].ravel(), h[4::8, 4::8].ravel()
-    us, vs = grid.u[4::8, 4::8].ravel(), grid.v[4::8, 4::8].ravel()
+def _table_plane(h2: np.ndarray, grid: _Grid):
+    """
+    Fit the table plane to the half-resolution heights ``h2``.
+
+    Returns the plane's coefficients (c0 + c1 u + c2 v, full-resolution pixels), the
+    smoothed heights over it, and the noise sigma of the raw heights.
+    """
+    smooth = cv2.blur(h2, (3, 3))
+    sub, raw = smooth[2::4, 2::4].ravel(), h2[2::4, 2::4].ravel()
+    us, vs = grid.u2[2::4, 2::4].ravel(), grid.v2[2::4, 2::4].ravel()
     design = np.column_stack([np.ones_like(us), us, vs]).astype(np.float64)
     coef = np.array([np.median(sub), 0.0, 0.0])
     for tolerance in (0.004, 0.0015):
@@ -142,8 +150,16 @@ def _table_plane(h: np.ndarray, grid: _Grid):
     residual = (raw - design @ coef)[np.abs(sub - design @ coef) < 0.0015]
     sigma = 1.4826 * float(np.median(np.abs(residual - np.median(residual)))) \
         if residual.size else 0.0
-    plane = (coef[0] + coef[1] * grid.u + coef[2] * grid.v).astype(np.float32)
-    return smooth - plane, plane, sigma
+    plane2 = (coef[0] + coef[1] * grid.u2 + coef[2] * grid.v2).astype(np.float32)
+    return coef, smooth - plane2, sigma
+
+
+def _patch_heights(depth, grid, sl, coef):
+    """Full-resolution heights of a patch in the calibrated frame, and the table plane there."""
+    d = depth[sl]
+    h = np.where(np.isfinite(d) & (d > 0), d * grid.az[sl] + grid.tz, 0.0).astype(np.float32)
+    plane = (coef[0] + coef[1] * grid.u[sl] + coef[2] * grid.v[sl]).astype(np.float32)
+    return h, plane
 
 
 def _largest(mask: np.ndarray):
@@ -221,7 +237,8 @@ def _read_face(kind, seen, rgb, x0, y0, z_raw, z_table, scale, cal, decal_seen=N
     radius = _radius(seen.shape, 0, 0, step, (rcx, rcy), half, angle, round_face)
     sub = seen[::step, ::step]
     px = rgb[::step, ::step].astype(np.float32)
-    chroma = (px[..., 0] - px[..., 1]) / (px.sum(axis=2) + 3.0)
+    r, g, b = px[..., 0], px[..., 1], px[..., 2]
+    chroma = (r - g) / (r + g + b + 3.0)
     rim = sub & (radius >= RIM[0]) & (radius <= RIM[1])
     inner = sub & (radius >= INNER[0]) & (radius <= INNER[1])
     # the decal's window, at full resolution
@@ -231,8 +248,9 @@ def _read_face(kind, seen, rgb, x0, y0, z_raw, z_table, scale, cal, decal_seen=N
     window = (slice(wy0, wy1), slice(wx0, wx1))
     near = _radius((wy1, wx1), wx0, wy0, 1, (rcx, rcy), half, angle, round_face) < DECAL
     zone = (seen if decal_seen is None else decal_seen)[window] & near
-    minc = rgb[window].min(axis=2).astype(np.float32)
-    inner_level = px.min(axis=2)[inner]
+    w = rgb[window]
+    minc = np.minimum(np.minimum(w[..., 0], w[..., 1]), w[..., 2]).astype(np.float32)
+    inner_level = np.minimum(np.minimum(r[inner], g[inner]), b[inner])
 
     def green(ring):
         return -float(np.median(chroma[ring])) if ring.any() else 0.0
@@ -256,64 +274,86 @@ def _read_face(kind, seen, rgb, x0, y0, z_raw, z_table, scale, cal, decal_seen=N
                    (float(ctr[0]), float(ctr[1]), float(z)), features)
 
 
-def _patch(stats, i, shape, pad=3):
-    x, y, w, h = (int(v) for v in stats[i, :4])
+def _patch(stats, i, shape, pad=3, scale=1):
+    """Corner and slices of component ``i``'s box (its stats at 1/``scale``) with a margin."""
+    x, y, w, h = (int(v) * scale for v in stats[i, :4])
     x0, y0 = max(x - pad, 0), max(y - pad, 0)
     x1, y1 = min(x + w + pad, shape[1]), min(y + h + pad, shape[0])
     return x0, y0, (slice(y0, y1), slice(x0, x1))
 
 
+def _region(mask: np.ndarray) -> np.ndarray:
+    """Return the pixels of ``mask`` (uint8) inside its largest outer contour (holes kept)."""
+    outline = _largest(mask)
+    region = np.zeros_like(mask)
+    if outline is not None:
+        cv2.drawContours(region, [outline], -1, 1, -1)
+    return region.astype(bool) & mask.astype(bool)
+
+
 # --------------------------------------------------------------------------- frames
 
 def _with_depth(rgb, depth, cal):
+    """
+    Blocks and places of an RGB-D frame (module docstring).
+
+    Objects are looked for at half resolution and read at full resolution in their patch.
+    """
     grid = _grid(cal)
-    valid = np.isfinite(depth) & (depth > 0)
-    h = np.where(valid, depth * grid.az + grid.tz, 0.0).astype(np.float32)
-    hs, plane, sigma = _table_plane(h, grid)
-    hm = cv2.medianBlur(h, 3) - plane
+    d2 = depth[::2, ::2]
+    h2 = np.where(np.isfinite(d2) & (d2 > 0), d2 * grid.az2 + grid.tz, 0.0).astype(np.float32)
+    coef, hs2, sigma = _table_plane(h2, grid)
     f = 0.5 * (cal.k[0, 0] + cal.k[1, 1])
+    shape = depth.shape
     readings = []
-    tall = (hs > TALL).astype(np.uint8)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(tall, connectivity=8)
+    tall2 = (hs2 > TALL).astype(np.uint8)
+    n, _, stats, _ = cv2.connectedComponentsWithStats(tall2, connectivity=8)
     # the face's layers (rim to decal) lie within LAYERS of its top; a 3 x 3 median's
     # noise is about 0.6 sigma
     tolerance = LAYERS + 0.0008 + 2.5 * 0.6 * sigma
     for i in range(1, n):
-        if stats[i, cv2.CC_STAT_AREA] < MIN_PIXELS["block"]:
+        if stats[i, cv2.CC_STAT_AREA] < MIN_PIXELS["block"] / 4:
             continue
-        x0, y0, sl = _patch(stats, i, h.shape)
-        part = labels[sl] == i
-        heights = hm[sl]
+        x0, y0, sl = _patch(stats, i, shape, pad=4, scale=2)
+        h, plane = _patch_heights(depth, grid, sl, coef)
+        heights = cv2.medianBlur(h, 3) - plane
+        part = _region((heights > TALL).astype(np.uint8))
+        if part.sum() < MIN_PIXELS["block"]:
+            continue
         level = float(np.percentile(heights[part], 90))
-        top = (part & (heights > level - tolerance)).astype(np.uint8)
-        outline = _largest(top)
-        if outline is None or cv2.contourArea(outline) < MIN_PIXELS["block"] / 4:
+        seen = _region((part & (heights > level - tolerance)).astype(np.uint8))
+        if seen.sum() < MIN_PIXELS["block"] / 4:
             continue
-        face = np.zeros_like(top)
-        cv2.drawContours(face, [outline], -1, 1, -1)
-        seen = face.astype(bool) & part
         z_table = float(np.median(heights[seen]))
-        z_raw = float(np.median(h[sl][seen]))
+        z_raw = float(np.median(h[seen]))
         scale = 1000.0 * float(np.median(depth[sl][seen])) / f
         readings.append(_read_face("block", seen, rgb[sl], x0, y0, z_raw, z_table, scale,
                                    cal))
-    near_blocks = cv2.dilate(tall, np.ones((11, 11), np.uint8)).astype(bool)
-    flat = ((hs > FLAT) & (hs < TALL) & ~near_blocks).astype(np.uint8)
-    flat = cv2.morphologyEx(flat, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(flat, connectivity=8)
+    near_blocks = cv2.dilate(tall2, np.ones((5, 5), np.uint8)).astype(bool)
+    flat2 = ((hs2 > FLAT) & (hs2 < TALL) & ~near_blocks).astype(np.uint8)
+    flat2 = cv2.morphologyEx(flat2, cv2.MORPH_OPEN, np.ones((2, 2), np.uint8))
+    n, _, stats, _ = cv2.connectedComponentsWithStats(flat2, connectivity=8)
+    square = np.ones((11, 11), np.uint8)
     for i in range(1, n):
-        if stats[i, cv2.CC_STAT_AREA] < MIN_PIXELS["place"]:
+        if stats[i, cv2.CC_STAT_AREA] < MIN_PIXELS["place"] / 4:
             continue
-        x0, y0, sl = _patch(stats, i, h.shape)
-        seen = labels[sl] == i
+        x0, y0, sl = _patch(stats, i, shape, pad=4, scale=2)
+        h, plane = _patch_heights(depth, grid, sl, coef)
+        smooth = cv2.blur(h, (5, 5)) - plane
+        tall = (cv2.medianBlur(h, 3) - plane > TALL).astype(np.uint8)
+        flat = ((smooth > FLAT) & (smooth < TALL)
+                & ~cv2.dilate(tall, square).astype(bool)).astype(np.uint8)
+        seen = _region(cv2.morphologyEx(flat, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)))
+        if seen.sum() < MIN_PIXELS["place"]:
+            continue
         every = (slice(None, None, 3), slice(None, None, 3))   # a ninth of a large face
         few = seen[every]
-        z_table = float(np.median(hm[sl][every][few]))
-        z_raw = float(np.median(h[sl][every][few]))
+        z_table = float(np.median(smooth[every][few]))
+        z_raw = float(np.median(h[every][few]))
         scale = 1000.0 * float(np.median(depth[sl][every][few])) / f
         # the decal may lie nearer a block than the places' margin around blocks
         readings.append(_read_face("place", seen, rgb[sl], x0, y0, z_raw, z_table, scale,
-                                   cal, decal_seen=~tall[sl].astype(bool)))
+                                   cal, decal_seen=~tall.astype(bool)))
     return readings
 
 

@@ -7,14 +7,14 @@ The fitted score models of :mod:`.scores` (written by the command below; do not 
 seeds apart from the benchmark's.
 """
 WEIGHTS = {
-    ("block", "background_color"): ((14.3106,), 1.3090),
-    ("block", "bounding_color"): ((14.7635,), 0.9967),
-    ("block", "outside_shape"): ((-51.0561,), 45.0119),
-    ("block", "inside_shape"): ((-39.2307,), 35.2221),
-    ("block", "size"): ((0.6461, 1.6377), -1.7954),
-    ("place", "background_color"): ((13.0343,), 0.8942),
-    ("place", "bounding_color"): ((13.0693,), 0.8860),
-    ("place", "outside_shape"): ((-45.7943,), 40.9213),
-    ("place", "inside_shape"): ((-53.8373,), 48.0975),
-    ("place", "size"): ((0.4531, 0.4260), 1.3986),
+    ("block", "background_color"): ((14.2717,), 1.3231),
+    ("block", "bounding_color"): ((14.7557,), 0.9978),
+    ("block", "outside_shape"): ((-51.0069,), 44.9527),
+    ("block", "inside_shape"): ((-39.2887,), 35.2692),
+    ("block", "size"): ((0.6618, 1.6232), -1.6840),
+    ("place", "background_color"): ((13.0395,), 0.8952),
+    ("place", "bounding_color"): ((13.0755,), 0.8891),
+    ("place", "outside_shape"): ((-44.6354,), 39.6977),
+    ("place", "inside_shape"): ((-54.1660,), 48.4782),
+    ("place", "size"): ((0.4191, 0.4873), 1.2712),
 }

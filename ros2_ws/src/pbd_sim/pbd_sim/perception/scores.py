@@ -10,7 +10,7 @@ until a fit has been written.
 """
 from __future__ import annotations
 
-import numpy as np
+import math
 
 from ..matching_task import BLOCK_VALUES, PLACE_VALUES
 
@@ -49,9 +49,9 @@ WEIGHTS = _weights()
 def probability(kind: str, attribute: str, features, weights=None) -> float:
     """Probability of the second value of ``attribute`` given its ``features``."""
     w, b = (weights or WEIGHTS)[(kind, attribute)]
-    z = float(np.dot(w, features) + b)
-    p = 1.0 / (1.0 + np.exp(-np.clip(z, -50.0, 50.0)))
-    return float(np.clip(p, FLOOR, 1.0 - FLOOR))
+    z = sum(wi * float(xi) for wi, xi in zip(w, features)) + b
+    p = 1.0 / (1.0 + math.exp(-min(max(z, -50.0), 50.0)))
+    return min(max(p, FLOOR), 1.0 - FLOOR)
 
 
 def hypotheses(kind: str, features: dict, weights=None) -> dict[str, dict[str, float]]:
