@@ -83,8 +83,8 @@ def truth(world) -> list[tuple]:
 
 
 def match(seen: list, truths: list):
-    """Pairs (seen index, truth index) by kind within the gate; the missed and false counts."""
-    pairs, missed, false = [], 0, 0
+    """Return (seen, truth) index pairs of a kind within the gate, the missed, the false count."""
+    pairs, missed, false = [], [], 0
     for kind in ("block", "place"):
         si = [i for i, s in enumerate(seen) if s.kind == kind]
         ti = [j for j, t in enumerate(truths) if t[1] == kind]
@@ -97,7 +97,7 @@ def match(seen: list, truths: list):
         else:
             ok = []
         pairs += ok
-        missed += len(ti) - len(ok)
+        missed += sorted(set(ti) - {j for _, j in ok})
         false += len(si) - len(ok)
     return pairs, missed, false
 
@@ -158,7 +158,8 @@ def run_chunk(job: tuple) -> list[dict]:
             record = {"index": index, "renderer": frame.renderer, "render_ms": 1e3 * render_s,
                       "other_render_ms": other, "perceive_ms": 1e3 * perceive_s,
                       "perceive_cpu_ms": 1e3 * perceive_cpu,
-                      "baseline_ms": 1e3 * base_s, "missed": missed, "false": false,
+                      "baseline_ms": 1e3 * base_s, "missed": len(missed), "false": false,
+                      "missed_ids": [truths[j][0].id for j in missed],
                       "readings": readings, "position_mm": position, "height_mm": height}
             if index in samples:
                 record["sample"] = (frame.rgb, seen)
@@ -257,6 +258,7 @@ def summarize(preset: str, records: list[dict], command: str) -> dict:
         "wrong_readings": int((~correct).sum()),
         "confusion": confusion,
         "missed": sum(rec["missed"] for rec in records),
+        "missed_where": [[rec["index"], rec["missed_ids"]] for rec in records if rec["missed"]],
         "false": sum(rec["false"] for rec in records),
         "position_mm": {"median": percentile(position, 50), "p95": percentile(position, 95),
                         "max": max(position) if position else None},
@@ -381,8 +383,21 @@ def write_readme(out: Path) -> None:
              "", "## Reproduce", ""]
     for p, s in found.items():
         lines.append(f"    {s['command']}")
-    lines += ["", "The camera presets are described in `pbd_sim/camera.py`; perception is "
-              "`pbd_sim/perception/`.", "", "## Targets (issue 24)", "",
+    lines += ["", "(from a shell where `source scripts/env.sh` has run; tests/pbd_sim/"
+              "test_perception.py runs this command on 3 scenes). The score models were "
+              "fitted with the command in `pbd_sim/perception/fitted.py`, on scenes of other "
+              "seeds.", "",
+              "What a run is: each scene is a seeded paper-task scene with 0 to 3 blocks put "
+              "on places by hand, under the preset's look (`pbd_sim/camera.py`: light, "
+              "shades, pixel and depth noise, blur, the camera's true pose off its published "
+              "calibration by up to 1.5 mm and 0.15 degrees (`realistic`) or 4 mm and 0.4 "
+              "degrees (`hard`); `hard` also builds the pieces with sizes 29 and 33 mm and "
+              "decals of 0.11 of a block's edge). Perception (`pbd_sim/perception/`) gets the "
+              "RGB and depth images and the published calibration only. A reading is one "
+              "attribute of one detected object; its score is the one of the value read. "
+              "The position error is the table distance between the detection and the "
+              "body's center; the height error compares with the top of the decal.", "",
+              "## Targets (issue 24)", "",
               "| target | measured | met |", "|---|---|---|"]
     for text, value, ok in targets(found):
         lines.append(f"| {text} | {value} | {'yes' if ok else '**no**'} |")

@@ -40,8 +40,8 @@ MIN_PIXELS = {"block": 150, "place": 3000}
 PRIOR_TOP = {"block": 0.034, "place": 0.0064}   # m, face heights assumed without depth
 SIZE_SPLIT = {"block": (34.2, 31.0), "place": (197.0, 143.0)}   # mm: the features' zeros
 ROUND_FILL = 0.89     # a face filling less of its rectangle than this is taken as round
-RIM = (0.84, 0.97)    # normalized radius of the ring read for the bounding color
-INNER = (0.63, 0.72)  # ... for the background color (outside any decal)
+RIM = (0.83, 0.98)    # normalized radius of the ring read for the bounding color
+INNER = (0.40, 0.71)  # ... for the background color (its colored pixels: no decal)
 DECAL = 0.62          # ... within which the decal is read (a square one's corners: 0.51)
 KINDS = ("block", "place")
 
@@ -239,8 +239,11 @@ def _read_face(kind, seen, rgb, x0, y0, z_raw, z_table, scale, cal, decal_seen=N
     px = rgb[::step, ::step].astype(np.float32)
     r, g, b = px[..., 0], px[..., 1], px[..., 2]
     chroma = (r - g) / (r + g + b + 3.0)
-    rim = sub & (radius >= RIM[0]) & (radius <= RIM[1])
-    inner = sub & (radius >= INNER[0]) & (radius <= INNER[1])
+    # colored pixels only: no white decal, black line, grey table or pixel between them
+    hi_c = np.maximum(np.maximum(r, g), b)
+    colored = sub & (hi_c - np.minimum(np.minimum(r, g), b) > 0.45 * (hi_c + 1.0))
+    rim = colored & (radius >= RIM[0]) & (radius <= RIM[1])
+    inner = colored & (radius >= INNER[0]) & (radius <= INNER[1])
     # the decal's window, at full resolution
     reach = DECAL * max(half) + 2
     wx0, wy0 = max(int(rcx - reach), 0), max(int(rcy - reach), 0)
@@ -307,7 +310,7 @@ def _with_depth(rgb, depth, cal):
     shape = depth.shape
     readings = []
     tall2 = (hs2 > TALL).astype(np.uint8)
-    n, _, stats, _ = cv2.connectedComponentsWithStats(tall2, connectivity=8)
+    n, labels2, stats, _ = cv2.connectedComponentsWithStats(tall2, connectivity=8)
     # the face's layers (rim to decal) lie within LAYERS of its top; a 3 x 3 median's
     # noise is about 0.6 sigma
     tolerance = LAYERS + 0.0008 + 2.5 * 0.6 * sigma
@@ -317,18 +320,28 @@ def _with_depth(rgb, depth, cal):
         x0, y0, sl = _patch(stats, i, shape, pad=4, scale=2)
         h, plane = _patch_heights(depth, grid, sl, coef)
         heights = cv2.medianBlur(h, 3) - plane
-        part = _region((heights > TALL).astype(np.uint8))
-        if part.sum() < MIN_PIXELS["block"]:
-            continue
-        level = float(np.percentile(heights[part], 90))
-        seen = _region((part & (heights > level - tolerance)).astype(np.uint8))
-        if seen.sum() < MIN_PIXELS["block"] / 4:
-            continue
-        z_table = float(np.median(heights[seen]))
-        z_raw = float(np.median(h[seen]))
-        scale = 1000.0 * float(np.median(depth[sl][seen])) / f
-        readings.append(_read_face("block", seen, rgb[sl], x0, y0, z_raw, z_table, scale,
-                                   cal))
+        # this component only (blocks on one place may come close), at full resolution
+        mine = np.repeat(np.repeat(labels2[y0 // 2:(sl[0].stop + 1) // 2,
+                                           x0 // 2:(sl[1].stop + 1) // 2] == i, 2, 0), 2, 1)
+        mine = mine[y0 % 2:y0 % 2 + h.shape[0], x0 % 2:x0 % 2 + h.shape[1]]
+        mine = cv2.dilate(mine.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+        tall = ((heights > TALL) & mine).astype(np.uint8)
+        contours, _ = cv2.findContours(tall, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        for outline in contours:     # two blocks close together: one component, two parts
+            if cv2.contourArea(outline) < MIN_PIXELS["block"] / 2:
+                continue
+            region = np.zeros_like(tall)
+            cv2.drawContours(region, [outline], -1, 1, -1)
+            part = region.astype(bool) & tall.astype(bool)
+            level = float(np.percentile(heights[part], 90))
+            seen = _region((part & (heights > level - tolerance)).astype(np.uint8))
+            if seen.sum() < MIN_PIXELS["block"] / 4:
+                continue
+            z_table = float(np.median(heights[seen]))
+            z_raw = float(np.median(h[seen]))
+            scale = 1000.0 * float(np.median(depth[sl][seen])) / f
+            readings.append(_read_face("block", seen, rgb[sl], x0, y0, z_raw, z_table, scale,
+                                       cal))
     near_blocks = cv2.dilate(tall2, np.ones((5, 5), np.uint8)).astype(bool)
     flat2 = ((hs2 > FLAT) & (hs2 < TALL) & ~near_blocks).astype(np.uint8)
     flat2 = cv2.morphologyEx(flat2, cv2.MORPH_OPEN, np.ones((2, 2), np.uint8))

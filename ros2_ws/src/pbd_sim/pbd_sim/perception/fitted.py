@@ -7,14 +7,14 @@ The fitted score models of :mod:`.scores` (written by the command below; do not 
 seeds apart from the benchmark's.
 """
 WEIGHTS = {
-    ("block", "background_color"): ((14.2717,), 1.3231),
-    ("block", "bounding_color"): ((14.7557,), 0.9978),
-    ("block", "outside_shape"): ((-51.0069,), 44.9527),
-    ("block", "inside_shape"): ((-39.2887,), 35.2692),
-    ("block", "size"): ((0.6618, 1.6232), -1.6840),
-    ("place", "background_color"): ((13.0395,), 0.8952),
-    ("place", "bounding_color"): ((13.0755,), 0.8891),
+    ("block", "background_color"): ((13.2139,), 0.9637),
+    ("block", "bounding_color"): ((14.8068,), 1.1006),
+    ("block", "outside_shape"): ((-51.0953,), 45.0251),
+    ("block", "inside_shape"): ((-40.1174,), 36.0420),
+    ("block", "size"): ((0.6619, 1.6232), -1.6839),
+    ("place", "background_color"): ((13.0297,), 0.8904),
+    ("place", "bounding_color"): ((13.0920,), 0.8889),
     ("place", "outside_shape"): ((-44.6354,), 39.6977),
-    ("place", "inside_shape"): ((-54.1660,), 48.4782),
+    ("place", "inside_shape"): ((-54.1826,), 48.4861),
     ("place", "size"): ((0.4191, 0.4873), 1.2712),
 }
