@@ -83,8 +83,8 @@ def truth(world) -> list[tuple]:
 
 
 def match(seen: list, truths: list):
-    """Pairs (seen index, truth index) by kind within the gate; the missed and false counts."""
-    pairs, missed, false = [], 0, 0
+    """Return (seen, truth) index pairs of a kind within the gate, the missed, the false count."""
+    pairs, missed, false = [], [], 0
     for kind in ("block", "place"):
         si = [i for i, s in enumerate(seen) if s.kind == kind]
         ti = [j for j, t in enumerate(truths) if t[1] == kind]
@@ -97,7 +97,7 @@ def match(seen: list, truths: list):
         else:
             ok = []
         pairs += ok
-        missed += len(ti) - len(ok)
+        missed += sorted(set(ti) - {j for _, j in ok})
         false += len(si) - len(ok)
     return pairs, missed, false
 
@@ -141,9 +141,9 @@ def run_chunk(job: tuple) -> list[dict]:
                                 c.projection_matrix(name), name)
                     other[name] = 1e3 * (time.perf_counter() - t)
             base_s = baseline(frame.rgb)
-            t = time.perf_counter()
+            t, cpu = time.perf_counter(), time.thread_time()
             seen = perceive(frame.rgb, frame.depth, calibration)
-            perceive_s = time.perf_counter() - t
+            perceive_s, perceive_cpu = time.perf_counter() - t, time.thread_time() - cpu
             truths = truth(world)
             pairs, missed, false = match(seen, truths)
             readings, position, height = [], [], []
@@ -157,7 +157,9 @@ def run_chunk(job: tuple) -> list[dict]:
                     readings.append((kind, a, obj.attributes[a], value, float(score)))
             record = {"index": index, "renderer": frame.renderer, "render_ms": 1e3 * render_s,
                       "other_render_ms": other, "perceive_ms": 1e3 * perceive_s,
-                      "baseline_ms": 1e3 * base_s, "missed": missed, "false": false,
+                      "perceive_cpu_ms": 1e3 * perceive_cpu,
+                      "baseline_ms": 1e3 * base_s, "missed": len(missed), "false": false,
+                      "missed_ids": [truths[j][0].id for j in missed],
                       "readings": readings, "position_mm": position, "height_mm": height}
             if index in samples:
                 record["sample"] = (frame.rgb, seen)
@@ -235,6 +237,7 @@ def summarize(preset: str, records: list[dict], command: str) -> dict:
     position = [p for rec in records for p in rec["position_mm"]]
     height = [abs(h) for rec in records for h in rec["height_mm"]]
     perceive_ms = [rec["perceive_ms"] for rec in records]
+    cpu_ms = [rec["perceive_cpu_ms"] for rec in records]
     base_ms = [rec["baseline_ms"] for rec in records]
     ratio = [p / b for p, b in zip(perceive_ms, base_ms)]
     render = {}
@@ -255,6 +258,7 @@ def summarize(preset: str, records: list[dict], command: str) -> dict:
         "wrong_readings": int((~correct).sum()),
         "confusion": confusion,
         "missed": sum(rec["missed"] for rec in records),
+        "missed_where": [[rec["index"], rec["missed_ids"]] for rec in records if rec["missed"]],
         "false": sum(rec["false"] for rec in records),
         "position_mm": {"median": percentile(position, 50), "p95": percentile(position, 95),
                         "max": max(position) if position else None},
@@ -264,6 +268,7 @@ def summarize(preset: str, records: list[dict], command: str) -> dict:
         "time_ms": {
             "perceive": {"median": percentile(perceive_ms, 50),
                          "p95": percentile(perceive_ms, 95)},
+            "perceive_cpu": {"median": percentile(cpu_ms, 50), "p95": percentile(cpu_ms, 95)},
             "baseline": {"median": percentile(base_ms, 50), "p95": percentile(base_ms, 95)},
             "ratio": {"median": percentile(ratio, 50), "p95": percentile(ratio, 95)},
             "render": {name: {"median": percentile(ms, 50), "p95": percentile(ms, 95),
@@ -358,10 +363,13 @@ def targets(found: dict) -> list[tuple[str, str, bool]]:
         rows.append(("hard: AUROC of the score, right against wrong readings, >= 0.9",
                      fmt(au, ".3f"), au is not None and au >= 0.9))
     for p, s in found.items():
-        t = s["time_ms"]["perceive"]
-        rows.append((f"{p}: perception <= 20 ms a frame, median and p95",
+        t, c = s["time_ms"]["perceive"], s["time_ms"]["perceive_cpu"]
+        rows.append((f"{p}: perception <= 20 ms a frame, median and p95 (wall clock)",
                      f"{fmt(t['median'])} / {fmt(t['p95'])} ms",
                      t["median"] <= 20 and t["p95"] <= 20))
+        rows.append((f"{p}: the same in CPU time",
+                     f"{fmt(c['median'])} / {fmt(c['p95'])} ms",
+                     c["median"] <= 20 and c["p95"] <= 20))
     return rows
 
 
@@ -375,8 +383,21 @@ def write_readme(out: Path) -> None:
              "", "## Reproduce", ""]
     for p, s in found.items():
         lines.append(f"    {s['command']}")
-    lines += ["", "The camera presets are described in `pbd_sim/camera.py`; perception is "
-              "`pbd_sim/perception/`.", "", "## Targets (issue 24)", "",
+    lines += ["", "(from a shell where `source scripts/env.sh` has run; tests/pbd_sim/"
+              "test_perception.py runs this command on 3 scenes). The score models were "
+              "fitted with the command in `pbd_sim/perception/fitted.py`, on scenes of other "
+              "seeds.", "",
+              "What a run is: each scene is a seeded paper-task scene with 0 to 3 blocks put "
+              "on places by hand, under the preset's look (`pbd_sim/camera.py`: light, "
+              "shades, pixel and depth noise, blur, the camera's true pose off its published "
+              "calibration by up to 1.5 mm and 0.15 degrees (`realistic`) or 4 mm and 0.4 "
+              "degrees (`hard`); `hard` also builds the pieces with sizes 29 and 33 mm and "
+              "decals of 0.11 of a block's edge). Perception (`pbd_sim/perception/`) gets the "
+              "RGB and depth images and the published calibration only. A reading is one "
+              "attribute of one detected object; its score is the one of the value read. "
+              "The position error is the table distance between the detection and the "
+              "body's center; the height error compares with the top of the decal.", "",
+              "## Targets (issue 24)", "",
               "| target | measured | met |", "|---|---|---|"]
     for text, value, ok in targets(found):
         lines.append(f"| {text} | {value} | {'yes' if ok else '**no**'} |")
@@ -396,14 +417,19 @@ def write_readme(out: Path) -> None:
         lines.append(f"| `{p}` | {fmt(m['median'])} | {fmt(m['p95'])} | {fmt(m['max'])} | "
                      f"{fmt(s['height_error_mm']['median'])} |")
     lines += ["", "## Time per 640 x 480 frame", "",
-              "| preset | perception median / p95 (ms) | baseline median / p95 (ms) | "
-              "ratio median / p95 | render (ms, median / p95, frames) |",
-              "|---|---|---|---|---|"]
+              "Wall clock of one frame, and the CPU time of the thread (the machine is shared: "
+              "wall time counts the waits for a core, CPU time does not). The baseline is one "
+              "cvtColor + threshold + findContours pass over the same frame; the ratio is "
+              "perception's wall time over the baseline's, frame by frame.", "",
+              "| preset | perception wall median / p95 (ms) | perception CPU median / p95 (ms) "
+              "| baseline median / p95 (ms) | ratio median / p95 | render (ms, median / p95, "
+              "frames) |", "|---|---|---|---|---|---|"]
     for p, s in found.items():
         t = s["time_ms"]
         render = "; ".join(f"{name} {fmt(v['median'], '.1f')} / {fmt(v['p95'], '.1f')} "
                            f"({v['frames']})" for name, v in t["render"].items())
         lines.append(f"| `{p}` | {fmt(t['perceive']['median'])} / {fmt(t['perceive']['p95'])} "
+                     f"| {fmt(t['perceive_cpu']['median'])} / {fmt(t['perceive_cpu']['p95'])} "
                      f"| {fmt(t['baseline']['median'], '.3f')} / "
                      f"{fmt(t['baseline']['p95'], '.3f')} | "
                      f"x{fmt(t['ratio']['median'], '.1f')} / x{fmt(t['ratio']['p95'], '.1f')} "

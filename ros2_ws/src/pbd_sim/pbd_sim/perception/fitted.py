@@ -7,14 +7,14 @@ The fitted score models of :mod:`.scores` (written by the command below; do not 
 seeds apart from the benchmark's.
 """
 WEIGHTS = {
-    ("block", "background_color"): ((14.3106,), 1.3090),
-    ("block", "bounding_color"): ((14.7635,), 0.9967),
-    ("block", "outside_shape"): ((-51.0561,), 45.0119),
-    ("block", "inside_shape"): ((-39.2307,), 35.2221),
-    ("block", "size"): ((0.6461, 1.6377), -1.7954),
-    ("place", "background_color"): ((13.0343,), 0.8942),
-    ("place", "bounding_color"): ((13.0693,), 0.8860),
-    ("place", "outside_shape"): ((-45.7943,), 40.9213),
-    ("place", "inside_shape"): ((-53.8373,), 48.0975),
-    ("place", "size"): ((0.4531, 0.4260), 1.3986),
+    ("block", "background_color"): ((13.2139,), 0.9637),
+    ("block", "bounding_color"): ((14.8068,), 1.1006),
+    ("block", "outside_shape"): ((-51.0953,), 45.0251),
+    ("block", "inside_shape"): ((-40.1174,), 36.0420),
+    ("block", "size"): ((0.6619, 1.6232), -1.6839),
+    ("place", "background_color"): ((13.0297,), 0.8904),
+    ("place", "bounding_color"): ((13.0920,), 0.8889),
+    ("place", "outside_shape"): ((-44.6354,), 39.6977),
+    ("place", "inside_shape"): ((-54.1826,), 48.4861),
+    ("place", "size"): ((0.4191, 0.4873), 1.2712),
 }
