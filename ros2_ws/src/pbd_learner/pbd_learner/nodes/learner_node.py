@@ -62,11 +62,14 @@ ask_features : bool, default False
     feature that splits them most evenly matters.
 max_questions : int, default 2
     At most this many questions after each demonstration (0 asks none).
-deadline_ms : int, default 200
-    Longest search of one update (``robust``; milliseconds). At the deadline the model is
-    the best explanation found, published with ``certain`` false and a proven lower bound
-    on the least cost (``cost_lower_bound``); the next update carries on from there. The
-    node is then busy for the deadline plus the building of the model.
+deadline_ms : int, default 0
+    Longest search of one update (``robust``; milliseconds; 0: none, every update exact).
+    At the deadline the model is the best explanation found, published with ``certain``
+    false and a proven lower bound on the least cost (``cost_lower_bound``); the next
+    update carries on from there. Off by default: a wall-clock deadline makes what is
+    learned depend on the machine's load, so runs would no longer repeat, and the search
+    overshoots it (up to 3.8 s with 200 ms on the hardest run measured:
+    results/speed/explanations-hard.md).
 max_instances : int, default 2000
     A demonstration of more instances is refused (counted before anything else is done
     with it).
@@ -132,11 +135,16 @@ PARAMETERS = (
     Param("ask_features", False, "ask whether a feature matters while several subsets fit"),
     Param("max_questions", 2, "at most this many questions after each demonstration",
           minimum=0, maximum=1000),
-    Param("deadline_ms", 200, "robust: longest search per update (ms)", minimum=1,
+    Param("deadline_ms", 0, "robust: longest search per update (ms; 0: none)", minimum=0,
           maximum=3_600_000),
     Param("max_instances", 2000, "a demonstration of more instances is refused",
           read_only=True, minimum=1),
 )
+
+
+def _seconds(deadline_ms: int) -> float | None:
+    """The strategy's deadline for the ``deadline_ms`` parameter (0: none)."""
+    return deadline_ms / 1000.0 if deadline_ms > 0 else None
 
 
 class LearnerNode(Node):
@@ -163,7 +171,7 @@ class LearnerNode(Node):
         if p["fresh_start"]:
             self.store.clear()
         self.session = LearningSession(self.store, p["strategy"], self._policy(),
-                                       deadline=p["deadline_ms"] / 1000.0)
+                                       deadline=_seconds(p["deadline_ms"]))
         self._publish()     # the restored model (if any), its question (or none), the history
         if self.session.update is not None:
             self.health.report(OK, self.session.last_demonstration_id,
@@ -409,7 +417,7 @@ class LearnerNode(Node):
                 session_folders.record_start(self.session_id, strategy=strategy)
             self.health.report(OK, "", f"strategy set to '{strategy}'")
         if "deadline_ms" in names:
-            self.session.set_deadline(self.get_parameter("deadline_ms").value / 1000.0)
+            self.session.set_deadline(_seconds(self.get_parameter("deadline_ms").value))
         if names & {"ask_features", "ask_suspects", "max_questions"}:
             # A question opened or withdrawn is a new model revision (the model says
             # whether a question is open), so the executor acts on a withdrawn one at once.
