@@ -334,14 +334,19 @@ def _with_depth(rgb, depth, cal):
             cv2.drawContours(region, [outline], -1, 1, -1)
             part = region.astype(bool) & tall.astype(bool)
             level = float(np.percentile(heights[part], 90))
-            seen = _region((part & (heights > level - tolerance)).astype(np.uint8))
-            if seen.sum() < MIN_PIXELS["block"] / 4:
-                continue
-            z_table = float(np.median(heights[seen]))
-            z_raw = float(np.median(h[seen]))
-            scale = 1000.0 * float(np.median(depth[sl][seen])) / f
-            readings.append(_read_face("block", seen, rgb[sl], x0, y0, z_raw, z_table, scale,
-                                       cal))
+            top = (part & (heights > level - tolerance)).astype(np.uint8)
+            faces, _ = cv2.findContours(top, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+            for face in faces:       # blocks side by side, of one size: a face each
+                if cv2.contourArea(face) < MIN_PIXELS["block"] / 4:
+                    continue
+                seen = np.zeros_like(top)
+                cv2.drawContours(seen, [face], -1, 1, -1)
+                seen = seen.astype(bool) & top.astype(bool)
+                z_table = float(np.median(heights[seen]))
+                z_raw = float(np.median(h[seen]))
+                scale = 1000.0 * float(np.median(depth[sl][seen])) / f
+                readings.append(_read_face("block", seen, rgb[sl], x0, y0, z_raw, z_table,
+                                           scale, cal))
     near_blocks = cv2.dilate(tall2, np.ones((5, 5), np.uint8)).astype(bool)
     flat2 = ((hs2 > FLAT) & (hs2 < TALL) & ~near_blocks).astype(np.uint8)
     flat2 = cv2.morphologyEx(flat2, cv2.MORPH_OPEN, np.ones((2, 2), np.uint8))
