@@ -23,6 +23,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-sklearn</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <!-- OpenCV: the perception core (pbd_sim.perception) and its benchmark; Ubuntu 24.04's
        python3-opencv is 4.6, so the core uses no newer call (requirements.txt pins the
        opencv-python-headless wheel for the PyPI install) -->

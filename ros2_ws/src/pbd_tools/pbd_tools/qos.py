@@ -31,8 +31,9 @@ def profile(topic: Topic, depth: int | None = None):
     """
     Return the ``QoSProfile`` of a graph topic.
 
-    Reliable, keep last ``depth`` (default the topic's), transient_local when the topic is latched,
-    else volatile.
+    Keep last ``depth`` (default the topic's); reliable; transient_local when the topic
+    is latched, else volatile (events and the camera's sensor stream: see
+    :mod:`pbd_tools.graph` for why the stream is reliable).
 
     A reader that must see every sample of a latched history (a test, a recorder) may
     ask for a deeper ``depth`` than the publisher keeps.
