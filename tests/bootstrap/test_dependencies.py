@@ -37,6 +37,7 @@ ROSDEP_KEYS = {
     "PIL": "python3-pil",
     "argcomplete": "python3-argcomplete",
     "cleanlab": None,
+    "cv2": "python3-opencv",
     # Debian and Ubuntu package these as python3-dask and python3-distributed, but rosdistro
     # (rosdep/*.yaml at 8468e88, 2026-08-22) has no key for either
     "dask": None,
