@@ -10,9 +10,12 @@ NUMPY126_TESTS = $$(sed -e 's/\#.*//' -e '/^!/d' tests/numpy-1.26-tests.txt)
 # The ament flake8 / pep257 tests of each Python package (colcon test runs the same files)
 LINT_TESTS := ros2_ws/src/pbd_learner/test ros2_ws/src/pbd_sim/test ros2_ws/src/pbd_tools/test
 # pytest-xdist: tests in parallel processes, each its own ROS domain (tests/conftest.py).
-# --dist loadscope keeps a module's tests on one worker, so that a module-scoped graph starts
-# once (xdist_group marks do nothing with pytest 9: xdist 3.8 renames node ids pytest no
-# longer reads). Graph tests wait on DDS much of the time: one worker more than 2 cores pays.
+# --dist loadscope, with the scheduler of tests/xdist_schedule.py: a module whose tests share
+# a module-scoped fixture (a graph) stays on one worker, in order, so that the graph starts
+# once; the tests of every other module go one by one to whichever worker is free; the
+# longest first, by the last run's durations (xdist_group marks do nothing with pytest 9:
+# xdist 3.8 renames node ids pytest no longer reads). Graph tests wait on DDS much of the
+# time: one worker more than 2 cores pays.
 TEST_WORKERS ?= 3
 XDIST = -n $(TEST_WORKERS) --dist loadscope
 # make check: the learning core, the simulator, the tools' unit tests; no DDS, no browser
@@ -40,7 +43,7 @@ check: bootstrap ## The quick subset for the edit loop: core, simulator and unit
 
 test-numpy126: bootstrap ## The learning core and strategy tests again, on NumPy 1.26.4 (no ROS)
 	@echo "== the tests of tests/numpy-1.26-tests.txt on NumPy $$($(VENV_NUMPY126)/bin/python -c 'import numpy; print(numpy.__version__)')"
-	@PYTHONPATH=$(SOURCES) $(VENV_NUMPY126)/bin/python -m pytest -q -p no:cacheprovider $(NUMPY126_TESTS)
+	@PYTHONPATH=$(SOURCES) $(VENV_NUMPY126)/bin/python -m pytest -q -p no:cacheprovider -n 2 --dist load $(NUMPY126_TESTS)
 
 bench: bootstrap ## Run the benchmarks (speed, as ratios against a baseline run)
 	@$(RUN) for b in benchmarks/bench_*.py; do echo "== $$b"; python $$b || exit 1; done

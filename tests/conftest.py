@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import gc
 import os
 from pathlib import Path
 import shutil
@@ -32,6 +33,12 @@ import tempfile
 import time
 
 import pytest
+
+# How make test's xdist workers share the work (tests/xdist_schedule.py); its hooks are
+# this conftest's.
+from xdist_schedule import (controller_configure, controller_finish,  # noqa: F401
+                            pytest_configure_node, pytest_xdist_make_scheduler,
+                            record_duration, worker_collected)
 
 # The test peers (small ROS programs the tests start, and what they share) live in
 # tests/peers; tests import their helpers (sample_messages) from there too.
@@ -71,12 +78,40 @@ def hands_tests_to_workers(config) -> bool:
             and bool(getattr(config.option, "tx", None)))
 
 
+class ForkedLintGuard:
+    """
+    Keep flake8's forked checkers from collecting what the test process made before.
+
+    flake8 checks files in a pool of processes forked from the test process. An xdist
+    worker that has run graph tests holds rclpy, DDS and pybullet objects; a forked child
+    whose garbage collector finalizes one of them can crash (seen once in a ``make test``
+    profile: "Segmentation fault ... Garbage-collecting" in flake8's _mp_run, and the pool
+    waited for the lost work for minutes). ``gc.freeze()`` before the fork, as the gc docs
+    advise, leaves those objects to the parent: the children never collect them. A plugin,
+    not a fixture, so that it reaches the packages' own lint tests (ros2_ws/src/*/test) too.
+    """
+
+    @pytest.hookimpl(hookwrapper=True)
+    def pytest_runtest_call(self, item):
+        if item.get_closest_marker("flake8") is None:
+            yield
+            return
+        gc.collect()
+        gc.freeze()
+        try:
+            yield
+        finally:
+            gc.unfreeze()
+
+
 def pytest_configure(config):
     config.addinivalue_line("markers", "dds: starts ROS nodes or talks over DDS "
                                        "(left out of make check)")
     config.addinivalue_line("markers", "slow: runs a sweep or a cluster for minutes "
                                        "(left out of make check)")
+    config.pluginmanager.register(ForkedLintGuard(), "pbd-forked-lint-guard")
     if hands_tests_to_workers(config):
+        controller_configure(config)
         return
     if "PBD_TEST_ROS_DOMAIN_ID" not in os.environ:
         os.environ["PBD_TEST_ROS_DOMAIN_ID"] = str(claim_ros_domain())
@@ -105,6 +140,15 @@ def pytest_collection_modifyitems(config, items):
         in_dds_folder = path.parent.name in DDS_FOLDERS and path.parent.parent == TESTS
         if in_dds_folder or set(item.fixturenames) & DDS_FIXTURES:
             item.add_marker(pytest.mark.dds)
+    worker_collected(config, items)
+
+
+def pytest_runtest_logreport(report):
+    record_duration(report)
+
+
+def pytest_sessionfinish(session):
+    controller_finish(session.config)
 
 
 def pytest_unconfigure(config):
