@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 import re
+import subprocess
 import time
 
 import pytest
@@ -10,6 +11,15 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 INSTALL = REPO / "ros2_ws" / "install"
 PARAMS = REPO / "ros2_ws" / "src" / "pbd_sim" / "config" / "pbd.yaml"
+# The installed console script (the session-wide pbd_exe fixture's): ./pbd runs the same
+# after checking the set-up, which a test that calls it twenty times pays twenty times.
+PBD = INSTALL / "pbd_tools" / "lib" / "pbd_tools" / "pbd"
+
+
+def run_pbd(*args, timeout: float = 120.0) -> subprocess.CompletedProcess:
+    """Run ``pbd ARGS`` (the installed one) to its end; its output is captured as text."""
+    return subprocess.run([str(PBD), *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout)
 
 
 def node_command(pkg: str, exe: str, **params) -> list[str]:

@@ -16,16 +16,9 @@ from __future__ import annotations
 
 import re
 
-import subprocess
-
 import yaml
 
-from conftest import demonstration_msg, node_command, REPO, task_records
-
-
-def _pbd(*args):
-    return subprocess.run([str(REPO / "pbd"), *args], capture_output=True, text=True,
-                          timeout=120)
+from conftest import demonstration_msg, node_command, run_pbd, task_records
 
 
 def _said(out, where: str) -> str:
@@ -76,12 +69,12 @@ def test_a_correction_is_checked_then_learnt_as_a_partial_demonstration(
             (("--correct", f"{block}={other}"), 2, "give it with --wrong", "stderr"),
             (("--wrong", "--correct", "b0"), 2, "expected BLOCK=PLACE", "stderr"),
             (("--correct", "--wrong"), 2, "contradict each other", "stderr")):
-        out = _pbd("judge", execution, *args)
+        out = run_pbd("judge", execution, *args)
         assert out.returncode == code and text in _said(out, where), (args, out)
     graph_client.spin_until(lambda: False, 1.0)    # let a wrongly sent message arrive
     assert not judgments and len(graph_client.models) == n_models   # nothing changed
 
-    done = _pbd("judge", execution, "--wrong", "--correct", f"{block}={other}")
+    done = run_pbd("judge", execution, "--wrong", "--correct", f"{block}={other}")
     assert done.returncode == 0, done
     assert f"1 correction sent as correction-{execution}" in _said(done, "stdout"), done.stdout
     learnt = graph_client.wait_model(
@@ -89,11 +82,11 @@ def test_a_correction_is_checked_then_learnt_as_a_partial_demonstration(
     assert learnt.demonstrations == 2
     assert graph_client.spin_until(lambda: judgments, 30)
     assert [(c.block_id, c.place_id) for c in judgments[-1].corrections] == [(block, other)]
-    listed = _pbd("demos")
+    listed = run_pbd("demos")
     line = [row for row in listed.stdout.splitlines() if row.startswith(f"correction-{execution}")]
     assert line and "correction" in line[0].split()[1], listed.stdout
-    shown = _pbd("demos", "show", f"correction-{execution}")
+    shown = run_pbd("demos", "show", f"correction-{execution}")
     # one placement: the right place the instructor named (the robot's is a negative)
     assert f"  {block:4s} on {other}" in shown.stdout, shown.stdout
-    twice = _pbd("judge", execution, "--correct")
+    twice = run_pbd("judge", execution, "--correct")
     assert twice.returncode == 1 and f"{execution} was already judged" in _said(twice, "stdout")

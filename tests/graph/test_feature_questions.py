@@ -12,13 +12,7 @@ from __future__ import annotations
 
 import re
 
-import subprocess
-
-from conftest import demonstration_msg, node_command, REPO, task_records
-
-
-def _pbd(*args):
-    return subprocess.run([str(REPO / "pbd"), *args], capture_output=True, text=True, timeout=120)
+from conftest import demonstration_msg, node_command, run_pbd, task_records
 
 
 def test_questions_are_asked_answered_used_and_replayed(spawn, graph_client, tmp_path):
@@ -44,20 +38,20 @@ def test_questions_are_asked_answered_used_and_replayed(spawn, graph_client, tmp
     # The feature asked about splits the candidates: some contain it, some do not.
     assert 0 < sum(question.feature in c for c in candidates) < len(candidates)
 
-    wrong_id = _pbd("answer", "question-999", "--yes")
+    wrong_id = run_pbd("answer", "question-999", "--yes")
     assert (wrong_id.returncode == 1
             and "no open question question-999 (open: question-001)" in wrong_id.stdout)
     # Answer truthfully for task1.
     from pbd_sim.matching_task import PAPER_TASK
     matters = question.feature in PAPER_TASK.relevant_features
-    answered = _pbd("answer", question.question_id, "--yes" if matters else "--no")
+    answered = run_pbd("answer", question.question_id, "--yes" if matters else "--no")
     assert answered.returncode == 0 and "accepted: true" in answered.stdout, answered.stdout
     after = graph_client.wait_model(lambda m: m.revision > before.revision)
     assert after.demonstrations == before.demonstrations == 1
     kept = [c for c in candidates if (question.feature in c) == matters]
     assert len(after.alternatives) + 1 == len(kept)
     assert set(after.subset) in kept
-    again = _pbd("answer", question.question_id, "--yes")
+    again = run_pbd("answer", question.question_id, "--yes")
     assert again.returncode == 1                       # answered questions are closed
 
     # A restarted learner replays the answer with the demonstration: the same model.
@@ -113,7 +107,7 @@ def test_the_robot_acts_after_ask_features_is_turned_off(spawn, graph_client, tm
     executor.wait_for_output(f"model {asking.revision} waits for the answer to question-001")
     assert "exec-" not in executor.output()
 
-    turned_off = _pbd("param", "set", "/pbd/learner", "ask_features", "false")
+    turned_off = run_pbd("param", "set", "/pbd/learner", "ask_features", "false")
     assert turned_off.returncode == 0, turned_off.stdout + turned_off.stderr
     # The question is withdrawn: the same model again, as a new revision with none open.
     acting = graph_client.wait_model(lambda m: m.revision > asking.revision)
@@ -122,7 +116,7 @@ def test_the_robot_acts_after_ask_features_is_turned_off(spawn, graph_client, tm
     assert [a.features for a in acting.alternatives] == [a.features for a in asking.alternatives]
     report = _execution_of(graph_client, acting)
     assert re.fullmatch(r"exec-[0-9a-z]{6}-1", report.execution_id), report.execution_id
-    withdrawn = _pbd("answer", "question-001", "--yes")
+    withdrawn = run_pbd("answer", "question-001", "--yes")
     assert withdrawn.returncode == 1 and "none is open" in withdrawn.stdout, withdrawn.stdout
 
 
@@ -137,8 +131,8 @@ def test_max_questions_bounds_the_questions_per_demonstration(spawn, graph_clien
     feature = [q for q in questions if q.question_id == "question-001"][-1].feature
     executor.wait_for_output(f"model {asking.revision} waits for the answer to question-001")
 
-    answered = _pbd("answer", "question-001",
-                    "--yes" if feature in PAPER_TASK.relevant_features else "--no")
+    answered = run_pbd("answer", "question-001",
+                       "--yes" if feature in PAPER_TASK.relevant_features else "--no")
     assert answered.returncode == 0 and "accepted: true" in answered.stdout, answered.stdout
     # Subsets are still ambiguous, but the one question allowed was asked: none is open.
     after = graph_client.wait_model(lambda m: m.revision > asking.revision)

@@ -13,16 +13,10 @@ these demonstrations.
 from __future__ import annotations
 
 import signal
-import subprocess
 
-from conftest import demonstration_msg, node_command, REPO, task_records
+from conftest import demonstration_msg, node_command, run_pbd, task_records
 
 SEED = 3   # the mistake: b4 of the third demonstration (checked below, not assumed)
-
-
-def _pbd(*args):
-    return subprocess.run([str(REPO / "pbd"), *args], capture_output=True, text=True,
-                          timeout=120)
 
 
 def _reference(records, retract=(), answers=()):
@@ -65,13 +59,13 @@ def test_retract_restore_and_answer_with_the_command_line(spawn, graph_client, t
     assert asking.open_question_id == "question-001"
 
     # pbd demos: every demonstration, the suspect marked
-    listed = _pbd("demos")
+    listed = run_pbd("demos")
     assert listed.returncode == 0, listed.stderr
     rows = {line.split()[0]: line for line in listed.stdout.splitlines()[:5]}
     assert set(rows) == {r["demonstration_id"] for r in records}
     assert f" {block}->" in rows[mistaken] and "*" in rows[mistaken]
     assert sum("*" in row for row in rows.values()) == 1
-    shown = _pbd("demos", "show", mistaken)
+    shown = run_pbd("demos", "show", mistaken)
     suggested = asking.suspects[0].suggested_place_id
     assert shown.returncode == 0 and f"suspected: the rest of the evidence says {suggested}" \
         in shown.stdout, shown.stdout
@@ -84,14 +78,14 @@ def test_retract_restore_and_answer_with_the_command_line(spawn, graph_client, t
             (("demos", "restore", last), 1, f"{last} was never retracted: nothing to restore"),
             (("answer", "question-999", "--mistake"), 1, "no open question question-999"),
             (("answer", "question-001", "--yes"), 1, "does not answer question-001 (a placement")):
-        out = _pbd(*args)
+        out = run_pbd(*args)
         assert out.returncode == code and text in out.stdout, (args, out.stdout, out.stderr)
-    missing = _pbd("demos", "retract")
+    missing = run_pbd("demos", "retract")
     assert missing.returncode == 2 and "needs a demonstration id" in missing.stderr
     assert len(graph_client.models) == n_models   # no new model: nothing changed
 
     # retract the mistaken placement, then SIGKILL the learner at once
-    done = _pbd("demos", "retract", mistaken, "--block", block)
+    done = run_pbd("demos", "retract", mistaken, "--block", block)
     assert done.returncode == 0 and f"{block} of {mistaken} retracted" in done.stdout, done.stdout
     learner.popen.send_signal(signal.SIGKILL)
     assert learner.popen.wait(30) == -signal.SIGKILL
@@ -105,21 +99,21 @@ def test_retract_restore_and_answer_with_the_command_line(spawn, graph_client, t
     assert restarted.demonstrations == 5           # a placement out, not a demonstration
 
     # the same retraction again: idempotent, and it says so
-    again = _pbd("demos", "retract", mistaken, "--block", block)
+    again = run_pbd("demos", "retract", mistaken, "--block", block)
     assert again.returncode == 0 and "retracted already: nothing changed" in again.stdout
-    listed = _pbd("demos")
+    listed = run_pbd("demos")
     assert f"{block}->" in listed.stdout and "~" in listed.stdout     # marked retracted
 
     # a whole demonstration out, then back: the model of before each step comes back
     whole = records[0]["demonstration_id"]
     n_models = len(graph_client.models)
-    assert _pbd("demos", "retract", whole).returncode == 0
+    assert run_pbd("demos", "retract", whole).returncode == 0
     fewer = graph_client.wait_model(lambda m: m.demonstrations == 4)
     assert list(fewer.subset) == list(_reference(records, retract=[(mistaken, block), (whole,)])
                                       .update.subset)
-    assert "RETRACTED" in _pbd("demos").stdout
-    assert _pbd("demos", "restore", whole).returncode == 0
-    assert _pbd("demos", "restore", mistaken, "--block", block).returncode == 0
+    assert "RETRACTED" in run_pbd("demos").stdout
+    assert run_pbd("demos", "restore", whole).returncode == 0
+    assert run_pbd("demos", "restore", mistaken, "--block", block).returncode == 0
     back = graph_client.wait_model(lambda m: m.revision > fewer.revision and m.suspects)
     assert len(graph_client.models) > n_models
     assert _suspects(back) == [(mistaken, block)] and back.demonstrations == 5
@@ -128,11 +122,11 @@ def test_retract_restore_and_answer_with_the_command_line(spawn, graph_client, t
     # "mistake" answer leaves the placement out
     qid = back.open_question_id
     assert qid == "question-001"
-    answered = _pbd("answer", qid, "--mistake")
+    answered = run_pbd("answer", qid, "--mistake")
     assert answered.returncode == 0 and "was a mistake (left out)" in answered.stdout
     after = graph_client.wait_model(lambda m: m.revision > back.revision)
     assert _suspects(after) == [] and list(after.subset) == list(retracted.update.subset)
-    closed = _pbd("answer", qid, "--mistake")
+    closed = run_pbd("answer", qid, "--mistake")
     assert closed.returncode == 1 and "none is open" in closed.stdout
-    shown = _pbd("demos", "show", mistaken)
+    shown = run_pbd("demos", "show", mistaken)
     assert "instructor: mistake" in shown.stdout, shown.stdout

@@ -12,11 +12,9 @@ import signal
 
 import pytest
 
-from conftest import INSTALL, node_command
-
-# The installed pbd (what ./pbd runs once it has checked the set-up, as it does on every
-# call: seconds each, minutes on a loaded machine).
-PBD = INSTALL / "pbd_tools" / "lib" / "pbd_tools" / "pbd"
+# PBD, run_pbd: the installed pbd (what ./pbd runs once it has checked the set-up, as it
+# does on every call: seconds each, minutes on a loaded machine).
+from conftest import node_command, PBD, run_pbd
 
 
 @pytest.fixture(scope="module")
@@ -96,13 +94,9 @@ def test_a_person_demonstrates_and_judges_by_hand(graph_nodes, graph_client):
 
 def test_a_person_teaches_with_the_command_line(graph_nodes, graph_client):
     """The instructor's part from a shell: pbd scene / place / finish / judge / subset."""
-    import subprocess
-
     from pbd_sim.matching_task import PAPER_TASK, demonstrate, scene_from_seed
 
-    def pbd(*args):
-        return subprocess.run([str(PBD), *args], capture_output=True, text=True, timeout=120)
-
+    pbd = run_pbd
     shown = pbd("scene", "--seed", "77")
     assert shown.returncode == 0, shown.stderr
     # The world samples the same scene as the library does from that seed.
