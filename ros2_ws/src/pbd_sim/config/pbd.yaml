@@ -1,17 +1,18 @@
-# Parameters of the teaching graph (all nodes run in the /pbd namespace).
-# Launch arguments override the values they name; see launch/teach.launch.yaml.
-/pbd/world:
+# Parameters of the teaching graph (every node runs in /pbd, or /NAME/pbd with namespace:=NAME:
+# the keys /**/pbd/NODE match both). Launch arguments override the values they name;
+# see launch/teach.launch.yaml.
+/**/pbd/world:
   ros__parameters:
     task: task1
     gui: false
     speed: 0.0
 
-/pbd/observer:
+/**/pbd/observer:
   ros__parameters:
     misread_rate: 0.0
     seed: 0
 
-/pbd/learner:
+/**/pbd/learner:
   ros__parameters:
     strategy: paper
     database: ""           # "": learner.sqlite3 of the session (see launch/teach.launch.yaml)
@@ -21,7 +22,7 @@
     max_questions: 2
     max_instances: 2000    # a larger demonstration is refused (counted before it is read)
 
-/pbd/executor:
+/**/pbd/executor:
   ros__parameters:
     seed: 1000
     use_arm: true
@@ -29,13 +30,13 @@
     step_timeout: 120.0
     auto_execute: true
 
-/pbd/proposer:
+/**/pbd/proposer:
   ros__parameters:
     task: task1
     pool: 32
     seed: 2000
 
-/pbd/instructor:
+/**/pbd/instructor:
   ros__parameters:
     task: task1
     instructor: random

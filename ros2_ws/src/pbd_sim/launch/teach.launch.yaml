@@ -44,6 +44,10 @@ launch:
 - arg: {name: respawn, default: "true", description: "restart a node that dies (the instructor only when killed by a signal: its own exit ends the launch)",
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: respawn_delay, default: "1.0", description: "seconds between a node's death and its restart"}
+- arg: {name: namespace, default: "", description: "outer namespace: the graph runs in /NAMESPACE/pbd (default '': /pbd), so several graphs share one ROS domain; tools: pbd --namespace NAMESPACE"}
+# Every node below in /$(var namespace)/pbd: launch_ros puts each node's relative namespace
+# 'pbd' under the pushed one (with namespace '' it is /pbd).
+- push-ros-namespace: {namespace: $(var namespace)}
 
 - node:
     pkg: pbd_sim

@@ -14,6 +14,11 @@ A command is imported only when it is chosen, so command modules import what the
 at the top, and ``pbd --help`` stays fast: the one-line help of the others is read from
 their source without running it.
 
+``pbd --namespace NAME COMMAND ...`` talks to the graph launched with ``namespace:=NAME``
+(in ``/NAME/pbd``): it sets ``PBD_NAMESPACE`` for the command, which every name of
+:mod:`pbd_tools.graph` and the command's own node follow (``PBD_NAMESPACE=NAME`` in the
+environment does the same).
+
 Tab completion (argcomplete; docs/cli.md says how to turn it on): the shell runs ``pbd``
 with argcomplete's environment (``_ARGCOMPLETE``, ``COMP_LINE``, ``COMP_POINT``), and
 :func:`complete` answers from a parser with every command as a sub-parser, where only
@@ -28,6 +33,7 @@ import importlib.util
 import os
 import sys
 
+from .graph import NAMESPACE_ENVIRONMENT, namespace_refusal
 from .usage import UsageError
 
 ENTRY_POINT_GROUP = "pbd.commands"
@@ -66,9 +72,37 @@ def overview_parser(commands: dict[str, EntryPoint]) -> argparse.ArgumentParser:
         epilog="Commands:\n" + "\n".join(f"  {name:12s} {summary(commands[name])}"
                                          for name in sorted(commands))
                + "\n\n'pbd COMMAND --help' describes a command.")
+    parser.add_argument("--namespace", metavar="NAME",
+                        help="talk to the graph launched with namespace:=NAME (in /NAME/pbd); "
+                             f"default ${NAMESPACE_ENVIRONMENT}, else /pbd")
     parser.add_argument("command", nargs="?", metavar="COMMAND", choices=sorted(commands),
                         help="one of the commands below")
     return parser
+
+
+def take_namespace(argv: list[str]) -> list[str]:
+    """
+    Take a leading ``--namespace NAME`` (or ``--namespace=NAME``) off ``argv``.
+
+    The name goes into ``PBD_NAMESPACE`` for the command (and the processes it starts);
+    UsageError for a missing or invalid one.
+    """
+    name = None
+    if argv and argv[0] == "--namespace":
+        if len(argv) < 2:
+            raise UsageError("--namespace needs a NAME")
+        name, argv = argv[1], argv[2:]
+    elif argv and argv[0].startswith("--namespace="):
+        name, argv = argv[0].partition("=")[2], argv[1:]
+    if name is not None:
+        refusal = namespace_refusal(name)
+        if refusal:
+            raise UsageError(f"--namespace: {refusal}")
+        os.environ[NAMESPACE_ENVIRONMENT] = name
+    refusal = namespace_refusal(os.environ.get(NAMESPACE_ENVIRONMENT, ""))
+    if refusal:
+        raise UsageError(f"{NAMESPACE_ENVIRONMENT}: {refusal}")
+    return argv
 
 
 def command_parser(name: str, module) -> argparse.ArgumentParser:
@@ -118,6 +152,10 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     commands = registered_commands()
     complete(commands)
+    try:
+        argv = take_namespace(argv)
+    except UsageError as err:
+        overview_parser(commands).error(str(err))
     if not argv or argv[0].startswith("-") or argv[0] not in commands:
         # no command chosen (or an unknown one): the overview, or argparse's refusal
         parser = overview_parser(commands)

@@ -8,7 +8,12 @@ any tool can use it. :func:`pbd_tools.qos.profile` turns a :class:`Topic` into a
 
 All nodes run in the namespace ``/pbd`` and use relative names: the learner publishes
 ``MODEL.name`` ("model"), which is ``MODEL.path`` ("/pbd/model"). The one exception is
-ROS's standard ``/diagnostics``, an absolute name that every node publishes. A service that belongs
+ROS's standard ``/diagnostics``, an absolute name that every node publishes.
+
+Several graphs on one ROS domain: a graph launched with ``namespace:=NAME`` runs in
+``/NAME/pbd`` (its nodes' names stay relative, so nothing in them changes), and a tool
+talks to it with ``PBD_NAMESPACE=NAME`` in its environment (``pbd --namespace NAME``
+sets it): :func:`root` is then ``/NAME/pbd`` and every ``path`` below is under it. A service that belongs
 to one node (``~/reset_scene`` of the world) has ``node`` set: the server creates
 ``Service.private_name`` and clients call ``Service.name`` ("world/reset_scene").
 An :class:`Action` is named the same way (the world's ``~/pick_place``); ROS 2 builds
@@ -25,9 +30,50 @@ QoS intent
 from __future__ import annotations
 
 from dataclasses import dataclass
+import os
+import re
 
 NAMESPACE = "pbd"
+# The outer namespace of the graph the tools talk to ("" or unset: none, the graph is /pbd).
+NAMESPACE_ENVIRONMENT = "PBD_NAMESPACE"
+_TOKEN = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 LATCHED, EVENTS = "latched", "events"
+
+
+def namespace_refusal(namespace: str) -> str | None:
+    """
+    Return why ``namespace`` is not a valid ROS namespace ("robot1", "/fleet/robot1"), or None.
+
+    rcl's rules (``rclpy.validate_namespace``): names of letters, digits and ``_``, none
+    starting with a digit, between single slashes; "" and "/" are the root.
+    """
+    tokens = namespace[1:] if namespace.startswith("/") else namespace
+    if not tokens:
+        return None
+    if len(namespace) > 200:
+        return f"namespace of {len(namespace)} characters is longer than 200"
+    bad = next((t for t in tokens.split("/") if not _TOKEN.match(t)), None)
+    if bad is not None:
+        shown = namespace if len(namespace) <= 40 else namespace[:40] + "..."
+        return (f"invalid namespace {shown!r}: {bad[:40]!r} is not a name of letters, digits "
+                f"and '_' that does not start with a digit" if bad else
+                f"invalid namespace {shown!r}: empty name between slashes or at the end")
+    return None
+
+
+def root(outer: str | None = None) -> str:
+    """
+    Return the graph's namespace: ``/pbd``, or ``/OUTER/pbd`` under an outer namespace.
+
+    ``outer`` None: ``$PBD_NAMESPACE`` (what ``pbd --namespace`` sets); ValueError for
+    one that is no valid namespace.
+    """
+    outer = os.environ.get(NAMESPACE_ENVIRONMENT, "") if outer is None else outer
+    refusal = namespace_refusal(outer)
+    if refusal:
+        raise ValueError(f"{NAMESPACE_ENVIRONMENT}: {refusal}")
+    outer = outer.strip("/")
+    return f"/{outer}/{NAMESPACE}" if outer else f"/{NAMESPACE}"
 
 
 @dataclass(frozen=True)
@@ -43,8 +89,8 @@ class Topic:
 
     @property
     def path(self) -> str:
-        """Return the absolute name: the name itself when absolute, else under the namespace."""
-        return self.name if self.name.startswith("/") else f"/{NAMESPACE}/{self.name}"
+        """Return the absolute name: the name itself when absolute, else under :func:`root`."""
+        return self.name if self.name.startswith("/") else f"{root()}/{self.name}"
 
 
 @dataclass(frozen=True)
@@ -59,7 +105,8 @@ class Service:
 
     @property
     def path(self) -> str:
-        return f"/{NAMESPACE}/{self.name}"
+        """Return the absolute name, under :func:`root`."""
+        return f"{root()}/{self.name}"
 
     @property
     def private_name(self) -> str:
@@ -91,6 +138,14 @@ class Action(Service):
     def cancel_service(self) -> str:
         """Return the hidden cancel service (an all-zero goal id and stamp cancels all)."""
         return f"{self.path}/_action/cancel_goal"
+
+    def hidden(self, part: str) -> str:
+        """
+        Return a hidden name of the action relative to the namespace, for a node in it.
+
+        ``part`` "feedback", "status" or "cancel_goal": ``execute_model/_action/feedback``.
+        """
+        return f"{self.name}/_action/{part}"
 
 
 # The demonstration history is latched deep enough to re-deliver a whole teaching

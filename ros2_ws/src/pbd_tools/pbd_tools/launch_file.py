@@ -26,7 +26,11 @@ A file that ``ros2 launch`` (launch_yaml + launch_ros) runs on a full install::
 Accepted, with launch_ros's attribute names and meaning: ``arg`` (name, default,
 description, choice); ``node`` (pkg, exec, name, namespace, output, args, param entries
 ``{name, value}`` and ``{from}``, remap entries ``{from, to}``, ``on_exit: shutdown``,
-``respawn`` and ``respawn_delay``); substitutions ``$(var NAME)``, ``$(find-pkg-share PKG)``
+``respawn`` and ``respawn_delay``); ``group`` (a list of actions, or ``children`` with
+``scoped``, default true: what is set inside stays inside) and ``push-ros-namespace``
+(``namespace``: every later node's relative namespace goes under it, as launch_ros's
+``PushROSNamespace`` and ``Node`` combine them, so ``namespace: pbd`` after a push of
+``robot1`` is ``/robot1/pbd`` and after a push of "" is ``/pbd``); substitutions ``$(var NAME)``, ``$(find-pkg-share PKG)``
 and ``$(command 'CMD' [ON_STDERR])`` (CMD's standard output, as it is, trailing newline
 included; ON_STDERR ``fail``, the default, ``ignore``, ``warn`` or ``capture``, as in
 launch). Anything else (another
@@ -79,6 +83,8 @@ from typing import Any, Callable, Mapping
 
 import yaml
 
+from .graph import NAMESPACE_ENVIRONMENT, namespace_refusal
+
 
 class LaunchFileError(ValueError):
     """A launch file outside the supported subset, or one that cannot be resolved."""
@@ -122,6 +128,8 @@ NODE_ATTRIBUTES = {"pkg", "exec", "name", "namespace", "output", "param", "remap
                    "on_exit", "respawn", "respawn_delay"}
 OUTPUT_VALUES = {"screen", "log", "both"}
 _SUBSTITUTION = re.compile(r"\$\(")
+# The launch configuration push-ros-namespace sets, as launch_ros names it.
+ROS_NAMESPACE = "ros_namespace"
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
@@ -240,6 +248,18 @@ def substitute(text: str, configuration: Mapping[str, str],
 
 # -- parsing ----------------------------------------------------------------------------
 
+def with_graph_namespace(arguments: Mapping[str, str]) -> dict[str, str]:
+    """
+    Return ``arguments`` with ``namespace`` from ``$PBD_NAMESPACE`` when they do not set it.
+
+    What ``pbd --namespace NAME launch ...`` and ``pbd --namespace NAME teach`` start: the
+    graph under ``/NAME/pbd`` (the launch files' ``namespace`` argument). A
+    ``namespace:=...`` on the command line wins.
+    """
+    outer = os.environ.get(NAMESPACE_ENVIRONMENT, "")
+    return {**({"namespace": outer} if outer else {}), **arguments}
+
+
 def parse_launch_file(path: str | Path, arguments: Mapping[str, str] | None = None, *,
                       find_share: Callable[[str], str] = find_package_share,
                       find_exec: Callable[[str, str], str] = find_executable,
@@ -272,39 +292,109 @@ def parse_launch_tree(tree: Any, arguments: Mapping[str, str] | None = None, *,
     entries = tree["launch"]
     if not isinstance(entries, list):
         raise LaunchFileError(f"{source}: 'launch' must be a list of actions")
-    given = dict(arguments or {})
-    configuration: dict[str, str] = dict(given)
+    configuration: dict[str, str] = dict(arguments or {})
     declared: list[ArgSpec] = []
     processes: list[ProcessSpec] = []
+    _parse_actions(entries, f"{source}: launch", configuration, declared, processes,
+                   find_share, find_exec)
+    configuration.pop(ROS_NAMESPACE, None)
+    return LaunchDescription(tuple(declared), tuple(_unique_labels(processes)), configuration)
+
+
+def _parse_actions(entries: list, where: str, configuration: dict, declared: list,
+                   processes: list, find_share, find_exec) -> None:
+    """Parse a list of actions in order: ``arg``, ``node``, ``group``, ``push-ros-namespace``."""
     for index, entry in enumerate(entries):
-        where = f"{source}: launch[{index}]"
+        here = f"{where}[{index}]"
         if not isinstance(entry, dict) or len(entry) != 1:
-            raise LaunchFileError(f"{where}: each action must be a mapping with one key "
-                                  f"(arg or node), got {entry!r}")
+            raise LaunchFileError(f"{here}: each action must be a mapping with one key "
+                                  f"(arg, node, group, push-ros-namespace), got {entry!r}")
         (kind, body), = entry.items()
         if kind == "arg":
-            arg = _parse_arg(body, where, configuration, find_share)
-            declared.append(arg)
-            if arg.name not in configuration:
-                if arg.default is None:
-                    raise LaunchFileError(f"{where}: launch argument {arg.name!r} has no "
-                                          f"default; pass {arg.name}:=VALUE")
-                # Performed here, once, as DeclareLaunchArgument.execute does.
-                configuration[arg.name] = substitute(arg.default, configuration, find_share,
-                                                     f"{where} default")
-            value = configuration[arg.name]
-            if arg.choices is not None and value not in arg.choices:
-                raise LaunchFileError(
-                    f'{where}: Argument "{arg.name}" provided value "{value}" is not valid. '
-                    f"Valid options are: {list(arg.choices)}")
+            _declare_arg(body, here, configuration, declared, find_share)
         elif kind == "node":
-            processes.append(_parse_node(body, f"{where} (node)", configuration,
+            processes.append(_parse_node(body, f"{here} (node)", configuration,
                                          find_share, find_exec))
+        elif kind == "group":
+            children, scoped = _group(body, here)
+            # A scoped group (launch's default) keeps what it sets (arguments, the pushed
+            # namespace) to its actions: PushLaunchConfigurations ... PopLaunchConfigurations.
+            inner = dict(configuration) if scoped else configuration
+            _parse_actions(children, f"{here} (group)", inner, declared, processes,
+                           find_share, find_exec)
+        elif kind in ("push-ros-namespace", "push_ros_namespace"):
+            body = _check_attributes(body, {"namespace"}, f"{here} ({kind})")
+            pushed = _text(body, "namespace", here, configuration, find_share, required=True)
+            namespace = _absolute(_prefix_namespace(configuration.get(ROS_NAMESPACE), pushed))
+            refusal = namespace_refusal(namespace)
+            if refusal:
+                # launch_ros's PushROSNamespace: a SubstitutionFailure with these words.
+                raise LaunchFileError(
+                    f"{here}: The resulting namespace is invalid: [previous_namespace="
+                    f"'{configuration.get(ROS_NAMESPACE)}', pushed_namespace='{pushed}'] "
+                    f"({refusal})")
+            configuration[ROS_NAMESPACE] = namespace
         else:
             raise LaunchFileError(
-                f"{where}: action {kind!r} is not supported by pbd launch "
-                f"(supported: arg, node)")
-    return LaunchDescription(tuple(declared), tuple(_unique_labels(processes)), configuration)
+                f"{here}: action {kind!r} is not supported by pbd launch "
+                f"(supported: arg, node, group, push-ros-namespace)")
+
+
+def _declare_arg(body, where, configuration, declared, find_share) -> None:
+    """Declare an argument: its default performed once when not given, its choices checked."""
+    arg = _parse_arg(body, where, configuration, find_share)
+    declared.append(arg)
+    if arg.name not in configuration:
+        if arg.default is None:
+            raise LaunchFileError(f"{where}: launch argument {arg.name!r} has no "
+                                  f"default; pass {arg.name}:=VALUE")
+        # Performed here, once, as DeclareLaunchArgument.execute does.
+        configuration[arg.name] = substitute(arg.default, configuration, find_share,
+                                             f"{where} default")
+    value = configuration[arg.name]
+    if arg.choices is not None and value not in arg.choices:
+        raise LaunchFileError(
+            f'{where}: Argument "{arg.name}" provided value "{value}" is not valid. '
+            f"Valid options are: {list(arg.choices)}")
+
+
+def _group(body, where) -> tuple[list, bool]:
+    """
+    Return a ``group``'s actions and whether it is scoped, as launch_yaml reads it.
+
+    A list of actions, or a mapping with ``children`` (and ``scoped``, default true).
+    """
+    if isinstance(body, list):
+        return body, True
+    body = _check_attributes(body, {"children", "scoped"}, f"{where} (group)")
+    children = body.get("children")
+    if not isinstance(children, list):
+        raise LaunchFileError(f"{where}: a group needs its actions as a list, or as "
+                              f"'children' of a mapping")
+    scoped = body.get("scoped", True)
+    if not isinstance(scoped, bool):
+        raise LaunchFileError(f"{where}: scoped must be true or false, got {scoped!r}")
+    return children, scoped
+
+
+def _prefix_namespace(base: str | None, namespace: str | None) -> str | None:
+    """launch_ros's ``prefix_namespace``: ``namespace`` under ``base`` unless it is absolute."""
+    if base is None and namespace is None:
+        return None
+    if namespace is None:
+        combined = base
+    elif not base or namespace.startswith("/"):
+        combined = namespace
+    else:
+        combined = ("" if base == "/" else base) + "/" + namespace
+    return combined if combined == "/" else combined.rstrip("/")
+
+
+def _absolute(namespace: str | None) -> str | None:
+    """launch_ros's ``make_namespace_absolute``."""
+    if namespace is None or namespace.startswith("/"):
+        return namespace
+    return "/" + namespace
 
 
 def _check_attributes(body: Any, allowed: set[str], where: str) -> dict:
@@ -395,8 +485,14 @@ def _parse_node(body, where, configuration, find_share, find_exec) -> ProcessSpe
         if not name or "/" in name:
             raise LaunchFileError(f"{where}: invalid node name {name!r}")
         ros_args += ["-r", f"__node:={name}"]
+    # launch_ros's Node: a relative namespace goes under the pushed one (push-ros-namespace).
+    namespace = _absolute(_prefix_namespace(configuration.get(ROS_NAMESPACE), namespace))
     if namespace is not None:
-        ros_args += ["-r", f"__ns:={namespace if namespace.startswith('/') else '/' + namespace}"]
+        refusal = namespace_refusal(namespace)
+        if refusal:
+            raise LaunchFileError(f"{where}: Error while expanding or validating node name or "
+                                  f"namespace: {refusal}")
+        ros_args += ["-r", f"__ns:={namespace}"]
     for k, param in enumerate(_entry_list(body, "param", where)):
         ros_args += _parse_param(param, f"{where} param[{k}]", configuration, find_share)
     for k, remap in enumerate(_entry_list(body, "remap", where)):

@@ -17,7 +17,8 @@ install read like their own:
 - messages are stored as the serialized CDR bytes as received (``raw=True``
   subscriptions), stamped with the receive time, as rosbag2 does.
 
-Which topics: by default the graph's (every topic under ``/pbd/``, its actions' feedback
+Which topics: by default the graph's (every topic under ``/pbd/``, or ``/NAME/pbd/`` with
+``pbd --namespace NAME``, its actions' feedback
 and status topics among them, and ROS's ``/diagnostics``) but pictures; ``all_topics``
 every topic, as ``ros2 bag record -a``; or exactly the named ones.
 
@@ -52,12 +53,11 @@ from pathlib import Path
 from typing import Callable, Iterable
 
 from .bag import Rosbag2Writer, to_rosbags_qos
-from .graph import ACTIONS, DIAGNOSTICS, NAMESPACE, TOPICS
+from .graph import ACTIONS, DIAGNOSTICS, root, TOPICS
 from .interfaces import get_interface_class, InterfaceError
 from .message_definition import ros2msg_definition, type_description_hash
 from .qos import action_feedback_profile, action_status_profile, matching_qos, profile
 
-DEFAULT_PREFIX = f"/{NAMESPACE}/"
 # Outside /pbd/ and recorded by default: ROS's standard health topic, which every node
 # of the graph publishes.
 DEFAULT_EXTRA = (DIAGNOSTICS.path,)
@@ -155,7 +155,7 @@ class BagRecorder:
     def wanted(self, topic: str) -> bool:
         if self.topics is not None:
             return topic in self.topics
-        return self.all_topics or topic.startswith(DEFAULT_PREFIX) or topic in DEFAULT_EXTRA
+        return self.all_topics or topic.startswith(root() + "/") or topic in DEFAULT_EXTRA
 
     def _excluded(self, topic: str, type_string: str) -> bool:
         return self.topics is None and not self.all_topics and \

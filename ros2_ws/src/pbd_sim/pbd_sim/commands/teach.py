@@ -10,6 +10,7 @@ printed); --session ID resumes one with its demonstrations (pbd sessions lists t
     ./pbd teach                       http://127.0.0.1:8080/
     ./pbd teach --port 8090 --strategy exact --no-browser
     ./pbd teach --session 20261217-051400-k3x9q2
+    ./pbd --namespace robot2 teach --port 8081   the graph in /robot2/pbd, beside another
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ import urllib.request
 import webbrowser
 
 from pbd_tools.api import find_launch_file, UsageError
-from pbd_tools.launch_file import LaunchFileError, parse_launch_file
+from pbd_tools.launch_file import LaunchFileError, parse_launch_file, with_graph_namespace
 from pbd_tools.process_group import ProcessGroup
 from pbd_tools.session_folders import session_id_refusal
 from pbd_tools.stop_signal import StopSignal
@@ -80,7 +81,7 @@ def main(args) -> int:
         arguments["session"] = args.session
     try:
         description = parse_launch_file(find_launch_file("pbd_sim", "console.launch.yaml"),
-                                        arguments)
+                                        with_graph_namespace(arguments))
     except (UsageError, LaunchFileError) as err:
         print(f"pbd teach: {err}", file=sys.stderr)
         return 2

@@ -150,7 +150,7 @@ class RosGraph:
         (self._reset, self._place, self._finish, self._judge,
          self._answer) = teaching_clients(node, group)
         self._retract = service_client(node, graph.RETRACT_DEMONSTRATION, group)
-        self._cancel = node.create_client(CancelGoal, graph.EXECUTE_MODEL.cancel_service,
+        self._cancel = node.create_client(CancelGoal, graph.EXECUTE_MODEL.hidden("cancel_goal"),
                                           callback_group=group)
 
     def _call(self, client, request, what):
@@ -243,11 +243,11 @@ class ConsoleNode(Node):
             self.create_subscription(msg_type, topic.name, callback, profile(topic),
                                      callback_group=group)
         self.create_subscription(
-            ExecuteModel.Impl.FeedbackMessage, graph.EXECUTE_MODEL.feedback_topic,
+            ExecuteModel.Impl.FeedbackMessage, graph.EXECUTE_MODEL.hidden("feedback"),
             lambda msg: self.session.on_progress(progress_view(msg.feedback)),
             action_feedback_profile(),
             callback_group=group)
-        self.create_subscription(GoalStatusArray, graph.EXECUTE_MODEL.status_topic,
+        self.create_subscription(GoalStatusArray, graph.EXECUTE_MODEL.hidden("status"),
                                  self._on_goal_status, action_status_profile(),
                                  callback_group=group)
         self.health = Health(self)

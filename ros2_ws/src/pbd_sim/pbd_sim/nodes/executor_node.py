@@ -161,7 +161,7 @@ class ExecutorNode(Node):
             if model is None:
                 return
             try:
-                run_goal(self.own_goals, graph.EXECUTE_MODEL.path,
+                run_goal(self.own_goals, graph.EXECUTE_MODEL.name,
                          ExecuteModel.Goal(revision=model.revision),
                          f"execute model {model.revision}", self.p["step_timeout"] * 10,
                          resend=False)   # no request id: a goal sent twice runs twice
@@ -253,7 +253,7 @@ class ExecutorNode(Node):
         if moves and not goal_handle.is_cancel_requested:
             try:
                 status, result = run_goal(
-                    self.place_blocks, graph.PLACE_BLOCKS.path, PlaceBlocks.Goal(
+                    self.place_blocks, graph.PLACE_BLOCKS.name, PlaceBlocks.Goal(
                         block_ids=[d.block_id for d in moves],
                         place_ids=[d.place_id for d in moves],
                         placed_by=Placement.PLACED_BY_ROBOT, use_arm=self.p["use_arm"],

@@ -87,7 +87,7 @@ from pbd_msgs.msg import (Correction, ExecutionReport, Placement, Question as Qu
                           Scene as SceneMsg, TaskModel)
 from pbd_msgs.srv import AnswerQuestion, FinishDemonstration, Judge, PlaceBlock, ResetScene
 from pbd_tools import graph
-from pbd_tools.health import ERROR, Health
+from pbd_tools.health import ERROR, Health, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, Latest, ProtocolError, teaching_clients
 from pbd_tools.qos import profile
@@ -222,18 +222,19 @@ class InstructorNode(Node):
         return f"instructor-{self.progress['token']}-{n}-{step}"
 
     # ---------------------------------------------------------------- teaching
-    def next_scene(self, n: int):
+    def next_scene(self, n: int, own: bool = False):
         """
         Return the scene to demonstrate next and who chose it.
 
         Following proposals, every scene after the first is the one the robot proposed
-        after the last model (for its demonstration count, :func:`proposal_count`).
+        after the last model (for its demonstration count, :func:`proposal_count`);
+        ``own`` takes the instructor's next scene instead.
         Scene ids name task, source, seed, this teaching's token and the count
         (``task1-random-s1-k3x9f2-001``), so demonstration ids stay unique across teaching
         sessions that share a learner database, and a resumed session goes on counting.
         """
         last = self.progress["last_demonstrations"]
-        if self.p["follow_proposals"] and last is not None:
+        if self.p["follow_proposals"] and last is not None and not own:
             msg = self.proposal.wait_for(lambda s: proposal_count(s.scene_id) == last,
                                          f"the robot's proposal after {last} demonstrations",
                                          self.p["step_timeout"])
@@ -256,7 +257,14 @@ class InstructorNode(Node):
         current = self.progress["current"]
         if current is None or current["n"] != n:
             scene, source = self.next_scene(n)
-            right = demonstrate(scene, self.rule)
+            try:
+                right = demonstrate(scene, self.rule)
+            except ValueError as err:   # a proposal made for another rule (another graph's)
+                self.health.report(WARN, scene.scene_id, f"cannot demonstrate the proposed "
+                                   f"scene under {self.rule.name}: {err}; showing one of its "
+                                   f"own scenes instead")
+                scene, source = self.next_scene(n, own=True)
+                right = demonstrate(scene, self.rule)
             moves = self.errors.apply(scene, right, n - 1)
             current = {"n": n, "scene": scene.to_dict(), "source": source, "moves": moves,
                        "reset": False, "placed": []}
@@ -364,9 +372,22 @@ class InstructorNode(Node):
             f"execution of model {model.revision}", self.p["step_timeout"])
         scene = self._scene(report.scene_id)
         final = {pl.block_id: (pl.place_id if pl.moved else None) for pl in report.placements}
-        verdicts = judge(scene, self.rule, final)
+        try:
+            verdicts = judge(scene, self.rule, final)
+            right = demonstrate(scene, self.rule)
+        except ValueError as err:
+            # A scene this instructor's rule does not fit: not one it loaded (the world
+            # samples for another task, or another graph's execution reached it). Say so,
+            # judge nothing, and teach on.
+            self.health.report(WARN, report.execution_id,
+                               f"cannot judge execution {report.execution_id} of scene "
+                               f"{report.scene_id} under {self.rule.name}: {err}; not "
+                               f"judged, teaching on")
+            judged[report.execution_id] = {"revision": model.revision, "correct": False,
+                                           "accepted": False, "label": "not judged"}
+            self._save()
+            return None
         wrong = [reason for _, ok, reason in verdicts if not ok]
-        right = demonstrate(scene, self.rule)
         # a correction is learnt from and executed again: only while this demonstration's
         # corrections last, or the executor would run the correction's model while the
         # instructor already resets the world for its next demonstration
@@ -427,6 +448,7 @@ class InstructorNode(Node):
             print(f"summary: this session's teaching ended already (exit "
                   f"{progress['finished']})", flush=True)
             return progress["finished"]
+        true_set = ", ".join(self.rule.relevant_features)
         while progress["pending"] is not None or progress["demonstrations"] < limit:
             if progress["pending"] is None:
                 progress["corrections_now"] = 0
@@ -434,6 +456,10 @@ class InstructorNode(Node):
             pending = progress["pending"]
             verdict = pending["verdict"] or self.verdict(
                 self.final_model(pending["demonstration_id"]))
+            if verdict is None:         # an execution it could not judge (said why)
+                progress["pending"] = None
+                self._save()
+                continue
             correct, correction = self.give_verdict(verdict, pending["label"])
             model = verdict["model"]
             progress["last_demonstrations"] = model["demonstrations"]
@@ -449,26 +475,46 @@ class InstructorNode(Node):
                 continue
             progress["pending"] = None
             if correct and (model["converged"] or self.p["stop_when"] == "correct"):
-                exact = set(model["subset"]) == set(self.rule.relevant_features)
+                if not learned(model["subset"], self.rule):
+                    # Right on this scene, but with other features than the rule's: it
+                    # has not learned the task, and may be wrong on the next scene.
+                    print(f"{pending['label']}: the execution was right, but subset "
+                          f"[{', '.join(model['subset'])}] is not the true feature set "
+                          f"[{true_set}]: teaching on", flush=True)
+                    self._save()
+                    continue
                 extra = "".join(f" and {count(k, what)}" for k, what in
                                 ((progress["corrections"], "correction"),
                                  (self.answered, "answer")) if k)
                 print(f"summary: learned {self.rule.name} after "
                       f"{progress['demonstrations']} demonstrations{extra} with "
                       f"strategy {model['strategy']}; subset [{', '.join(model['subset'])}] "
-                      f"{'is' if exact else 'is not'} the true feature set "
-                      f"[{', '.join(self.rule.relevant_features)}]"
+                      f"is the true feature set [{true_set}]"
                       + (f"; {count(len(self.errors.wrong), 'placement')} demonstrated "
                          f"wrong on purpose" if self.errors.wrong else ""), flush=True)
                 progress["finished"] = 0
                 self._save()
                 return 0
             self._save()
+        last = progress.get("last_subset") or []
         print(f"summary: {self.rule.name} not learned within {limit} demonstrations; last "
-              f"subset [{', '.join((progress.get('last_subset') or []))}]", flush=True)
+              f"subset [{', '.join(last)}]"
+              + ("" if learned(last, self.rule) else f", not the true feature set [{true_set}]"),
+              flush=True)
         progress["finished"] = 1
         self._save()
         return 1
+
+
+def learned(subset, rule) -> bool:
+    """
+    Return whether a robot whose execution was right has learned ``rule``: what exit 0 means.
+
+    A right execution (and, with ``stop_when`` converged, accuracies at 100%) with its
+    subset the rule's true feature set. Right with other features fits the scenes shown
+    but not the task (docs/graph.md, "What learned means").
+    """
+    return set(subset) == set(rule.relevant_features)
 
 
 def teach(node: InstructorNode) -> int:

@@ -27,6 +27,7 @@ import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from .. import graph
 from ..discovery import DEFAULT_QUIET, DEFAULT_SPIN_TIME, wait_until
 from ..launch_file import find_package_share
 from ..spin import shutdown_context
@@ -42,7 +43,7 @@ class ServiceUnavailable(RuntimeError):
 @contextlib.contextmanager
 def cli_node(purpose: str, *, own_signals: bool = False):
     """
-    Yield a node named ``_pbd_<purpose>_<pid>`` in rclpy's default context.
+    Yield a node ``_pbd_<purpose>_<pid>`` in the graph's namespace, in rclpy's default context.
 
     The leading underscore makes it a hidden node, which ``pbd nodes`` (like
     ``ros2 node list``) leaves out. With ``own_signals`` rclpy installs no signal
@@ -55,7 +56,9 @@ def cli_node(purpose: str, *, own_signals: bool = False):
     rclpy.init(signal_handler_options=options)
     node = None
     try:
-        node = rclpy.create_node(f"_pbd_{purpose}_{os.getpid()}",
+        # In the graph's namespace (/pbd, or /NAME/pbd: pbd --namespace), so a relative
+        # name a command is given (pbd echo model) is the graph's.
+        node = rclpy.create_node(f"_pbd_{purpose}_{os.getpid()}", namespace=graph.root(),
                                  start_parameter_services=False, enable_rosout=False)
         yield node
     finally:

@@ -6,11 +6,12 @@ Run a YAML launch file (like ros2 launch), for the subset of the format we use.
 
 The file is looked up in the package's share folder (as ros2 launch does). Accepted:
 `arg` (with `choice`), `node` (pkg, exec, name, namespace, output, param, remap, args,
-on_exit: shutdown, respawn, respawn_delay), $(var NAME), $(find-pkg-share PKG) and
+on_exit: shutdown, respawn, respawn_delay), `group` (scoped), `push-ros-namespace`, $(var NAME), $(find-pkg-share PKG) and
 $(command 'CMD'); anything else is refused with an error naming it (see
 pbd_tools/launch_file.py), and so is a value outside an argument's choices, before
 anything starts. An argument's default is performed once, and only when the argument is
-not given (as DeclareLaunchArgument). Each node's output lines are prefixed with [name].
+not given (as DeclareLaunchArgument). Under pbd --namespace NAME the argument
+namespace:=NAME is passed unless the command line sets it (the graph in /NAME/pbd). Each node's output lines are prefixed with [name].
 Ctrl-C or SIGTERM stops all nodes (SIGINT, then SIGTERM and SIGKILL after
 --sigterm-timeout/--sigkill-timeout). When a node with on_exit: shutdown exits,
 everything is stopped and its exit code is returned. A node with respawn: true is started
@@ -26,7 +27,7 @@ import sys
 import yaml
 
 from ..api import find_launch_file, UsageError
-from ..launch_file import LaunchFileError, parse_launch_file
+from ..launch_file import LaunchFileError, parse_launch_file, with_graph_namespace
 from ..process_group import ProcessGroup
 from ..stop_signal import StopSignal
 
@@ -68,7 +69,7 @@ def main(args) -> int:
         path = find_launch_file(package, file) if package else Path(file)
         if args.show_args:
             return _show_args(path)  # declared arguments need no values to be listed
-        description = parse_launch_file(path, arguments)
+        description = parse_launch_file(path, with_graph_namespace(arguments))
     except (UsageError, LaunchFileError) as err:
         print(f"pbd launch: {err}", file=sys.stderr)
         return 2

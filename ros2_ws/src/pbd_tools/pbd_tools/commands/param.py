@@ -26,6 +26,7 @@ from rcl_interfaces.srv import (DescribeParameters, GetParameters, ListParameter
 from rclpy.parameter import parameter_value_to_python
 import yaml
 
+from .. import graph
 from ..api import add_wait_arguments, call_once, call_service, cli_node, ServiceUnavailable
 
 # ros2param's words for each ParameterType (api.get_parameter_type_string, verb/get.py).
@@ -57,7 +58,8 @@ VERBS = ("list", "get", "set", "describe", "dump")
 
 def add_arguments(parser) -> None:
     parser.add_argument("verb", choices=VERBS)
-    parser.add_argument("node", help="fully qualified node name, e.g. /pbd/learner")
+    parser.add_argument("node", help="node name, e.g. /pbd/learner, or learner (in the graph's "
+                                     "namespace)")
     parser.add_argument("name", nargs="?", help="parameter name (get, set, describe)")
     parser.add_argument("value", nargs="?", help="new value (set), read as YAML")
     parser.add_argument("--hide-type", action="store_true",
@@ -161,7 +163,8 @@ def main(args) -> int:
     if args.verb == "set" and args.value is None:
         print("pbd param set: a value is needed", file=sys.stderr)
         return 2
-    node_name = args.node if args.node.startswith("/") else "/" + args.node
+    # a relative name is the graph's node (learner: /pbd/learner, or /NAME/pbd/learner)
+    node_name = args.node if args.node.startswith("/") else f"{graph.root()}/{args.node}"
     if args.verb == "dump":
         return dump(node_name, args)
     srv_type, request = {
