@@ -88,7 +88,7 @@ def test_an_argument_without_default_must_be_given():
     ("nodes: []", "exactly one top-level key, 'launch'"),
     ("launch: {node: {}}", "'launch' must be a list"),
     ("launch:\n- include: {file: x.launch.yaml}", "action 'include' is not supported"),
-    ("launch:\n- let: {name: a, value: b}", "action 'let' is not supported"),
+    ("launch:\n- set_env: {name: A, value: b}", "action 'set_env' is not supported"),
     ("launch:\n- executable: {cmd: ls}", "action 'executable' is not supported"),
     ("launch:\n- let: {name: a, value: b}", "action 'let' is not supported"),
     ("launch:\n- {arg: {name: a}, node: {}}", "one key"),

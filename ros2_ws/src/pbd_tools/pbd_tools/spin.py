@@ -33,6 +33,72 @@ def shutdown_context() -> None:
         rclpy.uninstall_signal_handlers()
 
 
+def quiet_at_shutdown(action_type, execute: Callable):
+    """
+    Wrap an action server's execute callback: a goal cut short by shutdown ends quietly.
+
+    Once the context is shut down (Ctrl-C, the launch stopping) every rcl call of a goal
+    still running fails ("feedback publisher is invalid", InvalidHandle), and rclpy's
+    server prints the exception as a traceback. Then the goal is marked aborted, as far
+    as rcl still can (the state changes before publishing it fails, so rclpy leaves it
+    be), and an empty result returned. While the context is up, errors pass as they are.
+    """
+    def run(goal_handle):
+        try:
+            return execute(goal_handle)
+        except Exception:
+            if rclpy.ok():
+                raise
+            try:
+                goal_handle.abort()
+            except Exception:  # noqa: BLE001  the state is set; publishing it cannot be
+                pass
+            return action_type.Result()
+    return run
+
+
+def _spin(executor) -> None:
+    """Spin ``executor`` until shutdown; rcl's errors of a context shut down meanwhile are quiet."""
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        raise
+    except Exception:
+        # a wait set made as the context goes down: "the given context is not valid"
+        if rclpy.ok():
+            raise
+
+
+def _spin_in_thread(executor) -> None:
+    try:
+        _spin(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+
+
+def _settle(executor, grace: float = 3.0) -> None:
+    """
+    After shutdown: let callbacks still running end (at most ``grace`` s), quietly.
+
+    rclpy's MultiThreadedExecutor does not wait for its worker threads on shutdown, so a
+    goal still running would use a node being destroyed (InvalidHandle). And a callback
+    that failed as the context went down (rcl's "feedback publisher is invalid" while
+    taking an action's data) leaves its task's exception unread, which rclpy prints as
+    "The following exception was never retrieved" when the task is collected: those are
+    read here, after the shutdown, where they mean only that the process is ending.
+    """
+    pool = getattr(executor, "_executor", None)      # rclpy's thread pool, if any
+    if pool is not None:
+        waiter = threading.Thread(target=pool.shutdown, kwargs={"wait": True}, daemon=True)
+        waiter.start()
+        waiter.join(grace)
+    pending = list(getattr(executor, "_futures", ()))
+    pending += [task for task, *_ in getattr(executor, "_tasks", ())]
+    for task in pending:
+        if task.done():
+            task.exception()
+
+
 def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads: int = 1,
               refused: tuple[type[Exception], ...] = (),
               work: Callable[["rclpy.node.Node"], int] | None = None) -> int:
@@ -66,9 +132,9 @@ def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads:
     code = 0
     try:
         if work is None:
-            executor.spin()
+            _spin(executor)
         else:
-            spinner = threading.Thread(target=executor.spin, daemon=True)
+            spinner = threading.Thread(target=_spin_in_thread, args=(executor,), daemon=True)
             spinner.start()
             code = work(node)
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -83,5 +149,6 @@ def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads:
         if spinner is not None:
             spinner.join()
         executor.shutdown()
+        _settle(executor)
         node.destroy_node()
     return code

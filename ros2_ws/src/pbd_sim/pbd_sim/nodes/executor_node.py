@@ -50,7 +50,7 @@ from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, ProtocolError, run_goal
 from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.session_folders import state_file, StateFile
-from pbd_tools.spin import spin_node
+from pbd_tools.spin import quiet_at_shutdown, spin_node
 
 from .execution_msgs import (correction_msg, executed_placement, judgment_msg, key_of,
                              tree_score, verdict_from_msg)
@@ -114,7 +114,8 @@ class ExecutorNode(Node):
         # the goal executing now, and its place_blocks goal (to pass a cancel on)
         self.running = self.world_goal = None
         self.waiting: collections.deque = collections.deque()
-        self.server = ActionServer(self, ExecuteModel, graph.EXECUTE_MODEL.name, self._serve,
+        self.server = ActionServer(self, ExecuteModel, graph.EXECUTE_MODEL.name,
+                                   quiet_at_shutdown(ExecuteModel, self._serve),
                                    callback_group=group, handle_accepted_callback=self._queue,
                                    cancel_callback=self._on_cancel, result_timeout=RESULT_KEPT)
         self.own_goals = ActionClient(self, ExecuteModel, graph.EXECUTE_MODEL.name,

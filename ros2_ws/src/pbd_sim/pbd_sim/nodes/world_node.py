@@ -98,7 +98,7 @@ from pbd_tools.message_data import message_from_data, message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
 from pbd_tools.session_folders import json_line, state_file, StateFile
-from pbd_tools.spin import spin_node
+from pbd_tools.spin import quiet_at_shutdown, spin_node
 
 from .saved_state import session_param
 from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
@@ -249,10 +249,12 @@ class WorldNode(Node):
         self.create_service(PlaceBlock, graph.WORLD_PLACE.private_name, self._place,
                             callback_group=group)
         self.pick_place = ActionServer(self, PickPlace, graph.PICK_PLACE.private_name,
-                                       self._pick_place, callback_group=group,
+                                       quiet_at_shutdown(PickPlace, self._pick_place),
+                                       callback_group=group,
                                        cancel_callback=lambda goal: CancelResponse.ACCEPT)
         self.place_blocks = ActionServer(self, PlaceBlocks, graph.PLACE_BLOCKS.private_name,
-                                         self._place_blocks, callback_group=group,
+                                         quiet_at_shutdown(PlaceBlocks, self._place_blocks),
+                                         callback_group=group,
                                          cancel_callback=lambda goal: CancelResponse.ACCEPT)
         self.get_logger().info(f"tabletop ready (scenes for {self.rule.name})")
 
