@@ -49,3 +49,22 @@ def test_a_bad_argument_is_refused_before_anything_starts(spawn, teach_exe):
     assert code == 2, out
     assert 'Argument "strategy" provided value "exat" is not valid' in out, out
     assert "started with pid" not in out, out
+
+
+def test_a_right_execution_with_another_subset_is_not_learned(spawn, teach_exe, tmp_path):
+    # Issue 27: the instructor exited 0 with "learned task1 after 6 demonstrations" while
+    # its own summary said the subset was not the true feature set (here: jmi, one wrong
+    # placement, seed 1, whose execution after demonstration 6 is right with object.size
+    # and object.f3 besides the true features). Learned means the true feature set, so
+    # the instructor teaches on, and the summary and the exit status agree.
+    run = spawn([teach_exe, "strategy:=jmi", "mistakes:=1", "use_arm:=false", "seed:=1",
+                 "max_demonstrations:=8", f"database:={tmp_path / 'demos.sqlite3'}",
+                 "log_level:=warn"])
+    code = run.wait(600)
+    out = run.output()
+    assert "the execution was right, but subset [" in out, out     # the case arose
+    summary = [line for line in out.splitlines() if line.startswith("[instructor] summary:")]
+    assert len(summary) == 1, out
+    learned = summary[0].startswith("[instructor] summary: learned task1")
+    assert learned == (code == 0) == ("is the true feature set" in summary[0]), out
+    assert "is not the true feature set" not in summary[0] or code == 1, out
