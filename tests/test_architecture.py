@@ -192,3 +192,29 @@ def test_the_suite_rules_catch_a_suite_that_imports_another():
     alone = {m: names - {RUNNER} if suite_of(m) == "paper" else names
              for m, names in imports.items()}
     assert suite_problems(alone) == [f"suite paper does not run its jobs through {RUNNER}"]
+
+
+def absolute_graph_names(path: Path) -> list[str]:
+    """Return where a module uses an absolute graph name (``graph.X.path`` and kin)."""
+    absolute = {"path", "feedback_topic", "status_topic", "cancel_service"}
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    return [f"{path.name}:{node.lineno} .{node.attr}" for node in ast.walk(tree)
+            if isinstance(node, ast.Attribute) and node.attr in absolute
+            and isinstance(node.value, ast.Attribute)
+            and isinstance(node.value.value, ast.Name) and node.value.value.id == "graph"]
+
+
+def test_nodes_use_relative_graph_names_only():
+    # A node in /NAME/pbd (namespace:=NAME) must not reach for /pbd/...: its names are
+    # relative (graph.X.name, graph.X.hidden(...)); absolute ones are for the tools.
+    nodes = [path for module, path in modules() if module.startswith(("pbd_learner.nodes",
+                                                                      "pbd_sim.nodes"))]
+    assert nodes
+    found = [hit for path in nodes for hit in absolute_graph_names(path)]
+    assert not found, found
+
+
+def test_the_relative_names_rule_catches_an_absolute_name(tmp_path):
+    module = tmp_path / "node.py"
+    module.write_text("from pbd_tools import graph\nname = graph.MODEL.path\n")
+    assert absolute_graph_names(module) == ["node.py:2 .path"]

@@ -8,9 +8,10 @@ Without namespaces two such graphs mixed their data (issue 27: each store held o
 the other's demonstrations, each side ran both executors' executions, and the task2
 instructor crashed on a task1 scene). The test counts what crossed: demonstrations in the
 wrong store, verdicts refused (given to the other graph's executor) and executions the
-instructor could not judge (the other graph's scenes); all must be 0, and both must learn (exit 0). Then a restarted
-learner, given one session by name under /alpha/pbd, restores that session's model,
-which ``pbd --namespace alpha`` reads and plain ``pbd`` (the graph in /pbd) does not.
+instructor could not judge (the other graph's scenes); all must be 0, and both must
+learn (exit 0). Then a restarted learner, given one session by name under /alpha/pbd,
+restores that session's model, which ``pbd --namespace alpha`` reads and plain ``pbd``
+(the graph in /pbd) does not.
 """
 from __future__ import annotations
 

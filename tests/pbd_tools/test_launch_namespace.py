@@ -65,7 +65,8 @@ def test_a_scoped_group_pops_its_namespace_and_an_unscoped_one_keeps_it():
     ("launch:\n- push-ros-namespace: {namespace: 1robot}\n", "The resulting namespace is invalid"),
     ("launch:\n- push-ros-namespace: {namespace: 'a//b'}\n", "The resulting namespace is invalid"),
     ("launch:\n- push-ros-namespace: {ns: a}\n", "unsupported attribute(s) ns"),
-    ("launch:\n- group: {forwarding: false, children: []}\n", "unsupported attribute(s) forwarding"),
+    ("launch:\n- group: {forwarding: false, children: []}\n",
+     "unsupported attribute(s) forwarding"),
     ("launch:\n- group: {scoped: true}\n", "a group needs its actions"),
     ("launch:\n- node: {pkg: p, exec: e, namespace: 'bad name'}\n", "invalid namespace"),
 ])
