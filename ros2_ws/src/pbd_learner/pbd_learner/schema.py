@@ -132,6 +132,7 @@ class DemonstrationInput:
     places: tuple[str, ...] | None = None
     instructor: str = ""
     scene_id: str = ""
+    session_id: str = ""    # the teaching session it names ("": none); not its content
 
     @property
     def name(self) -> str:

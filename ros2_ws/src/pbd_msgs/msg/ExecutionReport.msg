@@ -6,3 +6,6 @@ uint32 model_revision
 ExecutedPlacement[] placements
 bool success                 # every block decided and moved without error
 string message
+# The teaching session this belongs to ("": none named). A node of another session
+# refuses it with a WARN (two graphs in one namespace must not mix; docs/graph.md).
+string session_id

@@ -17,3 +17,6 @@ string last_demonstration_id
 # The id of the Question the learner waits on with this model ("": none open);
 # the executor acts only on a model with no open question.
 string open_question_id
+# The teaching session this belongs to ("": none named). A node of another session
+# refuses it with a WARN (two graphs in one namespace must not mix; docs/graph.md).
+string session_id

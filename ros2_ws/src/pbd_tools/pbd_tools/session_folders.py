@@ -69,6 +69,19 @@ def session_id_refusal(session_id: str) -> str | None:
     return None
 
 
+def foreign_session(own: str, named: str, what: str) -> str | None:
+    """
+    Return why ``what`` (a message naming session ``named``) is refused by session ``own``.
+
+    None when it is not foreign: either names no session (``ros2 topic pub`` by hand, a
+    node started without one). Two graphs in one namespace hear each other; every
+    message that carries a session id is refused, with this reason, by the other's nodes.
+    """
+    if not own or not named or own == named:
+        return None
+    return f"{what} is of session {quote(named)}, not of this one ({own}): refused"
+
+
 def new_session_id() -> str:
     """Return a fresh session id: the UTC time and a random suffix (``20261217-051400-k3x9q2``)."""
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%d-%H%M%S")

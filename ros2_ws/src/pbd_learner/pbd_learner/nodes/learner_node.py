@@ -23,8 +23,8 @@ is declared, demonstrations are held in memory (at most 200, each within
 ``max_instances``; reported WARN) and learnt from once it is. A refused demonstration
 (another feature list, a value outside its domain or not finite, labels all 0, a block
 with no or two positives, a (block, place) pair twice, more than ``max_instances``
-instances, an id or name over 128 characters, a second demonstration of a scene) is
-reported WARN (a refusal: it clears, :mod:`pbd_tools.health`) with the reason and
+instances, an id or name over 128 characters, a second demonstration of a scene, one
+that names another teaching session) is reported WARN (a refusal: it clears, :mod:`pbd_tools.health`) with the reason and
 nothing is stored. A known id with the
 same content is a quiet re-delivery; with different content it is refused loudly,
 naming both. A schema that contradicts the stored demonstrations is refused too.
@@ -234,6 +234,10 @@ class LearnerNode(Node):
         if refusal:
             self._take(demo, refusal)
             return
+        foreign = session_folders.foreign_session(self.session_id, demo.session_id, demo.name)
+        if foreign:     # another graph's, in this namespace: never stored
+            self.health.report(WARN, demo.demonstration_id, foreign)
+            return
         with self.lock:
             due = self.intake.offer(demo)
         if not due:
@@ -308,6 +312,7 @@ class LearnerNode(Node):
                                 revision=0,
                                 last_demonstration_id=self.session.last_demonstration_id)
             msg.open_question_id = question_id
+            msg.session_id = self.session_id
             msg.revision = self._revision(msg)
             msg.header = Header(stamp=self.get_clock().now().to_msg())
             self.model_pub.publish(msg)

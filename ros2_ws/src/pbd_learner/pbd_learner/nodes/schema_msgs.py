@@ -36,7 +36,7 @@ def demonstration_input(msg: Demonstration) -> DemonstrationInput:
         rows=tuple(tuple(inst.values) for inst in msg.instances),
         labels=tuple(int(inst.label) for inst in msg.instances),
         blocks=blocks if any(blocks) else None, places=places if any(places) else None,
-        instructor=msg.instructor, scene_id=msg.scene_id)
+        instructor=msg.instructor, scene_id=msg.scene_id, session_id=msg.session_id)
 
 
 def peek_demonstration(raw: bytes) -> tuple[str, int]:

@@ -52,19 +52,20 @@ def verdict_from_msg(msg, stamp) -> Verdict:
                    (stamp.sec, stamp.nanosec))
 
 
-def judgment_msg(verdict: Verdict) -> Judgment:
-    """Return the ``Judgment`` of a verdict (stamped when it was taken)."""
+def judgment_msg(verdict: Verdict, session_id: str = "") -> Judgment:
+    """Return the ``Judgment`` of a verdict (stamped when it was taken), of ``session_id``."""
     header = Header()
     header.stamp.sec, header.stamp.nanosec = verdict.stamp
     return Judgment(
         header=header, execution_id=verdict.execution_id, correct=verdict.correct,
-        comment=verdict.comment,
+        comment=verdict.comment, session_id=session_id,
         corrections=[Correction(block_id=b, place_id=q) for b, q in verdict.corrections])
 
 
-def correction_msg(record: dict, stamp) -> Demonstration:
+def correction_msg(record: dict, stamp, session_id: str = "") -> Demonstration:
     """Return a correction record as the partial ``Demonstration`` the learner learns from."""
     return Demonstration(
+        session_id=session_id,
         header=Header(stamp=stamp), demonstration_id=record["demonstration_id"],
         scene_id=record["scene_id"], instructor="correction", feature_names=record["features"],
         instances=[Instance(block_id=b, place_id=q, values=v, label=y)

@@ -49,7 +49,7 @@ from pbd_tools.message_data import message_to_ordereddict, set_message_fields
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, ProtocolError, run_goal
 from pbd_tools.qos import profile, subscribe_latched
-from pbd_tools.session_folders import state_file, StateFile
+from pbd_tools.session_folders import foreign_session, state_file, StateFile
 from pbd_tools.spin import quiet_at_shutdown, spin_node
 
 from .execution_msgs import (correction_msg, executed_placement, judgment_msg, key_of,
@@ -101,8 +101,8 @@ class ExecutorNode(Node):
         self.health = Health(self)
         self.create_service(Judge, graph.JUDGE.name, self._judge, callback_group=group)
         # someone else's verdicts (any QoS), and our own heard back (module docstring)
-        subscribe_latched(self, Judgment, graph.JUDGMENTS,
-                          lambda msg: self._judge(msg, Judge.Response()), callback_group=group)
+        subscribe_latched(self, Judgment, graph.JUDGMENTS, self._on_judgment,
+                          callback_group=group)
         self.create_subscription(TaskModel, graph.MODEL.name, self._on_model, profile(graph.MODEL),
                                  callback_group=group)
         self.models = ReceivedModels(self.p["models_kept"])
@@ -140,7 +140,20 @@ class ExecutorNode(Node):
             f"restored {count(len(self.record.executions), 'execution')} and "
             f"{count(len(self.record.taken), 'executed model')} from {self.state.path}")
 
+    def _foreign(self, named: str, what: str) -> bool:
+        """Report (WARN) and return True when a message names another teaching session."""
+        foreign = foreign_session(self.p["session"], named, what)
+        if foreign:
+            self.health.report(WARN, what, foreign)
+        return bool(foreign)
+
+    def _on_judgment(self, msg: Judgment) -> None:
+        if not self._foreign(msg.session_id, f"judgment of {msg.execution_id[:40]}"):
+            self._judge(msg, Judge.Response())
+
     def _on_model(self, model: TaskModel) -> None:
+        if self._foreign(model.session_id, f"model {model.revision}"):
+            return      # another graph's learner, in this namespace: never executed
         self.models.add(model)
         if not self.p["auto_execute"]:
             why = "received (auto_execute is off: an execute_model goal executes it)"
@@ -297,7 +310,7 @@ class ExecutorNode(Node):
         report = ExecutionReport(
             header=Header(stamp=self.get_clock().now().to_msg()), execution_id=execution_id,
             scene_id=scene.scene_id, model_revision=model.revision, placements=placements,
-            success=moved == len(plan),
+            success=moved == len(plan), session_id=self.p["session"],
             message=outcome_message(plan, moved, [p.block_id for p in placements],
                                     [p.error for p in placements if p.error], canceled))
         self.record.finish(execution_id, model.revision, key_of(model), scene,
@@ -319,9 +332,10 @@ class ExecutorNode(Node):
             return response
         if not judged.changed:
             return response   # a retry, or our own verdict heard back: nothing changed
-        self.judgment_pub.publish(judgment_msg(judged.verdict))
+        self.judgment_pub.publish(judgment_msg(judged.verdict, self.p["session"]))
         if judged.correction is not None:
-            self.correction_pub.publish(correction_msg(judged.correction, stamp))
+            self.correction_pub.publish(correction_msg(judged.correction, stamp,
+                                                       self.p["session"]))
         self.health.report(OK, request.execution_id,
                            judged.message + (f": {request.comment}" if request.comment else ""))
         return response

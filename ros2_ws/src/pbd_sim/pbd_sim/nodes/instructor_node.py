@@ -91,7 +91,7 @@ from pbd_tools.health import ERROR, Health, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, Latest, ProtocolError, teaching_clients
 from pbd_tools.qos import profile
-from pbd_tools.session_folders import state_file, StateFile
+from pbd_tools.session_folders import foreign_session, state_file, StateFile
 from pbd_tools.spin import spin_node
 
 from .proposer_node import proposal_count
@@ -158,8 +158,8 @@ class InstructorNode(Node):
         self.known_scenes: dict[str, object] = {}
         self._scene_cond = threading.Condition()
         for msg_type, topic, callback in (
-                (TaskModel, graph.MODEL, self.model.set),
-                (ExecutionReport, graph.EXECUTIONS, self.execution.set),
+                (TaskModel, graph.MODEL, self._own(self.model, "model")),
+                (ExecutionReport, graph.EXECUTIONS, self._own(self.execution, "execution")),
                 (SceneMsg, graph.PROPOSAL, self.proposal.set),
                 (QuestionMsg, graph.QUESTION, self.question.set),
                 (SceneMsg, graph.SCENE, self._on_scene)):
@@ -169,6 +169,16 @@ class InstructorNode(Node):
         self.health = Health(self)
         self.state = StateFile(state_file(p["session"], "instructor.json"))
         self._restore()
+
+    def _own(self, latest: Latest, what: str):
+        """Return a callback that keeps in ``latest`` the messages of this session only."""
+        def take(msg) -> None:
+            foreign = foreign_session(self.p["session"], msg.session_id, what)
+            if foreign:     # another graph's, in this namespace: never judged or waited on
+                self.health.report(WARN, what, foreign)
+                return
+            latest.set(msg)
+        return take
 
     def _on_scene(self, msg: SceneMsg) -> None:
         with self._scene_cond:

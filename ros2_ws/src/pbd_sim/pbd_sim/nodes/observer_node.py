@@ -248,6 +248,7 @@ class ObserverNode(Node):
             header=Header(stamp=self.get_clock().now().to_msg()),
             demonstration_id=f"demo-{scene_id}", scene_id=scene_id,
             instructor=request.instructor or "human", feature_names=list(FEATURE_NAMES),
+            session_id=self.p["session"],
             instances=[Instance(block_id=b, place_id=q, values=values, label=label)
                        for b, q, values, label in instances(seen, self.assignment)])
         self.demonstrations = (self.demonstrations + [msg])[-graph.DEMONSTRATIONS.depth:]
