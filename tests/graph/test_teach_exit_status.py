@@ -62,7 +62,7 @@ def test_a_right_execution_with_another_subset_is_not_learned(spawn, teach_exe, 
                  "log_level:=warn"])
     code = run.wait(600)
     out = run.output()
-    assert "the execution was right, but subset [" in out, out     # the case arose
+    assert "[instructor] teaching on: the execution after demonstration " in out, out
     summary = [line for line in out.splitlines() if line.startswith("[instructor] summary:")]
     assert len(summary) == 1, out
     learned = summary[0].startswith("[instructor] summary: learned task1")

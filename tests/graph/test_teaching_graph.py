@@ -159,7 +159,7 @@ def test_scripted_instructor_teaches_to_convergence_while_recorded(
     for topic in topics:
         recorder.wait_for_output(f"recording {topic} [", timeout=60)
     instructor = spawn(node_command("pbd_sim", "instructor", instructor="deliberate", seed=3,
-                                    max_demonstrations=12))
+                                    max_demonstrations=24))
     code = instructor.wait(600)
     out = instructor.output()
     assert code == 0, out

@@ -488,9 +488,9 @@ class InstructorNode(Node):
                 if not learned(model["subset"], self.rule):
                     # Right on this scene, but with other features than the rule's: it
                     # has not learned the task, and may be wrong on the next scene.
-                    print(f"{pending['label']}: the execution was right, but subset "
-                          f"[{', '.join(model['subset'])}] is not the true feature set "
-                          f"[{true_set}]: teaching on", flush=True)
+                    print(f"teaching on: the execution after {pending['label']} was right, "
+                          f"but subset [{', '.join(model['subset'])}] is not the true "
+                          f"feature set [{true_set}]", flush=True)
                     self._save()
                     continue
                 extra = "".join(f" and {count(k, what)}" for k, what in
