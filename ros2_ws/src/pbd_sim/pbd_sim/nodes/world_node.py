@@ -22,6 +22,23 @@ top-view picture of the table on ``scene_image`` (latched ``sensor_msgs/Image``,
 after every reset and every placement, stamped like the scene or placement it shows.
 Pictures are rendered only while someone subscribes (a render costs about as much as a
 placement by hand); a new subscriber is sent the current picture when it connects.
+``scene_image`` is the console's picture: a clean view that a person clicks on, not the
+robot's sensor.
+
+The camera
+----------
+A calibrated RGB-D camera over the table (:mod:`pbd_sim.camera`) publishes a frame after
+every settled change (a scene load, a placement: stamped like the scene or placement,
+as the picture is) and, while a block is moving, at ``camera_rate``: the colour image on
+``camera/image_raw`` (rgb8), the depth on ``camera/depth`` (32FC1, metres),
+``camera/camera_info`` (the nominal calibration; same stamp and frame_id as the
+images), all reliable and volatile (``pbd_tools.graph``, "sensor", says why not best
+effort). A reader that connects is sent the newest frame (the late joiner's frame;
+rendered then if nobody read it before). Every call into pybullet runs in one thread
+(:class:`WorldThread`: the EGL renderer needs it). The camera's nominal pose is latched on ``camera/mount``. Frames are rendered
+only while someone reads the image or the depth (a render costs 45-100 ms), with the
+scene's seeded appearance (``camera_noise``) and pybullet's EGL renderer where it loads,
+TinyRenderer otherwise; the hardware id on ``/diagnostics`` says which.
 
 Parameters
 ----------
@@ -38,6 +55,12 @@ speed : float, default 0.0
 execution_lease : float, default 600.0
     Seconds after which an execution's ownership of the world ends even without its report
     (a dead executor must not lock the world for good).
+camera_rate : float, default 2.0
+    Frames per second while a block moves (0.0: a frame after each settled change only;
+    ``camera_rate:=0`` is an integer to ROS, refused for this double parameter).
+camera_noise : str, default "realistic"
+    How the camera sees the scene: "none", "realistic" or "hard" (light, shades, pixel
+    noise and blur, the camera's pose within its calibration error; seeded by the scene).
 session : str, default ""
     Keep the world's state in ``world.json`` of this session (:mod:`pbd_tools.session_folders`)
     and restore it on start; "" keeps it in memory only.
@@ -74,17 +97,19 @@ already get them again: the same messages, the same stamps).
 from __future__ import annotations
 
 from collections import deque, OrderedDict
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 import json
 import sys
 import threading
 import time
 
+from geometry_msgs.msg import TransformStamped
 from rclpy.action import ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from pbd_msgs.action import PickPlace, PlaceBlocks
@@ -100,8 +125,10 @@ from pbd_tools.qos import profile
 from pbd_tools.session_folders import json_line, state_file, StateFile
 from pbd_tools.spin import quiet_at_shutdown, spin_node
 
+from .camera_msgs import camera_info_msg, depth_msg, image_msg, mount_msg
 from .saved_state import session_param
 from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
+from ..camera import CAMERA_NOISE
 from ..matching_task import scene_from_seed, TASKS
 from ..scene_ids import SceneIds
 from ..world import TabletopWorld
@@ -143,6 +170,10 @@ PARAMETERS = (
           minimum=0),
     Param("speed", 0.0, "physics at this multiple of real time (0: as fast as possible)",
           read_only=True, minimum=0.0),
+    Param("camera_rate", 2.0, "camera frames per second while a block moves (0.0: after each "
+          "settled change only)", read_only=True, minimum=0.0, maximum=30.0),
+    Param("camera_noise", "realistic", "how the camera sees the scene: light, shades, noise, "
+          "its calibration error", read_only=True, choices=CAMERA_NOISE),
     Param("execution_lease", 600.0, "seconds an execution owns the world without its report",
           read_only=True, minimum=0.001),
     session_param("world"),
@@ -207,13 +238,71 @@ class Answers:
             for kind, kept in sorted(self._by_kind.items())) + "}"
 
 
+class WorldThread:
+    """
+    A pybullet world used from one thread only: every call into it runs in its thread.
+
+    pybullet's EGL renderer draws only the bodies made in the thread that loaded it, and
+    a frame asked for from another thread hangs (seen here: a scene loaded from a service
+    thread was missing from the frames), while the node serves requests on two threads.
+    So the world is made in a thread of its own and every method call and attribute read
+    on it is run there, as is setting one (a call from that thread itself, a placement
+    listener's or a progress callback's, runs at once). :meth:`after_each_step` runs a function after
+    every physics step, in that thread: the camera's frames during a motion.
+    """
+
+    def __init__(self, make, *args, **kwargs):
+        self._thread: threading.Thread | None = None
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="world")
+        self._world = self.call(self._make, make, args, kwargs)
+
+    def _make(self, make, args, kwargs):
+        self._thread = threading.current_thread()
+        return make(*args, **kwargs)
+
+    def call(self, fn, *args, **kwargs):
+        """Return ``fn(*args, **kwargs)``, run in the world's thread."""
+        if threading.current_thread() is self._thread:
+            return fn(*args, **kwargs)
+        return self._pool.submit(fn, *args, **kwargs).result()
+
+    def __getattr__(self, name):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        value = self.call(getattr, self._world, name)
+        if callable(value) and not isinstance(value, type):
+            return lambda *args, **kwargs: self.call(value, *args, **kwargs)
+        return value
+
+    def __setattr__(self, name, value):
+        if name.startswith("_"):
+            object.__setattr__(self, name, value)
+        else:
+            self.call(setattr, self._world, name, value)
+
+    def after_each_step(self, hook) -> None:
+        """Run ``hook()`` after every physics step of the world's client."""
+        bc = self._world.bc
+        step = bc.stepSimulation
+
+        def stepped(*args, **kwargs):
+            result = step(*args, **kwargs)
+            hook()
+            return result
+        bc.stepSimulation = stepped
+
+    def shutdown(self) -> None:
+        self._pool.shutdown()
+
+
 class WorldNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("world", **kwargs)
         self.p = declare_parameters(self, PARAMETERS)
         self.rule = TASKS[self.p["task"]]
-        self.world = TabletopWorld(gui=self.p["gui"], speed=self.p["speed"])
+        self.world = WorldThread(TabletopWorld, gui=self.p["gui"], speed=self.p["speed"],
+                                 camera_noise=self.p["camera_noise"], renderer="auto")
         self._busy = threading.RLock()   # pybullet and the scene: one user at a time
         self._state = threading.RLock()  # what is saved; held briefly, never while moving
         self._last_placement = Placement()
@@ -236,7 +325,8 @@ class WorldNode(Node):
         self.image_pub = self.create_publisher(
             Image, graph.SCENE_IMAGE.name, profile(graph.SCENE_IMAGE),
             event_callbacks=PublisherEventCallbacks(matched=self._on_image_matched))
-        self.health = Health(self, hardware_id="pybullet tabletop")
+        self._start_camera()
+        self.health = Health(self, hardware_id=f"pybullet tabletop; camera {self._camera_name}")
         self._restore(self.store.load())
         self.create_subscription(ExecutionReport, graph.EXECUTIONS.name, self._on_execution,
                                  profile(graph.EXECUTIONS))
@@ -416,6 +506,7 @@ class WorldNode(Node):
         self._remember_world()
         self.scene_pub.publish(msg)
         self._publish_image(msg.header)
+        self._publish_camera(msg.header)
         return {"success": True, "message": f"scene {scene.scene_id} loaded", "busy": False,
                 "scene": self._published_scene_data()}
 
@@ -532,9 +623,13 @@ class WorldNode(Node):
             if (on := self.world.placed_on(request.block_id)) is not None:
                 return self._refuse(WARN, what, f"{request.block_id} is already on {on}; "
                                     "reset the scene to place it again", False)
-            result = self.world.place_block(request.block_id, request.place_id,
-                                            request.placed_by or "instructor",
-                                            request.use_arm, progress)
+            self._moving = True      # camera frames at camera_rate meanwhile
+            try:
+                result = self.world.place_block(request.block_id, request.place_id,
+                                                request.placed_by or "instructor",
+                                                request.use_arm, progress)
+            finally:
+                self._moving = False
         except (KeyError, ValueError) as err:
             return self._refuse(WARN, what, str(err).strip("'\""), False)
         if result.success:
@@ -553,6 +648,7 @@ class WorldNode(Node):
         self._placements.append(msg)
         self.placement_pub.publish(msg)
         self._publish_image(msg.header)
+        self._publish_camera(msg.header)
 
     def _on_placements_matched(self, status) -> None:
         # Placements are events (not latched): a reader that connects late (a restarted
@@ -582,10 +678,81 @@ class WorldNode(Node):
         self.image_pub.publish(Image(header=header, height=h, width=w, encoding="rgb8",
                                      is_bigendian=0, step=3 * w, data=rgb.tobytes()))
 
+    # ---------------------------------------------------------------- the camera
+    def _start_camera(self) -> None:
+        self._camera_name = f"{self.world.renderer} renderer, {self.p['camera_noise']} noise"
+        self._moving = False
+        self._next_motion_frame = 0.0
+        self._camera_header: Header | None = None     # what the newest settled frame shows
+        self._camera_sent: tuple | None = None        # (header, its three messages)
+        self.camera_pubs = [
+            self.create_publisher(msg_type, topic.name, profile(topic),
+                                  event_callbacks=PublisherEventCallbacks(
+                                      matched=lambda s, i=i: self._on_camera_matched(s, i)))
+            for i, (msg_type, topic) in enumerate(((Image, graph.CAMERA_IMAGE),
+                                                   (Image, graph.CAMERA_DEPTH),
+                                                   (CameraInfo, graph.CAMERA_INFO)))]
+        self.mount_pub = self.create_publisher(TransformStamped, graph.CAMERA_MOUNT.name,
+                                               profile(graph.CAMERA_MOUNT))
+        camera = self.world.camera     # the nominal calibration: what CameraInfo says
+        self.mount_pub.publish(mount_msg(camera.pose(), self.get_clock().now().to_msg(),
+                                         camera.frame_id))
+        if self.p["camera_rate"] > 0:
+            self.world.after_each_step(self._after_step)
+
+    def _camera_read(self) -> bool:
+        """Whether anyone reads the camera's images (else nothing is rendered)."""
+        return any(pub.get_subscription_count() for pub in self.camera_pubs[:2])
+
+    def _publish_camera(self, header: Header, settled: bool = True) -> None:
+        """
+        Publish the camera's frame of what the world shows now, stamped like ``header``.
+
+        A settled frame (after a load or a placement) is the one sent to late joiners.
+        Rendered in the world's thread.
+        """
+        if settled:
+            self._camera_header = header
+        if self.world.scene is None or not self._camera_read():
+            return
+        self.world.call(self._render_camera, header)
+
+    def _render_camera(self, header: Header) -> None:
+        frame = self.world.camera_frame()
+        camera = self.world.camera
+        stamped = Header(stamp=header.stamp, frame_id=camera.frame_id)
+        msgs = (image_msg(frame.rgb, stamped), depth_msg(frame.depth, stamped),
+                camera_info_msg(camera.camera_info_fields(), stamped))
+        self._camera_sent = (header, msgs)
+        for pub, msg in zip(self.camera_pubs, msgs):
+            pub.publish(msg)
+
+    def _on_camera_matched(self, status, index: int) -> None:
+        # Not latched (see pbd_tools.graph, "sensor"): a reader that connects to one of the
+        # three topics is sent that topic's part of the newest frame (those connected
+        # already get it twice, same stamp); rendered now if it never was. While a block
+        # moves, the motion's next frame comes within 1 / camera_rate seconds anyway.
+        if status.current_count_change <= 0 or self._camera_header is None:
+            return
+        sent = self._camera_sent
+        if sent is not None and (self._moving or sent[0] is self._camera_header):
+            self.camera_pubs[index].publish(sent[1][index])
+        elif not self._moving:
+            with self._busy:
+                self._publish_camera(self._camera_header)
+
+    def _after_step(self) -> None:
+        """After each physics step (in the world's thread): while a block moves, a frame."""
+        now = time.monotonic()
+        if self._moving and now >= self._next_motion_frame and self._camera_read():
+            self._next_motion_frame = now + 1.0 / self.p["camera_rate"]
+            self._publish_camera(Header(stamp=self.get_clock().now().to_msg()), settled=False)
+
     def close(self) -> None:
         self.pick_place.destroy()
         with self._busy:
             self.world.close()
+        self.world.shutdown()
 
 
 def main(args=None) -> int:
