@@ -50,6 +50,8 @@ from chaos import PBD, REPO, split_launch_file, TEACH, Watched
 from pbd_learner.strategies import available_strategies, ExactStrategy
 
 NODES = ("world", "observer", "learner", "proposer", "executor")
+DEMONSTRATED = re.compile(r"^\[instructor\] demonstration \d+:", re.MULTILINE)
+TRACE_SITE = Path(__file__).resolve().parent / "memory_trace"
 
 
 @dataclass
@@ -69,6 +71,7 @@ class Soak:
 
     samples: list[Sample] = field(default_factory=list)
     episodes: list[tuple[int, float, bool]] = field(default_factory=list)  # (code, s, learned)
+    demonstrations: int = 0     # given by the episodes' instructors, in all
     scene_loads: int = 0
     scene_load_failures: int = 0
     notes: list[str] = field(default_factory=list)
@@ -194,17 +197,29 @@ class Client:
 
 
 def run(episodes: int, scene_loads: int, strategy: str, interval: float, work: Path,
-        progress=None) -> Soak:
-    """Run the soak in ``work`` and return what it saw."""
+        use_arm: bool = False, trace: str = "", trace_period: float = 30.0) -> Soak:
+    """
+    Run the soak in ``work`` and return what it saw.
+
+    ``trace`` names a node whose Python allocations are traced (:mod:`memory_trace`):
+    its snapshots go to ``work/trace``, every ``trace_period`` seconds.
+    """
     from pbd_sim.progress import bar
 
     soak = Soak()
     env = dict(os.environ, ROS_HOME=str(work / "ros_home"), ROS_LOG_DIR=str(work / "log"),
                PYTHONUNBUFFERED="1")
+    graph_env = dict(env)
+    if trace:
+        graph_env.update(PBD_TRACE_NODE=trace, PBD_TRACE_DIR=str(work / "trace"),
+                         PBD_TRACE_PERIOD=str(trace_period),
+                         PYTHONPATH=os.pathsep.join([str(TRACE_SITE)]
+                                                    + env.get("PYTHONPATH", "").split(os.pathsep)))
     launch = Watched([PBD, "launch", str(split_launch_file(work)[0]),
-                      f"strategy:={strategy}", "use_arm:=false", "respawn:=false",
+                      f"strategy:={strategy}", f"use_arm:={str(use_arm).lower()}",
+                      "respawn:=false",
                       "log_level:=warn", "session:=soak",
-                      f"database:={work / 'learner.sqlite3'}"], work / "launch.log", env)
+                      f"database:={work / 'learner.sqlite3'}"], work / "launch.log", graph_env)
     sampler = Sampler(launch, soak, interval)
     client = None
     try:
@@ -223,6 +238,7 @@ def run(episodes: int, scene_loads: int, strategy: str, interval: float, work: P
                 code = teacher.popen.wait(900)
                 teacher.stop()
                 learned = code == 0 and "summary: learned" in teacher.output()
+                soak.demonstrations += len(DEMONSTRATED.findall(teacher.output()))
                 soak.episodes.append((code, time.monotonic() - start, learned))
                 if not learned:
                     soak.notes.append(f"episode {k}: exit code {code} (log {teacher.log_path})")
@@ -266,7 +282,9 @@ def markdown(soak: Soak, warmup: float, command: str, plot_name: str | None) -> 
     seconds = [e[1] for e in soak.episodes]
     lines = ["# Soak: teaching episodes and scene loads in one graph", "", f"`{command}`", "",
              f"- episodes: {len(soak.episodes)}, learned {learned}"
-             + (f", median {statistics.median(seconds):.1f} s each" if seconds else ""),
+             + (f", median {statistics.median(seconds):.1f} s each" if seconds else "")
+             + f"; {soak.demonstrations} demonstrations in all (each one executed by the "
+               f"robot)",
              f"- scene loads: {soak.scene_loads}, failed {soak.scene_load_failures}",
              f"- RSS samples: {len(soak.samples)}; warm-up: the first {warmup:.0%} of each "
              f"phase", "",
@@ -326,11 +344,19 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=REPO / "results/robustness/soak.md")
     parser.add_argument("--plot", type=Path, default=REPO / "results/robustness/soak-rss.png")
     parser.add_argument("--work", type=Path, default=None)
+    parser.add_argument("--use-arm", action="store_true",
+                        help="the executor moves the blocks with the arm (default: by hand)")
+    parser.add_argument("--trace", choices=NODES, default="",
+                        help="trace this node's Python allocations (tracemalloc snapshots "
+                             "in WORK/trace; then: python benchmarks/memory_trace/compare.py)")
+    parser.add_argument("--trace-period", type=float, default=30.0,
+                        help="seconds between two snapshots of --trace")
     args = parser.parse_args(argv)
     work = args.work or Path(tempfile.mkdtemp(prefix="pbd-soak-"))
     work.mkdir(parents=True, exist_ok=True)
     print(f"soak in {work}", file=sys.stderr)
-    soak = run(args.episodes, args.scene_loads, args.strategy, args.interval, work)
+    soak = run(args.episodes, args.scene_loads, args.strategy, args.interval, work,
+               args.use_arm, args.trace, args.trace_period)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     plot(soak, args.plot)
     command = "python benchmarks/soak.py " + " ".join(argv if argv is not None else sys.argv[1:])

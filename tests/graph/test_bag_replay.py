@@ -12,19 +12,31 @@ every /pbd/ topic. The bag is then played with ``pbd play`` into a fresh learner
 """
 from __future__ import annotations
 
+import importlib.util
 import json
+from pathlib import Path
 import signal
 import subprocess
-
-import pytest
+import sys
 
 from conftest import node_command
 
 LIVE, OTHER = "paper", "jmi"
 
 
+def chaos_module():
+    """Return benchmarks/chaos.py as the module ``chaos`` (loaded once per process)."""
+    if "chaos" not in sys.modules:
+        path = Path(__file__).resolve().parents[2] / "benchmarks" / "chaos.py"
+        spec = importlib.util.spec_from_file_location("chaos", path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["chaos"] = module   # its dataclasses look their module up there
+        spec.loader.exec_module(module)
+    return sys.modules["chaos"]
+
+
 def recorded_models(bag) -> list:
-    """Read the TaskModel messages of the bag's /pbd/model, in the order recorded."""
+    """Read the TaskModel messages of the bag's /pbd/model_history, in the order recorded."""
     from pbd_msgs.msg import TaskModel
     from rclpy.serialization import deserialize_message
     from rosbags.rosbag2 import Reader
@@ -32,7 +44,7 @@ def recorded_models(bag) -> list:
     from pbd_tools import graph
 
     with Reader(bag) as reader:
-        wanted = [c for c in reader.connections if c.topic == graph.MODEL.path]
+        wanted = [c for c in reader.connections if c.topic == graph.MODELS.path]
         return [deserialize_message(bytes(raw), TaskModel)
                 for _, _, raw in reader.messages(connections=wanted)]
 
@@ -79,44 +91,47 @@ def declare_topics_to_the_recorder(rec, ros_node) -> list:
     """
     Have ``rec`` subscribe to the topics the test compares before the graph starts.
 
-    The recorder subscribes to a topic only once it discovers it; /pbd/model is latched
-    with depth 1, so revisions the learner published before that subscription matched would
-    be missing from the bag. A silent publisher of each topic, with the graph's QoS, lets it
-    subscribe first; returns them (destroy them before anything counts publishers).
+    A silent publisher of each topic, with the graph's QoS, makes the recorder add the
+    topic to the bag at once; returns them (destroy them before anything counts
+    publishers).
     """
     from pbd_msgs.msg import Demonstration, FeatureSchema, TaskModel
 
     from pbd_tools import graph
     from pbd_tools.qos import profile
 
+    topics = ((TaskModel, graph.MODELS), (Demonstration, graph.DEMONSTRATIONS),
+              (FeatureSchema, graph.SCHEMA))
     declared = [ros_node.create_publisher(msg_type, topic.path, profile(topic))
-                for msg_type, topic in ((TaskModel, graph.MODEL),
-                                        (Demonstration, graph.DEMONSTRATIONS),
-                                        (FeatureSchema, graph.SCHEMA))]
-    for topic in (graph.MODEL, graph.DEMONSTRATIONS, graph.SCHEMA):
+                for msg_type, topic in topics]
+    for _, topic in topics:
         rec.wait_for_output(f"recording {topic.path} [", 60)
     return declared
 
 
-# Known open bug (issue "What a person, a ROS 2 user and a hostile client still hit", "A bag
-# that misses the start of a session"): in 1 of 3 fresh-clone runs of make test on
-# 2026-12-24 the recorder discovered the learner's participant only as the run ended, and
-# the bag held no model though the recorder subscribed to /pbd/model before the graph
-# started. Until that is found, one rerun (pytest-rerunfailures, which colcon-core brings);
-# the rerun is printed in the test summary ("R"), so it is not silent.
-@pytest.mark.flaky(reruns=1)
+# The bag must hold the whole session (issue 27, "A bag that misses the start of a
+# session"): a recorder started first can still be discovered by DDS late (once, only as
+# the run ended). The learner keeps every revision on /pbd/model_history, latched deep, so
+# a late match still receives all of them; the graph runs in a launch of its own (as
+# benchmarks/chaos.py does) and stays up until the recorder has discovered the learner.
 def test_record_play_and_relearn_a_teaching_run(spawn, pbd_exe, ros_node, tmp_path):
+    from pbd_tools import graph
+
     bag = tmp_path / "session"
     rec = spawn([pbd_exe, "record", bag])
     rec.wait_for_output("writing")
     declared = declare_topics_to_the_recorder(rec, ros_node)
-    teach = spawn([pbd_exe, "launch", "pbd_sim", "teach.launch.yaml", f"strategy:={LIVE}",
-                   "max_demonstrations:=4", "seed:=3", "log_level:=warn",
-                   f"database:={tmp_path / 'live.sqlite3'}"])
+    graph_file, teacher_file = chaos_module().split_launch_file(tmp_path)
+    args = [f"strategy:={LIVE}", "max_demonstrations:=4", "seed:=3", "log_level:=warn",
+            f"database:={tmp_path / 'live.sqlite3'}", f"session:=replay-{tmp_path.name}"]
+    nodes = spawn([pbd_exe, "launch", graph_file, *args])
+    teach = spawn([pbd_exe, "launch", teacher_file, *args])
     teach.wait(600)
     assert "[instructor] demonstration " in teach.output(), teach.output()
+    rec.wait_for_output(f"publisher of {graph.MODELS.path}: /pbd/learner", 120)
     rec.send_signal(signal.SIGINT)
     assert rec.wait(60) == 0, rec.output()
+    nodes.stop()
     for publisher in declared:
         ros_node.destroy_publisher(publisher)
 

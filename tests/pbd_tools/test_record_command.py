@@ -321,33 +321,31 @@ def test_record_with_o_records_action_feedback_and_diagnostics(spawn, pbd_exe, t
     assert status.level == DiagnosticStatus.WARN and status.name == "/pbd/world"
 
 
-def recorded_revisions(bag: Path) -> list[int]:
+def recorded_revisions(bag: Path, topic: str = "/pbd/model") -> list[int]:
     from pbd_msgs.msg import TaskModel
     from rclpy.serialization import deserialize_message
     with Reader(bag) as reader:
         return [deserialize_message(bytes(raw), TaskModel).revision
-                for c, _, raw in reader.messages() if c.topic == "/pbd/model"]
+                for c, _, raw in reader.messages() if c.topic == topic]
 
 
 RUNS = 20
 
 
-# Known open (issue "What a person, a ROS 2 user and a hostile client still hit"): the
-# SIGINT below follows the recorder's first message, and in 1 of 4 runs of make test on
-# 2026-12-24 one of the 20 recordings was stopped before the burst's last revision came,
-# a loss no sequence gap shows. Until the recorder can say it holds the newest, one rerun.
-@pytest.mark.flaky(reruns=1)
 def test_a_recording_started_first_holds_the_session_or_says_what_it_lacks(
         spawn, pbd_exe, tmp_path):
     # A learner that starts with the rest of the graph gets the latched backlog of
-    # demonstrations at once and publishes its models in a burst, on a topic that keeps
-    # only the newest. Started before the graph, the recorder is subscribed before the
-    # publisher exists, so it usually holds every revision; when DDS matched it after
-    # the burst began, the bag and the console say how many it lacks, every time.
+    # demonstrations at once and publishes its models in a burst: on /pbd/model, which
+    # keeps only the newest, and on /pbd/model_history, which keeps every revision.
+    # Started before the graph, the recorder is subscribed before the publisher exists;
+    # when DDS matched it after the burst began, /pbd/model lacks the first revisions and
+    # the bag and the console say how many, and /pbd/model_history still holds them all.
+    # The SIGINT comes right after the first message: what the burst sent after it is
+    # taken in before the bag is closed. 20 recordings in a row, every one whole.
     complete = 0
     for run in range(RUNS):
         bag = tmp_path / f"run{run}"
-        rec = spawn([pbd_exe, "record", bag, "/pbd/model"])
+        rec = spawn([pbd_exe, "record", bag, "/pbd/model", "/pbd/model_history"])
         rec.wait_for_output("writing")
         learner = spawn.python(PEERS / "model_on_demonstration.py", "3")
         observer = spawn.python(PUBLISHER, "/pbd/demonstrations", "pbd_msgs/msg/Demonstration",
@@ -358,6 +356,7 @@ def test_a_recording_started_first_holds_the_session_or_says_what_it_lacks(
         assert rec.wait() == 0, rec.output()
         for child in (learner, observer):
             child.stop()
+        assert recorded_revisions(bag, "/pbd/model_history") == [1, 2, 3], (run, rec.output())
         revisions = recorded_revisions(bag)
         assert revisions == list(range(4 - len(revisions), 4)), (run, rec.output())
         lacking = 3 - len(revisions)
@@ -366,7 +365,7 @@ def test_a_recording_started_first_holds_the_session_or_says_what_it_lacks(
             (run, rec.output())
         assert (f"missed {lacking} message" in rec.output()) == bool(lacking), rec.output()
         complete += not lacking
-    print(f"{complete} of {RUNS} recordings complete")
+    print(f"{complete} of {RUNS} recordings had every revision on /pbd/model too")
 
 
 def test_a_recording_that_missed_messages_says_so(spawn, pbd_exe, tmp_path):

@@ -6,7 +6,8 @@ Test helper process: a learner in miniature, publishing models as soon as it can
 Subscribes /pbd/demonstrations as the learner does (latched) and, at the first
 demonstration, publishes COUNT TaskModel revisions (1..COUNT) on /pbd/model at once,
 latched with the graph's depth (1): the burst a learner that starts late sends for a
-backlog of demonstrations. Prints "ready" once subscribed and "published" after the burst.
+backlog of demonstrations; and, as the learner does, on /pbd/model_history (latched
+deep: every revision). Prints "ready" once subscribed and "published" after the burst.
 """
 import sys
 
@@ -23,7 +24,8 @@ def main() -> int:
     count = int(sys.argv[1])
     rclpy.init()
     node = rclpy.create_node("learner", namespace="/pbd")
-    pub = node.create_publisher(TaskModel, graph.MODEL.path, profile(graph.MODEL))
+    pubs = [node.create_publisher(TaskModel, topic.path, profile(topic))
+            for topic in (graph.MODEL, graph.MODELS)]
     done = []
 
     def on_demonstration(msg) -> None:
@@ -31,7 +33,8 @@ def main() -> int:
             return
         done.append(msg)
         for revision in range(1, count + 1):
-            pub.publish(TaskModel(revision=revision, strategy="paper"))
+            for pub in pubs:
+                pub.publish(TaskModel(revision=revision, strategy="paper"))
         print("published", flush=True)
 
     node.create_subscription(Demonstration, graph.DEMONSTRATIONS.path, on_demonstration,

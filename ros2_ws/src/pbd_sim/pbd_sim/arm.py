@@ -10,6 +10,13 @@ move is refused as unreachable. The joint targets then go to the position motors
 number of physics steps per waypoint, followed by at most ``SETTLE_STEPS`` steps for the
 tool to come within ``ARRIVE_TOLERANCE`` of the goal; step counts are the only limits.
 
+Parking: ``HOME`` is out of the pictures: no link is over the table as the overhead
+camera shows it (every link's bounding box projects below the block homes and places in
+the top view; ``tests/pbd_sim/test_arm_parking.py``). A loaded scene starts with the arm
+there, and :meth:`PandaArm.park` brings it back in joint space, each joint at most at the
+Panda's speed limit (less than half of one block's move), so that the person judging an
+execution sees every block.
+
 Grasp: like the suction gripper of ravens, the grasp is a fixed constraint between the
 tool (the pad of the closed fingers) and the block, created only when the tool touches
 the block's top face; releasing removes it. The fingers and hand do not collide with
@@ -31,6 +38,9 @@ HOME = (0.0, -1.0, 0.0, -2.6, 0.0, 1.7, np.pi / 4)
 LOWER = (-2.9671, -1.8326, -2.9671, -3.1416, -2.9671, -0.0873, -2.9671)
 UPPER = (2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671)
 FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)   # N m, the Panda's joint torque limits
+SPEEDS = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)   # rad/s, the Panda's joint speed limits
+STEP_RATE = 240.0                # physics steps per second (the world's TIME_STEP)
+JOINT_TOLERANCE = 0.01           # rad, a joint move has arrived when every joint is this close
 
 WAYPOINT_SPACING = 0.01          # m between Cartesian waypoints
 STEPS_PER_WAYPOINT = 2           # at 240 Hz: 1.2 m/s tool speed (the Panda allows 1.7)
@@ -166,14 +176,40 @@ class PandaArm:
         return MoveResult(False, f"arm stopped {err:.3f} m short of the goal after {steps} "
                                  f"steps", steps)
 
-    def go_home(self) -> MoveResult:
-        """Back to the HOME joint configuration (joint-space, for the pictures)."""
-        q0 = self.joints()
-        n = 60
+    def move_joints(self, goal, what: str) -> MoveResult:
+        """
+        Move to the joint configuration ``goal`` along a straight line in joint space.
+
+        The line is cut into one target per physics step so that no joint goes faster
+        than its limit (:data:`SPEEDS`); then at most ``SETTLE_STEPS`` steps until every
+        joint is within :data:`JOINT_TOLERANCE` of ``goal``.
+        """
+        q0, goal = self.joints(), np.asarray(goal, dtype=float)
+        n = max(1, int(np.ceil(np.max(np.abs(goal - q0) / SPEEDS) * STEP_RATE)))
         for k in range(1, n + 1):
-            self._hold(q0 + (np.array(HOME) - q0) * k / n)
+            self._hold(q0 + (goal - q0) * k / n)
             self.bc.stepSimulation()
-        return MoveResult(True, "home", n)
+        steps = n
+        while np.max(np.abs(self.joints() - goal)) > JOINT_TOLERANCE:
+            if steps - n >= SETTLE_STEPS:
+                return MoveResult(False, f"{what}: the arm stopped "
+                                  f"{np.max(np.abs(self.joints() - goal)):.3f} rad short",
+                                  steps)
+            self.bc.stepSimulation()
+            steps += 1
+        return MoveResult(True, what, steps)
+
+    def at(self, q) -> bool:
+        """Whether every joint is within :data:`JOINT_TOLERANCE` of ``q``."""
+        return bool(np.max(np.abs(self.joints() - np.asarray(q))) <= JOINT_TOLERANCE)
+
+    @property
+    def parked(self) -> bool:
+        return self.at(HOME)
+
+    def park(self) -> MoveResult:
+        """Move to ``HOME``, out of the pictures (module docstring); nothing if there."""
+        return MoveResult(True, "parked") if self.parked else self.move_joints(HOME, "park")
 
     # ---------------------------------------------------------------- grasp
     def grasp(self, block: int, top_z: float) -> MoveResult:

@@ -16,8 +16,7 @@ def perform_demonstration(world, rule: MatchingRule, use_arm: bool = False) -> l
     scene = world.scene
     if scene is None:
         raise RuntimeError("the world has no scene loaded")
-    results = [world.place_block(b, q, placed_by="instructor", use_arm=use_arm)
-               for b, q in demonstrate(scene, rule).items()]
-    if use_arm:
-        world.arm.go_home()
-    return results
+    moves = list(demonstrate(scene, rule).items())
+    return [world.place_block(b, q, placed_by="instructor", use_arm=use_arm,
+                              park=k == len(moves))
+            for k, (b, q) in enumerate(moves, 1)]

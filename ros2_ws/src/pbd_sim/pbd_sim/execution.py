@@ -190,14 +190,13 @@ class ExecutionReport:
         return "\n".join(lines)
 
 
-def execute(world, plan: list[Decision], use_arm: bool = True, go_home: bool = True
-            ) -> ExecutionReport:
+def execute(world, plan: list[Decision], use_arm: bool = True) -> ExecutionReport:
     """
     Carry out ``plan`` in ``world`` (a loaded TabletopWorld) with ``placed_by="robot"``.
 
     Blocks are handled in plan order; a failed placement is recorded and the execution goes
-    on with the next block. The arm returns home at the end (``go_home``) so the table can
-    be seen.
+    on with the next block. The last move parks the arm (out of the pictures) before it is
+    reported, so the picture of the end shows the whole table.
     """
     scene = world.scene
     if scene is None:
@@ -207,11 +206,10 @@ def execute(world, plan: list[Decision], use_arm: bool = True, go_home: bool = T
         raise ValueError(f"the plan covers blocks {[d.block_id for d in plan]}, the scene "
                          f"{scene.scene_id!r} has {ids}")
     report = ExecutionReport(list(plan))
-    for d in plan:
-        if d.place_id is not None:
-            report.results[d.block_id] = world.place_block(d.block_id, d.place_id,
-                                                           placed_by="robot", use_arm=use_arm)
-    if go_home and use_arm:
-        world.arm.go_home()
+    moves = [d for d in plan if d.place_id is not None]
+    for k, d in enumerate(moves, 1):
+        report.results[d.block_id] = world.place_block(d.block_id, d.place_id,
+                                                       placed_by="robot", use_arm=use_arm,
+                                                       park=k == len(moves))
     report.final_places = world.final_places()
     return report

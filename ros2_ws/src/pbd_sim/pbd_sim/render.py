@@ -35,8 +35,8 @@ VIEWS = {
 }
 
 
-def render(bc, view: str = "top", width: int = 800, height: int = 600) -> np.ndarray:
-    """RGB image (height, width, 3) uint8 of the world in client ``bc`` from a named view."""
+def _camera_image(bc, view: str, width: int, height: int) -> tuple:
+    """Return pybullet's camera image of a named view: (rgba, depth, segmentation)."""
     if view not in VIEWS:
         raise ValueError(f"unknown view {view!r}; choose one of {sorted(VIEWS)}")
     cam = VIEWS[view]
@@ -45,10 +45,28 @@ def render(bc, view: str = "top", width: int = 800, height: int = 600) -> np.nda
                                                  pitch=cam.pitch, roll=0.0, upAxisIndex=2)
     proj = bc.computeProjectionMatrixFOV(fov=cam.fov, aspect=width / height, nearVal=0.05,
                                          farVal=5.0)
-    _, _, rgba, _, _ = bc.getCameraImage(width, height, viewMatrix=viewm, projectionMatrix=proj,
-                                         renderer=bc.ER_TINY_RENDERER, shadow=0,
-                                         lightDirection=[0.3, 0.6, 1.0])
+    _, _, rgba, depth, seg = bc.getCameraImage(width, height, viewMatrix=viewm,
+                                               projectionMatrix=proj,
+                                               renderer=bc.ER_TINY_RENDERER, shadow=0,
+                                               lightDirection=[0.3, 0.6, 1.0])
+    return rgba, depth, seg
+
+
+def render(bc, view: str = "top", width: int = 800, height: int = 600) -> np.ndarray:
+    """RGB image (height, width, 3) uint8 of the world in client ``bc`` from a named view."""
+    rgba = _camera_image(bc, view, width, height)[0]
     return np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))[:, :, :3].copy()
+
+
+def body_ids(bc, view: str = "top", width: int = 800, height: int = 600) -> np.ndarray:
+    """
+    Return the body each pixel of a named view shows, (height, width) int (-1: none).
+
+    pybullet's segmentation buffer: the simulator's truth, for checks of what a picture
+    shows (the tests), never for perception.
+    """
+    seg = _camera_image(bc, view, width, height)[2]
+    return np.reshape(np.asarray(seg, dtype=np.int64), (height, width))
 
 
 def write_png(image: np.ndarray, path) -> Path:

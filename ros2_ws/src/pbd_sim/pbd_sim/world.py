@@ -5,7 +5,9 @@ The tabletop world: a pybullet scene of blocks, places and a Panda arm.
 :mod:`pbd_sim.layout` for where things go and :mod:`pbd_sim.bodies` for how every
 attribute of Table I looks) and moves blocks onto places, either by hand (the instructor's
 mouse in the paper: the block is lifted out of the world and dropped into a free slot) or
-with the arm (pick, carry, drop into the slot; see :mod:`pbd_sim.arm`).
+with the arm (pick, carry, drop into the slot; see :mod:`pbd_sim.arm`). The arm waits
+parked, out of the pictures: a load puts it there, and the last move of a series
+(``park=True``) brings it back before the move is reported.
 
 Where a block is, is read from the physics, never from bookkeeping: a block is *on* a
 place when its center lies inside the place's outline (rectangle or ellipse), it rests on
@@ -268,14 +270,17 @@ class TabletopWorld:
 
     def place_block(self, block_id: str, place_id: str, placed_by: str = "instructor",
                     use_arm: bool = False,
-                    progress: Callable[[str], bool] | None = None) -> PlacementResult:
+                    progress: Callable[[str], bool] | None = None,
+                    park: bool = False) -> PlacementResult:
         """
         Put a block into the first free drop slot of a place and check where it ended.
 
         Unknown ids or ``placed_by`` raise; everything that can go wrong in the world is
         returned as a failed :class:`PlacementResult` with the reason. ``progress`` is
         told each phase as it begins; returning False at ``"grasp"`` stops the move there
-        (module docstring).
+        (module docstring). With ``park`` (the last move of a series) the arm goes back
+        to its parked pose, out of the pictures, before the listeners hear of the move:
+        the picture a listener takes of it shows the whole table.
         """
         body = self._block_body(block_id)
         scene = self.scene
@@ -305,6 +310,8 @@ class TabletopWorld:
                     body, [sx, sy, PLACE_THICKNESS + h / 2 + DROP_GAP], [0, 0, 0, 1])
                 self.bc.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
                 ok, message, steps = True, "", self._settle()
+        if park and use_arm:
+            steps += self.park_arm()
         if not ok and message == _CANCELED:
             return PlacementResult(False, f"canceled before the grasp: {block_id} was not "
                                           f"moved", self.block_pose(block_id), block_id,
@@ -323,6 +330,10 @@ class TabletopWorld:
                            + f", not on {place_id}")
         return self._report(ok, message, block_id, place_id, placed_by, slot if ok else None,
                             steps)
+
+    def park_arm(self) -> int:
+        """Send the arm to its parked pose, out of the pictures (:mod:`.arm`): the steps."""
+        return self.arm.park().steps
 
     def _report(self, ok, message, block_id, place_id, placed_by, slot, steps):
         result = PlacementResult(ok, message, self.block_pose(block_id), block_id, place_id,

@@ -113,6 +113,14 @@ SCHEMA = Topic("schema", "pbd_msgs/msg/FeatureSchema", LATCHED, 1, "observer",
 MODEL = Topic("model", "pbd_msgs/msg/TaskModel", LATCHED, 1, "learner",
               "the promising subset, its decision tree, accuracies, step log, alternatives, "
               "suspected placements and the open question's id")
+# Every model revision is also kept on a topic of its own, latched this deep: a reader
+# that matches the learner late (a recorder started before the graph, but discovered by
+# DDS after the learner's first models) still receives each one. /pbd/model keeps only
+# the newest, so that a late joiner that acts on models (the executor) gets one.
+MODEL_HISTORY = 100
+MODELS = Topic("model_history", "pbd_msgs/msg/TaskModel", LATCHED, MODEL_HISTORY, "learner",
+               "every model revision, oldest first, as on /pbd/model (kept deep for "
+               "recorders and tools that join late)")
 QUESTION = Topic("question", "pbd_msgs/msg/Question", LATCHED, 1, "learner",
                  "the robot's open question about a placement or a feature (empty id: none)")
 HISTORY = Topic("history", "pbd_msgs/msg/DemonstrationHistory", LATCHED, 1, "learner",
@@ -160,7 +168,7 @@ EXECUTE_MODEL = Action("execute_model", "pbd_msgs/action/ExecuteModel", "executo
                        "stops after the current block; the result is the ExecutionReport")
 
 TOPICS: tuple[Topic, ...] = (SCENE, SCENE_IMAGE, PLACEMENTS, SCHEMA, DEMONSTRATIONS, MODEL,
-                             QUESTION, HISTORY, EXECUTIONS, JUDGMENTS, PROPOSAL, STATUS,
+                             MODELS, QUESTION, HISTORY, EXECUTIONS, JUDGMENTS, PROPOSAL, STATUS,
                              DIAGNOSTICS)
 SERVICES: tuple[Service, ...] = (JUDGE, ANSWER_QUESTION, RETRACT_DEMONSTRATION, WORLD_RESET,
                                  WORLD_PLACE, OBSERVER_FINISH)

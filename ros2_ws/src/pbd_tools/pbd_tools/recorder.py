@@ -39,6 +39,13 @@ says so on the console ("missed 2 messages of /pbd/model ...") and in the bag's
 metadata (``custom_data``, key ``pbd.missed.<topic>``: how many), so a bag that lacks
 the start of a session says that it does.
 
+Stopping: :meth:`BagRecorder.drain` takes in what is still on its way before the bag
+is closed. A SIGINT that follows a burst of messages (a learner publishing three
+revisions at once) comes before the last of them has been received; they were sent,
+so they belong in the bag. The recording goes on until nothing has arrived for
+:data:`DRAIN_QUIET` seconds, or for :data:`DRAIN_LIMIT` seconds at most (a graph
+that keeps publishing, /diagnostics every second, is cut there).
+
 Each publisher of a recorded topic is announced once, when discovery first shows it
 ("publisher of /pbd/status: /pbd/observer"): a node that restarts is a new publisher,
 and discovering a newly started process takes DDS seconds (its participant learns of
@@ -49,6 +56,7 @@ from __future__ import annotations
 
 import copy
 from pathlib import Path
+import time
 from typing import Callable, Iterable
 
 from .bag import Rosbag2Writer, to_rosbags_qos
@@ -63,6 +71,10 @@ DEFAULT_PREFIX = f"/{NAMESPACE}/"
 DEFAULT_EXTRA = (DIAGNOSTICS.path,)
 # How often the graph is read for new topics and publishers (seconds).
 POLL_PERIOD = 0.05
+# On a stop, what was sent before it is still taken in: the recording goes on until
+# nothing has come for DRAIN_QUIET seconds, DRAIN_LIMIT seconds at most (see drain()).
+DRAIN_QUIET = 0.25
+DRAIN_LIMIT = 2.0
 STATUS_TYPE = "action_msgs/msg/GoalStatusArray"
 # Left out of the default selection: the world's pictures are ~0.8 MB each and a teaching
 # session would be mostly images. Naming the topic records it.
@@ -179,6 +191,30 @@ class BagRecorder:
             msg_class, topic, lambda data, info, topic=topic: self._write(topic, data, info),
             qos, raw=True)
         return True
+
+    def received(self) -> int:
+        """Return how many messages were written so far, on every topic."""
+        return sum(self.counts.values())
+
+    def drain(self, spin_once: Callable[[float], None], quiet: float = DRAIN_QUIET,
+              limit: float = DRAIN_LIMIT, clock: Callable[[], float] = time.monotonic) -> int:
+        """
+        Take in what is still arriving, before a stop closes the bag; returns how many.
+
+        ``spin_once(timeout)`` handles what the node has received (``rclpy.spin_once``
+        of the recorder's node). The graph is still polled: a publisher discovered now
+        is recorded too. Ends once nothing has come for ``quiet`` seconds, or after
+        ``limit`` seconds.
+        """
+        start = clock()
+        before = last = self.received()
+        quiet_since = start
+        while clock() - quiet_since < quiet and clock() - start < limit:
+            self.poll_graph()
+            spin_once(min(quiet, POLL_PERIOD))
+            if self.received() != last:
+                last, quiet_since = self.received(), clock()
+        return self.received() - before
 
     def poll_graph(self) -> list[str]:
         """Record wanted topics that gained a publisher; returns the new ones."""

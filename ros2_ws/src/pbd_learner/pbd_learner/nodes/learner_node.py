@@ -6,7 +6,8 @@ A thin adapter over :class:`pbd_learner.learning_session.LearningSession`. Subsc
 and volatile too, so a default-QoS publisher such as ``ros2 topic pub`` is heard),
 stores each accepted demonstration in SQLite before publishing, and publishes the
 promising subset, its decision tree and the suspected placements on ``model``
-(latched), the open question on ``question``, and the stored demonstrations on
+(latched: the newest) and ``model_history`` (latched deep: every revision, for a reader
+that joins late), the open question on ``question``, and the stored demonstrations on
 ``history``. Serves ``answer_question`` and ``retract_demonstration`` (take a
 demonstration, or one placement, back; or restore it: a stored record, the model is
 relearnt). On start it replays the store and republishes the same model, under the same
@@ -137,6 +138,8 @@ class LearnerNode(Node):
     def __init__(self, **kwargs):
         super().__init__("learner", **kwargs)
         self.model_pub = self.create_publisher(TaskModel, graph.MODEL.name, profile(graph.MODEL))
+        self.models_pub = self.create_publisher(TaskModel, graph.MODELS.name,
+                                                profile(graph.MODELS))
         self.question_pub = self.create_publisher(QuestionMsg, graph.QUESTION.name,
                                                   profile(graph.QUESTION))
         self.history_pub = self.create_publisher(DemonstrationHistory, graph.HISTORY.name,
@@ -311,6 +314,7 @@ class LearnerNode(Node):
             msg.revision = self._revision(msg)
             msg.header = Header(stamp=self.get_clock().now().to_msg())
             self.model_pub.publish(msg)
+            self.models_pub.publish(msg)
         self._publish_history()
 
     def _revision(self, msg: TaskModel) -> int:

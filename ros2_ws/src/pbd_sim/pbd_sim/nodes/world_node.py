@@ -14,7 +14,9 @@ canceled with the placement in the result. A block is never left floating. The a
 plan in one exchange): each move is a ``pick_place`` goal's, with request id
 ``<request_id>/<block id>``, and reports ``done`` with its outcome as feedback (with the
 arm, the phases too; by hand they pass at once and are not sent); cancel takes effect
-between moves. The world
+between moves. With the arm, the last move of a goal (or a move on its own) ends with
+the arm parked out of the camera's view before the move's picture is taken, so the
+picture of an execution's end shows every block. The world
 does one thing at a time: a reset, a placement or a goal waits for the one running.
 Publishes the
 scene on ``scene`` (latched) and every placement attempt on ``placements``, and a
@@ -467,7 +469,8 @@ class WorldNode(Node):
                 block_id=block_id, place_id=place_id, placed_by=goal.placed_by,
                 use_arm=goal.use_arm, scene_id=goal.scene_id,
                 request_id=f"{goal.request_id}/{block_id}" if goal.request_id else "")
-            answer = self._move("pick_place", move, progress)
+            # The last move parks the arm before its picture is taken.
+            answer = self._move("pick_place", move, progress, park=index == total)
             outcome = MoveOutcome(
                 block_id=block_id, place_id=place_id, success=answer["success"],
                 moved=answer.get("moved", False), message=answer["message"],
@@ -475,6 +478,8 @@ class WorldNode(Node):
             outcomes.append(outcome)
             goal_handle.publish_feedback(PlaceBlocks.Feedback(**step, phase="done",
                                                               outcome=outcome))
+        if goal.use_arm:   # parked already, unless cut short or its last move was refused
+            self._park()
         placed = sum(o.success for o in outcomes)
         success = placed == total
         message = (f"{placed}/{total} blocks placed"
@@ -488,12 +493,20 @@ class WorldNode(Node):
             goal_handle.abort()
         return PlaceBlocks.Result(success=success, message=message, moves=outcomes)
 
-    def _move(self, kind: str, request, progress=None) -> dict:
+    def _park(self) -> None:
+        """Park the arm if a series of moves left it out; then picture the table again."""
+        with self._busy:
+            if self._shown_header is not None and self.world.park_arm():
+                self._publish_image(self._shown_header)
+
+    def _move(self, kind: str, request, progress=None, park: bool = True) -> dict:
         """
         Carry out a PlaceBlock request or PickPlace goal, or refuse it: the answer's fields.
 
         The answer's placement is the one published on ``placements`` (none when the move
-        was refused or stopped before the grasp, which publishes nothing).
+        was refused or stopped before the grasp, which publishes nothing). With the arm,
+        ``park`` (a move on its own, or the last of a ``place_blocks`` goal) parks it
+        before the move's picture is taken (:meth:`TabletopWorld.place_block`).
         """
         too_long = first_too_long([("request id", request.request_id),
                                    ("scene id", request.scene_id),
@@ -507,14 +520,14 @@ class WorldNode(Node):
         with self._busy:
             # Checked again: a retry may have waited here while its first try ran.
             answer = (self.answers.get(kind, request.request_id)
-                      or self._move_locked(kind, request, progress))
+                      or self._move_locked(kind, request, progress, park))
             self._remember_world()
         with self._state:
             self.answers.put(kind, request.request_id, answer)
             self._save()
         return answer
 
-    def _move_locked(self, kind: str, request, progress) -> dict:
+    def _move_locked(self, kind: str, request, progress, park: bool) -> dict:
         scene = self.world.scene
         what = f"{kind} {request.block_id} on {request.place_id}"   # ids bounded in _move
         if scene is None:
@@ -532,7 +545,7 @@ class WorldNode(Node):
                                     "reset the scene to place it again", False)
             result = self.world.place_block(request.block_id, request.place_id,
                                             request.placed_by or "instructor",
-                                            request.use_arm, progress)
+                                            request.use_arm, progress, park)
         except (KeyError, ValueError) as err:
             return self._refuse(WARN, what, str(err).strip("'\""), False)
         if result.success:

@@ -17,7 +17,9 @@ backlog is recorded). Messages a publisher sent before the recording could recei
 them (a gap in its sequence numbers) are named on the console and in metadata.yaml.
 Messages are stored as received
 (serialized CDR). Recording stops on Ctrl-C (SIGINT), SIGTERM, or after --duration
-seconds, and always closes the bag so that metadata.yaml is written.
+seconds: what was sent before the stop is still taken in (until nothing has come for a
+quarter of a second, two seconds at most), and the bag is always closed so that
+metadata.yaml is written.
 """
 from __future__ import annotations
 
@@ -74,10 +76,12 @@ def main(args) -> int:
                     recorder.poll_graph()
                     next_poll = time.monotonic() + POLL_PERIOD
                 rclpy.spin_once(node, timeout_sec=POLL_PERIOD)
+            late = recorder.drain(lambda timeout: rclpy.spin_once(node, timeout_sec=timeout))
             counts, missed = dict(recorder.counts), dict(recorder.missed)
     why = {2: "SIGINT", 15: "SIGTERM"}.get(stop.received, "duration reached")
     total = sum(counts.values())
-    log(f"stopped ({why}): {total} messages on {len(counts)} topics in {args.output}")
+    log(f"stopped ({why}): {total} messages on {len(counts)} topics in {args.output}"
+        + (f" ({late} of them taken in after the stop)" if late else ""))
     for topic, count in sorted(counts.items()):
         log(f"  {topic}: {count}" + (f" ({missed[topic]} missed before)" if topic in missed
                                      else ""))
