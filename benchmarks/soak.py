@@ -50,7 +50,7 @@ from chaos import PBD, REPO, split_launch_file, TEACH, Watched
 from pbd_learner.strategies import available_strategies, ExactStrategy
 
 NODES = ("world", "observer", "learner", "proposer", "executor")
-DEMONSTRATED = re.compile(r"^\[instructor\] demonstration \d+:", re.MULTILINE)
+DEMONSTRATED = re.compile(r"^demonstration \d+:", re.MULTILINE)   # an instructor's line
 TRACE_SITE = Path(__file__).resolve().parent / "memory_trace"
 
 

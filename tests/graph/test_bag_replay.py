@@ -113,7 +113,7 @@ def declare_topics_to_the_recorder(rec, ros_node) -> list:
 # session"): a recorder started first can still be discovered by DDS late (once, only as
 # the run ended). The learner keeps every revision on /pbd/model_history, latched deep, so
 # a late match still receives all of them; the graph runs in a launch of its own (as
-# benchmarks/chaos.py does) and stays up until the recorder has discovered the learner.
+# benchmarks/chaos.py does) and stays up until the recorder has heard the learner.
 def test_record_play_and_relearn_a_teaching_run(spawn, pbd_exe, ros_node, tmp_path):
     from pbd_tools import graph
 
@@ -128,7 +128,9 @@ def test_record_play_and_relearn_a_teaching_run(spawn, pbd_exe, ros_node, tmp_pa
     teach = spawn([pbd_exe, "launch", teacher_file, *args])
     teach.wait(600)
     assert "[instructor] demonstration " in teach.output(), teach.output()
-    rec.wait_for_output(f"publisher of {graph.MODELS.path}: /pbd/learner", 120)
+    # The silent publishers send nothing: a first message is the learner's, and the rest
+    # of its latched history comes with it (the recorder takes it in before it stops).
+    rec.wait_for_output(f"first message on {graph.MODELS.path}", 120)
     rec.send_signal(signal.SIGINT)
     assert rec.wait(60) == 0, rec.output()
     nodes.stop()
