@@ -17,6 +17,9 @@ dead and is reported, not hidden). Then two phases:
    design, so its data grows with the episodes: that growth is the learner's by design.
 2. ``--scene-loads`` scene loads: ``reset_scene`` calls to the world, each with a new seed.
 
+A file ``stop`` made in the work folder (``--work``) ends the episodes after the one
+running: the report then covers those done, and says so.
+
 A sampler reads ``VmRSS`` from ``/proc/<pid>/status`` of every node's process every
 ``--interval`` seconds. The report (``--out``, Markdown) gives, per node and phase, the
 RSS at the end of the warm-up (the first ``--warmup`` fraction of the phase's items), at
@@ -247,6 +250,10 @@ def run(episodes: int, scene_loads: int, strategy: str, interval: float, work: P
                     soak.notes.append(f"episode {k}: {problem}")
                 sampler.item = k + 1
                 shown.update()
+                if (work / "stop").exists():
+                    soak.notes.append(f"stopped after {k + 1} of {episodes} episodes "
+                                      f"({work / 'stop'} was made)")
+                    break
         sampler.sample()
         sampler.phase, sampler.item = "scene loads", 0
         with bar(scene_loads, "scene loads", "load") as shown:
