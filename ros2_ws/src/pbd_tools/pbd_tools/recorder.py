@@ -74,7 +74,7 @@ POLL_PERIOD = 0.05
 # On a stop, what was sent before it is still taken in: the recording goes on until
 # nothing has come for DRAIN_QUIET seconds, DRAIN_LIMIT seconds at most (see drain()).
 DRAIN_QUIET = 0.25
-DRAIN_LIMIT = 2.0
+DRAIN_LIMIT = 1.0
 STATUS_TYPE = "action_msgs/msg/GoalStatusArray"
 # Left out of the default selection: the world's pictures are ~0.8 MB each and a teaching
 # session would be mostly images. Naming the topic records it.

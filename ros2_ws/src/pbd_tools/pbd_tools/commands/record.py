@@ -18,7 +18,7 @@ them (a gap in its sequence numbers) are named on the console and in metadata.ya
 Messages are stored as received
 (serialized CDR). Recording stops on Ctrl-C (SIGINT), SIGTERM, or after --duration
 seconds: what was sent before the stop is still taken in (until nothing has come for a
-quarter of a second, two seconds at most), and the bag is always closed so that
+quarter of a second, one second at most), and the bag is always closed so that
 metadata.yaml is written.
 """
 from __future__ import annotations
