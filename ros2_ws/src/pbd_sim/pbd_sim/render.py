@@ -5,7 +5,8 @@ Two fixed cameras: ``"top"`` looks straight down with the far side of the table 
 the top of the image, so blocks appear on the left and places on the right as in Fig. 3 of
 the seed paper; ``"angled"`` looks from across the table, facing the robot, 50 degrees
 down (so blocks appear on the right), which shows the cube/cylinder bodies and the two
-sizes in relief. PNG files are written with zlib only.
+sizes in relief. PNG files are written with zlib only. :func:`body_ids` gives, for a
+check of what a picture shows, the body behind every pixel (the simulator's truth).
 """
 from __future__ import annotations
 
