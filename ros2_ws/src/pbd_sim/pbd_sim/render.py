@@ -5,8 +5,16 @@ Two fixed cameras: ``"top"`` looks straight down with the far side of the table 
 the top of the image, so blocks appear on the left and places on the right as in Fig. 3 of
 the seed paper; ``"angled"`` looks from across the table, facing the robot, 50 degrees
 down (so blocks appear on the right), which shows the cube/cylinder bodies and the two
+<<<<<<< HEAD
 sizes in relief. PNG files are written with zlib only. :func:`body_ids` gives, for a
 check of what a picture shows, the body behind every pixel (the simulator's truth).
+=======
+sizes in relief. PNG files are written with zlib only.
+
+These are pictures for people (the README, the console), drawn by TinyRenderer with the
+nominal look. The robot's own calibrated RGB-D camera, with its noise presets and the EGL
+renderer, is :mod:`pbd_sim.camera`; both render through its one :func:`~pbd_sim.camera.capture`.
+>>>>>>> main
 """
 from __future__ import annotations
 
@@ -16,6 +24,8 @@ import struct
 import zlib
 
 import numpy as np
+
+from .camera import capture
 
 
 @dataclass(frozen=True)
@@ -46,6 +56,7 @@ def _camera_image(bc, view: str, width: int, height: int) -> tuple:
                                                  pitch=cam.pitch, roll=0.0, upAxisIndex=2)
     proj = bc.computeProjectionMatrixFOV(fov=cam.fov, aspect=width / height, nearVal=0.05,
                                          farVal=5.0)
+<<<<<<< HEAD
     _, _, rgba, depth, seg = bc.getCameraImage(width, height, viewMatrix=viewm,
                                                projectionMatrix=proj,
                                                renderer=bc.ER_TINY_RENDERER, shadow=0,
@@ -57,6 +68,9 @@ def render(bc, view: str = "top", width: int = 800, height: int = 600) -> np.nda
     """RGB image (height, width, 3) uint8 of the world in client ``bc`` from a named view."""
     rgba = _camera_image(bc, view, width, height)[0]
     return np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))[:, :, :3].copy()
+=======
+    return capture(bc, width, height, viewm, proj)[0]
+>>>>>>> main
 
 
 def body_ids(bc, view: str = "top", width: int = 800, height: int = 600) -> np.ndarray:
