@@ -10,7 +10,8 @@ it), at the picture size the world node publishes:
   (:func:`pbd_sim.console.images.top_view_pixels`), span a pixel rectangle that does not
   meet the work area's: every block home and place footprint of the layout, at the
   table top and 4 cm above it;
-- pixels: pybullet's segmentation buffer of that camera holds no pixel of the arm.
+- pixels: pybullet's segmentation buffer of that camera holds no pixel of the arm; the
+  same for a frame of the world's camera (:meth:`TabletopWorld.camera_frame`).
 
 Before, the arm stayed where its last move ended, 15 cm above the last place, and the
 picture of an execution's end showed it over the places.
@@ -72,6 +73,11 @@ def arm_pixels(world, view) -> int:
     return int((body_ids(world.bc, view, WIDTH, HEIGHT) == world.arm.body).sum())
 
 
+def arm_pixels_in_camera(world) -> int:
+    """Return the pixels of the arm in a frame of the world's camera (its segmentation)."""
+    return int((world.camera_frame(segmentation=True).segmentation == world.arm.body).sum())
+
+
 def test_there_is_an_overhead_camera():
     assert "top" in OVERHEAD
 
@@ -108,6 +114,17 @@ def test_the_picture_of_an_executions_end_shows_the_whole_table(world, view):
     world.load_scene(scene)
     again = execute(world, plan_execution(scene, lambda b, q: float(rule.matches(b, q))))
     assert again.failures == [] and again.final_places == report.final_places
+
+
+def test_the_camera_sees_the_arm_over_the_table_and_not_once_parked(world):
+    scene = DeliberateInstructor(mt.PAPER_TASK, np.random.default_rng(6)).next_scene()
+    world.load_scene(scene)
+    assert arm_pixels_in_camera(world) == 0
+    b, q = next(iter(mt.demonstrate(scene, mt.PAPER_TASK).items()))
+    assert world.place_block(b, q, placed_by="robot", use_arm=True).success
+    assert arm_pixels_in_camera(world) > 0      # above the place it just dropped a block on
+    world.park_arm()
+    assert arm_pixels_in_camera(world) == 0
 
 
 def test_parking_costs_less_than_half_of_one_blocks_move(world):

@@ -5,16 +5,13 @@ Two fixed cameras: ``"top"`` looks straight down with the far side of the table 
 the top of the image, so blocks appear on the left and places on the right as in Fig. 3 of
 the seed paper; ``"angled"`` looks from across the table, facing the robot, 50 degrees
 down (so blocks appear on the right), which shows the cube/cylinder bodies and the two
-<<<<<<< HEAD
-sizes in relief. PNG files are written with zlib only. :func:`body_ids` gives, for a
-check of what a picture shows, the body behind every pixel (the simulator's truth).
-=======
 sizes in relief. PNG files are written with zlib only.
 
 These are pictures for people (the README, the console), drawn by TinyRenderer with the
 nominal look. The robot's own calibrated RGB-D camera, with its noise presets and the EGL
 renderer, is :mod:`pbd_sim.camera`; both render through its one :func:`~pbd_sim.camera.capture`.
->>>>>>> main
+:func:`body_ids` gives, for a check of what a picture shows, the body behind every pixel
+(the simulator's truth).
 """
 from __future__ import annotations
 
@@ -46,8 +43,8 @@ VIEWS = {
 }
 
 
-def _camera_image(bc, view: str, width: int, height: int) -> tuple:
-    """Return pybullet's camera image of a named view: (rgba, depth, segmentation)."""
+def _matrices(bc, view: str, width: int, height: int) -> tuple[list, list]:
+    """Return the (view, projection) matrices of a named view at ``width`` x ``height``."""
     if view not in VIEWS:
         raise ValueError(f"unknown view {view!r}; choose one of {sorted(VIEWS)}")
     cam = VIEWS[view]
@@ -56,21 +53,12 @@ def _camera_image(bc, view: str, width: int, height: int) -> tuple:
                                                  pitch=cam.pitch, roll=0.0, upAxisIndex=2)
     proj = bc.computeProjectionMatrixFOV(fov=cam.fov, aspect=width / height, nearVal=0.05,
                                          farVal=5.0)
-<<<<<<< HEAD
-    _, _, rgba, depth, seg = bc.getCameraImage(width, height, viewMatrix=viewm,
-                                               projectionMatrix=proj,
-                                               renderer=bc.ER_TINY_RENDERER, shadow=0,
-                                               lightDirection=[0.3, 0.6, 1.0])
-    return rgba, depth, seg
+    return viewm, proj
 
 
 def render(bc, view: str = "top", width: int = 800, height: int = 600) -> np.ndarray:
     """RGB image (height, width, 3) uint8 of the world in client ``bc`` from a named view."""
-    rgba = _camera_image(bc, view, width, height)[0]
-    return np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))[:, :, :3].copy()
-=======
-    return capture(bc, width, height, viewm, proj)[0]
->>>>>>> main
+    return capture(bc, width, height, *_matrices(bc, view, width, height))[0]
 
 
 def body_ids(bc, view: str = "top", width: int = 800, height: int = 600) -> np.ndarray:
@@ -80,8 +68,8 @@ def body_ids(bc, view: str = "top", width: int = 800, height: int = 600) -> np.n
     pybullet's segmentation buffer: the simulator's truth, for checks of what a picture
     shows (the tests), never for perception.
     """
-    seg = _camera_image(bc, view, width, height)[2]
-    return np.reshape(np.asarray(seg, dtype=np.int64), (height, width))
+    return capture(bc, width, height, *_matrices(bc, view, width, height),
+                   segmentation=True)[2]
 
 
 def write_png(image: np.ndarray, path) -> Path:

@@ -634,19 +634,13 @@ class WorldNode(Node):
             if (on := self.world.placed_on(request.block_id)) is not None:
                 return self._refuse(WARN, what, f"{request.block_id} is already on {on}; "
                                     "reset the scene to place it again", False)
-<<<<<<< HEAD
-            result = self.world.place_block(request.block_id, request.place_id,
-                                            request.placed_by or "instructor",
-                                            request.use_arm, progress, park)
-=======
             self._moving = True      # camera frames at camera_rate meanwhile
             try:
                 result = self.world.place_block(request.block_id, request.place_id,
                                                 request.placed_by or "instructor",
-                                                request.use_arm, progress)
+                                                request.use_arm, progress, park)
             finally:
                 self._moving = False
->>>>>>> main
         except (KeyError, ValueError) as err:
             return self._refuse(WARN, what, str(err).strip("'\""), False)
         if result.success:
