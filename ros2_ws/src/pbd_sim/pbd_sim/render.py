@@ -10,6 +10,8 @@ sizes in relief. PNG files are written with zlib only.
 These are pictures for people (the README, the console), drawn by TinyRenderer with the
 nominal look. The robot's own calibrated RGB-D camera, with its noise presets and the EGL
 renderer, is :mod:`pbd_sim.camera`; both render through its one :func:`~pbd_sim.camera.capture`.
+:func:`body_ids` gives, for a check of what a picture shows, the body behind every pixel
+(the simulator's truth).
 """
 from __future__ import annotations
 
@@ -41,8 +43,8 @@ VIEWS = {
 }
 
 
-def render(bc, view: str = "top", width: int = 800, height: int = 600) -> np.ndarray:
-    """RGB image (height, width, 3) uint8 of the world in client ``bc`` from a named view."""
+def _matrices(bc, view: str, width: int, height: int) -> tuple[list, list]:
+    """Return the (view, projection) matrices of a named view at ``width`` x ``height``."""
     if view not in VIEWS:
         raise ValueError(f"unknown view {view!r}; choose one of {sorted(VIEWS)}")
     cam = VIEWS[view]
@@ -51,7 +53,23 @@ def render(bc, view: str = "top", width: int = 800, height: int = 600) -> np.nda
                                                  pitch=cam.pitch, roll=0.0, upAxisIndex=2)
     proj = bc.computeProjectionMatrixFOV(fov=cam.fov, aspect=width / height, nearVal=0.05,
                                          farVal=5.0)
-    return capture(bc, width, height, viewm, proj)[0]
+    return viewm, proj
+
+
+def render(bc, view: str = "top", width: int = 800, height: int = 600) -> np.ndarray:
+    """RGB image (height, width, 3) uint8 of the world in client ``bc`` from a named view."""
+    return capture(bc, width, height, *_matrices(bc, view, width, height))[0]
+
+
+def body_ids(bc, view: str = "top", width: int = 800, height: int = 600) -> np.ndarray:
+    """
+    Return the body each pixel of a named view shows, (height, width) int (-1: none).
+
+    pybullet's segmentation buffer: the simulator's truth, for checks of what a picture
+    shows (the tests), never for perception.
+    """
+    return capture(bc, width, height, *_matrices(bc, view, width, height),
+                   segmentation=True)[2]
 
 
 def write_png(image: np.ndarray, path) -> Path:
