@@ -13,7 +13,8 @@ ROS's standard ``/diagnostics``, an absolute name that every node publishes.
 Several graphs on one ROS domain: a graph launched with ``namespace:=NAME`` runs in
 ``/NAME/pbd`` (its nodes' names stay relative, so nothing in them changes), and a tool
 talks to it with ``PBD_NAMESPACE=NAME`` in its environment (``pbd --namespace NAME``
-sets it): :func:`root` is then ``/NAME/pbd`` and every ``path`` below is under it. A service that belongs
+sets it): :func:`root` is then ``/NAME/pbd`` and every ``path`` below is under it. A
+service that belongs
 to one node (``~/reset_scene`` of the world) has ``node`` set: the server creates
 ``Service.private_name`` and clients call ``Service.name`` ("world/reset_scene").
 An :class:`Action` is named the same way (the world's ``~/pick_place``); ROS 2 builds

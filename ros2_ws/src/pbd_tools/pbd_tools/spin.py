@@ -58,7 +58,7 @@ def quiet_at_shutdown(action_type, execute: Callable):
 
 
 def _spin(executor) -> None:
-    """Spin ``executor`` until shutdown; rcl's errors of a context shut down meanwhile are quiet."""
+    """Spin ``executor`` until shutdown; rcl errors of a context shut down meanwhile are quiet."""
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -25,7 +25,8 @@ is declared, demonstrations are held in memory (at most 200, each within
 (another feature list, a value outside its domain or not finite, labels all 0, a block
 with no or two positives, a (block, place) pair twice, more than ``max_instances``
 instances, an id or name over 128 characters, a second demonstration of a scene, one
-that names another teaching session) is reported WARN (a refusal: it clears, :mod:`pbd_tools.health`) with the reason and
+that names another teaching session) is reported WARN (a refusal: it clears,
+:mod:`pbd_tools.health`) with the reason and
 nothing is stored. A known id with the
 same content is a quiet re-delivery; with different content it is refused loudly,
 naming both. A schema that contradicts the stored demonstrations is refused too.
@@ -144,7 +145,7 @@ PARAMETERS = (
 
 
 def _seconds(deadline_ms: int) -> float | None:
-    """The strategy's deadline for the ``deadline_ms`` parameter (0: none)."""
+    """Return the strategy's deadline for the ``deadline_ms`` parameter (0: none)."""
     return deadline_ms / 1000.0 if deadline_ms > 0 else None
 
 

@@ -29,6 +29,7 @@ track_distance : float, default 0.06
     Metres an object may move between two frames and keep its tracking id.
 track_frames : int, default 5
     Frames a tracked object may go unseen (an arm over it) and keep its id.
+
 """
 from __future__ import annotations
 

@@ -37,7 +37,8 @@ as the picture is) and, while a block is moving, at ``camera_rate``: the colour 
 images), all reliable and volatile (``pbd_tools.graph``, "sensor", says why not best
 effort). A reader that connects is sent the newest frame (the late joiner's frame;
 rendered then if nobody read it before). Every call into pybullet runs in one thread
-(:class:`WorldThread`: the EGL renderer needs it). The camera's nominal pose is latched on ``camera/mount``. Frames are rendered
+(:class:`WorldThread`: the EGL renderer needs it). The camera's nominal pose is latched
+on ``camera/mount``. Frames are rendered
 only while someone reads the image or the depth (a render costs 45-100 ms), with the
 scene's seeded appearance (``camera_noise``) and pybullet's EGL renderer where it loads,
 TinyRenderer otherwise; the hardware id on ``/diagnostics`` says which.
@@ -249,7 +250,8 @@ class WorldThread:
     thread was missing from the frames), while the node serves requests on two threads.
     So the world is made in a thread of its own and every method call and attribute read
     on it is run there, as is setting one (a call from that thread itself, a placement
-    listener's or a progress callback's, runs at once). :meth:`after_each_step` runs a function after
+    listener's or a progress callback's, runs at once). :meth:`after_each_step` runs a
+    function after
     every physics step, in that thread: the camera's frames during a motion.
     """
 

@@ -6,12 +6,14 @@ Run a YAML launch file (like ros2 launch), for the subset of the format we use.
 
 The file is looked up in the package's share folder (as ros2 launch does). Accepted:
 `arg` (with `choice`), `node` (pkg, exec, name, namespace, output, param, remap, args,
-on_exit: shutdown, respawn, respawn_delay), `group` (scoped), `push-ros-namespace`, $(var NAME), $(find-pkg-share PKG) and
+on_exit: shutdown, respawn, respawn_delay), `group` (scoped), `push-ros-namespace`,
+$(var NAME), $(find-pkg-share PKG) and
 $(command 'CMD'); anything else is refused with an error naming it (see
 pbd_tools/launch_file.py), and so is a value outside an argument's choices, before
 anything starts. An argument's default is performed once, and only when the argument is
 not given (as DeclareLaunchArgument). Under pbd --namespace NAME the argument
-namespace:=NAME is passed unless the command line sets it (the graph in /NAME/pbd). Each node's output lines are prefixed with [name].
+namespace:=NAME is passed unless the command line sets it (the graph in /NAME/pbd).
+Each node's output lines are prefixed with [name].
 Ctrl-C or SIGTERM stops all nodes (SIGINT, then SIGTERM and SIGKILL after
 --sigterm-timeout/--sigkill-timeout). When a node with on_exit: shutdown exits,
 everything is stopped and its exit code is returned. A node with respawn: true is started
