@@ -368,7 +368,11 @@ class Bench:
                                         "finish the demonstration")
             if finished.success:
                 break
-            if "not placed" not in finished.message or t["finish_retries"] >= 50:
+            # The observer reads the scene and the placements on its own subscriptions: a
+            # refusal for one it has not heard yet is retried (bounded), any other is an error.
+            waiting = ("not placed" in finished.message
+                       or "no scene to demonstrate in yet" in finished.message)
+            if not waiting or t["finish_retries"] >= 50:
                 raise RuntimeError(f"finish refused: {finished.message}")
             t["finish_retries"] += 1
             time.sleep(0.02)

@@ -18,6 +18,19 @@ from pbd_tools.session_folders import check_session_id
 
 LAUNCH = Path(__file__).resolve().parents[2] / "ros2_ws" / "src" / "pbd_sim" / "launch"
 PY = sys.executable
+# Nodes that keep no state of a session, so take no ``session`` parameter (checked below
+# against what they declare): perception reads every frame afresh.
+STATELESS = {"perception"}
+
+
+def stateful(description):
+    """Return the processes of a launch that keep their state in the session."""
+    return [p for p in description.processes if p.label not in STATELESS]
+
+
+def test_the_stateless_nodes_declare_no_session_parameter():
+    from pbd_sim.nodes import perception_node
+    assert "session" not in {p.name for p in perception_node.PARAMETERS}
 
 
 def parse(text, arguments=None):
@@ -105,8 +118,9 @@ def test_every_node_of_a_launch_gets_the_same_fresh_session(file):
                                     find_exec=lambda p, e: f"/lib/{p}/{e}")
     session = description.configuration["session"]
     assert check_session_id(session) == session
-    assert [params(p).get("session") for p in description.processes] == \
-        [session] * len(description.processes)
+    nodes = stateful(description)
+    assert len(nodes) >= 6 and [params(p).get("session") for p in nodes] == \
+        [session] * len(nodes)
     learner = next(params(p) for p in description.processes if p.label == "learner")
     # the learner's store: the session's, and a resumed session is not wiped
     assert (learner["database"], learner["fresh_start"]) == ("''", "false")
@@ -120,4 +134,4 @@ def test_a_named_session_is_passed_to_every_node(file):
     description = parse_launch_file(LAUNCH / file, {"session": "my-run"},
                                     find_share=lambda p: f"/share/{p}",
                                     find_exec=lambda p, e: f"/lib/{p}/{e}")
-    assert {params(p)["session"] for p in description.processes} == {"my-run"}
+    assert {params(p)["session"] for p in stateful(description)} == {"my-run"}

@@ -72,6 +72,9 @@ def _fill(msg, counter: _Counter):
             if isinstance(slot, BoundedSequence):
                 size = min(size, slot.maximum_size)
             value = [_element(slot.value_type, counter) for _ in range(size)]
+        elif isinstance(slot, BasicType) and slot.typename == "boolean":
+            counter.step()
+            value = not getattr(type(msg)(), name)   # a field that defaults to true: false
         else:
             value = _element(slot, counter)
         setattr(msg, name, value)
