@@ -119,72 +119,79 @@ def _load(world, seed, stream, index, preset):
     return scene, moves
 
 
-def run_chunk(job: tuple) -> list[dict]:
-    """Benchmark scenes ``indices`` of one preset in one world (a worker's job)."""
-    preset, seed, indices, samples, renderer = job
-    stream = cam.CAMERA_NOISE.index(preset)
-    out = []
+def frames(preset: str, seed: int, stream: int, indices, renderer: str):
+    """
+    Yield ``(world, calibration, index, frame, render seconds)`` for scenes ``indices``.
+
+    One world of the preset serves them all (a worker's job); each scene is loaded, its
+    blocks put by hand, and one camera frame rendered and timed.
+    """
     with TabletopWorld(camera_noise=preset, renderer=renderer) as world:
         calibration = calibration_of(world.camera)
         for index in indices:
             _load(world, seed, stream, index, preset)
             t = time.perf_counter()
             frame = world.camera_frame()
-            render_s = time.perf_counter() - t
-            other = {}
-            if index % 5 == 0:
-                name = "tiny" if frame.renderer == "egl" else "egl"
-                if name == "tiny":        # EGL draws only in a client it was loaded into
-                    c = world.camera
-                    t = time.perf_counter()
-                    cam.capture(world.bc, c.width, c.height, c.view_matrix(),
-                                c.projection_matrix(name), name)
-                    other[name] = 1e3 * (time.perf_counter() - t)
-            base_s = baseline(frame.rgb)
-            t, cpu = time.perf_counter(), time.thread_time()
-            seen = perceive(frame.rgb, frame.depth, calibration)
-            perceive_s, perceive_cpu = time.perf_counter() - t, time.thread_time() - cpu
-            truths = truth(world)
-            pairs, missed, false = match(seen, truths)
-            readings, position, height = [], [], []
-            for i, j in pairs:
-                obj, kind, (x, y, z) = truths[j]
-                s = seen[i]
-                position.append(1000 * float(np.hypot(s.position[0] - x, s.position[1] - y)))
-                height.append(1000 * float(s.position[2] - z))
-                for a in SEEN_ATTRIBUTES:
-                    value, score = s.best(a)
-                    readings.append((kind, a, obj.attributes[a], value, float(score)))
-            record = {"index": index, "renderer": frame.renderer, "render_ms": 1e3 * render_s,
-                      "other_render_ms": other, "perceive_ms": 1e3 * perceive_s,
-                      "perceive_cpu_ms": 1e3 * perceive_cpu,
-                      "baseline_ms": 1e3 * base_s, "missed": len(missed), "false": false,
-                      "missed_ids": [truths[j][0].id for j in missed],
-                      "readings": readings, "position_mm": position, "height_mm": height}
-            if index in samples:
-                record["sample"] = (frame.rgb, seen)
-            out.append(record)
+            yield world, calibration, index, frame, time.perf_counter() - t
+
+
+def run_chunk(job: tuple) -> list[dict]:
+    """Benchmark scenes ``indices`` of one preset in one world (a worker's job)."""
+    preset, seed, indices, samples, renderer = job
+    out = []
+    stream = cam.CAMERA_NOISE.index(preset)
+    for world, calibration, index, frame, render_s in frames(preset, seed, stream, indices,
+                                                             renderer):
+        other = {}
+        if index % 5 == 0:
+            name = "tiny" if frame.renderer == "egl" else "egl"
+            if name == "tiny":        # EGL draws only in a client it was loaded into
+                c = world.camera
+                t = time.perf_counter()
+                cam.capture(world.bc, c.width, c.height, c.view_matrix(),
+                            c.projection_matrix(name), name)
+                other[name] = 1e3 * (time.perf_counter() - t)
+        base_s = baseline(frame.rgb)
+        t, cpu = time.perf_counter(), time.thread_time()
+        seen = perceive(frame.rgb, frame.depth, calibration)
+        perceive_s, perceive_cpu = time.perf_counter() - t, time.thread_time() - cpu
+        truths = truth(world)
+        pairs, missed, false = match(seen, truths)
+        readings, position, height = [], [], []
+        for i, j in pairs:
+            obj, kind, (x, y, z) = truths[j]
+            s = seen[i]
+            position.append(1000 * float(np.hypot(s.position[0] - x, s.position[1] - y)))
+            height.append(1000 * float(s.position[2] - z))
+            for a in SEEN_ATTRIBUTES:
+                value, score = s.best(a)
+                readings.append((kind, a, obj.attributes[a], value, float(score)))
+        record = {"index": index, "renderer": frame.renderer, "render_ms": 1e3 * render_s,
+                  "other_render_ms": other, "perceive_ms": 1e3 * perceive_s,
+                  "perceive_cpu_ms": 1e3 * perceive_cpu,
+                  "baseline_ms": 1e3 * base_s, "missed": len(missed), "false": false,
+                  "missed_ids": [truths[j][0].id for j in missed],
+                  "readings": readings, "position_mm": position, "height_mm": height}
+        if index in samples:
+            record["sample"] = (frame.rgb, seen)
+        out.append(record)
     return out
 
 
 def fit_chunk(job: tuple) -> list[tuple]:
     """(kind, attribute, features, true value index) of every matched object (for --fit)."""
     preset, seed, indices, renderer = job
-    stream = FIT_STREAM + cam.CAMERA_NOISE.index(preset)
     out = []
-    with TabletopWorld(camera_noise=preset, renderer=renderer) as world:
-        calibration = calibration_of(world.camera)
-        for index in indices:
-            _load(world, seed, stream, index, preset)
-            frame = world.camera_frame()
-            found = read_features(frame.rgb, frame.depth, calibration)
-            truths = truth(world)
-            pairs, _, _ = match(found, truths)
-            for i, j in pairs:
-                obj = truths[j][0]
-                for a in SEEN_ATTRIBUTES:
-                    label = score_models.VALUES[obj.kind][a].index(obj.attributes[a])
-                    out.append((obj.kind, a, tuple(found[i].features[a]), label))
+    stream = FIT_STREAM + cam.CAMERA_NOISE.index(preset)
+    for world, calibration, _, frame, _ in frames(preset, seed, stream, indices, renderer):
+        found = read_features(frame.rgb, frame.depth, calibration)
+        truths = truth(world)
+        pairs, _, _ = match(found, truths)
+        for i, j in pairs:
+            obj = truths[j][0]
+            for a in SEEN_ATTRIBUTES:
+                label = score_models.VALUES[obj.kind][a].index(obj.attributes[a])
+                out.append((obj.kind, a, tuple(found[i].features[a]), label))
     return out
 
 
