@@ -73,3 +73,26 @@ def test_shared_modules_stay_on_one_worker_and_the_others_are_spread(tmp_path):
     cached = tmp_path / ".pytest_cache" / "v" / "pbd" / "durations"
     durations = json.loads(cached.read_text())
     assert len(durations) == 12 and all(s >= 0 for s in durations.values()), durations
+
+
+def test_the_committed_durations_time_tests_of_this_tree_and_come_under_the_cache(tmp_path):
+    sys.path.insert(0, str(Path(__file__).parent))
+    import xdist_schedule
+
+    committed = json.loads(xdist_schedule.TIMED.read_text())
+    assert committed and all(isinstance(v, (int, float)) and v >= 0
+                             for v in committed.values())
+    # the ids are this tree's: each names a test file that exists
+    files = {k.split("::", 1)[0] for k in committed}
+    root = Path(__file__).resolve().parents[1]
+    assert all((root / f).is_file() for f in files), sorted(f for f in files
+                                                            if not (root / f).is_file())
+
+    class Cache:
+        def get(self, key, default):
+            assert key == xdist_schedule.CACHE_KEY
+            return {next(iter(committed)): 1234.0}
+
+    known = xdist_schedule.known_durations(Cache())
+    assert known[next(iter(committed))] == 1234.0 and len(known) == len(committed)
+    assert xdist_schedule.known_durations(None) == committed

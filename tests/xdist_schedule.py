@@ -19,8 +19,10 @@ come last, as the run's tail. The scheduler here changes both:
   nothing).
 - **Order.** The longest units first (LPT scheduling), each unit's length the sum of its
   tests' durations in the previous run (kept in pytest's cache, ``.pytest_cache``), or, for
-  a test never timed here (a fresh clone), an estimate: longer for a test that talks over
-  DDS (the ``dds`` mark) than for one that does not.
+  a test never timed here (a fresh clone), those of ``tests/durations.json`` (a whole run on
+  a quiet machine, committed: without it a fresh clone's main phase took 645 s against
+  529 s with the cache), or else an estimate: longer for a test that talks over DDS (the
+  ``dds`` mark) than for one that does not.
 
 Nothing here changes what a test does; only where and when it runs. The tests of a spread
 module run in any order, some at once on two workers (each with its own ROS domain): they
@@ -38,6 +40,7 @@ import pytest
 
 PLAN_KEY = "pbd_plan_file"     # workerinput: where the workers leave their plan
 CACHE_KEY = "pbd/durations"    # pytest cache: seconds per test id, from the last timed run
+TIMED = Path(__file__).with_name("durations.json")   # committed: seconds per test id
 # Estimates for a test never timed here (seconds): a DDS test starts processes.
 GUESS_DDS_S, GUESS_OTHER_S = 8.0, 0.5
 SHARED_SCOPES = {"class", "module", "package"}
@@ -124,8 +127,7 @@ def pytest_xdist_make_scheduler(config, log):
             super()._assign_work_unit(node)
 
         def _longest_first(self) -> None:
-            cache = getattr(config, "cache", None)
-            known = cache.get(CACHE_KEY, {}) if cache is not None else {}
+            known = known_durations(getattr(config, "cache", None))
             dds = self.plan()["dds"]
 
             def seconds(nodeid: str) -> float:
@@ -138,6 +140,18 @@ def pytest_xdist_make_scheduler(config, log):
                 self.workqueue.move_to_end(scope)
 
     return LongestFirst(config, log)
+
+
+def known_durations(cache) -> dict[str, float]:
+    """Seconds per test id: this checkout's last run over the committed run's."""
+    known = {}
+    try:
+        known.update(json.loads(TIMED.read_text()))
+    except (OSError, ValueError):      # a missing or broken file: the estimates serve
+        pass
+    if cache is not None:
+        known.update(cache.get(CACHE_KEY, {}))
+    return known
 
 
 def record_duration(report) -> None:
