@@ -363,16 +363,14 @@ class Bench:
                                 f"{sorted(placed())}, wanted {sorted(moves)})")
         t["finish_retries"] = 0
         while True:
-            t0, _, finished = self.call(self.finish,
-                                        FinishDemonstration.Request(instructor="bench"),
-                                        "finish the demonstration")
+            # Named scene and counted placements, as the instructor sends them: an observer
+            # that has not heard of them all yet answers busy, and the finish is retried.
+            t0, _, finished = self.call(self.finish, FinishDemonstration.Request(
+                instructor="bench", scene_id=scene.scene_id, placements=len(moves)),
+                "finish the demonstration")
             if finished.success:
                 break
-            # The observer reads the scene and the placements on its own subscriptions: a
-            # refusal for one it has not heard yet is retried (bounded), any other is an error.
-            waiting = ("not placed" in finished.message
-                       or "no scene to demonstrate in yet" in finished.message)
-            if not waiting or t["finish_retries"] >= 50:
+            if not finished.busy or t["finish_retries"] >= 50:
                 raise RuntimeError(f"finish refused: {finished.message}")
             t["finish_retries"] += 1
             time.sleep(0.02)

@@ -121,14 +121,13 @@ def test_killed_instructor_keeps_its_mistake_and_answers_about_it_truthfully(
     """
     env = {**os.environ, "ROS_HOME": str(tmp_path)}
     _start_graph(spawn, ros_node, tmp_path, "robust", use_arm=False)
-    instructor_cmd = node_command("pbd_sim", "instructor", mistakes=1, answer_questions=True,
-                                  session="instructor-mistake")
+    teaching = {"mistakes": 1, "answer_questions": True, "session": "instructor-mistake"}
+    instructor_cmd = node_command("pbd_sim", "instructor", **teaching)
     # The first instructor demonstrates with the arm: the mistake is drawn (and printed)
     # before the scene's five placements, which by hand take milliseconds, so a kill that
     # lands after the line could otherwise come after the finish. With the arm the
     # demonstration is still in progress for seconds after the line.
-    first = spawn(node_command("pbd_sim", "instructor", mistakes=1, answer_questions=True,
-                               session="instructor-mistake", use_arm=True), env=env)
+    first = spawn(node_command("pbd_sim", "instructor", **teaching, use_arm=True), env=env)
     first.wait_for_output(" by mistake ", 300)
     first.popen.send_signal(signal.SIGKILL)
     assert first.popen.wait(30) == -signal.SIGKILL
