@@ -118,7 +118,7 @@ def run_passive(learner_name: str, task: str, seed: int, n_demos: int) -> Run:
         hit = set(update.subset) == truth
         run.reported.append(hit)
         if strategy == "exact":
-            run.unique.append(not update.alternatives and enumeration_complete(update.steps))
+            run.unique.append(not update.alternatives and enumeration_complete(update))
             hit = hit and run.unique[-1]
         run.exact.append(hit)
     run.seconds = time.perf_counter() - t0
@@ -153,7 +153,7 @@ def run_active(task: str, seed: int, n_demos: int, *, pool: int = 32, questions:
             run.questions += 1
             ref = strategy.refine(data, None, None)
         run.reported.append(set(ref.subset) == truth)
-        run.unique.append(not ref.alternatives and enumeration_complete(ref.steps))
+        run.unique.append(not ref.alternatives and enumeration_complete(ref))
         run.exact.append(run.reported[-1] and run.unique[-1])
         if n + 1 < n_demos:
             scenes = [mt.sample_scene(rule, pool_rng, scene_id=f"proposal-{n + 1:03d}-{i:02d}")

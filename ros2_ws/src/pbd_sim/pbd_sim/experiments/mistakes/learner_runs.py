@@ -79,7 +79,7 @@ class Run:
         self.reported.append(set(update.subset) == truth)
         if certain:
             self.certain.append(self.reported[-1] and not update.alternatives
-                                and enumeration_complete(update.steps))
+                                and enumeration_complete(update))
         if self.learner.startswith("robust"):      # the others never suspect
             self.suspects.append(len(update.suspects))
             self.false_suspects.append(sum((s.demonstration_id, s.block_id) not in wrong
