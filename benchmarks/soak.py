@@ -80,11 +80,16 @@ class Soak:
     notes: list[str] = field(default_factory=list)
 
 
+SESSION = "soak"   # the graph's and every episode's instructor's
+
+
 def instructor_command(seed: int, strategy: str) -> list[str]:
     """Return the launch file's instructor command for ``seed``."""
     from pbd_tools.launch_file import parse_launch_file
 
-    description = parse_launch_file(TEACH, {"seed": str(seed), "strategy": strategy})
+    # The graph's session: an instructor of another session refuses the graph's models.
+    description = parse_launch_file(TEACH, {"seed": str(seed), "strategy": strategy,
+                                            "session": SESSION})
     (spec,) = [p for p in description.processes if p.label == "instructor"]
     return list(spec.cmd)
 
@@ -221,7 +226,7 @@ def run(episodes: int, scene_loads: int, strategy: str, interval: float, work: P
     launch = Watched([PBD, "launch", str(split_launch_file(work)[0]),
                       f"strategy:={strategy}", f"use_arm:={str(use_arm).lower()}",
                       "respawn:=false",
-                      "log_level:=warn", "session:=soak",
+                      "log_level:=warn", f"session:={SESSION}",
                       f"database:={work / 'learner.sqlite3'}"], work / "launch.log", graph_env)
     sampler = Sampler(launch, soak, interval)
     client = None
