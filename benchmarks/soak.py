@@ -241,6 +241,9 @@ def run(episodes: int, scene_loads: int, strategy: str, interval: float, work: P
         with bar(episodes, "episodes", "episode") as shown:
             for k in range(episodes):
                 start = time.monotonic()
+                # A new person teaching in the same graph: not the last one's progress.
+                (work / "ros_home" / "pbd" / "sessions" / SESSION / "instructor.json"
+                 ).unlink(missing_ok=True)
                 teacher = Watched(instructor_command(1000 + k, strategy),
                                   work / f"instructor-{k:03d}.log", env)
                 code = teacher.popen.wait(900)
