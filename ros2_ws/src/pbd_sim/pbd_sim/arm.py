@@ -233,6 +233,25 @@ class PandaArm:
         self._grasp = (block, cid)
         return MoveResult(True, "grasped")
 
+    def grasp_nearest(self, blocks) -> tuple[MoveResult, int | None]:
+        """
+        Grasp (:meth:`grasp`) the block whose top face is nearest the pad: (result, body).
+
+        ``blocks``: (body, top face height) of every block the pad may meet. The one whose
+        top face's center is nearest the pad is tried; if the pad does not touch it, none
+        is grasped (the body returned is None).
+        """
+        if not blocks:
+            return MoveResult(False, "no block to grasp"), None
+        tool = self.tool_position()
+
+        def gap(item):
+            (x, y, _), _ = self.bc.getBasePositionAndOrientation(item[0])
+            return float(np.linalg.norm([tool[0] - x, tool[1] - y, tool[2] - item[1]]))
+        body, top = min(blocks, key=gap)
+        result = self.grasp(body, top)
+        return result, body if result.success else None
+
     def release(self) -> None:
         if self._grasp is not None:
             self.bc.removeConstraint(self._grasp[1])

@@ -339,7 +339,7 @@ class TabletopWorld:
     def place_block(self, block_id: str, place_id: str, placed_by: str = "instructor",
                     use_arm: bool = False,
                     progress: Callable[[str], bool] | None = None,
-                    park: bool = False) -> PlacementResult:
+                    park: bool = False, poses: tuple | None = None) -> PlacementResult:
         """
         Put a block into the first free drop slot of a place and check where it ended.
 
@@ -349,6 +349,14 @@ class TabletopWorld:
         (module docstring). With ``park`` (the last move of a series) the arm goes back
         to its parked pose, out of the pictures, before the listeners hear of the move:
         the picture a listener takes of it shows the whole table.
+
+        ``poses`` ((x, y, z) of the pick, (x, y, z) of the release), with the arm only:
+        the pad goes down to the pick point (a top face's center, as the camera saw it)
+        and grasps whatever block's top face it touches there (the physics decides:
+        :meth:`~pbd_sim.arm.PandaArm.grasp_nearest`), then releases at the second point
+        (the pad's position). ``block_id`` is the block the caller means: a pick that
+        grasps no block, or another one, fails and says so; the result (and what the
+        listeners hear) names the block that was moved.
         """
         body = self._block_body(block_id)
         scene = self.scene
@@ -357,15 +365,25 @@ class TabletopWorld:
                            f"{sorted(self._places)}")
         if placed_by not in PLACERS:
             raise ValueError(f"placed_by must be one of {PLACERS}, not {placed_by!r}")
-        slot = self._free_slot(place_id, block_id)
-        if slot is None:
-            return self._report(False, f"place {place_id} is full ({self.layout.n_slots} "
-                                       f"slots)", block_id, place_id, placed_by, None, 0)
+        if poses is not None and not use_arm:
+            raise ValueError("a pick pose and a place pose need the arm (use_arm)")
         index = [q.id for q in scene.places].index(place_id)
-        sx, sy = self.layout.slots(index)[slot]
+        if poses is None:
+            slot = self._free_slot(place_id, block_id)
+            if slot is None:
+                return self._report(False, f"place {place_id} is full ({self.layout.n_slots}"
+                                           f" slots)", block_id, place_id, placed_by, None, 0)
+            sx, sy = self.layout.slots(index)[slot]
+        else:
+            sx, sy = poses[1][:2]
+            slot = int(np.argmin(np.linalg.norm(self.layout.slots(index) - [sx, sy], axis=1)))
         h = self.geometry.edge(scene.block(block_id).attributes["size"])
         progress = progress or (lambda phase: True)
-        if use_arm:
+        meant = block_id
+        if use_arm and poses is not None:
+            ok, message, steps, body = self._carry_at(body, poses, progress)
+            block_id = self._block_id(body)
+        elif use_arm:
             ok, message, steps = self._carry(body, h, (sx, sy), progress)
         else:
             progress("approach")
@@ -387,7 +405,14 @@ class TabletopWorld:
         self._slot_of.pop(block_id, None)  # it leaves wherever it was
         if ok:
             where = self.location_of(block_id)
-            if where == place_id:
+            if block_id != meant:     # a pick pose over another block: that one moved
+                ok = False
+                message = (f"the pick at the pose given for {meant} grasped {block_id}, which "
+                           + (f"came to rest on {where}" if where else "came to rest on no "
+                              "place") + f"; {meant} was not moved")
+                if where == place_id:
+                    self._slot_of[block_id] = (place_id, slot)
+            elif where == place_id:
                 self._slot_of[block_id] = (place_id, slot)
                 message = f"{block_id} placed on {place_id} (slot {slot}) by {placed_by}"
             else:
@@ -410,6 +435,14 @@ class TabletopWorld:
             callback(result)
         return result
 
+    def _block_id(self, body: int | None) -> str | None:
+        return next((b for b, k in self._blocks.items() if k == body), None)
+
+    def _top(self, body: int) -> float:
+        """Height of a block's top face now (from the physics: its pose and its size)."""
+        size = self.scene.block(self._block_id(body)).attributes["size"]
+        return self.bc.getBasePositionAndOrientation(body)[0][2] + self.geometry.edge(size) / 2
+
     def _carry(self, body: int, h: float, slot_xy, progress) -> tuple[bool, str, int]:
         """
         Pick ``body`` (height h) with the arm, drop it at ``slot_xy``: (ok, reason, steps).
@@ -417,11 +450,32 @@ class TabletopWorld:
         ``progress(phase)`` is told each phase; False at "grasp" backs off untouched and
         returns the reason :data:`_CANCELED`.
         """
-        arm, steps = self.arm, 0
         (bx, by, bz), _ = self.bc.getBasePositionAndOrientation(body)
-        top = bz + h / 2
-        pick = [bx, by, top]
         drop = [slot_xy[0], slot_xy[1], PLACE_THICKNESS + h + DROP_GAP]
+        return self._pick_and_drop([bx, by, bz + h / 2], drop, progress, [body])[:3]
+
+    def _carry_at(self, body: int, poses, progress) -> tuple[bool, str, int, int | None]:
+        """
+        Pick at ``poses[0]``, release at ``poses[1]``: (ok, reason, steps, body grasped).
+
+        Any block of the scene may be the one grasped (:meth:`place_block`); when none is,
+        the body returned is ``body``, untouched.
+        """
+        ok, message, steps, held = self._pick_and_drop(
+            [float(v) for v in poses[0][:3]], [float(v) for v in poses[1][:3]], progress,
+            list(self._blocks.values()))
+        return ok, message, steps, body if held is None else held
+
+    def _pick_and_drop(self, pick, drop, progress, candidates
+                       ) -> tuple[bool, str, int, int | None]:
+        """
+        Pad down to ``pick``, grasp there, carry, release at ``drop``: (ok, reason, steps, body).
+
+        The block grasped is the one of ``candidates`` whose top face the pad touches
+        (None when none does, or the move stopped before the grasp).
+        """
+        arm, steps = self.arm, 0
+        bx, by = pick[:2]
 
         def go(goal, what):
             nonlocal steps
@@ -433,14 +487,15 @@ class TabletopWorld:
         for goal, what in (([bx, by, HOVER_Z], "approach"), (pick, "descend to block")):
             err = go(goal, what)
             if err:
-                return False, err, steps
+                return False, err, steps, None
         if progress("grasp") is False:   # the safe point: nothing is held yet
             go([bx, by, HOVER_Z], "retreat")
-            return False, _CANCELED, steps
-        g = arm.grasp(body, top)
+            return False, _CANCELED, steps, None
+        g, body = arm.grasp_nearest([(b, self._top(b)) for b in candidates])
         if not g.success:
             go([bx, by, HOVER_Z], "retreat")
-            return False, f"grasp: {g.message}", steps
+            return False, f"grasp: {g.message}", steps, None
+        h = self.geometry.edge(self.scene.block(self._block_id(body)).attributes["size"])
         progress("carry")
         err = go([bx, by, HOVER_Z], "lift")
         if err is None:
@@ -457,9 +512,9 @@ class TabletopWorld:
             arm.release()
             steps += self._settle()
             go([bx, by, HOVER_Z], "retreat")
-            return False, err + (f"; {back}" if back else "; block put back"), steps
+            return False, err + (f"; {back}" if back else "; block put back"), steps, body
         progress("release")
         arm.release()
         steps += self._settle()
         go([drop[0], drop[1], HOVER_Z], "retreat")
-        return True, "", steps
+        return True, "", steps, body
