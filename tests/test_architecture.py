@@ -37,7 +37,8 @@ LAYERS = {
                                                "cleanlab")),
     # perception reads pixels and a calibration only: no simulator, no world, no ROS
     "perception core": (("pbd_sim.perception",), ("pbd_sim.perception",
-                                                  "pbd_sim.matching_task", "cv2")),
+                                                  "pbd_sim.matching_task", "pbd_sim.layout",
+                                                  "cv2")),
     "sim library": (("pbd_sim",), ("pbd_sim", "pbd_learner", "pybullet", "pybullet_data",
                                    "pybullet_utils", "PIL", "tqdm")),
 }
