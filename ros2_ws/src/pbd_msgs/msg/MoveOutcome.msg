@@ -5,3 +5,4 @@ bool success                 # the block rests on the place
 bool moved                   # the block was picked (false: the move was refused)
 string message
 Placement placement          # as published on placements (empty when not moved)
+string rests_on              # the place the moved block rests on now, by the physics ("": none)

@@ -39,6 +39,8 @@ launch:
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: perception, default: "false", description: "start the perception node: it reads every block and place from the camera's frames onto /pbd/detections",
          choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: observer, default: truth, description: "what the robot works from: the world's scene (truth) or the camera (camera: the executor plans from the perception node's detections and picks at the poses seen)",
+         choice: [{value: truth}, {value: camera}]}
 - arg: {name: camera_noise, default: realistic, description: "how the world's camera sees the scene (light, shades, pixel noise, calibration error)",
          choice: [{value: none}, {value: realistic}, {value: hard}]}
 - arg: {name: camera_rate, default: "2.0", description: "camera frames per second while a block moves (0.0: only after each settled change; a number with a point, as ROS types it)"}
@@ -140,6 +142,7 @@ launch:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: session, value: $(var session)}
     - {name: use_arm, value: $(var use_arm)}
+    - {name: source, value: $(var observer)}
 
 - node:
     pkg: pbd_sim

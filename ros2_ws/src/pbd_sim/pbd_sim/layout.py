@@ -31,6 +31,7 @@ import numpy as np
 
 SIZES = ("1", "2")
 PLACE_THICKNESS = 0.004                               # m, the place is a flat plate on the table
+DROP_GAP = 0.003                                      # m, a block is released this far above it
 
 
 @dataclass(frozen=True)

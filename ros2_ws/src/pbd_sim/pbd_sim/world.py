@@ -56,12 +56,11 @@ from . import bodies
 from .arm import PandaArm
 from .camera import (apply_appearance, CAMERA_NOISE, CameraModel, Frame, NOMINAL_APPEARANCE,
                      NOMINAL_CAMERA, render_frame, renderer_name, sample_appearance)
-from .layout import inside_footprint, Layout, PLACE_THICKNESS
+from .layout import DROP_GAP, inside_footprint, Layout, PLACE_THICKNESS
 from .matching_task import Scene
 
 TIME_STEP = 1.0 / 240.0
 HOVER_Z = 0.15           # m, tool height for carrying (block bottoms clear every top by 7 cm)
-DROP_GAP = 0.003         # m, a block is released this far above the plate
 SETTLE_STEPS = 60        # at most this many physics steps after a block is let go, ...
 REST_STEPS = 2           # ... fewer once every block has been at rest this many in a row:
 REST_SPEED = 1e-2        # slower than this (m/s) and turning slower than this (rad/s);

@@ -5,18 +5,25 @@ A ``TaskModel`` as the score of :func:`pbd_sim.execution.plan_execution` and as 
 :func:`~pbd_sim.execution_record.model_key`; a plan's :class:`~pbd_sim.execution.Decision`
 and the world's move outcome as an ``ExecutedPlacement``; a ``Judge`` request or a
 ``Judgment`` as a :class:`~pbd_sim.execution_record.Verdict` and back; a correction record
-(:func:`pbd_sim.matching_task.correction_record`) as a ``Demonstration``.
+(:func:`pbd_sim.matching_task.correction_record`) as a ``Demonstration``; a plan's
+:class:`~pbd_sim.seen_execution.Move` as the poses of a ``PlaceBlocks`` goal; the world's
+truth after an execution, and the robot's belief, in the ``ExecutedPlacement`` fields.
 """
 from __future__ import annotations
 
+from geometry_msgs.msg import Point
 from std_msgs.msg import Header
 
 from pbd_learner.id3 import DecisionTree
-from pbd_msgs.msg import Correction, Demonstration, ExecutedPlacement, Instance, Judgment
+from pbd_msgs.action import ExecuteModel
+from pbd_msgs.msg import (Correction, Demonstration, ExecutedPlacement, ExecutionReport, Instance,
+                          Judgment)
 
+from .scene_msgs import pose_msg
 from ..execution import Decision
 from ..execution_record import model_key, Verdict
 from ..matching_task import ATTRIBUTES, FEATURE_NAMES
+from ..seen_execution import Belief
 
 
 def tree_score(model):
@@ -71,3 +78,61 @@ def correction_msg(record: dict, stamp, session_id: str = "") -> Demonstration:
         instances=[Instance(block_id=b, place_id=q, values=v, label=y)
                    for b, q, v, y in zip(record["blocks"], record["places"],
                                          record["instances"], record["labels"])])
+
+
+def move_poses(moves, block_ids) -> tuple[list, list]:
+    """Return the pick and place poses of a PlaceBlocks goal (empty lists without ``moves``)."""
+    if not moves:
+        return [], []
+    return ([pose_msg(moves[b].pick) for b in block_ids],
+            [pose_msg(moves[b].release) for b in block_ids])
+
+
+def world_truth(scene_msg, outcomes) -> dict[str, tuple[str | None, Point]]:
+    """
+    Return block id -> (place it rests on or None, position) by the world, after ``outcomes``.
+
+    ``scene_msg`` is the refreshed scene (every block at home, on no place); each
+    ``MoveOutcome`` tells which block its move moved (its placement), where that block
+    came to rest and on which place (``rests_on``).
+    """
+    truth = {b.id: (None, b.pose.position) for b in scene_msg.blocks}
+    for outcome in outcomes:
+        moved = outcome.placement.block_id
+        if outcome.moved and moved in truth:
+            truth[moved] = (outcome.rests_on or None, outcome.placement.final_pose.position)
+    return truth
+
+
+def add_beliefs(placements, truth, beliefs: list[Belief] | None = None) -> int:
+    """
+    Fill each placement's believed and true fields; return how many disagree.
+
+    ``beliefs`` None (``source:=truth``): the robot takes the world's word.
+    """
+    believed = {b.block_id: b for b in beliefs} if beliefs is not None else None
+    disagreements = 0
+    for p in placements:
+        place, position = truth.get(p.block_id, (None, Point()))
+        p.true_place_id, p.true_position = place or "", position
+        if believed is None:
+            p.believed_place_id, p.believed_seen, p.believed_position = (
+                p.true_place_id, True, position)
+            continue
+        b = believed.get(p.block_id) or Belief(p.block_id, None, None, place,
+                                               f"no belief about {p.block_id}")
+        p.believed_place_id = b.believed_place or ""
+        p.believed_seen = b.believed_position is not None
+        if b.believed_position is not None:
+            p.believed_position = Point(x=b.believed_position[0], y=b.believed_position[1],
+                                        z=b.believed_position[2])
+        p.disagreement = b.disagreement[:512]
+        disagreements += bool(b.disagreement)
+    return disagreements
+
+
+def ended(end, revision: int, message: str) -> ExecuteModel.Result:
+    """End a goal that moved nothing by ``end`` (its handle's abort or canceled)."""
+    end()
+    return ExecuteModel.Result(report=ExecutionReport(model_revision=revision, success=False,
+                                                      message=message))

@@ -11,8 +11,10 @@ reason. Ids are ``exec-<token>-<n>``; the world is asked as ``requester="executo
 execution id as ``request_id`` (retried while it is away or busy).
 
 What it keeps (bounded) and how a restart takes it up is :mod:`pbd_sim.execution_record`'s
-(``executor.json`` of the session); verdicts (``/pbd/judge``) follow :mod:`pbd_sim.judging`:
-one taken is republished on ``judgments``, its corrections on ``demonstrations``.
+(``executor.json`` of the session); verdicts (``/pbd/judge``): :mod:`.executor_verdicts`.
+With ``source:=camera`` it plans from the perception node's first frame of the refreshed
+scene, the arm picks at the poses seen, and the report puts where the camera sees each
+block after it next to the world's truth (:mod:`pbd_sim.seen_execution`, :mod:`.camera_view`).
 
 It talks to itself over the graph, by design. With ``auto_execute`` each new model is executed
 by a goal sent to its own action server: so every execution, its own or one ``pbd execute``
@@ -44,22 +46,25 @@ from pbd_msgs.msg import (Demonstration, ExecutedPlacement, ExecutionReport, Jud
 from pbd_msgs.srv import Judge, ResetScene
 from pbd_tools import graph
 from pbd_tools.action_client import ActionClient
-from pbd_tools.health import ERROR, Health, OK, WARN
+from pbd_tools.health import ERROR, Health, WARN
 from pbd_tools.message_data import message_to_ordereddict, set_message_fields
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, ProtocolError, run_goal
 from pbd_tools.qos import profile, subscribe_latched
-from pbd_tools.session_folders import foreign_session, state_file, StateFile
+from pbd_tools.session_folders import state_file, StateFile
 from pbd_tools.spin import quiet_at_shutdown, spin_node
 
-from .execution_msgs import (correction_msg, executed_placement, judgment_msg, key_of,
-                             tree_score, verdict_from_msg)
+from .camera_view import CameraView
+from .execution_msgs import (add_beliefs, ended, executed_placement, key_of, move_poses,
+                             tree_score, world_truth)
+from .executor_verdicts import Verdicts
 from .saved_state import session_param
 from .scene_msgs import scene_from_msg
 from ..execution import DONE, outcome_message, plan_execution, PlanProgress
 from ..execution_record import ExecutionRecord, ReceivedModels
-from ..judging import judge
+from ..perception.seen_demonstration import sensor_readings
 from ..scene_ids import run_token
+from ..seen_execution import plan_from_view, SOURCES
 
 PARAMETERS = (
     Param("seed", 1000, "refreshed scene k is sampled from seed + k", read_only=True,
@@ -76,13 +81,15 @@ PARAMETERS = (
           read_only=True, minimum=1),
     Param("executions_kept", 64, "executions kept for verdicts to name (an older one is "
           "refused as unknown)", read_only=True, minimum=1),
+    Param("source", "truth", "plan from the world's scene (truth) or from what the camera "
+          "sees (camera: the perception node's detections)", read_only=True, choices=SOURCES),
 )
 # rclpy keeps a finished goal and its result this long (s) for a late result request; its
 # default, 900 s, kept hundreds of a long session's goals in memory (about 12 kB each).
 RESULT_KEPT = 60.0
 
 
-class ExecutorNode(Node):
+class ExecutorNode(Verdicts, Node):
     """The executor (module docstring): ROS plumbing over its record and the judging rules."""
 
     def __init__(self, **kwargs):
@@ -99,6 +106,7 @@ class ExecutorNode(Node):
         self.correction_pub = self.create_publisher(Demonstration, graph.DEMONSTRATIONS.name,
                                                     profile(graph.DEMONSTRATIONS))
         self.health = Health(self)
+        self.camera = CameraView(self, group) if self.p["source"] == "camera" else None
         self.create_service(Judge, graph.JUDGE.name, self._judge, callback_group=group)
         # someone else's verdicts (any QoS), and our own heard back (module docstring)
         subscribe_latched(self, Judgment, graph.JUDGMENTS, self._on_judgment,
@@ -140,17 +148,6 @@ class ExecutorNode(Node):
             f"restored {count(len(self.record.executions), 'execution')} and "
             f"{count(len(self.record.taken), 'executed model')} from {self.state.path}")
 
-    def _foreign(self, named: str, what: str) -> bool:
-        """Report (WARN) and return True when a message names another teaching session."""
-        foreign = foreign_session(self.p["session"], named, what)
-        if foreign:
-            self.health.report(WARN, what, foreign)
-        return bool(foreign)
-
-    def _on_judgment(self, msg: Judgment) -> None:
-        if not self._foreign(msg.session_id, f"judgment of {msg.execution_id[:40]}"):
-            self._judge(msg, Judge.Response())
-
     def _on_model(self, model: TaskModel) -> None:
         if self._foreign(model.session_id, f"model {model.revision}"):
             return      # another graph's learner, in this namespace: never executed
@@ -182,7 +179,7 @@ class ExecutorNode(Node):
             except ProtocolError as err:
                 self._failed(model.revision, err)
 
-    def _failed(self, revision: int, err) -> None:
+    def _failed(self, revision: int, err) -> None:   # noqa: D102 (one line says it)
         self.health.report(ERROR, str(revision), f"execution of model {revision} failed: {err}")
 
     def _queue(self, goal_handle) -> None:
@@ -214,11 +211,11 @@ class ExecutorNode(Node):
         try:
             model, refusal = self.models.to_execute(revision)
             if goal_handle.is_cancel_requested:   # while it waited for its turn
-                return _ended(goal_handle.canceled, revision,
-                              "canceled before it began; nothing moved")
+                return ended(goal_handle.canceled, revision,
+                             "canceled before it began; nothing moved")
             if refusal:
                 self.get_logger().warning(f"execute_model refused: {refusal}")
-                return _ended(goal_handle.abort, revision, refusal)
+                return ended(goal_handle.abort, revision, refusal)
             execution_id, number = self.record.begin(model.revision)
             try:
                 report, canceled = self._execute(execution_id, self.p["seed"] + number,
@@ -226,22 +223,23 @@ class ExecutorNode(Node):
             except (ProtocolError, ValueError) as err:
                 self.record.abandon()   # failed, reported as such: not an interruption
                 self._failed(model.revision, err)
-                return _ended(goal_handle.abort, model.revision, f"execution failed: {err}")
+                return ended(goal_handle.abort, model.revision, f"execution failed: {err}")
             (goal_handle.canceled if canceled else goal_handle.succeed)()
             return ExecuteModel.Result(report=report)
         finally:
             self._next()
 
     def _carry_out(self, plan, execution_id: str, scene_id: str, revision: int, poses,
-                   goal_handle) -> tuple[list[ExecutedPlacement], bool]:
+                   goal_handle, moves_at) -> tuple[list[ExecutedPlacement], bool, list]:
         """
-        Carry out ``plan`` with one world ``place_blocks`` goal: (placements, canceled).
+        Carry out ``plan`` in one world ``place_blocks`` goal: (placements, canceled, outcomes).
 
         Feedback comes block by block as the world reports each move (:class:`PlanProgress`);
         a cancel of ``goal_handle`` reaches the world's goal (:meth:`_on_cancel`), which
-        stops between moves.
+        stops between moves. ``moves_at``: block id -> its pick and release points (the
+        camera's), or empty (the world picks each block where it stands).
         """
-        placements: list[ExecutedPlacement] = []
+        placements, outcomes = [], []   # ExecutedPlacements; the world's MoveOutcomes
 
         def report(i: int, phase: str, outcome) -> None:
             d = plan[i]
@@ -250,6 +248,7 @@ class ExecutorNode(Node):
                     "block_id": d.block_id, "place_id": d.place_id or ""}
             if phase == DONE:   # with what happened, and where the block came to rest
                 placements.append(executed_placement(d, outcome))
+                outcomes.extend([outcome] if outcome is not None else [])
                 step.update(placement=placements[-1], final_pose=(
                     outcome.placement.final_pose if outcome is not None
                     and outcome.placement.block_id else poses[d.block_id]))
@@ -265,13 +264,14 @@ class ExecutorNode(Node):
         moves = [plan[i] for i in progress.moves]
         status = GoalStatus.STATUS_SUCCEEDED
         if moves and not goal_handle.is_cancel_requested:
+            picks, places = move_poses(moves_at, [d.block_id for d in moves])
             try:
                 status, result = run_goal(
                     self.place_blocks, graph.PLACE_BLOCKS.name, PlaceBlocks.Goal(
                         block_ids=[d.block_id for d in moves],
-                        place_ids=[d.place_id for d in moves],
+                        place_ids=[d.place_id for d in moves], pick_poses=picks,
                         placed_by=Placement.PLACED_BY_ROBOT, use_arm=self.p["use_arm"],
-                        request_id=execution_id, scene_id=scene_id),
+                        request_id=execution_id, scene_id=scene_id, place_poses=places),
                     "place the blocks", self.p["step_timeout"] * len(moves),
                     feedback=lambda f: progress.moved(f.index, f.phase, f.outcome),
                     node=self, accepted=accepted)
@@ -289,7 +289,7 @@ class ExecutorNode(Node):
         canceled = status == GoalStatus.STATUS_CANCELED or goal_handle.is_cancel_requested
         if plan and not canceled:
             progress.finish()   # the blocks after the last move, which stay
-        return placements, canceled and len(placements) < len(plan)
+        return placements, canceled and len(placements) < len(plan), outcomes
 
     def _execute(self, execution_id: str, seed: int, model: TaskModel, goal_handle
                  ) -> tuple[ExecutionReport, bool]:
@@ -303,14 +303,27 @@ class ExecutorNode(Node):
             raise ProtocolError(f"refresh refused: {reset.message}")
         scene = scene_from_msg(reset.scene)
         poses = {b.id: b.pose for b in reset.scene.blocks}
-        plan = plan_execution(scene, tree_score(model), self.p["threshold"])
-        placements, canceled = self._carry_out(plan, execution_id, scene.scene_id,
-                                               model.revision, poses, goal_handle)
+        moves_at, view = {}, None
+        if self.camera is None:
+            plan = plan_execution(scene, tree_score(model), self.p["threshold"])
+        else:   # the scene's sensors (ids, f1..f10) and the camera: no true pose, no look
+            view = self.camera.look(reset.scene.header.stamp, sensor_readings(scene),
+                                    self.p["step_timeout"], "the refreshed scene")
+            plan, moves_at = plan_from_view(view[1], sensor_readings(scene),
+                                            tree_score(model), self.p["threshold"])
+        placements, canceled, outcomes = self._carry_out(
+            plan, execution_id, scene.scene_id, model.revision, poses, goal_handle, moves_at)
+        truth, beliefs = world_truth(reset.scene, outcomes), None
+        if view is not None and not canceled:   # the camera's frame after the last move
+            beliefs = self.camera.believe(view[0], (outcomes[-1].placement if outcomes else
+                                                    reset.scene).header.stamp,
+                                          truth, self.p["step_timeout"])
         moved = sum(p.moved for p in placements)
         report = ExecutionReport(
             header=Header(stamp=self.get_clock().now().to_msg()), execution_id=execution_id,
             scene_id=scene.scene_id, model_revision=model.revision, placements=placements,
             success=moved == len(plan), session_id=self.p["session"],
+            source=self.p["source"], disagreements=add_beliefs(placements, truth, beliefs),
             message=outcome_message(plan, moved, [p.block_id for p in placements],
                                     [p.error for p in placements if p.error], canceled))
         self.record.finish(execution_id, model.revision, key_of(model), scene,
@@ -321,38 +334,12 @@ class ExecutorNode(Node):
                                f"{report.message}")
         return report, canceled
 
-    def _judge(self, request, response):
-        """Take the verdict of ``request`` (a Judge request or a Judgment) by the rules."""
-        stamp = self.get_clock().now().to_msg()
-        judged = judge(self.record, verdict_from_msg(request, stamp))
-        response.accepted, response.message = judged.accepted, judged.message
-        if not judged.accepted:
-            self.health.report(WARN, request.execution_id or "judge",
-                               f"judgment refused: {judged.message}")
-            return response
-        if not judged.changed:
-            return response   # a retry, or our own verdict heard back: nothing changed
-        self.judgment_pub.publish(judgment_msg(judged.verdict, self.p["session"]))
-        if judged.correction is not None:
-            self.correction_pub.publish(correction_msg(judged.correction, stamp,
-                                                       self.p["session"]))
-        self.health.report(OK, request.execution_id,
-                           judged.message + (f": {request.comment}" if request.comment else ""))
-        return response
-
     def close(self) -> None:
         """Stop the worker and the action servers and clients."""
         self.todo.put(None)   # ends the worker thread
         self.server.destroy()
         self.own_goals.destroy()
         self.place_blocks.destroy()
-
-
-def _ended(end, revision: int, message: str) -> ExecuteModel.Result:
-    """End a goal that moved nothing by ``end`` (its handle's abort or canceled)."""
-    end()
-    return ExecuteModel.Result(report=ExecutionReport(model_revision=revision, success=False,
-                                                      message=message))
 
 
 def main(args=None) -> int:

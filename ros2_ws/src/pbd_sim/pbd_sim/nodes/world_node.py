@@ -103,6 +103,7 @@ from collections import deque, OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 import json
+import math
 import sys
 import threading
 import time
@@ -143,6 +144,17 @@ ANSWERS_KEPT = 256      # per kind of request (place, pick_place) ...
 # json). A retry comes within its call's deadline, a few resets later at most.
 RESET_ANSWERS_KEPT = 16
 DEMONSTRATED_KEPT = 256
+
+
+def move_poses(request) -> tuple | None:
+    """Return a PickPlace goal's (pick, release) points, or None; ValueError if not finite."""
+    if not getattr(request, "at_poses", False):
+        return None
+    points = tuple((p.position.x, p.position.y, p.position.z)
+                   for p in (request.pick_pose, request.place_pose))
+    if not all(math.isfinite(v) for point in points for v in point):
+        raise ValueError("a pick or place pose is not finite")
+    return points
 
 
 def given_scene(msg: SceneMsg) -> SceneMsg:
@@ -543,9 +555,11 @@ class WorldNode(Node):
         """Serve one ``place_blocks`` goal: its moves in order, each a ``pick_place`` goal's."""
         goal = goal_handle.request
         total = len(goal.block_ids)
-        if len(goal.place_ids) != total:
-            message = (f"place_blocks refused: {total} block ids and {len(goal.place_ids)} "
-                       f"place ids (one place per block)")
+        poses = (len(goal.pick_poses), len(goal.place_poses))
+        if len(goal.place_ids) != total or poses not in ((0, 0), (total, total)):
+            message = (f"place_blocks refused: {total} block ids, {len(goal.place_ids)} "
+                       f"place ids, {poses[0]} pick and {poses[1]} place poses (one place "
+                       f"per block; no poses, or one of each per block)")
             self.health.report(WARN, goal.request_id or "place_blocks", message)
             goal_handle.abort()
             return PlaceBlocks.Result(success=False, message=message)
@@ -564,12 +578,17 @@ class WorldNode(Node):
                 block_id=block_id, place_id=place_id, placed_by=goal.placed_by,
                 use_arm=goal.use_arm, scene_id=goal.scene_id,
                 request_id=f"{goal.request_id}/{block_id}" if goal.request_id else "")
+            if goal.pick_poses:    # checked above: one pick and one place pose per move
+                move.at_poses = True
+                move.pick_pose, move.place_pose = (goal.pick_poses[index - 1],
+                                                   goal.place_poses[index - 1])
             # The last move parks the arm before its picture is taken.
             answer = self._move("pick_place", move, progress, park=index == total)
             outcome = MoveOutcome(
                 block_id=block_id, place_id=place_id, success=answer["success"],
                 moved=answer.get("moved", False), message=answer["message"],
-                placement=message_from_data(Placement, answer.get("placement", {}), strict=False))
+                placement=message_from_data(Placement, answer.get("placement", {}), strict=False),
+                rests_on=answer.get("rests_on", ""))
             outcomes.append(outcome)
             goal_handle.publish_feedback(PlaceBlocks.Feedback(**step, phase="done",
                                                               outcome=outcome))
@@ -638,20 +657,22 @@ class WorldNode(Node):
             if (on := self.world.placed_on(request.block_id)) is not None:
                 return self._refuse(WARN, what, f"{request.block_id} is already on {on}; "
                                     "reset the scene to place it again", False)
+            poses = move_poses(request)
             self._moving = True      # camera frames at camera_rate meanwhile
             try:
                 result = self.world.place_block(request.block_id, request.place_id,
                                                 request.placed_by or "instructor",
-                                                request.use_arm, progress, park)
+                                                request.use_arm, progress, park, poses)
             finally:
                 self._moving = False
         except (KeyError, ValueError) as err:
             return self._refuse(WARN, what, str(err).strip("'\""), False)
         if result.success:
             self._placed_by[result.block_id] = result.placed_by
+        moved = not result.canceled and result.steps > 0
         return {"success": result.success, "message": result.message, "busy": False,
-                "moved": not result.canceled and result.steps > 0,
-                "placement": message_to_ordereddict(self._last_placement)}
+                "moved": moved, "placement": message_to_ordereddict(self._last_placement),
+                "rests_on": (self.world.location_of(result.block_id) or "") if moved else ""}
 
     def _on_placement(self, result) -> None:
         msg = Placement(header=Header(stamp=self.get_clock().now().to_msg(), frame_id="world"),

@@ -1,0 +1,51 @@
+"""
+The executor's verdicts: a ``Judge`` call or a ``Judgment`` taken by :mod:`pbd_sim.judging`.
+
+A mixin of :class:`pbd_sim.nodes.executor_node.ExecutorNode` (its ROS plumbing for
+verdicts, apart so that the node's module stays short): one taken is republished on
+``judgments``, its corrections on ``demonstrations``; a message of another teaching
+session is refused with a WARN.
+"""
+from __future__ import annotations
+
+from pbd_msgs.msg import Judgment
+from pbd_msgs.srv import Judge
+from pbd_tools.health import OK, WARN
+from pbd_tools.session_folders import foreign_session
+
+from .execution_msgs import correction_msg, judgment_msg, verdict_from_msg
+from ..judging import judge
+
+
+class Verdicts:
+    """``_judge``, ``_on_judgment`` and ``_foreign`` of the executor node."""
+
+    def _foreign(self, named: str, what: str) -> bool:
+        """Report (WARN) and return True when a message names another teaching session."""
+        foreign = foreign_session(self.p["session"], named, what)
+        if foreign:
+            self.health.report(WARN, what, foreign)
+        return bool(foreign)
+
+    def _on_judgment(self, msg: Judgment) -> None:
+        if not self._foreign(msg.session_id, f"judgment of {msg.execution_id[:40]}"):
+            self._judge(msg, Judge.Response())
+
+    def _judge(self, request, response):
+        """Take the verdict of ``request`` (a Judge request or a Judgment) by the rules."""
+        stamp = self.get_clock().now().to_msg()
+        judged = judge(self.record, verdict_from_msg(request, stamp))
+        response.accepted, response.message = judged.accepted, judged.message
+        if not judged.accepted:
+            self.health.report(WARN, request.execution_id or "judge",
+                               f"judgment refused: {judged.message}")
+            return response
+        if not judged.changed:
+            return response   # a retry, or our own verdict heard back: nothing changed
+        self.judgment_pub.publish(judgment_msg(judged.verdict, self.p["session"]))
+        if judged.correction is not None:
+            self.correction_pub.publish(correction_msg(judged.correction, stamp,
+                                                       self.p["session"]))
+        self.health.report(OK, request.execution_id,
+                           judged.message + (f": {request.comment}" if request.comment else ""))
+        return response
