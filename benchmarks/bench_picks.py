@@ -58,6 +58,11 @@ def calibration() -> Calibration:
                                         camera.pose())
 
 
+def distance_mm(a, b) -> float:
+    """Return the distance of two points in the table plane (their x and y), in mm."""
+    return 1000 * float(np.hypot(a[0] - b[0], a[1] - b[1]))
+
+
 def perceived_run(world: TabletopWorld, scene, rule, cal) -> dict:
     """Execute ``scene`` from the camera (module docstring): per-pick rows and beliefs."""
     world.load_scene(scene)
@@ -80,9 +85,8 @@ def perceived_run(world: TabletopWorld, scene, rule, cal) -> dict:
         rest = world.block_pose(m.block_id)[0]
         rows.append({"block": m.block_id, "place": m.place_id, "success": r.success,
                      "why": "" if r.success else r.message,
-                     "pick_error_mm": 1000 * float(np.hypot(*(np.subtract(m.pick[:2],
-                                                                      true_start[m.block_id][:2])))),
-                     "place_error_mm": 1000 * float(np.hypot(*(np.subtract(rest[:2], slot))))})
+                     "pick_error_mm": distance_mm(m.pick, true_start[m.block_id]),
+                     "place_error_mm": distance_mm(rest, slot)})
     truth = world.final_places()
     after = perceive(*(lambda f: (f.rgb, f.depth))(world.camera_frame()), cal)
     tracked = track(seen + [after])
@@ -101,15 +105,14 @@ def true_run(world: TabletopWorld, scene, rule) -> list[dict]:
         r = world.place_block(block_id, place_id, "robot", True, park=k == len(moves) - 1)
         index = [q.id for q in scene.places].index(place_id)
         rest = world.block_pose(block_id)[0]
-        error = (1000 * float(np.hypot(*(np.subtract(rest[:2],
-                                                     world.layout.slots(index)[r.slot]))))
-                 if r.slot is not None else None)
+        error = distance_mm(rest, world.layout.slots(index)[r.slot]) if r.success else None
         rows.append({"block": block_id, "place": place_id, "success": r.success,
                      "why": "" if r.success else r.message, "place_error_mm": error})
     return rows
 
 
 def stats(values) -> dict:
+    """Return the median, p95, max and count of the values that are not None."""
     v = np.asarray([x for x in values if x is not None], dtype=float)
     if not len(v):
         return {}
@@ -118,6 +121,7 @@ def stats(values) -> dict:
 
 
 def summarize(perceived: list[dict], true: list[dict], args, seconds: float) -> dict:
+    """Return the result of a run (``picks.json``, and the errors to plot)."""
     prow = [r for run in perceived for r in run["rows"]][:args.picks]
     trow = [r for rows in true for r in rows][:args.picks]
     planned_right = sum(run["planned"] == run["rule"] for run in perceived)
@@ -142,6 +146,7 @@ def summarize(perceived: list[dict], true: list[dict], args, seconds: float) -> 
 
 
 def plot(result: dict, path: Path) -> None:
+    """Draw the placement errors of both kinds of poses (``picks.png``)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -161,6 +166,7 @@ def plot(result: dict, path: Path) -> None:
 
 
 def markdown(result: dict) -> str:
+    """Return ``picks.md`` of a result."""
     p, t = result["perceived"], result["true"]
 
     def rate(part):
@@ -203,6 +209,7 @@ def markdown(result: dict) -> str:
 
 
 def main(argv=None) -> int:
+    """Run the benchmark (module docstring)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--picks", type=int, default=500)
     parser.add_argument("--preset", default="realistic", choices=list(cam.CAMERA_NOISE))

@@ -39,6 +39,10 @@ LAYERS = {
     "perception core": (("pbd_sim.perception",), ("pbd_sim.perception",
                                                   "pbd_sim.matching_task", "pbd_sim.layout",
                                                   "cv2")),
+    # the executor's camera side plans from detections and the scene's sensors: no
+    # simulator, no world, no ROS (issue 25: no true pose is read during an execution)
+    "camera execution core": (("pbd_sim.seen_execution",), (
+        "pbd_sim.perception", "pbd_sim.matching_task", "pbd_sim.layout", "pbd_sim.execution")),
     "sim library": (("pbd_sim",), ("pbd_sim", "pbd_learner", "pybullet", "pybullet_data",
                                    "pybullet_utils", "PIL", "tqdm")),
 }

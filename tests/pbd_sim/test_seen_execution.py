@@ -9,9 +9,9 @@ block is, or over another block; and the benchmark's command on one scene.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -32,7 +32,7 @@ def rule_score(block, place) -> float:
 
 
 def flipped(obj: mt.SceneObject, attribute: str) -> mt.SceneObject:
-    """The object with ``attribute`` read as its other value (a misreading)."""
+    """Return the object with ``attribute`` read as its other value (a misreading)."""
     values = mt.BLOCK_VALUES[attribute]
     other = values[1 - values.index(obj.attributes[attribute])]
     return mt.SceneObject(obj.id, obj.kind, {**obj.attributes, attribute: other})
@@ -146,3 +146,19 @@ def test_the_benchmark_command_runs_on_one_scene(tmp_path):
     assert result["true"]["success"] == 5
     assert (tmp_path / "picks.png").stat().st_size > 0
     assert "| perceived" in (tmp_path / "picks.md").read_text()
+
+
+def test_the_world_node_takes_finite_poses_only():
+    """A PickPlace goal's poses reach the world as points; one not finite is refused."""
+    from pbd_msgs.action import PickPlace
+    from pbd_sim.nodes.world_node import move_poses
+
+    goal = PickPlace.Goal(block_id="block_0", place_id="place_0")
+    assert move_poses(goal) is None
+    goal.at_poses = True
+    goal.pick_pose.position.x, goal.pick_pose.position.z = 0.5, 0.03
+    goal.place_pose.position.y = -0.1
+    assert move_poses(goal) == ((0.5, 0.0, 0.03), (0.0, -0.1, 0.0))
+    goal.place_pose.position.y = float("nan")
+    with pytest.raises(ValueError, match="not finite"):
+        move_poses(goal)

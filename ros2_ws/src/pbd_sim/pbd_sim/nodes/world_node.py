@@ -14,7 +14,11 @@ canceled with the placement in the result. A block is never left floating. The a
 plan in one exchange): each move is a ``pick_place`` goal's, with request id
 ``<request_id>/<block id>``, and reports ``done`` with its outcome as feedback (with the
 arm, the phases too; by hand they pass at once and are not sent); cancel takes effect
-between moves. With the arm, the last move of a goal (or a move on its own) ends with
+between moves. A goal may name the points instead of the block's pose (``at_poses``;
+``place_blocks``: ``pick_poses`` and ``place_poses``, one of each per move, or none): the
+arm picks whatever block the pad touches at the pick point and releases it at the place
+point (:meth:`TabletopWorld.place_block`'s ``poses``); a pose that is not finite is
+refused. With the arm, the last move of a goal (or a move on its own) ends with
 the arm parked out of the camera's view before the move's picture is taken, so the
 picture of an execution's end shows every block. The world
 does one thing at a time: a reset, a placement or a goal waits for the one running.
