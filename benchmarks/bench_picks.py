@@ -26,7 +26,8 @@ layout's slot around the place's true center).
 
 (from a shell where ``source scripts/env.sh`` has run; tests/pbd_sim/test_seen_execution.py
 runs it on one scene). It writes ``picks.json``, ``picks.png`` and ``picks.md`` into
-``--out`` (default ``results/perception``).
+``--out`` (default ``results/perception``); for another ``--preset`` than ``realistic``,
+``picks-<preset>.*``.
 """
 from __future__ import annotations
 
@@ -165,8 +166,8 @@ def plot(result: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def markdown(result: dict) -> str:
-    """Return ``picks.md`` of a result."""
+def markdown(result: dict, name: str = "picks") -> str:
+    """Return ``picks.md`` of a result (``picks-<preset>.md`` for another preset)."""
     p, t = result["perceived"], result["true"]
 
     def rate(part):
@@ -181,7 +182,9 @@ def markdown(result: dict) -> str:
     lines = [
         "# Picks at perceived poses", "",
         "Written by `benchmarks/bench_picks.py` (its docstring says what is measured and how); "
-        "the numbers are from `picks.json` beside it.", "",
+        f"the numbers are from `{name}.json` beside it."
+        + (" The `hard` preset: [picks-hard.md](picks-hard.md)." if name == "picks" else
+           " The `realistic` preset: [picks.md](picks.md)."), "",
         "## Reproduce", "", f"    {result['command']}", "",
         f"(from a shell where `source scripts/env.sh` has run; {result['scenes']} scenes, "
         f"{result['seconds']:.0f} s on a shared machine, Python {result['python']})", "",
@@ -197,7 +200,7 @@ def markdown(result: dict) -> str:
         f"{result['scenes_planned_as_the_rule']} of {result['scenes']} scenes. "
         f"Believed placements (the camera after the execution) that disagree with the "
         f"world: {result['belief_disagreements']}.", "",
-        "![placement error](picks.png)", "",
+        f"![placement error]({name}.png)", "",
     ]
     if p["failures"]:
         lines += ["Failed picks at perceived poses (first 20):", ""]
@@ -231,10 +234,11 @@ def main(argv=None) -> int:
                   f"picks succeeded ({time.monotonic() - start:.0f} s)", flush=True)
     result = summarize(perceived, true, args, time.monotonic() - start)
     args.out.mkdir(parents=True, exist_ok=True)
-    plot(result, args.out / "picks.png")
+    name = "picks" if args.preset == "realistic" else f"picks-{args.preset}"
+    plot(result, args.out / f"{name}.png")
     result.pop("_place_errors")
-    (args.out / "picks.json").write_text(json.dumps(result, indent=1) + "\n")
-    (args.out / "picks.md").write_text(markdown(result))
+    (args.out / f"{name}.json").write_text(json.dumps(result, indent=1) + "\n")
+    (args.out / f"{name}.md").write_text(markdown(result, name))
     print(markdown(result))
     return 0
 

@@ -234,10 +234,9 @@ class ExecutorNode(Verdicts, Node):
         """
         Carry out ``plan`` in one world ``place_blocks`` goal: (placements, canceled, outcomes).
 
-        Feedback comes block by block as the world reports each move (:class:`PlanProgress`);
-        a cancel of ``goal_handle`` reaches the world's goal (:meth:`_on_cancel`), which
-        stops between moves. ``moves_at``: block id -> its pick and release points (the
-        camera's), or empty (the world picks each block where it stands).
+        Feedback block by block (:class:`PlanProgress`); a cancel reaches the world's goal
+        (:meth:`_on_cancel`), which stops between moves. ``moves_at``: block id -> its pick
+        and release points (the camera's), or empty (the world picks each where it stands).
         """
         placements, outcomes = [], []   # ExecutedPlacements; the world's MoveOutcomes
 
@@ -294,8 +293,7 @@ class ExecutorNode(Verdicts, Node):
     def _execute(self, execution_id: str, seed: int, model: TaskModel, goal_handle
                  ) -> tuple[ExecutionReport, bool]:
         """Execute ``model`` for ``goal_handle`` and publish the report: (report, canceled)."""
-        # Retried while the world is away or busy (a demonstration in progress): the
-        # world answers a repeated request id once.
+        # retried while the world is away or busy: it answers a repeated request id once
         reset = call(self.reset, ResetScene.Request(seed=seed, requester="executor",
                                                     request_id=execution_id),
                      "refresh the scene", self.p["step_timeout"], node=self)
