@@ -50,3 +50,16 @@ def test_a_node_condition_is_read_as_launch_reads_it(tmp_path, condition, value,
     path.write_text("launch:\n- node: {pkg: p, exec: e, if: maybe}\n")
     with pytest.raises(LaunchFileError, match='Unknown value for condition "if": "maybe"'):
         parse_launch_file(path, find_exec=lambda pkg, exe: exe)
+
+
+@pytest.mark.parametrize("observer", ["truth", "camera"])
+def test_the_observer_argument_sets_the_executors_source(observer):
+    from pbd_sim.seen_execution import SOURCES
+
+    arguments = {a.name: a for a in parse_launch_file(LAUNCH / "teach.launch.yaml").arguments}
+    assert sorted(arguments["observer"].choices) == sorted(SOURCES)
+    spec = parse_launch_file(LAUNCH / "teach.launch.yaml", {"session": "s", "observer": observer},
+                             find_share=lambda pkg: str(LAUNCH.parent),
+                             find_exec=lambda pkg, exe: f"/lib/{pkg}/{exe}")
+    executor, = [p for p in spec.processes if p.label == "executor"]
+    assert f"source:={observer}" in executor.cmd, executor.cmd
