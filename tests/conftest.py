@@ -4,7 +4,9 @@ Fixtures shared by every test folder (keep this small and general).
 ROS isolation: each pytest session takes a DDS domain of its own, so that test runs
 happening at once on this machine never see each other's nodes. The domain is claimed
 with an exclusive lock file (/tmp/pbd-ros-domain-<id>.lock) held for the whole
-session, and discovery is kept on this host (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
+session, and discovery is kept on this host (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)
+and announced every 250 ms instead of 3 s (tests/fastdds-tests.xml, unless
+FASTRTPS_DEFAULT_PROFILES_FILE names a profile file already).
 Both are set in os.environ before any test imports rclpy, so the test process and
 every child process it starts use them. A set PBD_TEST_ROS_DOMAIN_ID is used instead of
 claiming one (so a pytest run started by a test shares its parent's domain). A test
@@ -47,6 +49,8 @@ sys.path.insert(0, str(PEERS))
 
 # Domains 1..101 are valid with every RMW on Linux (0 is everyone's default: not used).
 _DOMAINS = range(1, 102)
+# The test sessions' Fast DDS settings: quicker discovery announcements (see the file)
+FASTDDS_PROFILE = Path(__file__).resolve().parent / "fastdds-tests.xml"
 _domain_locks: list = []   # lock files held (open) until the session's process ends
 
 
@@ -122,6 +126,9 @@ def pytest_configure(config):
     os.environ["ROS_DOMAIN_ID"] = os.environ["PBD_TEST_ROS_DOMAIN_ID"]
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     os.environ.pop("ROS_STATIC_PEERS", None)
+    # Fast DDS 2.x reads this variable (3.x: FASTDDS_DEFAULT_PROFILES_FILE, its new name)
+    for name in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE"):
+        os.environ.setdefault(name, str(FASTDDS_PROFILE))
 
 
 # Folders whose every test runs ROS nodes over DDS (or a browser on them), and the
