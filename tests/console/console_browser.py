@@ -72,7 +72,8 @@ def start_graph(spawn, directory: Path, **launch) -> str:
         "needs Debian's chromium and chromium-driver (scripts/bootstrap.sh installs them)"
     assert PBD.exists(), "build the workspace first (scripts/bootstrap.sh)"
     graph = spawn(launch_command(directory / "learner.sqlite3", **launch))
-    return console_url(graph.wait_for_output("teaching console: http", timeout=120))
+    # generous: seven Pythons start at once, on a machine the other test workers starve
+    return console_url(graph.wait_for_output("teaching console: http", timeout=300))
 
 
 @contextmanager
@@ -117,7 +118,9 @@ def start_browser(width: int = 1400, height: int = 1000):
 class ConsolePage:
     """One browser tab showing the console; every wait is bounded."""
 
-    def __init__(self, driver, handle: str, timeout: float = 120.0):
+    # Each wait ends as soon as its condition holds; the bound only says when to give up,
+    # generous because four test workers on two cores can starve the graph for minutes.
+    def __init__(self, driver, handle: str, timeout: float = 300.0):
         self.driver, self.handle, self.timeout = driver, handle, timeout
 
     def focus(self) -> "ConsolePage":

@@ -125,7 +125,19 @@ def test_the_perception_node_alone_on_the_bag_gives_the_live_detections(
                            "--rate", "2", "--wait-for-subscribers", "60"],
                           capture_output=True, text=True, timeout=600)
     assert play.returncode == 0, play.stderr
-    assert ros_node.spin_until(lambda: set(expected) <= {s[0] for s in again}, 60), (
+
+    def complete():
+        return set(expected) <= {s[0] for s in again}
+
+    # The node may still be working through the played frames (on a loaded machine it
+    # can be far behind): wait as long as its detections keep coming, at most 60 s for
+    # each next one. It publishes one per frame, so this ends after len(in_bag) of them.
+    for _ in range(len(in_bag) + 1):
+        heard = len(again)
+        if complete() or not ros_node.spin_until(
+                lambda: complete() or len(again) > heard, 60):
+            break
+    assert complete(), (
         sorted(set(expected) - {s[0] for s in again})[:5], perception.output()[-3000:])
     replayed = {s[0]: s for s in again}
     for key, want in sorted(expected.items()):
