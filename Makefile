@@ -15,8 +15,10 @@ LINT_TESTS := ros2_ws/src/pbd_learner/test ros2_ws/src/pbd_sim/test ros2_ws/src/
 # once; the tests of every other module go one by one to whichever worker is free; the
 # longest first, by the last run's durations (xdist_group marks do nothing with pytest 9:
 # xdist 3.8 renames node ids pytest no longer reads). Graph tests wait on DDS much of the
-# time: one worker more than 2 cores pays.
-TEST_WORKERS ?= 3
+# time: two workers more than 2 cores pay (results/speed/test-suite.md). make check's tests
+# compute, they do not wait: three workers there.
+TEST_WORKERS ?= 4
+CHECK_WORKERS ?= 3
 XDIST = -n $(TEST_WORKERS) --dist loadscope
 # make check: the learning core, the simulator, the tools' unit tests; no DDS, no browser
 CHECK_TESTS := tests/test_*.py tests/pbd_learner tests/pbd_sim tests/pbd_tools
@@ -39,7 +41,7 @@ test: bootstrap ## Run every test (unit, simulator, DDS integration, the package
 	@$(MAKE) --no-print-directory test-numpy126
 
 check: bootstrap ## The quick subset for the edit loop: core, simulator and unit tests (no DDS, no browser)
-	@$(RUN) python -m pytest $(CHECK_TESTS) -q -m "not dds and not slow" -n $(TEST_WORKERS) --dist load
+	@$(RUN) python -m pytest $(CHECK_TESTS) -q -m "not dds and not slow" -n $(CHECK_WORKERS) --dist load
 
 test-numpy126: bootstrap ## The learning core and strategy tests again, on NumPy 1.26.4 (no ROS)
 	@echo "== the tests of tests/numpy-1.26-tests.txt on NumPy $$($(VENV_NUMPY126)/bin/python -c 'import numpy; print(numpy.__version__)')"
