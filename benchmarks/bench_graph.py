@@ -157,18 +157,22 @@ def run_echo() -> int:
 
 # ----------------------------------------------------------------- starting things
 
-def graph_specs(use_arm: bool, database: str, log_level: str) -> list:
-    """Return the launch file's world, observer, learner and executor, as ``pbd launch`` does."""
+def graph_specs(use_arm: bool, database: str, log_level: str, observer: str = "truth") -> list:
+    """
+    Return the launch file's world, observer, learner and executor, as ``pbd launch`` does.
+
+    With ``observer`` "camera" (the launch argument) also its perception node.
+    """
     from pbd_tools.api import find_launch_file
     from pbd_tools.launch_file import parse_launch_file, ProcessSpec
 
     description = parse_launch_file(
         find_launch_file("pbd_sim", "teach.launch.yaml"),
         {"strategy": "exact", "database": database, "fresh_start": "true",
-         "log_level": log_level})
+         "log_level": log_level, "observer": observer})
     specs = []
     for spec in description.processes:
-        if spec.label not in ("world", "observer", "learner", "executor"):
+        if spec.label not in ("world", "observer", "learner", "executor", "perception"):
             continue
         if spec.label == "executor":   # use_arm is a node parameter, not a launch argument
             spec = ProcessSpec(spec.label, spec.cmd + ("-p", f"use_arm:={str(use_arm).lower()}"),
@@ -362,15 +366,18 @@ class Bench:
                         lambda: f"the placement events of {scene.scene_id} (seen: "
                                 f"{sorted(placed())}, wanted {sorted(moves)})")
         t["finish_retries"] = 0
+        pressed = None
         while True:
             # Named scene and counted placements, as the instructor sends them: an observer
-            # that has not heard of them all yet answers busy, and the finish is retried.
+            # that has not heard of them all yet (or, the camera observer, has no frame of
+            # the last placement yet) answers busy, and the finish is retried.
             t0, _, finished = self.call(self.finish, FinishDemonstration.Request(
                 instructor="bench", scene_id=scene.scene_id, placements=len(moves)),
                 "finish the demonstration")
+            pressed = t0 if pressed is None else pressed
             if finished.success:
                 break
-            if not finished.busy or t["finish_retries"] >= 50:
+            if not finished.busy or t["finish_retries"] >= 1000:
                 raise RuntimeError(f"finish refused: {finished.message}")
             t["finish_retries"] += 1
             time.sleep(0.02)
@@ -380,6 +387,7 @@ class Bench:
         rx_model, model = self.first("model", lambda m: m.last_demonstration_id == demo_id
                                      and not m.open_question_id, f"model after {demo_id}")
         t.update(finish=rx_demo - t0, learn=rx_model - rx_demo,
+                 pressed_to_model=rx_model - pressed,
                  call_to_observer=stamp_ns(demo.header) - t0,
                  observer_to_rx=rx_demo - stamp_ns(demo.header),
                  observer_to_learner=stamp_ns(model.header) - stamp_ns(demo.header),
@@ -582,13 +590,14 @@ def ms(values_ns) -> list[float]:
 
 
 def run_config(bench: Bench, use_arm: bool, scenes, rule, args, folder: Path, progress,
-               loads: list) -> list[dict]:
+               loads: list, observer: str = "truth") -> list[dict]:
     """Start the graph with or without the arm, demonstrate every scene; the records."""
-    label = "with arm" if use_arm else "without arm"
-    specs = graph_specs(use_arm, str(folder / f"learner-{'arm' if use_arm else 'hand'}.sqlite3"),
-                        args.log_level)
+    label = ("with arm" if use_arm else "without arm") + f", {observer} observer"
+    tag = f"{'arm' if use_arm else 'hand'}-{observer}"
+    specs = graph_specs(use_arm, str(folder / f"learner-{tag}.sqlite3"), args.log_level,
+                        observer)
     records = []
-    with Group(specs, folder / f"graph-{'arm' if use_arm else 'hand'}.log") as group:
+    with Group(specs, folder / f"graph-{tag}.log") as group:
         bench.wait_graph()
         # This node's view of the graph can be complete before every writer has matched
         # every reader; a sample sent before then waits for a resend (0.2-1 s seen).
@@ -647,10 +656,16 @@ def main(argv=None) -> int:
     ap.add_argument("--logs", default=None,
                     help="keep the nodes' output, learner databases and sessions "
                     "(ros_home/) in this folder")
+    ap.add_argument("--observers", action="store_true",
+                    help="instead: Finish -> model with the truth observer and with the camera "
+                         "observer (observer:=camera, perception on), in one run, without the "
+                         "arm; --markdown gets that comparison")
     ap.add_argument("--echo", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.echo:
         return run_echo()
+    if args.observers:
+        return compare_observers(args, argv)
     if args.demonstrations < 1 or args.round_trips < 1 or args.settle < 0:
         ap.error("--demonstrations and --round-trips must be at least 1, --settle not negative")
 
@@ -694,6 +709,55 @@ def main(argv=None) -> int:
         Path(args.markdown).write_text(text)
     if args.plot:
         plot(results, args.plot)
+    return 0
+
+
+def compare_observers(args, argv) -> int:
+    """
+    Finish -> model with each observer, the same scenes, one graph after the other.
+
+    Finish -> model is the first Finish call sent -> the model for it received here: the
+    camera observer answers busy until the perception node has read the frame of the last
+    placement, and a person waits for that too.
+    """
+    from pbd_sim.matching_task import PAPER_TASK
+    from pbd_sim.progress import bar
+
+    observers = ("truth", "camera")
+    results, loads = {}, []
+    with tempfile.TemporaryDirectory(prefix="bench_graph-") as tmp:
+        folder = Path(args.logs or tmp)
+        folder.mkdir(parents=True, exist_ok=True)
+        with Group([echo_spec()], folder / "echo.log"), \
+                bar(len(observers) * args.demonstrations, "demonstrations",
+                    unit="demo") as progress:
+            for observer in observers:
+                bench = Bench(args.timeout, args.images)   # a node per graph (see main)
+                try:
+                    bench.wait_echo()
+                    scenes = scenes_for(args, f"hand-{observer}")
+                    results[observer] = run_config(bench, False, scenes, PAPER_TASK, args,
+                                                   folder, progress, loads, observer)
+                finally:
+                    bench.close()
+    lines = ["# Finish → model: the truth observer and the camera observer", "",
+             f"`python benchmarks/bench_graph.py {' '.join(argv or sys.argv[1:])}` on "
+             f"{platform.node()} ({os.cpu_count()} cores), {rmw_name()}; the executor "
+             f"without the arm; load average {min(loads):.1f} to {max(loads):.1f} over the "
+             "run.", "",
+             "Finish → model: the first Finish call sent → the learner's TaskModel for that "
+             "demonstration received by the benchmark (busy answers retried every 20 ms).", "",
+             "| observer | finishes | median ms | p90 ms | busy answers (total) |",
+             "| --- | --- | --- | --- | --- |"]
+    for observer, records in results.items():
+        median, p90 = percentiles(ms([r["pressed_to_model"] for r in records]))
+        lines.append(f"| {observer} | {len(records)} | {median:.1f} | {p90:.1f} | "
+                     f"{sum(r['finish_retries'] for r in records)} |")
+    text = "\n".join(lines) + "\n"
+    print(text)
+    if args.markdown:
+        Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.markdown).write_text(text)
     return 0
 
 

@@ -9,6 +9,7 @@ import json
 import subprocess
 
 import numpy as np
+import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 
@@ -188,3 +189,32 @@ def test_a_bag_is_relearnt_with_the_strategy_its_models_name(tmp_path, pbd_exe):
     named = subprocess.run([pbd_exe, "learn", "--bag", tmp_path / "bag", "--strategy", "paper"],
                            capture_output=True, text=True, timeout=300)
     assert named.returncode == 0 and "strategy exact" not in named.stderr, named.stderr
+
+
+def test_reading_scores_of_a_bag_are_read_and_bad_ones_left_out(tmp_path, pbd_exe):
+    """Demonstration.scores: said on the demonstration's line; a bad entry warned and dropped."""
+    from pbd_msgs.msg import ReadingScores
+
+    demos = records(3)
+    live = LiveSession(tmp_path / "bag", "paper")
+    scored = [demonstration_msg(r) for r in demos]
+    scored[0].scores = [ReadingScores(object_id="b0", attributes=["size", "outside_shape"],
+                                      scores=[0.9, 0.6]),
+                        ReadingScores(object_id="p1", attributes=["size"], scores=[0.99])]
+    scored[1].scores = [ReadingScores(object_id="nobody", attributes=["size"], scores=[0.9])]
+    for r, msg in zip(demos, scored):
+        live.write(graph.DEMONSTRATIONS.path, msg)
+        live.changed(live.session.add_demonstration(
+            r["demonstration_id"], r["features"], r["instances"], r["labels"],
+            blocks=r["blocks"], places=r["places"], instructor="test", scene_id=r["scene_id"]))
+    live.close()
+    out = subprocess.run([pbd_exe, "learn", "--bag", tmp_path / "bag", "--strategy", "paper"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    lines = [json.loads(line) for line in out.stdout.splitlines()]
+    assert [d["subset"] for d in lines] == [list(u.subset) for u in live.updates]
+    assert lines[0]["reading_scores"] == {"objects": 2, "least": pytest.approx(0.6),
+                                          "least_sure": "b0.outside_shape"}
+    assert "reading_scores" not in lines[1] and "reading_scores" not in lines[2]
+    assert (f"the reading scores of {demos[1]['demonstration_id']} left out: 'scores' names "
+            "'nobody'") in out.stderr

@@ -91,3 +91,31 @@ def test_command_line_exit_code_and_stderr(tmp_path):
                           str(tmp_path / "missing.jsonl")], capture_output=True, text=True,
                          env=env)
     assert res.returncode == 2 and "cannot read" in res.stderr
+
+
+SCORED = dict(GOOD, blocks=[f"b{i}" for i in range(8)], places=["p"] * 8,
+              scores={"b0": {"a": 0.99, "b": 0.7}, "p": {"a": 0.95}})
+
+
+def test_reading_scores_are_read_and_said_and_learn_nothing():
+    """A record with "scores" learns what it learns without; the line says the least sure."""
+    code, out, err = run([line(SCORED)])
+    plain_code, plain, _ = run([line({k: v for k, v in SCORED.items() if k != "scores"})])
+    assert code == plain_code == 0 and err == ""
+    assert out[0].pop("reading_scores") == {"objects": 2, "least": 0.7, "least_sure": "b0.b"}
+    assert out == plain
+
+
+@pytest.mark.parametrize("scores,reason", [
+    ([0.5], "'scores' must map object ids"),
+    ({"b0": {"a": 1.5}}, "a score is a number in [0, 1]"),
+    ({"b0": {"a": True}}, "a score is a number in [0, 1]"),
+    ({"b0": {"a": "0.5"}}, "a score is a number in [0, 1]"),
+    ({"nobody": {"a": 0.5}}, "'scores' names 'nobody', which no instance has"),
+    ({"b0": {f"x{i}": 0.5 for i in range(17)}}, "at most 16 attributes"),
+    ({f"b{i}": {} for i in range(65)}, "at most 64"),
+])
+def test_bad_reading_scores_stop_with_the_line_number(scores, reason):
+    code, out, err = run([line(GOOD), line(dict(SCORED, scores=scores))])
+    assert code == 2 and len(out) == 1
+    assert err.startswith("demos.jsonl:2: ") and reason in err, err

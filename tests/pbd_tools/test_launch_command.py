@@ -117,7 +117,8 @@ def test_an_argument_without_default_must_be_given():
     ("launch:\n- node: {pkg: p, exec: e, args: $(env HOME)}",
      "unsupported substitution $(env HOME)"),
     ("launch:\n- node: {pkg: p, exec: e, args: $(find-pkg-prefix p)}", "unsupported substitution"),
-    ("launch:\n- node: {pkg: p, exec: e, args: '$(var $(var a))'}", "nested substitution"),
+    ("launch:\n- node: {pkg: p, exec: e, args: '$(or yes no)'}", '"yes" is not a boolean'),
+    ("launch:\n- node: {pkg: p, exec: e, args: '$(equals a)'}", "unsupported substitution"),
     ("launch:\n- node: {pkg: p, exec: e, args: '$(var a'}", "unterminated"),
     ("launch:\n- node: {pkg: p, exec: e, args: $(var undeclared)}", "'undeclared' is not set"),
 ])
@@ -125,6 +126,20 @@ def test_constructs_outside_the_subset_are_refused(text, message):
     with pytest.raises(LaunchFileError) as err:
         parse(text)
     assert message in str(err.value)
+
+
+@pytest.mark.parametrize("perception,observer,started", [
+    ("false", "truth", False), ("true", "truth", True), ("false", "camera", True),
+    ("true", "camera", True)])
+def test_a_condition_may_nest_equals_and_or(perception, observer, started):
+    """As the teach launch starts perception: asked for, or for the camera observer."""
+    text = ("launch:\n"
+            "- arg: {name: perception, default: 'false'}\n"
+            "- arg: {name: observer, default: truth}\n"
+            "- node: {pkg: p, exec: e, "
+            "if: '$(or $(var perception) $(equals $(var observer) camera))'}")
+    spec = parse(text, {"perception": perception, "observer": observer})
+    assert (len(spec.processes) == 1) == started
 
 
 def test_a_value_outside_the_choices_is_refused_before_anything_starts():

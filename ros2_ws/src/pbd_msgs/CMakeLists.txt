@@ -14,6 +14,7 @@ set(msg_files
   "msg/Scene.msg"
   "msg/Placement.msg"
   "msg/Instance.msg"
+  "msg/ReadingScores.msg"
   "msg/Demonstration.msg"
   "msg/DecisionNode.msg"
   "msg/LearningStep.msg"

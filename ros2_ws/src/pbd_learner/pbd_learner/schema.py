@@ -68,17 +68,21 @@ class FeatureSchema:
     Feature names, the allowed values of each, and the structure of a demonstration.
 
     ``domains[j]`` lists the values feature ``j`` may take (empty: any finite number).
-    :meth:`make` checks a schema's own consistency; ``schema_id`` is a hash of the content.
+    ``perceived`` names the features read from a camera (the others come from other
+    sensors; empty: not said). :meth:`make` checks a schema's own consistency;
+    ``schema_id`` is a hash of the content.
     """
 
     feature_names: tuple[str, ...]
     domains: tuple[tuple[str, ...], ...]
     one_positive_per_block: bool = True
     _allowed: tuple[frozenset, ...] = field(default=(), repr=False, compare=False)
+    perceived: tuple[str, ...] = ()
 
     @classmethod
     def make(cls, feature_names: Sequence[str], domains: Sequence[Sequence[str]],
-             one_positive_per_block: bool = True) -> "FeatureSchema":
+             one_positive_per_block: bool = True,
+             perceived: Sequence[str] = ()) -> "FeatureSchema":
         """Return the schema, or raise SchemaError for one that contradicts itself."""
         names = tuple(str(n) for n in feature_names)
         if not names:
@@ -94,13 +98,20 @@ class FeatureSchema:
             bad = [v for v in domain if v == "" or _not_finite(v)]
             if bad:
                 raise SchemaError(f"schema: the domain of {name} allows {_show(bad[0])}")
+        seen = tuple(str(n) for n in perceived)
+        unknown = [n for n in seen if n not in names]
+        if unknown or len(set(seen)) != len(seen):
+            raise SchemaError("schema: the perceived features must be feature names, each "
+                              f"once ({_show(unknown[0]) if unknown else 'one is twice'})")
         return cls(names, values, bool(one_positive_per_block),
-                   tuple(frozenset(d) for d in values))
+                   tuple(frozenset(d) for d in values), seen)
 
     @property
     def schema_id(self) -> str:
         """Return a hash of the content: equal schemas have equal ids, others differ."""
-        text = json.dumps([self.feature_names, self.domains, self.one_positive_per_block])
+        content = [self.feature_names, self.domains, self.one_positive_per_block]
+        # a schema that names no perceived feature keeps the id it had before they existed
+        text = json.dumps(content + ([self.perceived] if self.perceived else []))
         return "schema-" + hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def allowed(self, j: int) -> frozenset:

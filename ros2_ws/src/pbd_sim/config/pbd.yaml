@@ -16,6 +16,8 @@
 
 /**/pbd/observer:
   ros__parameters:
+    source: truth           # truth (the world's scene and placements) or camera (detections)
+    frame_wait: 10.0        # camera: seconds a Finish waits for a frame newer than the last move
     misread_rate: 0.0
     seed: 0
 

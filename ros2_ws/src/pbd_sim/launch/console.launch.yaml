@@ -22,6 +22,9 @@ launch:
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: perception, default: "true", description: "start the perception node: it reads every block and place from the camera's frames onto /pbd/detections",
          choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: observer, default: truth, description: "where demonstrations come from: truth (the world's scene and placements) or camera (what the perception node saw; starts it)",
+         choice: [{value: truth}, {value: camera}]}
+- arg: {name: frame_wait, default: "10.0", description: "observer:=camera: seconds a Finish waits for a camera frame newer than the last placement"}
 - arg: {name: camera_noise, default: realistic, description: "how the world's camera sees the scene (light, shades, pixel noise, calibration error)",
          choice: [{value: none}, {value: realistic}, {value: hard}]}
 - arg: {name: camera_rate, default: "2.0", description: "camera frames per second while a block moves (0.0: only after each settled change; a number with a point, as ROS types it)"}
@@ -60,7 +63,7 @@ launch:
     exec: perception
     name: perception
     namespace: pbd
-    if: $(var perception)
+    if: $(or $(var perception) $(equals $(var observer) camera))
     respawn: $(var respawn)
     respawn_delay: $(var respawn_delay)
     param:
@@ -76,6 +79,8 @@ launch:
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: session, value: $(var session)}
+    - {name: source, value: $(var observer)}
+    - {name: frame_wait, value: $(var frame_wait)}
 
 - node:
     pkg: pbd_learner

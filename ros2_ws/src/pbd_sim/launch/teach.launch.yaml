@@ -9,6 +9,8 @@
 #   ./pbd launch pbd_sim teach.launch.yaml perception:=true
 #     (also the perception node, reading the world's camera onto /pbd/detections; the
 #     learner still learns from the observer's readings of the scene)
+#   ./pbd launch pbd_sim teach.launch.yaml observer:=camera
+#     (the observer builds every demonstration from what the camera saw; starts perception)
 launch:
 - arg: {name: task, default: task1, description: "hidden matching rule",
          choice: [{value: task1}, {value: task2}, {value: task3}, {value: task4}, {value: task5}]}
@@ -39,6 +41,9 @@ launch:
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: perception, default: "false", description: "start the perception node: it reads every block and place from the camera's frames onto /pbd/detections",
          choice: [{value: "true"}, {value: "false"}]}
+- arg: {name: observer, default: truth, description: "where demonstrations come from: truth (the world's scene and placements) or camera (what the perception node saw; starts it)",
+         choice: [{value: truth}, {value: camera}]}
+- arg: {name: frame_wait, default: "10.0", description: "observer:=camera: seconds a Finish waits for a camera frame newer than the last placement"}
 - arg: {name: camera_noise, default: realistic, description: "how the world's camera sees the scene (light, shades, pixel noise, calibration error)",
          choice: [{value: none}, {value: realistic}, {value: hard}]}
 - arg: {name: camera_rate, default: "2.0", description: "camera frames per second while a block moves (0.0: only after each settled change; a number with a point, as ROS types it)"}
@@ -78,7 +83,7 @@ launch:
     exec: perception
     name: perception
     namespace: pbd
-    if: $(var perception)
+    if: $(or $(var perception) $(equals $(var observer) camera))
     respawn: $(var respawn)
     respawn_delay: $(var respawn_delay)
     param:
@@ -95,6 +100,8 @@ launch:
     param:
     - {from: $(find-pkg-share pbd_sim)/config/pbd.yaml}
     - {name: session, value: $(var session)}
+    - {name: source, value: $(var observer)}
+    - {name: frame_wait, value: $(var frame_wait)}
 
 - node:
     pkg: pbd_learner

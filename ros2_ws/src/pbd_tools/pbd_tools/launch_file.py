@@ -35,7 +35,9 @@ after a push of ``robot1`` is ``/robot1/pbd`` and after a push of "" is ``/pbd``
 substitutions ``$(var NAME)``, ``$(find-pkg-share PKG)`` and ``$(command 'CMD'
 [ON_STDERR])`` (CMD's standard output, as it is, trailing newline
 included; ON_STDERR ``fail``, the default, ``ignore``, ``warn`` or ``capture``, as in
-launch). Anything else (another
+launch), and launch's ``$(equals A B)`` and ``$(or A B)`` ("true" or "false"; the
+operands of ``or`` must be true, false, 1 or 0), nested in each other as launch nests
+them (``if: $(or $(var perception) $(equals $(var observer) camera))``). Anything else (another
 action, attribute or substitution, nested parameters) is a :class:`LaunchFileError`
 that names it, so a file never means something different here and under ``ros2 launch``.
 A value outside an argument's ``choice`` list is refused before anything starts, with
@@ -196,16 +198,35 @@ def run_command(command: str, on_stderr: str, where: str) -> str:
 
 
 def _closing_parenthesis(text: str, start: int) -> int:
-    """Return the index of the ``)`` that ends a substitution, -1 if none (quotes skipped)."""
-    quote = None
+    """
+    Return the index of the ``)`` that ends a substitution, -1 if none.
+
+    Quotes are skipped, and so are the substitutions nested in it (``$(or $(var a) b)``).
+    """
+    quote, depth = None, 0
     for k in range(start, len(text)):
         if quote:
             quote = None if text[k] == quote else quote
         elif text[k] in "'\"":
             quote = text[k]
+        elif text[k] == "(" and text[k - 1] == "$":
+            depth += 1
         elif text[k] == ")":
-            return k
+            if depth == 0:
+                return k
+            depth -= 1
     return -1
+
+
+_TRUE, _FALSE = ("true", "1"), ("false", "0")
+
+
+def _condition(value: str, kind: str, where: str) -> bool:
+    """Read one operand of ``$(or ...)`` as launch's boolean substitutions do."""
+    if value.lower() in _TRUE + _FALSE:
+        return value.lower() in _TRUE
+    raise LaunchFileError(f'{where}: $({kind} ...): "{value}" is not a boolean (true, false, '
+                          "1 or 0)")
 
 
 def substitute(text: str, configuration: Mapping[str, str],
@@ -216,14 +237,22 @@ def substitute(text: str, configuration: Mapping[str, str],
         if match.start() < pos:
             continue
         end = _closing_parenthesis(text, match.end())
-        inner = text[match.end():end] if end >= 0 else ""
-        if end < 0 or "$(" in inner:
-            raise LaunchFileError(f"{where}: unterminated or nested substitution in {text!r}")
+        if end < 0:
+            raise LaunchFileError(f"{where}: unterminated substitution in {text!r}")
+        inner = substitute(text[match.end():end], configuration, find_share, where)
         try:
             parts = shlex.split(inner)
         except ValueError as err:
             raise LaunchFileError(f"{where}: cannot read substitution $({inner}): {err}"
                                   ) from None
+        if parts and parts[0] in ("equals", "or") and len(parts) == 3:
+            if parts[0] == "equals":
+                value = str(parts[1] == parts[2]).lower()
+            else:
+                value = str(any(_condition(v, "or", where) for v in parts[1:])).lower()
+            out += [text[pos:match.start()], value]
+            pos = end + 1
+            continue
         if parts and parts[0] == "command" and len(parts) in (2, 3):
             value = run_command(parts[1], parts[2] if len(parts) == 3 else "fail", where)
             out += [text[pos:match.start()], value]
@@ -232,7 +261,8 @@ def substitute(text: str, configuration: Mapping[str, str],
         if len(parts) != 2 or parts[0] not in ("var", "find-pkg-share"):
             raise LaunchFileError(
                 f"{where}: unsupported substitution $({inner}); only $(var NAME), "
-                f"$(find-pkg-share PKG) and $(command 'CMD' [ON_STDERR]) are supported")
+                f"$(find-pkg-share PKG), $(command 'CMD' [ON_STDERR]), $(equals A B) and "
+                f"$(or A B) are supported")
         kind, argument = parts
         if kind == "var":
             if argument not in configuration:

@@ -8,11 +8,16 @@ Each input line is one demonstration:
 
     {"features": [names...], "instances": [[values...], ...], "labels": [0|1, ...]}
 
-(other keys, such as "scene_id", are ignored; blank lines are skipped). After each one the
-learner prints
+(other keys, such as "scene_id", are ignored; blank lines are skipped). The optional
+"scores" (object id -> {attribute: score in [0, 1]}: how sure a camera observer was of
+each reading, :mod:`pbd_learner.reading_scores`) is checked, not learnt from. After each
+one the learner prints
 
     {"demonstration": n, "subset": [...], "train_accuracy": x, "test_accuracy": x|null,
      "converged": bool, "steps": [...]}
+
+plus, for a demonstration with scores, "reading_scores": {"objects": n, "least": x,
+"least_sure": "OBJECT.ATTRIBUTE"} (the same from a bag's Demonstration.scores).
 
 Malformed input -- bad JSON, a row of the wrong length, labels other than 0/1, feature
 names changing between lines -- stops with "FILE:LINE: reason" on stderr and exit code 2;
@@ -44,6 +49,7 @@ from ..dataset import DatasetError
 from ..demonstration_store import DemonstrationStore
 from ..learning_session import LearningSession, RetractionError
 from ..questions import PLACEMENT
+from ..reading_scores import check_scores, summary
 from ..refinement import IncrementalLearner
 from ..strategies import available_strategies
 
@@ -95,6 +101,22 @@ def parse_record(text: str) -> dict[str, Any]:
     return record
 
 
+def record_scores(record: dict[str, Any]) -> dict | None:
+    """Return the checked "scores" of a record (None without), DatasetError for bad ones."""
+    if "scores" not in record:
+        return None
+    objects = None
+    if isinstance(record.get("blocks"), list) and isinstance(record.get("places"), list):
+        objects = {str(o) for o in record["blocks"] + record["places"]}
+    return check_scores(record["scores"], objects)
+
+
+def with_scores(line: dict, scores: dict | None) -> dict:
+    """Return an output line with "reading_scores" added for a demonstration that has them."""
+    told = summary(scores) if scores else None
+    return {**line, "reading_scores": told} if told else line
+
+
 def run(stream: IO[str], name: str, strategy: str, out: IO[str], err: IO[str],
         show_model: bool = False) -> int:
     try:
@@ -107,11 +129,12 @@ def run(stream: IO[str], name: str, strategy: str, out: IO[str], err: IO[str],
             continue
         try:
             record = parse_record(text)
+            scores = record_scores(record)
             update = learner.add_record(record)
         except (InputError, DatasetError) as e:
             print(f"{name}:{lineno}: {e}", file=err)
             return EXIT_BAD_INPUT
-        out.write(json.dumps(update.to_dict()) + "\n")
+        out.write(json.dumps(with_scores(update.to_dict(), scores)) + "\n")
         out.flush()
     if learner.last is None:
         print(f"{name}: no demonstrations", file=err)
@@ -149,7 +172,7 @@ def history_changes(before, after):
                 yield ("answer", d.demonstration_id, p.block_id, p.answer)
 
 
-def relearn_bag(bag: str, strategy: str, warn):
+def relearn_bag(bag: str, strategy: str, warn, scores: dict | None = None):
     """
     Replay the teaching session recorded in ``bag`` into a fresh session in memory.
 
@@ -157,6 +180,8 @@ def relearn_bag(bag: str, strategy: str, warn):
     restoration or answer that gave a new model (see the module docstring). BagError
     for a bag that cannot be read, ValueError for an unknown strategy; ``warn(text)``
     is told about a recorded message that cannot be learnt from (it is left out).
+    ``scores``, when given, gets demonstration id -> its checked reading scores (those
+    that have them; bad ones are told to ``warn`` and left out, the demonstration kept).
     """
     # Imported here, not at the top: learning from a JSONL file needs no ROS at all.
     from pbd_msgs.msg import Demonstration, DemonstrationHistory
@@ -165,7 +190,8 @@ def relearn_bag(bag: str, strategy: str, warn):
     from pbd_tools.interfaces import InterfaceError
     from rclpy.serialization import deserialize_message
 
-    from ..nodes.conversions import demonstration_arrays, demonstration_placements
+    from ..nodes.conversions import (demonstration_arrays, demonstration_placements,
+                                     demonstration_scores)
 
     session = LearningSession(DemonstrationStore(":memory:"), strategy)
     reader = open_bag(bag)
@@ -190,6 +216,13 @@ def relearn_bag(bag: str, strategy: str, warn):
                 except DatasetError as err:
                     warn(f"demonstration {msg.demonstration_id or '(no id)'} left out: {err}")
                     continue
+                if scores is not None and msg.scores:
+                    named = (blocks or []) + (places or [])
+                    try:
+                        scores[msg.demonstration_id] = check_scores(demonstration_scores(msg),
+                                                                    named or None)
+                    except DatasetError as err:
+                        warn(f"the reading scores of {msg.demonstration_id} left out: {err}")
                 if update is not None:
                     yield "demonstration", msg.demonstration_id, update, session
                 continue
@@ -279,9 +312,12 @@ def run_bag(bag: str, strategy: str | None, out: IO[str], err: IO[str],
         if strategy is None:
             strategy = bag_strategy(bag, err)
         learner = None
+        scores: dict[str, dict] = {}     # demonstration id -> its reading scores
         for event, subject, update, session in relearn_bag(
-                bag, strategy, warn=lambda text: print(f"pbd learn: {text}", file=err)):
-            out.write(json.dumps({"event": event, "id": subject, **update.to_dict()}) + "\n")
+                bag, strategy, warn=lambda text: print(f"pbd learn: {text}", file=err),
+                scores=scores):
+            line = {"event": event, "id": subject, **update.to_dict()}
+            out.write(json.dumps(with_scores(line, scores.get(subject))) + "\n")
             out.flush()
             learner = session.learner
     except ValueError as e:   # a BagError, or an unknown strategy

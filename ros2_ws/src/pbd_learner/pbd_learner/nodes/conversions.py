@@ -30,6 +30,17 @@ def demonstration_placements(msg: Demonstration) -> tuple[list[str] | None, list
     return (blocks if any(blocks) else None), (places if any(places) else None)
 
 
+def demonstration_scores(msg: Demonstration) -> dict[str, dict[str, float]]:
+    """
+    Return object id -> {attribute: score} of a Demonstration's optional ``scores``.
+
+    Unchecked (:func:`pbd_learner.reading_scores.check_scores` checks); an entry whose
+    attributes and scores differ in length keeps the pairs both have.
+    """
+    return {entry.object_id: {a: float(s) for a, s in zip(entry.attributes, entry.scores)}
+            for entry in msg.scores}
+
+
 def step_to_msg(step: Step) -> LearningStep:
     return LearningStep(phase=step.phase, action=step.action, feature=step.feature,
                         criterion=step.criterion, score=float(step.score), reason=step.reason)

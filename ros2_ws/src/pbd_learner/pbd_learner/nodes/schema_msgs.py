@@ -104,7 +104,8 @@ def schema_to_msg(schema: FeatureSchema) -> FeatureSchemaMsg:
         schema_id=schema.schema_id, feature_names=list(schema.feature_names),
         domains=[FeatureDomain(name=n, values=list(d))
                  for n, d in zip(schema.feature_names, schema.domains)],
-        one_positive_per_block=schema.one_positive_per_block)
+        one_positive_per_block=schema.one_positive_per_block,
+        perceived_features=list(schema.perceived))
 
 
 def schema_from_msg(msg: FeatureSchemaMsg) -> FeatureSchema:
@@ -123,7 +124,7 @@ def schema_from_msg(msg: FeatureSchemaMsg) -> FeatureSchema:
             raise SchemaError(f"schema: domain {j} is named {quote(domain.name)}, not "
                               f"{quote(name)}")
     schema = FeatureSchema.make(names, [list(d.values) for d in msg.domains],
-                                msg.one_positive_per_block)
+                                msg.one_positive_per_block, list(msg.perceived_features))
     if msg.schema_id and msg.schema_id != schema.schema_id:
         raise SchemaError(f"schema id {quote(msg.schema_id)} is not the hash of its content "
                           f"({schema.schema_id})")

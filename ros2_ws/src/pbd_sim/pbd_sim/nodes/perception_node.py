@@ -33,6 +33,7 @@ track_frames : int, default 5
 """
 from __future__ import annotations
 
+import math
 import sys
 
 from geometry_msgs.msg import Point, TransformStamped
@@ -43,14 +44,15 @@ from pbd_msgs.msg import (AttributeReading, BoundingBox2D, Detection, Detections
                           ObjectHypothesis)
 from pbd_tools import graph
 from pbd_tools.bounded import (ATTRIBUTES_MAX, DETECTIONS_MAX, HYPOTHESES_MAX, KIND_CHARS,
-                               NAME_CHARS)
+                               NAME_CHARS, quote)
 from pbd_tools.health import Health, OK, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
 from pbd_tools.spin import spin_node
 
 from .camera_msgs import DEPTH32, image_array, mount_matrix, RGB8
-from ..perception import Calibration, perceive
+from ..perception import Calibration, perceive, SeenObject
+from ..perception.scores import SEEN_ATTRIBUTES, VALUES
 from ..perception.tracking import Tracker
 
 #: Frames kept while their other half (image or depth) or a calibration is awaited.
@@ -82,6 +84,37 @@ def detection_msg(seen, track_id: str) -> Detection:
     return Detection(id=track_id, kind=str(seen.kind)[:KIND_CHARS],
                      bbox=BoundingBox2D(center_x=cx, center_y=cy, size_x=sx, size_y=sy),
                      position=Point(x=x, y=y, z=z), attributes=readings)
+
+
+def seen_object(det: Detection, kinds=("block", "place")) -> SeenObject:
+    """
+    Return the ``SeenObject`` of a Detection (:func:`detection_msg` backwards).
+
+    ValueError, with the reason, for one that is not a reading of a block or a place: an
+    unknown kind, a position that is not finite, an attribute of :data:`SEEN_ATTRIBUTES`
+    missing, or a score outside [0, 1].
+    """
+    if det.kind not in kinds:
+        raise ValueError(f"detection {quote(det.id)} has kind {quote(det.kind)}")
+    position = (float(det.position.x), float(det.position.y), float(det.position.z))
+    box = (float(det.bbox.center_x), float(det.bbox.center_y), float(det.bbox.size_x),
+           float(det.bbox.size_y))
+    if not all(math.isfinite(v) for v in position + box):
+        raise ValueError(f"detection {quote(det.id)} has a position or box that is not finite")
+    hypotheses = {}
+    for reading in det.attributes:
+        scores = {r.class_id: float(r.score) for r in reading.results}
+        if not all(0.0 <= v <= 1.0 for v in scores.values()):   # NaN fails too
+            raise ValueError(f"detection {quote(det.id)}: a score of "
+                             f"{quote(reading.attribute)} is not in [0, 1]")
+        hypotheses[reading.attribute] = scores
+    for attribute in SEEN_ATTRIBUTES:
+        wanted = VALUES[det.kind][attribute]
+        if attribute not in hypotheses or any(v not in hypotheses[attribute] for v in wanted):
+            raise ValueError(f"detection {quote(det.id)} does not score both values of "
+                             f"{attribute}")
+        hypotheses[attribute] = {v: hypotheses[attribute][v] for v in wanted}
+    return SeenObject(det.kind, box, position, hypotheses)
 
 
 def calibration_from(info: CameraInfo, table_from_camera) -> Calibration:
