@@ -72,3 +72,42 @@ def test_the_mount_goes_there_and_back_and_a_broken_one_is_refused():
     msg.transform.translation.x = float("nan")
     with pytest.raises(ValueError, match="not finite"):
         mount_matrix(msg)
+
+
+def seen_block():
+    from pbd_sim.perception import SeenObject
+    return SeenObject("block", (100.0, 120.0, 30.0, 31.0), (0.62, 0.17, 0.034),
+                      {"background_color": {"red": 0.9, "green": 0.1},
+                       "bounding_color": {"red": 0.2, "green": 0.8},
+                       "outside_shape": {"cube": 0.99, "cylinder": 0.01},
+                       "inside_shape": {"cube": 0.3, "cylinder": 0.7},
+                       "size": {"1": 0.6, "2": 0.4}})
+
+
+def test_a_detection_goes_back_to_the_seen_object_it_was():
+    from pbd_sim.nodes.perception_node import detection_msg, seen_object
+
+    seen = seen_block()
+    back = seen_object(detection_msg(seen, "block-3"))
+    assert (back.kind, back.bbox, back.position) == (seen.kind, seen.bbox, seen.position)
+    assert back.hypotheses.keys() == seen.hypotheses.keys()
+    for attribute, scores in seen.hypotheses.items():
+        assert back.hypotheses[attribute] == pytest.approx(scores)   # float32 on the wire
+
+
+@pytest.mark.parametrize("change,words", [
+    (lambda d: setattr(d, "kind", "table"), "has kind 'table'"),
+    (lambda d: setattr(d.position, "x", float("nan")), "not finite"),
+    (lambda d: d.attributes.pop(), "does not score both values of size"),
+    (lambda d: setattr(d.attributes[0].results[0], "score", 1.5), "is not in [0, 1]"),
+    (lambda d: setattr(d.attributes[1].results[0], "class_id", "blue"),
+     "does not score both values of bounding_color"),
+])
+def test_a_detection_that_is_no_reading_is_refused_with_the_reason(change, words):
+    from pbd_sim.nodes.perception_node import detection_msg, seen_object
+
+    det = detection_msg(seen_block(), "block-3")
+    change(det)
+    with pytest.raises(ValueError) as err:
+        seen_object(det)
+    assert words in str(err.value)
