@@ -4,7 +4,8 @@ Demonstrations as the camera saw them (pbd_sim.perception.seen_demonstration), p
 Hand-worked frames (objects made by hand where the layout puts them) for each rule of the
 module: the join by slot, a moved block found again by its look, a restarted perception
 node, look-alike blocks, a block on no place, on two or lost, a place never seen. Then
-frames the real pybullet world renders, against the world's truth.
+frames the real pybullet world renders, against the world's truth (skipped without
+pybullet: the rest runs on NumPy 1.26 too).
 """
 from __future__ import annotations
 
@@ -19,7 +20,6 @@ from pbd_sim.perception.scores import SEEN_ATTRIBUTES, VALUES
 from pbd_sim.perception.seen_demonstration import (PERCEIVED_FEATURES, SceneIdentities,
                                                    seen_demonstration, SENSED_ATTRIBUTES,
                                                    sensor_readings, track)
-from pbd_sim.world import TabletopWorld
 
 LAYOUT = Layout()
 CAMERA = cam.NOMINAL_CAMERA
@@ -206,6 +206,9 @@ def test_an_unknown_object_in_the_last_frame_is_reported():
 @pytest.mark.parametrize("preset,seed", [("none", 3), ("realistic", 4)])
 def test_rendered_demonstrations_read_as_the_world_has_them(preset, seed):
     """The real world renders a demonstration frame by frame; the camera's reading is its truth."""
+    pytest.importorskip("pybullet")     # the NumPy 1.26 venv has none: the rest runs there
+    from pbd_sim.world import TabletopWorld
+
     s = mt.sample_scene(mt.PAPER_TASK, np.random.default_rng(seed))
     moves = mt.demonstrate(s, mt.PAPER_TASK)
     with TabletopWorld(camera_noise=preset, renderer="tiny") as world:
