@@ -228,6 +228,34 @@ def test_a_huge_demonstration_is_refused_by_its_size_while_services_answer(
     assert alive(nodes) == {"learner": None, "proposer": None, "observer": None}
 
 
+def test_a_demonstration_of_another_pbd_msgs_version_is_refused_not_a_crash(
+        nodes, graph_client, watch, history, records):
+    """
+    DDS matches types by name: bytes of the Demonstration before ``scores`` was added.
+
+    The same message serialized without its last field (the empty ``scores`` sequence)
+    is what a node built from the older pbd_msgs publishes in the same domain.
+    """
+    from rclpy.serialization import serialize_message
+
+    from pbd_msgs.msg import NodeStatus
+
+    old = serialize_message(demonstration_msg("old-version", records[3]))[:-4]
+    models, stored = len(graph_client.models), len(history[-1].demonstrations)
+    starts = {name: len(watch[name].seen) for name in (LEARNER, PROPOSER)}
+    graph_client.demo_pub.publish(old)          # rclpy publishes serialized bytes as they are
+    for name in (LEARNER, PROPOSER):
+        status = watch[name].wait(lambda s: "old-version" in s.message, after=starts[name])
+        assert status.level == NodeStatus.WARN, status.message
+        assert (f"unreadable demonstration: {len(old)} bytes under id 'old-version' are not a "
+                "Demonstration of this pbd_msgs") in status.message, status.message
+    graph_client.demo_pub.publish(demonstration_msg("after-old", records[3]))
+    graph_client.wait_model(lambda m: m.last_demonstration_id == "after-old")
+    assert len(graph_client.models) == models + 1
+    assert graph_client.spin_until(lambda: len(history[-1].demonstrations) == stored + 1, 30)
+    assert alive(nodes) == {"learner": None, "proposer": None, "observer": None}
+
+
 def test_the_size_and_id_are_read_from_the_bytes_without_building_the_message():
     from rclpy.serialization import serialize_message
     from std_msgs.msg import Header

@@ -86,7 +86,9 @@ def read_demonstration(raw: bytes, max_instances: int, known: Container[str] = (
     instances is refused at once, as an empty demonstration of its id, without being
     built. None when its id is in ``known`` (taken already: sent again, not built
     again). ValueError for bytes that are no Demonstration (from a raw writer: for
-    every other publisher DDS checks the type).
+    every other publisher DDS checks the type, but by its name only: a publisher built
+    from another version of pbd_msgs, one without ``Demonstration.scores`` say, sends
+    bytes of another layout under the same name).
     """
     demo_id, instances = peek_demonstration(raw)
     if demo_id in known:
@@ -95,7 +97,12 @@ def read_demonstration(raw: bytes, max_instances: int, known: Container[str] = (
         check_size(instances, max_instances)
     except SchemaError as err:
         return DemonstrationInput(demo_id, (), (), ()), str(err)
-    return demonstration_input(deserialize_message(raw, Demonstration)), ""
+    try:
+        msg = deserialize_message(raw, Demonstration)
+    except RuntimeError:    # rclpy's RMWError: the bytes end early or run on
+        raise ValueError(f"{len(raw)} bytes under id {quote(demo_id)} are not a Demonstration "
+                         "of this pbd_msgs (a publisher built from another version?)") from None
+    return demonstration_input(msg), ""
 
 
 def schema_to_msg(schema: FeatureSchema) -> FeatureSchemaMsg:
