@@ -1,19 +1,24 @@
 """
 The observer builds demonstrations from what the camera saw (``source:=camera``), over DDS.
 
-One module-scoped graph (world, perception, observer, each its own process) serves both
-tests, each in a scene of its own:
+One module-scoped graph (world, perception, observer, each its own process) serves every
+test, each in a scene of its own:
 
 - the perception node SIGKILLed in the middle of a demonstration: the placements made
   while it is down are not seen by anyone, and a Finish then answers busy (no frame newer
   than the last placement). When a new perception node comes up it reads the world's
   newest frame, and the demonstration is built from it: every block on the place it was
   put on, the readings the world's truth, a score for each, nothing lost;
+- the camera's stream dropping frames: the perception node stopped (SIGSTOP) while the
+  instructor places blocks, so the frames of those moves are never read; a Finish
+  answers busy, and once the node goes on (SIGCONT) and reads the newest frame the
+  demonstration is built from it, every block where it was put;
 - a Finish with no frame newer than the last placement (perception down, frames
   dropped) answers busy for ``frame_wait`` seconds, then refuses with the reason.
 """
 from __future__ import annotations
 
+import signal
 import time
 
 import pytest
@@ -127,6 +132,37 @@ def test_a_killed_perception_node_loses_nothing_of_the_demonstration(
     assert all(set(row) == seen and all(0.5 < v <= 1.0 for v in row.values())
                for row in scored.values())
     assert all(child.popen.poll() is None for child in nodes.values())
+
+
+def test_frames_dropped_while_perception_stalls_lose_nothing(
+        nodes, graph_client, ros_node, demonstrations):  # noqa: F811
+    from pbd_sim.matching_task import demonstrate, PAPER_TASK
+    from pbd_sim.nodes.scene_msgs import scene_from_msg
+
+    loaded = reset(graph_client, seed=33, request_id="stall-reset")
+    assert loaded.success, loaded.message
+    scene = scene_from_msg(loaded.scene)
+    plan = list(demonstrate(scene, PAPER_TASK).items())
+    assert seen_frame(graph_client, ros_node, stamp_of(loaded.scene))
+    nodes["perception"].send_signal(signal.SIGSTOP)
+    try:
+        for block, place_id in plan:
+            done = place(graph_client, block, place_id, request_id=f"stall-{block}")
+            assert done.success, done.message
+        stalled = finish(graph_client, scene.scene_id, len(plan), "stall-early")
+        assert (stalled.success, stalled.busy) == (False, True), stalled.message
+        assert "no camera frame newer than the last placement" in stalled.message
+    finally:
+        nodes["perception"].send_signal(signal.SIGCONT)
+    # the stalled node reads what it was sent first; the newest frame comes in the end
+    assert seen_frame(graph_client, ros_node, stamp_of(done.placement))
+    done = finish_when_not_busy(graph_client, scene.scene_id, len(plan), "stall-finish")[-1]
+    assert done.success, done.message
+    assert graph_client.spin_until(
+        lambda: any(d.demonstration_id == done.demonstration_id for d in demonstrations), 30)
+    demo = next(d for d in demonstrations if d.demonstration_id == done.demonstration_id)
+    assert {i.block_id: i.place_id for i in demo.instances if i.label == 1} == dict(plan)
+    assert nodes["perception"].popen.poll() is None
 
 
 def test_a_finish_without_a_fresh_frame_waits_its_bound_then_refuses(
