@@ -86,7 +86,9 @@ def read_demonstration(raw: bytes, max_instances: int, known: Container[str] = (
     instances is refused at once, as an empty demonstration of its id, without being
     built. None when its id is in ``known`` (taken already: sent again, not built
     again). ValueError for bytes that are no Demonstration (from a raw writer: for
-    every other publisher DDS checks the type).
+    every other publisher DDS checks the type, but by its name only: a publisher built
+    from another version of pbd_msgs, one without ``Demonstration.scores`` say, sends
+    bytes of another layout under the same name).
     """
     demo_id, instances = peek_demonstration(raw)
     if demo_id in known:
@@ -95,7 +97,12 @@ def read_demonstration(raw: bytes, max_instances: int, known: Container[str] = (
         check_size(instances, max_instances)
     except SchemaError as err:
         return DemonstrationInput(demo_id, (), (), ()), str(err)
-    return demonstration_input(deserialize_message(raw, Demonstration)), ""
+    try:
+        msg = deserialize_message(raw, Demonstration)
+    except RuntimeError:    # rclpy's RMWError: the bytes end early or run on
+        raise ValueError(f"{len(raw)} bytes under id {quote(demo_id)} are not a Demonstration "
+                         "of this pbd_msgs (a publisher built from another version?)") from None
+    return demonstration_input(msg), ""
 
 
 def schema_to_msg(schema: FeatureSchema) -> FeatureSchemaMsg:
@@ -104,7 +111,8 @@ def schema_to_msg(schema: FeatureSchema) -> FeatureSchemaMsg:
         schema_id=schema.schema_id, feature_names=list(schema.feature_names),
         domains=[FeatureDomain(name=n, values=list(d))
                  for n, d in zip(schema.feature_names, schema.domains)],
-        one_positive_per_block=schema.one_positive_per_block)
+        one_positive_per_block=schema.one_positive_per_block,
+        perceived_features=list(schema.perceived))
 
 
 def schema_from_msg(msg: FeatureSchemaMsg) -> FeatureSchema:
@@ -123,7 +131,7 @@ def schema_from_msg(msg: FeatureSchemaMsg) -> FeatureSchema:
             raise SchemaError(f"schema: domain {j} is named {quote(domain.name)}, not "
                               f"{quote(name)}")
     schema = FeatureSchema.make(names, [list(d.values) for d in msg.domains],
-                                msg.one_positive_per_block)
+                                msg.one_positive_per_block, list(msg.perceived_features))
     if msg.schema_id and msg.schema_id != schema.schema_id:
         raise SchemaError(f"schema id {quote(msg.schema_id)} is not the hash of its content "
                           f"({schema.schema_id})")
