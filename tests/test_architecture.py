@@ -272,3 +272,30 @@ def test_the_perception_rule_catches_a_module_that_reads_the_world(tmp_path):
     # and the layer rule refuses the same imports
     _, allowed = LAYERS[layer_of("pbd_sim.perception.spy")]
     assert "pybullet" not in allowed and "pbd_sim" not in allowed
+
+
+def unbounded_action_servers(path: Path) -> list[str]:
+    """Return where a module builds an ``ActionServer`` without ``result_timeout=RESULT_KEPT``."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    return [f"{path.name}:{node.lineno}" for node in ast.walk(tree)
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+            and node.func.id == "ActionServer"
+            and not any(k.arg == "result_timeout" and isinstance(k.value, ast.Name)
+                        and k.value.id == "RESULT_KEPT" for k in node.keywords)]
+
+
+def test_every_action_server_keeps_finished_results_a_bounded_time():
+    # rclpy keeps a finished goal's result 900 s by default (issue 27: the memory of a
+    # long session); every server of the graph keeps it pbd_tools.spin.RESULT_KEPT s.
+    servers = [path.name for _, path in modules()
+               if "ActionServer(" in path.read_text(encoding="utf-8")]
+    assert {"world_node.py", "executor_node.py"} <= set(servers)
+    found = [hit for _, path in modules() for hit in unbounded_action_servers(path)]
+    assert not found, found
+
+
+def test_the_result_timeout_rule_catches_a_server_with_rclpy_default(tmp_path):
+    module = tmp_path / "node.py"
+    module.write_text("a = ActionServer(node, T, 'x', run)\n"
+                      "b = ActionServer(node, T, 'y', run, result_timeout=RESULT_KEPT)\n")
+    assert unbounded_action_servers(module) == ["node.py:1"]

@@ -33,6 +33,13 @@ def shutdown_context() -> None:
         rclpy.uninstall_signal_handlers()
 
 
+# How long (s) an action server of the graph keeps a finished goal and its result for a
+# late result request (``ActionServer(..., result_timeout=RESULT_KEPT)``). rclpy's default,
+# 900 s, kept hundreds of a long session's goals in memory (about 12 kB each); a client
+# asks for the result as soon as its goal is accepted, so a minute is ample.
+RESULT_KEPT = 60.0
+
+
 def quiet_at_shutdown(action_type, execute: Callable):
     """
     Wrap an action server's execute callback: a goal cut short by shutdown ends quietly.

@@ -29,6 +29,9 @@ seed : int, default 1        the console's k-th scene is sampled from seed + k
 step_timeout : float, default 120.0  bound (s) on each service call
 camera : bool, default True  show what the robot sees: the camera's frames (the world
                              renders them only while someone reads them) and detections
+session : str, default ""    the teaching session: a model, execution report or verdict
+                             that names another one (another graph in this namespace) is
+                             refused, WARN (:mod:`.saved_state`), and never shown
 
 """
 from __future__ import annotations
@@ -58,6 +61,7 @@ from pbd_tools.qos import action_feedback_profile, action_status_profile, profil
 from pbd_tools.spin import spin_node
 
 from .camera_msgs import image_array, RGB8
+from .saved_state import own_session_param, refused_foreign
 from .scene_msgs import received_scene, scene_from_msg, scene_to_msg
 from ..console.images import ImageStore, png_bytes, top_view_pixels
 from ..console.page_view import finite_or_none
@@ -74,6 +78,7 @@ PARAMETERS = (
           check=lambda t: None if t > 0 else "step_timeout must be positive"),
     Param("camera", True, "show what the robot sees (reads the camera, which the world then "
           "renders)", read_only=True),
+    own_session_param("console"),
 )
 
 
@@ -252,6 +257,8 @@ class ConsoleNode(Node):
     def __init__(self, **kwargs):
         super().__init__("console", **kwargs)
         p = declare_parameters(self, PARAMETERS)
+        self.own_session = p["session"]
+        self.health = Health(self)
         group = ReentrantCallbackGroup()
         timeout = float(p["step_timeout"])
         self.images = ImageStore()
@@ -292,7 +299,6 @@ class ConsoleNode(Node):
         self.create_subscription(GoalStatusArray, graph.EXECUTE_MODEL.hidden("status"),
                                  self._on_goal_status, action_status_profile(),
                                  callback_group=group)
-        self.health = Health(self)
         self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
         self.thread.start()
         self.get_logger().info(f"teaching console at {self.server.url}")
@@ -334,11 +340,16 @@ class ConsoleNode(Node):
         self.camera.add(key, png_bytes(rgb), msg.width, msg.height)
         self.session.on_camera_frame(key, msg.width, msg.height)
 
+    def _foreign(self, msg, what: str) -> bool:
+        return refused_foreign(self.health, self.own_session, msg.session_id, what)
+
     def _on_model(self, msg: TaskModel) -> None:
-        self.session.on_model(model_view(msg))
+        if not self._foreign(msg, f"model {msg.revision}"):
+            self.session.on_model(model_view(msg))
 
     def _on_execution(self, msg: ExecutionReport) -> None:
-        self.session.on_execution(execution_view(msg))
+        if not self._foreign(msg, f"execution report {msg.execution_id[:40]}"):
+            self.session.on_execution(execution_view(msg))
 
     def _on_goal_status(self, msg: GoalStatusArray) -> None:
         """No execution goal runs any more (ended, refused or failed): no progress line."""
@@ -346,7 +357,8 @@ class ConsoleNode(Node):
             self.session.on_progress(None)
 
     def _on_judgment(self, msg: Judgment) -> None:
-        self.session.on_judgment(msg.execution_id, msg.correct, msg.comment)
+        if not self._foreign(msg, f"judgment of {msg.execution_id[:40]}"):
+            self.session.on_judgment(msg.execution_id, msg.correct, msg.comment)
 
     def _on_proposal(self, msg: SceneMsg) -> None:
         scene = received_scene(msg, self.get_logger(), "proposal")

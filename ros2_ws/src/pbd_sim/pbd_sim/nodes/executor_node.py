@@ -49,12 +49,12 @@ from pbd_tools.message_data import message_to_ordereddict, set_message_fields
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, ProtocolError, run_goal
 from pbd_tools.qos import profile, subscribe_latched
-from pbd_tools.session_folders import foreign_session, state_file, StateFile
-from pbd_tools.spin import quiet_at_shutdown, spin_node
+from pbd_tools.session_folders import state_file, StateFile
+from pbd_tools.spin import quiet_at_shutdown, RESULT_KEPT, spin_node
 
 from .execution_msgs import (correction_msg, executed_placement, judgment_msg, key_of,
                              tree_score, verdict_from_msg)
-from .saved_state import session_param
+from .saved_state import refused_foreign, session_param
 from .scene_msgs import scene_from_msg
 from ..execution import DONE, outcome_message, plan_execution, PlanProgress
 from ..execution_record import ExecutionRecord, ReceivedModels
@@ -77,9 +77,6 @@ PARAMETERS = (
     Param("executions_kept", 64, "executions kept for verdicts to name (an older one is "
           "refused as unknown)", read_only=True, minimum=1),
 )
-# rclpy keeps a finished goal and its result this long (s) for a late result request; its
-# default, 900 s, kept hundreds of a long session's goals in memory (about 12 kB each).
-RESULT_KEPT = 60.0
 
 
 class ExecutorNode(Node):
@@ -142,10 +139,7 @@ class ExecutorNode(Node):
 
     def _foreign(self, named: str, what: str) -> bool:
         """Report (WARN) and return True when a message names another teaching session."""
-        foreign = foreign_session(self.p["session"], named, what)
-        if foreign:
-            self.health.report(WARN, what, foreign)
-        return bool(foreign)
+        return refused_foreign(self.health, self.p["session"], named, what)
 
     def _on_judgment(self, msg: Judgment) -> None:
         if not self._foreign(msg.session_id, f"judgment of {msg.execution_id[:40]}"):

@@ -38,6 +38,9 @@ task : str, default "task1"   the scene generator's rule (as the world's ``task`
 pool : int, default 32        scenes considered per proposal
 seed : int, default 2000      seeds the pools
 max_instances : int, default 2000  a larger demonstration is left out (as the learner's)
+session : str, default ""     the teaching session: a demonstration or model that names
+                              another one (another graph in this namespace) is refused,
+                              WARN (:mod:`.saved_state`), and never proposed for
 
 """
 from __future__ import annotations
@@ -62,6 +65,7 @@ from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.spin import spin_node
 
 from .learned_demonstrations import LearnedDemonstrations
+from .saved_state import own_session_param, refused_foreign
 from .scene_msgs import scene_to_msg
 from ..active_teaching import propose_scene
 from ..matching_task import sample_scene, TASKS
@@ -73,6 +77,7 @@ PARAMETERS = (
     Param("seed", 2000, "seeds the pools of candidate scenes", read_only=True, minimum=0),
     Param("max_instances", 2000, "a demonstration of more instances is left out",
           read_only=True, minimum=1),
+    own_session_param("proposer"),
 )
 
 
@@ -95,6 +100,7 @@ class ProposerNode(Node):
     def __init__(self, **kwargs):
         super().__init__("proposer", **kwargs)
         p = declare_parameters(self, PARAMETERS)
+        self.session = p["session"]
         self.rule = TASKS[p["task"]]
         self.pool = p["pool"]
         self.rng = np.random.default_rng(p["seed"])
@@ -145,6 +151,8 @@ class ProposerNode(Node):
         """Add ``demo`` to the data candidates are scored on, or report why not."""
         if not refusal and demo.demonstration_id in self.seen:
             return
+        if refused_foreign(self.health, self.session, demo.session_id, demo.name):
+            return      # another graph's, in this namespace: not scored on
         if not refusal:
             try:
                 self.demos.add(demo)
@@ -174,6 +182,9 @@ class ProposerNode(Node):
                                f"retracted): its proposals go on without it")
 
     def _on_model(self, model: TaskModel) -> None:
+        if refused_foreign(self.health, self.session, model.session_id,
+                           f"model {model.revision}"):
+            return      # another graph's learner, in this namespace: never proposed for
         try:
             self._propose(model)
         except (DatasetError, ValueError, KeyError, IndexError) as err:

@@ -14,7 +14,8 @@ canceled with the placement in the result. A block is never left floating. The a
 plan in one exchange): each move is a ``pick_place`` goal's, with request id
 ``<request_id>/<block id>``, and reports ``done`` with its outcome as feedback (with the
 arm, the phases too; by hand they pass at once and are not sent); cancel takes effect
-between moves. With the arm, the last move of a goal (or a move on its own) ends with
+between moves. A finished goal's result is kept ``pbd_tools.spin.RESULT_KEPT`` s (60) for a
+late result request (rclpy's default is 900 s). With the arm, the last move of a goal (or a move on its own) ends with
 the arm parked out of the camera's view before the move's picture is taken, so the
 picture of an execution's end shows every block. The world
 does one thing at a time: a reset, a placement or a goal waits for the one running.
@@ -81,6 +82,10 @@ demonstration is in progress (instructor placements in the current scene and no
 ``Demonstration`` of it seen on ``demonstrations``) is refused with ``busy=true`` too.
 A placement is refused when its ``scene_id`` names another scene than the current one
 ("" means the current one), or when its block was already placed since the last reset.
+With ``session`` set, a report on ``executions`` or a demonstration on ``demonstrations``
+that names another teaching session (``session_id``: another graph in this namespace) is
+refused with a WARN (:func:`pbd_tools.session_folders.foreign_session`): it neither ends
+an ownership nor a demonstration in progress here.
 
 Idempotent requests: a reset, placement or goal whose non-empty ``request_id`` was
 answered before gets that answer again and nothing is done (the last 256 answers of
@@ -126,10 +131,10 @@ from pbd_tools.message_data import message_from_data, message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
 from pbd_tools.session_folders import json_line, state_file, StateFile
-from pbd_tools.spin import quiet_at_shutdown, spin_node
+from pbd_tools.spin import quiet_at_shutdown, RESULT_KEPT, spin_node
 
 from .camera_msgs import camera_info_msg, depth_msg, image_msg, mount_msg
-from .saved_state import session_param
+from .saved_state import refused_foreign, session_param
 from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
 from ..camera import CAMERA_NOISE
 from ..matching_task import scene_from_seed, TASKS
@@ -344,11 +349,11 @@ class WorldNode(Node):
                             callback_group=group)
         self.pick_place = ActionServer(self, PickPlace, graph.PICK_PLACE.private_name,
                                        quiet_at_shutdown(PickPlace, self._pick_place),
-                                       callback_group=group,
+                                       callback_group=group, result_timeout=RESULT_KEPT,
                                        cancel_callback=lambda goal: CancelResponse.ACCEPT)
         self.place_blocks = ActionServer(self, PlaceBlocks, graph.PLACE_BLOCKS.private_name,
                                          quiet_at_shutdown(PlaceBlocks, self._place_blocks),
-                                         callback_group=group,
+                                         callback_group=group, result_timeout=RESULT_KEPT,
                                          cancel_callback=lambda goal: CancelResponse.ACCEPT)
         self.get_logger().info(f"tabletop ready (scenes for {self.rule.name})")
 
@@ -436,12 +441,20 @@ class WorldNode(Node):
             return self.owner
 
     def _on_execution(self, msg: ExecutionReport) -> None:
+        # Another graph's report (in this namespace) never ends this world's ownership.
+        if refused_foreign(self.health, self.p["session"], msg.session_id,
+                           f"execution report {msg.execution_id[:40]}"):
+            return
         with self._state:
             if self.owner is not None and msg.execution_id == self.owner.execution_id:
                 self.owner = None
                 self._save()
 
     def _on_demonstration(self, msg: Demonstration) -> None:
+        # Another graph's demonstration never ends a demonstration in progress here.
+        if refused_foreign(self.health, self.p["session"], msg.session_id,
+                           f"demonstration {msg.demonstration_id[:40]}"):
+            return
         with self._state:
             # Not saved for this alone: the history is latched, a restarted world hears it.
             if msg.scene_id and msg.scene_id not in self.demonstrated:
