@@ -13,6 +13,9 @@ probe starts a fresh server; ``streams`` and ``combined`` first put ten executio
     headers       a foreign Origin, application/jsonx, the framing headers of GET /
     streams       50 event streams: first events (within 30 s), 503s, peak RSS/threads
     combined      300 half-open connections, then the 50 event streams
+    idle          100 connections that send nothing, 50 half a request head, 50 a head
+                  and 10 of 100 body bytes: how many the server still holds open
+                  5 s past its read deadlines (HEAD_TIMEOUT_S, BODY_TIMEOUT_S)
 
 ``--variant bounded`` runs the server as a ThreadingHTTPServer subclass with a 16-thread
 pool and a 10 s read timeout (only for the server before the asyncio one). Run from the
@@ -32,7 +35,7 @@ import sys
 import time
 
 HERE = Path(__file__).resolve().parent
-PROBES = ("negative_cl", "held", "half_open", "deep", "headers", "streams", "combined")
+PROBES = ("negative_cl", "held", "half_open", "deep", "headers", "streams", "combined", "idle")
 
 
 def serve(big: bool, variant: str) -> None:
@@ -138,6 +141,42 @@ def probe_half_open(port: int, pid: int) -> dict:
     result = {**status(pid), "state_latency_s": state_latency(port)}
     for sock in socks:
         sock.close()
+    return result
+
+
+def probe_idle(port: int, pid: int) -> dict:
+    sys.path.insert(0, str(HERE.parents[1] / "ros2_ws" / "src" / "pbd_sim"))
+    from pbd_sim.console.server import BODY_TIMEOUT_S, HEAD_TIMEOUT_S
+
+    kinds = {"nothing": (100, b""), "half_head": (50, b"GET /api/state HTTP/1.1\r\nHo"),
+             "short_body": (50, post_head("/api/move", 100) + b'{"block": ')}
+    socks = {kind: [] for kind in kinds}
+    for kind, (n, data) in kinds.items():
+        for _ in range(n):
+            sock = connect(port)
+            if data:
+                sock.sendall(data)
+            sock.setblocking(False)
+            socks[kind].append(sock)
+    start, wait = time.monotonic(), HEAD_TIMEOUT_S + BODY_TIMEOUT_S + 5.0
+    answered: set[int] = set()      # ids of the sockets the server replied on or closed
+    while time.monotonic() - start < wait and len(answered) < sum(map(len, socks.values())):
+        for sock in (s for group in socks.values() for s in group if id(s) not in answered):
+            try:
+                sock.recv(65536)     # a reply (408) or b"" (closed): either ends the wait
+                answered.add(id(sock))
+            except BlockingIOError:
+                pass                 # still held open, without a word
+            except OSError:
+                answered.add(id(sock))
+        time.sleep(0.2)
+    result = {"waited_s": round(time.monotonic() - start, 1), **status(pid)}
+    for kind, group in socks.items():
+        left = sum(id(sock) not in answered for sock in group)
+        result[kind] = {"of": len(group), "left_waiting": left}
+        for sock in group:
+            sock.close()
+    result["state_latency_s"] = state_latency(port)
     return result
 
 

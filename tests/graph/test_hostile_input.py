@@ -202,6 +202,13 @@ def test_the_world_refuses_a_10mb_request_id_and_quotes_a_prefix(nodes, graph_cl
                                 request_id=HUGE)),
             (PlaceBlock, "/pbd/world/place_block",
              PlaceBlock.Request(block_id=HUGE, place_id="p0", placed_by="instructor")),
+            # the probe of benchmarks/hostile_probe.py found these two taken: a 10 MB
+            # requester placed the block, a 10 MB placed_by came back whole in the refusal
+            (PlaceBlock, "/pbd/world/place_block",
+             PlaceBlock.Request(block_id="b0", place_id="p0", placed_by="instructor",
+                                requester=HUGE)),
+            (PlaceBlock, "/pbd/world/place_block",
+             PlaceBlock.Request(block_id="b0", place_id="p0", placed_by=HUGE)),
             (ResetScene, "/pbd/world/reset_scene",
              ResetScene.Request(seed=3, request_id=HUGE))):
         answer = graph_client.call(srv, name, request)

@@ -619,7 +619,10 @@ class WorldNode(Node):
         too_long = first_too_long([("request id", request.request_id),
                                    ("scene id", request.scene_id),
                                    ("block id", request.block_id),
-                                   ("place id", request.place_id)])
+                                   ("place id", request.place_id),
+                                   ("placed by", request.placed_by),
+                                   # a PickPlace goal names no requester
+                                   ("requester", getattr(request, "requester", ""))])
         if too_long:       # refused before anything (an answer, a record) keeps it
             return self._refuse(WARN, kind, f"{kind} refused: {too_long}", False)
         answer = self.answers.get(kind, request.request_id)
