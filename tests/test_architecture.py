@@ -38,8 +38,9 @@ LAYERS = {
     # perception reads pixels and a calibration only: no simulator, no world, no ROS
     "perception core": (("pbd_sim.perception",), ("pbd_sim.perception",
                                                   "pbd_sim.matching_task", "cv2")),
+    # cv2: the console sends the camera's frames as JPEG (console/images.py says why)
     "sim library": (("pbd_sim",), ("pbd_sim", "pbd_learner", "pybullet", "pybullet_data",
-                                   "pybullet_utils", "PIL", "tqdm")),
+                                   "pybullet_utils", "PIL", "tqdm", "cv2")),
 }
 # imports any module may use: the standard library and the scientific stack
 COMMON = set(sys.stdlib_module_names) | {"numpy", "scipy", "yaml", "matplotlib"}

@@ -29,7 +29,8 @@ CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 
 def launch_command(database: Path, *, seed: int = 1, strategy: str = "exact",
                    use_arm: bool = False, speed: float = 0.0,
-                   perception: bool = False, camera_noise: str = "realistic") -> list[str]:
+                   perception: bool = False, camera_noise: str = "realistic",
+                   low_confidence: float = 0.9) -> list[str]:
     """
     Build the ``pbd launch`` command of the console graph on a free port.
 
@@ -41,7 +42,8 @@ def launch_command(database: Path, *, seed: int = 1, strategy: str = "exact",
     return [str(PBD), "launch", "pbd_sim", "console.launch.yaml", "port:=0",
             f"use_arm:={str(use_arm).lower()}", f"speed:={speed}", f"seed:={seed}",
             f"strategy:={strategy}", f"database:={database}", "fresh_start:=true",
-            f"perception:={str(perception).lower()}", f"camera_noise:={camera_noise}"]
+            f"perception:={str(perception).lower()}", f"camera_noise:={camera_noise}",
+            f"low_confidence:={float(low_confidence)}"]
 
 
 # The mistake scenario (test_console_mistakes.py says why): the console's scenes from
@@ -188,7 +190,9 @@ class ConsolePage:
                     readings: [...document.querySelectorAll('#seen li')].map(li =>
                         [li.dataset.id, [...li.querySelectorAll('.reading')].map(r =>
                             [r.dataset.attribute, r.classList.contains('low'),
-                             r.textContent])])};""")
+                             r.textContent])]),
+                    uncertain: document.getElementById('uncertain').hidden ? null
+                        : document.getElementById('uncertain').textContent};""")
 
     def moves(self) -> list[tuple[str, str]]:
         return [tuple(m) for m in self.js(

@@ -26,17 +26,20 @@ sys.path.insert(0, str(Path(__file__).parent))
 from console_browser import open_tabs, start_graph  # noqa: E402
 
 MAX_DEMONSTRATIONS = 12
+# The console's low_confidence here: above its default (0.9), so that the hard camera
+# noise leaves readings below it in the first scene for the page to name before Finish.
+LOW_CONFIDENCE = 0.99
 
 
 @pytest.fixture(scope="module")
 def tabs(module_spawn, tmp_path_factory):
     url = start_graph(module_spawn, tmp_path_factory.mktemp("console"), perception=True,
-                      camera_noise="hard")
+                      camera_noise="hard", low_confidence=LOW_CONFIDENCE)
     with open_tabs(url, 2) as (a, b):
         yield a, b
 
 
-def test_teach_task1_by_clicking_until_the_robot_is_right(tabs):
+def test_teach_task1_by_clicking_until_the_robot_is_right(tabs, ros_node):
     from pbd_sim.matching_task import PAPER_TASK, demonstrate, judge
 
     a, b = tabs
@@ -60,6 +63,7 @@ def test_teach_task1_by_clicking_until_the_robot_is_right(tabs):
         first, *rest = list(target.items())
         if n == 1:
             what_the_robot_sees(a, len(scene.blocks) + len(scene.places))
+            uncertain_before_finish(a, ros_node)
 
         if n == 1:
             # Finish with no move, a place that does not exist: refused, nothing changes.
@@ -139,3 +143,44 @@ def what_the_robot_sees(page, objects: int) -> None:
             assert text.startswith(f"{attribute} {served['value']} ")
             assert ("(low confidence)" in text) is served["low"]
     assert [low for _, low in seen["boxes"]] == [o["low"] for o in state["objects"]]
+
+
+def uncertain_before_finish(page, ros_node) -> None:
+    """
+    Before Finish the page names the uncertain readings: checked against the detections.
+
+    The reference is the perception node's ``detections`` message of the frame shown, read
+    here over DDS: every reading whose best score is below the console's
+    ``low_confidence`` is uncertain; the page's sentence by the Finish button names the
+    least sure six (lowest score first) and counts the rest.
+    """
+    import json
+    import re
+
+    from pbd_msgs.msg import Detections
+    from pbd_tools import graph
+    from pbd_tools.qos import profile
+
+    frame = json.loads(page.js("return JSON.stringify(state.seen);"))["frame"]
+    received = []
+    sub = ros_node.create_subscription(Detections, graph.DETECTIONS.path, received.append,
+                                       profile(graph.DETECTIONS))
+
+    def of_frame():
+        return next((m for m in received if str(m.header.stamp.sec * 1_000_000_000
+                                                + m.header.stamp.nanosec) == frame), None)
+    try:
+        assert ros_node.spin_until(lambda: of_frame() is not None, 30), \
+            "no detections of the frame the page shows"
+    finally:
+        ros_node.destroy_subscription(sub)
+    expected = sorted((max(r.results, key=lambda h: h.score).score, d.id, r.attribute)
+                      for d in of_frame().detections for r in d.attributes
+                      if r.results and max(h.score for h in r.results) < LOW_CONFIDENCE)
+    assert expected, "no reading below low_confidence: this check would prove nothing"
+    page.wait(lambda: page.seen()["uncertain"], "the sentence on uncertain readings")
+    text = page.seen()["uncertain"]
+    assert text.startswith("Before you finish, look: the robot is not sure of "), text
+    named = re.findall(r"(\S+)'s (\w+) \(", text)
+    assert named == [(oid, attribute) for _, oid, attribute in expected[:6]], (named, expected)
+    assert (f"and {len(expected) - 6} more" in text) is (len(expected) > 6), text

@@ -15,9 +15,11 @@ import math
 from pathlib import Path
 import sys
 
+import numpy as np
 import pytest
 
-from pbd_sim.console.page_view import finite_or_none, page_view, robot_places
+from pbd_sim.console.images import FrameGate, ImageStore
+from pbd_sim.console.page_view import finite_or_none, page_view, robot_places, seen_view
 from pbd_sim.console.teaching_session import TeachingSession
 from pbd_sim.matching_task import ATTRIBUTES, BLOCK_VALUES, PLACE_VALUES, Scene, SceneObject
 
@@ -201,7 +203,7 @@ def test_what_the_robot_sees_marks_a_low_confidence_reading_and_its_object():
     session = TeachingSession(graph=None)
     session.on_camera_frame("100", 640, 480)
     assert page_view(session)["seen"] == {"frame": "100", "size": [640, 480], "read": False,
-                                          "objects": []}
+                                          "objects": [], "uncertain": [], "warning": ""}
     sure = {"id": "block-1", "kind": "block", "box": [10, 20, 30, 40],
             "position": [0.4, 0.1, 0.02], "readings": [_reading("size", "large", 0.99)]}
     unsure = dict(sure, id="block-2", readings=[_reading("size", "large", 0.99),
@@ -218,3 +220,67 @@ def test_what_the_robot_sees_marks_a_low_confidence_reading_and_its_object():
         session.on_camera_frame(str(300 + k), 640, 480)
     seen = page_view(session)["seen"]
     assert (seen["frame"], seen["read"], seen["objects"]) == ("307", False, [])
+
+
+def test_the_uncertain_readings_are_named_before_finish_under_the_sessions_threshold():
+    session = TeachingSession(graph=None, low_confidence=0.7)
+    session.on_camera_frame("100", 640, 480)
+    objects = [{"id": "block-1", "kind": "block", "box": [1, 2, 3, 4], "position": [0, 0, 0],
+                "readings": [_reading("size", "large", 0.69), _reading("inside_shape", "circle",
+                                                                        0.7)]},
+               {"id": "place-2", "kind": "place", "box": [1, 2, 3, 4], "position": [0, 0, 0],
+                "readings": [dict(_reading("outside_shape", "square", 0.41), runner_up="")]}]
+    session.on_detections("100", objects)
+    seen = page_view(session)["seen"]
+    # 0.7 is not below the threshold 0.7; the least sure comes first
+    assert [(u["id"], u["attribute"]) for u in seen["uncertain"]] == [
+        ("place-2", "outside_shape"), ("block-1", "size")]
+    assert seen["warning"] == ("The robot is not sure of place-2's outside_shape (square, 41%) "
+                               "and block-1's size (large, 69%; maybe x) (marked ? under What "
+                               "the robot sees).")
+    # while the person demonstrates, the sentence asks them to look before Finish
+    assert seen_view(session.camera_frames, session.detections, 0.7, "demonstrating")[
+        "warning"].startswith("Before you finish, look: the robot is not sure of place-2's")
+    many = [dict(objects[0], id=f"block-{k}") for k in range(5)]
+    session.on_detections("100", many)
+    warning = page_view(session)["seen"]["warning"]
+    assert warning.count("'s size (") == 5 and "size" in warning
+    assert seen_view(session.camera_frames, {"stamp": "100", "objects": many * 2}, 0.7)[
+        "warning"].endswith("and 4 more (marked ? under What the robot sees).")
+    assert seen_view(session.camera_frames, session.detections, 0.0)["warning"] == ""
+
+
+def test_the_frame_gate_takes_at_most_rate_frames_a_second_and_keeps_the_newest():
+    now = [0.0]
+    gate = FrameGate(2.0, clock=lambda: now[0])      # one frame every 0.5 s
+    assert gate.offer("f1") == "f1"
+    now[0] = 0.1
+    assert gate.offer("f2") is None and gate.due() is None     # held: not its turn
+    assert gate.offer("f3") is None and gate.dropped == 1       # f2 replaced by the newer
+    now[0] = 0.5
+    assert gate.due() == "f3" and gate.due() is None
+    now[0] = 0.6
+    assert gate.offer("f4") is None
+    assert gate.release(lambda f: f == "f5") is None           # not the one asked for
+    assert gate.release(lambda f: f == "f4") == "f4"           # its detections came: now
+    assert FrameGate(0).offer("a") == "a" and FrameGate(0).offer("b") == "b"
+    with pytest.raises(ValueError):
+        FrameGate(-1)
+
+
+def test_camera_frames_are_jpeg_and_served_as_such():
+    import cv2
+
+    from pbd_sim.console.images import jpeg_bytes
+
+    rgb = np.zeros((48, 64, 3), np.uint8)
+    rgb[:, :32] = (200, 30, 10)
+    data = jpeg_bytes(rgb)
+    assert data[:2] == b"\xff\xd8"                              # a JPEG's start of image
+    back = cv2.cvtColor(cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR),
+                        cv2.COLOR_BGR2RGB)
+    assert np.abs(back.astype(int) - rgb).mean() < 3            # the same picture
+    store = ImageStore(2, "jpg")
+    assert (store.suffix, store.content_type) == ("jpg", "image/jpeg")
+    with pytest.raises(ValueError):
+        ImageStore(2, "gif")

@@ -24,6 +24,7 @@ launch:
          choice: [{value: "true"}, {value: "false"}]}
 - arg: {name: camera_noise, default: realistic, description: "how the world's camera sees the scene (light, shades, pixel noise, calibration error)",
          choice: [{value: none}, {value: realistic}, {value: hard}]}
+- arg: {name: low_confidence, default: "0.9", description: "the console marks a reading whose best value scores below this as uncertain, and names it before Finish (a number with a point)"}
 - arg: {name: camera_rate, default: "2.0", description: "camera frames per second while a block moves (0.0: only after each settled change; a number with a point, as ROS types it)"}
 - arg: {name: speed, default: "0.0", description: "the world's physics at this multiple of real time (1.0: the arm moves at a real arm's pace; 0: as fast as possible)"}
 - arg: {name: session, default: "$(command 'python3 -m pbd_tools.session_folders new')",
@@ -133,3 +134,4 @@ launch:
     - {name: port, value: $(var port)}
     - {name: seed, value: $(var seed)}
     - {name: camera, value: $(var perception)}
+    - {name: low_confidence, value: $(var low_confidence)}

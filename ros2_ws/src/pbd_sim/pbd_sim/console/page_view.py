@@ -28,7 +28,10 @@ PHASE_TEXT = {
 }
 #: A reading whose best value scores below this is marked on the page ("low"), so that a
 #: person looks at it: at 0.9 the perception benchmark's wrong readings mostly fall below.
+#: The default of the console node's ``low_confidence`` parameter.
 LOW_CONFIDENCE = 0.9
+#: The uncertain readings the page's warning names one by one (the rest are counted).
+UNCERTAIN_NAMED = 6
 # the question stands under the page's heading "The robot asks" (static/index.html)
 ASKING_TEXT = ("The robot asks you a question before it acts: "
                "answer it under The robot asks.")
@@ -78,11 +81,13 @@ def page_view(session, has_image: Callable[[str], bool] = lambda key: True) -> d
                 "correct": correcting is not None,
                 "answer": session.question is not None,
                 "stop": progress is not None and not progress["stopping"]},
-        "seen": seen_view(session.camera_frames, session.detections),
+        "seen": seen_view(session.camera_frames, session.detections,
+                          session.low_confidence, phase),
     }
 
 
-def seen_view(frames, detections: dict | None) -> dict | None:
+def seen_view(frames, detections: dict | None, low_confidence: float = LOW_CONFIDENCE,
+              phase: str = "demonstrating") -> dict | None:
     """
     Return what the robot sees: a camera frame, and the objects read in it, or None.
 
@@ -90,8 +95,11 @@ def seen_view(frames, detections: dict | None) -> dict | None:
     ``detections``: the newest ``{"stamp": key, "objects": [...]}``. The frame shown is
     the one the detections were read in when it is kept (boxes drawn over it), else the
     newest frame (with ``objects`` empty: not read yet). Every reading of an object is
-    its best value with its score, marked ``low`` below :data:`LOW_CONFIDENCE`; an object
-    with a low reading is marked ``low`` too.
+    its best value with its score, marked ``low`` below ``low_confidence``; an object
+    with a low reading is marked ``low`` too. ``uncertain`` lists the low readings
+    (object, attribute, value, score, the runner-up), least sure first, and ``warning``
+    says them in a sentence ("" when there are none): while the person demonstrates it
+    asks them to look before they press Finish.
     """
     frames = list(frames)
     if not frames:
@@ -101,9 +109,29 @@ def seen_view(frames, detections: dict | None) -> dict | None:
     key = stamp if stamp in sizes else frames[-1][0]
     objects = []
     for obj in (detections["objects"] if key == stamp else []):
-        readings = [dict(r, low=not r["score"] >= LOW_CONFIDENCE) for r in obj["readings"]]
+        readings = [dict(r, low=not r["score"] >= low_confidence) for r in obj["readings"]]
         objects.append(dict(obj, readings=readings, low=any(r["low"] for r in readings)))
-    return {"frame": key, "size": list(sizes[key]), "read": key == stamp, "objects": objects}
+    uncertain = sorted(({"id": o["id"], "attribute": r["attribute"], "value": r["value"],
+                         "score": r["score"], "runner_up": r["runner_up"]}
+                        for o in objects for r in o["readings"] if r["low"]),
+                       key=lambda u: (u["score"], u["id"], u["attribute"]))
+    return {"frame": key, "size": list(sizes[key]), "read": key == stamp, "objects": objects,
+            "uncertain": uncertain, "warning": uncertain_warning(uncertain, phase)}
+
+
+def uncertain_warning(uncertain: list[dict], phase: str) -> str:
+    """Say which objects' readings are uncertain (:func:`seen_view`), or "" for none."""
+    if not uncertain:
+        return ""
+    named = [f"{u['id']}'s {u['attribute']} ({u['value']}, {100 * u['score']:.0f}%"
+             + (f"; maybe {u['runner_up']})" if u["runner_up"] else ")")
+             for u in uncertain[:UNCERTAIN_NAMED]]
+    if len(uncertain) > UNCERTAIN_NAMED:
+        named.append(f"{len(uncertain) - UNCERTAIN_NAMED} more")
+    listed = named[0] if len(named) == 1 else ", ".join(named[:-1]) + " and " + named[-1]
+    lead = ("Before you finish, look: the robot is not sure of " if phase == "demonstrating"
+            else "The robot is not sure of ")
+    return lead + listed + " (marked ? under What the robot sees)."
 
 
 def _world_view(session, phase: str, correcting: str | None) -> dict | None:

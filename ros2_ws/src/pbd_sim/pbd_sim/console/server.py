@@ -6,7 +6,7 @@ The console's web server: the page, a JSON API and server-sent events (standard 
     GET  /events                server-sent events: ``event: state`` with the snapshot,
                                 sent on connect and after every change
     GET  /image/current.png     the newest picture of the world; /image/<key>.png any kept one
-    GET  /camera/current.png    the camera's newest frame (what the robot sees); /camera/<key>.png
+    GET  /camera/current.jpg    the camera's newest frame (what the robot sees); /camera/<key>.jpg
     POST /api/move              {"block": "block_0", "place": "place_2"}
     POST /api/undo, /api/finish, /api/new_scene            (no body)
     POST /api/judge             {"execution_id": "exec-1", "correct": true, "comment": ""}
@@ -235,7 +235,8 @@ class ConsoleServer:
     def __init__(self, session: TeachingSession, images: ImageStore,
                  host: str = "127.0.0.1", port: int = 8080, camera: ImageStore | None = None):
         self.session, self.images = session, images
-        self.camera = camera if camera is not None else ImageStore(1)   # the camera's frames
+        self.camera = (camera if camera is not None   # the camera's frames (JPEG)
+                       else ImageStore(1, "jpg"))
         self.socket = socket.create_server((host, port), backlog=128)
         self.server_address = self.socket.getsockname()
         self.stopping = threading.Event()
@@ -436,16 +437,16 @@ class ConsoleServer:
             return self._static("index.html")
         if path.startswith("/static/"):
             return self._static(path[len("/static/"):])
-        match = re.fullmatch(r"/(image|camera)/(current|\d{1,20})\.png", path)
-        if match:
-            store = self.images if match[1] == "image" else self.camera
+        match = re.fullmatch(r"/(image|camera)/(current|\d{1,20})\.(png|jpg)", path)
+        store = None if not match else self.images if match[1] == "image" else self.camera
+        if store is not None and match[3] == store.suffix:
             which = match[2]
             key = store.latest if which == "current" else which
             png = store.get(key) if key else None
             if png is None:
                 return _error_reply(HTTPStatus.NOT_FOUND, f"no picture {which!r} (yet)")
             # a picture never changes under its key; "current" does
-            return Reply(HTTPStatus.OK, png, "image/png", cache=which != "current")
+            return Reply(HTTPStatus.OK, png, store.content_type, cache=which != "current")
         return _error_reply(HTTPStatus.NOT_FOUND, f"no such page: {quoted(path)}")
 
     def _static(self, name: str) -> Reply:

@@ -50,7 +50,7 @@ from typing import Callable
 
 from pbd_learner.questions import ANSWERS
 
-from .page_view import page_view
+from .page_view import LOW_CONFIDENCE, page_view
 from .request_checks import ConsoleError, RequestChecks
 from .shown_world import ShownWorld
 from ..matching_task import correction_id, Scene
@@ -68,8 +68,10 @@ class TeachingSession(RequestChecks):
     """Shared state of the console; see the module docstring."""
 
     def __init__(self, graph, *, seed: int = 1, wait_timeout: float = 300.0,
-                 history: int = 20, clock: Callable[[], float] = time.monotonic):
+                 history: int = 20, clock: Callable[[], float] = time.monotonic,
+                 low_confidence: float = LOW_CONFIDENCE):
         self.graph = graph
+        self.low_confidence = float(low_confidence)   # a reading scored below is uncertain
         self.seed = int(seed)
         self.wait_timeout = wait_timeout
         self.history = history

@@ -19,8 +19,14 @@ demonstrations with Retract / Restore buttons (``retract_demonstration``, as
 progress line, and Stop cancels the execution (the action's cancel service, as
 ``pbd cancel`` does): it ends after the current block. What the robot sees is shown
 beside: the camera's frame (``camera/image_raw``) with the boxes of the perception node's
-``detections`` and each object's attributes as read, a reading of low confidence marked
-(:data:`pbd_sim.console.page_view.LOW_CONFIDENCE`).
+``detections`` and each object's attributes as read, a reading scored below
+``low_confidence`` marked, and said in a sentence by the Finish button ("Before you
+finish, look: the robot is not sure of block-3's background_color (red, 62%; maybe
+green)"), so that a person checks it before the demonstration is sent. Camera frames are
+sent to the page as JPEG, at most ``camera_fps`` a second (the newest frame passed over
+is sent at its turn, or at once when the detections of it come: the frame after the
+last move is never lost; :class:`pbd_sim.console.images.FrameGate`), and the newest
+``CAMERA_FRAMES_KEPT`` (8) are kept.
 
 Parameters
 ----------
@@ -29,6 +35,11 @@ seed : int, default 1        the console's k-th scene is sampled from seed + k
 step_timeout : float, default 120.0  bound (s) on each service call
 camera : bool, default True  show what the robot sees: the camera's frames (the world
                              renders them only while someone reads them) and detections
+low_confidence : float, default 0.9  a reading whose best value scores below this is
+                             uncertain: marked, and named before Finish (0: never; 1: always
+                             but for certain ones)
+camera_fps : float, default 4.0  at most this many camera frames a second go to the page
+                             (each is a JPEG and a new page state); 0: every frame
 session : str, default ""    the teaching session: a model, execution report or verdict
                              that names another one (another graph in this namespace) is
                              refused, WARN (:mod:`.saved_state`), and never shown
@@ -63,8 +74,8 @@ from pbd_tools.spin import spin_node
 from .camera_msgs import image_array, RGB8
 from .saved_state import own_session_param, refused_foreign
 from .scene_msgs import received_scene, scene_from_msg, scene_to_msg
-from ..console.images import ImageStore, png_bytes, top_view_pixels
-from ..console.page_view import finite_or_none
+from ..console.images import FrameGate, ImageStore, jpeg_bytes, png_bytes, top_view_pixels
+from ..console.page_view import finite_or_none, LOW_CONFIDENCE
 from ..console.server import ConsoleServer
 from ..console.teaching_session import CAMERA_FRAMES_KEPT, GraphError, TeachingSession
 from ..matching_task import FEATURE_NAMES
@@ -78,6 +89,12 @@ PARAMETERS = (
           check=lambda t: None if t > 0 else "step_timeout must be positive"),
     Param("camera", True, "show what the robot sees (reads the camera, which the world then "
           "renders)", read_only=True),
+    Param("low_confidence", LOW_CONFIDENCE, "a reading scored below this is marked uncertain "
+          "and named before Finish", read_only=True,
+          check=lambda v: None if 0.0 <= v <= 1.0 else "low_confidence must be in [0, 1]"),
+    Param("camera_fps", 4.0, "at most this many camera frames a second go to the page "
+          "(0: every frame)", read_only=True,
+          check=lambda v: None if v >= 0.0 else "camera_fps must be 0 or positive"),
     own_session_param("console"),
 )
 
@@ -262,9 +279,11 @@ class ConsoleNode(Node):
         group = ReentrantCallbackGroup()
         timeout = float(p["step_timeout"])
         self.images = ImageStore()
-        self.camera = ImageStore(CAMERA_FRAMES_KEPT)
+        self.camera = ImageStore(CAMERA_FRAMES_KEPT, "jpg")
+        self.frames = FrameGate(p["camera_fps"])
         self.session = TeachingSession(RosGraph(self, group, timeout), seed=p["seed"],
-                                       wait_timeout=max(300.0, 3 * timeout))
+                                       wait_timeout=max(300.0, 3 * timeout),
+                                       low_confidence=p["low_confidence"])
         port = p["port"]
         try:
             self.server = ConsoleServer(self.session, self.images, port=port,
@@ -283,11 +302,12 @@ class ConsoleNode(Node):
                  lambda msg: self.session.on_question(question_view(msg))),
                 (DemonstrationHistory, graph.HISTORY,
                  lambda msg: self.session.on_history(history_view(msg))),
-                (Detections, graph.DETECTIONS,
-                 lambda msg: self.session.on_detections(str(_stamp(msg.header)),
-                                                        detections_view(msg)))]
+                (Detections, graph.DETECTIONS, self._on_detections)]
         if p["camera"]:
             subs.append((Image, graph.CAMERA_IMAGE, self._on_camera_frame))
+            if p["camera_fps"] > 0:   # a frame held by the gate goes out at its turn
+                self.create_timer(self.frames.interval / 2, self._camera_due,
+                                  callback_group=group)
         for msg_type, topic, callback in subs:
             self.create_subscription(msg_type, topic.name, callback, profile(topic),
                                      callback_group=group)
@@ -329,15 +349,31 @@ class ConsoleNode(Node):
         self.session.on_image(key, msg.width, msg.height)
 
     def _on_camera_frame(self, msg: Image) -> None:
-        key = str(_stamp(msg.header))
-        if key in self.camera:
+        if str(_stamp(msg.header)) in self.camera:
             return     # the same frame again (the world sends it to every new reader)
+        if (taken := self.frames.offer(msg)) is not None:
+            self._show_frame(taken)
+
+    def _camera_due(self) -> None:
+        if (held := self.frames.due()) is not None:
+            self._show_frame(held)
+
+    def _on_detections(self, msg: Detections) -> None:
+        key = str(_stamp(msg.header))
+        # the frame they were read in, if the gate holds it: the boxes need it now
+        held = self.frames.release(lambda frame: str(_stamp(frame.header)) == key)
+        if held is not None:
+            self._show_frame(held)
+        self.session.on_detections(key, detections_view(msg))
+
+    def _show_frame(self, msg: Image) -> None:
+        key = str(_stamp(msg.header))
         try:
             rgb = image_array(msg, RGB8)
         except ValueError as err:
             self.get_logger().warning(f"ignoring a camera frame: {err}")
             return
-        self.camera.add(key, png_bytes(rgb), msg.width, msg.height)
+        self.camera.add(key, jpeg_bytes(rgb), msg.width, msg.height)
         self.session.on_camera_frame(key, msg.width, msg.height)
 
     def _foreign(self, msg, what: str) -> bool:

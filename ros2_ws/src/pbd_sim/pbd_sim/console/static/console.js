@@ -241,11 +241,16 @@ function renderHistory(s) {
 // What the robot sees: the camera frame, a box per object found, each attribute as read.
 // A reading of low confidence (the server marks it: page_view.LOW_CONFIDENCE) is marked
 // "?" and in colour, its box too, so that a person looks at it.
+// The readings below the console's low_confidence are said in a sentence by the Finish
+// button (the server writes it: page_view.uncertain_warning), before the person finishes.
 function renderSeen(s) {
   const seen = s.seen, boxes = $("boxes"), list = $("seen"), note = $("seen-note");
+  const warning = $("uncertain");
   boxes.replaceChildren(); list.replaceChildren();
+  warning.textContent = seen ? seen.warning : "";
+  warning.hidden = !(seen && seen.warning);
   if (!seen) { note.textContent = "(no camera frame yet)"; return; }
-  $("camera-img").src = "/camera/" + seen.frame + ".png";
+  $("camera-img").src = "/camera/" + seen.frame + ".jpg";
   const [w, h] = seen.size;
   note.textContent = seen.read ? seen.objects.length + " objects read in this frame"
                                : "(this frame is not read yet: is the perception node running?)";
