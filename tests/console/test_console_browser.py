@@ -134,7 +134,7 @@ def what_the_robot_sees(page, objects: int) -> None:
               "the camera's frame with a box per object")
     seen = page.seen()
     state = json.loads(page.js("return JSON.stringify(state.seen);"))
-    assert seen["frame"] == f"/camera/{state['frame']}.png" and state["read"]
+    assert seen["frame"] == f"/camera/{state['frame']}.jpg" and state["read"]
     assert [b for b, _ in seen["boxes"]] == [o["id"] for o in state["objects"]]
     for (oid, readings), obj in zip(seen["readings"], state["objects"]):
         assert oid == obj["id"] and len(readings) == len(obj["readings"]) == 5
