@@ -13,7 +13,7 @@ raw rclpy node:
   than places, ``execute_model`` of a revision never made, a cancel with nothing running;
 - topics: demonstrations with a 10 MB id or instructor, a copy of a stored one under a
   new id, one of another session, one breaking the declared schema; another session's
-  model, verdict and execution report;
+  model, verdict, execution report, scene, placement and question;
 - a parameter set to a value it does not allow.
 
 Each case is *refused* (the service or goal says no; on a topic, the node that should
@@ -182,8 +182,8 @@ def cases(probe: Probe, good_id: str):
     """Yield (name, target, refused, text) for every hostile input (module docstring)."""
     from action_msgs.srv import CancelGoal
     from pbd_msgs.action import ExecuteModel, PickPlace, PlaceBlocks
-    from pbd_msgs.msg import (Demonstration, ExecutionReport, Judgment, SceneObject,
-                              TaskModel)
+    from pbd_msgs.msg import (Demonstration, ExecutionReport, Judgment, Placement, Question,
+                              Scene, SceneObject, TaskModel)
     from pbd_msgs.srv import (AnswerQuestion, FinishDemonstration, Judge, PlaceBlock,
                               ResetScene, RetractDemonstration)
     from pbd_tools import graph
@@ -329,6 +329,17 @@ def cases(probe: Probe, good_id: str):
                 graph.EXECUTIONS, ExecutionReport(execution_id="exec-other-report",
                                                   session_id="other-session"),
                 "exec-other-report")
+    yield topic("scene: another session", "observer", Scene, graph.SCENE,
+                Scene(scene_id="scene-other-world", session_id="other-session"),
+                "scene-other-world")
+    yield topic("placement: another session", "observer", Placement, graph.PLACEMENTS,
+                Placement(scene_id="scene-other-world", block_id="b0", place_id="p0",
+                          placed_by=Placement.PLACED_BY_INSTRUCTOR, success=True,
+                          session_id="other-session"), "scene-other-world")
+    yield topic("question: another session", "console", Question, graph.QUESTION,
+                Question(question_id="question-other", kind=Question.KIND_FEATURE,
+                         feature="block.color", session_id="other-session"),
+                "question-other")
     yield parameter(probe)
 
 

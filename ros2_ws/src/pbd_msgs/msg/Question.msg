@@ -15,3 +15,6 @@ string block_id
 string place_id              # ... where the instructor put the block
 string suggested_place_id    # where the rest of the evidence points ("" none)
 float64 confidence           # the learner's probability that it was a mistake
+# The teaching session of the learner that asks ("": none named). A node of another
+# session refuses it with a WARN (docs/graph.md).
+string session_id

@@ -8,11 +8,12 @@ stores each accepted demonstration in SQLite before publishing, and publishes th
 promising subset, its decision tree and the suspected placements on ``model``
 (latched: the newest) and ``model_history`` (latched deep: every revision, for a reader
 that joins late), the open question on ``question``, and the stored demonstrations on
-``history``. Serves ``answer_question`` and ``retract_demonstration`` (take a
-demonstration, or one placement, back; or restore it: a stored record, the model is
-relearnt). On start it replays the store and republishes the same model, under the same
-revision: revisions are counted in the store and never repeat across restarts (a model
-that differs from the last one published gets the next). Rejected input
+``history`` (each of these names the learner's session, ``session_id``). Serves
+``answer_question`` and ``retract_demonstration`` (take a demonstration, or one
+placement, back; or restore it: a stored record, the model is relearnt). On start it
+replays the store and republishes the same model, under the same revision: revisions
+are counted in the store and never repeat across restarts (a model that differs from
+the last one published gets the next). Rejected input
 (a malformed demonstration, an answer to a question that is not open, a retraction of
 something unknown) is refused with the reason, logged, reported on ``status`` and
 changes nothing.
@@ -359,6 +360,7 @@ class LearnerNode(Node):
     def _publish_history(self) -> None:
         msg = history_to_msg(self.session.history())
         msg.header = Header(stamp=self.get_clock().now().to_msg())
+        msg.session_id = self.session_id     # another graph's console never shows it
         self.history_pub.publish(msg)
 
     # ---------------------------------------------------------------- questions
@@ -369,6 +371,7 @@ class LearnerNode(Node):
         Return its id ("" for none).
         """
         msg = question_to_msg(self.session.question)
+        msg.session_id = self.session_id     # another graph's instructor never answers it
         shown = self.published_question
         if shown is None or (shown.question_id, shown.text) != (msg.question_id, msg.text):
             if msg.question_id:

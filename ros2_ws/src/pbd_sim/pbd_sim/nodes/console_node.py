@@ -40,7 +40,8 @@ low_confidence : float, default 0.9  a reading whose best value scores below thi
                              but for certain ones)
 camera_fps : float, default 4.0  at most this many camera frames a second go to the page
                              (each is a JPEG and a new page state); 0: every frame
-session : str, default ""    the teaching session: a model, execution report or verdict
+session : str, default ""    the teaching session: a scene, placement, proposal, model,
+                             question, demonstration history, execution report or verdict
                              that names another one (another graph in this namespace) is
                              refused, WARN (:mod:`.saved_state`), and never shown
 
@@ -298,10 +299,8 @@ class ConsoleNode(Node):
                 (ExecutionReport, graph.EXECUTIONS, self._on_execution),
                 (Judgment, graph.JUDGMENTS, self._on_judgment),
                 (SceneMsg, graph.PROPOSAL, self._on_proposal),
-                (Question, graph.QUESTION,
-                 lambda msg: self.session.on_question(question_view(msg))),
-                (DemonstrationHistory, graph.HISTORY,
-                 lambda msg: self.session.on_history(history_view(msg))),
+                (Question, graph.QUESTION, self._on_question),
+                (DemonstrationHistory, graph.HISTORY, self._on_history),
                 (Detections, graph.DETECTIONS, self._on_detections)]
         if p["camera"]:
             subs.append((Image, graph.CAMERA_IMAGE, self._on_camera_frame))
@@ -325,6 +324,8 @@ class ConsoleNode(Node):
         print(f"teaching console: {self.server.url}", flush=True)
 
     def _on_scene(self, msg: SceneMsg) -> None:
+        if self._foreign(msg, f"scene {msg.scene_id[:40]}"):
+            return      # another graph's world, in this namespace: never shown
         scene = received_scene(msg, self.get_logger())
         if scene is None:
             return
@@ -333,6 +334,8 @@ class ConsoleNode(Node):
         self.session.on_scene(scene, _stamp(msg.header), poses, top_view_pixels)
 
     def _on_placement(self, msg: Placement) -> None:
+        if self._foreign(msg, f"placement of {msg.block_id[:40]} in {msg.scene_id[:40]}"):
+            return
         p = msg.final_pose.position
         self.session.on_placement(msg.scene_id, msg.block_id, msg.placed_by, msg.success,
                                   _stamp(msg.header), (p.x, p.y, p.z), top_view_pixels)
@@ -396,7 +399,17 @@ class ConsoleNode(Node):
         if not self._foreign(msg, f"judgment of {msg.execution_id[:40]}"):
             self.session.on_judgment(msg.execution_id, msg.correct, msg.comment)
 
+    def _on_question(self, msg: Question) -> None:
+        if not self._foreign(msg, f"question {msg.question_id[:40]}"):
+            self.session.on_question(question_view(msg))
+
+    def _on_history(self, msg: DemonstrationHistory) -> None:
+        if not self._foreign(msg, "demonstration history"):
+            self.session.on_history(history_view(msg))
+
     def _on_proposal(self, msg: SceneMsg) -> None:
+        if self._foreign(msg, f"proposal {msg.scene_id[:40]}"):
+            return      # another graph's proposer: never shown to this one's person
         scene = received_scene(msg, self.get_logger(), "proposal")
         if scene is not None:
             self.session.on_proposal(scene)

@@ -68,7 +68,10 @@ stop_when : str, default "converged" "correct": stop at the first correct execut
                                      accuracy both at 100% (Fig. 2)
 step_timeout : float, default 120.0  bound (s) on each wait for another node
 session : str, default ""            keep instructor.json in this session's folder ("": memory
-                                     only); an id that is no folder name is refused at start
+                                     only); an id that is no folder name is refused at start.
+                                     A model, execution report, scene, proposal or question
+                                     that names another session is refused, WARN, and never
+                                     waited on or answered
 
 """
 from __future__ import annotations
@@ -160,9 +163,9 @@ class InstructorNode(Node):
         for msg_type, topic, callback in (
                 (TaskModel, graph.MODEL, self._own(self.model, "model")),
                 (ExecutionReport, graph.EXECUTIONS, self._own(self.execution, "execution")),
-                (SceneMsg, graph.PROPOSAL, self.proposal.set),
-                (QuestionMsg, graph.QUESTION, self.question.set),
-                (SceneMsg, graph.SCENE, self._on_scene)):
+                (SceneMsg, graph.PROPOSAL, self._own(self.proposal, "proposal")),
+                (QuestionMsg, graph.QUESTION, self._own(self.question, "question")),
+                (SceneMsg, graph.SCENE, self._own(None, "scene", self._on_scene))):
             self.create_subscription(msg_type, topic.name, callback, profile(topic),
                                      callback_group=group)
         self.exit_code: int | None = None
@@ -170,14 +173,14 @@ class InstructorNode(Node):
         self.state = StateFile(state_file(p["session"], "instructor.json"))
         self._restore()
 
-    def _own(self, latest: Latest, what: str):
-        """Return a callback that keeps in ``latest`` the messages of this session only."""
+    def _own(self, latest: Latest | None, what: str, then=None):
+        """Return a callback that keeps in ``latest`` (or passes to ``then``) this session's."""
         def take(msg) -> None:
             foreign = foreign_session(self.p["session"], msg.session_id, what)
             if foreign:     # another graph's, in this namespace: never judged or waited on
                 self.health.report(WARN, what, foreign)
                 return
-            latest.set(msg)
+            (then or latest.set)(msg)
         return take
 
     def _on_scene(self, msg: SceneMsg) -> None:

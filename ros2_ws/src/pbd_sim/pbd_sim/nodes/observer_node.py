@@ -24,7 +24,9 @@ seed : int, default 0
     is misread the same way in every run).
 session : str, default ""
     Keep the observer's state in this session (:mod:`pbd_tools.session_folders`) and carry on
-    from it on start; "" keeps it in memory only.
+    from it on start; "" keeps it in memory only. Its demonstrations name it; a scene or
+    placement that names another session (another graph's world in this namespace) is
+    refused with a WARN (:mod:`.saved_state`) and never demonstrated from.
 
 Restart: with ``session`` set, ``observer.json`` holds the current scene (as received,
 with its stamp), the instructor's placements seen in it, the scenes already demonstrated
@@ -59,7 +61,7 @@ from pbd_tools.qos import profile
 from pbd_tools.session_folders import RecordLog, state_file, StateFile
 from pbd_tools.spin import spin_node
 
-from .saved_state import session_param
+from .saved_state import refused_foreign, session_param
 from .scene_msgs import received_scene
 from ..errors import misread
 from ..matching_task import ATTRIBUTES, BLOCK_VALUES, FEATURE_NAMES, instances, PLACE_VALUES
@@ -163,7 +165,13 @@ class ObserverNode(Node):
             f"restored the saved observer: scene {self.scene.scene_id if self.scene else '-'}"
             f", {len(self.placements)} placements, {len(self.demonstrations)} demonstrations")
 
+    def _foreign(self, msg, what: str) -> bool:
+        """Report (WARN) and return True when ``msg`` names another teaching session."""
+        return refused_foreign(self.health, self.p["session"], msg.session_id, what)
+
     def _on_scene(self, msg: SceneMsg, save: bool = True) -> None:
+        if self._foreign(msg, f"scene {msg.scene_id[:40]}"):
+            return      # another graph's world, in this namespace: never demonstrated in
         scene = received_scene(msg, self.get_logger())
         if scene is None:
             return
@@ -185,6 +193,8 @@ class ObserverNode(Node):
     def _on_placement(self, msg: Placement, save: bool = True) -> None:
         if msg.placed_by != Placement.PLACED_BY_INSTRUCTOR:
             return
+        if self._foreign(msg, f"placement of {msg.block_id[:40]} in {msg.scene_id[:40]}"):
+            return      # another graph's instructor's: never counted as this one's
         if self.scene is None or msg.scene_id != self.scene.scene_id:
             self.pending.setdefault(msg.scene_id, []).append(msg)
             return

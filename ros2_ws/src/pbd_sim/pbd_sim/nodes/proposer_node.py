@@ -40,7 +40,9 @@ seed : int, default 2000      seeds the pools
 max_instances : int, default 2000  a larger demonstration is left out (as the learner's)
 session : str, default ""     the teaching session: a demonstration or model that names
                               another one (another graph in this namespace) is refused,
-                              WARN (:mod:`.saved_state`), and never proposed for
+                              WARN (:mod:`.saved_state`), and never proposed for (a
+                              demonstration history of another, never followed); its
+                              proposals name it
 
 """
 from __future__ import annotations
@@ -173,6 +175,9 @@ class ProposerNode(Node):
 
     def _on_history(self, msg: DemonstrationHistory) -> None:
         """Leave out of the data what the learner leaves out now (see the module)."""
+        if refused_foreign(self.health, self.session, msg.session_id,
+                           "demonstration history"):
+            return      # another graph's learner's: never followed
         lost = self.demos.follow([d.demonstration_id for d in msg.demonstrations],
                                  left_out_of(msg))
         for demo_id in lost:
@@ -208,6 +213,7 @@ class ProposerNode(Node):
         index, survivors = propose_scene(self.demos.data, candidates, pool)
         msg = scene_to_msg(pool[index])
         msg.header = Header(stamp=self.get_clock().now().to_msg())
+        msg.session_id = self.session     # another graph's instructor never shows it
         self.proposal_pub.publish(msg)
         on = count(self.demos.data.n_demonstrations, "demonstration")
         text = (f"proposal after {demo_id} (scored on {on}): scene {index} of {len(pool)}, "

@@ -15,14 +15,14 @@ plan in one exchange): each move is a ``pick_place`` goal's, with request id
 ``<request_id>/<block id>``, and reports ``done`` with its outcome as feedback (with the
 arm, the phases too; by hand they pass at once and are not sent); cancel takes effect
 between moves. A finished goal's result is kept ``pbd_tools.spin.RESULT_KEPT`` s (60) for a
-late result request (rclpy's default is 900 s). With the arm, the last move of a goal (or a move on its own) ends with
-the arm parked out of the camera's view before the move's picture is taken, so the
-picture of an execution's end shows every block. The world
-does one thing at a time: a reset, a placement or a goal waits for the one running.
-Publishes the
-scene on ``scene`` (latched) and every placement attempt on ``placements``, and a
-top-view picture of the table on ``scene_image`` (latched ``sensor_msgs/Image``, rgb8)
-after every reset and every placement, stamped like the scene or placement it shows.
+late result request (rclpy's default is 900 s). With the arm, the last move of a goal
+(or a move on its own) ends with the arm parked out of the camera's view before the
+move's picture is taken, so the picture of an execution's end shows every block. The
+world does one thing at a time: a reset, a placement or a goal waits for the one
+running. Publishes the scene on ``scene`` (latched) and every placement attempt on
+``placements``, and a top-view picture of the table on ``scene_image`` (latched
+``sensor_msgs/Image``, rgb8) after every reset and every placement, stamped like the
+scene or placement it shows.
 Pictures are rendered only while someone subscribes (a render costs about as much as a
 placement by hand); a new subscriber is sent the current picture when it connects.
 ``scene_image`` is the console's picture: a clean view that a person clicks on, not the
@@ -85,7 +85,8 @@ A placement is refused when its ``scene_id`` names another scene than the curren
 With ``session`` set, a report on ``executions`` or a demonstration on ``demonstrations``
 that names another teaching session (``session_id``: another graph in this namespace) is
 refused with a WARN (:func:`pbd_tools.session_folders.foreign_session`): it neither ends
-an ownership nor a demonstration in progress here.
+an ownership nor a demonstration in progress here. Its own scenes and placements name
+its session (``session_id``), so that another graph's observer refuses them in turn.
 
 Idempotent requests: a reset, placement or goal whose non-empty ``request_id`` was
 answered before gets that answer again and nothing is done (the last 256 answers of
@@ -481,6 +482,7 @@ class WorldNode(Node):
         poses.update({q.id: (self.world.place_center(q.id),) for q in scene.places})
         msg = scene_to_msg(scene, poses)
         msg.header = Header(stamp=self.get_clock().now().to_msg(), frame_id="world")
+        msg.session_id = self.p["session"]    # another graph's observer refuses it
         return msg
 
     def _reset(self, request, response):
@@ -674,7 +676,8 @@ class WorldNode(Node):
                         scene_id=self.world.scene.scene_id, block_id=result.block_id,
                         place_id=result.place_id, placed_by=result.placed_by,
                         success=result.success, message=result.message,
-                        final_pose=pose_msg(*result.final_pose))
+                        final_pose=pose_msg(*result.final_pose),
+                        session_id=self.p["session"])
         self._last_placement = msg
         self._placements.append(msg)
         self.placement_pub.publish(msg)
