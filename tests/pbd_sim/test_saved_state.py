@@ -44,7 +44,10 @@ def test_a_state_file_saved_before_reads_back_and_is_written_the_same():
     placement = message_from_data(Placement, json.loads(SAVED_PLACEMENT), strict=False)
     assert (placement.block_id, placement.header.stamp.sec) == ("block_2", 17)
     assert placement.final_pose.position.y == -0.25 and placement.success is True
-    assert json_line(message_to_ordereddict(placement)) == SAVED_PLACEMENT
+    # written the same, with the one field added since: the session (issue 27), "" here
+    assert placement.session_id == ""
+    assert json_line(message_to_ordereddict(placement)) == SAVED_PLACEMENT.replace(
+        '"success":true}', '"session_id":"","success":true}')
 
 
 def test_saved_data_of_other_fields_is_passed_over_and_a_bad_value_refused():
