@@ -226,8 +226,8 @@ def test_the_uncertain_readings_are_named_before_finish_under_the_sessions_thres
     session = TeachingSession(graph=None, low_confidence=0.7)
     session.on_camera_frame("100", 640, 480)
     objects = [{"id": "block-1", "kind": "block", "box": [1, 2, 3, 4], "position": [0, 0, 0],
-                "readings": [_reading("size", "large", 0.69), _reading("inside_shape", "circle",
-                                                                        0.7)]},
+                "readings": [_reading("size", "large", 0.69),
+                             _reading("inside_shape", "circle", 0.7)]},
                {"id": "place-2", "kind": "place", "box": [1, 2, 3, 4], "position": [0, 0, 0],
                 "readings": [dict(_reading("outside_shape", "square", 0.41), runner_up="")]}]
     session.on_detections("100", objects)

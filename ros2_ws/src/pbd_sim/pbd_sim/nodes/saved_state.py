@@ -14,8 +14,8 @@ message that names another session, with the one reason of
 """
 from __future__ import annotations
 
-from pbd_tools.parameters import Param
 from pbd_tools.health import WARN
+from pbd_tools.parameters import Param
 from pbd_tools.session_folders import foreign_session, session_id_refusal
 
 
