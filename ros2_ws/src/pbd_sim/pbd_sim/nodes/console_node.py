@@ -19,8 +19,14 @@ demonstrations with Retract / Restore buttons (``retract_demonstration``, as
 progress line, and Stop cancels the execution (the action's cancel service, as
 ``pbd cancel`` does): it ends after the current block. What the robot sees is shown
 beside: the camera's frame (``camera/image_raw``) with the boxes of the perception node's
-``detections`` and each object's attributes as read, a reading of low confidence marked
-(:data:`pbd_sim.console.page_view.LOW_CONFIDENCE`).
+``detections`` and each object's attributes as read, a reading scored below
+``low_confidence`` marked, and said in a sentence by the Finish button ("Before you
+finish, look: the robot is not sure of block-3's background_color (red, 62%; maybe
+green)"), so that a person checks it before the demonstration is sent. Camera frames are
+sent to the page as JPEG, at most ``camera_fps`` a second (the newest frame passed over
+is sent at its turn, or at once when the detections of it come: the frame after the
+last move is never lost; :class:`pbd_sim.console.images.FrameGate`), and the newest
+``CAMERA_FRAMES_KEPT`` (8) are kept.
 
 Parameters
 ----------
@@ -29,6 +35,15 @@ seed : int, default 1        the console's k-th scene is sampled from seed + k
 step_timeout : float, default 120.0  bound (s) on each service call
 camera : bool, default True  show what the robot sees: the camera's frames (the world
                              renders them only while someone reads them) and detections
+low_confidence : float, default 0.9  a reading whose best value scores below this is
+                             uncertain: marked, and named before Finish (0: never; 1: always
+                             but for certain ones)
+camera_fps : float, default 4.0  at most this many camera frames a second go to the page
+                             (each is a JPEG and a new page state); 0: every frame
+session : str, default ""    the teaching session: a scene, placement, proposal, model,
+                             question, demonstration history, execution report or verdict
+                             that names another one (another graph in this namespace) is
+                             refused, WARN (:mod:`.saved_state`), and never shown
 
 """
 from __future__ import annotations
@@ -58,9 +73,10 @@ from pbd_tools.qos import action_feedback_profile, action_status_profile, profil
 from pbd_tools.spin import spin_node
 
 from .camera_msgs import image_array, RGB8
+from .saved_state import own_session_param, refused_foreign
 from .scene_msgs import received_scene, scene_from_msg, scene_to_msg
-from ..console.images import ImageStore, png_bytes, top_view_pixels
-from ..console.page_view import finite_or_none
+from ..console.images import FrameGate, ImageStore, jpeg_bytes, png_bytes, top_view_pixels
+from ..console.page_view import finite_or_none, LOW_CONFIDENCE
 from ..console.server import ConsoleServer
 from ..console.teaching_session import CAMERA_FRAMES_KEPT, GraphError, TeachingSession
 from ..matching_task import FEATURE_NAMES
@@ -74,6 +90,13 @@ PARAMETERS = (
           check=lambda t: None if t > 0 else "step_timeout must be positive"),
     Param("camera", True, "show what the robot sees (reads the camera, which the world then "
           "renders)", read_only=True),
+    Param("low_confidence", LOW_CONFIDENCE, "a reading scored below this is marked uncertain "
+          "and named before Finish", read_only=True,
+          check=lambda v: None if 0.0 <= v <= 1.0 else "low_confidence must be in [0, 1]"),
+    Param("camera_fps", 4.0, "at most this many camera frames a second go to the page "
+          "(0: every frame)", read_only=True,
+          check=lambda v: None if v >= 0.0 else "camera_fps must be 0 or positive"),
+    own_session_param("console"),
 )
 
 
@@ -252,12 +275,16 @@ class ConsoleNode(Node):
     def __init__(self, **kwargs):
         super().__init__("console", **kwargs)
         p = declare_parameters(self, PARAMETERS)
+        self.own_session = p["session"]
+        self.health = Health(self)
         group = ReentrantCallbackGroup()
         timeout = float(p["step_timeout"])
         self.images = ImageStore()
-        self.camera = ImageStore(CAMERA_FRAMES_KEPT)
+        self.camera = ImageStore(CAMERA_FRAMES_KEPT, "jpg")
+        self.frames = FrameGate(p["camera_fps"])
         self.session = TeachingSession(RosGraph(self, group, timeout), seed=p["seed"],
-                                       wait_timeout=max(300.0, 3 * timeout))
+                                       wait_timeout=max(300.0, 3 * timeout),
+                                       low_confidence=p["low_confidence"])
         port = p["port"]
         try:
             self.server = ConsoleServer(self.session, self.images, port=port,
@@ -272,15 +299,14 @@ class ConsoleNode(Node):
                 (ExecutionReport, graph.EXECUTIONS, self._on_execution),
                 (Judgment, graph.JUDGMENTS, self._on_judgment),
                 (SceneMsg, graph.PROPOSAL, self._on_proposal),
-                (Question, graph.QUESTION,
-                 lambda msg: self.session.on_question(question_view(msg))),
-                (DemonstrationHistory, graph.HISTORY,
-                 lambda msg: self.session.on_history(history_view(msg))),
-                (Detections, graph.DETECTIONS,
-                 lambda msg: self.session.on_detections(str(_stamp(msg.header)),
-                                                        detections_view(msg)))]
+                (Question, graph.QUESTION, self._on_question),
+                (DemonstrationHistory, graph.HISTORY, self._on_history),
+                (Detections, graph.DETECTIONS, self._on_detections)]
         if p["camera"]:
             subs.append((Image, graph.CAMERA_IMAGE, self._on_camera_frame))
+            if p["camera_fps"] > 0:   # a frame held by the gate goes out at its turn
+                self.create_timer(self.frames.interval / 2, self._camera_due,
+                                  callback_group=group)
         for msg_type, topic, callback in subs:
             self.create_subscription(msg_type, topic.name, callback, profile(topic),
                                      callback_group=group)
@@ -292,13 +318,14 @@ class ConsoleNode(Node):
         self.create_subscription(GoalStatusArray, graph.EXECUTE_MODEL.hidden("status"),
                                  self._on_goal_status, action_status_profile(),
                                  callback_group=group)
-        self.health = Health(self)
         self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
         self.thread.start()
         self.get_logger().info(f"teaching console at {self.server.url}")
         print(f"teaching console: {self.server.url}", flush=True)
 
     def _on_scene(self, msg: SceneMsg) -> None:
+        if self._foreign(msg, f"scene {msg.scene_id[:40]}"):
+            return      # another graph's world, in this namespace: never shown
         scene = received_scene(msg, self.get_logger())
         if scene is None:
             return
@@ -307,6 +334,8 @@ class ConsoleNode(Node):
         self.session.on_scene(scene, _stamp(msg.header), poses, top_view_pixels)
 
     def _on_placement(self, msg: Placement) -> None:
+        if self._foreign(msg, f"placement of {msg.block_id[:40]} in {msg.scene_id[:40]}"):
+            return
         p = msg.final_pose.position
         self.session.on_placement(msg.scene_id, msg.block_id, msg.placed_by, msg.success,
                                   _stamp(msg.header), (p.x, p.y, p.z), top_view_pixels)
@@ -323,22 +352,43 @@ class ConsoleNode(Node):
         self.session.on_image(key, msg.width, msg.height)
 
     def _on_camera_frame(self, msg: Image) -> None:
-        key = str(_stamp(msg.header))
-        if key in self.camera:
+        if str(_stamp(msg.header)) in self.camera:
             return     # the same frame again (the world sends it to every new reader)
+        if (taken := self.frames.offer(msg)) is not None:
+            self._show_frame(taken)
+
+    def _camera_due(self) -> None:
+        if (held := self.frames.due()) is not None:
+            self._show_frame(held)
+
+    def _on_detections(self, msg: Detections) -> None:
+        key = str(_stamp(msg.header))
+        # the frame they were read in, if the gate holds it: the boxes need it now
+        held = self.frames.release(lambda frame: str(_stamp(frame.header)) == key)
+        if held is not None:
+            self._show_frame(held)
+        self.session.on_detections(key, detections_view(msg))
+
+    def _show_frame(self, msg: Image) -> None:
+        key = str(_stamp(msg.header))
         try:
             rgb = image_array(msg, RGB8)
         except ValueError as err:
             self.get_logger().warning(f"ignoring a camera frame: {err}")
             return
-        self.camera.add(key, png_bytes(rgb), msg.width, msg.height)
+        self.camera.add(key, jpeg_bytes(rgb), msg.width, msg.height)
         self.session.on_camera_frame(key, msg.width, msg.height)
 
+    def _foreign(self, msg, what: str) -> bool:
+        return refused_foreign(self.health, self.own_session, msg.session_id, what)
+
     def _on_model(self, msg: TaskModel) -> None:
-        self.session.on_model(model_view(msg))
+        if not self._foreign(msg, f"model {msg.revision}"):
+            self.session.on_model(model_view(msg))
 
     def _on_execution(self, msg: ExecutionReport) -> None:
-        self.session.on_execution(execution_view(msg))
+        if not self._foreign(msg, f"execution report {msg.execution_id[:40]}"):
+            self.session.on_execution(execution_view(msg))
 
     def _on_goal_status(self, msg: GoalStatusArray) -> None:
         """No execution goal runs any more (ended, refused or failed): no progress line."""
@@ -346,9 +396,20 @@ class ConsoleNode(Node):
             self.session.on_progress(None)
 
     def _on_judgment(self, msg: Judgment) -> None:
-        self.session.on_judgment(msg.execution_id, msg.correct, msg.comment)
+        if not self._foreign(msg, f"judgment of {msg.execution_id[:40]}"):
+            self.session.on_judgment(msg.execution_id, msg.correct, msg.comment)
+
+    def _on_question(self, msg: Question) -> None:
+        if not self._foreign(msg, f"question {msg.question_id[:40]}"):
+            self.session.on_question(question_view(msg))
+
+    def _on_history(self, msg: DemonstrationHistory) -> None:
+        if not self._foreign(msg, "demonstration history"):
+            self.session.on_history(history_view(msg))
 
     def _on_proposal(self, msg: SceneMsg) -> None:
+        if self._foreign(msg, f"proposal {msg.scene_id[:40]}"):
+            return      # another graph's proposer: never shown to this one's person
         scene = received_scene(msg, self.get_logger(), "proposal")
         if scene is not None:
             self.session.on_proposal(scene)

@@ -52,7 +52,7 @@ from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, ProtocolError, run_goal
 from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.session_folders import state_file, StateFile
-from pbd_tools.spin import quiet_at_shutdown, spin_node
+from pbd_tools.spin import quiet_at_shutdown, RESULT_KEPT, spin_node
 
 from .camera_view import CameraView
 from .execution_msgs import (add_beliefs, ended, executed_placement, key_of, move_poses,
@@ -84,9 +84,6 @@ PARAMETERS = (
     Param("source", "truth", "plan from the world's scene (truth) or from what the camera "
           "sees (camera: the perception node's detections)", read_only=True, choices=SOURCES),
 )
-# rclpy keeps a finished goal and its result this long (s) for a late result request; its
-# default, 900 s, kept hundreds of a long session's goals in memory (about 12 kB each).
-RESULT_KEPT = 60.0
 
 
 class ExecutorNode(Verdicts, Node):

@@ -11,9 +11,9 @@ from __future__ import annotations
 from pbd_msgs.msg import Judgment
 from pbd_msgs.srv import Judge
 from pbd_tools.health import OK, WARN
-from pbd_tools.session_folders import foreign_session
 
 from .execution_msgs import correction_msg, judgment_msg, verdict_from_msg
+from .saved_state import refused_foreign
 from ..judging import judge
 
 
@@ -22,10 +22,7 @@ class Verdicts:
 
     def _foreign(self, named: str, what: str) -> bool:
         """Report (WARN) and return True when a message names another teaching session."""
-        foreign = foreign_session(self.p["session"], named, what)
-        if foreign:
-            self.health.report(WARN, what, foreign)
-        return bool(foreign)
+        return refused_foreign(self.health, self.p["session"], named, what)
 
     def _on_judgment(self, msg: Judgment) -> None:
         if not self._foreign(msg.session_id, f"judgment of {msg.execution_id[:40]}"):
