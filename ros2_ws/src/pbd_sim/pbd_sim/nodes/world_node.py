@@ -18,13 +18,12 @@ between moves. A goal may name the points instead of the block's pose (``at_pose
 ``place_blocks``: ``pick_poses`` and ``place_poses``, one of each per move, or none): the
 arm picks whatever block the pad touches at the pick point and releases it at the place
 point (:meth:`TabletopWorld.place_block`'s ``poses``); a pose that is not finite is
-refused. A finished goal's result is kept ``pbd_tools.spin.RESULT_KEPT`` s (60)
-for a late result request (rclpy's default is 900 s). With the arm, the last move of a goal (or a move on its own) ends with
-the arm parked out of the camera's view before the move's picture is taken, so the
-picture of an execution's end shows every block. The world
-does one thing at a time: a reset, a placement or a goal waits for the one running.
-Publishes the
-scene on ``scene`` (latched) and every placement attempt on ``placements``, and a
+refused. A finished goal's result is kept ``pbd_tools.spin.RESULT_KEPT`` s (60) for a
+late result request (rclpy's default is 900 s). With the arm, the last move of a goal
+(or a move on its own) ends with the arm parked out of the camera's view before the
+move's picture is taken, so the picture of an execution's end shows every block. The
+world does one thing at a time: a reset, a placement or a goal waits for the one running.
+Publishes the scene on ``scene`` (latched) and every placement attempt on ``placements``, and a
 top-view picture of the table on ``scene_image`` (latched ``sensor_msgs/Image``, rgb8)
 after every reset and every placement, stamped like the scene or placement it shows.
 Pictures are rendered only while someone subscribes (a render costs about as much as a
