@@ -207,6 +207,8 @@ def test_a_huge_demonstration_is_refused_by_its_size_while_services_answer(
                          feature_names=list(good.feature_names),
                          instances=[Instance(block_id=f"b{i}", place_id="p0", values=values,
                                              label=1) for i in range(100_000)])
+    # the learner's latched history (this test may be the module's first on its worker)
+    assert graph_client.spin_until(lambda: history, 30)
     models, stored = len(graph_client.models), len(history[-1].demonstrations)
     start = len(watch[LEARNER].seen)
     client = graph_client.node.create_client(AnswerQuestion, graph.ANSWER_QUESTION.path)
@@ -241,6 +243,8 @@ def test_a_demonstration_of_another_pbd_msgs_version_is_refused_not_a_crash(
     from pbd_msgs.msg import NodeStatus
 
     old = serialize_message(demonstration_msg("old-version", records[3]))[:-4]
+    # the learner's latched history (this test may be the module's first on its worker)
+    assert graph_client.spin_until(lambda: history, 30)
     models, stored = len(graph_client.models), len(history[-1].demonstrations)
     starts = {name: len(watch[name].seen) for name in (LEARNER, PROPOSER)}
     graph_client.demo_pub.publish(old)          # rclpy publishes serialized bytes as they are
