@@ -19,6 +19,14 @@ rate 0.05, two misread rates) with the learners, the cleanlab peer and the corre
 loop each is meant for. Both write mistakes.json (configuration, summary, every run),
 mistakes.md (the headline numbers with their targets, and the tables) and mistakes.png.
 
+With --observer camera (--camera-noise none, realistic or hard; default realistic), runs
+the learners paper, jmi, exact and robust, clean and with one wrong placement
+(pbd_sim.experiments.mistakes.camera; --mistakes N or --mistake-rate P instead of the
+one), on the same seeds twice: with the world's truth as the observer and with the camera's
+(each demonstration rendered in pybullet under the preset, perceived from its pixels,
+observed), and writes compare-camera-PRESET.json, .md and .png into --out (default
+results/perception). --observer truth (the default) is the runs above.
+
 --jobs N runs the jobs in N processes on this machine; --scheduler ADDRESS runs them on the
 workers of a Dask distributed cluster (docs/cli.md, "Experiments on a cluster"), and says
 how many jobs were rerun when a worker was lost. Results depend only on the options, not on
@@ -34,7 +42,10 @@ import sys
 import time
 
 from .. import matching_task as mt
+from ..camera import CAMERA_NOISE
 from ..experiments import beyond, mistakes
+from ..experiments.camera_rig import RENDERERS
+from ..experiments.mistakes import camera
 from ..experiments.runner import (add_worker_arguments, ClusterError, Workers,
                                   workers_from)
 
@@ -72,6 +83,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "robust+ask (default 2)")
     parser.add_argument("--learner", action="append", dest="learners", metavar="NAME",
                         help="learner to run (repeatable or comma-separated; default all)")
+    parser.add_argument("--observer", choices=("truth", "camera"), default="truth",
+                        help="who reads the demonstrations: the world's truth (default) or "
+                             "the camera, through rendering and perception, beside the truth")
+    parser.add_argument("--camera-noise", choices=CAMERA_NOISE, default=None,
+                        help="with --observer camera: the camera's preset (default realistic)")
+    parser.add_argument("--renderer", choices=RENDERERS, default=None,
+                        help="with --observer camera: pybullet's renderer (default tiny, "
+                             "whose frames repeat exactly; auto: EGL where it loads)")
     add_worker_arguments(parser, default_jobs=2)
 
 
@@ -100,6 +119,11 @@ def main(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace, workers: Workers) -> int:
     errors = [n for n in ERROR_OPTIONS if getattr(args, n) is not None]
+    if args.observer == "camera":
+        return _camera(args, workers, errors)
+    for name in ("camera_noise", "renderer"):
+        if getattr(args, name) is not None:
+            return _fail(f"--{name.replace('_', '-')} is for --observer camera")
     if args.suite is not None and errors:
         return _fail(f"--{errors[0].replace('_', '-')} chooses one error model; "
                      f"--suite {args.suite} runs its own conditions")
@@ -218,6 +242,63 @@ def _mistakes(args: argparse.Namespace, workers: Workers) -> int:
     mistakes.write_outputs(runs, conditions, out, config)
     print((out / "mistakes.md").read_text())
     print(f"wrote {out}/mistakes.json, mistakes.md, mistakes.png in {config['wall_seconds']} s")
+    if workers.note():
+        print(workers.note())
+    return 0
+
+
+def _camera(args: argparse.Namespace, workers: Workers, errors: list[str]) -> int:
+    """Run the learners with the camera observer beside the truth (experiments.mistakes.camera)."""
+    if args.suite is not None:
+        return _fail(f"--observer camera runs its own conditions (clean, one wrong "
+                     f"placement); not --suite {args.suite}")
+    if args.misread_rate is not None:
+        return _fail("--observer camera misreads what perception misreads: no --misread-rate")
+    learners = _learners(args, camera.CAMERA_LEARNERS)
+    unknown = [s for s in learners if s not in mistakes.STRATEGY_LEARNERS]
+    if unknown:
+        return _fail(f"unknown learner {', '.join(unknown)} for --observer camera; choose "
+                     f"from {', '.join(mistakes.STRATEGY_LEARNERS)}")
+    for name in ("seeds", "demos"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            return _fail(f"--{name.replace('_', '-')} must be at least 1")
+    if args.mistakes is not None and not 0 <= args.mistakes <= mistakes.WITHIN * 5:
+        return _fail(f"--mistakes must be in 0..{mistakes.WITHIN * 5}")
+    if args.mistake_rate is not None and not 0.0 <= args.mistake_rate <= 1.0:
+        return _fail("--mistake-rate must be a probability in [0, 1]")
+    if args.questions < 0:
+        return _fail("--questions cannot be negative")
+    preset = args.camera_noise or "realistic"
+    renderer = args.renderer or "tiny"
+    demos = args.demos or camera.CAMERA_CONDITIONS[0].demos
+    conditions = [dataclasses.replace(c, learners=learners, demos=demos)
+                  for c in camera.CAMERA_CONDITIONS]
+    if errors:
+        conditions[1:] = _conditions(args, learners)
+        conditions[1] = dataclasses.replace(conditions[1], demos=demos)
+    args.out = args.out or "results/perception"
+    command = " ".join(["./pbd compare --observer camera", f"--camera-noise {preset}",
+                        *[f"--{n.replace('_', '-')} {getattr(args, n):g}" for n in errors],
+                        f"--seeds {args.seeds}", f"--demos {demos}",
+                        f"--learner {','.join(learners)}", f"--renderer {renderer}",
+                        f"--out {shlex.quote(args.out)}",
+                        f"--scheduler {args.scheduler}" if workers.scheduler
+                        else f"--jobs {workers.processes}"])
+    tasks = tuple(mt.TASKS)
+    t0 = time.perf_counter()
+    results = camera.run_all(conditions, args.seeds, preset, renderer=renderer, tasks=tasks,
+                             questions=args.questions, workers=workers)
+    config = {"command": command, "camera_noise": preset, "renderer": renderer,
+              "seeds": args.seeds, "tasks": list(tasks), "demos": demos,
+              "learners": list(learners), "questions": args.questions,
+              "jobs": workers.cluster_size if workers.scheduler else workers.processes,
+              "wall_seconds": round(time.perf_counter() - t0, 1)}
+    out = Path(args.out)
+    camera.write_outputs(results, conditions, out, config)
+    name = f"compare-camera-{preset}"
+    print((out / f"{name}.md").read_text())
+    print(f"wrote {out}/{name}.json, {name}.md, {name}.png in {config['wall_seconds']} s")
     if workers.note():
         print(workers.note())
     return 0

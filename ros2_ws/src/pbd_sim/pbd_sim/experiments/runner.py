@@ -62,7 +62,8 @@ def paper_rng(seed_base: int, experiment: str, seed: int, *more: int) -> np.rand
 
 # Fields of a results file that a second run of the same command need not reproduce: times
 # measured while it ran, and how it was carried out (the command line, the workers).
-MEASURED = ("clock", "update_seconds", "seconds_per_run", "wall_seconds")
+MEASURED = ("clock", "update_seconds", "seconds_per_run", "wall_seconds", "render_ms",
+            "perceive_ms")
 HOW_RUN = ("command", "jobs", "scheduler")
 NOT_RESULTS = frozenset(MEASURED + HOW_RUN)
 

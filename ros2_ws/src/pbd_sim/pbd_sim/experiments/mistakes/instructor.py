@@ -18,11 +18,16 @@ class ErringInstructor:
     The random instructor (the scenes of :mod:`..beyond`) with a condition's errors.
 
     :meth:`next_record` demonstrates the next scene (with this instructor's wrong
-    placements) as the observer reads it; :attr:`mistakes` lists every wrong placement so
+    placements) as the observer reads it (``observer``: a callable (scene, rule,
+    placements) -> record, such as the camera's of :mod:`..camera_rig`; None: the world's
+    truth, misread at the condition's ``misread_rate``); :attr:`mistakes` lists every wrong placement so
     far as (demonstration number, demonstration id, block id).
     """
 
-    def __init__(self, condition: Condition, task: str, seed: int):
+    def __init__(self, condition: Condition, task: str, seed: int, observer=None):
+        if observer is not None and condition.misread_rate:
+            raise ValueError("a camera observer misreads by itself: no misread_rate with it")
+        self.observer = observer    # (scene, rule, placed) -> record; None: the world's truth
         self.rule = mt.TASKS[task]
         self.scenes = RandomInstructor(self.rule, task_rng(seed, task))
         self.errors = PlacementErrors(task_rng(seed, task, "placement errors"),
@@ -43,7 +48,8 @@ class ErringInstructor:
         scene = self.scenes.next_scene()
         placed = self.errors.apply(scene, mt.demonstrate(scene, self.rule), self.count)
         self.count += 1
-        record = mt.demonstration_record(self.observe(scene), self.rule, placed)
+        record = (mt.demonstration_record(self.observe(scene), self.rule, placed)
+                  if self.observer is None else self.observer(scene, self.rule, placed))
         self._scene_of[record["demonstration_id"]] = scene.scene_id
         self.mistakes += [(self.count, record["demonstration_id"], b.id) for b in scene.blocks
                           if self.errors.was_mistake(scene.scene_id, b.id)]

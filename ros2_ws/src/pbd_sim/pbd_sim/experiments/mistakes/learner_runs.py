@@ -95,10 +95,14 @@ class Asked:
 
 
 def run_learner(condition: Condition, learner: str, task: str, seed: int, *,
-                questions: int = 2) -> Run:
-    """One of :data:`STRATEGY_LEARNERS` on ``condition.demos`` demonstrations."""
+                questions: int = 2, observer=None) -> Run:
+    """
+    One of :data:`STRATEGY_LEARNERS` on ``condition.demos`` demonstrations.
+
+    ``observer``: how the demonstrations are seen (:class:`.instructor.ErringInstructor`).
+    """
     strategy = learner.split("+")[0]
-    teacher = ErringInstructor(condition, task, seed)
+    teacher = ErringInstructor(condition, task, seed, observer)
     truth = set(teacher.rule.relevant_features)
     model = IncrementalLearner(strategy)
     run = Run(condition.name, learner, task, seed)
