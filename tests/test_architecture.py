@@ -147,7 +147,8 @@ def test_the_plain_layers_import_no_ros_at_run_time():
 SUITES = {"paper": ("pbd_sim.experiments.paper", "pbd_sim.experiments.report"),
           "beyond": ("pbd_sim.experiments.beyond",),
           "mistakes": ("pbd_sim.experiments.mistakes",)}
-SHARED = ("pbd_sim.experiments", "pbd_sim.experiments.runner", "pbd_sim.experiments.recovery")
+SHARED = ("pbd_sim.experiments", "pbd_sim.experiments.runner", "pbd_sim.experiments.recovery",
+          "pbd_sim.experiments.camera_rig")
 RUNNER = "pbd_sim.experiments.runner"
 
 

@@ -108,7 +108,7 @@ def summarize(results: Sequence[dict], conditions: Sequence[Condition]) -> dict:
                         if o == observer and run.condition == c.name and run.learner == learner]
                 s = learner_summary(mine)
                 s.pop("update_seconds")
-                flags = [_right(r)[WITHIN_DEMOS - 1] for r in mine]
+                flags = [_right(r)[min(WITHIN_DEMOS, c.demos) - 1] for r in mine]
                 s["within"] = float(np.mean(flags))
                 s["to_true_set"] = to_true_set(mine)
                 out[c.name][learner][observer] = s
