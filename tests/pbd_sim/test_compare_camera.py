@@ -29,7 +29,7 @@ TIMEOUT = 600
 
 
 def documented_command() -> list[str]:
-    """The ``pbd compare --observer camera`` example of docs/cli.md, as arguments."""
+    """Return the ``pbd compare --observer camera`` example of docs/cli.md as arguments."""
     text = (REPO / "docs" / "cli.md").read_text()
     line = re.search(r"^ *\$ \./pbd (compare --observer camera [^\n]+)$", text, flags=re.M)
     assert line, "docs/cli.md shows no `./pbd compare --observer camera` example"

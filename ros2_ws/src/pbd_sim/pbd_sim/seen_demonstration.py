@@ -68,7 +68,7 @@ def identify(objects: Sequence[SceneObject], poses: dict, seen: Sequence) -> dic
 
 
 def _look(seen) -> np.ndarray:
-    """The scores of the second value of each read attribute (how a block looks)."""
+    """Return the scores of the second value of each read attribute (how a block looks)."""
     return np.array([list(seen.hypotheses[a].values())[1] for a in SEEN_ATTRIBUTES])
 
 

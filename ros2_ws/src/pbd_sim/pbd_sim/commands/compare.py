@@ -89,8 +89,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--camera-noise", choices=CAMERA_NOISE, default=None,
                         help="with --observer camera: the camera's preset (default realistic)")
     parser.add_argument("--renderer", choices=RENDERERS, default=None,
-                        help="with --observer camera: pybullet's renderer (default tiny, "
-                             "whose frames repeat exactly; auto: EGL where it loads)")
+                        help="with --observer camera: pybullet's renderer (default auto: "
+                             "EGL where it loads, else tiny, TinyRenderer)")
     add_worker_arguments(parser, default_jobs=2)
 
 
@@ -270,7 +270,7 @@ def _camera(args: argparse.Namespace, workers: Workers, errors: list[str]) -> in
     if args.questions < 0:
         return _fail("--questions cannot be negative")
     preset = args.camera_noise or "realistic"
-    renderer = args.renderer or "tiny"
+    renderer = args.renderer or "auto"
     demos = args.demos or camera.CAMERA_CONDITIONS[0].demos
     conditions = [dataclasses.replace(c, learners=learners, demos=demos)
                   for c in camera.CAMERA_CONDITIONS]

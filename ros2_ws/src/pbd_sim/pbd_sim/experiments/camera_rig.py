@@ -10,8 +10,10 @@ the camera renders it at Finish, perception (:func:`pbd_sim.perception.perceive`
 frames from their pixels and the published calibration, and the observer's core
 (:func:`pbd_sim.seen_demonstration.seen_record`) turns the two readings and the scene
 message into the demonstration. Same scene, preset, placements and renderer: same frames,
-same record (TinyRenderer repeats its frames exactly; the EGL renderer on a software GL may
-differ in a few pixels from run to run).
+same record. TinyRenderer repeats its frames exactly; the EGL renderer (Mesa's llvmpipe
+here) did too in the runs measured (the same frame in two processes, pixel for pixel), at
+less than half TinyRenderer's CPU time a frame, so the comparison's default is ``auto``
+(EGL where it loads).
 
 Each worker process keeps one world per renderer (:func:`rig`), reused scene after scene;
 :class:`SharedRecords` lets the learners of one job share the demonstrations rendered once.
@@ -21,7 +23,10 @@ Beside each record, :class:`Seen` says what perception got wrong against the wor
 from __future__ import annotations
 
 import atexit
+from contextlib import contextmanager
 from dataclasses import dataclass, field
+import os
+import sys
 import time
 
 import numpy as np
@@ -30,7 +35,7 @@ from .. import matching_task as mt
 from ..perception import Calibration, perceive, SEEN_ATTRIBUTES
 from ..seen_demonstration import seen_record
 
-RENDERERS = ("tiny", "egl", "auto")
+RENDERERS = ("auto", "egl", "tiny")
 
 
 @dataclass
@@ -53,19 +58,35 @@ class Seen:
     renderer: str = ""
 
 
+@contextmanager
+def _quiet_stdout():
+    """Send what C code prints to stdout (the EGL plugin's banner) to /dev/null meanwhile."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 class CameraRig:
     """One pybullet world and its camera, which renders demonstrations one after another."""
 
-    def __init__(self, renderer: str = "tiny"):
+    def __init__(self, renderer: str = "auto"):
         from ..world import TabletopWorld     # pybullet only where a camera runs
-        self.world = TabletopWorld(renderer=renderer)
+        with _quiet_stdout():
+            self.world = TabletopWorld(renderer=renderer)
         info = self.world.camera.camera_info_fields()
         self.calibration = Calibration.from_camera_info(info["k"], info["width"],
                                                         info["height"],
                                                         self.world.camera.pose())
 
     def close(self) -> None:
-        self.world.close()
+        with _quiet_stdout():
+            self.world.close()
 
     def _look(self, seen: Seen):
         t = time.perf_counter()
@@ -102,7 +123,7 @@ class CameraRig:
 
 
 def _row_of(record: dict, obj: mt.SceneObject) -> dict | None:
-    """The attribute values the record gives ``obj`` (None: the record leaves it out)."""
+    """Return the attribute values the record gives ``obj`` (None: it leaves ``obj`` out)."""
     prefix = "object." if obj.kind == "block" else "place."
     ids = record["blocks"] if obj.kind == "block" else record["places"]
     if obj.id not in ids:
@@ -115,7 +136,7 @@ def _row_of(record: dict, obj: mt.SceneObject) -> dict | None:
 _RIGS: dict[str, CameraRig] = {}
 
 
-def rig(renderer: str = "tiny") -> CameraRig:
+def rig(renderer: str = "auto") -> CameraRig:
     """Return this process's rig for ``renderer`` (made at the first call, then reused)."""
     if renderer not in RENDERERS:
         raise ValueError(f"renderer must be one of {list(RENDERERS)}, not "
@@ -142,7 +163,7 @@ class SharedRecords:
     :attr:`seen` holds what perception got wrong in each demonstration rendered.
     """
 
-    def __init__(self, preset: str, renderer: str = "tiny"):
+    def __init__(self, preset: str, renderer: str = "auto"):
         self.preset, self.renderer = preset, renderer
         self._records: dict[tuple, dict] = {}
         self.seen: dict[tuple, Seen] = {}

@@ -34,8 +34,8 @@ from ..runner import Workers
 from ... import matching_task as mt
 
 CAMERA_LEARNERS = ("paper", "jmi", "exact", "robust")
-CAMERA_CONDITIONS = (Condition("clean", demos=8, learners=CAMERA_LEARNERS),
-                     Condition("mistakes-1", mistakes=1, demos=8, learners=CAMERA_LEARNERS))
+CAMERA_CONDITIONS = (Condition("clean", demos=6, learners=CAMERA_LEARNERS),
+                     Condition("mistakes-1", mistakes=1, demos=6, learners=CAMERA_LEARNERS))
 OBSERVERS = ("truth", "camera")
 WITHIN_DEMOS = 4           # the headline: the true set (and certain) after this many
 TRANSPORTER_DEMOS = 10     # Zeng et al. (CoRL 2020): 100 % on place-red-in-green from 10
@@ -54,7 +54,7 @@ def _one(job: tuple) -> dict:
     return {"task": task, "seed": seed, "runs": runs, "seen": list(shared.seen.values())}
 
 
-def jobs_of(conditions: Sequence[Condition], seeds: int, preset: str, *, renderer: str = "tiny",
+def jobs_of(conditions: Sequence[Condition], seeds: int, preset: str, *, renderer: str = "auto",
             tasks: Sequence[str] = tuple(mt.TASKS), questions: int = 2) -> list[tuple]:
     """Every (task, seed) job."""
     return [(tuple(conditions), t, s, preset, renderer, questions)
@@ -62,7 +62,7 @@ def jobs_of(conditions: Sequence[Condition], seeds: int, preset: str, *, rendere
 
 
 def run_all(conditions: Sequence[Condition], seeds: int, preset: str, *,
-            renderer: str = "tiny", tasks: Sequence[str] = tuple(mt.TASKS),
+            renderer: str = "auto", tasks: Sequence[str] = tuple(mt.TASKS),
             questions: int = 2, workers: Workers | None = None) -> list[dict]:
     """Every job of :func:`jobs_of` on ``workers``; the jobs' results in job order."""
     return (workers or Workers(1)).run(
@@ -116,7 +116,7 @@ def summarize(results: Sequence[dict], conditions: Sequence[Condition]) -> dict:
 
 
 def perception_summary(results: Sequence[dict]) -> dict:
-    """What perception got wrong in the demonstrations it read, and what it cost."""
+    """Count what perception got wrong in the demonstrations it read, and what it cost."""
     seen: list[Seen] = [s for r in results for s in r["seen"]]
     readings, wrong = sum(s.readings for s in seen), sum(s.wrong for s in seen)
     render = [ms for s in seen for ms in s.render_ms]
@@ -147,7 +147,7 @@ def _spread(t: dict) -> str:
 
 
 def headline(summary: dict, preset: str) -> list[list[str]]:
-    """The must-show numbers of the clean condition: rows of (what, truth, camera, target, met)."""
+    """Return the clean condition's must-show rows: (what, truth, camera, target, met)."""
     rows = []
     clean = summary.get("clean", {})
     for learner in ("exact", "robust"):
@@ -170,7 +170,7 @@ def headline(summary: dict, preset: str) -> list[list[str]]:
 
 
 def markdown(summary: dict, perception: dict, config: dict) -> str:
-    """The report: headline, the observers side by side, perception, the anchor."""
+    """Return the report: headline, the observers side by side, perception, the anchor."""
     preset = config["camera_noise"]
     lines = [f"# The learners from pixels: camera `{preset}` beside the world's truth", "",
              "Command:", "", f"    {config['command']}", "",

@@ -20,8 +20,8 @@ class ErringInstructor:
     :meth:`next_record` demonstrates the next scene (with this instructor's wrong
     placements) as the observer reads it (``observer``: a callable (scene, rule,
     placements) -> record, such as the camera's of :mod:`..camera_rig`; None: the world's
-    truth, misread at the condition's ``misread_rate``); :attr:`mistakes` lists every wrong placement so
-    far as (demonstration number, demonstration id, block id).
+    truth, misread at the condition's ``misread_rate``); :attr:`mistakes` lists every
+    wrong placement so far as (demonstration number, demonstration id, block id).
     """
 
     def __init__(self, condition: Condition, task: str, seed: int, observer=None):
