@@ -51,7 +51,7 @@ def test_the_camera_reads_the_truth_under_the_none_preset():
         truth = mt.demonstration_record(scene, rule, placed)
         for key in ("features", "instances", "labels", "blocks", "places"):
             assert seen[key] == truth[key], (k, key)
-        assert seen["status"] == {}
+        assert seen["status"] == []
     assert [s.wrong for s in shared.seen.values()] == [0, 0, 0]
     # asked again, a demonstration is not rendered again
     shared.observe(scene, rule, placed)

@@ -7,9 +7,10 @@ pybullet world (DIRECT) under a ``camera_noise`` preset (:mod:`pbd_sim.camera`: 
 drawn from the scene's seed), the camera renders it at the start, the instructor puts the
 blocks on their places by hand (in scene order, as :mod:`pbd_sim.demonstration` does),
 the camera renders it at Finish, perception (:func:`pbd_sim.perception.perceive`) reads both
-frames from their pixels and the published calibration, and the observer's core
-(:func:`pbd_sim.seen_demonstration.seen_record`) turns the two readings and the scene
-message into the demonstration. Same scene, preset, placements and renderer: same frames,
+frames from their pixels and the published calibration, and the observer node's own core
+(:func:`pbd_sim.perception.seen_demonstration.seen_demonstration`, the perception node's
+tracking ids given by its ``track``) turns the two frames and the scene's non-visual
+sensors into the demonstration. Same scene, preset, placements and renderer: same frames,
 same record. TinyRenderer repeats its frames exactly; the EGL renderer (Mesa's llvmpipe
 here) did too in the runs measured (the same frame in two processes, pixel for pixel), at
 less than half TinyRenderer's CPU time a frame, so the comparison's default is ``auto``
@@ -33,7 +34,7 @@ import numpy as np
 
 from .. import matching_task as mt
 from ..perception import Calibration, perceive, SEEN_ATTRIBUTES
-from ..seen_demonstration import seen_record
+from ..perception.seen_demonstration import seen_demonstration, sensor_readings, track
 
 RENDERERS = ("auto", "egl", "tiny")
 
@@ -103,13 +104,12 @@ class CameraRig:
         """Return the camera observer's record of ``scene`` demonstrated as ``placed``."""
         world, seen = self.world, Seen()
         world.load_scene(scene, camera_noise=preset)
-        poses = {o.id: world.bc.getBasePositionAndOrientation(body)[0]
-                 for o, body in world.pieces(scene)}
         start = self._look(seen)
         for block in scene.blocks:
             world.place_block(block.id, placed[block.id], placed_by="instructor")
         finish = self._look(seen)
-        record = seen_record(scene, poses, start, finish)
+        record = seen_demonstration(track([start, finish]), sensor_readings(scene),
+                                    self.calibration, world.layout).record()
         truth = {o.id: o for o in scene.blocks + scene.places}
         for obj in scene.blocks + scene.places:
             row = _row_of(record, obj)
@@ -117,8 +117,10 @@ class CameraRig:
                 seen.readings += len(SEEN_ATTRIBUTES)
                 seen.wrong += sum(row[a] != truth[obj.id].attributes[a]
                                   for a in SEEN_ATTRIBUTES)
-        seen.left_out = len([b for b in record["status"] if b in placed])
-        seen.misplaced = sum(record["assignment"].get(b) != q for b, q in placed.items())
+        assignment = {b: q for b, q, y in zip(record["blocks"], record["places"],
+                                              record["labels"]) if y}
+        seen.left_out = sum(b not in assignment for b in placed)
+        seen.misplaced = sum(assignment.get(b) != q for b, q in placed.items())
         return record, seen
 
 
