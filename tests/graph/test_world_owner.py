@@ -227,6 +227,7 @@ def test_place_blocks_refuses_a_goal_without_a_place_per_block_and_moves_nothing
     scene = reset(graph_client, seed=12).scene
     status, result, feedback = place_blocks(graph_client, ["b0", "b1"], [scene.places[0].id])
     assert status == GoalStatus.STATUS_ABORTED and not result.moves and not feedback
-    assert "2 block ids and 1 place ids" in result.message
+    assert "2 block ids, 1 place ids" in result.message
+    assert "one place per block" in result.message
     assert place(graph_client, "b0", scene.places[0].id).success   # b0 was not moved
     assert world.popen.poll() is None
