@@ -7,7 +7,7 @@ its own process, and must end with the instructor's "summary: learned" and exit 
 ``gui:=true`` is the one left out: it opens the pybullet window, and this machine has no
 display. The examples with their own, closer tests (tests/graph/test_mistakes_demo.py:
 the mistake and the corrections; test_camera_bag.py: the perception node, recorded with
-its camera) are run there and not twice.
+its camera; test_camera_observer_demo.py: the camera observer) are run there and not twice.
 """
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ EXAMPLES = re.findall(r'ARGS="([^"]+)"', README)
 NEEDS_A_DISPLAY = {"gui:=true"}
 TESTED_ELSEWHERE = {"strategy:=robust mistakes:=1 answer_questions:=true",
                     "strategy:=exact corrections:=true",
-                    "strategy:=exact perception:=true"}
+                    "strategy:=exact perception:=true", "observer:=camera"}
 
 
 def test_the_readme_shows_the_examples_this_test_knows_of():
@@ -33,6 +33,8 @@ def test_the_readme_shows_the_examples_this_test_knows_of():
     assert '"strategy:=exact", "corrections:=true"' in elsewhere
     camera = (REPO / "tests" / "graph" / "test_camera_bag.py").read_text()
     assert 'EXAMPLE = "strategy:=exact perception:=true"' in camera
+    observer = (REPO / "tests" / "graph" / "test_camera_observer_demo.py").read_text()
+    assert 'EXAMPLE = "observer:=camera"' in observer
 
 
 RUN_HERE = [a for a in EXAMPLES if a not in NEEDS_A_DISPLAY | TESTED_ELSEWHERE]
