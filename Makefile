@@ -15,9 +15,10 @@ LINT_TESTS := ros2_ws/src/pbd_learner/test ros2_ws/src/pbd_sim/test ros2_ws/src/
 # once; the tests of every other module go one by one to whichever worker is free; the
 # longest first, by the last run's durations (xdist_group marks do nothing with pytest 9:
 # xdist 3.8 renames node ids pytest no longer reads). Graph tests wait on DDS much of the
-# time: two workers more than 2 cores pay (results/speed/test-suite.md). make check's tests
-# compute, they do not wait: three workers there.
-TEST_WORKERS ?= 4
+# time: one worker more than 2 cores pays. Four were faster, but in one of two fresh-clone
+# runs the camera bag's recorder then lost frames (results/speed/test-suite.md): three.
+# make check's tests compute, they do not wait: three workers there too.
+TEST_WORKERS ?= 3
 CHECK_WORKERS ?= 3
 XDIST = -n $(TEST_WORKERS) --dist loadscope
 # make check: the learning core, the simulator, the tools' unit tests; no DDS, no browser
