@@ -31,7 +31,6 @@ home):
 from __future__ import annotations
 
 import argparse
-import fcntl
 import json
 import os
 from pathlib import Path
@@ -47,20 +46,8 @@ PBD = str(REPO / "pbd")
 HUGE = "x" * 10_000_000
 SHORT = 3000            # at most this many characters of a refusal (it quotes a prefix)
 SESSION = "hostile-probe"
-
-
-def claim_domain(first: int = 90) -> int:
-    """Lock a ROS domain as the tests do (/tmp/pbd-ros-domain-N.lock) and return it."""
-    for domain in [*range(first, 102), *range(1, first)]:
-        handle = open(Path(tempfile.gettempdir()) / f"pbd-ros-domain-{domain}.lock", "w")
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            handle.close()
-            continue
-        claim_domain.held = handle      # held until this process ends
-        return domain
-    raise RuntimeError("every ROS domain is locked")
+sys.path.insert(0, str(REPO / "tests" / "peers"))
+from ros_domains import claim_ros_domain  # noqa: E402  (the test suite's domain locks)
 
 
 class Probe:
@@ -384,7 +371,7 @@ def main() -> int:
     parser.add_argument("--out", type=Path, help="write the cases and checks here (JSON)")
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp(prefix="hostile-probe-"))
-    env = dict(os.environ, ROS_DOMAIN_ID=str(claim_domain()), ROS_HOME=str(work),
+    env = dict(os.environ, ROS_DOMAIN_ID=str(claim_ros_domain(90)), ROS_HOME=str(work),
                ROS_LOG_DIR=str(work / "log"), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                PYTHONUNBUFFERED="1")
     os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})

@@ -23,7 +23,6 @@ start) each claim their own domain and ROS_HOME and never see each other's nodes
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import gc
 import os
 from pathlib import Path
@@ -47,32 +46,10 @@ from xdist_schedule import (controller_configure, controller_finish,  # noqa: F4
 PEERS = Path(__file__).resolve().parent / "peers"
 sys.path.insert(0, str(PEERS))
 
-# Domains 1..101 are valid with every RMW on Linux (0 is everyone's default: not used).
-_DOMAINS = range(1, 102)
 # The test sessions' Fast DDS settings: quicker discovery announcements (see the file)
 FASTDDS_PROFILE = Path(__file__).resolve().parent / "fastdds-tests.xml"
-_domain_locks: list = []   # lock files held (open) until the session's process ends
-
-
-def claim_ros_domain() -> int:
-    """
-    Lock and return a free ROS_DOMAIN_ID, starting from a pid-dependent one.
-
-    The lock is held until this process ends; a domain this process holds already is
-    not free (flock locks of two opens of one file conflict).
-    """
-    start = os.getpid() % len(_DOMAINS)
-    for k in range(len(_DOMAINS)):
-        domain = _DOMAINS[(start + k) % len(_DOMAINS)]
-        handle = open(Path(tempfile.gettempdir()) / f"pbd-ros-domain-{domain}.lock", "w")
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            handle.close()
-            continue
-        _domain_locks.append(handle)
-        return domain
-    raise RuntimeError("every ROS domain 1..101 is locked by another test session")
+# tests/peers is on the path only from here on
+from ros_domains import claim_ros_domain  # noqa: E402, I100
 
 
 def hands_tests_to_workers(config) -> bool:

@@ -55,7 +55,9 @@ def test_probe():
 def test_each_xdist_worker_claims_a_domain_and_a_ros_home_of_its_own(tmp_path):
     # pytest -n 2: the controller claims nothing, so the workers it starts (which inherit
     # its environment) claim one each. Run outside this session (no PBD_TEST_* set).
-    for name in ("conftest.py", "xdist_schedule.py"):   # the conftest and what it imports
+    (tmp_path / "peers").mkdir()
+    for name in ("conftest.py", "xdist_schedule.py", "peers/ros_domains.py"):   # the
+        # conftest and what it imports
         (tmp_path / name).write_text((Path(__file__).parent / name).read_text())
     (tmp_path / "test_probe.py").write_text(PROBE)
     out = tmp_path / "seen"

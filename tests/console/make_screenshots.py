@@ -22,7 +22,6 @@ executor's from its seed.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import os
 from pathlib import Path
 import re
@@ -34,23 +33,16 @@ import time
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent / "peers"))
 from console_browser import (console_url, ConsolePage, launch_command, misclick,  # noqa: E402
                              MISTAKE_AT, MISTAKE_LAUNCH, REPO, start_browser)
+from ros_domains import claim_ros_domain  # noqa: E402  (the test suite's domain locks)
 
 
 def screenshot(driver, path: Path) -> None:
     """Take the whole page from its top (clicks may have scrolled it)."""
     driver.execute_script("window.scrollTo(0, 0)")
     driver.save_screenshot(str(path))
-
-
-def claim_domain() -> int:
-    """Lock a ROS domain for this process (the test suite's own mechanism)."""
-    spec = importlib.util.spec_from_file_location("pbd_tests_conftest",
-                                                  REPO / "tests" / "conftest.py")
-    conftest = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(conftest)
-    return conftest.claim_ros_domain()
 
 
 def main() -> int:
@@ -62,7 +54,7 @@ def main() -> int:
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    os.environ["ROS_DOMAIN_ID"] = str(claim_domain())
+    os.environ["ROS_DOMAIN_ID"] = str(claim_ros_domain())
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     work = Path(tempfile.mkdtemp(prefix="pbd-console-shots-"))
     log = open(work / "graph.log", "wb")
