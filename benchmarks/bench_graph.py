@@ -635,6 +635,44 @@ def scenes_for(args, tag: str):
             for n in range(1, args.demonstrations + 1)]
 
 
+def run_each_graph(args, variants, one_graph) -> tuple[dict, list[float]]:
+    """
+    Run ``one_graph(bench, variant, folder, progress, loads)`` for each variant in turn.
+
+    One echo peer and one progress bar serve every graph; each graph gets a benchmark
+    node of its own. Returns the results by variant and the load averages sampled.
+    """
+    from pbd_sim.progress import bar
+
+    results, loads = {}, []
+    with tempfile.TemporaryDirectory(prefix="bench_graph-") as tmp:
+        folder = Path(args.logs or tmp)
+        folder.mkdir(parents=True, exist_ok=True)
+        with Group([echo_spec()], folder / "echo.log"), \
+                bar(len(variants) * args.demonstrations, "demonstrations",
+                    unit="demo") as progress:
+            for variant in variants:
+                # A node of its own for each graph: with one node for both, its placements
+                # reader lost events of the second graph's world at its second or third
+                # demonstration, every time (reader depth 50, 200 or 1000; with or
+                # without --settle). Not understood; see results/speed/graph.md.
+                bench = Bench(args.timeout, args.images)
+                try:
+                    bench.wait_echo()
+                    results[variant] = one_graph(bench, variant, folder, progress, loads)
+                finally:
+                    bench.close()
+    return results, loads
+
+
+def print_and_save(text: str, markdown: str | None) -> None:
+    """Print the report, and write it to ``markdown`` too when one is given."""
+    print(text)
+    if markdown:
+        Path(markdown).parent.mkdir(parents=True, exist_ok=True)
+        Path(markdown).write_text(text)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     ap.add_argument("--demonstrations", type=int, default=20)
@@ -670,31 +708,15 @@ def main(argv=None) -> int:
         ap.error("--demonstrations and --round-trips must be at least 1, --settle not negative")
 
     from pbd_sim.matching_task import PAPER_TASK
-    from pbd_sim.progress import bar
 
     configs = {"both": (False, True), "with": (True,), "without": (False,)}[args.arm]
     load_before = os.getloadavg()
-    loads: list[float] = []
-    results = {}
-    with tempfile.TemporaryDirectory(prefix="bench_graph-") as tmp:
-        folder = Path(args.logs or tmp)
-        folder.mkdir(parents=True, exist_ok=True)
-        with Group([echo_spec()], folder / "echo.log"), \
-                bar(len(configs) * args.demonstrations, "demonstrations",
-                    unit="demo") as progress:
-            for use_arm in configs:
-                # A node of its own for each graph: with one node for both, its placements
-                # reader lost events of the second graph's world at its second or third
-                # demonstration, every time (reader depth 50, 200 or 1000; with or
-                # without --settle). Not understood; see results/speed/graph.md.
-                bench = Bench(args.timeout, args.images)
-                try:
-                    bench.wait_echo()
-                    scenes = scenes_for(args, "arm" if use_arm else "hand")
-                    results[use_arm] = run_config(bench, use_arm, scenes, PAPER_TASK, args,
-                                                  folder, progress, loads)
-                finally:
-                    bench.close()
+
+    def one_graph(bench, use_arm, folder, progress, loads):
+        scenes = scenes_for(args, "arm" if use_arm else "hand")
+        return run_config(bench, use_arm, scenes, PAPER_TASK, args, folder, progress, loads)
+
+    results, loads = run_each_graph(args, configs, one_graph)
     load_after = os.getloadavg()
     first = results[configs[0]]
     demos = [r["messages"]["demonstration"] for r in first]
@@ -703,10 +725,7 @@ def main(argv=None) -> int:
     sizes = {k: serialisation_ms(first[-1]["messages"][k]) for k in KINDS
              if k in first[-1]["messages"]}
     text = report(args, argv, results, learner, world, sizes, load_before, loads, load_after)
-    print(text)
-    if args.markdown:
-        Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.markdown).write_text(text)
+    print_and_save(text, args.markdown)
     if args.plot:
         plot(results, args.plot)
     return 0
@@ -721,25 +740,13 @@ def compare_observers(args, argv) -> int:
     placement, and a person waits for that too.
     """
     from pbd_sim.matching_task import PAPER_TASK
-    from pbd_sim.progress import bar
 
-    observers = ("truth", "camera")
-    results, loads = {}, []
-    with tempfile.TemporaryDirectory(prefix="bench_graph-") as tmp:
-        folder = Path(args.logs or tmp)
-        folder.mkdir(parents=True, exist_ok=True)
-        with Group([echo_spec()], folder / "echo.log"), \
-                bar(len(observers) * args.demonstrations, "demonstrations",
-                    unit="demo") as progress:
-            for observer in observers:
-                bench = Bench(args.timeout, args.images)   # a node per graph (see main)
-                try:
-                    bench.wait_echo()
-                    scenes = scenes_for(args, f"hand-{observer}")
-                    results[observer] = run_config(bench, False, scenes, PAPER_TASK, args,
-                                                   folder, progress, loads, observer)
-                finally:
-                    bench.close()
+    def one_graph(bench, observer, folder, progress, loads):
+        scenes = scenes_for(args, f"hand-{observer}")
+        return run_config(bench, False, scenes, PAPER_TASK, args, folder, progress, loads,
+                          observer)
+
+    results, loads = run_each_graph(args, ("truth", "camera"), one_graph)
     lines = ["# Finish → model: the truth observer and the camera observer", "",
              f"`python benchmarks/bench_graph.py {' '.join(argv or sys.argv[1:])}` on "
              f"{platform.node()} ({os.cpu_count()} cores), {rmw_name()}; the executor "
@@ -754,10 +761,7 @@ def compare_observers(args, argv) -> int:
         lines.append(f"| {observer} | {len(records)} | {median:.1f} | {p90:.1f} | "
                      f"{sum(r['finish_retries'] for r in records)} |")
     text = "\n".join(lines) + "\n"
-    print(text)
-    if args.markdown:
-        Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.markdown).write_text(text)
+    print_and_save(text, args.markdown)
     return 0
 
 
