@@ -39,14 +39,15 @@ import statistics
 import sys
 import time
 
-import numpy as np
-
 from pbd_learner.refinement import IncrementalLearner
 from pbd_sim import matching_task as mt
-from pbd_sim.errors import PlacementErrors
 from pbd_sim.progress import track
 
 REPO = Path(__file__).resolve().parents[1]
+# the widened task and the old exact live beside the tests that check the learners on them
+sys.path.insert(0, str(REPO / "tests" / "pbd_learner"))
+from wide_demonstrations import noisy_demonstrations  # noqa: E402
+
 #: The strategy name of the reference learner (not a registered strategy).
 REFERENCE_EXACT = "exact, before issue 15"
 
@@ -66,40 +67,9 @@ LEARNERS = (
 BASELINES = {"exact (focus)": ("exact (before)", "exact (milp)"), "robust": ("exact (focus)",)}
 
 
-def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK, *,
-                         mistakes: int = 0):
-    """
-    ``n_demos`` demonstrations of ``rule`` over ``d >= 30`` features (see module doc).
-
-    Each is ``(names, rows, labels, blocks, places)``, with ``mistakes`` wrong placements.
-    """
-    if d < len(mt.FEATURE_NAMES):
-        raise ValueError(f"d must be at least {len(mt.FEATURE_NAMES)}")
-    rng = np.random.default_rng(seed)
-    extra = d - len(mt.FEATURE_NAMES)
-    n_obj = extra // 2
-    names = (list(mt.FEATURE_NAMES) + [f"object.x{i}" for i in range(n_obj)]
-             + [f"place.x{i}" for i in range(extra - n_obj)])
-    errors = PlacementErrors(np.random.default_rng([seed, 1]), mistakes=mistakes,
-                             within=min(12, n_demos))
-    demos = []
-    for i in range(n_demos):
-        scene = mt.sample_scene(rule, rng)
-        rec = mt.demonstration_record(scene, rule,
-                                      errors.apply(scene, mt.demonstrate(scene, rule), i))
-        n_places = len(scene.places)
-        block_noise = rng.integers(0, 2, (len(scene.blocks), n_obj)).astype(str)
-        place_noise = rng.integers(0, 2, (n_places, extra - n_obj)).astype(str)
-        rows = [list(r) + block_noise[i // n_places].tolist() + place_noise[i % n_places].tolist()
-                for i, r in enumerate(rec["instances"])]
-        demos.append((names, rows, rec["labels"], rec["blocks"], rec["places"]))
-    return demos
-
-
 def make_learner(strategy: str, params: dict) -> IncrementalLearner:
     """Return a learner of ``strategy``, or the reference learner of the old ``exact``."""
     if strategy == REFERENCE_EXACT:
-        sys.path.insert(0, str(REPO / "tests" / "pbd_learner"))
         from exact_reference import ReferenceLearner
         return ReferenceLearner(**params)
     return IncrementalLearner(strategy, **params)

@@ -18,6 +18,7 @@ from pbd_learner.focus import _distinct_rows, _FocusSearch, _hitting_pairs, Diff
 from pbd_learner.min_features import IncrementalMinFeatures
 from pbd_learner.refinement import IncrementalLearner
 from pbd_sim import matching_task as mt
+from wide_demonstrations import noisy_demonstrations
 
 
 def pair_search(pool, idx, allowed, cap):
@@ -64,31 +65,6 @@ def test_distinct_rows_are_numpys_unique_rows():
         assert np.array_equal(_distinct_rows(rows), np.unique(rows, axis=0))
 
 
-def noisy_task(n_features, n_demos, seed, rule=mt.PAPER_TASK):
-    """
-    Return matching-task demonstrations widened to ``n_features``.
-
-    With per-block and per-place random binary attributes, as in
-    benchmarks/bench_scaling.py.
-    """
-    rng = np.random.default_rng(seed)
-    extra = n_features - len(mt.FEATURE_NAMES)
-    n_obj = extra // 2
-    names = (list(mt.FEATURE_NAMES) + [f"object.x{i}" for i in range(n_obj)]
-             + [f"place.x{i}" for i in range(extra - n_obj)])
-    demos = []
-    for _ in range(n_demos):
-        scene = mt.sample_scene(rule, rng)
-        rec = mt.demonstration_record(scene, rule)
-        n_places = len(scene.places)
-        block_noise = rng.integers(0, 2, (len(scene.blocks), n_obj)).astype(str)
-        place_noise = rng.integers(0, 2, (n_places, extra - n_obj)).astype(str)
-        rows = [list(r) + block_noise[i // n_places].tolist() + place_noise[i % n_places].tolist()
-                for i, r in enumerate(rec["instances"])]
-        demos.append((names, rows, rec["labels"], rec["blocks"], rec["places"]))
-    return demos
-
-
 @pytest.mark.parametrize("n_features,max_alternatives", [(300, 100), (300, 1), (120, 1000)])
 def test_exact_learns_as_before_on_the_matching_task(monkeypatch, n_features, max_alternatives):
     """Every update of the learner equals the old learner's, subsets to steps."""
@@ -105,7 +81,8 @@ def test_exact_learns_as_before_on_the_matching_task(monkeypatch, n_features, ma
     for seed, rule in ((0, mt.PAPER_TASK), (1, mt.TASKS["task2"]), (2, mt.PAPER_TASK)):
         new = IncrementalLearner("exact", max_alternatives=max_alternatives)
         old = ReferenceLearner(max_alternatives=max_alternatives)
-        for names, rows, labels, blocks, places in noisy_task(n_features, 12, seed, rule):
+        demos = noisy_demonstrations(n_features, 12, seed, rule)
+        for names, rows, labels, blocks, places in demos:
             a = new.add_demonstration(names, rows, labels, blocks=blocks, places=places)
             b = old.add_demonstration(names, rows, labels, blocks=blocks, places=places)
             assert a.to_dict() == b.to_dict()
