@@ -195,6 +195,11 @@ class Child:
         if self.popen.poll() is None:
             self.popen.send_signal(signum)
 
+    def kill(self) -> None:
+        """SIGKILL it (a crash, nothing saved on the way out); fail unless it dies of that."""
+        self.popen.send_signal(signal.SIGKILL)
+        assert self.popen.wait(30) == -signal.SIGKILL, self.popen.returncode
+
     def stop(self, grace: float = 10.0) -> int:
         """SIGINT, then SIGKILL after ``grace`` seconds; returns the exit code."""
         if self.popen.poll() is None:

@@ -148,6 +148,21 @@ def demonstration_msg(demo_id: str, record: dict):
                                                                 record["labels"], blocks, places)])
 
 
+def fresh_learner_taught(spawn, graph_client, database, demonstrations):
+    """
+    Start a learner on a fresh ``database`` and teach it ``demonstrations``.
+
+    ``demonstrations`` is a list of ``(id, record)`` pairs, published in order. Returns the
+    learner's child process and its model of the last demonstration.
+    """
+    learner = spawn(node_command("pbd_learner", "learner", database=database, fresh_start=True))
+    learner.wait_for_output("stored demonstrations")
+    for demo_id, record in demonstrations:
+        graph_client.demo_pub.publish(demonstration_msg(demo_id, record))
+    last = demonstrations[-1][0]
+    return learner, graph_client.wait_model(lambda m: m.last_demonstration_id == last)
+
+
 def task_records(n: int, seed: int = 7, *, mistakes: int = 0, within: int = 4):
     """
     ``n`` demonstrations of task1 by the random instructor.

@@ -12,7 +12,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import signal
 import subprocess
 
 import pytest
@@ -73,8 +72,7 @@ def test_restarted_executor_never_reuses_an_id_nor_executes_a_model_twice(
                          and json.loads(state.read_text())["running"], 60, "an execution")
     interrupted = running["execution_id"]
     assert re.fullmatch(r"exec-[0-9a-z]{6}-1", interrupted), interrupted
-    first.popen.send_signal(signal.SIGKILL)
-    assert first.popen.wait(30) == -signal.SIGKILL
+    first.kill()
 
     # 2. With the world: the interrupted execution is reported, the model executed again.
     world = spawn(node_command("pbd_sim", "world", image_width=0), env=env)
@@ -99,8 +97,7 @@ def test_restarted_executor_never_reuses_an_id_nor_executes_a_model_twice(
 
     # 3. Killed and restarted again: model 1 (still latched) is not executed again, its
     # verdict is kept; a new model gets an id of the new process.
-    second.popen.send_signal(signal.SIGKILL)
-    assert second.popen.wait(30) == -signal.SIGKILL
+    second.kill()
     third = spawn(executor_cmd, env=env)
     third.wait_for_output("model 1 was executed before: not executed again", 60)
     kept = _judge(graph_client, executed, True)
@@ -161,8 +158,7 @@ def test_executor_keeps_only_its_newest_executions_and_models(
     assert "no model with revision 11 (known: 12, 13; the executor keeps the 2 newest)" \
         in old.stderr, old.stderr
 
-    executor.popen.send_signal(signal.SIGKILL)
-    assert executor.popen.wait(30) == -signal.SIGKILL
+    executor.kill()
     restarted = spawn(executor_cmd, env=env)
     restarted.wait_for_output("restored 2 executions", 60)
     again = _judge(graph_client, second, True)

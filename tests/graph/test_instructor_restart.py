@@ -17,7 +17,6 @@ import collections
 import json
 import os
 import re
-import signal
 
 from conftest import node_command, placement_questions, wait_until
 
@@ -62,8 +61,7 @@ def test_killed_instructor_resumes_its_session_and_the_robot_learns(
                                   session=SESSION)
     first = spawn(instructor_cmd, env=env)
     first.wait_for_output("demonstration 1: ", 300)
-    first.popen.send_signal(signal.SIGKILL)
-    assert first.popen.wait(30) == -signal.SIGKILL
+    first.kill()
 
     # Killed again while it waits for the robot's execution of demonstration 2.
     second = spawn(instructor_cmd, env=env)
@@ -74,8 +72,7 @@ def test_killed_instructor_resumes_its_session_and_the_robot_learns(
         return (saved["demonstrations"] == 2 and saved["current"] is None
                 and saved["pending"] and saved["pending"]["verdict"] is None)
     wait_until(waiting_for_execution_2, 300, "the wait for the execution of demonstration 2")
-    second.popen.send_signal(signal.SIGKILL)
-    assert second.popen.wait(30) == -signal.SIGKILL
+    second.kill()
 
     last = spawn(instructor_cmd, env=env)
     code = last.wait(900)
@@ -129,8 +126,7 @@ def test_killed_instructor_keeps_its_mistake_and_answers_about_it_truthfully(
     # demonstration is still in progress for seconds after the line.
     first = spawn(node_command("pbd_sim", "instructor", **teaching, use_arm=True), env=env)
     first.wait_for_output(" by mistake ", 300)
-    first.popen.send_signal(signal.SIGKILL)
-    assert first.popen.wait(30) == -signal.SIGKILL
+    first.kill()
 
     last = spawn(instructor_cmd, env=env)
     code = last.wait(900)

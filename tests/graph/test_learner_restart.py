@@ -6,9 +6,8 @@ demonstrations, since a restarted learner is re-sent all of it.
 """
 from __future__ import annotations
 
-import signal
 
-from conftest import demonstration_msg, node_command, task_records
+from conftest import demonstration_msg, fresh_learner_taught, node_command, task_records
 
 
 def test_sigkill_and_restart_republishes_same_model_and_loses_nothing(
@@ -18,15 +17,10 @@ def test_sigkill_and_restart_republishes_same_model_and_loses_nothing(
     records = task_records(4, seed=11)
     ids = [f"restart-{k}" for k in range(4)]
     db = tmp_path / "demos.sqlite3"
-    first = spawn(node_command("pbd_learner", "learner", database=db, fresh_start=True))
-    first.wait_for_output("stored demonstrations")
-    for demo_id, record in zip(ids[:3], records[:3]):
-        graph_client.demo_pub.publish(demonstration_msg(demo_id, record))
-    before = graph_client.wait_model(lambda m: m.last_demonstration_id == ids[2])
+    first, before = fresh_learner_taught(spawn, graph_client, db, list(zip(ids, records))[:3])
     assert before.demonstrations == 3
 
-    first.popen.send_signal(signal.SIGKILL)
-    assert first.popen.wait(30) == -signal.SIGKILL
+    first.kill()
     # Sent while the learner is down: the latched history delivers it after the restart.
     graph_client.demo_pub.publish(demonstration_msg(ids[3], records[3]))
 

@@ -6,9 +6,8 @@ demonstrations, since a restarted learner is re-sent all of it.
 """
 from __future__ import annotations
 
-import signal
 
-from conftest import demonstration_msg, node_command, task_records
+from conftest import demonstration_msg, fresh_learner_taught, node_command, task_records
 
 
 def _content(model) -> tuple:
@@ -21,15 +20,10 @@ def test_revisions_continue_after_a_restart_and_a_republished_model_keeps_its_ow
     records = task_records(4, seed=13)
     ids = [f"revision-{k}" for k in range(4)]
     db = tmp_path / "demos.sqlite3"
-    first = spawn(node_command("pbd_learner", "learner", database=db, fresh_start=True))
-    first.wait_for_output("stored demonstrations")
-    for demo_id, record in zip(ids[:2], records[:2]):
-        graph_client.demo_pub.publish(demonstration_msg(demo_id, record))
-    before = graph_client.wait_model(lambda m: m.last_demonstration_id == ids[1])
+    first, before = fresh_learner_taught(spawn, graph_client, db, list(zip(ids, records))[:2])
     assert before.revision == 2
 
-    first.popen.send_signal(signal.SIGKILL)
-    assert first.popen.wait(30) == -signal.SIGKILL
+    first.kill()
     seen_before = len(graph_client.models)
 
     spawn(node_command("pbd_learner", "learner", database=db, fresh_start=False))

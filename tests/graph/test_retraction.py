@@ -12,7 +12,6 @@ these demonstrations.
 """
 from __future__ import annotations
 
-import signal
 
 from conftest import demonstration_msg, node_command, run_pbd, task_records
 
@@ -87,8 +86,7 @@ def test_retract_restore_and_answer_with_the_command_line(spawn, graph_client, t
     # retract the mistaken placement, then SIGKILL the learner at once
     done = run_pbd("demos", "retract", mistaken, "--block", block)
     assert done.returncode == 0 and f"{block} of {mistaken} retracted" in done.stdout, done.stdout
-    learner.popen.send_signal(signal.SIGKILL)
-    assert learner.popen.wait(30) == -signal.SIGKILL
+    learner.kill()
     graph_client.models.clear()
     spawn(node_command("pbd_learner", "learner", database=db, fresh_start=False,
                        strategy="robust"))
