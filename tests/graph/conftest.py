@@ -148,6 +148,22 @@ def demonstration_msg(demo_id: str, record: dict):
                                                                 record["labels"], blocks, places)])
 
 
+def judging_graph(spawn, database):
+    """
+    Start a world, an executor without the arm and an ``exact`` learner on a fresh ``database``.
+
+    The three nodes of a judged execution (no arm: faster, the same decisions). Returns the
+    learner's child process once the world and the learner are ready.
+    """
+    world = spawn(node_command("pbd_sim", "world"))
+    spawn(node_command("pbd_sim", "executor", use_arm=False))
+    learner = spawn(node_command("pbd_learner", "learner", database=database,
+                                 fresh_start=True, strategy="exact"))
+    world.wait_for_output("tabletop ready")
+    learner.wait_for_output("stored demonstrations")
+    return learner
+
+
 def fresh_learner_taught(spawn, graph_client, database, demonstrations):
     """
     Start a learner on a fresh ``database`` and teach it ``demonstrations``.

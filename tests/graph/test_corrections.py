@@ -18,7 +18,7 @@ import re
 
 import yaml
 
-from conftest import demonstration_msg, node_command, run_pbd, task_records
+from conftest import demonstration_msg, judging_graph, run_pbd, task_records
 
 
 def _said(out, where: str) -> str:
@@ -40,12 +40,7 @@ def test_a_correction_is_checked_then_learnt_as_a_partial_demonstration(
     judgments: list = []
     graph_client.node.create_subscription(Judgment, graph.JUDGMENTS.path, judgments.append,
                                           profile(graph.JUDGMENTS, 50))
-    world = spawn(node_command("pbd_sim", "world"))
-    spawn(node_command("pbd_sim", "executor", use_arm=False))
-    learner = spawn(node_command("pbd_learner", "learner", database=tmp_path / "demos.sqlite3",
-                                 fresh_start=True, strategy="exact"))
-    world.wait_for_output("tabletop ready")
-    learner.wait_for_output("stored demonstrations")
+    judging_graph(spawn, tmp_path / "demos.sqlite3")
     record = task_records(1, seed=5)[0]
     graph_client.demo_pub.publish(demonstration_msg("c-demo-1", record))
     model = graph_client.wait_model(lambda m: m.last_demonstration_id == "c-demo-1")

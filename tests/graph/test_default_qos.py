@@ -12,7 +12,7 @@ A module of its own: the graph_client's latched demonstration history is not use
 """
 from __future__ import annotations
 
-from conftest import demonstration_msg, node_command, task_records
+from conftest import demonstration_msg, judging_graph, task_records
 
 
 def _published_when_heard(ros_node, publisher, msg, what: str) -> None:
@@ -32,12 +32,7 @@ def test_default_qos_demonstration_and_judgment_are_taken(spawn, graph_client, t
     node = graph_client.node
     demo_pub = node.create_publisher(Demonstration, "/pbd/demonstrations", 10)
     judgment_pub = node.create_publisher(Judgment, "/pbd/judgments", 10)
-    world = spawn(node_command("pbd_sim", "world"))
-    spawn(node_command("pbd_sim", "executor", use_arm=False))
-    learner = spawn(node_command("pbd_learner", "learner", database=tmp_path / "demos.sqlite3",
-                                 fresh_start=True, strategy="exact"))
-    world.wait_for_output("tabletop ready")
-    learner.wait_for_output("stored demonstrations")
+    learner = judging_graph(spawn, tmp_path / "demos.sqlite3")
 
     demo = demonstration_msg("volatile-demo-1", task_records(1, seed=5)[0])
     _published_when_heard(node, demo_pub, demo, "demonstrations")
