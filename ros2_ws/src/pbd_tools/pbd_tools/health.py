@@ -50,6 +50,7 @@ from pbd_msgs.msg import NodeStatus
 from . import graph
 from .bounded import cut
 from .qos import profile
+from .session_folders import request_refusal
 
 OK, WARN, ERROR = NodeStatus.OK, NodeStatus.WARN, NodeStatus.ERROR
 #: A report's subject is cut to this many characters: it names what the report is about
@@ -124,3 +125,21 @@ class Health:
 
     def _header(self) -> Header:
         return Header(stamp=self.node.get_clock().now().to_msg())
+
+
+def refused_request(health: Health, own: str, request, what: str) -> str | None:
+    """
+    Report (WARN) and return why ``request`` of another session is refused; None: take it.
+
+    Every server of the graph (the world's, the observer's, the executor's, the learner's
+    services and actions) checks a request or goal with this first: its ``session_id``
+    against the server's own session ``own``
+    (:func:`pbd_tools.session_folders.request_refusal`), before anything of the server's
+    state is read or changed. The server answers a refused one not accepted (success and
+    busy false) with the returned reason as its message; ``what`` names the request
+    ("reset_scene request") in the reason and as the report's subject.
+    """
+    why = request_refusal(own, request.session_id, what)
+    if why:
+        health.report(WARN, what, why)
+    return why

@@ -82,6 +82,21 @@ def foreign_session(own: str, named: str, what: str) -> str | None:
     return f"{what} is of session {quote(named)}, not of this one ({own}): refused"
 
 
+def request_refusal(own: str, named: str, what: str) -> str | None:
+    """
+    Return why a service request or action goal ``what`` naming ``named`` is refused, or None.
+
+    As for a message (:func:`foreign_session`), a request of another session is refused
+    and one naming none ("": a person's ``ros2 service call``) is taken; a ``session_id``
+    that is no session id at all (too long, or not a folder name) is refused whatever the
+    server's session, quoted in part only. ``pbd_tools.health.refused_request`` is the
+    servers' check.
+    """
+    if bad := session_id_refusal(named):
+        return f"{what} refused: {bad}"
+    return foreign_session(own, named, what)
+
+
 def new_session_id() -> str:
     """Return a fresh session id: the UTC time and a random suffix (``20261217-051400-k3x9q2``)."""
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%d-%H%M%S")

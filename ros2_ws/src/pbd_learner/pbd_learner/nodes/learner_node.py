@@ -108,7 +108,7 @@ from pbd_msgs.msg import (Demonstration, DemonstrationHistory, FeatureSchema as 
                           Question as QuestionMsg, TaskModel)
 from pbd_msgs.srv import AnswerQuestion, RetractDemonstration
 from pbd_tools import graph, session_folders
-from pbd_tools.health import Health, OK, WARN
+from pbd_tools.health import Health, OK, refused_request, WARN
 from pbd_tools.message_data import message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile, subscribe_latched
@@ -382,6 +382,9 @@ class LearnerNode(Node):
         return msg.question_id
 
     def _on_answer(self, request, response):
+        if why := refused_request(self.health, self.session_id, request, "answer request"):
+            response.accepted, response.message = False, why   # another graph's question
+            return response
         with self.lock:
             return self._answer(request, response)
 
@@ -398,6 +401,9 @@ class LearnerNode(Node):
         return response
 
     def _on_retract(self, request, response):
+        if why := refused_request(self.health, self.session_id, request, "retract request"):
+            response.accepted, response.message = False, why   # nothing retracted
+            return response
         with self.lock:
             return self._retract(request, response)
 

@@ -43,7 +43,8 @@ camera_fps : float, default 4.0  at most this many camera frames a second go to 
 session : str, default ""    the teaching session: a scene, placement, proposal, model,
                              question, demonstration history, execution report or verdict
                              that names another one (another graph in this namespace) is
-                             refused, WARN (:mod:`.saved_state`), and never shown
+                             refused, WARN (:mod:`.saved_state`), and never shown; its
+                             service calls name it (another graph's servers refuse them)
 
 """
 from __future__ import annotations
@@ -174,10 +175,15 @@ def history_view(msg: DemonstrationHistory) -> list[dict]:
 
 
 class RosGraph:
-    """The session's ``graph``: world, observer, executor and learner services (blocking calls)."""
+    """
+    The session's ``graph``: world, observer, executor and learner services (blocking calls).
 
-    def __init__(self, node: Node, group, timeout: float):
-        self.timeout, self._node = timeout, node
+    Every request names the console's teaching ``session`` (``session_id``): the servers of
+    another graph in this namespace refuse it.
+    """
+
+    def __init__(self, node: Node, group, timeout: float, session: str = ""):
+        self.timeout, self._node, self.session = timeout, node, session
         (self._reset, self._place, self._finish, self._judge,
          self._answer) = teaching_clients(node, group)
         self._retract = service_client(node, graph.RETRACT_DEMONSTRATION, group)
@@ -195,7 +201,7 @@ class RosGraph:
     def reset(self, seed=None, scene=None):
         request = (ResetScene.Request(use_given_scene=True, scene=scene_to_msg(scene))
                    if scene is not None else ResetScene.Request(seed=int(seed)))
-        request.requester = "console"
+        request.requester, request.session_id = "console", self.session
         answer = self._call(self._reset, request, "load the scene")
         if not answer.success:
             raise GraphError(f"the world refused the scene: {answer.message}")
@@ -204,15 +210,15 @@ class RosGraph:
     def place(self, block_id, place_id):
         answer = self._call(self._place, PlaceBlock.Request(
             block_id=block_id, place_id=place_id, placed_by=Placement.PLACED_BY_INSTRUCTOR,
-            use_arm=False, requester="console"), f"place {block_id}")
+            use_arm=False, requester="console", session_id=self.session), f"place {block_id}")
         return answer.success, answer.message
 
     def finish(self):
         # The observer may still be reading the last placement events (they travel on a
         # topic, the service answer does not wait for them): retry a bounded number of times.
         for _ in range(50):
-            answer = self._call(self._finish, FinishDemonstration.Request(instructor="human"),
-                                "finish the demonstration")
+            answer = self._call(self._finish, FinishDemonstration.Request(
+                instructor="human", session_id=self.session), "finish the demonstration")
             if answer.success or "not placed" not in answer.message:
                 break
             threading.Event().wait(0.1)
@@ -221,20 +227,20 @@ class RosGraph:
     def judge(self, execution_id, correct, comment, corrections):
         answer = self._call(self._judge, Judge.Request(
             execution_id=execution_id, correct=correct, comment=comment,
-            corrections=[Correction(block_id=b, place_id=q) for b, q in corrections]),
-            "judge the execution")
+            corrections=[Correction(block_id=b, place_id=q) for b, q in corrections],
+            session_id=self.session), "judge the execution")
         return answer.accepted, answer.message
 
     def answer(self, question_id, answer):
-        reply = self._call(self._answer, AnswerQuestion.Request(question_id=question_id,
-                                                                answer=answer),
-                           "answer the question")
+        reply = self._call(self._answer, AnswerQuestion.Request(
+            question_id=question_id, answer=answer, session_id=self.session),
+            "answer the question")
         return reply.accepted, reply.message
 
     def retract(self, demonstration_id, block_id, restore):
         reply = self._call(self._retract, RetractDemonstration.Request(
-            demonstration_id=demonstration_id, block_id=block_id, restore=restore),
-            "restore the demonstration" if restore else "retract the demonstration")
+            demonstration_id=demonstration_id, block_id=block_id, restore=restore,
+            session_id=self.session), "restore the demonstration" if restore else "retract the demonstration")
         return reply.accepted, reply.message
 
     def cancel(self) -> int:
@@ -282,7 +288,7 @@ class ConsoleNode(Node):
         self.images = ImageStore()
         self.camera = ImageStore(CAMERA_FRAMES_KEPT, "jpg")
         self.frames = FrameGate(p["camera_fps"])
-        self.session = TeachingSession(RosGraph(self, group, timeout), seed=p["seed"],
+        self.session = TeachingSession(RosGraph(self, group, timeout, p["session"]), seed=p["seed"],
                                        wait_timeout=max(300.0, 3 * timeout),
                                        low_confidence=p["low_confidence"])
         port = p["port"]

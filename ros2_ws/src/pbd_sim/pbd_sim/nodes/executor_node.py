@@ -6,8 +6,9 @@ the world with a new scene, decides a place per block from the model's tree
 (:mod:`pbd_sim.execution`), has the arm carry the blocks in one goal of the world's
 ``place_blocks`` action, with feedback block by block, and publishes the ``ExecutionReport``
 (latched) as its result too. A cancel takes effect after the current block. A goal for a
-revision never received, or for a model with no tree or an open question, is aborted with the
-reason. Ids are ``exec-<token>-<n>``; the world is asked as ``requester="executor"`` with the
+revision never received, or for a model with no tree or an open question, or one naming another
+teaching session (``session_id``: another graph in this namespace; at once, not queued), is
+aborted with the reason; its own goals, and its calls to the world, name its ``session``. Ids are ``exec-<token>-<n>``; the world is asked as ``requester="executor"`` with the
 execution id as ``request_id`` (retried while it is away or busy).
 
 What it keeps (bounded) and how a restart takes it up is :mod:`pbd_sim.execution_record`'s
@@ -46,12 +47,12 @@ from pbd_msgs.msg import (Demonstration, ExecutedPlacement, ExecutionReport, Jud
 from pbd_msgs.srv import Judge, ResetScene
 from pbd_tools import graph
 from pbd_tools.action_client import ActionClient
-from pbd_tools.health import ERROR, Health, WARN
+from pbd_tools.health import ERROR, Health, refused_request, WARN
 from pbd_tools.message_data import message_to_ordereddict, set_message_fields
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, ProtocolError, run_goal
 from pbd_tools.qos import profile, subscribe_latched
-from pbd_tools.session_folders import state_file, StateFile
+from pbd_tools.session_folders import request_refusal, state_file, StateFile
 from pbd_tools.spin import quiet_at_shutdown, RESULT_KEPT, spin_node
 
 from .camera_view import CameraView
@@ -170,7 +171,8 @@ class ExecutorNode(Verdicts, Node):
                 return
             try:
                 run_goal(self.own_goals, graph.EXECUTE_MODEL.name,
-                         ExecuteModel.Goal(revision=model.revision),
+                         ExecuteModel.Goal(revision=model.revision,
+                                           session_id=self.p["session"]),
                          f"execute model {model.revision}", self.p["step_timeout"] * 10,
                          resend=False)   # no request id: a goal sent twice runs twice
             except ProtocolError as err:
@@ -181,6 +183,9 @@ class ExecutorNode(Verdicts, Node):
 
     def _queue(self, goal_handle) -> None:
         """Start an accepted goal, or keep it until the running one ends (one at a time)."""
+        if request_refusal(self.p["session"], goal_handle.request.session_id, ""):
+            goal_handle.execute()   # refused at once (_serve), not queued behind another
+            return
         with self.goals:
             if self.running is None:
                 self.running = goal_handle
@@ -205,6 +210,9 @@ class ExecutorNode(Verdicts, Node):
     def _serve(self, goal_handle) -> ExecuteModel.Result:
         """Run one ``execute_model`` goal to its end (canceled, aborted or succeeded)."""
         revision = goal_handle.request.revision
+        if why := refused_request(self.health, self.p["session"], goal_handle.request,
+                                  "execute_model goal"):
+            return ended(goal_handle.abort, revision, why)   # never queued (_queue)
         try:
             model, refusal = self.models.to_execute(revision)
             if goal_handle.is_cancel_requested:   # while it waited for its turn
@@ -267,7 +275,8 @@ class ExecutorNode(Verdicts, Node):
                         block_ids=[d.block_id for d in moves],
                         place_ids=[d.place_id for d in moves], pick_poses=picks,
                         placed_by=Placement.PLACED_BY_ROBOT, use_arm=self.p["use_arm"],
-                        request_id=execution_id, scene_id=scene_id, place_poses=places),
+                        request_id=execution_id, scene_id=scene_id, place_poses=places,
+                        session_id=self.p["session"]),
                     "place the blocks", self.p["step_timeout"] * len(moves),
                     feedback=lambda f: progress.moved(f.index, f.phase, f.outcome),
                     node=self, accepted=accepted)
@@ -292,7 +301,8 @@ class ExecutorNode(Verdicts, Node):
         """Execute ``model`` for ``goal_handle`` and publish the report: (report, canceled)."""
         # retried while the world is away or busy: it answers a repeated request id once
         reset = call(self.reset, ResetScene.Request(seed=seed, requester="executor",
-                                                    request_id=execution_id),
+                                                    request_id=execution_id,
+                                                    session_id=self.p["session"]),
                      "refresh the scene", self.p["step_timeout"], node=self)
         if not reset.success:
             raise ProtocolError(f"refresh refused: {reset.message}")

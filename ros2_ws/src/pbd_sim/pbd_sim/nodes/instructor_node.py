@@ -291,7 +291,8 @@ class InstructorNode(Node):
         if not current["reset"]:
             answer = call(self.reset, ResetScene.Request(
                 use_given_scene=True, scene=scene_to_msg(scene), requester="instructor",
-                request_id=self._request_id(n, "reset")), "reset the scene", timeout, node=self)
+                request_id=self._request_id(n, "reset"), session_id=self.p["session"]),
+                "reset the scene", timeout, node=self)
             if not answer.success:
                 raise ProtocolError(f"reset refused: {answer.message}")
             current["reset"] = True
@@ -302,8 +303,8 @@ class InstructorNode(Node):
             done = call(self.place, PlaceBlock.Request(
                 block_id=block_id, place_id=place_id, placed_by=Placement.PLACED_BY_INSTRUCTOR,
                 use_arm=self.p["use_arm"], requester="instructor", scene_id=scene.scene_id,
-                request_id=self._request_id(n, f"place-{block_id}")), f"place {block_id}", timeout,
-                node=self)
+                request_id=self._request_id(n, f"place-{block_id}"),
+                session_id=self.p["session"]), f"place {block_id}", timeout, node=self)
             if not done.success:
                 raise ProtocolError(f"placing {block_id} on {place_id} failed: {done.message}")
             current["placed"].append(block_id)
@@ -313,7 +314,7 @@ class InstructorNode(Node):
         # tries again with backoff.
         finished = call(self.finish, FinishDemonstration.Request(
             instructor=source, request_id=self._request_id(n, "finish"),
-            scene_id=scene.scene_id, placements=len(moves)),
+            scene_id=scene.scene_id, placements=len(moves), session_id=self.p["session"]),
             "finish the demonstration", timeout, node=self)
         if not finished.success:
             raise ProtocolError(f"finish refused: {finished.message}")
@@ -364,8 +365,9 @@ class InstructorNode(Node):
         question = self.question.wait_for(lambda q: q.question_id == question_id,
                                           f"question {question_id}", timeout)
         answer = self.truthful_answer(question)
-        reply = call(self.answer, AnswerQuestion.Request(question_id=question_id, answer=answer),
-                     f"answer {question_id}", timeout, node=self)
+        reply = call(self.answer, AnswerQuestion.Request(
+            question_id=question_id, answer=answer, session_id=self.p["session"]),
+            f"answer {question_id}", timeout, node=self)
         self.answered += reply.accepted
         self._save()
         print(f"{question_id}: {question.text} {answer}"
@@ -429,7 +431,8 @@ class InstructorNode(Node):
         fixes = [Correction(block_id=b, place_id=q) for b, q in verdict["corrections"]]
         answer = call(self.judge, Judge.Request(
             execution_id=verdict["execution_id"], correct=verdict["correct"],
-            comment=verdict["comment"], corrections=fixes), "judge the execution",
+            comment=verdict["comment"], corrections=fixes, session_id=self.p["session"]),
+            "judge the execution",
             self.p["step_timeout"], node=self)
         model = verdict["model"]
         shown = " (proposed scene)" if self.progress["pending"]["source"] == "proposed" else ""

@@ -84,7 +84,7 @@ from pbd_msgs.msg import (Demonstration, Detections, FeatureSchema as FeatureSch
 from pbd_msgs.srv import FinishDemonstration
 from pbd_tools import graph
 from pbd_tools.bounded import DETECTIONS_MAX, first_too_long, ID_CHARS
-from pbd_tools.health import ERROR, Health, OK, WARN
+from pbd_tools.health import ERROR, Health, OK, refused_request, WARN
 from pbd_tools.message_data import message_from_data, message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
@@ -264,6 +264,10 @@ class ObserverNode(Node):
         return {b: p.place_id for b, p in self.placements.items()}
 
     def _finish(self, request, response):
+        # another graph's (in this namespace): refused before anything, even its answer
+        if why := refused_request(self.health, self.p["session"], request, "finish request"):
+            response.success, response.busy, response.message = False, False, why
+            return response
         answer = self.answers.get(request.request_id) if request.request_id else None
         if answer is not None:   # a retry: the first answer, nothing published again
             return message_from_data(FinishDemonstration.Response, answer, strict=False)

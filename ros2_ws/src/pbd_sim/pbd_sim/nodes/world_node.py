@@ -131,7 +131,7 @@ from pbd_msgs.msg import (Demonstration, ExecutionReport, MoveOutcome, Placement
 from pbd_msgs.srv import PlaceBlock, ResetScene
 from pbd_tools import graph
 from pbd_tools.bounded import first_too_long, quote
-from pbd_tools.health import ERROR, Health, WARN
+from pbd_tools.health import ERROR, Health, refused_request, WARN
 from pbd_tools.message_data import message_from_data, message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
@@ -501,6 +501,10 @@ class WorldNode(Node):
         return msg
 
     def _reset(self, request, response):
+        # another graph's (in this namespace): refused before anything, even its answer
+        if why := refused_request(self.health, self.p["session"], request,
+                                  "reset_scene request"):
+            return ResetScene.Response(success=False, busy=False, message=why)
         if too_long := first_too_long([("request id", request.request_id),
                                        ("requester", request.requester)]):
             return message_from_data(ResetScene.Response,
@@ -572,6 +576,9 @@ class WorldNode(Node):
     def _place_blocks(self, goal_handle):
         """Serve one ``place_blocks`` goal: its moves in order, each a ``pick_place`` goal's."""
         goal = goal_handle.request
+        if why := refused_request(self.health, self.p["session"], goal, "place_blocks goal"):
+            goal_handle.abort()     # another graph's: no move begun (as for a wrong count)
+            return PlaceBlocks.Result(success=False, message=why)
         total = len(goal.block_ids)
         poses = (len(goal.pick_poses), len(goal.place_poses))
         if len(goal.place_ids) != total or poses not in ((0, 0), (total, total)):
@@ -594,7 +601,7 @@ class WorldNode(Node):
 
             move = PickPlace.Goal(
                 block_id=block_id, place_id=place_id, placed_by=goal.placed_by,
-                use_arm=goal.use_arm, scene_id=goal.scene_id,
+                use_arm=goal.use_arm, scene_id=goal.scene_id, session_id=goal.session_id,
                 request_id=f"{goal.request_id}/{block_id}" if goal.request_id else "")
             if goal.pick_poses:    # checked above: one pick and one place pose per move
                 move.at_poses = True
@@ -649,6 +656,9 @@ class WorldNode(Node):
                                    ("requester", getattr(request, "requester", ""))])
         if too_long:       # refused before anything (an answer, a record) keeps it
             return self._refuse(WARN, kind, f"{kind} refused: {too_long}", False)
+        what = "pick_place goal" if kind == "pick_place" else "place_block request"
+        if why := refused_request(self.health, self.p["session"], request, what):
+            return {"success": False, "message": why, "busy": False}   # nor its answer kept
         answer = self.answers.get(kind, request.request_id)
         if answer is not None:
             return answer
