@@ -11,6 +11,8 @@ raw rclpy node:
   demonstrations and executions, scenes of 0 and of 205 blocks;
 - actions: ``pick_place`` to place p9 or another scene, ``place_blocks`` with more blocks
   than places, ``execute_model`` of a revision never made, a cancel with nothing running;
+- a request or goal of every service and action naming another session (``session_id``),
+  and a reset naming a 10 MB one;
 - topics: demonstrations with a 10 MB id or instructor, a copy of a stored one under a
   new id, one of another session, one breaking the declared schema; another session's
   model, verdict, execution report, scene, placement and question;
@@ -295,6 +297,45 @@ def cases(probe: Probe, good_id: str):
     cancel = probe.call(CancelGoal, graph.EXECUTE_MODEL.cancel_service, CancelGoal.Request())
     yield ("cancel: nothing running", "execute_model cancel", not cancel.goals_canceling,
            f"return code {cancel.return_code}, {len(cancel.goals_canceling)} goals canceling")
+
+    # Requests and goals of another session (another graph in this namespace): each
+    # would be taken if it named none.
+    other = "other-session"
+    scene = fresh_scene(14)
+    block = scene.blocks[0].id
+    for name, target, srv_type, path, request, ok_field in (
+            ("reset: another session", "world/reset_scene", ResetScene,
+             "/pbd/world/reset_scene", ResetScene.Request(seed=2, requester="instructor",
+                                                          session_id=other), "success"),
+            ("reset: 10 MB session id", "world/reset_scene", ResetScene,
+             "/pbd/world/reset_scene", ResetScene.Request(seed=2, requester="instructor",
+                                                          session_id=HUGE), "success"),
+            ("place: another session", "world/place_block", PlaceBlock,
+             "/pbd/world/place_block", PlaceBlock.Request(
+                 block_id=block, place_id="p0", placed_by="instructor", session_id=other),
+             "success"),
+            ("finish: another session", "observer/finish", FinishDemonstration,
+             "/pbd/observer/finish", FinishDemonstration.Request(
+                 instructor="probe", session_id=other), "success"),
+            ("answer: another session", "answer_question", AnswerQuestion,
+             "/pbd/answer_question", AnswerQuestion.Request(
+                 question_id="question-001", answer="yes", session_id=other), "accepted"),
+            ("retract: another session", "retract_demonstration", RetractDemonstration,
+             "/pbd/retract_demonstration", RetractDemonstration.Request(
+                 demonstration_id=good_id, session_id=other), "accepted"),
+            ("judge: another session", "judge", Judge, "/pbd/judge", Judge.Request(
+                execution_id="exec-none", session_id=other), "accepted")):
+        yield service(name, target, srv_type, path, request, ok_field)
+    for name, target, action_type, path, goal in (
+            ("pick_place: another session", "world/pick_place", PickPlace,
+             "/pbd/world/pick_place", PickPlace.Goal(block_id=block, place_id="p0",
+                                                     session_id=other)),
+            ("place_blocks: another session", "world/place_blocks", PlaceBlocks,
+             "/pbd/world/place_blocks", PlaceBlocks.Goal(block_ids=[block], place_ids=["p0"],
+                                                         session_id=other)),
+            ("execute_model: another session", "execute_model", ExecuteModel,
+             "/pbd/execute_model", ExecuteModel.Goal(session_id=other))):
+        yield action(name, target, action_type, path, goal)
 
     good = next(d for d in probe.demonstrations if d.demonstration_id == good_id)
 

@@ -240,7 +240,8 @@ class RosGraph:
     def retract(self, demonstration_id, block_id, restore):
         reply = self._call(self._retract, RetractDemonstration.Request(
             demonstration_id=demonstration_id, block_id=block_id, restore=restore,
-            session_id=self.session), "restore the demonstration" if restore else "retract the demonstration")
+            session_id=self.session),
+            "restore the demonstration" if restore else "retract the demonstration")
         return reply.accepted, reply.message
 
     def cancel(self) -> int:
@@ -288,8 +289,8 @@ class ConsoleNode(Node):
         self.images = ImageStore()
         self.camera = ImageStore(CAMERA_FRAMES_KEPT, "jpg")
         self.frames = FrameGate(p["camera_fps"])
-        self.session = TeachingSession(RosGraph(self, group, timeout, p["session"]), seed=p["seed"],
-                                       wait_timeout=max(300.0, 3 * timeout),
+        self.session = TeachingSession(RosGraph(self, group, timeout, p["session"]),
+                                       seed=p["seed"], wait_timeout=max(300.0, 3 * timeout),
                                        low_confidence=p["low_confidence"])
         port = p["port"]
         try:

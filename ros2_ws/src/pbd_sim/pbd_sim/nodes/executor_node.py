@@ -6,10 +6,11 @@ the world with a new scene, decides a place per block from the model's tree
 (:mod:`pbd_sim.execution`), has the arm carry the blocks in one goal of the world's
 ``place_blocks`` action, with feedback block by block, and publishes the ``ExecutionReport``
 (latched) as its result too. A cancel takes effect after the current block. A goal for a
-revision never received, or for a model with no tree or an open question, or one naming another
-teaching session (``session_id``: another graph in this namespace; at once, not queued), is
-aborted with the reason; its own goals, and its calls to the world, name its ``session``. Ids are ``exec-<token>-<n>``; the world is asked as ``requester="executor"`` with the
-execution id as ``request_id`` (retried while it is away or busy).
+revision never received, or for a model with no tree or an open question, or one naming
+another teaching session (``session_id``: another graph in this namespace; at once, not
+queued), is aborted with the reason. Ids are ``exec-<token>-<n>``; the world is asked as
+``requester="executor"`` with the execution id as ``request_id`` (retried while it is away or
+busy); its own goals and its calls to the world name its ``session``.
 
 What it keeps (bounded) and how a restart takes it up is :mod:`pbd_sim.execution_record`'s
 (``executor.json`` of the session); verdicts (``/pbd/judge``): :mod:`.executor_verdicts`.
