@@ -6,7 +6,8 @@ other's demonstrations, each executor ran the other's models). Demonstrations, m
 execution reports and verdicts name their teaching session (``session_id``); a node of
 session A refuses one of session B with a WARN that names both, and keeps nothing of it.
 Here a learner and an executor of session ``sess-a`` run as real processes, and the
-test's node speaks for session ``sess-b`` in the same namespace (/pbd).
+test's node speaks for session ``sess-b`` in the same namespace (/pbd). Service requests
+and action goals of another session: tests/graph/test_foreign_requests.py.
 """
 from __future__ import annotations
 

@@ -44,6 +44,21 @@ def test_bad_ids_are_refused_with_the_reason(bad):
         assert session_folders.session_id_refusal(bad) is None
 
 
+def test_a_request_of_another_session_or_of_no_session_id_is_refused():
+    refusal = session_folders.request_refusal
+    # taken: its own session, none named (by hand), or a server of no session
+    for own, named in (("sess-a", "sess-a"), ("sess-a", ""), ("", "sess-b"), ("", "")):
+        assert refusal(own, named, "judge request") is None, (own, named)
+    assert refusal("sess-a", "sess-b", "judge request") == \
+        "judge request is of session 'sess-b', not of this one (sess-a): refused"
+    # no session id at all: refused whatever the server's session, quoted in part only
+    for own in ("sess-a", ""):
+        for bad in (".hidden", "a/b", "x" * 10_000_000):
+            why = refusal(own, bad, "reset_scene request")
+            assert why.startswith("reset_scene request refused: bad session id"), why
+            assert len(why) < 200, len(why)
+
+
 def test_session_folders_are_under_ros_home(ros_home):
     assert session_folders.sessions_root() == ros_home / "pbd" / "sessions"
     folder = session_folders.session_dir("run-1", create=False)

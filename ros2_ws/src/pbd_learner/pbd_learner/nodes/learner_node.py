@@ -15,8 +15,9 @@ replays the store and republishes the same model, under the same revision: revis
 are counted in the store and never repeat across restarts (a model that differs from
 the last one published gets the next). Rejected input
 (a malformed demonstration, an answer to a question that is not open, a retraction of
-something unknown) is refused with the reason, logged, reported on ``status`` and
-changes nothing.
+something unknown, an answer or a retraction that names another teaching session:
+:func:`pbd_tools.health.refused_request`) is refused with the reason, logged, reported on
+``status`` and changes nothing.
 
 It trusts no demonstration: each one (the observer's, and the executor's corrections) is
 checked against the schema the observer declares on ``schema`` (latched; checks in

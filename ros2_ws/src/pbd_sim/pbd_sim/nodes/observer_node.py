@@ -50,7 +50,8 @@ session : str, default ""
     Keep the observer's state in this session (:mod:`pbd_tools.session_folders`) and carry on
     from it on start; "" keeps it in memory only. Its demonstrations name it; a scene or
     placement that names another session (another graph's world in this namespace) is
-    refused with a WARN (:mod:`.saved_state`) and never demonstrated from.
+    refused with a WARN (:mod:`.saved_state`) and never demonstrated from, and so is a
+    ``finish`` request that names another (:func:`pbd_tools.health.refused_request`).
 
 Restart: with ``source`` "camera", what the camera saw is not saved: a restarted observer
 joins the frames it gets to the scene's objects again by the layout, so a block moved

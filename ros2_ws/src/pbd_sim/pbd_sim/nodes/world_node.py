@@ -89,7 +89,10 @@ With ``session`` set, a report on ``executions`` or a demonstration on ``demonst
 that names another teaching session (``session_id``: another graph in this namespace) is
 refused with a WARN (:func:`pbd_tools.session_folders.foreign_session`): it neither ends
 an ownership nor a demonstration in progress here. Its own scenes and placements name
-its session (``session_id``), so that another graph's observer refuses them in turn.
+its session (``session_id``), so that another graph's observer refuses them in turn. A
+reset, placement or goal that names another session is refused before anything, its
+answer not kept (:func:`pbd_tools.health.refused_request`; a goal is aborted with the
+reason, as one meant for another scene is).
 
 Idempotent requests: a reset, placement or goal whose non-empty ``request_id`` was
 answered before gets that answer again and nothing is done (the last 256 answers of
