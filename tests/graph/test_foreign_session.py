@@ -307,3 +307,101 @@ def test_the_instructor_refuses_another_sessions_model_report_scene_and_proposal
         assert status.level == NodeStatus.WARN, status
         assert "not of this one (sess-a)" in status.message, status.message
     assert instructor.popen.poll() is None and "Traceback" not in instructor.output()
+
+
+def test_the_instructor_executor_and_console_name_their_session_in_their_calls(
+        spawn, tmp_path, graph_client, ros_node):
+    """
+    The instructor's, the executor's and the console's calls to the world name their session.
+
+    The test's node serves the world's ``reset_scene`` and ``place_blocks`` in place of a
+    world: it keeps each request or goal it gets and refuses it, so that each client says
+    so. A client that sent ``session_id`` empty would be taken by another graph's world in
+    this namespace (tests/graph/test_foreign_requests.py: its servers refuse B's).
+    """
+    import re
+    import threading
+    import urllib.request
+
+    from action_msgs.msg import GoalStatus
+    from rclpy.action import ActionClient, ActionServer
+
+    from pbd_learner.nodes.conversions import update_to_msg
+    from pbd_learner.refinement import IncrementalLearner
+    from pbd_msgs.action import ExecuteModel, PlaceBlocks
+    from pbd_msgs.msg import TaskModel
+    from pbd_msgs.srv import ResetScene
+    from pbd_sim.matching_task import scene_from_seed, TASKS
+    from pbd_sim.nodes.scene_msgs import scene_to_msg
+    from pbd_tools import graph
+    from pbd_tools.qos import profile
+
+    resets, goals = [], []
+
+    def reset(request, response):    # the executor's is taken, with a scene
+        resets.append(request)
+        response.success = request.requester in ("executor", "console")
+        response.message = "the test's world"
+        if response.success:
+            response.scene = scene_to_msg(scene_from_seed(TASKS["task1"], 12,
+                                                          scene_id="scene-t"))
+        return response
+
+    def place_blocks(goal_handle):   # and its goal refused
+        goals.append(goal_handle.request)
+        goal_handle.abort()
+        return PlaceBlocks.Result(success=False, message="refused by the test's world")
+
+    server = ros_node.create_service(ResetScene, graph.WORLD_RESET.path, reset)
+    action = ActionServer(ros_node, PlaceBlocks, graph.PLACE_BLOCKS.path, place_blocks)
+    env = {**os.environ, "ROS_HOME": str(tmp_path)}
+    try:
+        instructor = spawn(node_command("pbd_sim", "instructor", session="sess-a",
+                                        task="task1", step_timeout=600.0), env=env)
+        assert graph_client.spin_until(lambda: resets, 60), "the instructor never reset"
+        assert resets[0].requester == "instructor" and resets[0].session_id == "sess-a"
+        instructor.stop()
+
+        executor = spawn(node_command("pbd_sim", "executor", session="sess-a", use_arm=False,
+                                      auto_execute=False, step_timeout=30.0), env=env)
+        update = IncrementalLearner.replay(task_records(1, seed=5), "exact").last
+        model = update_to_msg(update, strategy="exact", revision=1,
+                              last_demonstration_id="demo-a-1")
+        model.session_id = "sess-a"
+        models = ros_node.create_publisher(TaskModel, graph.MODEL.path, profile(graph.MODEL))
+        models.publish(model)
+        executor.wait_for_output("model 1 received", timeout=60)
+        resets.clear()
+        client = ActionClient(ros_node, ExecuteModel, graph.EXECUTE_MODEL.path)
+        assert graph_client.spin_until(client.server_is_ready, 60)
+        sent = client.send_goal_async(ExecuteModel.Goal(revision=1, session_id="sess-a"))
+        assert graph_client.spin_until(sent.done, 60) and sent.result().accepted
+        result = sent.result().get_result_async()
+        assert graph_client.spin_until(result.done, 120), "no result"
+        assert result.result().status == GoalStatus.STATUS_ABORTED
+        assert "the test's world" in result.result().result.report.message
+        assert resets and all(r.requester == "executor" and r.session_id == "sess-a"
+                              for r in resets), [(r.requester, r.session_id) for r in resets]
+        assert goals and {g.session_id for g in goals} == {"sess-a"}
+        assert {g.scene_id for g in goals} == {"scene-t"}
+        ros_node.destroy_publisher(models)
+        client.destroy()
+        assert "Traceback" not in executor.output()
+
+        # the console: its New scene button
+        console = spawn(node_command("pbd_sim", "console", session="sess-a", port=0,
+                                     camera=False), env=env)
+        url = re.search(r"teaching console: (http://127\.0\.0\.1:\d+/)", console.wait_for_output(
+            "teaching console: http", timeout=60)).group(1)
+        resets.clear()
+        press = urllib.request.Request(url + "api/new_scene", data=b"{}", method="POST",
+                                       headers={"Content-Type": "application/json",
+                                                "Origin": url.rstrip("/")})
+        pressed = threading.Thread(target=lambda: urllib.request.urlopen(press, timeout=60))
+        pressed.start()      # it waits for the console, which waits for this node's reset
+        assert graph_client.spin_until(lambda: resets, 60), "the console never reset"
+        pressed.join(60)
+        assert resets[0].requester == "console" and resets[0].session_id == "sess-a"
+    finally:
+        action.destroy()
+        ros_node.destroy_service(server)
