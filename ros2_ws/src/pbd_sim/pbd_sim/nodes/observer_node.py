@@ -50,7 +50,8 @@ session : str, default ""
     Keep the observer's state in this session (:mod:`pbd_tools.session_folders`) and carry on
     from it on start; "" keeps it in memory only. Its demonstrations name it; a scene or
     placement that names another session (another graph's world in this namespace) is
-    refused with a WARN (:mod:`.saved_state`) and never demonstrated from.
+    refused with a WARN (:mod:`.saved_state`) and never demonstrated from, and so is a
+    ``finish`` request that names another (:func:`pbd_tools.health.refused_request`).
 
 Restart: with ``source`` "camera", what the camera saw is not saved: a restarted observer
 joins the frames it gets to the scene's objects again by the layout, so a block moved
@@ -84,7 +85,7 @@ from pbd_msgs.msg import (Demonstration, Detections, FeatureSchema as FeatureSch
 from pbd_msgs.srv import FinishDemonstration
 from pbd_tools import graph
 from pbd_tools.bounded import DETECTIONS_MAX, first_too_long, ID_CHARS
-from pbd_tools.health import ERROR, Health, OK, WARN
+from pbd_tools.health import ERROR, Health, OK, refused_request, WARN
 from pbd_tools.message_data import message_from_data, message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
@@ -264,6 +265,10 @@ class ObserverNode(Node):
         return {b: p.place_id for b, p in self.placements.items()}
 
     def _finish(self, request, response):
+        # another graph's (in this namespace): refused before anything, even its answer
+        if why := refused_request(self.health, self.p["session"], request, "finish request"):
+            response.success, response.busy, response.message = False, False, why
+            return response
         answer = self.answers.get(request.request_id) if request.request_id else None
         if answer is not None:   # a retry: the first answer, nothing published again
             return message_from_data(FinishDemonstration.Response, answer, strict=False)
