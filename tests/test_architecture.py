@@ -306,3 +306,21 @@ def test_the_result_timeout_rule_catches_a_server_with_rclpy_default(tmp_path):
     module.write_text("a = ActionServer(node, T, 'x', run)\n"
                       "b = ActionServer(node, T, 'y', run, result_timeout=RESULT_KEPT)\n")
     assert unbounded_action_servers(module) == ["node.py:1"]
+
+
+# The sizes issue 26 set when it split the big modules: a node keeps its ROS 2 plumbing
+# only, the console's session its state, and each experiment module one job.
+SIZE_LIMITS = {"pbd_sim/pbd_sim/nodes/executor_node.py": 350,
+               "pbd_sim/pbd_sim/console/teaching_session.py": 450}
+EXPERIMENT_MODULE_LIMIT = 450
+
+
+def test_the_split_modules_stay_within_their_sizes():
+    too_big = {rel: n for rel, limit in SIZE_LIMITS.items()
+               if (n := len((SRC / rel).read_text(encoding="utf-8").splitlines())) > limit}
+    experiments = sorted((SRC / "pbd_sim" / "pbd_sim" / "experiments").rglob("*.py"))
+    assert len(experiments) > 5
+    too_big.update({str(p.relative_to(SRC)): n for p in experiments
+                    if (n := len(p.read_text(encoding="utf-8").splitlines()))
+                    > EXPERIMENT_MODULE_LIMIT})
+    assert not too_big, too_big

@@ -30,6 +30,8 @@ PHASE_TEXT = {
 #: person looks at it: at 0.9 the perception benchmark's wrong readings mostly fall below.
 #: The default of the console node's ``low_confidence`` parameter.
 LOW_CONFIDENCE = 0.9
+#: The camera's newest frames the console keeps (the detections name theirs by stamp).
+CAMERA_FRAMES_KEPT = 8
 #: The uncertain readings the page's warning names one by one (the rest are counted).
 UNCERTAIN_NAMED = 6
 # the question stands under the page's heading "The robot asks" (static/index.html)

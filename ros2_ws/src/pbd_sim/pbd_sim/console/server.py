@@ -85,8 +85,9 @@ import socket
 import threading
 
 from . import STATIC_DIR
+from .console_graph import GraphError
 from .images import ImageStore
-from .teaching_session import ConsoleError, GraphError, TeachingSession
+from .teaching_session import ConsoleError, TeachingSession
 
 _TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8",
           ".css": "text/css; charset=utf-8", ".svg": "image/svg+xml", ".png": "image/png"}

@@ -11,20 +11,8 @@ state lock, so it never waits for a running action; what the world shows is kept
 :class:`~pbd_sim.console.shown_world.ShownWorld`. :meth:`TeachingSession.snapshot` is the
 page's document (:mod:`pbd_sim.console.page_view` builds it).
 
-The session talks to the graph through ``graph``, any object with
-
-    reset(seed=None, scene=None) -> Scene    sample scene ``seed``, or load ``scene``
-    place(block_id, place_id) -> (ok, message)    the instructor's move (by hand)
-    finish() -> (ok, message, demonstration_id)   the finish button
-    judge(execution_id, correct, comment, corrections) -> (accepted, message)
-        corrections: [(block_id, place_id), ...], with a wrong verdict only
-    answer(question_id, answer) -> (accepted, message)    the robot's open question
-    retract(demonstration_id, block_id, restore) -> (accepted, message)
-        block_id "": the whole demonstration; restore: undo a retraction
-    cancel() -> int    cancel the robot's running execution: how many goals stop
-
-raising :class:`GraphError` when the graph cannot answer. The ROS node passes service
-clients; tests pass a fake.
+The session talks to the graph through ``graph``, a
+:class:`~pbd_sim.console.console_graph.ConsoleGraph` (the node's clients, or a test's fake).
 
 Undo reloads the demonstration scene and replays the remaining moves: the observer
 treats every scene message as a reload and keeps only the placements made after it.
@@ -50,24 +38,17 @@ from typing import Callable
 
 from pbd_learner.questions import ANSWERS
 
-from .page_view import LOW_CONFIDENCE, page_view
+from .console_graph import ConsoleGraph, GraphError
+from .page_view import CAMERA_FRAMES_KEPT, LOW_CONFIDENCE, page_view
 from .request_checks import ConsoleError, RequestChecks
 from .shown_world import ShownWorld
 from ..matching_task import correction_id, Scene
 
 
-class GraphError(RuntimeError):
-    """The graph did not answer or failed (a service missing, a reset refused)."""
-
-
-#: The camera's newest frames the console keeps (the detections name theirs by stamp).
-CAMERA_FRAMES_KEPT = 8
-
-
 class TeachingSession(RequestChecks):
     """Shared state of the console; see the module docstring."""
 
-    def __init__(self, graph, *, seed: int = 1, wait_timeout: float = 300.0,
+    def __init__(self, graph: ConsoleGraph, *, seed: int = 1, wait_timeout: float = 300.0,
                  history: int = 20, clock: Callable[[], float] = time.monotonic,
                  low_confidence: float = LOW_CONFIDENCE):
         self.graph = graph
@@ -87,8 +68,7 @@ class TeachingSession(RequestChecks):
         self.seeded_scenes = 0                   # scenes sampled from seed + k so far
         self.demonstrated: list[str] = []        # demonstration ids sent from here
         self.awaiting: str | None = None         # demonstration id the robot is working on
-        self.awaiting_since = 0.0
-        self.awaiting_revision: int | None = None
+        self.awaiting_since, self.awaiting_revision = 0.0, None   # since when; its model
         # the robot
         self.model: dict | None = None
         self.proposal: Scene | None = None

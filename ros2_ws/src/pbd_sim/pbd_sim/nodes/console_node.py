@@ -76,10 +76,11 @@ from pbd_tools.spin import spin_node
 from .camera_msgs import image_array, RGB8
 from .saved_state import own_session_param, refused_foreign
 from .scene_msgs import received_scene, scene_from_msg, scene_to_msg
+from ..console.console_graph import GraphError
 from ..console.images import FrameGate, ImageStore, jpeg_bytes, png_bytes, top_view_pixels
-from ..console.page_view import finite_or_none, LOW_CONFIDENCE
+from ..console.page_view import CAMERA_FRAMES_KEPT, finite_or_none, LOW_CONFIDENCE
 from ..console.server import ConsoleServer
-from ..console.teaching_session import CAMERA_FRAMES_KEPT, GraphError, TeachingSession
+from ..console.teaching_session import TeachingSession
 from ..matching_task import FEATURE_NAMES
 
 PARAMETERS = (

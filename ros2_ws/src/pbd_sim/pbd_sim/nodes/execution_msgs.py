@@ -7,10 +7,12 @@ and the world's move outcome as an ``ExecutedPlacement``; a ``Judge`` request or
 ``Judgment`` as a :class:`~pbd_sim.execution_record.Verdict` and back; a correction record
 (:func:`pbd_sim.matching_task.correction_record`) as a ``Demonstration``; a plan's
 :class:`~pbd_sim.seen_execution.Move` as the poses of a ``PlaceBlocks`` goal; the world's
-truth after an execution, and the robot's belief, in the ``ExecutedPlacement`` fields.
+truth after an execution, and the robot's belief, in the ``ExecutedPlacement`` fields; the
+world's ``PlaceBlocks`` result checked.
 """
 from __future__ import annotations
 
+from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import Point
 from std_msgs.msg import Header
 
@@ -18,6 +20,7 @@ from pbd_learner.id3 import DecisionTree
 from pbd_msgs.action import ExecuteModel
 from pbd_msgs.msg import (Correction, Demonstration, ExecutedPlacement, ExecutionReport, Instance,
                           Judgment)
+from pbd_tools.protocol import ProtocolError
 
 from .scene_msgs import pose_msg
 from ..execution import Decision
@@ -129,6 +132,22 @@ def add_beliefs(placements, truth, beliefs: list[Belief] | None = None) -> int:
         p.disagreement = b.disagreement[:512]
         disagreements += bool(b.disagreement)
     return disagreements
+
+
+def check_world_result(status: int, result, moves: int) -> None:
+    """
+    Raise ProtocolError unless the world's ``place_blocks`` goal ended as one may.
+
+    Succeeded, aborted (a move failed: its outcome says how) or canceled; and with all
+    ``moves`` made unless canceled.
+    """
+    if status not in (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_ABORTED,
+                      GoalStatus.STATUS_CANCELED):
+        raise ProtocolError(f"place the blocks: the world ended the goal with status "
+                            f"{status}: {result.message}")
+    if len(result.moves) < moves and status != GoalStatus.STATUS_CANCELED:
+        raise ProtocolError(f"place the blocks: the world made {len(result.moves)} "
+                            f"of {moves} moves: {result.message}")
 
 
 def ended(end, revision: int, message: str) -> ExecuteModel.Result:

@@ -6,11 +6,10 @@ the world with a new scene, decides a place per block from the model's tree
 (:mod:`pbd_sim.execution`), has the arm carry the blocks in one goal of the world's
 ``place_blocks`` action, with feedback block by block, and publishes the ``ExecutionReport``
 (latched) as its result too. A cancel takes effect after the current block. A goal for a
-revision never received, or for a model with no tree or an open question, or one naming
-another teaching session (``session_id``: another graph in this namespace; at once, not
-queued), is aborted with the reason. Ids are ``exec-<token>-<n>``; the world is asked as
-``requester="executor"`` with the execution id as ``request_id`` (retried while it is away or
-busy); its own goals and its calls to the world name its ``session``.
+revision never received, for a model with no tree or an open question, or of another
+``session_id`` (at once, not queued) is aborted with the reason. Ids are ``exec-<token>-<n>``;
+the world is asked as ``requester="executor"`` with the execution id as ``request_id``
+(retried while it is away or busy). Its own goals and world calls name its ``session``.
 
 What it keeps (bounded) and how a restart takes it up is :mod:`pbd_sim.execution_record`'s
 (``executor.json`` of the session); verdicts (``/pbd/judge``): :mod:`.executor_verdicts`.
@@ -23,9 +22,8 @@ by a goal sent to its own action server: so every execution, its own or one ``pb
 asks for, is a goal of one server, run one at a time, with feedback on the action's topic (the
 console's progress line) and a status, canceled by ``pbd cancel`` or the console's Stop. A
 verdict published on ``judgments`` by anyone (any QoS) is taken as a ``judge`` call; its own
-come back there too (rclpy cannot ignore a node's own publications) and
-:func:`pbd_sim.judging.judge` answers them "same verdict, nothing changed". Parameters:
-:data:`PARAMETERS`.
+come back there too (rclpy cannot ignore a node's own publications), and
+:func:`pbd_sim.judging.judge` answers them "same verdict". Parameters: :data:`PARAMETERS`.
 """
 from __future__ import annotations
 
@@ -57,8 +55,8 @@ from pbd_tools.session_folders import request_refusal, state_file, StateFile
 from pbd_tools.spin import quiet_at_shutdown, RESULT_KEPT, spin_node
 
 from .camera_view import CameraView
-from .execution_msgs import (add_beliefs, ended, executed_placement, key_of, move_poses,
-                             tree_score, world_truth)
+from .execution_msgs import (add_beliefs, check_world_result, ended, executed_placement, key_of,
+                             move_poses, tree_score, world_truth)
 from .executor_verdicts import Verdicts
 from .saved_state import session_param
 from .scene_msgs import scene_from_msg
@@ -284,13 +282,7 @@ class ExecutorNode(Verdicts, Node):
             finally:
                 with self.goals:
                     self.world_goal = None
-            if status not in (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_ABORTED,
-                              GoalStatus.STATUS_CANCELED):
-                raise ProtocolError(f"place the blocks: the world ended the goal with status "
-                                    f"{status}: {result.message}")
-            if len(result.moves) < len(moves) and status != GoalStatus.STATUS_CANCELED:
-                raise ProtocolError(f"place the blocks: the world made {len(result.moves)} "
-                                    f"of {len(moves)} moves: {result.message}")
+            check_world_result(status, result, len(moves))
             progress.ended(result.moves)   # the result is what counts: feedback is not waited for
         canceled = status == GoalStatus.STATUS_CANCELED or goal_handle.is_cancel_requested
         if plan and not canceled:
