@@ -243,6 +243,9 @@ def test_pick_place_refuses_an_unknown_block_and_moves_nothing(graph_with_model,
     from pbd_msgs.action import PickPlace
 
     _, world, placements = graph_with_model
+    # a scene of its own: the module's graph has none before an execution, and this test
+    # may run first (or alone, on an xdist worker of its own)
+    assert _reset_once_free(graph_client, seed=13).success
     placements.clear()
     client = ActionClient(graph_client.node, PickPlace, "/pbd/world/pick_place")
     assert graph_client.spin_until(client.server_is_ready, 60)

@@ -25,7 +25,7 @@ from action_msgs.msg import GoalStatus
 
 from pbd_msgs.action import ExecuteModel
 from pbd_tools import graph
-from pbd_tools.api import cli_node, run_action, ServiceUnavailable
+from pbd_tools.api import cli_node, DISCOVERY_WAIT, run_action, ServiceUnavailable
 
 EXIT_DONE, EXIT_REFUSED, EXIT_NO_EXECUTOR = 0, 1, 2
 ENDS = {GoalStatus.STATUS_SUCCEEDED: "done", GoalStatus.STATUS_CANCELED: "canceled",
@@ -35,8 +35,9 @@ ENDS = {GoalStatus.STATUS_SUCCEEDED: "done", GoalStatus.STATUS_CANCELED: "cancel
 def add_arguments(parser) -> None:
     parser.add_argument("--revision", type=int, default=0, metavar="N",
                         help="the model revision to execute (default: the newest)")
-    parser.add_argument("--wait", type=float, default=5.0, metavar="SECONDS",
-                        help="how long to wait for the executor to appear (default 5)")
+    parser.add_argument("--wait", type=float, default=DISCOVERY_WAIT, metavar="SECONDS",
+                        help="how long to wait for the executor to appear "
+                             f"(default {DISCOVERY_WAIT:g})")
     parser.add_argument("--timeout", type=float, default=900.0, metavar="SECONDS",
                         help="cancel the execution if it has not ended by then (default 900)")
 

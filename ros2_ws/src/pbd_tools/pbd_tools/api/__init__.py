@@ -69,7 +69,13 @@ def cli_node(purpose: str, *, own_signals: bool = False):
 
 # ------------------------------------------------------------------------- services
 
-def call_service(node, srv_type, name: str, request, *, wait: float = 5.0,
+#: How long a command waits by default for a service or an action server to be discovered
+#: (``--wait``): a new process on a loaded 2-core machine took more than 5 s to discover a
+#: just restarted node; ``pbd echo --wait`` has the same default.
+DISCOVERY_WAIT = 10.0
+
+
+def call_service(node, srv_type, name: str, request, *, wait: float = DISCOVERY_WAIT,
                  timeout: float = 10.0, hint: str = ""):
     """
     Call ``name`` and return the response; ServiceUnavailable says what went wrong.
@@ -91,7 +97,7 @@ def call_service(node, srv_type, name: str, request, *, wait: float = 5.0,
         node.destroy_client(client)
 
 
-def add_wait_arguments(parser, wait: float = 5.0, timeout: float = 10.0) -> None:
+def add_wait_arguments(parser, wait: float = DISCOVERY_WAIT, timeout: float = 10.0) -> None:
     """Add the --wait/--timeout options of every command that calls a service."""
     parser.add_argument("--wait", type=float, default=wait, metavar="SECONDS",
                         help=f"how long to wait for the service to appear (default {wait:g})")
@@ -118,7 +124,7 @@ def call_once(prog: str, srv_type, name: str, request, args, hint: str = ""):
 
 # ------------------------------------------------------------------------- actions
 
-def run_action(node, action_type, name: str, goal, *, wait: float = 5.0,
+def run_action(node, action_type, name: str, goal, *, wait: float = DISCOVERY_WAIT,
                timeout: float = 600.0, feedback=None, hint: str = ""):
     """
     Send ``goal`` to the action ``name`` and spin until it ends: ``(status, result)``.
@@ -159,8 +165,8 @@ def run_action(node, action_type, name: str, goal, *, wait: float = 5.0,
         client.destroy()
 
 
-def cancel_all_goals(node, cancel_service: str, *, wait: float = 5.0, timeout: float = 10.0,
-                     hint: str = ""):
+def cancel_all_goals(node, cancel_service: str, *, wait: float = DISCOVERY_WAIT,
+                     timeout: float = 10.0, hint: str = ""):
     """
     Ask an action to cancel every goal it has; return the goals now canceling.
 
