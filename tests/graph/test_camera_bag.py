@@ -10,9 +10,11 @@ with the perception node) runs while ``pbd record --images`` records it. Then:
 - the no-oracle test: with the graph gone (no world, no scene, no placements), a fresh
   perception node reads the bag's camera topics alone, played by ``pbd play``, and
   publishes the detections the live node published, frame by frame (the same stamps,
-  ids, kinds, boxes, positions and scores). A node that also needed the scene would
-  publish nothing here; tests/pbd_sim/test_perception_reads_only_pixels.py shows that
-  its source check catches such a node.
+  ids, kinds, boxes, positions and scores) for every frame it reads: the newest and at
+  least 10 (all of them unless the machine is too loaded for it to keep up). A node
+  that also needed the scene would publish nothing here;
+  tests/pbd_sim/test_perception_reads_only_pixels.py shows that its source check catches
+  such a node.
 """
 from __future__ import annotations
 
@@ -126,20 +128,25 @@ def test_the_perception_node_alone_on_the_bag_gives_the_live_detections(
                           capture_output=True, text=True, timeout=600)
     assert play.returncode == 0, play.stderr
 
+    newest = max(expected)
+
     def complete():
         return set(expected) <= {s[0] for s in again}
 
     # The node may still be working through the played frames (on a loaded machine it
     # can be far behind): wait as long as its detections keep coming, at most 60 s for
-    # each next one. It publishes one per frame, so this ends after len(in_bag) of them.
+    # each next one. It publishes one per frame it reads, so this ends after len(in_bag).
     for _ in range(len(in_bag) + 1):
         heard = len(again)
         if complete() or not ros_node.spin_until(
                 lambda: complete() or len(again) > heard, 60):
             break
-    assert complete(), (
-        sorted(set(expected) - {s[0] for s in again})[:5], perception.output()[-3000:])
-    replayed = {s[0]: s for s in again}
-    for key, want in sorted(expected.items()):
-        assert replayed[key] == want, key
+    replayed = {s[0]: s for s in again if s[0] in expected}
+    # Like a live camera's, its frames are kept last-10 (graph.CAMERA_IMAGE): a node that
+    # falls further behind skips the oldest, never the newest; on a quiet machine it reads
+    # every one. So: the newest frame, at least 10, and each frame read as it was live.
+    assert newest in replayed and len(replayed) >= min(10, len(expected)), (
+        len(replayed), len(expected), perception.output()[-3000:])
+    for key, want in sorted(replayed.items()):
+        assert want == expected[key], key
     assert perception.stop() == 0, perception.output()

@@ -79,7 +79,7 @@ def seen_frame(graph_client, ros_node, stamp_ns: int):
     try:
         return graph_client.spin_until(
             lambda: any(d.header.stamp.sec * 10**9 + d.header.stamp.nanosec >= stamp_ns
-                        for d in got), 60)
+                        for d in got), 180)   # a node let go after a stall reads its backlog first
     finally:
         ros_node.destroy_subscription(sub)
 
