@@ -82,6 +82,24 @@ class GraphA:
                 return answer.scene
             self.client.spin_until(lambda: False, 0.2)
 
+    def world_goal_refused(self, action_type, name: str, goal, what: str):
+        """Send the world B's ``goal``: aborted with B's refusal, nothing placed; its result."""
+        from action_msgs.msg import GoalStatus
+
+        status, result = self.goal(action_type, name, goal)
+        assert status == GoalStatus.STATUS_ABORTED and not result.success
+        self.refused("world", what, result.message)
+        self.settle()
+        assert not self.placements
+        return result
+
+    def fresh_scene(self, seed: int):
+        """Load scene ``seed`` and forget the placements and reports heard before it."""
+        scene = self.reset(seed)
+        self.placements.clear()
+        self.clear()
+        return scene
+
     def settle(self, seconds: float = 1.0) -> None:
         """Spin ``seconds``: whatever a server published meanwhile has arrived."""
         self.client.spin_until(lambda: False, seconds)
@@ -174,10 +192,8 @@ def test_a_placement_of_another_session_moves_nothing(graph_a):
     from pbd_msgs.msg import Placement
     from pbd_msgs.srv import PlaceBlock
 
-    scene = graph_a.reset(seed=31)
+    scene = graph_a.fresh_scene(seed=31)
     block, place = scene.blocks[0].id, scene.places[0].id
-    graph_a.placements.clear()
-    graph_a.clear()
 
     def request(session: str) -> PlaceBlock.Request:
         return PlaceBlock.Request(block_id=block, place_id=place, scene_id=scene.scene_id,
@@ -201,21 +217,16 @@ def test_a_pick_place_goal_of_another_session_is_aborted_with_the_reason(graph_a
     from pbd_msgs.action import PickPlace
     from pbd_msgs.msg import Placement
 
-    scene = graph_a.reset(seed=41)
+    scene = graph_a.fresh_scene(seed=41)
     block, place = scene.blocks[1].id, scene.places[1].id
-    graph_a.placements.clear()
-    graph_a.clear()
 
     def goal(session: str) -> PickPlace.Goal:
         return PickPlace.Goal(block_id=block, place_id=place, scene_id=scene.scene_id,
                               placed_by=Placement.PLACED_BY_ROBOT, use_arm=False,
                               request_id=f"pick-{session}", session_id=session)
 
-    status, result = graph_a.goal(PickPlace, "/pbd/world/pick_place", goal(THEIRS))
-    assert status == GoalStatus.STATUS_ABORTED and not result.success and not result.moved
-    graph_a.refused("world", "pick_place goal", result.message)
-    graph_a.settle()
-    assert not graph_a.placements
+    assert not graph_a.world_goal_refused(PickPlace, "/pbd/world/pick_place", goal(THEIRS),
+                                          "pick_place goal").moved
     status, result = graph_a.goal(PickPlace, "/pbd/world/pick_place", goal(""))   # by hand
     assert status == GoalStatus.STATUS_SUCCEEDED and result.success, result.message
     assert result.placement.block_id == block
@@ -226,21 +237,16 @@ def test_a_place_blocks_goal_of_another_session_makes_no_move(graph_a):
     from pbd_msgs.action import PlaceBlocks
     from pbd_msgs.msg import Placement
 
-    scene = graph_a.reset(seed=51)
+    scene = graph_a.fresh_scene(seed=51)
     blocks, place = [b.id for b in scene.blocks[:2]], scene.places[0].id
-    graph_a.placements.clear()
-    graph_a.clear()
 
     def goal(session: str) -> PlaceBlocks.Goal:
         return PlaceBlocks.Goal(block_ids=blocks, place_ids=[place] * 2, use_arm=False,
                                 placed_by=Placement.PLACED_BY_ROBOT, scene_id=scene.scene_id,
                                 request_id=f"blocks-{session}", session_id=session)
 
-    status, result = graph_a.goal(PlaceBlocks, "/pbd/world/place_blocks", goal(THEIRS))
-    assert status == GoalStatus.STATUS_ABORTED and not result.success and not result.moves
-    graph_a.refused("world", "place_blocks goal", result.message)
-    graph_a.settle()
-    assert not graph_a.placements
+    assert not graph_a.world_goal_refused(PlaceBlocks, "/pbd/world/place_blocks", goal(THEIRS),
+                                          "place_blocks goal").moves
     status, result = graph_a.goal(PlaceBlocks, "/pbd/world/place_blocks", goal(OURS))
     assert status == GoalStatus.STATUS_SUCCEEDED and result.success, result.message
     assert [m.block_id for m in result.moves if m.success] == blocks
