@@ -17,7 +17,9 @@ The steps (OpenCV 4.6 calls only, so Ubuntu 24.04's python3-opencv runs it):
    the size from its height and side lengths in millimetres, the bounding color from the
    chroma (R - G) / (R + G + B) of the outer ring, the background color from that of the
    inner ring, and the inside shape from how much of its own rectangle the white decal at
-   the center fills, as for the outside shape.
+   the center fills, as for the outside shape (its outline traced with sub-pixel detail:
+   the decal may be a few pixels wide), beside one over its width in pixels (the blur
+   rounds a small square decal's corners).
 4. The features become scores in :mod:`.scores` (fitted logistic models).
 
 Positions are the face's center in the table frame (metres): x and y where its ray meets
@@ -43,6 +45,8 @@ ROUND_FILL = 0.89     # a face filling less of its rectangle than this is taken 
 RIM = (0.83, 0.98)    # normalized radius of the ring read for the bounding color
 INNER = (0.40, 0.71)  # ... for the background color (its colored pixels: no decal)
 DECAL = 0.62          # ... within which the decal is read (a square one's corners: 0.51)
+DECAL_PIXELS = 64     # a decal's outline is traced on its box enlarged to about this width
+DECAL_ZOOM = 8        # ... by at most this factor
 KINDS = ("block", "place")
 
 
@@ -180,26 +184,45 @@ def _fill(outline) -> tuple[float, tuple]:
     return area / ((rw + 1.0) * (rh + 1.0)), rect
 
 
-def _decal_fill(minc, zone, inner_level) -> float:
+def _decal_fill(minc, zone, inner_level) -> tuple[float, float]:
     """
-    How much of its rectangle the white decal in ``zone`` fills (as :func:`_fill`).
+    How much of its rectangle the white decal in ``zone`` fills (as :func:`_fill`), and 1/width.
 
     White is above halfway between the inner ring's level and the decal's own (the median of
     what is brighter than halfway to the brightest): light and gloss shade a decal, they do
-    not halve it.
+    not halve it. The outline is that level's contour with sub-pixel detail: the decal's
+    box is enlarged (bilinear) to about :data:`DECAL_PIXELS` across before it is cut at the
+    level. A decal a few pixels wide cut at the camera's own pixels is a staircase whose
+    fill depends on where its edge falls between pixel centres: a disc 8 pixels wide filled
+    0.78 to 0.91 of its box that way, near what a square fills. The second number is one
+    over the decal's width in the camera's pixels: the blur rounds the corners of a square
+    decal the more, the fewer pixels it spans, so the fill that tells square from round
+    depends on it.
     """
     values = minc[zone]
     if values.size == 0:
-        return ROUND_FILL
+        return ROUND_FILL, 0.0
     lo = float(np.median(inner_level)) if inner_level.size else float(np.percentile(values, 20))
     halfway = (lo + float(np.percentile(values, 97))) / 2
     hi = float(np.median(values[values >= halfway]))
-    white = ((minc > (lo + hi) / 2) & zone).astype(np.uint8)
-    outline = _largest(white)
+    level = (lo + hi) / 2
+    outline = _largest(((minc > level) & zone).astype(np.uint8))
     if outline is None or len(outline) < 3:
-        return ROUND_FILL
+        return ROUND_FILL, 0.0
+    x, y, w, h = cv2.boundingRect(outline)
+    x0, y0 = max(x - 2, 0), max(y - 2, 0)
+    box = (slice(y0, min(y + h + 2, minc.shape[0])), slice(x0, min(x + w + 2, minc.shape[1])))
+    k = int(min(DECAL_ZOOM, max(1, np.ceil(DECAL_PIXELS / max(w, h)))))
+    grey, inside = minc[box], zone[box].astype(np.uint8)
+    if k > 1:
+        grey = cv2.resize(grey, None, fx=k, fy=k, interpolation=cv2.INTER_LINEAR)
+        inside = cv2.resize(inside, None, fx=k, fy=k, interpolation=cv2.INTER_NEAREST)
+    outline = _largest(((grey > level) & inside.astype(bool)).astype(np.uint8))
+    if outline is None or len(outline) < 3:
+        return ROUND_FILL, 0.0
     # its convex hull: a block standing in front of a decal cuts a notch, not a corner
-    return _fill(cv2.convexHull(outline))[0]
+    fill, (_, (rw, rh), _) = _fill(cv2.convexHull(outline))
+    return fill, k / (max(rw, rh) + 1.0)
 
 
 def _radius(seen_shape, x0, y0, step, center, half, angle, round_face):
@@ -267,7 +290,7 @@ def _read_face(kind, seen, rgb, x0, y0, z_raw, z_table, scale, cal, decal_seen=N
         size = (long_side - split[0], short_side - split[1])
     features = {"background_color": (green(inner),), "bounding_color": (green(rim),),
                 "outside_shape": (fill,),
-                "inside_shape": (_decal_fill(minc, zone, inner_level),),
+                "inside_shape": _decal_fill(minc, zone, inner_level),
                 "size": size}
     ctr = cal.on_plane(cu + x0, cv_ + y0, z_raw)
     z = z_table if np.isfinite(z_table) else PRIOR_TOP[kind]

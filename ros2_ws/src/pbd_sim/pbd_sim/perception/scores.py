@@ -24,12 +24,12 @@ DEFAULT_WEIGHTS = {
     ("block", "background_color"): ((15.0,), 0.0),
     ("block", "bounding_color"): ((15.0,), 0.0),
     ("block", "outside_shape"): ((-60.0,), 53.4),
-    ("block", "inside_shape"): ((-60.0,), 53.4),
+    ("block", "inside_shape"): ((-60.0, 0.0), 53.4),
     ("block", "size"): ((1.5, 0.5), 0.0),
     ("place", "background_color"): ((15.0,), 0.0),
     ("place", "bounding_color"): ((15.0,), 0.0),
     ("place", "outside_shape"): ((-60.0,), 53.4),
-    ("place", "inside_shape"): ((-60.0,), 53.4),
+    ("place", "inside_shape"): ((-60.0, 0.0), 53.4),
     ("place", "size"): ((0.3, 0.3), 0.0),
 }
 FLOOR = 1e-6      # no score is exactly 0 or 1
