@@ -47,6 +47,7 @@ INNER = (0.40, 0.71)  # ... for the background color (its colored pixels: no dec
 DECAL = 0.62          # ... within which the decal is read (a square one's corners: 0.51)
 DECAL_PIXELS = 64     # a decal's outline is traced on its box enlarged to about this width
 DECAL_ZOOM = 8        # ... by at most this factor
+DECAL_SMOOTH = 0.8    # px: the Gaussian that takes the renderer's staircase off it first
 KINDS = ("block", "place")
 
 
@@ -192,12 +193,13 @@ def _decal_fill(minc, zone, inner_level) -> tuple[float, float]:
     what is brighter than halfway to the brightest): light and gloss shade a decal, they do
     not halve it. The outline is that level's contour with sub-pixel detail: the decal's
     box is enlarged (bilinear) to about :data:`DECAL_PIXELS` across before it is cut at the
-    level. A decal a few pixels wide cut at the camera's own pixels is a staircase whose
-    fill depends on where its edge falls between pixel centres: a disc 8 pixels wide filled
-    0.78 to 0.91 of its box that way, near what a square fills. The second number is one
-    over the decal's width in the camera's pixels: the blur rounds the corners of a square
-    decal the more, the fewer pixels it spans, so the fill that tells square from round
-    depends on it.
+    level, after a Gaussian of :data:`DECAL_SMOOTH` pixels has taken the staircase off the
+    edge (the renderer does not anti-alias). A decal a few pixels wide cut at the camera's
+    own pixels is a staircase whose fill depends on where its edge falls between pixel
+    centres: a disc 8 pixels wide filled 0.78 to 0.91 of its box that way, near what a
+    square fills. The second number is one over the decal's width in the camera's pixels:
+    the blur rounds the corners of a square decal the more, the fewer pixels it spans, so
+    the fill that tells square from round depends on it.
     """
     values = minc[zone]
     if values.size == 0:
@@ -213,7 +215,8 @@ def _decal_fill(minc, zone, inner_level) -> tuple[float, float]:
     x0, y0 = max(x - 2, 0), max(y - 2, 0)
     box = (slice(y0, min(y + h + 2, minc.shape[0])), slice(x0, min(x + w + 2, minc.shape[1])))
     k = int(min(DECAL_ZOOM, max(1, np.ceil(DECAL_PIXELS / max(w, h)))))
-    grey, inside = minc[box], zone[box].astype(np.uint8)
+    grey = cv2.GaussianBlur(minc, (0, 0), DECAL_SMOOTH)[box]
+    inside = zone[box].astype(np.uint8)
     if k > 1:
         grey = cv2.resize(grey, None, fx=k, fy=k, interpolation=cv2.INTER_LINEAR)
         inside = cv2.resize(inside, None, fx=k, fy=k, interpolation=cv2.INTER_NEAREST)
