@@ -52,6 +52,14 @@ FASTDDS_PROFILE = Path(__file__).resolve().parent / "fastdds-tests.xml"
 from ros_domains import claim_ros_domain  # noqa: E402, I100
 
 
+def copy_harness(folder: Path) -> None:
+    """Copy this conftest and the modules it imports into ``folder``, for a pytest run there."""
+    here = Path(__file__).resolve().parent
+    (folder / "peers").mkdir(exist_ok=True)
+    for name in ("conftest.py", "xdist_schedule.py", "peers/ros_domains.py"):
+        (folder / name).write_text((here / name).read_text())
+
+
 def hands_tests_to_workers(config) -> bool:
     """Tell whether this is an xdist controller (``-n N``, N > 0): its workers run the tests."""
     return (not hasattr(config, "workerinput") and not config.getoption("collectonly")

@@ -11,7 +11,8 @@ from pathlib import Path
 import subprocess
 import sys
 
-HERE = Path(__file__).parent
+from conftest import copy_harness
+
 SPREAD = """
 import os
 from pathlib import Path
@@ -54,8 +55,7 @@ def test_shared(graph, k):
 
 
 def test_shared_modules_stay_on_one_worker_and_the_others_are_spread(tmp_path):
-    for name in ("conftest.py", "xdist_schedule.py"):
-        (tmp_path / name).write_text((HERE / name).read_text())
+    copy_harness(tmp_path)   # the conftest and what it imports
     (tmp_path / "test_spread.py").write_text(SPREAD)
     (tmp_path / "test_shared.py").write_text(SHARED)
     out = tmp_path / "seen"
