@@ -232,3 +232,19 @@ def test_a_judge_of_a_10mb_execution_id_publishes_no_megabytes(
         d.values[0].value.startswith("xxx") for d in diagnostics.get(EXECUTOR, [])), 30)
     assert all(len(d.message) < SHORT for d in diagnostics[EXECUTOR])
     assert all(len(s.message) < SHORT for s in watch[EXECUTOR].seen)
+
+
+def test_the_world_refuses_a_demonstration_of_another_pbd_msgs_version(
+        nodes, graph_client, watch, records):
+    """DDS matches types by name: a node of an older pbd_msgs build (no ``scores``)."""
+    from rclpy.serialization import serialize_message
+
+    from pbd_msgs.msg import NodeStatus
+
+    old = serialize_message(demonstration_msg("world-old", records[0]))[:-4]
+    start = len(watch[WORLD].seen)
+    graph_client.demo_pub.publish(old)          # rclpy publishes serialized bytes as they are
+    status = watch[WORLD].wait(lambda s: "world-old" in s.message, after=start)
+    assert status.level == NodeStatus.WARN, status.message
+    assert "unreadable demonstration" in status.message, status.message
+    assert nodes["world"].popen.poll() is None, nodes["world"].output()[-3000:]

@@ -92,7 +92,9 @@ an ownership nor a demonstration in progress here. Its own scenes and placements
 its session (``session_id``), so that another graph's observer refuses them in turn. A
 reset, placement or goal that names another session is refused before anything, its
 answer not kept (:func:`pbd_tools.health.refused_request`; a goal is aborted with the
-reason, as one meant for another scene is).
+reason, as one meant for another scene is). Demonstrations are read from their bytes, as
+the learner reads them: bytes of another pbd_msgs build (DDS matches a type by its name)
+are refused with a WARN, not a crash.
 
 Idempotent requests: a reset, placement or goal whose non-empty ``request_id`` was
 answered before gets that answer again and nothing is done (the last 256 answers of
@@ -128,6 +130,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
+from pbd_learner.nodes.schema_msgs import read_demonstration
 from pbd_msgs.action import PickPlace, PlaceBlocks
 from pbd_msgs.msg import (Demonstration, ExecutionReport, MoveOutcome, Placement,
                           Scene as SceneMsg)
@@ -156,6 +159,9 @@ ANSWERS_KEPT = 256      # per kind of request (place, pick_place) ...
 # json). A retry comes within its call's deadline, a few resets later at most.
 RESET_ANSWERS_KEPT = 16
 DEMONSTRATED_KEPT = 256
+# A demonstration of more instances is not built (the learner's max_instances default
+# refuses it too), so it ends no demonstration in progress.
+DEMONSTRATION_INSTANCES = 2000
 
 
 def move_poses(request) -> tuple | None:
@@ -358,8 +364,9 @@ class WorldNode(Node):
         self._restore(self.store.load())
         self.create_subscription(ExecutionReport, graph.EXECUTIONS.name, self._on_execution,
                                  profile(graph.EXECUTIONS))
+        # Raw, as the learner's: bytes of another pbd_msgs build are refused with a WARN.
         self.create_subscription(Demonstration, graph.DEMONSTRATIONS.name,
-                                 self._on_demonstration, profile(graph.DEMONSTRATIONS))
+                                 self._on_demonstration, profile(graph.DEMONSTRATIONS), raw=True)
         # Reentrant: a cancel request must be taken while a goal moves the arm.
         group = ReentrantCallbackGroup()
         self.create_service(ResetScene, graph.WORLD_RESET.private_name, self._reset,
@@ -469,7 +476,13 @@ class WorldNode(Node):
                 self.owner = None
                 self._save()
 
-    def _on_demonstration(self, msg: Demonstration) -> None:
+    def _on_demonstration(self, raw: bytes) -> None:
+        try:   # one of more instances than the learner takes is not built, and ends nothing
+            read = read_demonstration(raw, DEMONSTRATION_INSTANCES)
+        except ValueError as err:    # DDS checks a type by its name only
+            self.health.report(WARN, "", f"unreadable demonstration: {err}")
+            return
+        msg = read[0]
         # Another graph's demonstration never ends a demonstration in progress here.
         if refused_foreign(self.health, self.p["session"], msg.session_id,
                            f"demonstration {msg.demonstration_id[:40]}"):
