@@ -52,14 +52,6 @@ FASTDDS_PROFILE = Path(__file__).resolve().parent / "fastdds-tests.xml"
 from ros_domains import claim_ros_domain  # noqa: E402, I100
 
 
-def copy_harness(folder: Path) -> None:
-    """Copy this conftest and the modules it imports into ``folder``, for a pytest run there."""
-    here = Path(__file__).resolve().parent
-    (folder / "peers").mkdir(exist_ok=True)
-    for name in ("conftest.py", "xdist_schedule.py", "peers/ros_domains.py"):
-        (folder / name).write_text((here / name).read_text())
-
-
 def hands_tests_to_workers(config) -> bool:
     """Tell whether this is an xdist controller (``-n N``, N > 0): its workers run the tests."""
     return (not hasattr(config, "workerinput") and not config.getoption("collectonly")
@@ -237,6 +229,21 @@ def _spawner(directory: Path):
     finally:
         for child in reversed(children):
             child.stop()
+
+
+@pytest.fixture
+def harness(tmp_path) -> Path:
+    """
+    Return ``tmp_path`` holding a copy of this conftest and the modules it imports.
+
+    For a test that runs a pytest of its own there (a fixture, not an import: tests/graph
+    has a conftest module of its own name).
+    """
+    here = Path(__file__).resolve().parent
+    (tmp_path / "peers").mkdir(exist_ok=True)
+    for name in ("conftest.py", "xdist_schedule.py", "peers/ros_domains.py"):
+        (tmp_path / name).write_text((here / name).read_text())
+    return tmp_path
 
 
 @pytest.fixture(scope="session")

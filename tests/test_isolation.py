@@ -14,8 +14,6 @@ import subprocess
 import sys
 import tempfile
 
-from conftest import copy_harness
-
 
 def test_the_session_runs_on_its_locked_domain_and_its_children_inherit_it():
     domain = os.environ["PBD_TEST_ROS_DOMAIN_ID"]
@@ -54,10 +52,10 @@ def test_probe():
 """
 
 
-def test_each_xdist_worker_claims_a_domain_and_a_ros_home_of_its_own(tmp_path):
+def test_each_xdist_worker_claims_a_domain_and_a_ros_home_of_its_own(harness):
+    tmp_path = harness   # with the conftest and what it imports
     # pytest -n 2: the controller claims nothing, so the workers it starts (which inherit
     # its environment) claim one each. Run outside this session (no PBD_TEST_* set).
-    copy_harness(tmp_path)   # the conftest and what it imports
     (tmp_path / "test_probe.py").write_text(PROBE)
     out = tmp_path / "seen"
     out.mkdir()

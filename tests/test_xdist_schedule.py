@@ -11,8 +11,6 @@ from pathlib import Path
 import subprocess
 import sys
 
-from conftest import copy_harness
-
 SPREAD = """
 import os
 from pathlib import Path
@@ -54,8 +52,8 @@ def test_shared(graph, k):
 """
 
 
-def test_shared_modules_stay_on_one_worker_and_the_others_are_spread(tmp_path):
-    copy_harness(tmp_path)   # the conftest and what it imports
+def test_shared_modules_stay_on_one_worker_and_the_others_are_spread(harness):
+    tmp_path = harness   # with the conftest and what it imports
     (tmp_path / "test_spread.py").write_text(SPREAD)
     (tmp_path / "test_shared.py").write_text(SHARED)
     out = tmp_path / "seen"
