@@ -50,7 +50,7 @@ from pbd_msgs.msg import NodeStatus
 from . import graph
 from .bounded import cut
 from .qos import profile
-from .session_folders import request_refusal
+from .session_folders import foreign_session, request_refusal
 
 OK, WARN, ERROR = NodeStatus.OK, NodeStatus.WARN, NodeStatus.ERROR
 #: A report's subject is cut to this many characters: it names what the report is about
@@ -127,6 +127,11 @@ class Health:
         return Header(stamp=self.node.get_clock().now().to_msg())
 
 
+def refused_foreign(health: Health, own: str, named: str, what: str) -> bool:
+    """Report (WARN) and return True when ``what``, naming session ``named``, is not ``own``'s."""
+    return _warned(health, what, foreign_session(own, named, what)) is not None
+
+
 def refused_request(health: Health, own: str, request, what: str) -> str | None:
     """
     Report (WARN) and return why ``request`` of another session is refused; None: take it.
@@ -139,7 +144,11 @@ def refused_request(health: Health, own: str, request, what: str) -> str | None:
     busy false) with the returned reason as its message; ``what`` names the request
     ("reset_scene request") in the reason and as the report's subject.
     """
-    why = request_refusal(own, request.session_id, what)
+    return _warned(health, what, request_refusal(own, request.session_id, what))
+
+
+def _warned(health: Health, what: str, why: str | None) -> str | None:
+    """Report ``why`` (WARN, which clears) about ``what`` when there is one; return it."""
     if why:
         health.report(WARN, what, why)
     return why

@@ -67,14 +67,14 @@ from pbd_msgs.msg import (Correction, DemonstrationHistory, Detections, Executio
 from pbd_msgs.srv import (AnswerQuestion, FinishDemonstration, Judge, PlaceBlock, ResetScene,
                           RetractDemonstration)
 from pbd_tools import graph
-from pbd_tools.health import Health
+from pbd_tools.health import Health, refused_foreign
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, ProtocolError, service_client, teaching_clients
 from pbd_tools.qos import action_feedback_profile, action_status_profile, profile
 from pbd_tools.spin import spin_node
 
 from .camera_msgs import image_array, RGB8
-from .saved_state import own_session_param, refused_foreign
+from .saved_state import own_session_param
 from .scene_msgs import received_scene, scene_from_msg, scene_to_msg
 from ..console.console_graph import GraphError
 from ..console.images import FrameGate, ImageStore, jpeg_bytes, png_bytes, top_view_pixels

@@ -10,10 +10,9 @@ from __future__ import annotations
 
 from pbd_msgs.msg import Judgment
 from pbd_msgs.srv import Judge
-from pbd_tools.health import OK, refused_request, WARN
+from pbd_tools.health import OK, refused_foreign, refused_request, WARN
 
 from .execution_msgs import correction_msg, judgment_msg, verdict_from_msg
-from .saved_state import refused_foreign
 from ..judging import judge
 
 

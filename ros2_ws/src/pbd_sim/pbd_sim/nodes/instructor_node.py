@@ -90,11 +90,11 @@ from pbd_msgs.msg import (Correction, ExecutionReport, Placement, Question as Qu
                           Scene as SceneMsg, TaskModel)
 from pbd_msgs.srv import AnswerQuestion, FinishDemonstration, Judge, PlaceBlock, ResetScene
 from pbd_tools import graph
-from pbd_tools.health import ERROR, Health, WARN
+from pbd_tools.health import ERROR, Health, refused_foreign, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, Latest, ProtocolError, teaching_clients
 from pbd_tools.qos import profile
-from pbd_tools.session_folders import foreign_session, state_file, StateFile
+from pbd_tools.session_folders import state_file, StateFile
 from pbd_tools.spin import spin_node
 
 from .proposer_node import proposal_count
@@ -176,10 +176,8 @@ class InstructorNode(Node):
     def _own(self, latest: Latest | None, what: str, then=None):
         """Return a callback that keeps in ``latest`` (or passes to ``then``) this session's."""
         def take(msg) -> None:
-            foreign = foreign_session(self.p["session"], msg.session_id, what)
-            if foreign:     # another graph's, in this namespace: never judged or waited on
-                self.health.report(WARN, what, foreign)
-                return
+            if refused_foreign(self.health, self.p["session"], msg.session_id, what):
+                return      # another graph's, in this namespace: never judged or waited on
             (then or latest.set)(msg)
         return take
 

@@ -85,7 +85,7 @@ from pbd_msgs.msg import (Demonstration, Detections, FeatureSchema as FeatureSch
 from pbd_msgs.srv import FinishDemonstration
 from pbd_tools import graph
 from pbd_tools.bounded import DETECTIONS_MAX, first_too_long, ID_CHARS
-from pbd_tools.health import ERROR, Health, OK, refused_request, WARN
+from pbd_tools.health import ERROR, Health, OK, refused_foreign, refused_request, WARN
 from pbd_tools.message_data import message_from_data, message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
@@ -94,7 +94,7 @@ from pbd_tools.spin import spin_node
 
 from .camera_msgs import mount_matrix
 from .perception_node import calibration_from, seen_object
-from .saved_state import refused_foreign, session_param
+from .saved_state import session_param
 from .scene_msgs import received_scene
 from ..errors import misread
 from ..matching_task import ATTRIBUTES, BLOCK_VALUES, FEATURE_NAMES, instances, PLACE_VALUES

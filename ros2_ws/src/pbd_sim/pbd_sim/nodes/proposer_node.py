@@ -61,13 +61,13 @@ from pbd_learner.wording import count
 from pbd_msgs.msg import (Demonstration, DemonstrationHistory, FeatureSchema as FeatureSchemaMsg,
                           Scene as SceneMsg, TaskModel)
 from pbd_tools import graph
-from pbd_tools.health import Health, OK, WARN
+from pbd_tools.health import Health, OK, refused_foreign, WARN
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile, subscribe_latched
 from pbd_tools.spin import spin_node
 
 from .learned_demonstrations import LearnedDemonstrations
-from .saved_state import own_session_param, refused_foreign
+from .saved_state import own_session_param
 from .scene_msgs import scene_to_msg
 from ..active_teaching import propose_scene
 from ..matching_task import sample_scene, TASKS

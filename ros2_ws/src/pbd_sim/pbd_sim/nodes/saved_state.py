@@ -1,5 +1,5 @@
 """
-The ``session`` parameter of the sim nodes, and their refusal of another session's messages.
+The ``session`` parameter of the sim nodes.
 
 A node with ``session`` set keeps its durable state in ``state_file(session, "<node>.json")``
 (:mod:`pbd_tools.session_folders`); the messages in it are stored as plain JSON data
@@ -8,15 +8,13 @@ A node with ``session`` set keeps its durable state in ``state_file(session, "<n
 
 A node that keeps no state (the proposer, the console) still takes ``session``
 (:func:`own_session_param`): it refuses the messages of another one. Two graphs in one
-namespace hear each other; :func:`refused_foreign` reports (WARN, which clears) a
-message that names another session, with the one reason of
-:func:`pbd_tools.session_folders.foreign_session`.
+namespace hear each other; :func:`pbd_tools.health.refused_foreign` reports (WARN, which
+clears) a message that names another session.
 """
 from __future__ import annotations
 
-from pbd_tools.health import WARN
 from pbd_tools.parameters import Param
-from pbd_tools.session_folders import foreign_session, session_id_refusal
+from pbd_tools.session_folders import session_id_refusal
 
 
 def session_param(node: str) -> Param:
@@ -30,11 +28,3 @@ def own_session_param(node: str) -> Param:
     return Param("session", "", f"the teaching session of the {node}: messages naming "
                  "another one are refused ('': none refused)", read_only=True,
                  check=session_id_refusal)
-
-
-def refused_foreign(health, own: str, named: str, what: str) -> bool:
-    """Report (WARN) and return True when ``what``, naming session ``named``, is not ``own``'s."""
-    foreign = foreign_session(own, named, what)
-    if foreign:
-        health.report(WARN, what, foreign)
-    return bool(foreign)

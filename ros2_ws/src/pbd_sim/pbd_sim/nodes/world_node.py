@@ -137,7 +137,7 @@ from pbd_msgs.msg import (Demonstration, ExecutionReport, MoveOutcome, Placement
 from pbd_msgs.srv import PlaceBlock, ResetScene
 from pbd_tools import graph
 from pbd_tools.bounded import first_too_long, quote
-from pbd_tools.health import ERROR, Health, refused_request, WARN
+from pbd_tools.health import ERROR, Health, refused_foreign, refused_request, WARN
 from pbd_tools.message_data import message_from_data, message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.qos import profile
@@ -145,7 +145,7 @@ from pbd_tools.session_folders import json_line, state_file, StateFile
 from pbd_tools.spin import quiet_at_shutdown, RESULT_KEPT, spin_node
 
 from .camera_msgs import camera_info_msg, depth_msg, image_msg, mount_msg
-from .saved_state import refused_foreign, session_param
+from .saved_state import session_param
 from .scene_msgs import pose_msg, scene_from_msg, scene_to_msg
 from ..camera import CAMERA_NOISE
 from ..matching_task import scene_from_seed, TASKS
