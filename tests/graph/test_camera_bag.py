@@ -147,6 +147,18 @@ def test_the_perception_node_alone_on_the_bag_gives_the_live_detections(
     # every one. So: the newest frame, at least 10, and each frame read as it was live.
     assert newest in replayed and len(replayed) >= min(10, len(expected)), (
         len(replayed), len(expected), perception.output()[-3000:])
-    for key, want in sorted(replayed.items()):
-        assert want == expected[key], key
+    # The tracking ids carry over from the frames read before: equal while the node has
+    # read the same frames as the live one so far; after a frame skipped by one of them
+    # (a loaded machine), every object must still be read alike, under any id.
+    read = sorted({s[0] for s in again})
+    for key, got in sorted(replayed.items()):
+        if [k for k in read if k <= key] == [k for k in sorted(live) if k <= key]:
+            assert got == expected[key], key
+        else:
+            assert without_ids(got) == without_ids(expected[key]), key
     assert perception.stop() == 0, perception.output()
+
+
+def without_ids(summary_: tuple) -> tuple:
+    """Give a :func:`summary` with its objects' tracking ids left out, in a fixed order."""
+    return summary_[:3] + (tuple(sorted(o[1:] for o in summary_[3])),)

@@ -9,10 +9,13 @@ One module-scoped graph (a world and a perception node) serves every test here:
 - the perception node publishes one Detections per frame, stamped like it, finding as
   many blocks and places as the scene has (the test may read the scene; the node may
   not), with the places' tracking ids the same from frame to frame;
-- a reader that connects late gets the newest frame, and ``pbd echo`` prints it as one line;
+- a reader that connects late gets the newest frames (the stream is transient_local, as
+  many as it keeps), and ``pbd echo --once`` prints the first of them as one line;
 - ``pbd record`` leaves the camera out unless ``--images``; ``pbd bag-info`` shows sizes;
 - bad input to the perception node is refused with a WARN, the node stays up and keeps
-  its last good calibration.
+  its last good calibration. The bad input comes from a volatile publisher, which the
+  node's transient_local subscriptions refuse: it is read through the volatile ones the
+  node adds when such a publisher shows up.
 """
 from __future__ import annotations
 
@@ -171,13 +174,29 @@ def test_every_frame_is_read_once_stamped_like_it_with_the_places_ids_kept(
     assert all(len(d.detections) == len(seen.detections) for d in after)
 
 
-def test_a_late_reader_gets_the_newest_frame_and_echo_prints_one_line(
-        first_scene, camera, pbd_exe):
-    newest = max(camera.frames["image"])
+def test_a_late_reader_gets_the_newest_frames_and_echo_prints_one_line(
+        first_scene, camera, ros_node, graph_client, pbd_exe):
+    from sensor_msgs.msg import Image
+
+    from pbd_tools import graph
+    from pbd_tools.qos import profile
+
+    sent = sorted(camera.frames["image"])     # every frame of this module, by stamp
+    late: list[int] = []
+    sub = ros_node.create_subscription(Image, graph.CAMERA_IMAGE.path,
+                                       lambda m: late.append(stamp(m.header)),
+                                       profile(graph.CAMERA_IMAGE))
+    try:
+        # the writer's history, oldest first: the newest frames sent, as many as it keeps
+        assert graph_client.spin_until(lambda: late and late[-1] == sent[-1], 60), \
+            (late, sent[-3:])
+        assert late == sent[-graph.CAMERA_IMAGE.depth:]
+    finally:
+        ros_node.destroy_subscription(sub)
     echo = subprocess.run([pbd_exe, "echo", "/pbd/camera/image_raw", "--once", "--timeout", "60"],
                           capture_output=True, text=True, timeout=120)
     assert echo.returncode == 0, echo.stderr
-    sec, nanosec = divmod(newest, 1_000_000_000)
+    sec, nanosec = divmod(late[0], 1_000_000_000)     # the first of that history
     assert echo.stdout == (f"sensor_msgs/msg/Image 640x480 rgb8, 921600 bytes, stamp "
                            f"{sec}.{nanosec:09d}, frame pbd_camera_optical\n---\n")
 
@@ -208,23 +227,27 @@ def test_record_leaves_the_camera_out_unless_images_and_bag_info_gives_sizes(
     count = int(line.split("Count: ")[1].split(" |")[0])
     size = line.split("Size: ")[1].split(" |")[0]
     assert count >= 2 and size.endswith("MiB")          # two frames or more: 0.9 MB each
-    assert float(size.split()[0]) >= count * 921_600 / 2**20
+    assert float(size.split()[0]) + 0.05 >= count * 921_600 / 2**20   # printed to 0.1 MiB
 
 
 def test_bad_input_is_refused_and_the_last_good_calibration_kept(
         first_scene, camera, watch, ros_node, graph_client):
     from pbd_msgs.msg import NodeStatus
+    from rclpy.qos import QoSProfile
     from sensor_msgs.msg import CameraInfo, Image
     from std_msgs.msg import Header
 
     from pbd_tools import graph
-    from pbd_tools.qos import profile
 
-    pubs = {part: ros_node.create_publisher(t, topic.path, profile(topic))
+    # A plain rclpy publisher (volatile, as a bag recorded before the stream was
+    # transient_local): the perception node's transient_local subscriptions refuse it, so
+    # the node adds volatile ones (qos.subscribe_stream), the only ones here to match it
+    # (the test's own readers are transient_local).
+    pubs = {part: ros_node.create_publisher(t, topic.path, QoSProfile(depth=10))
             for part, t, topic in (("image", Image, graph.CAMERA_IMAGE),
                                    ("depth", Image, graph.CAMERA_DEPTH),
                                    ("info", CameraInfo, graph.CAMERA_INFO))}
-    assert graph_client.spin_until(lambda: all(p.get_subscription_count() >= 2
+    assert graph_client.spin_until(lambda: all(p.get_subscription_count() >= 1
                                                for p in pubs.values()), 30)
     newest = max(k for k in camera.frames["image"] if camera.read(k))
     good = {part: camera.frames[part][newest] for part in ("image", "depth", "info")}

@@ -27,13 +27,17 @@ QoS intent
              needs at once (the scene, the model, the last execution, the history of
              demonstrations). ``ros2 topic echo`` and our ``pbd echo`` match it.
 ``events``   reliable + volatile, keep last ``depth``: a stream for whoever listens now.
-``sensor``   reliable + volatile, keep last ``depth``: the camera's frames, where only
-             the newest matter. Not ROS's best-effort sensor-data QoS: here a
+``sensor``   reliable + transient_local, keep last ``depth``: the camera's frames, where
+             only the newest matter. Not ROS's best-effort sensor-data QoS: here a
              best-effort reader received 1 and 5 of 20 frames of 0.9 MB in two runs
              (Fast DDS sends a message larger than its shared-memory segment over UDP
              in fragments, and best effort drops a frame with any fragment lost;
-             benchmarks/camera_qos_probe.py). A best-effort reader still matches. The
-             publisher sends its newest frame again to every reader that connects.
+             benchmarks/camera_qos_probe.py). A best-effort or volatile reader still
+             matches. Transient_local, so that a reader that connects late (a
+             perception node respawned) gets the newest frames from the writer's
+             history by DDS's reliable protocol: a frame sent again when the reader
+             matched was often lost to it (docs/graph.md, "QoS, and the late joiner's
+             frame"). The graph's readers use :func:`pbd_tools.qos.subscribe_stream`.
 """
 from __future__ import annotations
 

@@ -22,7 +22,7 @@ from collections import deque
 import threading
 from typing import Iterable
 
-from .graph import LATCHED, Topic
+from .graph import LATCHED, SENSOR, Topic
 
 DURABILITY_CHOICES = ("auto", "volatile", "transient_local")
 
@@ -32,8 +32,9 @@ def profile(topic: Topic, depth: int | None = None):
     Return the ``QoSProfile`` of a graph topic.
 
     Keep last ``depth`` (default the topic's); reliable; transient_local when the topic
-    is latched, else volatile (events and the camera's sensor stream: see
-    :mod:`pbd_tools.graph` for why the stream is reliable).
+    is latched or the camera's sensor stream (a reader that connects late gets the
+    newest frames from the writer's history: see :mod:`pbd_tools.graph`), volatile for
+    events.
 
     A reader that must see every sample of a latched history (a test, a recorder) may
     ask for a deeper ``depth`` than the publisher keeps.
@@ -43,7 +44,8 @@ def profile(topic: Topic, depth: int | None = None):
     return QoSProfile(history=HistoryPolicy.KEEP_LAST,
                       depth=topic.depth if depth is None else depth,
                       reliability=ReliabilityPolicy.RELIABLE,
-                      durability=(DurabilityPolicy.TRANSIENT_LOCAL if topic.qos == LATCHED
+                      durability=(DurabilityPolicy.TRANSIENT_LOCAL
+                                  if topic.qos in (LATCHED, SENSOR)
                                   else DurabilityPolicy.VOLATILE))
 
 
@@ -131,6 +133,42 @@ def subscribe_latched(node, msg_type, topic: Topic, callback, **kwargs) -> list:
     return [node.create_subscription(msg_type, topic.name, once, profile(topic),
                                      event_callbacks=quiet, **kwargs),
             node.create_subscription(msg_type, topic.name, once, volatile, **kwargs)]
+
+
+def subscribe_stream(node, msg_type, topic: Topic, callback, **kwargs) -> list:
+    """
+    Subscribe ``topic`` (the camera's stream) transient_local, and volatile once needed.
+
+    The world's stream is transient_local, so a reader that connects late gets the
+    writer's newest frames from DDS itself. A transient_local subscription refuses a
+    volatile publisher ("incompatible durability": a bag recorded before the stream was
+    transient_local, a plain rclpy publisher, ``ros2 topic pub``). When one is
+    discovered, a volatile subscription with the same ``callback`` is added, once, with
+    an INFO; from then on a transient_local publisher's frames come twice, and
+    ``callback`` must pass over a repeat (the perception node and the console do, by
+    stamp). Not two subscriptions from the start, as :func:`subscribe_latched` makes: a
+    frame is a megabyte. ``kwargs`` go to ``create_subscription``. Returns the
+    subscriptions (the list grows by the volatile one when it is made).
+    """
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    from rclpy.qos import DurabilityPolicy, QoSPolicyKind
+
+    subscriptions: list = []
+
+    def on_incompatible(event) -> None:
+        if event.last_policy_kind != QoSPolicyKind.DURABILITY or len(subscriptions) > 1:
+            return
+        volatile = profile(topic)
+        volatile.durability = DurabilityPolicy.VOLATILE
+        subscriptions.append(node.create_subscription(msg_type, topic.name, callback,
+                                                      volatile, **kwargs))
+        node.get_logger().info(f"{topic.name}: a volatile publisher; reading it too")
+
+    events = SubscriptionEventCallbacks(incompatible_qos=on_incompatible)
+    subscriptions.append(node.create_subscription(msg_type, topic.name, callback,
+                                                  profile(topic), event_callbacks=events,
+                                                  **kwargs))
+    return subscriptions
 
 
 class _Once:

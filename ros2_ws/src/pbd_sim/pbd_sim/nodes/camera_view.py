@@ -19,7 +19,7 @@ from sensor_msgs.msg import CameraInfo
 from pbd_msgs.msg import Detections
 from pbd_tools import graph
 from pbd_tools.protocol import ProtocolError
-from pbd_tools.qos import profile, subscribe_latched
+from pbd_tools.qos import profile, subscribe_latched, subscribe_stream
 
 from .camera_msgs import mount_matrix
 from ..perception import Calibration, SeenObject
@@ -50,8 +50,8 @@ class CameraView:
         self.mount = None
         subscribe_latched(node, Detections, graph.DETECTIONS, self._on_detections,
                           callback_group=callback_group)
-        node.create_subscription(CameraInfo, graph.CAMERA_INFO.name, self._on_info,
-                                 profile(graph.CAMERA_INFO), callback_group=callback_group)
+        subscribe_stream(node, CameraInfo, graph.CAMERA_INFO, self._on_info,
+                         callback_group=callback_group)
         node.create_subscription(TransformStamped, graph.CAMERA_MOUNT.name, self._on_mount,
                                  profile(graph.CAMERA_MOUNT), callback_group=callback_group)
 

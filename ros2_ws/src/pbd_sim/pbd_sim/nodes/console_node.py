@@ -70,7 +70,8 @@ from pbd_tools import graph
 from pbd_tools.health import Health, refused_foreign
 from pbd_tools.parameters import declare_parameters, Param
 from pbd_tools.protocol import call, ProtocolError, service_client, teaching_clients
-from pbd_tools.qos import action_feedback_profile, action_status_profile, profile
+from pbd_tools.qos import (action_feedback_profile, action_status_profile, profile,
+                           subscribe_stream)
 from pbd_tools.spin import spin_node
 
 from .camera_msgs import image_array, RGB8
@@ -311,7 +312,8 @@ class ConsoleNode(Node):
                 (DemonstrationHistory, graph.HISTORY, self._on_history),
                 (Detections, graph.DETECTIONS, self._on_detections)]
         if p["camera"]:
-            subs.append((Image, graph.CAMERA_IMAGE, self._on_camera_frame))
+            subscribe_stream(self, Image, graph.CAMERA_IMAGE, self._on_camera_frame,
+                             callback_group=group)
             if p["camera_fps"] > 0:   # a frame held by the gate goes out at its turn
                 self.create_timer(self.frames.interval / 2, self._camera_due,
                                   callback_group=group)
@@ -361,7 +363,7 @@ class ConsoleNode(Node):
 
     def _on_camera_frame(self, msg: Image) -> None:
         if str(_stamp(msg.header)) in self.camera:
-            return     # the same frame again (the world sends it to every new reader)
+            return     # the same frame again (from a volatile subscription beside)
         if (taken := self.frames.offer(msg)) is not None:
             self._show_frame(taken)
 

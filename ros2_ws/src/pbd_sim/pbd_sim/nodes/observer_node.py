@@ -88,7 +88,7 @@ from pbd_tools.bounded import DETECTIONS_MAX, first_too_long, ID_CHARS
 from pbd_tools.health import ERROR, Health, OK, refused_foreign, refused_request, WARN
 from pbd_tools.message_data import message_from_data, message_to_ordereddict
 from pbd_tools.parameters import declare_parameters, Param
-from pbd_tools.qos import profile
+from pbd_tools.qos import profile, subscribe_stream
 from pbd_tools.session_folders import RecordLog, state_file, StateFile
 from pbd_tools.spin import spin_node
 
@@ -390,8 +390,7 @@ class CameraView:
         self.waiting: dict[tuple, float] = {}   # (request id, placement stamp) -> first busy
         node.create_subscription(Detections, graph.DETECTIONS.name, self._on_detections,
                                  profile(graph.DETECTIONS))
-        node.create_subscription(CameraInfo, graph.CAMERA_INFO.name, self._on_info,
-                                 profile(graph.CAMERA_INFO))
+        subscribe_stream(node, CameraInfo, graph.CAMERA_INFO, self._on_info)
         node.create_subscription(TransformStamped, graph.CAMERA_MOUNT.name, self._on_mount,
                                  profile(graph.CAMERA_MOUNT))
 

@@ -47,7 +47,7 @@ from pbd_tools.bounded import (ATTRIBUTES_MAX, DETECTIONS_MAX, HYPOTHESES_MAX, K
                                NAME_CHARS, quote)
 from pbd_tools.health import Health, OK, WARN
 from pbd_tools.parameters import declare_parameters, Param
-from pbd_tools.qos import profile
+from pbd_tools.qos import profile, subscribe_stream
 from pbd_tools.spin import spin_node
 
 from .camera_msgs import DEPTH32, image_array, mount_matrix, RGB8
@@ -138,14 +138,11 @@ class PerceptionNode(Node):
         self.frames_read = 0
         self.pub = self.create_publisher(Detections, graph.DETECTIONS.name,
                                          profile(graph.DETECTIONS))
-        self.create_subscription(Image, graph.CAMERA_IMAGE.name,
-                                 lambda m: self._on_image(m, "rgb", RGB8),
-                                 profile(graph.CAMERA_IMAGE))
-        self.create_subscription(Image, graph.CAMERA_DEPTH.name,
-                                 lambda m: self._on_image(m, "depth", DEPTH32),
-                                 profile(graph.CAMERA_DEPTH))
-        self.create_subscription(CameraInfo, graph.CAMERA_INFO.name, self._on_info,
-                                 profile(graph.CAMERA_INFO))
+        subscribe_stream(self, Image, graph.CAMERA_IMAGE,
+                         lambda m: self._on_image(m, "rgb", RGB8))
+        subscribe_stream(self, Image, graph.CAMERA_DEPTH,
+                         lambda m: self._on_image(m, "depth", DEPTH32))
+        subscribe_stream(self, CameraInfo, graph.CAMERA_INFO, self._on_info)
         self.create_subscription(TransformStamped, graph.CAMERA_MOUNT.name, self._on_mount,
                                  profile(graph.CAMERA_MOUNT))
         self.get_logger().info("perception ready: waiting for the camera's calibration")

@@ -768,7 +768,7 @@ class WorldNode(Node):
         self._moving = False
         self._next_motion_frame = 0.0
         self._camera_header: Header | None = None     # what the newest settled frame shows
-        self._camera_sent: tuple | None = None        # (header, its three messages)
+        self._camera_sent: Header | None = None       # what the newest frame sent shows
         self.camera_pubs = [
             self.create_publisher(msg_type, topic.name, profile(topic),
                                   event_callbacks=PublisherEventCallbacks(
@@ -807,21 +807,19 @@ class WorldNode(Node):
         stamped = Header(stamp=header.stamp, frame_id=camera.frame_id)
         msgs = (image_msg(frame.rgb, stamped), depth_msg(frame.depth, stamped),
                 camera_info_msg(camera.camera_info_fields(), stamped))
-        self._camera_sent = (header, msgs)
+        self._camera_sent = header
         for pub, msg in zip(self.camera_pubs, msgs):
             pub.publish(msg)
 
     def _on_camera_matched(self, status, index: int) -> None:
-        # Not latched (see pbd_tools.graph, "sensor"): a reader that connects to one of the
-        # three topics is sent that topic's part of the newest frame (those connected
-        # already get it twice, same stamp); rendered now if it never was. While a block
-        # moves, the motion's next frame comes within 1 / camera_rate seconds anyway.
-        if status.current_count_change <= 0 or self._camera_header is None:
+        # The stream is transient_local (see pbd_tools.graph, "sensor"): a reader that
+        # connects gets the newest frames from the writers' histories, sent by DDS once
+        # both sides have matched. Only a frame never rendered (the scene changed while
+        # nobody read the camera) is rendered now, into those histories. While a block
+        # moves, the motion's next frame comes within 1 / camera_rate seconds.
+        if status.current_count_change <= 0 or self._camera_header is None or self._moving:
             return
-        sent = self._camera_sent
-        if sent is not None and (self._moving or sent[0] is self._camera_header):
-            self.camera_pubs[index].publish(sent[1][index])
-        elif not self._moving:
+        if self._camera_sent is not self._camera_header:
             with self._busy:
                 self._publish_camera(self._camera_header)
 
