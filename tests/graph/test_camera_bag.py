@@ -83,11 +83,13 @@ def test_an_independent_reader_decodes_the_camera_of_a_demo_run(demo_bag):
     for info in infos:
         assert np.allclose(np.reshape(info.k, (3, 3)), NOMINAL_CAMERA.K())
         assert info.distortion_model == "plumb_bob" and (info.width, info.height) == (640, 480)
-    # every image has its depth and its CameraInfo, stamped alike; only the newest frame
-    # may be partial (the recording stopped between its messages)
+    # every image has its depth and its CameraInfo, stamped alike; only frames after the
+    # last whole one may be partial: the recording stopped while they were on their way
+    # (each of the three topics is its own reader, and on a loaded machine one can lag
+    # another by a frame or two)
     parts = [{stamp_of(m.header) for m in msgs} for msgs in (images, depths, infos)]
     every, whole = set.union(*parts), set.intersection(*parts)
-    assert every - whole <= {max(every)}, sorted(every - whole)
+    assert whole and all(k > max(whole) for k in every - whole), sorted(every - whole)
 
 
 def summary(d) -> tuple:
