@@ -274,8 +274,12 @@ class ObserverNode(Node):
             return message_from_data(FinishDemonstration.Response, answer, strict=False)
         response = self._finish_new(request, response)
         if not response.success:   # every refusal is on /pbd/status, not only in the answer
-            self.health.report(WARN, self.scene.scene_id if self.scene else "finish",
-                               f"finish refused: {response.message}")
+            # busy (try again: the camera's frame or the world's messages are on their way)
+            # is the protocol at work, not a fault: OK, so a quiet launch stays quiet
+            self.health.report(OK if response.busy else WARN,
+                               self.scene.scene_id if self.scene else "finish",
+                               f"finish {'waits' if response.busy else 'refused'}: "
+                               f"{response.message}")
         return response
 
     def _finish_new(self, request, response):
