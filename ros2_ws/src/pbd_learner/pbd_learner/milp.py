@@ -21,8 +21,6 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
-from scipy.optimize import Bounds, LinearConstraint, milp
-from scipy.sparse import csr_matrix, vstack
 
 from .min_features import Known, MinFeaturesResult, missed_sets, NoConsistentSubset, Solver
 
@@ -64,6 +62,10 @@ class LazyHittingSetMILP:
     def _solve(self, fixed_one: np.ndarray, fixed_zero: np.ndarray,
                cuts: list[tuple[int, ...]], size: int | None,
                min_size: int = 0) -> tuple[int, ...] | None:
+        # scipy on first use, not on import: a learner node that never solves here (its
+        # strategies import this module) starts without it, 0.4-0.5 s of CPU less
+        from scipy.optimize import Bounds, LinearConstraint, milp
+        from scipy.sparse import csr_matrix, vstack
         d = self.d
         lb = fixed_one.astype(float)
         ub = (~fixed_zero).astype(float)

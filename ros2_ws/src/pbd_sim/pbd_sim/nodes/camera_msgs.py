@@ -19,7 +19,6 @@ from __future__ import annotations
 
 from geometry_msgs.msg import Quaternion, Transform, TransformStamped, Vector3
 import numpy as np
-from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
@@ -65,6 +64,7 @@ def camera_info_msg(fields: dict, header: Header) -> CameraInfo:
 def mount_msg(table_from_camera: np.ndarray, stamp, child_frame: str) -> TransformStamped:
     """Return the camera's pose (a 4x4 matrix, optical frame in the table frame) as a transform."""
     m = np.asarray(table_from_camera, dtype=float)
+    from scipy.spatial.transform import Rotation   # on first use (see mount_matrix)
     x, y, z, w = Rotation.from_matrix(m[:3, :3]).as_quat()
     t = m[:3, 3]
     return TransformStamped(
@@ -85,6 +85,9 @@ def mount_matrix(msg: TransformStamped) -> np.ndarray:
     if abs(norm - 1.0) > 1e-3:
         raise ValueError(f"the camera mount's rotation is not a unit quaternion "
                          f"(norm {norm:.4g})")
+    # scipy on first use, not on import: the observer and the executor import this module
+    # and use it only with source:=camera; a node starts 0.4-0.5 s of CPU faster without it
+    from scipy.spatial.transform import Rotation
     m = np.eye(4)
     m[:3, :3] = Rotation.from_quat(values[:4] / norm).as_matrix()
     m[:3, 3] = values[4:]

@@ -64,7 +64,6 @@ from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from .calibration import Calibration
 from .detect import SeenObject
@@ -222,6 +221,9 @@ class SceneIdentities:
                     continue
                 cost[r, c] = ((0.0 if o.track == track else 2.0) + (0.0 if near else 4.0)
                               + differ + distance)
+        # scipy on first use, not on import: the nodes that import this module (the observer,
+        # the executor) start 0.4-0.5 s of CPU faster, and with source:=truth never use it
+        from scipy.optimize import linear_sum_assignment
         rows, cols = linear_sum_assignment(cost)
         by_look = []
         for r, c in zip(rows, cols):

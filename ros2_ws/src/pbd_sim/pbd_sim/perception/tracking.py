@@ -19,7 +19,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 
 @dataclass
@@ -59,6 +58,9 @@ class Tracker:
             mine = [i for i, (k, _) in enumerate(objects) if k == kind]
             tracks = [j for j, t in enumerate(self.tracks) if t.kind == kind]
             if mine and tracks:
+                # scipy on first use, not on import: the observer imports this module
+                # through the perception node's and starts 0.4-0.5 s of CPU faster
+                from scipy.optimize import linear_sum_assignment
                 cost = np.array([[np.linalg.norm(objects[i][1] - self.tracks[j].position)
                                   for j in tracks] for i in mine])
                 for r, c in zip(*linear_sum_assignment(cost)):
