@@ -18,11 +18,16 @@ import sys
 
 import pytest
 
+from conftest import PBD
+
 REPO = Path(__file__).resolve().parents[2]
 _spec = importlib.util.spec_from_file_location("chaos", REPO / "benchmarks" / "chaos.py")
 chaos = importlib.util.module_from_spec(_spec)
 sys.modules["chaos"] = chaos   # its dataclasses look their module up there
 _spec.loader.exec_module(chaos)
+# The installed pbd, as the other graph tests run it (conftest.PBD): ./pbd checks the set-up
+# first, three or four times a trial here; ./pbd itself is tested by make demo's tests.
+chaos.PBD = str(PBD)
 
 STRATEGY = "exact"
 

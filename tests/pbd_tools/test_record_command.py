@@ -356,20 +356,23 @@ def test_a_recording_started_first_holds_the_session_or_says_what_it_lacks(
     # the bag and the console say how many, and /pbd/model_history still holds them all.
     # The SIGINT comes right after the first message: what the burst sent after it is
     # taken in before the bag is closed. 20 recordings in a row, every one whole.
+    # One observer serves them all: its demonstration is latched, so each run's fresh learner
+    # gets it at once, as from an observer started with it; the recorder records neither it
+    # nor its topic, and a recorder and a learner (the two under test) start anew each run.
+    observer = spawn.python(PUBLISHER, "/pbd/demonstrations", "pbd_msgs/msg/Demonstration",
+                            "{demonstration_id: d1}")
+    observer.wait_for_output("ready")
     complete = 0
     for run in range(RUNS):
         bag = tmp_path / f"run{run}"
         rec = spawn([pbd_exe, "record", bag, "/pbd/model", "/pbd/model_history"])
         rec.wait_for_output("writing")
         learner = spawn.python(PEERS / "model_on_demonstration.py", "3")
-        observer = spawn.python(PUBLISHER, "/pbd/demonstrations", "pbd_msgs/msg/Demonstration",
-                                "{demonstration_id: d1}")
         learner.wait_for_output("published")
         rec.wait_for_output("first message on /pbd/model", 60)
         rec.send_signal(signal.SIGINT)
         assert rec.wait() == 0, rec.output()
-        for child in (learner, observer):
-            child.stop()
+        learner.stop()
         assert recorded_revisions(bag, "/pbd/model_history") == [1, 2, 3], (run, rec.output())
         revisions = recorded_revisions(bag)
         assert revisions == list(range(4 - len(revisions), 4)), (run, rec.output())
@@ -380,6 +383,7 @@ def test_a_recording_started_first_holds_the_session_or_says_what_it_lacks(
         assert (f"missed {lacking} message" in rec.output()) == bool(lacking), rec.output()
         complete += not lacking
     print(f"{complete} of {RUNS} recordings had every revision on /pbd/model too")
+    observer.stop()
 
 
 def test_a_recording_that_missed_messages_says_so(spawn, pbd_exe, tmp_path):
