@@ -110,6 +110,11 @@ if [ "$(cat "$build_stamp" 2>/dev/null)" != "$src_hash" ]; then
     tail -n 30 "$log_dir/colcon.log" >&2
     fail "colcon build failed (last lines above; whole log: $log_dir/colcon.log)"
   }
+  # Byte-compile what was installed: setuptools leaves it out where PYTHONDONTWRITEBYTECODE
+  # is set (containers often set it), and then every process compiles the modules it
+  # imports again, each start (0.1-0.15 s of CPU a node; make test starts hundreds).
+  "$venv/bin/python" -m compileall -q "$ws/install" >/dev/null \
+    || fail "byte-compiling $ws/install failed"
   echo "$src_hash" > "$build_stamp"
 fi
 # 5. The second test venv: NumPy 1.26.4, the NumPy of a full ROS 2 Jazzy install, for
