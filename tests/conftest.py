@@ -35,13 +35,6 @@ import time
 
 import pytest
 
-# pytest rewrites the asserts of each test module it imports and caches the result in
-# __pycache__ (gitignored), but not where bytecode writing is off (PYTHONDONTWRITEBYTECODE,
-# which containers often set): then every pytest process (each xdist worker, each pytest a
-# test starts) rewrote the 160 test modules anew, 5-6 s of CPU each. On for this process
-# only: what the tests start keeps the environment's setting.
-sys.dont_write_bytecode = False
-
 # How make test's xdist workers share the work (tests/xdist_schedule.py); its hooks are
 # this conftest's.
 from xdist_schedule import (controller_configure, controller_finish,  # noqa: F401
@@ -57,6 +50,13 @@ sys.path.insert(0, str(PEERS))
 FASTDDS_PROFILE = Path(__file__).resolve().parent / "fastdds-tests.xml"
 # tests/peers is on the path only from here on
 from ros_domains import claim_ros_domain  # noqa: E402, I100
+
+# pytest rewrites the asserts of each test module it imports and caches the result in
+# __pycache__ (gitignored), but not where bytecode writing is off (PYTHONDONTWRITEBYTECODE,
+# which containers often set): then every pytest process (each xdist worker, each pytest a
+# test starts) rewrote the 160 test modules anew, 5-6 s of CPU each. On for this process
+# only: what the tests start keeps the environment's setting.
+sys.dont_write_bytecode = False
 
 
 def hands_tests_to_workers(config) -> bool:

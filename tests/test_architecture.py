@@ -147,7 +147,6 @@ def test_the_plain_layers_import_no_ros_at_run_time():
     assert len(plain) > 30
 
 
-
 # Nodes that need scipy for one path only import it on that path: a node's start is the
 # bulk of its CPU in a test (and scipy is 0.4-0.5 s of it); the world uses it at its start.
 STARTS_WITHOUT_SCIPY = ("pbd_sim.nodes.observer_node", "pbd_sim.nodes.executor_node",
@@ -163,6 +162,7 @@ def test_the_observer_executor_learner_proposer_and_instructor_start_without_sci
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
+
 
 # The experiment suites (each a module or a package, with the modules that are its own) and
 # the modules every suite may share. A suite runs its jobs through the runner and imports no
