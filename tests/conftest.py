@@ -51,6 +51,13 @@ FASTDDS_PROFILE = Path(__file__).resolve().parent / "fastdds-tests.xml"
 # tests/peers is on the path only from here on
 from ros_domains import claim_ros_domain  # noqa: E402, I100
 
+# pytest rewrites the asserts of each test module it imports and caches the result in
+# __pycache__ (gitignored), but not where bytecode writing is off (PYTHONDONTWRITEBYTECODE,
+# which containers often set): then every pytest process (each xdist worker, each pytest a
+# test starts) rewrote the 160 test modules anew, 5-6 s of CPU each. On for this process
+# only: what the tests start keeps the environment's setting.
+sys.dont_write_bytecode = False
+
 
 def hands_tests_to_workers(config) -> bool:
     """Tell whether this is an xdist controller (``-n N``, N > 0): its workers run the tests."""
