@@ -355,6 +355,19 @@ def test_a_node_stuck_on_its_way_out_prints_its_stacks_before_the_sigkill(fake_p
     assert "stuck: process has died" in out
 
 
+def test_a_node_stuck_on_its_way_out_ends_by_itself_without_a_launcher(spawn, tmp_path):
+    from pbd_tools.spin import TEARDOWN_LIMIT
+
+    script = tmp_path / "stuck.py"
+    script.write_text(STUCK_NODE)
+    node = spawn([sys.executable, str(script)])
+    node.wait_for_output("stuck ready")
+    node.send_signal(signal.SIGINT)
+    # no one escalates here (its launcher killed, say): spin_node's watchdog ends it
+    assert node.wait(TEARDOWN_LIMIT + 60) == 1, node.output()
+    assert "in close" in node.output()     # every thread's stack first, where it hangs
+
+
 def test_a_launched_ros_node_gets_its_name_namespace_and_remaps(fake_package, spawn, pbd_exe):
     prefix, env = fake_package
     write_launch(prefix, """

@@ -106,6 +106,9 @@ def _settle(executor, grace: float = 3.0) -> None:
             task.exception()
 
 
+TEARDOWN_LIMIT = 20.0   # s: past launch's SIGTERM (5 s) and SIGKILL (5 s more)
+
+
 def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads: int = 1,
               refused: tuple[type[Exception], ...] = (),
               work: Callable[["rclpy.node.Node"], int] | None = None) -> int:
@@ -123,7 +126,10 @@ def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads:
 
     SIGUSR1 prints every thread's Python stack on stderr (:mod:`faulthandler`, which
     works even while the main thread is blocked in C): ``kill -USR1 <pid>`` shows where a
-    node is stuck, and ``pbd launch`` asks so before it SIGKILLs one.
+    node is stuck, and ``pbd launch`` asks so before it SIGKILLs one. A teardown (from
+    Ctrl-C or shutdown to the process's end) that takes longer than
+    :data:`TEARDOWN_LIMIT` seconds prints the same and ends the process with exit code 1,
+    with or without a launcher to SIGKILL it.
     """
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)
@@ -147,6 +153,13 @@ def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads:
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 130 if work is not None else 0
     finally:
+        # From here the process only ends. Should its teardown hang, it ends anyway: Fast
+        # DDS spun at 100% CPU for over 10 minutes in a participant's teardown
+        # (rmw_destroy_node, DomainParticipant::set_listener) in a test run whose launcher
+        # had been killed, deaf to its SIGTERM, for the main thread never came back to
+        # Python. faulthandler's watchdog is a C thread (no GIL): it prints every thread's
+        # stack and exits with 1 after TEARDOWN_LIMIT seconds, a launcher's SIGKILL or not.
+        faulthandler.dump_traceback_later(TEARDOWN_LIMIT, exit=True)
         close = getattr(node, "close", None)
         if close is not None:
             close()
