@@ -23,6 +23,7 @@ start) each claim their own domain and ROS_HOME and never see each other's nodes
 from __future__ import annotations
 
 import contextlib
+import faulthandler
 import gc
 import os
 from pathlib import Path
@@ -136,6 +137,24 @@ def pytest_collection_modifyitems(config, items):
 
 def pytest_runtest_logreport(report):
     record_duration(report)
+
+
+# A test that hangs would hold make test (and CI) until its limit. One way it happened: Fast
+# DDS deadlocked for good in a participant's teardown, in the garbage collection of a test
+# process (DomainParticipant::set_listener spinning on a discovery callback that waited on
+# it; see eProsima/Fast-DDS#6513). faulthandler's watchdog is a C thread, so it fires
+# while the main thread is stuck in C: it prints every thread's stack and ends the process
+# after TEST_LIMIT s, and xdist reports the test's worker as crashed and goes on.
+TEST_LIMIT = 1200.0     # s: the slowest test here takes a few minutes on a loaded machine
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    faulthandler.dump_traceback_later(TEST_LIMIT, exit=True)
+    try:
+        yield
+    finally:
+        faulthandler.cancel_dump_traceback_later()
 
 
 def pytest_sessionfinish(session):
