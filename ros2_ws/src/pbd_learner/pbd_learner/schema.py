@@ -152,6 +152,11 @@ class DemonstrationInput:
                                    else "(no id)")
 
 
+# The default of the nodes' max_instances (learner, proposer) and the world's bound: a
+# demonstration of more instances is refused everywhere alike.
+MAX_INSTANCES = 2000
+
+
 def check_size(instances: int, max_instances: int) -> None:
     """Refuse a demonstration of more than ``max_instances`` instances (cheap: a count)."""
     if instances > max_instances:

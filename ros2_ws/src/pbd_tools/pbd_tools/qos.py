@@ -122,17 +122,14 @@ def subscribe_latched(node, msg_type, topic: Topic, callback, **kwargs) -> list:
     ``create_subscription`` (a callback group). Returns both subscriptions.
     """
     from rclpy.event_handler import SubscriptionEventCallbacks
-    from rclpy.qos import DurabilityPolicy
 
-    volatile = profile(topic)
-    volatile.durability = DurabilityPolicy.VOLATILE
     once = _Once(callback, topic.depth)
     # The latched one does not warn of a volatile publisher ("incompatible durability"):
     # the volatile one hears it (and still warns of a real mismatch, best effort).
     quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
     return [node.create_subscription(msg_type, topic.name, once, profile(topic),
                                      event_callbacks=quiet, **kwargs),
-            node.create_subscription(msg_type, topic.name, once, volatile, **kwargs)]
+            node.create_subscription(msg_type, topic.name, once, _volatile(topic), **kwargs)]
 
 
 def subscribe_stream(node, msg_type, topic: Topic, callback, **kwargs) -> list:
@@ -151,17 +148,15 @@ def subscribe_stream(node, msg_type, topic: Topic, callback, **kwargs) -> list:
     subscriptions (the list grows by the volatile one when it is made).
     """
     from rclpy.event_handler import SubscriptionEventCallbacks
-    from rclpy.qos import DurabilityPolicy, QoSPolicyKind
+    from rclpy.qos import QoSPolicyKind
 
     subscriptions: list = []
 
     def on_incompatible(event) -> None:
         if event.last_policy_kind != QoSPolicyKind.DURABILITY or len(subscriptions) > 1:
             return
-        volatile = profile(topic)
-        volatile.durability = DurabilityPolicy.VOLATILE
         subscriptions.append(node.create_subscription(msg_type, topic.name, callback,
-                                                      volatile, **kwargs))
+                                                      _volatile(topic), **kwargs))
         node.get_logger().info(f"{topic.name}: a volatile publisher; reading it too")
 
     events = SubscriptionEventCallbacks(incompatible_qos=on_incompatible)
@@ -169,6 +164,15 @@ def subscribe_stream(node, msg_type, topic: Topic, callback, **kwargs) -> list:
                                                   profile(topic), event_callbacks=events,
                                                   **kwargs))
     return subscriptions
+
+
+def _volatile(topic: Topic):
+    """Return :func:`profile` of ``topic``, volatile: what any publisher of it matches."""
+    from rclpy.qos import DurabilityPolicy
+
+    volatile = profile(topic)
+    volatile.durability = DurabilityPolicy.VOLATILE
+    return volatile
 
 
 class _Once:

@@ -122,7 +122,7 @@ from ..demonstration_store import DemonstrationStore
 from ..learning_session import LearningSession, QuestionError, RetractionError
 from ..questions import QuestionPolicy
 from ..schema import (content_difference, content_key, DemonstrationInput, Intake,
-                      SchemaError)
+                      MAX_INSTANCES, SchemaError)
 from ..strategies import available_strategies
 
 PARAMETERS = (
@@ -141,7 +141,7 @@ PARAMETERS = (
           minimum=0, maximum=1000),
     Param("deadline_ms", 0, "robust: longest search per update (ms; 0: none)", minimum=0,
           maximum=3_600_000),
-    Param("max_instances", 2000, "a demonstration of more instances is refused",
+    Param("max_instances", MAX_INSTANCES, "a demonstration of more instances is refused",
           read_only=True, minimum=1),
 )
 

@@ -56,7 +56,7 @@ from std_msgs.msg import Header
 
 from pbd_learner.dataset import DatasetError
 from pbd_learner.nodes.schema_msgs import read_demonstration, schema_from_msg
-from pbd_learner.schema import DemonstrationInput, Intake, SchemaError
+from pbd_learner.schema import DemonstrationInput, Intake, MAX_INSTANCES, SchemaError
 from pbd_learner.wording import count
 from pbd_msgs.msg import (Demonstration, DemonstrationHistory, FeatureSchema as FeatureSchemaMsg,
                           Scene as SceneMsg, TaskModel)
@@ -77,7 +77,7 @@ PARAMETERS = (
     Param("task", "task1", "rule of the scene generator", read_only=True, choices=tuple(TASKS)),
     Param("pool", 32, "scenes considered per proposal", read_only=True, minimum=1),
     Param("seed", 2000, "seeds the pools of candidate scenes", read_only=True, minimum=0),
-    Param("max_instances", 2000, "a demonstration of more instances is left out",
+    Param("max_instances", MAX_INSTANCES, "a demonstration of more instances is left out",
           read_only=True, minimum=1),
     own_session_param("proposer"),
 )

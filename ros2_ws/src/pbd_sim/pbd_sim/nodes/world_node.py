@@ -131,6 +131,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from pbd_learner.nodes.schema_msgs import read_demonstration
+from pbd_learner.schema import MAX_INSTANCES
 from pbd_msgs.action import PickPlace, PlaceBlocks
 from pbd_msgs.msg import (Demonstration, ExecutionReport, MoveOutcome, Placement,
                           Scene as SceneMsg)
@@ -159,9 +160,6 @@ ANSWERS_KEPT = 256      # per kind of request (place, pick_place) ...
 # json). A retry comes within its call's deadline, a few resets later at most.
 RESET_ANSWERS_KEPT = 16
 DEMONSTRATED_KEPT = 256
-# A demonstration of more instances is not built (the learner's max_instances default
-# refuses it too), so it ends no demonstration in progress.
-DEMONSTRATION_INSTANCES = 2000
 
 
 def move_poses(request) -> tuple | None:
@@ -478,7 +476,7 @@ class WorldNode(Node):
 
     def _on_demonstration(self, raw: bytes) -> None:
         try:   # one of more instances than the learner takes is not built, and ends nothing
-            read = read_demonstration(raw, DEMONSTRATION_INSTANCES)
+            read = read_demonstration(raw, MAX_INSTANCES)
         except ValueError as err:    # DDS checks a type by its name only
             self.health.report(WARN, "", f"unreadable demonstration: {err}")
             return
@@ -772,10 +770,9 @@ class WorldNode(Node):
         self.camera_pubs = [
             self.create_publisher(msg_type, topic.name, profile(topic),
                                   event_callbacks=PublisherEventCallbacks(
-                                      matched=lambda s, i=i: self._on_camera_matched(s, i)))
-            for i, (msg_type, topic) in enumerate(((Image, graph.CAMERA_IMAGE),
-                                                   (Image, graph.CAMERA_DEPTH),
-                                                   (CameraInfo, graph.CAMERA_INFO)))]
+                                      matched=self._on_camera_matched))
+            for msg_type, topic in ((Image, graph.CAMERA_IMAGE), (Image, graph.CAMERA_DEPTH),
+                                    (CameraInfo, graph.CAMERA_INFO))]
         self.mount_pub = self.create_publisher(TransformStamped, graph.CAMERA_MOUNT.name,
                                                profile(graph.CAMERA_MOUNT))
         camera = self.world.camera     # the nominal calibration: what CameraInfo says
@@ -811,7 +808,7 @@ class WorldNode(Node):
         for pub, msg in zip(self.camera_pubs, msgs):
             pub.publish(msg)
 
-    def _on_camera_matched(self, status, index: int) -> None:
+    def _on_camera_matched(self, status) -> None:
         # The stream is transient_local (see pbd_tools.graph, "sensor"): a reader that
         # connects gets the newest frames from the writers' histories, sent by DDS once
         # both sides have matched. Only a frame never rendered (the scene changed while
