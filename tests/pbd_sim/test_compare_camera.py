@@ -19,10 +19,11 @@ import numpy as np
 import pytest
 
 from pbd_sim import matching_task as mt
-from pbd_sim.experiments.camera_rig import SharedRecords
+from pbd_sim.experiments.camera_rig import close_rigs, rig, SharedRecords
 from pbd_sim.experiments.mistakes import camera, Condition, ErringInstructor
 from pbd_sim.experiments.runner import comparable, task_rng
 from pbd_sim.instructors import RandomInstructor
+from pbd_sim.world import TabletopWorld
 
 REPO = Path(__file__).resolve().parents[2]
 TIMEOUT = 600
@@ -34,6 +35,13 @@ def documented_command() -> list[str]:
     line = re.search(r"^ *\$ \./pbd (compare --observer camera [^\n]+)$", text, flags=re.M)
     assert line, "docs/cli.md shows no `./pbd compare --observer camera` example"
     return line.group(1).split()
+
+
+@pytest.fixture(autouse=True)
+def _rigs_closed_after():
+    """Close this process's rigs after each test: free its one EGL world for the next."""
+    yield
+    close_rigs()
 
 
 def test_the_camera_reads_the_truth_under_the_none_preset():
@@ -69,6 +77,41 @@ def test_a_learner_sees_the_same_runs_through_the_camera_and_the_truth_at_none()
     assert truth.mistakes == seen.mistakes
     with pytest.raises(ValueError, match="misreads by itself"):
         ErringInstructor(Condition("m", misread_rate=0.1), "task1", 0, observer=shared.observe)
+
+
+def test_a_second_world_of_the_process_renders_with_tiny_and_leaves_the_rig_whole():
+    """
+    Only the rig renders with EGL: pybullet's plugin serves one client per process.
+
+    A second world that loaded it left the rig's frames empty (a record of no instances,
+    even after the second world closed), a failure that came and went with the tests a
+    pytest worker ran before. Now the rig's records stay the truth's through a second
+    world's life.
+    """
+    close_rigs()
+    rule = mt.TASKS["task1"]
+    scene = RandomInstructor(rule, task_rng(3, "task1")).next_scene()
+    placed = mt.demonstrate(scene, rule)
+    truth = mt.demonstration_record(scene, rule, placed)
+
+    def rig_reads_the_truth() -> bool:
+        record, _ = rig("auto").record(scene, placed, "none")
+        return (record["instances"], record["labels"]) == (truth["instances"],
+                                                           truth["labels"])
+
+    assert rig_reads_the_truth() and rig("auto").world.renderer == "egl"
+    with TabletopWorld(renderer="auto") as second:
+        assert second.renderer == "tiny"
+        second.load_scene(scene)
+        assert second.camera_frame().renderer == "tiny"
+        with pytest.raises(RuntimeError, match="one per process"):
+            TabletopWorld(renderer="egl")
+        assert rig_reads_the_truth()
+    assert rig_reads_the_truth()
+    close_rigs()                       # EGL is free again once its world has closed
+    with TabletopWorld(renderer="auto") as after:
+        assert after.renderer == "egl"
+    assert rig_reads_the_truth()
 
 
 def test_demonstrations_to_the_true_set_count_runs_that_never_settle_as_beyond():

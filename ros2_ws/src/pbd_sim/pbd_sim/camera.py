@@ -33,8 +33,8 @@ The published calibration is always the nominal one; the true pose error is the 
 secret, as on a real mount.
 
 Renderer: :func:`renderer_name` chooses once per client: ``"auto"`` takes pybullet's EGL
-renderer plugin where it loads (Mesa's software GL here) and TinyRenderer otherwise, and
-says which (for /diagnostics); the world's default is TinyRenderer, whose frames repeat
+renderer plugin where it loads (Mesa's software GL here) and no other client of the process
+renders with it, and TinyRenderer otherwise, and says which (for /diagnostics); the world's default is TinyRenderer, whose frames repeat
 exactly (EGL on llvmpipe differs in a few pixels from run to run). The segmentation
 buffer is rendered only when
 asked (:func:`render_frame` ``segmentation=True``): it is the simulator's truth, for the
@@ -284,6 +284,18 @@ class Frame:
 
 # client -> its renderer name ("egl" or "tiny"), decided at its first frame
 _RENDERER: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+# The client of this process that renders with EGL, as a weak reference (None: none has).
+# pybullet's EGL plugin serves one client per process: a second client that loads it
+# leaves the first rendering empty frames (and the second's close leaves them so), so a
+# second client gets TinyRenderer ("auto") or an error ("egl") while the first is connected.
+_EGL_CLIENT: list = [None]
+
+
+def _egl_client():
+    """Return the connected client of this process that renders with EGL, or None."""
+    ref = _EGL_CLIENT[0]
+    bc = ref() if ref is not None else None
+    return bc if bc is not None and bc.isConnected() else None
 
 
 def _load_egl(bc) -> bool:
@@ -308,15 +320,25 @@ def renderer_name(bc, wanted: str | None = None) -> str:
     draws only bodies created after it loads (:class:`pbd_sim.world.TabletopWorld` decides
     first thing). With EGL loaded, pybullet's getVisualShapeData answers from the plugin,
     whose answers for boxes are not to be trusted; nothing in pbd_sim reads them.
+
+    One client per process renders with EGL at a time (the plugin's limit): while it is
+    connected, "auto" gives any other client TinyRenderer and "egl" raises RuntimeError.
     """
     if wanted is not None and wanted not in RENDERER_CHOICES:
         raise ValueError(f"renderer must be one of {list(RENDERER_CHOICES)}, not "
                          f"{str(wanted)[:20]!r}")
     if bc not in _RENDERER:
         wanted = wanted or "tiny"
-        loaded = wanted != "tiny" and _load_egl(bc)
+        held = _egl_client() is not None
+        if wanted == "egl" and held:
+            raise RuntimeError("another pybullet client of this process renders with EGL "
+                               "already (the EGL plugin serves one per process): close it "
+                               "first, or ask for 'auto' or 'tiny'")
+        loaded = wanted != "tiny" and not held and _load_egl(bc)
         if wanted == "egl" and not loaded:
             raise RuntimeError("the EGL renderer plugin does not load here")
+        if loaded:
+            _EGL_CLIENT[0] = weakref.ref(bc)
         _RENDERER[bc] = "egl" if loaded else "tiny"
     elif wanted in ("egl", "tiny") and wanted != _RENDERER[bc]:
         raise ValueError(f"this client renders with {_RENDERER[bc]!r} already")

@@ -141,7 +141,11 @@ class TabletopWorld:
         self.bc.setTimeStep(TIME_STEP)
         self.bc.setGravity(0, 0, -9.81)
         # the camera's renderer ("auto": EGL where it loads), chosen before any body exists
-        self.renderer = renderer_name(self.bc, renderer)
+        try:
+            self.renderer = renderer_name(self.bc, renderer)
+        except (ValueError, RuntimeError):
+            self.close()
+            raise
         if gui:
             self.bc.configureDebugVisualizer(self.bc.COV_ENABLE_GUI, 0)
             self.bc.resetDebugVisualizerCamera(1.0, -90, -60, [0.45, -0.04, 0.0])

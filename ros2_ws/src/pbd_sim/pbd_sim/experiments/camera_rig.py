@@ -16,7 +16,8 @@ here) did too in the runs measured (the same frame in two processes, pixel for p
 less than half TinyRenderer's CPU time a frame, so the comparison's default is ``auto``
 (EGL where it loads).
 
-Each worker process keeps one world per renderer (:func:`rig`), reused scene after scene;
+Each worker process keeps one world per renderer (:func:`rig`), reused scene after scene
+(only one world of a process renders with EGL: :func:`pbd_sim.camera.renderer_name`);
 :class:`SharedRecords` lets the learners of one job share the demonstrations rendered once.
 Beside each record, :class:`Seen` says what perception got wrong against the world's truth
 (for the report, never for the learners) and how long rendering and perception took.
@@ -145,12 +146,13 @@ def rig(renderer: str = "auto") -> CameraRig:
                          f"{str(renderer)[:20]!r}")
     if renderer not in _RIGS:
         if not _RIGS:
-            atexit.register(_close_all)
+            atexit.register(close_rigs)
         _RIGS[renderer] = CameraRig(renderer)
     return _RIGS[renderer]
 
 
-def _close_all() -> None:
+def close_rigs() -> None:
+    """Close this process's rigs (the next :func:`rig` makes a new one), freeing EGL."""
     for r in _RIGS.values():
         r.close()
     _RIGS.clear()
