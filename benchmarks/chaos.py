@@ -338,7 +338,9 @@ def split_launch_file(work: Path) -> tuple[Path, Path]:
 STARTED = re.compile(r"^\[pbd launch\] \S+: (?:started|respawned) with pid (\d+)")
 ENDED = re.compile(r"^\[pbd launch\] \S+: process has (?:died|finished cleanly) \[pid (\d+)")
 ANNOUNCED = re.compile(r"^\[pbd record\] publisher of /pbd/status: ")
-DRAIN = 1.0   # seconds from "discovered" to "received", see _wait_for_recorder
+# seconds from "discovered" to "received", see _wait_for_recorder: Fast DDS's default
+# heartbeat period, within which a reliable reader hears of every sample it lacks
+DRAIN = 3.0
 INSTRUCTOR = ": /pbd/instructor"   # its announcements are not the graph's
 
 
@@ -390,8 +392,10 @@ def _wait_for_recorder(recorder: Watched, launches: list[Watched], timeout: floa
                      if ANNOUNCED.match(line) and not line.endswith(INSTRUCTOR)]
         if recorder_caught_up(starts, announced):
             # Discovered is not yet received: a new writer's latched history reaches the
-            # recorder a round trip after discovery. One second covers it (a trial whose
-            # bag still lacks something fails, it does not pass).
+            # recorder a round trip after discovery, or at the writer's next heartbeat
+            # (3 s) when that first round is lost. One second did not always cover it: a
+            # respawned observer's demonstration missed the bag of a run at load 4 on 2
+            # cores. (A trial whose bag still lacks something fails, it does not pass.)
             time.sleep(DRAIN)
             return time.monotonic() - begin
         if time.monotonic() - begin > timeout:
