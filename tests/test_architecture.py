@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ast
 from pathlib import Path
+import re
 import subprocess
 import sys
 
@@ -147,16 +148,24 @@ def test_the_plain_layers_import_no_ros_at_run_time():
     assert len(plain) > 30
 
 
+def node_modules() -> list[str]:
+    """Return the module of every node the packages install (their console_scripts)."""
+    found = []
+    for package in PACKAGES:
+        setup = (SRC / package / "setup.py").read_text(encoding="utf-8")
+        found += re.findall(r'"\w+ = ([\w.]+_node):main"', setup)
+    return found
+
+
 # Nodes that need scipy for one path only import it on that path: a node's start is the
-# bulk of its CPU in a test (and scipy is 0.4-0.5 s of it); the world uses it at its start.
-STARTS_WITHOUT_SCIPY = ("pbd_sim.nodes.observer_node", "pbd_sim.nodes.executor_node",
-                        "pbd_learner.nodes.learner_node", "pbd_sim.nodes.proposer_node",
-                        "pbd_sim.nodes.instructor_node")
-
-
-def test_the_observer_executor_learner_proposer_and_instructor_start_without_scipy():
+# bulk of its CPU in a test (and scipy is 0.4-0.5 s of it; the camera mount's quaternion
+# is pbd_sim.rotations', the noisy look's blur imports scipy on its first frame).
+def test_every_node_starts_without_scipy():
+    nodes = node_modules()
+    assert {"pbd_sim.nodes.world_node", "pbd_learner.nodes.learner_node",
+            "pbd_sim.nodes.perception_node"} <= set(nodes) and len(nodes) >= 8, nodes
     code = ("import importlib, sys\n"
-            f"for m in {STARTS_WITHOUT_SCIPY!r}: importlib.import_module(m)\n"
+            f"for m in {nodes!r}: importlib.import_module(m)\n"
             "bad = sorted(m for m in sys.modules if m.split('.')[0] == 'scipy')\n"
             "assert not bad, bad[:10]\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

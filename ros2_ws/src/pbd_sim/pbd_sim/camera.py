@@ -47,10 +47,10 @@ from dataclasses import dataclass, field
 import weakref
 
 import numpy as np
-from scipy.ndimage import gaussian_filter
 
 from . import bodies
 from .layout import Geometry, NEAR_SIZES, NOMINAL
+from .rotations import rotation_from_vector
 
 CAMERA_NOISE = ("none", "realistic", "hard")
 # The stated calibration error of each preset: (mm along each axis, degrees about each axis);
@@ -68,17 +68,6 @@ def pose_matrix(rotation, translation) -> np.ndarray:
     pose[:3, :3] = np.asarray(rotation, dtype=float)
     pose[:3, 3] = np.asarray(translation, dtype=float)
     return pose
-
-
-def rotation_from_vector(rotvec) -> np.ndarray:
-    """Rotation matrix of a rotation vector (axis times angle in radians; Rodrigues)."""
-    r = np.asarray(rotvec, dtype=float)
-    angle = float(np.linalg.norm(r))
-    if angle < 1e-15:
-        return np.eye(3)
-    k = r / angle
-    cross = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(angle) * cross + (1 - np.cos(angle)) * cross @ cross
 
 
 # Looking down: optical x = -y of the table (blocks on the left), y = -x (far side up), z down.
@@ -385,6 +374,8 @@ def render_frame(bc, camera: CameraModel = NOMINAL_CAMERA,
         rng = np.random.default_rng([appearance.seed, frame_index])
         image = rgb.astype(np.float32) * appearance.light_intensity
         if appearance.blur_sigma > 0:
+            # scipy on first use: a world under the nominal look, and its start, go without
+            from scipy.ndimage import gaussian_filter
             image = gaussian_filter(image, sigma=(appearance.blur_sigma,
                                                   appearance.blur_sigma, 0), truncate=3.0)
         image += rng.normal(0.0, appearance.noise_sigma, image.shape).astype(np.float32)

@@ -25,6 +25,8 @@ from std_msgs.msg import Header
 from pbd_tools import graph
 from pbd_tools.bounded import IMAGE_SIDE, quote
 
+from ..rotations import quaternion_from_rotation, rotation_from_quaternion
+
 RGB8, DEPTH32 = "rgb8", "32FC1"
 #: encoding -> (channels, NumPy dtype of one channel, little endian)
 ENCODINGS = {RGB8: (3, np.dtype("u1")), DEPTH32: (1, np.dtype("<f4"))}
@@ -64,8 +66,7 @@ def camera_info_msg(fields: dict, header: Header) -> CameraInfo:
 def mount_msg(table_from_camera: np.ndarray, stamp, child_frame: str) -> TransformStamped:
     """Return the camera's pose (a 4x4 matrix, optical frame in the table frame) as a transform."""
     m = np.asarray(table_from_camera, dtype=float)
-    from scipy.spatial.transform import Rotation   # on first use (see mount_matrix)
-    x, y, z, w = Rotation.from_matrix(m[:3, :3]).as_quat()
+    x, y, z, w = quaternion_from_rotation(m[:3, :3])
     t = m[:3, 3]
     return TransformStamped(
         header=Header(stamp=stamp, frame_id=graph.TABLE_FRAME), child_frame_id=child_frame,
@@ -85,11 +86,8 @@ def mount_matrix(msg: TransformStamped) -> np.ndarray:
     if abs(norm - 1.0) > 1e-3:
         raise ValueError(f"the camera mount's rotation is not a unit quaternion "
                          f"(norm {norm:.4g})")
-    # scipy on first use, not on import: the observer and the executor import this module
-    # and use it only with source:=camera; a node starts 0.4-0.5 s of CPU faster without it
-    from scipy.spatial.transform import Rotation
     m = np.eye(4)
-    m[:3, :3] = Rotation.from_quat(values[:4] / norm).as_matrix()
+    m[:3, :3] = rotation_from_quaternion(values[:4])
     m[:3, 3] = values[4:]
     return m
 
