@@ -7,6 +7,8 @@ RUN := source scripts/env.sh &&
 VENV_NUMPY126 ?= .venv-numpy126
 SOURCES := ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim:ros2_ws/src/pbd_tools
 NUMPY126_TESTS = $$(sed -e 's/\#.*//' -e '/^!/d' tests/numpy-1.26-tests.txt)
+NUMPY126_RUN = echo "== the tests of tests/numpy-1.26-tests.txt on NumPy $$($(VENV_NUMPY126)/bin/python -c 'import numpy; print(numpy.__version__)')" \
+	&& PYTHONPATH=$(SOURCES) $(VENV_NUMPY126)/bin/python -m pytest -q -p no:cacheprovider -n 2 --dist load $(NUMPY126_TESTS)
 # The ament flake8 / pep257 tests of each Python package (colcon test runs the same files)
 LINT_TESTS := ros2_ws/src/pbd_learner/test ros2_ws/src/pbd_sim/test ros2_ws/src/pbd_tools/test
 # pytest-xdist: tests in parallel processes, each its own ROS domain (tests/conftest.py).
@@ -37,16 +39,23 @@ build: bootstrap ## Rebuild ros2_ws when its sources changed (same as bootstrap)
 demo: bootstrap ## Run the whole node graph teaching the paper's first task, headless
 	@./pbd launch pbd_sim teach.launch.yaml log_level:=warn $(ARGS)
 
-test: bootstrap ## Run every test (unit, simulator, DDS integration, the packages' lint tests), then test-numpy126
-	@$(RUN) python -m pytest tests $(LINT_TESTS) -q $(XDIST)
-	@$(MAKE) --no-print-directory test-numpy126
+# make test runs test-numpy126 beside the main phase, at the lowest CPU priority (nice 19):
+# the main phase leaves about a tenth of 2 cores idle while its graph tests wait on DDS, and
+# the NumPy 1.26 phase (about 110 s of CPU) takes that, never the CPU of a waiting test.
+# Its output follows the main phase's; make test fails if either fails.
+test: bootstrap ## Run every test (unit, simulator, DDS integration, the packages' lint tests) and test-numpy126
+	@log="$$(mktemp)"; \
+	( renice -n 19 -p $$BASHPID > /dev/null; $(NUMPY126_RUN) ) > "$$log" 2>&1 & numpy=$$!; \
+	trap 'pkill -TERM -P $$numpy 2>/dev/null; rm -f "$$log"' EXIT; trap 'exit 130' INT TERM; \
+	$(RUN) python -m pytest tests $(LINT_TESTS) -q $(XDIST); main=$$?; \
+	wait $$numpy; old=$$?; cat "$$log"; \
+	[ $$main -eq 0 ] && [ $$old -eq 0 ]
 
 check: bootstrap ## The quick subset for the edit loop: core, simulator and unit tests (no DDS, no browser)
 	@$(RUN) python -m pytest $(CHECK_TESTS) -q -m "not dds and not slow" -n $(CHECK_WORKERS) --dist load
 
 test-numpy126: bootstrap ## The learning core and strategy tests again, on NumPy 1.26.4 (no ROS)
-	@echo "== the tests of tests/numpy-1.26-tests.txt on NumPy $$($(VENV_NUMPY126)/bin/python -c 'import numpy; print(numpy.__version__)')"
-	@PYTHONPATH=$(SOURCES) $(VENV_NUMPY126)/bin/python -m pytest -q -p no:cacheprovider -n 2 --dist load $(NUMPY126_TESTS)
+	@$(NUMPY126_RUN)
 
 bench: bootstrap ## Run the benchmarks (speed, as ratios against a baseline run)
 	@$(RUN) for b in benchmarks/bench_*.py; do echo "== $$b"; python $$b || exit 1; done
