@@ -36,9 +36,8 @@ Renderer: :func:`renderer_name` chooses once per client: ``"auto"`` takes pybull
 renderer plugin where it loads (Mesa's software GL here) and no other client of the process
 renders with it, and TinyRenderer otherwise, and says which (for /diagnostics); the world's
 default is TinyRenderer, whose frames repeat exactly (EGL on llvmpipe differs in a few
-pixels from run to run). The segmentation
-buffer is rendered only when
-asked (:func:`render_frame` ``segmentation=True``): it is the simulator's truth, for the
+pixels from run to run). The segmentation buffer is rendered only when asked
+(:func:`render_frame` ``segmentation=True``): it is the simulator's truth, for the
 benchmark's scoring, never for perception.
 """
 from __future__ import annotations
