@@ -273,18 +273,19 @@ class Frame:
 
 # client -> its renderer name ("egl" or "tiny"), decided at its first frame
 _RENDERER: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-# The client of this process that renders with EGL, as a weak reference (None: none has).
-# pybullet's EGL plugin serves one client per process: a second client that loads it
-# leaves the first rendering empty frames (and the second's close leaves them so), so a
-# second client gets TinyRenderer ("auto") or an error ("egl") while the first is connected.
-_EGL_CLIENT: list = [None]
 
 
 def _egl_client():
-    """Return the connected client of this process that renders with EGL, or None."""
-    ref = _EGL_CLIENT[0]
-    bc = ref() if ref is not None else None
-    return bc if bc is not None and bc.isConnected() else None
+    """
+    Return the connected client of this process that renders with EGL, or None.
+
+    pybullet's EGL plugin serves one client per process: a second client that loads it
+    leaves the first rendering empty frames (and the second's close leaves them so), so a
+    second client gets TinyRenderer ("auto") or an error ("egl") while the first is
+    connected. A client disconnected but not yet collected still has its entry.
+    """
+    return next((bc for bc, name in list(_RENDERER.items())
+                 if name == "egl" and bc.isConnected()), None)
 
 
 def _load_egl(bc) -> bool:
@@ -326,8 +327,6 @@ def renderer_name(bc, wanted: str | None = None) -> str:
         loaded = wanted != "tiny" and not held and _load_egl(bc)
         if wanted == "egl" and not loaded:
             raise RuntimeError("the EGL renderer plugin does not load here")
-        if loaded:
-            _EGL_CLIENT[0] = weakref.ref(bc)
         _RENDERER[bc] = "egl" if loaded else "tiny"
     elif wanted in ("egl", "tiny") and wanted != _RENDERER[bc]:
         raise ValueError(f"this client renders with {_RENDERER[bc]!r} already")
