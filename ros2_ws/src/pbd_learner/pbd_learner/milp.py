@@ -65,31 +65,30 @@ class LazyHittingSetMILP:
         # scipy on first use, not on import: a learner node that never solves here (its
         # strategies import this module) starts without it, 0.4-0.5 s of CPU less
         from scipy.optimize import Bounds, LinearConstraint, milp
-        from scipy.sparse import csr_matrix, vstack
+        from scipy.sparse import csr_matrix
         d = self.d
         lb = fixed_one.astype(float)
         ub = (~fixed_zero).astype(float)
-        blocks, lo, hi = [], [], []
-        if self.rows:
-            A = csr_matrix(np.asarray(self.rows, dtype=float))
-            blocks.append(A)
-            lo.append(np.ones(A.shape[0]))
-            hi.append(np.full(A.shape[0], np.inf))
-        for cut in cuts:  # no-good: not all of this solution again
-            row = np.zeros(d)
-            row[list(cut)] = 1.0
-            blocks.append(csr_matrix(row))
-            lo.append([-np.inf])
-            hi.append([len(cut) - 1])
-        if size is not None or min_size > 0:
+        # One dense matrix, made sparse once: a sparse matrix a row (hundreds of no-good
+        # cuts a solve when subsets are enumerated) cost twice HiGHS's own time.
+        bounded = size is not None or min_size > 0
+        n_rows, n_cuts = len(self.rows), len(cuts)
+        A = np.zeros((n_rows + n_cuts + bounded, d))
+        lo = np.ones(len(A))
+        hi = np.full(len(A), np.inf)
+        if n_rows:
+            A[:n_rows] = self.rows
+        for i, cut in enumerate(cuts, start=n_rows):  # no-good: not all of this solution again
+            A[i, list(cut)] = 1.0
+            lo[i], hi[i] = -np.inf, len(cut) - 1
+        if bounded:
             # sum_j x_j = size, or >= a known lower bound: the LP relaxation of dense
             # difference sets is weak (about 2 where the optimum is 4), so the bound
             # spares HiGHS proving it and lets the first feasible subset be optimal.
-            blocks.append(csr_matrix(np.ones((1, d))))
-            lo.append([size if size is not None else min_size])
-            hi.append([size if size is not None else np.inf])
-        constraints = ([LinearConstraint(vstack(blocks).tocsr(), np.concatenate(lo),
-                                         np.concatenate(hi))] if blocks else [])
+            A[-1] = 1.0
+            lo[-1] = size if size is not None else min_size
+            hi[-1] = size if size is not None else np.inf
+        constraints = [LinearConstraint(csr_matrix(A), lo, hi)] if len(A) else []
         # Pure cardinality: ties between minimum subsets are left to the solver (which is
         # deterministic); the caller enumerates all of them and sorts.
         res = milp(np.ones(d), integrality=np.ones(d), bounds=Bounds(lb, ub),
