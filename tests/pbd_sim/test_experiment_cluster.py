@@ -3,10 +3,11 @@ Experiments on a Dask cluster (``--scheduler ADDRESS``): the same numbers as a l
 
 A ``distributed.LocalCluster`` of two worker processes stands in for the machines of a
 cluster. ``pbd compare --suite mistakes`` runs on it as a user runs it, once undisturbed and
-once with a worker process killed (SIGKILL) while jobs are still pending; both results files
-equal the one of ``--jobs 2`` except for the fields ``runner.comparable`` leaves out (measured
-times, and how the run was carried out), which is also how a person compares two results
-files. The commands of docs/cli.md (``dask scheduler``, ``dask worker``) run a paper
+once with a worker process killed (SIGKILL) while jobs are still pending. The undisturbed
+results file equals the one of ``--jobs 2`` except for the fields ``runner.comparable`` leaves
+out (measured times, and how the run was carried out), which is also how a person compares
+two results files; the killed run, without the cleanlab peer, has the same runs as the local
+run's of its learners. The commands of docs/cli.md (``dask scheduler``, ``dask worker``) run a paper
 experiment on a cluster of their own.
 """
 from __future__ import annotations
@@ -37,6 +38,11 @@ pytestmark = pytest.mark.slow   # minutes of sweeps: left out of make check
 SUITE = ["compare", "--suite", "mistakes", "--seeds", "3", "--demos", "3", "--executions", "3",
          "--learner", "robust,robust+ask,cleanlab,exact+corrections"]
 JOBS = 3 * 5 * (5 + 4 + 2 + 1)     # seeds x tasks x (runs of robust, +ask, cleanlab, loop)
+# The killed run leaves out cleanlab, four fifths of the suite's CPU time (gradient boosting
+# in every one of its runs); its runs are the local run's of the same learners.
+KILLED = ["robust", "robust+ask", "exact+corrections"]
+KILLED_SUITE = [*SUITE[:-1], ",".join(KILLED)]
+KILLED_JOBS = 3 * 5 * (5 + 4 + 1)
 TIMEOUT = 900                      # a generous bound for one run on a loaded machine
 
 
@@ -86,7 +92,7 @@ def test_a_worker_killed_mid_run_loses_no_result(pbd_exe, cluster, local_results
     victim = sorted(pids.values())[0]
     primary, secondary = pty.openpty()        # stderr a terminal: the progress bar is drawn
     fcntl.ioctl(secondary, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))
-    child = subprocess.Popen([pbd_exe, *SUITE, "--scheduler", cluster.scheduler_address,
+    child = subprocess.Popen([pbd_exe, *KILLED_SUITE, "--scheduler", cluster.scheduler_address,
                               "--out", str(tmp_path)], stdin=subprocess.DEVNULL,
                              stdout=subprocess.PIPE, stderr=secondary)
     os.close(secondary)
@@ -104,9 +110,9 @@ def test_a_worker_killed_mid_run_loses_no_result(pbd_exe, cluster, local_results
             if not chunk:
                 break
             stderr += chunk
-            counts = [int(k) for k in re.findall(rf"(\d+)/{JOBS}\b", stderr)]
+            counts = [int(k) for k in re.findall(rf"(\d+)/{KILLED_JOBS}\b", stderr)]
             # the event: the bar shows a job done, and others are still to come
-            if killed_at is None and counts and 1 <= counts[-1] < JOBS - 20:
+            if killed_at is None and counts and 1 <= counts[-1] < KILLED_JOBS - 20:
                 killed_at = counts[-1]
                 os.kill(victim, signal.SIGKILL)
         stdout = child.communicate(timeout=TIMEOUT)[0].decode()
@@ -116,8 +122,10 @@ def test_a_worker_killed_mid_run_loses_no_result(pbd_exe, cluster, local_results
             child.kill()
     assert killed_at is not None, f"the bar never showed a job done: {stderr[-500:]}"
     assert child.returncode == 0, stderr[-2000:]
-    assert f"{JOBS}/{JOBS}" in stderr                      # the bar counted every job
-    assert comparable(results(tmp_path)) == comparable(local_results)
+    assert f"{KILLED_JOBS}/{KILLED_JOBS}" in stderr        # the bar counted every job
+    runs = comparable(results(tmp_path))["runs"]
+    assert len(runs) == KILLED_JOBS
+    assert runs == [r for r in comparable(local_results)["runs"] if r["learner"] in KILLED]
     rerun = re.search(r"(\d+) jobs? (?:were|was) rerun after a worker was lost", stdout)
     assert rerun and int(rerun.group(1)) >= 1, stdout[-1000:]
 
