@@ -127,8 +127,10 @@ if [ "$(cat "$np_stamp" 2>/dev/null)" != "$np_hash" ]; then
     "$python" -m venv "$venv126" >"$log_dir/venv-numpy126.log" 2>&1 \
       || fail "could not create a venv with $python; see $log_dir/venv-numpy126.log"
   fi
-  say "installing NumPy 1.26.4, scipy and scikit-learn into it (about a minute; log: $log_dir/pip-numpy126.log)"
-  pip_install "$venv126" "$log_dir/pip-numpy126.log" -r "$root/requirements-numpy126.txt" \
+  say "installing NumPy 1.26.4, scipy and scikit-learn into it (about 20 s; log: $log_dir/pip-numpy126.log)"
+  # --no-compile: byte-compiling all of scipy and scikit-learn was 11 of pip's 17 s of CPU;
+  # the tests import a fraction of them, and Python compiles (and keeps) what they import.
+  pip_install "$venv126" "$log_dir/pip-numpy126.log" --no-compile -r "$root/requirements-numpy126.txt" \
     || fail "pip install of the NumPy 1.26 venv failed: $(grep -m1 -E '^ERROR' "$log_dir/pip-numpy126.log" | cut -c1-200); see $log_dir/pip-numpy126.log"
   echo "$np_hash" > "$np_stamp"
 fi
