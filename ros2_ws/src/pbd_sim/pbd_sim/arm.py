@@ -49,6 +49,7 @@ SETTLE_STEPS = 120
 IK_TOLERANCE = 0.005             # m
 ARRIVE_TOLERANCE = 0.003         # m
 GRASP_TOLERANCE = 0.006          # m, tool-to-top-face distance that counts as touching
+_AT_REST = [[0.0]] * len(ARM_JOINTS)   # joint velocities of a virtual (planning) pose
 
 
 @dataclass(frozen=True)
@@ -103,8 +104,10 @@ class PandaArm:
 
     # ---------------------------------------------------------------- kinematics
     def _set_virtual(self, q) -> None:
-        for j, v in zip(ARM_JOINTS, q):
-            self.bc.resetJointState(self.body, j, v, 0.0)
+        # One call for the seven joints (the same state as seven resetJointState calls): it
+        # runs twice a waypoint's IK iteration, and was a tenth of the world's CPU.
+        self.bc.resetJointStatesMultiDof(self.body, list(ARM_JOINTS), [[float(v)] for v in q],
+                                         _AT_REST)
 
     def _solve(self, tool_goal: np.ndarray, q0) -> tuple[np.ndarray, float]:
         """IK for the tool point at ``tool_goal`` starting from joints ``q0``: (joints, error)."""
