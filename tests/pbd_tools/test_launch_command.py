@@ -196,7 +196,7 @@ node = rclpy.create_node("param_node")
 print("x =", node.declare_parameter("x", 0).value, flush=True)
 """
 STUCK_NODE = """\
-import sys, time
+import os, sys, time
 from rclpy.node import Node
 from pbd_tools.spin import spin_node
 
@@ -212,7 +212,9 @@ class Stuck(Node):
             except KeyboardInterrupt:
                 pass
 
-sys.exit(spin_node(Stuck))
+# STUCK_TEARDOWN_LIMIT: a teardown limit of its own (s), else spin_node's
+limit = os.environ.get("STUCK_TEARDOWN_LIMIT")
+sys.exit(spin_node(Stuck, **({"teardown_limit": float(limit)} if limit else {})))
 """
 ROS_PUBLISHER = f"""\
 import os, sys
@@ -356,15 +358,14 @@ def test_a_node_stuck_on_its_way_out_prints_its_stacks_before_the_sigkill(fake_p
 
 
 def test_a_node_stuck_on_its_way_out_ends_by_itself_without_a_launcher(spawn, tmp_path):
-    from pbd_tools.spin import TEARDOWN_LIMIT
-
     script = tmp_path / "stuck.py"
     script.write_text(STUCK_NODE)
-    node = spawn([sys.executable, str(script)])
+    # a limit of 2 s, not the default TEARDOWN_LIMIT (20 s): the same watchdog, sooner
+    node = spawn([sys.executable, str(script)], env={**os.environ, "STUCK_TEARDOWN_LIMIT": "2"})
     node.wait_for_output("stuck ready")
     node.send_signal(signal.SIGINT)
     # no one escalates here (its launcher killed, say): spin_node's watchdog ends it
-    assert node.wait(TEARDOWN_LIMIT + 60) == 1, node.output()
+    assert node.wait(60) == 1, node.output()
     assert "in close" in node.output()     # every thread's stack first, where it hangs
 
 

@@ -73,8 +73,9 @@ def _through_a_dying_server(spawn, ros_node, name: str, seed: int, **call_args):
 
 
 def test_a_call_whose_server_dies_before_answering_is_sent_again_to_the_next(spawn, ros_node):
+    # attempt=5: the answer lost with its server is given up after 5 s, not the default 30
     died, done = _through_a_dying_server(spawn, ros_node, "/retry_test/reset_scene_dies", 4,
-                                         timeout=120)
+                                         timeout=120, attempt=5)
     assert died and done == died    # the same request, sent again
 
 

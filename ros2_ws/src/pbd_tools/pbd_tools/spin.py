@@ -111,7 +111,8 @@ TEARDOWN_LIMIT = 20.0   # s: past launch's SIGTERM (5 s) and SIGKILL (5 s more)
 
 def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads: int = 1,
               refused: tuple[type[Exception], ...] = (),
-              work: Callable[["rclpy.node.Node"], int] | None = None) -> int:
+              work: Callable[["rclpy.node.Node"], int] | None = None,
+              teardown_limit: float = TEARDOWN_LIMIT) -> int:
     """
     Run a node until Ctrl-C or shutdown (or until ``work`` returns); the exit code.
 
@@ -128,8 +129,8 @@ def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads:
     works even while the main thread is blocked in C): ``kill -USR1 <pid>`` shows where a
     node is stuck, and ``pbd launch`` asks so before it SIGKILLs one. A teardown (from
     Ctrl-C or shutdown to the process's end) that takes longer than
-    :data:`TEARDOWN_LIMIT` seconds prints the same and ends the process with exit code 1,
-    with or without a launcher to SIGKILL it.
+    ``teardown_limit`` seconds (default :data:`TEARDOWN_LIMIT`) prints the same and ends the
+    process with exit code 1, with or without a launcher to SIGKILL it.
     """
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)
@@ -158,8 +159,8 @@ def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads:
         # (rmw_destroy_node, DomainParticipant::set_listener) in a test run whose launcher
         # had been killed, deaf to its SIGTERM, for the main thread never came back to
         # Python. faulthandler's watchdog is a C thread (no GIL): it prints every thread's
-        # stack and exits with 1 after TEARDOWN_LIMIT seconds, a launcher's SIGKILL or not.
-        faulthandler.dump_traceback_later(TEARDOWN_LIMIT, exit=True)
+        # stack and exits with 1 after teardown_limit seconds, a launcher's SIGKILL or not.
+        faulthandler.dump_traceback_later(teardown_limit, exit=True)
         close = getattr(node, "close", None)
         if close is not None:
             close()
