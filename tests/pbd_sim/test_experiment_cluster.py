@@ -7,8 +7,8 @@ once with a worker process killed (SIGKILL) while jobs are still pending. The un
 results file equals the one of ``--jobs 2`` except for the fields ``runner.comparable`` leaves
 out (measured times, and how the run was carried out), which is also how a person compares
 two results files; the killed run, without the cleanlab peer, has the same runs as the local
-run's of its learners. The commands of docs/cli.md (``dask scheduler``, ``dask worker``) run a paper
-experiment on a cluster of their own.
+run's of its learners. The commands of docs/cli.md (``dask scheduler``, ``dask worker``) run a
+paper experiment on a cluster of their own.
 """
 from __future__ import annotations
 
