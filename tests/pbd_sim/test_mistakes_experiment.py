@@ -86,6 +86,40 @@ def test_misreadings_change_what_the_learner_sees_not_what_the_instructor_does()
                for a, b in zip(r, s))
 
 
+def test_misreadings_confined_to_one_attribute_change_only_its_columns():
+    # bounding_color is a rule attribute of task4: at rate 1 every one of its values flips
+    truth = mx.ErringInstructor(mx.Condition("c"), "task4", 3).next_record()
+    seen = mx.ErringInstructor(mx.Condition("x", misread_rate=1.0,
+                                            misread_attributes=("bounding_color",)),
+                               "task4", 3).next_record()
+    flipped = {truth["features"][j] for r, s in zip(truth["instances"], seen["instances"])
+               for j, (a, b) in enumerate(zip(r, s)) if a != b}
+    assert flipped == {"object.bounding_color", "place.bounding_color"}
+    assert seen["labels"] == truth["labels"]
+
+
+def test_a_confined_misreading_draws_as_the_unconfined_one():
+    # one draw per value either way: confined to every attribute, it is the unconfined model
+    from pbd_sim.errors import misread
+    scene = mt.sample_scene(mt.TASKS["task2"], np.random.default_rng(1))
+    one, two = np.random.default_rng(7), np.random.default_rng(7)
+    assert misread(scene, one, 0.3) == misread(scene, two, 0.3, mt.ATTRIBUTES)
+    assert one.random() == two.random()
+    confined = misread(scene, np.random.default_rng(7), 0.3, ("size",))
+    assert {a for o, c in zip(scene.blocks + scene.places, confined.blocks + confined.places)
+            for a in o.attributes if o.attributes[a] != c.attributes[a]} == {"size"}
+
+
+def test_misread_attribute_names_are_checked_and_quoted_in_part():
+    from pbd_sim.commands.compare import misread_attributes
+    assert misread_attributes(None) == ()
+    assert misread_attributes("size, bounding_color,size") == ("size", "bounding_color")
+    for bad in ("colour", "", "size," + "x" * 500):
+        with pytest.raises(ValueError, match="the attributes are background_color") as err:
+            misread_attributes(bad)
+        assert len(str(err.value)) < 300
+
+
 def test_rank_placements_orders_placements_by_their_best_instance():
     placement_of = ["a", "a", "b", "b", "c", "d"]
     assert mx.rank_placements(placement_of, [3, 0, 1, 4]) == ["b", "a", "c"]
@@ -192,14 +226,18 @@ def test_compare_suite_mistakes_writes_every_output(tmp_path):
 def test_compare_with_one_error_model(tmp_path):
     out = tmp_path / "one"
     done = subprocess.run([str(PBD), "compare", "--mistake-rate", "0.1", "--misread-rate",
-                           "0.01", "--seeds", "1", "--demos", "2", "--learner", "paper,robust",
-                           "--jobs", "1", "--out", str(out)],
+                           "0.01", "--misread-attribute", "bounding_color", "--seeds", "1",
+                           "--demos", "2", "--learner", "paper,robust", "--jobs", "1",
+                           "--out", str(out)],
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     data = json.loads((out / "mistakes.json").read_text())
     (condition,) = data["config"]["conditions"]
-    assert condition["name"] == "rate-0.1+misread-0.01"
+    assert condition["name"] == "rate-0.1+misread-0.01-bounding_color"
     assert (condition["mistake_rate"], condition["misread_rate"]) == (0.1, 0.01)
+    assert condition["misread_attributes"] == ["bounding_color"]
+    assert "each bounding_color value misread" in condition["describe"]
+    assert "--misread-rate 0.01 --misread-attribute bounding_color" in data["config"]["command"]
     assert {r["learner"] for r in data["runs"]} == {"paper", "robust"}
 
 
@@ -208,6 +246,8 @@ def test_compare_with_one_error_model(tmp_path):
     (["--mistakes", "61"], "--mistakes must be in 0..60"),
     (["--mistake-rate", "1.5"], "--mistake-rate must be a probability"),
     (["--misread-rate", "-0.1"], "--misread-rate must be a probability"),
+    (["--misread-attribute", "size"], "--misread-attribute chooses which values"),
+    (["--misread-rate", "0.1", "--misread-attribute", "hue"], "no attribute 'hue'"),
     (["--suite", "beyond", "--mistakes", "1"], "--suite beyond runs its own conditions"),
     (["--suite", "mistakes", "--learner", "nonsense"], "unknown learner nonsense"),
 ])

@@ -9,13 +9,13 @@ Two error models for the experiments and the scripted instructor, both seeded:
   ``rate``. It knows which placements it got wrong, so it can answer "was that a
   mistake?" truthfully.
 - :func:`misread`: a camera-based observer reads each attribute value of each object
-  wrongly (the other value) with probability ``rate``; every instance of that object
-  then carries the wrong value.
+  wrongly (the other value) with probability ``rate``, or only the values of some
+  attributes (``attributes``); every instance of that object then carries the wrong value.
 """
 from __future__ import annotations
 
 import dataclasses
-from typing import Mapping
+from typing import Collection, Mapping
 
 import numpy as np
 
@@ -56,18 +56,25 @@ class PlacementErrors:
         return (scene_id, block_id) in self.wrong
 
 
-def misread(scene: Scene, rng: np.random.Generator, rate: float) -> Scene:
+def misread(scene: Scene, rng: np.random.Generator, rate: float,
+            attributes: Collection[str] = ()) -> Scene:
     """
     Return ``scene`` as seen by an observer that misreads attribute values.
 
-    Each attribute value is misread with probability ``rate`` (the same scene when ``rate`` is 0).
+    Each attribute value is misread with probability ``rate`` (the same scene when ``rate`` is
+    0); with ``attributes``, only the values of those attributes are (a camera that confuses
+    two shades of one colour, say), and the others are read right. The generator draws once
+    for every value either way, so the draws of the other scenes do not depend on
+    ``attributes``.
     """
     if not rate:
         return scene
+    confined = frozenset(attributes)
 
     def read(obj: SceneObject) -> SceneObject:
         values = BLOCK_VALUES if obj.kind == "block" else PLACE_VALUES
-        attrs = {a: (values[a][1 - values[a].index(v)] if rng.random() < rate else v)
+        attrs = {a: (values[a][1 - values[a].index(v)]
+                     if rng.random() < rate and (not confined or a in confined) else v)
                  for a, v in obj.attributes.items()}
         return SceneObject(obj.id, obj.kind, attrs)
 

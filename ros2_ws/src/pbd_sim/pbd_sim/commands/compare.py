@@ -13,7 +13,8 @@ exact set) into --out.
 
 With --mistakes N (N wrong placements among the first 12 demonstrations), --mistake-rate
 P (each placement wrong with probability P) or --misread-rate P (each attribute value
-read wrongly with probability P), runs the learners of pbd_sim.experiments.mistakes under
+read wrongly with probability P; with --misread-attribute NAMES only the values of those
+attributes, such as bounding_color: a camera that confuses two shades), runs the learners of pbd_sim.experiments.mistakes under
 that one error model; --suite mistakes runs its fixed conditions (clean, one mistake,
 rate 0.05, two misread rates) with the learners, the cleanlab peer and the corrections
 loop each is meant for. Both write mistakes.json (configuration, summary, every run),
@@ -68,6 +69,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--misread-rate", type=float, default=None, metavar="P",
                         help="each attribute value the observer reads is the other one "
                              "with probability P")
+    parser.add_argument("--misread-attribute", default=None, metavar="NAMES",
+                        help="with --misread-rate: misread only the values of these "
+                             "attributes (comma-separated, of "
+                             f"{', '.join(mt.ATTRIBUTES[:5])}, f1..f10)")
     parser.add_argument("--executions", type=int, default=40,
                         help="executions per corrections / re-demonstration loop "
                              "(default 40)")
@@ -119,6 +124,9 @@ def main(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace, workers: Workers) -> int:
     errors = [n for n in ERROR_OPTIONS if getattr(args, n) is not None]
+    if args.misread_attribute is not None and args.misread_rate is None:
+        return _fail("--misread-attribute chooses which values --misread-rate P misreads: "
+                     "give both")
     if args.observer == "camera":
         return _camera(args, workers, errors)
     for name in ("camera_noise", "renderer"):
@@ -182,14 +190,33 @@ def _conditions(args: argparse.Namespace, learners: tuple[str, ...]):
                     c, learners=mine, executions=args.executions,
                     demos=c.demos if args.demos is None else args.demos))
         return out
+    confined = misread_attributes(args.misread_attribute)
     name = "+".join(f"{label}-{getattr(args, n):g}" for n, label in
                     zip(ERROR_OPTIONS, ("mistakes", "rate", "misread"))
-                    if getattr(args, n) is not None)
+                    if getattr(args, n) is not None) + "".join(f"-{a}" for a in confined)
     return [mistakes.Condition(name, mistakes=args.mistakes or 0,
                                mistake_rate=args.mistake_rate or 0.0,
                                misread_rate=args.misread_rate or 0.0,
+                               misread_attributes=confined,
                                demos=24 if args.demos is None else args.demos,
                                learners=learners, executions=args.executions)]
+
+
+def misread_attributes(text: str | None) -> tuple[str, ...]:
+    """
+    Return the attribute names of ``--misread-attribute`` (comma-separated), or ValueError.
+
+    None gives (): every attribute is misread. Names repeated count once, in their order.
+    """
+    if text is None:
+        return ()
+    names = tuple(dict.fromkeys(n.strip() for n in text.split(",")))
+    unknown = [n for n in names if n not in mt.ATTRIBUTES]
+    if unknown or not names:
+        shown = (unknown[0] if unknown else text)[:40]
+        raise ValueError(f"--misread-attribute: no attribute {shown!r}; the attributes are "
+                         f"{', '.join(mt.ATTRIBUTES)}")
+    return names
 
 
 def _mistakes(args: argparse.Namespace, workers: Workers) -> int:
@@ -212,6 +239,10 @@ def _mistakes(args: argparse.Namespace, workers: Workers) -> int:
             return _fail(f"--{name.replace('_', '-')} must be at least 1")
     if args.questions < 0:
         return _fail("--questions cannot be negative")
+    try:
+        misread_attributes(args.misread_attribute)
+    except ValueError as err:
+        return _fail(str(err))
     conditions = _conditions(args, learners)
     if not conditions:
         return _fail(f"no condition of the suite runs {', '.join(learners)}")
@@ -219,6 +250,9 @@ def _mistakes(args: argparse.Namespace, workers: Workers) -> int:
     options = (["--suite mistakes"] if args.suite else []) + [
         f"--{n.replace('_', '-')} {getattr(args, n):g}" for n in ERROR_OPTIONS
         if getattr(args, n) is not None]
+    if args.misread_attribute is not None:
+        options.append("--misread-attribute "
+                       + ",".join(misread_attributes(args.misread_attribute)))
     command = " ".join(["./pbd compare", *options, f"--seeds {args.seeds}",
                         f"--out {shlex.quote(args.out)}"]
                        + ([f"--demos {args.demos}"] if args.demos is not None else [])

@@ -31,6 +31,7 @@ class Condition:
     mistakes: int = 0
     mistake_rate: float = 0.0
     misread_rate: float = 0.0
+    misread_attributes: tuple[str, ...] = ()    # only these are misread (empty: all)
     demos: int = 12
     learners: tuple[str, ...] = LEARNERS
     executions: int = 40
@@ -44,8 +45,9 @@ class Condition:
         if self.mistake_rate:
             parts.append(f"each placement wrong with probability {self.mistake_rate:g}")
         if self.misread_rate:
-            parts.append(f"each attribute value misread with probability "
-                         f"{self.misread_rate:g}")
+            which = (f"each {' or '.join(self.misread_attributes)} value" if
+                     self.misread_attributes else "each attribute value")
+            parts.append(f"{which} misread with probability {self.misread_rate:g}")
         return "; ".join(parts) or "no errors"
 
 
