@@ -15,9 +15,9 @@ With --mistakes N (N wrong placements among the first 12 demonstrations), --mist
 P (each placement wrong with probability P) or --misread-rate P (each attribute value
 read wrongly with probability P; with --misread-attribute NAMES only the values of those
 attributes, such as bounding_color: a camera that confuses two shades), runs the learners
-of pbd_sim.experiments.mistakes under that one error model; --suite mistakes runs its fixed conditions (clean, one mistake,
-rate 0.05, two misread rates) with the learners, the cleanlab peer and the corrections
-loop each is meant for. Both write mistakes.json (configuration, summary, every run),
+of pbd_sim.experiments.mistakes under that one error model; --suite mistakes runs its
+fixed conditions (clean, one mistake, rate 0.05, two misread rates) with the learners, the
+cleanlab peer and the corrections loop each is meant for. Both write mistakes.json (configuration, summary, every run),
 mistakes.md (the headline numbers with their targets, and the tables) and mistakes.png.
 
 With --observer camera (--camera-noise none, realistic or hard; default realistic), runs
