@@ -17,8 +17,9 @@ read wrongly with probability P; with --misread-attribute NAMES only the values 
 attributes, such as bounding_color: a camera that confuses two shades), runs the learners
 of pbd_sim.experiments.mistakes under that one error model; --suite mistakes runs its
 fixed conditions (clean, one mistake, rate 0.05, two misread rates) with the learners, the
-cleanlab peer and the corrections loop each is meant for. Both write mistakes.json (configuration, summary, every run),
-mistakes.md (the headline numbers with their targets, and the tables) and mistakes.png.
+cleanlab peer and the corrections loop each is meant for. Both write mistakes.json
+(configuration, summary, every run), mistakes.md (the headline numbers with their targets,
+and the tables) and mistakes.png.
 
 With --observer camera (--camera-noise none, realistic or hard; default realistic), runs
 the learners paper, jmi, exact and robust, clean and with one wrong placement
