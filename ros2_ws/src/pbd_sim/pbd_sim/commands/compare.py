@@ -176,11 +176,13 @@ def _beyond(args: argparse.Namespace, workers: Workers) -> int:
     return 0
 
 
-def _conditions(args: argparse.Namespace, learners: tuple[str, ...]):
+def _conditions(args: argparse.Namespace, learners: tuple[str, ...],
+                confined: tuple[str, ...] = ()):
     """
     Return the conditions to run.
 
-    The suite's (each with the chosen learners it runs), or the one the error options describe.
+    The suite's (each with the chosen learners it runs), or the one the error options describe
+    (misreading only the attributes ``confined``, when there are any).
     """
     if args.suite == "mistakes":
         out = []
@@ -191,7 +193,6 @@ def _conditions(args: argparse.Namespace, learners: tuple[str, ...]):
                     c, learners=mine, executions=args.executions,
                     demos=c.demos if args.demos is None else args.demos))
         return out
-    confined = misread_attributes(args.misread_attribute)
     name = "+".join(f"{label}-{getattr(args, n):g}" for n, label in
                     zip(ERROR_OPTIONS, ("mistakes", "rate", "misread"))
                     if getattr(args, n) is not None) + "".join(f"-{a}" for a in confined)
@@ -205,18 +206,18 @@ def _conditions(args: argparse.Namespace, learners: tuple[str, ...]):
 
 def misread_attributes(text: str | None) -> tuple[str, ...]:
     """
-    Return the attribute names of ``--misread-attribute`` (comma-separated), or ValueError.
+    Return the attribute names of ``--misread-attribute`` (comma-separated).
 
     None gives (): every attribute is misread. Names repeated count once, in their order.
+    Raises ValueError, quoting at most 40 characters, for a name that is no attribute.
     """
     if text is None:
         return ()
     names = tuple(dict.fromkeys(n.strip() for n in text.split(",")))
     unknown = [n for n in names if n not in mt.ATTRIBUTES]
-    if unknown or not names:
-        shown = (unknown[0] if unknown else text)[:40]
-        raise ValueError(f"--misread-attribute: no attribute {shown!r}; the attributes are "
-                         f"{', '.join(mt.ATTRIBUTES)}")
+    if unknown:
+        raise ValueError(f"--misread-attribute: no attribute {unknown[0][:40]!r}; the "
+                         f"attributes are {', '.join(mt.ATTRIBUTES)}")
     return names
 
 
@@ -241,19 +242,18 @@ def _mistakes(args: argparse.Namespace, workers: Workers) -> int:
     if args.questions < 0:
         return _fail("--questions cannot be negative")
     try:
-        misread_attributes(args.misread_attribute)
+        confined = misread_attributes(args.misread_attribute)
     except ValueError as err:
         return _fail(str(err))
-    conditions = _conditions(args, learners)
+    conditions = _conditions(args, learners, confined)
     if not conditions:
         return _fail(f"no condition of the suite runs {', '.join(learners)}")
     args.out = args.out or "results/mistakes"
     options = (["--suite mistakes"] if args.suite else []) + [
         f"--{n.replace('_', '-')} {getattr(args, n):g}" for n in ERROR_OPTIONS
         if getattr(args, n) is not None]
-    if args.misread_attribute is not None:
-        options.append("--misread-attribute "
-                       + ",".join(misread_attributes(args.misread_attribute)))
+    if confined:
+        options.append(f"--misread-attribute {','.join(confined)}")
     command = " ".join(["./pbd compare", *options, f"--seeds {args.seeds}",
                         f"--out {shlex.quote(args.out)}"]
                        + ([f"--demos {args.demos}"] if args.demos is not None else [])
