@@ -251,9 +251,12 @@ def test_bad_input_is_refused_and_the_last_good_calibration_kept(
                                                for p in pubs.values()), 30)
     # the newest frame the node read and all three parts of which this test holds too (the
     # test's readers may not have the depth or info of the node's newest frame yet)
-    assert graph_client.spin_until(
-        lambda: any(camera.whole(k) and camera.read(k) for k in list(camera.frames["image"])), 30)
-    newest = max(k for k in list(camera.frames["image"]) if camera.whole(k) and camera.read(k))
+
+    def held() -> list[int]:
+        return [k for k in list(camera.frames["image"]) if camera.whole(k) and camera.read(k)]
+
+    assert graph_client.spin_until(held, 30)
+    newest = max(held())
     good = {part: camera.frames[part][newest] for part in ("image", "depth", "info")}
 
     def copy(msg, key, **change):

@@ -198,7 +198,7 @@ print("x =", node.declare_parameter("x", 0).value, flush=True)
 STUCK_NODE = """\
 import os, sys, time
 from rclpy.node import Node
-from pbd_tools.spin import spin_node
+from pbd_tools.spin import spin_node, TEARDOWN_LIMIT
 
 class Stuck(Node):
     def __init__(self):
@@ -212,9 +212,9 @@ class Stuck(Node):
             except KeyboardInterrupt:
                 pass
 
-# STUCK_TEARDOWN_LIMIT: a teardown limit of its own (s), else spin_node's
-limit = os.environ.get("STUCK_TEARDOWN_LIMIT")
-sys.exit(spin_node(Stuck, **({"teardown_limit": float(limit)} if limit else {})))
+# STUCK_TEARDOWN_LIMIT: a teardown limit of its own (s), else spin_node's default
+limit = float(os.environ.get("STUCK_TEARDOWN_LIMIT", TEARDOWN_LIMIT))
+sys.exit(spin_node(Stuck, teardown_limit=limit))
 """
 ROS_PUBLISHER = f"""\
 import os, sys
