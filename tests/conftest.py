@@ -59,6 +59,18 @@ from ros_domains import claim_ros_domain  # noqa: E402, I100
 # only: what the tests start keeps the environment's setting.
 sys.dont_write_bytecode = False
 
+# One BLAS thread and one OpenMP thread in each process of the suite. NumPy's OpenBLAS
+# otherwise starts a thread per core in every process at import and keeps them spinning
+# after each call; here three xdist workers and the nodes, peers and commands they start
+# (about 800 processes a run) share two cores, so those threads only take CPU from the
+# tests. Measured (results/speed/test-suite.md): `import numpy` 0.21 s of CPU against
+# 0.13 s, the graph tests about a fifth less CPU, the cluster module a quarter less (the
+# gradient boosting of the cleanlab peer runs on OpenMP). Set before any test imports
+# NumPy, so that the workers and every child process start with it; a value already set
+# is kept.
+for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
+    os.environ.setdefault(name, "1")
+
 
 def hands_tests_to_workers(config) -> bool:
     """Tell whether this is an xdist controller (``-n N``, N > 0): its workers run the tests."""
