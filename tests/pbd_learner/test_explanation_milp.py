@@ -189,7 +189,7 @@ def test_a_deadline_on_a_clock(solver):
     assert Budget(None).time_limit() is None and not Budget(None).expired()
 
 
-def test_the_strategy_marks_a_model_found_at_its_deadline_not_certain():
+def test_the_strategy_marks_a_model_found_at_its_deadline_or_step_limit_not_certain():
     X, y, unit, demo, groups, _ = matching(7, demos=12, rate=0.12)
     names = [f"object.a{j}" for j in range(5)] + [f"place.a{j}" for j in range(5)]
 
@@ -217,10 +217,28 @@ def test_the_strategy_marks_a_model_found_at_its_deadline_not_certain():
         assert u.certain == (u.cost_lower_bound == u.cost)
         assert u.certain or any(s.criterion == "deadline" and "not certain" in s.reason
                                 for s in u.steps)
+    # The limit in search steps (the sweeps' deadline): the same cut every time, bounds
+    # that hold, and no cut at all when the limit is never reached.
+    stepped, again = learn(search_steps=3), learn(search_steps=3)
+    assert [(u.subset, u.cost, u.cost_lower_bound, u.certain) for u in stepped] == \
+        [(u.subset, u.cost, u.cost_lower_bound, u.certain) for u in again]
+    assert any(not u.certain for u in stepped)
+    for u, e in zip(stepped, exact):
+        assert u.cost_lower_bound <= e.cost + 1e-9 <= u.cost + 2e-9
+        assert u.certain or any(s.criterion == "deadline" and "(3 search steps)" in s.reason
+                                for s in u.steps)
+    unlimited = learn(search_steps=10 ** 9)
+    assert [(u.subset, u.alternatives, u.suspects, u.cost, u.certain) for u in unlimited] == \
+        [(u.subset, u.alternatives, u.suspects, u.cost, u.certain) for u in exact]
 
 
 def test_the_deadline_is_checked():
     with pytest.raises(ValueError):
         RobustStrategy(deadline=0)
+    for steps in (0, -1, 1.5, True, "10"):
+        with pytest.raises(ValueError, match="search_steps"):
+            RobustStrategy(search_steps=steps)
+    with pytest.raises(ValueError, match="not both"):
+        RobustStrategy(deadline=0.2, search_steps=100)
     with pytest.raises(ValueError):
         ExplanationSearch(None, ROBUST, solver="greedy")

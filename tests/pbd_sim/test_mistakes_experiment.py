@@ -3,6 +3,7 @@ The mistakes experiment (``./pbd compare --suite mistakes``).
 
 Error models, runs, cleanlab's placements, corrections and the command.
 """
+import dataclasses
 import json
 from pathlib import Path
 import subprocess
@@ -228,7 +229,7 @@ def test_compare_with_one_error_model(tmp_path):
     done = subprocess.run([str(PBD), "compare", "--mistake-rate", "0.1", "--misread-rate",
                            "0.01", "--misread-attribute", "bounding_color", "--seeds", "1",
                            "--demos", "2", "--learner", "paper,robust", "--jobs", "1",
-                           "--out", str(out)],
+                           "--search-steps", "500", "--out", str(out)],
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     data = json.loads((out / "mistakes.json").read_text())
@@ -237,8 +238,21 @@ def test_compare_with_one_error_model(tmp_path):
     assert (condition["mistake_rate"], condition["misread_rate"]) == (0.1, 0.01)
     assert condition["misread_attributes"] == ["bounding_color"]
     assert "each bounding_color value misread" in condition["describe"]
-    assert "--misread-rate 0.01 --misread-attribute bounding_color" in data["config"]["command"]
+    assert condition["search_steps"] == 500
+    assert "--misread-rate 0.01 --misread-attribute bounding_color --search-steps 500" in \
+        data["config"]["command"]
     assert {r["learner"] for r in data["runs"]} == {"paper", "robust"}
+
+
+def test_a_search_limit_reaches_robust_and_is_counted():
+    limited = mx.Condition("limited", mistake_rate=0.1, demos=6, search_steps=1)
+    assert limited.strategy_params("robust") == {"search_steps": 1}
+    assert limited.strategy_params("exact") == {}
+    assert mx.Condition("free").strategy_params("robust") == {}
+    cut = mx.run_learner(limited, "robust", "task1", 3)
+    free = mx.run_learner(dataclasses.replace(limited, search_steps=None), "robust", "task1", 3)
+    assert cut.clock.cut_short > 0 and free.clock.cut_short == 0
+    assert mx.update_seconds([cut, free])["cut_short"] == cut.clock.cut_short
 
 
 @pytest.mark.parametrize("options, message", [
@@ -250,6 +264,10 @@ def test_compare_with_one_error_model(tmp_path):
     (["--misread-rate", "0.1", "--misread-attribute", "hue"], "no attribute 'hue'"),
     (["--suite", "beyond", "--mistakes", "1"], "--suite beyond runs its own conditions"),
     (["--suite", "mistakes", "--learner", "nonsense"], "unknown learner nonsense"),
+    (["--mistakes", "1", "--search-steps", "0"], "--search-steps must be at least 1"),
+    (["--search-steps", "100"], "--search-steps limits robust in the mistakes runs"),
+    (["--observer", "camera", "--mistakes", "1", "--search-steps", "100"],
+     "--search-steps limits robust in the mistakes runs"),
 ])
 def test_compare_refuses_bad_error_options(tmp_path, options, message):
     bad = subprocess.run([str(PBD), "compare", *options, "--out", str(tmp_path / "x")],

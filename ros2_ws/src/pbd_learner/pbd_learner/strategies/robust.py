@@ -27,8 +27,10 @@ reaches it reports the best
 explanation known (the clean minimum, or the last update's subsets with the suspects the
 new data need), not ``certain``, with a proven lower bound on the least cost (the cost
 of the level being searched: every cheaper one is empty), and the next update carries on
-from that bound. ``solver="milp"`` runs the same objective as an integer program
-(:mod:`pbd_learner.explanation_milp`; the same answers, slower on the measured updates).
+from that bound. ``search_steps`` sets that limit in steps of the search instead, the same
+on every machine (sweeps use it: ``pbd compare --search-steps``). ``solver="milp"`` runs
+the same objective as an integer program (:mod:`pbd_learner.explanation_milp`; the same
+answers, slower on the measured updates).
 
 The model is the ID3 tree on the reported subset, fit to the placements not suspected
 (its training accuracy, on those, is 100%). Each suspect carries where the block was
@@ -48,7 +50,7 @@ import numpy as np
 from ._base import every_allowed_feature, Refinement, Strategy, Suspect
 from .exact import feature_groups
 from ..dataset import Dataset
-from ..explanations import Budget, ExplanationSearch, NoExplanation, Prices
+from ..explanations import Budget, ExplanationSearch, NoExplanation, Prices, SolveBudget
 from ..id3 import DecisionTree, training_accuracy
 from ..min_features import Known
 from ..steps import Step
@@ -76,6 +78,11 @@ class RobustStrategy(Strategy):
         update reports
         the cheapest explanation found, marked not certain, with a proven lower bound on
         the least cost; the next update carries on from there.
+    search_steps : int or None
+        The same limit counted in search steps instead of seconds (nodes of the search by
+        levels, solves of the integer program): it stops at the same point on every
+        machine, so a sweep keeps its results and no single run holds it up. Give it or
+        ``deadline``, not both.
     solver : str
         ``"levels"`` (the search of :mod:`pbd_learner.explanations`, the default) or
         ``"milp"`` (the integer program of :mod:`pbd_learner.explanation_milp`: the same
@@ -93,11 +100,20 @@ class RobustStrategy(Strategy):
     def __init__(self, error_rate: float = 0.05, feature_prior: float = 0.005,
                  max_suspects: int = 16, max_alternatives: int = 100,
                  required: Iterable[str] = (), excluded: Iterable[str] = (),
-                 deadline: float | None = None, solver: str = "levels", clock=None):
+                 deadline: float | None = None, solver: str = "levels", clock=None,
+                 search_steps: int | None = None):
         self.prices = Prices.from_rates(feature_prior, error_rate)
         if deadline is not None and not deadline > 0:
             raise ValueError(f"deadline must be positive seconds or None, got {deadline}")
+        if search_steps is not None and (isinstance(search_steps, bool)
+                                         or not isinstance(search_steps, int)
+                                         or search_steps < 1):
+            raise ValueError(f"search_steps must be a whole number of at least 1 or None, "
+                             f"got {str(search_steps)[:40]}")
+        if deadline is not None and search_steps is not None:
+            raise ValueError("give deadline (seconds) or search_steps, not both")
         self.deadline = None if deadline is None else float(deadline)
+        self.search_steps = search_steps
         self.solver = solver
         self.clock = clock
         self.max_suspects = int(max_suspects)
@@ -162,9 +178,11 @@ class RobustStrategy(Strategy):
                               f"of the evidence says {s.suggested_place_id or 'no place'} "
                               f"(confidence {s.confidence:.2f})"))
         if not result.certain:
+            limit = (f"{self.deadline:g} s" if self.search_steps is None
+                     else f"{self.search_steps} search steps")
             steps.append(Step("robust", "info", "", "deadline", result.lower_bound,
                               f"not certain: the search stopped at its deadline "
-                              f"({self.deadline:g} s); the best explanation found costs "
+                              f"({limit}); the best explanation found costs "
                               f"{result.cost:.1f} bits, the cheapest costs at least "
                               f"{result.lower_bound:.1f}; the next update carries on"))
         tie = len(result.explanations) > 1
@@ -184,6 +202,8 @@ class RobustStrategy(Strategy):
                           cost=result.cost, cost_lower_bound=result.lower_bound)
 
     def _budget(self) -> Budget | None:
+        if self.search_steps is not None:
+            return SolveBudget(self.search_steps)
         if self.deadline is None:
             return None
         return Budget(self.deadline) if self.clock is None else Budget(self.deadline,

@@ -87,6 +87,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--questions", type=int, default=2,
                         help="questions per demonstration for exact+active+ask and "
                              "robust+ask (default 2)")
+    parser.add_argument("--search-steps", type=int, default=None, metavar="N",
+                        help="with error options or --suite mistakes: stop each update of "
+                             "robust after N steps of its search, not certain (default: no "
+                             "limit); the same on every machine")
     parser.add_argument("--learner", action="append", dest="learners", metavar="NAME",
                         help="learner to run (repeatable or comma-separated; default all)")
     parser.add_argument("--observer", choices=("truth", "camera"), default="truth",
@@ -128,6 +132,10 @@ def _run(args: argparse.Namespace, workers: Workers) -> int:
     if args.misread_attribute is not None and args.misread_rate is None:
         return _fail("--misread-attribute chooses which values --misread-rate P misreads: "
                      "give both")
+    if args.search_steps is not None and (args.observer == "camera"
+                                          or not (args.suite == "mistakes" or errors)):
+        return _fail("--search-steps limits robust in the mistakes runs (error options or "
+                     "--suite mistakes, the world's truth as the observer)")
     if args.observer == "camera":
         return _camera(args, workers, errors)
     for name in ("camera_noise", "renderer"):
@@ -191,7 +199,8 @@ def _conditions(args: argparse.Namespace, learners: tuple[str, ...],
             if mine:
                 out.append(dataclasses.replace(
                     c, learners=mine, executions=args.executions,
-                    demos=c.demos if args.demos is None else args.demos))
+                    demos=c.demos if args.demos is None else args.demos,
+                    search_steps=args.search_steps))
         return out
     name = "+".join(f"{label}-{getattr(args, n):g}" for n, label in
                     zip(ERROR_OPTIONS, ("mistakes", "rate", "misread"))
@@ -201,7 +210,8 @@ def _conditions(args: argparse.Namespace, learners: tuple[str, ...],
                                misread_rate=args.misread_rate or 0.0,
                                misread_attributes=confined,
                                demos=24 if args.demos is None else args.demos,
-                               learners=learners, executions=args.executions)]
+                               learners=learners, executions=args.executions,
+                               search_steps=args.search_steps)]
 
 
 def misread_attributes(text: str | None) -> tuple[str, ...]:
@@ -235,7 +245,7 @@ def _mistakes(args: argparse.Namespace, workers: Workers) -> int:
         value = getattr(args, name)
         if value is not None and not 0.0 <= value <= 1.0:
             return _fail(f"--{name.replace('_', '-')} must be a probability in [0, 1]")
-    for name in ("seeds", "demos", "executions"):
+    for name in ("seeds", "demos", "executions", "search_steps"):
         value = getattr(args, name)
         if value is not None and value < 1:
             return _fail(f"--{name.replace('_', '-')} must be at least 1")
@@ -254,6 +264,8 @@ def _mistakes(args: argparse.Namespace, workers: Workers) -> int:
         if getattr(args, n) is not None]
     if confined:
         options.append(f"--misread-attribute {','.join(confined)}")
+    if args.search_steps is not None:
+        options.append(f"--search-steps {args.search_steps}")
     command = " ".join(["./pbd compare", *options, f"--seeds {args.seeds}",
                         f"--out {shlex.quote(args.out)}"]
                        + ([f"--demos {args.demos}"] if args.demos is not None else [])

@@ -10,6 +10,10 @@ scripted random instructor (:class:`Condition`), from :mod:`pbd_sim.errors`:
   probability P. The instructor demonstrates on the true scene, the learner gets the
   instances of the scene as read (and so does the robot when it executes).
 
+A condition may also limit ``robust``'s search (``search_steps=N``): each update stops
+after N steps, not certain, and the next one carries on; counted in the runs' clocks
+(``cut_short``). A limit in steps, not seconds, keeps the results the same everywhere.
+
 The *learners* (:data:`LEARNERS`):
 
 ``paper``, ``jmi``, ``exact``, ``robust``

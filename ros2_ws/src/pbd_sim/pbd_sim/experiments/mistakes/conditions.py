@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from pbd_learner.strategies import STRATEGIES
+
 STRATEGY_LEARNERS = ("paper", "jmi", "exact", "robust", "robust+ask")
 DETECTORS = ("cleanlab", "cleanlab-rf")
 LOOPS = ("robust+corrections", "robust+redemonstrate", "exact+corrections",
@@ -24,7 +26,9 @@ class Condition:
     One error model of the instructor and observer, with its learners and run lengths.
 
     The learners run under it and the demonstrations per run (``demos``; the loops run up to
-    ``executions`` executions).
+    ``executions`` executions). ``search_steps`` limits each update of a strategy with a
+    deadline (``robust``) in steps of its search (None: no limit), so that no run can hold
+    up a sweep and the results stay the same on every machine.
     """
 
     name: str
@@ -35,6 +39,13 @@ class Condition:
     demos: int = 12
     learners: tuple[str, ...] = LEARNERS
     executions: int = 40
+    search_steps: int | None = None
+
+    def strategy_params(self, strategy: str) -> dict:
+        """Return the parameters ``strategy`` (a name of the strategies table) runs with here."""
+        if self.search_steps is not None and STRATEGIES[strategy].takes_deadline:
+            return {"search_steps": self.search_steps}
+        return {}
 
     def describe(self) -> str:
         """Return the error model in words."""

@@ -64,7 +64,7 @@ def run_loop(condition: Condition, learner: str, task: str, seed: int) -> LoopRu
     teacher = ErringInstructor(condition, task, seed)
     rule, truth = teacher.rule, set(teacher.rule.relevant_features)
     fresh = task_rng(seed, task, "execution scenes")
-    model = IncrementalLearner(strategy)
+    model = IncrementalLearner(strategy, **condition.strategy_params(strategy))
     run = LoopRun(condition.name, learner, task, seed)
     effort = {"demonstrations": 0, "corrections": 0, "placements": 0, "executions": 0}
 

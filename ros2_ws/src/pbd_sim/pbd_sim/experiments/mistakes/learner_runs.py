@@ -24,14 +24,15 @@ class Clock:
     """
     The learner updates of a run.
 
-    How many, their total and longest duration (seconds), and which update (1-based) was the
-    longest.
+    How many, their total and longest duration (seconds), which update (1-based) was the
+    longest, and how many were cut short (stopped at the search limit: not ``certain``).
     """
 
     updates: int = 0
     seconds: float = 0.0
     slowest: float = 0.0
     slowest_update: int = 0
+    cut_short: int = 0
 
     def time(self, call, *args):
         """``call(*args)``, timed."""
@@ -40,6 +41,7 @@ class Clock:
         took = time.perf_counter() - t0
         self.updates += 1
         self.seconds += took
+        self.cut_short += not getattr(out, "certain", True)
         if took > self.slowest:
             self.slowest, self.slowest_update = took, self.updates
         return out
@@ -104,7 +106,7 @@ def run_learner(condition: Condition, learner: str, task: str, seed: int, *,
     strategy = learner.split("+")[0]
     teacher = ErringInstructor(condition, task, seed, observer)
     truth = set(teacher.rule.relevant_features)
-    model = IncrementalLearner(strategy)
+    model = IncrementalLearner(strategy, **condition.strategy_params(strategy))
     run = Run(condition.name, learner, task, seed)
     asked = Asked()
     for n in range(1, condition.demos + 1):

@@ -22,12 +22,17 @@ def _spread(values: Sequence[float]) -> dict:
 
 
 def update_seconds(runs: Sequence) -> dict:
-    """Mean and longest learner update over ``runs``; the (task, seed, update) of the longest."""
+    """
+    Mean and longest learner update over ``runs``; the (task, seed, update) of the longest.
+
+    ``cut_short``: the updates stopped at the search limit (``Condition.search_steps``).
+    """
     slow = max(runs, key=lambda r: r.clock.slowest)
     return {"mean": (sum(r.clock.seconds for r in runs)
                      / max(1, sum(r.clock.updates for r in runs))),
             "max": slow.clock.slowest,
-            "slowest": [slow.task, slow.seed, slow.clock.slowest_update]}
+            "slowest": [slow.task, slow.seed, slow.clock.slowest_update],
+            "cut_short": sum(r.clock.cut_short for r in runs)}
 
 
 def learner_summary(runs: Sequence[Run]) -> dict:
