@@ -224,7 +224,12 @@ def test_pick_place_cancels_at_a_safe_point(graph_with_model, graph_client, canc
     assert end.status == GoalStatus.STATUS_CANCELED, end.result.message
     assert end.result.success == placed, end.result.message
     if placed:
-        assert phases == ["approach", "grasp", "carry", "release"]
+        # Feedback is volatile, and the world's feedback writer matches this test's new
+        # client asynchronously: the goal can reach the world first, so the first phase
+        # may be sent before the match and not arrive (seen once, in a fresh clone's run).
+        # What follows the cancel is the claim: every phase from the grasp to the release.
+        assert phases in (["approach", "grasp", "carry", "release"],
+                          ["grasp", "carry", "release"]), phases
         assert end.result.placement.block_id == block and end.result.placement.success
         assert spin_until(lambda: placements, 30) and placements[0] == end.result.placement
     else:
