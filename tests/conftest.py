@@ -63,11 +63,9 @@ sys.dont_write_bytecode = False
 # otherwise starts a thread per core in every process at import and keeps them spinning
 # after each call; here three xdist workers and the nodes, peers and commands they start
 # (about 800 processes a run) share two cores, so those threads only take CPU from the
-# tests. Measured (results/speed/test-suite.md): `import numpy` 0.21 s of CPU against
-# 0.13 s, the graph tests about a fifth less CPU, the cluster module a quarter less (the
-# gradient boosting of the cleanlab peer runs on OpenMP). Set before any test imports
-# NumPy, so that the workers and every child process start with it; a value already set
-# is kept.
+# tests (measured: results/speed/test-suite.md, "One BLAS thread per process"; the
+# cleanlab peer's gradient boosting runs on OpenMP). Set before any test imports NumPy, so
+# that the workers and every child process start with it; a value already set is kept.
 for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
     os.environ.setdefault(name, "1")
 

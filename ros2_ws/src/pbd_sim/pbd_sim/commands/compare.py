@@ -129,11 +129,11 @@ def main(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace, workers: Workers) -> int:
     errors = [n for n in ERROR_OPTIONS if getattr(args, n) is not None]
+    mistakes_run = args.suite == "mistakes" or bool(errors)
     if args.misread_attribute is not None and args.misread_rate is None:
         return _fail("--misread-attribute chooses which values --misread-rate P misreads: "
                      "give both")
-    if args.search_steps is not None and (args.observer == "camera"
-                                          or not (args.suite == "mistakes" or errors)):
+    if args.search_steps is not None and (args.observer == "camera" or not mistakes_run):
         return _fail("--search-steps limits robust in the mistakes runs (error options or "
                      "--suite mistakes, the world's truth as the observer)")
     if args.observer == "camera":
@@ -144,7 +144,7 @@ def _run(args: argparse.Namespace, workers: Workers) -> int:
     if args.suite is not None and errors:
         return _fail(f"--{errors[0].replace('_', '-')} chooses one error model; "
                      f"--suite {args.suite} runs its own conditions")
-    if args.suite == "mistakes" or errors:
+    if mistakes_run:
         return _mistakes(args, workers)
     return _beyond(args, workers)
 

@@ -34,15 +34,15 @@ class ErringInstructor:
                                       mistakes=condition.mistakes,
                                       rate=condition.mistake_rate, within=WITHIN)
         self.camera = task_rng(seed, task, "misreadings")
-        self.misread_rate = condition.misread_rate
-        self.misread_attributes = condition.misread_attributes
+        self.condition = condition
         self.mistakes: list[tuple[int, str, str]] = []
         self._scene_of: dict[str, str] = {}          # demonstration id -> scene id
         self.count = 0
 
     def observe(self, scene: mt.Scene) -> mt.Scene:
         """``scene`` as the observer (the robot's camera) reads it."""
-        return misread(scene, self.camera, self.misread_rate, self.misread_attributes)
+        c = self.condition
+        return misread(scene, self.camera, c.misread_rate, c.misread_attributes)
 
     def next_record(self) -> dict:
         """Return the next demonstration, as the learner receives it."""

@@ -62,7 +62,7 @@ def markdown(summary: dict, heads: list[dict], config: dict) -> str:
             q = (f"{s['placement_questions']['median']:g} / {s['feature_questions']['median']:g}"
                  if "placement_questions" in s else "—")
             t = s["update_seconds"]
-            short = (f" ({t['cut_short']} cut short)" if t.get("cut_short") else "")
+            short = f" ({t['cut_short']} cut short)" if t["cut_short"] else ""
             lines.append(f"| {learner} | " + " | ".join(cells) + f" | {certain} | {fs} | {q} "
                          f"| {t['mean']:.3f} / {t['max']:.2f}{short} |")
         lines.append("")
