@@ -34,7 +34,8 @@ import time
 import numpy as np
 
 from pbd_learner.dataset import Dataset
-from pbd_learner.explanations import Budget, ExplanationSearch, NoExplanation, Prices
+from pbd_learner.explanations import ExplanationSearch, NoExplanation, Prices
+from pbd_learner.search_budget import Budget
 from pbd_learner.strategies.exact import feature_groups
 from pbd_sim.experiments.mistakes import ErringInstructor, SUITE
 

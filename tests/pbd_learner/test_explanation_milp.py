@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 
 from explanations_reference import valid_ref
-from pbd_learner.explanations import (Budget, Explanation, ExplanationSearch, NoExplanation,
-                                      Prices, SolveBudget)
+from pbd_learner.explanations import Explanation, ExplanationSearch, NoExplanation, Prices
+from pbd_learner.focus import FocusSolver
+from pbd_learner.min_features import IncrementalMinFeatures, NoConsistentSubset
 from pbd_learner.refinement import IncrementalLearner
+from pbd_learner.search_budget import Budget, SolveBudget
 from pbd_learner.strategies import RobustStrategy
 
 ROBUST = Prices.from_rates(0.005, 0.05)       # the robust strategy's defaults
@@ -187,6 +189,36 @@ def test_a_deadline_on_a_clock(solver):
     got = search.update(*args, budget=Budget(5.0, clock=lambda: next(ticks)))
     assert not got.certain and got.lower_bound <= best.cost <= got.cost + 1e-9
     assert Budget(None).time_limit() is None and not Budget(None).expired()
+
+
+def test_the_budget_bounds_the_clean_search_too():
+    """
+    A budget that runs out in the clean minimum's FOCUS search (one step per node).
+
+    The answer is not certain, its bound holds and is more than nothing, its explanation
+    holds; the next update goes on from the size proved and reaches the reference's answer.
+    """
+    checked = 0
+    for seed in range(30):     # few demonstrations: often a clean explanation is left
+        X, y, unit, demo, groups, _ = matching(seed, demos=6, rate=0.05)
+        clean = SolveBudget(10 ** 9)
+        try:
+            IncrementalMinFeatures(FocusSolver(groups)).update(X, y, budget=clean)
+        except NoConsistentSubset:     # mistakes that contradict: no clean explanation
+            continue
+        steps = 10 ** 9 - clean.left
+        reference = ExplanationSearch(groups, ROBUST).update(X, y, unit, demo)
+        for s in (1, steps // 2, steps - 1):
+            search = ExplanationSearch(groups, ROBUST)
+            got = search.update(X, y, unit, demo, budget=SolveBudget(s))
+            assert not got.certain and not got.complete
+            assert 0 < got.lower_bound <= reference.cost + 1e-9 <= got.cost + 2e-9
+            (e,) = got.explanations
+            assert valid_ref(X, y, unit, e.subset, set(e.suspects), demo)
+            after = search.update(X, y, unit, demo)
+            assert (after.cost, after.explanations) == (reference.cost, reference.explanations)
+            checked += 1
+    assert checked >= 24
 
 
 def test_the_strategy_marks_a_model_found_at_its_deadline_or_step_limit_not_certain():

@@ -1,16 +1,18 @@
 """
 The grouped FOCUS search against the brute force of min_features_reference.
 
-The group bound, the per-group split and the lazy pool.
+The group bound, the per-group split, the lazy pool and the search's budget.
 """
 import itertools
 
 import numpy as np
+import pytest
 
 from min_features_reference import (matches_brute_force, minimum_ref, random_problems,
                                     relational_problems, solve)
 from pbd_learner.focus import focus_hitting_sets, FocusSolver
-from pbd_learner.min_features import difference_sets, IncrementalMinFeatures
+from pbd_learner.min_features import difference_sets, IncrementalMinFeatures, SearchCutShort
+from pbd_learner.search_budget import SolveBudget
 
 
 def test_large_families_skip_the_minimality_reduction_with_the_same_answer():
@@ -88,3 +90,41 @@ def test_capped_grouped_enumeration_is_flagged_and_valid():
     capped = solve(X, y, groups=groups, max_solutions=2)
     assert len(capped.subsets) == 2 and not capped.complete
     assert set(capped.subsets) <= set(full)
+
+
+def steps_of(X, y, groups):
+    """Return the nodes an unbudgeted search of ``(X, y)`` visits, and its answer."""
+    budget = SolveBudget(10 ** 9)
+    got = IncrementalMinFeatures(FocusSolver(groups)).update(X, y, budget=budget)
+    return 10 ** 9 - budget.left, got
+
+
+def test_a_search_cut_short_proves_a_size_and_loses_nothing():
+    """
+    A budget of s nodes, for every s short of what the search needs.
+
+    The search stops with a size below which brute force finds no consistent subset, the
+    same size for the same s, never less for more steps; then, unbudgeted, the same solver
+    gives the brute force's answer.
+    """
+    cut_at_a_size = 0
+    for X, y, groups in relational_problems(30, seed=5):
+        ref = minimum_ref(X, y)
+        if not ref:
+            continue
+        steps, whole = steps_of(X, y, groups)
+        assert whole.subsets == ref
+        proven = []
+        for s in range(steps):
+            search = IncrementalMinFeatures(FocusSolver(groups))
+            with pytest.raises(SearchCutShort) as cut:
+                search.update(X, y, budget=SolveBudget(s))
+            assert cut.value.min_size <= len(ref[0]) == whole.size
+            assert search.min_size == cut.value.min_size
+            proven.append(cut.value.min_size)
+            again = search.update(X, y)          # goes on from there, with the checks' sets
+            assert again.subsets == ref and again.complete
+        assert proven == sorted(proven)
+        assert steps_of(X, y, groups)[0] == steps      # a budget counts the same every time
+        cut_at_a_size += any(p > 0 for p in proven)
+    assert cut_at_a_size >= 5     # else no cut came after a size was proven

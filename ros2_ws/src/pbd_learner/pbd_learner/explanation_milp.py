@@ -48,10 +48,10 @@ import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import coo_matrix
 
-from .explanations import (Budget, completed, conflict_edges, Explanation,
-                           ExplanationResult, minimum_covers, NoExplanation, OutOfBudget,
-                           Prices, separates_own_places)
+from .explanations import (completed, conflict_edges, Explanation, ExplanationResult,
+                           minimum_covers, NoExplanation, Prices, separates_own_places)
 from .min_features import Known, projection_keys
+from .search_budget import Budget, OutOfBudget
 
 #: Two costs closer than this (bits) are a tie.
 TOLERANCE = 1e-6

@@ -67,13 +67,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 import math
-import time
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from .focus import FocusSolver
-from .min_features import IncrementalMinFeatures, Known, NoConsistentSubset, projection_keys
+from .min_features import (IncrementalMinFeatures, Known, NoConsistentSubset, projection_keys,
+                           SearchCutShort)
+from .search_budget import Budget, OutOfBudget
 
 TOLERANCE = 1e-9
 
@@ -133,48 +134,6 @@ class ExplanationResult:
 
 class NoExplanation(ValueError):
     """Nothing explains the data within the limits (suspects, knowledge)."""
-
-
-class Budget:
-    """
-    How long a search may run: a deadline in seconds on a clock.
-
-    ``seconds`` None is no deadline. ``clock`` (default :func:`time.monotonic`) may be any
-    callable giving seconds; tests give a :class:`SolveBudget` instead, which counts steps
-    (search nodes, or solves of the integer program) and so does not depend on timing.
-    """
-
-    def __init__(self, seconds: float | None, clock: Callable[[], float] = time.monotonic):
-        self.clock = clock
-        self.end = None if seconds is None else clock() + float(seconds)
-
-    def expired(self) -> bool:
-        return self.end is not None and self.clock() >= self.end
-
-    def time_limit(self) -> float | None:
-        """Seconds left for the next solve (None: unlimited)."""
-        return None if self.end is None else max(self.end - self.clock(), 1e-3)
-
-    def spend(self) -> None:
-        """Count one step (a deadline in seconds counts time instead)."""
-
-
-class SolveBudget(Budget):
-    """A budget of ``solves`` steps, none of them timed (deterministic)."""
-
-    def __init__(self, solves: int):
-        super().__init__(None)
-        self.left = int(solves)
-
-    def expired(self) -> bool:
-        return self.left <= 0
-
-    def spend(self) -> None:
-        self.left -= 1
-
-
-class OutOfBudget(Exception):
-    """The budget ran out during a search."""
 
 
 # --------------------------------------------------------------------------- covers
@@ -598,9 +557,10 @@ class ExplanationSearch:
         call are new; fewer rows, or other knowledge, start afresh. ``lower`` is a known
         lower bound on the cost (e.g. of the same data under fewer constraints).
 
-        ``budget`` (:class:`pbd_learner.explanation_milp.Budget`, solver ``"milp"`` only)
-        bounds the search: when it runs out the result is not ``certain`` (see
-        :class:`ExplanationResult`), and the next update carries on from its lower bound.
+        ``budget`` (a :class:`~pbd_learner.search_budget.Budget`) bounds the whole update:
+        the clean search, the levels, or the integer program. When it runs out the result
+        is not ``certain`` (see :class:`ExplanationResult`), and the next update carries on
+        from its lower bound (and from the clean size proved, when it ran out there).
         """
         X, y = np.asarray(X), np.asarray(y)
         unit = np.asarray(unit, dtype=np.int64)
@@ -640,22 +600,29 @@ class ExplanationSearch:
         budget = budget if budget is not None else Budget(None)
         best_cost, found, complete = math.inf, set(), True
         # the last answer's subsets, with the suspects the new data need: an upper bound.
-        # The clean minimum only grows, so while its last size costs more than that bound
-        # the clean search (no deadline of its own) cannot give the answer and is skipped.
+        # The clean minimum only grows (a search cut short proved a size too), so while
+        # that size costs more than the bound, the clean search cannot give the answer.
         upper = self._upper_bound(X, y, unit, active, known, kept, max_suspects, last)
-        clean_before = self._clean._last if last is not None else None
-        if clean_before is not None and \
-                self.prices.cost(clean_before.size, 0) > upper + TOLERANCE:
+        if self.prices.cost(self._clean.min_size, 0) > upper + TOLERANCE:
             best_cost = upper
         else:
             try:
                 clean = self._clean.update(X[active], y[active], required=known.required,
-                                           excluded=known.excluded)
+                                           excluded=known.excluded, budget=budget)
                 best_cost = self.prices.cost(clean.size, 0)
                 found = {Explanation(s, ()) for s in clean.subsets}
                 complete = clean.complete
             except NoConsistentSubset:
                 pass
+            except SearchCutShort as cut:   # no level with suspects was searched yet
+                lower = min([self.prices.cost(cut.min_size, 0)]
+                            + [self.prices.cost(k, max(1, self._floor_of(k)))
+                               for k in range(len(known.required), X.shape[1] + 1)
+                               if max(1, self._floor_of(k)) <= max_suspects])
+                self._last = self._cut_short(X, y, unit, active, known, kept, max_suspects,
+                                             max(floor, lower), math.inf, set(), set(),
+                                             previous)
+                return self._last
         problem = _Problem(X, y, unit, demo, groups, active, known, frozenset(kept))
         # 3. levels with suspects, cheapest first, below the best so far
         max_k = X.shape[1] if math.isinf(best_cost) else int(best_cost / self.prices.feature)
@@ -703,9 +670,10 @@ class ExplanationSearch:
     def _cut_short(self, X, y, unit, active, known, kept, max_suspects, level_cost,
                    best_cost, found, level_found, previous) -> ExplanationResult:
         """
-        Return the answer of a search stopped at its deadline in the level of ``level_cost``.
+        Return the answer of a search stopped at its deadline, ``level_cost`` a lower bound.
 
-        Every cheaper level was searched, so ``level_cost`` is a lower bound, and the answer is
+        It is the cost of the level it stopped in (every cheaper level was searched), or,
+        stopped in the clean search, the cheapest level it could not rule out. The answer is
         certain (the ties incomplete) when something at most that cheap was found. Otherwise
         the best of what is known: the clean minimum, the last answer's subsets with the
         minimum covers of their conflicts now.

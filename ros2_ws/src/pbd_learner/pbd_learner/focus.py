@@ -33,7 +33,9 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .min_features import Known, MinFeaturesResult, missed_sets, NoConsistentSubset, Solver
+from .min_features import (Known, MinFeaturesResult, missed_sets, NoConsistentSubset,
+                           SearchCutShort, Solver)
+from .search_budget import Budget, OutOfBudget
 
 #: Largest pool of difference sets kept in memory (bytes of packed rows); beyond it the
 #: pairs of further rows enter only when a candidate subset misses them (lazy).
@@ -140,8 +142,9 @@ def _unpack(word: np.ndarray, d: int) -> np.ndarray:
 class _FocusSearch:
     """Depth-first enumeration of the hitting sets of one size (see focus_hitting_sets)."""
 
-    def __init__(self, pool: DifferenceSetPool, check, cap: int):
+    def __init__(self, pool: DifferenceSetPool, check, cap: int, budget: Budget | None = None):
         self.pool, self.check, self.cap = pool, check, cap
+        self.budget = budget if budget is not None else Budget(None)   # a step: a node
         self.found: list[tuple[int, ...]] = []
         self.missed: np.ndarray | None = None   # pool indices of the last leaf's misses
 
@@ -168,6 +171,9 @@ class _FocusSearch:
 
     def node(self, chosen: list[int], idx: np.ndarray, allowed: np.ndarray,
              budget: int) -> None:
+        if self.budget.expired():
+            raise OutOfBudget
+        self.budget.spend()
         if idx.size == 0:
             self.leaf(chosen, budget)
             if self.missed is None:
@@ -421,8 +427,15 @@ def focus_hitting_sets(pool: DifferenceSetPool | np.ndarray, *, required: Iterab
 
 
 def _search(pool: DifferenceSetPool, known: Known, min_size: int, max_solutions: int,
-            check, searcher: type[_FocusSearch] = _FocusSearch) -> MinFeaturesResult:
-    """:func:`focus_hitting_sets` on a pool, with checked arguments."""
+            check, searcher: type[_FocusSearch] = _FocusSearch,
+            budget: Budget | None = None) -> MinFeaturesResult:
+    """
+    :func:`focus_hitting_sets` on a pool, with checked arguments.
+
+    A ``budget`` that runs out raises :class:`SearchCutShort` with the size being
+    searched: every smaller one was searched to the end and found empty. The sets the
+    checks added stay in the pool (they are the data's own), so a later search is sound.
+    """
     d = pool.d
     req, exc = sorted(known.required), sorted(known.excluded)
     allowed_bool = np.ones(d, dtype=bool)
@@ -433,10 +446,13 @@ def _search(pool: DifferenceSetPool, known: Known, min_size: int, max_solutions:
     if idx.size and not (pool.rows[idx] & allowed).any(axis=1).all():
         raise NoConsistentSubset("a positive and a negative instance agree on every "
                                  "allowed feature")
-    search = searcher(pool, check, max_solutions)
+    search = searcher(pool, check, max_solutions, budget)
     k = max(min_size - len(req), search.bound(idx, allowed)[0])
     while k <= int(allowed_bool.sum()):
-        search.node(list(req), idx, allowed, k)
+        try:
+            search.node(list(req), idx, allowed, k)
+        except OutOfBudget:
+            raise SearchCutShort(k + len(req)) from None
         if search.found:
             subsets = tuple(sorted(search.found))
             return MinFeaturesResult(k + len(req), subsets, len(subsets) < max_solutions,
@@ -467,13 +483,15 @@ class FocusSolver(Solver):
         self._pool: DifferenceSetPool | None = None
         self._pooled = 0      # rows whose pairs were offered to the pool
 
-    def search(self, X, y, known, *, min_size, max_solutions, start=()):
+    def search(self, X, y, known, *, min_size, max_solutions, start=(), budget=None):
+        """:meth:`Solver.search`; a ``budget`` bounds it (one step per node of the search)."""
         if self._pool is None:
             self._pool = DifferenceSetPool(X.shape[1], self.groups)
         self._grow_pool(X, y)
         excluded_mask = known.excluded_mask(X.shape[1])
         return _search(self._pool, known, min_size, max_solutions,
-                       lambda subset: missed_sets(X, y, subset, excluded_mask), self.searcher)
+                       lambda subset: missed_sets(X, y, subset, excluded_mask), self.searcher,
+                       budget)
 
     def _grow_pool(self, X: np.ndarray, y: np.ndarray) -> None:
         """

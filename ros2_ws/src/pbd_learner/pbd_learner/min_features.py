@@ -46,6 +46,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from .search_budget import OutOfBudget
+
 
 class NoConsistentSubset(ValueError):
     """
@@ -54,6 +56,19 @@ class NoConsistentSubset(ValueError):
     Raised when a positive and a negative instance agree on every allowed feature
     (contradictory demonstrations, or the needed features were excluded).
     """
+
+
+class SearchCutShort(OutOfBudget):
+    """
+    The budget ran out before the minimum was found: no subset smaller than ``min_size``.
+
+    ``min_size`` is proven: every smaller size was searched to the end and holds no
+    consistent subset (under the search's ``known`` answers).
+    """
+
+    def __init__(self, min_size: int):
+        super().__init__(f"the search ran out of budget at size {min_size}")
+        self.min_size = int(min_size)
 
 
 @dataclass(frozen=True)
@@ -282,7 +297,8 @@ class IncrementalMinFeatures:
     pairs involving new rows are added), and the minimum size never decreases. So when
     the previous enumeration was complete and some of its subsets are still consistent,
     those survivors *are* the new complete answer, found without any search; otherwise
-    the solver searches from the previous size.
+    the solver searches from the previous size. A search cut short by its budget
+    (:class:`SearchCutShort`) leaves the size it proved, and the next one starts there.
 
     Parameters
     ----------
@@ -303,16 +319,25 @@ class IncrementalMinFeatures:
         self._n = 0           # rows seen
         self._d: int | None = None
         self._last: MinFeaturesResult | None = None
+        self._floor = 0       # proven: no consistent subset is smaller (a search cut short)
         self._known = Known()
         self.solver.reset()
 
+    @property
+    def min_size(self) -> int:
+        """Return a proven lower bound on the minimum size of the rows seen so far (0: none)."""
+        return max(self._floor, self._last.size if self._last is not None else 0)
+
     def update(self, X: np.ndarray, y: np.ndarray, *, required: Iterable[int] = (),
-               excluded: Iterable[int] = ()) -> MinFeaturesResult:
+               excluded: Iterable[int] = (), budget=None) -> MinFeaturesResult:
         """
         Return the answer for all of ``(X, y)``; rows beyond the previous call are new.
 
         If ``X`` has fewer rows or other columns than before (a different dataset), state
-        is reset.
+        is reset. ``budget`` (a :class:`~pbd_learner.search_budget.Budget`, for a solver
+        whose ``search`` takes one: :class:`~pbd_learner.focus.FocusSolver`) bounds the
+        search; when it runs out, :class:`SearchCutShort` is raised and the next update
+        goes on from the size it proved.
         """
         X, y = check_xy(X, y)
         known = Known(frozenset(int(j) for j in required), frozenset(int(j) for j in excluded))
@@ -320,7 +345,7 @@ class IncrementalMinFeatures:
             self.reset()            # a different dataset
             self._d = X.shape[1]
         if known != self._known:  # answers change the problem: no reuse of the last one
-            self._last = None
+            self._last, self._floor = None, 0
             self._known = known
         self._n = X.shape[0]
         last = self._last
@@ -334,6 +359,12 @@ class IncrementalMinFeatures:
                 return self._last
         # Survivors of a truncated list still have the minimum size (it never
         # decreases); the search only has to find the others.
-        self._last = self.solver.search(X, y, known, min_size=last.size if last else 0,
-                                        max_solutions=self.max_solutions, start=alive)
+        limit = {} if budget is None else {"budget": budget}
+        try:
+            self._last = self.solver.search(X, y, known, min_size=self.min_size,
+                                            max_solutions=self.max_solutions, start=alive,
+                                            **limit)
+        except SearchCutShort as cut:
+            self._floor = max(self._floor, cut.min_size)   # more rows never lower it
+            raise
         return self._last

@@ -21,16 +21,17 @@ With no mistake, no placement's removal saves a feature and the answer is ``exac
 the smallest consistent subsets, the first in column order reported, the others as
 ``alternatives``.
 
-The search is that of :mod:`pbd_learner.explanations` (by levels of increasing cost),
-with a deadline (``deadline``; the learner node's default is 0.2 s): an update that
-reaches it reports the best
-explanation known (the clean minimum, or the last update's subsets with the suspects the
-new data need), not ``certain``, with a proven lower bound on the least cost (the cost
-of the level being searched: every cheaper one is empty), and the next update carries on
-from that bound. ``search_steps`` sets that limit in steps of the search instead, the same
-on every machine (sweeps use it: ``pbd compare --search-steps``). ``solver="milp"`` runs
-the same objective as an integer program (:mod:`pbd_learner.explanation_milp`; the same
-answers, slower on the measured updates).
+The search is that of :mod:`pbd_learner.explanations` (the clean minimum, then levels of
+increasing cost), with a deadline (``deadline``; the learner node's default is 0.2 s)
+over all of it: an update that reaches it reports the best explanation known (the clean
+minimum, or the last update's subsets with the suspects the new data need), not
+``certain``, with a proven lower bound on the least cost (the cost of the level being
+searched, every cheaper one empty; or, stopped in the clean search, the cheapest level
+not ruled out), and the next update carries on from that bound. ``search_steps`` sets
+that limit in steps of the search instead (a node of either search), the same on every
+machine (sweeps use it: ``pbd compare --search-steps``). ``solver="milp"`` runs the same
+objective as an integer program (:mod:`pbd_learner.explanation_milp`; the same answers,
+slower on the measured updates).
 
 The model is the ID3 tree on the reported subset, fit to the placements not suspected
 (its training accuracy, on those, is 100%). Each suspect carries where the block was
@@ -50,9 +51,10 @@ import numpy as np
 from ._base import every_allowed_feature, Refinement, Strategy, Suspect
 from .exact import feature_groups
 from ..dataset import Dataset
-from ..explanations import Budget, ExplanationSearch, NoExplanation, Prices, SolveBudget
+from ..explanations import ExplanationSearch, NoExplanation, Prices
 from ..id3 import DecisionTree, training_accuracy
 from ..min_features import Known
+from ..search_budget import Budget, SolveBudget
 from ..steps import Step
 
 
