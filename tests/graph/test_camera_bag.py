@@ -132,16 +132,17 @@ def test_the_perception_node_alone_on_the_bag_gives_the_live_detections(
 
     newest = max(expected)
 
-    def complete():
-        return set(expected) <= {s[0] for s in again}
+    def read_the_newest():
+        return newest in {s[0] for s in again}
 
     # The node may still be working through the played frames (on a loaded machine it
     # can be far behind): wait as long as its detections keep coming, at most 60 s for
-    # each next one. It publishes one per frame it reads, so this ends after len(in_bag).
+    # each next one. It reads the frames in order, skipping the oldest when behind, so
+    # the newest frame's detection is the last one to wait for.
     for _ in range(len(in_bag) + 1):
         heard = len(again)
-        if complete() or not ros_node.spin_until(
-                lambda: complete() or len(again) > heard, 60):
+        if read_the_newest() or not ros_node.spin_until(
+                lambda: read_the_newest() or len(again) > heard, 60):
             break
     replayed = {s[0]: s for s in again if s[0] in expected}
     # Like a live camera's, its frames are kept last-10 (graph.CAMERA_IMAGE): a node that
