@@ -9,6 +9,14 @@ Time per update of each strategy as noise features grow: 30, 100, 300, 1000 feat
     python benchmarks/bench_scaling.py --learners "robust,exact (focus)" --mistakes 1 \
         --features 30,300 --seeds 0,1,2,3,4 --out results/mistakes/scaling.md
 
+    # robust up to 3,000 features, one mistake, then each placement wrong with p = 0.05
+    python benchmarks/bench_scaling.py --mistakes 1 --features 30,300,3000 --seeds 0,1,2 \
+        --learners "robust,robust (200 ms deadline),exact (focus)" --budget 60 \
+        --out results/mistakes/scaling-3000-one-mistake.md
+    python benchmarks/bench_scaling.py --mistake-rate 0.05 --features 30,300,3000 --seeds 0,1,2 \
+        --learners "robust,robust (200 ms deadline),exact (focus)" --budget 60 \
+        --out results/mistakes/scaling-3000-five-percent.md
+
     # exact against its code before issue 15 (tests/pbd_learner/exact_reference.py)
     python benchmarks/bench_scaling.py --learners "exact (focus),exact (before)" \
         --features 30,300,3000,10000 --seeds 0,1,2 --out results/speed/exact-scaling.md
@@ -26,8 +34,9 @@ finished in their budget divided by this strategy's mean over the same updates):
 (before)``, the same answers, kept in tests/pbd_learner/exact_reference.py) when that
 ran, else against the MILP formulation; ``robust`` against ``exact``, which it costs
 more than (it also weighs suspected placements). ``--mistakes N`` puts N blocks on a
-wrong place, at random among the first 12 demonstrations
-(:class:`pbd_sim.errors.PlacementErrors`), the setting ``robust`` is for. This measures
+wrong place, at random among the first 12 demonstrations, and ``--mistake-rate P`` each
+block with probability P (:class:`pbd_sim.errors.PlacementErrors`): the settings ``robust``
+is for. This measures
 cost, not accuracy; ``--seeds`` picks the seeds.
 """
 from __future__ import annotations
@@ -60,11 +69,16 @@ LEARNERS = (
     # the subset only: enumeration stops at the first minimum subset (no uniqueness proof)
     ("exact (best only)", "exact", {"max_alternatives": 1}),
     ("robust", "robust", {}),
+    # as the learner node runs it (deadline_ms 200): the best explanation found by then
+    ("robust (200 ms deadline)", "robust", {"deadline": 0.2}),
     # exact as it was before issue 15: the reference the fast paths are checked against
     ("exact (before)", REFERENCE_EXACT, {}),
 )
+#: "true set at the end", from whether it was there (None: no run reached its end)
+AT_THE_END = {True: "yes", False: "no", None: "no run finished"}
 # label: the labels of its baselines on the same demonstrations, the first that ran counts
-BASELINES = {"exact (focus)": ("exact (before)", "exact (milp)"), "robust": ("exact (focus)",)}
+BASELINES = {"exact (focus)": ("exact (before)", "exact (milp)"), "robust": ("exact (focus)",),
+             "robust (200 ms deadline)": ("robust",)}
 
 
 def make_learner(strategy: str, params: dict) -> IncrementalLearner:
@@ -132,6 +146,8 @@ def main(argv=None) -> int:
                              "then (the table says how many updates finished)")
     parser.add_argument("--mistakes", type=int, default=0,
                         help="wrong placements among the first 12 demonstrations")
+    parser.add_argument("--mistake-rate", type=float, default=0.0,
+                        help="each placement wrong with this probability")
     parser.add_argument("--out", default=None, help="write the Markdown table here")
     args = parser.parse_args(argv)
     sizes = [int(v) for v in args.features.split(",")]
@@ -140,7 +156,8 @@ def main(argv=None) -> int:
     learners = [entry for entry in LEARNERS if entry[0] in wanted]
     rows, base, per_seed = [], {}, {}
     for d in sizes:
-        demo_sets = [noisy_demonstrations(d, args.demos, seed, mistakes=args.mistakes)
+        demo_sets = [noisy_demonstrations(d, args.demos, seed, mistakes=args.mistakes,
+                                          mistake_rate=args.mistake_rate)
                      for seed in seeds]
         # seed by seed, every learner in turn: a change of the machine's load falls on
         # all of them, not on the one that happened to run then
@@ -152,10 +169,12 @@ def main(argv=None) -> int:
             runs = runs_of[label]
             per_seed[label, d] = [[1000 * t for t in times] for times, _ in runs]
             ms = [t for times in per_seed[label, d] for t in times]
-            ok = all(done for times, done in runs if len(times) == args.demos)
+            # None when no run got through all its demonstrations in its budget
+            finished = [done for times, done in runs if len(times) == args.demos]
+            ok = all(finished) if finished else None
             if not ms:
                 rows.append((label, d, 0, float("nan"), float("nan"), float("nan"),
-                             float("nan"), float("nan"), False, ""))
+                             float("nan"), float("nan"), None, ""))
                 print(f"{label:14s} d={d:5d} no update finished within {args.budget:g} s",
                       flush=True)
                 continue
@@ -182,7 +201,7 @@ def main(argv=None) -> int:
              "| true set at the end | vs baseline (its time / this time) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     table += [f"| {r[0]} | {r[1]} | {r[2]} | {r[3]:.1f} | {r[4]:.1f} | {r[5]:.1f} | "
-              f"{r[6]:.1f} | x{r[7]:.1f} | {'yes' if r[8] else 'no'} | {r[9]} |" for r in rows]
+              f"{r[6]:.1f} | x{r[7]:.1f} | {AT_THE_END[r[8]]} | {r[9]} |" for r in rows]
     text = "\n".join(table) + "\n"
     if args.out:
         cmd = ("PYTHONPATH=ros2_ws/src/pbd_learner:ros2_ws/src/pbd_sim python "
@@ -192,6 +211,8 @@ def main(argv=None) -> int:
             f"# Scaling: time per update, {args.demos} demonstrations (seeds {args.seeds}"
             + (f", {args.mistakes} wrong placement{'' if args.mistakes == 1 else 's'} among "
                f"the first 12" if args.mistakes else "")
+            + (f", each placement wrong with probability {args.mistake_rate:g}"
+               if args.mistake_rate else "")
             + ")\n\n"
             f"Command (from /work/main, venv active):\n\n    {cmd}\n\n{text}")
     print(text)

@@ -15,11 +15,13 @@ from pbd_sim.errors import PlacementErrors
 
 
 def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK, *,
-                         mistakes: int = 0):
+                         mistakes: int = 0, mistake_rate: float = 0.0):
     """
     ``n_demos`` demonstrations of ``rule`` over ``d >= 30`` features (see module doc).
 
-    Each is ``(names, rows, labels, blocks, places)``, with ``mistakes`` wrong placements.
+    Each is ``(names, rows, labels, blocks, places)``, with ``mistakes`` wrong placements
+    among the first 12, and each placement wrong with probability ``mistake_rate``
+    (:class:`pbd_sim.errors.PlacementErrors`).
     """
     if d < len(mt.FEATURE_NAMES):
         raise ValueError(f"d must be at least {len(mt.FEATURE_NAMES)}")
@@ -29,7 +31,7 @@ def noisy_demonstrations(d: int, n_demos: int, seed: int, rule=mt.PAPER_TASK, *,
     names = (list(mt.FEATURE_NAMES) + [f"object.x{i}" for i in range(n_obj)]
              + [f"place.x{i}" for i in range(extra - n_obj)])
     errors = PlacementErrors(np.random.default_rng([seed, 1]), mistakes=mistakes,
-                             within=min(12, n_demos))
+                             rate=mistake_rate, within=min(12, n_demos))
     demos = []
     for i in range(n_demos):
         scene = mt.sample_scene(rule, rng)
