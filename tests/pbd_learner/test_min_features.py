@@ -1,5 +1,6 @@
 """Smallest consistent subsets: the FOCUS and MILP solvers against an independent brute force."""
 import itertools
+import warnings
 
 import numpy as np
 import pytest
@@ -9,7 +10,7 @@ from min_features_reference import (consistent_ref, matches_brute_force, minimum
 from pbd_learner.focus import focus_hitting_sets
 from pbd_learner.milp import LazyHittingSetMILP
 from pbd_learner.min_features import (difference_sets, IncrementalMinFeatures,
-                                      is_consistent, NoConsistentSubset)
+                                      is_consistent, NoConsistentSubset, projection_keys)
 from pbd_learner.strategies import ExactStrategy
 
 
@@ -34,6 +35,21 @@ def test_required_and_excluded_features(method):
             continue
         got = solve(X, y, method, required=req, excluded=exc)
         assert got.subsets == ref
+
+
+@pytest.mark.parametrize("d", [3, 30, 3000])
+def test_projection_keys_group_equal_rows_narrow_or_wide(d):
+    """Wide rows (codes past int64) take the row-wise path, without an overflow warning."""
+    rng = np.random.default_rng(d)
+    P = rng.integers(0, 3, (40, d))
+    P[20:] = P[:20]                              # every row twice
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        keys = projection_keys(P)
+    _, reference = np.unique(P, axis=0, return_inverse=True)
+    # the same partition of the rows (ids may be numbered otherwise)
+    assert len({(int(a), int(b)) for a, b in zip(keys, reference.reshape(-1))}) == \
+        len(set(keys.tolist())) == len(set(reference.reshape(-1).tolist()))
 
 
 def test_is_consistent_and_difference_sets_follow_the_definition():

@@ -195,7 +195,7 @@ def projection_keys(P: np.ndarray) -> np.ndarray:
         # non-negative codes: one mixed-radix integer per row, then a 1-D unique,
         # much faster than a row-wise one (this runs for every candidate subset)
         radix = P.max(axis=0).astype(np.int64) + 1
-        if float(np.prod(radix.astype(float))) < 2.0 ** 62:
+        if float(np.log2(radix).sum()) < 62:     # the codes fit an int64 (no overflow)
             code = np.ravel_multi_index(P.T.astype(np.int64), radix)
             return np.unique(code, return_inverse=True)[1].reshape(-1)
     return np.unique(P, axis=0, return_inverse=True)[1].reshape(-1)
