@@ -36,8 +36,7 @@ ran, else against the MILP formulation; ``robust`` against ``exact``, which it c
 more than (it also weighs suspected placements). ``--mistakes N`` puts N blocks on a
 wrong place, at random among the first 12 demonstrations, and ``--mistake-rate P`` each
 block with probability P (:class:`pbd_sim.errors.PlacementErrors`): the settings ``robust``
-is for. This measures
-cost, not accuracy; ``--seeds`` picks the seeds.
+is for. This measures cost, not accuracy; ``--seeds`` picks the seeds.
 """
 from __future__ import annotations
 

@@ -1,8 +1,9 @@
 """
 benchmarks/bench_scaling.py, small: its demonstrations with mistakes, and a run of it.
 
-The figures themselves are in results/ (they measure speed); here only that the command
-runs as its docstring shows it and that its error models put the mistakes they say.
+The figures themselves are in results/ (they measure speed); here only that it runs with
+the options its docstring shows, on a small case, and that its error models put the
+mistakes they say.
 """
 from pathlib import Path
 import subprocess
@@ -34,10 +35,10 @@ def test_a_mistake_rate_moves_blocks_and_changes_nothing_else():
 def test_the_benchmark_runs_with_a_mistake_rate(tmp_path):
     out = tmp_path / "scaling.md"
     done = subprocess.run(
-        [sys.executable, str(REPO / "benchmarks" / "bench_scaling.py"), "--learners",
-         "robust,robust (200 ms deadline),exact (focus)", "--mistake-rate", "0.2",
-         "--features", "30,40",
-         "--seeds", "0", "--demos", "4", "--out", str(out)],
+        [sys.executable, str(REPO / "benchmarks" / "bench_scaling.py"),
+         "--learners", "robust,robust (200 ms deadline),exact (focus)",
+         "--mistake-rate", "0.2", "--features", "30,40", "--seeds", "0", "--demos", "4",
+         "--out", str(out)],
         capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     text = out.read_text()
