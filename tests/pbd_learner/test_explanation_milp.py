@@ -142,7 +142,7 @@ def hard_case(solver):
     budget = SolveBudget(10 ** 9)
     best = ExplanationSearch(groups, ROBUST, solver=solver).update(X, y, unit, demo,
                                                                    budget=budget)
-    steps = 10 ** 9 - budget.left
+    steps = budget.spent
     assert steps > 2 and best.certain      # else the deadlines below would not bite
     return (X, y, unit, demo), groups, best, steps
 
@@ -206,7 +206,7 @@ def test_the_budget_bounds_the_clean_search_too():
             IncrementalMinFeatures(FocusSolver(groups)).update(X, y, budget=clean)
         except NoConsistentSubset:     # mistakes that contradict: no clean explanation
             continue
-        steps = 10 ** 9 - clean.left
+        steps = clean.spent
         reference = ExplanationSearch(groups, ROBUST).update(X, y, unit, demo)
         for s in (1, steps // 2, steps - 1):
             search = ExplanationSearch(groups, ROBUST)

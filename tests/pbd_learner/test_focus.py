@@ -96,7 +96,7 @@ def steps_of(X, y, groups):
     """Return the nodes an unbudgeted search of ``(X, y)`` visits, and its answer."""
     budget = SolveBudget(10 ** 9)
     got = IncrementalMinFeatures(FocusSolver(groups)).update(X, y, budget=budget)
-    return 10 ** 9 - budget.left, got
+    return budget.spent, got
 
 
 def test_a_search_cut_short_proves_a_size_and_loses_nothing():

@@ -19,8 +19,9 @@ class Budget:
     How long a search may run: a deadline in seconds on a clock.
 
     ``seconds`` None is no deadline. ``clock`` (default :func:`time.monotonic`) may be any
-    callable giving seconds; tests give a :class:`SolveBudget` instead, which counts steps
-    (search nodes, or solves of the integer program) and so does not depend on timing.
+    callable giving seconds. A :class:`SolveBudget` counts steps instead (search nodes, or
+    solves of the integer program), so it does not depend on timing: the tests and the
+    sweeps (``RobustStrategy(search_steps=...)``) use it.
     """
 
     def __init__(self, seconds: float | None, clock: Callable[[], float] = time.monotonic):
@@ -43,7 +44,12 @@ class SolveBudget(Budget):
 
     def __init__(self, solves: int):
         super().__init__(None)
-        self.left = int(solves)
+        self.solves = self.left = int(solves)
+
+    @property
+    def spent(self) -> int:
+        """Return the steps counted so far."""
+        return self.solves - self.left
 
     def expired(self) -> bool:
         return self.left <= 0

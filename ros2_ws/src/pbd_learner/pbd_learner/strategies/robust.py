@@ -77,14 +77,13 @@ class RobustStrategy(Strategy):
     deadline : float or None
         Seconds an update may search (None, the default here: no limit, so that runs are
         reproducible; the learner node's ``deadline_ms`` is 200). At the deadline the
-        update reports
-        the cheapest explanation found, marked not certain, with a proven lower bound on
-        the least cost; the next update carries on from there.
+        update reports the cheapest explanation found, marked not certain, with a proven
+        lower bound on the least cost; the next update carries on from there.
     search_steps : int or None
-        The same limit counted in search steps instead of seconds (nodes of the search by
-        levels, solves of the integer program): it stops at the same point on every
-        machine, so a sweep keeps its results and no single run holds it up. Give it or
-        ``deadline``, not both.
+        The same limit counted in search steps instead of seconds (nodes of the clean
+        search and of the search by levels, solves of the integer program): it stops at
+        the same point on every machine, so a sweep keeps its results and no single run
+        holds it up. Give it or ``deadline``, not both.
     solver : str
         ``"levels"`` (the search of :mod:`pbd_learner.explanations`, the default) or
         ``"milp"`` (the integer program of :mod:`pbd_learner.explanation_milp`: the same
