@@ -249,14 +249,12 @@ def test_bad_input_is_refused_and_the_last_good_calibration_kept(
                                    ("info", CameraInfo, graph.CAMERA_INFO))}
     assert graph_client.spin_until(lambda: all(p.get_subscription_count() >= 1
                                                for p in pubs.values()), 30)
-    # the newest frame the node read and all three parts of which this test holds too (the
-    # test's readers may not have the depth or info of the node's newest frame yet)
-
-    def held() -> list[int]:
-        return [k for k in list(camera.frames["image"]) if camera.whole(k) and camera.read(k)]
-
-    assert graph_client.spin_until(held, 30)
-    newest = max(held())
+    # The newest frame the node read: every test before this one waited for the detections
+    # of the frames it made. A frame stamped after it is read next, whatever this test
+    # holds (a CI run took the newest frame held whole, one older: "out of order"). Its
+    # image, depth and info readers may lag the detections: it waits for all three.
+    newest = max(stamp(d.header) for d in camera.detections)
+    assert graph_client.spin_until(lambda: camera.whole(newest), 30), newest
     good = {part: camera.frames[part][newest] for part in ("image", "depth", "info")}
 
     def copy(msg, key, **change):

@@ -109,6 +109,28 @@ def _settle(executor, grace: float = 3.0) -> None:
 TEARDOWN_LIMIT = 20.0   # s: past launch's SIGTERM (5 s) and SIGKILL (5 s more)
 
 
+def _leave_it_to_rclpy(signum, frame) -> None:
+    """
+    Python's half of SIGINT for a node that only spins: nothing, for rclpy's half ends it.
+
+    rclpy's C handler shuts the context down, which ends the spin where the executor
+    checks it, then calls the handler it found. Python's default one raises
+    KeyboardInterrupt in the main thread at whatever bytecode it is running, which can be
+    inside ``Future.__init__`` before its fields exist: the half-built task's ``__del__``
+    then prints "AttributeError: 'Task' object has no attribute '_exception'" (seen as a
+    demo's observer stopped).
+    """
+
+
+def _quiet_sigint():
+    """Make SIGINT end the spin only through rclpy (before ``rclpy.init``); the old handler."""
+    if threading.current_thread() is not threading.main_thread():
+        return None                          # signal handlers belong to the main thread
+    # Before rclpy.init: rclpy keeps the handler it finds and calls it; set after, Python's
+    # own would replace rclpy's.
+    return signal.signal(signal.SIGINT, _leave_it_to_rclpy)
+
+
 def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads: int = 1,
               refused: tuple[type[Exception], ...] = (),
               work: Callable[["rclpy.node.Node"], int] | None = None,
@@ -133,6 +155,16 @@ def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads:
     process with exit code 1, with or without a launcher to SIGKILL it.
     """
     faulthandler.register(signal.SIGUSR1, all_threads=True)
+    old_sigint = _quiet_sigint() if work is None else None
+    try:
+        return _run(make_node, args, threads, refused, work, teardown_limit)
+    finally:
+        if old_sigint is not None:
+            signal.signal(signal.SIGINT, old_sigint)
+
+
+def _run(make_node, args, threads, refused, work, teardown_limit) -> int:
+    """Do :func:`spin_node`'s work once its signal handling is in place."""
     rclpy.init(args=args)
     try:
         node = make_node()
