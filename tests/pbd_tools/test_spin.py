@@ -35,54 +35,48 @@ def test_shutdown_is_idempotent_and_tolerates_the_signal_handler_race(monkeypatc
         shutdown_context()                   # any other failure is not hidden
 
 
-def test_sigint_ends_a_spin_between_callbacks_not_inside_one():
+def test_ctrl_c_in_a_constructor_or_a_finalizer_prints_nothing():
     """
-    A node that only spins is never interrupted mid-bytecode by SIGINT.
+    A future that KeyboardInterrupt left half-built, or a finalizer it hit, prints nothing.
 
-    The callback signals its own process part-way through a loop of rclpy Futures, where
-    a KeyboardInterrupt would land inside one (a half-built task printed an
-    AttributeError as a demo stopped). The loop must finish, the spin end by itself,
-    and Python's SIGINT handler be the old one again.
+    ``Future.__new__`` without ``__init__`` is that future: none of its fields exist, as
+    when Ctrl-C lands on the constructor's first line. A finalizer raising
+    KeyboardInterrupt is Ctrl-C landing in it. Any other failing ``__del__`` is still
+    reported.
     """
-    import os
-    import signal
-    import threading
+    import subprocess
+    import sys
 
-    import rclpy
-    from rclpy.node import Node
-    from rclpy.task import Future
-
-    from pbd_tools.spin import spin_node
-
-    before = signal.getsignal(signal.SIGINT)
-    ticks = {"started": 0, "finished": 0}
-    forced = threading.Event()
-
-    class Busy(Node):
-        def __init__(self):
-            super().__init__("spin_sigint_test")
-            self.create_timer(0.0, self.tick)
-
-        def tick(self):
-            ticks["started"] += 1
-            for i in range(2000):
-                if ticks["started"] == 3 and i == 100:
-                    os.kill(os.getpid(), signal.SIGINT)
-                Future()
-            ticks["finished"] += 1
-
-    def force():
-        forced.set()
-        rclpy.try_shutdown()
-
-    # Should SIGINT not end the spin, end it anyway, and fail.
-    safety = threading.Timer(60.0, force)
-    safety.start()
-    try:
-        assert spin_node(Busy) == 0
-    finally:
-        safety.cancel()
-    assert not forced.is_set(), "SIGINT did not end the spin"
-    assert ticks["started"] >= 3 and ticks["finished"] == ticks["started"], ticks
-    assert not rclpy.ok()
-    assert signal.getsignal(signal.SIGINT) is before
+    script = "\n".join([
+        "from rclpy.task import Future, Task",
+        "from pbd_tools.spin import quiet_half_built_futures",
+        "import sys",
+        "quiet = sys.argv[1] == 'quiet'",
+        "if quiet:",
+        "    quiet_half_built_futures()",
+        "    quiet_half_built_futures()          # twice: one hook",
+        "for kind in (Future, Task):",
+        "    half = kind.__new__(kind)",
+        "    del half",
+        "class Interrupted:",
+        "    def __del__(self):",
+        "        raise KeyboardInterrupt",
+        "class Other:",
+        "    def __del__(self):",
+        "        raise AttributeError('another object fails')",
+        "for kind in (Interrupted, Other):",
+        "    obj = kind()",
+        "    del obj",
+        "print('done', flush=True)",
+    ])
+    runs = {how: subprocess.run([sys.executable, "-c", script, how], capture_output=True,
+                                text=True, timeout=120) for how in ("plain", "quiet")}
+    plain, quiet = runs["plain"], runs["quiet"]
+    assert plain.returncode == 0 and quiet.returncode == 0, (plain.stderr, quiet.stderr)
+    # without the hook: both half-built ones and the interrupt are reported (this can fail)
+    assert plain.stderr.count("has no attribute '_exception'") == 2, plain.stderr
+    assert plain.stderr.count("Exception ignored") == 4, plain.stderr
+    assert "has no attribute '_exception'" not in quiet.stderr, quiet.stderr
+    assert "Exception ignored" in quiet.stderr and "another object fails" in quiet.stderr
+    assert quiet.stderr.count("Exception ignored") == 1, quiet.stderr
+    assert quiet.stdout == "done\n"

@@ -109,26 +109,40 @@ def _settle(executor, grace: float = 3.0) -> None:
 TEARDOWN_LIMIT = 20.0   # s: past launch's SIGTERM (5 s) and SIGKILL (5 s more)
 
 
-def _leave_it_to_rclpy(signum, frame) -> None:
+def quiet_half_built_futures() -> None:
     """
-    Python's half of SIGINT for a node that only spins: nothing, for rclpy's half ends it.
+    Keep Ctrl-C's two artefacts in finalizers from printing tracebacks.
 
-    rclpy's C handler shuts the context down, which ends the spin where the executor
-    checks it, then calls the handler it found. Python's default one raises
-    KeyboardInterrupt in the main thread at whatever bytecode it is running, which can be
-    inside ``Future.__init__`` before its fields exist: the half-built task's ``__del__``
-    then prints "AttributeError: 'Task' object has no attribute '_exception'" (seen as a
-    demo's observer stopped).
+    Ctrl-C raises KeyboardInterrupt in the main thread at whatever bytecode it runs. Two
+    places print "Exception ignored in" with a traceback instead of ending anything:
+
+    - inside ``Future.__init__`` (the executor makes a Task per callback), before its
+      fields exist: the half-built future's ``__del__`` then fails, "AttributeError:
+      'Task' object has no attribute '_exception'" (a demo's observer printed it as it
+      was stopped; two in twenty interrupts of a loop making futures did);
+    - inside a ``__del__`` (rclpy's futures have one): Python cannot raise from a
+      finalizer, so it reports the KeyboardInterrupt and drops it. In a node that is
+      harmless: rclpy's own SIGINT handler has shut the context down, which ends the spin.
+
+    Nothing is lost: the half-built object never held a result. This drops exactly those
+    reports, an AttributeError from rclpy.task's ``Future.__del__`` and a
+    KeyboardInterrupt from any finalizer, and passes every other to the hook it found.
+    Idempotent; process-wide, for it must outlive ``main`` (such objects may be
+    collected as the interpreter ends).
     """
+    previous = sys.unraisablehook
+    if getattr(previous, "_drops_half_built_futures", False):
+        return
 
-
-def _quiet_sigint():
-    """Make SIGINT end the spin only through rclpy (before ``rclpy.init``); the old handler."""
-    if threading.current_thread() is not threading.main_thread():
-        return None                          # signal handlers belong to the main thread
-    # Before rclpy.init: rclpy keeps the handler it finds and calls it; set after, Python's
-    # own would replace rclpy's.
-    return signal.signal(signal.SIGINT, _leave_it_to_rclpy)
+    def hook(unraisable) -> None:
+        where, err = unraisable.object, unraisable.exc_value
+        half_built = (isinstance(err, AttributeError)
+                      and getattr(where, "__module__", None) == "rclpy.task"
+                      and getattr(where, "__qualname__", None) == "Future.__del__")
+        if not (half_built or isinstance(err, KeyboardInterrupt)):
+            previous(unraisable)
+    hook._drops_half_built_futures = True
+    sys.unraisablehook = hook
 
 
 def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads: int = 1,
@@ -152,19 +166,11 @@ def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads:
     node is stuck, and ``pbd launch`` asks so before it SIGKILLs one. A teardown (from
     Ctrl-C or shutdown to the process's end) that takes longer than
     ``teardown_limit`` seconds (default :data:`TEARDOWN_LIMIT`) prints the same and ends the
-    process with exit code 1, with or without a launcher to SIGKILL it.
+    process with exit code 1, with or without a launcher to SIGKILL it. Ctrl-C's artefacts in
+    finalizers are not printed (:func:`quiet_half_built_futures`).
     """
     faulthandler.register(signal.SIGUSR1, all_threads=True)
-    old_sigint = _quiet_sigint() if work is None else None
-    try:
-        return _run(make_node, args, threads, refused, work, teardown_limit)
-    finally:
-        if old_sigint is not None:
-            signal.signal(signal.SIGINT, old_sigint)
-
-
-def _run(make_node, args, threads, refused, work, teardown_limit) -> int:
-    """Do :func:`spin_node`'s work once its signal handling is in place."""
+    quiet_half_built_futures()
     rclpy.init(args=args)
     try:
         node = make_node()
