@@ -50,8 +50,16 @@ def test_an_execution_from_the_camera_reports_believed_and_true_placements(
     assert len(report.placements) == 5
     moved = [p for p in report.placements if p.moved]
     assert moved, report.message
-    events = {(m.block_id, m.place_id) for m in placements
-              if m.scene_id == report.scene_id and m.success}
+
+    def seen_events():
+        return {(m.block_id, m.place_id) for m in list(placements)
+                if m.scene_id == report.scene_id and m.success}
+
+    # The result and the world's placements come on different topics: the last placement
+    # can arrive after the result (seen in a fresh clone's run).
+    truth = {(p.block_id, p.true_place_id) for p in report.placements if p.true_place_id}
+    assert spin(lambda: truth <= seen_events(), 30), (truth, seen_events())
+    events = seen_events()
     for p in report.placements:
         assert p.believed_seen, p
         # the world's truth, as it published each placement

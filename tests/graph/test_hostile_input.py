@@ -224,7 +224,11 @@ def test_a_judge_of_a_10mb_execution_id_publishes_no_megabytes(
     from pbd_tools import graph
 
     start = len(watch[EXECUTOR].seen)
-    answer = graph_client.call(Judge, graph.JUDGE.path, Judge.Request(execution_id=HUGE))
+    # Resent while unanswered (a refusal, the same each time): the test's new client can
+    # send before the executor's reply writer has matched it, and the reply is lost (a
+    # fresh clone's run waited 60 s for it).
+    answer = graph_client.call(Judge, graph.JUDGE.path, Judge.Request(execution_id=HUGE),
+                               resend_every=10.0)
     assert not answer.accepted
     status = watch[EXECUTOR].wait(lambda s: s.subject.startswith("xxx"), after=start)
     assert len(status.message) < SHORT and len(status.subject) <= 80
