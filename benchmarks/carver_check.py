@@ -74,16 +74,16 @@ class Check:
     task: str
     seed: int
     mistakes: int
-    found: Priced
+    found: Priced | None        # None: not searched (--no-today)
     truth: Priced | None        # None: no cover within MAX_SUSPECTS
-    same: bool                  # today's optimum is the true set
-    optimum: float              # the least cost' (minimum covers)
+    same: bool | None           # today's optimum is the true set
+    optimum: float | None       # the least cost' (minimum covers)
     optimal_subsets: int        # how many subsets have it
     truth_optimal: bool         # the true set is one of them
 
     @property
     def truth_cheaper(self) -> bool:
-        return (not self.same and self.truth is not None
+        return (self.found is not None and not self.same and self.truth is not None
                 and self.truth.new_cost < self.found.new_cost)
 
     @property
@@ -203,12 +203,12 @@ def optimum_with_distinct(X, y, unit, upper: float):
     return (bound[0] - TIE, best) if best else (None, [])
 
 
-def demonstrations(condition, task: str, seed: int):
+def demonstrations(condition, task: str, seed: int, today: bool = True):
     """
     Return a run's data after its demonstrations, its instructor and today's optimum.
 
     ``(Dataset, ErringInstructor, ExplanationResult)``, the last of robust's search
-    (today's objective, no limit).
+    (today's objective, no limit; None without ``today``).
     """
     teacher = ErringInstructor(condition, task, seed)
     data, search, result = None, None, None
@@ -216,30 +216,34 @@ def demonstrations(condition, task: str, seed: int):
         rec = teacher.next_record()
         if data is None:
             data = Dataset.empty(rec["features"])
-            search = ExplanationSearch(groups_of(data.feature_names), PRICES)
+            search = ExplanationSearch(groups_of(data.feature_names), PRICES) if today else None
         data.append(rec["features"], rec["instances"], rec["labels"],
                     demonstration_id=rec["demonstration_id"], blocks=rec.get("blocks"),
                     places=rec.get("places"))
-        result = search.update(data.X, data.y, data.unit, data.demo)
+        if search is not None:
+            result = search.update(data.X, data.y, data.unit, data.demo)
     return data, teacher, result
 
 
-def check(condition, task: str, seed: int) -> Check:
-    data, teacher, result = demonstrations(condition, task, seed)
+def check(condition, task: str, seed: int, today: bool = True) -> Check:
+    data, teacher, result = demonstrations(condition, task, seed, today)
     X, y, unit = data.X, data.y, data.unit
-    best = min(result.explanations,
-               key=lambda e: priced(X, unit, e.subset, e.suspects).new_cost)
     true_set = sorted(data.index(list(teacher.rule.relevant_features)))
-    found = priced(X, unit, best.subset, best.suspects)
     truth = truth_priced(X, y, unit, true_set)
-    upper = min(found.new_cost, truth.new_cost if truth else found.new_cost)
-    least, subsets = optimum_with_distinct(X, y, unit, upper)
-    return Check(task, seed, len(teacher.mistakes), found, truth, list(best.subset) == true_set,
+    found, same = None, None
+    if result is not None:
+        best = min(result.explanations,
+                   key=lambda e: priced(X, unit, e.subset, e.suspects).new_cost)
+        found, same = priced(X, unit, best.subset, best.suspects), list(best.subset) == true_set
+    costs = [p.new_cost for p in (found, truth) if p is not None]
+    least, subsets = optimum_with_distinct(X, y, unit, min(costs)) if costs else (None, [])
+    return Check(task, seed, len(teacher.mistakes), found, truth, same,
                  least, len(subsets), tuple(true_set) in subsets)
 
 
 def _check(job) -> Check:
-    return check(*job)
+    condition, task, seed, today = job
+    return check(condition, task, seed, today)
 
 
 def failures(path: Path, condition: str) -> list[tuple[str, int]]:
@@ -250,18 +254,19 @@ def failures(path: Path, condition: str) -> list[tuple[str, int]]:
             and r["reported"][-1] != "1"]         # "1": the true set after that demonstration
 
 
-def _row(p: Priced | None) -> str:
+def _row(p: Priced | None, why: str) -> str:
     if p is None:
-        return "no cover | | | |"
+        return f"{why} | | | |"
     return f"{p.k} | {p.m} | {p.distinct} | {p.cost:.1f} | {p.new_cost:.1f}"
 
 
 def report(checks: list[Check], command: str, condition: str) -> str:
-    same = sum(c.same for c in checks)
-    won = sum(c.truth_cheaper for c in checks)
+    searched = [c for c in checks if c.found is not None]
+    same = sum(bool(c.same) for c in searched)
+    won = sum(c.truth_cheaper for c in searched)
     alone = sum(c.truth_optimal and c.optimal_subsets == 1 for c in checks)
     tied = sum(c.truth_optimal and c.optimal_subsets > 1 for c in checks)
-    margins = sorted(c.found.new_cost - c.truth.new_cost for c in checks
+    margins = sorted(c.found.new_cost - c.truth.new_cost for c in searched
                      if c.truth and not c.same)
     lines = [
         f"# A bit per distinct projection value against robust's optimum ({condition})",
@@ -270,12 +275,13 @@ def report(checks: list[Check], command: str, condition: str) -> str:
         f"a feature {PRICES.feature:.2f} bits, a suspect {PRICES.suspect:.2f}; `D`: "
         "distinct projection values among the placements kept; `+D`: today's cost plus D.",
         "",
-        f"Of {len(checks)} runs, today's optimum is the true set in {same}. In the other "
-        f"{len(checks) - same}, the true set is cheaper than today's optimum under `+D` in "
-        f"**{won}**"
-        + (f"; the optimum minus the true set, under `+D`: {margins[0]:.1f} to "
-           f"{margins[-1]:.1f} bits (median {float(np.median(margins)):.1f})."
-           if margins else "."),
+        (f"Of the {len(searched)} runs where today's optimum was searched, it is the true "
+         f"set in {same}. In the other {len(searched) - same}, the true set is cheaper than "
+         f"today's optimum under `+D` in **{won}**"
+         + (f"; the optimum minus the true set, under `+D`: {margins[0]:.1f} to "
+            f"{margins[-1]:.1f} bits (median {float(np.median(margins)):.1f})."
+            if margins else ".")) if searched else
+        "Today's optimum was not searched (`--no-today`).",
         "",
         f"The least `+D` over every subset (each with its minimum covers of suspects, as "
         f"today) is the true set's alone in **{alone}** of the {len(checks)} runs, tied "
@@ -287,8 +293,9 @@ def report(checks: list[Check], command: str, condition: str) -> str:
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for c in checks:
-        lines.append(f"| {c.task} | {c.seed} | {c.mistakes} | {_row(c.found)} | "
-                     f"{_row(c.truth)} | {c.optimum:.1f} | {c.verdict} |")
+        least = "-" if c.optimum is None else f"{c.optimum:.1f}"
+        lines.append(f"| {c.task} | {c.seed} | {c.mistakes} | {_row(c.found, 'not searched')} | "
+                     f"{_row(c.truth, 'no cover')} | {least} | {c.verdict} |")
     return "\n".join(lines) + "\n"
 
 
@@ -302,6 +309,9 @@ def main(argv=None) -> int:
                          "that ended without the true set")
     ap.add_argument("--demos", type=int, default=None,
                     help="demonstrations per run (default: the condition's)")
+    ap.add_argument("--no-today", dest="today", action="store_false",
+                    help="do not search today's optimum (the slow part; only the true set "
+                         "and the least +D)")
     ap.add_argument("--jobs", type=int, default=1, help="runs checked at once (processes)")
     ap.add_argument("--out", type=Path, default=None, help="markdown report (default: stdout)")
     args = ap.parse_args(argv)
@@ -318,7 +328,7 @@ def main(argv=None) -> int:
         ap.error("--jobs must be 1 or more")
     checks = []
     with Pool(min(args.jobs, len(runs))) as pool:
-        done = pool.imap(_check, [(condition, task, seed) for task, seed in runs])
+        done = pool.imap(_check, [(condition, task, seed, args.today) for task, seed in runs])
         for i, ((task, seed), result) in enumerate(zip(runs, done), 1):
             checks.append(result)
             print(f"[{i}/{len(runs)}] {task} seed {seed}: the least +D is "

@@ -96,7 +96,19 @@ def test_the_check_runs_and_prices_what_it_prints(tmp_path):
             k, m, d = int(k), int(m), int(d)
             assert float(cost) == pytest.approx(k * feature + m * suspect, abs=0.06)
             assert float(plus.strip(" |")) == pytest.approx(float(cost) + d, abs=0.11)
-    assert re.search(r"Of 2 runs, today's optimum is the true set in \d\.", text)
+    assert re.search(r"Of the 2 runs where today's optimum was searched, it is the true set "
+                     r"in \d\.", text)
+    # without today's search: the same true set and least cost, today's columns empty
+    quick = subprocess.run(
+        [sys.executable, str(REPO / "benchmarks" / "carver_check.py"), "--condition",
+         "mistakes-1", "--runs", "task1:0,task2:1", "--demos", "5", "--no-today"],
+        capture_output=True, text=True, timeout=600)
+    assert quick.returncode == 0, quick.stderr
+    assert "Today's optimum was not searched (`--no-today`)." in quick.stdout
+    quick_rows = [line.split(" | ") for line in quick.stdout.splitlines()
+                  if re.match(r"\| task\d \|", line)]
+    assert [r[3] for r in quick_rows] == ["not searched"] * 2
+    assert [r[-7:] for r in quick_rows] == [r[-7:] for r in rows]
 
 
 def test_failures_are_the_robust_runs_of_the_condition_that_ended_without_the_true_set(

@@ -49,12 +49,12 @@ def test_ctrl_c_in_a_constructor_or_a_finalizer_prints_nothing():
 
     script = "\n".join([
         "from rclpy.task import Future, Task",
-        "from pbd_tools.spin import quiet_half_built_futures",
+        "from pbd_tools.spin import quiet_interrupted_finalizers",
         "import sys",
         "quiet = sys.argv[1] == 'quiet'",
         "if quiet:",
-        "    quiet_half_built_futures()",
-        "    quiet_half_built_futures()          # twice: one hook",
+        "    quiet_interrupted_finalizers()",
+        "    quiet_interrupted_finalizers()          # twice: one hook",
         "for kind in (Future, Task):",
         "    half = kind.__new__(kind)",
         "    del half",

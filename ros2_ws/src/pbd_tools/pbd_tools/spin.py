@@ -109,7 +109,7 @@ def _settle(executor, grace: float = 3.0) -> None:
 TEARDOWN_LIMIT = 20.0   # s: past launch's SIGTERM (5 s) and SIGKILL (5 s more)
 
 
-def quiet_half_built_futures() -> None:
+def quiet_interrupted_finalizers() -> None:
     """
     Keep Ctrl-C's two artefacts in finalizers from printing tracebacks.
 
@@ -131,7 +131,7 @@ def quiet_half_built_futures() -> None:
     collected as the interpreter ends).
     """
     previous = sys.unraisablehook
-    if getattr(previous, "_drops_half_built_futures", False):
+    if getattr(previous, "_quiets_interrupted_finalizers", False):
         return
 
     def hook(unraisable) -> None:
@@ -141,7 +141,7 @@ def quiet_half_built_futures() -> None:
                       and getattr(where, "__qualname__", None) == "Future.__del__")
         if not (half_built or isinstance(err, KeyboardInterrupt)):
             previous(unraisable)
-    hook._drops_half_built_futures = True
+    hook._quiets_interrupted_finalizers = True
     sys.unraisablehook = hook
 
 
@@ -167,10 +167,10 @@ def spin_node(make_node: Callable[[], "rclpy.node.Node"], args=None, *, threads:
     Ctrl-C or shutdown to the process's end) that takes longer than
     ``teardown_limit`` seconds (default :data:`TEARDOWN_LIMIT`) prints the same and ends the
     process with exit code 1, with or without a launcher to SIGKILL it. Ctrl-C's artefacts in
-    finalizers are not printed (:func:`quiet_half_built_futures`).
+    finalizers are not printed (:func:`quiet_interrupted_finalizers`).
     """
     faulthandler.register(signal.SIGUSR1, all_threads=True)
-    quiet_half_built_futures()
+    quiet_interrupted_finalizers()
     rclpy.init(args=args)
     try:
         node = make_node()
