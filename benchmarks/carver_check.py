@@ -288,6 +288,11 @@ def report(checks: list[Check], command: str, condition: str) -> str:
         f"with other subsets in {tied}, and not the true set's in "
         f"{len(checks) - alone - tied}.",
         "",
+        "What this does not show: each subset's suspects are its minimum covers (other "
+        "covers are not searched); `robust` does not use this objective; the other "
+        "conditions (clean, misreadings) and the learner's speed under it are not checked "
+        "here.",
+        "",
         "| task | seed | mistakes | today's optimum: features | suspects | D | cost | +D "
         "| true set: features | suspects | D | cost | +D | least +D | it is |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
