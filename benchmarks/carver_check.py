@@ -108,17 +108,8 @@ def priced(X, unit, subset, suspects) -> Priced:
 
 def truth_priced(X, y, unit, subset) -> Priced | None:
     """Price the true set with its fewest suspects (of those covers, the fewest values)."""
-    active = np.ones(len(y), dtype=bool)
-    if not separates_own_places(X, y, unit, subset, active):
-        return None
-    edges = conflict_edges(X, y, unit, subset, active, MAX_SUSPECTS)
-    if edges is None:
-        return None
-    tau, covers = minimum_covers(edges, MAX_SUSPECTS)
-    if tau is None:
-        return None
-    return min((priced(X, unit, subset, cover) for cover in covers),
-               key=lambda p: p.distinct)
+    found = cheapest_cover(X, y, unit, subset, MAX_SUSPECTS)
+    return None if found is None else priced(X, unit, subset, found[1])
 
 
 def _matching(edges) -> int:
@@ -151,9 +142,11 @@ def cheapest_cover(X, y, unit, subset, budget: int):
     tau, covers = minimum_covers(edges, budget)
     if tau is None:
         return None
-    best = min(covers, key=lambda c: distinct_values(X, unit, subset, c))
-    return (PRICES.cost(len(subset), tau) + distinct_values(X, unit, subset, best),
-            tuple(sorted(best)))
+    # the projection once; a cover's D is then the distinct keys of the rows it keeps
+    keys = projection_keys(X[:, list(subset)])
+    distinct = {c: int(np.unique(keys[~np.isin(unit, list(c))]).size) for c in covers}
+    best = min(covers, key=distinct.__getitem__)
+    return PRICES.cost(len(subset), tau) + distinct[best], tuple(sorted(best))
 
 
 def _refine(codes: np.ndarray, column: np.ndarray, size: int) -> np.ndarray:
@@ -232,9 +225,9 @@ def check(condition, task: str, seed: int, today: bool = True) -> Check:
     truth = truth_priced(X, y, unit, true_set)
     found, same = None, None
     if result is not None:
-        best = min(result.explanations,
-                   key=lambda e: priced(X, unit, e.subset, e.suspects).new_cost)
-        found, same = priced(X, unit, best.subset, best.suspects), list(best.subset) == true_set
+        options = [(priced(X, unit, e.subset, e.suspects), e) for e in result.explanations]
+        found, best = min(options, key=lambda pe: pe[0].new_cost)
+        same = list(best.subset) == true_set
     costs = [p.new_cost for p in (found, truth) if p is not None]
     least, subsets = optimum_with_distinct(X, y, unit, min(costs)) if costs else (None, [])
     return Check(task, seed, len(teacher.mistakes), found, truth, same,
